@@ -1,0 +1,84 @@
+//! The per-frame GPU constants, built from the view and the settings by one pure function.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::camera::View;
+use crate::settings::{Estimator, Settings};
+use crate::voxelize::VoxelLayout;
+
+/// The view-depth interval the bins divide, world units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BinRange {
+    pub near: f32,
+    pub far: f32,
+}
+
+/// Mirrors `struct Frame` in shaders/common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct FrameUniforms {
+    pub view_from_world: [[f32; 4]; 4],
+    pub clip_from_view: [[f32; 4]; 4],
+    pub size_px: [u32; 2],
+    pub tan_half_fov: [f32; 2],
+    pub bin_near: f32,
+    pub bin_far: f32,
+    pub bins: u32,
+    pub words_per_slab: u32,
+    pub radius: f32,
+    pub samples: u32,
+    pub steps: u32,
+    pub seed: u32,
+    pub estimator: u32,
+    pub slabs: u32,
+    pub _pad: [u32; 2],
+}
+
+/// WGSL value of `Frame.estimator` for each estimator.
+pub const ESTIMATOR_AREA: u32 = 0;
+pub const ESTIMATOR_VISIBILITY: u32 = 1;
+
+/// Turns a view, a bin range and the settings into the shaders' constants.
+pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings) -> FrameUniforms {
+    let layout = VoxelLayout::new(view.width, view.height, settings.bins);
+    FrameUniforms {
+        view_from_world: view.view_from_world.to_cols_array_2d(),
+        clip_from_view: view.clip_from_view.to_cols_array_2d(),
+        size_px: [view.width, view.height],
+        tan_half_fov: view.tan_half_fov().to_array(),
+        bin_near: range.near,
+        bin_far: range.far,
+        bins: settings.bins,
+        words_per_slab: layout.words_per_slab,
+        radius: settings.radius,
+        samples: settings.samples,
+        steps: settings.steps,
+        seed: settings.seed,
+        estimator: match settings.estimator {
+            Estimator::Area => ESTIMATOR_AREA,
+            Estimator::Visibility => ESTIMATOR_VISIBILITY,
+        },
+        slabs: layout.slabs,
+        _pad: [0; 2],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use glam::Vec3;
+
+    #[test]
+    fn uniforms_carry_the_view_and_layout() {
+        let cam = Camera { eye: Vec3::Z * 5.0, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0, near: 1.0, far: 9.0 };
+        let view = View::new(cam, 200, 100);
+        let s = Settings { bins: 384, ..Settings::paper() };
+        let u = frame_uniforms(&view, BinRange { near: 2.0, far: 8.0 }, &s);
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 192, "must match the WGSL struct size");
+        assert_eq!(u.size_px, [200, 100]);
+        assert_eq!((u.slabs, u.words_per_slab), (3, 4));
+        assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);
+        assert!((u.tan_half_fov[0] - 2.0 * u.tan_half_fov[1]).abs() < 1e-6);
+    }
+}

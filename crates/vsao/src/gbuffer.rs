@@ -1,0 +1,124 @@
+//! G-buffer pass (§8 "Deferred Shading").
+//!
+//! Reads the scene geometry; writes, per pixel, the view depth (`R32Float`, 0 on background) and
+//! the view-space normal (`Rgba16Float`, w = 1 where covered). View-space position is rebuilt
+//! from view depth and the pixel's ray, so it is not stored. An engine with its own G-buffer
+//! supplies textures in these formats instead of running this pass.
+
+use crate::geometry::{SceneGeometry, NORMAL_LAYOUT, POSITION_LAYOUT};
+use crate::gpu::GpuContext;
+use crate::timing::GpuTimer;
+
+pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+pub const NORMAL_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The G-buffer textures of one image size.
+pub struct GBuffer {
+    pub depth_vs: wgpu::Texture,
+    pub normal_vs: wgpu::Texture,
+    depth: wgpu::Texture,
+}
+
+impl GBuffer {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> GBuffer {
+        let make = |label, format, usage| {
+            ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        GBuffer {
+            depth_vs: make("vsao_gbuffer_depth_vs", DEPTH_VS_FORMAT, color),
+            normal_vs: make("vsao_gbuffer_normal_vs", NORMAL_VS_FORMAT, color),
+            depth: make("vsao_gbuffer_depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT),
+        }
+    }
+}
+
+pub struct GBufferPass {
+    pipeline: wgpu::RenderPipeline,
+}
+
+impl GBufferPass {
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> GBufferPass {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_gbuffer_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("gbuffer.wgsl")),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_gbuffer_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout)],
+            immediate_size: 0,
+        });
+        let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("vsao_gbuffer_pipeline"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(POSITION_LAYOUT), Some(NORMAL_LAYOUT)],
+            },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        GBufferPass { pipeline }
+    }
+
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &wgpu::BindGroup, geometry: &SceneGeometry, gbuffer: &GBuffer, timer: &mut GpuTimer) {
+        let depth_vs = gbuffer.depth_vs.create_view(&Default::default());
+        let normal_vs = gbuffer.normal_vs.create_view(&Default::default());
+        let depth = gbuffer.depth.create_view(&Default::default());
+        let clear = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+            })
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("vsao_gbuffer_pass"),
+            color_attachments: &[clear(&depth_vs), clear(&normal_vs)],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timer.render("gbuffer"),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_vertex_buffer(0, geometry.positions.slice(..));
+        pass.set_vertex_buffer(1, geometry.normals.slice(..));
+        pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+    }
+}

@@ -1,0 +1,185 @@
+//! The GPU context: a headless device of our own, or a caller's device that vsao renders into.
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::{Error, Result};
+
+/// Features vsao uses when the adapter has them; none is required.
+///
+/// - `TIMESTAMP_QUERY`: per-stage GPU timings; without it timings are reported as unavailable.
+/// - `DEPTH_CLIP_CONTROL`: the voxelization rasterizes geometry in front of the near plane instead
+///   of clipping it, so a solid that crosses the near plane keeps its parity (§3).
+pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::DEPTH_CLIP_CONTROL);
+
+/// A device and queue vsao records its passes on, with what it knows of the adapter.
+#[derive(Clone)]
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// Adapter name, driver and backend, for stats and `vsao info`.
+    pub adapter_info: wgpu::AdapterInfo,
+    /// GPU errors raised outside an error scope (device lost, say), kept to be reported as
+    /// [`Error::Gpu`] at the next check instead of aborting the process.
+    uncaptured: Arc<Mutex<Option<String>>>,
+}
+
+impl GpuContext {
+    /// Creates a headless device. The adapter is chosen by wgpu's environment variables
+    /// (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`), else the default adapter, which
+    /// on a machine without a GPU is Mesa's lavapipe.
+    pub fn new_headless() -> Result<GpuContext> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
+            .map_err(|e| {
+                Error::Adapter(format!(
+                    "{e} (install a Vulkan, Metal or DX12 driver; on headless Linux, Mesa's lavapipe: \
+                     apt-get install mesa-vulkan-drivers)"
+                ))
+            })?;
+        let info = adapter.get_info();
+        let features = adapter.features() & OPTIONAL_FEATURES;
+        // Take the adapter's own limits: the voxel grid wants the largest storage buffers it allows.
+        let limits = adapter.limits();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("vsao_device"),
+            required_features: features,
+            required_limits: limits,
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| Error::Adapter(format!("{}: {e}", info.name)))?;
+        Ok(GpuContext::from_device(device, queue, info))
+    }
+
+    /// Wraps a caller's device and queue. vsao uses whatever features and limits the device was
+    /// created with: timestamps if it has `TIMESTAMP_QUERY`, near-plane handling if it has
+    /// `DEPTH_CLIP_CONTROL`. Installs an uncaptured-error handler so that GPU errors become
+    /// [`Error::Gpu`] rather than a panic; a caller who wants its own handler can set it after.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> GpuContext {
+        let uncaptured = Arc::new(Mutex::new(None));
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| e.to_string());
+        }));
+        let lost = uncaptured.clone();
+        device.set_device_lost_callback(move |reason, msg| {
+            if reason != wgpu::DeviceLostReason::Destroyed {
+                let mut slot = lost.lock().unwrap_or_else(|p| p.into_inner());
+                slot.get_or_insert_with(|| format!("device lost: {msg}"));
+            }
+        });
+        GpuContext { device, queue, adapter_info, uncaptured }
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    pub fn has_depth_clip_control(&self) -> bool {
+        self.device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL)
+    }
+
+    /// "name (backend, driver)" for stats and logs.
+    pub fn adapter_label(&self) -> String {
+        let i = &self.adapter_info;
+        format!("{} ({:?}, {} {})", i.name, i.backend, i.driver, i.driver_info).trim_end().to_string()
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes, so that a failed allocation or
+    /// an invalid resource becomes an [`Error::Gpu`] naming `what`.
+    pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        let v = pollster::block_on(validation.pop());
+        let o = pollster::block_on(oom.pop());
+        if let Some(e) = o {
+            return Err(Error::Gpu(format!("out of GPU memory in {what}: {e}")));
+        }
+        if let Some(e) = v {
+            return Err(Error::Gpu(format!("{what}: {e}")));
+        }
+        self.check()?;
+        Ok(value)
+    }
+
+    /// Waits for all submitted work, then reports any GPU error raised meanwhile.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        self.check()
+    }
+
+    /// Reports an uncaptured GPU error or a lost device, once.
+    pub fn check(&self) -> Result<()> {
+        let mut slot = self.uncaptured.lock().unwrap_or_else(|p| p.into_inner());
+        match slot.take() {
+            Some(e) => Err(Error::Gpu(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// Reads a buffer back to the CPU (it must have `MAP_READ | COPY_DST` usage or be copied into
+    /// one; see [`GpuContext::read_buffer`]).
+    pub fn read_buffer(&self, src: &wgpu::Buffer) -> Result<Vec<u8>> {
+        let size = src.size();
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_readback_buffer"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        self.map_and_read(&staging)
+    }
+
+    /// Maps a `MAP_READ` buffer, waits, and copies its bytes out.
+    pub(crate) fn map_and_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>> {
+        let result = Arc::new(Mutex::new(None));
+        let r = result.clone();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |res| {
+            *r.lock().unwrap_or_else(|p| p.into_inner()) = Some(res);
+        });
+        self.wait()?;
+        match result.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("reading back a buffer: {e}"))),
+            None => return Err(Error::Gpu("reading back a buffer: the map never completed".into())),
+        }
+        let bytes = staging.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("reading back a buffer: {e}")))?.to_vec();
+        staging.unmap();
+        Ok(bytes)
+    }
+
+    /// Reads a 2D texture of 4-byte texels back as raw bytes, rows tightly packed.
+    pub fn read_texture(&self, tex: &wgpu::Texture) -> Result<Vec<u8>> {
+        let (w, h) = (tex.width(), tex.height());
+        let texel = tex.format().block_copy_size(None).ok_or_else(|| Error::Gpu("texture format has no copy size".into()))?;
+        let row = w * texel;
+        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_readback_texture"),
+            size: (padded * h) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            tex.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &staging,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
+            },
+            tex.size(),
+        );
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_and_read(&staging)?;
+        Ok(bytes.chunks(padded as usize).flat_map(|r| &r[..row as usize]).copied().collect())
+    }
+}

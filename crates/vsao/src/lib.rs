@@ -1,0 +1,43 @@
+//! # vsao — Voxel-Space Ambient Occlusion on the GPU
+//!
+//! An implementation of Penmatsa & Wyman, *Voxel-Space Ambient Occlusion* (2012) with wgpu.
+//!
+//! The pipeline follows the paper, in order, and [`Renderer::render`] records it so:
+//! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading");
+//! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3);
+//!
+//! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
+//! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
+//! index buffers; see [`GpuContext::from_device`], [`geometry::SceneGeometry`] and
+//! `examples/embed.rs`.
+
+pub mod camera;
+pub mod error;
+pub mod frame;
+pub mod gbuffer;
+pub mod geometry;
+pub mod gpu;
+pub mod image_io;
+pub mod render;
+pub mod scene;
+pub mod settings;
+pub mod timing;
+pub mod voxelize;
+
+pub use camera::{Camera, View};
+pub use error::{Error, Result};
+pub use geometry::SceneGeometry;
+pub use gpu::GpuContext;
+pub use render::{Method, Renderer};
+pub use scene::{Mesh, Scene};
+pub use settings::Settings;
+
+/// A pass's WGSL source: `shaders/common.wgsl` (frame constants, projection, bin math, voxel
+/// layout) followed by the pass's own file, joined at compile time.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! shader_source {
+    ($file:literal) => {
+        std::borrow::Cow::Borrowed(concat!(include_str!("shaders/common.wgsl"), "\n", include_str!(concat!("shaders/", $file))))
+    };
+}

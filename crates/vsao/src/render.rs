@@ -1,0 +1,229 @@
+//! The frame, recorded in the paper's order: G-buffer → voxelize → (curvature → refine) →
+//! occlusion → (upsample → gather).
+
+use glam::Vec3;
+
+use crate::camera::View;
+use crate::error::{Error, Result};
+use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
+use crate::gbuffer::{GBuffer, GBufferPass};
+use crate::geometry::SceneGeometry;
+use crate::gpu::GpuContext;
+use crate::image_io::AoImage;
+use crate::settings::{DepthRange, Settings};
+use crate::timing::{GpuTimer, StageTimings};
+use crate::voxelize::{VoxelGrid, VoxelLayout, VoxelizePass};
+
+/// Which AO technique a frame renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// VSAO at full resolution: occlusion computed for every pixel.
+    VsaoFull,
+}
+
+impl Method {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::VsaoFull => "vsao-full",
+        }
+    }
+    pub fn parse(s: &str) -> Result<Method> {
+        match s {
+            "vsao-full" => Ok(Method::VsaoFull),
+            _ => Err(Error::Setting(format!("--method {s}: expected vsao-full"))),
+        }
+    }
+}
+
+/// What one frame measured.
+#[derive(Clone, Debug)]
+pub struct FrameStats {
+    pub range: BinRange,
+    pub depth_range: DepthRange,
+    pub timings: StageTimings,
+}
+
+/// Most passes one frame records, for the timer.
+const MAX_PASSES: u32 = 32;
+
+/// Owns the pipelines and the size-dependent targets; renders frames.
+pub struct Renderer {
+    pub ctx: GpuContext,
+    frame_layout: wgpu::BindGroupLayout,
+    gbuffer_pass: GBufferPass,
+    voxelize_pass: VoxelizePass,
+    timer: GpuTimer,
+    targets: Option<Targets>,
+}
+
+/// Resources of one image size and bin count.
+struct Targets {
+    width: u32,
+    height: u32,
+    bins: u32,
+    frame_buffer: wgpu::Buffer,
+    frame_group: wgpu::BindGroup,
+    gbuffer: GBuffer,
+    grid: VoxelGrid,
+    voxel_group: wgpu::BindGroup,
+    dummy_target: wgpu::Texture,
+}
+
+impl Renderer {
+    pub fn new(ctx: GpuContext) -> Result<Renderer> {
+        let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_frame_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            }],
+        });
+        let (gbuffer_pass, voxelize_pass) = ctx.scoped("creating the pipelines", || (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout)))?;
+        let timer = GpuTimer::new(&ctx, MAX_PASSES);
+        Ok(Renderer { ctx, frame_layout, gbuffer_pass, voxelize_pass, timer, targets: None })
+    }
+
+    /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
+    pub fn unclipped_near(&self) -> bool {
+        self.voxelize_pass.unclipped_near
+    }
+
+    /// Checks an image size and bin count against the device's limits, naming what is exceeded.
+    pub fn check_size(&self, width: u32, height: u32, bins: u32) -> Result<()> {
+        let limits = self.ctx.device.limits();
+        if width == 0 || height == 0 {
+            return Err(Error::Setting(format!("--size {width}x{height}: width and height must be at least 1")));
+        }
+        let max = limits.max_texture_dimension_2d;
+        if width > max || height > max {
+            return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
+        }
+        let layout = VoxelLayout::new(width, height, bins);
+        let slab_limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        if layout.slab_bytes() > slab_limit {
+            return Err(Error::Setting(format!(
+                "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
+                layout.slab_bytes() >> 20,
+                layout.total_bytes() >> 20,
+                slab_limit >> 20
+            )));
+        }
+        Ok(())
+    }
+
+    /// The bin range for a view and settings: the camera's, or fitted to the scene's bounds.
+    pub fn bin_range(view: &View, geometry_bounds: &crate::scene::Bounds, mode: DepthRange) -> BinRange {
+        let cam = view.camera;
+        match mode {
+            DepthRange::Camera => BinRange { near: cam.near, far: cam.far },
+            DepthRange::FitScene => match cam.depth_range_of(geometry_bounds) {
+                // Pad by a little so the nearest and farthest surfaces fall inside bins, not on
+                // the range's ends.
+                Some((lo, hi)) => {
+                    let pad = 1e-3 * (hi - lo).max(1e-6);
+                    BinRange { near: (lo - pad).max(cam.near), far: (hi + pad).min(cam.far) }
+                }
+                None => BinRange { near: cam.near, far: cam.far },
+            },
+        }
+    }
+
+    fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, range: BinRange) -> Result<()> {
+        if let Some(t) = &self.targets {
+            if (t.width, t.height, t.bins) == (width, height, bins) {
+                return Ok(());
+            }
+        }
+        self.targets = None;
+        let ctx = &self.ctx;
+        let targets = ctx.scoped("allocating the frame's targets", || {
+            let frame_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vsao_frame_uniforms"),
+                size: std::mem::size_of::<FrameUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("vsao_frame_group"),
+                layout: &self.frame_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
+            });
+            let grid = VoxelGrid::new(ctx, VoxelLayout::new(width, height, bins), range);
+            let voxel_group = grid.bind_group(ctx, &self.voxelize_pass.slab_layout, "vsao_voxelize_slab_group");
+            Targets {
+                width,
+                height,
+                bins,
+                frame_buffer,
+                frame_group,
+                gbuffer: GBuffer::new(ctx, width, height),
+                grid,
+                voxel_group,
+                dummy_target: VoxelizePass::dummy_target(ctx, width, height),
+            }
+        })?;
+        self.targets = Some(targets);
+        Ok(())
+    }
+
+    /// Renders one frame of `method` and waits for it.
+    pub fn render(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Method) -> Result<FrameStats> {
+        settings.validate()?;
+        view.camera.validate()?;
+        self.check_size(view.width, view.height, settings.bins)?;
+        let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range);
+        self.ensure_targets(view.width, view.height, settings.bins, range)?;
+        let t = self.targets.as_mut().expect("targets were just made");
+        t.grid.range = range;
+        let uniforms = frame_uniforms(view, range, settings);
+        self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        self.timer.reset();
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
+        // The paper's pipeline, in order.
+        self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
+        let target = t.dummy_target.create_view(&Default::default());
+        self.voxelize_pass.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.grid, geometry, &target, settings.voxelizer, &mut self.timer);
+        match method {
+            Method::VsaoFull => {}
+        }
+        self.timer.resolve(&mut encoder);
+        self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
+        self.ctx.wait()?;
+        let timings = self.timer.read(&self.ctx)?;
+        Ok(FrameStats { range, depth_range: settings.depth_range, timings })
+    }
+
+    fn targets(&self) -> Result<&Targets> {
+        self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
+    }
+
+    /// The last frame's view depth (0 on background).
+    pub fn read_depth(&self) -> Result<AoImage> {
+        let t = self.targets()?;
+        let bytes = self.ctx.read_texture(&t.gbuffer.depth_vs)?;
+        let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
+        let covered = value.iter().map(|&d| d > 0.0).collect();
+        Ok(AoImage { width: t.width, height: t.height, value, covered })
+    }
+
+    /// The last frame's view-space normals (zero on background).
+    pub fn read_normals(&self) -> Result<Vec<Vec3>> {
+        let t = self.targets()?;
+        let bytes = self.ctx.read_texture(&t.gbuffer.normal_vs)?;
+        let halves: &[u16] = bytemuck::cast_slice(&bytes);
+        Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
+    }
+
+    /// The last frame's voxel grid in the raw-dump layout, with its bin range.
+    pub fn read_voxels(&self) -> Result<(Vec<u32>, BinRange)> {
+        let t = self.targets()?;
+        Ok((t.grid.read_raw(&self.ctx)?, t.grid.range))
+    }
+}
+
+/// IEEE half to f32.
+fn f16(bits: u16) -> f32 {
+    half::f16::from_bits(bits).to_f32()
+}

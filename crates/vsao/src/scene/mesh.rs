@@ -1,0 +1,267 @@
+//! Indexed triangle meshes: the one geometry type every loader produces and every pass consumes.
+
+use std::collections::HashMap;
+
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Result};
+
+/// Angle between two faces' normals above which the edge they share is kept sharp when normals
+/// are computed. 30° is Blender's auto-smooth default: a box keeps flat faces, a sphere of 24 or
+/// more segments shades smoothly.
+pub const DEFAULT_CREASE_ANGLE_DEG: f32 = 30.0;
+
+/// An indexed triangle mesh in world space, with one normal per vertex.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// Three indices a triangle into `positions`/`normals`.
+    pub indices: Vec<u32>,
+}
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    /// The empty box, which any point grows.
+    pub const EMPTY: Bounds = Bounds { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+
+    pub fn grow(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x
+    }
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+    pub fn extent(&self) -> Vec3 {
+        self.max - self.min
+    }
+    /// The eight corners, for projecting the box into a camera.
+    pub fn corners(&self) -> [Vec3; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            Vec3::new(a.x, a.y, a.z),
+            Vec3::new(b.x, a.y, a.z),
+            Vec3::new(a.x, b.y, a.z),
+            Vec3::new(b.x, b.y, a.z),
+            Vec3::new(a.x, a.y, b.z),
+            Vec3::new(b.x, a.y, b.z),
+            Vec3::new(a.x, b.y, b.z),
+            Vec3::new(b.x, b.y, b.z),
+        ]
+    }
+}
+
+impl Mesh {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    pub fn bounds(&self) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for &p in &self.positions {
+            b.grow(p);
+        }
+        b
+    }
+
+    /// The three corner positions of triangle `t`.
+    pub fn triangle(&self, t: usize) -> [Vec3; 3] {
+        let i = &self.indices[3 * t..3 * t + 3];
+        [self.positions[i[0] as usize], self.positions[i[1] as usize], self.positions[i[2] as usize]]
+    }
+
+    /// Appends `other`, offsetting its indices.
+    pub fn append(&mut self, other: &Mesh) {
+        let base = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.normals.extend_from_slice(&other.normals);
+        self.indices.extend(other.indices.iter().map(|i| i + base));
+    }
+
+    /// Applies an affine transform to positions, and its inverse transpose to normals.
+    pub fn transform(&mut self, world_from_local: Mat4) {
+        let normal_matrix = world_from_local.inverse().transpose();
+        for p in &mut self.positions {
+            *p = world_from_local.transform_point3(*p);
+        }
+        for n in &mut self.normals {
+            *n = normal_matrix.transform_vector3(*n).normalize_or_zero();
+        }
+        // A mirroring transform flips the winding; keep faces facing the way their normals do.
+        if world_from_local.determinant() < 0.0 {
+            for tri in self.indices.chunks_exact_mut(3) {
+                tri.swap(1, 2);
+            }
+        }
+    }
+
+    /// Checks what every pass relies on: finite positions, indices in range, whole triangles,
+    /// at least one triangle, and a normal per vertex.
+    pub fn validate(&self) -> Result<()> {
+        if self.indices.is_empty() {
+            return Err(Error::Scene("the scene has no triangles".into()));
+        }
+        if self.indices.len() % 3 != 0 {
+            return Err(Error::Scene(format!("{} indices is not a whole number of triangles", self.indices.len())));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::Scene(format!("vertex {i} has a non-finite position {:?}", self.positions[i])));
+        }
+        if self.normals.len() != self.positions.len() {
+            return Err(Error::Scene(format!(
+                "{} normals for {} vertices",
+                self.normals.len(),
+                self.positions.len()
+            )));
+        }
+        let n = self.positions.len() as u32;
+        if let Some(k) = self.indices.iter().position(|&i| i >= n) {
+            return Err(Error::Scene(format!(
+                "index {} (at position {k}) is out of range for {n} vertices",
+                self.indices[k]
+            )));
+        }
+        Ok(())
+    }
+
+    /// Computes per-vertex normals for a mesh that has none: area-weighted averages of the face
+    /// normals around each vertex, taken only across edges whose dihedral angle is below
+    /// `crease_angle_deg`. A vertex on a sharp edge is split, so a box keeps flat faces; averaging
+    /// across every edge would tilt each face of a box and darken or lighten its AO.
+    pub fn compute_normals(&mut self, crease_angle_deg: f32) {
+        let cos_crease = crease_angle_deg.to_radians().cos();
+        // Topology by position, so that a file which repeats a vertex per face still smooths.
+        let (weld, _) = weld_by_position(&self.positions);
+        let tri_count = self.triangle_count();
+        // Unnormalised cross products: length is twice the area, which gives the area weighting.
+        let face_n: Vec<Vec3> = (0..tri_count)
+            .map(|t| {
+                let [a, b, c] = self.triangle(t);
+                (b - a).cross(c - a)
+            })
+            .collect();
+        let mut faces_of: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (k, &i) in self.indices.iter().enumerate() {
+            faces_of.entry(weld[i as usize]).or_default().push((k / 3) as u32);
+        }
+        let mut positions = Vec::with_capacity(self.positions.len());
+        let mut normals = Vec::with_capacity(self.positions.len());
+        let mut indices = Vec::with_capacity(self.indices.len());
+        let mut unique: HashMap<(u32, [u32; 3]), u32> = HashMap::new();
+        for (k, &i) in self.indices.iter().enumerate() {
+            let t = k / 3;
+            let nf = face_n[t].normalize_or_zero();
+            let mut sum = Vec3::ZERO;
+            for &g in &faces_of[&weld[i as usize]] {
+                let ng = face_n[g as usize];
+                if nf.dot(ng.normalize_or_zero()) >= cos_crease {
+                    sum += ng;
+                }
+            }
+            let n = if sum.length_squared() > 0.0 { sum.normalize() } else { nf };
+            let key = (i, [n.x.to_bits(), n.y.to_bits(), n.z.to_bits()]);
+            let idx = *unique.entry(key).or_insert_with(|| {
+                positions.push(self.positions[i as usize]);
+                normals.push(n);
+                (positions.len() - 1) as u32
+            });
+            indices.push(idx);
+        }
+        self.positions = positions;
+        self.normals = normals;
+        self.indices = indices;
+    }
+
+    /// Edges used by exactly one triangle, with vertices identified by position. Parity
+    /// voxelization assumes none: each is a hole that a view ray can slip through, flipping the
+    /// inside and outside of everything behind it along that ray (paper §9).
+    pub fn boundary_edge_count(&self) -> usize {
+        let (weld, _) = weld_by_position(&self.positions);
+        let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+        for tri in self.indices.chunks_exact(3) {
+            for e in 0..3 {
+                let (a, b) = (weld[tri[e] as usize], weld[tri[(e + 1) % 3] as usize]);
+                if a == b {
+                    continue;
+                }
+                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        uses.values().filter(|&&n| n == 1).count()
+    }
+}
+
+/// Maps each vertex to the first vertex with bit-identical position; returns the map and the
+/// number of distinct positions.
+fn weld_by_position(positions: &[Vec3]) -> (Vec<u32>, usize) {
+    let mut first: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+    let map = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| *first.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_insert(i as u32))
+        .collect();
+    (map, first.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> Mesh {
+        Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+            normals: vec![],
+            indices: vec![0, 1, 2, 0, 2, 3],
+        }
+    }
+
+    #[test]
+    fn flat_quad_normals_point_along_winding() {
+        let mut m = quad();
+        m.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
+        assert_eq!(m.positions.len(), 4, "a flat quad needs no split vertices");
+        for n in &m.normals {
+            assert!((*n - Vec3::Z).length() < 1e-6, "{n:?}");
+        }
+    }
+
+    #[test]
+    fn quad_has_four_boundary_edges() {
+        assert_eq!(quad().boundary_edge_count(), 4);
+    }
+
+    #[test]
+    fn validate_rejects_bad_indices_and_nan() {
+        let mut m = quad();
+        m.compute_normals(30.0);
+        assert!(m.validate().is_ok());
+        let mut bad = m.clone();
+        bad.indices[4] = 99;
+        assert!(bad.validate().unwrap_err().to_string().contains("out of range"));
+        let mut nan = m.clone();
+        nan.positions[1].y = f32::NAN;
+        assert!(nan.validate().unwrap_err().to_string().contains("non-finite"));
+        let empty = Mesh::default();
+        assert!(empty.validate().unwrap_err().to_string().contains("no triangles"));
+    }
+
+    #[test]
+    fn mirroring_transform_keeps_faces_outward() {
+        let mut m = quad();
+        m.compute_normals(30.0);
+        m.transform(Mat4::from_scale(Vec3::new(1.0, 1.0, -1.0)));
+        let [a, b, c] = m.triangle(0);
+        let face = (b - a).cross(c - a).normalize();
+        assert!(face.dot(m.normals[0]) > 0.99);
+        assert!((m.normals[0] + Vec3::Z).length() < 1e-6);
+    }
+}

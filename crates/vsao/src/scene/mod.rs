@@ -1,0 +1,139 @@
+//! Scenes: a triangle mesh in world space and, when the file has one, a camera.
+//!
+//! Loaders for OBJ, PLY (ASCII and binary, faces and triangle strips) and glTF 2.0, the built-in
+//! procedural scenes, and the floor slab.
+
+mod builtin;
+mod gltf;
+mod mesh;
+mod obj;
+mod ply;
+
+use std::path::Path;
+
+use glam::Vec3;
+
+pub use builtin::{builtin, shapes, BUILTIN_SCENES};
+pub use mesh::{Bounds, Mesh, DEFAULT_CREASE_ANGLE_DEG};
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+
+/// Largest file a loader reads. Meshes far larger than the test models (igea is 3 MB) still fit;
+/// the cap keeps a hostile path (a device file, say) from being read forever.
+pub const MAX_FILE_BYTES: u64 = 2 << 30;
+/// Largest vertex or triangle count a loader accepts, checked before anything is allocated.
+pub const MAX_ELEMENTS: u64 = 1 << 28;
+
+/// What the camera looks at.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// A short name for logs and stats: the file name or the built-in scene name.
+    pub name: String,
+    pub mesh: Mesh,
+    /// The file's own camera (glTF's first camera), if it has one.
+    pub camera: Option<Camera>,
+    /// Edges used by one triangle only; see [`Mesh::boundary_edge_count`].
+    pub boundary_edges: usize,
+}
+
+impl Scene {
+    /// Wraps a mesh, computing what the loaders report about it.
+    pub fn from_mesh(name: impl Into<String>, mesh: Mesh) -> Result<Scene> {
+        mesh.validate()?;
+        let boundary_edges = mesh.boundary_edge_count();
+        Ok(Scene { name: name.into(), mesh, camera: None, boundary_edges })
+    }
+
+    /// Loads a built-in scene by name, or a file by extension: `.obj`, `.ply`, `.gltf`, `.glb`.
+    pub fn load(spec: &str) -> Result<Scene> {
+        if let Some(scene) = builtin(spec) {
+            return Ok(scene);
+        }
+        Scene::load_file(Path::new(spec))
+    }
+
+    /// Loads a mesh file; see [`Scene::load`].
+    pub fn load_file(path: &Path) -> Result<Scene> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let ext = match ext.as_deref() {
+            Some(e @ ("obj" | "ply" | "gltf" | "glb")) => e.to_string(),
+            _ => {
+                return Err(Error::load(
+                    path,
+                    format!(
+                        "unknown scene: not a built-in scene ({}) and not a .obj, .ply, .gltf or .glb file",
+                        BUILTIN_SCENES.join(", ")
+                    ),
+                ))
+            }
+        };
+        let meta = std::fs::metadata(path).map_err(|e| Error::load(path, e))?;
+        if !meta.is_file() {
+            return Err(Error::load(path, "not a regular file"));
+        }
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(Error::load(path, format!("file is {} bytes, over the {MAX_FILE_BYTES}-byte limit", meta.len())));
+        }
+        let (mut mesh, camera, has_normals) = match ext.as_str() {
+            "obj" => obj::load(path)?,
+            "ply" => ply::load(path)?,
+            _ => gltf::load(path)?,
+        };
+        if !has_normals {
+            mesh.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
+        }
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let mut scene = Scene::from_mesh(name, mesh).map_err(|e| match e {
+            Error::Scene(reason) => Error::load(path, reason),
+            other => other,
+        })?;
+        scene.camera = camera;
+        Ok(scene)
+    }
+
+    /// The camera to render with: the file's own, else one framing the scene for `aspect`.
+    pub fn default_camera(&self, aspect: f32) -> Camera {
+        self.camera.unwrap_or_else(|| Camera::frame(&self.mesh.bounds(), aspect))
+    }
+
+    /// Adds a closed slab just under the scene's bounding box, wider than the scene, so that
+    /// scanned objects have something to cast contact occlusion on. It is left a small gap below
+    /// the scene: touching closed solids would cancel in the parity voxelization.
+    pub fn add_floor(&mut self) {
+        let b = self.mesh.bounds();
+        let size = b.extent().max_element().max(1e-3);
+        let gap = FLOOR_GAP * size;
+        let margin = Vec3::new(FLOOR_MARGIN * size, 0.0, FLOOR_MARGIN * size);
+        let top = b.min.y - gap;
+        let slab = shapes::cuboid(
+            Vec3::new(b.min.x - margin.x, top - FLOOR_THICKNESS * size, b.min.z - margin.z),
+            Vec3::new(b.max.x + margin.x, top, b.max.z + margin.z),
+        );
+        self.mesh.append(&slab);
+    }
+
+    /// One line for the user when parity voxelization will be wrong for this scene, else `None`.
+    pub fn watertight_warning(&self) -> Option<String> {
+        (self.boundary_edges > 0).then(|| {
+            format!(
+                "warning: {} has {} boundary edges (holes): parity voxelization assumes closed surfaces, so \
+                 voxels behind the holes may be missing or inverted; closed solids that overlap also cancel \
+                 (inside both = empty)",
+                self.name, self.boundary_edges
+            )
+        })
+    }
+}
+
+/// Gap between a scene and its floor, as a fraction of the scene's largest extent.
+const FLOOR_GAP: f32 = 0.002;
+/// How far the floor reaches beyond the scene on each side, as a fraction of its largest extent.
+const FLOOR_MARGIN: f32 = 0.6;
+/// Floor thickness, as a fraction of the scene's largest extent.
+const FLOOR_THICKNESS: f32 = 0.05;
+
+/// Reads a whole file, mapping the I/O error onto the path.
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::load(path, e))
+}

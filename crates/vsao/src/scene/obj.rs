@@ -1,0 +1,71 @@
+//! Wavefront OBJ through `tobj`: polygons are triangulated, normals kept when every face has them.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::{read_file, Mesh, MAX_ELEMENTS};
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+
+pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
+    let bytes = read_file(path)?;
+    parse(&bytes).map_err(|reason| Error::load(path, reason))
+}
+
+/// Parses OBJ text; materials are not read (AO needs none).
+pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, bool), String> {
+    // A line of OBJ is at least 2 bytes, so the line count bounds every element count: a file
+    // cannot make tobj allocate more than it holds.
+    if bytes.len() as u64 / 2 > MAX_ELEMENTS {
+        return Err(format!("too large: over {MAX_ELEMENTS} lines"));
+    }
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+    let mut reader = std::io::BufReader::new(bytes);
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| format!("malformed OBJ: {e}"))?;
+    let mut mesh = Mesh::default();
+    let all_have_normals = models.iter().all(|m| !m.mesh.normals.is_empty());
+    for model in &models {
+        let m = &model.mesh;
+        if m.positions.len() % 3 != 0 || (all_have_normals && m.normals.len() != m.positions.len()) {
+            return Err("malformed OBJ: vertex data is not whole triples".into());
+        }
+        let part = Mesh {
+            positions: m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
+            normals: if all_have_normals {
+                m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()).collect()
+            } else {
+                Vec::new()
+            },
+            indices: m.indices.clone(),
+        };
+        let n = part.positions.len() as u32;
+        if let Some(&bad) = part.indices.iter().find(|&&i| i >= n) {
+            return Err(format!("malformed OBJ: face index {} is out of range for {n} vertices", bad + 1));
+        }
+        mesh.append(&part);
+    }
+    Ok((mesh, None, all_have_normals))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quads_are_triangulated_and_normals_kept() {
+        let text = b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n";
+        let (m, _, has_normals) = parse(text).unwrap();
+        assert!(has_normals);
+        assert_eq!(m.triangle_count(), 2);
+        assert_eq!(m.positions.len(), 4);
+        assert!(m.normals.iter().all(|n| *n == Vec3::Z));
+    }
+
+    #[test]
+    fn garbage_is_an_error() {
+        assert!(parse(b"v 0 0 0\nv 1 x 0\nf 1 2 3\n").is_err());
+        assert!(parse(b"v 0 0 0\nf 1 2 9\n").is_err());
+    }
+}

@@ -1,0 +1,171 @@
+//! User settings: one struct with `Default` and named presets, validated with messages that give
+//! the accepted range.
+
+use crate::error::{Error, Result};
+
+/// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most the
+/// shaders bind (one storage buffer per slab).
+pub const MIN_BINS: u32 = 32;
+pub const MAX_BINS: u32 = 1024;
+pub const MAX_SAMPLES: u32 = 1024;
+pub const MAX_STEPS: u32 = 32;
+
+/// Where the depth bins go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthRange {
+    /// Between the camera's near and far planes, as the paper does (§3).
+    Camera,
+    /// Between the nearest and farthest view depth of the scene's bounding box (clamped to the
+    /// camera's near and far): the same bin count, more of it on the geometry.
+    FitScene,
+}
+
+/// How the voxelization pass fills the grid; both give the same grid bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Voxelizer {
+    /// Eisemann & Décoret's mask: each fragment XORs ones from its bin to the far plane, up to
+    /// bins/32 atomics per fragment.
+    Mask,
+    /// Each fragment XORs one bit at its bin; a compute pass then turns the parity flips into
+    /// occupancy with a running XOR along depth. One atomic per fragment.
+    Parity,
+}
+
+/// How an occupied voxel found by a sample turns into occlusion (see docs/estimator.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimator {
+    /// The area form of the rendering equation over the voxel's faces (eq. 1–8), normalised to
+    /// be consistent with ray-traced AO.
+    Area,
+    /// Binary visibility: AO = 1 − hits / samples.
+    Visibility,
+}
+
+/// Everything that shapes a VSAO image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Depth bins per pixel: a multiple of 32 in [32, 1024]. The paper uses 128 to 512.
+    pub bins: u32,
+    pub depth_range: DepthRange,
+    pub voxelizer: Voxelizer,
+    /// Cosine-weighted hemisphere directions per pixel, [1, 1024]. The paper uses 36.
+    pub samples: u32,
+    /// Steps along each direction, at radii R·s/steps for s = 1..steps, [1, 32]. The paper uses 2.
+    pub steps: u32,
+    /// World-space AO radius: occluders farther than this do not count. > 0, in scene units.
+    pub radius: f32,
+    pub estimator: Estimator,
+    /// Seed of the per-pixel sample rotation; a fixed seed gives the same image.
+    pub seed: u32,
+}
+
+impl Default for Settings {
+    /// The paper's configuration (512 bins, 36 samples × 2 steps) with bins fitted to the scene.
+    fn default() -> Self {
+        Settings::paper()
+    }
+}
+
+impl Settings {
+    /// The paper's configuration, §8: 512 bins, 36 samples, 2 steps.
+    pub fn paper() -> Settings {
+        Settings {
+            bins: 512,
+            depth_range: DepthRange::FitScene,
+            voxelizer: Voxelizer::Parity,
+            samples: 36,
+            steps: 2,
+            radius: 1.0,
+            estimator: Estimator::Area,
+            seed: 0,
+        }
+    }
+    /// Fast: 128 bins, 12 samples × 2 steps.
+    pub fn low() -> Settings {
+        Settings { bins: 128, samples: 12, ..Settings::paper() }
+    }
+    /// Balanced: 256 bins, 24 samples × 2 steps.
+    pub fn medium() -> Settings {
+        Settings { bins: 256, samples: 24, ..Settings::paper() }
+    }
+    /// The paper's configuration.
+    pub fn high() -> Settings {
+        Settings::paper()
+    }
+    /// Quality: 1024 bins, 96 samples × 4 steps.
+    pub fn ultra() -> Settings {
+        Settings { bins: 1024, samples: 96, steps: 4, ..Settings::paper() }
+    }
+
+    /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
+    pub fn preset(name: &str) -> Result<Settings> {
+        Ok(match name {
+            "low" => Settings::low(),
+            "medium" => Settings::medium(),
+            "high" => Settings::high(),
+            "ultra" => Settings::ultra(),
+            "paper" => Settings::paper(),
+            _ => return Err(Error::Setting(format!("--preset {name}: expected one of low, medium, high, ultra, paper"))),
+        })
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        validate_bins(self.bins)?;
+        if !(1..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(Error::Setting(format!("--samples {} is outside [1, {MAX_SAMPLES}]", self.samples)));
+        }
+        if !(1..=MAX_STEPS).contains(&self.steps) {
+            return Err(Error::Setting(format!("--steps {} is outside [1, {MAX_STEPS}]", self.steps)));
+        }
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            return Err(Error::Setting(format!("--radius {} must be a finite number > 0", self.radius)));
+        }
+        Ok(())
+    }
+}
+
+/// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
+pub fn validate_bins(bins: u32) -> Result<()> {
+    if !(MIN_BINS..=MAX_BINS).contains(&bins) || bins % 32 != 0 {
+        return Err(Error::Setting(format!("--bins {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_paper_matches_section_8() {
+        for name in ["low", "medium", "high", "ultra", "paper"] {
+            Settings::preset(name).unwrap().validate().unwrap();
+        }
+        let p = Settings::paper();
+        assert_eq!((p.bins, p.samples, p.steps), (512, 36, 2));
+        assert!(Settings::preset("max").is_err());
+    }
+
+    #[test]
+    fn bins_must_be_multiples_of_32_in_range() {
+        for ok in [32, 128, 256, 384, 512, 1024, 96] {
+            validate_bins(ok).unwrap();
+        }
+        for bad in [0, 16, 100, 1056, 2048] {
+            assert!(validate_bins(bad).unwrap_err().to_string().contains("multiple of 32"), "{bad}");
+        }
+    }
+
+    #[test]
+    fn bad_settings_name_their_flag() {
+        let cases = [
+            (Settings { samples: 0, ..Settings::paper() }, "--samples"),
+            (Settings { steps: 99, ..Settings::paper() }, "--steps"),
+            (Settings { radius: -1.0, ..Settings::paper() }, "--radius"),
+            (Settings { radius: f32::NAN, ..Settings::paper() }, "--radius"),
+        ];
+        for (s, flag) in cases {
+            assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");
+        }
+    }
+}

@@ -1,0 +1,75 @@
+// Shared by every vsao shader (prepended to each pass's source): the per-frame constants, the
+// camera projection, the depth-bin math and the voxel layout. One copy; no pass re-derives them.
+
+// Mirrors `FrameUniforms` in frame.rs field for field.
+struct Frame {
+    view_from_world: mat4x4f,
+    clip_from_view: mat4x4f,
+    size_px: vec2u,
+    // (tan(fov_x/2), tan(fov_y/2)): the image plane's half-extent at view depth 1.
+    tan_half_fov: vec2f,
+    // Depth bins: uniform in view depth over [bin_near, bin_far] (§3).
+    bin_near: f32,
+    bin_far: f32,
+    bins: u32,
+    words_per_slab: u32,
+    // Occlusion settings (§6).
+    radius: f32,
+    samples: u32,
+    steps: u32,
+    seed: u32,
+    estimator: u32,
+    slabs: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// Depths are snapped to 1/DEPTH_SUBSTEPS of a bin before binning, as rasterizers snap vertices to
+// sub-pixel steps: geometry exactly on a bin centre then bins the same way whatever the last bit
+// of its interpolated depth, so the GPU grid matches its CPU model bit for bit.
+const DEPTH_SUBSTEPS: f32 = 256.0;
+
+fn bin_size(frame: Frame) -> f32 {
+    return (frame.bin_far - frame.bin_near) / f32(frame.bins);
+}
+
+// The first bin whose centre lies at or behind `depth_vs`, in [0, bins]. A surface at this depth
+// flips the parity of this bin and every bin behind it (Eisemann & Décoret 2008). A bin is thus
+// occupied exactly when its centre, on the pixel-centre ray, is inside a closed surface.
+fn first_bin_behind(frame: Frame, depth_vs: f32) -> u32 {
+    let t = (depth_vs - frame.bin_near) / bin_size(frame) - 0.5;
+    let snapped = round(clamp(t, -1.0, f32(frame.bins)) * DEPTH_SUBSTEPS) / DEPTH_SUBSTEPS;
+    return u32(max(ceil(snapped), 0.0));
+}
+
+// The bin holding view depth `depth_vs`, or -1 outside [bin_near, bin_far).
+fn bin_of_depth(frame: Frame, depth_vs: f32) -> i32 {
+    let t = (depth_vs - frame.bin_near) / bin_size(frame);
+    if t < 0.0 || t >= f32(frame.bins) {
+        return -1;
+    }
+    return i32(t);
+}
+
+// Voxel layout (documented in voxelize.rs): word `w` of pixel `px` lives in slab
+// w / words_per_slab at index (y·W + x)·words_per_slab + w % words_per_slab.
+fn voxel_slab(frame: Frame, word: u32) -> u32 {
+    return word / frame.words_per_slab;
+}
+fn voxel_index(frame: Frame, px: vec2u, word: u32) -> u32 {
+    return (px.y * frame.size_px.x + px.x) * frame.words_per_slab + word % frame.words_per_slab;
+}
+
+// View-space position on the ray through a pixel-space point at view depth `depth_vs`.
+fn position_vs_from_px(frame: Frame, px: vec2f, depth_vs: f32) -> vec3f {
+    let ndc = vec2f(2.0 * px.x / f32(frame.size_px.x) - 1.0, 1.0 - 2.0 * px.y / f32(frame.size_px.y));
+    return vec3f(ndc * frame.tan_half_fov, -1.0) * depth_vs;
+}
+
+// Pixel-space point and view depth of a view-space position (the inverse of the above).
+fn px_from_position_vs(frame: Frame, pos_vs: vec3f) -> vec3f {
+    let depth = -pos_vs.z;
+    let ndc = pos_vs.xy / (depth * frame.tan_half_fov);
+    let px = vec2f((ndc.x + 1.0) * 0.5 * f32(frame.size_px.x), (1.0 - ndc.y) * 0.5 * f32(frame.size_px.y));
+    return vec3f(px, depth);
+}

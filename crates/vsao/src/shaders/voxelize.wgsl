@@ -1,0 +1,138 @@
+// Screen-space solid voxelization (§3, after Eisemann & Décoret 2008).
+// Reads: scene positions (vertex buffer). Writes: the voxel slabs, by atomic XOR.
+//
+// Every triangle is rasterized, front and back, with no depth test. A fragment at view depth d
+// flips the parity of the bins behind d; after all fragments a bin is 1 exactly where its centre
+// is inside a closed surface. WebGPU has no framebuffer logic ops, so the XOR is an atomicXor
+// on a storage buffer.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+// One slab of up to 128 bins per buffer, as the paper's 4 × 128-bit targets; unused slabs are
+// bound to a dummy buffer and never touched.
+@group(1) @binding(0) var<storage, read_write> slab0: array<atomic<u32>>;
+@group(1) @binding(1) var<storage, read_write> slab1: array<atomic<u32>>;
+@group(1) @binding(2) var<storage, read_write> slab2: array<atomic<u32>>;
+@group(1) @binding(3) var<storage, read_write> slab3: array<atomic<u32>>;
+@group(1) @binding(4) var<storage, read_write> slab4: array<atomic<u32>>;
+@group(1) @binding(5) var<storage, read_write> slab5: array<atomic<u32>>;
+@group(1) @binding(6) var<storage, read_write> slab6: array<atomic<u32>>;
+@group(1) @binding(7) var<storage, read_write> slab7: array<atomic<u32>>;
+
+fn voxel_xor(px: vec2u, word: u32, mask: u32) {
+    let i = voxel_index(frame, px, word);
+    switch voxel_slab(frame, word) {
+        case 0u: { atomicXor(&slab0[i], mask); }
+        case 1u: { atomicXor(&slab1[i], mask); }
+        case 2u: { atomicXor(&slab2[i], mask); }
+        case 3u: { atomicXor(&slab3[i], mask); }
+        case 4u: { atomicXor(&slab4[i], mask); }
+        case 5u: { atomicXor(&slab5[i], mask); }
+        case 6u: { atomicXor(&slab6[i], mask); }
+        case 7u: { atomicXor(&slab7[i], mask); }
+        default: {}
+    }
+}
+
+fn voxel_load(px: vec2u, word: u32) -> u32 {
+    let i = voxel_index(frame, px, word);
+    switch voxel_slab(frame, word) {
+        case 0u: { return atomicLoad(&slab0[i]); }
+        case 1u: { return atomicLoad(&slab1[i]); }
+        case 2u: { return atomicLoad(&slab2[i]); }
+        case 3u: { return atomicLoad(&slab3[i]); }
+        case 4u: { return atomicLoad(&slab4[i]); }
+        case 5u: { return atomicLoad(&slab5[i]); }
+        case 6u: { return atomicLoad(&slab6[i]); }
+        case 7u: { return atomicLoad(&slab7[i]); }
+        default: { return 0u; }
+    }
+}
+
+fn voxel_store(px: vec2u, word: u32, value: u32) {
+    let i = voxel_index(frame, px, word);
+    switch voxel_slab(frame, word) {
+        case 0u: { atomicStore(&slab0[i], value); }
+        case 1u: { atomicStore(&slab1[i], value); }
+        case 2u: { atomicStore(&slab2[i], value); }
+        case 3u: { atomicStore(&slab3[i], value); }
+        case 4u: { atomicStore(&slab4[i], value); }
+        case 5u: { atomicStore(&slab5[i], value); }
+        case 6u: { atomicStore(&slab6[i], value); }
+        case 7u: { atomicStore(&slab7[i], value); }
+        default: {}
+    }
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4f,
+    @location(0) depth_vs: f32,
+}
+
+@vertex
+fn vs_main(@location(0) pos_ws: vec3f) -> VertexOut {
+    let pos_vs = frame.view_from_world * vec4f(pos_ws, 1.0);
+    var out: VertexOut;
+    out.clip = frame.clip_from_view * pos_vs;
+    out.depth_vs = -pos_vs.z;
+    return out;
+}
+
+// Eisemann & Décoret's mask: ones from the fragment's first bin to the far plane.
+@fragment
+fn fs_mask(in: VertexOut) {
+    let px = vec2u(in.clip.xy);
+    let first = first_bin_behind(frame, in.depth_vs);
+    let words = frame.bins / 32u;
+    for (var w = first / 32u; w < words; w++) {
+        var mask = 0xffffffffu;
+        if w == first / 32u {
+            mask = mask << (first % 32u);
+        }
+        voxel_xor(px, w, mask);
+    }
+}
+
+// One flip at the fragment's first bin; `resolve_parity` spreads it to the far plane.
+@fragment
+fn fs_parity(in: VertexOut) {
+    let px = vec2u(in.clip.xy);
+    let first = first_bin_behind(frame, in.depth_vs);
+    if first < frame.bins {
+        voxel_xor(px, first / 32u, 1u << (first % 32u));
+    }
+}
+
+const WORKGROUP: u32 = 8u;
+
+// Zeroes each pixel's column before the fragments flip it.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn clear(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    for (var w = 0u; w < frame.bins / 32u; w++) {
+        voxel_store(id.xy, w, 0u);
+    }
+}
+
+// Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
+// along depth. Within a word the prefix XOR takes five shift-XORs; the carry into the next word
+// is the parity of everything before it.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    var carry = 0u;
+    for (var w = 0u; w < frame.bins / 32u; w++) {
+        var x = voxel_load(id.xy, w);
+        x ^= x << 1u;
+        x ^= x << 2u;
+        x ^= x << 4u;
+        x ^= x << 8u;
+        x ^= x << 16u;
+        x ^= carry;
+        voxel_store(id.xy, w, x);
+        carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+    }
+}

@@ -1,0 +1,123 @@
+//! One recorder times every pass: timestamp queries at the start and end of each pass, summed
+//! per stage. Where the adapter has no timestamp queries, timings are `None`, never guessed.
+
+use std::collections::BTreeMap;
+
+use crate::error::Result;
+use crate::gpu::GpuContext;
+
+/// The paper's stages (§8 table), in pipeline order. Stats and benchmarks report exactly these.
+pub const STAGES: [&str; 7] = ["gbuffer", "voxelize", "curvature", "refine", "occlusion", "upsample", "gather"];
+
+/// Per-stage GPU times in milliseconds, or `None` when the adapter has no timestamp queries.
+/// Stages that did not run are 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageTimings {
+    pub ms: Option<BTreeMap<&'static str, f64>>,
+}
+
+impl StageTimings {
+    pub fn total_ms(&self) -> Option<f64> {
+        self.ms.as_ref().map(|m| m.values().sum())
+    }
+    pub fn stage_ms(&self, stage: &str) -> Option<f64> {
+        self.ms.as_ref().map(|m| m.get(stage).copied().unwrap_or(0.0))
+    }
+    /// `{"gbuffer": ms, …, "total": ms}`, with `null`s when timings are unavailable.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut obj = serde_json::Map::new();
+        for s in STAGES {
+            obj.insert(s.into(), self.stage_ms(s).map_or(serde_json::Value::Null, Into::into));
+        }
+        obj.insert("total".into(), self.total_ms().map_or(serde_json::Value::Null, Into::into));
+        serde_json::Value::Object(obj)
+    }
+}
+
+/// Hands out timestamp-query slots to passes and reads them back per stage.
+pub struct GpuTimer {
+    queries: Option<(wgpu::QuerySet, wgpu::Buffer)>,
+    stages: Vec<&'static str>,
+    capacity: u32,
+}
+
+impl GpuTimer {
+    /// A recorder for up to `max_passes` passes in one frame.
+    pub fn new(ctx: &GpuContext, max_passes: u32) -> GpuTimer {
+        let queries = ctx.has_timestamps().then(|| {
+            let set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("vsao_timer_queries"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * max_passes,
+            });
+            let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vsao_timer_resolve"),
+                size: 16 * max_passes as u64,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            (set, resolve)
+        });
+        GpuTimer { queries, stages: Vec::new(), capacity: max_passes }
+    }
+
+    /// Forgets the passes of the previous frame.
+    pub fn reset(&mut self) {
+        self.stages.clear();
+    }
+
+    fn slot(&mut self, stage: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
+        debug_assert!(STAGES.contains(&stage), "unknown stage {stage}");
+        if self.stages.len() as u32 >= self.capacity {
+            return None;
+        }
+        let (set, _) = self.queries.as_ref()?;
+        self.stages.push(stage);
+        Some((set, 2 * (self.stages.len() as u32 - 1)))
+    }
+
+    /// Timestamp writes for a compute pass of `stage`.
+    pub fn compute(&mut self, stage: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        self.slot(stage).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
+    }
+
+    /// Timestamp writes for a render pass of `stage`.
+    pub fn render(&mut self, stage: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.slot(stage).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
+    }
+
+    /// Records the query resolve; call once after the frame's last pass.
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some((set, buf)) = &self.queries {
+            if !self.stages.is_empty() {
+                encoder.resolve_query_set(set, 0..2 * self.stages.len() as u32, buf, 0);
+            }
+        }
+    }
+
+    /// Reads the resolved timestamps (after the frame was submitted) and sums them per stage.
+    pub fn read(&self, ctx: &GpuContext) -> Result<StageTimings> {
+        let Some((_, buf)) = &self.queries else {
+            return Ok(StageTimings { ms: None });
+        };
+        let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
+        if !self.stages.is_empty() {
+            let bytes = ctx.read_buffer(buf)?;
+            let ticks: &[u64] = bytemuck::cast_slice(&bytes[..16 * self.stages.len()]);
+            let period_ns = ctx.queue.get_timestamp_period() as f64;
+            for (k, stage) in self.stages.iter().enumerate() {
+                let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
+                *ms.get_mut(stage).expect("known stage") += dt as f64 * period_ns * 1e-6;
+            }
+        }
+        Ok(StageTimings { ms: Some(ms) })
+    }
+}

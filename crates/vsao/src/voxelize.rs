@@ -1,0 +1,536 @@
+//! Screen-space solid voxelization (§3), after Eisemann & Décoret 2008.
+//!
+//! # The voxel layout
+//!
+//! Each pixel has a column of `bins` depth bins, uniform in view depth over the bin range
+//! `[near, far]`: bin `k` spans `[near + kΔ, near + (k+1)Δ)` with `Δ = (far − near) / bins`. Bin
+//! `k` is bit `k % 32` of word `k / 32`. A bit is 1 exactly when the bin's centre, on the ray
+//! through the pixel centre, is inside a closed surface — bins sample the solid at their
+//! centres as a rasterizer samples triangles at pixel centres.
+//!
+//! On the GPU the words are split over `slabs = ⌈bins / 128⌉` storage buffers of
+//! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel: one 128-bin slab a buffer, as the paper's
+//! 4 × 128-bit targets for 512 bins, which also keeps every binding under 128 MiB up to 4K.
+//! Word `w` of pixel `(x, y)` is element `(y·W + x)·words_per_slab + w % words_per_slab` of slab
+//! `w / words_per_slab`. Every shader reads this layout through the helpers in
+//! `shaders/common.wgsl`.
+//!
+//! The raw dump (`vsao voxelize`, [`VoxelGrid::read_raw`]) interleaves the slabs back into one
+//! array of little-endian `u32`: word index `(y·W + x)·(bins/32) + w`, bin 0 nearest the camera,
+//! row 0 at the top of the image.
+//!
+//! # Parity and its limits
+//!
+//! A fragment at view depth `d` flips every bin whose centre is at or behind `d` (depths snapped
+//! to 1/256 of a bin, so ties resolve the same way on any GPU and in the CPU model). A bin thus
+//! holds the parity of the surfaces in front of its centre. This is right for closed,
+//! non-overlapping surfaces only: where two closed solids overlap, the overlap is inside both,
+//! an even count, and reads as empty; a hole in an open mesh lets a ray through and inverts the
+//! column behind it (§9). The loaders warn about boundary edges.
+//!
+//! With `DEPTH_CLIP_CONTROL`, geometry in front of the near plane is rasterized instead of
+//! clipped, so a solid that crosses the near plane keeps its parity; without it such a solid's
+//! column is inverted.
+
+use glam::{Vec2, Vec3};
+
+use crate::camera::View;
+use crate::error::Result;
+use crate::frame::BinRange;
+use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
+use crate::gpu::GpuContext;
+use crate::scene::Mesh;
+use crate::settings::{validate_bins, Voxelizer};
+use crate::timing::GpuTimer;
+
+/// Bins per slab: one 128-bit target of the paper.
+pub const BINS_PER_SLAB: u32 = 128;
+/// The most slabs a shader binds (1024 bins).
+pub const MAX_SLABS: u32 = 8;
+/// Depth snapping, in steps per bin; must equal `DEPTH_SUBSTEPS` in common.wgsl.
+pub const DEPTH_SUBSTEPS: f32 = 256.0;
+/// Compute workgroup edge, pixels; must equal `WORKGROUP` in the shaders.
+pub(crate) const WORKGROUP: u32 = 8;
+
+/// How the bits of a grid are spread over the slabs; see the module docs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VoxelLayout {
+    pub width: u32,
+    pub height: u32,
+    pub bins: u32,
+    pub words: u32,
+    pub slabs: u32,
+    pub words_per_slab: u32,
+}
+
+impl VoxelLayout {
+    pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
+        let words = bins / 32;
+        let slabs = bins.div_ceil(BINS_PER_SLAB).max(1);
+        VoxelLayout { width, height, bins, words, slabs, words_per_slab: words.div_ceil(slabs).max(1) }
+    }
+    /// Bytes of one slab buffer.
+    pub fn slab_bytes(&self) -> u64 {
+        self.width as u64 * self.height as u64 * self.words_per_slab as u64 * 4
+    }
+    /// Bytes of the whole grid on the GPU.
+    pub fn total_bytes(&self) -> u64 {
+        self.slab_bytes() * self.slabs as u64
+    }
+}
+
+/// The first bin whose centre is at or behind `depth_vs`, in `[0, bins]`; the CPU twin of
+/// `first_bin_behind` in common.wgsl.
+pub fn first_bin_behind(range: BinRange, bins: u32, depth_vs: f32) -> u32 {
+    let bin_size = (range.far - range.near) / bins as f32;
+    let t = (depth_vs - range.near) / bin_size - 0.5;
+    let snapped = (t.clamp(-1.0, bins as f32) * DEPTH_SUBSTEPS).round() / DEPTH_SUBSTEPS;
+    snapped.ceil().max(0.0) as u32
+}
+
+/// The voxel grid on the GPU: one storage buffer per slab.
+pub struct VoxelGrid {
+    pub layout: VoxelLayout,
+    pub range: BinRange,
+    pub slabs: Vec<wgpu::Buffer>,
+    /// Bound in the unused slab slots.
+    dummy: wgpu::Buffer,
+}
+
+impl VoxelGrid {
+    pub fn new(ctx: &GpuContext, layout: VoxelLayout, range: BinRange) -> VoxelGrid {
+        let slabs = (0..layout.slabs)
+            .map(|s| {
+                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(&format!("vsao_voxelize_slab{s}")),
+                    size: layout.slab_bytes(),
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
+        let dummy = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_voxelize_slab_unused"),
+            size: 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        VoxelGrid { layout, range, slabs, dummy }
+    }
+
+    /// The buffer bound at slab slot `s` (the dummy past the last slab).
+    pub(crate) fn slot(&self, s: u32) -> &wgpu::Buffer {
+        self.slabs.get(s as usize).unwrap_or(&self.dummy)
+    }
+
+    /// Bind group of the eight slab slots for `layout`.
+    pub(crate) fn bind_group(&self, ctx: &GpuContext, layout: &wgpu::BindGroupLayout, label: &str) -> wgpu::BindGroup {
+        let entries: Vec<_> = (0..MAX_SLABS)
+            .map(|s| wgpu::BindGroupEntry { binding: s, resource: self.slot(s).as_entire_binding() })
+            .collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+    }
+
+    /// Reads the grid back in the raw-dump layout (see the module docs).
+    pub fn read_raw(&self, ctx: &GpuContext) -> Result<Vec<u32>> {
+        let l = self.layout;
+        let slabs: Vec<Vec<u32>> = self.slabs.iter().map(|b| ctx.read_buffer(b).map(|v| bytemuck::cast_slice(&v).to_vec())).collect::<Result<_>>()?;
+        let pixels = (l.width * l.height) as usize;
+        let mut out = vec![0u32; pixels * l.words as usize];
+        for p in 0..pixels {
+            for w in 0..l.words {
+                let (s, local) = (w / l.words_per_slab, w % l.words_per_slab);
+                out[p * l.words as usize + w as usize] = slabs[s as usize][p * l.words_per_slab as usize + local as usize];
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Bind group layout of the eight slab slots, read-write or read-only, for `visibility`.
+pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::ShaderStages, label: &str) -> wgpu::BindGroupLayout {
+    let entries: Vec<_> = (0..MAX_SLABS)
+        .map(|s| wgpu::BindGroupLayoutEntry {
+            binding: s,
+            visibility,
+            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        })
+        .collect();
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+}
+
+/// The voxelization pass: clear, rasterize, and (parity variant) resolve.
+pub struct VoxelizePass {
+    pub slab_layout: wgpu::BindGroupLayout,
+    clear: wgpu::ComputePipeline,
+    resolve: wgpu::ComputePipeline,
+    mask: wgpu::RenderPipeline,
+    parity: wgpu::RenderPipeline,
+    /// Whether geometry in front of the near plane is rasterized (see the module docs).
+    pub unclipped_near: bool,
+}
+
+/// A colour target the rasterizer needs but nothing writes: WebGPU has no attachment-less passes.
+const DUMMY_TARGET: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+impl VoxelizePass {
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> VoxelizePass {
+        let device = &ctx.device;
+        let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let slab_layout = slab_layout(ctx, false, stages, "vsao_voxelize_slab_layout");
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_voxelize_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("voxelize.wgsl")),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_voxelize_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout)],
+            immediate_size: 0,
+        });
+        let compute = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let unclipped_near = ctx.has_depth_clip_control();
+        let raster = |entry: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_main"), compilation_options: Default::default(), buffers: &[Some(POSITION_LAYOUT)] },
+                // All faces, no culling, no depth test: every surface crossing flips the parity.
+                primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState { format: DUMMY_TARGET, blend: None, write_mask: wgpu::ColorWrites::empty() })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        VoxelizePass {
+            clear: compute("clear"),
+            resolve: compute("resolve_parity"),
+            mask: raster("fs_mask"),
+            parity: raster("fs_parity"),
+            slab_layout,
+            unclipped_near,
+        }
+    }
+
+    /// Records the voxelization of `geometry` into `grid`. `slabs` is `grid`'s bind group for
+    /// [`VoxelizePass::slab_layout`]; `target` is any texture view of the grid's size in
+    /// `R8Unorm` (see [`VoxelizePass::dummy_target`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        slabs: &wgpu::BindGroup,
+        grid: &VoxelGrid,
+        geometry: &SceneGeometry,
+        target: &wgpu::TextureView,
+        variant: Voxelizer,
+        timer: &mut GpuTimer,
+    ) {
+        let groups = (grid.layout.width.div_ceil(WORKGROUP), grid.layout.height.div_ceil(WORKGROUP));
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_clear_pass"), timestamp_writes: timer.compute("voxelize") });
+            pass.set_pipeline(&self.clear);
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, slabs, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("vsao_voxelize_raster_pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: timer.render("voxelize"),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(match variant {
+                Voxelizer::Mask => &self.mask,
+                Voxelizer::Parity => &self.parity,
+            });
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, slabs, &[]);
+            pass.set_vertex_buffer(0, geometry.positions.slice(..));
+            pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+        }
+        if variant == Voxelizer::Parity {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_resolve_pass"), timestamp_writes: timer.compute("voxelize") });
+            pass.set_pipeline(&self.resolve);
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, slabs, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+    }
+
+    /// The never-written colour target the raster pass needs, for a grid of `width × height`.
+    pub fn dummy_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
+        ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("vsao_voxelize_dummy_target"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DUMMY_TARGET,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+    }
+}
+
+/// The shape of one voxel in view space (§5): the frustum piece between the pixel's four corner
+/// rays and the bin's front and back depths.
+#[derive(Clone, Copy, Debug)]
+pub struct VoxelGeometry {
+    /// Corners: `[front: (x0,y0), (x1,y0), (x1,y1), (x0,y1); back: same]`, view space.
+    pub corners: [Vec3; 8],
+    /// Face centres, outward unit normals and areas, in the order front, back, left, right,
+    /// top, bottom (front faces the camera).
+    pub face_centers: [Vec3; 6],
+    pub face_normals: [Vec3; 6],
+    pub face_areas: [f32; 6],
+    /// Front and back view depth: the bin's depth extent.
+    pub depth_extent: (f32, f32),
+}
+
+/// Faces of a voxel as corner indices, wound so that the cross product of the diagonals points
+/// outward: front, back, left (−x), right (+x), top (+y in view, image up), bottom.
+const VOXEL_FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
+
+/// The world-space (equally, view-space: the view is rigid) geometry of voxel `(x, y, bin)`, from
+/// the inverse projection of the pixel's corners at the bin's front and back depths (§5).
+pub fn voxel_geometry(view: &View, range: BinRange, bins: u32, x: u32, y: u32, bin: u32) -> VoxelGeometry {
+    let dz = (range.far - range.near) / bins as f32;
+    let (d0, d1) = (range.near + bin as f32 * dz, range.near + (bin + 1) as f32 * dz);
+    let (x0, y0, x1, y1) = (x as f32, y as f32, (x + 1) as f32, (y + 1) as f32);
+    let quad = [Vec2::new(x0, y0), Vec2::new(x1, y0), Vec2::new(x1, y1), Vec2::new(x0, y1)];
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, q) in quad.iter().enumerate() {
+        corners[i] = view.ray_vs(*q) * d0;
+        corners[i + 4] = view.ray_vs(*q) * d1;
+    }
+    let mut g = VoxelGeometry { corners, face_centers: [Vec3::ZERO; 6], face_normals: [Vec3::ZERO; 6], face_areas: [0.0; 6], depth_extent: (d0, d1) };
+    for (f, idx) in VOXEL_FACES.iter().enumerate() {
+        let [a, b, c, d] = idx.map(|i| corners[i]);
+        // A planar quad's area is half the cross product of its diagonals.
+        let n2 = (c - a).cross(d - b);
+        g.face_areas[f] = 0.5 * n2.length();
+        g.face_normals[f] = n2.normalize();
+        g.face_centers[f] = 0.25 * (a + b + c + d);
+    }
+    g
+}
+
+/// Relative error allowed between the GPU's and the CPU's interpolated view depth: a few ulps of
+/// the perspective-correct 1/w interpolation in f32.
+pub const DEPTH_TOLERANCE: f32 = 4e-5;
+/// Distance from a triangle edge, in pixels, within which GPU and CPU may disagree on coverage:
+/// twice the 1/256-pixel vertex snapping.
+pub const COVERAGE_TOLERANCE_PX: f64 = 2.0 / 256.0;
+
+/// The CPU model's grid, and which columns floating-point differences may legitimately change.
+pub struct CpuVoxels {
+    /// The grid in the raw-dump layout.
+    pub words: Vec<u32>,
+    /// Per pixel: some fragment lay within [`COVERAGE_TOLERANCE_PX`] of a triangle edge, or its
+    /// bin decision would change within [`DEPTH_TOLERANCE`] of its depth. Everywhere else the GPU
+    /// must match bit for bit.
+    pub ambiguous: Vec<bool>,
+}
+
+/// CPU model of the voxelization, for tests: rasterizes `mesh` as the GPU does (pixel centres,
+/// vertices snapped to 1/256 pixel, the top-left fill rule, perspective-correct depth) and flips
+/// parity by the same bin rule. `unclipped_near` must match the GPU pass's.
+pub fn voxelize_cpu(mesh: &Mesh, view: &View, range: BinRange, bins: u32, unclipped_near: bool) -> CpuVoxels {
+    validate_bins(bins).expect("valid bins");
+    let (w, h) = (view.width, view.height);
+    let words = (bins / 32) as usize;
+    let mut flips = vec![0u32; (w * h) as usize * words];
+    let mut ambiguous = vec![false; (w * h) as usize];
+    for t in 0..mesh.triangle_count() {
+        let tri_vs = mesh.triangle(t).map(|p| view.view_from_world.transform_point3(p));
+        for poly in clip_in_front(&tri_vs) {
+            rasterize(view, &poly, |x, y, depth, edge_distance_px| {
+                let p = (y * w + x) as usize;
+                if depth.is_nan() {
+                    // Just outside the triangle: the GPU may still cover it.
+                    ambiguous[p] = true;
+                    return;
+                }
+                let tol = DEPTH_TOLERANCE * depth;
+                let near_edge = edge_distance_px < COVERAGE_TOLERANCE_PX;
+                let bin_tie = first_bin_behind(range, bins, depth - tol) != first_bin_behind(range, bins, depth + tol);
+                let near_tie = !unclipped_near && (depth - view.camera.near).abs() < tol;
+                ambiguous[p] |= near_edge || bin_tie || near_tie;
+                if !unclipped_near && depth < view.camera.near {
+                    return;
+                }
+                let first = first_bin_behind(range, bins, depth);
+                if first < bins {
+                    flips[p * words + (first / 32) as usize] ^= 1 << (first % 32);
+                }
+            });
+        }
+    }
+    // Parity to occupancy: a running XOR along depth.
+    for column in flips.chunks_exact_mut(words) {
+        let mut parity = false;
+        for word in column.iter_mut() {
+            let mut out = 0u32;
+            for b in 0..32 {
+                parity ^= (*word >> b) & 1 == 1;
+                out |= (parity as u32) << b;
+            }
+            *word = out;
+        }
+    }
+    CpuVoxels { words: flips, ambiguous }
+}
+
+/// Clips a view-space triangle to the half-space in front of the camera (depth ≥ ε), as the
+/// GPU's clipper does with w > 0; returns it as a fan of triangles.
+fn clip_in_front(tri: &[Vec3; 3]) -> Vec<[Vec3; 3]> {
+    const MIN_DEPTH: f32 = 1e-5;
+    let inside = |p: &Vec3| -p.z >= MIN_DEPTH;
+    if tri.iter().all(inside) {
+        return vec![*tri];
+    }
+    let mut poly = Vec::new();
+    for i in 0..3 {
+        let (a, b) = (tri[i], tri[(i + 1) % 3]);
+        if inside(&a) {
+            poly.push(a);
+        }
+        if inside(&a) != inside(&b) {
+            let t = ((-a.z - MIN_DEPTH) / (b.z - a.z)).clamp(0.0, 1.0);
+            poly.push(a + (b - a) * t);
+        }
+    }
+    (1..poly.len().saturating_sub(1)).map(|j| [poly[0], poly[j], poly[j + 1]]).collect()
+}
+
+/// Calls `f(x, y, depth_vs, distance to the nearest edge in pixels)` for every pixel whose centre
+/// the view-space triangle covers; pixels just outside it (within [`COVERAGE_TOLERANCE_PX`]) are
+/// reported with a NaN depth, since the GPU may cover them.
+fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f64)) {
+    let (w, h) = (view.width as f64, view.height as f64);
+    // Screen position from the same clip matrix the GPU uses, snapped to 1/256 pixel.
+    let snap = |v: f64| (v * 256.0).round() / 256.0;
+    let mut s = [[0f64; 2]; 3];
+    // Attributes are interpolated from the unsnapped positions, as the GPU's plane equations are.
+    let mut exact = [[0f64; 2]; 3];
+    let mut inv_w = [0f64; 3];
+    for i in 0..3 {
+        let clip = view.clip_from_view * tri_vs[i].extend(1.0);
+        let ndc = (clip.x / clip.w, clip.y / clip.w);
+        exact[i] = [(ndc.0 as f64 + 1.0) * 0.5 * w, (1.0 - ndc.1 as f64) * 0.5 * h];
+        s[i] = exact[i].map(snap);
+        inv_w[i] = 1.0 / clip.w as f64;
+    }
+    let edge = |a: [f64; 2], b: [f64; 2], p: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+    let area = edge(s[0], s[1], s[2]);
+    if area == 0.0 {
+        return;
+    }
+    // Orient positively so one fill rule serves both windings.
+    let order = if area < 0.0 { [0, 2, 1] } else { [0usize, 1, 2] };
+    let v = order.map(|i| s[i]);
+    let ve = order.map(|i| exact[i]);
+    let area_exact = edge(ve[0], ve[1], ve[2]);
+    let iw = order.map(|i| inv_w[i]);
+    // Top-left rule, framebuffer y down: a sample exactly on an edge belongs to the triangle only
+    // if the edge is a top edge (horizontal, interior below) or a left edge (interior to its right).
+    let owns_ties = |a: [f64; 2], b: [f64; 2]| (a[1] == b[1] && b[0] > a[0]) || b[1] < a[1];
+    let edges = [(v[1], v[2]), (v[2], v[0]), (v[0], v[1])];
+    let ties = edges.map(|(a, b)| owns_ties(a, b));
+    let lens = edges.map(|(a, b)| ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt());
+    let min_x = v.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min).floor().max(0.0) as u32;
+    let max_x = v.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max).ceil().min(w) as u32;
+    let min_y = v.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min).floor().max(0.0) as u32;
+    let max_y = v.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max).ceil().min(h) as u32;
+    for y in min_y..max_y {
+        for x in min_x..max_x {
+            let p = [x as f64 + 0.5, y as f64 + 0.5];
+            let e = edges.map(|(a, b)| edge(a, b, p));
+            let inside = (0..3).all(|i| e[i] > 0.0 || (e[i] == 0.0 && ties[i]));
+            let distance = (0..3).map(|i| e[i].abs() / lens[i]).fold(f64::INFINITY, f64::min);
+            // The edge function of edge i is the barycentric weight of the vertex opposite it,
+            // times the area.
+            let l = [edge(ve[1], ve[2], p), edge(ve[2], ve[0], p), edge(ve[0], ve[1], p)].map(|ei| ei / area_exact);
+            let depth = 1.0 / (l[0] * iw[0] + l[1] * iw[1] + l[2] * iw[2]);
+            if inside {
+                f(x, y, depth as f32, distance);
+            } else if (0..3).all(|i| e[i] / lens[i] > -COVERAGE_TOLERANCE_PX) {
+                f(x, y, f32::NAN, distance);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+
+    #[test]
+    fn layout_splits_bins_into_128_bin_slabs() {
+        let l = VoxelLayout::new(10, 10, 512);
+        assert_eq!((l.words, l.slabs, l.words_per_slab), (16, 4, 4));
+        let l = VoxelLayout::new(10, 10, 160);
+        assert_eq!((l.words, l.slabs, l.words_per_slab), (5, 2, 3));
+        let l = VoxelLayout::new(10, 10, 32);
+        assert_eq!((l.words, l.slabs, l.words_per_slab), (1, 1, 1));
+        assert_eq!(VoxelLayout::new(3840, 2160, 1024).slab_bytes(), 3840 * 2160 * 16);
+    }
+
+    #[test]
+    fn first_bin_rule_at_centres_and_edges() {
+        let r = BinRange { near: 1.0, far: 129.0 };
+        // Bin k spans [1 + k, 2 + k), centre 1.5 + k.
+        assert_eq!(first_bin_behind(r, 128, 5.5), 4, "exactly on bin 4's centre flips bin 4");
+        assert_eq!(first_bin_behind(r, 128, 5.5 + 1e-5), 5);
+        assert_eq!(first_bin_behind(r, 128, 5.0), 4, "on the edge between bins 3 and 4");
+        assert_eq!(first_bin_behind(r, 128, 0.2), 0, "in front of near flips everything");
+        assert_eq!(first_bin_behind(r, 128, 500.0), 128, "behind far flips nothing");
+    }
+
+    #[test]
+    fn voxel_geometry_matches_the_pixel_footprint() {
+        let cam = Camera { eye: Vec3::ZERO, target: -Vec3::Z, up: Vec3::Y, fov_y_deg: 90.0, near: 1.0, far: 11.0 };
+        let view = View::new(cam, 100, 100);
+        let g = voxel_geometry(&view, BinRange { near: 1.0, far: 11.0 }, 10, 50, 50, 3);
+        // fov 90°: the image plane at depth d is 2d wide, so a pixel is 0.02·d on a side.
+        assert_eq!(g.depth_extent, (4.0, 5.0));
+        assert!((g.face_areas[0] - (0.08f32).powi(2)).abs() < 1e-6);
+        assert!((g.face_areas[1] - (0.10f32).powi(2)).abs() < 1e-6);
+        assert!((g.face_normals[0] - Vec3::Z).length() < 1e-3, "front faces the camera: {}", g.face_normals[0]);
+        assert!((g.face_normals[1] + Vec3::Z).length() < 1e-3);
+        // Side faces: trapezoids of parallel sides 0.08 and 0.10, about 1 deep.
+        for f in 2..6 {
+            assert!((g.face_areas[f] - 0.09).abs() < 1e-3, "face {f}: {}", g.face_areas[f]);
+        }
+        assert!(g.face_normals[2].x < -0.99 && g.face_normals[3].x > 0.99);
+        assert!(g.face_normals[4].y > 0.99 && g.face_normals[5].y < -0.99, "top is image-up");
+    }
+}
