@@ -5,6 +5,8 @@
 //! The pipeline follows the paper, in order, and [`Renderer::render`] records it so:
 //! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading");
 //! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3);
+//! 3. **occlusion** ([`occlusion`]): hemisphere samples looked up in the voxels, each occupied
+//!    voxel weighted by the area form of the rendering equation (§4–§6);
 //!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
 //! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
@@ -18,6 +20,7 @@ pub mod gbuffer;
 pub mod geometry;
 pub mod gpu;
 pub mod image_io;
+pub mod occlusion;
 pub mod render;
 pub mod scene;
 pub mod settings;
@@ -38,6 +41,10 @@ pub use settings::Settings;
 #[doc(hidden)]
 macro_rules! shader_source {
     ($file:literal) => {
-        std::borrow::Cow::Borrowed(concat!(include_str!("shaders/common.wgsl"), "\n", include_str!(concat!("shaders/", $file))))
+        std::borrow::Cow::Borrowed(concat!(
+            include_str!("shaders/common.wgsl"),
+            "\n",
+            include_str!(concat!("shaders/", $file))
+        ))
     };
 }

@@ -73,3 +73,44 @@ fn px_from_position_vs(frame: Frame, pos_vs: vec3f) -> vec3f {
     let px = vec2f((ndc.x + 1.0) * 0.5 * f32(frame.size_px.x), (1.0 - ndc.y) * 0.5 * f32(frame.size_px.y));
     return vec3f(px, depth);
 }
+
+// ---- Sampling (shared by every AO method, so they differ only in how they test occlusion) ----
+
+const PI: f32 = 3.14159265358979;
+// The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
+const GOLDEN: f32 = 0.61803398874989;
+
+// PCG hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering").
+fn pcg_hash(v: u32) -> u32 {
+    let state = v * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// Two uniform numbers in [0, 1) for a pixel: its rotation and shift of the sample set.
+fn pixel_jitter(px: vec2u, seed: u32) -> vec2f {
+    let h0 = pcg_hash(px.x ^ pcg_hash(px.y ^ pcg_hash(seed)));
+    let h1 = pcg_hash(h0);
+    return vec2f(f32(h0 >> 8u), f32(h1 >> 8u)) / 16777216.0;
+}
+
+// Sample i of n cosine-weighted directions in the local frame (z = normal): a Fibonacci
+// lattice, shifted per pixel in its first coordinate and rotated per pixel about the normal, so
+// that few samples give noise rather than banding. Malley's method: a uniform disc point lifted
+// to the hemisphere has density cos θ / π.
+fn cosine_direction(i: u32, n: u32, jitter: vec2f) -> vec3f {
+    let u = fract((f32(i) + 0.5) / f32(n) + jitter.x);
+    let phi = 2.0 * PI * fract(f32(i) * GOLDEN + jitter.y);
+    let r = sqrt(u);
+    return vec3f(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u)));
+}
+
+// An orthonormal basis around unit n (Duff et al. 2017, "Building an Orthonormal Basis, Revisited").
+fn tangent_frame(n: vec3f) -> mat3x3f {
+    let s = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    let t = vec3f(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    let bt = vec3f(b, s + n.y * n.y * a, -n.y);
+    return mat3x3f(t, bt, n);
+}

@@ -1,0 +1,150 @@
+//! The VSAO occlusion pass (§4–§6): cosine-weighted samples at a world-space radius, looked up
+//! in the voxel grid, turned into visibility by the area form of the rendering equation (eq. 8)
+//! or by binary visibility. The derivation is in `docs/estimator.md`.
+//!
+//! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
+//! background).
+
+use crate::gpu::GpuContext;
+use crate::timing::GpuTimer;
+use crate::voxelize::{slab_layout, WORKGROUP};
+
+pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+pub struct OcclusionPass {
+    pub slab_layout: wgpu::BindGroupLayout,
+    pub inputs_layout: wgpu::BindGroupLayout,
+    full: wgpu::ComputePipeline,
+}
+
+impl OcclusionPass {
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> OcclusionPass {
+        let device = &ctx.device;
+        let slab_layout = slab_layout(
+            ctx,
+            true,
+            wgpu::ShaderStages::COMPUTE,
+            "vsao_occlusion_slab_layout",
+        );
+        let texture = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_occlusion_inputs_layout"),
+            entries: &[
+                texture(0),
+                texture(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: VISIBILITY_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_occlusion_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl")),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_occlusion_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout)],
+            immediate_size: 0,
+        });
+        let full = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("vsao_occlusion_full_pipeline"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("occlusion_full"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        OcclusionPass {
+            slab_layout,
+            inputs_layout,
+            full,
+        }
+    }
+
+    /// Bind group of the pass's G-buffer inputs and its output.
+    pub fn inputs(
+        &self,
+        ctx: &GpuContext,
+        depth_vs: &wgpu::Texture,
+        normal_vs: &wgpu::Texture,
+        visibility: &wgpu::Texture,
+    ) -> wgpu::BindGroup {
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let (d, n, v) = (view(depth_vs), view(normal_vs), view(visibility));
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_occlusion_inputs_group"),
+            layout: &self.inputs_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&d),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&n),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&v),
+                },
+            ],
+        })
+    }
+
+    /// Records occlusion for every pixel (`vsao-full`).
+    pub fn record_full(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        slabs: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        size: (u32, u32),
+        timer: &mut GpuTimer,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("vsao_occlusion_full_pass"),
+            timestamp_writes: timer.compute("occlusion"),
+        });
+        pass.set_pipeline(&self.full);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, slabs, &[]);
+        pass.set_bind_group(2, inputs, &[]);
+        pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+    }
+}
+
+/// A visibility texture of the given size.
+pub fn visibility_texture(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("vsao_occlusion_visibility"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: VISIBILITY_FORMAT,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
