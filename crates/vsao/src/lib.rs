@@ -14,6 +14,7 @@
 //! `examples/embed.rs`.
 
 pub mod camera;
+pub mod compare;
 pub mod error;
 pub mod frame;
 pub mod gbuffer;
@@ -21,7 +22,9 @@ pub mod geometry;
 pub mod gpu;
 pub mod image_io;
 pub mod occlusion;
+pub mod reference;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod settings;
 pub mod timing;

@@ -671,7 +671,8 @@ mod tests {
             4,
             "exactly on bin 4's centre flips bin 4"
         );
-        assert_eq!(first_bin_behind(r, 128, 5.5 + 1e-5), 5);
+        assert_eq!(first_bin_behind(r, 128, 5.5 + 1e-4), 4, "within 1/512 bin of the centre is snapped onto it");
+        assert_eq!(first_bin_behind(r, 128, 5.5 + 0.01), 5);
         assert_eq!(
             first_bin_behind(r, 128, 5.0),
             4,

@@ -1,0 +1,153 @@
+//! Ray-traced reference AO on the CPU (the paper's OptiX ground truth, §8).
+//!
+//! Same camera, same pixel centres and the same primary surfaces as the rasterized G-buffer:
+//! a primary ray through each pixel centre finds the nearest triangle; its interpolated vertex
+//! normal, turned towards the camera on back faces as the G-buffer pass does, is the shading
+//! normal. From the hit, `spp` cosine-weighted rays of length R (offset along the geometric
+//! normal to avoid self-hits) test visibility; AO = unoccluded fraction. Traversal uses the
+//! `obvhs` binary BVH (PLOC build, Meister & Bittner 2018); its compressed wide BVH was
+//! measured to miss hits for ray origins within ~1e-4 of a flat node (a ray leaving a box corner) and rows run in parallel on rayon.
+//!
+//! The directions are the same Cranley–Patterson-shifted, rotated Fibonacci lattice as the GPU
+//! passes use: each direction is uniformly cosine-distributed, so the estimator is unbiased,
+//! and it is stratified, so its variance is below that of independent samples.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use glam::Vec3;
+use obvhs::bvh2::Bvh2;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use rayon::prelude::*;
+
+use crate::camera::View;
+use crate::error::{Error, Result};
+use crate::image_io::AoImage;
+use crate::sampling::{cosine_direction, pixel_jitter, tangent_frame};
+use crate::scene::Mesh;
+
+/// Self-hit offset along the geometric normal, as a fraction of the scene's extent.
+const RAY_OFFSET: f32 = 1e-4;
+/// Most rays per pixel the reference accepts.
+pub const MAX_SPP: u32 = 65536;
+
+/// A mesh prepared for ray queries.
+pub struct RayScene {
+    bvh: Bvh2,
+    tris: Vec<Triangle>,
+    mesh: Mesh,
+    offset: f32,
+}
+
+/// The reference render: visibility and view depth per pixel, and how many rays it took.
+pub struct ReferenceImage {
+    pub ao: AoImage,
+    pub depth: AoImage,
+    pub rays: u64,
+}
+
+impl RayScene {
+    pub fn new(mesh: &Mesh) -> Result<RayScene> {
+        mesh.validate()?;
+        let tris: Vec<Triangle> = (0..mesh.triangle_count())
+            .map(|t| {
+                let [a, b, c] = mesh.triangle(t);
+                Triangle { v0: a.into(), v1: b.into(), v2: c.into() }
+            })
+            .collect();
+        let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(&tris, obvhs::BvhBuildParams::medium_build(), &mut std::time::Duration::default());
+        let offset = RAY_OFFSET * mesh.bounds().extent().max_element().max(1e-6);
+        Ok(RayScene { bvh, tris, mesh: mesh.clone(), offset })
+    }
+
+    /// The nearest hit along a ray: (t, triangle index).
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<(f32, usize)> {
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let mut hit = RayHit::none();
+        self.bvh
+            .ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+            .then(|| (hit.t, self.bvh.primitive_indices[hit.primitive_id as usize] as usize))
+    }
+
+    /// Whether anything lies along the ray within `(0, tmax]`.
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        !self.bvh.ray_traverse_miss(ray, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+    }
+
+    /// Geometric normal (by winding) and interpolated vertex normal of triangle `t` at `p`.
+    fn normals_at(&self, t: usize, p: Vec3) -> (Vec3, Vec3) {
+        let [a, b, c] = self.mesh.triangle(t);
+        let idx = &self.mesh.indices[3 * t..3 * t + 3];
+        let n = (b - a).cross(c - a);
+        let area2 = n.length_squared().max(f32::MIN_POSITIVE);
+        // Barycentrics from sub-triangle areas.
+        let wa = (c - b).cross(p - b).dot(n) / area2;
+        let wb = (a - c).cross(p - c).dot(n) / area2;
+        let wc = 1.0 - wa - wb;
+        let [na, nb, nc] = [0, 1, 2].map(|k| self.mesh.normals[idx[k] as usize]);
+        let shading = (wa * na + wb * nb + wc * nc).normalize_or(n.normalize());
+        (n.normalize(), shading)
+    }
+
+    /// Renders reference AO for `view` with `spp` rays of length `radius` per pixel. `progress`
+    /// is called with the number of rows finished.
+    pub fn render(&self, view: &View, spp: u32, radius: f32, seed: u32, progress: &(dyn Fn(usize) + Sync)) -> Result<ReferenceImage> {
+        if !(1..=MAX_SPP).contains(&spp) {
+            return Err(Error::Setting(format!("--spp {spp} is outside [1, {MAX_SPP}]")));
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(Error::Setting(format!("--radius {radius} must be a finite number > 0")));
+        }
+        let (w, h) = (view.width, view.height);
+        let world_from_view = view.view_from_world.inverse();
+        let eye = view.camera.eye;
+        let done = AtomicUsize::new(0);
+        let rows: Vec<Vec<(f32, f32, u64)>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let row = (0..w)
+                    .map(|x| {
+                        let dir_vs = view.ray_vs(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                        let dir = world_from_view.transform_vector3(dir_vs).normalize();
+                        let Some((t, tri)) = self.closest_hit(eye, dir, f32::INFINITY) else {
+                            return (f32::NAN, 0.0, 1);
+                        };
+                        let p = eye + dir * t;
+                        let depth = t * dir.dot(world_from_view.transform_vector3(-Vec3::Z));
+                        let (mut geo, mut shading) = self.normals_at(tri, p);
+                        if geo.dot(dir) > 0.0 {
+                            // A back face: the G-buffer shades the side the camera sees.
+                            geo = -geo;
+                            shading = -shading;
+                        }
+                        let origin = p + geo * self.offset;
+                        let basis = tangent_frame(shading);
+                        let jitter = pixel_jitter(x, y, seed);
+                        let open = (0..spp).filter(|&i| !self.occluded(origin, basis * cosine_direction(i, spp, jitter), radius)).count();
+                        (open as f32 / spp as f32, depth, 1 + spp as u64)
+                    })
+                    .collect();
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                row
+            })
+            .collect();
+        let mut ao = AoImage::new(w, h);
+        let mut depth = AoImage::new(w, h);
+        let mut rays = 0;
+        for (y, row) in rows.into_iter().enumerate() {
+            for (x, (v, d, n)) in row.into_iter().enumerate() {
+                let i = y * w as usize + x;
+                rays += n;
+                if !v.is_nan() {
+                    ao.value[i] = v;
+                    ao.covered[i] = true;
+                    depth.value[i] = d;
+                    depth.covered[i] = true;
+                }
+            }
+        }
+        Ok(ReferenceImage { ao, depth, rays })
+    }
+}
+

@@ -1,0 +1,80 @@
+//! The ray-traced reference against closed forms, with tolerances from the sample count.
+
+use glam::Vec3;
+use vsao::reference::RayScene;
+use vsao::scene::{builtin, shapes};
+use vsao::{Camera, View};
+
+fn half_space_visibility(d: f32, radius: f32) -> f32 {
+    let a = (d / radius).min(1.0);
+    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
+}
+
+#[test]
+fn plane_alone_gives_one() {
+    let scene = builtin("plane").unwrap();
+    let rs = RayScene::new(&scene.mesh).unwrap();
+    let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
+    let img = rs.render(&View::new(cam, 48, 48), 16, 1.0, 0, &|_| {}).unwrap().ao;
+    let covered: Vec<f32> = (0..48 * 48).filter(|&i| img.covered[i]).map(|i| img.value[i]).collect();
+    assert!(covered.len() > 1000);
+    assert!(covered.iter().all(|&v| v == 1.0), "nothing is above a lone plane");
+}
+
+#[test]
+fn inside_a_small_closed_box_gives_zero() {
+    let mesh = shapes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5));
+    let rs = RayScene::new(&mesh).unwrap();
+    let cam = Camera { eye: Vec3::new(0.1, 0.05, 0.2), target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 90.0, near: 0.01, far: 5.0 };
+    let img = rs.render(&View::new(cam, 32, 32), 32, 2.0, 0, &|_| {}).unwrap().ao;
+    assert!(img.covered.iter().all(|&c| c));
+    let leaks: Vec<(usize, f32)> = img.value.iter().cloned().enumerate().filter(|&(_, v)| v != 0.0).collect();
+    assert!(leaks.is_empty(), "every ray from inside meets a wall within the radius: {leaks:?}");
+}
+
+/// The floor beside the wall: per pixel, the closed form at that pixel's own distance d; the
+/// mean over a band of pixels must agree within 4 standard errors of the estimate.
+#[test]
+fn floor_beside_a_wall_matches_the_half_space_formula() {
+    let scene = builtin("wall").unwrap();
+    let rs = RayScene::new(&scene.mesh).unwrap();
+    let view = View::new(scene.camera.unwrap(), 128, 128);
+    let (spp, radius) = (64, 2.0);
+    let out = rs.render(&view, spp, radius, 1, &|_| {}).unwrap();
+    let world_from_view = view.view_from_world.inverse();
+    for (lo, hi) in [(0.1f32, 0.3f32), (0.4, 0.7), (0.9, 1.2), (1.4, 1.9), (2.1, 3.0)] {
+        let (mut sum, mut expect, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64, 0);
+        for y in 0..128 {
+            for x in 0..128 {
+                let i = (y * 128 + x) as usize;
+                if !out.depth.covered[i] {
+                    continue;
+                }
+                let p = world_from_view.transform_point3(view.position_vs(x, y, out.depth.value[i]));
+                let d = p.z + 2.0;
+                if p.y.abs() < 1e-3 && d >= lo && d < hi && p.x.abs() < 3.0 {
+                    let e = half_space_visibility(d, radius) as f64;
+                    sum += out.ao.value[i] as f64;
+                    expect += e;
+                    // Each pixel's estimate is a mean of spp Bernoulli(e) draws: variance e(1−e)/spp
+                    // for independent draws, an upper bound for the stratified ones.
+                    var += e * (1.0 - e) / spp as f64;
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 30, "band {lo}..{hi}: {n} pixels");
+        let (mean, expected, sigma) = (sum / n as f64, expect / n as f64, var.sqrt() / n as f64);
+        assert!((mean - expected).abs() <= 4.0 * sigma + 1e-6, "band {lo}..{hi}: {mean:.4} vs {expected:.4} (σ {sigma:.5}, {n} px)");
+    }
+}
+
+#[test]
+fn fixed_seed_is_deterministic() {
+    let scene = builtin("default").unwrap();
+    let rs = RayScene::new(&scene.mesh).unwrap();
+    let view = View::new(scene.camera.unwrap(), 32, 24);
+    let a = rs.render(&view, 8, 1.0, 5, &|_| {}).unwrap().ao;
+    let b = rs.render(&view, 8, 1.0, 5, &|_| {}).unwrap().ao;
+    assert_eq!(a, b);
+}
