@@ -1,1 +1,36 @@
-fn main() {}
+//! `vsao`: render Voxel-Space Ambient Occlusion, its ray-traced reference, and compare them.
+//!
+//! A thin layer over the `vsao` library: it parses flags, loads the scene, calls the library and
+//! writes files. Every error is one line on stderr and a non-zero exit; no partial file is left.
+
+mod args;
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).format_timestamp(None).init();
+    // A panic is a bug, but the user still gets one line, not a backtrace dump.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        eprintln!("vsao: internal error (a bug): {msg} at {}", info.location().map(|l| l.to_string()).unwrap_or_default());
+    }));
+    let cli = args::Cli::parse();
+    match commands::run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vsao: error: {e}");
+            ExitCode::from(match e {
+                vsao::Error::Setting(_) => 2,
+                _ => 1,
+            })
+        }
+    }
+}

@@ -56,38 +56,24 @@ impl Camera {
     /// and near/far out of order.
     pub fn validate(&self) -> Result<()> {
         let finite = self.eye.is_finite() && self.target.is_finite() && self.up.is_finite();
-        if !finite || !self.fov_y_deg.is_finite() || !self.near.is_finite() || !self.far.is_finite()
-        {
-            return Err(Error::Setting(
-                "camera values must be finite numbers".into(),
-            ));
+        if !finite || !self.fov_y_deg.is_finite() || !self.near.is_finite() || !self.far.is_finite() {
+            return Err(Error::Setting("camera values must be finite numbers".into()));
         }
         let forward = self.target - self.eye;
         if forward.length_squared() <= f32::EPSILON * self.eye.length_squared().max(1.0) {
-            return Err(Error::Setting(format!(
-                "--eye equals --target ({:?}): the camera has no direction",
-                self.eye
-            )));
+            return Err(Error::Setting(format!("--eye equals --target ({:?}): the camera has no direction", self.eye)));
         }
         if self.up.length_squared() == 0.0 {
             return Err(Error::Setting("--up is the zero vector".into()));
         }
         if forward.normalize().cross(self.up.normalize()).length() < 1e-4 {
-            return Err(Error::Setting(
-                "--up is parallel to the view direction".into(),
-            ));
+            return Err(Error::Setting("--up is parallel to the view direction".into()));
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
-            return Err(Error::Setting(format!(
-                "--fov {} is outside (0, 180) degrees",
-                self.fov_y_deg
-            )));
+            return Err(Error::Setting(format!("--fov {} is outside (0, 180) degrees", self.fov_y_deg)));
         }
         if !(self.near > 0.0 && self.far > self.near) {
-            return Err(Error::Setting(format!(
-                "near {} and far {} must satisfy 0 < near < far",
-                self.near, self.far
-            )));
+            return Err(Error::Setting(format!("near {} and far {} must satisfy 0 < near < far", self.near, self.far)));
         }
         Ok(())
     }
@@ -101,12 +87,7 @@ impl Camera {
             Vec4::new(right.x, up.x, back.x, 0.0),
             Vec4::new(right.y, up.y, back.y, 0.0),
             Vec4::new(right.z, up.z, back.z, 0.0),
-            Vec4::new(
-                -right.dot(self.eye),
-                -up.dot(self.eye),
-                -back.dot(self.eye),
-                1.0,
-            ),
+            Vec4::new(-right.dot(self.eye), -up.dot(self.eye), -back.dot(self.eye), 1.0),
         )
     }
 
@@ -136,13 +117,7 @@ pub struct View {
 impl View {
     pub fn new(camera: Camera, width: u32, height: u32) -> View {
         let aspect = width as f32 / height as f32;
-        View {
-            camera,
-            width,
-            height,
-            view_from_world: camera.view_from_world(),
-            clip_from_view: camera.clip_from_view(aspect),
-        }
+        View { camera, width, height, view_from_world: camera.view_from_world(), clip_from_view: camera.clip_from_view(aspect) }
     }
 
     /// Half-extents of the image plane at view depth 1: `(tan(fov_x/2), tan(fov_y/2))`.
@@ -154,10 +129,7 @@ impl View {
     /// The view-space direction, scaled to view depth 1, through a point of the image given in
     /// pixels (`px` may be fractional; `(x + 0.5, y + 0.5)` is the centre of pixel `(x, y)`).
     pub fn ray_vs(&self, px: Vec2) -> Vec3 {
-        let ndc = Vec2::new(
-            2.0 * px.x / self.width as f32 - 1.0,
-            1.0 - 2.0 * px.y / self.height as f32,
-        );
+        let ndc = Vec2::new(2.0 * px.x / self.width as f32 - 1.0, 1.0 - 2.0 * px.y / self.height as f32);
         let t = self.tan_half_fov();
         Vec3::new(ndc.x * t.x, ndc.y * t.y, -1.0)
     }
@@ -172,10 +144,7 @@ impl View {
         let depth = -p_vs.z;
         let t = self.tan_half_fov();
         let ndc = Vec2::new(p_vs.x / (depth * t.x), p_vs.y / (depth * t.y));
-        let px = Vec2::new(
-            (ndc.x + 1.0) * 0.5 * self.width as f32,
-            (1.0 - ndc.y) * 0.5 * self.height as f32,
-        );
+        let px = Vec2::new((ndc.x + 1.0) * 0.5 * self.width as f32, (1.0 - ndc.y) * 0.5 * self.height as f32);
         (px, depth)
     }
 }
@@ -185,14 +154,7 @@ mod tests {
     use super::*;
 
     fn camera() -> Camera {
-        Camera {
-            eye: Vec3::new(1.0, 2.0, 5.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 50.0,
-            near: 0.5,
-            far: 20.0,
-        }
+        Camera { eye: Vec3::new(1.0, 2.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 50.0, near: 0.5, far: 20.0 }
     }
 
     #[test]
@@ -204,10 +166,7 @@ mod tests {
         let ndc = clip.truncate() / clip.w;
         let px_from_matrix = Vec2::new((ndc.x + 1.0) * 32.0, (1.0 - ndc.y) * 16.0);
         let (px, depth) = view.project_vs(p_vs);
-        assert!(
-            (px - px_from_matrix).length() < 1e-3,
-            "{px} vs {px_from_matrix}"
-        );
+        assert!((px - px_from_matrix).length() < 1e-3, "{px} vs {px_from_matrix}");
         assert!((depth + p_vs.z).abs() < 1e-6);
         let back = view.ray_vs(px) * depth;
         assert!((back - p_vs).length() < 1e-4);
@@ -218,18 +177,10 @@ mod tests {
         assert!(camera().validate().is_ok());
         let mut c = camera();
         c.target = c.eye;
-        assert!(c
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("--eye equals --target"));
+        assert!(c.validate().unwrap_err().to_string().contains("--eye equals --target"));
         let mut c = camera();
         c.up = Vec3::ZERO;
-        assert!(c
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("zero vector"));
+        assert!(c.validate().unwrap_err().to_string().contains("zero vector"));
         for fov in [0.0, 180.0, -5.0, f32::NAN] {
             let mut c = camera();
             c.fov_y_deg = fov;
@@ -239,18 +190,12 @@ mod tests {
 
     #[test]
     fn framing_keeps_the_box_in_view_and_between_near_and_far() {
-        let b = Bounds {
-            min: Vec3::new(-1.0, 0.0, -2.0),
-            max: Vec3::new(3.0, 1.0, 0.5),
-        };
+        let b = Bounds { min: Vec3::new(-1.0, 0.0, -2.0), max: Vec3::new(3.0, 1.0, 0.5) };
         let cam = Camera::frame(&b, 1.5);
         let view = View::new(cam, 150, 100);
         for c in b.corners() {
             let (px, d) = view.project_vs(view.view_from_world.transform_point3(c));
-            assert!(
-                px.x >= 0.0 && px.x <= 150.0 && px.y >= 0.0 && px.y <= 100.0,
-                "{c} -> {px}"
-            );
+            assert!(px.x >= 0.0 && px.x <= 150.0 && px.y >= 0.0 && px.y <= 100.0, "{c} -> {px}");
             assert!(d > cam.near && d < cam.far);
         }
     }

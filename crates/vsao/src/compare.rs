@@ -53,7 +53,8 @@ pub fn compare(a: &AoImage, b: &AoImage, depth: Option<&AoImage>) -> Result<Metr
         Some(d) => {
             let band = halo_band(d);
             let idx: Vec<usize> = (0..both.len()).filter(|&i| both[i] && band[i]).collect();
-            let m = (!idx.is_empty()).then(|| idx.iter().map(|&i| (a.value[i] as f64 - b.value[i] as f64).abs()).sum::<f64>() / idx.len() as f64);
+            let m = (!idx.is_empty())
+                .then(|| idx.iter().map(|&i| (a.value[i] as f64 - b.value[i] as f64).abs()).sum::<f64>() / idx.len() as f64);
             (m, Some(idx.len()))
         }
         None => (None, None),
@@ -168,7 +169,8 @@ pub fn heatmap(a: &AoImage, b: &AoImage, scale: f32) -> (Vec<u8>, u32) {
     for y in h..total_h {
         for x in 0..w {
             let t = x as f32 / (w - 1).max(1) as f32;
-            let tick = (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend / 3;
+            let tick =
+                (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend / 3;
             let c = if tick { [255, 255, 255] } else { ramp(t) };
             let i = ((y * w + x) * 3) as usize;
             rgb[i..i + 3].copy_from_slice(&c);

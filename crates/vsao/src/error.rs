@@ -30,16 +30,10 @@ pub enum Error {
 
 impl Error {
     pub(crate) fn load(path: impl Into<PathBuf>, reason: impl std::fmt::Display) -> Self {
-        Error::Load {
-            path: path.into(),
-            reason: reason.to_string(),
-        }
+        Error::Load { path: path.into(), reason: reason.to_string() }
     }
     pub(crate) fn io(path: impl Into<PathBuf>, reason: impl std::fmt::Display) -> Self {
-        Error::Io {
-            path: path.into(),
-            reason: reason.to_string(),
-        }
+        Error::Io { path: path.into(), reason: reason.to_string() }
     }
 }
 

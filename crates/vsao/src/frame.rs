@@ -71,32 +71,11 @@ mod tests {
 
     #[test]
     fn uniforms_carry_the_view_and_layout() {
-        let cam = Camera {
-            eye: Vec3::Z * 5.0,
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 60.0,
-            near: 1.0,
-            far: 9.0,
-        };
+        let cam = Camera { eye: Vec3::Z * 5.0, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0, near: 1.0, far: 9.0 };
         let view = View::new(cam, 200, 100);
-        let s = Settings {
-            bins: 384,
-            ..Settings::paper()
-        };
-        let u = frame_uniforms(
-            &view,
-            BinRange {
-                near: 2.0,
-                far: 8.0,
-            },
-            &s,
-        );
-        assert_eq!(
-            std::mem::size_of::<FrameUniforms>(),
-            192,
-            "must match the WGSL struct size"
-        );
+        let s = Settings { bins: 384, ..Settings::paper() };
+        let u = frame_uniforms(&view, BinRange { near: 2.0, far: 8.0 }, &s);
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 192, "must match the WGSL struct size");
         assert_eq!(u.size_px, [200, 100]);
         assert_eq!((u.slabs, u.words_per_slab), (3, 4));
         assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);

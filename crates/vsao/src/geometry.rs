@@ -27,29 +27,12 @@ impl SceneGeometry {
         mesh.validate()?;
         ctx.scoped("uploading the scene", || {
             let make = |label, contents: &[u8], usage| {
-                ctx.device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(label),
-                        contents,
-                        usage,
-                    })
+                ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
             SceneGeometry {
-                positions: make(
-                    "vsao_scene_positions",
-                    bytemuck::cast_slice(&mesh.positions),
-                    wgpu::BufferUsages::VERTEX,
-                ),
-                normals: make(
-                    "vsao_scene_normals",
-                    bytemuck::cast_slice(&mesh.normals),
-                    wgpu::BufferUsages::VERTEX,
-                ),
-                indices: make(
-                    "vsao_scene_indices",
-                    bytemuck::cast_slice(&mesh.indices),
-                    wgpu::BufferUsages::INDEX,
-                ),
+                positions: make("vsao_scene_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
+                normals: make("vsao_scene_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX),
+                indices: make("vsao_scene_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 index_count: mesh.indices.len() as u32,
                 bounds: mesh.bounds(),
             }
@@ -61,20 +44,12 @@ impl SceneGeometry {
 pub(crate) const POSITION_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: 12,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &[wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Float32x3,
-        offset: 0,
-        shader_location: 0,
-    }],
+    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }],
 };
 
 /// Layout of the normals stream: one `vec3f` at location 1.
 pub(crate) const NORMAL_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: 12,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &[wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Float32x3,
-        offset: 0,
-        shader_location: 1,
-    }],
+    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 1 }],
 };

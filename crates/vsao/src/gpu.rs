@@ -9,8 +9,7 @@ use crate::error::{Error, Result};
 /// - `TIMESTAMP_QUERY`: per-stage GPU timings; without it timings are reported as unavailable.
 /// - `DEPTH_CLIP_CONTROL`: the voxelization rasterizes geometry in front of the near plane instead
 ///   of clipping it, so a solid that crosses the near plane keeps its parity (§3).
-pub const OPTIONAL_FEATURES: wgpu::Features =
-    wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::DEPTH_CLIP_CONTROL);
+pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::DEPTH_CLIP_CONTROL);
 
 /// A device and queue vsao records its passes on, with what it knows of the adapter.
 #[derive(Clone)]
@@ -29,12 +28,12 @@ impl GpuContext {
     /// (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`, `WGPU_POWER_PREF`), else the default adapter, which
     /// on a machine without a GPU is Mesa's lavapipe.
     pub fn new_headless() -> Result<GpuContext> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
-            &instance, None,
-        ))
-        .map_err(|e| {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        // Vulkan, Metal, DX12 (and the browser's WebGPU) unless WGPU_BACKEND says otherwise: GL
+        // lacks the fragment-stage storage atomics the voxelization needs.
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None)).map_err(|e| {
             Error::Adapter(format!(
                 "{e} (install a Vulkan, Metal or DX12 driver; on headless Linux, Mesa's lavapipe: \
                      apt-get install mesa-vulkan-drivers)"
@@ -52,8 +51,8 @@ impl GpuContext {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         };
-        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
-            .map_err(|e| Error::Adapter(format!("{}: {e}", info.name)))?;
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).map_err(|e| Error::Adapter(format!("{}: {e}", info.name)))?;
         Ok(GpuContext::from_device(device, queue, info))
     }
 
@@ -61,11 +60,7 @@ impl GpuContext {
     /// created with: timestamps if it has `TIMESTAMP_QUERY`, near-plane handling if it has
     /// `DEPTH_CLIP_CONTROL`. Installs an uncaptured-error handler so that GPU errors become
     /// [`Error::Gpu`] rather than a panic; a caller who wants its own handler can set it after.
-    pub fn from_device(
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-        adapter_info: wgpu::AdapterInfo,
-    ) -> GpuContext {
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> GpuContext {
         let uncaptured = Arc::new(Mutex::new(None));
         let sink = uncaptured.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
@@ -79,35 +74,21 @@ impl GpuContext {
                 slot.get_or_insert_with(|| format!("device lost: {msg}"));
             }
         });
-        GpuContext {
-            device,
-            queue,
-            adapter_info,
-            uncaptured,
-        }
+        GpuContext { device, queue, adapter_info, uncaptured }
     }
 
     pub fn has_timestamps(&self) -> bool {
-        self.device
-            .features()
-            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
     pub fn has_depth_clip_control(&self) -> bool {
-        self.device
-            .features()
-            .contains(wgpu::Features::DEPTH_CLIP_CONTROL)
+        self.device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL)
     }
 
     /// "name (backend, driver)" for stats and logs.
     pub fn adapter_label(&self) -> String {
         let i = &self.adapter_info;
-        format!(
-            "{} ({:?}, {} {})",
-            i.name, i.backend, i.driver, i.driver_info
-        )
-        .trim_end()
-        .to_string()
+        format!("{} ({:?}, {} {})", i.name, i.backend, i.driver, i.driver_info).trim_end().to_string()
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes, so that a failed allocation or
@@ -130,9 +111,7 @@ impl GpuContext {
 
     /// Waits for all submitted work, then reports any GPU error raised meanwhile.
     pub fn wait(&self) -> Result<()> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
         self.check()
     }
 
@@ -165,26 +144,16 @@ impl GpuContext {
     pub(crate) fn map_and_read(&self, staging: &wgpu::Buffer) -> Result<Vec<u8>> {
         let result = Arc::new(Mutex::new(None));
         let r = result.clone();
-        staging
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |res| {
-                *r.lock().unwrap_or_else(|p| p.into_inner()) = Some(res);
-            });
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |res| {
+            *r.lock().unwrap_or_else(|p| p.into_inner()) = Some(res);
+        });
         self.wait()?;
         match result.lock().unwrap_or_else(|p| p.into_inner()).take() {
             Some(Ok(())) => {}
             Some(Err(e)) => return Err(Error::Gpu(format!("reading back a buffer: {e}"))),
-            None => {
-                return Err(Error::Gpu(
-                    "reading back a buffer: the map never completed".into(),
-                ))
-            }
+            None => return Err(Error::Gpu("reading back a buffer: the map never completed".into())),
         }
-        let bytes = staging
-            .slice(..)
-            .get_mapped_range()
-            .map_err(|e| Error::Gpu(format!("reading back a buffer: {e}")))?
-            .to_vec();
+        let bytes = staging.slice(..).get_mapped_range().map_err(|e| Error::Gpu(format!("reading back a buffer: {e}")))?.to_vec();
         staging.unmap();
         Ok(bytes)
     }
@@ -192,13 +161,9 @@ impl GpuContext {
     /// Reads a 2D texture of 4-byte texels back as raw bytes, rows tightly packed.
     pub fn read_texture(&self, tex: &wgpu::Texture) -> Result<Vec<u8>> {
         let (w, h) = (tex.width(), tex.height());
-        let texel = tex
-            .format()
-            .block_copy_size(None)
-            .ok_or_else(|| Error::Gpu("texture format has no copy size".into()))?;
+        let texel = tex.format().block_copy_size(None).ok_or_else(|| Error::Gpu("texture format has no copy size".into()))?;
         let row = w * texel;
-        let padded =
-            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_readback_texture"),
             size: (padded * h) as u64,
@@ -210,20 +175,12 @@ impl GpuContext {
             tex.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &staging,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(h),
-                },
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
             },
             tex.size(),
         );
         self.queue.submit([enc.finish()]);
         let bytes = self.map_and_read(&staging)?;
-        Ok(bytes
-            .chunks(padded as usize)
-            .flat_map(|r| &r[..row as usize])
-            .copied()
-            .collect())
+        Ok(bytes.chunks(padded as usize).flat_map(|r| &r[..row as usize]).copied().collect())
     }
 }

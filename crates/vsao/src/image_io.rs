@@ -24,12 +24,7 @@ pub struct AoImage {
 impl AoImage {
     pub fn new(width: u32, height: u32) -> AoImage {
         let n = (width * height) as usize;
-        AoImage {
-            width,
-            height,
-            value: vec![0.0; n],
-            covered: vec![false; n],
-        }
+        AoImage { width, height, value: vec![0.0; n], covered: vec![false; n] }
     }
     pub fn at(&self, x: u32, y: u32) -> f32 {
         self.value[(y * self.width + x) as usize]
@@ -39,22 +34,15 @@ impl AoImage {
     }
     /// Mean value over covered pixels, `None` if none is covered.
     pub fn mean_covered(&self) -> Option<f64> {
-        let (sum, n) = self
-            .value
-            .iter()
-            .zip(&self.covered)
-            .filter(|(_, &c)| c)
-            .fold((0.0, 0usize), |(s, n), (&v, _)| (s + v as f64, n + 1));
+        let (sum, n) =
+            self.value.iter().zip(&self.covered).filter(|(_, &c)| c).fold((0.0, 0usize), |(s, n), (&v, _)| (s + v as f64, n + 1));
         (n > 0).then(|| sum / n as f64)
     }
 }
 
 /// Writes `bytes` produced by `fill` to `path` atomically: a temporary file beside it, fsynced,
 /// then renamed over `path`. On any error the temporary file is removed.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<()> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
     let tmp = temp_path(path);
     let result = (|| -> std::io::Result<()> {
         let file = std::fs::File::create(&tmp)?;
@@ -72,10 +60,7 @@ pub fn write_atomic(
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
@@ -83,14 +68,7 @@ fn png_err(e: png::EncodingError) -> std::io::Error {
     std::io::Error::other(e)
 }
 
-fn write_png(
-    path: &Path,
-    width: u32,
-    height: u32,
-    color: png::ColorType,
-    depth: png::BitDepth,
-    data: &[u8],
-) -> Result<()> {
+fn write_png(path: &Path, width: u32, height: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) -> Result<()> {
     write_atomic(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
         enc.set_color(color);
@@ -113,47 +91,27 @@ pub fn write_ao_png(path: &Path, img: &AoImage) -> Result<()> {
         data.extend_from_slice(&to_u16(if c { v } else { 0.0 }).to_be_bytes());
         data.extend_from_slice(&(if c { u16::MAX } else { 0 }).to_be_bytes());
     }
-    write_png(
-        path,
-        img.width,
-        img.height,
-        png::ColorType::GrayscaleAlpha,
-        png::BitDepth::Sixteen,
-        &data,
-    )
+    write_png(path, img.width, img.height, png::ColorType::GrayscaleAlpha, png::BitDepth::Sixteen, &data)
 }
 
 /// Writes an 8-bit RGB PNG (debug views, shaded images).
 pub fn write_rgb_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
-    write_png(
-        path,
-        width,
-        height,
-        png::ColorType::Rgb,
-        png::BitDepth::Eight,
-        rgb,
-    )
+    write_png(path, width, height, png::ColorType::Rgb, png::BitDepth::Eight, rgb)
 }
 
 /// Writes an image as float channels `Y` (value) and `A` (coverage) in OpenEXR.
 pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
     use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
     let w = img.width as usize;
-    let channels = SpecificChannels::build()
-        .with_channel("Y")
-        .with_channel("A")
-        .with_pixel_fn(|p: Vec2<usize>| {
-            let i = p.1 * w + p.0;
-            (img.value[i], if img.covered[i] { 1.0f32 } else { 0.0 })
-        });
+    let channels = SpecificChannels::build().with_channel("Y").with_channel("A").with_pixel_fn(|p: Vec2<usize>| {
+        let i = p.1 * w + p.0;
+        (img.value[i], if img.covered[i] { 1.0f32 } else { 0.0 })
+    });
     let image = Image::from_channels((img.width as usize, img.height as usize), channels);
     // exr writes to a seekable file, so write the temporary file by path and rename it here.
     let tmp = temp_path(path);
-    let result = image
-        .write()
-        .to_file(&tmp)
-        .map_err(|e| e.to_string())
-        .and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    let result =
+        image.write().to_file(&tmp).map_err(|e| e.to_string()).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(Error::io(path, e));
@@ -164,8 +122,7 @@ pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
 /// Reads an EXR written by [`write_exr`] (or any EXR with a `Y`, `Z` or `R` channel; an `A`
 /// channel, if present, gives coverage, else a value of 0 means background).
 pub fn read_exr(path: &Path) -> Result<AoImage> {
-    let image = exr::prelude::read_first_flat_layer_from_file(path)
-        .map_err(|e| Error::io(path, format!("not a readable EXR: {e}")))?;
+    let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| Error::io(path, format!("not a readable EXR: {e}")))?;
     let layer = &image.layer_data;
     let (w, h) = (layer.size.0 as u32, layer.size.1 as u32);
     let find = |names: &[&str]| {
@@ -176,18 +133,12 @@ pub fn read_exr(path: &Path) -> Result<AoImage> {
             .find(|c| names.iter().any(|n| c.name.eq(n)))
             .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
     };
-    let value =
-        find(&["Y", "Z", "R"]).ok_or_else(|| Error::io(path, "EXR has no Y, Z or R channel"))?;
+    let value = find(&["Y", "Z", "R"]).ok_or_else(|| Error::io(path, "EXR has no Y, Z or R channel"))?;
     let covered = match find(&["A"]) {
         Some(a) => a.iter().map(|&a| a > 0.5).collect(),
         None => value.iter().map(|&v| v != 0.0).collect(),
     };
-    Ok(AoImage {
-        width: w,
-        height: h,
-        value,
-        covered,
-    })
+    Ok(AoImage { width: w, height: h, value, covered })
 }
 
 /// Reads a PNG as an AO image: the first channel is the value (scaled to [0, 1]); alpha, if
@@ -196,16 +147,10 @@ pub fn read_png(path: &Path) -> Result<AoImage> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
     decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| Error::io(path, format!("not a readable PNG: {e}")))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| Error::io(path, "PNG too large"))?;
+    let mut reader = decoder.read_info().map_err(|e| Error::io(path, format!("not a readable PNG: {e}")))?;
+    let size = reader.output_buffer_size().ok_or_else(|| Error::io(path, "PNG too large"))?;
     let mut buf = vec![0; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| Error::io(path, format!("not a readable PNG: {e}")))?;
+    let info = reader.next_frame(&mut buf).map_err(|e| Error::io(path, format!("not a readable PNG: {e}")))?;
     let channels = info.color_type.samples();
     let sixteen = info.bit_depth == png::BitDepth::Sixteen;
     let sample = |i: usize| -> f32 {
@@ -215,10 +160,7 @@ pub fn read_png(path: &Path) -> Result<AoImage> {
             buf[i] as f32 / 255.0
         }
     };
-    let has_alpha = matches!(
-        info.color_type,
-        png::ColorType::GrayscaleAlpha | png::ColorType::Rgba
-    );
+    let has_alpha = matches!(info.color_type, png::ColorType::GrayscaleAlpha | png::ColorType::Rgba);
     let n = (info.width * info.height) as usize;
     let mut img = AoImage::new(info.width, info.height);
     for p in 0..n {
@@ -244,11 +186,7 @@ mod tests {
         assert_eq!(back.covered, img.covered);
         for i in 0..6 {
             let expect = if img.covered[i] { img.value[i] } else { 0.0 };
-            assert!(
-                (back.value[i] - expect).abs() <= 0.5 / 65535.0 + 1e-7,
-                "{i}: {} vs {expect}",
-                back.value[i]
-            );
+            assert!((back.value[i] - expect).abs() <= 0.5 / 65535.0 + 1e-7, "{i}: {} vs {expect}", back.value[i]);
         }
         let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(leftovers.len(), 1, "the temporary file was renamed away");

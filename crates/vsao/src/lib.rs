@@ -44,10 +44,6 @@ pub use settings::Settings;
 #[doc(hidden)]
 macro_rules! shader_source {
     ($file:literal) => {
-        std::borrow::Cow::Borrowed(concat!(
-            include_str!("shaders/common.wgsl"),
-            "\n",
-            include_str!(concat!("shaders/", $file))
-        ))
+        std::borrow::Cow::Borrowed(concat!(include_str!("shaders/common.wgsl"), "\n", include_str!(concat!("shaders/", $file))))
     };
 }

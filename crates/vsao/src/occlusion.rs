@@ -20,12 +20,7 @@ pub struct OcclusionPass {
 impl OcclusionPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> OcclusionPass {
         let device = &ctx.device;
-        let slab_layout = slab_layout(
-            ctx,
-            true,
-            wgpu::ShaderStages::COMPUTE,
-            "vsao_occlusion_slab_layout",
-        );
+        let slab_layout = slab_layout(ctx, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
         let texture = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -70,11 +65,7 @@ impl OcclusionPass {
             compilation_options: Default::default(),
             cache: None,
         });
-        OcclusionPass {
-            slab_layout,
-            inputs_layout,
-            full,
-        }
+        OcclusionPass { slab_layout, inputs_layout, full }
     }
 
     /// Bind group of the pass's G-buffer inputs and its output.
@@ -91,18 +82,9 @@ impl OcclusionPass {
             label: Some("vsao_occlusion_inputs_group"),
             layout: &self.inputs_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&d),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&n),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&v),
-                },
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&d) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&n) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&v) },
             ],
         })
     }
@@ -133,18 +115,12 @@ impl OcclusionPass {
 pub fn visibility_texture(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
     ctx.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("vsao_occlusion_visibility"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: VISIBILITY_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     })
 }

@@ -55,7 +55,8 @@ impl RayScene {
                 Triangle { v0: a.into(), v1: b.into(), v2: c.into() }
             })
             .collect();
-        let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(&tris, obvhs::BvhBuildParams::medium_build(), &mut std::time::Duration::default());
+        let bvh =
+            obvhs::bvh2::builder::build_bvh2_from_tris(&tris, obvhs::BvhBuildParams::medium_build(), &mut std::time::Duration::default());
         let offset = RAY_OFFSET * mesh.bounds().extent().max_element().max(1e-6);
         Ok(RayScene { bvh, tris, mesh: mesh.clone(), offset })
     }
@@ -150,4 +151,3 @@ impl RayScene {
         Ok(ReferenceImage { ao, depth, rays })
     }
 }
-

@@ -80,39 +80,20 @@ struct Targets {
 
 impl Renderer {
     pub fn new(ctx: GpuContext) -> Result<Renderer> {
-        let frame_layout = ctx
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("vsao_frame_layout"),
-                entries: &[wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                }],
-            });
-        let (gbuffer_pass, voxelize_pass, occlusion_pass) =
-            ctx.scoped("creating the pipelines", || {
-                (
-                    GBufferPass::new(&ctx, &frame_layout),
-                    VoxelizePass::new(&ctx, &frame_layout),
-                    OcclusionPass::new(&ctx, &frame_layout),
-                )
-            })?;
+        let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_frame_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            }],
+        });
+        let (gbuffer_pass, voxelize_pass, occlusion_pass) = ctx.scoped("creating the pipelines", || {
+            (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), OcclusionPass::new(&ctx, &frame_layout))
+        })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
-        Ok(Renderer {
-            ctx,
-            frame_layout,
-            gbuffer_pass,
-            voxelize_pass,
-            occlusion_pass,
-            timer,
-            targets: None,
-        })
+        Ok(Renderer { ctx, frame_layout, gbuffer_pass, voxelize_pass, occlusion_pass, timer, targets: None })
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -124,19 +105,14 @@ impl Renderer {
     pub fn check_size(&self, width: u32, height: u32, bins: u32) -> Result<()> {
         let limits = self.ctx.device.limits();
         if width == 0 || height == 0 {
-            return Err(Error::Setting(format!(
-                "--size {width}x{height}: width and height must be at least 1"
-            )));
+            return Err(Error::Setting(format!("--size {width}x{height}: width and height must be at least 1")));
         }
         let max = limits.max_texture_dimension_2d;
         if width > max || height > max {
-            return Err(Error::Setting(format!(
-                "--size {width}x{height}: the adapter allows at most {max} pixels a side"
-            )));
+            return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
         }
         let layout = VoxelLayout::new(width, height, bins);
-        let slab_limit =
-            (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let slab_limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         if layout.slab_bytes() > slab_limit {
             return Err(Error::Setting(format!(
                 "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
@@ -152,54 +128,28 @@ impl Renderer {
     /// When the voxelization rasterizes geometry in front of the near plane (`unclipped_near`),
     /// the fitted range reaches in front of it too: a wall just behind the camera's near plane,
     /// clipped from the G-buffer, still occludes what lies beyond it.
-    pub fn bin_range(
-        view: &View,
-        geometry_bounds: &crate::scene::Bounds,
-        mode: DepthRange,
-        unclipped_near: bool,
-    ) -> BinRange {
+    pub fn bin_range(view: &View, geometry_bounds: &crate::scene::Bounds, mode: DepthRange, unclipped_near: bool) -> BinRange {
         let cam = view.camera;
-        let camera = BinRange {
-            near: cam.near,
-            far: cam.far,
-        };
+        let camera = BinRange { near: cam.near, far: cam.far };
         if mode == DepthRange::Camera {
             return camera;
         }
         let (lo, hi) = {
             let view_from_world = view.view_from_world;
-            let depths = geometry_bounds
-                .corners()
-                .map(|c| -view_from_world.transform_point3(c).z);
-            (
-                depths.iter().cloned().fold(f32::INFINITY, f32::min),
-                depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max),
-            )
+            let depths = geometry_bounds.corners().map(|c| -view_from_world.transform_point3(c).z);
+            (depths.iter().cloned().fold(f32::INFINITY, f32::min), depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max))
         };
-        let nearest = if unclipped_near {
-            MIN_BIN_NEAR * cam.far
-        } else {
-            cam.near
-        };
+        let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
         let (lo, hi) = (lo.max(nearest), hi.min(cam.far));
         if !(hi > lo) {
             return camera;
         }
         // Pad a little so the nearest and farthest surfaces fall inside bins, not on the ends.
         let pad = 1e-3 * (hi - lo);
-        BinRange {
-            near: (lo - pad).max(nearest),
-            far: (hi + pad).min(cam.far),
-        }
+        BinRange { near: (lo - pad).max(nearest), far: (hi + pad).min(cam.far) }
     }
 
-    fn ensure_targets(
-        &mut self,
-        width: u32,
-        height: u32,
-        bins: u32,
-        range: BinRange,
-    ) -> Result<()> {
+    fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, range: BinRange) -> Result<()> {
         if let Some(t) = &self.targets {
             if (t.width, t.height, t.bins) == (width, height, bins) {
                 return Ok(());
@@ -217,27 +167,14 @@ impl Renderer {
             let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("vsao_frame_group"),
                 layout: &self.frame_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: frame_buffer.as_entire_binding(),
-                }],
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
             let grid = VoxelGrid::new(ctx, VoxelLayout::new(width, height, bins), range);
-            let voxel_group = grid.bind_group(
-                ctx,
-                &self.voxelize_pass.slab_layout,
-                "vsao_voxelize_slab_group",
-            );
-            let occlusion_voxels = grid.bind_group(
-                ctx,
-                &self.occlusion_pass.slab_layout,
-                "vsao_occlusion_slab_group",
-            );
+            let voxel_group = grid.bind_group(ctx, &self.voxelize_pass.slab_layout, "vsao_voxelize_slab_group");
+            let occlusion_voxels = grid.bind_group(ctx, &self.occlusion_pass.slab_layout, "vsao_occlusion_slab_group");
             let gbuffer = GBuffer::new(ctx, width, height);
             let visibility = visibility_texture(ctx, width, height);
-            let occlusion_inputs =
-                self.occlusion_pass
-                    .inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
+            let occlusion_inputs = self.occlusion_pass.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
             Targets {
                 width,
                 height,
@@ -258,44 +195,30 @@ impl Renderer {
     }
 
     /// Renders one frame of `method` and waits for it.
-    pub fn render(
-        &mut self,
-        geometry: &SceneGeometry,
-        view: &View,
-        settings: &Settings,
-        method: Method,
-    ) -> Result<FrameStats> {
+    pub fn render(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Method) -> Result<FrameStats> {
+        self.record_frame(geometry, view, settings, Some(method))
+    }
+
+    /// Runs the G-buffer and voxelization stages only (for `vsao voxelize` and voxel checks).
+    pub fn voxelize(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings) -> Result<FrameStats> {
+        self.record_frame(geometry, view, settings, None)
+    }
+
+    /// Records the frame in the paper's order, up to occlusion when `method` is given.
+    fn record_frame(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Option<Method>) -> Result<FrameStats> {
         settings.validate()?;
         view.camera.validate()?;
         self.check_size(view.width, view.height, settings.bins)?;
-        let range = Renderer::bin_range(
-            view,
-            &geometry.bounds,
-            settings.depth_range,
-            self.unclipped_near(),
-        );
+        let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range, self.unclipped_near());
         self.ensure_targets(view.width, view.height, settings.bins, range)?;
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
         let uniforms = frame_uniforms(view, range, settings);
-        self.ctx
-            .queue
-            .write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("vsao_frame"),
-            });
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
         // The paper's pipeline, in order.
-        self.gbuffer_pass.record(
-            &mut encoder,
-            &t.frame_group,
-            geometry,
-            &t.gbuffer,
-            &mut self.timer,
-        );
+        self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
         let target = t.dummy_target.create_view(&Default::default());
         self.voxelize_pass.record(
             &mut encoder,
@@ -308,7 +231,8 @@ impl Renderer {
             &mut self.timer,
         );
         match method {
-            Method::VsaoFull => {
+            None => {}
+            Some(Method::VsaoFull) => {
                 self.occlusion_pass.record_full(
                     &mut encoder,
                     &t.frame_group,
@@ -320,22 +244,14 @@ impl Renderer {
             }
         }
         self.timer.resolve(&mut encoder);
-        self.ctx.scoped("recording the frame", || {
-            self.ctx.queue.submit([encoder.finish()])
-        })?;
+        self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()?;
         let timings = self.timer.read(&self.ctx)?;
-        Ok(FrameStats {
-            range,
-            depth_range: settings.depth_range,
-            timings,
-        })
+        Ok(FrameStats { range, depth_range: settings.depth_range, timings })
     }
 
     fn targets(&self) -> Result<&Targets> {
-        self.targets
-            .as_ref()
-            .ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
+        self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
     /// The last frame's view depth (0 on background).
@@ -344,12 +260,7 @@ impl Renderer {
         let bytes = self.ctx.read_texture(&t.gbuffer.depth_vs)?;
         let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
         let covered = value.iter().map(|&d| d > 0.0).collect();
-        Ok(AoImage {
-            width: t.width,
-            height: t.height,
-            value,
-            covered,
-        })
+        Ok(AoImage { width: t.width, height: t.height, value, covered })
     }
 
     /// The last frame's AO: visibility in [0, 1], covered where the G-buffer has geometry.
@@ -358,12 +269,7 @@ impl Renderer {
         let bytes = self.ctx.read_texture(&t.visibility)?;
         let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
         let covered = self.read_depth()?.covered;
-        Ok(AoImage {
-            width: t.width,
-            height: t.height,
-            value,
-            covered,
-        })
+        Ok(AoImage { width: t.width, height: t.height, value, covered })
     }
 
     /// The last frame's view-space normals (zero on background).
@@ -371,10 +277,7 @@ impl Renderer {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(&t.gbuffer.normal_vs)?;
         let halves: &[u16] = bytemuck::cast_slice(&bytes);
-        Ok(halves
-            .chunks_exact(4)
-            .map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2])))
-            .collect())
+        Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
     }
 
     /// The last frame's voxel grid in the raw-dump layout, with its bin range.

@@ -82,19 +82,11 @@ impl Settings {
     }
     /// Fast: 128 bins, 12 samples × 2 steps.
     pub fn low() -> Settings {
-        Settings {
-            bins: 128,
-            samples: 12,
-            ..Settings::paper()
-        }
+        Settings { bins: 128, samples: 12, ..Settings::paper() }
     }
     /// Balanced: 256 bins, 24 samples × 2 steps.
     pub fn medium() -> Settings {
-        Settings {
-            bins: 256,
-            samples: 24,
-            ..Settings::paper()
-        }
+        Settings { bins: 256, samples: 24, ..Settings::paper() }
     }
     /// The paper's configuration.
     pub fn high() -> Settings {
@@ -102,12 +94,7 @@ impl Settings {
     }
     /// Quality: 1024 bins, 96 samples × 4 steps.
     pub fn ultra() -> Settings {
-        Settings {
-            bins: 1024,
-            samples: 96,
-            steps: 4,
-            ..Settings::paper()
-        }
+        Settings { bins: 1024, samples: 96, steps: 4, ..Settings::paper() }
     }
 
     /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
@@ -118,33 +105,20 @@ impl Settings {
             "high" => Settings::high(),
             "ultra" => Settings::ultra(),
             "paper" => Settings::paper(),
-            _ => {
-                return Err(Error::Setting(format!(
-                    "--preset {name}: expected one of low, medium, high, ultra, paper"
-                )))
-            }
+            _ => return Err(Error::Setting(format!("--preset {name}: expected one of low, medium, high, ultra, paper"))),
         })
     }
 
     pub fn validate(&self) -> Result<()> {
         validate_bins(self.bins)?;
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(Error::Setting(format!(
-                "--samples {} is outside [1, {MAX_SAMPLES}]",
-                self.samples
-            )));
+            return Err(Error::Setting(format!("--samples {} is outside [1, {MAX_SAMPLES}]", self.samples)));
         }
         if !(1..=MAX_STEPS).contains(&self.steps) {
-            return Err(Error::Setting(format!(
-                "--steps {} is outside [1, {MAX_STEPS}]",
-                self.steps
-            )));
+            return Err(Error::Setting(format!("--steps {} is outside [1, {MAX_STEPS}]", self.steps)));
         }
         if !(self.radius.is_finite() && self.radius > 0.0) {
-            return Err(Error::Setting(format!(
-                "--radius {} must be a finite number > 0",
-                self.radius
-            )));
+            return Err(Error::Setting(format!("--radius {} must be a finite number > 0", self.radius)));
         }
         Ok(())
     }
@@ -153,9 +127,7 @@ impl Settings {
 /// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
 pub fn validate_bins(bins: u32) -> Result<()> {
     if !(MIN_BINS..=MAX_BINS).contains(&bins) || bins % 32 != 0 {
-        return Err(Error::Setting(format!(
-            "--bins {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]"
-        )));
+        return Err(Error::Setting(format!("--bins {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
     }
     Ok(())
 }
@@ -180,53 +152,20 @@ mod tests {
             validate_bins(ok).unwrap();
         }
         for bad in [0, 16, 100, 1056, 2048] {
-            assert!(
-                validate_bins(bad)
-                    .unwrap_err()
-                    .to_string()
-                    .contains("multiple of 32"),
-                "{bad}"
-            );
+            assert!(validate_bins(bad).unwrap_err().to_string().contains("multiple of 32"), "{bad}");
         }
     }
 
     #[test]
     fn bad_settings_name_their_flag() {
         let cases = [
-            (
-                Settings {
-                    samples: 0,
-                    ..Settings::paper()
-                },
-                "--samples",
-            ),
-            (
-                Settings {
-                    steps: 99,
-                    ..Settings::paper()
-                },
-                "--steps",
-            ),
-            (
-                Settings {
-                    radius: -1.0,
-                    ..Settings::paper()
-                },
-                "--radius",
-            ),
-            (
-                Settings {
-                    radius: f32::NAN,
-                    ..Settings::paper()
-                },
-                "--radius",
-            ),
+            (Settings { samples: 0, ..Settings::paper() }, "--samples"),
+            (Settings { steps: 99, ..Settings::paper() }, "--steps"),
+            (Settings { radius: -1.0, ..Settings::paper() }, "--radius"),
+            (Settings { radius: f32::NAN, ..Settings::paper() }, "--radius"),
         ];
         for (s, flag) in cases {
-            assert!(
-                s.validate().unwrap_err().to_string().contains(flag),
-                "{flag}"
-            );
+            assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");
         }
     }
 }

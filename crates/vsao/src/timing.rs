@@ -7,15 +7,7 @@ use crate::error::Result;
 use crate::gpu::GpuContext;
 
 /// The paper's stages (§8 table), in pipeline order. Stats and benchmarks report exactly these.
-pub const STAGES: [&str; 7] = [
-    "gbuffer",
-    "voxelize",
-    "curvature",
-    "refine",
-    "occlusion",
-    "upsample",
-    "gather",
-];
+pub const STAGES: [&str; 7] = ["gbuffer", "voxelize", "curvature", "refine", "occlusion", "upsample", "gather"];
 
 /// Per-stage GPU times in milliseconds, or `None` when the adapter has no timestamp queries.
 /// Stages that did not run are 0.
@@ -29,23 +21,15 @@ impl StageTimings {
         self.ms.as_ref().map(|m| m.values().sum())
     }
     pub fn stage_ms(&self, stage: &str) -> Option<f64> {
-        self.ms
-            .as_ref()
-            .map(|m| m.get(stage).copied().unwrap_or(0.0))
+        self.ms.as_ref().map(|m| m.get(stage).copied().unwrap_or(0.0))
     }
     /// `{"gbuffer": ms, …, "total": ms}`, with `null`s when timings are unavailable.
     pub fn to_json(&self) -> serde_json::Value {
         let mut obj = serde_json::Map::new();
         for s in STAGES {
-            obj.insert(
-                s.into(),
-                self.stage_ms(s).map_or(serde_json::Value::Null, Into::into),
-            );
+            obj.insert(s.into(), self.stage_ms(s).map_or(serde_json::Value::Null, Into::into));
         }
-        obj.insert(
-            "total".into(),
-            self.total_ms().map_or(serde_json::Value::Null, Into::into),
-        );
+        obj.insert("total".into(), self.total_ms().map_or(serde_json::Value::Null, Into::into));
         serde_json::Value::Object(obj)
     }
 }
@@ -74,11 +58,7 @@ impl GpuTimer {
             });
             (set, resolve)
         });
-        GpuTimer {
-            queries,
-            stages: Vec::new(),
-            capacity: max_passes,
-        }
+        GpuTimer { queries, stages: Vec::new(), capacity: max_passes }
     }
 
     /// Forgets the passes of the previous frame.
@@ -98,22 +78,20 @@ impl GpuTimer {
 
     /// Timestamp writes for a compute pass of `stage`.
     pub fn compute(&mut self, stage: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
-        self.slot(stage)
-            .map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(i),
-                end_of_pass_write_index: Some(i + 1),
-            })
+        self.slot(stage).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
     }
 
     /// Timestamp writes for a render pass of `stage`.
     pub fn render(&mut self, stage: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.slot(stage)
-            .map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(i),
-                end_of_pass_write_index: Some(i + 1),
-            })
+        self.slot(stage).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
     }
 
     /// Records the query resolve; call once after the frame's last pass.

@@ -67,14 +67,7 @@ impl VoxelLayout {
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
         let words = bins / 32;
         let slabs = bins.div_ceil(BINS_PER_SLAB).max(1);
-        VoxelLayout {
-            width,
-            height,
-            bins,
-            words,
-            slabs,
-            words_per_slab: words.div_ceil(slabs).max(1),
-        }
+        VoxelLayout { width, height, bins, words, slabs, words_per_slab: words.div_ceil(slabs).max(1) }
     }
     /// Bytes of one slab buffer.
     pub fn slab_bytes(&self) -> u64 {
@@ -122,12 +115,7 @@ impl VoxelGrid {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        VoxelGrid {
-            layout,
-            range,
-            slabs,
-            dummy,
-        }
+        VoxelGrid { layout, range, slabs, dummy }
     }
 
     /// The buffer bound at slab slot `s` (the dummy past the last slab).
@@ -136,43 +124,23 @@ impl VoxelGrid {
     }
 
     /// Bind group of the eight slab slots for `layout`.
-    pub(crate) fn bind_group(
-        &self,
-        ctx: &GpuContext,
-        layout: &wgpu::BindGroupLayout,
-        label: &str,
-    ) -> wgpu::BindGroup {
-        let entries: Vec<_> = (0..MAX_SLABS)
-            .map(|s| wgpu::BindGroupEntry {
-                binding: s,
-                resource: self.slot(s).as_entire_binding(),
-            })
-            .collect();
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(label),
-            layout,
-            entries: &entries,
-        })
+    pub(crate) fn bind_group(&self, ctx: &GpuContext, layout: &wgpu::BindGroupLayout, label: &str) -> wgpu::BindGroup {
+        let entries: Vec<_> =
+            (0..MAX_SLABS).map(|s| wgpu::BindGroupEntry { binding: s, resource: self.slot(s).as_entire_binding() }).collect();
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }
 
     /// Reads the grid back in the raw-dump layout (see the module docs).
     pub fn read_raw(&self, ctx: &GpuContext) -> Result<Vec<u32>> {
         let l = self.layout;
-        let slabs: Vec<Vec<u32>> = self
-            .slabs
-            .iter()
-            .map(|b| {
-                ctx.read_buffer(b)
-                    .map(|v| bytemuck::cast_slice(&v).to_vec())
-            })
-            .collect::<Result<_>>()?;
+        let slabs: Vec<Vec<u32>> =
+            self.slabs.iter().map(|b| ctx.read_buffer(b).map(|v| bytemuck::cast_slice(&v).to_vec())).collect::<Result<_>>()?;
         let pixels = (l.width * l.height) as usize;
         let mut out = vec![0u32; pixels * l.words as usize];
         for p in 0..pixels {
             for w in 0..l.words {
                 let (s, local) = (w / l.words_per_slab, w % l.words_per_slab);
-                out[p * l.words as usize + w as usize] =
-                    slabs[s as usize][p * l.words_per_slab as usize + local as usize];
+                out[p * l.words as usize + w as usize] = slabs[s as usize][p * l.words_per_slab as usize + local as usize];
             }
         }
         Ok(out)
@@ -180,12 +148,7 @@ impl VoxelGrid {
 }
 
 /// Bind group layout of the eight slab slots, read-write or read-only, for `visibility`.
-pub(crate) fn slab_layout(
-    ctx: &GpuContext,
-    read_only: bool,
-    visibility: wgpu::ShaderStages,
-    label: &str,
-) -> wgpu::BindGroupLayout {
+pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::ShaderStages, label: &str) -> wgpu::BindGroupLayout {
     let entries: Vec<_> = (0..MAX_SLABS)
         .map(|s| wgpu::BindGroupLayoutEntry {
             binding: s,
@@ -198,11 +161,7 @@ pub(crate) fn slab_layout(
             count: None,
         })
         .collect();
-    ctx.device
-        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(label),
-            entries: &entries,
-        })
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
 }
 
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
@@ -255,22 +214,14 @@ impl VoxelizePass {
                     buffers: &[Some(POSITION_LAYOUT)],
                 },
                 // All faces, no culling, no depth test: every surface crossing flips the parity.
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: None,
-                    unclipped_depth: unclipped_near,
-                    ..Default::default()
-                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
                 depth_stencil: None,
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(entry),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: DUMMY_TARGET,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::empty(),
-                    })],
+                    targets: &[Some(wgpu::ColorTargetState { format: DUMMY_TARGET, blend: None, write_mask: wgpu::ColorWrites::empty() })],
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -301,10 +252,7 @@ impl VoxelizePass {
         variant: Voxelizer,
         timer: &mut GpuTimer,
     ) {
-        let groups = (
-            grid.layout.width.div_ceil(WORKGROUP),
-            grid.layout.height.div_ceil(WORKGROUP),
-        );
+        let groups = (grid.layout.width.div_ceil(WORKGROUP), grid.layout.height.div_ceil(WORKGROUP));
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("vsao_voxelize_clear_pass"),
@@ -322,10 +270,7 @@ impl VoxelizePass {
                     view: target,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Discard,
-                    },
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
                 })],
                 depth_stencil_attachment: None,
                 timestamp_writes: timer.render("voxelize"),
@@ -358,11 +303,7 @@ impl VoxelizePass {
     pub fn dummy_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
         ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("vsao_voxelize_dummy_target"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -390,37 +331,15 @@ pub struct VoxelGeometry {
 
 /// Faces of a voxel as corner indices, wound so that the cross product of the diagonals points
 /// outward: front, back, left (−x), right (+x), top (+y in view, image up), bottom.
-const VOXEL_FACES: [[usize; 4]; 6] = [
-    [0, 3, 2, 1],
-    [4, 5, 6, 7],
-    [0, 4, 7, 3],
-    [1, 2, 6, 5],
-    [0, 1, 5, 4],
-    [3, 7, 6, 2],
-];
+const VOXEL_FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
 
 /// The world-space (equally, view-space: the view is rigid) geometry of voxel `(x, y, bin)`, from
 /// the inverse projection of the pixel's corners at the bin's front and back depths (§5).
-pub fn voxel_geometry(
-    view: &View,
-    range: BinRange,
-    bins: u32,
-    x: u32,
-    y: u32,
-    bin: u32,
-) -> VoxelGeometry {
+pub fn voxel_geometry(view: &View, range: BinRange, bins: u32, x: u32, y: u32, bin: u32) -> VoxelGeometry {
     let dz = (range.far - range.near) / bins as f32;
-    let (d0, d1) = (
-        range.near + bin as f32 * dz,
-        range.near + (bin + 1) as f32 * dz,
-    );
+    let (d0, d1) = (range.near + bin as f32 * dz, range.near + (bin + 1) as f32 * dz);
     let (x0, y0, x1, y1) = (x as f32, y as f32, (x + 1) as f32, (y + 1) as f32);
-    let quad = [
-        Vec2::new(x0, y0),
-        Vec2::new(x1, y0),
-        Vec2::new(x1, y1),
-        Vec2::new(x0, y1),
-    ];
+    let quad = [Vec2::new(x0, y0), Vec2::new(x1, y0), Vec2::new(x1, y1), Vec2::new(x0, y1)];
     let mut corners = [Vec3::ZERO; 8];
     for (i, q) in quad.iter().enumerate() {
         corners[i] = view.ray_vs(*q) * d0;
@@ -464,22 +383,14 @@ pub struct CpuVoxels {
 /// CPU model of the voxelization, for tests: rasterizes `mesh` as the GPU does (pixel centres,
 /// vertices snapped to 1/256 pixel, the top-left fill rule, perspective-correct depth) and flips
 /// parity by the same bin rule. `unclipped_near` must match the GPU pass's.
-pub fn voxelize_cpu(
-    mesh: &Mesh,
-    view: &View,
-    range: BinRange,
-    bins: u32,
-    unclipped_near: bool,
-) -> CpuVoxels {
+pub fn voxelize_cpu(mesh: &Mesh, view: &View, range: BinRange, bins: u32, unclipped_near: bool) -> CpuVoxels {
     validate_bins(bins).expect("valid bins");
     let (w, h) = (view.width, view.height);
     let words = (bins / 32) as usize;
     let mut flips = vec![0u32; (w * h) as usize * words];
     let mut ambiguous = vec![false; (w * h) as usize];
     for t in 0..mesh.triangle_count() {
-        let tri_vs = mesh
-            .triangle(t)
-            .map(|p| view.view_from_world.transform_point3(p));
+        let tri_vs = mesh.triangle(t).map(|p| view.view_from_world.transform_point3(p));
         for poly in clip_in_front(&tri_vs) {
             rasterize(view, &poly, |x, y, depth, edge_distance_px| {
                 let p = (y * w + x) as usize;
@@ -490,8 +401,7 @@ pub fn voxelize_cpu(
                 }
                 let tol = DEPTH_TOLERANCE * depth;
                 let near_edge = edge_distance_px < COVERAGE_TOLERANCE_PX;
-                let bin_tie = first_bin_behind(range, bins, depth - tol)
-                    != first_bin_behind(range, bins, depth + tol);
+                let bin_tie = first_bin_behind(range, bins, depth - tol) != first_bin_behind(range, bins, depth + tol);
                 let near_tie = !unclipped_near && (depth - view.camera.near).abs() < tol;
                 ambiguous[p] |= near_edge || bin_tie || near_tie;
                 if !unclipped_near && depth < view.camera.near {
@@ -516,10 +426,7 @@ pub fn voxelize_cpu(
             *word = out;
         }
     }
-    CpuVoxels {
-        words: flips,
-        ambiguous,
-    }
+    CpuVoxels { words: flips, ambiguous }
 }
 
 /// Clips a view-space triangle to the half-space in front of the camera (depth ≥ ε), as the
@@ -541,9 +448,7 @@ fn clip_in_front(tri: &[Vec3; 3]) -> Vec<[Vec3; 3]> {
             poly.push(a + (b - a) * t);
         }
     }
-    (1..poly.len().saturating_sub(1))
-        .map(|j| [poly[0], poly[j], poly[j + 1]])
-        .collect()
+    (1..poly.len().saturating_sub(1)).map(|j| [poly[0], poly[j], poly[j + 1]]).collect()
 }
 
 /// Calls `f(x, y, depth_vs, distance to the nearest edge in pixels)` for every pixel whose centre
@@ -560,26 +465,17 @@ fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f
     for i in 0..3 {
         let clip = view.clip_from_view * tri_vs[i].extend(1.0);
         let ndc = (clip.x / clip.w, clip.y / clip.w);
-        exact[i] = [
-            (ndc.0 as f64 + 1.0) * 0.5 * w,
-            (1.0 - ndc.1 as f64) * 0.5 * h,
-        ];
+        exact[i] = [(ndc.0 as f64 + 1.0) * 0.5 * w, (1.0 - ndc.1 as f64) * 0.5 * h];
         s[i] = exact[i].map(snap);
         inv_w[i] = 1.0 / clip.w as f64;
     }
-    let edge = |a: [f64; 2], b: [f64; 2], p: [f64; 2]| {
-        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
-    };
+    let edge = |a: [f64; 2], b: [f64; 2], p: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
     let area = edge(s[0], s[1], s[2]);
     if area == 0.0 {
         return;
     }
     // Orient positively so one fill rule serves both windings.
-    let order = if area < 0.0 {
-        [0, 2, 1]
-    } else {
-        [0usize, 1, 2]
-    };
+    let order = if area < 0.0 { [0, 2, 1] } else { [0usize, 1, 2] };
     let v = order.map(|i| s[i]);
     let ve = order.map(|i| exact[i]);
     let area_exact = edge(ve[0], ve[1], ve[2]);
@@ -590,46 +486,19 @@ fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f
     let edges = [(v[1], v[2]), (v[2], v[0]), (v[0], v[1])];
     let ties = edges.map(|(a, b)| owns_ties(a, b));
     let lens = edges.map(|(a, b)| ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt());
-    let min_x = v
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as u32;
-    let max_x = v
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(w) as u32;
-    let min_y = v
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as u32;
-    let max_y = v
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(h) as u32;
+    let min_x = v.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min).floor().max(0.0) as u32;
+    let max_x = v.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max).ceil().min(w) as u32;
+    let min_y = v.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min).floor().max(0.0) as u32;
+    let max_y = v.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max).ceil().min(h) as u32;
     for y in min_y..max_y {
         for x in min_x..max_x {
             let p = [x as f64 + 0.5, y as f64 + 0.5];
             let e = edges.map(|(a, b)| edge(a, b, p));
             let inside = (0..3).all(|i| e[i] > 0.0 || (e[i] == 0.0 && ties[i]));
-            let distance = (0..3)
-                .map(|i| e[i].abs() / lens[i])
-                .fold(f64::INFINITY, f64::min);
+            let distance = (0..3).map(|i| e[i].abs() / lens[i]).fold(f64::INFINITY, f64::min);
             // The edge function of edge i is the barycentric weight of the vertex opposite it,
             // times the area.
-            let l = [
-                edge(ve[1], ve[2], p),
-                edge(ve[2], ve[0], p),
-                edge(ve[0], ve[1], p),
-            ]
-            .map(|ei| ei / area_exact);
+            let l = [edge(ve[1], ve[2], p), edge(ve[2], ve[0], p), edge(ve[0], ve[1], p)].map(|ei| ei / area_exact);
             let depth = 1.0 / (l[0] * iw[0] + l[1] * iw[1] + l[2] * iw[2]);
             if inside {
                 f(x, y, depth as f32, distance);
@@ -653,87 +522,37 @@ mod tests {
         assert_eq!((l.words, l.slabs, l.words_per_slab), (5, 2, 3));
         let l = VoxelLayout::new(10, 10, 32);
         assert_eq!((l.words, l.slabs, l.words_per_slab), (1, 1, 1));
-        assert_eq!(
-            VoxelLayout::new(3840, 2160, 1024).slab_bytes(),
-            3840 * 2160 * 16
-        );
+        assert_eq!(VoxelLayout::new(3840, 2160, 1024).slab_bytes(), 3840 * 2160 * 16);
     }
 
     #[test]
     fn first_bin_rule_at_centres_and_edges() {
-        let r = BinRange {
-            near: 1.0,
-            far: 129.0,
-        };
+        let r = BinRange { near: 1.0, far: 129.0 };
         // Bin k spans [1 + k, 2 + k), centre 1.5 + k.
-        assert_eq!(
-            first_bin_behind(r, 128, 5.5),
-            4,
-            "exactly on bin 4's centre flips bin 4"
-        );
+        assert_eq!(first_bin_behind(r, 128, 5.5), 4, "exactly on bin 4's centre flips bin 4");
         assert_eq!(first_bin_behind(r, 128, 5.5 + 1e-4), 4, "within 1/512 bin of the centre is snapped onto it");
         assert_eq!(first_bin_behind(r, 128, 5.5 + 0.01), 5);
-        assert_eq!(
-            first_bin_behind(r, 128, 5.0),
-            4,
-            "on the edge between bins 3 and 4"
-        );
-        assert_eq!(
-            first_bin_behind(r, 128, 0.2),
-            0,
-            "in front of near flips everything"
-        );
-        assert_eq!(
-            first_bin_behind(r, 128, 500.0),
-            128,
-            "behind far flips nothing"
-        );
+        assert_eq!(first_bin_behind(r, 128, 5.0), 4, "on the edge between bins 3 and 4");
+        assert_eq!(first_bin_behind(r, 128, 0.2), 0, "in front of near flips everything");
+        assert_eq!(first_bin_behind(r, 128, 500.0), 128, "behind far flips nothing");
     }
 
     #[test]
     fn voxel_geometry_matches_the_pixel_footprint() {
-        let cam = Camera {
-            eye: Vec3::ZERO,
-            target: -Vec3::Z,
-            up: Vec3::Y,
-            fov_y_deg: 90.0,
-            near: 1.0,
-            far: 11.0,
-        };
+        let cam = Camera { eye: Vec3::ZERO, target: -Vec3::Z, up: Vec3::Y, fov_y_deg: 90.0, near: 1.0, far: 11.0 };
         let view = View::new(cam, 100, 100);
-        let g = voxel_geometry(
-            &view,
-            BinRange {
-                near: 1.0,
-                far: 11.0,
-            },
-            10,
-            50,
-            50,
-            3,
-        );
+        let g = voxel_geometry(&view, BinRange { near: 1.0, far: 11.0 }, 10, 50, 50, 3);
         // fov 90°: the image plane at depth d is 2d wide, so a pixel is 0.02·d on a side.
         assert_eq!(g.depth_extent, (4.0, 5.0));
         assert!((g.face_areas[0] - (0.08f32).powi(2)).abs() < 1e-6);
         assert!((g.face_areas[1] - (0.10f32).powi(2)).abs() < 1e-6);
-        assert!(
-            (g.face_normals[0] - Vec3::Z).length() < 1e-3,
-            "front faces the camera: {}",
-            g.face_normals[0]
-        );
+        assert!((g.face_normals[0] - Vec3::Z).length() < 1e-3, "front faces the camera: {}", g.face_normals[0]);
         assert!((g.face_normals[1] + Vec3::Z).length() < 1e-3);
         // Side faces: trapezoids of parallel sides 0.08 and 0.10, about 1 deep.
         for f in 2..6 {
-            assert!(
-                (g.face_areas[f] - 0.09).abs() < 1e-3,
-                "face {f}: {}",
-                g.face_areas[f]
-            );
+            assert!((g.face_areas[f] - 0.09).abs() < 1e-3, "face {f}: {}", g.face_areas[f]);
         }
         assert!(g.face_normals[2].x < -0.99 && g.face_normals[3].x > 0.99);
-        assert!(
-            g.face_normals[4].y > 0.99 && g.face_normals[5].y < -0.99,
-            "top is image-up"
-        );
+        assert!(g.face_normals[4].y > 0.99 && g.face_normals[5].y < -0.99, "top is image-up");
     }
 }

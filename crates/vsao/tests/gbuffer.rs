@@ -16,13 +16,8 @@ fn gbuffer_matches_cpu_ray_sphere_intersection() {
     let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, 40.0, 1.0, 10.0);
     let view = common::view(cam, 64, 48);
-    let settings = Settings {
-        bins: 128,
-        depth_range: DepthRange::Camera,
-        ..Settings::paper()
-    };
-    r.render(&geometry, &view, &settings, Method::VsaoFull)
-        .unwrap();
+    let settings = Settings { bins: 128, depth_range: DepthRange::Camera, ..Settings::paper() };
+    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
     let depth = r.read_depth().unwrap();
     let normals = r.read_normals().unwrap();
     let (mut checked, mut max_err) = (0, 0.0f32);
@@ -31,11 +26,7 @@ fn gbuffer_matches_cpu_ray_sphere_intersection() {
             // Camera at the origin of view space; the sphere's centre is at view z = −4.
             let dir = view.position_vs(x, y, 1.0);
             let centre = Vec3::new(0.0, 0.0, -4.0);
-            let (a, b, c) = (
-                dir.length_squared(),
-                -2.0 * dir.dot(centre),
-                centre.length_squared() - 1.0,
-            );
+            let (a, b, c) = (dir.length_squared(), -2.0 * dir.dot(centre), centre.length_squared() - 1.0);
             let disc = b * b - 4.0 * a * c;
             let i = (y * 64 + x) as usize;
             if disc < 0.05 {
@@ -50,17 +41,9 @@ fn gbuffer_matches_cpu_ray_sphere_intersection() {
             // Tessellation with 256 segments keeps the surface within ~1e-4 of the sphere.
             let err = (depth.value[i] - t).abs();
             max_err = max_err.max(err);
-            assert!(
-                err < 2e-3,
-                "depth at {x},{y}: gpu {} cpu {t}",
-                depth.value[i]
-            );
+            assert!(err < 2e-3, "depth at {x},{y}: gpu {} cpu {t}", depth.value[i]);
             let n_expected = (dir * t - centre).normalize();
-            assert!(
-                normals[i].dot(n_expected) > 0.999,
-                "normal at {x},{y}: {:?} vs {n_expected}",
-                normals[i]
-            );
+            assert!(normals[i].dot(n_expected) > 0.999, "normal at {x},{y}: {:?} vs {n_expected}", normals[i]);
             checked += 1;
         }
     }
@@ -78,25 +61,12 @@ fn image_orientation_follows_the_conventions() {
     let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50.0, 1.0, 10.0);
     let view = common::view(cam, 80, 60);
-    let settings = Settings {
-        bins: 128,
-        ..Settings::paper()
-    };
-    r.render(&geometry, &view, &settings, Method::VsaoFull)
-        .unwrap();
+    let settings = Settings { bins: 128, ..Settings::paper() };
+    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
     let depth = r.read_depth().unwrap();
-    let (px, _) = view.project_vs(
-        view.view_from_world
-            .transform_point3(Vec3::new(1.0, 0.6, 0.1)),
-    );
+    let (px, _) = view.project_vs(view.view_from_world.transform_point3(Vec3::new(1.0, 0.6, 0.1)));
     assert!(px.x > 40.0 && px.y < 30.0, "upper right: {px}");
     assert!(depth.is_covered(px.x as u32, px.y as u32));
-    assert!(
-        !depth.is_covered(80 - 1 - px.x as u32, px.y as u32),
-        "mirrored in x would be wrong"
-    );
-    assert!(
-        !depth.is_covered(px.x as u32, 60 - 1 - px.y as u32),
-        "mirrored in y would be wrong"
-    );
+    assert!(!depth.is_covered(80 - 1 - px.x as u32, px.y as u32), "mirrored in x would be wrong");
+    assert!(!depth.is_covered(px.x as u32, 60 - 1 - px.y as u32), "mirrored in y would be wrong");
 }

@@ -7,15 +7,9 @@ use vsao::scene::{builtin, shapes};
 use vsao::settings::Estimator;
 use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
 
-fn render(
-    r: &mut Renderer,
-    mesh: &vsao::Mesh,
-    view: &View,
-    settings: &Settings,
-) -> vsao::image_io::AoImage {
+fn render(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, settings: &Settings) -> vsao::image_io::AoImage {
     let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
-    r.render(&geometry, view, settings, Method::VsaoFull)
-        .unwrap();
+    r.render(&geometry, view, settings, Method::VsaoFull).unwrap();
     r.read_ao().unwrap()
 }
 
@@ -30,26 +24,12 @@ fn half_space_visibility(d: f32, radius: f32) -> f32 {
 fn plane_alone_is_unoccluded() {
     let mut r = common::renderer();
     let mesh = builtin("plane").unwrap().mesh;
-    let cam = Camera {
-        eye: Vec3::new(0.5, 3.0, 5.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y_deg: 45.0,
-        near: 0.5,
-        far: 20.0,
-    };
+    let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
     let view = View::new(cam, 96, 96);
     for estimator in [Estimator::Area, Estimator::Visibility] {
-        let s = Settings {
-            radius: 1.0,
-            estimator,
-            ..Settings::paper()
-        };
+        let s = Settings { radius: 1.0, estimator, ..Settings::paper() };
         let ao = render(&mut r, &mesh, &view, &s);
-        let top: Vec<f32> = (0..96 * 96)
-            .filter(|&i| ao.covered[i])
-            .map(|i| ao.value[i])
-            .collect();
+        let top: Vec<f32> = (0..96 * 96).filter(|&i| ao.covered[i]).map(|i| ao.value[i]).collect();
         assert!(top.len() > 2000);
         let min = top.iter().cloned().fold(1.0, f32::min);
         let mean = top.iter().sum::<f32>() / top.len() as f32;
@@ -57,10 +37,7 @@ fn plane_alone_is_unoccluded() {
         // far edge (its side faces) is the only geometry above any pixel's horizon.
         assert!(mean > 0.995, "{estimator:?}: mean visibility {mean}");
         let darker = top.iter().filter(|&&v| v < 0.97).count();
-        assert!(
-            darker * 100 < top.len(),
-            "{estimator:?}: {darker} pixels darker than 0.97 (min {min})"
-        );
+        assert!(darker * 100 < top.len(), "{estimator:?}: {darker} pixels darker than 0.97 (min {min})");
     }
 }
 
@@ -73,28 +50,16 @@ fn inside_a_small_closed_box_is_fully_occluded() {
     // voxels still hold the front wall (rasterized in front of the near plane).
     let mut mesh = shapes::cuboid(Vec3::splat(-3.0), Vec3::splat(3.0));
     mesh.append(&shapes::cuboid(Vec3::splat(-0.6), Vec3::splat(0.6)));
-    let cam = Camera {
-        eye: Vec3::new(0.05, 0.03, 5.0),
-        target: Vec3::new(0.05, 0.03, 0.0),
-        up: Vec3::Y,
-        fov_y_deg: 40.0,
-        near: 4.7,
-        far: 12.0,
-    };
+    let cam =
+        Camera { eye: Vec3::new(0.05, 0.03, 5.0), target: Vec3::new(0.05, 0.03, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 4.7, far: 12.0 };
     let view = View::new(cam, 64, 64);
     if !r.unclipped_near() {
-        eprintln!(
-            "skipped: the adapter lacks DEPTH_CLIP_CONTROL, so the front wall is not voxelized"
-        );
+        eprintln!("skipped: the adapter lacks DEPTH_CLIP_CONTROL, so the front wall is not voxelized");
         return;
     }
     for estimator in [Estimator::Visibility, Estimator::Area] {
         // From any point of the cavity every direction enters a wall within 1.5.
-        let s = Settings {
-            radius: 2.0,
-            estimator,
-            ..Settings::paper()
-        };
+        let s = Settings { radius: 2.0, estimator, ..Settings::paper() };
         let ao = render(&mut r, &mesh, &view, &s);
         let depth = r.read_depth().unwrap();
         let mut checked = 0;
@@ -106,18 +71,12 @@ fn inside_a_small_closed_box_is_fully_occluded() {
                 let middle = (p_ws.x - cam.eye.x).abs() < 0.45 && (p_ws.y - cam.eye.y).abs() < 0.45;
                 if depth.is_covered(x, y) && (depth.at(x, y) - 5.6).abs() < 1e-3 && middle {
                     let v = ao.at(x, y);
-                    assert!(
-                        v < 0.05,
-                        "{estimator:?}: visibility {v} at {x},{y} inside a closed box"
-                    );
+                    assert!(v < 0.05, "{estimator:?}: visibility {v} at {x},{y} inside a closed box");
                     checked += 1;
                 }
             }
         }
-        assert!(
-            checked > 150,
-            "only {checked} pixels see the cavity's far wall"
-        );
+        assert!(checked > 150, "only {checked} pixels see the cavity's far wall");
     }
 }
 
@@ -130,13 +89,7 @@ fn floor_beside_a_wall_follows_the_half_space_closed_form() {
     let view = View::new(cam, w, h);
     let radius = 2.0;
     // Many samples and bins: the closed form holds for VSAO in that limit.
-    let s = Settings {
-        radius,
-        samples: 256,
-        steps: 8,
-        bins: 512,
-        ..Settings::paper()
-    };
+    let s = Settings { radius, samples: 256, steps: 8, bins: 512, ..Settings::paper() };
     let ao = render(&mut r, &scene.mesh, &view, &s);
     let depth = r.read_depth().unwrap();
     // The wall's front face is the plane z = −2; the floor top is y = 0.
@@ -148,10 +101,7 @@ fn floor_beside_a_wall_follows_the_half_space_closed_form() {
                 if !depth.covered[i] {
                     continue;
                 }
-                let p_ws = view
-                    .view_from_world
-                    .inverse()
-                    .transform_point3(view.position_vs(x, y, depth.value[i]));
+                let p_ws = view.view_from_world.inverse().transform_point3(view.position_vs(x, y, depth.value[i]));
                 if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
                     sum += ao.value[i];
                     n += 1;
@@ -162,10 +112,7 @@ fn floor_beside_a_wall_follows_the_half_space_closed_form() {
         let mean = sum / n as f32;
         let expected = half_space_visibility(d, radius);
         // Stated tolerance: 0.04 absolute, for voxel quantization at 512 bins and 8 steps.
-        assert!(
-            (mean - expected).abs() < 0.04,
-            "d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels"
-        );
+        assert!((mean - expected).abs() < 0.04, "d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
         eprintln!("d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
     }
 }
@@ -175,11 +122,7 @@ fn fixed_seed_gives_the_same_image() {
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 64, 48);
-    let s = Settings {
-        radius: 1.0,
-        samples: 8,
-        ..Settings::paper()
-    };
+    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
     let a = render(&mut r, &scene.mesh, &view, &s);
     let b = render(&mut r, &scene.mesh, &view, &s);
     assert_eq!(a, b);

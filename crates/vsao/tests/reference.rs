@@ -25,7 +25,8 @@ fn plane_alone_gives_one() {
 fn inside_a_small_closed_box_gives_zero() {
     let mesh = shapes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5));
     let rs = RayScene::new(&mesh).unwrap();
-    let cam = Camera { eye: Vec3::new(0.1, 0.05, 0.2), target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 90.0, near: 0.01, far: 5.0 };
+    let cam =
+        Camera { eye: Vec3::new(0.1, 0.05, 0.2), target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 90.0, near: 0.01, far: 5.0 };
     let img = rs.render(&View::new(cam, 32, 32), 32, 2.0, 0, &|_| {}).unwrap().ao;
     assert!(img.covered.iter().all(|&c| c));
     let leaks: Vec<(usize, f32)> = img.value.iter().cloned().enumerate().filter(|&(_, v)| v != 0.0).collect();

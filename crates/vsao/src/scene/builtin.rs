@@ -29,10 +29,7 @@ pub fn builtin(name: &str) -> Option<Scene> {
         "box" => (shapes::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0)), None),
         "torus" => (shapes::torus(Vec3::ZERO, 1.0, 0.35, 64, 24), None),
         "wall" => wall_scene(),
-        "plane" => (
-            shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0)),
-            None,
-        ),
+        "plane" => (shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0)), None),
         _ => return None,
     };
     let mut scene = Scene::from_mesh(name, mesh).expect("built-in scenes are valid");
@@ -43,52 +40,20 @@ pub fn builtin(name: &str) -> Option<Scene> {
 fn default_scene() -> (Mesh, Option<Camera>) {
     let mut m = Mesh::default();
     // Floor slab, its top at y = 0.
-    m.append(&shapes::cuboid(
-        Vec3::new(-5.0, -0.3, -4.0),
-        Vec3::new(5.0, 0.0, 4.0),
-    ));
+    m.append(&shapes::cuboid(Vec3::new(-5.0, -0.3, -4.0), Vec3::new(5.0, 0.0, 4.0)));
     // Back wall and left wall, each standing a gap above the floor and apart from each other.
-    m.append(&shapes::cuboid(
-        Vec3::new(-5.0, GAP, -4.0),
-        Vec3::new(5.0, 3.5, -3.6),
-    ));
-    m.append(&shapes::cuboid(
-        Vec3::new(-5.0, GAP, -3.6 + GAP),
-        Vec3::new(-4.6, 3.5, 4.0),
-    ));
+    m.append(&shapes::cuboid(Vec3::new(-5.0, GAP, -4.0), Vec3::new(5.0, 3.5, -3.6)));
+    m.append(&shapes::cuboid(Vec3::new(-5.0, GAP, -3.6 + GAP), Vec3::new(-4.6, 3.5, 4.0)));
     // A sphere resting on the floor: contact occlusion under it.
-    m.append(&shapes::uv_sphere(
-        Vec3::new(-2.2, 0.9 + GAP, 0.6),
-        0.9,
-        64,
-        32,
-    ));
+    m.append(&shapes::uv_sphere(Vec3::new(-2.2, 0.9 + GAP, 0.6), 0.9, 64, 32));
     // A crate close to the back wall: the crevice between them.
-    m.append(&shapes::cuboid(
-        Vec3::new(1.0, GAP, -3.6 + 0.25),
-        Vec3::new(2.4, 1.4, -3.6 + 1.65),
-    ));
+    m.append(&shapes::cuboid(Vec3::new(1.0, GAP, -3.6 + 0.25), Vec3::new(2.4, 1.4, -3.6 + 1.65)));
     // A torus lying on the floor: occlusion inside its hole.
-    m.append(&shapes::torus(
-        Vec3::new(1.9, 0.3 + GAP, 1.2),
-        0.8,
-        0.3,
-        64,
-        24,
-    ));
+    m.append(&shapes::torus(Vec3::new(1.9, 0.3 + GAP, 1.2), 0.8, 0.3, 64, 24));
     // A tall pillar well in front of the back wall: a depth discontinuity against a far surface.
-    m.append(&shapes::cuboid(
-        Vec3::new(-0.6, GAP, 0.2),
-        Vec3::new(0.0, 2.6, 0.8),
-    ));
-    let camera = Camera {
-        eye: Vec3::new(0.8, 2.6, 8.0),
-        target: Vec3::new(-0.2, 0.9, -0.5),
-        up: Vec3::Y,
-        fov_y_deg: 50.0,
-        near: 0.5,
-        far: 30.0,
-    };
+    m.append(&shapes::cuboid(Vec3::new(-0.6, GAP, 0.2), Vec3::new(0.0, 2.6, 0.8)));
+    let camera =
+        Camera { eye: Vec3::new(0.8, 2.6, 8.0), target: Vec3::new(-0.2, 0.9, -0.5), up: Vec3::Y, fov_y_deg: 50.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
 }
 
@@ -96,18 +61,9 @@ fn default_scene() -> (Mesh, Option<Camera>) {
 /// so the floor at distance d from the wall is visible for a range of d.
 fn wall_scene() -> (Mesh, Option<Camera>) {
     let mut m = shapes::cuboid(Vec3::new(-6.0, -0.5, -3.0), Vec3::new(6.0, 0.0, 6.0));
-    m.append(&shapes::cuboid(
-        Vec3::new(-6.0, GAP, -3.0),
-        Vec3::new(6.0, 8.0, -2.0),
-    ));
-    let camera = Camera {
-        eye: Vec3::new(0.0, 9.0, 4.0),
-        target: Vec3::new(0.0, 0.0, 0.0),
-        up: Vec3::Y,
-        fov_y_deg: 40.0,
-        near: 1.0,
-        far: 20.0,
-    };
+    m.append(&shapes::cuboid(Vec3::new(-6.0, GAP, -3.0), Vec3::new(6.0, 8.0, -2.0)));
+    let camera =
+        Camera { eye: Vec3::new(0.0, 9.0, 4.0), target: Vec3::new(0.0, 0.0, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 1.0, far: 20.0 };
     (m, Some(camera))
 }
 
@@ -128,14 +84,7 @@ pub mod shapes {
             Vec3::new(min.x, max.y, max.z),
         ];
         // Counter-clockwise seen from outside.
-        let quads = [
-            [0, 3, 2, 1],
-            [4, 5, 6, 7],
-            [0, 4, 7, 3],
-            [1, 2, 6, 5],
-            [0, 1, 5, 4],
-            [3, 7, 6, 2],
-        ];
+        let quads = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
         let mut indices = Vec::with_capacity(36);
         for q in quads {
             indices.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
@@ -150,11 +99,7 @@ pub mod shapes {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
             for s in 0..segments {
                 let phi = TAU * s as f32 / segments as f32;
-                let d = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    -theta.sin() * phi.sin(),
-                );
+                let d = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
                 positions.push(center + d * radius);
             }
         }
@@ -168,12 +113,7 @@ pub mod shapes {
         }
         for r in 1..rings - 1 {
             for s in 0..segments {
-                let (a, b, c, d) = (
-                    ring(r, s),
-                    ring(r, s + 1),
-                    ring(r + 1, s),
-                    ring(r + 1, s + 1),
-                );
+                let (a, b, c, d) = (ring(r, s), ring(r, s + 1), ring(r + 1, s), ring(r + 1, s + 1));
                 indices.extend_from_slice(&[a, c, d, a, d, b]);
             }
         }
@@ -188,9 +128,7 @@ pub mod shapes {
             let axis = Vec3::new(phi.cos(), 0.0, -phi.sin());
             for k in 0..sides {
                 let theta = TAU * k as f32 / sides as f32;
-                positions.push(
-                    center + axis * (major + minor * theta.cos()) + Vec3::Y * minor * theta.sin(),
-                );
+                positions.push(center + axis * (major + minor * theta.cos()) + Vec3::Y * minor * theta.sin());
             }
         }
         let at = |s: u32, k: u32| (s % segments) * sides + k % sides;
@@ -211,11 +149,7 @@ pub mod shapes {
     }
 
     fn with_normals(positions: Vec<Vec3>, indices: Vec<u32>) -> Mesh {
-        let mut m = Mesh {
-            positions,
-            normals: Vec::new(),
-            indices,
-        };
+        let mut m = Mesh { positions, normals: Vec::new(), indices };
         m.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
         m
     }
@@ -244,16 +178,9 @@ mod tests {
     #[test]
     fn box_keeps_flat_faces() {
         let m = shapes::cuboid(Vec3::ZERO, Vec3::ONE);
-        assert_eq!(
-            m.positions.len(),
-            24,
-            "each corner splits into three flat-shaded vertices"
-        );
+        assert_eq!(m.positions.len(), 24, "each corner splits into three flat-shaded vertices");
         for n in &m.normals {
-            assert!(
-                (n.abs().max_element() - 1.0).abs() < 1e-6,
-                "tilted normal {n}"
-            );
+            assert!((n.abs().max_element() - 1.0).abs() < 1e-6, "tilted normal {n}");
         }
     }
 

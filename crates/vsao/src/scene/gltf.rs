@@ -11,54 +11,30 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 
 pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
-    let gltf =
-        gltf::Gltf::open(path).map_err(|e| Error::load(path, format!("malformed glTF: {e}")))?;
+    let gltf = gltf::Gltf::open(path).map_err(|e| Error::load(path, format!("malformed glTF: {e}")))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let blob = gltf.blob.clone();
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), blob)
-        .map_err(|e| Error::load(path, format!("glTF buffers: {e}")))?;
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), blob).map_err(|e| Error::load(path, format!("glTF buffers: {e}")))?;
     // The crate's accessor reads trust the declared counts against the buffer lengths it checks
     // on import; still cap the declared counts, so nothing is allocated for a lying file.
     for a in gltf.document.accessors() {
         if a.count() as u64 > MAX_ELEMENTS {
-            return Err(Error::load(
-                path,
-                format!("accessor {} claims {} elements", a.index(), a.count()),
-            ));
+            return Err(Error::load(path, format!("accessor {} claims {} elements", a.index(), a.count())));
         }
         let view_ok = a.view().is_some_and(|v| {
-            let need = a.offset() as u64
-                + (a.count().saturating_sub(1) as u64) * v.stride().unwrap_or(a.size()) as u64
-                + a.size() as u64;
+            let need = a.offset() as u64 + (a.count().saturating_sub(1) as u64) * v.stride().unwrap_or(a.size()) as u64 + a.size() as u64;
             v.offset() as u64 + need <= v.offset() as u64 + v.length() as u64
-                && (v.offset() + v.length()) as u64
-                    <= buffers
-                        .get(v.buffer().index())
-                        .map_or(0, |b| b.len() as u64)
+                && (v.offset() + v.length()) as u64 <= buffers.get(v.buffer().index()).map_or(0, |b| b.len() as u64)
         });
         if !view_ok && a.count() > 0 {
-            return Err(Error::load(
-                path,
-                format!(
-                    "malformed glTF: accessor {} reads past its buffer",
-                    a.index()
-                ),
-            ));
+            return Err(Error::load(path, format!("malformed glTF: accessor {} reads past its buffer", a.index())));
         }
     }
-    let scene = gltf
-        .document
-        .default_scene()
-        .or_else(|| gltf.document.scenes().next());
+    let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let Some(scene) = scene else {
         return Err(Error::load(path, "glTF has no scene"));
     };
-    let mut out = Loaded {
-        mesh: Mesh::default(),
-        camera: None,
-        all_normals: true,
-        any_primitive: false,
-    };
+    let mut out = Loaded { mesh: Mesh::default(), camera: None, all_normals: true, any_primitive: false };
     for node in scene.nodes() {
         visit(&node, Mat4::IDENTITY, &buffers, &mut out).map_err(|e| Error::load(path, e))?;
     }
@@ -76,23 +52,14 @@ struct Loaded {
     any_primitive: bool,
 }
 
-fn visit(
-    node: &gltf::Node,
-    parent: Mat4,
-    buffers: &[gltf::buffer::Data],
-    out: &mut Loaded,
-) -> std::result::Result<(), String> {
+fn visit(node: &gltf::Node, parent: Mat4, buffers: &[gltf::buffer::Data], out: &mut Loaded) -> std::result::Result<(), String> {
     let world_from_node = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
     if let (Some(cam), None) = (node.camera(), &out.camera) {
         if let gltf::camera::Projection::Perspective(p) = cam.projection() {
             let eye = world_from_node.transform_point3(Vec3::ZERO);
             // glTF cameras look down their local −z with +y up.
-            let forward = world_from_node
-                .transform_vector3(-Vec3::Z)
-                .normalize_or_zero();
-            let up = world_from_node
-                .transform_vector3(Vec3::Y)
-                .normalize_or_zero();
+            let forward = world_from_node.transform_vector3(-Vec3::Z).normalize_or_zero();
+            let up = world_from_node.transform_vector3(Vec3::Y).normalize_or_zero();
             out.camera = Some(Camera {
                 eye,
                 target: eye + forward,
@@ -116,37 +83,20 @@ fn visit(
                 None => (0..n).collect(),
             };
             if let Some(&bad) = flat.iter().find(|&&i| i >= n) {
-                return Err(format!(
-                    "malformed glTF: index {bad} is out of range for {n} vertices"
-                ));
+                return Err(format!("malformed glTF: index {bad} is out of range for {n} vertices"));
             }
             let indices = match prim.mode() {
                 gltf::mesh::Mode::Triangles => flat.chunks_exact(3).flatten().copied().collect(),
                 gltf::mesh::Mode::TriangleStrip => (0..flat.len().saturating_sub(2))
-                    .flat_map(|j| {
-                        if j % 2 == 0 {
-                            [flat[j], flat[j + 1], flat[j + 2]]
-                        } else {
-                            [flat[j + 1], flat[j], flat[j + 2]]
-                        }
-                    })
+                    .flat_map(|j| if j % 2 == 0 { [flat[j], flat[j + 1], flat[j + 2]] } else { [flat[j + 1], flat[j], flat[j + 2]] })
                     .collect(),
-                gltf::mesh::Mode::TriangleFan => (1..flat.len().saturating_sub(1))
-                    .flat_map(|j| [flat[0], flat[j], flat[j + 1]])
-                    .collect(),
+                gltf::mesh::Mode::TriangleFan => (1..flat.len().saturating_sub(1)).flat_map(|j| [flat[0], flat[j], flat[j + 1]]).collect(),
                 _ => continue,
             };
-            let normals: Vec<Vec3> = reader
-                .read_normals()
-                .map(|it| it.map(Vec3::from).collect())
-                .unwrap_or_default();
+            let normals: Vec<Vec3> = reader.read_normals().map(|it| it.map(Vec3::from).collect()).unwrap_or_default();
             out.all_normals &= normals.len() == positions.len();
             out.any_primitive = true;
-            let mut part = Mesh {
-                positions,
-                normals,
-                indices,
-            };
+            let mut part = Mesh { positions, normals, indices };
             if part.normals.len() != part.positions.len() {
                 part.normals = vec![Vec3::Z; part.positions.len()];
             }

@@ -29,10 +29,7 @@ pub struct Bounds {
 
 impl Bounds {
     /// The empty box, which any point grows.
-    pub const EMPTY: Bounds = Bounds {
-        min: Vec3::splat(f32::INFINITY),
-        max: Vec3::splat(f32::NEG_INFINITY),
-    };
+    pub const EMPTY: Bounds = Bounds { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
     pub fn grow(&mut self, p: Vec3) {
         self.min = self.min.min(p);
@@ -79,11 +76,7 @@ impl Mesh {
     /// The three corner positions of triangle `t`.
     pub fn triangle(&self, t: usize) -> [Vec3; 3] {
         let i = &self.indices[3 * t..3 * t + 3];
-        [
-            self.positions[i[0] as usize],
-            self.positions[i[1] as usize],
-            self.positions[i[2] as usize],
-        ]
+        [self.positions[i[0] as usize], self.positions[i[1] as usize], self.positions[i[2] as usize]]
     }
 
     /// Appends `other`, offsetting its indices.
@@ -118,30 +111,17 @@ impl Mesh {
             return Err(Error::Scene("the scene has no triangles".into()));
         }
         if self.indices.len() % 3 != 0 {
-            return Err(Error::Scene(format!(
-                "{} indices is not a whole number of triangles",
-                self.indices.len()
-            )));
+            return Err(Error::Scene(format!("{} indices is not a whole number of triangles", self.indices.len())));
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
-            return Err(Error::Scene(format!(
-                "vertex {i} has a non-finite position {:?}",
-                self.positions[i]
-            )));
+            return Err(Error::Scene(format!("vertex {i} has a non-finite position {:?}", self.positions[i])));
         }
         if self.normals.len() != self.positions.len() {
-            return Err(Error::Scene(format!(
-                "{} normals for {} vertices",
-                self.normals.len(),
-                self.positions.len()
-            )));
+            return Err(Error::Scene(format!("{} normals for {} vertices", self.normals.len(), self.positions.len())));
         }
         let n = self.positions.len() as u32;
         if let Some(k) = self.indices.iter().position(|&i| i >= n) {
-            return Err(Error::Scene(format!(
-                "index {} (at position {k}) is out of range for {n} vertices",
-                self.indices[k]
-            )));
+            return Err(Error::Scene(format!("index {} (at position {k}) is out of range for {n} vertices", self.indices[k])));
         }
         Ok(())
     }
@@ -164,10 +144,7 @@ impl Mesh {
             .collect();
         let mut faces_of: HashMap<u32, Vec<u32>> = HashMap::new();
         for (k, &i) in self.indices.iter().enumerate() {
-            faces_of
-                .entry(weld[i as usize])
-                .or_default()
-                .push((k / 3) as u32);
+            faces_of.entry(weld[i as usize]).or_default().push((k / 3) as u32);
         }
         let mut positions = Vec::with_capacity(self.positions.len());
         let mut normals = Vec::with_capacity(self.positions.len());
@@ -183,11 +160,7 @@ impl Mesh {
                     sum += ng;
                 }
             }
-            let n = if sum.length_squared() > 0.0 {
-                sum.normalize()
-            } else {
-                nf
-            };
+            let n = if sum.length_squared() > 0.0 { sum.normalize() } else { nf };
             let key = (i, [n.x.to_bits(), n.y.to_bits(), n.z.to_bits()]);
             let idx = *unique.entry(key).or_insert_with(|| {
                 positions.push(self.positions[i as usize]);
@@ -227,11 +200,7 @@ fn weld_by_position(positions: &[Vec3]) -> (Vec<u32>, usize) {
     let map = positions
         .iter()
         .enumerate()
-        .map(|(i, p)| {
-            *first
-                .entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-                .or_insert(i as u32)
-        })
+        .map(|(i, p)| *first.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_insert(i as u32))
         .collect();
     (map, first.len())
 }
@@ -241,11 +210,7 @@ mod tests {
     use super::*;
 
     fn quad() -> Mesh {
-        Mesh {
-            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
-            normals: vec![],
-            indices: vec![0, 1, 2, 0, 2, 3],
-        }
+        Mesh { positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y], normals: vec![], indices: vec![0, 1, 2, 0, 2, 3] }
     }
 
     #[test]
@@ -270,24 +235,12 @@ mod tests {
         assert!(m.validate().is_ok());
         let mut bad = m.clone();
         bad.indices[4] = 99;
-        assert!(bad
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("out of range"));
+        assert!(bad.validate().unwrap_err().to_string().contains("out of range"));
         let mut nan = m.clone();
         nan.positions[1].y = f32::NAN;
-        assert!(nan
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("non-finite"));
+        assert!(nan.validate().unwrap_err().to_string().contains("non-finite"));
         let empty = Mesh::default();
-        assert!(empty
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("no triangles"));
+        assert!(empty.validate().unwrap_err().to_string().contains("no triangles"));
     }
 
     #[test]

@@ -42,12 +42,7 @@ impl Scene {
     pub fn from_mesh(name: impl Into<String>, mesh: Mesh) -> Result<Scene> {
         mesh.validate()?;
         let boundary_edges = mesh.boundary_edge_count();
-        Ok(Scene {
-            name: name.into(),
-            mesh,
-            camera: None,
-            boundary_edges,
-        })
+        Ok(Scene { name: name.into(), mesh, camera: None, boundary_edges })
     }
 
     /// Loads a built-in scene by name, or a file by extension: `.obj`, `.ply`, `.gltf`, `.glb`.
@@ -60,19 +55,13 @@ impl Scene {
 
     /// Loads a mesh file; see [`Scene::load`].
     pub fn load_file(path: &Path) -> Result<Scene> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         let ext = match ext.as_deref() {
             Some(e @ ("obj" | "ply" | "gltf" | "glb")) => e.to_string(),
             _ => {
                 return Err(Error::load(
                     path,
-                    format!(
-                        "unknown scene: not a built-in scene ({}) and not a .obj, .ply, .gltf or .glb file",
-                        BUILTIN_SCENES.join(", ")
-                    ),
+                    format!("unknown scene: not a built-in scene ({}) and not a .obj, .ply, .gltf or .glb file", BUILTIN_SCENES.join(", ")),
                 ))
             }
         };
@@ -81,13 +70,7 @@ impl Scene {
             return Err(Error::load(path, "not a regular file"));
         }
         if meta.len() > MAX_FILE_BYTES {
-            return Err(Error::load(
-                path,
-                format!(
-                    "file is {} bytes, over the {MAX_FILE_BYTES}-byte limit",
-                    meta.len()
-                ),
-            ));
+            return Err(Error::load(path, format!("file is {} bytes, over the {MAX_FILE_BYTES}-byte limit", meta.len())));
         }
         let (mut mesh, camera, has_normals) = match ext.as_str() {
             "obj" => obj::load(path)?,
@@ -97,10 +80,7 @@ impl Scene {
         if !has_normals {
             mesh.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
         }
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let mut scene = Scene::from_mesh(name, mesh).map_err(|e| match e {
             Error::Scene(reason) => Error::load(path, reason),
             other => other,
@@ -111,8 +91,7 @@ impl Scene {
 
     /// The camera to render with: the file's own, else one framing the scene for `aspect`.
     pub fn default_camera(&self, aspect: f32) -> Camera {
-        self.camera
-            .unwrap_or_else(|| Camera::frame(&self.mesh.bounds(), aspect))
+        self.camera.unwrap_or_else(|| Camera::frame(&self.mesh.bounds(), aspect))
     }
 
     /// Adds a closed slab just under the scene's bounding box, wider than the scene, so that
@@ -125,11 +104,7 @@ impl Scene {
         let margin = Vec3::new(FLOOR_MARGIN * size, 0.0, FLOOR_MARGIN * size);
         let top = b.min.y - gap;
         let slab = shapes::cuboid(
-            Vec3::new(
-                b.min.x - margin.x,
-                top - FLOOR_THICKNESS * size,
-                b.min.z - margin.z,
-            ),
+            Vec3::new(b.min.x - margin.x, top - FLOOR_THICKNESS * size, b.min.z - margin.z),
             Vec3::new(b.max.x + margin.x, top, b.max.z + margin.z),
         );
         self.mesh.append(&slab);

@@ -20,36 +20,21 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
     if bytes.len() as u64 / 2 > MAX_ELEMENTS {
         return Err(format!("too large: over {MAX_ELEMENTS} lines"));
     }
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
-    let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    })
-    .map_err(|e| format!("malformed OBJ: {e}"))?;
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(|e| format!("malformed OBJ: {e}"))?;
     let mut mesh = Mesh::default();
     let all_have_normals = models.iter().all(|m| !m.mesh.normals.is_empty());
     for model in &models {
         let m = &model.mesh;
-        if m.positions.len() % 3 != 0 || (all_have_normals && m.normals.len() != m.positions.len())
-        {
+        if m.positions.len() % 3 != 0 || (all_have_normals && m.normals.len() != m.positions.len()) {
             return Err("malformed OBJ: vertex data is not whole triples".into());
         }
         let part = Mesh {
-            positions: m
-                .positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2]))
-                .collect(),
+            positions: m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
             normals: if all_have_normals {
-                m.normals
-                    .chunks_exact(3)
-                    .map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero())
-                    .collect()
+                m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()).collect()
             } else {
                 Vec::new()
             },
@@ -57,10 +42,7 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
         };
         let n = part.positions.len() as u32;
         if let Some(&bad) = part.indices.iter().find(|&&i| i >= n) {
-            return Err(format!(
-                "malformed OBJ: face index {} is out of range for {n} vertices",
-                bad + 1
-            ));
+            return Err(format!("malformed OBJ: face index {} is out of range for {n} vertices", bad + 1));
         }
         mesh.append(&part);
     }

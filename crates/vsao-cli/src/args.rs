@@ -1,0 +1,212 @@
+//! Command-line flags. The names are part of the interface: scripts rely on them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "vsao", version, about = "Voxel-Space Ambient Occlusion (Penmatsa & Wyman 2012) on the GPU")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Print the adapter, its backend, and the features and limits vsao uses.
+    Info,
+    /// Render AO of a scene to a 16-bit grey+alpha PNG.
+    Render(RenderArgs),
+    /// Write the raw voxel grid of a scene.
+    Voxelize(VoxelizeArgs),
+    /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
+    Reference(ReferenceArgs),
+    /// Compare two AO images: mae, rmse, psnr, ssim, bias, halo_mae.
+    Compare(CompareArgs),
+    /// Time the stages on the GPU over several frames and bin counts.
+    Bench(BenchArgs),
+}
+
+/// What to look at and from where.
+#[derive(Args, Clone)]
+pub struct SceneArgs {
+    /// A .obj/.ply/.gltf/.glb file or a built-in scene (default, sphere, box, torus, wall, plane).
+    #[arg(default_value = "default")]
+    pub scene: String,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1024x1024", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Add a closed floor slab just under the scene.
+    #[arg(long)]
+    pub floor: bool,
+    /// Camera position, x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// Point the camera looks at, x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub target: Option<[f32; 3]>,
+    /// Camera up vector, x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    pub fov: Option<f32>,
+    /// Near and far clip distances (default: the scene file's camera, else fitted to the scene).
+    #[arg(long)]
+    pub near: Option<f32>,
+    #[arg(long)]
+    pub far: Option<f32>,
+}
+
+/// The AO settings shared by render and bench.
+#[derive(Args, Clone)]
+pub struct AoArgs {
+    /// Start from a preset: low, medium, high, ultra, paper (= high: 512 bins, 36 × 2).
+    #[arg(long, default_value = "paper")]
+    pub preset: String,
+    /// Depth bins per pixel: a multiple of 32 in [32, 1024].
+    #[arg(long)]
+    pub bins: Option<u32>,
+    /// Hemisphere directions per pixel.
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// Steps along each direction.
+    #[arg(long)]
+    pub steps: Option<u32>,
+    /// AO radius in world units (default: 8% of the scene's bounding-box diagonal).
+    #[arg(long, allow_hyphen_values = true)]
+    pub radius: Option<f32>,
+    /// How an occupied voxel becomes occlusion: area (eq. 8, the default) or visibility.
+    #[arg(long)]
+    pub estimator: Option<String>,
+    /// Where the bins go: fit (the scene's depth range, default) or camera (near to far).
+    #[arg(long)]
+    pub depth_range: Option<String>,
+    /// Voxelization variant: parity (default) or mask.
+    #[arg(long)]
+    pub voxelizer: Option<String>,
+    /// Seed of the per-pixel sample pattern.
+    #[arg(long)]
+    pub seed: Option<u32>,
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    /// AO method: vsao-full.
+    #[arg(long, default_value = "vsao-full")]
+    pub method: String,
+    /// Output PNG (16-bit grey = visibility, alpha = coverage).
+    #[arg(short, long, default_value = "ao.png")]
+    pub output: PathBuf,
+    /// Also write the AO as float EXR (channels Y, A).
+    #[arg(long)]
+    pub exr: Option<PathBuf>,
+    /// Also write the view depth as float EXR, for `compare --depth`.
+    #[arg(long)]
+    pub depth_out: Option<PathBuf>,
+    /// Write settings, adapter and per-stage GPU timings as JSON.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Write debug images (normals, depth, voxel count and slice) into this folder.
+    #[arg(long)]
+    pub debug: Option<PathBuf>,
+    /// Bin shown by the debug voxel slice (default: the middle bin).
+    #[arg(long)]
+    pub debug_slice: Option<u32>,
+}
+
+#[derive(Args)]
+pub struct VoxelizeArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Depth bins per pixel: a multiple of 32 in [32, 1024].
+    #[arg(long, default_value_t = 512)]
+    pub bins: u32,
+    /// Where the bins go: fit or camera.
+    #[arg(long, default_value = "fit")]
+    pub depth_range: String,
+    /// Voxelization variant: parity or mask.
+    #[arg(long, default_value = "parity")]
+    pub voxelizer: String,
+    /// Raw grid: little-endian u32, word (y·W + x)·(bins/32) + w, bit b of word w = bin 32w + b.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// JSON with width, height, bins, near, far.
+    #[arg(long)]
+    pub meta: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct ReferenceArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Rays per pixel.
+    #[arg(long, default_value_t = 36)]
+    pub spp: u32,
+    /// AO radius in world units (default: as `render`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub radius: Option<f32>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    #[arg(short, long, default_value = "reference.png")]
+    pub output: PathBuf,
+    #[arg(long)]
+    pub exr: Option<PathBuf>,
+    #[arg(long)]
+    pub depth_out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    pub a: PathBuf,
+    /// The reference.
+    pub b: PathBuf,
+    /// Also write the metrics as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a colour-mapped |A − B| image with a legend.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// |A − B| at the top of the heatmap's colour scale.
+    #[arg(long, default_value_t = 0.25)]
+    pub heatmap_scale: f32,
+    /// View depth (EXR from `--depth-out`), for halo_mae.
+    #[arg(long)]
+    pub depth: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    /// Bin counts to time, comma-separated.
+    #[arg(long, default_value = "512,384,256,128", value_delimiter = ',')]
+    pub bins_list: Vec<u32>,
+    /// Timed frames per bin count, after 2 warm-up frames.
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+    /// Write the results as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
+    let p = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not WIDTHxHEIGHT"));
+    Ok((p(w)?, p(h)?))
+}
+
+fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
+    let v: Vec<f32> = s.split(',').map(|c| c.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| format!("'{s}' is not x,y,z"))?;
+    let v: [f32; 3] = v.try_into().map_err(|_| format!("'{s}' is not x,y,z"))?;
+    if v.iter().any(|c| !c.is_finite()) {
+        return Err(format!("'{s}' has a non-finite component"));
+    }
+    Ok(v)
+}

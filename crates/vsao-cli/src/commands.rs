@@ -1,0 +1,467 @@
+//! The subcommands: load, call the library, write files.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde_json::json;
+use vsao::camera::View;
+use vsao::compare::{compare, heatmap};
+use vsao::image_io::{self, AoImage};
+use vsao::reference::RayScene;
+use vsao::render::FrameStats;
+use vsao::settings::{DepthRange, Estimator, Voxelizer};
+use vsao::timing::STAGES;
+use vsao::{Camera, Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings};
+
+use crate::args::{AoArgs, BenchArgs, Cli, Command, CompareArgs, ReferenceArgs, RenderArgs, SceneArgs, VoxelizeArgs};
+
+/// Default AO radius as a fraction of the scene's bounding-box diagonal (before any floor).
+const DEFAULT_RADIUS_FRACTION: f32 = 0.08;
+/// Warm-up frames `bench` renders before timing.
+const WARMUP_FRAMES: u32 = 2;
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Info => info(),
+        Command::Render(a) => render(a),
+        Command::Voxelize(a) => voxelize(a),
+        Command::Reference(a) => reference(a),
+        Command::Compare(a) => compare_cmd(a),
+        Command::Bench(a) => bench(a),
+    }
+}
+
+/// A loaded scene, its camera and its default radius.
+struct Loaded {
+    scene: Scene,
+    view: View,
+    default_radius: f32,
+}
+
+fn load(args: &SceneArgs) -> Result<Loaded> {
+    let (w, h) = args.size;
+    if w == 0 || h == 0 {
+        return Err(Error::Setting(format!("--size {w}x{h}: width and height must be at least 1")));
+    }
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(warning) = scene.watertight_warning() {
+        eprintln!("vsao: {warning}");
+    }
+    let default_radius = DEFAULT_RADIUS_FRACTION * scene.mesh.bounds().extent().length();
+    if args.floor {
+        scene.add_floor();
+    }
+    let aspect = w as f32 / h as f32;
+    let mut cam = scene.default_camera(aspect);
+    let moved = args.eye.is_some() || args.target.is_some();
+    if let Some(e) = args.eye {
+        cam.eye = e.into();
+    }
+    if let Some(t) = args.target {
+        cam.target = t.into();
+    }
+    if let Some(u) = args.up {
+        cam.up = u.into();
+    }
+    if let Some(f) = args.fov {
+        cam.fov_y_deg = f;
+    }
+    if moved || args.floor {
+        fit_near_far(&mut cam, &scene);
+    }
+    if let Some(n) = args.near {
+        cam.near = n;
+    }
+    if let Some(f) = args.far {
+        cam.far = f;
+    }
+    cam.validate()?;
+    Ok(Loaded { view: View::new(cam, w, h), scene, default_radius })
+}
+
+/// Near and far hugging the scene's bounds as seen from the camera.
+fn fit_near_far(cam: &mut Camera, scene: &Scene) {
+    let forward = (cam.target - cam.eye).normalize_or_zero();
+    let depths = scene.mesh.bounds().corners().map(|c| (c - cam.eye).dot(forward));
+    let far = depths.iter().cloned().fold(f32::MIN, f32::max).max(1e-3) * 1.05;
+    let near = (depths.iter().cloned().fold(f32::MAX, f32::min) * 0.95).max(far * 1e-3);
+    (cam.near, cam.far) = (near, far);
+}
+
+fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
+    let mut s = Settings::preset(&args.preset)?;
+    s.radius = args.radius.unwrap_or(default_radius);
+    if let Some(b) = args.bins {
+        s.bins = b;
+    }
+    if let Some(n) = args.samples {
+        s.samples = n;
+    }
+    if let Some(n) = args.steps {
+        s.steps = n;
+    }
+    if let Some(e) = &args.estimator {
+        s.estimator = match e.as_str() {
+            "area" => Estimator::Area,
+            "visibility" => Estimator::Visibility,
+            _ => return Err(Error::Setting(format!("--estimator {e}: expected area or visibility"))),
+        };
+    }
+    if let Some(d) = &args.depth_range {
+        s.depth_range = parse_depth_range(d)?;
+    }
+    if let Some(v) = &args.voxelizer {
+        s.voxelizer = parse_voxelizer(v)?;
+    }
+    if let Some(seed) = args.seed {
+        s.seed = seed;
+    }
+    s.validate()?;
+    Ok(s)
+}
+
+fn parse_depth_range(s: &str) -> Result<DepthRange> {
+    match s {
+        "fit" => Ok(DepthRange::FitScene),
+        "camera" => Ok(DepthRange::Camera),
+        _ => Err(Error::Setting(format!("--depth-range {s}: expected fit or camera"))),
+    }
+}
+
+fn parse_voxelizer(s: &str) -> Result<Voxelizer> {
+    match s {
+        "parity" => Ok(Voxelizer::Parity),
+        "mask" => Ok(Voxelizer::Mask),
+        _ => Err(Error::Setting(format!("--voxelizer {s}: expected parity or mask"))),
+    }
+}
+
+/// Fails early, before any work, when an output's folder does not exist.
+fn check_output(path: Option<&Path>) -> Result<()> {
+    let Some(path) = path else { return Ok(()) };
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(Error::Io { path: path.into(), reason: format!("the folder {} does not exist", parent.display()) });
+    }
+    if path.is_dir() {
+        return Err(Error::Io { path: path.into(), reason: "is a folder, not a file".into() });
+    }
+    Ok(())
+}
+
+fn renderer() -> Result<Renderer> {
+    Renderer::new(GpuContext::new_headless()?)
+}
+
+fn info() -> Result<()> {
+    let r = renderer()?;
+    let ctx = &r.ctx;
+    let l = ctx.device.limits();
+    let i = &ctx.adapter_info;
+    println!("adapter:   {}", i.name);
+    println!("backend:   {:?}", i.backend);
+    println!("driver:    {} {}", i.driver, i.driver_info);
+    println!("type:      {:?}", i.device_type);
+    println!("timestamp queries:   {}", if ctx.has_timestamps() { "yes (per-stage GPU timings)" } else { "no (timings unavailable)" });
+    println!(
+        "depth clip control:  {}",
+        if ctx.has_depth_clip_control() { "yes (geometry before the near plane is voxelized)" } else { "no" }
+    );
+    println!("max texture size:    {}", l.max_texture_dimension_2d);
+    println!("max storage binding: {} MiB", l.max_storage_buffer_binding_size >> 20);
+    println!("max buffer size:     {} MiB", l.max_buffer_size >> 20);
+    println!("storage buffers per stage: {} (vsao binds 8 voxel slabs)", l.max_storage_buffers_per_shader_stage);
+    Ok(())
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref(), a.stats.as_deref()] {
+        check_output(p)?;
+    }
+    if let Some(d) = &a.debug {
+        if !d.is_dir() {
+            return Err(Error::Io { path: d.clone(), reason: "the --debug folder does not exist".into() });
+        }
+    }
+    let method = Method::parse(&a.method)?;
+    let loaded = load(&a.scene)?;
+    let settings = settings(&a.ao, loaded.default_radius)?;
+    let mut r = renderer()?;
+    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let stats = r.render(&geometry, &loaded.view, &settings, method)?;
+    let ao = r.read_ao()?;
+    image_io::write_ao_png(&a.output, &ao)?;
+    if let Some(p) = &a.exr {
+        image_io::write_exr(p, &ao)?;
+    }
+    if let Some(p) = &a.depth_out {
+        image_io::write_exr(p, &r.read_depth()?)?;
+    }
+    if let Some(p) = &a.stats {
+        let j = stats_json(&r, &loaded, &settings, method, &stats);
+        write_json(p, &j)?;
+    }
+    if let Some(dir) = &a.debug {
+        write_debug(&r, dir, &settings, a.debug_slice)?;
+    }
+    eprintln!(
+        "vsao: {} {}x{} {} bins, {} samples x {} steps, radius {:.4}: mean visibility {:.4} -> {}",
+        method.name(),
+        loaded.view.width,
+        loaded.view.height,
+        settings.bins,
+        settings.samples,
+        settings.steps,
+        settings.radius,
+        ao.mean_covered().unwrap_or(f64::NAN),
+        a.output.display()
+    );
+    Ok(())
+}
+
+fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats: &FrameStats) -> serde_json::Value {
+    json!({
+        "method": method.name(),
+        "scene": loaded.scene.name,
+        "triangles": loaded.scene.mesh.triangle_count(),
+        "boundary_edges": loaded.scene.boundary_edges,
+        "bins": s.bins,
+        "samples": s.samples,
+        "steps": s.steps,
+        "radius": s.radius,
+        "estimator": format!("{:?}", s.estimator).to_lowercase(),
+        "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
+        "seed": s.seed,
+        "depth_range": {
+            "mode": match stats.depth_range { DepthRange::FitScene => "fit", DepthRange::Camera => "camera" },
+            "near": stats.range.near,
+            "far": stats.range.far,
+        },
+        "width": loaded.view.width,
+        "height": loaded.view.height,
+        "adapter": r.ctx.adapter_label(),
+        "timings_ms": stats.timings.to_json(),
+    })
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).expect("JSON values serialize");
+    image_io::write_atomic(path, |w| writeln!(w, "{text}"))
+}
+
+
+fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>) -> Result<()> {
+    let depth = r.read_depth()?;
+    let normals = r.read_normals()?;
+    let (w, h) = (depth.width, depth.height);
+    let (grid, range) = r.read_voxels()?;
+    let words = (s.bins / 32) as usize;
+    let slice = slice.unwrap_or(s.bins / 2);
+    if slice >= s.bins {
+        return Err(Error::Setting(format!("--debug-slice {slice} is outside [0, {})", s.bins)));
+    }
+    let grey = |v: f32| [(v.clamp(0.0, 1.0) * 255.0).round() as u8; 3];
+    let mut n_rgb = Vec::new();
+    let mut d_rgb = Vec::new();
+    let mut count_rgb = Vec::new();
+    let mut slice_rgb = Vec::new();
+    for p in 0..(w * h) as usize {
+        let n = normals[p];
+        n_rgb.extend(if depth.covered[p] { [n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8) } else { [0; 3] });
+        // Nearer is brighter, over the bin range.
+        d_rgb.extend(if depth.covered[p] { grey(1.0 - (depth.value[p] - range.near) / (range.far - range.near)) } else { [0; 3] });
+        let column = &grid[p * words..(p + 1) * words];
+        let occupied: u32 = column.iter().map(|w| w.count_ones()).sum();
+        count_rgb.extend(grey(occupied as f32 / s.bins as f32 * 4.0));
+        let bit = column[(slice / 32) as usize] >> (slice % 32) & 1;
+        slice_rgb.extend(grey(bit as f32));
+    }
+    image_io::write_rgb_png(&dir.join("normals.png"), w, h, &n_rgb)?;
+    image_io::write_rgb_png(&dir.join("depth.png"), w, h, &d_rgb)?;
+    image_io::write_rgb_png(&dir.join("voxel_count.png"), w, h, &count_rgb)?;
+    image_io::write_rgb_png(&dir.join(format!("voxel_slice_{slice}.png")), w, h, &slice_rgb)?;
+    Ok(())
+}
+
+fn voxelize(a: VoxelizeArgs) -> Result<()> {
+    check_output(Some(&a.output))?;
+    check_output(a.meta.as_deref())?;
+    let loaded = load(&a.scene)?;
+    let settings = Settings {
+        bins: a.bins,
+        depth_range: parse_depth_range(&a.depth_range)?,
+        voxelizer: parse_voxelizer(&a.voxelizer)?,
+        ..Settings::paper()
+    };
+    vsao::settings::validate_bins(a.bins)?;
+    let mut r = renderer()?;
+    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let stats = r.voxelize(&geometry, &loaded.view, &settings)?;
+    let (grid, range) = r.read_voxels()?;
+    image_io::write_atomic(&a.output, |w| w.write_all(bytemuck_le(&grid).as_slice()))?;
+    if let Some(m) = &a.meta {
+        let j = json!({"width": loaded.view.width, "height": loaded.view.height, "bins": a.bins, "near": range.near, "far": range.far,
+                       "voxelizer": a.voxelizer, "timings_ms": stats.timings.to_json()});
+        write_json(m, &j)?;
+    }
+    let occupied: u64 = grid.iter().map(|w| w.count_ones() as u64).sum();
+    eprintln!("vsao: {} occupied voxels of {} -> {}", occupied, grid.len() as u64 * 32, a.output.display());
+    Ok(())
+}
+
+/// Little-endian bytes of the grid, whatever the host's byte order.
+fn bytemuck_le(words: &[u32]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+fn reference(a: ReferenceArgs) -> Result<()> {
+    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref()] {
+        check_output(p)?;
+    }
+    let loaded = load(&a.scene)?;
+    let radius = a.radius.unwrap_or(loaded.default_radius);
+    let start = Instant::now();
+    let rs = RayScene::new(&loaded.scene.mesh)?;
+    let build = start.elapsed();
+    let bar = indicatif::ProgressBar::new(loaded.view.height as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows {eta}").expect("valid template"));
+    let start = Instant::now();
+    let out = rs.render(&loaded.view, a.spp, radius, a.seed, &|rows| bar.set_position(rows as u64))?;
+    bar.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    image_io::write_ao_png(&a.output, &out.ao)?;
+    if let Some(p) = &a.exr {
+        image_io::write_exr(p, &out.ao)?;
+    }
+    if let Some(p) = &a.depth_out {
+        image_io::write_exr(p, &out.depth)?;
+    }
+    eprintln!(
+        "vsao: reference {}x{} {} spp radius {:.4}: BVH {:.2} s, trace {:.2} s, {:.2} Mrays/s on {} threads -> {}",
+        loaded.view.width,
+        loaded.view.height,
+        a.spp,
+        radius,
+        build.as_secs_f64(),
+        secs,
+        out.rays as f64 / secs / 1e6,
+        rayon::current_num_threads(),
+        a.output.display()
+    );
+    Ok(())
+}
+
+fn read_image(path: &Path) -> Result<AoImage> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("exr") => image_io::read_exr(path),
+        Some("png") => image_io::read_png(path),
+        _ => Err(Error::Io { path: path.into(), reason: "expected a .png or .exr image".into() }),
+    }
+}
+
+fn compare_cmd(a: CompareArgs) -> Result<()> {
+    check_output(a.json.as_deref())?;
+    check_output(a.heatmap.as_deref())?;
+    if !(a.heatmap_scale.is_finite() && a.heatmap_scale > 0.0) {
+        return Err(Error::Setting(format!("--heatmap-scale {} must be > 0", a.heatmap_scale)));
+    }
+    let (ia, ib) = (read_image(&a.a)?, read_image(&a.b)?);
+    let depth = a.depth.as_deref().map(image_io::read_exr).transpose()?;
+    let m = compare(&ia, &ib, depth.as_ref())?;
+    let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },
+                   "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_pixels": m.halo_pixels});
+    println!("{j}");
+    if let Some(p) = &a.json {
+        write_json(p, &j)?;
+    }
+    if let Some(p) = &a.heatmap {
+        let (rgb, h) = heatmap(&ia, &ib, a.heatmap_scale);
+        image_io::write_rgb_png(p, ia.width, h, &rgb)?;
+    }
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> Result<()> {
+    check_output(a.json.as_deref())?;
+    if a.frames == 0 {
+        return Err(Error::Setting("--frames must be at least 1".into()));
+    }
+    let loaded = load(&a.scene)?;
+    let base = settings(&a.ao, loaded.default_radius)?;
+    for &b in &a.bins_list {
+        vsao::settings::validate_bins(b)?;
+    }
+    let mut r = renderer()?;
+    if !r.ctx.has_timestamps() {
+        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which bench needs".into() });
+    }
+    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let mut runs = Vec::new();
+    for &bins in &a.bins_list {
+        let s = Settings { bins, ..base };
+        for _ in 0..WARMUP_FRAMES {
+            r.render(&geometry, &loaded.view, &s, Method::VsaoFull)?;
+        }
+        let mut frames = Vec::new();
+        for _ in 0..a.frames {
+            frames.push(r.render(&geometry, &loaded.view, &s, Method::VsaoFull)?.timings);
+        }
+        let stat = |f: &dyn Fn(&vsao::timing::StageTimings) -> f64| {
+            let mut v: Vec<f64> = frames.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            (v[v.len() / 2], v[0], v[v.len() - 1])
+        };
+        let stages: Vec<(&str, (f64, f64, f64))> = STAGES.iter().map(|&st| (st, stat(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
+        let total = stat(&|t| t.total_ms().unwrap_or(0.0));
+        runs.push((bins, stages, total));
+    }
+    println!("adapter: {}", r.ctx.adapter_label());
+    println!(
+        "scene: {} ({} triangles), {}x{}, {} samples x {} steps, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        loaded.scene.name,
+        loaded.scene.mesh.triangle_count(),
+        loaded.view.width,
+        loaded.view.height,
+        base.samples,
+        base.steps,
+        base.radius,
+        base.voxelizer,
+        base.estimator,
+        a.frames
+    );
+    print!("{:<10}", "stage");
+    for (bins, _, _) in &runs {
+        print!("{:>26}", format!("{bins} bins"));
+    }
+    println!();
+    for (k, st) in STAGES.iter().enumerate() {
+        print!("{st:<10}");
+        for (_, stages, _) in &runs {
+            let (m, lo, hi) = stages[k].1;
+            print!("{:>26}", format!("{m:.2} [{lo:.2}-{hi:.2}]"));
+        }
+        println!();
+    }
+    print!("{:<10}", "total");
+    for (_, _, (m, lo, hi)) in &runs {
+        print!("{:>26}", format!("{m:.2} [{lo:.2}-{hi:.2}]"));
+    }
+    println!();
+    if let Some(p) = &a.json {
+        let runs_json: Vec<_> = runs
+            .iter()
+            .map(|(bins, stages, total)| {
+                let st: serde_json::Map<String, serde_json::Value> =
+                    stages.iter().map(|(n, (m, _, _))| (n.to_string(), json!(m))).collect();
+                let range: serde_json::Map<String, serde_json::Value> =
+                    stages.iter().map(|(n, (_, lo, hi))| (n.to_string(), json!([lo, hi]))).collect();
+                json!({"bins": bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": total.0})
+            })
+            .collect();
+        let j = json!({"adapter": r.ctx.adapter_label(), "scene": loaded.scene.name, "width": loaded.view.width, "height": loaded.view.height,
+                       "samples": base.samples, "steps": base.steps, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
+                       "frames": a.frames, "runs": runs_json});
+        write_json(p, &j)?;
+    }
+    Ok(())
+}
