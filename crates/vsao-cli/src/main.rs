@@ -11,7 +11,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).format_timestamp(None).init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error,wgpu_hal=off")).format_timestamp(None).init();
     // A panic is a bug, but the user still gets one line, not a backtrace dump.
     std::panic::set_hook(Box::new(|info| {
         let msg = info
@@ -26,7 +26,9 @@ fn main() -> ExitCode {
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("vsao: error: {e}");
+            // One line, whatever a parser's message holds.
+            let line = e.to_string().split_whitespace().collect::<Vec<_>>().join(" ");
+            eprintln!("vsao: error: {line}");
             ExitCode::from(match e {
                 vsao::Error::Setting(_) => 2,
                 _ => 1,

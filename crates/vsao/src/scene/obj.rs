@@ -20,6 +20,14 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
     if bytes.len() as u64 / 2 > MAX_ELEMENTS {
         return Err(format!("too large: over {MAX_ELEMENTS} lines"));
     }
+    // tobj drops a face of fewer than three vertices silently; in a file cut short that is the
+    // last line, and the user should hear the file is broken rather than get a mesh with a hole.
+    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
+        if words.next() == Some(b"f".as_slice()) && words.count() < 3 {
+            return Err(format!("malformed OBJ: line {} has a face of fewer than 3 vertices (truncated file?)", n + 1));
+        }
+    }
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _materials) =
@@ -67,5 +75,6 @@ mod tests {
     fn garbage_is_an_error() {
         assert!(parse(b"v 0 0 0\nv 1 x 0\nf 1 2 3\n").is_err());
         assert!(parse(b"v 0 0 0\nf 1 2 9\n").is_err());
+        assert!(parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2").unwrap_err().contains("fewer than 3"));
     }
 }

@@ -1,0 +1,153 @@
+//! Loaders: counts, normals, transforms, strips, on the shared test models and on files the
+//! tests write.
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+use vsao::Scene;
+
+/// `../shared/models` beside the checkout. Missing only outside the project's machines; there
+/// (and in CI, `CI` set) its absence is a failure, not a skip.
+fn models() -> Option<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(std::env::var_os("CI").is_none(), "the shared test models are missing at {}", dir.display());
+    eprintln!("skipped: no shared models at {}", dir.display());
+    None
+}
+
+#[test]
+fn stanford_bunny_counts_and_holes() {
+    let Some(dir) = models() else { return };
+    let s = Scene::load_file(&dir.join("stanford-bunny.obj")).unwrap();
+    assert_eq!(s.mesh.triangle_count(), 69_451);
+    assert_eq!(s.boundary_edges, 223, "the bunny's base has holes");
+    assert!(s.watertight_warning().unwrap().contains("223 boundary edges"));
+    assert_eq!(s.mesh.normals.len(), s.mesh.positions.len());
+    assert!(s.mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-4));
+}
+
+#[test]
+fn igea_triangle_strips_unroll_to_a_consistent_surface() {
+    let Some(dir) = models() else { return };
+    let s = Scene::load_file(&dir.join("igea.ply")).unwrap();
+    let tris = s.mesh.triangle_count();
+    assert!((250_000..290_000).contains(&tris), "{tris} triangles");
+    // Consistent winding: the alternating strip order must make neighbouring faces agree, so
+    // the area-weighted normals point the same way as their own faces almost everywhere.
+    let agree = (0..tris)
+        .filter(|&t| {
+            let [a, b, c] = s.mesh.triangle(t);
+            let face = (b - a).cross(c - a);
+            let n = s.mesh.normals[s.mesh.indices[3 * t] as usize];
+            face.dot(n) > 0.0
+        })
+        .count();
+    assert!(agree as f64 > 0.99 * tris as f64, "{agree} of {tris} faces agree with their normals");
+}
+
+#[test]
+fn closed_models_are_reported_watertight() {
+    let Some(dir) = models() else { return };
+    for (name, tris) in [("cow.obj", 5_804), ("fandisk.obj", 12_946), ("rocker-arm.obj", 20_088), ("spot.obj", 5_856), ("homer.obj", 12_000)] {
+        let s = Scene::load_file(&dir.join(name)).unwrap();
+        assert_eq!(s.mesh.triangle_count(), tris, "{name}");
+        assert_eq!(s.boundary_edges, 0, "{name} is closed");
+    }
+    let teapot = Scene::load_file(&dir.join("teapot.obj")).unwrap();
+    // The models' README counts 1,036 boundary edges by index; vsao welds bit-identical positions
+    // first (a duplicated seam vertex is no hole for a ray), which leaves the real openings.
+    assert!(teapot.boundary_edges > 0 && teapot.boundary_edges < 1_036, "{}", teapot.boundary_edges);
+}
+
+#[test]
+fn fandisk_keeps_its_creases_sharp() {
+    let Some(dir) = models() else { return };
+    let s = Scene::load_file(&dir.join("fandisk.obj")).unwrap();
+    // Crease splitting duplicates the vertices on sharp edges; blind averaging would not.
+    assert!(s.mesh.positions.len() > 6_475, "{} vertices", s.mesh.positions.len());
+}
+
+/// Writes a glTF with a node hierarchy (translation, then a child with rotation and scale), a
+/// quad without normals and a camera, and checks the placed geometry and the camera.
+#[test]
+fn gltf_node_transforms_and_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let positions: [f32; 12] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
+    let indices: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bin: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    std::fs::write(dir.path().join("quad.bin"), &bin).unwrap();
+    let s = std::f32::consts::FRAC_1_SQRT_2;
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 2]}],
+        "nodes": [
+            {"translation": [10.0, 0.0, 0.0], "children": [1]},
+            // 90° about +z, then scale 2: local (1,0,0) -> (0,2,0).
+            {"rotation": [0.0, 0.0, s, s], "scale": [2.0, 2.0, 2.0], "mesh": 0},
+            {"translation": [0.0, 1.0, 5.0], "camera": 0}
+        ],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.7, "znear": 0.1, "zfar": 50.0, "aspectRatio": 1.0}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 12}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}
+        ]
+    });
+    let path = dir.path().join("scene.gltf");
+    std::fs::write(&path, serde_json::to_string(&gltf).unwrap()).unwrap();
+    let scene = Scene::load_file(&path).unwrap();
+    assert_eq!(scene.mesh.triangle_count(), 2);
+    let b = scene.mesh.bounds();
+    // Quad (0..1)² scaled by 2, rotated 90° about z: x in [−2, 0], y in [0, 2]; then +10 in x.
+    assert!((b.min - Vec3::new(8.0, 0.0, 0.0)).length() < 1e-5 && (b.max - Vec3::new(10.0, 2.0, 0.0)).length() < 1e-5, "{b:?}");
+    // No normals in the file: computed, facing +z (the quad's winding).
+    assert!(scene.mesh.normals.iter().all(|n| (*n - Vec3::Z).length() < 1e-5));
+    let cam = scene.camera.expect("the file's camera");
+    assert!((cam.eye - Vec3::new(0.0, 1.0, 5.0)).length() < 1e-6);
+    assert!((cam.target - cam.eye - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6, "looks down −z");
+    assert!((cam.fov_y_deg - 0.7f32.to_degrees()).abs() < 1e-4 && cam.near == 0.1 && cam.far == 50.0);
+    // The same scene as .glb loads the same.
+    let glb = gltf_to_glb(&serde_json::to_string(&{
+        let mut g = gltf.clone();
+        g["buffers"] = serde_json::json!([{"byteLength": bin.len()}]);
+        g
+    })
+    .unwrap(), &bin);
+    let glb_path = dir.path().join("scene.glb");
+    std::fs::write(&glb_path, glb).unwrap();
+    let from_glb = Scene::load_file(&glb_path).unwrap();
+    assert_eq!(from_glb.mesh, scene.mesh);
+}
+
+fn gltf_to_glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(b);
+    out
+}
