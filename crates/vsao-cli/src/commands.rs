@@ -249,7 +249,6 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     image_io::write_atomic(path, |w| writeln!(w, "{text}"))
 }
 
-
 fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>) -> Result<()> {
     let depth = r.read_depth()?;
     let normals = r.read_normals()?;

@@ -15,10 +15,8 @@ fn bad_input_corpus() {
         assert_eq!(cols.len(), 5, "malformed case line: {line}");
         let (name, status, needle, env, args) = (cols[0], cols[1].parse::<i32>().unwrap(), cols[2], cols[3], cols[4]);
         let out = tempfile::tempdir().unwrap();
-        let args: Vec<String> = args
-            .split(' ')
-            .map(|a| a.replace("{dir}", dir.to_str().unwrap()).replace("{out}", out.path().to_str().unwrap()))
-            .collect();
+        let args: Vec<String> =
+            args.split(' ').map(|a| a.replace("{dir}", dir.to_str().unwrap()).replace("{out}", out.path().to_str().unwrap())).collect();
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_vsao"));
         cmd.args(&args);
         if env != "-" {
@@ -31,11 +29,17 @@ fn bad_input_corpus() {
         let stderr = String::from_utf8_lossy(&result.stderr);
         // The Vulkan loader and Mesa may print their own lines; ours start with "vsao:" or come
         // from clap ("error:"), and there must be exactly one.
-        let ours: Vec<&str> = stderr.lines().filter(|l| l.starts_with("vsao: error") || l.starts_with("error: ")).filter(|l| !l.contains("XDG_RUNTIME_DIR")).collect();
+        let ours: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.starts_with("vsao: error") || l.starts_with("error: "))
+            .filter(|l| !l.contains("XDG_RUNTIME_DIR"))
+            .collect();
         let left: Vec<_> = std::fs::read_dir(out.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         let code = result.status.code();
         if code != Some(status) || ours.len() != 1 || !ours[0].contains(needle) || !left.is_empty() {
-            failures.push(format!("{name}: exit {code:?} (want {status}), messages {ours:?} (want one containing {needle:?}), files left {left:?}"));
+            failures.push(format!(
+                "{name}: exit {code:?} (want {status}), messages {ours:?} (want one containing {needle:?}), files left {left:?}"
+            ));
         }
         count += 1;
     }

@@ -34,7 +34,10 @@ impl GBuffer {
                 view_formats: &[],
             })
         };
-        let color = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let color = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST;
         GBuffer {
             depth_vs: make("vsao_gbuffer_depth_vs", DEPTH_VS_FORMAT, color),
             normal_vs: make("vsao_gbuffer_normal_vs", NORMAL_VS_FORMAT, color),

@@ -6,7 +6,7 @@ use glam::Vec3;
 use crate::camera::View;
 use crate::error::{Error, Result};
 use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
-use crate::gbuffer::{GBuffer, GBufferPass};
+use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
@@ -60,6 +60,8 @@ pub struct Renderer {
     occlusion_pass: OcclusionPass,
     timer: GpuTimer,
     targets: Option<Targets>,
+    /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
+    external_gbuffer: Option<wgpu::Texture>,
 }
 
 /// Resources of one image size and bin count.
@@ -93,7 +95,7 @@ impl Renderer {
             (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), OcclusionPass::new(&ctx, &frame_layout))
         })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
-        Ok(Renderer { ctx, frame_layout, gbuffer_pass, voxelize_pass, occlusion_pass, timer, targets: None })
+        Ok(Renderer { ctx, frame_layout, gbuffer_pass, voxelize_pass, occlusion_pass, timer, targets: None, external_gbuffer: None })
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -206,6 +208,50 @@ impl Renderer {
 
     /// Records the frame in the paper's order, up to occlusion when `method` is given.
     fn record_frame(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Option<Method>) -> Result<FrameStats> {
+        self.external_gbuffer = None;
+        self.record(geometry, view, settings, method, None)
+    }
+
+    /// Renders `method` over a G-buffer the caller has already drawn, instead of vsao's own
+    /// G-buffer pass: `depth_vs` is `R32Float` view depth (distance along the camera's forward
+    /// axis, 0 on background) and `normal_vs` is `Rgba16Float` view-space normals, both of the
+    /// view's size with `TEXTURE_BINDING` usage. The voxelization still draws `geometry`.
+    pub fn render_with_gbuffer(
+        &mut self,
+        geometry: &SceneGeometry,
+        view: &View,
+        settings: &Settings,
+        method: Method,
+        depth_vs: &wgpu::Texture,
+        normal_vs: &wgpu::Texture,
+    ) -> Result<FrameStats> {
+        for (name, tex, format) in [("depth_vs", depth_vs, DEPTH_VS_FORMAT), ("normal_vs", normal_vs, NORMAL_VS_FORMAT)] {
+            if tex.format() != format || (tex.width(), tex.height()) != (view.width, view.height) {
+                return Err(Error::Setting(format!(
+                    "G-buffer texture {name} is {:?} {}x{}; expected {format:?} {}x{}",
+                    tex.format(),
+                    tex.width(),
+                    tex.height(),
+                    view.width,
+                    view.height
+                )));
+            }
+            if !tex.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+                return Err(Error::Setting(format!("G-buffer texture {name} lacks TEXTURE_BINDING usage")));
+            }
+        }
+        self.external_gbuffer = Some(depth_vs.clone());
+        self.record(geometry, view, settings, Some(method), Some((depth_vs, normal_vs)))
+    }
+
+    fn record(
+        &mut self,
+        geometry: &SceneGeometry,
+        view: &View,
+        settings: &Settings,
+        method: Option<Method>,
+        external: Option<(&wgpu::Texture, &wgpu::Texture)>,
+    ) -> Result<FrameStats> {
         settings.validate()?;
         view.camera.validate()?;
         self.check_size(view.width, view.height, settings.bins)?;
@@ -218,7 +264,13 @@ impl Renderer {
         self.timer.reset();
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
         // The paper's pipeline, in order.
-        self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
+        let external_inputs = match external {
+            None => {
+                self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
+                None
+            }
+            Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(&self.ctx, depth_vs, normal_vs, &t.visibility)),
+        };
         let target = t.dummy_target.create_view(&Default::default());
         self.voxelize_pass.record(
             &mut encoder,
@@ -237,7 +289,7 @@ impl Renderer {
                     &mut encoder,
                     &t.frame_group,
                     &t.occlusion_voxels,
-                    &t.occlusion_inputs,
+                    external_inputs.as_ref().unwrap_or(&t.occlusion_inputs),
                     (t.width, t.height),
                     &mut self.timer,
                 );
@@ -254,10 +306,16 @@ impl Renderer {
         self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
-    /// The last frame's view depth (0 on background).
+    /// vsao's own G-buffer textures (view depth, view-space normals) of the last frame.
+    pub fn gbuffer_textures(&self) -> Result<(&wgpu::Texture, &wgpu::Texture)> {
+        let t = self.targets()?;
+        Ok((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs))
+    }
+
+    /// The last frame's view depth (0 on background): vsao's G-buffer, or the caller's.
     pub fn read_depth(&self) -> Result<AoImage> {
         let t = self.targets()?;
-        let bytes = self.ctx.read_texture(&t.gbuffer.depth_vs)?;
+        let bytes = self.ctx.read_texture(self.external_gbuffer.as_ref().unwrap_or(&t.gbuffer.depth_vs))?;
         let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
         let covered = value.iter().map(|&d| d > 0.0).collect();
         Ok(AoImage { width: t.width, height: t.height, value, covered })

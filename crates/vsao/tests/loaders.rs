@@ -51,7 +51,9 @@ fn igea_triangle_strips_unroll_to_a_consistent_surface() {
 #[test]
 fn closed_models_are_reported_watertight() {
     let Some(dir) = models() else { return };
-    for (name, tris) in [("cow.obj", 5_804), ("fandisk.obj", 12_946), ("rocker-arm.obj", 20_088), ("spot.obj", 5_856), ("homer.obj", 12_000)] {
+    for (name, tris) in
+        [("cow.obj", 5_804), ("fandisk.obj", 12_946), ("rocker-arm.obj", 20_088), ("spot.obj", 5_856), ("homer.obj", 12_000)]
+    {
         let s = Scene::load_file(&dir.join(name)).unwrap();
         assert_eq!(s.mesh.triangle_count(), tris, "{name}");
         assert_eq!(s.boundary_edges, 0, "{name} is closed");
@@ -117,12 +119,15 @@ fn gltf_node_transforms_and_camera() {
     assert!((cam.target - cam.eye - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6, "looks down −z");
     assert!((cam.fov_y_deg - 0.7f32.to_degrees()).abs() < 1e-4 && cam.near == 0.1 && cam.far == 50.0);
     // The same scene as .glb loads the same.
-    let glb = gltf_to_glb(&serde_json::to_string(&{
-        let mut g = gltf.clone();
-        g["buffers"] = serde_json::json!([{"byteLength": bin.len()}]);
-        g
-    })
-    .unwrap(), &bin);
+    let glb = gltf_to_glb(
+        &serde_json::to_string(&{
+            let mut g = gltf.clone();
+            g["buffers"] = serde_json::json!([{"byteLength": bin.len()}]);
+            g
+        })
+        .unwrap(),
+        &bin,
+    );
     let glb_path = dir.path().join("scene.glb");
     std::fs::write(&glb_path, glb).unwrap();
     let from_glb = Scene::load_file(&glb_path).unwrap();

@@ -129,3 +129,30 @@ fn fixed_seed_gives_the_same_image() {
     let c = render(&mut r, &scene.mesh, &view, &Settings { seed: 7, ..s });
     assert_ne!(a.value, c.value, "the seed must change the sample pattern");
 }
+
+/// The embedding path: AO over a caller's own G-buffer textures equals AO over vsao's.
+#[test]
+fn callers_gbuffer_gives_the_same_ao() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 64, 48);
+    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
+    let own = r.read_ao().unwrap();
+    // "The engine's" G-buffer: drawn by a separate renderer on the same device into its textures.
+    let mut engine = Renderer::new(r.ctx.clone()).unwrap();
+    let gbuffer = vsao::gbuffer::GBuffer::new(&r.ctx, 64, 48);
+    engine.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
+    let mut enc = r.ctx.device.create_command_encoder(&Default::default());
+    let (theirs_depth, theirs_normal) = engine.gbuffer_textures().unwrap();
+    enc.copy_texture_to_texture(theirs_depth.as_image_copy(), gbuffer.depth_vs.as_image_copy(), theirs_depth.size());
+    enc.copy_texture_to_texture(theirs_normal.as_image_copy(), gbuffer.normal_vs.as_image_copy(), theirs_normal.size());
+    r.ctx.queue.submit([enc.finish()]);
+    r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
+    assert_eq!(r.read_ao().unwrap(), own);
+    // A G-buffer of the wrong size is refused with a clear error.
+    let small = vsao::gbuffer::GBuffer::new(&r.ctx, 32, 32);
+    let err = r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &small.depth_vs, &small.normal_vs).unwrap_err();
+    assert!(err.to_string().contains("expected R32Float 64x48"), "{err}");
+}
