@@ -82,7 +82,7 @@ pub struct AoArgs {
     /// Where the bins go: fit (the scene's depth range, default) or camera (near to far).
     #[arg(long)]
     pub depth_range: Option<String>,
-    /// Voxelization variant: parity (default) or mask.
+    /// Voxelization variant: mask (default) or parity.
     #[arg(long)]
     pub voxelizer: Option<String>,
     /// Seed of the per-pixel sample pattern.
@@ -129,8 +129,8 @@ pub struct VoxelizeArgs {
     /// Where the bins go: fit or camera.
     #[arg(long, default_value = "fit")]
     pub depth_range: String,
-    /// Voxelization variant: parity or mask.
-    #[arg(long, default_value = "parity")]
+    /// Voxelization variant: mask or parity.
+    #[arg(long, default_value = "mask")]
     pub voxelizer: String,
     /// Raw grid: little-endian u32, word (y·W + x)·(bins/32) + w, bit b of word w = bin 32w + b.
     #[arg(short, long)]

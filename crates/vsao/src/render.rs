@@ -114,7 +114,7 @@ impl Renderer {
             return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
         }
         let layout = VoxelLayout::new(width, height, bins);
-        let slab_limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let slab_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if layout.slab_bytes() > slab_limit {
             return Err(Error::Setting(format!(
                 "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
@@ -143,7 +143,7 @@ impl Renderer {
         };
         let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
         let (lo, hi) = (lo.max(nearest), hi.min(cam.far));
-        if !(hi > lo) {
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             return camera;
         }
         // Pad a little so the nearest and farthest surfaces fall inside bins, not on the ends.

@@ -72,7 +72,10 @@ impl Settings {
         Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
-            voxelizer: Voxelizer::Parity,
+            // Measured faster (`vsao bench`, stanford-bunny --floor, 1024², lavapipe): 149 ms against
+            // 336 ms at 512 bins, 63 against 118 at 128. The parity variant's one atomic per
+            // fragment does not pay for its extra per-pixel resolve pass over every word.
+            voxelizer: Voxelizer::Mask,
             samples: 36,
             steps: 2,
             radius: 1.0,
