@@ -48,11 +48,12 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
         eprintln!("vsao: {warning}");
     }
     let default_radius = DEFAULT_RADIUS_FRACTION * scene.mesh.bounds().extent().length();
+    // Frame the object itself, not the wide floor added under it.
+    let aspect = w as f32 / h as f32;
+    let mut cam = scene.default_camera(aspect);
     if args.floor {
         scene.add_floor();
     }
-    let aspect = w as f32 / h as f32;
-    let mut cam = scene.default_camera(aspect);
     let moved = args.eye.is_some() || args.target.is_some();
     if let Some(e) = args.eye {
         cam.eye = e.into();
