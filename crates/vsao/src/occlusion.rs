@@ -5,9 +5,9 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::GpuContext;
+use crate::gpu::{per_pixel_pass, GpuContext};
 use crate::timing::GpuTimer;
-use crate::voxelize::{slab_layout, WORKGROUP};
+use crate::voxelize::slab_layout;
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
@@ -99,15 +99,7 @@ impl OcclusionPass {
         size: (u32, u32),
         timer: &mut GpuTimer,
     ) {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("vsao_occlusion_full_pass"),
-            timestamp_writes: timer.compute("occlusion"),
-        });
-        pass.set_pipeline(&self.full);
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, slabs, &[]);
-        pass.set_bind_group(2, inputs, &[]);
-        pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+        per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", &self.full, &[frame, slabs, inputs], size, timer);
     }
 }
 

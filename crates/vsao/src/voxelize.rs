@@ -38,7 +38,7 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
-use crate::gpu::GpuContext;
+use crate::gpu::{per_pixel_pass, GpuContext};
 use crate::scene::Mesh;
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
@@ -49,8 +49,6 @@ pub const BINS_PER_SLAB: u32 = 128;
 pub const MAX_SLABS: u32 = 8;
 /// Depth snapping, in steps per bin; must equal `DEPTH_SUBSTEPS` in common.wgsl.
 pub const DEPTH_SUBSTEPS: f32 = 256.0;
-/// Compute workgroup edge, pixels; must equal `WORKGROUP` in the shaders.
-pub(crate) const WORKGROUP: u32 = 8;
 
 /// How the bits of a grid are spread over the slabs; see the module docs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -252,17 +250,8 @@ impl VoxelizePass {
         variant: Voxelizer,
         timer: &mut GpuTimer,
     ) {
-        let groups = (grid.layout.width.div_ceil(WORKGROUP), grid.layout.height.div_ceil(WORKGROUP));
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("vsao_voxelize_clear_pass"),
-                timestamp_writes: timer.compute("voxelize"),
-            });
-            pass.set_pipeline(&self.clear);
-            pass.set_bind_group(0, frame, &[]);
-            pass.set_bind_group(1, slabs, &[]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
-        }
+        let size = (grid.layout.width, grid.layout.height);
+        per_pixel_pass(encoder, "vsao_voxelize_clear_pass", "voxelize", &self.clear, &[frame, slabs], size, timer);
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("vsao_voxelize_raster_pass"),
@@ -288,14 +277,7 @@ impl VoxelizePass {
             pass.draw_indexed(0..geometry.index_count, 0, 0..1);
         }
         if variant == Voxelizer::Parity {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("vsao_voxelize_resolve_pass"),
-                timestamp_writes: timer.compute("voxelize"),
-            });
-            pass.set_pipeline(&self.resolve);
-            pass.set_bind_group(0, frame, &[]);
-            pass.set_bind_group(1, slabs, &[]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
+            per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
         }
     }
 
