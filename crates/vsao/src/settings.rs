@@ -72,9 +72,10 @@ impl Settings {
         Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
-            // Measured faster (`vsao bench`, stanford-bunny --floor, 1024², lavapipe): 149 ms against
-            // 336 ms at 512 bins, 63 against 118 at 128. The parity variant's one atomic per
-            // fragment does not pay for its extra per-pixel resolve pass over every word.
+            // Measured faster (`vsao bench ../shared/models/stanford-bunny.obj --floor --size
+            // 1024x1024`, lavapipe): voxelize 320 ms against 362 ms at 512 bins, 126 against 154
+            // at 128. The parity variant's one atomic per fragment does not pay for its extra
+            // per-pixel resolve pass over every word.
             voxelizer: Voxelizer::Mask,
             samples: 36,
             steps: 2,
