@@ -102,6 +102,12 @@ impl Settings {
     }
 
     /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
+    ///
+    /// ```
+    /// let low = vsao::Settings::preset("low").unwrap();
+    /// assert_eq!((low.bins, low.samples, low.steps), (128, 12, 2));
+    /// assert!(vsao::Settings::preset("max").is_err());
+    /// ```
     pub fn preset(name: &str) -> Result<Settings> {
         Ok(match name {
             "low" => Settings::low(),
