@@ -6,7 +6,7 @@
 //! supplies textures in these formats instead of running this pass.
 
 use crate::geometry::{SceneGeometry, NORMAL_LAYOUT, POSITION_LAYOUT};
-use crate::gpu::GpuContext;
+use crate::gpu::{texture_2d, GpuContext};
 use crate::timing::GpuTimer;
 
 pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -22,18 +22,7 @@ pub struct GBuffer {
 
 impl GBuffer {
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> GBuffer {
-        let make = |label, format, usage| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let make = |label, format, usage| texture_2d(ctx, label, width, height, format, usage);
         let color = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC

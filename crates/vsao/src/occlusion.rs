@@ -5,7 +5,7 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::gpu::{per_pixel_pass, texture_2d, GpuContext};
 use crate::timing::GpuTimer;
 use crate::voxelize::slab_layout;
 
@@ -105,14 +105,12 @@ impl OcclusionPass {
 
 /// A visibility texture of the given size.
 pub fn visibility_texture(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("vsao_occlusion_visibility"),
-        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: VISIBILITY_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
+    texture_2d(
+        ctx,
+        "vsao_occlusion_visibility",
+        width,
+        height,
+        VISIBILITY_FORMAT,
+        wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+    )
 }

@@ -38,7 +38,7 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
-use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::gpu::{per_pixel_pass, texture_2d, GpuContext};
 use crate::scene::Mesh;
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
@@ -283,16 +283,7 @@ impl VoxelizePass {
 
     /// The never-written colour target the raster pass needs, for a grid of `width × height`.
     pub fn dummy_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
-        ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("vsao_voxelize_dummy_target"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DUMMY_TARGET,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
+        texture_2d(ctx, "vsao_voxelize_dummy_target", width, height, DUMMY_TARGET, wgpu::TextureUsages::RENDER_ATTACHMENT)
     }
 }
 
