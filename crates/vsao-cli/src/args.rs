@@ -88,6 +88,18 @@ pub struct AoArgs {
     /// Seed of the per-pixel sample pattern.
     #[arg(long)]
     pub seed: Option<u32>,
+    /// Multiresolution levels for method vsao, [1, 8].
+    #[arg(long)]
+    pub levels: Option<u32>,
+    /// Concave curvature (times the radius) above which vsao refines, [0, 1].
+    #[arg(long, allow_hyphen_values = true)]
+    pub curvature_threshold: Option<f32>,
+    /// Relative depth jump above which vsao refines, [0, 1].
+    #[arg(long, allow_hyphen_values = true)]
+    pub depth_threshold: Option<f32>,
+    /// AO method: vsao (multiresolution, the default) or vsao-full (every pixel).
+    #[arg(long, default_value = "vsao")]
+    pub method: String,
 }
 
 #[derive(Args)]
@@ -96,9 +108,6 @@ pub struct RenderArgs {
     pub scene: SceneArgs,
     #[command(flatten)]
     pub ao: AoArgs,
-    /// AO method: vsao-full.
-    #[arg(long, default_value = "vsao-full")]
-    pub method: String,
     /// Output PNG (16-bit grey = visibility, alpha = coverage).
     #[arg(short, long, default_value = "ao.png")]
     pub output: PathBuf,
@@ -111,7 +120,8 @@ pub struct RenderArgs {
     /// Write settings, adapter and per-stage GPU timings as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
-    /// Write debug images (normals, depth, voxel count and slice) into this folder.
+    /// Write debug images (normals, depth, voxel count and slice; for vsao curvature,
+    /// discontinuity and the level each pixel's AO was computed at) into this folder.
     #[arg(long)]
     pub debug: Option<PathBuf>,
     /// Bin shown by the debug voxel slice (default: the middle bin).

@@ -117,6 +117,15 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(seed) = args.seed {
         s.seed = seed;
     }
+    if let Some(l) = args.levels {
+        s.levels = l;
+    }
+    if let Some(t) = args.curvature_threshold {
+        s.curvature_threshold = t;
+    }
+    if let Some(t) = args.depth_threshold {
+        s.depth_threshold = t;
+    }
     s.validate()?;
     Ok(s)
 }
@@ -184,7 +193,7 @@ fn render(a: RenderArgs) -> Result<()> {
             return Err(Error::Io { path: d.clone(), reason: "the --debug folder does not exist".into() });
         }
     }
-    let method = Method::parse(&a.method)?;
+    let method = Method::parse(&a.ao.method)?;
     let loaded = load(&a.scene)?;
     let settings = settings(&a.ao, loaded.default_radius)?;
     let mut r = renderer()?;
@@ -204,6 +213,9 @@ fn render(a: RenderArgs) -> Result<()> {
     }
     if let Some(dir) = &a.debug {
         write_debug(&r, dir, &settings, a.debug_slice)?;
+        if method == Method::Vsao {
+            write_multires_debug(&r, dir)?;
+        }
     }
     eprintln!(
         "vsao: {} {}x{} {} bins, {} samples x {} steps, radius {:.4}: mean visibility {:.4} -> {}",
@@ -233,6 +245,9 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "estimator": format!("{:?}", s.estimator).to_lowercase(),
         "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
         "seed": s.seed,
+        "levels": s.levels,
+        "curvature_threshold": s.curvature_threshold,
+        "depth_threshold": s.depth_threshold,
         "depth_range": {
             "mode": match stats.depth_range { DepthRange::FitScene => "fit", DepthRange::Camera => "camera" },
             "near": stats.range.near,
@@ -281,6 +296,33 @@ fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>) -> Re
     image_io::write_rgb_png(&dir.join("voxel_count.png"), w, h, &count_rgb)?;
     image_io::write_rgb_png(&dir.join(format!("voxel_slice_{slice}.png")), w, h, &slice_rgb)?;
     Ok(())
+}
+
+/// Curvature, discontinuity, and the level at which each pixel's AO was computed (level 0 white,
+/// each coarser level darker).
+fn write_multires_debug(r: &Renderer, dir: &Path) -> Result<()> {
+    use vsao::multires::{COVERED, MARKED};
+    let (layout, texels) = r.read_multires()?;
+    let (w, h) = layout.sizes[0];
+    let levels = layout.levels();
+    let (mut curv, mut disc, mut level_rgb) = (Vec::new(), Vec::new(), Vec::new());
+    for y in 0..h {
+        for x in 0..w {
+            let t = texels[layout.index(0, x, y)];
+            let grey = |v: f32| [(v.clamp(0.0, 1.0) * 255.0).round() as u8; 3];
+            curv.extend(grey(t[0]));
+            disc.extend(grey(t[1] * 10.0));
+            let computed_at = (0..levels).find(|&l| texels[layout.index(l, x >> l, y >> l)][3] as u32 & MARKED != 0);
+            level_rgb.extend(match computed_at {
+                _ if t[3] as u32 & COVERED == 0 => [0, 0, 64],
+                Some(l) => grey(1.0 - l as f32 / levels as f32),
+                None => [255, 0, 0],
+            });
+        }
+    }
+    image_io::write_rgb_png(&dir.join("curvature.png"), w, h, &curv)?;
+    image_io::write_rgb_png(&dir.join("discontinuity.png"), w, h, &disc)?;
+    image_io::write_rgb_png(&dir.join("refinement.png"), w, h, &level_rgb)
 }
 
 fn voxelize(a: VoxelizeArgs) -> Result<()> {
@@ -396,15 +438,16 @@ fn bench(a: BenchArgs) -> Result<()> {
         return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which bench needs".into() });
     }
     let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let method = Method::parse(&a.ao.method)?;
     let mut runs = Vec::new();
     for &bins in &a.bins_list {
         let s = Settings { bins, ..base };
         for _ in 0..WARMUP_FRAMES {
-            r.render(&geometry, &loaded.view, &s, Method::VsaoFull)?;
+            r.render(&geometry, &loaded.view, &s, method)?;
         }
         let mut frames = Vec::new();
         for _ in 0..a.frames {
-            frames.push(r.render(&geometry, &loaded.view, &s, Method::VsaoFull)?.timings);
+            frames.push(r.render(&geometry, &loaded.view, &s, method)?.timings);
         }
         let stat = |f: &dyn Fn(&vsao::timing::StageTimings) -> f64| {
             let mut v: Vec<f64> = frames.iter().map(f).collect();
@@ -417,7 +460,8 @@ fn bench(a: BenchArgs) -> Result<()> {
     }
     println!("adapter: {}", r.ctx.adapter_label());
     println!(
-        "scene: {} ({} triangles), {}x{}, {} samples x {} steps, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        "method: {}; scene: {} ({} triangles), {}x{}, {} samples x {} steps, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        method.name(),
         loaded.scene.name,
         loaded.scene.mesh.triangle_count(),
         loaded.view.width,
@@ -458,7 +502,7 @@ fn bench(a: BenchArgs) -> Result<()> {
                 json!({"bins": bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": total.0})
             })
             .collect();
-        let j = json!({"adapter": r.ctx.adapter_label(), "scene": loaded.scene.name, "width": loaded.view.width, "height": loaded.view.height,
+        let j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": loaded.view.width, "height": loaded.view.height,
                        "samples": base.samples, "steps": base.steps, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                        "frames": a.frames, "runs": runs_json});
         write_json(p, &j)?;

@@ -5,8 +5,13 @@
 //! The pipeline follows the paper, in order, and [`Renderer::render`] records it so:
 //! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading");
 //! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3);
-//! 3. **occlusion** ([`occlusion`]): hemisphere samples looked up in the voxels, each occupied
-//!    voxel weighted by the area form of the rendering equation (§4–§6);
+//! 3. **curvature and refinement** ([`multires`]): concave curvature and depth discontinuities
+//!    decide, per level of a mip chain, where AO must be computed finely (§7);
+//! 4. **occlusion** ([`occlusion`]): hemisphere samples looked up in the voxels, each occupied
+//!    voxel weighted by the area form of the rendering equation (§4–§6), at full resolution
+//!    (`vsao-full`) or coarse-to-fine at the marked texels (`vsao`);
+//! 5. **upsample and gather** ([`multires`]): coarse AO blended into the finer levels, then the
+//!    final image.
 //!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
 //! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
@@ -21,6 +26,7 @@ pub mod gbuffer;
 pub mod geometry;
 pub mod gpu;
 pub mod image_io;
+pub mod multires;
 pub mod occlusion;
 pub mod reference;
 pub mod render;

@@ -13,12 +13,15 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float
 
 pub struct OcclusionPass {
     pub slab_layout: wgpu::BindGroupLayout,
+    pub level_layout: wgpu::BindGroupLayout,
     pub inputs_layout: wgpu::BindGroupLayout,
     full: wgpu::ComputePipeline,
+    level: wgpu::ComputePipeline,
 }
 
 impl OcclusionPass {
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> OcclusionPass {
+    /// `level_layout` is the multiresolution pass's (a level's constants and the buffer).
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, level_layout: wgpu::BindGroupLayout) -> OcclusionPass {
         let device = &ctx.device;
         let slab_layout = slab_layout(ctx, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
         let texture = |binding| wgpu::BindGroupLayoutEntry {
@@ -57,15 +60,24 @@ impl OcclusionPass {
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout)],
             immediate_size: 0,
         });
-        let full = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("vsao_occlusion_full_pipeline"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("occlusion_full"),
-            compilation_options: Default::default(),
-            cache: None,
+        let level_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_occlusion_level_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout), Some(&level_layout)],
+            immediate_size: 0,
         });
-        OcclusionPass { slab_layout, inputs_layout, full }
+        let pipeline = |label: &str, layout: &wgpu::PipelineLayout, entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let full = pipeline("vsao_occlusion_full_pipeline", &layout, "occlusion_full");
+        let level = pipeline("vsao_occlusion_level_pipeline", &level_pipeline_layout, "occlusion_level");
+        OcclusionPass { slab_layout, level_layout, inputs_layout, full, level }
     }
 
     /// Bind group of the pass's G-buffer inputs and its output.
@@ -100,6 +112,32 @@ impl OcclusionPass {
         timer: &mut GpuTimer,
     ) {
         per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", &self.full, &[frame, slabs, inputs], size, timer);
+    }
+}
+
+impl OcclusionPass {
+    /// Records occlusion at the marked texels of every level, coarsest first (`vsao`, §7.2).
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_levels(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        slabs: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        multires: &crate::multires::MultiresTargets,
+        timer: &mut GpuTimer,
+    ) {
+        for l in (0..multires.layout.levels() as usize).rev() {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vsao_occlusion_level_pass"),
+                timestamp_writes: timer.compute("occlusion"),
+            });
+            pass.set_pipeline(&self.level);
+            for (i, g) in [frame, slabs, inputs, &multires.occlusion_groups[l]].iter().enumerate() {
+                pass.set_bind_group(i as u32, *g, &[]);
+            }
+            pass.dispatch_workgroups_indirect(&multires.dispatch, l as u64 * crate::multires::DISPATCH_BYTES);
+        }
     }
 }
 

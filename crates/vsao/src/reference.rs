@@ -10,7 +10,9 @@
 //!
 //! The directions are the same Cranley–Patterson-shifted, rotated Fibonacci lattice as the GPU
 //! passes use: each direction is uniformly cosine-distributed, so the estimator is unbiased,
-//! and it is stratified, so its variance is below that of independent samples.
+//! and it is stratified, so its variance is below that of independent samples. The per-pixel
+//! shifts come from an independent stream, so the reference's noise is not correlated with
+//! VSAO's.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -28,6 +30,10 @@ use crate::scene::Mesh;
 
 /// Self-hit offset along the geometric normal, as a fraction of the scene's extent.
 const RAY_OFFSET: f32 = 1e-4;
+/// Mixed into the reference's seed so that its per-pixel sample sets are independent of the GPU
+/// passes' for the same seed: with equal sets the two images' noise would be correlated and
+/// their difference would look smaller than it is.
+const REFERENCE_STREAM: u32 = 0x9e37_79b9;
 /// Most rays per pixel the reference accepts.
 pub const MAX_SPP: u32 = 65536;
 
@@ -124,7 +130,7 @@ impl RayScene {
                         }
                         let origin = p + geo * self.offset;
                         let basis = tangent_frame(shading);
-                        let jitter = pixel_jitter(x, y, seed);
+                        let jitter = pixel_jitter(x, y, seed ^ REFERENCE_STREAM);
                         let open = (0..spp).filter(|&i| !self.occluded(origin, basis * cosine_direction(i, spp, jitter), radius)).count();
                         (open as f32 / spp as f32, depth, 1 + spp as u64)
                     })

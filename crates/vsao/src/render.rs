@@ -10,6 +10,7 @@ use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
+use crate::multires::{level_layout, MultiresPass, MultiresTargets};
 use crate::occlusion::{visibility_texture, OcclusionPass};
 use crate::settings::{DepthRange, Settings};
 use crate::timing::{GpuTimer, StageTimings};
@@ -18,6 +19,8 @@ use crate::voxelize::{VoxelGrid, VoxelLayout, VoxelizePass};
 /// Which AO technique a frame renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
+    /// Multiresolution VSAO (§7): occlusion computed coarse-to-fine where refinement marks it.
+    Vsao,
     /// VSAO at full resolution: occlusion computed for every pixel.
     VsaoFull,
 }
@@ -25,13 +28,15 @@ pub enum Method {
 impl Method {
     pub fn name(&self) -> &'static str {
         match self {
+            Method::Vsao => "vsao",
             Method::VsaoFull => "vsao-full",
         }
     }
     pub fn parse(s: &str) -> Result<Method> {
         match s {
+            "vsao" => Ok(Method::Vsao),
             "vsao-full" => Ok(Method::VsaoFull),
-            _ => Err(Error::Setting(format!("--method {s}: expected vsao-full"))),
+            _ => Err(Error::Setting(format!("--method {s}: expected vsao or vsao-full"))),
         }
     }
 }
@@ -48,8 +53,11 @@ pub struct FrameStats {
 /// camera, but not at it, where the view frustum has no width.
 const MIN_BIN_NEAR: f32 = 1e-4;
 
+/// Storage buffers one shader stage binds at most (the multiresolution occlusion pass).
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 11;
+
 /// Most passes one frame records, for the timer.
-const MAX_PASSES: u32 = 32;
+const MAX_PASSES: u32 = 48;
 
 /// Owns the pipelines and the size-dependent targets; renders frames.
 pub struct Renderer {
@@ -58,6 +66,7 @@ pub struct Renderer {
     gbuffer_pass: GBufferPass,
     voxelize_pass: VoxelizePass,
     occlusion_pass: OcclusionPass,
+    multires_pass: MultiresPass,
     timer: GpuTimer,
     targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
@@ -78,10 +87,20 @@ struct Targets {
     visibility: wgpu::Texture,
     occlusion_voxels: wgpu::BindGroup,
     occlusion_inputs: wgpu::BindGroup,
+    multires: MultiresTargets,
 }
 
 impl Renderer {
     pub fn new(ctx: GpuContext) -> Result<Renderer> {
+        // The multiresolution occlusion pass binds the 8 voxel slabs, the multiresolution buffer,
+        // the marked-texel lists and their lengths. Refuse up front rather than fail inside wgpu.
+        let storage = ctx.device.limits().max_storage_buffers_per_shader_stage;
+        if storage < REQUIRED_STORAGE_BUFFERS {
+            return Err(Error::Unsupported {
+                adapter: ctx.adapter_label(),
+                missing: format!("{REQUIRED_STORAGE_BUFFERS} storage buffers per shader stage (the device allows {storage})"),
+            });
+        }
         let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_frame_layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -91,11 +110,23 @@ impl Renderer {
                 count: None,
             }],
         });
-        let (gbuffer_pass, voxelize_pass, occlusion_pass) = ctx.scoped("creating the pipelines", || {
-            (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), OcclusionPass::new(&ctx, &frame_layout))
+        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass) = ctx.scoped("creating the pipelines", || {
+            let occlusion = OcclusionPass::new(&ctx, &frame_layout, level_layout(&ctx, false));
+            let multires = MultiresPass::new(&ctx, &frame_layout, &occlusion.inputs_layout, level_layout(&ctx, true));
+            (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), occlusion, multires)
         })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
-        Ok(Renderer { ctx, frame_layout, gbuffer_pass, voxelize_pass, occlusion_pass, timer, targets: None, external_gbuffer: None })
+        Ok(Renderer {
+            ctx,
+            frame_layout,
+            gbuffer_pass,
+            voxelize_pass,
+            occlusion_pass,
+            multires_pass,
+            timer,
+            targets: None,
+            external_gbuffer: None,
+        })
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -151,9 +182,9 @@ impl Renderer {
         BinRange { near: (lo - pad).max(nearest), far: (hi + pad).min(cam.far) }
     }
 
-    fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, range: BinRange) -> Result<()> {
+    fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, levels: u32, range: BinRange) -> Result<()> {
         if let Some(t) = &self.targets {
-            if (t.width, t.height, t.bins) == (width, height, bins) {
+            if (t.width, t.height, t.bins, t.multires.layout.levels()) == (width, height, bins, levels) {
                 return Ok(());
             }
         }
@@ -190,6 +221,14 @@ impl Renderer {
                 visibility,
                 occlusion_voxels,
                 occlusion_inputs,
+                multires: MultiresTargets::new(
+                    ctx,
+                    &self.multires_pass.level_layout,
+                    &self.occlusion_pass.level_layout,
+                    width,
+                    height,
+                    levels,
+                ),
             }
         })?;
         self.targets = Some(targets);
@@ -256,7 +295,7 @@ impl Renderer {
         view.camera.validate()?;
         self.check_size(view.width, view.height, settings.bins)?;
         let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range, self.unclipped_near());
-        self.ensure_targets(view.width, view.height, settings.bins, range)?;
+        self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
         let uniforms = frame_uniforms(view, range, settings);
@@ -294,6 +333,15 @@ impl Renderer {
                     &mut self.timer,
                 );
             }
+            Some(Method::Vsao) => {
+                let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
+                t.multires.write_uniforms(&self.ctx, settings);
+                let (m, frame, voxels) = (&self.multires_pass, &t.frame_group, &t.occlusion_voxels);
+                m.record_metrics(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                self.occlusion_pass.record_levels(&mut encoder, frame, voxels, inputs, &t.multires, &mut self.timer);
+                m.record_upsample_gather(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+            }
         }
         self.timer.resolve(&mut encoder);
         self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
@@ -304,6 +352,13 @@ impl Renderer {
 
     fn targets(&self) -> Result<&Targets> {
         self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
+    }
+
+    /// The last frame's multiresolution buffer (method `vsao`): its layout and every texel as
+    /// `[concave curvature, depth discontinuity, AO, flags]`.
+    pub fn read_multires(&self) -> Result<(crate::multires::MultiresLayout, Vec<[f32; 4]>)> {
+        let t = self.targets()?;
+        Ok((t.multires.layout.clone(), t.multires.read(&self.ctx)?))
     }
 
     /// vsao's own G-buffer textures (view depth, view-space normals) of the last frame.

@@ -9,6 +9,8 @@ pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
 pub const MAX_SAMPLES: u32 = 1024;
 pub const MAX_STEPS: u32 = 32;
+/// Most multiresolution levels: level 7 is 1/128 of the image a side.
+pub const MAX_LEVELS: u32 = 8;
 
 /// Where the depth bins go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,6 +59,14 @@ pub struct Settings {
     pub estimator: Estimator,
     /// Seed of the per-pixel sample rotation; a fixed seed gives the same image.
     pub seed: u32,
+    /// Multiresolution levels (method `vsao`), [1, 8]: level l is 1/2^l of the image a side;
+    /// 1 computes every pixel, as `vsao-full` does.
+    pub levels: u32,
+    /// Concave curvature, times the radius (unitless, [0, 1]), above which a texel is refined
+    /// (§7.2). Lower refines more.
+    pub curvature_threshold: f32,
+    /// Relative depth jump between neighbouring pixels, [0, 1], above which a texel is refined.
+    pub depth_threshold: f32,
 }
 
 impl Default for Settings {
@@ -82,6 +92,9 @@ impl Settings {
             radius: 1.0,
             estimator: Estimator::Area,
             seed: 0,
+            levels: 4,
+            curvature_threshold: 0.05,
+            depth_threshold: 0.02,
         }
     }
     /// Fast: 128 bins, 12 samples × 2 steps.
@@ -130,6 +143,14 @@ impl Settings {
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return Err(Error::Setting(format!("--radius {} must be a finite number > 0", self.radius)));
         }
+        if !(1..=MAX_LEVELS).contains(&self.levels) {
+            return Err(Error::Setting(format!("--levels {} is outside [1, {MAX_LEVELS}]", self.levels)));
+        }
+        for (flag, v) in [("--curvature-threshold", self.curvature_threshold), ("--depth-threshold", self.depth_threshold)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Error::Setting(format!("{flag} {v} is outside [0, 1]")));
+            }
+        }
         Ok(())
     }
 }
@@ -173,6 +194,10 @@ mod tests {
             (Settings { steps: 99, ..Settings::paper() }, "--steps"),
             (Settings { radius: -1.0, ..Settings::paper() }, "--radius"),
             (Settings { radius: f32::NAN, ..Settings::paper() }, "--radius"),
+            (Settings { levels: 0, ..Settings::paper() }, "--levels"),
+            (Settings { levels: 9, ..Settings::paper() }, "--levels"),
+            (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "--curvature-threshold"),
+            (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "--depth-threshold"),
         ];
         for (s, flag) in cases {
             assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");

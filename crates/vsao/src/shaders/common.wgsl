@@ -114,3 +114,45 @@ fn tangent_frame(n: vec3f) -> mat3x3f {
     let bt = vec3f(b, s + n.y * n.y * a, -n.y);
     return mat3x3f(t, bt, n);
 }
+
+// ---- Multiresolution buffer (§7, Fig. 4): every level's texels in one buffer ----
+//
+// Texel t of level l covers pixels [t·2^l, (t+1)·2^l). Each texel is a vec4f: x = concave
+// curvature, y = depth discontinuity (both max-pooled over the texel), z = AO, w = flags.
+
+// Mirrors `LevelUniforms` in multires.rs.
+struct Level {
+    level: u32,
+    levels: u32,
+    size: vec2u,
+    offset: u32,
+    parent_offset: u32,
+    parent_size: vec2u,
+    child_size: vec2u,
+    child_offset: u32,
+    curvature_threshold: f32,
+    depth_threshold: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Most levels, and the workgroup size of passes over a level's list of marked texels.
+const MAX_LEVELS: u32 = 8u;
+const LIST_WORKGROUP: u32 = 64u;
+
+// Flags, stored as small exact integers in w.
+const COVERED: u32 = 1u;   // some pixel of the texel has geometry
+const VALID: u32 = 2u;     // the texel is smooth enough at this level: its AO is defined here
+const MARKED: u32 = 4u;    // AO is computed at this level (valid here, not valid one level up)
+
+fn texel_flags(t: vec4f) -> u32 {
+    return u32(t.w);
+}
+
+// The pixel whose G-buffer sample stands for texel `t` of level `l`: the one at the texel's
+// centre, clamped to the image.
+fn representative_px(t: vec2u, l: u32, size_px: vec2u) -> vec2u {
+    let half = (1u << l) >> 1u;
+    return min(t * (1u << l) + vec2u(half), size_px - vec2u(1u));
+}

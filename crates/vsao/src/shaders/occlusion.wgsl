@@ -95,16 +95,12 @@ fn voxel_area_weight(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
     return inside / total;
 }
 
-@compute @workgroup_size(WORKGROUP, WORKGROUP)
-fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
-        return;
-    }
-    let px = id.xy;
+// Visibility at pixel `px` of the G-buffer, 1 on background: the per-pixel estimator that both
+// vsao-full and every level of the multiresolution pipeline run.
+fn visibility_at(px: vec2u) -> f32 {
     let depth = textureLoad(depth_vs_tex, px, 0).r;
     if depth <= 0.0 {
-        textureStore(visibility_out, px, vec4f(1.0));
-        return;
+        return 1.0;
     }
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
@@ -141,5 +137,32 @@ fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
             break;   // the nearest occupied voxel wins (§6)
         }
     }
-    textureStore(visibility_out, px, vec4f(1.0 - occlusion / f32(frame.samples)));
+    return 1.0 - occlusion / f32(frame.samples);
+}
+
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    textureStore(visibility_out, id.xy, vec4f(visibility_at(id.xy)));
+}
+
+// Multiresolution (§7.2): AO only at the texels that refinement marked for this level, at the
+// texel's representative pixel, one thread per entry of the level's list of marked texels.
+@group(3) @binding(0) var<uniform> level: Level;
+@group(3) @binding(1) var<storage, read_write> multires: array<vec4f>;
+@group(3) @binding(2) var<storage, read_write> worklist: array<u32>;
+@group(3) @binding(3) var<storage, read_write> counts: array<u32>;
+
+@compute @workgroup_size(LIST_WORKGROUP)
+fn occlusion_level(@builtin(global_invocation_id) id: vec3u) {
+    if id.x >= counts[level.level] {
+        return;
+    }
+    let local = worklist[level.offset + id.x];
+    let t = vec2u(local % level.size.x, local / level.size.x);
+    let i = level.offset + local;
+    let texel = multires[i];
+    multires[i] = vec4f(texel.xy, visibility_at(representative_px(t, level.level, frame.size_px)), texel.w);
 }

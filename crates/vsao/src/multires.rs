@@ -1,0 +1,373 @@
+//! Multiresolution VSAO (§7): where the surface is flat or convex and far from depth edges, AO is
+//! computed on a coarse level and upsampled; it is computed finely only at concave curvature
+//! (Kim et al. 2008) and depth discontinuities (Nichols & Wyman 2009).
+//!
+//! The stages, each its own entry point in `shaders/multires.wgsl`:
+//! 1. **curvature**: per pixel, concave curvature and depth discontinuity; then their mip chain,
+//!    max-pooled, every level in one buffer (Fig. 4);
+//! 2. **refine**: per level, flags for the texels whose AO is defined there (*valid*: smooth
+//!    enough at that level) and those where it is computed (*marked*: valid here, not one level
+//!    up). The paper uses stencil bits; flags in the buffer serve compute passes the same way;
+//! 3. **occlusion**: coarsest to finest, the same per-pixel estimator as `vsao-full`, only at
+//!    marked texels (the others exit at once);
+//! 4. **upsample**: finest-but-one to finest, valid unmarked texels take the bilinear blend of the
+//!    valid texels one level up (Nichols et al. 2010);
+//! 5. **gather**: level 0 becomes the visibility image.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::settings::Settings;
+use crate::timing::GpuTimer;
+
+/// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
+pub const TEXEL_BYTES: u64 = 16;
+/// Bytes of one level's indirect dispatch arguments: x, y, z.
+pub const DISPATCH_BYTES: u64 = 12;
+/// Texel flags; must equal those in common.wgsl.
+pub const COVERED: u32 = 1;
+pub const VALID: u32 = 2;
+pub const MARKED: u32 = 4;
+
+/// The levels of the multiresolution buffer: level `l` is `⌈W/2^l⌉ × ⌈H/2^l⌉` texels, stored
+/// one after the other.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MultiresLayout {
+    pub sizes: Vec<(u32, u32)>,
+    pub offsets: Vec<u32>,
+    pub texels: u32,
+}
+
+impl MultiresLayout {
+    pub fn new(width: u32, height: u32, levels: u32) -> MultiresLayout {
+        let (mut sizes, mut offsets, mut texels) = (Vec::new(), Vec::new(), 0);
+        for l in 0..levels {
+            let s = (width.div_ceil(1 << l), height.div_ceil(1 << l));
+            sizes.push(s);
+            offsets.push(texels);
+            texels += s.0 * s.1;
+        }
+        MultiresLayout { sizes, offsets, texels }
+    }
+    pub fn levels(&self) -> u32 {
+        self.sizes.len() as u32
+    }
+    pub fn index(&self, level: u32, x: u32, y: u32) -> usize {
+        (self.offsets[level as usize] + y * self.sizes[level as usize].0 + x) as usize
+    }
+}
+
+/// Mirrors `struct Level` in common.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct LevelUniforms {
+    pub level: u32,
+    pub levels: u32,
+    pub size: [u32; 2],
+    pub offset: u32,
+    pub parent_offset: u32,
+    pub parent_size: [u32; 2],
+    pub child_size: [u32; 2],
+    pub child_offset: u32,
+    pub curvature_threshold: f32,
+    pub depth_threshold: f32,
+    pub _pad: [u32; 3],
+}
+
+/// The constants of every level, from the layout and the settings.
+pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings) -> Vec<LevelUniforms> {
+    let n = layout.levels() as usize;
+    (0..n)
+        .map(|l| {
+            let parent = (l + 1).min(n - 1);
+            let child = l.saturating_sub(1);
+            LevelUniforms {
+                level: l as u32,
+                levels: n as u32,
+                size: [layout.sizes[l].0, layout.sizes[l].1],
+                offset: layout.offsets[l],
+                parent_offset: layout.offsets[parent],
+                parent_size: [layout.sizes[parent].0, layout.sizes[parent].1],
+                child_size: [layout.sizes[child].0, layout.sizes[child].1],
+                child_offset: layout.offsets[child],
+                curvature_threshold: settings.curvature_threshold,
+                depth_threshold: settings.depth_threshold,
+                _pad: [0; 3],
+            }
+        })
+        .collect()
+}
+
+/// Bind group layout of a level's constants, the multiresolution buffer, the lists of marked
+/// texels and their lengths; with `dispatch_args`, also the indirect dispatch arguments, which
+/// the occlusion pass may not bind (a buffer cannot be both storage and indirect in one dispatch).
+pub(crate) fn level_layout(ctx: &GpuContext, dispatch_args: bool) -> wgpu::BindGroupLayout {
+    let storage = || wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only: false },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    };
+    let entry = |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
+    let mut entries = vec![
+        entry(0, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }),
+        entry(1, storage()),
+        entry(2, storage()),
+        entry(3, storage()),
+    ];
+    if dispatch_args {
+        entries.push(entry(4, storage()));
+    }
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vsao_multires_level_layout"), entries: &entries })
+}
+
+/// The multiresolution buffer of one image size and level count, with a bind group per level.
+pub struct MultiresTargets {
+    pub layout: MultiresLayout,
+    pub buffer: wgpu::Buffer,
+    /// Per level, the number of marked texels.
+    counts: wgpu::Buffer,
+    /// Per level, `[x, y, z]`: the indirect dispatch of its occlusion pass.
+    pub dispatch: wgpu::Buffer,
+    uniforms: Vec<wgpu::Buffer>,
+    /// Per level, for the multiresolution passes and for the occlusion pass.
+    pub groups: Vec<wgpu::BindGroup>,
+    pub occlusion_groups: Vec<wgpu::BindGroup>,
+}
+
+impl MultiresTargets {
+    /// `level_layout` is the multiresolution passes' (with dispatch arguments), `occlusion_layout`
+    /// the occlusion pass's (without).
+    pub fn new(
+        ctx: &GpuContext,
+        level_layout: &wgpu::BindGroupLayout,
+        occlusion_layout: &wgpu::BindGroupLayout,
+        width: u32,
+        height: u32,
+        levels: u32,
+    ) -> MultiresTargets {
+        let layout = MultiresLayout::new(width, height, levels);
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_multires_buffer"),
+            size: layout.texels as u64 * TEXEL_BYTES,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let worklist = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_multires_worklist"),
+            size: layout.texels as u64 * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let small = |label, usage| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: DISPATCH_BYTES * crate::settings::MAX_LEVELS as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | usage,
+                mapped_at_creation: false,
+            })
+        };
+        let counts = small("vsao_multires_counts", wgpu::BufferUsages::COPY_SRC);
+        let dispatch = small("vsao_multires_dispatch", wgpu::BufferUsages::INDIRECT);
+        let uniforms: Vec<wgpu::Buffer> = (0..levels)
+            .map(|l| {
+                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(&format!("vsao_multires_level{l}_uniforms")),
+                    size: std::mem::size_of::<LevelUniforms>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
+        let group = |l: usize, u: &wgpu::Buffer, layout: &wgpu::BindGroupLayout, with_args: bool| {
+            let mut entries = vec![
+                wgpu::BindGroupEntry { binding: 0, resource: u.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: worklist.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: counts.as_entire_binding() },
+            ];
+            if with_args {
+                entries.push(wgpu::BindGroupEntry { binding: 4, resource: dispatch.as_entire_binding() });
+            }
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("vsao_multires_level{l}_group")),
+                layout,
+                entries: &entries,
+            })
+        };
+        let groups = uniforms.iter().enumerate().map(|(l, u)| group(l, u, level_layout, true)).collect();
+        let occlusion_groups = uniforms.iter().enumerate().map(|(l, u)| group(l, u, occlusion_layout, false)).collect();
+        MultiresTargets { layout, buffer, counts, dispatch, uniforms, groups, occlusion_groups }
+    }
+
+    /// Uploads the level constants for `settings`.
+    pub fn write_uniforms(&self, ctx: &GpuContext, settings: &Settings) {
+        for (u, values) in self.uniforms.iter().zip(level_uniforms(&self.layout, settings)) {
+            ctx.queue.write_buffer(u, 0, bytemuck::bytes_of(&values));
+        }
+    }
+
+    /// The number of marked texels per level, of the last frame.
+    pub fn read_counts(&self, ctx: &GpuContext) -> crate::Result<Vec<u32>> {
+        let bytes = ctx.read_buffer(&self.counts)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[..self.layout.levels() as usize].to_vec())
+    }
+
+    /// Reads every texel back: `[curvature, discontinuity, ao, flags]`.
+    pub fn read(&self, ctx: &GpuContext) -> crate::Result<Vec<[f32; 4]>> {
+        let bytes = ctx.read_buffer(&self.buffer)?;
+        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
+    }
+}
+
+/// The curvature, refine, upsample and gather passes.
+pub struct MultiresPass {
+    pub level_layout: wgpu::BindGroupLayout,
+    metrics: wgpu::ComputePipeline,
+    reduce: wgpu::ComputePipeline,
+    refine: wgpu::ComputePipeline,
+    prepare_dispatch: wgpu::ComputePipeline,
+    upsample: wgpu::ComputePipeline,
+    gather: wgpu::ComputePipeline,
+}
+
+impl MultiresPass {
+    /// `inputs_layout` is the occlusion pass's (G-buffer in, visibility out).
+    pub fn new(
+        ctx: &GpuContext,
+        frame_layout: &wgpu::BindGroupLayout,
+        inputs_layout: &wgpu::BindGroupLayout,
+        level_layout: wgpu::BindGroupLayout,
+    ) -> MultiresPass {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_multires_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("multires.wgsl")),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_multires_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(inputs_layout), Some(&level_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("vsao_multires_{entry}_pipeline")),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        MultiresPass {
+            metrics: pipeline("metrics"),
+            reduce: pipeline("reduce"),
+            refine: pipeline("refine"),
+            prepare_dispatch: pipeline("prepare_dispatch"),
+            upsample: pipeline("upsample"),
+            gather: pipeline("gather"),
+            level_layout,
+        }
+    }
+
+    /// Curvature and discontinuity at level 0, then their mip chain (stage "curvature").
+    pub fn record_metrics(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        t: &MultiresTargets,
+        timer: &mut GpuTimer,
+    ) {
+        per_pixel_pass(
+            enc,
+            "vsao_multires_metrics_pass",
+            "curvature",
+            &self.metrics,
+            &[frame, inputs, &t.groups[0]],
+            t.layout.sizes[0],
+            timer,
+        );
+        for l in 1..t.layout.levels() as usize {
+            per_pixel_pass(
+                enc,
+                "vsao_multires_reduce_pass",
+                "curvature",
+                &self.reduce,
+                &[frame, inputs, &t.groups[l]],
+                t.layout.sizes[l],
+                timer,
+            );
+        }
+    }
+
+    /// Refinement flags and the lists of marked texels at every level, then the lists' dispatch
+    /// sizes (stage "refine").
+    pub fn record_refine(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        t: &MultiresTargets,
+        timer: &mut GpuTimer,
+    ) {
+        enc.clear_buffer(&t.counts, 0, None);
+        for l in 0..t.layout.levels() as usize {
+            per_pixel_pass(
+                enc,
+                "vsao_multires_refine_pass",
+                "refine",
+                &self.refine,
+                &[frame, inputs, &t.groups[l]],
+                t.layout.sizes[l],
+                timer,
+            );
+        }
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("vsao_multires_prepare_dispatch_pass"),
+            timestamp_writes: timer.compute("refine"),
+        });
+        pass.set_pipeline(&self.prepare_dispatch);
+        for (i, g) in [frame, inputs, &t.groups[0]].iter().enumerate() {
+            pass.set_bind_group(i as u32, *g, &[]);
+        }
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+
+    /// Upsampling from the finest-but-one level down to 0 (stage "upsample"), then the gather.
+    pub fn record_upsample_gather(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        t: &MultiresTargets,
+        timer: &mut GpuTimer,
+    ) {
+        for l in (0..t.layout.levels().saturating_sub(1) as usize).rev() {
+            per_pixel_pass(
+                enc,
+                "vsao_multires_upsample_pass",
+                "upsample",
+                &self.upsample,
+                &[frame, inputs, &t.groups[l]],
+                t.layout.sizes[l],
+                timer,
+            );
+        }
+        per_pixel_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, &[frame, inputs, &t.groups[0]], t.layout.sizes[0], timer);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_stacks_levels_in_one_buffer() {
+        let l = MultiresLayout::new(10, 6, 3);
+        assert_eq!(l.sizes, vec![(10, 6), (5, 3), (3, 2)]);
+        assert_eq!(l.offsets, vec![0, 60, 75]);
+        assert_eq!(l.texels, 81);
+        assert_eq!(l.index(2, 1, 1), 75 + 3 + 1);
+        assert_eq!(std::mem::size_of::<LevelUniforms>(), 64);
+    }
+}

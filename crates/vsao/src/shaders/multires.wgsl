@@ -1,0 +1,190 @@
+// Multiresolution VSAO (§7): curvature and depth-discontinuity metrics, their mip chain in one
+// buffer, refinement, and the coarse-to-fine upsampling and final gather.
+// Reads: G-buffer. Writes: the multiresolution buffer; the final visibility (gather).
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
+@group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
+@group(1) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+@group(2) @binding(0) var<uniform> level: Level;
+@group(2) @binding(1) var<storage, read_write> multires: array<vec4f>;
+// Per level, the marked texels' indices (at the level's offset), the list's length, and the
+// indirect dispatch [x, y, z] of the level's occlusion pass.
+@group(2) @binding(2) var<storage, read_write> worklist: array<u32>;
+@group(2) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
+@group(2) @binding(4) var<storage, read_write> dispatch: array<u32>;
+
+const WORKGROUP: u32 = 8u;
+// AO of a texel not yet computed or upsampled: out of [0, 1], so that reading one by mistake
+// shows in the result (the tests check that none does).
+const NOT_COMPUTED: f32 = -1.0;
+// Relative depth jump between neighbours beyond which they are not one surface: curvature is not
+// taken across it (the discontinuity metric reports it instead).
+const SAME_SURFACE_RELATIVE: f32 = 0.05;
+
+// §7.1. Concave curvature after Kim et al. 2008 from a pixel and its 4 neighbours: along each
+// neighbour offset, κ = (n_q − n)·(p_q − p) / |p_q − p|², positive where the normals spread
+// (convex), negative where they converge (concave). Only concave curvature is kept, scaled by the
+// AO radius to be unitless. The degenerate cases the paper names are clamped: a flat surface gives
+// κ = 0, and at right angles (n·n_q = 0), where κ swings between large values of either sign,
+// the result is clamped to [0, 1].
+// Nichols & Wyman 2009: the depth discontinuity is the largest relative depth jump to a
+// neighbour; a neighbour on the background counts as 1.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn metrics(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    let px = vec2i(id.xy);
+    let i = level.offset + id.y * level.size.x + id.x;
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 {
+        multires[i] = vec4f(0.0, 0.0, NOT_COMPUTED, 0.0);
+        return;
+    }
+    let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    var concave = 0.0;
+    var jump = 0.0;
+    let offsets = array<vec2i, 4>(vec2i(1, 0), vec2i(-1, 0), vec2i(0, 1), vec2i(0, -1));
+    for (var k = 0; k < 4; k++) {
+        let q = px + offsets[k];
+        if any(q < vec2i(0)) || any(q >= vec2i(frame.size_px)) {
+            continue;
+        }
+        let dq = textureLoad(depth_vs_tex, q, 0).r;
+        if dq <= 0.0 {
+            jump = 1.0;
+            continue;
+        }
+        let rel = abs(dq - depth) / min(dq, depth);
+        jump = max(jump, rel);
+        if rel > SAME_SURFACE_RELATIVE {
+            continue;
+        }
+        let pq = position_vs_from_px(frame, vec2f(q) + 0.5, dq);
+        let nq = normalize(textureLoad(normal_vs_tex, q, 0).xyz);
+        let dp = pq - p;
+        let kappa = dot(nq - n, dp) / max(dot(dp, dp), 1e-20);
+        concave = max(concave, clamp(-kappa * frame.radius, 0.0, 1.0));
+    }
+    multires[i] = vec4f(concave, min(jump, 1.0), NOT_COMPUTED, f32(COVERED));
+}
+
+// The mip chain (Fig. 4): a texel of level l holds the maxima of its four children at l − 1, and
+// is covered if any child is.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn reduce(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= level.size) {
+        return;
+    }
+    var m = vec2f(0.0);
+    var covered = 0u;
+    for (var k = 0u; k < 4u; k++) {
+        let c = id.xy * 2u + vec2u(k & 1u, k >> 1u);
+        if any(c >= level.child_size) {
+            continue;
+        }
+        let t = multires[level.child_offset + c.y * level.child_size.x + c.x];
+        m = max(m, t.xy);
+        covered |= texel_flags(t) & COVERED;
+    }
+    multires[level.offset + id.y * level.size.x + id.x] = vec4f(m, NOT_COMPUTED, f32(covered));
+}
+
+fn needs_refinement(t: vec4f) -> bool {
+    return t.x > level.curvature_threshold || t.y > level.depth_threshold;
+}
+
+// §7.2. The paper sets stencil bits; here a flag per texel. A texel is valid at level l when it
+// is smooth enough there (level 0 always is); it is marked, and its AO computed at l, when it is
+// valid at l but its parent is not valid at l + 1 (or l is the coarsest level). Metrics are
+// max-pooled, so a texel that is smooth at l has smooth descendants: every covered pixel ends up
+// under exactly one marked texel.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn refine(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= level.size) {
+        return;
+    }
+    let i = level.offset + id.y * level.size.x + id.x;
+    let t = multires[i];
+    var flags = texel_flags(t) & COVERED;
+    if flags != 0u && (level.level == 0u || !needs_refinement(t)) {
+        flags |= VALID;
+        var parent_smooth = false;
+        if level.level + 1u < level.levels {
+            let pt = id.xy / 2u;
+            parent_smooth = !needs_refinement(multires[level.parent_offset + pt.y * level.parent_size.x + pt.x]);
+        }
+        if !parent_smooth {
+            flags |= MARKED;
+            // Compaction: the occlusion pass runs over this list, so its threads are all busy
+            // instead of most exiting at once beside a few that work.
+            let slot = atomicAdd(&counts[level.level], 1u);
+            worklist[level.offset + slot] = id.y * level.size.x + id.x;
+        }
+    }
+    multires[i] = vec4f(t.xy, t.z, f32(flags));
+}
+
+// Turns each level's list length into its occlusion dispatch size (one thread per texel).
+@compute @workgroup_size(MAX_LEVELS)
+fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
+    let count = atomicLoad(&counts[l]);
+    dispatch[3u * l] = (count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP;
+    dispatch[3u * l + 1u] = 1u;
+    dispatch[3u * l + 2u] = 1u;
+}
+
+// Upsampling (Nichols et al. 2010), level L−2 down to 0: a texel valid here but not marked takes
+// its AO from the level above, bilinearly over the four nearest parent texels, skipping those not
+// valid there (whose AO is undefined), and renormalising the weights.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn upsample(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= level.size) {
+        return;
+    }
+    let i = level.offset + id.y * level.size.x + id.x;
+    let t = multires[i];
+    let flags = texel_flags(t);
+    if (flags & VALID) == 0u || (flags & MARKED) != 0u {
+        return;
+    }
+    // This texel's centre in the parent level's texel coordinates.
+    let pos = (vec2f(id.xy) + 0.5) * 0.5 - 0.5;
+    let base = vec2i(floor(pos));
+    let f = pos - vec2f(base);
+    var sum = 0.0;
+    var weight = 0.0;
+    for (var k = 0; k < 4; k++) {
+        let o = vec2i(k & 1, k >> 1);
+        let q = clamp(base + o, vec2i(0), vec2i(level.parent_size) - 1);
+        let pt = multires[level.parent_offset + u32(q.y) * level.parent_size.x + u32(q.x)];
+        if (texel_flags(pt) & VALID) == 0u {
+            continue;
+        }
+        let w = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
+        sum += w * pt.z;
+        weight += w;
+    }
+    var ao = 0.0;
+    if weight > 0.0 {
+        ao = sum / weight;
+    } else {
+        // All four weights were zero or invalid: the parent itself is valid (this texel is not
+        // marked, so its parent is smooth) and holds the value.
+        let pt = id.xy / 2u;
+        ao = multires[level.parent_offset + pt.y * level.parent_size.x + pt.x].z;
+    }
+    multires[i] = vec4f(t.xy, ao, t.w);
+}
+
+// Final gather: level 0 of the multiresolution buffer becomes the visibility image.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn gather(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    let t = multires[level.offset + id.y * level.size.x + id.x];
+    textureStore(visibility_out, id.xy, vec4f(select(1.0, t.z, (texel_flags(t) & COVERED) != 0u)));
+}

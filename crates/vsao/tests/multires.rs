@@ -1,0 +1,208 @@
+//! The multiresolution stages against CPU models on small images.
+
+mod common;
+
+use glam::Vec3;
+use vsao::multires::{MultiresLayout, COVERED, MARKED, VALID};
+use vsao::scene::{builtin, shapes};
+use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
+
+fn run(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, s: &Settings) -> (MultiresLayout, Vec<[f32; 4]>) {
+    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
+    r.render(&geometry, view, s, Method::Vsao).unwrap();
+    r.read_multires().unwrap()
+}
+
+fn flags(t: &[f32; 4]) -> u32 {
+    t[3] as u32
+}
+
+/// Kim et al.'s κ on a sphere of radius ρ is ∓1/ρ: seen from outside (normals spreading) it is
+/// convex and the concave metric is 0; from inside (normals converging) it is R/ρ.
+#[test]
+fn curvature_sign_on_convex_and_concave_spheres() {
+    let mut r = common::renderer();
+    let radius = 1.0;
+    let s = Settings { radius, samples: 4, ..Settings::paper() };
+    let sphere = shapes::uv_sphere(Vec3::ZERO, 5.0, 128, 64);
+    // Convex: from outside.
+    let outside = View::new(
+        Camera { eye: Vec3::new(0.0, 0.0, 15.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 30.0, near: 1.0, far: 40.0 },
+        64,
+        64,
+    );
+    let (layout, t) = run(&mut r, &sphere, &outside, &s);
+    let level0: Vec<&[f32; 4]> = (0..64 * 64).map(|i| &t[i]).filter(|t| flags(t) & COVERED != 0).collect();
+    assert!(level0.len() > 1000);
+    let worst = level0.iter().map(|t| t[0]).fold(0.0, f32::max);
+    assert!(worst < 1e-3, "a convex sphere shows concave curvature {worst}");
+    // Concave: from inside, looking at the far wall.
+    let inside = View::new(
+        Camera { eye: Vec3::new(0.3, 0.2, 2.0), target: Vec3::new(0.0, 0.0, -5.0), up: Vec3::Y, fov_y_deg: 40.0, near: 0.1, far: 20.0 },
+        64,
+        64,
+    );
+    let (_, t) = run(&mut r, &sphere, &inside, &s);
+    let mut values: Vec<f32> = (0..64 * 64).filter(|&i| flags(&t[i]) & COVERED != 0).map(|i| t[i][0]).collect();
+    values.sort_by(f32::total_cmp);
+    let median = values[values.len() / 2];
+    // R/ρ = 0.2; the tessellation (faces of 2.8°) and f16 normals put a few percent on it.
+    assert!((median - 0.2).abs() < 0.03, "median concave curvature inside the sphere {median}, expected 0.2");
+    assert_eq!(layout.levels(), s.levels);
+}
+
+/// The mip chain is the max of the children; the flags follow the thresholds exactly; every
+/// covered pixel lies under exactly one marked texel.
+#[test]
+fn refinement_masks_follow_the_thresholds() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 96, 80);
+    for (ct, dt) in [(0.05, 0.02), (0.2, 0.1), (0.0, 0.0), (1.0, 1.0)] {
+        let s = Settings { radius: 1.0, samples: 4, levels: 4, curvature_threshold: ct, depth_threshold: dt, ..Settings::paper() };
+        let (layout, t) = run(&mut r, &scene.mesh, &view, &s);
+        let needs = |v: &[f32; 4]| v[0] > ct || v[1] > dt;
+        for l in 1..layout.levels() {
+            let (w, h) = layout.sizes[l as usize];
+            let (cw, ch) = layout.sizes[l as usize - 1];
+            for y in 0..h {
+                for x in 0..w {
+                    let (mut m, mut covered) = ([0.0f32; 2], false);
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let (cx, cy) = (2 * x + dx, 2 * y + dy);
+                        if cx < cw && cy < ch {
+                            let c = t[layout.index(l - 1, cx, cy)];
+                            m = [m[0].max(c[0]), m[1].max(c[1])];
+                            covered |= flags(&c) & COVERED != 0;
+                        }
+                    }
+                    let g = t[layout.index(l, x, y)];
+                    assert_eq!([g[0], g[1]], m, "level {l} texel {x},{y}: max of children");
+                    assert_eq!(flags(&g) & COVERED != 0, covered);
+                }
+            }
+        }
+        for l in 0..layout.levels() {
+            let (w, h) = layout.sizes[l as usize];
+            for y in 0..h {
+                for x in 0..w {
+                    let g = t[layout.index(l, x, y)];
+                    let covered = flags(&g) & COVERED != 0;
+                    let valid = covered && (l == 0 || !needs(&g));
+                    let parent_smooth = l + 1 < layout.levels() && !needs(&t[layout.index(l + 1, x / 2, y / 2)]);
+                    let expect = (if covered { COVERED } else { 0 })
+                        | (if valid { VALID } else { 0 })
+                        | (if valid && !parent_smooth { MARKED } else { 0 });
+                    assert_eq!(flags(&g), expect, "thresholds {ct}/{dt}, level {l} texel {x},{y}");
+                }
+            }
+        }
+        let (w, h) = layout.sizes[0];
+        let mut per_level = vec![0usize; layout.levels() as usize];
+        for y in 0..h {
+            for x in 0..w {
+                if flags(&t[layout.index(0, x, y)]) & COVERED == 0 {
+                    continue;
+                }
+                let marked: Vec<u32> = (0..layout.levels()).filter(|&l| flags(&t[layout.index(l, x >> l, y >> l)]) & MARKED != 0).collect();
+                assert_eq!(marked.len(), 1, "pixel {x},{y} is under marked texels at levels {marked:?}");
+                per_level[marked[0] as usize] += 1;
+            }
+        }
+        if ct == 1.0 && dt == 1.0 {
+            assert!(per_level[3] > per_level[0], "nothing exceeds the thresholds: mostly coarse {per_level:?}");
+        }
+        if ct == 0.0 && dt == 0.0 {
+            assert!(per_level[0] > per_level[3], "everything is refined: mostly full resolution {per_level:?}");
+        }
+    }
+}
+
+/// Upsampling, level by level, reads only valid texels: the GPU's result equals a CPU model that
+/// skips invalid parents, and no level-0 value is the "not computed" marker.
+#[test]
+fn upsampling_reads_only_valid_texels() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 96, 80);
+    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
+    let (layout, t) = run(&mut r, &scene.mesh, &view, &s);
+    let mut model = t.clone();
+    // Forget everything the GPU upsampled; keep what it computed at marked texels.
+    for (i, v) in model.iter_mut().enumerate() {
+        if flags(v) & MARKED == 0 {
+            v[2] = f32::NAN;
+        }
+        let _ = i;
+    }
+    for l in (0..layout.levels() - 1).rev() {
+        let (w, h) = layout.sizes[l as usize];
+        let (pw, ph) = layout.sizes[l as usize + 1];
+        for y in 0..h {
+            for x in 0..w {
+                let i = layout.index(l, x, y);
+                let f = flags(&model[i]);
+                if f & VALID == 0 || f & MARKED != 0 {
+                    continue;
+                }
+                let pos = ((x as f32 + 0.5) * 0.5 - 0.5, (y as f32 + 0.5) * 0.5 - 0.5);
+                let (bx, by) = (pos.0.floor() as i32, pos.1.floor() as i32);
+                let (fx, fy) = (pos.0 - bx as f32, pos.1 - by as f32);
+                let (mut sum, mut weight) = (0.0f32, 0.0f32);
+                for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let qx = (bx + ox).clamp(0, pw as i32 - 1) as u32;
+                    let qy = (by + oy).clamp(0, ph as i32 - 1) as u32;
+                    let p = model[layout.index(l + 1, qx, qy)];
+                    if flags(&p) & VALID == 0 {
+                        continue;
+                    }
+                    assert!(!p[2].is_nan(), "model read an unset valid texel at level {}", l + 1);
+                    let w = (if ox == 1 { fx } else { 1.0 - fx }) * (if oy == 1 { fy } else { 1.0 - fy });
+                    sum += w * p[2];
+                    weight += w;
+                }
+                model[i][2] = if weight > 0.0 { sum / weight } else { model[layout.index(l + 1, x / 2, y / 2)][2] };
+            }
+        }
+    }
+    let mut checked = 0;
+    for (i, (g, m)) in t.iter().zip(&model).enumerate() {
+        if flags(g) & VALID != 0 {
+            assert!((g[2] - m[2]).abs() < 1e-5, "texel {i}: gpu {} model {}", g[2], m[2]);
+            assert!((0.0..=1.0).contains(&g[2]), "texel {i} holds {}", g[2]);
+            checked += 1;
+        }
+    }
+    assert!(checked > 5000, "{checked}");
+    // The final image: covered pixels carry level-0 values, all computed.
+    let ao = r.read_ao().unwrap();
+    for y in 0..80 {
+        for x in 0..96 {
+            if ao.is_covered(x, y) {
+                let v = ao.at(x, y);
+                assert!((0.0..=1.0).contains(&v) && (v - t[layout.index(0, x, y)][2]).abs() < 1e-6);
+            }
+        }
+    }
+}
+
+/// The lists of marked texels are filled in atomic order, which varies; the image must not.
+#[test]
+fn multiresolution_is_deterministic_and_cheaper() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 128, 96);
+    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let mut images = Vec::new();
+    for _ in 0..3 {
+        r.render(&geometry, &view, &s, Method::Vsao).unwrap();
+        images.push(r.read_ao().unwrap());
+    }
+    assert!(images.windows(2).all(|w| w[0] == w[1]));
+    // Fewer pixels are computed than vsao-full computes: count the marked texels.
+    let (layout, t) = r.read_multires().unwrap();
+    let marked = t.iter().filter(|v| flags(v) & MARKED != 0).count();
+    let covered = (0..layout.sizes[0].0 * layout.sizes[0].1).filter(|&i| flags(&t[i as usize]) & COVERED != 0).count();
+    assert!(marked * 2 < covered, "{marked} marked texels for {covered} covered pixels");
+}
