@@ -117,6 +117,10 @@ pub struct RenderArgs {
     /// Also write the view depth as float EXR, for `compare --depth`.
     #[arg(long)]
     pub depth_out: Option<PathBuf>,
+    /// Also write a shaded image with the AO applied (8-bit RGB): a grey Lambertian surface lit by
+    /// an ambient term times AO and a light from the upper left of the camera.
+    #[arg(long)]
+    pub shaded: Option<PathBuf>,
     /// Write settings, adapter and per-stage GPU timings as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,

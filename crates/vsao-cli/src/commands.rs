@@ -185,7 +185,7 @@ fn info() -> Result<()> {
 }
 
 fn render(a: RenderArgs) -> Result<()> {
-    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref(), a.stats.as_deref()] {
+    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref(), a.stats.as_deref(), a.shaded.as_deref()] {
         check_output(p)?;
     }
     if let Some(d) = &a.debug {
@@ -206,6 +206,10 @@ fn render(a: RenderArgs) -> Result<()> {
     }
     if let Some(p) = &a.depth_out {
         image_io::write_exr(p, &r.read_depth()?)?;
+    }
+    if let Some(p) = &a.shaded {
+        let rgb = shade(&ao, &r.read_normals()?);
+        image_io::write_rgb_png(p, ao.width, ao.height, &rgb)?;
     }
     if let Some(p) = &a.stats {
         let j = stats_json(&r, &loaded, &settings, method, &stats);
@@ -230,6 +234,25 @@ fn render(a: RenderArgs) -> Result<()> {
         a.output.display()
     );
     Ok(())
+}
+
+/// Ambient share of the shaded image's lighting; the rest is the key light.
+const AMBIENT: f32 = 0.45;
+/// Grey albedo of the shaded image.
+const ALBEDO: f32 = 0.85;
+
+/// The final gather's shaded view: albedo × (ambient × AO + key light × max(0, n·l)), with l from
+/// the upper left of the camera, in view space. Background is black.
+fn shade(ao: &AoImage, normals: &[vsao::glam::Vec3]) -> Vec<u8> {
+    let light = vsao::glam::Vec3::new(-0.4, 0.7, 0.6).normalize();
+    let mut rgb = Vec::with_capacity(ao.value.len() * 3);
+    for (i, n) in normals.iter().enumerate() {
+        let v = if ao.covered[i] { ALBEDO * (AMBIENT * ao.value[i] + (1.0 - AMBIENT) * n.dot(light).max(0.0)) } else { 0.0 };
+        // Linear to sRGB, so the PNG shows what the light does.
+        let srgb = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+        rgb.extend([(srgb.clamp(0.0, 1.0) * 255.0).round() as u8; 3]);
+    }
+    rgb
 }
 
 fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats: &FrameStats) -> serde_json::Value {

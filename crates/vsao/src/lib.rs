@@ -39,6 +39,7 @@ pub mod voxelize;
 pub use camera::{Camera, View};
 pub use error::{Error, Result};
 pub use geometry::SceneGeometry;
+pub use glam;
 pub use gpu::GpuContext;
 pub use render::{Method, Renderer};
 pub use scene::{Mesh, Scene};

@@ -1,0 +1,77 @@
+//! The commands end to end on small images: the files they promise, in the formats they promise.
+
+use std::process::Command;
+
+fn vsao(args: &[&str]) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_vsao")).args(args).output().unwrap();
+    assert!(out.status.success(), "vsao {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+#[test]
+fn render_voxelize_reference_compare() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    vsao(&[
+        "render",
+        "default",
+        "--size",
+        "48x32",
+        "--samples",
+        "4",
+        "-o",
+        &p("ao.png"),
+        "--exr",
+        &p("ao.exr"),
+        "--stats",
+        &p("s.json"),
+        "--depth-out",
+        &p("d.exr"),
+        "--shaded",
+        &p("shaded.png"),
+        "--debug",
+        dir.path().to_str().unwrap(),
+    ]);
+    let ao = vsao::image_io::read_png(std::path::Path::new(&p("ao.png"))).unwrap();
+    assert_eq!((ao.width, ao.height), (48, 32));
+    let exr = vsao::image_io::read_exr(std::path::Path::new(&p("ao.exr"))).unwrap();
+    for i in 0..ao.value.len() {
+        assert_eq!(ao.covered[i], exr.covered[i]);
+        if ao.covered[i] {
+            assert!((ao.value[i] - exr.value[i]).abs() <= 0.5 / 65535.0 + 1e-6, "PNG and EXR hold the same values");
+        }
+    }
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("s.json")).unwrap()).unwrap();
+    for key in ["method", "bins", "samples", "steps", "radius", "width", "height", "adapter", "timings_ms"] {
+        assert!(stats.get(key).is_some(), "stats lack {key}");
+    }
+    assert_eq!(stats["method"], "vsao", "the best method is the default");
+    for stage in ["gbuffer", "voxelize", "curvature", "refine", "occlusion", "upsample", "gather", "total"] {
+        assert!(stats["timings_ms"].get(stage).is_some(), "timings lack {stage}");
+    }
+    for f in [
+        "normals.png",
+        "depth.png",
+        "voxel_count.png",
+        "voxel_slice_256.png",
+        "curvature.png",
+        "discontinuity.png",
+        "refinement.png",
+        "shaded.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+    vsao(&["voxelize", "sphere", "--size", "40x24", "--bins", "128", "-o", &p("v.bin"), "--meta", &p("v.json")]);
+    assert_eq!(std::fs::metadata(p("v.bin")).unwrap().len(), 40 * 24 * 128 / 8);
+    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("v.json")).unwrap()).unwrap();
+    assert_eq!((meta["width"].as_u64(), meta["height"].as_u64(), meta["bins"].as_u64()), (Some(40), Some(24), Some(128)));
+    assert!(meta["far"].as_f64() > meta["near"].as_f64());
+    vsao(&["reference", "default", "--size", "48x32", "--spp", "4", "-o", &p("gt.png")]);
+    let out = vsao(&["compare", &p("ao.png"), &p("gt.png"), "--depth", &p("d.exr"), "--json", &p("m.json"), "--heatmap", &p("h.png")]);
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "halo_mae"] {
+        assert!(m.get(key).is_some(), "compare lacks {key}");
+    }
+    assert!(m["pixels"].as_u64().unwrap() > 500 && m["mae"].as_f64().unwrap() < 0.5);
+    assert!(dir.path().join("h.png").is_file());
+}
