@@ -269,6 +269,23 @@ impl MultiresPass {
         }
     }
 
+    /// Records `pipeline` over level `l`, a thread per texel, with that level's bind group.
+    #[allow(clippy::too_many_arguments)]
+    fn level_pass(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        label: &str,
+        stage: &'static str,
+        pipeline: &wgpu::ComputePipeline,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        t: &MultiresTargets,
+        l: usize,
+        timer: &mut GpuTimer,
+    ) {
+        per_pixel_pass(enc, label, stage, pipeline, &[frame, inputs, &t.groups[l]], t.layout.sizes[l], timer);
+    }
+
     /// Curvature and discontinuity at level 0, then their mip chain (stage "curvature").
     pub fn record_metrics(
         &self,
@@ -278,25 +295,9 @@ impl MultiresPass {
         t: &MultiresTargets,
         timer: &mut GpuTimer,
     ) {
-        per_pixel_pass(
-            enc,
-            "vsao_multires_metrics_pass",
-            "curvature",
-            &self.metrics,
-            &[frame, inputs, &t.groups[0]],
-            t.layout.sizes[0],
-            timer,
-        );
+        self.level_pass(enc, "vsao_multires_metrics_pass", "curvature", &self.metrics, frame, inputs, t, 0, timer);
         for l in 1..t.layout.levels() as usize {
-            per_pixel_pass(
-                enc,
-                "vsao_multires_reduce_pass",
-                "curvature",
-                &self.reduce,
-                &[frame, inputs, &t.groups[l]],
-                t.layout.sizes[l],
-                timer,
-            );
+            self.level_pass(enc, "vsao_multires_reduce_pass", "curvature", &self.reduce, frame, inputs, t, l, timer);
         }
     }
 
@@ -312,25 +313,18 @@ impl MultiresPass {
     ) {
         enc.clear_buffer(&t.counts, 0, None);
         for l in 0..t.layout.levels() as usize {
-            per_pixel_pass(
-                enc,
-                "vsao_multires_refine_pass",
-                "refine",
-                &self.refine,
-                &[frame, inputs, &t.groups[l]],
-                t.layout.sizes[l],
-                timer,
-            );
+            self.level_pass(enc, "vsao_multires_refine_pass", "refine", &self.refine, frame, inputs, t, l, timer);
         }
-        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("vsao_multires_prepare_dispatch_pass"),
-            timestamp_writes: timer.compute("refine"),
-        });
-        pass.set_pipeline(&self.prepare_dispatch);
-        for (i, g) in [frame, inputs, &t.groups[0]].iter().enumerate() {
-            pass.set_bind_group(i as u32, *g, &[]);
-        }
-        pass.dispatch_workgroups(1, 1, 1);
+        // One workgroup of MAX_LEVELS threads, one per level.
+        per_pixel_pass(
+            enc,
+            "vsao_multires_prepare_dispatch_pass",
+            "refine",
+            &self.prepare_dispatch,
+            &[frame, inputs, &t.groups[0]],
+            (1, 1),
+            timer,
+        );
     }
 
     /// Upsampling from the finest-but-one level down to 0 (stage "upsample"), then the gather.
@@ -343,17 +337,9 @@ impl MultiresPass {
         timer: &mut GpuTimer,
     ) {
         for l in (0..t.layout.levels().saturating_sub(1) as usize).rev() {
-            per_pixel_pass(
-                enc,
-                "vsao_multires_upsample_pass",
-                "upsample",
-                &self.upsample,
-                &[frame, inputs, &t.groups[l]],
-                t.layout.sizes[l],
-                timer,
-            );
+            self.level_pass(enc, "vsao_multires_upsample_pass", "upsample", &self.upsample, frame, inputs, t, l, timer);
         }
-        per_pixel_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, &[frame, inputs, &t.groups[0]], t.layout.sizes[0], timer);
+        self.level_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, frame, inputs, t, 0, timer);
     }
 }
 
