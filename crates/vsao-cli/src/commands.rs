@@ -68,6 +68,8 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
         cam.fov_y_deg = f;
     }
     if moved || args.floor {
+        // A camera without a direction has no depths to fit; say so before fitting.
+        cam.validate()?;
         fit_near_far(&mut cam, &scene);
     }
     if let Some(n) = args.near {
@@ -82,10 +84,9 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
 
 /// Near and far hugging the scene's bounds as seen from the camera.
 fn fit_near_far(cam: &mut Camera, scene: &Scene) {
-    let forward = (cam.target - cam.eye).normalize_or_zero();
-    let depths = scene.mesh.bounds().corners().map(|c| (c - cam.eye).dot(forward));
-    let far = depths.iter().cloned().fold(f32::MIN, f32::max).max(1e-3) * 1.05;
-    let near = (depths.iter().cloned().fold(f32::MAX, f32::min) * 0.95).max(far * 1e-3);
+    let (nearest, farthest) = cam.depth_extent(&scene.mesh.bounds());
+    let far = farthest.max(1e-3) * 1.05;
+    let near = (nearest * 0.95).max(far * 1e-3);
     (cam.near, cam.far) = (near, far);
 }
 
@@ -363,7 +364,7 @@ fn voxelize(a: VoxelizeArgs) -> Result<()> {
     let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
     let stats = r.voxelize(&geometry, &loaded.view, &settings)?;
     let (grid, range) = r.read_voxels()?;
-    image_io::write_atomic(&a.output, |w| w.write_all(bytemuck_le(&grid).as_slice()))?;
+    image_io::write_atomic(&a.output, |w| w.write_all(le_bytes(&grid).as_slice()))?;
     if let Some(m) = &a.meta {
         let j = json!({"width": loaded.view.width, "height": loaded.view.height, "bins": a.bins, "near": range.near, "far": range.far,
                        "voxelizer": a.voxelizer, "timings_ms": stats.timings.to_json()});
@@ -375,7 +376,7 @@ fn voxelize(a: VoxelizeArgs) -> Result<()> {
 }
 
 /// Little-endian bytes of the grid, whatever the host's byte order.
-fn bytemuck_le(words: &[u32]) -> Vec<u8> {
+fn le_bytes(words: &[u32]) -> Vec<u8> {
     words.iter().flat_map(|w| w.to_le_bytes()).collect()
 }
 

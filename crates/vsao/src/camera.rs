@@ -78,6 +78,13 @@ impl Camera {
         Ok(())
     }
 
+    /// The nearest and farthest view depth of `bounds`' corners (negative behind the camera).
+    pub fn depth_extent(&self, bounds: &Bounds) -> (f32, f32) {
+        let view_from_world = self.view_from_world();
+        let depths = bounds.corners().map(|c| -view_from_world.transform_point3(c).z);
+        (depths.iter().cloned().fold(f32::INFINITY, f32::min), depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max))
+    }
+
     pub fn view_from_world(&self) -> Mat4 {
         // Right-handed look-at: rows are the camera's right, up and backward axes.
         let back = (self.eye - self.target).normalize();

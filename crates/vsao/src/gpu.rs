@@ -124,8 +124,7 @@ impl GpuContext {
         }
     }
 
-    /// Reads a buffer back to the CPU (it must have `MAP_READ | COPY_DST` usage or be copied into
-    /// one; see [`GpuContext::read_buffer`]).
+    /// Reads a buffer back to the CPU, through a staging copy (`src` needs `COPY_SRC` usage).
     pub fn read_buffer(&self, src: &wgpu::Buffer) -> Result<Vec<u8>> {
         let size = src.size();
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -205,6 +204,24 @@ pub(crate) fn per_pixel_pass(
         pass.set_bind_group(i as u32, *g, &[]);
     }
     pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+}
+
+/// A compute pipeline of `entry` in `module`, labelled `label`.
+pub(crate) fn compute_pipeline(
+    ctx: &GpuContext,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }
 
 /// A single-sample, single-mip 2D texture.

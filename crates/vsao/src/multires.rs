@@ -16,7 +16,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, GpuContext};
 use crate::settings::Settings;
 use crate::timing::GpuTimer;
 
@@ -248,16 +248,7 @@ impl MultiresPass {
             bind_group_layouts: &[Some(frame_layout), Some(inputs_layout), Some(&level_layout)],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("vsao_multires_{entry}_pipeline")),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let pipeline = |entry: &str| compute_pipeline(ctx, &format!("vsao_multires_{entry}_pipeline"), &layout, &module, entry);
         MultiresPass {
             metrics: pipeline("metrics"),
             reduce: pipeline("reduce"),

@@ -5,7 +5,7 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{per_pixel_pass, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, texture_2d, GpuContext};
 use crate::timing::GpuTimer;
 use crate::voxelize::slab_layout;
 
@@ -65,18 +65,8 @@ impl OcclusionPass {
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout), Some(&level_layout)],
             immediate_size: 0,
         });
-        let pipeline = |label: &str, layout: &wgpu::PipelineLayout, entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let full = pipeline("vsao_occlusion_full_pipeline", &layout, "occlusion_full");
-        let level = pipeline("vsao_occlusion_level_pipeline", &level_pipeline_layout, "occlusion_level");
+        let full = compute_pipeline(ctx, "vsao_occlusion_full_pipeline", &layout, &module, "occlusion_full");
+        let level = compute_pipeline(ctx, "vsao_occlusion_level_pipeline", &level_pipeline_layout, &module, "occlusion_level");
         OcclusionPass { slab_layout, level_layout, inputs_layout, full, level }
     }
 
@@ -113,9 +103,7 @@ impl OcclusionPass {
     ) {
         per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", &self.full, &[frame, slabs, inputs], size, timer);
     }
-}
 
-impl OcclusionPass {
     /// Records occlusion at the marked texels of every level, coarsest first (`vsao`, §7.2).
     #[allow(clippy::too_many_arguments)]
     pub fn record_levels(

@@ -167,11 +167,7 @@ impl Renderer {
         if mode == DepthRange::Camera {
             return camera;
         }
-        let (lo, hi) = {
-            let view_from_world = view.view_from_world;
-            let depths = geometry_bounds.corners().map(|c| -view_from_world.transform_point3(c).z);
-            (depths.iter().cloned().fold(f32::INFINITY, f32::min), depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max))
-        };
+        let (lo, hi) = cam.depth_extent(geometry_bounds);
         let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
         let (lo, hi) = (lo.max(nearest), hi.min(cam.far));
         if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {

@@ -38,7 +38,7 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
-use crate::gpu::{per_pixel_pass, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, texture_2d, GpuContext};
 use crate::scene::Mesh;
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
@@ -190,16 +190,7 @@ impl VoxelizePass {
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout)],
             immediate_size: 0,
         });
-        let compute = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let compute = |entry: &str| compute_pipeline(ctx, &format!("vsao_voxelize_{entry}_pipeline"), &layout, &module, entry);
         let unclipped_near = ctx.has_depth_clip_control();
         let raster = |entry: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

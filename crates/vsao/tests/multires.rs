@@ -129,11 +129,10 @@ fn upsampling_reads_only_valid_texels() {
     let (layout, t) = run(&mut r, &scene.mesh, &view, &s);
     let mut model = t.clone();
     // Forget everything the GPU upsampled; keep what it computed at marked texels.
-    for (i, v) in model.iter_mut().enumerate() {
+    for v in model.iter_mut() {
         if flags(v) & MARKED == 0 {
             v[2] = f32::NAN;
         }
-        let _ = i;
     }
     for l in (0..layout.levels() - 1).rev() {
         let (w, h) = layout.sizes[l as usize];

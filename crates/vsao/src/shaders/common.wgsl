@@ -146,6 +146,11 @@ const COVERED: u32 = 1u;   // some pixel of the texel has geometry
 const VALID: u32 = 2u;     // the texel is smooth enough at this level: its AO is defined here
 const MARKED: u32 = 4u;    // AO is computed at this level (valid here, not valid one level up)
 
+// Index in the multiresolution buffer of texel `t` of the level at `offset` with `size` texels.
+fn texel_index(offset: u32, size: vec2u, t: vec2u) -> u32 {
+    return offset + t.y * size.x + t.x;
+}
+
 fn texel_flags(t: vec4f) -> u32 {
     return u32(t.w);
 }

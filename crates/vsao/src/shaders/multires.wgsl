@@ -36,7 +36,7 @@ fn metrics(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let px = vec2i(id.xy);
-    let i = level.offset + id.y * level.size.x + id.x;
+    let i = texel_index(level.offset, level.size, id.xy);
     let depth = textureLoad(depth_vs_tex, px, 0).r;
     if depth <= 0.0 {
         multires[i] = vec4f(0.0, 0.0, NOT_COMPUTED, 0.0);
@@ -85,11 +85,11 @@ fn reduce(@builtin(global_invocation_id) id: vec3u) {
         if any(c >= level.child_size) {
             continue;
         }
-        let t = multires[level.child_offset + c.y * level.child_size.x + c.x];
+        let t = multires[texel_index(level.child_offset, level.child_size, c)];
         m = max(m, t.xy);
         covered |= texel_flags(t) & COVERED;
     }
-    multires[level.offset + id.y * level.size.x + id.x] = vec4f(m, NOT_COMPUTED, f32(covered));
+    multires[texel_index(level.offset, level.size, id.xy)] = vec4f(m, NOT_COMPUTED, f32(covered));
 }
 
 fn needs_refinement(t: vec4f) -> bool {
@@ -106,7 +106,7 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= level.size) {
         return;
     }
-    let i = level.offset + id.y * level.size.x + id.x;
+    let i = texel_index(level.offset, level.size, id.xy);
     let t = multires[i];
     var flags = texel_flags(t) & COVERED;
     if flags != 0u && (level.level == 0u || !needs_refinement(t)) {
@@ -114,14 +114,14 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
         var parent_smooth = false;
         if level.level + 1u < level.levels {
             let pt = id.xy / 2u;
-            parent_smooth = !needs_refinement(multires[level.parent_offset + pt.y * level.parent_size.x + pt.x]);
+            parent_smooth = !needs_refinement(multires[texel_index(level.parent_offset, level.parent_size, pt)]);
         }
         if !parent_smooth {
             flags |= MARKED;
             // Compaction: the occlusion pass runs over this list, so its threads are all busy
             // instead of most exiting at once beside a few that work.
             let slot = atomicAdd(&counts[level.level], 1u);
-            worklist[level.offset + slot] = id.y * level.size.x + id.x;
+            worklist[level.offset + slot] = texel_index(0u, level.size, id.xy);
         }
     }
     multires[i] = vec4f(t.xy, t.z, f32(flags));
@@ -144,7 +144,7 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= level.size) {
         return;
     }
-    let i = level.offset + id.y * level.size.x + id.x;
+    let i = texel_index(level.offset, level.size, id.xy);
     let t = multires[i];
     let flags = texel_flags(t);
     if (flags & VALID) == 0u || (flags & MARKED) != 0u {
@@ -159,7 +159,7 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     for (var k = 0; k < 4; k++) {
         let o = vec2i(k & 1, k >> 1);
         let q = clamp(base + o, vec2i(0), vec2i(level.parent_size) - 1);
-        let pt = multires[level.parent_offset + u32(q.y) * level.parent_size.x + u32(q.x)];
+        let pt = multires[texel_index(level.parent_offset, level.parent_size, vec2u(q))];
         if (texel_flags(pt) & VALID) == 0u {
             continue;
         }
@@ -174,7 +174,7 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         // All four weights were zero or invalid: the parent itself is valid (this texel is not
         // marked, so its parent is smooth) and holds the value.
         let pt = id.xy / 2u;
-        ao = multires[level.parent_offset + pt.y * level.parent_size.x + pt.x].z;
+        ao = multires[texel_index(level.parent_offset, level.parent_size, pt)].z;
     }
     multires[i] = vec4f(t.xy, ao, t.w);
 }
@@ -185,6 +185,6 @@ fn gather(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= frame.size_px) {
         return;
     }
-    let t = multires[level.offset + id.y * level.size.x + id.x];
+    let t = multires[texel_index(level.offset, level.size, id.xy)];
     textureStore(visibility_out, id.xy, vec4f(select(1.0, t.z, (texel_flags(t) & COVERED) != 0u)));
 }
