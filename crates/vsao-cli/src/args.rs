@@ -97,7 +97,8 @@ pub struct AoArgs {
     /// Relative depth jump above which vsao refines, [0, 1].
     #[arg(long, allow_hyphen_values = true)]
     pub depth_threshold: Option<f32>,
-    /// AO method: vsao (multiresolution, the default) or vsao-full (every pixel).
+    /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
+    /// baselines ssao and gtao (same G-buffer, radius and samples; no voxels).
     #[arg(long, default_value = "vsao")]
     pub method: String,
 }

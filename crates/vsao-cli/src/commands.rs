@@ -217,7 +217,7 @@ fn render(a: RenderArgs) -> Result<()> {
         write_json(p, &j)?;
     }
     if let Some(dir) = &a.debug {
-        write_debug(&r, dir, &settings, a.debug_slice)?;
+        write_debug(&r, dir, &settings, a.debug_slice, method.uses_voxels())?;
         if method == Method::Vsao {
             write_multires_debug(&r, dir)?;
         }
@@ -257,7 +257,7 @@ fn shade(ao: &AoImage, normals: &[vsao::glam::Vec3]) -> Vec<u8> {
 }
 
 fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats: &FrameStats) -> serde_json::Value {
-    json!({
+    let mut j = json!({
         "method": method.name(),
         "scene": loaded.scene.name,
         "triangles": loaded.scene.mesh.triangle_count(),
@@ -281,7 +281,11 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "height": loaded.view.height,
         "adapter": r.ctx.adapter_label(),
         "timings_ms": stats.timings.to_json(),
-    })
+    });
+    if method == Method::Gtao {
+        j["gtao"] = r.gtao_constants().to_json();
+    }
+    j
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
@@ -289,7 +293,8 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     image_io::write_atomic(path, |w| writeln!(w, "{text}"))
 }
 
-fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>) -> Result<()> {
+/// normals.png and depth.png; with `voxels`, also voxel_count.png and voxel_slice_K.png.
+fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>, voxels: bool) -> Result<()> {
     let depth = r.read_depth()?;
     let normals = r.read_normals()?;
     let (w, h) = (depth.width, depth.height);
@@ -317,6 +322,9 @@ fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>) -> Re
     }
     image_io::write_rgb_png(&dir.join("normals.png"), w, h, &n_rgb)?;
     image_io::write_rgb_png(&dir.join("depth.png"), w, h, &d_rgb)?;
+    if !voxels {
+        return Ok(());
+    }
     image_io::write_rgb_png(&dir.join("voxel_count.png"), w, h, &count_rgb)?;
     image_io::write_rgb_png(&dir.join(format!("voxel_slice_{slice}.png")), w, h, &slice_rgb)?;
     Ok(())

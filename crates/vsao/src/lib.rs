@@ -13,6 +13,9 @@
 //! 5. **upsample and gather** ([`multires`]): coarse AO blended into the finer levels, then the
 //!    final image.
 //!
+//! Two screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO
+//! and GTAO, on the same G-buffer, radius and samples.
+//!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
 //! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
 //! index buffers; see [`GpuContext::from_device`], [`geometry::SceneGeometry`] and
@@ -32,6 +35,7 @@ pub mod reference;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod screen_space;
 pub mod settings;
 pub mod timing;
 pub mod voxelize;

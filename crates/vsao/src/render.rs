@@ -12,6 +12,7 @@ use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
 use crate::multires::{level_layout, MultiresPass, MultiresTargets};
 use crate::occlusion::{visibility_texture, OcclusionPass};
+use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings};
 use crate::timing::{GpuTimer, StageTimings};
 use crate::voxelize::{VoxelGrid, VoxelLayout, VoxelizePass};
@@ -23,6 +24,12 @@ pub enum Method {
     Vsao,
     /// VSAO at full resolution: occlusion computed for every pixel.
     VsaoFull,
+    /// Screen-space baseline: normal-oriented hemisphere SSAO with a range check, on VSAO's
+    /// sample set ([`crate::screen_space`]). No voxelization.
+    Ssao,
+    /// Screen-space baseline: horizon-based GTAO as XeGTAO computes it ([`crate::screen_space`]).
+    /// No voxelization.
+    Gtao,
 }
 
 impl Method {
@@ -30,14 +37,23 @@ impl Method {
         match self {
             Method::Vsao => "vsao",
             Method::VsaoFull => "vsao-full",
+            Method::Ssao => "ssao",
+            Method::Gtao => "gtao",
         }
     }
     pub fn parse(s: &str) -> Result<Method> {
         match s {
             "vsao" => Ok(Method::Vsao),
             "vsao-full" => Ok(Method::VsaoFull),
-            _ => Err(Error::Setting(format!("--method {s}: expected vsao or vsao-full"))),
+            "ssao" => Ok(Method::Ssao),
+            "gtao" => Ok(Method::Gtao),
+            _ => Err(Error::Setting(format!("--method {s}: expected vsao, vsao-full, ssao or gtao"))),
         }
+    }
+
+    /// Whether the method reads the voxel grid (the screen-space baselines do not voxelize).
+    pub fn uses_voxels(&self) -> bool {
+        matches!(self, Method::Vsao | Method::VsaoFull)
     }
 }
 
@@ -67,6 +83,7 @@ pub struct Renderer {
     voxelize_pass: VoxelizePass,
     occlusion_pass: OcclusionPass,
     multires_pass: MultiresPass,
+    screen_space_pass: ScreenSpacePass,
     timer: GpuTimer,
     targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
@@ -110,11 +127,13 @@ impl Renderer {
                 count: None,
             }],
         });
-        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass) = ctx.scoped("creating the pipelines", || {
-            let occlusion = OcclusionPass::new(&ctx, &frame_layout, level_layout(&ctx, false));
-            let multires = MultiresPass::new(&ctx, &frame_layout, &occlusion.inputs_layout, level_layout(&ctx, true));
-            (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), occlusion, multires)
-        })?;
+        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass, screen_space_pass) =
+            ctx.scoped("creating the pipelines", || {
+                let occlusion = OcclusionPass::new(&ctx, &frame_layout, level_layout(&ctx, false));
+                let multires = MultiresPass::new(&ctx, &frame_layout, &occlusion.inputs_layout, level_layout(&ctx, true));
+                let screen_space = ScreenSpacePass::new(&ctx, &frame_layout, &occlusion.inputs_layout);
+                (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), occlusion, multires, screen_space)
+            })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
         Ok(Renderer {
             ctx,
@@ -123,10 +142,21 @@ impl Renderer {
             voxelize_pass,
             occlusion_pass,
             multires_pass,
+            screen_space_pass,
             timer,
             targets: None,
             external_gbuffer: None,
         })
+    }
+
+    /// GTAO's constants (XeGTAO's defaults unless set).
+    pub fn gtao_constants(&self) -> crate::screen_space::GtaoConstants {
+        self.screen_space_pass.gtao_constants
+    }
+
+    /// Sets the constants method `gtao` renders with (see [`crate::screen_space::GtaoConstants`]).
+    pub fn set_gtao_constants(&mut self, constants: crate::screen_space::GtaoConstants) -> Result<()> {
+        self.screen_space_pass.set_gtao_constants(&self.ctx, constants)
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -306,31 +336,29 @@ impl Renderer {
             }
             Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(&self.ctx, depth_vs, normal_vs, &t.visibility)),
         };
-        let target = t.dummy_target.create_view(&Default::default());
-        self.voxelize_pass.record(
-            &mut encoder,
-            &t.frame_group,
-            &t.voxel_group,
-            &t.grid,
-            geometry,
-            &target,
-            settings.voxelizer,
-            &mut self.timer,
-        );
+        if method.is_none_or(|m| m.uses_voxels()) {
+            let target = t.dummy_target.create_view(&Default::default());
+            self.voxelize_pass.record(
+                &mut encoder,
+                &t.frame_group,
+                &t.voxel_group,
+                &t.grid,
+                geometry,
+                &target,
+                settings.voxelizer,
+                &mut self.timer,
+            );
+        }
+        let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
+        let size = (t.width, t.height);
         match method {
             None => {}
             Some(Method::VsaoFull) => {
-                self.occlusion_pass.record_full(
-                    &mut encoder,
-                    &t.frame_group,
-                    &t.occlusion_voxels,
-                    external_inputs.as_ref().unwrap_or(&t.occlusion_inputs),
-                    (t.width, t.height),
-                    &mut self.timer,
-                );
+                self.occlusion_pass.record_full(&mut encoder, &t.frame_group, &t.occlusion_voxels, inputs, size, &mut self.timer);
             }
+            Some(Method::Ssao) => self.screen_space_pass.record_ssao(&mut encoder, [&t.frame_group, inputs], size, &mut self.timer),
+            Some(Method::Gtao) => self.screen_space_pass.record_gtao(&mut encoder, [&t.frame_group, inputs], size, &mut self.timer),
             Some(Method::Vsao) => {
-                let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
                 t.multires.write_uniforms(&self.ctx, settings);
                 let (m, frame, voxels) = (&self.multires_pass, &t.frame_group, &t.occlusion_voxels);
                 m.record_metrics(&mut encoder, frame, inputs, &t.multires, &mut self.timer);

@@ -1,0 +1,173 @@
+//! The screen-space baselines, in the same harness as VSAO: the same G-buffer, radius, sample
+//! set, output format and timing, so that a comparison measures the techniques and nothing else.
+//!
+//! - **SSAO** ([`Method::Ssao`](crate::Method::Ssao)): normal-oriented hemisphere SSAO with a range
+//!   check. It walks exactly VSAO's cosine-weighted directions and steps; a step point is occluded
+//!   when the depth buffer's surface at its pixel lies in front of it and within R in depth.
+//! - **GTAO** ([`Method::Gtao`](crate::Method::Gtao)): horizon-based AO after Jimenez et al. 2016,
+//!   computed as Intel's XeGTAO does, with XeGTAO's default constants: 3 slices × 3 steps per side,
+//!   radius multiplier 1.457, falloff range 0.615, sample distribution power 2, thin-occluder
+//!   compensation 0, final value power 2.2. XeGTAO's depth mip chain (a bandwidth saving) and its
+//!   spatial denoiser are left out: every tap reads the full-resolution depth, and no method here
+//!   is denoised.
+//!
+//! Both see only the first surface: what lies behind it is either solid to infinity (SSAO, cut by
+//! the range check) or does not exist (GTAO's horizons). `docs/baselines.md` measures the difference.
+
+use crate::error::{Error, Result};
+use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::timing::GpuTimer;
+
+/// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
+pub struct ScreenSpacePass {
+    layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
+    ssao: wgpu::ComputePipeline,
+    gtao: wgpu::ComputePipeline,
+    pub gtao_constants: GtaoConstants,
+}
+
+impl ScreenSpacePass {
+    /// `inputs_layout` is the occlusion pass's: depth, normals, visibility output.
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, inputs_layout: &wgpu::BindGroupLayout) -> ScreenSpacePass {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_screen_space_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("screen_space.wgsl")),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_screen_space_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(inputs_layout)],
+            immediate_size: 0,
+        });
+        let constants = GtaoConstants::default();
+        ScreenSpacePass {
+            ssao: pipeline(ctx, &layout, &module, "ssao", &[]),
+            gtao: pipeline(ctx, &layout, &module, "gtao", &constants.overrides()),
+            layout,
+            module,
+            gtao_constants: constants,
+        }
+    }
+
+    /// Rebuilds the GTAO pipeline with other constants.
+    pub fn set_gtao_constants(&mut self, ctx: &GpuContext, constants: GtaoConstants) -> Result<()> {
+        constants.validate()?;
+        self.gtao =
+            ctx.scoped("creating the GTAO pipeline", || pipeline(ctx, &self.layout, &self.module, "gtao", &constants.overrides()))?;
+        self.gtao_constants = constants;
+        Ok(())
+    }
+
+    /// Records SSAO for every pixel; timed as the occlusion stage.
+    pub fn record_ssao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
+        per_pixel_pass(encoder, "vsao_ssao_pass", "occlusion", &self.ssao, &groups, size, timer);
+    }
+
+    /// Records GTAO for every pixel; timed as the occlusion stage.
+    pub fn record_gtao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
+        per_pixel_pass(encoder, "vsao_gtao_pass", "occlusion", &self.gtao, &groups, size, timer);
+    }
+}
+
+/// GTAO's constants. `Default` is XeGTAO's defaults (XeGTAO.h, "High" preset), which `gtao`
+/// renders with; [`GtaoConstants::exact`] drops its heuristics, for checks against closed forms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GtaoConstants {
+    pub slices: u32,
+    /// Steps per side of each slice.
+    pub steps: u32,
+    /// Effect radius over vsao's radius R.
+    pub radius_multiplier: f32,
+    /// Share of the effect radius over which a sample's weight falls to 0; 0 = a hard cut.
+    pub falloff_range: f32,
+    pub sample_distribution_power: f32,
+    pub thin_occluder_compensation: f32,
+    /// Power applied to the final visibility.
+    pub final_value_power: f32,
+}
+
+impl Default for GtaoConstants {
+    fn default() -> Self {
+        GtaoConstants {
+            slices: 3,
+            steps: 3,
+            radius_multiplier: 1.457,
+            falloff_range: 0.615,
+            sample_distribution_power: 2.0,
+            thin_occluder_compensation: 0.0,
+            final_value_power: 2.2,
+        }
+    }
+}
+
+impl GtaoConstants {
+    /// The horizon integral itself: radius R with a hard cut, no final power, and `slices` ×
+    /// `steps` samples, evenly spaced along each side.
+    pub fn exact(slices: u32, steps: u32) -> GtaoConstants {
+        GtaoConstants {
+            slices,
+            steps,
+            radius_multiplier: 1.0,
+            falloff_range: 0.0,
+            sample_distribution_power: 1.0,
+            thin_occluder_compensation: 0.0,
+            final_value_power: 1.0,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let positive = [self.radius_multiplier, self.sample_distribution_power, self.final_value_power];
+        if !(1..=64).contains(&self.slices) || !(1..=64).contains(&self.steps) {
+            return Err(Error::Setting(format!("GTAO slices {} and steps {} must be in [1, 64]", self.slices, self.steps)));
+        }
+        if positive.iter().any(|v| !(v.is_finite() && *v > 0.0)) || !(0.0..=1.0).contains(&self.falloff_range) {
+            return Err(Error::Setting(format!("GTAO constants out of range: {self:?}")));
+        }
+        if !(0.0..=1.0).contains(&self.thin_occluder_compensation) {
+            return Err(Error::Setting(format!("GTAO thin-occluder compensation {} is outside [0, 1]", self.thin_occluder_compensation)));
+        }
+        Ok(())
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "slices": self.slices,
+            "steps_per_side": self.steps,
+            "radius_multiplier": self.radius_multiplier,
+            "falloff_range": self.falloff_range,
+            "sample_distribution_power": self.sample_distribution_power,
+            "thin_occluder_compensation": self.thin_occluder_compensation,
+            "final_value_power": self.final_value_power,
+        })
+    }
+
+    fn overrides(&self) -> [(&'static str, f64); 7] {
+        [
+            ("GTAO_SLICES", self.slices as f64),
+            ("GTAO_STEPS", self.steps as f64),
+            ("GTAO_RADIUS_MULTIPLIER", self.radius_multiplier as f64),
+            ("GTAO_FALLOFF_RANGE", self.falloff_range as f64),
+            ("GTAO_SAMPLE_DISTRIBUTION_POWER", self.sample_distribution_power as f64),
+            ("GTAO_THIN_OCCLUDER_COMPENSATION", self.thin_occluder_compensation as f64),
+            ("GTAO_FINAL_VALUE_POWER", self.final_value_power as f64),
+        ]
+    }
+}
+
+fn pipeline(
+    ctx: &GpuContext,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+        cache: None,
+    })
+}

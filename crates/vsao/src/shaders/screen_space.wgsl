@@ -1,0 +1,183 @@
+// The screen-space baselines: G-buffer AO that sees only the first surface, to measure what the
+// voxels add (docs/baselines.md). Same G-buffer, radius and output as the VSAO occlusion pass.
+// Reads: G-buffer (depth_vs, normal_vs). Writes: visibility (R32Float, 1 on background).
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
+@group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
+@group(1) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+
+const WORKGROUP: u32 = 8u;
+
+// View depth at a pixel-space point, 0 off screen and on background (no surface known there).
+fn depth_at(q_px: vec2f) -> f32 {
+    if any(q_px < vec2f(0.0)) || any(q_px >= vec2f(frame.size_px)) {
+        return 0.0;
+    }
+    return textureLoad(depth_vs_tex, vec2u(q_px), 0).r;
+}
+
+// ---- SSAO: normal-oriented hemisphere, with a range check ----
+//
+// Exactly the sample set of the VSAO occlusion pass (the same cosine-weighted directions, the same
+// per-pixel rotation and the same steps at R·s/steps), so that the two differ only in the test of
+// a step point. SSAO's test: the point is occluded when the depth buffer's surface at its pixel lies
+// in front of it, by more than a bias. The depth buffer holds no thickness, so everything behind the
+// first surface counts as solid; the range check drops occluders whose surface lies more than R in
+// depth from the shaded point (Chapman's `abs(origin.z - sampleDepth) < radius`): they cannot be
+// within R of it, and counting them is the classic dark halo around a silhouette.
+
+// Depth bias as a fraction of R: a step point counts as hidden only this far behind the buffer's
+// surface, so that a tessellated or pixel-quantized surface does not occlude itself.
+const SSAO_BIAS: f32 = 0.02;
+
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn ssao(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    let px = id.xy;
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 {
+        textureStore(visibility_out, px, vec4f(1.0));
+        return;
+    }
+    let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    let basis = tangent_frame(n);
+    let jitter = pixel_jitter(px, frame.seed);
+    var occluded = 0u;
+    for (var i = 0u; i < frame.samples; i++) {
+        let dir = basis * cosine_direction(i, frame.samples, jitter);
+        for (var s = 1u; s <= frame.steps; s++) {
+            let q = p + dir * (frame.radius * f32(s) / f32(frame.steps));
+            let q_px = px_from_position_vs(frame, q);
+            let surface = depth_at(q_px.xy);
+            if q_px.z <= 0.0 || surface <= 0.0 {
+                continue;
+            }
+            let hidden = q_px.z > surface + SSAO_BIAS * frame.radius;
+            let in_range = abs(depth - surface) < frame.radius;
+            if hidden && in_range {
+                occluded += 1u;
+                break;   // the nearest occluded step decides the direction, as in VSAO
+            }
+        }
+    }
+    textureStore(visibility_out, px, vec4f(1.0 - f32(occluded) / f32(frame.samples)));
+}
+
+// ---- GTAO: horizon-based, after Jimenez et al. 2016, as Intel's XeGTAO computes it ----
+//
+// Per slice (a plane through the view vector at a screen-space angle), the largest horizon angle
+// on each side is searched in screen space, then the cosine-weighted visibility of the arc between
+// the two horizons is integrated in closed form against the normal projected into the slice. The
+// constants are XeGTAO's defaults (XeGTAO.h, "High" quality preset); the effect radius is vsao's R.
+
+// Pipeline-overridable so that tests can run the same code in its limit of many slices and steps
+// without XeGTAO's heuristics; the values here are XeGTAO's defaults (`GtaoConstants` mirrors them).
+override GTAO_SLICES: u32 = 3u;                       // XeGTAO "High": 3 slices
+override GTAO_STEPS: u32 = 3u;                        // 3 steps per side of each slice
+override GTAO_RADIUS_MULTIPLIER: f32 = 1.457;         // XE_GTAO_DEFAULT_RADIUS_MULTIPLIER
+override GTAO_FALLOFF_RANGE: f32 = 0.615;             // XE_GTAO_DEFAULT_FALLOFF_RANGE
+override GTAO_SAMPLE_DISTRIBUTION_POWER: f32 = 2.0;   // XE_GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER
+override GTAO_THIN_OCCLUDER_COMPENSATION: f32 = 0.0;  // XE_GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION
+override GTAO_FINAL_VALUE_POWER: f32 = 2.2;           // XE_GTAO_DEFAULT_FINAL_VALUE_POWER
+// XeGTAO skips samples closer than this many pixels to the centre (they only see the surface itself).
+const GTAO_PIXEL_TOO_CLOSE: f32 = 1.3;
+const HALF_PI: f32 = 1.57079632679490;
+
+// One side's horizon cosine after one sample: XeGTAO's falloff blends a sample towards the lowest
+// horizon as its distance goes from R·(1 − falloff) to R.
+fn gtao_horizon(p: vec3f, view_vec: vec3f, q_px: vec2f, low_cos: f32, horizon_cos: f32) -> f32 {
+    let z = depth_at(q_px);
+    if z <= 0.0 {
+        return horizon_cos;
+    }
+    let delta = position_vs_from_px(frame, floor(q_px) + 0.5, z) - p;
+    let dist = length(delta);
+    if dist <= 0.0 {
+        return horizon_cos;
+    }
+    let effect_radius = frame.radius * GTAO_RADIUS_MULTIPLIER;
+    let falloff_range = GTAO_FALLOFF_RANGE * effect_radius;
+    let falloff_from = effect_radius * (1.0 - GTAO_FALLOFF_RANGE);
+    // View-space z is along the view axis here as in XeGTAO's (its sign does not matter to a length).
+    let falloff_base = length(vec3f(delta.xy, delta.z * (1.0 + GTAO_THIN_OCCLUDER_COMPENSATION)));
+    // A zero falloff range is a hard cut at the effect radius.
+    var weight = select(0.0, 1.0, falloff_base <= effect_radius);
+    if falloff_range > 0.0 {
+        weight = saturate((falloff_from - falloff_base) / falloff_range + 1.0);
+    }
+    let cos_h = mix(low_cos, dot(delta / dist, view_vec), weight);
+    return max(horizon_cos, cos_h);
+}
+
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn gtao(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    let px = id.xy;
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 {
+        textureStore(visibility_out, px, vec4f(1.0));
+        return;
+    }
+    let centre = vec2f(px) + 0.5;
+    // XeGTAO moves the centre a hair towards the camera against depth-buffer imprecision (fp32 value).
+    let p = position_vs_from_px(frame, centre, depth * 0.99999);
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    let view_vec = normalize(-p);
+    let noise = pixel_jitter(px, frame.seed);
+
+    // The effect radius in pixels at this depth.
+    let pixel_size_vs = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
+    let radius_px = frame.radius * GTAO_RADIUS_MULTIPLIER / pixel_size_vs;
+    if radius_px < GTAO_PIXEL_TOO_CLOSE {
+        textureStore(visibility_out, px, vec4f(1.0));   // the radius is under a pixel: nothing to see
+        return;
+    }
+    // XeGTAO fades the effect out where the radius covers only a few pixels.
+    var visibility = saturate((10.0 - radius_px) / 100.0) * 0.5;
+    let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
+
+    for (var slice = 0u; slice < GTAO_SLICES; slice++) {
+        let phi = (f32(slice) + noise.x) / f32(GTAO_SLICES) * PI;
+        // The slice's direction on screen (y down) and in view space (y up).
+        let omega = vec2f(cos(phi), -sin(phi)) * radius_px;
+        let direction = vec3f(cos(phi), sin(phi), 0.0);
+        let ortho_direction = direction - dot(direction, view_vec) * view_vec;
+        let axis = normalize(cross(ortho_direction, view_vec));
+        let projected_normal = n - axis * dot(n, axis);
+        let sign_norm = sign(dot(ortho_direction, projected_normal));
+        var projected_length = length(projected_normal);
+        let cos_norm = saturate(dot(projected_normal, view_vec) / max(projected_length, 1e-6));
+        let angle_n = sign_norm * acos(cos_norm);
+        let low_cos0 = cos(angle_n + HALF_PI);
+        let low_cos1 = cos(angle_n - HALF_PI);
+        var horizon_cos0 = low_cos0;
+        var horizon_cos1 = low_cos1;
+        for (var step = 0u; step < GTAO_STEPS; step++) {
+            let step_noise = fract(noise.y + f32(slice + step * GTAO_STEPS) * GOLDEN);
+            var s = (f32(step) + step_noise) / f32(GTAO_STEPS);
+            s = pow(s, GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
+            // Samples at pixel centres, as XeGTAO rounds the offset.
+            let offset = round(s * omega);
+            horizon_cos0 = gtao_horizon(p, view_vec, centre + offset, low_cos0, horizon_cos0);
+            horizon_cos1 = gtao_horizon(p, view_vec, centre - offset, low_cos1, horizon_cos1);
+        }
+        // XeGTAO's fudge towards 1 for a small bias reduction with few slices.
+        projected_length = mix(projected_length, 1.0, 0.05);
+        var h0 = -acos(clamp(horizon_cos1, -1.0, 1.0));
+        var h1 = acos(clamp(horizon_cos0, -1.0, 1.0));
+        h0 = angle_n + clamp(h0 - angle_n, -HALF_PI, HALF_PI);
+        h1 = angle_n + clamp(h1 - angle_n, -HALF_PI, HALF_PI);
+        let arc0 = (cos_norm + 2.0 * h0 * sin(angle_n) - cos(2.0 * h0 - angle_n)) / 4.0;
+        let arc1 = (cos_norm + 2.0 * h1 * sin(angle_n) - cos(2.0 * h1 - angle_n)) / 4.0;
+        visibility += projected_length * (arc0 + arc1);
+    }
+    visibility /= f32(GTAO_SLICES);
+    visibility = max(0.03, pow(saturate(visibility), GTAO_FINAL_VALUE_POWER));
+    textureStore(visibility_out, px, vec4f(visibility));
+}

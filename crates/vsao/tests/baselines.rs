@@ -1,0 +1,187 @@
+//! The screen-space baselines (SSAO, GTAO) against closed forms, and the halo they are compared on.
+
+mod common;
+
+use glam::Vec3;
+use vsao::scene::{builtin, shapes};
+use vsao::screen_space::GtaoConstants;
+use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
+
+fn render(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, settings: &Settings, method: Method) -> vsao::image_io::AoImage {
+    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
+    r.render(&geometry, view, settings, method).unwrap();
+    r.read_ao().unwrap()
+}
+
+/// 1 − (acos a − a√(1−a²))/π with a = d/R: the floor beside a tall wall.
+fn half_space_visibility(d: f32, radius: f32) -> f32 {
+    let a = (d / radius).min(1.0);
+    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
+}
+
+#[test]
+fn plane_alone_is_unoccluded() {
+    let mut r = common::renderer();
+    let mesh = builtin("plane").unwrap().mesh;
+    let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
+    let view = View::new(cam, 96, 96);
+    let s = Settings { radius: 1.0, ..Settings::paper() };
+    for method in [Method::Ssao, Method::Gtao] {
+        let ao = render(&mut r, &mesh, &view, &s, method);
+        let top: Vec<f32> = (0..96 * 96).filter(|&i| ao.covered[i]).map(|i| ao.value[i]).collect();
+        let mean = top.iter().sum::<f32>() / top.len() as f32;
+        let darker = top.iter().filter(|&&v| v < 0.95).count();
+        eprintln!("{}: mean {mean:.4}, {darker} of {} pixels under 0.95", method.name(), top.len());
+        // GTAO's 3 slices integrate the plane's visibility only on average over the slice angle.
+        assert!(mean > 0.98, "{}: mean visibility {mean} on a plane", method.name());
+        if method == Method::Ssao {
+            assert!(darker * 100 < top.len(), "ssao: {darker} pixels darker than 0.95");
+        }
+    }
+}
+
+/// Mean visibility of the floor pixels at distance d from the wall of the `wall` scene.
+fn floor_means(r: &mut Renderer, s: &Settings, method: Method) -> Vec<(f32, f32, f32)> {
+    let scene = builtin("wall").unwrap();
+    let (w, h) = (192, 192);
+    let view = View::new(scene.camera.unwrap(), w, h);
+    let ao = render(r, &scene.mesh, &view, s, method);
+    let depth = r.read_depth().unwrap();
+    [0.25f32, 0.5, 1.0, 1.5]
+        .iter()
+        .map(|&d| {
+            let (mut sum, mut n) = (0.0, 0);
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    if !depth.covered[i] {
+                        continue;
+                    }
+                    let p_ws = view.view_from_world.inverse().transform_point3(view.position_vs(x, y, depth.value[i]));
+                    if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
+                        sum += ao.value[i];
+                        n += 1;
+                    }
+                }
+            }
+            assert!(n > 20, "d = {d}: only {n} floor pixels found");
+            (d, sum / n as f32, half_space_visibility(d, s.radius))
+        })
+        .collect()
+}
+
+#[test]
+fn ssao_follows_the_half_space_closed_form() {
+    // The wall is seen face on and is thick: everything behind its front face is solid, which is
+    // what SSAO assumes, so SSAO too must reach the closed form with many samples.
+    let mut r = common::renderer();
+    let s = Settings { radius: 2.0, samples: 256, steps: 8, ..Settings::paper() };
+    for (d, mean, expected) in floor_means(&mut r, &s, Method::Ssao) {
+        eprintln!("d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
+        // Stated tolerance: 0.04, for the depth bias (2% of R) and pixel-quantized depth taps.
+        assert!((mean - expected).abs() < 0.04, "d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
+    }
+}
+
+#[test]
+fn gtao_horizon_integral_follows_the_half_space_closed_form() {
+    // The horizon integral is exact for a floor and a tall wall (the occluded directions of each
+    // slice run from the floor up to the horizon), so with XeGTAO's heuristics off and many slices
+    // and steps, GTAO must reach the closed form; with the defaults it must be close.
+    let mut r = common::renderer();
+    let s = Settings { radius: 2.0, ..Settings::paper() };
+    r.set_gtao_constants(GtaoConstants::exact(32, 32)).unwrap();
+    for (d, mean, expected) in floor_means(&mut r, &s, Method::Gtao) {
+        eprintln!("d = {d}: GTAO (exact) {mean:.4}, closed form {expected:.4}");
+        // Stated tolerance: 0.04, for pixel-quantized horizon taps.
+        assert!((mean - expected).abs() < 0.04, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
+    }
+    r.set_gtao_constants(GtaoConstants::default()).unwrap();
+    for (d, mean, expected) in floor_means(&mut r, &s, Method::Gtao) {
+        eprintln!("d = {d}: GTAO (XeGTAO defaults) {mean:.4}, closed form {expected:.4}");
+        assert!((mean - expected).abs() < 0.15, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
+    }
+}
+
+#[test]
+fn bad_gtao_constants_are_refused() {
+    let mut r = common::renderer();
+    for c in [GtaoConstants { slices: 0, ..Default::default() }, GtaoConstants { falloff_range: f32::NAN, ..Default::default() }] {
+        let e = r.set_gtao_constants(c).unwrap_err();
+        assert!(matches!(e, vsao::Error::Setting(_)), "{e}");
+    }
+    assert_eq!(r.gtao_constants(), GtaoConstants::default());
+}
+
+#[test]
+fn a_wall_far_behind_a_pillar_stays_unoccluded() {
+    // A pillar 2R and more in front of a wall: no point of the wall is within R of it, so the
+    // wall's true visibility is 1. Wall pixels beside the pillar's silhouette have step points
+    // that project onto the pillar; VSAO finds those voxels empty, and SSAO's range check (depth
+    // difference < R) rejects the pillar. Without the check SSAO would draw a halo here.
+    let mut r = common::renderer();
+    let mut mesh = shapes::cuboid(Vec3::new(-4.0, -3.0, -1.0), Vec3::new(4.0, 3.0, 0.0));
+    mesh.append(&shapes::cuboid(Vec3::new(-0.3, -3.0, 2.0), Vec3::new(0.3, 3.0, 2.6)));
+    let cam = Camera { eye: Vec3::new(0.0, 0.0, 8.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
+    let view = View::new(cam, 128, 128);
+    let s = Settings { radius: 0.6, samples: 64, ..Settings::paper() };
+    for method in [Method::VsaoFull, Method::Ssao] {
+        let ao = render(&mut r, &mesh, &view, &s, method);
+        let depth = r.read_depth().unwrap();
+        let wall: Vec<f32> = (0..128 * 128).filter(|&i| (depth.value[i] - 8.0).abs() < 1e-3).map(|i| ao.value[i]).collect();
+        let mean = wall.iter().sum::<f32>() / wall.len() as f32;
+        eprintln!("{}: wall mean {mean:.4} over {} pixels", method.name(), wall.len());
+        assert!(mean > 0.99, "{}: wall behind a far pillar has mean visibility {mean}", method.name());
+    }
+}
+
+#[test]
+fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
+    // A thin pillar 0.55R in front of a wall: SSAO takes everything behind the pillar's face as
+    // solid, so wall pixels beside the pillar see step points "inside" a pillar that is really
+    // 0.25 thick, and darken more than the true occlusion. VSAO sees the pillar's back face. Its
+    // steps (R/8) are shorter than the pillar is thick, so its rays do not step over the pillar.
+    let mut r = common::renderer();
+    let mut mesh = shapes::cuboid(Vec3::new(-4.0, -3.0, -1.0), Vec3::new(4.0, 3.0, 0.0));
+    mesh.append(&shapes::cuboid(Vec3::new(-0.3, -3.0, 0.55), Vec3::new(0.3, 3.0, 0.8)));
+    let cam = Camera { eye: Vec3::new(0.0, 0.0, 8.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
+    let view = View::new(cam, 128, 128);
+    let s = Settings { radius: 1.0, samples: 64, steps: 8, ..Settings::paper() };
+    let rs = vsao::reference::RayScene::new(&mesh).unwrap();
+    let reference = rs.render(&view, 256, s.radius, 1, &|_| {}).unwrap().ao;
+    let mut bias = Vec::new();
+    for method in [Method::VsaoFull, Method::Ssao] {
+        let ao = render(&mut r, &mesh, &view, &s, method);
+        let depth = r.read_depth().unwrap();
+        // Wall pixels beside the pillar, within R of it sideways.
+        let band: Vec<usize> = (0..128 * 128)
+            .filter(|&i| {
+                let (x, y) = ((i % 128) as u32, (i / 128) as u32);
+                let p = view.position_vs(x, y, depth.value[i]);
+                (depth.value[i] - 8.0).abs() < 1e-3 && (0.3..1.3).contains(&p.x.abs()) && p.y.abs() < 2.0
+            })
+            .collect();
+        assert!(band.len() > 500, "only {} wall pixels beside the pillar", band.len());
+        let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
+        eprintln!("{}: mean(AO - reference) beside the pillar {b:+.4} over {} pixels", method.name(), band.len());
+        bias.push(b);
+    }
+    // Stated tolerances: VSAO within 0.02 of the reference on average; SSAO darker by over 0.03.
+    assert!(bias[0].abs() < 0.02, "vsao is off the reference by {} beside the pillar", bias[0]);
+    assert!(bias[1] < -0.03, "ssao is not darker than the reference beside a thin pillar: {}", bias[1]);
+}
+
+#[test]
+fn fixed_seed_gives_the_same_image() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 64, 48);
+    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
+    for method in [Method::Ssao, Method::Gtao] {
+        let a = render(&mut r, &scene.mesh, &view, &s, method);
+        let b = render(&mut r, &scene.mesh, &view, &s, method);
+        assert_eq!(a, b, "{}", method.name());
+        let c = render(&mut r, &scene.mesh, &view, &Settings { seed: 7, ..s }, method);
+        assert_ne!(a.value, c.value, "{}: the seed must change the sample pattern", method.name());
+    }
+}
