@@ -64,9 +64,10 @@ pub struct AoArgs {
     /// Start from a preset: low, medium, high, ultra, paper (= high: 512 bins, 36 × 2).
     #[arg(long, default_value = "paper")]
     pub preset: String,
-    /// Depth bins per pixel: a multiple of 32 in [32, 1024].
-    #[arg(long)]
-    pub bins: Option<u32>,
+    /// Depth bins per pixel: a multiple of 32 in [32, 1024] (bench: a comma-separated list,
+    /// default 512,384,256,128).
+    #[arg(long, value_delimiter = ',')]
+    pub bins: Vec<u32>,
     /// Hemisphere directions per pixel.
     #[arg(long)]
     pub samples: Option<u32>,
@@ -200,12 +201,13 @@ pub struct BenchArgs {
     pub scene: SceneArgs,
     #[command(flatten)]
     pub ao: AoArgs,
-    /// Bin counts to time, comma-separated.
-    #[arg(long, default_value = "512,384,256,128", value_delimiter = ',')]
-    pub bins_list: Vec<u32>,
     /// Timed frames per bin count, after 2 warm-up frames.
     #[arg(long, default_value_t = 10)]
     pub frames: u32,
+    /// Also time the CPU reference at the same samples per pixel, report the speedup and each
+    /// bin count's MAE against it.
+    #[arg(long)]
+    pub reference: bool,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,

@@ -11,12 +11,11 @@ use vsao::reference::RayScene;
 use vsao::render::FrameStats;
 use vsao::settings::{DepthRange, Estimator, Voxelizer};
 use vsao::timing::STAGES;
-use vsao::{Camera, Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings};
+use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings};
 
 use crate::args::{AoArgs, BenchArgs, Cli, Command, CompareArgs, ReferenceArgs, RenderArgs, SceneArgs, VoxelizeArgs};
 
 /// Default AO radius as a fraction of the scene's bounding-box diagonal (before any floor).
-const DEFAULT_RADIUS_FRACTION: f32 = 0.08;
 /// Warm-up frames `bench` renders before timing.
 const WARMUP_FRAMES: u32 = 2;
 
@@ -43,17 +42,12 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
     if w == 0 || h == 0 {
         return Err(Error::Setting(format!("--size {w}x{h}: width and height must be at least 1")));
     }
-    let mut scene = Scene::load(&args.scene)?;
+    let scene = Scene::load(&args.scene)?;
     if let Some(warning) = scene.watertight_warning() {
         eprintln!("vsao: {warning}");
     }
-    let default_radius = DEFAULT_RADIUS_FRACTION * scene.mesh.bounds().extent().length();
-    // Frame the object itself, not the wide floor added under it.
-    let aspect = w as f32 / h as f32;
-    let mut cam = scene.default_camera(aspect);
-    if args.floor {
-        scene.add_floor();
-    }
+    // Framed on the object itself, not on the wide floor added under it.
+    let vsao::scene::Framed { scene, camera: mut cam, default_radius } = scene.framed(args.floor, w as f32 / h as f32);
     let moved = args.eye.is_some() || args.target.is_some();
     if let Some(e) = args.eye {
         cam.eye = e.into();
@@ -67,10 +61,10 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
     if let Some(f) = args.fov {
         cam.fov_y_deg = f;
     }
-    if moved || args.floor {
+    if moved {
         // A camera without a direction has no depths to fit; say so before fitting.
         cam.validate()?;
-        fit_near_far(&mut cam, &scene);
+        cam.fit_near_far(&scene.mesh.bounds());
     }
     if let Some(n) = args.near {
         cam.near = n;
@@ -82,19 +76,13 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
     Ok(Loaded { view: View::new(cam, w, h), scene, default_radius })
 }
 
-/// Near and far hugging the scene's bounds as seen from the camera.
-fn fit_near_far(cam: &mut Camera, scene: &Scene) {
-    let (nearest, farthest) = cam.depth_extent(&scene.mesh.bounds());
-    let far = farthest.max(1e-3) * 1.05;
-    let near = (nearest * 0.95).max(far * 1e-3);
-    (cam.near, cam.far) = (near, far);
-}
-
 fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     let mut s = Settings::preset(&args.preset)?;
     s.radius = args.radius.unwrap_or(default_radius);
-    if let Some(b) = args.bins {
-        s.bins = b;
+    match args.bins[..] {
+        [] => {}
+        [b] => s.bins = b,
+        _ => return Err(Error::Setting("--bins takes one bin count here (bench takes a list)".into())),
     }
     if let Some(n) = args.samples {
         s.samples = n;
@@ -460,35 +448,35 @@ fn bench(a: BenchArgs) -> Result<()> {
     if a.frames == 0 {
         return Err(Error::Setting("--frames must be at least 1".into()));
     }
-    let loaded = load(&a.scene)?;
-    let base = settings(&a.ao, loaded.default_radius)?;
-    for &b in &a.bins_list {
+    let bins_list = if a.ao.bins.is_empty() { vec![512, 384, 256, 128] } else { a.ao.bins.clone() };
+    for &b in &bins_list {
         vsao::settings::validate_bins(b)?;
     }
+    let loaded = load(&a.scene)?;
+    let base = settings(&AoArgs { bins: vec![bins_list[0]], ..a.ao.clone() }, loaded.default_radius)?;
+    let method = Method::parse(&a.ao.method)?;
     let mut r = renderer()?;
     if !r.ctx.has_timestamps() {
         return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which bench needs".into() });
     }
     let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
-    let method = Method::parse(&a.ao.method)?;
+    let view = &loaded.view;
+    let reference = if a.reference {
+        eprintln!("vsao: timing the reference ({} spp, {}x{})...", base.samples, view.width, view.height);
+        Some(vsao::bench::time_reference(&loaded.scene.mesh, view, base.samples, base.radius, base.seed)?)
+    } else {
+        None
+    };
     let mut runs = Vec::new();
-    for &bins in &a.bins_list {
+    for &bins in &bins_list {
         let s = Settings { bins, ..base };
-        for _ in 0..WARMUP_FRAMES {
-            r.render(&geometry, &loaded.view, &s, method)?;
-        }
-        let mut frames = Vec::new();
-        for _ in 0..a.frames {
-            frames.push(r.render(&geometry, &loaded.view, &s, method)?.timings);
-        }
-        let stat = |f: &dyn Fn(&vsao::timing::StageTimings) -> f64| {
-            let mut v: Vec<f64> = frames.iter().map(f).collect();
-            v.sort_by(f64::total_cmp);
-            (v[v.len() / 2], v[0], v[v.len() - 1])
+        r.check_size(view.width, view.height, bins)?;
+        let run = vsao::bench::time_frames(&mut r, &geometry, view, &s, method, WARMUP_FRAMES, a.frames)?;
+        let mae = match &reference {
+            Some(rt) => Some(compare(&r.read_ao()?, &rt.image, None)?.mae),
+            None => None,
         };
-        let stages: Vec<(&str, (f64, f64, f64))> = STAGES.iter().map(|&st| (st, stat(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
-        let total = stat(&|t| t.total_ms().unwrap_or(0.0));
-        runs.push((bins, stages, total));
+        runs.push((run, mae));
     }
     println!("adapter: {}", r.ctx.adapter_label());
     println!(
@@ -496,8 +484,8 @@ fn bench(a: BenchArgs) -> Result<()> {
         method.name(),
         loaded.scene.name,
         loaded.scene.mesh.triangle_count(),
-        loaded.view.width,
-        loaded.view.height,
+        view.width,
+        view.height,
         base.samples,
         base.steps,
         base.radius,
@@ -505,38 +493,71 @@ fn bench(a: BenchArgs) -> Result<()> {
         base.estimator,
         a.frames
     );
+    let cell = |s: vsao::bench::Spread| format!("{:.2} [{:.2}-{:.2}]", s.median, s.min, s.max);
     print!("{:<10}", "stage");
-    for (bins, _, _) in &runs {
-        print!("{:>26}", format!("{bins} bins"));
+    for (run, _) in &runs {
+        print!("{:>26}", format!("{} bins", run.settings.bins));
     }
     println!();
-    for (k, st) in STAGES.iter().enumerate() {
+    for st in STAGES {
         print!("{st:<10}");
-        for (_, stages, _) in &runs {
-            let (m, lo, hi) = stages[k].1;
-            print!("{:>26}", format!("{m:.2} [{lo:.2}-{hi:.2}]"));
+        for (run, _) in &runs {
+            print!("{:>26}", cell(run.stage(st)));
         }
         println!();
     }
     print!("{:<10}", "total");
-    for (_, _, (m, lo, hi)) in &runs {
-        print!("{:>26}", format!("{m:.2} [{lo:.2}-{hi:.2}]"));
+    for (run, _) in &runs {
+        print!("{:>26}", cell(run.total));
     }
     println!();
+    // The CPU's view of the same frames: what a frame costs the caller end to end.
+    print!("{:<10}", "wall");
+    for (run, _) in &runs {
+        print!("{:>26}", cell(run.wall));
+    }
+    println!();
+    if let Some(rt) = &reference {
+        print!("{:<10}", "mae");
+        for (_, mae) in &runs {
+            print!("{:>26}", format!("{:.4}", mae.unwrap_or(f64::NAN)));
+        }
+        println!();
+        println!(
+            "reference: {:.1} ms on the CPU ({:.1} BVH + {:.1} trace, {:.2} Mrays/s, {} threads); speedup over it: {}",
+            rt.total_ms(),
+            rt.build_ms,
+            rt.trace_ms,
+            rt.mrays_per_s(),
+            rayon::current_num_threads(),
+            runs.iter()
+                .map(|(run, _)| format!("{:.1}x at {} bins", rt.total_ms() / run.total.median, run.settings.bins))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if let Some(p) = &a.json {
         let runs_json: Vec<_> = runs
             .iter()
-            .map(|(bins, stages, total)| {
-                let st: serde_json::Map<String, serde_json::Value> =
-                    stages.iter().map(|(n, (m, _, _))| (n.to_string(), json!(m))).collect();
+            .map(|(run, mae)| {
+                let st: serde_json::Map<String, serde_json::Value> = run.stages.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
                 let range: serde_json::Map<String, serde_json::Value> =
-                    stages.iter().map(|(n, (_, lo, hi))| (n.to_string(), json!([lo, hi]))).collect();
-                json!({"bins": bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": total.0})
+                    run.stages.iter().map(|(n, s)| (n.to_string(), json!([s.min, s.max]))).collect();
+                let mut j = json!({"bins": run.settings.bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": run.total.median, "wall_ms": run.wall.median});
+                if let Some(m) = mae {
+                    j["mae_vs_reference"] = json!(m);
+                }
+                j
             })
             .collect();
-        let j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": loaded.view.width, "height": loaded.view.height,
-                       "samples": base.samples, "steps": base.steps, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
-                       "frames": a.frames, "runs": runs_json});
+        let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
+                           "samples": base.samples, "steps": base.steps, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
+                           "frames": a.frames, "runs": runs_json});
+        if let Some(rt) = &reference {
+            j["reference_ms"] = json!(rt.total_ms());
+            j["reference_spp"] = json!(base.samples);
+            j["reference_threads"] = json!(rayon::current_num_threads());
+        }
         write_json(p, &j)?;
     }
     Ok(())

@@ -85,6 +85,14 @@ impl Camera {
         (depths.iter().cloned().fold(f32::INFINITY, f32::min), depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max))
     }
 
+    /// Near and far hugging `bounds` as seen from the camera.
+    pub fn fit_near_far(&mut self, bounds: &Bounds) {
+        let (nearest, farthest) = self.depth_extent(bounds);
+        let far = farthest.max(1e-3) * 1.05;
+        let near = (nearest * 0.95).max(far * 1e-3);
+        (self.near, self.far) = (near, far);
+    }
+
     pub fn view_from_world(&self) -> Mat4 {
         // Right-handed look-at: rows are the camera's right, up and backward axes.
         let back = (self.eye - self.target).normalize();

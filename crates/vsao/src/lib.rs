@@ -21,6 +21,7 @@
 //! index buffers; see [`GpuContext::from_device`], [`geometry::SceneGeometry`] and
 //! `examples/embed.rs`.
 
+pub mod bench;
 pub mod camera;
 pub mod compare;
 pub mod error;
@@ -48,6 +49,8 @@ pub use gpu::GpuContext;
 pub use render::{Method, Renderer};
 pub use scene::{Mesh, Scene};
 pub use settings::Settings;
+/// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).
+pub use wgpu;
 
 /// A pass's WGSL source: `shaders/common.wgsl` (frame constants, projection, bin math, voxel
 /// layout) followed by the pass's own file, joined at compile time.

@@ -89,6 +89,24 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The AO radius when none is given: [`DEFAULT_RADIUS_FRACTION`] of the diagonal of the
+    /// scene's bounds.
+    pub fn default_radius(&self) -> f32 {
+        DEFAULT_RADIUS_FRACTION * self.mesh.bounds().extent().length()
+    }
+
+    /// The scene as `vsao render` sees it: the default camera and radius taken from the object
+    /// itself, then, with `floor`, a floor added and near/far fitted around both.
+    pub fn framed(mut self, floor: bool, aspect: f32) -> Framed {
+        let default_radius = self.default_radius();
+        let mut camera = self.default_camera(aspect);
+        if floor {
+            self.add_floor();
+            camera.fit_near_far(&self.mesh.bounds());
+        }
+        Framed { scene: self, camera, default_radius }
+    }
+
     /// The camera to render with: the file's own, else one framing the scene for `aspect`.
     pub fn default_camera(&self, aspect: f32) -> Camera {
         self.camera.unwrap_or_else(|| Camera::frame(&self.mesh.bounds(), aspect))
@@ -122,6 +140,16 @@ impl Scene {
         })
     }
 }
+
+/// A scene with the camera and AO radius it renders with by default (see [`Scene::framed`]).
+pub struct Framed {
+    pub scene: Scene,
+    pub camera: Camera,
+    pub default_radius: f32,
+}
+
+/// The default AO radius as a fraction of the scene's bounding-box diagonal.
+pub const DEFAULT_RADIUS_FRACTION: f32 = 0.08;
 
 /// Gap between a scene and its floor, as a fraction of the scene's largest extent.
 const FLOOR_GAP: f32 = 0.002;

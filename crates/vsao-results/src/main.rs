@@ -1,0 +1,465 @@
+//! `vsao-results`: runs the measurements behind `docs/results.md` on this machine and writes it,
+//! with its plots and image grids, from those runs alone.
+//!
+//! ```text
+//! cargo run --release -p vsao-results -- [--out docs] [--models ../shared/models] [--frames 5]
+//! ```
+//!
+//! Sections: the paper's §8 table (stages × bin counts), scaling with resolution, triangles, bins
+//! and samples, error against bins and samples (Fig. 1), reference against VSAO per model
+//! (Fig. 5), and the screen-space baselines (SSAO, GTAO) on the halo metric. `--quick` runs the
+//! same code at toy sizes, for the test suite.
+
+mod plot;
+mod report;
+
+use std::path::{Path, PathBuf};
+
+use vsao::bench::{time_frames, time_reference, BenchRun};
+use vsao::compare::{compare, heatmap, Metrics};
+use vsao::image_io::AoImage;
+use vsao::reference::RayScene;
+use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
+
+use plot::{ao_rgb, grid, line_plot, Rgb, Series};
+
+/// What to measure, at which sizes.
+pub struct Plan {
+    pub quick: bool,
+    pub models: PathBuf,
+    /// The model of the paper's table, in `models` (the paper used the Stanford bunny).
+    pub main_model: String,
+    pub frames: u32,
+    pub warmup: u32,
+    pub table_size: u32,
+    pub table_bins: Vec<u32>,
+    /// Samples per pixel of the reference the table times (the paper's 36).
+    pub table_reference_spp: u32,
+    pub scale_sizes: Vec<u32>,
+    pub scale_size: u32,
+    pub scale_bins: Vec<u32>,
+    pub scale_samples: Vec<u32>,
+    pub quality_size: u32,
+    pub quality_bins: Vec<u32>,
+    pub quality_samples: Vec<u32>,
+    /// Samples per pixel of the references that errors are measured against.
+    pub reference_spp: u32,
+    /// Models of the Fig. 5 grid, those of them found in `models`.
+    pub figure5_models: Vec<String>,
+}
+
+impl Plan {
+    fn full(models: PathBuf, frames: u32) -> Plan {
+        Plan {
+            quick: false,
+            models,
+            main_model: "stanford-bunny.obj".into(),
+            frames,
+            warmup: 2,
+            table_size: 1024,
+            table_bins: vec![512, 384, 256, 128],
+            table_reference_spp: 36,
+            scale_sizes: vec![256, 512, 1024, 2048],
+            scale_size: 1024,
+            scale_bins: vec![64, 128, 256, 512, 768, 1024],
+            scale_samples: vec![8, 16, 36, 64, 128],
+            quality_size: 512,
+            quality_bins: vec![32, 64, 128, 256, 512, 1024],
+            quality_samples: vec![4, 8, 16, 36, 64, 128, 256],
+            reference_spp: 256,
+            figure5_models: ["stanford-bunny.obj", "igea.ply", "rocker-arm.obj", "fandisk.obj"].map(String::from).to_vec(),
+        }
+    }
+
+    /// Toy sizes: every code path, in seconds.
+    fn quick(models: PathBuf, main_model: String) -> Plan {
+        Plan {
+            quick: true,
+            models,
+            figure5_models: vec![main_model.clone()],
+            main_model,
+            frames: 1,
+            warmup: 0,
+            table_size: 64,
+            table_bins: vec![128, 64],
+            table_reference_spp: 8,
+            scale_sizes: vec![32, 64],
+            scale_size: 48,
+            scale_bins: vec![64, 128],
+            scale_samples: vec![4, 8],
+            quality_size: 48,
+            quality_bins: vec![64, 128],
+            quality_samples: vec![4, 8],
+            reference_spp: 16,
+        }
+    }
+}
+
+/// A scene ready to render: geometry on the GPU, the default view and radius.
+struct Staged {
+    name: String,
+    scene: Scene,
+    geometry: SceneGeometry,
+    camera: vsao::Camera,
+    radius: f32,
+}
+
+impl Staged {
+    fn view(&self, size: u32) -> View {
+        View::new(self.camera, size, size)
+    }
+}
+
+pub struct Run {
+    r: Renderer,
+    plan: Plan,
+    /// Folder of results.md.
+    out: PathBuf,
+    /// Its images, `out/results/`.
+    images: PathBuf,
+    /// Everything measured, written beside results.md as results.json.
+    data: serde_json::Map<String, serde_json::Value>,
+    md: String,
+}
+
+fn main() {
+    if let Err(e) = run_cli() {
+        eprintln!("vsao-results: error: {e}");
+        std::process::exit(if matches!(e, Error::Setting(_)) { 2 } else { 1 });
+    }
+}
+
+fn run_cli() -> Result<()> {
+    let mut out = PathBuf::from("docs");
+    let mut models = PathBuf::from("../shared/models");
+    let mut frames = 5;
+    let mut quick = false;
+    let mut main_model = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = |name: &str| args.next().ok_or_else(|| Error::Setting(format!("{name} needs a value")));
+        match a.as_str() {
+            "--out" => out = value("--out")?.into(),
+            "--models" => models = value("--models")?.into(),
+            "--frames" => {
+                let v = value("--frames")?;
+                frames =
+                    v.parse().ok().filter(|&f| f >= 1).ok_or_else(|| Error::Setting(format!("--frames {v}: expected an integer >= 1")))?;
+            }
+            "--main-model" => main_model = Some(value("--main-model")?),
+            "--quick" => quick = true,
+            "-h" | "--help" => {
+                println!("vsao-results [--out DIR] [--models DIR] [--frames N] [--main-model FILE] [--quick]");
+                return Ok(());
+            }
+            other => return Err(Error::Setting(format!("unknown argument {other}"))),
+        }
+    }
+    if !out.is_dir() {
+        return Err(Error::Io { path: out, reason: "the output folder does not exist".into() });
+    }
+    let plan = if quick {
+        Plan::quick(models, main_model.unwrap_or_else(|| "stanford-bunny.obj".into()))
+    } else {
+        let mut p = Plan::full(models, frames);
+        if let Some(m) = main_model {
+            p.main_model = m;
+        }
+        p
+    };
+    if !plan.models.join(&plan.main_model).is_file() {
+        return Err(Error::Io { path: plan.models.join(&plan.main_model), reason: "the table's model is missing (see --models)".into() });
+    }
+    plot::register_font()?;
+    let images = out.join("results");
+    std::fs::create_dir_all(&images).map_err(|e| Error::Io { path: images.clone(), reason: e.to_string() })?;
+    let r = Renderer::new(GpuContext::new_headless()?)?;
+    if !r.ctx.has_timestamps() {
+        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which the timings need".into() });
+    }
+    let mut run = Run { r, plan, out, images, data: Default::default(), md: String::new() };
+    run.all()
+}
+
+impl Run {
+    fn all(&mut self) -> Result<()> {
+        let main = self.stage_model(&self.plan.main_model.clone(), true)?;
+        let default = self.stage_builtin("default")?;
+        report::header(self);
+        eprintln!("vsao-results: the paper's table");
+        self.table(&main)?;
+        eprintln!("vsao-results: scaling");
+        self.scaling(&main)?;
+        eprintln!("vsao-results: quality");
+        self.quality(&[&default, &main])?;
+        eprintln!("vsao-results: figure 5");
+        self.figure5()?;
+        eprintln!("vsao-results: baselines");
+        self.baselines(&[&default, &main])?;
+        report::footer(self);
+        let md_path = self.out.join("results.md");
+        let md = std::mem::take(&mut self.md);
+        vsao::image_io::write_atomic(&md_path, |w| w.write_all(md.as_bytes()))?;
+        let json = serde_json::to_string_pretty(&serde_json::Value::Object(std::mem::take(&mut self.data))).expect("JSON values serialize");
+        vsao::image_io::write_atomic(&self.out.join("results.json"), |w| writeln!(w, "{json}"))?;
+        eprintln!("vsao-results: wrote {}", md_path.display());
+        Ok(())
+    }
+
+    fn stage(&self, name: String, scene: Scene, floor: bool) -> Result<Staged> {
+        let framed = scene.framed(floor, 1.0);
+        let geometry = SceneGeometry::upload(&self.r.ctx, &framed.scene.mesh)?;
+        Ok(Staged { name, scene: framed.scene, geometry, camera: framed.camera, radius: framed.default_radius })
+    }
+
+    fn stage_model(&self, file: &str, floor: bool) -> Result<Staged> {
+        let scene = Scene::load_file(&self.plan.models.join(file))?;
+        let name = file.rsplit_once('.').map_or(file, |(stem, _)| stem);
+        self.stage(if floor { format!("{name} + floor") } else { name.to_string() }, scene, floor)
+    }
+
+    fn stage_builtin(&self, name: &str) -> Result<Staged> {
+        let scene = Scene::load(name)?;
+        self.stage(format!("{name} (built-in)"), scene, false)
+    }
+
+    fn settings(&self, s: &Staged) -> Settings {
+        Settings { radius: s.radius, ..Settings::paper() }
+    }
+
+    fn time(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<BenchRun> {
+        let view = s.view(size);
+        self.r.check_size(size, size, settings.bins)?;
+        let (warmup, frames) = (self.plan.warmup, self.plan.frames);
+        time_frames(&mut self.r, &s.geometry, &view, settings, method, warmup, frames)
+    }
+
+    fn render(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<AoImage> {
+        self.r.render(&s.geometry, &s.view(size), settings, method)?;
+        self.r.read_ao()
+    }
+
+    /// A reference image and its depth (for the halo band), with the given seed.
+    fn reference(&self, s: &Staged, size: u32, spp: u32, seed: u32) -> Result<(AoImage, AoImage)> {
+        let img = RayScene::new(&s.scene.mesh)?.render(&s.view(size), spp, s.radius, seed, &|_| {})?;
+        Ok((img.ao, img.depth))
+    }
+
+    fn image_path(&self, name: &str) -> PathBuf {
+        self.images.join(name)
+    }
+
+    /// The paper's §8 table: stages × bin counts, for vsao and vsao-full, and the reference's cost.
+    fn table(&mut self, main: &Staged) -> Result<()> {
+        let size = self.plan.table_size;
+        let base = self.settings(main);
+        let spp = self.plan.table_reference_spp;
+        let rt = time_reference(&main.scene.mesh, &main.view(size), spp, main.radius, base.seed)?;
+        let mut tables = Vec::new();
+        for method in [Method::Vsao, Method::VsaoFull] {
+            let mut runs = Vec::new();
+            for &bins in &self.plan.table_bins.clone() {
+                let s = Settings { bins, ..base };
+                let run = self.time(main, size, &s, method)?;
+                let mae = compare(&self.r.read_ao()?, &rt.image, None)?.mae;
+                runs.push((run, mae));
+            }
+            tables.push((method, runs));
+        }
+        report::table(self, main, size, &tables, &rt);
+        Ok(())
+    }
+
+    fn scaling(&mut self, main: &Staged) -> Result<()> {
+        let base = self.settings(main);
+        let mut by_size = Vec::new();
+        for &size in &self.plan.scale_sizes.clone() {
+            by_size.push((size as f64 * size as f64, self.time(main, size, &base, Method::Vsao)?));
+        }
+        let mut by_triangles = Vec::new();
+        for file in self.model_files()? {
+            let s = self.stage_model(&file, true)?;
+            let settings = self.settings(&s);
+            let run = self.time(&s, self.plan.scale_size, &settings, Method::Vsao)?;
+            by_triangles.push((s.name.clone(), s.scene.mesh.triangle_count() as f64, run));
+        }
+        by_triangles.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let mut by_bins = Vec::new();
+        for &bins in &self.plan.scale_bins.clone() {
+            by_bins.push((bins as f64, self.time(main, self.plan.scale_size, &Settings { bins, ..base }, Method::Vsao)?));
+        }
+        let mut by_samples = Vec::new();
+        for &samples in &self.plan.scale_samples.clone() {
+            by_samples.push((samples as f64, self.time(main, self.plan.scale_size, &Settings { samples, ..base }, Method::Vsao)?));
+        }
+        let tri: Vec<(f64, BenchRun)> = by_triangles.iter().map(|(_, t, r)| (*t, r.clone())).collect();
+        let plots = [
+            ("scaling_resolution.png", "Cost against resolution", "pixels", &by_size),
+            ("scaling_triangles.png", "Cost against triangle count (every model + floor)", "triangles", &tri),
+            ("scaling_bins.png", "Cost against bin count", "bins per pixel", &by_bins),
+            ("scaling_samples.png", "Cost against sample count", "samples per pixel (2 steps each)", &by_samples),
+        ];
+        for (file, title, x, runs) in plots {
+            // The triangle sweep runs every model; the others run the main one.
+            let title = if file == "scaling_triangles.png" { title.to_string() } else { format!("{title}, {}", main.name) };
+            line_plot(&self.image_path(file), &title, x, "GPU time, ms (median)", &stage_series(runs), true)?;
+        }
+        report::scaling(self, main, &by_size, &by_triangles, &by_bins, &by_samples);
+        Ok(())
+    }
+
+    /// Error against bins and samples, against a high-spp reference, and the Fig. 1 grid.
+    fn quality(&mut self, scenes: &[&Staged]) -> Result<()> {
+        let size = self.plan.quality_size;
+        let spp = self.plan.reference_spp;
+        let mut bins_series = Vec::new();
+        let mut samples_series = Vec::new();
+        let mut floors = Vec::new();
+        let mut rows = Vec::new();
+        for s in scenes {
+            let (reference, _) = self.reference(s, size, spp, 0)?;
+            // Two independent references differ by their own noise: the floor under any error here.
+            let (other, _) = self.reference(s, size, spp, 1)?;
+            floors.push((s.name.clone(), compare(&other, &reference, None)?.mae));
+            let base = self.settings(s);
+            let mut row = vec![ao_rgb(&reference)];
+            for method in [Method::Vsao, Method::VsaoFull] {
+                let mut pts = Vec::new();
+                for &bins in &self.plan.quality_bins.clone() {
+                    let ao = self.render(s, size, &Settings { bins, ..base }, method)?;
+                    pts.push((bins as f64, compare(&ao, &reference, None)?.mae));
+                    if method == Method::Vsao && std::ptr::eq(*s, scenes[scenes.len() - 1]) && bins <= 512 {
+                        row.push(ao_rgb(&ao));
+                    }
+                }
+                bins_series.push(Series { name: format!("{}, {}", method.name(), s.name), points: pts });
+                let mut pts = Vec::new();
+                for &samples in &self.plan.quality_samples.clone() {
+                    let ao = self.render(s, size, &Settings { samples, ..base }, method)?;
+                    pts.push((samples as f64, compare(&ao, &reference, None)?.mae));
+                }
+                samples_series.push(Series { name: format!("{}, {}", method.name(), s.name), points: pts });
+            }
+            rows = vec![row];
+        }
+        let caption = format!("{size}x{size}, against a {spp}-spp reference");
+        line_plot(
+            &self.image_path("error_bins.png"),
+            &format!("MAE against bin count ({caption})"),
+            "bins per pixel",
+            "MAE",
+            &bins_series,
+            false,
+        )?;
+        line_plot(
+            &self.image_path("error_samples.png"),
+            &format!("MAE against sample count ({caption})"),
+            "samples per pixel",
+            "MAE",
+            &samples_series,
+            false,
+        )?;
+        grid(&self.image_path("figure1_bins.png"), &rows)?;
+        report::quality(self, &bins_series, &samples_series, &floors);
+        Ok(())
+    }
+
+    /// Reference against VSAO per model, with the error heatmap (Fig. 5).
+    fn figure5(&mut self) -> Result<()> {
+        let size = self.plan.quality_size;
+        let spp = self.plan.reference_spp;
+        let mut rows = Vec::new();
+        let mut metrics = Vec::new();
+        for file in self.plan.figure5_models.clone() {
+            if !self.plan.models.join(&file).is_file() {
+                continue;
+            }
+            let s = self.stage_model(&file, true)?;
+            let (reference, depth) = self.reference(&s, size, spp, 0)?;
+            let ao = self.render(&s, size, &self.settings(&s), Method::Vsao)?;
+            let m = compare(&ao, &reference, Some(&depth))?;
+            let (hm, hm_h) = heatmap(&ao, &reference, HEATMAP_SCALE);
+            rows.push(vec![ao_rgb(&reference), ao_rgb(&ao), Rgb { width: size, height: hm_h, data: hm }]);
+            metrics.push((s.name.clone(), s.scene.mesh.triangle_count(), s.scene.boundary_edges, m));
+        }
+        grid(&self.image_path("figure5_models.png"), &rows)?;
+        report::figure5(self, &metrics);
+        Ok(())
+    }
+
+    /// vsao, vsao-full, ssao and gtao on the same G-buffer, radius and samples, against the reference.
+    fn baselines(&mut self, scenes: &[&Staged]) -> Result<()> {
+        let size = self.plan.quality_size;
+        let spp = self.plan.reference_spp;
+        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao];
+        let mut results = Vec::new();
+        for (k, s) in scenes.iter().enumerate() {
+            let (reference, depth) = self.reference(s, size, spp, 0)?;
+            let mut row = vec![ao_rgb(&reference)];
+            let mut heat = vec![Rgb { width: size, height: size, data: vec![255; (size * size * 3) as usize] }];
+            let mut per_method = Vec::new();
+            for method in methods {
+                let settings = self.settings(s);
+                let run = self.time(s, size, &settings, method)?;
+                let ao = self.r.read_ao()?;
+                let m = compare(&ao, &reference, Some(&depth))?;
+                if method != Method::VsaoFull {
+                    row.push(ao_rgb(&ao));
+                    let (hm, hm_h) = heatmap(&ao, &reference, HEATMAP_SCALE);
+                    heat.push(Rgb { width: size, height: hm_h, data: hm });
+                }
+                per_method.push((method, run, m));
+            }
+            grid(&self.image_path(&format!("baselines_{k}.png")), &[row, heat])?;
+            results.push((s.name.clone(), per_method));
+        }
+        report::baselines(self, size, spp, &results);
+        Ok(())
+    }
+
+    /// Every mesh file in the models folder, by name.
+    fn model_files(&self) -> Result<Vec<String>> {
+        let dir = &self.plan.models;
+        let entries = std::fs::read_dir(dir).map_err(|e| Error::Io { path: dir.clone(), reason: e.to_string() })?;
+        let mut files: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| [".obj", ".ply", ".gltf", ".glb"].iter().any(|ext| n.to_lowercase().ends_with(ext)))
+            .collect();
+        files.sort();
+        Ok(files)
+    }
+}
+
+/// Heatmap scale: |A − B| = 0.25 is the brightest colour.
+const HEATMAP_SCALE: f32 = 0.25;
+
+/// One series per stage group against x: the two per-pixel stages, the multiresolution stages
+/// together, and the total.
+fn stage_series(runs: &[(f64, BenchRun)]) -> Vec<Series> {
+    let groups: [(&str, &[&str]); 5] = [
+        ("gbuffer", &["gbuffer"]),
+        ("voxelize", &["voxelize"]),
+        ("occlusion", &["occlusion"]),
+        ("curvature+refine+upsample+gather", &["curvature", "refine", "upsample", "gather"]),
+        ("total", &[]),
+    ];
+    groups
+        .iter()
+        .map(|(name, stages)| Series {
+            name: name.to_string(),
+            points: runs
+                .iter()
+                .map(|(x, r)| (*x, if stages.is_empty() { r.total.median } else { stages.iter().map(|s| r.stage(s).median).sum() }))
+                .collect(),
+        })
+        .collect()
+}
+
+pub(crate) fn rel(path: &Path, base: &Path) -> String {
+    path.strip_prefix(base).unwrap_or(path).display().to_string()
+}
+
+pub(crate) fn metrics_json(m: &Metrics) -> serde_json::Value {
+    serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_pixels": m.halo_pixels})
+}

@@ -1,0 +1,404 @@
+//! The markdown of results.md and the raw numbers of results.json, section by section. Every
+//! sentence that states a finding is computed from the numbers it states.
+
+use std::fmt::Write;
+
+use serde_json::json;
+use vsao::bench::{BenchRun, ReferenceTiming};
+use vsao::compare::Metrics;
+use vsao::timing::STAGES;
+use vsao::Method;
+
+use crate::plot::Series;
+use crate::{metrics_json, rel, Run, Staged};
+
+fn run_json(r: &BenchRun) -> serde_json::Value {
+    let stages: serde_json::Map<String, serde_json::Value> =
+        r.stages.iter().map(|(n, s)| (n.to_string(), json!({"median": s.median, "min": s.min, "max": s.max}))).collect();
+    json!({"method": r.method.name(), "width": r.width, "height": r.height, "bins": r.settings.bins, "samples": r.settings.samples,
+           "steps": r.settings.steps, "radius": r.settings.radius, "stages_ms": stages, "total_ms": r.total.median, "wall_ms": r.wall.median})
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+fn os_name() -> String {
+    std::fs::read_to_string("/etc/os-release")
+        .ok()
+        .and_then(|s| s.lines().find_map(|l| l.strip_prefix("PRETTY_NAME=").map(|v| v.trim_matches('"').to_string())))
+        .unwrap_or_else(|| std::env::consts::OS.to_string())
+}
+
+/// Today's UTC date, from the system clock (days since 1970 to a civil date, after Hinnant).
+fn utc_date() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let z = secs.div_euclid(86_400) + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+fn git_commit() -> Option<String> {
+    let out = std::process::Command::new("git").args(["rev-parse", "--short", "HEAD"]).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+pub fn header(run: &mut Run) {
+    let adapter = run.r.ctx.adapter_label();
+    let threads = rayon::current_num_threads();
+    let cpu = cpu_model();
+    let os = os_name();
+    let date = utc_date();
+    let commit = git_commit();
+    run.data.insert(
+        "machine".into(),
+        json!({"adapter": adapter, "cpu": cpu, "threads": threads, "os": os, "date": date, "commit": commit, "quick": run.plan.quick}),
+    );
+    let md = &mut run.md;
+    let _ = writeln!(md, "# Results\n");
+    let _ = writeln!(
+        md,
+        "Written by `cargo run --release -p vsao-results` from one run on one machine; every number and plot below comes \
+         from that run. Raw numbers: [results.json](results.json).\n"
+    );
+    if run.plan.quick {
+        let _ = writeln!(md, "**This is a `--quick` run at toy sizes: a check that the generator works, not a measurement.**\n");
+    }
+    let _ = writeln!(md, "| | |\n|---|---|");
+    let _ = writeln!(md, "| GPU adapter | {adapter} |");
+    let _ = writeln!(md, "| CPU | {cpu}, {threads} threads (the reference's ray tracer) |");
+    let _ = writeln!(md, "| OS | {os} |");
+    let _ = writeln!(md, "| date | {date} |");
+    if let Some(c) = commit {
+        let _ = writeln!(md, "| commit | {c} |");
+    }
+    let _ = writeln!(
+        md,
+        "| timing | GPU timestamp queries, median of {} frames after {} warm-up frames, per stage |\n",
+        run.plan.frames, run.plan.warmup
+    );
+    if adapter.contains("llvmpipe") {
+        let _ = writeln!(
+            md,
+            "The adapter is Mesa's lavapipe, Vulkan on the CPU: the absolute times are a CPU's, many times a GPU's, and their \
+             ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). The short passes \
+             (curvature, refine, upsample, gather) are the least reliable figures: their timestamps on lavapipe vary \
+             between runs of the same frame by more than the passes take. `wall` is the CPU's end-to-end time per frame, a \
+             cross-check.\n"
+        );
+    }
+}
+
+fn stage_table(md: &mut String, runs: &[(BenchRun, f64)]) {
+    let _ = write!(md, "| stage, ms |");
+    for (r, _) in runs {
+        let _ = write!(md, " {} bins |", r.settings.bins);
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in runs {
+        let _ = write!(md, "---|");
+    }
+    let _ = writeln!(md);
+    for st in STAGES {
+        let _ = write!(md, "| {st} |");
+        for (r, _) in runs {
+            let s = r.stage(st);
+            let _ = write!(md, " {:.1} [{:.1}–{:.1}] |", s.median, s.min, s.max);
+        }
+        let _ = writeln!(md);
+    }
+    let _ = write!(md, "| **total** |");
+    for (r, _) in runs {
+        let _ = write!(md, " **{:.1}** [{:.1}–{:.1}] |", r.total.median, r.total.min, r.total.max);
+    }
+    let _ = write!(md, "\n| wall (CPU) |");
+    for (r, _) in runs {
+        let _ = write!(md, " {:.1} |", r.wall.median);
+    }
+    let _ = write!(md, "\n| MAE vs reference |");
+    for (_, mae) in runs {
+        let _ = write!(md, " {mae:.4} |");
+    }
+    let _ = writeln!(md, "\n");
+}
+
+pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(BenchRun, f64)>)], rt: &ReferenceTiming) {
+    let s0 = &tables[0].1[0].0.settings;
+    let md = &mut run.md;
+    let _ = writeln!(md, "## The paper's table (§8): stages against bin count\n");
+    let _ = writeln!(
+        md,
+        "{}, {size}×{size}, {} samples × {} steps, radius {:.4} (8% of the model's diagonal), {:?} voxelizer, {:?} \
+         estimator. Median [min–max] over the timed frames. MAE against the reference below, at its own {} spp.\n",
+        main.name, s0.samples, s0.steps, s0.radius, s0.voxelizer, s0.estimator, run.plan.table_reference_spp
+    );
+    let mut data = Vec::new();
+    for (method, runs) in tables {
+        let _ = writeln!(md, "### {}\n", method.name());
+        stage_table(md, runs);
+        let first = &runs[0].0;
+        let last = &runs[runs.len() - 1].0;
+        let vox = first.stage("voxelize").median / last.stage("voxelize").median;
+        let occ = first.stage("occlusion").median / last.stage("occlusion").median;
+        let (hi, lo) = (first.settings.bins, last.settings.bins);
+        let vox_grows = vox > 1.2;
+        let occ_flat = (0.85..=1.18).contains(&occ);
+        let verdict = match (vox_grows, occ_flat) {
+            (true, true) => format!(
+                "As in the paper, voxelization grows with the bin count (×{vox:.2} from {lo} to {hi} bins) while occlusion \
+                 stays nearly flat (×{occ:.2})."
+            ),
+            (true, false) => format!(
+                "Voxelization grows with the bin count (×{vox:.2} from {lo} to {hi} bins), as in the paper, but occlusion \
+                 does not stay flat here (×{occ:.2}): a voxel lookup reads one word whatever the bin count, so what changes \
+                 is where samples land in bins and when a direction stops at its first occupied voxel."
+            ),
+            (false, _) => format!(
+                "Unlike the paper, voxelization does not grow clearly with the bin count here (×{vox:.2} from {lo} to {hi} \
+                 bins; occlusion ×{occ:.2}). The mask voxelizer writes one atomic per 32 bins from a fragment's bin to the \
+                 far end, so its cost follows the fragments more than the bins when few bins lie behind each surface."
+            ),
+        };
+        let _ = writeln!(md, "{verdict}\n");
+        data.push(json!({"method": method.name(), "runs": runs.iter().map(|(r, mae)| json!({"run": run_json(r), "mae_vs_reference": mae})).collect::<Vec<_>>(),
+                         "voxelize_ratio": vox, "occlusion_ratio": occ}));
+    }
+    let best = tables.iter().flat_map(|(_, runs)| runs.iter()).map(|(r, _)| r.total.median).fold(f64::INFINITY, f64::min);
+    let full_512 = tables.iter().find(|(m, _)| *m == Method::VsaoFull).map(|(_, runs)| runs[0].0.total.median).unwrap_or(f64::NAN);
+    let _ = writeln!(
+        md,
+        "Reference (CPU ray tracer, {} spp, {} threads): BVH {:.1} ms + trace {:.1} ms = **{:.1} ms**, {:.2} Mrays/s. \
+         It takes {:.1}× the time of vsao's fastest frame above and {:.1}× that of vsao-full at {} bins.\n",
+        run.plan.table_reference_spp,
+        rayon::current_num_threads(),
+        rt.build_ms,
+        rt.trace_ms,
+        rt.total_ms(),
+        rt.mrays_per_s(),
+        rt.total_ms() / best,
+        rt.total_ms() / full_512,
+        run.plan.table_bins[0]
+    );
+    run.data.insert(
+        "table".into(),
+        json!({"scene": main.name, "size": size, "methods": data,
+               "reference": {"spp": run.plan.table_reference_spp, "build_ms": rt.build_ms, "trace_ms": rt.trace_ms, "total_ms": rt.total_ms(), "mrays_per_s": rt.mrays_per_s()}}),
+    );
+}
+
+pub fn scaling(
+    run: &mut Run,
+    main: &Staged,
+    by_size: &[(f64, BenchRun)],
+    by_triangles: &[(String, f64, BenchRun)],
+    by_bins: &[(f64, BenchRun)],
+    by_samples: &[(f64, BenchRun)],
+) {
+    let img = |f: &str| rel(&run.images.join(f), &run.out);
+    let (p_res, p_tri, p_bins, p_samp) =
+        (img("scaling_resolution.png"), img("scaling_triangles.png"), img("scaling_bins.png"), img("scaling_samples.png"));
+    let md = &mut run.md;
+    let _ = writeln!(md, "## Scaling (method vsao)\n");
+    let _ = writeln!(
+        md,
+        "{}, 512 bins, 36 × 2 samples unless varied, at {}² but for the resolution sweep. The triangle sweep renders every \
+         model with a floor, each framed to fill the view, so coverage and depth complexity change with the model too.\n",
+        main.name, run.plan.scale_size
+    );
+    // Growth exponents between the ends of each sweep: time ∝ x^k.
+    let slope = |runs: &[(f64, BenchRun)], stage: &str| {
+        let (a, b) = (&runs[0], &runs[runs.len() - 1]);
+        let t = |r: &BenchRun| if stage == "total" { r.total.median } else { r.stage(stage).median };
+        (t(&b.1) / t(&a.1)).ln() / (b.0 / a.0).ln()
+    };
+    let _ = writeln!(md, "| sweep | x | total ms | voxelize ms | occlusion ms |\n|---|---|---|---|---|");
+    for (name, runs) in [("pixels", by_size), ("bins", by_bins), ("samples", by_samples)] {
+        for (x, r) in runs {
+            let _ = writeln!(
+                md,
+                "| {name} | {x} | {:.1} | {:.1} | {:.1} |",
+                r.total.median,
+                r.stage("voxelize").median,
+                r.stage("occlusion").median
+            );
+        }
+    }
+    for (name, tri, r) in by_triangles {
+        let _ = writeln!(
+            md,
+            "| triangles ({name}) | {tri} | {:.1} | {:.1} | {:.1} |",
+            r.total.median,
+            r.stage("voxelize").median,
+            r.stage("occlusion").median
+        );
+    }
+    let tri: Vec<(f64, BenchRun)> = by_triangles.iter().map(|(_, t, r)| (*t, r.clone())).collect();
+    let _ = writeln!(
+        md,
+        "\nGrowth exponents k (time ∝ x^k between the ends of each sweep): total against pixels {:.2}, voxelize against bins \
+         {:.2}, occlusion against samples {:.2}, voxelize against triangles {:.2}, total against triangles {:.2}.\n",
+        slope(by_size, "total"),
+        slope(by_bins, "voxelize"),
+        slope(by_samples, "occlusion"),
+        slope(&tri, "voxelize"),
+        slope(&tri, "total")
+    );
+    let _ = writeln!(md, "![resolution]({p_res})\n![triangles]({p_tri})\n![bins]({p_bins})\n![samples]({p_samp})\n");
+    let js = |runs: &[(f64, BenchRun)]| runs.iter().map(|(x, r)| json!({"x": x, "run": run_json(r)})).collect::<Vec<_>>();
+    run.data.insert(
+        "scaling".into(),
+        json!({"scene": main.name, "resolution": js(by_size), "bins": js(by_bins), "samples": js(by_samples),
+               "triangles": by_triangles.iter().map(|(n, t, r)| json!({"model": n, "triangles": t, "run": run_json(r)})).collect::<Vec<_>>()}),
+    );
+}
+
+pub fn quality(run: &mut Run, bins: &[Series], samples: &[Series], floors: &[(String, f64)]) {
+    let img = |f: &str| rel(&run.images.join(f), &run.out);
+    let (p_bins, p_samp, p_fig1) = (img("error_bins.png"), img("error_samples.png"), img("figure1_bins.png"));
+    let size = run.plan.quality_size;
+    let spp = run.plan.reference_spp;
+    let md = &mut run.md;
+    let _ = writeln!(md, "## Quality against bins and samples (Fig. 1)\n");
+    let _ = writeln!(md, "{size}×{size}, default settings but the one varied, MAE against a {spp}-spp reference.\n");
+    for (title, series, unit) in [("bins", bins, "bins"), ("samples", samples, "samples")] {
+        let xs: Vec<f64> = series[0].points.iter().map(|p| p.0).collect();
+        let _ = write!(md, "| MAE | ");
+        for x in &xs {
+            let _ = write!(md, "{x} {unit} | ");
+        }
+        let _ = write!(md, "\n|---|");
+        for _ in &xs {
+            let _ = write!(md, "---|");
+        }
+        let _ = writeln!(md);
+        for s in series {
+            let _ = write!(md, "| {} |", s.name);
+            for p in &s.points {
+                let _ = write!(md, " {:.4} |", p.1);
+            }
+            let _ = writeln!(md);
+        }
+        let _ = writeln!(md, "\n![error against {title}]({})\n", if title == "bins" { &p_bins } else { &p_samp });
+    }
+    let _ = write!(md, "Noise floor: two independent {spp}-spp references differ by MAE ");
+    let _ = writeln!(md, "{}.\n", floors.iter().map(|(n, m)| format!("{m:.4} ({n})")).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        md,
+        "Fig. 1 after the paper, the last scene above: the reference, then vsao at {} bins.\n\n![bins]({p_fig1})\n",
+        run.plan.quality_bins.iter().filter(|&&b| b <= 512).map(|b| b.to_string()).collect::<Vec<_>>().join(", ")
+    );
+    let js = |v: &[Series]| v.iter().map(|s| json!({"name": s.name, "points": s.points})).collect::<Vec<_>>();
+    run.data.insert(
+        "quality".into(),
+        json!({"size": size, "reference_spp": spp, "bins": js(bins), "samples": js(samples),
+               "noise_floor": floors.iter().map(|(n, m)| json!({"scene": n, "mae": m})).collect::<Vec<_>>()}),
+    );
+}
+
+pub fn figure5(run: &mut Run, metrics: &[(String, usize, usize, Metrics)]) {
+    let p = rel(&run.images.join("figure5_models.png"), &run.out);
+    let size = run.plan.quality_size;
+    let md = &mut run.md;
+    let _ = writeln!(md, "## Reference against VSAO per model (Fig. 5)\n");
+    let _ = writeln!(
+        md,
+        "{size}×{size}, method vsao at the defaults, reference at {} spp. Rows: the models below, in order; columns: \
+         reference, vsao, |vsao − reference| (0 to 0.25, inferno ramp).\n",
+        run.plan.reference_spp
+    );
+    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | halo MAE |\n|---|---|---|---|---|---|---|---|");
+    for (name, tris, edges, m) in metrics {
+        let _ = writeln!(
+            md,
+            "| {name} | {tris} | {edges} | {:.4} | {:.4} | {:.3} | {:+.4} | {} |",
+            m.mae,
+            m.rmse,
+            m.ssim,
+            m.bias,
+            m.halo_mae.map_or("–".into(), |h| format!("{h:.4}"))
+        );
+    }
+    let _ = writeln!(md, "\n![models]({p})\n");
+    run.data.insert(
+        "figure5".into(),
+        json!(metrics
+            .iter()
+            .map(|(n, t, e, m)| json!({"model": n, "triangles": t, "boundary_edges": e, "metrics": metrics_json(m)}))
+            .collect::<Vec<_>>()),
+    );
+}
+
+/// One scene's baselines: its name and, per method, its timing and its metrics.
+pub type BaselineScene = (String, Vec<(Method, BenchRun, Metrics)>);
+
+pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) {
+    let images: Vec<String> = (0..results.len()).map(|k| rel(&run.images.join(format!("baselines_{k}.png")), &run.out)).collect();
+    let md = &mut run.md;
+    let _ = writeln!(md, "## Screen-space baselines: SSAO and GTAO on the halo metric\n");
+    let _ = writeln!(
+        md,
+        "{size}×{size}; every method on the same G-buffer with the same radius, and vsao, vsao-full and ssao with the same \
+         36 × 2 samples; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
+         [baselines.md](baselines.md)). Metrics against a {spp}-spp reference with `compare --depth`'s halo band.\n"
+    );
+    let mut data = Vec::new();
+    for ((scene, per_method), image) in results.iter().zip(&images) {
+        let _ = writeln!(md, "### {scene}\n");
+        let _ =
+            writeln!(md, "| method | MAE | RMSE | SSIM | bias | halo MAE | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|");
+        for (method, r, m) in per_method {
+            let _ = writeln!(
+                md,
+                "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {:.1} | {:.1} |",
+                method.name(),
+                m.mae,
+                m.rmse,
+                m.ssim,
+                m.bias,
+                m.halo_mae.map_or("–".into(), |h| format!("{h:.4}")),
+                r.stage("occlusion").median,
+                r.total.median
+            );
+        }
+        let get = |want: Method| per_method.iter().find(|(m, _, _)| *m == want).map(|(_, _, m)| m.clone());
+        if let (Some(v), Some(s), Some(g)) = (get(Method::Vsao), get(Method::Ssao), get(Method::Gtao)) {
+            let (vh, sh, gh) = (v.halo_mae.unwrap_or(f64::NAN), s.halo_mae.unwrap_or(f64::NAN), g.halo_mae.unwrap_or(f64::NAN));
+            let halo = if vh <= 0.5 * sh { "at most half" } else { "more than half" };
+            let mae = if v.mae < s.mae { "lower than" } else { "not lower than" };
+            let _ = writeln!(
+                md,
+                "\nvsao's halo MAE is {vh:.4}, {halo} of SSAO's {sh:.4} (ratio {:.2}); its MAE {:.4} is {mae} SSAO's {:.4}. GTAO: \
+                 halo MAE {gh:.4}, MAE {:.4}.\n",
+                vh / sh,
+                v.mae,
+                s.mae,
+                g.mae
+            );
+        }
+        let _ =
+            writeln!(md, "Top row: reference, vsao, ssao, gtao; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n");
+        data.push(json!({"scene": scene, "methods": per_method.iter().map(|(m, r, x)| json!({"method": m.name(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
+    }
+    run.data.insert("baselines".into(), json!({"size": size, "reference_spp": spp, "scenes": data}));
+}
+
+pub fn footer(run: &mut Run) {
+    if run.r.ctx.adapter_info.device_type != vsao::wgpu::DeviceType::Cpu {
+        return;
+    }
+    let _ = writeln!(
+        run.md,
+        "## Not measured here\n\nGPU hardware: this run had no GPU, only lavapipe. A run of `cargo run --release -p \
+         vsao-results` on a machine with a GPU (Vulkan, Metal or DX12) writes the same file with its numbers.\n"
+    );
+}
