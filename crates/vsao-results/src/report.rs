@@ -91,10 +91,10 @@ pub fn header(run: &mut Run) {
         let _ = writeln!(
             md,
             "The adapter is Mesa's lavapipe, Vulkan on the CPU: the absolute times are a CPU's, many times a GPU's, and their \
-             ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). The short passes \
-             (curvature, refine, upsample, gather) are the least reliable figures: their timestamps on lavapipe vary \
-             between runs of the same frame by more than the passes take. `wall` is the CPU's end-to-end time per frame, a \
-             cross-check.\n"
+             ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). Each stage is submitted \
+             on its own and waited for before the next (`Renderer::set_serialize_stages`): lavapipe runs a render pass's \
+             rasterization after the pass's end timestamp, and in one submission the voxelization's time smears into the \
+             stages after it (the frame's total stays right). `wall` is the CPU's end-to-end time per frame, a cross-check.\n"
         );
     }
 }

@@ -1,5 +1,6 @@
 //! Timing frames for benchmarks: warm-up frames, then timed frames, each stage's median, min and
-//! max over the timed frames from timestamp queries. `vsao bench` and the results generator share
+//! max over the timed frames from timestamp queries, with the stages submitted one by one
+//! ([`Renderer::set_serialize_stages`]). `vsao bench` and the results generator share
 //! this, so every published number is measured the same way.
 
 use std::time::Instant;
@@ -70,16 +71,23 @@ pub fn time_frames(
     if frames == 0 {
         return Err(Error::Setting("--frames must be at least 1".into()));
     }
-    for _ in 0..warmup {
-        r.render(geometry, view, settings, method)?;
-    }
-    let mut timings: Vec<StageTimings> = Vec::new();
-    let mut wall = Vec::new();
-    for _ in 0..frames {
-        let t0 = Instant::now();
-        timings.push(r.render(geometry, view, settings, method)?.timings);
-        wall.push(t0.elapsed().as_secs_f64() * 1e3);
-    }
+    // Stages submitted one by one, so that each stage's timestamps hold its own work only.
+    r.set_serialize_stages(true);
+    let result = (|| {
+        for _ in 0..warmup {
+            r.render(geometry, view, settings, method)?;
+        }
+        let mut timings: Vec<StageTimings> = Vec::new();
+        let mut wall = Vec::new();
+        for _ in 0..frames {
+            let t0 = Instant::now();
+            timings.push(r.render(geometry, view, settings, method)?.timings);
+            wall.push(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        Ok((timings, wall))
+    })();
+    r.set_serialize_stages(false);
+    let (timings, wall) = result?;
     let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&timings.iter().map(f).collect::<Vec<_>>());
     let stages = STAGES.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
     let total = spread(&|t| t.total_ms().unwrap_or(0.0));

@@ -88,6 +88,8 @@ pub struct Renderer {
     targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
     external_gbuffer: Option<wgpu::Texture>,
+    /// Submit each stage on its own and wait for it (see [`Renderer::set_serialize_stages`]).
+    serialize_stages: bool,
 }
 
 /// Resources of one image size and bin count.
@@ -146,6 +148,7 @@ impl Renderer {
             timer,
             targets: None,
             external_gbuffer: None,
+            serialize_stages: false,
         })
     }
 
@@ -157,6 +160,15 @@ impl Renderer {
     /// Sets the constants method `gtao` renders with (see [`crate::screen_space::GtaoConstants`]).
     pub fn set_gtao_constants(&mut self, constants: crate::screen_space::GtaoConstants) -> Result<()> {
         self.screen_space_pass.set_gtao_constants(&self.ctx, constants)
+    }
+
+    /// With `true`, each stage of a frame is submitted on its own and waited for before the next
+    /// is recorded, so that no stage's timestamps can overlap another's work. Benchmarks use it:
+    /// a driver that defers work (lavapipe's rasterizer runs a render pass after its end
+    /// timestamp) otherwise smears one stage's time into the next ones', while the frame's total
+    /// stays right. The image is the same either way; frames cost a few submissions more.
+    pub fn set_serialize_stages(&mut self, on: bool) {
+        self.serialize_stages = on;
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -328,14 +340,28 @@ impl Renderer {
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
+        let serialize = self.serialize_stages;
+        let ctx = &self.ctx;
+        // With `serialize_stages`, each stage is submitted and waited for before the next.
+        let cut = |encoder: &mut wgpu::CommandEncoder| -> Result<()> {
+            if serialize {
+                let done = std::mem::replace(encoder, ctx.device.create_command_encoder(&Default::default()));
+                ctx.scoped("recording the frame", || ctx.queue.submit([done.finish()]))?;
+                ctx.wait()?;
+            }
+            Ok(())
+        };
         // The paper's pipeline, in order.
         let external_inputs = match external {
             None => {
                 self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
+                cut(&mut encoder)?;
                 None
             }
-            Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(&self.ctx, depth_vs, normal_vs, &t.visibility)),
+            Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(ctx, depth_vs, normal_vs, &t.visibility)),
         };
+        let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
+        let size = (t.width, t.height);
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());
             self.voxelize_pass.record(
@@ -348,22 +374,25 @@ impl Renderer {
                 settings.voxelizer,
                 &mut self.timer,
             );
+            cut(&mut encoder)?;
         }
-        let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
-        let size = (t.width, t.height);
+        let frame = &t.frame_group;
         match method {
             None => {}
             Some(Method::VsaoFull) => {
-                self.occlusion_pass.record_full(&mut encoder, &t.frame_group, &t.occlusion_voxels, inputs, size, &mut self.timer);
+                self.occlusion_pass.record_full(&mut encoder, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
             }
-            Some(Method::Ssao) => self.screen_space_pass.record_ssao(&mut encoder, [&t.frame_group, inputs], size, &mut self.timer),
-            Some(Method::Gtao) => self.screen_space_pass.record_gtao(&mut encoder, [&t.frame_group, inputs], size, &mut self.timer),
+            Some(Method::Ssao) => self.screen_space_pass.record_ssao(&mut encoder, [frame, inputs], size, &mut self.timer),
+            Some(Method::Gtao) => self.screen_space_pass.record_gtao(&mut encoder, [frame, inputs], size, &mut self.timer),
             Some(Method::Vsao) => {
-                t.multires.write_uniforms(&self.ctx, settings);
-                let (m, frame, voxels) = (&self.multires_pass, &t.frame_group, &t.occlusion_voxels);
+                let m = &self.multires_pass;
+                t.multires.write_uniforms(ctx, settings);
                 m.record_metrics(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder)?;
                 m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                self.occlusion_pass.record_levels(&mut encoder, frame, voxels, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder)?;
+                self.occlusion_pass.record_levels(&mut encoder, frame, &t.occlusion_voxels, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder)?;
                 m.record_upsample_gather(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
             }
         }

@@ -11,32 +11,37 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 
 pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
-    let gltf = gltf::Gltf::open(path).map_err(|e| Error::load(path, format!("malformed glTF: {e}")))?;
-    let base = path.parent().unwrap_or(Path::new("."));
+    let bytes = super::read_file(path)?;
+    parse(&bytes, Some(path.parent().unwrap_or(Path::new(".")))).map_err(|reason| Error::load(path, reason))
+}
+
+/// Parses glTF JSON or GLB; external buffers are resolved against `base`, and are an error
+/// without one.
+pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(Mesh, Option<Camera>, bool), String> {
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| format!("malformed glTF: {e}"))?;
     let blob = gltf.blob.clone();
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), blob).map_err(|e| Error::load(path, format!("glTF buffers: {e}")))?;
+    let buffers = gltf::import_buffers(&gltf.document, base, blob).map_err(|e| format!("glTF buffers: {e}"))?;
     // The crate's accessor reads trust the declared counts against the buffer lengths it checks
     // on import; still cap the declared counts, so nothing is allocated for a lying file.
     for a in gltf.document.accessors() {
         if a.count() as u64 > MAX_ELEMENTS {
-            return Err(Error::load(path, format!("accessor {} claims {} elements", a.index(), a.count())));
+            return Err(format!("malformed glTF: accessor {} claims {} elements, over the limit of {MAX_ELEMENTS}", a.index(), a.count()));
         }
         let view_ok = a.view().is_some_and(|v| {
             let need = a.offset() as u64 + (a.count().saturating_sub(1) as u64) * v.stride().unwrap_or(a.size()) as u64 + a.size() as u64;
-            v.offset() as u64 + need <= v.offset() as u64 + v.length() as u64
-                && (v.offset() + v.length()) as u64 <= buffers.get(v.buffer().index()).map_or(0, |b| b.len() as u64)
+            need <= v.length() as u64 && (v.offset() + v.length()) as u64 <= buffers.get(v.buffer().index()).map_or(0, |b| b.len() as u64)
         });
         if !view_ok && a.count() > 0 {
-            return Err(Error::load(path, format!("malformed glTF: accessor {} reads past its buffer", a.index())));
+            return Err(format!("malformed glTF: accessor {} reads past its buffer", a.index()));
         }
     }
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let Some(scene) = scene else {
-        return Err(Error::load(path, "glTF has no scene"));
+        return Err("glTF has no scene".into());
     };
     let mut out = Loaded { mesh: Mesh::default(), camera: None, all_normals: true, any_primitive: false };
     for node in scene.nodes() {
-        visit(&node, Mat4::IDENTITY, &buffers, &mut out).map_err(|e| Error::load(path, e))?;
+        visit(&node, Mat4::IDENTITY, &buffers, &mut out, 0)?;
     }
     let has_normals = out.all_normals && out.any_primitive;
     if !has_normals {
@@ -45,6 +50,9 @@ pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
     Ok((out.mesh, out.camera, has_normals))
 }
 
+/// Deepest node hierarchy followed: deeper is a cycle or an attack on the stack, not a scene.
+const MAX_NODE_DEPTH: u32 = 256;
+
 struct Loaded {
     mesh: Mesh,
     camera: Option<Camera>,
@@ -52,7 +60,10 @@ struct Loaded {
     any_primitive: bool,
 }
 
-fn visit(node: &gltf::Node, parent: Mat4, buffers: &[gltf::buffer::Data], out: &mut Loaded) -> std::result::Result<(), String> {
+fn visit(node: &gltf::Node, parent: Mat4, buffers: &[gltf::buffer::Data], out: &mut Loaded, depth: u32) -> std::result::Result<(), String> {
+    if depth > MAX_NODE_DEPTH {
+        return Err(format!("malformed glTF: node hierarchy deeper than {MAX_NODE_DEPTH} (a cycle?)"));
+    }
     let world_from_node = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
     if let (Some(cam), None) = (node.camera(), &out.camera) {
         if let gltf::camera::Projection::Perspective(p) = cam.projection() {
@@ -105,7 +116,7 @@ fn visit(node: &gltf::Node, parent: Mat4, buffers: &[gltf::buffer::Data], out: &
         }
     }
     for child in node.children() {
-        visit(&child, world_from_node, buffers, out)?;
+        visit(&child, world_from_node, buffers, out, depth + 1)?;
     }
     Ok(())
 }

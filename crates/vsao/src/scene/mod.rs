@@ -72,19 +72,36 @@ impl Scene {
         if meta.len() > MAX_FILE_BYTES {
             return Err(Error::load(path, format!("file is {} bytes, over the {MAX_FILE_BYTES}-byte limit", meta.len())));
         }
-        let (mut mesh, camera, has_normals) = match ext.as_str() {
+        let parsed = match ext.as_str() {
             "obj" => obj::load(path)?,
             "ply" => ply::load(path)?,
             _ => gltf::load(path)?,
         };
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        Scene::from_parsed(name, parsed).map_err(|e| match e {
+            Error::Scene(reason) => Error::load(path, reason),
+            other => other,
+        })
+    }
+
+    /// Parses a mesh file held in memory, as [`Scene::load_file`] does a file on disk. A `.gltf`'s
+    /// external buffers cannot be found from memory (embedded and `.glb` buffers can).
+    pub fn from_bytes(format: Format, bytes: &[u8], name: &str) -> Result<Scene> {
+        let parsed = match format {
+            Format::Obj => obj::parse(bytes),
+            Format::Ply => ply::parse(bytes),
+            Format::Gltf => gltf::parse(bytes, None),
+        }
+        .map_err(Error::Scene)?;
+        Scene::from_parsed(name.to_string(), parsed)
+    }
+
+    /// Normals where the file has none, then the checks of [`Scene::from_mesh`].
+    fn from_parsed(name: String, (mut mesh, camera, has_normals): (Mesh, Option<Camera>, bool)) -> Result<Scene> {
         if !has_normals {
             mesh.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
         }
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let mut scene = Scene::from_mesh(name, mesh).map_err(|e| match e {
-            Error::Scene(reason) => Error::load(path, reason),
-            other => other,
-        })?;
+        let mut scene = Scene::from_mesh(name, mesh)?;
         scene.camera = camera;
         Ok(scene)
     }
@@ -139,6 +156,15 @@ impl Scene {
             )
         })
     }
+}
+
+/// The mesh file formats vsao reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Obj,
+    Ply,
+    /// glTF 2.0 JSON or binary (GLB).
+    Gltf,
 }
 
 /// A scene with the camera and AO radius it renders with by default (see [`Scene::framed`]).
