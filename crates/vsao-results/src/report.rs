@@ -92,9 +92,10 @@ pub fn header(run: &mut Run) {
             md,
             "The adapter is Mesa's lavapipe, Vulkan on the CPU: the absolute times are a CPU's, many times a GPU's, and their \
              ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). Each stage is submitted \
-             on its own and waited for before the next (`Renderer::set_serialize_stages`): lavapipe runs a render pass's \
-             rasterization after the pass's end timestamp, and in one submission the voxelization's time smears into the \
-             stages after it (the frame's total stays right). `wall` is the CPU's end-to-end time per frame, a cross-check.\n"
+             on its own and waited for before the next (`Renderer::set_serialize_stages`), with timestamps written on the \
+             encoder around each pass: in one submission lavapipe's timestamps put the later multiresolution stages' time \
+             inside the voxelization's (the frame's total stays right). `wall` is the CPU's end-to-end time per frame, \
+             including those extra submissions: a cross-check.\n"
         );
     }
 }

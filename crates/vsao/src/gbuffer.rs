@@ -101,6 +101,7 @@ impl GBufferPass {
                 ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
             })
         };
+        let timestamp_writes = timer.render(encoder, "gbuffer");
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("vsao_gbuffer_pass"),
             color_attachments: &[clear(&depth_vs), clear(&normal_vs)],
@@ -109,7 +110,7 @@ impl GBufferPass {
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                 stencil_ops: None,
             }),
-            timestamp_writes: timer.render("gbuffer"),
+            timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -119,5 +120,7 @@ impl GBufferPass {
         pass.set_vertex_buffer(1, geometry.normals.slice(..));
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+        drop(pass);
+        timer.end(encoder);
     }
 }

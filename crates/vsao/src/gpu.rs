@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 /// - `TIMESTAMP_QUERY`: per-stage GPU timings; without it timings are reported as unavailable.
 /// - `DEPTH_CLIP_CONTROL`: the voxelization rasterizes geometry in front of the near plane instead
 ///   of clipping it, so a solid that crosses the near plane keeps its parity (§3).
-pub const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::DEPTH_CLIP_CONTROL);
+pub const OPTIONAL_FEATURES: wgpu::Features =
+    wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS).union(wgpu::Features::DEPTH_CLIP_CONTROL);
 
 /// A device and queue vsao records its passes on, with what it knows of the adapter.
 #[derive(Clone)]
@@ -198,12 +199,15 @@ pub(crate) fn per_pixel_pass(
     size: (u32, u32),
     timer: &mut crate::timing::GpuTimer,
 ) {
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timer.compute(stage) });
+    let timestamp_writes = timer.compute(encoder, stage);
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
     pass.set_pipeline(pipeline);
     for (i, g) in groups.iter().enumerate() {
         pass.set_bind_group(i as u32, *g, &[]);
     }
     pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+    drop(pass);
+    timer.end(encoder);
 }
 
 /// A compute pipeline of `entry` in `module`, labelled `label`.

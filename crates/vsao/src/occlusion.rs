@@ -116,15 +116,16 @@ impl OcclusionPass {
         timer: &mut GpuTimer,
     ) {
         for l in (0..multires.layout.levels() as usize).rev() {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("vsao_occlusion_level_pass"),
-                timestamp_writes: timer.compute("occlusion"),
-            });
+            let timestamp_writes = timer.compute(encoder, "occlusion");
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_occlusion_level_pass"), timestamp_writes });
             pass.set_pipeline(&self.level);
             for (i, g) in [frame, slabs, inputs, &multires.occlusion_groups[l]].iter().enumerate() {
                 pass.set_bind_group(i as u32, *g, &[]);
             }
             pass.dispatch_workgroups_indirect(&multires.dispatch, l as u64 * crate::multires::DISPATCH_BYTES);
+            drop(pass);
+            timer.end(encoder);
         }
     }
 }

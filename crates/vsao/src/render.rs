@@ -164,9 +164,10 @@ impl Renderer {
 
     /// With `true`, each stage of a frame is submitted on its own and waited for before the next
     /// is recorded, so that no stage's timestamps can overlap another's work. Benchmarks use it:
-    /// a driver that defers work (lavapipe's rasterizer runs a render pass after its end
-    /// timestamp) otherwise smears one stage's time into the next ones', while the frame's total
-    /// stays right. The image is the same either way; frames cost a few submissions more.
+    /// on lavapipe, in one submission, the later multiresolution stages' time lands inside the
+    /// voxelization's timestamps (measured: voxelize 581 ms and curvature 0.3 ms, against 322 and
+    /// 69 ms serialized, bunny at 1024², 512 bins), while the frame's total stays right. The image
+    /// is the same either way; frames cost a few submissions more.
     pub fn set_serialize_stages(&mut self, on: bool) {
         self.serialize_stages = on;
     }

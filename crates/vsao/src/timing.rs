@@ -39,6 +39,11 @@ pub struct GpuTimer {
     queries: Option<(wgpu::QuerySet, wgpu::Buffer)>,
     stages: Vec<&'static str>,
     capacity: u32,
+    /// Timestamps written on the encoder around each pass (`TIMESTAMP_QUERY_INSIDE_ENCODERS`)
+    /// rather than by the pass itself: see [`GpuTimer::compute`].
+    in_encoder: bool,
+    /// The end slot of the pass being recorded, when timed on the encoder.
+    open: Option<u32>,
 }
 
 impl GpuTimer {
@@ -58,7 +63,8 @@ impl GpuTimer {
             });
             (set, resolve)
         });
-        GpuTimer { queries, stages: Vec::new(), capacity: max_passes }
+        let in_encoder = ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
+        GpuTimer { queries, stages: Vec::new(), capacity: max_passes, in_encoder, open: None }
     }
 
     /// Forgets the passes of the previous frame.
@@ -66,32 +72,51 @@ impl GpuTimer {
         self.stages.clear();
     }
 
-    fn slot(&mut self, stage: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
+    fn slot(&mut self, stage: &'static str) -> Option<((), u32)> {
         debug_assert!(STAGES.contains(&stage), "unknown stage {stage}");
         if self.stages.len() as u32 >= self.capacity {
             return None;
         }
-        let (set, _) = self.queries.as_ref()?;
+        self.queries.as_ref()?;
         self.stages.push(stage);
-        Some((set, 2 * (self.stages.len() as u32 - 1)))
+        Some(((), 2 * (self.stages.len() as u32 - 1)))
     }
 
-    /// Timestamp writes for a compute pass of `stage`.
-    pub fn compute(&mut self, stage: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
-        self.slot(stage).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(i),
-            end_of_pass_write_index: Some(i + 1),
-        })
+    /// Starts timing a compute pass of `stage`: the pass's own timestamp writes, or `None` after
+    /// writing the start timestamp on the encoder, where the device allows that. Call
+    /// [`GpuTimer::end`] once the pass is over. The encoder's timestamps are preferred because a
+    /// pass's start timestamp is a top-of-pipe write, which lavapipe takes whenever it next flushes
+    /// (often after the pass's work), while an encoder timestamp waits for the work before it.
+    pub fn compute(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        let (query_set, i) = self.start(encoder, stage)?;
+        Some(wgpu::ComputePassTimestampWrites { query_set, beginning_of_pass_write_index: Some(i), end_of_pass_write_index: Some(i + 1) })
     }
 
-    /// Timestamp writes for a render pass of `stage`.
-    pub fn render(&mut self, stage: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.slot(stage).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(i),
-            end_of_pass_write_index: Some(i + 1),
-        })
+    /// As [`GpuTimer::compute`], for a render pass.
+    pub fn render(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        let (query_set, i) = self.start(encoder, stage)?;
+        Some(wgpu::RenderPassTimestampWrites { query_set, beginning_of_pass_write_index: Some(i), end_of_pass_write_index: Some(i + 1) })
+    }
+
+    /// The slot for the pass's own writes, or `None` when the start went on the encoder.
+    fn start(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
+        let in_encoder = self.in_encoder;
+        let (_, i) = self.slot(stage)?;
+        if in_encoder {
+            let (set, _) = self.queries.as_ref()?;
+            encoder.write_timestamp(set, i);
+            self.open = Some(i + 1);
+            return None;
+        }
+        let (set, _) = self.queries.as_ref()?;
+        Some((set, i))
+    }
+
+    /// Ends the pass started by [`GpuTimer::compute`] or [`GpuTimer::render`].
+    pub fn end(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        if let (Some(i), Some((set, _))) = (self.open.take(), &self.queries) {
+            encoder.write_timestamp(set, i);
+        }
     }
 
     /// Records the query resolve; call once after the frame's last pass.

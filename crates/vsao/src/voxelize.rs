@@ -244,6 +244,7 @@ impl VoxelizePass {
         let size = (grid.layout.width, grid.layout.height);
         per_pixel_pass(encoder, "vsao_voxelize_clear_pass", "voxelize", &self.clear, &[frame, slabs], size, timer);
         {
+            let timestamp_writes = timer.render(encoder, "voxelize");
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("vsao_voxelize_raster_pass"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -253,7 +254,7 @@ impl VoxelizePass {
                     ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
                 })],
                 depth_stencil_attachment: None,
-                timestamp_writes: timer.render("voxelize"),
+                timestamp_writes,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -267,6 +268,7 @@ impl VoxelizePass {
             pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..geometry.index_count, 0, 0..1);
         }
+        timer.end(encoder);
         if variant == Voxelizer::Parity {
             per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
         }
