@@ -511,12 +511,21 @@ fn bench(a: BenchArgs) -> Result<()> {
         print!("{:>26}", cell(run.total));
     }
     println!();
-    // The CPU's view of the same frames: what a frame costs the caller end to end.
+    // The CPU's view of the same frames: what a frame costs the caller end to end, and each
+    // stage's share (stages are submitted one by one while timed).
     print!("{:<10}", "wall");
     for (run, _) in &runs {
         print!("{:>26}", cell(run.wall));
     }
     println!();
+    println!("wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
+    for st in STAGES {
+        print!("{st:<10}");
+        for (run, _) in &runs {
+            print!("{:>26}", cell(run.stage_wall(st)));
+        }
+        println!();
+    }
     if let Some(rt) = &reference {
         print!("{:<10}", "mae");
         for (_, mae) in &runs {
@@ -540,10 +549,14 @@ fn bench(a: BenchArgs) -> Result<()> {
         let runs_json: Vec<_> = runs
             .iter()
             .map(|(run, mae)| {
-                let st: serde_json::Map<String, serde_json::Value> = run.stages.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
+                let st: serde_json::Map<String, serde_json::Value> =
+                    run.stages.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
                 let range: serde_json::Map<String, serde_json::Value> =
                     run.stages.iter().map(|(n, s)| (n.to_string(), json!([s.min, s.max]))).collect();
-                let mut j = json!({"bins": run.settings.bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": run.total.median, "wall_ms": run.wall.median});
+                let walls: serde_json::Map<String, serde_json::Value> =
+                    run.stages_wall.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
+                let mut j = json!({"bins": run.settings.bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": run.total.median,
+                                   "wall_ms": run.wall.median, "stages_wall_ms": walls});
                 if let Some(m) = mae {
                     j["mae_vs_reference"] = json!(m);
                 }

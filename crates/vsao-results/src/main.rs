@@ -302,7 +302,7 @@ impl Run {
         for (file, title, x, runs) in plots {
             // The triangle sweep runs every model; the others run the main one.
             let title = if file == "scaling_triangles.png" { title.to_string() } else { format!("{title}, {}", main.name) };
-            line_plot(&self.image_path(file), &title, x, "GPU time, ms (median)", &stage_series(runs), true)?;
+            line_plot(&self.image_path(file), &title, x, &format!("{}, ms (median)", headline_name(runs)), &stage_series(runs), true)?;
         }
         report::scaling(self, main, &by_size, &by_triangles, &by_bins, &by_samples);
         Ok(())
@@ -450,10 +450,19 @@ fn stage_series(runs: &[(f64, BenchRun)]) -> Vec<Series> {
             name: name.to_string(),
             points: runs
                 .iter()
-                .map(|(x, r)| (*x, if stages.is_empty() { r.total.median } else { stages.iter().map(|s| r.stage(s).median).sum() }))
+                .map(|(x, r)| (*x, if stages.is_empty() { r.headline_total() } else { stages.iter().map(|s| r.headline(s).median).sum() }))
                 .collect(),
         })
         .collect()
+}
+
+/// What the headline figures of these runs are.
+pub(crate) fn headline_name(runs: &[(f64, BenchRun)]) -> &'static str {
+    if runs.first().is_some_and(|(_, r)| r.wall_is_headline) {
+        "wall-clock per stage"
+    } else {
+        "GPU time"
+    }
 }
 
 pub(crate) fn rel(path: &Path, base: &Path) -> String {

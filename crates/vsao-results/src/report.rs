@@ -13,10 +13,13 @@ use crate::plot::Series;
 use crate::{metrics_json, rel, Run, Staged};
 
 fn run_json(r: &BenchRun) -> serde_json::Value {
-    let stages: serde_json::Map<String, serde_json::Value> =
-        r.stages.iter().map(|(n, s)| (n.to_string(), json!({"median": s.median, "min": s.min, "max": s.max}))).collect();
+    let spread = |v: &[(&str, vsao::bench::Spread)]| -> serde_json::Map<String, serde_json::Value> {
+        v.iter().map(|(n, s)| (n.to_string(), json!({"median": s.median, "min": s.min, "max": s.max}))).collect()
+    };
     json!({"method": r.method.name(), "width": r.width, "height": r.height, "bins": r.settings.bins, "samples": r.settings.samples,
-           "steps": r.settings.steps, "radius": r.settings.radius, "stages_ms": stages, "total_ms": r.total.median, "wall_ms": r.wall.median})
+           "steps": r.settings.steps, "radius": r.settings.radius, "stages_ms": spread(&r.stages), "total_ms": r.total.median,
+           "stages_wall_ms": spread(&r.stages_wall), "wall_ms": r.wall.median,
+           "headline": if r.wall_is_headline { "stages_wall_ms" } else { "stages_ms" }, "headline_total_ms": r.headline_total()})
 }
 
 fn cpu_model() -> String {
@@ -84,7 +87,7 @@ pub fn header(run: &mut Run) {
     }
     let _ = writeln!(
         md,
-        "| timing | GPU timestamp queries, median of {} frames after {} warm-up frames, per stage |\n",
+        "| timing | median of {} frames after {} warm-up frames; per stage, GPU timestamp queries and wall-clock (stages submitted one by one) |\n",
         run.plan.frames, run.plan.warmup
     );
     if adapter.contains("llvmpipe") {
@@ -92,16 +95,20 @@ pub fn header(run: &mut Run) {
             md,
             "The adapter is Mesa's lavapipe, Vulkan on the CPU: the absolute times are a CPU's, many times a GPU's, and their \
              ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). Each stage is submitted \
-             on its own and waited for before the next (`Renderer::set_serialize_stages`), with timestamps written on the \
-             encoder around each pass: in one submission lavapipe's timestamps put the later multiresolution stages' time \
-             inside the voxelization's (the frame's total stays right). `wall` is the CPU's end-to-end time per frame, \
-             including those extra submissions: a cross-check.\n"
+             on its own and waited for before the next (`Renderer::set_serialize_stages`), and its wall-clock time is \
+             kept beside its timestamps. On this CPU adapter the wall-clock times are the headline figures (every table and \
+             plot below but the timestamp tables): lavapipe's timestamps miss the tail of a render pass's deferred \
+             rasterization, so the mask voxelizer (a render pass alone) times short while the parity voxelizer (whose resolve \
+             pass waits for the rasterization) does not, and in some runs they put one stage's time into another's. On a GPU \
+             the timestamps are the headline.\n"
         );
     }
 }
 
-fn stage_table(md: &mut String, runs: &[(BenchRun, f64)]) {
-    let _ = write!(md, "| stage, ms |");
+/// Stages × bin counts of one kind of figure: `wall` per-stage wall-clock, else GPU timestamps.
+fn stage_table(md: &mut String, runs: &[(BenchRun, f64)], wall: bool) {
+    let pick = |r: &BenchRun, st: &str| if wall { r.stage_wall(st) } else { r.stage(st) };
+    let _ = write!(md, "| {}, ms |", if wall { "wall-clock per stage" } else { "GPU timestamps" });
     for (r, _) in runs {
         let _ = write!(md, " {} bins |", r.settings.bins);
     }
@@ -113,22 +120,25 @@ fn stage_table(md: &mut String, runs: &[(BenchRun, f64)]) {
     for st in STAGES {
         let _ = write!(md, "| {st} |");
         for (r, _) in runs {
-            let s = r.stage(st);
+            let s = pick(r, st);
             let _ = write!(md, " {:.1} [{:.1}–{:.1}] |", s.median, s.min, s.max);
         }
         let _ = writeln!(md);
     }
     let _ = write!(md, "| **total** |");
     for (r, _) in runs {
-        let _ = write!(md, " **{:.1}** [{:.1}–{:.1}] |", r.total.median, r.total.min, r.total.max);
+        let total: f64 = STAGES.iter().map(|st| pick(r, st).median).sum();
+        let _ = write!(md, " **{total:.1}** |");
     }
-    let _ = write!(md, "\n| wall (CPU) |");
-    for (r, _) in runs {
-        let _ = write!(md, " {:.1} |", r.wall.median);
-    }
-    let _ = write!(md, "\n| MAE vs reference |");
-    for (_, mae) in runs {
-        let _ = write!(md, " {mae:.4} |");
+    if wall {
+        let _ = write!(md, "\n| frame, end to end |");
+        for (r, _) in runs {
+            let _ = write!(md, " {:.1} |", r.wall.median);
+        }
+        let _ = write!(md, "\n| MAE vs reference |");
+        for (_, mae) in runs {
+            let _ = write!(md, " {mae:.4} |");
+        }
     }
     let _ = writeln!(md, "\n");
 }
@@ -140,17 +150,20 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
     let _ = writeln!(
         md,
         "{}, {size}×{size}, {} samples × {} steps, radius {:.4} (8% of the model's diagonal), {:?} voxelizer, {:?} \
-         estimator. Median [min–max] over the timed frames. MAE against the reference below, at its own {} spp.\n",
+         estimator. Median [min–max] over the timed frames; the headline table first, then the other. MAE against the \
+         reference below, at its own {} spp.\n",
         main.name, s0.samples, s0.steps, s0.radius, s0.voxelizer, s0.estimator, run.plan.table_reference_spp
     );
     let mut data = Vec::new();
     for (method, runs) in tables {
         let _ = writeln!(md, "### {}\n", method.name());
-        stage_table(md, runs);
+        let wall_first = runs[0].0.wall_is_headline;
+        stage_table(md, runs, wall_first);
+        stage_table(md, runs, !wall_first);
         let first = &runs[0].0;
         let last = &runs[runs.len() - 1].0;
-        let vox = first.stage("voxelize").median / last.stage("voxelize").median;
-        let occ = first.stage("occlusion").median / last.stage("occlusion").median;
+        let vox = first.headline("voxelize").median / last.headline("voxelize").median;
+        let occ = first.headline("occlusion").median / last.headline("occlusion").median;
         let (hi, lo) = (first.settings.bins, last.settings.bins);
         let vox_grows = vox > 1.2;
         let occ_flat = (0.85..=1.18).contains(&occ);
@@ -174,8 +187,8 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
         data.push(json!({"method": method.name(), "runs": runs.iter().map(|(r, mae)| json!({"run": run_json(r), "mae_vs_reference": mae})).collect::<Vec<_>>(),
                          "voxelize_ratio": vox, "occlusion_ratio": occ}));
     }
-    let best = tables.iter().flat_map(|(_, runs)| runs.iter()).map(|(r, _)| r.total.median).fold(f64::INFINITY, f64::min);
-    let full_512 = tables.iter().find(|(m, _)| *m == Method::VsaoFull).map(|(_, runs)| runs[0].0.total.median).unwrap_or(f64::NAN);
+    let best = tables.iter().flat_map(|(_, runs)| runs.iter()).map(|(r, _)| r.headline_total()).fold(f64::INFINITY, f64::min);
+    let full_512 = tables.iter().find(|(m, _)| *m == Method::VsaoFull).map(|(_, runs)| runs[0].0.headline_total()).unwrap_or(f64::NAN);
     let _ = writeln!(
         md,
         "Reference (CPU ray tracer, {} spp, {} threads): BVH {:.1} ms + trace {:.1} ms = **{:.1} ms**, {:.2} Mrays/s. \
@@ -219,7 +232,7 @@ pub fn scaling(
     // Growth exponents between the ends of each sweep: time ∝ x^k.
     let slope = |runs: &[(f64, BenchRun)], stage: &str| {
         let (a, b) = (&runs[0], &runs[runs.len() - 1]);
-        let t = |r: &BenchRun| if stage == "total" { r.total.median } else { r.stage(stage).median };
+        let t = |r: &BenchRun| if stage == "total" { r.headline_total() } else { r.headline(stage).median };
         (t(&b.1) / t(&a.1)).ln() / (b.0 / a.0).ln()
     };
     let _ = writeln!(md, "| sweep | x | total ms | voxelize ms | occlusion ms |\n|---|---|---|---|---|");
@@ -228,9 +241,9 @@ pub fn scaling(
             let _ = writeln!(
                 md,
                 "| {name} | {x} | {:.1} | {:.1} | {:.1} |",
-                r.total.median,
-                r.stage("voxelize").median,
-                r.stage("occlusion").median
+                r.headline_total(),
+                r.headline("voxelize").median,
+                r.headline("occlusion").median
             );
         }
     }
@@ -238,9 +251,9 @@ pub fn scaling(
         let _ = writeln!(
             md,
             "| triangles ({name}) | {tri} | {:.1} | {:.1} | {:.1} |",
-            r.total.median,
-            r.stage("voxelize").median,
-            r.stage("occlusion").median
+            r.headline_total(),
+            r.headline("voxelize").median,
+            r.headline("occlusion").median
         );
     }
     let tri: Vec<(f64, BenchRun)> = by_triangles.iter().map(|(_, t, r)| (*t, r.clone())).collect();
@@ -367,8 +380,8 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
                 m.ssim,
                 m.bias,
                 m.halo_mae.map_or("–".into(), |h| format!("{h:.4}")),
-                r.stage("occlusion").median,
-                r.total.median
+                r.headline("occlusion").median,
+                r.headline_total()
             );
         }
         let get = |want: Method| per_method.iter().find(|(m, _, _)| *m == want).map(|(_, _, m)| m.clone());

@@ -63,9 +63,11 @@ fn quick_run_writes_every_section() {
     // The table's figures in the JSON are the ones the markdown prints.
     let vsao = &json["table"]["methods"][0];
     assert_eq!(vsao["method"], "vsao");
-    let total = vsao["runs"][0]["run"]["total_ms"].as_f64().unwrap();
-    assert!(total > 0.0);
-    assert!(md.contains(&format!("**{total:.1}**")), "the table's total {total:.1} is not in results.md");
+    for key in ["total_ms", "headline_total_ms"] {
+        let total = vsao["runs"][0]["run"][key].as_f64().unwrap();
+        assert!(total > 0.0);
+        assert!(md.contains(&format!("**{total:.1}**")), "the table's {key} {total:.1} is not in results.md");
+    }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
     assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 4);
 }

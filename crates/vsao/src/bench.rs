@@ -47,12 +47,40 @@ pub struct BenchRun {
     /// Wall-clock time of a whole frame on the CPU, from recording to the readback of its
     /// timestamps: a cross-check of the GPU times, and an upper bound on them.
     pub wall: Spread,
+    /// Each stage's wall-clock time, stage by stage (the stages are submitted one by one): on a
+    /// CPU adapter such as lavapipe, where the work runs on the CPU, the more reliable figure.
+    pub stages_wall: Vec<(&'static str, Spread)>,
+    /// Whether the per-stage wall-clock times, not the timestamps, stand for the stage costs: on
+    /// a CPU adapter (lavapipe). There the work runs on the CPU, so its wall-clock time is its
+    /// cost, while the timestamps were measured to miss the tail of a render pass's deferred
+    /// rasterization (voxelize 322 ms by timestamps, 502 ms by the clock, bunny 1024², 512 bins)
+    /// and, in some runs, to put a stage's time into another's.
+    pub wall_is_headline: bool,
 }
 
 impl BenchRun {
     pub fn stage(&self, name: &str) -> Spread {
-        self.stages.iter().find(|(n, _)| *n == name).map(|(_, s)| *s).unwrap_or(Spread { median: 0.0, min: 0.0, max: 0.0 })
+        find(&self.stages, name)
     }
+    pub fn stage_wall(&self, name: &str) -> Spread {
+        find(&self.stages_wall, name)
+    }
+    /// The stage's cost: its wall-clock time on a CPU adapter, else its GPU time.
+    pub fn headline(&self, name: &str) -> Spread {
+        if self.wall_is_headline {
+            self.stage_wall(name)
+        } else {
+            self.stage(name)
+        }
+    }
+    /// The frame's cost, as the sum of [`BenchRun::headline`] medians.
+    pub fn headline_total(&self) -> f64 {
+        STAGES.iter().map(|s| self.headline(s).median).sum()
+    }
+}
+
+fn find(stages: &[(&'static str, Spread)], name: &str) -> Spread {
+    stages.iter().find(|(n, _)| *n == name).map(|(_, s)| *s).unwrap_or(Spread { median: 0.0, min: 0.0, max: 0.0 })
 }
 
 /// Renders `warmup` untimed frames, then `frames` timed ones. Needs timestamp queries.
@@ -79,19 +107,37 @@ pub fn time_frames(
         }
         let mut timings: Vec<StageTimings> = Vec::new();
         let mut wall = Vec::new();
+        let mut stage_wall = Vec::new();
         for _ in 0..frames {
             let t0 = Instant::now();
-            timings.push(r.render(geometry, view, settings, method)?.timings);
+            let stats = r.render(geometry, view, settings, method)?;
             wall.push(t0.elapsed().as_secs_f64() * 1e3);
+            timings.push(stats.timings);
+            stage_wall.push(stats.stage_wall_ms.unwrap_or_default());
         }
-        Ok((timings, wall))
+        Ok((timings, wall, stage_wall))
     })();
     r.set_serialize_stages(false);
-    let (timings, wall) = result?;
+    let (timings, wall, stage_wall) = result?;
     let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&timings.iter().map(f).collect::<Vec<_>>());
     let stages = STAGES.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
     let total = spread(&|t| t.total_ms().unwrap_or(0.0));
-    Ok(BenchRun { settings: *settings, method, width: view.width, height: view.height, stages, total, wall: Spread::of(&wall) })
+    let stages_wall = STAGES
+        .iter()
+        .map(|&st| (st, Spread::of(&stage_wall.iter().map(|w| w.get(st).copied().unwrap_or(0.0)).collect::<Vec<_>>())))
+        .collect();
+    let wall_is_headline = r.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu;
+    Ok(BenchRun {
+        settings: *settings,
+        method,
+        width: view.width,
+        height: view.height,
+        stages,
+        total,
+        wall: Spread::of(&wall),
+        stages_wall,
+        wall_is_headline,
+    })
 }
 
 /// The reference's cost for a view: BVH build plus tracing, wall-clock on the CPU.

@@ -318,8 +318,8 @@ impl MultiresPass {
         );
     }
 
-    /// Upsampling from the finest-but-one level down to 0 (stage "upsample"), then the gather.
-    pub fn record_upsample_gather(
+    /// Upsampling from the finest-but-one level down to 0 (stage "upsample").
+    pub fn record_upsample(
         &self,
         enc: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
@@ -330,6 +330,17 @@ impl MultiresPass {
         for l in (0..t.layout.levels().saturating_sub(1) as usize).rev() {
             self.level_pass(enc, "vsao_multires_upsample_pass", "upsample", &self.upsample, frame, inputs, t, l, timer);
         }
+    }
+
+    /// The gather into the visibility image (stage "gather").
+    pub fn record_gather(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        t: &MultiresTargets,
+        timer: &mut GpuTimer,
+    ) {
         self.level_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, frame, inputs, t, 0, timer);
     }
 }

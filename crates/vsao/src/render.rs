@@ -62,7 +62,11 @@ impl Method {
 pub struct FrameStats {
     pub range: BinRange,
     pub depth_range: DepthRange,
+    /// Per-stage GPU times from timestamp queries.
     pub timings: StageTimings,
+    /// With [`Renderer::set_serialize_stages`]: each stage's wall-clock time on the CPU, from
+    /// recording to the end of the wait for it; stages that did not run are 0.
+    pub stage_wall_ms: Option<std::collections::BTreeMap<&'static str, f64>>,
 }
 
 /// Nearest a fitted bin range may start, as a fraction of the far distance: in front of the
@@ -343,12 +347,18 @@ impl Renderer {
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
         let serialize = self.serialize_stages;
         let ctx = &self.ctx;
-        // With `serialize_stages`, each stage is submitted and waited for before the next.
-        let cut = |encoder: &mut wgpu::CommandEncoder| -> Result<()> {
+        let mut wall: std::collections::BTreeMap<&'static str, f64> = crate::timing::STAGES.iter().map(|&s| (s, 0.0)).collect();
+        let mut since = std::time::Instant::now();
+        // With `serialize_stages`, each stage is submitted and waited for before the next, and
+        // its wall-clock time kept.
+        let mut cut = |encoder: &mut wgpu::CommandEncoder, stage: &'static str| -> Result<()> {
             if serialize {
                 let done = std::mem::replace(encoder, ctx.device.create_command_encoder(&Default::default()));
                 ctx.scoped("recording the frame", || ctx.queue.submit([done.finish()]))?;
                 ctx.wait()?;
+                let now = std::time::Instant::now();
+                *wall.get_mut(stage).expect("known stage") += (now - since).as_secs_f64() * 1e3;
+                since = now;
             }
             Ok(())
         };
@@ -356,7 +366,7 @@ impl Renderer {
         let external_inputs = match external {
             None => {
                 self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
-                cut(&mut encoder)?;
+                cut(&mut encoder, "gbuffer")?;
                 None
             }
             Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(ctx, depth_vs, normal_vs, &t.visibility)),
@@ -375,33 +385,43 @@ impl Renderer {
                 settings.voxelizer,
                 &mut self.timer,
             );
-            cut(&mut encoder)?;
+            cut(&mut encoder, "voxelize")?;
         }
         let frame = &t.frame_group;
         match method {
             None => {}
             Some(Method::VsaoFull) => {
                 self.occlusion_pass.record_full(&mut encoder, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
+                cut(&mut encoder, "occlusion")?;
             }
-            Some(Method::Ssao) => self.screen_space_pass.record_ssao(&mut encoder, [frame, inputs], size, &mut self.timer),
-            Some(Method::Gtao) => self.screen_space_pass.record_gtao(&mut encoder, [frame, inputs], size, &mut self.timer),
+            Some(Method::Ssao) => {
+                self.screen_space_pass.record_ssao(&mut encoder, [frame, inputs], size, &mut self.timer);
+                cut(&mut encoder, "occlusion")?;
+            }
+            Some(Method::Gtao) => {
+                self.screen_space_pass.record_gtao(&mut encoder, [frame, inputs], size, &mut self.timer);
+                cut(&mut encoder, "occlusion")?;
+            }
             Some(Method::Vsao) => {
                 let m = &self.multires_pass;
                 t.multires.write_uniforms(ctx, settings);
                 m.record_metrics(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder)?;
+                cut(&mut encoder, "curvature")?;
                 m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder)?;
+                cut(&mut encoder, "refine")?;
                 self.occlusion_pass.record_levels(&mut encoder, frame, &t.occlusion_voxels, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder)?;
-                m.record_upsample_gather(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder, "occlusion")?;
+                m.record_upsample(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder, "upsample")?;
+                m.record_gather(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(&mut encoder, "gather")?;
             }
         }
         self.timer.resolve(&mut encoder);
         self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()?;
         let timings = self.timer.read(&self.ctx)?;
-        Ok(FrameStats { range, depth_range: settings.depth_range, timings })
+        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall) })
     }
 
     fn targets(&self) -> Result<&Targets> {

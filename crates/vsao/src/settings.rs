@@ -83,9 +83,10 @@ impl Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
             // Measured faster (`vsao bench ../shared/models/stanford-bunny.obj --floor --size
-            // 1024x1024`, lavapipe): voxelize 320 ms against 362 ms at 512 bins, 126 against 154
-            // at 128. The parity variant's one atomic per fragment does not pay for its extra
-            // per-pixel resolve pass over every word.
+            // 1024x1024 --method vsao-full --voxelizer V`, lavapipe, wall-clock per stage):
+            // voxelize 502 ms against 555 ms at 512 bins, 186 against 206 at 128. The parity
+            // variant's one atomic per fragment does not pay for its extra per-pixel resolve pass
+            // over every word.
             voxelizer: Voxelizer::Mask,
             samples: 36,
             steps: 2,
