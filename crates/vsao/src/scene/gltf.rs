@@ -18,7 +18,27 @@ pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
 /// Parses glTF JSON or GLB; external buffers are resolved against `base`, and are an error
 /// without one.
 pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(Mesh, Option<Camera>, bool), String> {
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| format!("malformed glTF: {e}"))?;
+    // gltf 1.4 subtracts the header's size from a GLB's declared length unchecked (an overflow
+    // panic for a length under 12, found by fuzzing); check the header first.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+        if !declared.is_some_and(|n| (12..=bytes.len() as u64).contains(&n)) {
+            return Err(format!("malformed glTF: the GLB header declares {} bytes of a {}-byte file", declared.unwrap_or(0), bytes.len()));
+        }
+    }
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| format!("malformed glTF: {e}"))?;
+    // gltf-json 1.4's validation indexes a primitive's POSITION accessor without a bounds check
+    // and panics on a file that names a missing one (found by fuzzing); check first.
+    let json = unchecked.document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for p in &mesh.primitives {
+            if let Some(a) = p.attributes.values().chain(p.indices.iter()).find(|a| a.value() >= json.accessors.len()) {
+                return Err(format!("malformed glTF: mesh {m} names accessor {} of {}", a.value(), json.accessors.len()));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json).map_err(|e| format!("malformed glTF: {e}"))?;
+    let gltf = gltf::Gltf { document, blob: unchecked.blob };
     let blob = gltf.blob.clone();
     let buffers = gltf::import_buffers(&gltf.document, base, blob).map_err(|e| format!("glTF buffers: {e}"))?;
     // The crate's accessor reads trust the declared counts against the buffer lengths it checks
@@ -35,6 +55,11 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
             return Err(format!("malformed glTF: accessor {} reads past its buffer", a.index()));
         }
     }
+    for mesh in gltf.document.meshes() {
+        for prim in mesh.primitives() {
+            check_accessors(&prim).map_err(|e| format!("malformed glTF: mesh {}: {e}", mesh.index()))?;
+        }
+    }
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     let Some(scene) = scene else {
         return Err("glTF has no scene".into());
@@ -48,6 +73,36 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
         out.mesh.normals.clear();
     }
     Ok((out.mesh, out.camera, has_normals))
+}
+
+/// The accessors vsao reads (POSITION, NORMAL, indices) must have the shape the gltf crate's
+/// readers assume: its readers check it with debug assertions only, and a file that broke them
+/// panicked (found by fuzzing). Sparse accessors are not read.
+fn check_accessors(prim: &gltf::Primitive) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType, Dimensions};
+    let wanted = [
+        ("POSITION", prim.get(&gltf::Semantic::Positions), &[DataType::F32][..], Dimensions::Vec3),
+        ("NORMAL", prim.get(&gltf::Semantic::Normals), &[DataType::F32][..], Dimensions::Vec3),
+        ("indices", prim.indices(), &[DataType::U8, DataType::U16, DataType::U32][..], Dimensions::Scalar),
+    ];
+    for (name, accessor, types, dims) in wanted {
+        let Some(a) = accessor else { continue };
+        if !types.contains(&a.data_type()) || a.dimensions() != dims {
+            return Err(format!("{name} accessor {} is {:?} {:?}, not {dims:?} of {types:?}", a.index(), a.dimensions(), a.data_type()));
+        }
+        if a.sparse().is_some() {
+            return Err(format!("{name} accessor {} is sparse, which vsao does not read", a.index()));
+        }
+        if a.count() == 0 {
+            return Err(format!("{name} accessor {} has no elements", a.index()));
+        }
+        if let Some(stride) = a.view().and_then(|v| v.stride()) {
+            if stride < a.size() {
+                return Err(format!("{name} accessor {} has a stride of {stride} bytes, under its element's {}", a.index(), a.size()));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Deepest node hierarchy followed: deeper is a cycle or an attack on the stack, not a scene.

@@ -20,14 +20,7 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
     if bytes.len() as u64 / 2 > MAX_ELEMENTS {
         return Err(format!("too large: over {MAX_ELEMENTS} lines"));
     }
-    // tobj drops a face of fewer than three vertices silently; in a file cut short that is the
-    // last line, and the user should hear the file is broken rather than get a mesh with a hole.
-    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
-        if words.next() == Some(b"f".as_slice()) && words.count() < 3 {
-            return Err(format!("malformed OBJ: line {} has a face of fewer than 3 vertices (truncated file?)", n + 1));
-        }
-    }
+    check_faces(bytes)?;
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _materials) =
@@ -57,6 +50,50 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
     Ok((mesh, None, all_have_normals))
 }
 
+/// Checks every face before tobj reads the file. tobj drops a face of fewer than three vertices
+/// silently; in a file cut short that is the last line, and the user should hear the file is
+/// broken rather than get a mesh with a hole. And tobj 4.0 checks a face's position index but
+/// overflows on a texture-coordinate or normal index far out of range (a panic, found by
+/// fuzzing), so every index of a face is checked here against the elements defined before it,
+/// as OBJ's relative (negative) indices count back from there.
+fn check_faces(bytes: &[u8]) -> std::result::Result<(), String> {
+    let mut counts = [0i64; 3]; // v, vt, vn defined so far
+    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"v") => counts[0] += 1,
+            Some(b"vt") => counts[1] += 1,
+            Some(b"vn") => counts[2] += 1,
+            Some(b"f") => {
+                let corners: Vec<&[u8]> = words.collect();
+                if corners.len() < 3 {
+                    return Err(format!("malformed OBJ: line {} has a face of fewer than 3 vertices (truncated file?)", n + 1));
+                }
+                for corner in corners {
+                    for (k, part) in corner.split(|&b| b == b'/').enumerate().take(3) {
+                        if part.is_empty() {
+                            continue;
+                        }
+                        let index = std::str::from_utf8(part).ok().and_then(|t| t.parse::<i64>().ok());
+                        let ok = index.is_some_and(|i| (1..=counts[k]).contains(&i) || (-counts[k]..=-1).contains(&i));
+                        if !ok {
+                            let what = ["vertex", "texture coordinate", "normal"][k];
+                            return Err(format!(
+                                "malformed OBJ: line {} names {what} {} of {} defined before it",
+                                n + 1,
+                                String::from_utf8_lossy(part),
+                                counts[k]
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -76,5 +113,11 @@ mod tests {
         assert!(parse(b"v 0 0 0\nv 1 x 0\nf 1 2 3\n").is_err());
         assert!(parse(b"v 0 0 0\nf 1 2 9\n").is_err());
         assert!(parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2").unwrap_err().contains("fewer than 3"));
+        // Out of range texture-coordinate and normal indices, positive and relative.
+        let e = parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/9\n").unwrap_err();
+        assert!(e.contains("texture coordinate 9 of 1"), "{e}");
+        let e = parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//-3\n").unwrap_err();
+        assert!(e.contains("normal -3 of 1"), "{e}");
+        assert!(parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n").is_ok());
     }
 }
