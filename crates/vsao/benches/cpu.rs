@@ -51,6 +51,8 @@ fn reference(c: &mut Criterion) {
             b.iter(|| rays.render(black_box(&view), spp, radius, 0, &|_| {}).unwrap())
         });
     }
+    // Triangles per second.
+    group.throughput(Throughput::Elements(scene.mesh.triangle_count() as u64));
     group.bench_function("build BVH (default scene)", |b| b.iter(|| RayScene::new(black_box(&scene.mesh)).unwrap()));
     group.finish();
 }
@@ -81,6 +83,7 @@ fn images(size: u32) -> (AoImage, AoImage, AoImage) {
 
 fn metrics(c: &mut Criterion) {
     let mut group = c.benchmark_group("compare");
+    group.sample_size(20);
     for size in [256u32, 1024] {
         let (a, b, depth) = images(size);
         group.throughput(Throughput::Elements(size as u64 * size as u64));
