@@ -52,12 +52,24 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if !lo.is_finite() {
         return (1.0, 10.0);
     }
+    // Headroom above the data for the legend, which sits in the upper left.
     if log {
-        (lo / 1.25, hi * 1.25)
+        (lo / 1.25, hi * 4.0)
     } else {
         // Errors and other non-negative values start at 0, so that slopes read true.
-        let pad = 0.08 * (hi - lo).max(1e-6);
-        (if lo >= 0.0 { 0.0 } else { lo - pad }, hi + pad)
+        let span = (hi - lo).max(1e-6);
+        (if lo >= 0.0 { 0.0 } else { lo - 0.08 * span }, hi + 0.45 * span)
+    }
+}
+
+/// A tick label: integers without decimals, small values with enough of them.
+fn tick(v: f64) -> String {
+    if v.abs() >= 100.0 || (v.fract() == 0.0 && v.abs() >= 1.0) {
+        format!("{v:.0}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
     }
 }
 
@@ -80,6 +92,11 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
                     .configure_mesh()
                     .x_desc(x_label)
                     .y_desc(y_label)
+                    .x_labels(8)
+                    .y_labels(8)
+                    .x_label_formatter(&|v| tick(*v))
+                    .y_label_formatter(&|v| tick(*v))
+                    .light_line_style(RGBColor(235, 235, 235))
                     .label_style(("sans-serif", 16))
                     .axis_desc_style(("sans-serif", 18))
                     .draw()
