@@ -44,21 +44,23 @@ fn plot_error(e: impl std::fmt::Display) -> Error {
     Error::Gpu(format!("drawing a plot: {e}"))
 }
 
-/// Range of the series' values along one axis, widened a little; `log` keeps it positive.
-fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+/// Range of the series' values along one axis, widened a little; `log` keeps it positive, and
+/// `headroom` leaves space above the data for the legend (the y axis).
+fn range(values: impl Iterator<Item = f64>, log: bool, headroom: bool) -> (f64, f64) {
     let v: Vec<f64> = values.filter(|v| v.is_finite() && (!log || *v > 0.0)).collect();
     let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     if !lo.is_finite() {
         return (1.0, 10.0);
     }
-    // Headroom above the data for the legend, which sits in the upper left.
+    // The legend sits in the upper left, over the headroom.
+    let (log_top, linear_top) = if headroom { (4.0, 0.45) } else { (1.25, 0.08) };
     if log {
-        (lo / 1.25, hi * 4.0)
+        (lo / 1.25, hi * log_top)
     } else {
         // Errors and other non-negative values start at 0, so that slopes read true.
         let span = (hi - lo).max(1e-6);
-        (if lo >= 0.0 { 0.0 } else { lo - 0.08 * span }, hi + 0.45 * span)
+        (if lo >= 0.0 { 0.0 } else { lo - 0.08 * span }, hi + linear_top * span)
     }
 }
 
@@ -80,8 +82,8 @@ pub fn line_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series:
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
-        let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), true);
-        let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), log_y);
+        let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), true, false);
+        let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), log_y, true);
         let mut builder = ChartBuilder::on(&root);
         builder.caption(title, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(72);
         // The two y scales are different types in plotters; one macro draws either.
