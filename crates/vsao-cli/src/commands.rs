@@ -470,7 +470,6 @@ fn bench(a: BenchArgs) -> Result<()> {
     let mut runs = Vec::new();
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
-        r.check_size(view.width, view.height, bins)?;
         let run = vsao::bench::time_frames(&mut r, &geometry, view, &s, method, WARMUP_FRAMES, a.frames)?;
         let mae = match &reference {
             Some(rt) => Some(compare(&r.read_ao()?, &rt.image, None)?.mae),

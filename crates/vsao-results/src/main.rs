@@ -229,7 +229,6 @@ impl Run {
 
     fn time(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<BenchRun> {
         let view = s.view(size);
-        self.r.check_size(size, size, settings.bins)?;
         let (warmup, frames) = (self.plan.warmup, self.plan.frames);
         time_frames(&mut self.r, &s.geometry, &view, settings, method, warmup, frames)
     }
@@ -315,21 +314,25 @@ impl Run {
         let mut bins_series = Vec::new();
         let mut samples_series = Vec::new();
         let mut floors = Vec::new();
-        let mut rows = Vec::new();
-        for s in scenes {
+        // Fig. 1: the last scene's reference, then vsao at each bin count up to 512.
+        let mut figure1 = Vec::new();
+        for (k, s) in scenes.iter().enumerate() {
+            let in_figure1 = k + 1 == scenes.len();
             let (reference, _) = self.reference(s, size, spp, 0)?;
             // Two independent references differ by their own noise: the floor under any error here.
             let (other, _) = self.reference(s, size, spp, 1)?;
             floors.push((s.name.clone(), compare(&other, &reference, None)?.mae));
             let base = self.settings(s);
-            let mut row = vec![ao_rgb(&reference)];
+            if in_figure1 {
+                figure1.push(ao_rgb(&reference));
+            }
             for method in [Method::Vsao, Method::VsaoFull] {
                 let mut pts = Vec::new();
                 for &bins in &self.plan.quality_bins.clone() {
                     let ao = self.render(s, size, &Settings { bins, ..base }, method)?;
                     pts.push((bins as f64, compare(&ao, &reference, None)?.mae));
-                    if method == Method::Vsao && std::ptr::eq(*s, scenes[scenes.len() - 1]) && bins <= 512 {
-                        row.push(ao_rgb(&ao));
+                    if in_figure1 && method == Method::Vsao && bins <= 512 {
+                        figure1.push(ao_rgb(&ao));
                     }
                 }
                 bins_series.push(Series { name: format!("{}, {}", method.name(), s.name), points: pts });
@@ -340,7 +343,6 @@ impl Run {
                 }
                 samples_series.push(Series { name: format!("{}, {}", method.name(), s.name), points: pts });
             }
-            rows = vec![row];
         }
         let caption = format!("{size}x{size}, against a {spp}-spp reference");
         line_plot(
@@ -359,7 +361,7 @@ impl Run {
             &samples_series,
             false,
         )?;
-        grid(&self.image_path("figure1_bins.png"), &rows)?;
+        grid(&self.image_path("figure1_bins.png"), &[figure1])?;
         report::quality(self, &bins_series, &samples_series, &floors);
         Ok(())
     }

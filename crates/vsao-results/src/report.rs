@@ -236,25 +236,17 @@ pub fn scaling(
         (t(&b.1) / t(&a.1)).ln() / (b.0 / a.0).ln()
     };
     let _ = writeln!(md, "| sweep | x | total ms | voxelize ms | occlusion ms |\n|---|---|---|---|---|");
+    let mut row = |sweep: &str, x: f64, r: &BenchRun| {
+        let (total, vox, occ) = (r.headline_total(), r.headline("voxelize").median, r.headline("occlusion").median);
+        let _ = writeln!(md, "| {sweep} | {x} | {total:.1} | {vox:.1} | {occ:.1} |");
+    };
     for (name, runs) in [("pixels", by_size), ("bins", by_bins), ("samples", by_samples)] {
         for (x, r) in runs {
-            let _ = writeln!(
-                md,
-                "| {name} | {x} | {:.1} | {:.1} | {:.1} |",
-                r.headline_total(),
-                r.headline("voxelize").median,
-                r.headline("occlusion").median
-            );
+            row(name, *x, r);
         }
     }
     for (name, tri, r) in by_triangles {
-        let _ = writeln!(
-            md,
-            "| triangles ({name}) | {tri} | {:.1} | {:.1} | {:.1} |",
-            r.headline_total(),
-            r.headline("voxelize").median,
-            r.headline("occlusion").median
-        );
+        row(&format!("triangles ({name})"), *tri, r);
     }
     let tri: Vec<(f64, BenchRun)> = by_triangles.iter().map(|(_, t, r)| (*t, r.clone())).collect();
     let _ = writeln!(

@@ -15,7 +15,7 @@
 //! the range check) or does not exist (GTAO's horizons). `docs/baselines.md` measures the difference.
 
 use crate::error::{Error, Result};
-use crate::gpu::{per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, GpuContext};
 use crate::timing::GpuTimer;
 
 /// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
@@ -42,8 +42,8 @@ impl ScreenSpacePass {
         });
         let constants = GtaoConstants::default();
         ScreenSpacePass {
-            ssao: pipeline(ctx, &layout, &module, "ssao", &[]),
-            gtao: pipeline(ctx, &layout, &module, "gtao", &constants.overrides()),
+            ssao: compute_pipeline(ctx, "vsao_ssao_pipeline", &layout, &module, "ssao"),
+            gtao: compute_pipeline_with_constants(ctx, "vsao_gtao_pipeline", &layout, &module, "gtao", &constants.overrides()),
             layout,
             module,
             gtao_constants: constants,
@@ -53,8 +53,9 @@ impl ScreenSpacePass {
     /// Rebuilds the GTAO pipeline with other constants.
     pub fn set_gtao_constants(&mut self, ctx: &GpuContext, constants: GtaoConstants) -> Result<()> {
         constants.validate()?;
-        self.gtao =
-            ctx.scoped("creating the GTAO pipeline", || pipeline(ctx, &self.layout, &self.module, "gtao", &constants.overrides()))?;
+        self.gtao = ctx.scoped("creating the GTAO pipeline", || {
+            compute_pipeline_with_constants(ctx, "vsao_gtao_pipeline", &self.layout, &self.module, "gtao", &constants.overrides())
+        })?;
         self.gtao_constants = constants;
         Ok(())
     }
@@ -153,21 +154,4 @@ impl GtaoConstants {
             ("GTAO_FINAL_VALUE_POWER", self.final_value_power as f64),
         ]
     }
-}
-
-fn pipeline(
-    ctx: &GpuContext,
-    layout: &wgpu::PipelineLayout,
-    module: &wgpu::ShaderModule,
-    entry: &str,
-    constants: &[(&str, f64)],
-) -> wgpu::ComputePipeline {
-    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(entry),
-        layout: Some(layout),
-        module,
-        entry_point: Some(entry),
-        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-        cache: None,
-    })
 }

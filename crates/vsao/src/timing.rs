@@ -72,14 +72,14 @@ impl GpuTimer {
         self.stages.clear();
     }
 
-    fn slot(&mut self, stage: &'static str) -> Option<((), u32)> {
+    fn slot(&mut self, stage: &'static str) -> Option<u32> {
         debug_assert!(STAGES.contains(&stage), "unknown stage {stage}");
         if self.stages.len() as u32 >= self.capacity {
             return None;
         }
         self.queries.as_ref()?;
         self.stages.push(stage);
-        Some(((), 2 * (self.stages.len() as u32 - 1)))
+        Some(2 * (self.stages.len() as u32 - 1))
     }
 
     /// Starts timing a compute pass of `stage`: the pass's own timestamp writes, or `None` after
@@ -100,15 +100,13 @@ impl GpuTimer {
 
     /// The slot for the pass's own writes, or `None` when the start went on the encoder.
     fn start(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
-        let in_encoder = self.in_encoder;
-        let (_, i) = self.slot(stage)?;
-        if in_encoder {
-            let (set, _) = self.queries.as_ref()?;
+        let i = self.slot(stage)?;
+        let (set, _) = self.queries.as_ref()?;
+        if self.in_encoder {
             encoder.write_timestamp(set, i);
             self.open = Some(i + 1);
             return None;
         }
-        let (set, _) = self.queries.as_ref()?;
         Some((set, i))
     }
 

@@ -5,19 +5,9 @@ mod common;
 use glam::Vec3;
 use vsao::scene::{builtin, shapes};
 use vsao::screen_space::GtaoConstants;
-use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
+use vsao::{Camera, Method, Settings, View};
 
-fn render(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, settings: &Settings, method: Method) -> vsao::image_io::AoImage {
-    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
-    r.render(&geometry, view, settings, method).unwrap();
-    r.read_ao().unwrap()
-}
-
-/// 1 − (acos a − a√(1−a²))/π with a = d/R: the floor beside a tall wall.
-fn half_space_visibility(d: f32, radius: f32) -> f32 {
-    let a = (d / radius).min(1.0);
-    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
-}
+use common::render_ao as render;
 
 #[test]
 fn plane_alone_is_unoccluded() {
@@ -40,43 +30,13 @@ fn plane_alone_is_unoccluded() {
     }
 }
 
-/// Mean visibility of the floor pixels at distance d from the wall of the `wall` scene.
-fn floor_means(r: &mut Renderer, s: &Settings, method: Method) -> Vec<(f32, f32, f32)> {
-    let scene = builtin("wall").unwrap();
-    let (w, h) = (192, 192);
-    let view = View::new(scene.camera.unwrap(), w, h);
-    let ao = render(r, &scene.mesh, &view, s, method);
-    let depth = r.read_depth().unwrap();
-    [0.25f32, 0.5, 1.0, 1.5]
-        .iter()
-        .map(|&d| {
-            let (mut sum, mut n) = (0.0, 0);
-            for y in 0..h {
-                for x in 0..w {
-                    let i = (y * w + x) as usize;
-                    if !depth.covered[i] {
-                        continue;
-                    }
-                    let p_ws = view.view_from_world.inverse().transform_point3(view.position_vs(x, y, depth.value[i]));
-                    if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
-                        sum += ao.value[i];
-                        n += 1;
-                    }
-                }
-            }
-            assert!(n > 20, "d = {d}: only {n} floor pixels found");
-            (d, sum / n as f32, half_space_visibility(d, s.radius))
-        })
-        .collect()
-}
-
 #[test]
 fn ssao_follows_the_half_space_closed_form() {
     // The wall is seen face on and is thick: everything behind its front face is solid, which is
     // what SSAO assumes, so SSAO too must reach the closed form with many samples.
     let mut r = common::renderer();
     let s = Settings { radius: 2.0, samples: 256, steps: 8, ..Settings::paper() };
-    for (d, mean, expected) in floor_means(&mut r, &s, Method::Ssao) {
+    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Ssao) {
         eprintln!("d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
         // Stated tolerance: 0.04, for the depth bias (2% of R) and pixel-quantized depth taps.
         assert!((mean - expected).abs() < 0.04, "d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
@@ -91,13 +51,13 @@ fn gtao_horizon_integral_follows_the_half_space_closed_form() {
     let mut r = common::renderer();
     let s = Settings { radius: 2.0, ..Settings::paper() };
     r.set_gtao_constants(GtaoConstants::exact(32, 32)).unwrap();
-    for (d, mean, expected) in floor_means(&mut r, &s, Method::Gtao) {
+    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {
         eprintln!("d = {d}: GTAO (exact) {mean:.4}, closed form {expected:.4}");
         // Stated tolerance: 0.04, for pixel-quantized horizon taps.
         assert!((mean - expected).abs() < 0.04, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
     }
     r.set_gtao_constants(GtaoConstants::default()).unwrap();
-    for (d, mean, expected) in floor_means(&mut r, &s, Method::Gtao) {
+    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {
         eprintln!("d = {d}: GTAO (XeGTAO defaults) {mean:.4}, closed form {expected:.4}");
         assert!((mean - expected).abs() < 0.15, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
     }

@@ -8,16 +8,7 @@ use vsao::settings::Estimator;
 use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
 
 fn render(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, settings: &Settings) -> vsao::image_io::AoImage {
-    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
-    r.render(&geometry, view, settings, Method::VsaoFull).unwrap();
-    r.read_ao().unwrap()
-}
-
-/// Cosine-weighted AO limited to radius R on a floor at distance d from a tall wall:
-/// 1 − (acos a − a√(1−a²))/π with a = d/R.
-fn half_space_visibility(d: f32, radius: f32) -> f32 {
-    let a = (d / radius).min(1.0);
-    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
+    common::render_ao(r, mesh, view, settings, Method::VsaoFull)
 }
 
 #[test]
@@ -83,34 +74,9 @@ fn inside_a_small_closed_box_is_fully_occluded() {
 #[test]
 fn floor_beside_a_wall_follows_the_half_space_closed_form() {
     let mut r = common::renderer();
-    let scene = builtin("wall").unwrap();
-    let cam = scene.camera.unwrap();
-    let (w, h) = (192, 192);
-    let view = View::new(cam, w, h);
-    let radius = 2.0;
     // Many samples and bins: the closed form holds for VSAO in that limit.
-    let s = Settings { radius, samples: 256, steps: 8, bins: 512, ..Settings::paper() };
-    let ao = render(&mut r, &scene.mesh, &view, &s);
-    let depth = r.read_depth().unwrap();
-    // The wall's front face is the plane z = −2; the floor top is y = 0.
-    for d in [0.25f32, 0.5, 1.0, 1.5] {
-        let (mut sum, mut n) = (0.0, 0);
-        for y in 0..h {
-            for x in 0..w {
-                let i = (y * w + x) as usize;
-                if !depth.covered[i] {
-                    continue;
-                }
-                let p_ws = view.view_from_world.inverse().transform_point3(view.position_vs(x, y, depth.value[i]));
-                if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
-                    sum += ao.value[i];
-                    n += 1;
-                }
-            }
-        }
-        assert!(n > 20, "d = {d}: only {n} floor pixels found");
-        let mean = sum / n as f32;
-        let expected = half_space_visibility(d, radius);
+    let s = Settings { radius: 2.0, samples: 256, steps: 8, bins: 512, ..Settings::paper() };
+    for common::FloorMean { d, mean, expected, pixels: n } in common::wall_floor_means(&mut r, &s, Method::VsaoFull) {
         // Stated tolerance: 0.04 absolute, for voxel quantization at 512 bins and 8 steps.
         assert!((mean - expected).abs() < 0.04, "d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
         eprintln!("d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");

@@ -1,14 +1,12 @@
 //! The ray-traced reference against closed forms, with tolerances from the sample count.
 
+mod common;
+
+use common::half_space_visibility;
 use glam::Vec3;
 use vsao::reference::RayScene;
 use vsao::scene::{builtin, shapes};
 use vsao::{Camera, View};
-
-fn half_space_visibility(d: f32, radius: f32) -> f32 {
-    let a = (d / radius).min(1.0);
-    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
-}
 
 #[test]
 fn plane_alone_gives_one() {

@@ -17,6 +17,19 @@ fn depth_at(q_px: vec2f) -> f32 {
     return textureLoad(depth_vs_tex, vec2u(q_px), 0).r;
 }
 
+// The view depth of the pixel a thread shades, or 0 where there is nothing to shade: outside the
+// image, or on background, whose visibility (1) it writes.
+fn shaded_depth(px: vec2u) -> f32 {
+    if any(px >= frame.size_px) {
+        return 0.0;
+    }
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 {
+        textureStore(visibility_out, px, vec4f(1.0));
+    }
+    return depth;
+}
+
 // ---- SSAO: normal-oriented hemisphere, with a range check ----
 //
 // Exactly the sample set of the VSAO occlusion pass (the same cosine-weighted directions, the same
@@ -33,13 +46,9 @@ const SSAO_BIAS: f32 = 0.02;
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn ssao(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
-        return;
-    }
     let px = id.xy;
-    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    let depth = shaded_depth(px);
     if depth <= 0.0 {
-        textureStore(visibility_out, px, vec4f(1.0));
         return;
     }
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
@@ -115,13 +124,9 @@ fn gtao_horizon(p: vec3f, view_vec: vec3f, q_px: vec2f, low_cos: f32, horizon_co
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn gtao(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
-        return;
-    }
     let px = id.xy;
-    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    let depth = shaded_depth(px);
     if depth <= 0.0 {
-        textureStore(visibility_out, px, vec4f(1.0));
         return;
     }
     let centre = vec2f(px) + 0.5;

@@ -3,7 +3,8 @@
 #![allow(dead_code)]
 
 use glam::Vec3;
-use vsao::{Camera, GpuContext, Mesh, Renderer, Scene, View};
+use vsao::image_io::AoImage;
+use vsao::{Camera, GpuContext, Mesh, Method, Renderer, Scene, SceneGeometry, Settings, View};
 
 /// A renderer on the default adapter (lavapipe in CI). Tests that need a GPU fail loudly without
 /// one: CI installs lavapipe, so a missing adapter is a broken machine, not a skip.
@@ -22,4 +23,60 @@ pub fn view(camera: Camera, w: u32, h: u32) -> View {
 
 pub fn scene_of(mesh: Mesh) -> Scene {
     Scene::from_mesh("test", mesh).unwrap()
+}
+
+/// Renders `method` for `mesh` and reads the AO back.
+pub fn render_ao(r: &mut Renderer, mesh: &Mesh, view: &View, settings: &Settings, method: Method) -> AoImage {
+    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
+    r.render(&geometry, view, settings, method).unwrap();
+    r.read_ao().unwrap()
+}
+
+/// Cosine-weighted AO limited to radius R on a floor at distance d from a tall wall:
+/// 1 − (acos a − a√(1−a²))/π with a = d/R.
+pub fn half_space_visibility(d: f32, radius: f32) -> f32 {
+    let a = (d / radius).min(1.0);
+    1.0 - (a.acos() - a * (1.0 - a * a).sqrt()) / std::f32::consts::PI
+}
+
+/// One distance of [`wall_floor_means`]: the floor's mean visibility there, the closed form, and
+/// the number of pixels averaged.
+pub struct FloorMean {
+    pub d: f32,
+    pub mean: f32,
+    pub expected: f32,
+    pub pixels: usize,
+}
+
+/// Renders the built-in `wall` scene at 192² and averages the floor pixels at distances 0.25,
+/// 0.5, 1 and 1.5 from the wall (its front face is the plane z = −2; the floor top is y = 0),
+/// beside the closed form for each.
+pub fn wall_floor_means(r: &mut Renderer, settings: &Settings, method: Method) -> Vec<FloorMean> {
+    let scene = vsao::scene::builtin("wall").unwrap();
+    let (w, h) = (192, 192);
+    let view = View::new(scene.camera.unwrap(), w, h);
+    let ao = render_ao(r, &scene.mesh, &view, settings, method);
+    let depth = r.read_depth().unwrap();
+    let world_from_view = view.view_from_world.inverse();
+    [0.25f32, 0.5, 1.0, 1.5]
+        .iter()
+        .map(|&d| {
+            let (mut sum, mut n) = (0.0, 0);
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    if !depth.covered[i] {
+                        continue;
+                    }
+                    let p_ws = world_from_view.transform_point3(view.position_vs(x, y, depth.value[i]));
+                    if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
+                        sum += ao.value[i];
+                        n += 1;
+                    }
+                }
+            }
+            assert!(n > 20, "d = {d}: only {n} floor pixels found");
+            FloorMean { d, mean: sum / n as f32, expected: half_space_visibility(d, settings.radius), pixels: n }
+        })
+        .collect()
 }
