@@ -61,8 +61,10 @@ pub struct SceneArgs {
 /// The AO settings shared by render and bench.
 #[derive(Args, Clone)]
 pub struct AoArgs {
-    /// Start from a preset: low, medium, high, ultra, paper (= high: 512 bins, 36 × 2).
-    #[arg(long, default_value = "paper")]
+    /// Start from a preset: low, medium, high (the default: 512 bins, 12 directions traversed
+    /// exactly, binary visibility, 2 denoise passes), ultra, or paper (the paper's 512 bins,
+    /// 36 × 2 point steps, area estimator, no denoiser).
+    #[arg(long, default_value = "high")]
     pub preset: String,
     /// Depth bins per pixel: a multiple of 32 in [32, 1024] (bench: a comma-separated list,
     /// default 512,384,256,128).
@@ -71,13 +73,18 @@ pub struct AoArgs {
     /// Hemisphere directions per pixel.
     #[arg(long)]
     pub samples: Option<u32>,
-    /// Steps along each direction.
+    /// How a direction is tested: exact (the whole segment to the radius, through every voxel
+    /// column it crosses; the default) or steps (the paper's point stepping: --steps points).
+    #[arg(long)]
+    pub traversal: Option<String>,
+    /// Points along each direction with --traversal steps (the exact traversal does not step).
     #[arg(long)]
     pub steps: Option<u32>,
     /// AO radius in world units (default: 8% of the scene's bounding-box diagonal).
     #[arg(long, allow_hyphen_values = true)]
     pub radius: Option<f32>,
-    /// How an occupied voxel becomes occlusion: area (eq. 8, the default) or visibility.
+    /// How a blocked direction counts: visibility (1, the default) or area (eq. 8's face
+    /// weights, the paper's).
     #[arg(long)]
     pub estimator: Option<String>,
     /// Where the bins go: fit (the scene's depth range, default) or camera (near to far).
@@ -98,6 +105,9 @@ pub struct AoArgs {
     /// Relative depth jump above which vsao refines, [0, 1].
     #[arg(long, allow_hyphen_values = true)]
     pub depth_threshold: Option<f32>,
+    /// Passes of the edge-aware denoiser over the AO of any method, [0, 4]; 0 is off.
+    #[arg(long)]
+    pub denoise: Option<u32>,
     /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
     /// baselines ssao and gtao (same G-buffer, radius and samples; no voxels).
     #[arg(long, default_value = "vsao")]

@@ -90,6 +90,12 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(n) = args.steps {
         s.steps = n;
     }
+    if let Some(t) = &args.traversal {
+        s.traversal = vsao::settings::Traversal::parse(t)?;
+    }
+    if let Some(n) = args.denoise {
+        s.denoise = n;
+    }
     if let Some(e) = &args.estimator {
         s.estimator = match e.as_str() {
             "area" => Estimator::Area,
@@ -211,13 +217,16 @@ fn render(a: RenderArgs) -> Result<()> {
         }
     }
     eprintln!(
-        "vsao: {} {}x{} {} bins, {} samples x {} steps, radius {:.4}: mean visibility {:.4} -> {}",
+        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}: mean visibility {:.4} -> {}",
         method.name(),
         loaded.view.width,
         loaded.view.height,
         settings.bins,
         settings.samples,
-        settings.steps,
+        match settings.traversal {
+            vsao::settings::Traversal::Exact => "exact traversal".to_string(),
+            vsao::settings::Traversal::Steps => format!("{} steps", settings.steps),
+        },
         settings.radius,
         ao.mean_covered().unwrap_or(f64::NAN),
         a.output.display()
@@ -252,7 +261,9 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "boundary_edges": loaded.scene.boundary_edges,
         "bins": s.bins,
         "samples": s.samples,
+        "traversal": s.traversal.name(),
         "steps": s.steps,
+        "denoise": s.denoise,
         "radius": s.radius,
         "estimator": format!("{:?}", s.estimator).to_lowercase(),
         "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
@@ -479,14 +490,16 @@ fn bench(a: BenchArgs) -> Result<()> {
     }
     println!("adapter: {}", r.ctx.adapter_label());
     println!(
-        "method: {}; scene: {} ({} triangles), {}x{}, {} samples x {} steps, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {} traversal{}, denoise {}, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
         method.name(),
         loaded.scene.name,
         loaded.scene.mesh.triangle_count(),
         view.width,
         view.height,
         base.samples,
-        base.steps,
+        base.traversal.name(),
+        if base.traversal == vsao::settings::Traversal::Steps { format!(" x {} steps", base.steps) } else { String::new() },
+        base.denoise,
         base.radius,
         base.voxelizer,
         base.estimator,
@@ -563,7 +576,7 @@ fn bench(a: BenchArgs) -> Result<()> {
             })
             .collect();
         let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
-                           "samples": base.samples, "steps": base.steps, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
+                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                            "frames": a.frames, "runs": runs_json});
         if let Some(rt) = &reference {
             j["reference_ms"] = json!(rt.total_ms());

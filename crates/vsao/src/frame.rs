@@ -3,7 +3,8 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::camera::View;
-use crate::settings::{Estimator, Settings};
+use crate::pyramid::PyramidLayout;
+use crate::settings::{Estimator, Settings, Traversal};
 use crate::voxelize::VoxelLayout;
 
 /// The view-depth interval the bins divide, world units.
@@ -31,16 +32,26 @@ pub struct FrameUniforms {
     pub seed: u32,
     pub estimator: u32,
     pub slabs: u32,
-    pub _pad: [u32; 2],
+    pub traversal: u32,
+    pub pyramid_levels: u32,
+    /// Word offset of pyramid level l ≥ 1 at `[(l − 1) / 4][(l − 1) % 4]`.
+    pub pyramid_offsets: [[u32; 4]; 2],
 }
 
 /// WGSL value of `Frame.estimator` for each estimator.
 pub const ESTIMATOR_AREA: u32 = 0;
 pub const ESTIMATOR_VISIBILITY: u32 = 1;
+/// WGSL value of `Frame.traversal` for each traversal (occlusion.wgsl).
+pub const TRAVERSAL_EXACT: u32 = 0;
+pub const TRAVERSAL_STEPS: u32 = 1;
 
-/// Turns a view, a bin range and the settings into the shaders' constants.
-pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings) -> FrameUniforms {
-    let layout = VoxelLayout::new(view.width, view.height, settings.bins);
+/// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
+pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings, layout: &VoxelLayout) -> FrameUniforms {
+    let pyramid = PyramidLayout::new(view.width, view.height, settings.bins);
+    let mut pyramid_offsets = [[0; 4]; 2];
+    for (l, &offset) in pyramid.offsets.iter().enumerate() {
+        pyramid_offsets[l / 4][l % 4] = offset;
+    }
     FrameUniforms {
         view_from_world: view.view_from_world.to_cols_array_2d(),
         clip_from_view: view.clip_from_view.to_cols_array_2d(),
@@ -59,7 +70,12 @@ pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings) -> Fram
             Estimator::Visibility => ESTIMATOR_VISIBILITY,
         },
         slabs: layout.slabs,
-        _pad: [0; 2],
+        traversal: match settings.traversal {
+            Traversal::Exact => TRAVERSAL_EXACT,
+            Traversal::Steps => TRAVERSAL_STEPS,
+        },
+        pyramid_levels: pyramid.levels(),
+        pyramid_offsets,
     }
 }
 
@@ -74,10 +90,13 @@ mod tests {
         let cam = Camera { eye: Vec3::Z * 5.0, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0, near: 1.0, far: 9.0 };
         let view = View::new(cam, 200, 100);
         let s = Settings { bins: 384, ..Settings::paper() };
-        let u = frame_uniforms(&view, BinRange { near: 2.0, far: 8.0 }, &s);
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 192, "must match the WGSL struct size");
+        let u = frame_uniforms(&view, BinRange { near: 2.0, far: 8.0 }, &s, &VoxelLayout::new(200, 100, 384));
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 224, "must match the WGSL struct size");
+        assert_eq!(u.pyramid_levels, 5);
+        assert_eq!(u.pyramid_offsets[0][0], 0, "level 1 starts the pyramid buffer");
+        assert_eq!(u.pyramid_offsets[0][1], 100 * 52 * 12, "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words");
         assert_eq!(u.size_px, [200, 100]);
-        assert_eq!((u.slabs, u.words_per_slab), (3, 4));
+        assert_eq!((u.slabs, u.words_per_slab), (1, 12), "a grid under 128 MiB is one buffer");
         assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);
         assert!((u.tan_half_fov[0] - 2.0 * u.tan_half_fov[1]).abs() < 1e-6);
     }

@@ -5,13 +5,16 @@
 //! The pipeline follows the paper, in order, and [`Renderer::render`] records it so:
 //! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading");
 //! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3);
+//!    The voxel columns are then OR-reduced into a pyramid ([`pyramid`]) for the exact traversal;
 //! 3. **curvature and refinement** ([`multires`]): concave curvature and depth discontinuities
 //!    decide, per level of a mip chain, where AO must be computed finely (§7);
-//! 4. **occlusion** ([`occlusion`]): hemisphere samples looked up in the voxels, each occupied
-//!    voxel weighted by the area form of the rendering equation (§4–§6), at full resolution
+//! 4. **occlusion** ([`occlusion`]): cosine-weighted hemisphere directions, each traversed
+//!    exactly through the voxels to the AO radius (or, as in the paper, looked up at a few
+//!    points), a blocked direction counting as occluded (§4–§6); at full resolution
 //!    (`vsao-full`) or coarse-to-fine at the marked texels (`vsao`);
 //! 5. **upsample and gather** ([`multires`]): coarse AO blended into the finer levels, then the
-//!    final image.
+//!    final image;
+//! 6. **denoise** ([`denoise`]): an edge-aware spatial filter over the AO.
 //!
 //! Two screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO
 //! and GTAO, on the same G-buffer, radius and samples.
@@ -24,6 +27,7 @@
 pub mod bench;
 pub mod camera;
 pub mod compare;
+pub mod denoise;
 pub mod error;
 pub mod frame;
 pub mod gbuffer;
@@ -32,6 +36,7 @@ pub mod gpu;
 pub mod image_io;
 pub mod multires;
 pub mod occlusion;
+pub mod pyramid;
 pub mod reference;
 pub mod render;
 pub mod sampling;

@@ -22,6 +22,8 @@ use crate::timing::GpuTimer;
 
 /// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
 pub const TEXEL_BYTES: u64 = 16;
+/// Threads per workgroup of the passes over lists (common.wgsl's LIST_WORKGROUP).
+pub const LIST_WORKGROUP: u32 = 64;
 /// Bytes of one level's indirect dispatch arguments: x, y, z.
 pub const DISPATCH_BYTES: u64 = 12;
 /// Texel flags; must equal those in common.wgsl.
@@ -71,7 +73,20 @@ pub struct LevelUniforms {
     pub child_offset: u32,
     pub curvature_threshold: f32,
     pub depth_threshold: f32,
-    pub _pad: [u32; 3],
+    pub samples: u32,
+    pub _pad: [u32; 2],
+}
+
+/// Most directions a coarse texel takes, as a multiple of [`Settings::samples`]. A texel of level l
+/// stands for up to 4^l pixels and is upsampled over them, so its noise becomes a blotch 2^l pixels
+/// wide that no small filter removes; coarse texels are few (measured at 512², the default scene:
+/// 2,798 texels at level 3 against 10,661 at level 0), so more directions there cost little.
+pub const MAX_COARSE_SAMPLE_GAIN: u32 = 4;
+
+/// Directions per texel at level `l`: `samples · min(2^l, MAX_COARSE_SAMPLE_GAIN)`, within the
+/// shader's limit.
+pub fn level_samples(samples: u32, l: u32) -> u32 {
+    (samples * (1u32 << l.min(8)).min(MAX_COARSE_SAMPLE_GAIN)).min(crate::settings::MAX_SAMPLES)
 }
 
 /// The constants of every level, from the layout and the settings.
@@ -92,7 +107,8 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings) -> Vec<Level
                 child_offset: layout.offsets[child],
                 curvature_threshold: settings.curvature_threshold,
                 depth_threshold: settings.depth_threshold,
-                _pad: [0; 3],
+                samples: level_samples(settings.samples, l as u32),
+                _pad: [0; 2],
             }
         })
         .collect()
@@ -219,9 +235,19 @@ impl MultiresTargets {
     }
 }
 
+/// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
+/// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
+/// `COARSE_BLEND` of multires.wgsl. Measured at 512², radius 25% of the diagonal, the defaults,
+/// against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on the default scene,
+/// 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the paper's smooth
+/// transition between levels, at no measurable cost in error.
+pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
+
 /// The curvature, refine, upsample and gather passes.
 pub struct MultiresPass {
     pub level_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
     metrics: wgpu::ComputePipeline,
     reduce: wgpu::ComputePipeline,
     refine: wgpu::ComputePipeline,
@@ -257,7 +283,22 @@ impl MultiresPass {
             upsample: pipeline("upsample"),
             gather: pipeline("gather"),
             level_layout,
+            layout,
+            module,
         }
+    }
+
+    /// Rebuilds the upsampling with another weight of the coarse result in marked texels
+    /// ([`DEFAULT_COARSE_BLEND`]; 0 keeps their computed AO as it is).
+    pub fn set_coarse_blend(&mut self, ctx: &GpuContext, blend: f32) {
+        self.upsample = crate::gpu::compute_pipeline_with_constants(
+            ctx,
+            "vsao_multires_upsample_pipeline",
+            &self.layout,
+            &self.module,
+            "upsample",
+            &[("COARSE_BLEND", blend as f64)],
+        );
     }
 
     /// Records `pipeline` over level `l`, a thread per texel, with that level's bind group.
@@ -357,5 +398,7 @@ mod tests {
         assert_eq!(l.texels, 81);
         assert_eq!(l.index(2, 1, 1), 75 + 3 + 1);
         assert_eq!(std::mem::size_of::<LevelUniforms>(), 64);
+        assert_eq!([0, 1, 2, 3].map(|l| level_samples(36, l)), [36, 72, 144, 144]);
+        assert_eq!(level_samples(1000, 3), crate::settings::MAX_SAMPLES);
     }
 }

@@ -17,6 +17,26 @@ pub struct OcclusionPass {
     pub inputs_layout: wgpu::BindGroupLayout,
     full: wgpu::ComputePipeline,
     level: wgpu::ComputePipeline,
+    module: wgpu::ShaderModule,
+    frame_layout: wgpu::BindGroupLayout,
+    /// The `trace_queries` test entry and its layout, made on first use.
+    trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+}
+
+/// What [`OcclusionPass::trace`] found for one query: the voxel `(x, y, bin)` the traversal
+/// stopped at (`None`: the direction is open), and how many cells it visited.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TraceResult {
+    pub hit: Option<(u32, u32, u32)>,
+    pub cells: u32,
+}
+
+/// One query of [`OcclusionPass::trace`]: a shaded point, its normal and a direction, view space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceQuery {
+    pub p: glam::Vec3,
+    pub n: glam::Vec3,
+    pub dir: glam::Vec3,
 }
 
 impl OcclusionPass {
@@ -67,7 +87,89 @@ impl OcclusionPass {
         });
         let full = compute_pipeline(ctx, "vsao_occlusion_full_pipeline", &layout, &module, "occlusion_full");
         let level = compute_pipeline(ctx, "vsao_occlusion_level_pipeline", &level_pipeline_layout, &module, "occlusion_level");
-        OcclusionPass { slab_layout, level_layout, inputs_layout, full, level }
+        OcclusionPass {
+            slab_layout,
+            level_layout,
+            inputs_layout,
+            full,
+            level,
+            module,
+            frame_layout: frame_layout.clone(),
+            trace: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// Traverses each query's segment with the frame's settings and returns, per query, the voxel
+    /// it stopped at and the cells it visited: the occlusion pass's per-direction decision, read
+    /// back for checks against the CPU model.
+    pub fn trace(
+        &self,
+        ctx: &GpuContext,
+        frame: &wgpu::BindGroup,
+        slabs: &wgpu::BindGroup,
+        queries: &[TraceQuery],
+    ) -> crate::Result<Vec<TraceResult>> {
+        use wgpu::util::DeviceExt;
+        if queries.is_empty() {
+            return Ok(Vec::new());
+        }
+        let (layout, pipeline) = self.trace.get_or_init(|| {
+            let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            };
+            let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("vsao_occlusion_trace_layout"),
+                entries: &[storage(4, true), storage(5, false)],
+            });
+            let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("vsao_occlusion_trace_pipeline_layout"),
+                bind_group_layouts: &[Some(&self.frame_layout), Some(&self.slab_layout), None, Some(&layout)],
+                immediate_size: 0,
+            });
+            (layout, compute_pipeline(ctx, "vsao_occlusion_trace_pipeline", &pipeline_layout, &self.module, "trace_queries"))
+        });
+        let data: Vec<[f32; 4]> =
+            queries.iter().flat_map(|q| [q.p.extend(0.0), q.n.extend(0.0), q.dir.extend(0.0)]).map(|v| v.to_array()).collect();
+        let input = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vsao_occlusion_trace_queries"),
+            contents: bytemuck::cast_slice(&data),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let output = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_occlusion_trace_results"),
+            size: 16 * queries.len() as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_occlusion_trace_group"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 4, resource: input.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: output.as_entire_binding() },
+            ],
+        });
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass =
+                enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_occlusion_trace_pass"), timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, slabs, &[]);
+            pass.set_bind_group(3, &group, &[]);
+            pass.dispatch_workgroups((queries.len() as u32).div_ceil(crate::multires::LIST_WORKGROUP), 1, 1);
+        }
+        ctx.scoped("tracing test segments", || ctx.queue.submit([enc.finish()]))?;
+        let bytes = ctx.read_buffer(&output)?;
+        let words: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
+        Ok(words.iter().map(|r| TraceResult { hit: (r[2] as i32 >= 0).then_some((r[0], r[1], r[2])), cells: r[3] }).collect())
     }
 
     /// Bind group of the pass's G-buffer inputs and its output.
@@ -138,6 +240,9 @@ pub fn visibility_texture(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Te
         width,
         height,
         VISIBILITY_FORMAT,
-        wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
     )
 }

@@ -4,6 +4,7 @@
 use glam::Vec3;
 
 use crate::camera::View;
+use crate::denoise::{DenoiseGroups, DenoisePass};
 use crate::error::{Error, Result};
 use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
 use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
@@ -11,9 +12,10 @@ use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
 use crate::multires::{level_layout, MultiresPass, MultiresTargets};
-use crate::occlusion::{visibility_texture, OcclusionPass};
+use crate::occlusion::{visibility_texture, OcclusionPass, TraceQuery, TraceResult};
+use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
-use crate::settings::{DepthRange, Settings};
+use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, StageTimings};
 use crate::voxelize::{VoxelGrid, VoxelLayout, VoxelizePass};
 
@@ -73,11 +75,12 @@ pub struct FrameStats {
 /// camera, but not at it, where the view frustum has no width.
 const MIN_BIN_NEAR: f32 = 1e-4;
 
-/// Storage buffers one shader stage binds at most (the multiresolution occlusion pass).
-pub const REQUIRED_STORAGE_BUFFERS: u32 = 11;
+/// Storage buffers one shader stage binds at most (the multiresolution occlusion pass: eight voxel
+/// slabs, the column pyramid, the multiresolution buffer, its lists and their lengths).
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 12;
 
 /// Most passes one frame records, for the timer.
-const MAX_PASSES: u32 = 48;
+const MAX_PASSES: u32 = 64;
 
 /// Owns the pipelines and the size-dependent targets; renders frames.
 pub struct Renderer {
@@ -88,12 +91,16 @@ pub struct Renderer {
     occlusion_pass: OcclusionPass,
     multires_pass: MultiresPass,
     screen_space_pass: ScreenSpacePass,
+    pyramid_pass: PyramidPass,
+    denoise_pass: DenoisePass,
     timer: GpuTimer,
     targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
     external_gbuffer: Option<wgpu::Texture>,
     /// Submit each stage on its own and wait for it (see [`Renderer::set_serialize_stages`]).
     serialize_stages: bool,
+    /// The largest voxel grid kept in one buffer (see [`crate::voxelize`]).
+    single_binding_bytes: u64,
 }
 
 /// Resources of one image size and bin count.
@@ -106,8 +113,12 @@ struct Targets {
     gbuffer: GBuffer,
     grid: VoxelGrid,
     voxel_group: wgpu::BindGroup,
+    pyramid: PyramidTargets,
     dummy_target: wgpu::Texture,
     visibility: wgpu::Texture,
+    /// The denoiser's second texture, and its bind groups over vsao's own G-buffer.
+    denoise_scratch: wgpu::Texture,
+    denoise_groups: DenoiseGroups,
     occlusion_voxels: wgpu::BindGroup,
     occlusion_inputs: wgpu::BindGroup,
     multires: MultiresTargets,
@@ -133,12 +144,15 @@ impl Renderer {
                 count: None,
             }],
         });
-        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass, screen_space_pass) =
+        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass, screen_space_pass, pyramid_pass, denoise_pass) =
             ctx.scoped("creating the pipelines", || {
                 let occlusion = OcclusionPass::new(&ctx, &frame_layout, level_layout(&ctx, false));
                 let multires = MultiresPass::new(&ctx, &frame_layout, &occlusion.inputs_layout, level_layout(&ctx, true));
                 let screen_space = ScreenSpacePass::new(&ctx, &frame_layout, &occlusion.inputs_layout);
-                (GBufferPass::new(&ctx, &frame_layout), VoxelizePass::new(&ctx, &frame_layout), occlusion, multires, screen_space)
+                let voxelize = VoxelizePass::new(&ctx, &frame_layout);
+                let pyramid = PyramidPass::new(&ctx, &frame_layout, &voxelize.slab_layout);
+                let denoise = DenoisePass::new(&ctx, &frame_layout);
+                (GBufferPass::new(&ctx, &frame_layout), voxelize, occlusion, multires, screen_space, pyramid, denoise)
             })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
         Ok(Renderer {
@@ -149,10 +163,13 @@ impl Renderer {
             occlusion_pass,
             multires_pass,
             screen_space_pass,
+            pyramid_pass,
+            denoise_pass,
             timer,
             targets: None,
             external_gbuffer: None,
             serialize_stages: false,
+            single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
         })
     }
 
@@ -166,6 +183,17 @@ impl Renderer {
         self.screen_space_pass.set_gtao_constants(&self.ctx, constants)
     }
 
+    /// Sets the weight of the coarse result blended into marked texels of the finer level (method
+    /// `vsao`, §7.2); see [`crate::multires::DEFAULT_COARSE_BLEND`].
+    pub fn set_coarse_blend(&mut self, blend: f32) -> Result<()> {
+        if !(0.0..=1.0).contains(&blend) {
+            return Err(Error::Setting(format!("coarse blend {blend} is outside [0, 1]")));
+        }
+        let ctx = &self.ctx;
+        let pass = &mut self.multires_pass;
+        ctx.scoped("rebuilding the upsampling pipeline", || pass.set_coarse_blend(ctx, blend))
+    }
+
     /// With `true`, each stage of a frame is submitted on its own and waited for before the next
     /// is recorded, so that no stage's timestamps can overlap another's work. Benchmarks use it:
     /// on lavapipe, in one submission, the later multiresolution stages' time lands inside the
@@ -174,6 +202,16 @@ impl Renderer {
     /// is the same either way; frames cost a few submissions more.
     pub fn set_serialize_stages(&mut self, on: bool) {
         self.serialize_stages = on;
+    }
+
+    /// Splits voxel grids larger than `bytes` into 128-bin slabs (default
+    /// [`crate::voxelize::SINGLE_BINDING_BYTES`]); `0` always splits, which lets small tests run
+    /// the path that large grids take. The image is the same either way.
+    pub fn set_single_binding_bytes(&mut self, bytes: u64) {
+        if bytes != self.single_binding_bytes {
+            self.single_binding_bytes = bytes;
+            self.targets = None;
+        }
     }
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
@@ -191,13 +229,21 @@ impl Renderer {
         if width > max || height > max {
             return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
         }
-        let layout = VoxelLayout::new(width, height, bins);
+        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes);
         let slab_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if layout.slab_bytes() > slab_limit {
             return Err(Error::Setting(format!(
                 "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
                 layout.slab_bytes() >> 20,
                 layout.total_bytes() >> 20,
+                slab_limit >> 20
+            )));
+        }
+        let pyramid = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        if pyramid > slab_limit {
+            return Err(Error::Setting(format!(
+                "--size {width}x{height} with {bins} bins needs a column pyramid of {} MiB, over the adapter's {} MiB storage binding limit",
+                pyramid >> 20,
                 slab_limit >> 20
             )));
         }
@@ -245,12 +291,16 @@ impl Renderer {
                 layout: &self.frame_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
-            let grid = VoxelGrid::new(ctx, VoxelLayout::new(width, height, bins), range);
-            let voxel_group = grid.bind_group(ctx, &self.voxelize_pass.slab_layout, "vsao_voxelize_slab_group");
-            let occlusion_voxels = grid.bind_group(ctx, &self.occlusion_pass.slab_layout, "vsao_occlusion_slab_group");
+            let grid = VoxelGrid::new(ctx, VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes), range);
+            let pyramid = self.pyramid_pass.targets(ctx, width, height, bins);
+            let voxel_group = grid.bind_group(ctx, &self.voxelize_pass.slab_layout, None, "vsao_voxelize_slab_group");
+            let occlusion_voxels =
+                grid.bind_group(ctx, &self.occlusion_pass.slab_layout, Some(&pyramid.buffer), "vsao_occlusion_slab_group");
             let gbuffer = GBuffer::new(ctx, width, height);
             let visibility = visibility_texture(ctx, width, height);
             let occlusion_inputs = self.occlusion_pass.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
+            let denoise_scratch = visibility_texture(ctx, width, height);
+            let denoise_groups = self.denoise_pass.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch);
             Targets {
                 width,
                 height,
@@ -260,8 +310,11 @@ impl Renderer {
                 gbuffer,
                 grid,
                 voxel_group,
+                pyramid,
                 dummy_target: VoxelizePass::dummy_target(ctx, width, height),
                 visibility,
+                denoise_scratch,
+                denoise_groups,
                 occlusion_voxels,
                 occlusion_inputs,
                 multires: MultiresTargets::new(
@@ -341,7 +394,7 @@ impl Renderer {
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
-        let uniforms = frame_uniforms(view, range, settings);
+        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout);
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
@@ -369,9 +422,13 @@ impl Renderer {
                 cut(&mut encoder, "gbuffer")?;
                 None
             }
-            Some((depth_vs, normal_vs)) => Some(self.occlusion_pass.inputs(ctx, depth_vs, normal_vs, &t.visibility)),
+            Some((depth_vs, normal_vs)) => Some((
+                self.occlusion_pass.inputs(ctx, depth_vs, normal_vs, &t.visibility),
+                self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
+            )),
         };
-        let inputs = external_inputs.as_ref().unwrap_or(&t.occlusion_inputs);
+        let inputs = external_inputs.as_ref().map_or(&t.occlusion_inputs, |e| &e.0);
+        let denoise_groups = external_inputs.as_ref().map_or(&t.denoise_groups, |e| &e.1);
         let size = (t.width, t.height);
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());
@@ -386,6 +443,10 @@ impl Renderer {
                 &mut self.timer,
             );
             cut(&mut encoder, "voxelize")?;
+            if method.is_some() && settings.traversal == Traversal::Exact {
+                self.pyramid_pass.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+                cut(&mut encoder, "pyramid")?;
+            }
         }
         let frame = &t.frame_group;
         match method {
@@ -417,11 +478,56 @@ impl Renderer {
                 cut(&mut encoder, "gather")?;
             }
         }
+        if method.is_some() && settings.denoise > 0 {
+            self.denoise_pass.record(
+                &mut encoder,
+                frame,
+                denoise_groups,
+                &t.visibility,
+                &t.denoise_scratch,
+                settings.denoise,
+                &mut self.timer,
+            );
+            cut(&mut encoder, "denoise")?;
+        }
         self.timer.resolve(&mut encoder);
         self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()?;
         let timings = self.timer.read(&self.ctx)?;
         Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall) })
+    }
+
+    /// Replaces the last frame's voxel grid with `raw` (the raw-dump layout of
+    /// [`Renderer::read_voxels`]) and rebuilds the column pyramid over it: for checking the
+    /// occlusion pass's traversal on grids of the caller's making, with [`Renderer::trace_segments`].
+    pub fn load_voxels(&mut self, raw: &[u32]) -> Result<()> {
+        let t = self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))?;
+        let l = t.grid.layout;
+        let expected = (l.width * l.height * l.words) as usize;
+        if raw.len() != expected {
+            return Err(Error::Setting(format!("a voxel grid of {} words; expected {expected}", raw.len())));
+        }
+        t.grid.write_raw(&self.ctx, raw);
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        self.timer.reset();
+        self.pyramid_pass.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+        self.ctx.scoped("rebuilding the column pyramid", || self.ctx.queue.submit([encoder.finish()]))?;
+        self.ctx.wait()
+    }
+
+    /// Traverses each query's segment through the current voxel grid with the last frame's
+    /// settings (radius, traversal, bins) and returns where the occlusion pass would stop and how
+    /// many cells it visited. A debugging and testing facility.
+    pub fn trace_segments(&self, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
+        let t = self.targets()?;
+        self.occlusion_pass.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, queries)
+    }
+
+    /// The last frame's column pyramid, in [`crate::pyramid`]'s layout.
+    pub fn read_pyramid(&self) -> Result<Vec<u32>> {
+        let t = self.targets()?;
+        let bytes = self.ctx.read_buffer(&t.pyramid.buffer)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[..t.pyramid.layout.total_words as usize].to_vec())
     }
 
     fn targets(&self) -> Result<&Targets> {

@@ -9,6 +9,8 @@ pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
 pub const MAX_SAMPLES: u32 = 1024;
 pub const MAX_STEPS: u32 = 32;
+/// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
+pub const MAX_DENOISE: u32 = 4;
 /// Most multiresolution levels: level 7 is 1/128 of the image a side.
 pub const MAX_LEVELS: u32 = 8;
 
@@ -33,6 +35,34 @@ pub enum Voxelizer {
     Parity,
 }
 
+/// How the occlusion pass tests a sample direction (see docs/estimator.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Traversal {
+    /// The whole segment from the shaded point to R, through every voxel column it crosses
+    /// (coarse to fine over the column pyramid): blocked exactly when it passes through an
+    /// occupied voxel. The default.
+    Exact,
+    /// The paper's point stepping (§6): `steps` points at R·s/steps, one voxel looked up at each.
+    /// Misses what lies between the points, so it is biased towards unoccluded.
+    Steps,
+}
+
+impl Traversal {
+    pub fn parse(s: &str) -> Result<Traversal> {
+        match s {
+            "exact" => Ok(Traversal::Exact),
+            "steps" => Ok(Traversal::Steps),
+            _ => Err(Error::Setting(format!("--traversal {s}: expected exact or steps"))),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Traversal::Exact => "exact",
+            Traversal::Steps => "steps",
+        }
+    }
+}
+
 /// How an occupied voxel found by a sample turns into occlusion (see docs/estimator.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Estimator {
@@ -52,7 +82,10 @@ pub struct Settings {
     pub voxelizer: Voxelizer,
     /// Cosine-weighted hemisphere directions per pixel, [1, 1024]. The paper uses 36.
     pub samples: u32,
-    /// Steps along each direction, at radii R·s/steps for s = 1..steps, [1, 32]. The paper uses 2.
+    /// How a direction is tested: the exact traversal or the paper's point stepping.
+    pub traversal: Traversal,
+    /// Steps along each direction with [`Traversal::Steps`], at radii R·s/steps for
+    /// s = 1..steps, [1, 32]. The paper uses 2. The exact traversal does not step.
     pub steps: u32,
     /// World-space AO radius: occluders farther than this do not count. > 0, in scene units.
     pub radius: f32,
@@ -67,17 +100,20 @@ pub struct Settings {
     pub curvature_threshold: f32,
     /// Relative depth jump between neighbouring pixels, [0, 1], above which a texel is refined.
     pub depth_threshold: f32,
+    /// Passes of the edge-aware spatial denoiser over the AO, [0, 4]; 0 turns it off.
+    pub denoise: u32,
 }
 
 impl Default for Settings {
-    /// The paper's configuration (512 bins, 36 samples × 2 steps) with bins fitted to the scene.
+    /// The best configuration measured: [`Settings::high`] (docs/estimator.md, docs/results.md).
     fn default() -> Self {
-        Settings::paper()
+        Settings::high()
     }
 }
 
 impl Settings {
-    /// The paper's configuration, §8: 512 bins, 36 samples, 2 steps.
+    /// The paper's configuration, §8: 512 bins, 36 samples × 2 point steps, the area estimator
+    /// (eq. 8), no denoiser.
     pub fn paper() -> Settings {
         Settings {
             bins: 512,
@@ -89,6 +125,7 @@ impl Settings {
             // over every word.
             voxelizer: Voxelizer::Mask,
             samples: 36,
+            traversal: Traversal::Steps,
             steps: 2,
             radius: 1.0,
             estimator: Estimator::Area,
@@ -96,30 +133,34 @@ impl Settings {
             levels: 4,
             curvature_threshold: 0.05,
             depth_threshold: 0.02,
+            denoise: 0,
         }
     }
-    /// Fast: 128 bins, 12 samples × 2 steps.
+    /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes.
     pub fn low() -> Settings {
-        Settings { bins: 128, samples: 12, ..Settings::paper() }
+        Settings { bins: 128, samples: 6, ..Settings::high() }
     }
-    /// Balanced: 256 bins, 24 samples × 2 steps.
+    /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes.
     pub fn medium() -> Settings {
-        Settings { bins: 256, samples: 24, ..Settings::paper() }
+        Settings { bins: 256, samples: 8, ..Settings::high() }
     }
-    /// The paper's configuration.
+    /// The default: the paper's 512 bins, 12 directions each traversed exactly, binary
+    /// visibility, two denoise passes. Measured at 512², radius 25% of the diagonal, against the
+    /// 256-spp reference (docs/results.md): default scene MAE 0.026, bunny 0.012, against 0.023 and
+    /// 0.010 with 36 directions at three times the occlusion cost.
     pub fn high() -> Settings {
-        Settings::paper()
+        Settings { samples: 12, traversal: Traversal::Exact, estimator: Estimator::Visibility, denoise: 2, ..Settings::paper() }
     }
-    /// Quality: 1024 bins, 96 samples × 4 steps.
+    /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes.
     pub fn ultra() -> Settings {
-        Settings { bins: 1024, samples: 96, steps: 4, ..Settings::paper() }
+        Settings { bins: 1024, samples: 36, ..Settings::high() }
     }
 
     /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
     ///
     /// ```
     /// let low = vsao::Settings::preset("low").unwrap();
-    /// assert_eq!((low.bins, low.samples, low.steps), (128, 12, 2));
+    /// assert_eq!((low.bins, low.samples, low.traversal), (128, 6, vsao::settings::Traversal::Exact));
     /// assert!(vsao::Settings::preset("max").is_err());
     /// ```
     pub fn preset(name: &str) -> Result<Settings> {
@@ -146,6 +187,9 @@ impl Settings {
         }
         if !(1..=MAX_LEVELS).contains(&self.levels) {
             return Err(Error::Setting(format!("--levels {} is outside [1, {MAX_LEVELS}]", self.levels)));
+        }
+        if self.denoise > MAX_DENOISE {
+            return Err(Error::Setting(format!("--denoise {} is outside [0, {MAX_DENOISE}]", self.denoise)));
         }
         for (flag, v) in [("--curvature-threshold", self.curvature_threshold), ("--depth-threshold", self.depth_threshold)] {
             if !(0.0..=1.0).contains(&v) {
@@ -175,6 +219,9 @@ mod tests {
         }
         let p = Settings::paper();
         assert_eq!((p.bins, p.samples, p.steps), (512, 36, 2));
+        assert_eq!((p.traversal, p.estimator, p.denoise), (Traversal::Steps, Estimator::Area, 0));
+        assert_eq!(Settings::default(), Settings::high());
+        assert_eq!(Settings::default().traversal, Traversal::Exact);
         assert!(Settings::preset("max").is_err());
     }
 
@@ -199,6 +246,7 @@ mod tests {
             (Settings { levels: 9, ..Settings::paper() }, "--levels"),
             (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "--curvature-threshold"),
             (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "--depth-threshold"),
+            (Settings { denoise: 5, ..Settings::paper() }, "--denoise"),
         ];
         for (s, flag) in cases {
             assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");

@@ -6,8 +6,10 @@ use std::collections::BTreeMap;
 use crate::error::Result;
 use crate::gpu::GpuContext;
 
-/// The paper's stages (§8 table), in pipeline order. Stats and benchmarks report exactly these.
-pub const STAGES: [&str; 7] = ["gbuffer", "voxelize", "curvature", "refine", "occlusion", "upsample", "gather"];
+/// The stages in pipeline order: the paper's (§8 table), with the column pyramid of the exact
+/// traversal after the voxelization and the denoiser at the end. Stats and benchmarks report
+/// exactly these.
+pub const STAGES: [&str; 9] = ["gbuffer", "voxelize", "pyramid", "curvature", "refine", "occlusion", "upsample", "gather", "denoise"];
 
 /// Per-stage GPU times in milliseconds, or `None` when the adapter has no timestamp queries.
 /// Stages that did not run are 0.

@@ -8,9 +8,11 @@
 //! through the pixel centre, is inside a closed surface — bins sample the solid at their
 //! centres as a rasterizer samples triangles at pixel centres.
 //!
-//! On the GPU the words are split over `slabs = ⌈bins / 128⌉` storage buffers of
-//! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel: one 128-bin slab a buffer, as the paper's
-//! 4 × 128-bit targets for 512 bins, which also keeps every binding under 128 MiB up to 4K.
+//! On the GPU the grid is one storage buffer when it fits in [`SINGLE_BINDING_BYTES`] (WebGPU's
+//! default binding limit, 128 MiB: 1024² at 1024 bins, 2048² at 256), so that every read and
+//! write addresses one buffer. A larger grid is split over `slabs = ⌈bins / 128⌉` buffers of
+//! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel: one 128-bin slab a buffer, as the
+//! paper's 4 × 128-bit targets for 512 bins, which keeps every binding under 128 MiB up to 4K.
 //! Word `w` of pixel `(x, y)` is element `(y·W + x)·words_per_slab + w % words_per_slab` of slab
 //! `w / words_per_slab`. Every shader reads this layout through the helpers in
 //! `shaders/common.wgsl`.
@@ -47,6 +49,11 @@ use crate::timing::GpuTimer;
 pub const BINS_PER_SLAB: u32 = 128;
 /// The most slabs a shader binds (1024 bins).
 pub const MAX_SLABS: u32 = 8;
+/// The largest grid kept in one buffer: WebGPU's default `max_storage_buffer_binding_size`. In
+/// one buffer every read and write addresses one binding, with no per-word choice of slab that
+/// could differ between neighbouring pixels at different depths. (On lavapipe the occlusion stage
+/// measured the same either way, within the machine's noise.)
+pub const SINGLE_BINDING_BYTES: u64 = 128 << 20;
 /// Depth snapping, in steps per bin; must equal `DEPTH_SUBSTEPS` in common.wgsl.
 pub const DEPTH_SUBSTEPS: f32 = 256.0;
 
@@ -61,19 +68,45 @@ pub struct VoxelLayout {
     pub words_per_slab: u32,
 }
 
+/// Side of the pixel tiles of the word-major layout; must equal `TILE` in common.wgsl.
+pub const TILE: u32 = 4;
+
+/// Index of word `w` of column `(x, y)` in a tiled, word-major grid of `size` columns: the CPU
+/// twin of `tiled_index` in common.wgsl (see the module docs).
+pub fn tiled_index(size: (u32, u32), x: u32, y: u32, w: u32) -> usize {
+    let tiles = (size.0.div_ceil(TILE), size.1.div_ceil(TILE));
+    let tile = (y / TILE) * tiles.0 + x / TILE;
+    ((w as usize * tiles.0 as usize * tiles.1 as usize + tile as usize) * (TILE * TILE) as usize) + ((y % TILE) * TILE + x % TILE) as usize
+}
+
+/// Words of one word-plane of a tiled grid of `size` columns (its size padded to whole tiles).
+pub fn tiled_plane_words(size: (u32, u32)) -> u64 {
+    size.0.div_ceil(TILE) as u64 * size.1.div_ceil(TILE) as u64 * (TILE * TILE) as u64
+}
+
 impl VoxelLayout {
+    /// The layout of a grid: one buffer up to [`SINGLE_BINDING_BYTES`], else 128-bin slabs.
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
+        VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES)
+    }
+    /// As [`VoxelLayout::new`], splitting the grid into slabs above `single_binding_bytes`.
+    pub fn with_single_binding(width: u32, height: u32, bins: u32, single_binding_bytes: u64) -> VoxelLayout {
         let words = bins / 32;
-        let slabs = bins.div_ceil(BINS_PER_SLAB).max(1);
+        let grid_bytes = tiled_plane_words((width, height)) * words as u64 * 4;
+        let slabs = if grid_bytes <= single_binding_bytes { 1 } else { bins.div_ceil(BINS_PER_SLAB).max(1) };
         VoxelLayout { width, height, bins, words, slabs, words_per_slab: words.div_ceil(slabs).max(1) }
     }
     /// Bytes of one slab buffer.
     pub fn slab_bytes(&self) -> u64 {
-        self.width as u64 * self.height as u64 * self.words_per_slab as u64 * 4
+        tiled_plane_words((self.width, self.height)) * self.words_per_slab as u64 * 4
     }
     /// Bytes of the whole grid on the GPU.
     pub fn total_bytes(&self) -> u64 {
         self.slab_bytes() * self.slabs as u64
+    }
+    /// The slab and index within it of word `w` of pixel `(x, y)`.
+    pub fn index(&self, x: u32, y: u32, w: u32) -> (usize, usize) {
+        ((w / self.words_per_slab) as usize, tiled_index((self.width, self.height), x, y, w % self.words_per_slab))
     }
 }
 
@@ -102,7 +135,7 @@ impl VoxelGrid {
                 ctx.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(&format!("vsao_voxelize_slab{s}")),
                     size: layout.slab_bytes(),
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 })
             })
@@ -121,11 +154,38 @@ impl VoxelGrid {
         self.slabs.get(s as usize).unwrap_or(&self.dummy)
     }
 
-    /// Bind group of the eight slab slots for `layout`.
-    pub(crate) fn bind_group(&self, ctx: &GpuContext, layout: &wgpu::BindGroupLayout, label: &str) -> wgpu::BindGroup {
-        let entries: Vec<_> =
+    /// Bind group of the eight slab slots for `layout`, and the column pyramid at slot 8 when
+    /// the layout has it (the occlusion pass's).
+    pub(crate) fn bind_group(
+        &self,
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        pyramid: Option<&wgpu::Buffer>,
+        label: &str,
+    ) -> wgpu::BindGroup {
+        let mut entries: Vec<_> =
             (0..MAX_SLABS).map(|s| wgpu::BindGroupEntry { binding: s, resource: self.slot(s).as_entire_binding() }).collect();
+        if let Some(p) = pyramid {
+            entries.push(wgpu::BindGroupEntry { binding: MAX_SLABS, resource: p.as_entire_binding() });
+        }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+    }
+
+    /// Writes a grid in the raw-dump layout into the slabs (for tests of the passes that read it).
+    pub fn write_raw(&self, ctx: &GpuContext, raw: &[u32]) {
+        let l = self.layout;
+        let mut slabs = vec![vec![0u32; (l.slab_bytes() / 4) as usize]; l.slabs as usize];
+        for y in 0..l.height {
+            for x in 0..l.width {
+                for w in 0..l.words {
+                    let (s, i) = l.index(x, y, w);
+                    slabs[s][i] = raw[((y * l.width + x) * l.words + w) as usize];
+                }
+            }
+        }
+        for (buffer, words) in self.slabs.iter().zip(&slabs) {
+            ctx.queue.write_buffer(buffer, 0, bytemuck::cast_slice(words));
+        }
     }
 
     /// Reads the grid back in the raw-dump layout (see the module docs).
@@ -133,21 +193,24 @@ impl VoxelGrid {
         let l = self.layout;
         let slabs: Vec<Vec<u32>> =
             self.slabs.iter().map(|b| ctx.read_buffer(b).map(|v| bytemuck::cast_slice(&v).to_vec())).collect::<Result<_>>()?;
-        let pixels = (l.width * l.height) as usize;
-        let mut out = vec![0u32; pixels * l.words as usize];
-        for p in 0..pixels {
-            for w in 0..l.words {
-                let (s, local) = (w / l.words_per_slab, w % l.words_per_slab);
-                out[p * l.words as usize + w as usize] = slabs[s as usize][p * l.words_per_slab as usize + local as usize];
+        let mut out = vec![0u32; (l.width * l.height * l.words) as usize];
+        for y in 0..l.height {
+            for x in 0..l.width {
+                for w in 0..l.words {
+                    let (s, i) = l.index(x, y, w);
+                    out[((y * l.width + x) * l.words + w) as usize] = slabs[s][i];
+                }
             }
         }
         Ok(out)
     }
 }
 
-/// Bind group layout of the eight slab slots, read-write or read-only, for `visibility`.
+/// Bind group layout of the eight slab slots, read-write or read-only, for `visibility`; read-only
+/// layouts also bind the column pyramid at slot 8 (see [`crate::pyramid`]).
 pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::ShaderStages, label: &str) -> wgpu::BindGroupLayout {
-    let entries: Vec<_> = (0..MAX_SLABS)
+    let slots = if read_only { MAX_SLABS + 1 } else { MAX_SLABS };
+    let entries: Vec<_> = (0..slots)
         .map(|s| wgpu::BindGroupLayoutEntry {
             binding: s,
             visibility,
@@ -165,7 +228,6 @@ pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::S
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
 pub struct VoxelizePass {
     pub slab_layout: wgpu::BindGroupLayout,
-    clear: wgpu::ComputePipeline,
     resolve: wgpu::ComputePipeline,
     mask: wgpu::RenderPipeline,
     parity: wgpu::RenderPipeline,
@@ -217,7 +279,6 @@ impl VoxelizePass {
             })
         };
         VoxelizePass {
-            clear: compute("clear"),
             resolve: compute("resolve_parity"),
             mask: raster("fs_mask"),
             parity: raster("fs_parity"),
@@ -242,7 +303,11 @@ impl VoxelizePass {
         timer: &mut GpuTimer,
     ) {
         let size = (grid.layout.width, grid.layout.height);
-        per_pixel_pass(encoder, "vsao_voxelize_clear_pass", "voxelize", &self.clear, &[frame, slabs], size, timer);
+        // Zero the grid before the fragments flip it: a transfer command, which the driver does at
+        // memory speed, instead of a compute pass of atomic stores.
+        for slab in &grid.slabs {
+            encoder.clear_buffer(slab, 0, None);
+        }
         {
             let timestamp_writes = timer.render(encoder, "voxelize");
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -481,14 +546,33 @@ mod tests {
     use crate::camera::Camera;
 
     #[test]
-    fn layout_splits_bins_into_128_bin_slabs() {
+    fn layout_is_one_buffer_when_it_fits_else_128_bin_slabs() {
         let l = VoxelLayout::new(10, 10, 512);
-        assert_eq!((l.words, l.slabs, l.words_per_slab), (16, 4, 4));
-        let l = VoxelLayout::new(10, 10, 160);
-        assert_eq!((l.words, l.slabs, l.words_per_slab), (5, 2, 3));
-        let l = VoxelLayout::new(10, 10, 32);
-        assert_eq!((l.words, l.slabs, l.words_per_slab), (1, 1, 1));
-        assert_eq!(VoxelLayout::new(3840, 2160, 1024).slab_bytes(), 3840 * 2160 * 16);
+        assert_eq!((l.words, l.slabs, l.words_per_slab), (16, 1, 16));
+        let split = |bins| VoxelLayout::with_single_binding(10, 10, bins, 0);
+        assert_eq!([512, 160, 32].map(|b| (split(b).words, split(b).slabs, split(b).words_per_slab)), [(16, 4, 4), (5, 2, 3), (1, 1, 1)]);
+        // 1024² at 1024 bins is exactly 128 MiB: one buffer; 4K is split, 16 bytes a pixel a slab.
+        assert_eq!(VoxelLayout::new(1024, 1024, 1024).slabs, 1);
+        let uhd = VoxelLayout::new(3840, 2160, 1024);
+        assert_eq!((uhd.slabs, uhd.slab_bytes()), (8, 3840 * 2160 * 16));
+    }
+
+    #[test]
+    fn tiled_index_is_a_bijection_onto_the_padded_planes() {
+        let (w, h, words) = (10u32, 7u32, 3u32);
+        let mut seen = vec![false; (tiled_plane_words((w, h)) * words as u64) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                for k in 0..words {
+                    let i = tiled_index((w, h), x, y, k);
+                    assert!(!seen[i], "{x},{y},{k} collides");
+                    seen[i] = true;
+                }
+            }
+        }
+        // A 4 × 4 tile of one word is 16 consecutive words: one 64-byte line.
+        let tile: Vec<usize> = (0..16).map(|i| tiled_index((w, h), 4 + i % 4, i / 4, 1)).collect();
+        assert_eq!(tile.iter().max().unwrap() - tile.iter().min().unwrap(), 15);
     }
 
     #[test]

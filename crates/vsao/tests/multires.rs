@@ -119,15 +119,21 @@ fn refinement_masks_follow_the_thresholds() {
 }
 
 /// Upsampling, level by level, reads only valid texels: the GPU's result equals a CPU model that
-/// skips invalid parents, and no level-0 value is the "not computed" marker.
+/// skips invalid parents, weighs parents between the representative pixels' centres, blends the
+/// coarse result into marked texels (§7.2), and leaves no level-0 value at the "not computed"
+/// marker. The marked texels' own computed AO comes from a run without the blend.
 #[test]
 fn upsampling_reads_only_valid_texels() {
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 96, 80);
     let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
+    r.set_coarse_blend(0.0).unwrap();
+    let (_, computed) = run(&mut r, &scene.mesh, &view, &s);
+    let blend = vsao::multires::DEFAULT_COARSE_BLEND;
+    r.set_coarse_blend(blend).unwrap();
     let (layout, t) = run(&mut r, &scene.mesh, &view, &s);
-    let mut model = t.clone();
+    let mut model = computed.clone();
     // Forget everything the GPU upsampled; keep what it computed at marked texels.
     for v in model.iter_mut() {
         if flags(v) & MARKED == 0 {
@@ -137,14 +143,17 @@ fn upsampling_reads_only_valid_texels() {
     for l in (0..layout.levels() - 1).rev() {
         let (w, h) = layout.sizes[l as usize];
         let (pw, ph) = layout.sizes[l as usize + 1];
+        let cell = (1u32 << l) as f32;
         for y in 0..h {
             for x in 0..w {
                 let i = layout.index(l, x, y);
                 let f = flags(&model[i]);
-                if f & VALID == 0 || f & MARKED != 0 {
+                if f & VALID == 0 {
                     continue;
                 }
-                let pos = ((x as f32 + 0.5) * 0.5 - 0.5, (y as f32 + 0.5) * 0.5 - 0.5);
+                // This texel's representative pixel centre in the parent level's texel coordinates.
+                let centre = |t: u32| (t * (1 << l) + ((1u32 << l) >> 1)) as f32 + 0.5;
+                let pos = ((centre(x) - cell - 0.5) / (2.0 * cell), (centre(y) - cell - 0.5) / (2.0 * cell));
                 let (bx, by) = (pos.0.floor() as i32, pos.1.floor() as i32);
                 let (fx, fy) = (pos.0 - bx as f32, pos.1 - by as f32);
                 let (mut sum, mut weight) = (0.0f32, 0.0f32);
@@ -160,19 +169,27 @@ fn upsampling_reads_only_valid_texels() {
                     sum += w * p[2];
                     weight += w;
                 }
-                model[i][2] = if weight > 0.0 { sum / weight } else { model[layout.index(l + 1, x / 2, y / 2)][2] };
+                model[i][2] = if f & MARKED != 0 {
+                    (model[i][2] + blend * sum) / (1.0 + blend * weight)
+                } else if weight > 0.0 {
+                    sum / weight
+                } else {
+                    model[layout.index(l + 1, x / 2, y / 2)][2]
+                };
             }
         }
     }
-    let mut checked = 0;
+    let (mut checked, mut blended) = (0, 0);
     for (i, (g, m)) in t.iter().zip(&model).enumerate() {
         if flags(g) & VALID != 0 {
             assert!((g[2] - m[2]).abs() < 1e-5, "texel {i}: gpu {} model {}", g[2], m[2]);
             assert!((0.0..=1.0).contains(&g[2]), "texel {i} holds {}", g[2]);
             checked += 1;
+            blended += (flags(g) & MARKED != 0 && (g[2] - computed[i][2]).abs() > 1e-4) as usize;
         }
     }
     assert!(checked > 5000, "{checked}");
+    assert!(blended > 100, "only {blended} marked texels took in the coarse result");
     // The final image: covered pixels carry level-0 values, all computed.
     let ao = r.read_ao().unwrap();
     for y in 0..80 {

@@ -122,3 +122,136 @@ fn callers_gbuffer_gives_the_same_ao() {
     let err = r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &small.depth_vs, &small.normal_vs).unwrap_err();
     assert!(err.to_string().contains("expected R32Float 64x48"), "{err}");
 }
+
+/// The closed form at the defaults (exact traversal, 12 directions, two denoise passes), noise
+/// included. The tolerance is 0.02 in every distance bin; the noise part of it is bounded from the
+/// number of directions averaged: at most sqrt(v(1−v)/N) for N independent binary directions
+/// (the R2-rotated directions of neighbouring pixels are better spread than independent ones, and
+/// the denoiser only reweights the same estimates), and 3σ must leave at least half the tolerance
+/// to the grid's own error.
+#[test]
+fn floor_beside_a_wall_follows_the_closed_form_at_the_defaults() {
+    let mut r = common::renderer();
+    let seeds = 10;
+    for method in [Method::Vsao, Method::VsaoFull] {
+        let mut sums: Vec<(f32, f32, f32, usize)> = Vec::new();
+        for seed in 0..seeds {
+            let s = Settings { radius: 2.0, seed, ..Settings::default() };
+            for (k, m) in common::wall_floor_means_within(&mut r, &s, method, 0.06).into_iter().enumerate() {
+                if sums.len() <= k {
+                    sums.push((m.d, 0.0, m.expected, 0));
+                }
+                sums[k].1 += m.mean * m.pixels as f32;
+                sums[k].3 += m.pixels;
+            }
+        }
+        for (d, sum, expected, pixels) in sums {
+            let mean = sum / pixels as f32;
+            let directions = pixels as f32 * Settings::default().samples as f32;
+            let sigma = (expected * (1.0 - expected) / directions).sqrt();
+            eprintln!("{}: d = {d}: {mean:.4} against {expected:.4} (3σ noise {:.4}, {pixels} pixel-frames)", method.name(), 3.0 * sigma);
+            assert!(3.0 * sigma < 0.01, "too few directions to test d = {d} to 0.02: 3σ = {}", 3.0 * sigma);
+            assert!((mean - expected).abs() < 0.02, "{}: d = {d}: {mean:.4}, closed form {expected:.4}", method.name());
+        }
+    }
+}
+
+/// The floor under a thin slab hovering at R/3. The paper's two point steps at R/2 and R step
+/// over a 0.02-thick slab and see almost nothing; the exact traversal must find it, within 0.03
+/// of the reference. The camera stands in the gap outside the slab's edge: the floor under the
+/// slab and the slab's underside are both seen, and everything a direction from the floor can
+/// reach lies on screen.
+#[test]
+fn a_thin_slab_hovering_over_the_floor_darkens_it() {
+    let mut r = common::renderer();
+    let radius = 1.5;
+    let h = radius / 3.0;
+    let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-5.0, -0.3, -5.0), Vec3::new(5.0, 0.0, 5.0));
+    mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(-1.5, h, -1.5), Vec3::new(1.5, h + 0.02, 1.5)));
+    let cam = common::camera(Vec3::new(0.0, 0.3, 2.6), Vec3::new(0.0, 0.2, 0.0), 70.0, 0.2, 20.0);
+    let (w, h_px) = (256, 192);
+    let view = View::new(cam, w, h_px);
+    let rs = vsao::reference::RayScene::new(&mesh).unwrap();
+    let reference = rs.render(&view, 256, radius, 1, &|_| {}).unwrap().ao;
+    let mut means = Vec::new();
+    for (name, s) in [("exact", Settings { radius, ..Settings::default() }), ("paper", Settings { radius, ..Settings::paper() })] {
+        let ao = render(&mut r, &mesh, &view, &s);
+        let depth = r.read_depth().unwrap();
+        let world_from_view = view.view_from_world.inverse();
+        let (mut sum, mut sum_ref, mut n) = (0.0, 0.0, 0);
+        for y in 0..h_px {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if !depth.covered[i] {
+                    continue;
+                }
+                let p = world_from_view.transform_point3(view.position_vs(x, y, depth.value[i]));
+                // The middle of the floor under the slab.
+                if p.y.abs() < 1e-3 && p.x.abs() < 0.6 && p.z.abs() < 0.6 {
+                    sum += ao.value[i];
+                    sum_ref += reference.value[i];
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 100, "only {n} floor pixels under the slab");
+        let (mean, mean_ref) = (sum / n as f32, sum_ref / n as f32);
+        eprintln!("{name}: {mean:.4} under the slab, reference {mean_ref:.4}, {n} pixels");
+        means.push((mean, mean_ref));
+    }
+    let (exact, reference_mean) = means[0];
+    assert!(reference_mean < 0.5, "the slab must darken the floor in the reference: {reference_mean}");
+    assert!((exact - reference_mean).abs() < 0.03, "exact traversal {exact:.4} against the reference {reference_mean:.4}");
+    assert!(means[1].0 - reference_mean > 0.2, "point stepping was expected to miss the slab: {:.4}", means[1].0);
+}
+
+/// A concave crease stays dark and a lone plane stays exactly open under the exact traversal:
+/// the surface's own solid is never an occluder, a neighbouring surface always is.
+#[test]
+fn exact_traversal_keeps_planes_open_and_creases_dark() {
+    let mut r = common::renderer();
+    let plane = builtin("plane").unwrap().mesh;
+    let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
+    let view = View::new(cam, 96, 96);
+    let s = Settings { radius: 1.0, denoise: 0, ..Settings::default() };
+    let ao = render(&mut r, &plane, &view, &s);
+    let top: Vec<f32> = (0..96 * 96).filter(|&i| ao.covered[i]).map(|i| ao.value[i]).collect();
+    let open = top.iter().filter(|&&v| v == 1.0).count();
+    // The slab's far edge (its side faces) is the only geometry above any pixel's horizon.
+    assert!(open * 100 >= top.len() * 99, "{open} of {} plane pixels exactly open", top.len());
+    // The floor right at the wall (d = 0.05 of R = 2) has visibility just over one half.
+    let s = Settings { radius: 2.0, ..Settings::default() };
+    let scene = builtin("wall").unwrap();
+    let view = View::new(scene.camera.unwrap(), 192, 192);
+    let ao = render(&mut r, &scene.mesh, &view, &s);
+    let depth = r.read_depth().unwrap();
+    let world_from_view = view.view_from_world.inverse();
+    let crease: Vec<f32> = (0..192 * 192)
+        .filter(|&i| depth.covered[i])
+        .filter(|&i| {
+            let p = world_from_view.transform_point3(view.position_vs(i as u32 % 192, i as u32 / 192, depth.value[i]));
+            p.y.abs() < 1e-3 && p.z < -1.95 && p.x.abs() < 2.0
+        })
+        .map(|i| ao.value[i])
+        .collect();
+    assert!(crease.len() > 20);
+    let mean = crease.iter().sum::<f32>() / crease.len() as f32;
+    let expected = common::half_space_visibility(0.025, 2.0);
+    assert!((mean - expected).abs() < 0.05, "the crease: {mean:.4} against {expected:.4}");
+}
+
+/// Grids too large for one binding are split into 128-bin slabs; small tests force the split and
+/// must get the same image bit for bit.
+#[test]
+fn split_slabs_give_the_same_image_as_one_buffer() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 64, 48);
+    for s in [Settings { radius: 1.5, ..Settings::default() }, Settings { radius: 1.5, ..Settings::paper() }] {
+        r.set_single_binding_bytes(vsao::voxelize::SINGLE_BINDING_BYTES);
+        let one = render(&mut r, &scene.mesh, &view, &s);
+        r.set_single_binding_bytes(0);
+        let split = render(&mut r, &scene.mesh, &view, &s);
+        assert_eq!(one, split, "{:?}", s.traversal);
+    }
+}

@@ -20,8 +20,12 @@ struct Frame {
     seed: u32,
     estimator: u32,
     slabs: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // How a direction is tested: TRAVERSAL_EXACT or TRAVERSAL_STEPS (occlusion.wgsl).
+    traversal: u32,
+    // Levels of the column pyramid above the grid itself (pyramid.wgsl), and the word offset of
+    // level l ≥ 1 in the pyramid buffer at [(l − 1) / 4][(l − 1) % 4].
+    pyramid_levels: u32,
+    pyramid_offsets: array<vec4u, 2>,
 }
 
 // Depths are snapped to 1/DEPTH_SUBSTEPS of a bin before binning, as rasterizers snap vertices to
@@ -51,13 +55,36 @@ fn bin_of_depth(frame: Frame, depth_vs: f32) -> i32 {
     return i32(t);
 }
 
-// Voxel layout (documented in voxelize.rs): word `w` of pixel `px` lives in slab
-// w / words_per_slab at index (y·W + x)·words_per_slab + w % words_per_slab.
+// Voxel layout (documented in voxelize.rs): word-major in tiles of TILE × TILE pixels, so that
+// one 64-byte line holds one word of a 4 × 4 block of neighbouring pixels, which a traversal
+// crossing them reads in turn. Word `w` of pixel `px` lives in slab w / words_per_slab at
+// tiled_index(size, px, w % words_per_slab).
+const TILE: u32 = 4u;
+
+// Index of word `w` of column `c` in a tiled, word-major grid of `size` columns:
+// ((w·T + tile)·TILE² + (c.y % TILE)·TILE + c.x % TILE), with T = ⌈W/TILE⌉·⌈H/TILE⌉ tiles and
+// tile = (c.y / TILE)·⌈W/TILE⌉ + c.x / TILE.
+fn tiled_index(size: vec2u, c: vec2u, w: u32) -> u32 {
+    let tiles = (size + vec2u(TILE - 1u)) / TILE;
+    let tile = (c.y / TILE) * tiles.x + c.x / TILE;
+    return (w * tiles.x * tiles.y + tile) * (TILE * TILE) + (c.y % TILE) * TILE + c.x % TILE;
+}
+
 fn voxel_slab(frame: Frame, word: u32) -> u32 {
     return word / frame.words_per_slab;
 }
 fn voxel_index(frame: Frame, px: vec2u, word: u32) -> u32 {
-    return (px.y * frame.size_px.x + px.x) * frame.words_per_slab + word % frame.words_per_slab;
+    return tiled_index(frame.size_px, px, word % frame.words_per_slab);
+}
+
+// Columns of pyramid level l: level l covers 2^l × 2^l pixels a column.
+fn pyramid_size(frame: Frame, l: u32) -> vec2u {
+    return (frame.size_px + vec2u((1u << l) - 1u)) >> vec2u(l);
+}
+
+// Index of word `w` of column `c` of pyramid level l ≥ 1, each level laid out as the grid is.
+fn pyramid_index(frame: Frame, l: u32, c: vec2u, w: u32) -> u32 {
+    return frame.pyramid_offsets[(l - 1u) / 4u][(l - 1u) % 4u] + tiled_index(pyramid_size(frame, l), c, w);
 }
 
 // View-space position on the ray through a pixel-space point at view depth `depth_vs`.
@@ -80,18 +107,45 @@ const PI: f32 = 3.14159265358979;
 // The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
 const GOLDEN: f32 = 0.61803398874989;
 
-// PCG hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering").
-fn pcg_hash(v: u32) -> u32 {
-    let state = v * 747796405u + 2891336453u;
-    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
+// Side of the tile over which the per-pixel pattern repeats (XeGTAO's XE_HILBERT_WIDTH).
+const HILBERT_WIDTH: u32 = 64u;
+// The R2 sequence's increments, 1/φ₂ and 1/φ₂² for the plastic number φ₂ (Roberts 2018, "The
+// Unreasonable Effectiveness of Quasirandom Sequences").
+const R2: vec2f = vec2f(0.75487766624669276, 0.56984029099805327);
+// Stride of the sequence between seeds: XeGTAO's 288 between frames, which keeps successive
+// seeds' patterns apart along the sequence.
+const SEED_STRIDE: u32 = 288u;
+
+// Index of pixel (x, y) of a HILBERT_WIDTH² tile along the Hilbert curve (XeGTAO's HilbertIndex).
+fn hilbert_index(px: vec2u) -> u32 {
+    var x = px.x % HILBERT_WIDTH;
+    var y = px.y % HILBERT_WIDTH;
+    var index = 0u;
+    for (var level = HILBERT_WIDTH / 2u; level > 0u; level /= 2u) {
+        let rx = u32((x & level) > 0u);
+        let ry = u32((y & level) > 0u);
+        index += level * level * ((3u * rx) ^ ry);
+        if ry == 0u {
+            if rx == 1u {
+                x = HILBERT_WIDTH - 1u - x;
+                y = HILBERT_WIDTH - 1u - y;
+            }
+            let t = x;
+            x = y;
+            y = t;
+        }
+    }
+    return index;
 }
 
-// Two uniform numbers in [0, 1) for a pixel: its rotation and shift of the sample set.
+// Two numbers in [0, 1) for a pixel: its rotation and shift of the sample set. Pixels near each
+// other on the Hilbert curve are near each other in the image and take successive points of the
+// R2 sequence, so any small neighbourhood holds well-spread rotations and a small filter
+// (denoise.wgsl) averages their errors away instead of keeping white noise (XeGTAO's
+// SpatioTemporalNoise).
 fn pixel_jitter(px: vec2u, seed: u32) -> vec2f {
-    let h0 = pcg_hash(px.x ^ pcg_hash(px.y ^ pcg_hash(seed)));
-    let h1 = pcg_hash(h0);
-    return vec2f(f32(h0 >> 8u), f32(h1 >> 8u)) / 16777216.0;
+    let index = hilbert_index(px) + SEED_STRIDE * seed;
+    return fract(0.5 + f32(index) * R2);
 }
 
 // Sample i of n cosine-weighted directions in the local frame (z = normal): a Fibonacci
@@ -132,9 +186,10 @@ struct Level {
     child_offset: u32,
     curvature_threshold: f32,
     depth_threshold: f32,
+    // Directions per texel computed at this level (coarse levels take more; multires.rs).
+    samples: u32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 // Most levels, and the workgroup size of passes over a level's list of marked texels.

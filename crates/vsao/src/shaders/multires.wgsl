@@ -136,9 +136,15 @@ fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
     dispatch[3u * l + 2u] = 1u;
 }
 
-// Upsampling (Nichols et al. 2010), level L−2 down to 0: a texel valid here but not marked takes
+// Upsampling (Nichols et al. 2010), level L−2 down to 0. A texel valid here but not marked takes
 // its AO from the level above, bilinearly over the four nearest parent texels, skipping those not
-// valid there (whose AO is undefined), and renormalising the weights.
+// valid there (whose AO is undefined), and renormalising the weights. A marked texel keeps the AO
+// computed for it, blended with the same valid parents at COARSE_BLEND of their weights: "the
+// result of a coarse layer is also integrated into the next finer layer, producing a smooth
+// transition between layers" (§7.2). Every texel's AO stands at its representative pixel
+// (common.wgsl), so the bilinear weights are taken between those pixels' centres.
+override COARSE_BLEND: f32 = 0.5;   // multires.rs: DEFAULT_COARSE_BLEND
+
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn upsample(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= level.size) {
@@ -147,11 +153,15 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     let i = texel_index(level.offset, level.size, id.xy);
     let t = multires[i];
     let flags = texel_flags(t);
-    if (flags & VALID) == 0u || (flags & MARKED) != 0u {
+    if (flags & VALID) == 0u {
         return;
     }
-    // This texel's centre in the parent level's texel coordinates.
-    let pos = (vec2f(id.xy) + 0.5) * 0.5 - 0.5;
+    let marked = (flags & MARKED) != 0u;
+    // This texel's representative pixel centre, in the parent level's texel coordinates: parent q
+    // stands at pixel q·2^(l+1) + 2^l + 0.5.
+    let cell = f32(1u << level.level);
+    let centre_px = vec2f(id.xy * (1u << level.level) + vec2u((1u << level.level) >> 1u)) + 0.5;
+    let pos = (centre_px - cell - 0.5) / (2.0 * cell);
     let base = vec2i(floor(pos));
     let f = pos - vec2f(base);
     var sum = 0.0;
@@ -168,7 +178,9 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         weight += w;
     }
     var ao = 0.0;
-    if weight > 0.0 {
+    if marked {
+        ao = (t.z + COARSE_BLEND * sum) / (1.0 + COARSE_BLEND * weight);
+    } else if weight > 0.0 {
         ao = sum / weight;
     } else {
         // All four weights were zero or invalid: the parent itself is valid (this texel is not

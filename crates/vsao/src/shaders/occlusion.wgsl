@@ -1,11 +1,17 @@
 // The VSAO occlusion pass (§4–§6) at full resolution.
-// Reads: G-buffer (depth_vs, normal_vs), the voxel slabs. Writes: visibility (R32Float).
+// Reads: G-buffer (depth_vs, normal_vs), the voxel slabs and the column pyramid. Writes:
+// visibility (R32Float).
 //
-// Per pixel: `samples` cosine-weighted directions around the normal, each marched in `steps`
-// steps at radii R·s/steps (§6). Each step point is projected to the screen; its pixel and view
-// depth name a voxel. The nearest occupied voxel along a direction is the occluder and the
-// farther steps are not looked at (§6). Its contribution is set by the estimator; see
-// docs/estimator.md for the derivation.
+// Per pixel: `samples` cosine-weighted directions around the normal. How a direction is tested
+// (docs/estimator.md):
+// - TRAVERSAL_EXACT (the default): the whole segment from the shaded point to R is traversed
+//   through the voxel columns it crosses, coarse to fine over the column pyramid; the direction is
+//   blocked exactly when the segment passes through an occupied voxel that is not the surface's
+//   own solid. The grid's resolution is the only approximation.
+// - TRAVERSAL_STEPS (the paper, §6): `steps` points at radii R·s/steps; each point's pixel and
+//   view depth name one voxel, and the nearest occupied one is the occluder. What lies between
+//   the points is missed.
+// The blocked direction's contribution is set by the estimator.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var<storage, read> slab0: array<u32>;
@@ -16,12 +22,28 @@
 @group(1) @binding(5) var<storage, read> slab5: array<u32>;
 @group(1) @binding(6) var<storage, read> slab6: array<u32>;
 @group(1) @binding(7) var<storage, read> slab7: array<u32>;
+@group(1) @binding(8) var<storage, read> pyramid: array<u32>;
 @group(2) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
 const WORKGROUP: u32 = 8u;
+// Values of `Frame.estimator` and `Frame.traversal`; frame.rs holds the same.
 const ESTIMATOR_AREA: u32 = 0u;
+const TRAVERSAL_EXACT: u32 = 0u;
+// Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
+// coarse cells skip empty space, so this bound is not met in practice; the CPU model counts it.
+const MAX_TRAVERSAL_CELLS: u32 = 512u;
+// Cells are found by flooring the segment's position pushed this far (pixels) along its
+// direction, so that a position on a cell boundary lies in the cell being entered. Segments
+// passing within this distance of a pixel corner are the traversal's only ties.
+const BOUNDARY_NUDGE_PX: f32 = 1e-3;
+// The voxelization snaps depths to 1/DEPTH_SUBSTEPS of a bin, so a bin whose centre lies up to
+// half a substep in front of a surface can be occupied by the surface's own solid. Seen from a
+// point on that surface, such a centre is a hair above the tangent plane and would block every
+// direction. Only centres farther than this in front of the plane (in bins, along the column's
+// ray) occlude: 4 substeps, well above the snapping and float error, and 1.6% of a bin.
+const SELF_MARGIN_BINS: f32 = 4.0 / DEPTH_SUBSTEPS;
 
 fn voxel_word(px: vec2u, word: u32) -> u32 {
     let i = voxel_index(frame, px, word);
@@ -40,6 +62,235 @@ fn voxel_word(px: vec2u, word: u32) -> u32 {
 
 fn voxel_occupied(px: vec2u, bin: u32) -> bool {
     return ((voxel_word(px, bin / 32u) >> (bin % 32u)) & 1u) != 0u;
+}
+
+// Word `w` of column `c` of pyramid level `l`; level 0 is the grid itself.
+fn column_word(l: u32, c: vec2u, w: u32) -> u32 {
+    if l == 0u {
+        return voxel_word(c, w);
+    }
+    return pyramid[pyramid_index(frame, l, c, w)];
+}
+
+// The bits of word `w` that are bins in [b0, b1].
+fn range_mask(w: u32, b0: u32, b1: u32) -> u32 {
+    let lo = w * 32u;
+    var m = 0xffffffffu;
+    if b0 > lo {
+        m = m << (b0 - lo);
+    }
+    if b1 < lo + 31u {
+        m = m & (0xffffffffu >> (lo + 31u - b1));
+    }
+    return m;
+}
+
+// The first occupied bin of column `c` (level `l`) in [b0, b1], nearest first when `ascending`,
+// else farthest first; -1 if none.
+fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
+    let w0 = b0 / 32u;
+    let w1 = b1 / 32u;
+    for (var k = 0u; k <= w1 - w0; k++) {
+        let w = select(w1 - k, w0 + k, ascending);
+        let bits = column_word(l, c, w) & range_mask(w, b0, b1);
+        if bits != 0u {
+            return i32(w * 32u + select(firstLeadingBit(bits), firstTrailingBit(bits), ascending));
+        }
+    }
+    return -1;
+}
+
+// The tangent plane through a shaded point `p` with normal `n`, as the shaded point's traversals
+// use it: (A, B, C, h) with g(c) = A·c.x + B·c.y + C = n·r(c) for the centre ray r(c) of column c
+// at depth 1, and h = n·p. Set up once per pixel, so that each cell costs a multiply-add.
+fn tangent_plane(p: vec3f, n: vec3f) -> vec4f {
+    let size = vec2f(frame.size_px);
+    let t = frame.tan_half_fov;
+    // r(c) = ((2(c.x + ½)/W − 1)·t.x, (1 − 2(c.y + ½)/H)·t.y, −1), as position_vs_from_px.
+    let a = 2.0 * n.x * t.x / size.x;
+    let b = -2.0 * n.y * t.y / size.y;
+    let c = n.x * t.x * (1.0 / size.x - 1.0) + n.y * t.y * (1.0 - 1.0 / size.y) - n.z;
+    return vec4f(a, b, c, dot(p, n));
+}
+
+// The bins of column `c` that may occlude the shaded point whose tangent plane is `plane`, as
+// [lo, hi] (empty when lo > hi): those whose centres lie above the plane by more than
+// SELF_MARGIN_BINS, measured in depth along the column's centre ray. Voxel centres on that ray are
+// r·z, so (r·z − p)·n = g·z − h > 0 is linear in z: one interval of bins. This is the rule that
+// keeps the surface's own solid from occluding it (docs/estimator.md).
+fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
+    let g = plane.x * c.x + plane.y * c.y + plane.z;
+    let h = plane.w;
+    let all = vec2i(0, i32(frame.bins) - 1);
+    if g == 0.0 {
+        return select(vec2i(1, 0), all, h < 0.0);
+    }
+    // Bin k's centre is at depth bin_near + (k + 0.5)·Δ; the plane meets the ray at depth h/g.
+    let x = (h / g - frame.bin_near) / bin_size(frame) - 0.5;
+    let xc = clamp(x, -2.0, f32(frame.bins) + 1.0);
+    if g < 0.0 {
+        return vec2i(0, i32(ceil(xc - SELF_MARGIN_BINS)) - 1);   // in front of the plane: k < x − margin
+    }
+    return vec2i(i32(floor(xc + SELF_MARGIN_BINS)) + 1, i32(frame.bins) - 1);   // behind it: k > x + margin
+}
+
+// A voxel a traversal stopped at: its pixel and bin; bin < 0 when the segment met nothing.
+struct Hit {
+    px: vec2u,
+    bin: i32,
+    // Cells visited, for the test entry's statistics.
+    cells: u32,
+}
+
+// Exact traversal of the segment from `p` (on the surface) to `p + dir·R` through the voxel
+// grid, coarse to fine over the column pyramid as a Hi-Z trace does.
+//
+// In screen space the segment is a line from s0 to s0 + d; at screen parameter σ its view depth
+// is 1 / mix(1/z0, 1/z1, σ) (perspective-correct interpolation), monotonic in σ. In each cell the
+// segment crosses, the bins between its entry and exit depths are tested against the cell's
+// column: an empty range skips the cell and steps one level coarser; a set bit at level l > 0
+// steps one level finer without moving; at level 0 it is a hit, after removing the bins of the
+// surface's own solid. The segment is cut where it leaves the screen (nothing is known there) and
+// at the bin range's near end (nothing is voxelized in front of it).
+//
+// The traversal is a state and a step, so that a pixel's directions run in one loop that starts
+// the next direction as soon as one ends (visibility_at): neighbouring invocations, which run in
+// lockstep, then wait on the longest sum of their directions' cells, not on the longest cell
+// count of each direction in turn (Aila & Laine 2009, "while-while" traversal).
+struct Trace {
+    s0: vec2f,
+    d: vec2f,
+    // σ per pixel along each axis (0 on an axis the segment does not move along).
+    inv_d: vec2f,
+    nudge: vec2f,
+    k0: f32,
+    dk: f32,
+    sigma: f32,
+    z_sigma: f32,
+    level: u32,
+    cells: u32,
+    ascending: bool,
+    done: bool,
+}
+
+fn trace_begin(p: vec3f, dir: vec3f) -> Trace {
+    var t: Trace;
+    var q = p + dir * frame.radius;
+    let z0 = -p.z;
+    var z1 = -q.z;
+    t.done = false;
+    if z1 < frame.bin_near {
+        if z0 <= frame.bin_near {
+            t.done = true;
+            z1 = z0;
+        } else {
+            q = p + dir * (frame.radius * (z0 - frame.bin_near) / (z0 - z1));
+            z1 = frame.bin_near;
+        }
+    }
+    t.s0 = px_from_position_vs(frame, p).xy;
+    t.d = px_from_position_vs(frame, q).xy - t.s0;
+    t.inv_d = select(vec2f(0.0), 1.0 / t.d, t.d != vec2f(0.0));
+    t.nudge = sign(t.d) * BOUNDARY_NUDGE_PX;
+    t.k0 = 1.0 / z0;
+    t.dk = 1.0 / z1 - t.k0;
+    t.ascending = z1 > z0;
+    t.sigma = 0.0;
+    t.z_sigma = z0;
+    t.level = 0u;
+    t.cells = 0u;
+    return t;
+}
+
+// Visits one cell. Returns the voxel (x, y, bin) hit, with bin = -1 if none; sets `done` when
+// the traversal is over (a hit, the segment's end, the screen's edge, or MAX_TRAVERSAL_CELLS).
+fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
+    let none = vec3i(0, 0, -1);
+    let pos = (*t).s0 + (*t).d * (*t).sigma + (*t).nudge;
+    if (*t).done || (*t).sigma >= 1.0 || (*t).cells >= MAX_TRAVERSAL_CELLS
+        || any(pos < vec2f(0.0)) || any(pos >= vec2f(frame.size_px)) {
+        (*t).done = true;
+        return none;
+    }
+    (*t).cells += 1u;
+    let level = (*t).level;
+    let cell_px = f32(1u << level);
+    let cell = floor(pos / cell_px);
+    // The screen parameter where the segment leaves the cell.
+    let far_edge = (cell + select(vec2f(0.0), vec2f(1.0), (*t).d > vec2f(0.0))) * cell_px;
+    let te = select(vec2f(2.0), (far_edge - (*t).s0) * (*t).inv_d, (*t).d != vec2f(0.0));
+    let exit = max(min(1.0, min(te.x, te.y)), (*t).sigma);
+    let z_exit = 1.0 / ((*t).k0 + (*t).dk * exit);
+    let bins_per_depth = 1.0 / bin_size(frame);
+    var b0 = i32(floor((min((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
+    var b1 = i32(floor((max((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
+    if level == 0u {
+        let above = bins_above_plane(cell, plane);
+        b0 = max(b0, above.x);
+        b1 = min(b1, above.y);
+    }
+    b0 = max(b0, 0);
+    b1 = min(b1, i32(frame.bins) - 1);
+    var found = -1;
+    if b0 <= b1 {
+        found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).ascending);
+    }
+    if found >= 0 {
+        if level == 0u {
+            (*t).done = true;
+            return vec3i(vec2i(cell), found);
+        }
+        (*t).level = level - 1u;
+    } else {
+        (*t).sigma = exit;
+        (*t).z_sigma = z_exit;
+        (*t).level = min(level + 1u, frame.pyramid_levels);
+    }
+    return none;
+}
+
+// One whole traversal (the test entry's).
+fn trace_exact(p: vec3f, plane: vec4f, dir: vec3f) -> Hit {
+    var t = trace_begin(p, dir);
+    loop {
+        let r = trace_step(&t, plane);
+        if r.z >= 0 {
+            return Hit(vec2u(r.xy), r.z, t.cells);
+        }
+        if t.done {
+            return Hit(vec2u(0u), -1, t.cells);
+        }
+    }
+    return Hit(vec2u(0u), -1, t.cells);
+}
+
+// The paper's point stepping (§6): the nearest occupied voxel among the `steps` step points.
+fn trace_steps(p: vec3f, n: vec3f, dir: vec3f) -> Hit {
+    var miss: Hit;
+    miss.bin = -1;
+    for (var s = 1u; s <= frame.steps; s++) {
+        let q = p + dir * (frame.radius * f32(s) / f32(frame.steps));
+        let q_px = px_from_position_vs(frame, q);
+        if q_px.z <= 0.0 || any(q_px.xy < vec2f(0.0)) || any(q_px.xy >= vec2f(frame.size_px)) {
+            continue;   // off screen: nothing is known there, so nothing occludes
+        }
+        let bin = bin_of_depth(frame, q_px.z);
+        if bin < 0 {
+            continue;
+        }
+        let vpx = vec2u(q_px.xy);
+        if !voxel_occupied(vpx, u32(bin)) {
+            continue;
+        }
+        // Occupancy is known at voxel centres only. A centre at or below the tangent plane
+        // is the surface's own solid, not an occluder of the upper hemisphere.
+        let centre = position_vs_from_px(frame, vec2f(vpx) + 0.5, frame.bin_near + (f32(bin) + 0.5) * bin_size(frame));
+        if dot(centre - p, n) <= 0.0 {
+            continue;
+        }
+        return Hit(vpx, bin, s);   // the nearest occupied voxel wins (§6)
+    }
+    return miss;
 }
 
 // The area form (eq. 8) over one voxel's six faces, seen from p with normal n: the fraction of
@@ -90,14 +341,24 @@ fn voxel_area_weight(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
         }
     }
     if total <= 0.0 {
-        return 0.0;
+        // No face turns towards p: p lies inside the voxel, which then blocks the direction whole.
+        return 1.0;
     }
     return inside / total;
 }
 
-// Visibility at pixel `px` of the G-buffer, 1 on background: the per-pixel estimator that both
-// vsao-full and every level of the multiresolution pipeline run.
-fn visibility_at(px: vec2u) -> f32 {
+// What a blocked direction whose first occupied voxel is (px, bin) adds to the occlusion.
+fn occlusion_of(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
+    if frame.estimator == ESTIMATOR_AREA {
+        return voxel_area_weight(p, n, px, bin);
+    }
+    return 1.0;
+}
+
+// Visibility at pixel `px` of the G-buffer, 1 on background, from `samples` directions rotated
+// by the jitter of `pattern_px`: the per-pixel estimator that both vsao-full and every level of
+// the multiresolution pipeline run.
+fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
     let depth = textureLoad(depth_vs_tex, px, 0).r;
     if depth <= 0.0 {
         return 1.0;
@@ -105,39 +366,35 @@ fn visibility_at(px: vec2u) -> f32 {
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
     let basis = tangent_frame(n);
-    let jitter = pixel_jitter(px, frame.seed);
+    let plane = tangent_plane(p, n);
+    let jitter = pixel_jitter(pattern_px, frame.seed);
     var occlusion = 0.0;
-    for (var i = 0u; i < frame.samples; i++) {
-        let dir = basis * cosine_direction(i, frame.samples, jitter);
-        for (var s = 1u; s <= frame.steps; s++) {
-            let q = p + dir * (frame.radius * f32(s) / f32(frame.steps));
-            let q_px = px_from_position_vs(frame, q);
-            if q_px.z <= 0.0 || any(q_px.xy < vec2f(0.0)) || any(q_px.xy >= vec2f(frame.size_px)) {
-                continue;   // off screen: nothing is known there, so nothing occludes
+    if frame.traversal == TRAVERSAL_EXACT {
+        // All directions in one loop: when one ends, the next begins in the same iteration.
+        var i = 0u;
+        var t = trace_begin(p, basis * cosine_direction(0u, samples, jitter));
+        loop {
+            let r = trace_step(&t, plane);
+            if r.z >= 0 {
+                occlusion += occlusion_of(p, n, vec2u(r.xy), u32(r.z));
             }
-            let bin = bin_of_depth(frame, q_px.z);
-            if bin < 0 {
-                continue;
+            if t.done {
+                i++;
+                if i >= samples {
+                    break;
+                }
+                t = trace_begin(p, basis * cosine_direction(i, samples, jitter));
             }
-            let vpx = vec2u(q_px.xy);
-            if !voxel_occupied(vpx, u32(bin)) {
-                continue;
+        }
+    } else {
+        for (var i = 0u; i < samples; i++) {
+            let hit = trace_steps(p, n, basis * cosine_direction(i, samples, jitter));
+            if hit.bin >= 0 {
+                occlusion += occlusion_of(p, n, hit.px, u32(hit.bin));
             }
-            // Occupancy is known at voxel centres only. A centre at or below the tangent plane
-            // is the surface's own solid, not an occluder of the upper hemisphere.
-            let centre = position_vs_from_px(frame, vec2f(vpx) + 0.5, frame.bin_near + (f32(bin) + 0.5) * bin_size(frame));
-            if dot(centre - p, n) <= 0.0 {
-                continue;
-            }
-            if frame.estimator == ESTIMATOR_AREA {
-                occlusion += voxel_area_weight(p, n, vpx, u32(bin));
-            } else {
-                occlusion += 1.0;
-            }
-            break;   // the nearest occupied voxel wins (§6)
         }
     }
-    return 1.0 - occlusion / f32(frame.samples);
+    return 1.0 - occlusion / f32(samples);
 }
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
@@ -145,11 +402,13 @@ fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= frame.size_px) {
         return;
     }
-    textureStore(visibility_out, id.xy, vec4f(visibility_at(id.xy)));
+    textureStore(visibility_out, id.xy, vec4f(visibility_at(id.xy, id.xy, frame.samples)));
 }
 
 // Multiresolution (§7.2): AO only at the texels that refinement marked for this level, at the
-// texel's representative pixel, one thread per entry of the level's list of marked texels.
+// texel's representative pixel, one thread per entry of the level's list of marked texels. The
+// sample pattern is indexed by texel, so that a level's texels, which upsampling blends, hold
+// well-spread rotations among themselves.
 @group(3) @binding(0) var<uniform> level: Level;
 @group(3) @binding(1) var<storage, read_write> multires: array<vec4f>;
 @group(3) @binding(2) var<storage, read_write> worklist: array<u32>;
@@ -164,5 +423,28 @@ fn occlusion_level(@builtin(global_invocation_id) id: vec3u) {
     let t = vec2u(local % level.size.x, local / level.size.x);
     let i = level.offset + local;
     let texel = multires[i];
-    multires[i] = vec4f(texel.xy, visibility_at(representative_px(t, level.level, frame.size_px)), texel.w);
+    multires[i] = vec4f(texel.xy, visibility_at(representative_px(t, level.level, frame.size_px), t, level.samples), texel.w);
+}
+
+// Test entry (Renderer::trace_segments): one traversal per query, for checking against the CPU
+// model. A query is three vec4f: the point p, its normal n and the direction (view space).
+// Its result is [hit pixel x, y, bin, cells visited] with bin = -1 (as u32) on a miss.
+@group(3) @binding(4) var<storage, read> queries: array<vec4f>;
+@group(3) @binding(5) var<storage, read_write> results: array<vec4u>;
+
+@compute @workgroup_size(LIST_WORKGROUP)
+fn trace_queries(@builtin(global_invocation_id) id: vec3u) {
+    if id.x >= arrayLength(&results) {
+        return;
+    }
+    let p = queries[3u * id.x].xyz;
+    let n = queries[3u * id.x + 1u].xyz;
+    let dir = queries[3u * id.x + 2u].xyz;
+    var hit: Hit;
+    if frame.traversal == TRAVERSAL_EXACT {
+        hit = trace_exact(p, tangent_plane(p, n), dir);
+    } else {
+        hit = trace_steps(p, n, dir);
+    }
+    results[id.x] = vec4u(hit.px, u32(hit.bin), hit.cells);
 }

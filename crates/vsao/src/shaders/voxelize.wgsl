@@ -104,17 +104,6 @@ fn fs_parity(in: VertexOut) {
 
 const WORKGROUP: u32 = 8u;
 
-// Zeroes each pixel's column before the fragments flip it.
-@compute @workgroup_size(WORKGROUP, WORKGROUP)
-fn clear(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
-        return;
-    }
-    for (var w = 0u; w < frame.bins / 32u; w++) {
-        voxel_store(id.xy, w, 0u);
-    }
-}
-
 // Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
 // along depth. Within a word the prefix XOR takes five shift-XORs; the carry into the next word
 // is the parity of everything before it.

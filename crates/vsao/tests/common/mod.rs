@@ -50,8 +50,14 @@ pub struct FloorMean {
 
 /// Renders the built-in `wall` scene at 192² and averages the floor pixels at distances 0.25,
 /// 0.5, 1 and 1.5 from the wall (its front face is the plane z = −2; the floor top is y = 0),
-/// beside the closed form for each.
+/// within 0.03 of each distance, beside the closed form for each.
 pub fn wall_floor_means(r: &mut Renderer, settings: &Settings, method: Method) -> Vec<FloorMean> {
+    wall_floor_means_within(r, settings, method, 0.03)
+}
+
+/// As [`wall_floor_means`], averaging within `half_width` of each distance. The closed form is
+/// nearly linear across a strip this narrow, so the strip's mean is its value at the centre.
+pub fn wall_floor_means_within(r: &mut Renderer, settings: &Settings, method: Method, half_width: f32) -> Vec<FloorMean> {
     let scene = vsao::scene::builtin("wall").unwrap();
     let (w, h) = (192, 192);
     let view = View::new(scene.camera.unwrap(), w, h);
@@ -69,7 +75,7 @@ pub fn wall_floor_means(r: &mut Renderer, settings: &Settings, method: Method) -
                         continue;
                     }
                     let p_ws = world_from_view.transform_point3(view.position_vs(x, y, depth.value[i]));
-                    if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < 0.03 && p_ws.x.abs() < 2.0 {
+                    if p_ws.y.abs() < 1e-3 && (p_ws.z - (-2.0 + d)).abs() < half_width && p_ws.x.abs() < 2.0 {
                         sum += ao.value[i];
                         n += 1;
                     }

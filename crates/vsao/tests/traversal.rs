@@ -1,0 +1,230 @@
+//! The occlusion pass's exact traversal against a CPU model on random voxel grids, and the column
+//! pyramid against its CPU reduction.
+//!
+//! The CPU model is brute force and shares nothing with the shader's Hi-Z loop: it visits every
+//! pixel whose square the projected segment crosses (Liang–Barsky clipping per pixel), takes the
+//! segment's depth interval inside that pixel, and looks at every bin of that interval whose centre
+//! lies above the tangent plane. It runs twice, with every boundary test loosened and tightened by
+//! a small margin; a query on which the two disagree lies on a tie (a pixel corner, a bin boundary,
+//! a voxel centre on the tangent plane) and is left out. Every other query must agree with the GPU
+//! in hit or miss, and in the voxel hit first.
+
+mod common;
+
+use glam::{Vec2, Vec3};
+use vsao::frame::BinRange;
+use vsao::occlusion::TraceQuery;
+use vsao::settings::{Estimator, Traversal};
+use vsao::{Method, SceneGeometry, Settings, View};
+
+/// occlusion.wgsl's SELF_MARGIN_BINS: 4 of the voxelization's 256 depth substeps per bin.
+const SELF_MARGIN_BINS: f64 = 4.0 / 256.0;
+
+/// xorshift64*: a fixed, dependency-free random stream for the grids and queries.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn sphere(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.unit(), self.unit(), self.unit()) * 2.0 - 1.0;
+            if (0.01..1.0).contains(&v.length_squared()) {
+                return v.normalize();
+            }
+        }
+    }
+}
+
+/// The grid the CPU model reads: the raw-dump layout, the view and the bin range.
+struct Grid<'a> {
+    raw: &'a [u32],
+    view: &'a View,
+    range: BinRange,
+    bins: u32,
+}
+
+impl Grid<'_> {
+    fn occupied(&self, x: u32, y: u32, bin: u32) -> bool {
+        let words = self.bins / 32;
+        (self.raw[((y * self.view.width + x) * words + bin / 32) as usize] >> (bin % 32)) & 1 == 1
+    }
+}
+
+/// What the CPU model found: the first voxel the segment passes through, and whether another hit
+/// pixel is entered within the margin of it (which one is first is then a tie).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CpuHit {
+    first: Option<(u32, u32, u32)>,
+    ambiguous: bool,
+}
+
+/// The first voxel the segment p → p + R·dir passes through, above the tangent plane of (p, n),
+/// as the CPU model sees it with every boundary moved by `margin` (> 0 loosens, < 0 tightens).
+fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) -> CpuHit {
+    let (p, n, dir) = (p.as_dvec3(), n.as_dvec3(), dir.as_dvec3());
+    let near = g.range.near as f64;
+    let dz = (g.range.far as f64 - near) / g.bins as f64;
+    let mut q = p + dir * radius as f64;
+    let z0 = -p.z;
+    let mut z1 = -q.z;
+    if z1 < near {
+        if z0 <= near {
+            return CpuHit { first: None, ambiguous: false };
+        }
+        q = p + dir * (radius as f64 * (z0 - near) / (z0 - z1));
+        z1 = near;
+    }
+    let t = g.view.tan_half_fov().as_dvec2();
+    let (w, h) = (g.view.width as f64, g.view.height as f64);
+    let project = |v: glam::DVec3| {
+        let d = -v.z;
+        glam::DVec2::new((v.x / (d * t.x) + 1.0) * 0.5 * w, (1.0 - v.y / (d * t.y)) * 0.5 * h)
+    };
+    let (s0, s1) = (project(p), project(q));
+    let d = s1 - s0;
+    let (k0, k1) = (1.0 / z0, 1.0 / z1);
+    let depth_at = |sigma: f64| 1.0 / (k0 + (k1 - k0) * sigma);
+    let lo = s0.min(s1).floor().max(glam::DVec2::ZERO);
+    let hi = s0.max(s1).floor().min(glam::DVec2::new(w - 1.0, h - 1.0));
+    // Pixel-margin and bin-margin of the loosened/tightened model.
+    let (m_px, m_bin, m_plane) = (margin * 4e-3, margin * 2e-3, margin * 2e-3);
+    let mut candidates: Vec<(f64, (u32, u32, u32))> = Vec::new();
+    for y in lo.y as u32..=hi.y as u32 {
+        for x in lo.x as u32..=hi.x as u32 {
+            // Liang–Barsky: the σ interval of the segment inside the pixel square (grown by m_px).
+            let (mut a, mut b) = (0.0f64, 1.0f64);
+            let mut inside = true;
+            for (s, dd, min, max) in [(s0.x, d.x, x as f64, x as f64 + 1.0), (s0.y, d.y, y as f64, y as f64 + 1.0)] {
+                let (min, max) = (min - m_px, max + m_px);
+                if dd.abs() < 1e-12 {
+                    inside &= s >= min && s <= max;
+                    continue;
+                }
+                let (t0, t1) = ((min - s) / dd, (max - s) / dd);
+                a = a.max(t0.min(t1));
+                b = b.min(t0.max(t1));
+            }
+            // Off the screen the traversal stops: nothing beyond the screen's edge is looked at.
+            let exit_screen = screen_exit(s0, d, w, h);
+            b = b.min(exit_screen + margin * 1e-4);
+            if !inside || a > b || (margin < 0.0 && b - a < 1e-9) {
+                continue;
+            }
+            let (za, zb) = (depth_at(a), depth_at(b));
+            let (zlo, zhi) = (za.min(zb), za.max(zb));
+            let b0 = ((zlo - near) / dz - m_bin).floor().max(0.0) as i64;
+            let b1 = (((zhi - near) / dz + m_bin).floor() as i64).min(g.bins as i64 - 1);
+            // The tangent plane meets the column's centre ray at depth h/g; a bin may occlude when
+            // its centre is in front of that (seen from the plane's upper side) by more than the
+            // shader's SELF_MARGIN_BINS.
+            let ray = g.view.ray_vs(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)).as_dvec3();
+            let (gr, hp) = (ray.dot(n), p.dot(n));
+            let bins: Box<dyn Iterator<Item = i64>> = if z1 > z0 { Box::new(b0..=b1) } else { Box::new((b0..=b1).rev()) };
+            for bin in bins {
+                let zc = near + (bin as f64 + 0.5) * dz;
+                let above = if gr == 0.0 { hp < 0.0 } else { (hp / gr - zc) * -gr.signum() / dz > SELF_MARGIN_BINS - m_plane };
+                if above && g.occupied(x, y, bin as u32) {
+                    candidates.push((a, (x, y, bin as u32)));
+                    break;
+                }
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Two hit pixels entered within the pixel margin of each other (in σ): which is first is a tie.
+    let sigma_margin = 4e-3 / d.length().max(1e-12);
+    let ambiguous = candidates.len() > 1 && candidates[1].0 - candidates[0].0 < sigma_margin;
+    CpuHit { first: candidates.first().map(|c| c.1), ambiguous }
+}
+
+/// The σ at which the screen-space segment s0 + σ·d leaves the image (1 if it does not).
+fn screen_exit(s0: glam::DVec2, d: glam::DVec2, w: f64, h: f64) -> f64 {
+    let mut exit = 1.0f64;
+    for (s, dd, max) in [(s0.x, d.x, w), (s0.y, d.y, h)] {
+        if dd > 0.0 {
+            exit = exit.min((max - s) / dd);
+        } else if dd < 0.0 {
+            exit = exit.min(-s / dd);
+        }
+    }
+    exit
+}
+
+/// A random grid: sparse single voxels plus a few solid blocks, so that segments both cross empty
+/// space in large cells and stop at small occluders.
+fn random_grid(rng: &mut Rng, w: u32, h: u32, bins: u32) -> Vec<u32> {
+    let words = bins / 32;
+    let mut raw = vec![0u32; (w * h * words) as usize];
+    let mut set = |x: u32, y: u32, b: u32| raw[((y * w + x) * words + b / 32) as usize] |= 1 << (b % 32);
+    for _ in 0..(w * h * bins / 150) {
+        set(rng.next() as u32 % w, rng.next() as u32 % h, rng.next() as u32 % bins);
+    }
+    for _ in 0..40 {
+        let (x0, y0, b0) = (rng.next() as u32 % w, rng.next() as u32 % h, rng.next() as u32 % bins);
+        let (sx, sy, sb) = (1 + rng.next() as u32 % 8, 1 + rng.next() as u32 % 8, 1 + rng.next() as u32 % 24);
+        for y in y0..(y0 + sy).min(h) {
+            for x in x0..(x0 + sx).min(w) {
+                for b in b0..(b0 + sb).min(bins) {
+                    set(x, y, b);
+                }
+            }
+        }
+    }
+    raw
+}
+
+#[test]
+fn exact_traversal_matches_the_cpu_model_on_random_grids() {
+    let mut r = common::renderer();
+    let (w, h) = (96, 64);
+    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 50.0, 1.0, 12.0);
+    let view = View::new(cam, w, h);
+    let mesh = vsao::scene::shapes::cuboid(Vec3::splat(-2.0), Vec3::splat(2.0));
+    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let (mut checked, mut ties, mut hits) = (0usize, 0usize, 0usize);
+    for (bins, radius) in [(128u32, 1.5f32), (256, 0.6), (64, 3.0)] {
+        let s = Settings { bins, radius, traversal: Traversal::Exact, estimator: Estimator::Visibility, samples: 1, ..Settings::default() };
+        r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
+        let (_, range) = r.read_voxels().unwrap();
+        let raw = random_grid(&mut rng, w, h, bins);
+        r.load_voxels(&raw).unwrap();
+        assert_eq!(r.read_pyramid().unwrap(), vsao::pyramid::reduce_cpu(&raw, w, h, bins), "{bins} bins: the pyramid");
+        let grid = Grid { raw: &raw, view: &view, range, bins };
+        let queries: Vec<TraceQuery> = (0..4000)
+            .map(|_| {
+                let px = Vec2::new(rng.unit() * w as f32, rng.unit() * h as f32);
+                let depth = range.near + (0.05 + 0.9 * rng.unit()) * (range.far - range.near);
+                let p = view.ray_vs(px) * depth;
+                let n = rng.sphere();
+                let n = if n.dot(-p) < 0.0 { -n } else { n };
+                let dir = rng.sphere();
+                let dir = if dir.dot(n) < 0.0 { -dir } else { dir };
+                TraceQuery { p, n, dir }
+            })
+            .collect();
+        let gpu = r.trace_segments(&queries).unwrap();
+        for (q, got) in queries.iter().zip(&gpu) {
+            let loose = cpu_trace(&grid, q.p, q.n, q.dir, radius, 1.0);
+            let tight = cpu_trace(&grid, q.p, q.n, q.dir, radius, -1.0);
+            if loose != tight || loose.ambiguous {
+                ties += 1;
+                continue;
+            }
+            checked += 1;
+            hits += loose.first.is_some() as usize;
+            assert_eq!(got.hit, loose.first, "{bins} bins, R = {radius}: {q:?}");
+        }
+    }
+    eprintln!("{checked} queries agree ({hits} hits), {ties} ties left out");
+    assert!(hits > checked / 5 && hits < checked * 4 / 5, "the grids must give both hits and misses: {hits} of {checked}");
+    // Ties are segments within 0.004 px of a pixel corner or 0.002 bins of a bin boundary.
+    assert!(ties * 100 < checked, "{ties} ties among {checked} queries");
+}
