@@ -1,6 +1,7 @@
 //! The subcommands: load, call the library, write files.
 
-use std::path::Path;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde_json::json;
@@ -141,17 +142,85 @@ fn parse_voxelizer(s: &str) -> Result<Voxelizer> {
     }
 }
 
-/// Fails early, before any work, when an output's folder does not exist.
-fn check_output(path: Option<&Path>) -> Result<()> {
-    let Some(path) = path else { return Ok(()) };
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !parent.is_dir() {
-        return Err(Error::Io { path: path.into(), reason: format!("the folder {} does not exist", parent.display()) });
+/// Checks a command's outputs before any work, with one clear line for the first problem: each
+/// output's folder exists and the output is not a folder; `-` (standard output) is given once at
+/// most; no two outputs are the same file; and no output is one of the command's `inputs` (the same
+/// file after resolving links: the same device and inode).
+fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> Result<()> {
+    let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
+    if outputs.iter().filter(|p| image_io::is_stdout(p)).count() > 1 {
+        return Err(Error::Setting("- (standard output) is given for more than one output; at most one can go there".into()));
     }
-    if path.is_dir() {
-        return Err(Error::Io { path: path.into(), reason: "is a folder, not a file".into() });
+    let files: Vec<&Path> = outputs.into_iter().filter(|p| !image_io::is_stdout(p)).collect();
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for &path in &files {
+        let target = image_io::resolve_output(path)?;
+        let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !parent.is_dir() {
+            return Err(Error::Io { path: path.into(), reason: format!("the folder {} does not exist", parent.display()) });
+        }
+        if target.is_dir() {
+            return Err(Error::Io { path: path.into(), reason: "is a folder, not a file".into() });
+        }
+        let id = file_identity(&target);
+        if let Some((_, first)) = seen.iter().find(|(other, _)| *other == id) {
+            return Err(Error::Setting(format!(
+                "{} and {} are the same file: each output needs its own path",
+                first.display(),
+                path.display()
+            )));
+        }
+        seen.push((id, path));
+        for &input in inputs {
+            if same_file(input, &target) {
+                return Err(Error::Setting(format!(
+                    "{} is an input of this command ({}); refusing to write over it",
+                    path.display(),
+                    input.display()
+                )));
+            }
+        }
     }
     Ok(())
+}
+
+/// A path that names the same file as every other path to it: the canonical path where the file
+/// exists, else the canonical folder and the file's name.
+fn file_identity(target: &Path) -> PathBuf {
+    if let Ok(p) = std::fs::canonicalize(target) {
+        return p;
+    }
+    let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match (std::fs::canonicalize(parent), target.file_name()) {
+        (Ok(dir), Some(name)) => dir.join(name),
+        _ => target.to_path_buf(),
+    }
+}
+
+/// Whether two existing paths are one file: the same device and inode (Unix), else the same
+/// canonical path.
+fn same_file(a: &Path, b: &Path) -> bool {
+    let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) else { return false };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        ma.dev() == mb.dev() && ma.ino() == mb.ino()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (ma, mb);
+        std::fs::canonicalize(a).ok() == std::fs::canonicalize(b).ok()
+    }
+}
+
+/// The scene's file, when the scene is a file and not a built-in name.
+fn scene_input(args: &SceneArgs) -> Vec<&Path> {
+    let p = Path::new(&args.scene);
+    if p.is_file() {
+        vec![p]
+    } else {
+        Vec::new()
+    }
 }
 
 fn renderer() -> Result<Renderer> {
@@ -175,14 +244,19 @@ fn info() -> Result<()> {
     println!("max texture size:    {}", l.max_texture_dimension_2d);
     println!("max storage binding: {} MiB", l.max_storage_buffer_binding_size >> 20);
     println!("max buffer size:     {} MiB", l.max_buffer_size >> 20);
-    println!("storage buffers per stage: {} (vsao binds 8 voxel slabs)", l.max_storage_buffers_per_shader_stage);
+    println!(
+        "storage buffers per stage: {} (vsao binds up to {}: 8 voxel slabs, the column pyramid, 3 multiresolution buffers)",
+        l.max_storage_buffers_per_shader_stage,
+        vsao::render::REQUIRED_STORAGE_BUFFERS
+    );
     Ok(())
 }
 
 fn render(a: RenderArgs) -> Result<()> {
-    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref(), a.stats.as_deref(), a.shaded.as_deref()] {
-        check_output(p)?;
-    }
+    check_outputs(
+        &[Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref(), a.stats.as_deref(), a.shaded.as_deref()],
+        &scene_input(&a.scene),
+    )?;
     if let Some(d) = &a.debug {
         if !d.is_dir() {
             return Err(Error::Io { path: d.clone(), reason: "the --debug folder does not exist".into() });
@@ -357,8 +431,7 @@ fn write_multires_debug(r: &Renderer, dir: &Path) -> Result<()> {
 }
 
 fn voxelize(a: VoxelizeArgs) -> Result<()> {
-    check_output(Some(&a.output))?;
-    check_output(a.meta.as_deref())?;
+    check_outputs(&[Some(a.output.as_path()), a.meta.as_deref()], &scene_input(&a.scene))?;
     let loaded = load(&a.scene)?;
     let settings = Settings {
         bins: a.bins,
@@ -388,9 +461,7 @@ fn le_bytes(words: &[u32]) -> Vec<u8> {
 }
 
 fn reference(a: ReferenceArgs) -> Result<()> {
-    for p in [Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref()] {
-        check_output(p)?;
-    }
+    check_outputs(&[Some(a.output.as_path()), a.exr.as_deref(), a.depth_out.as_deref()], &scene_input(&a.scene))?;
     let loaded = load(&a.scene)?;
     let radius = a.radius.unwrap_or(loaded.default_radius);
     let start = Instant::now();
@@ -433,8 +504,9 @@ fn read_image(path: &Path) -> Result<AoImage> {
 }
 
 fn compare_cmd(a: CompareArgs) -> Result<()> {
-    check_output(a.json.as_deref())?;
-    check_output(a.heatmap.as_deref())?;
+    let mut inputs = vec![a.a.as_path(), a.b.as_path()];
+    inputs.extend(a.depth.as_deref());
+    check_outputs(&[a.json.as_deref(), a.heatmap.as_deref()], &inputs)?;
     if !(a.heatmap_scale.is_finite() && a.heatmap_scale > 0.0) {
         return Err(Error::Setting(format!("--heatmap-scale {} must be > 0", a.heatmap_scale)));
     }
@@ -443,7 +515,12 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     let m = compare(&ia, &ib, depth.as_ref())?;
     let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },
                    "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_pixels": m.halo_pixels});
-    println!("{j}");
+    // The metrics line goes to standard output, unless an output file does (`-`).
+    if [a.json.as_deref(), a.heatmap.as_deref()].into_iter().flatten().any(image_io::is_stdout) {
+        eprintln!("{j}");
+    } else {
+        println!("{j}");
+    }
     if let Some(p) = &a.json {
         write_json(p, &j)?;
     }
@@ -455,7 +532,7 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
 }
 
 fn bench(a: BenchArgs) -> Result<()> {
-    check_output(a.json.as_deref())?;
+    check_outputs(&[a.json.as_deref()], &scene_input(&a.scene))?;
     if a.frames == 0 {
         return Err(Error::Setting("--frames must be at least 1".into()));
     }
@@ -488,8 +565,10 @@ fn bench(a: BenchArgs) -> Result<()> {
         };
         runs.push((run, mae));
     }
-    println!("adapter: {}", r.ctx.adapter_label());
-    println!(
+    // The table goes to standard output, or to stderr when the JSON does (`--json -`).
+    let mut t = String::new();
+    let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
+    let _ = writeln!(t,
         "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {} traversal{}, denoise {}, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
         method.name(),
         loaded.scene.name,
@@ -506,45 +585,46 @@ fn bench(a: BenchArgs) -> Result<()> {
         a.frames
     );
     let cell = |s: vsao::bench::Spread| format!("{:.2} [{:.2}-{:.2}]", s.median, s.min, s.max);
-    print!("{:<10}", "stage");
+    let _ = write!(t, "{:<10}", "stage");
     for (run, _) in &runs {
-        print!("{:>26}", format!("{} bins", run.settings.bins));
+        let _ = write!(t, "{:>26}", format!("{} bins", run.settings.bins));
     }
-    println!();
+    let _ = writeln!(t);
     for st in STAGES {
-        print!("{st:<10}");
+        let _ = write!(t, "{st:<10}");
         for (run, _) in &runs {
-            print!("{:>26}", cell(run.stage(st)));
+            let _ = write!(t, "{:>26}", cell(run.stage(st)));
         }
-        println!();
+        let _ = writeln!(t);
     }
-    print!("{:<10}", "total");
+    let _ = write!(t, "{:<10}", "total");
     for (run, _) in &runs {
-        print!("{:>26}", cell(run.total));
+        let _ = write!(t, "{:>26}", cell(run.total));
     }
-    println!();
+    let _ = writeln!(t);
     // The CPU's view of the same frames: what a frame costs the caller end to end, and each
     // stage's share (stages are submitted one by one while timed).
-    print!("{:<10}", "wall");
+    let _ = write!(t, "{:<10}", "wall");
     for (run, _) in &runs {
-        print!("{:>26}", cell(run.wall));
+        let _ = write!(t, "{:>26}", cell(run.wall));
     }
-    println!();
-    println!("wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
+    let _ = writeln!(t);
+    let _ = writeln!(t, "wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
     for st in STAGES {
-        print!("{st:<10}");
+        let _ = write!(t, "{st:<10}");
         for (run, _) in &runs {
-            print!("{:>26}", cell(run.stage_wall(st)));
+            let _ = write!(t, "{:>26}", cell(run.stage_wall(st)));
         }
-        println!();
+        let _ = writeln!(t);
     }
     if let Some(rt) = &reference {
-        print!("{:<10}", "mae");
+        let _ = write!(t, "{:<10}", "mae");
         for (_, mae) in &runs {
-            print!("{:>26}", format!("{:.4}", mae.unwrap_or(f64::NAN)));
+            let _ = write!(t, "{:>26}", format!("{:.4}", mae.unwrap_or(f64::NAN)));
         }
-        println!();
-        println!(
+        let _ = writeln!(t);
+        let _ = writeln!(
+            t,
             "reference: {:.1} ms on the CPU ({:.1} BVH + {:.1} trace, {:.2} Mrays/s, {} threads); speedup over it: {}",
             rt.total_ms(),
             rt.build_ms,
@@ -556,6 +636,11 @@ fn bench(a: BenchArgs) -> Result<()> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+    if a.json.as_deref().is_some_and(image_io::is_stdout) {
+        eprint!("{t}");
+    } else {
+        print!("{t}");
     }
     if let Some(p) = &a.json {
         let runs_json: Vec<_> = runs

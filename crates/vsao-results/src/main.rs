@@ -7,8 +7,10 @@
 //!
 //! Sections: the paper's §8 table (stages × bin counts), scaling with resolution, triangles, bins
 //! and samples, error against bins and samples (Fig. 1), reference against VSAO per model
-//! (Fig. 5), and the screen-space baselines (SSAO, GTAO) on the halo metric. `--quick` runs the
-//! same code at toy sizes, for the test suite.
+//! (Fig. 5), the screen-space baselines (SSAO, GTAO) on the halo metric, and every method at two
+//! radii (8% and 25% of the diagonal) with the paper's point stepping beside the exact traversal
+//! and the frame's cost against GTAO's. `--quick` runs the same code at toy sizes, for the test
+//! suite.
 
 mod plot;
 mod report;
@@ -196,6 +198,11 @@ impl Run {
         self.figure5()?;
         eprintln!("vsao-results: baselines");
         self.baselines(&[&default, &main])?;
+        eprintln!("vsao-results: two radii");
+        let helmet = if self.plan.models.join(HELMET).is_file() { Some(self.stage_model(HELMET, false)?) } else { None };
+        let mut scenes = vec![&default, &main];
+        scenes.extend(helmet.as_ref());
+        self.two_radii(&scenes, &main)?;
         report::footer(self);
         let md_path = self.out.join("results.md");
         let md = std::mem::take(&mut self.md);
@@ -223,8 +230,9 @@ impl Run {
         self.stage(format!("{name} (built-in)"), scene, false)
     }
 
+    /// The defaults at the scene's default radius (8% of its diagonal).
     fn settings(&self, s: &Staged) -> Settings {
-        Settings { radius: s.radius, ..Settings::paper() }
+        Settings { radius: s.radius, ..Settings::default() }
     }
 
     fn time(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<BenchRun> {
@@ -240,7 +248,12 @@ impl Run {
 
     /// A reference image and its depth (for the halo band), with the given seed.
     fn reference(&self, s: &Staged, size: u32, spp: u32, seed: u32) -> Result<(AoImage, AoImage)> {
-        let img = RayScene::new(&s.scene.mesh)?.render(&s.view(size), spp, s.radius, seed, &|_| {})?;
+        self.reference_at(s, size, spp, seed, s.radius)
+    }
+
+    /// As [`Run::reference`], at another radius.
+    fn reference_at(&self, s: &Staged, size: u32, spp: u32, seed: u32, radius: f32) -> Result<(AoImage, AoImage)> {
+        let img = RayScene::new(&s.scene.mesh)?.render(&s.view(size), spp, radius, seed, &|_| {})?;
         Ok((img.ao, img.depth))
     }
 
@@ -296,7 +309,7 @@ impl Run {
             ("scaling_resolution.png", "Cost against resolution", "pixels", &by_size),
             ("scaling_triangles.png", "Cost against triangle count (every model + floor)", "triangles", &tri),
             ("scaling_bins.png", "Cost against bin count", "bins per pixel", &by_bins),
-            ("scaling_samples.png", "Cost against sample count", "samples per pixel (2 steps each)", &by_samples),
+            ("scaling_samples.png", "Cost against sample count", "directions per pixel (exact traversal)", &by_samples),
         ];
         for (file, title, x, runs) in plots {
             // The triangle sweep runs every model; the others run the main one.
@@ -419,6 +432,70 @@ impl Run {
         Ok(())
     }
 
+    /// Every method at 8% and 25% of each scene's diagonal (MAE, bias, SSIM), the paper's point
+    /// stepping beside the exact traversal in a figure, and the frame's cost against GTAO's in the
+    /// same run.
+    fn two_radii(&mut self, scenes: &[&Staged], main: &Staged) -> Result<()> {
+        let size = self.plan.quality_size;
+        let spp = self.plan.reference_spp;
+        let mut rows = Vec::new();
+        let mut figure = Vec::new();
+        for (k, s) in scenes.iter().enumerate() {
+            for fraction in RADII {
+                let radius = s.radius * fraction / DEFAULT_RADIUS_FRACTION;
+                let (reference, _) = self.reference_at(s, size, spp, 0, radius)?;
+                let base = Settings { radius, ..Settings::default() };
+                let variants = [
+                    ("vsao", Method::Vsao, base),
+                    ("vsao-full", Method::VsaoFull, base),
+                    ("vsao, --denoise 0", Method::Vsao, Settings { denoise: 0, ..base }),
+                    ("vsao, --preset paper", Method::Vsao, Settings { radius, ..Settings::paper() }),
+                    ("ssao", Method::Ssao, base),
+                    ("gtao", Method::Gtao, base),
+                ];
+                let mut per = Vec::new();
+                for (name, method, settings) in variants {
+                    let ao = self.render(s, size, &settings, method)?;
+                    let m = compare(&ao, &reference, None)?;
+                    // The figure: the default scene at the larger radius.
+                    if k == 0 && fraction == RADII[1] && matches!(name, "vsao" | "vsao, --denoise 0" | "vsao, --preset paper") {
+                        figure.push((name, ao.clone()));
+                    }
+                    per.push((name.to_string(), m));
+                }
+                if k == 0 && fraction == RADII[1] {
+                    figure.insert(0, ("reference", reference.clone()));
+                }
+                rows.push((s.name.clone(), fraction, per));
+            }
+        }
+        // Reference, point stepping, exact, exact + denoise; |error| below.
+        let order = ["reference", "vsao, --preset paper", "vsao, --denoise 0", "vsao"];
+        let reference = figure.iter().find(|(n, _)| *n == "reference").map(|(_, a)| a.clone()).expect("the reference is in the figure");
+        let mut top = Vec::new();
+        let mut bottom = Vec::new();
+        for want in order {
+            let (_, ao) = figure.iter().find(|(n, _)| *n == want).expect("every panel was rendered");
+            top.push(ao_rgb(ao));
+            let (hm, hm_h) = heatmap(ao, &reference, HEATMAP_SCALE);
+            bottom.push(Rgb { width: size, height: hm_h, data: hm });
+        }
+        grid(&self.image_path("two_radii.png"), &[top, bottom])?;
+        // The frame's cost at the paper's table size, vsao against GTAO in the same run.
+        let table_size = self.plan.table_size;
+        let base = Settings { radius: main.radius, ..Settings::default() };
+        let mut cost = Vec::new();
+        for (name, method, settings) in [
+            ("gtao", Method::Gtao, base),
+            ("vsao", Method::Vsao, base),
+            ("vsao, --preset paper", Method::Vsao, Settings { radius: main.radius, ..Settings::paper() }),
+        ] {
+            cost.push((name, self.time(main, table_size, &settings, method)?));
+        }
+        report::two_radii(self, size, spp, &rows, main, table_size, &cost);
+        Ok(())
+    }
+
     /// Every mesh file in the models folder, by name.
     fn model_files(&self) -> Result<Vec<String>> {
         let dir = &self.plan.models;
@@ -432,6 +509,14 @@ impl Run {
         Ok(files)
     }
 }
+
+/// The helmet of `../shared/models/` (a real asset with open meshes), when present.
+const HELMET: &str = "flight-helmet/FlightHelmet.gltf";
+/// AO radii as fractions of the scene's bounding-box diagonal: where AO is faint and where it is
+/// strong. Every quality figure is given at both.
+const RADII: [f32; 2] = [0.08, 0.25];
+/// The fraction of the diagonal that `Scene::framed`'s default radius is.
+const DEFAULT_RADIUS_FRACTION: f32 = 0.08;
 
 /// Heatmap scale: |A − B| = 0.25 is the brightest colour.
 const HEATMAP_SCALE: f32 = 0.25;

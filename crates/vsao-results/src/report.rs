@@ -149,10 +149,20 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
     let _ = writeln!(md, "## The paper's table (§8): stages against bin count\n");
     let _ = writeln!(
         md,
-        "{}, {size}×{size}, {} samples × {} steps, radius {:.4} (8% of the model's diagonal), {:?} voxelizer, {:?} \
-         estimator. Median [min–max] over the timed frames; the headline table first, then the other. MAE against the \
-         reference below, at its own {} spp.\n",
-        main.name, s0.samples, s0.steps, s0.radius, s0.voxelizer, s0.estimator, run.plan.table_reference_spp
+        "{}, {size}×{size}, {} samples, {}, {} denoise passes, radius {:.4} (8% of the model's diagonal), {:?} \
+         voxelizer, {:?} estimator. Median [min–max] over the timed frames; the headline table first, then the other. \
+         MAE against the reference below, at its own {} spp.\n",
+        main.name,
+        s0.samples,
+        match s0.traversal {
+            vsao::settings::Traversal::Exact => "exact traversal".to_string(),
+            vsao::settings::Traversal::Steps => format!("{} point steps", s0.steps),
+        },
+        s0.denoise,
+        s0.radius,
+        s0.voxelizer,
+        s0.estimator,
+        run.plan.table_reference_spp
     );
     let mut data = Vec::new();
     for (method, runs) in tables {
@@ -225,7 +235,7 @@ pub fn scaling(
     let _ = writeln!(md, "## Scaling (method vsao)\n");
     let _ = writeln!(
         md,
-        "{}, 512 bins, 36 × 2 samples unless varied, at {}² but for the resolution sweep. The triangle sweep renders every \
+        "{}, the defaults (512 bins, 12 directions traversed exactly, 2 denoise passes) unless varied, at {}² but for the resolution sweep. The triangle sweep renders every \
          model with a floor, each framed to fill the view, so coverage and depth complexity change with the model too.\n",
         main.name, run.plan.scale_size
     );
@@ -354,7 +364,7 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
     let _ = writeln!(
         md,
         "{size}×{size}; every method on the same G-buffer with the same radius, and vsao, vsao-full and ssao with the same \
-         36 × 2 samples; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
+         12 directions (vsao exactly traversed), and the same 2 denoise passes for all; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
          [baselines.md](baselines.md)). Metrics against a {spp}-spp reference with `compare --depth`'s halo band.\n"
     );
     let mut data = Vec::new();
@@ -396,6 +406,72 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
         data.push(json!({"scene": scene, "methods": per_method.iter().map(|(m, r, x)| json!({"method": m.name(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
     }
     run.data.insert("baselines".into(), json!({"size": size, "reference_spp": spp, "scenes": data}));
+}
+
+/// One scene at one radius: each variant's name and metrics.
+pub type RadiusRow = (String, f32, Vec<(String, Metrics)>);
+
+pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &Staged, table_size: u32, cost: &[(&str, BenchRun)]) {
+    let image = rel(&run.images.join("two_radii.png"), &run.out);
+    let md = &mut run.md;
+    let _ = writeln!(md, "## AO at two radii: 8% and 25% of the scene's diagonal\n");
+    let _ = writeln!(
+        md,
+        "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
+         strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
+         12 directions, binary visibility, 2 denoise passes); `--denoise 0` the same without the denoiser; `--preset \
+         paper` the paper's 36 × 2 point steps with the area estimator; ssao and gtao on the same G-buffer, radius and \
+         denoiser. Bias is mean(method − reference): positive is too light.\n"
+    );
+    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
+    let mut data = Vec::new();
+    for (scene, fraction, per) in rows {
+        for (name, m) in per {
+            let _ = writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} |", fraction * 100.0, m.mae, m.bias, m.ssim);
+        }
+        let get = |want: &str| per.iter().find(|(n, _)| n == want).map(|(_, m)| m.clone());
+        data.push(json!({"scene": scene, "radius_fraction": fraction,
+                         "methods": per.iter().map(|(n, m)| json!({"method": n, "metrics": metrics_json(m)})).collect::<Vec<_>>()}));
+        if let (Some(v), Some(g), Some(p)) = (get("vsao"), get("gtao"), get("vsao, --preset paper")) {
+            let standing = if v.mae < g.mae { "below" } else { "not below" };
+            let _ = writeln!(
+                md,
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {standing} GTAO's {:.4}; the paper's point stepping {:.4}* | | | |",
+                fraction * 100.0,
+                v.mae,
+                g.mae,
+                p.mae
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nThe default scene at 25%: reference, the paper's point stepping, the exact traversal without and with the \
+         denoiser; below each, |method − reference| (0 to 0.25).\n\n![two radii]({image})\n"
+    );
+    let _ = writeln!(md, "### The frame's cost against GTAO's\n");
+    let _ = writeln!(
+        md,
+        "{}, {table_size}×{table_size}, radius 8% of the diagonal, the defaults; median over the timed frames, in one run \
+         (a ratio survives a noisy machine).\n",
+        main.name
+    );
+    let _ = writeln!(md, "| method | occlusion ms | denoise ms | frame ms | × gtao |\n|---|---|---|---|---|");
+    let gtao = cost.iter().find(|(n, _)| *n == "gtao").map_or(f64::NAN, |(_, r)| r.headline_total());
+    let mut cost_json = Vec::new();
+    for (name, r) in cost {
+        let total = r.headline_total();
+        let _ = writeln!(
+            md,
+            "| {name} | {:.1} | {:.1} | {total:.1} | {:.2} |",
+            r.headline("occlusion").median,
+            r.headline("denoise").median,
+            total / gtao
+        );
+        cost_json.push(json!({"method": name, "run": run_json(r), "ratio_to_gtao": total / gtao}));
+    }
+    let _ = writeln!(md);
+    run.data.insert("two_radii".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json}));
 }
 
 pub fn footer(run: &mut Run) {

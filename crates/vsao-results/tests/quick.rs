@@ -37,9 +37,14 @@ fn quick_run_writes_every_section() {
         .unwrap();
     assert!(status.success(), "vsao-results --quick failed: {status}");
     let md = std::fs::read_to_string(out.path().join("results.md")).unwrap();
-    for heading in
-        ["## The paper's table", "## Scaling", "## Quality against bins", "## Reference against VSAO", "## Screen-space baselines"]
-    {
+    for heading in [
+        "## The paper's table",
+        "## Scaling",
+        "## Quality against bins",
+        "## Reference against VSAO",
+        "## Screen-space baselines",
+        "## AO at two radii",
+    ] {
         assert!(md.contains(heading), "results.md lacks {heading}");
     }
     assert!(md.contains("`--quick` run"), "a quick run must say so");
@@ -54,6 +59,7 @@ fn quick_run_writes_every_section() {
         "figure5_models.png",
         "baselines_0.png",
         "baselines_1.png",
+        "two_radii.png",
     ] {
         let p = out.path().join("results").join(img);
         assert!(is_png(&p), "{} is missing or not a PNG", p.display());

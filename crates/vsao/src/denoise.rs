@@ -5,7 +5,7 @@
 //! Every method's AO goes through the same filter when [`crate::Settings::denoise`] is above 0, so
 //! that VSAO and the screen-space baselines are compared on equal terms.
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, storage_texture_entry, texture_entry, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
 use crate::timing::GpuTimer;
 
@@ -23,33 +23,9 @@ pub struct DenoiseGroups {
 impl DenoisePass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> DenoisePass {
         let device = &ctx.device;
-        let texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_denoise_layout"),
-            entries: &[
-                texture(0),
-                texture(1),
-                texture(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: VISIBILITY_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[texture_entry(0), texture_entry(1), texture_entry(2), storage_texture_entry(3, VISIBILITY_FORMAT)],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_denoise_shader"),

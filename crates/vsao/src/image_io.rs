@@ -1,5 +1,14 @@
-//! Image files. Every output is written under a temporary name in the same folder and renamed
-//! into place when complete, so an error never leaves a partial file that looks like a result.
+//! Image files, and how every output reaches its path ([`write_atomic`]):
+//!
+//! - a regular file, or a path where nothing is: written under a temporary name in the same folder
+//!   and renamed into place when complete, so an error never leaves a partial file that looks like
+//!   a result;
+//! - a symbolic link: resolved, and its target written as above, beside the target; the link stays
+//!   as it is. A dangling link is created through, as `cp` does: its target is written;
+//! - anything else (a FIFO, a character or block device, a socket): written in place, in one
+//!   stream, with no rename, so that nothing is ever replaced; a failed write (`/dev/full`) is
+//!   reported;
+//! - `-`: standard output.
 //!
 //! The AO image format: a 16-bit grey + alpha PNG, grey = visibility in [0, 1] stored linearly
 //! (1 = unoccluded), alpha = 0 on background pixels. The EXR holds the same values as floats in
@@ -40,23 +49,84 @@ impl AoImage {
     }
 }
 
-/// Writes `bytes` produced by `fill` to `path` atomically: a temporary file beside it, fsynced,
-/// then renamed over `path`. On any error the temporary file is removed.
+/// The path that names standard output.
+pub const STDOUT_PATH: &str = "-";
+
+/// Whether `path` names standard output (`-`).
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == STDOUT_PATH
+}
+
+/// Where a write to `path` goes. Where something is there (through any links, which the kernel
+/// follows): a regular file is replaced at its canonical path, beside itself, so a link to it
+/// stays a link; anything else (a FIFO, a device, a terminal, `/dev/stdout`'s pipe) is opened by
+/// the name given. Where nothing is: a dangling link is followed, link by link (up to 40, as the
+/// kernel does), to the path its target would have, which is created.
+pub fn resolve_output(path: &Path) -> Result<PathBuf> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => return std::fs::canonicalize(path).map_err(|e| Error::io(path, e)),
+        Ok(_) => return Ok(path.to_path_buf()),
+        Err(_) => {}
+    }
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p).map_err(|e| Error::io(&p, e))?;
+                p = if target.is_absolute() { target } else { p.parent().unwrap_or(Path::new("")).join(target) };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(Error::Io { path: path.into(), reason: "too many levels of symbolic links".into() })
+}
+
+/// Writes what `fill` produces to `path`, by the rule for what is there (see the module docs):
+/// atomically for a regular file or a new path (a symbolic link's target, for a link), in place
+/// for a FIFO, device or socket, and to standard output for `-`.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
-    let tmp = temp_path(path);
+    if is_stdout(path) {
+        let stdout = std::io::stdout();
+        let mut w = std::io::BufWriter::new(stdout.lock());
+        return fill(&mut w).and_then(|_| w.flush()).map_err(|e| Error::io(Path::new("standard output"), e));
+    }
+    let target = resolve_output(path)?;
+    match std::fs::metadata(&target) {
+        Ok(m) if m.is_dir() => Err(Error::Io { path: path.into(), reason: "is a folder, not a file".into() }),
+        Ok(m) if !m.is_file() => write_in_place(path, &target, fill),
+        _ => write_replacing(path, &target, fill),
+    }
+}
+
+/// A regular file or a new one: a temporary file beside `target`, fsynced, then renamed over it.
+/// On any error the temporary file is removed. Errors name `shown`, the path the user gave.
+fn write_replacing(shown: &Path, target: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    let tmp = temp_path(target);
     let result = (|| -> std::io::Result<()> {
         let file = std::fs::File::create(&tmp)?;
         let mut w = std::io::BufWriter::new(file);
         fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, target)
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
+        return Err(Error::io(shown, e));
     }
     Ok(())
+}
+
+/// A FIFO, device or socket: opened for writing as it is and written in one stream. Nothing is
+/// created, truncated or renamed.
+fn write_in_place(shown: &Path, target: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    let result = (|| -> std::io::Result<()> {
+        let file = std::fs::OpenOptions::new().write(true).open(target)?;
+        let mut w = std::io::BufWriter::new(file);
+        fill(&mut w)?;
+        w.flush()
+    })();
+    result.map_err(|e| Error::io(shown, e))
 }
 
 fn temp_path(path: &Path) -> PathBuf {
@@ -108,15 +178,10 @@ pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
         (img.value[i], if img.covered[i] { 1.0f32 } else { 0.0 })
     });
     let image = Image::from_channels((img.width as usize, img.height as usize), channels);
-    // exr writes to a seekable file, so write the temporary file by path and rename it here.
-    let tmp = temp_path(path);
-    let result =
-        image.write().to_file(&tmp).map_err(|e| e.to_string()).and_then(|_| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
+    // exr writes to a seekable stream: encode in memory, then write like any other output.
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write().to_buffered(&mut bytes).map_err(|e| Error::io(path, e.to_string()))?;
+    write_atomic(path, |w| w.write_all(bytes.get_ref()))
 }
 
 /// Reads an EXR written by [`write_exr`] (or any EXR with a `Y`, `Z` or `R` channel; an `A`
@@ -145,7 +210,17 @@ pub fn read_exr(path: &Path) -> Result<AoImage> {
 /// present, is coverage (> half = covered), else every pixel is covered.
 pub fn read_png(path: &Path) -> Result<AoImage> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decode_png(std::io::BufReader::new(file), path)
+}
+
+/// As [`read_png`], from the bytes of a PNG in memory (standard output, say).
+pub fn read_png_bytes(bytes: &[u8]) -> Result<AoImage> {
+    decode_png(std::io::Cursor::new(bytes), Path::new("PNG bytes"))
+}
+
+/// Decodes a PNG from `source`; errors name `path`.
+fn decode_png<R: std::io::BufRead + std::io::Seek>(source: R, path: &Path) -> Result<AoImage> {
+    let mut decoder = png::Decoder::new(source);
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().map_err(|e| Error::io(path, format!("not a readable PNG: {e}")))?;
     let size = reader.output_buffer_size().ok_or_else(|| Error::io(path, "PNG too large"))?;

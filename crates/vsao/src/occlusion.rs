@@ -5,7 +5,7 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 use crate::voxelize::slab_layout;
 
@@ -44,32 +44,9 @@ impl OcclusionPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, level_layout: wgpu::BindGroupLayout) -> OcclusionPass {
         let device = &ctx.device;
         let slab_layout = slab_layout(ctx, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
-        let texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_occlusion_inputs_layout"),
-            entries: &[
-                texture(0),
-                texture(1),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: VISIBILITY_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[texture_entry(0), texture_entry(1), storage_texture_entry(2, VISIBILITY_FORMAT)],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_occlusion_shader"),

@@ -22,6 +22,8 @@
 
 const WORKGROUP: u32 = 8u;
 
+// The same read as occlusion.wgsl's: a WGSL function reads only the bindings its own module
+// declares, and this module declares the slabs read-write.
 fn voxel_word(px: vec2u, word: u32) -> u32 {
     let i = voxel_index(frame, px, word);
     switch voxel_slab(frame, word) {
