@@ -108,6 +108,11 @@ pub struct AoArgs {
     /// Passes of the edge-aware denoiser over the AO of any method, [0, 4]; 0 is off.
     #[arg(long)]
     pub denoise: Option<u32>,
+    /// Guard band: every stage covers a frustum wider than the image by this fraction of its size
+    /// on each side, [0, 0.5], so that geometry just off screen still occludes. The image keeps
+    /// its size.
+    #[arg(long)]
+    pub guard_band: Option<f32>,
     /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
     /// baselines ssao and gtao (same G-buffer, radius and samples; no voxels).
     #[arg(long, default_value = "vsao")]

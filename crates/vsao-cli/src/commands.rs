@@ -97,6 +97,9 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(n) = args.denoise {
         s.denoise = n;
     }
+    if let Some(g) = args.guard_band {
+        s.guard_band = g;
+    }
     if let Some(e) = &args.estimator {
         s.estimator = match e.as_str() {
             "area" => Estimator::Area,
@@ -338,6 +341,7 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "traversal": s.traversal.name(),
         "steps": s.steps,
         "denoise": s.denoise,
+        "guard_band": s.guard_band,
         "radius": s.radius,
         "estimator": format!("{:?}", s.estimator).to_lowercase(),
         "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
@@ -661,7 +665,7 @@ fn bench(a: BenchArgs) -> Result<()> {
             })
             .collect();
         let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
-                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
+                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": base.guard_band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                            "frames": a.frames, "runs": runs_json});
         if let Some(rt) = &reference {
             j["reference_ms"] = json!(rt.total_ms());

@@ -154,6 +154,22 @@ impl View {
         self.ray_vs(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)) * depth_vs
     }
 
+    /// The view widened by `fraction` of its width and height on each side (the guard band), with
+    /// the same eye, pixel size and centre, and the margins in pixels: pixel `(x, y)` of this view
+    /// is pixel `(x + mx, y + my)` of the wide one, on the same ray.
+    pub fn with_guard_band(&self, fraction: f32) -> (View, (u32, u32)) {
+        let (mx, my) = ((fraction * self.width as f32).round() as u32, (fraction * self.height as f32).round() as u32);
+        if (mx, my) == (0, 0) {
+            return (self.clone(), (0, 0));
+        }
+        let (w, h) = (self.width + 2 * mx, self.height + 2 * my);
+        // Same pixel size: the half-extents grow with the pixel counts. View::new derives the
+        // horizontal one from the aspect, tan_x = tan_y·W/H, which then grows by W'/W as well.
+        let tan_y = (0.5 * self.camera.fov_y_deg.to_radians()).tan() * h as f32 / self.height as f32;
+        let camera = Camera { fov_y_deg: 2.0 * tan_y.atan().to_degrees(), ..self.camera };
+        (View::new(camera, w, h), (mx, my))
+    }
+
     /// Projects a view-space point to pixel coordinates (fractional) and its view depth.
     pub fn project_vs(&self, p_vs: Vec3) -> (Vec2, f32) {
         let depth = -p_vs.z;

@@ -101,6 +101,29 @@ pub struct Renderer {
     serialize_stages: bool,
     /// The largest voxel grid kept in one buffer (see [`crate::voxelize`]).
     single_binding_bytes: u64,
+    /// The last frame's image within its guard-banded targets: margins and size, in pixels.
+    crop: Crop,
+}
+
+/// Where the requested image lies in the (guard-banded) targets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Crop {
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+}
+
+impl Crop {
+    /// The crop's pixels of a row-major image `full_width` wide with `per_pixel` values a pixel.
+    fn apply<T: Copy>(&self, data: &[T], full_width: u32, per_pixel: usize) -> Vec<T> {
+        let mut out = Vec::with_capacity((self.width * self.height) as usize * per_pixel);
+        for y in self.y..self.y + self.height {
+            let start = ((y * full_width + self.x) as usize) * per_pixel;
+            out.extend_from_slice(&data[start..start + self.width as usize * per_pixel]);
+        }
+        out
+    }
 }
 
 /// Resources of one image size and bin count.
@@ -170,6 +193,7 @@ impl Renderer {
             external_gbuffer: None,
             serialize_stages: false,
             single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
+            crop: Crop::default(),
         })
     }
 
@@ -360,6 +384,12 @@ impl Renderer {
         depth_vs: &wgpu::Texture,
         normal_vs: &wgpu::Texture,
     ) -> Result<FrameStats> {
+        if settings.guard_band > 0.0 {
+            return Err(Error::Setting(format!(
+                "--guard-band {}: a caller's G-buffer covers the view alone, with no guard band; set guard_band to 0",
+                settings.guard_band
+            )));
+        }
         for (name, tex, format) in [("depth_vs", depth_vs, DEPTH_VS_FORMAT), ("normal_vs", normal_vs, NORMAL_VS_FORMAT)] {
             if tex.format() != format || (tex.width(), tex.height()) != (view.width, view.height) {
                 return Err(Error::Setting(format!(
@@ -389,9 +419,13 @@ impl Renderer {
     ) -> Result<FrameStats> {
         settings.validate()?;
         view.camera.validate()?;
+        // Every stage runs over the guard-banded view; read-backs crop to the requested one.
+        let (wide, (mx, my)) = view.with_guard_band(settings.guard_band);
+        let view = &wide;
         self.check_size(view.width, view.height, settings.bins)?;
         let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range, self.unclipped_near());
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
+        self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
         let uniforms = frame_uniforms(view, range, settings, &t.grid.layout);
@@ -504,6 +538,9 @@ impl Renderer {
         let t = self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))?;
         let l = t.grid.layout;
         let expected = (l.width * l.height * l.words) as usize;
+        if self.crop.x != 0 || self.crop.y != 0 {
+            return Err(Error::Setting("loading a voxel grid needs a frame rendered without a guard band".into()));
+        }
         if raw.len() != expected {
             return Err(Error::Setting(format!("a voxel grid of {} words; expected {expected}", raw.len())));
         }
@@ -535,48 +572,52 @@ impl Renderer {
     }
 
     /// The last frame's multiresolution buffer (method `vsao`): its layout and every texel as
-    /// `[concave curvature, depth discontinuity, AO, flags]`.
+    /// `[concave curvature, depth discontinuity, AO, flags]`, over the guard-banded frame.
     pub fn read_multires(&self) -> Result<(crate::multires::MultiresLayout, Vec<[f32; 4]>)> {
         let t = self.targets()?;
         Ok((t.multires.layout.clone(), t.multires.read(&self.ctx)?))
     }
 
-    /// vsao's own G-buffer textures (view depth, view-space normals) of the last frame.
+    /// vsao's own G-buffer textures (view depth, view-space normals) of the last frame, over the
+    /// guard-banded frame.
     pub fn gbuffer_textures(&self) -> Result<(&wgpu::Texture, &wgpu::Texture)> {
         let t = self.targets()?;
         Ok((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs))
     }
 
-    /// The last frame's view depth (0 on background): vsao's G-buffer, or the caller's.
+    /// The last frame's view depth (0 on background): vsao's G-buffer, or the caller's; cropped to
+    /// the requested image when a guard band widened the frame.
     pub fn read_depth(&self) -> Result<AoImage> {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(self.external_gbuffer.as_ref().unwrap_or(&t.gbuffer.depth_vs))?;
-        let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
+        let value = self.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
         let covered = value.iter().map(|&d| d > 0.0).collect();
-        Ok(AoImage { width: t.width, height: t.height, value, covered })
+        Ok(AoImage { width: self.crop.width, height: self.crop.height, value, covered })
     }
 
     /// The last frame's AO: visibility in [0, 1], covered where the G-buffer has geometry.
     pub fn read_ao(&self) -> Result<AoImage> {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(&t.visibility)?;
-        let value: Vec<f32> = bytemuck::cast_slice(&bytes).to_vec();
+        let value = self.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
         let covered = self.read_depth()?.covered;
-        Ok(AoImage { width: t.width, height: t.height, value, covered })
+        Ok(AoImage { width: self.crop.width, height: self.crop.height, value, covered })
     }
 
     /// The last frame's view-space normals (zero on background).
     pub fn read_normals(&self) -> Result<Vec<Vec3>> {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(&t.gbuffer.normal_vs)?;
-        let halves: &[u16] = bytemuck::cast_slice(&bytes);
+        let halves = self.crop.apply(bytemuck::cast_slice::<u8, u16>(&bytes), t.width, 4);
         Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
     }
 
-    /// The last frame's voxel grid in the raw-dump layout, with its bin range.
+    /// The last frame's voxel grid in the raw-dump layout, cropped to the requested image, with
+    /// its bin range.
     pub fn read_voxels(&self) -> Result<(Vec<u32>, BinRange)> {
         let t = self.targets()?;
-        Ok((t.grid.read_raw(&self.ctx)?, t.grid.range))
+        let raw = t.grid.read_raw(&self.ctx)?;
+        Ok((self.crop.apply(&raw, t.width, t.grid.layout.words as usize), t.grid.range))
     }
 }
 

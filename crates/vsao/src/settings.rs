@@ -9,6 +9,8 @@ pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
 pub const MAX_SAMPLES: u32 = 1024;
 pub const MAX_STEPS: u32 = 32;
+/// Widest guard band: half the image on each side (4× the pixels).
+pub const MAX_GUARD_BAND: f32 = 0.5;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
 /// Most multiresolution levels: level 7 is 1/128 of the image a side.
@@ -102,6 +104,11 @@ pub struct Settings {
     pub depth_threshold: f32,
     /// Passes of the edge-aware spatial denoiser over the AO, [0, 4]; 0 turns it off.
     pub denoise: u32,
+    /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
+    /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen
+    /// still occludes; the image keeps its size. Directions that leave even the wider frustum
+    /// count as open. Costs (1 + 2·band)² the pixels in every stage.
+    pub guard_band: f32,
 }
 
 impl Default for Settings {
@@ -134,22 +141,34 @@ impl Settings {
             curvature_threshold: 0.05,
             depth_threshold: 0.02,
             denoise: 0,
+            guard_band: 0.0,
         }
     }
-    /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes.
+    /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, a 10% guard band.
     pub fn low() -> Settings {
-        Settings { bins: 128, samples: 6, ..Settings::high() }
+        Settings { bins: 128, samples: 6, guard_band: 0.1, ..Settings::high() }
     }
-    /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes.
+    /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes, a 10% guard band.
     pub fn medium() -> Settings {
-        Settings { bins: 256, samples: 8, ..Settings::high() }
+        Settings { bins: 256, samples: 8, guard_band: 0.1, ..Settings::high() }
     }
     /// The default: the paper's 512 bins, 12 directions each traversed exactly, binary
-    /// visibility, two denoise passes. Measured at 512², radius 25% of the diagonal, against the
-    /// 256-spp reference (docs/results.md): default scene MAE 0.026, bunny 0.012, against 0.023 and
-    /// 0.010 with 36 directions at three times the occlusion cost.
+    /// visibility, two denoise passes, a guard band of 25% on each side. Measured at 512², radius
+    /// 25% of the diagonal, against the 256-spp reference: without the guard band, default scene
+    /// MAE 0.026 and bunny 0.012 (0.023 and 0.010 with 36 directions, at three times the occlusion
+    /// cost); with guard bands of 10%, 15% and 25% the default scene's MAE is 0.021, 0.019 and 0.016
+    /// (bias +0.011, +0.009, +0.005), the bunny's 0.012 throughout. The frame's cost against GTAO's
+    /// in the same run (bunny + floor, 1024², lavapipe, GTAO with the same guard band) is 4.3× at
+    /// 10% and 4.4× at 25%.
     pub fn high() -> Settings {
-        Settings { samples: 12, traversal: Traversal::Exact, estimator: Estimator::Visibility, denoise: 2, ..Settings::paper() }
+        Settings {
+            samples: 12,
+            traversal: Traversal::Exact,
+            estimator: Estimator::Visibility,
+            denoise: 2,
+            guard_band: 0.25,
+            ..Settings::paper()
+        }
     }
     /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes.
     pub fn ultra() -> Settings {
@@ -188,6 +207,9 @@ impl Settings {
         if !(1..=MAX_LEVELS).contains(&self.levels) {
             return Err(Error::Setting(format!("--levels {} is outside [1, {MAX_LEVELS}]", self.levels)));
         }
+        if !(0.0..=MAX_GUARD_BAND).contains(&self.guard_band) {
+            return Err(Error::Setting(format!("--guard-band {} is outside [0, {MAX_GUARD_BAND}]", self.guard_band)));
+        }
         if self.denoise > MAX_DENOISE {
             return Err(Error::Setting(format!("--denoise {} is outside [0, {MAX_DENOISE}]", self.denoise)));
         }
@@ -219,7 +241,7 @@ mod tests {
         }
         let p = Settings::paper();
         assert_eq!((p.bins, p.samples, p.steps), (512, 36, 2));
-        assert_eq!((p.traversal, p.estimator, p.denoise), (Traversal::Steps, Estimator::Area, 0));
+        assert_eq!((p.traversal, p.estimator, p.denoise, p.guard_band), (Traversal::Steps, Estimator::Area, 0, 0.0));
         assert_eq!(Settings::default(), Settings::high());
         assert_eq!(Settings::default().traversal, Traversal::Exact);
         assert!(Settings::preset("max").is_err());
@@ -247,6 +269,8 @@ mod tests {
             (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "--curvature-threshold"),
             (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "--depth-threshold"),
             (Settings { denoise: 5, ..Settings::paper() }, "--denoise"),
+            (Settings { guard_band: 0.6, ..Settings::paper() }, "--guard-band"),
+            (Settings { guard_band: f32::NAN, ..Settings::paper() }, "--guard-band"),
         ];
         for (s, flag) in cases {
             assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");

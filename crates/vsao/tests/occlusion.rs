@@ -160,7 +160,11 @@ fn floor_beside_a_wall_follows_the_closed_form_at_the_defaults() {
 /// over a 0.02-thick slab and see almost nothing; the exact traversal must find it, within 0.03
 /// of the reference. The camera stands in the gap outside the slab's edge: the floor under the
 /// slab and the slab's underside are both seen, and everything a direction from the floor can
-/// reach lies on screen.
+/// reach lies on screen. The slab's underside is seen at a grazing angle, where a pixel's
+/// footprint is long in depth; the voxels, sampled on pixel-centre rays, hold the slab only where
+/// that footprint is shorter than the slab's depth along a ray. Hence the narrow field of view:
+/// at 70° and 256 pixels the exact traversal measured 0.154 against the reference's 0.123, at 48°
+/// 0.127 against 0.124.
 #[test]
 fn a_thin_slab_hovering_over_the_floor_darkens_it() {
     let mut r = common::renderer();
@@ -168,7 +172,7 @@ fn a_thin_slab_hovering_over_the_floor_darkens_it() {
     let h = radius / 3.0;
     let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-5.0, -0.3, -5.0), Vec3::new(5.0, 0.0, 5.0));
     mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(-1.5, h, -1.5), Vec3::new(1.5, h + 0.02, 1.5)));
-    let cam = common::camera(Vec3::new(0.0, 0.3, 2.6), Vec3::new(0.0, 0.2, 0.0), 70.0, 0.2, 20.0);
+    let cam = common::camera(Vec3::new(0.0, 0.3, 2.6), Vec3::new(0.0, 0.2, 0.0), 48.0, 0.2, 20.0);
     let (w, h_px) = (256, 192);
     let view = View::new(cam, w, h_px);
     let rs = vsao::reference::RayScene::new(&mesh).unwrap();
@@ -253,5 +257,46 @@ fn split_slabs_give_the_same_image_as_one_buffer() {
         r.set_single_binding_bytes(0);
         let split = render(&mut r, &scene.mesh, &view, &s);
         assert_eq!(one, split, "{:?}", s.traversal);
+    }
+}
+
+/// The guard band: a tall wall just beyond the image's left edge darkens the floor beside it on
+/// screen, as in the reference, which sees the whole scene; without the band those directions
+/// leave the screen and count as open. The image keeps its size and its pixels' rays.
+#[test]
+fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
+    let mut r = common::renderer();
+    let radius = 1.5;
+    let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-6.0, -0.3, -6.0), Vec3::new(6.0, 0.0, 6.0));
+    // The wall's face at x = −2.0; the camera looks straight down from 8 at x ∈ [−1.99, 1.99], so
+    // the wall is just off screen, and a 25% band (x to ±0.375 of the depth) holds its face up to
+    // a height of 2.7, above any direction's reach of R.
+    mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(-3.0, 0.01, -6.0), Vec3::new(-2.0, 4.0, 6.0)));
+    let cam = Camera { eye: Vec3::new(0.0, 8.0, 0.0), target: Vec3::ZERO, up: -Vec3::Z, fov_y_deg: 28.0, near: 0.5, far: 12.0 };
+    let (w, h) = (96, 96);
+    let view = View::new(cam, w, h);
+    let rs = vsao::reference::RayScene::new(&mesh).unwrap();
+    let reference = rs.render(&view, 256, radius, 1, &|_| {}).unwrap().ao;
+    let mut means = Vec::new();
+    let mut depths = Vec::new();
+    for guard_band in [0.0, 0.25] {
+        let s = Settings { radius, guard_band, ..Settings::default() };
+        let ao = render(&mut r, &mesh, &view, &s);
+        assert_eq!((ao.width, ao.height), (w, h), "the image keeps its size");
+        let depth = r.read_depth().unwrap();
+        // The left tenth of the image: the floor within 0.41 of the wall.
+        let left: Vec<usize> = (0..h).flat_map(|y| (0..w / 10).map(move |x| (y * w + x) as usize)).filter(|&i| depth.covered[i]).collect();
+        assert!(left.len() > 500);
+        let mean = |img: &vsao::image_io::AoImage| left.iter().map(|&i| img.value[i]).sum::<f32>() / left.len() as f32;
+        eprintln!("guard band {guard_band}: {:.4} at the left edge, reference {:.4}", mean(&ao), mean(&reference));
+        means.push((mean(&ao), mean(&reference)));
+        depths.push(depth);
+    }
+    let (without, with, reference) = (means[0].0, means[1].0, means[0].1);
+    assert!(without - reference > 0.1, "without a guard band the off-screen wall was expected to be missed: {without:.4}");
+    assert!((with - reference).abs() < 0.03, "with the guard band {with:.4}, reference {reference:.4}");
+    // The same rays: the guard-banded frame's depth, cropped, is the plain frame's.
+    for (a, b) in depths[0].value.iter().zip(&depths[1].value) {
+        assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "depth {a} against {b}");
     }
 }

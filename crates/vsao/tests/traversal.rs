@@ -191,7 +191,15 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let (mut checked, mut ties, mut hits) = (0usize, 0usize, 0usize);
     for (bins, radius) in [(128u32, 1.5f32), (256, 0.6), (64, 3.0)] {
-        let s = Settings { bins, radius, traversal: Traversal::Exact, estimator: Estimator::Visibility, samples: 1, ..Settings::default() };
+        let s = Settings {
+            bins,
+            radius,
+            traversal: Traversal::Exact,
+            estimator: Estimator::Visibility,
+            samples: 1,
+            guard_band: 0.0,
+            ..Settings::default()
+        };
         r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
         let (_, range) = r.read_voxels().unwrap();
         let raw = random_grid(&mut rng, w, h, bins);
