@@ -160,7 +160,7 @@ impl View {
     pub fn with_guard_band(&self, fraction: f32) -> (View, (u32, u32)) {
         let (mx, my) = ((fraction * self.width as f32).round() as u32, (fraction * self.height as f32).round() as u32);
         if (mx, my) == (0, 0) {
-            return (self.clone(), (0, 0));
+            return (*self, (0, 0));
         }
         let (w, h) = (self.width + 2 * mx, self.height + 2 * my);
         // Same pixel size: the half-extents grow with the pixel counts. View::new derives the
