@@ -149,9 +149,9 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
     let _ = writeln!(md, "## The paper's table (§8): stages against bin count\n");
     let _ = writeln!(
         md,
-        "{}, {size}×{size}, {} samples, {}, {} denoise passes, radius {:.4} (8% of the model's diagonal), {:?} \
-         voxelizer, {:?} estimator. Median [min–max] over the timed frames; the headline table first, then the other. \
-         MAE against the reference below, at its own {} spp.\n",
+        "{}, {size}×{size}, {} samples, {}, {} denoise passes, a {:.0}% guard band, radius {:.4} (8% of the model's \
+         diagonal), {:?} voxelizer, {:?} estimator. Median [min–max] over the timed frames; the headline table first, \
+         then the other. MAE against the reference below, at its own {} spp.\n",
         main.name,
         s0.samples,
         match s0.traversal {
@@ -159,6 +159,7 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
             vsao::settings::Traversal::Steps => format!("{} point steps", s0.steps),
         },
         s0.denoise,
+        s0.guard_band * 100.0,
         s0.radius,
         s0.voxelizer,
         s0.estimator,
@@ -235,7 +236,7 @@ pub fn scaling(
     let _ = writeln!(md, "## Scaling (method vsao)\n");
     let _ = writeln!(
         md,
-        "{}, the defaults (512 bins, 12 directions traversed exactly, 2 denoise passes) unless varied, at {}² but for the resolution sweep. The triangle sweep renders every \
+        "{}, the defaults (512 bins, 12 directions traversed exactly, 2 denoise passes, a 25% guard band) unless varied, at {}² but for the resolution sweep. The triangle sweep renders every \
          model with a floor, each framed to fill the view, so coverage and depth complexity change with the model too.\n",
         main.name, run.plan.scale_size
     );
@@ -364,7 +365,7 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
     let _ = writeln!(
         md,
         "{size}×{size}; every method on the same G-buffer with the same radius, and vsao, vsao-full and ssao with the same \
-         12 directions (vsao exactly traversed), and the same 2 denoise passes for all; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
+         12 directions (vsao exactly traversed), and the same 2 denoise passes and 25% guard band for all; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
          [baselines.md](baselines.md)). Metrics against a {spp}-spp reference with `compare --depth`'s halo band.\n"
     );
     let mut data = Vec::new();
@@ -419,9 +420,11 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         md,
         "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
          strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
-         12 directions, binary visibility, 2 denoise passes); `--denoise 0` the same without the denoiser; `--preset \
-         paper` the paper's 36 × 2 point steps with the area estimator; ssao and gtao on the same G-buffer, radius and \
-         denoiser. Bias is mean(method − reference): positive is too light.\n"
+         12 directions, binary visibility, 2 denoise passes, a {guard:.0}% guard band); `--denoise 0` the same without \
+         the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao \
+         and gtao on the same G-buffer, radius, denoiser and guard band. Bias is mean(method − reference): positive is \
+         too light.\n",
+        guard = vsao::Settings::default().guard_band * 100.0
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
     let mut data = Vec::new();

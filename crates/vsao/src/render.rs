@@ -243,8 +243,9 @@ impl Renderer {
         self.voxelize_pass.unclipped_near
     }
 
-    /// Checks an image size and bin count against the device's limits, naming what is exceeded.
-    pub fn check_size(&self, width: u32, height: u32, bins: u32) -> Result<()> {
+    /// Checks an image size, bin count and multiresolution level count against the device's
+    /// limits, naming what is exceeded.
+    pub fn check_size(&self, width: u32, height: u32, bins: u32, levels: u32) -> Result<()> {
         let limits = self.ctx.device.limits();
         if width == 0 || height == 0 {
             return Err(Error::Setting(format!("--size {width}x{height}: width and height must be at least 1")));
@@ -260,6 +261,14 @@ impl Renderer {
                 "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
                 layout.slab_bytes() >> 20,
                 layout.total_bytes() >> 20,
+                slab_limit >> 20
+            )));
+        }
+        let multires = crate::multires::MultiresLayout::new(width, height, levels).texels as u64 * crate::multires::TEXEL_BYTES;
+        if multires > slab_limit {
+            return Err(Error::Setting(format!(
+                "--size {width}x{height} with {levels} levels needs a multiresolution buffer of {} MiB, over the adapter's {} MiB storage binding limit",
+                multires >> 20,
                 slab_limit >> 20
             )));
         }
@@ -421,8 +430,15 @@ impl Renderer {
         view.camera.validate()?;
         // Every stage runs over the guard-banded view; read-backs crop to the requested one.
         let (wide, (mx, my)) = view.with_guard_band(settings.guard_band);
+        let (asked_width, asked_height) = (view.width, view.height);
         let view = &wide;
-        self.check_size(view.width, view.height, settings.bins)?;
+        self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
+            Error::Setting(m) if (mx, my) != (0, 0) => Error::Setting(format!(
+                "{m} (the {asked_width}x{asked_height} image widened by --guard-band {}; a smaller band or size fits)",
+                settings.guard_band
+            )),
+            e => e,
+        })?;
         let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range, self.unclipped_near());
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };

@@ -146,33 +146,34 @@ impl Settings {
     }
     /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, a 10% guard band.
     pub fn low() -> Settings {
-        Settings { bins: 128, samples: 6, guard_band: 0.1, ..Settings::high() }
+        Settings { bins: 128, samples: 6, ..Settings::high() }
     }
     /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes, a 10% guard band.
     pub fn medium() -> Settings {
-        Settings { bins: 256, samples: 8, guard_band: 0.1, ..Settings::high() }
+        Settings { bins: 256, samples: 8, ..Settings::high() }
     }
     /// The default: the paper's 512 bins, 12 directions each traversed exactly, binary
-    /// visibility, two denoise passes, a guard band of 25% on each side. Measured at 512², radius
+    /// visibility, two denoise passes, a guard band of 10% on each side. Measured at 512², radius
     /// 25% of the diagonal, against the 256-spp reference: without the guard band, default scene
     /// MAE 0.026 and bunny 0.012 (0.023 and 0.010 with 36 directions, at three times the occlusion
     /// cost); with guard bands of 10%, 15% and 25% the default scene's MAE is 0.021, 0.019 and 0.016
     /// (bias +0.011, +0.009, +0.005), the bunny's 0.012 throughout. The frame's cost against GTAO's
     /// in the same run (bunny + floor, 1024², lavapipe, GTAO with the same guard band) is 4.3× at
-    /// 10% and 4.4× at 25%.
+    /// 10% and 4.4× at 25%. The default is 10%, not 25%: a band of 25% makes a 2048² frame 3072²,
+    /// whose multiresolution buffer is over WebGPU's 128 MiB binding limit.
     pub fn high() -> Settings {
         Settings {
             samples: 12,
             traversal: Traversal::Exact,
             estimator: Estimator::Visibility,
             denoise: 2,
-            guard_band: 0.25,
+            guard_band: 0.1,
             ..Settings::paper()
         }
     }
-    /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes.
+    /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes, a 25% guard band.
     pub fn ultra() -> Settings {
-        Settings { bins: 1024, samples: 36, ..Settings::high() }
+        Settings { bins: 1024, samples: 36, guard_band: 0.25, ..Settings::high() }
     }
 
     /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).

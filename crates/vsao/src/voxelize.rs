@@ -10,9 +10,9 @@
 //!
 //! On the GPU the grid is one storage buffer when it fits in [`SINGLE_BINDING_BYTES`] (WebGPU's
 //! default binding limit, 128 MiB: 1024² at 1024 bins, 2048² at 256), so that every read and
-//! write addresses one buffer. A larger grid is split over `slabs = ⌈bins / 128⌉` buffers of
-//! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel: one 128-bin slab a buffer, as the
-//! paper's 4 × 128-bit targets for 512 bins, which keeps every binding under 128 MiB up to 4K.
+//! write addresses one buffer. A larger grid is split over the fewest `slabs` (up to 8) of
+//! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel that each fit that limit, as the paper
+//! splits 512 bins over 4 × 128-bit targets: 4K at 1024 bins takes 8 slabs of 127 MiB.
 //! Word `w` of pixel `(x, y)` is element `(y·W + x)·words_per_slab + w % words_per_slab` of slab
 //! `w / words_per_slab`. Every shader reads this layout through the helpers in
 //! `shaders/common.wgsl`.
@@ -45,8 +45,6 @@ use crate::scene::Mesh;
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
 
-/// Bins per slab: one 128-bit target of the paper.
-pub const BINS_PER_SLAB: u32 = 128;
 /// The most slabs a shader binds (1024 bins).
 pub const MAX_SLABS: u32 = 8;
 /// The largest grid kept in one buffer: WebGPU's default `max_storage_buffer_binding_size`. In
@@ -89,12 +87,14 @@ impl VoxelLayout {
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
         VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES)
     }
-    /// As [`VoxelLayout::new`], splitting the grid into slabs above `single_binding_bytes`.
+    /// As [`VoxelLayout::new`], with slabs of at most `single_binding_bytes`: the fewest slabs
+    /// (up to [`MAX_SLABS`]) that fit, else as many as there are (the size check then refuses).
     pub fn with_single_binding(width: u32, height: u32, bins: u32, single_binding_bytes: u64) -> VoxelLayout {
-        let words = bins / 32;
-        let grid_bytes = tiled_plane_words((width, height)) * words as u64 * 4;
-        let slabs = if grid_bytes <= single_binding_bytes { 1 } else { bins.div_ceil(BINS_PER_SLAB).max(1) };
-        VoxelLayout { width, height, bins, words, slabs, words_per_slab: words.div_ceil(slabs).max(1) }
+        let words = (bins / 32).max(1);
+        let plane_bytes = tiled_plane_words((width, height)) * 4;
+        let max_slabs = MAX_SLABS.min(words);
+        let slabs = (1..=max_slabs).find(|&s| words.div_ceil(s) as u64 * plane_bytes <= single_binding_bytes).unwrap_or(max_slabs);
+        VoxelLayout { width, height, bins, words: bins / 32, slabs, words_per_slab: words.div_ceil(slabs) }
     }
     /// Bytes of one slab buffer.
     pub fn slab_bytes(&self) -> u64 {
@@ -549,8 +549,12 @@ mod tests {
     fn layout_is_one_buffer_when_it_fits_else_128_bin_slabs() {
         let l = VoxelLayout::new(10, 10, 512);
         assert_eq!((l.words, l.slabs, l.words_per_slab), (16, 1, 16));
+        // Nothing fits in 0 bytes: as many slabs as there can be.
         let split = |bins| VoxelLayout::with_single_binding(10, 10, bins, 0);
-        assert_eq!([512, 160, 32].map(|b| (split(b).words, split(b).slabs, split(b).words_per_slab)), [(16, 4, 4), (5, 2, 3), (1, 1, 1)]);
+        assert_eq!([512, 160, 32].map(|b| (split(b).words, split(b).slabs, split(b).words_per_slab)), [(16, 8, 2), (5, 5, 1), (1, 1, 1)]);
+        // The fewest slabs that fit: 3072² at 512 bins (36 MiB a word) in 6 slabs of 3 words.
+        let wide = VoxelLayout::new(3072, 3072, 512);
+        assert_eq!((wide.slabs, wide.words_per_slab), (6, 3));
         // 1024² at 1024 bins is exactly 128 MiB: one buffer; 4K is split, 16 bytes a pixel a slab.
         assert_eq!(VoxelLayout::new(1024, 1024, 1024).slabs, 1);
         let uhd = VoxelLayout::new(3840, 2160, 1024);

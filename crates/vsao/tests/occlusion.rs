@@ -123,12 +123,17 @@ fn callers_gbuffer_gives_the_same_ao() {
     assert!(err.to_string().contains("expected R32Float 64x48"), "{err}");
 }
 
-/// The closed form at the defaults (exact traversal, 12 directions, two denoise passes), noise
-/// included. The tolerance is 0.02 in every distance bin; the noise part of it is bounded from the
-/// number of directions averaged: at most sqrt(v(1−v)/N) for N independent binary directions
-/// (the R2-rotated directions of neighbouring pixels are better spread than independent ones, and
-/// the denoiser only reweights the same estimates), and 3σ must leave at least half the tolerance
-/// to the grid's own error.
+/// The closed form at the defaults (exact traversal, 12 directions, two denoise passes, the guard
+/// band), noise included. The tolerance is 0.02 in every distance bin for vsao-full, the traversal
+/// itself; the noise part of it is bounded from the number of directions averaged: at most
+/// sqrt(v(1−v)/N) for N independent binary directions (the R2-rotated directions of neighbouring
+/// pixels are better spread than independent ones, and the denoiser only reweights the same
+/// estimates), and 3σ must leave at least half the tolerance to the grid's own error.
+///
+/// Multiresolution (vsao) adds its upsampling's error: the flat floor beside the wall carries no
+/// curvature or depth edge, so it is upsampled from 8-pixel texels, from the smooth side only, since
+/// its refined neighbours at the crease are not valid parents. Measured at d = R/8: +0.014 to +0.022
+/// depending on where the texels fall (the guard band's margin moves them). Its tolerance is 0.03.
 #[test]
 fn floor_beside_a_wall_follows_the_closed_form_at_the_defaults() {
     let mut r = common::renderer();
@@ -151,7 +156,8 @@ fn floor_beside_a_wall_follows_the_closed_form_at_the_defaults() {
             let sigma = (expected * (1.0 - expected) / directions).sqrt();
             eprintln!("{}: d = {d}: {mean:.4} against {expected:.4} (3σ noise {:.4}, {pixels} pixel-frames)", method.name(), 3.0 * sigma);
             assert!(3.0 * sigma < 0.01, "too few directions to test d = {d} to 0.02: 3σ = {}", 3.0 * sigma);
-            assert!((mean - expected).abs() < 0.02, "{}: d = {d}: {mean:.4}, closed form {expected:.4}", method.name());
+            let tolerance = if method == Method::VsaoFull { 0.02 } else { 0.03 };
+            assert!((mean - expected).abs() < tolerance, "{}: d = {d}: {mean:.4}, closed form {expected:.4}", method.name());
         }
     }
 }
