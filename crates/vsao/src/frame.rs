@@ -94,7 +94,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<FrameUniforms>(), 224, "must match the WGSL struct size");
         assert_eq!(u.pyramid_levels, 5);
         assert_eq!(u.pyramid_offsets[0][0], 0, "level 1 starts the pyramid buffer");
-        assert_eq!(u.pyramid_offsets[0][1], 100 * 52 * 6, "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 6 words");
+        assert_eq!(u.pyramid_offsets[0][1], 100 * 52 * 12, "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words");
         assert_eq!(u.size_px, [200, 100]);
         assert_eq!((u.slabs, u.words_per_slab), (1, 12), "a grid under 128 MiB is one buffer");
         assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);

@@ -2,16 +2,19 @@
 //! that the exact traversal of the occlusion pass skips empty space in large cells, as a Hi-Z
 //! trace does over a depth pyramid (Uludag 2014).
 //!
-//! Level `l ≥ 1` has `⌈W/2^l⌉ × ⌈H/2^l⌉` columns. Each level also halves the depth resolution,
-//! until one word is left: after `s_l = min(l, ⌈log2(bins/32)⌉)` halvings a column has
-//! `⌈(bins/32) / 2^s_l⌉` words, and its bin `k` is set when any of the grid's bins
-//! `[k·2^s_l, (k+1)·2^s_l)` is occupied in any pixel of `[x·2^l, (x+1)·2^l) × [y·2^l, (y+1)·2^l)`.
-//! Skipping a cell whose bins are empty stays exact; a coarse test is only more often inconclusive.
-//! Level 0 is the grid itself and is not copied. The levels lie one after the other in one buffer,
-//! each laid out as the grid is (word-major in 4 × 4 tiles, [`crate::voxelize`]): word `w` of column
-//! `(x, y)` of level `l` is element `offset[l] + tiled_index(size_l, x, y, w)`. The whole pyramid
-//! is about a seventh of the grid (Σ 8^−l), 9 MiB beside the grid's 64 MiB at 1024² and 512
-//! bins; without the halving it was a third, over WebGPU's 128 MiB binding limit at 4K.
+//! Level `l ≥ 1` has `⌈W/2^l⌉ × ⌈H/2^l⌉` columns of `bins/32` words each; bin `k` of column
+//! `(x, y)` is set when bin `k` is occupied in any pixel of `[x·2^l, (x+1)·2^l) × [y·2^l,
+//! (y+1)·2^l)`. Level 0 is the grid itself and is not copied. The levels lie one after the other in
+//! one buffer, each laid out as the grid is (word-major in 4 × 4 tiles, [`crate::voxelize`]): word
+//! `w` of column `(x, y)` of level `l` is element `offset[l] + tiled_index(size_l, x, y, w)`. The
+//! whole pyramid is about a third of the grid (Σ 4^−l), 21 MiB beside the grid's 64 MiB at 1024²
+//! and 512 bins, and must fit one binding (2458², a 2048² image with the default 10% guard band,
+//! takes 123 MiB at 512 bins).
+//!
+//! Halving the depth resolution at each level would make it a seventh of the grid, but was
+//! measured to double the occlusion stage (bunny + floor, 1024², 512 bins, lavapipe: 2315 against
+//! 1113 ms; at 128 bins 3811 ms): at coarse levels a bin then spans so much depth that cells are
+//! almost never empty, and the traversal stops skipping.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -29,35 +32,22 @@ pub struct PyramidLayout {
     pub sizes: Vec<(u32, u32)>,
     /// Word offset of levels 1, 2, …
     pub offsets: Vec<u32>,
-    /// Depth halvings from the grid to levels 1, 2, … (`pyramid_shift` in common.wgsl).
-    pub shifts: Vec<u32>,
-    /// Words a column of levels 1, 2, …
-    pub words: Vec<u32>,
+    pub words_per_column: u32,
     pub total_words: u64,
-}
-
-/// Depth halvings from the grid's `bins` to pyramid level `l`: `min(l, ⌈log2(bins/32)⌉)`.
-pub fn pyramid_shift(bins: u32, l: u32) -> u32 {
-    let words = (bins / 32).max(1);
-    l.min(if words > 1 { (words - 1).ilog2() + 1 } else { 0 })
 }
 
 impl PyramidLayout {
     pub fn new(width: u32, height: u32, bins: u32) -> PyramidLayout {
-        let grid_words = (bins / 32).max(1);
+        let words_per_column = bins / 32;
         let levels = MAX_PYRAMID_LEVELS.min(width.max(height).max(1).ilog2());
-        let (mut sizes, mut offsets, mut shifts, mut words, mut total_words) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0u64);
+        let (mut sizes, mut offsets, mut total_words) = (Vec::new(), Vec::new(), 0u64);
         for l in 1..=levels {
             let s = (width.div_ceil(1 << l), height.div_ceil(1 << l));
-            let shift = pyramid_shift(bins, l);
-            let w = grid_words.div_ceil(1 << shift);
             sizes.push(s);
             offsets.push(total_words as u32);
-            shifts.push(shift);
-            words.push(w);
-            total_words += crate::voxelize::tiled_plane_words(s) * w as u64;
+            total_words += crate::voxelize::tiled_plane_words(s) * words_per_column as u64;
         }
-        PyramidLayout { sizes, offsets, shifts, words, total_words }
+        PyramidLayout { sizes, offsets, words_per_column, total_words }
     }
     /// Levels above the grid.
     pub fn levels(&self) -> u32 {
@@ -179,16 +169,14 @@ impl PyramidPass {
     }
 }
 
-/// The CPU model of the pyramid: every level of a raw grid (`vsao voxelize`'s layout: word
-/// `(y·W + x)·(bins/32) + w`), in the pyramid buffer's layout.
+/// The CPU model of the pyramid: level `l` (1-based) of a raw grid (`vsao voxelize`'s layout:
+/// word `(y·W + x)·(bins/32) + w`), in the pyramid buffer's layout.
 pub fn reduce_cpu(raw: &[u32], width: u32, height: u32, bins: u32) -> Vec<u32> {
     let layout = PyramidLayout::new(width, height, bins);
+    let words = layout.words_per_column as usize;
     let mut out = vec![0u32; layout.total_words as usize];
-    // The level below, pixel-major with `below_words` words a column: the grid, then each level.
-    let (mut below, mut below_size, mut below_words, mut below_shift) = (raw.to_vec(), (width, height), bins / 32, 0);
+    let (mut below, mut below_size): (Vec<u32>, (u32, u32)) = (raw.to_vec(), (width, height));
     for (l, &(w, h)) in layout.sizes.iter().enumerate() {
-        let (words, shift) = (layout.words[l] as usize, layout.shifts[l]);
-        let halving = shift > below_shift;
         let mut level = vec![0u32; (w * h) as usize * words];
         for y in 0..h {
             for x in 0..w {
@@ -197,12 +185,9 @@ pub fn reduce_cpu(raw: &[u32], width: u32, height: u32, bins: u32) -> Vec<u32> {
                     if cx >= below_size.0 || cy >= below_size.1 {
                         continue;
                     }
-                    let src = ((cy * below_size.0 + cx) as usize) * below_words as usize;
-                    for bin in 0..below_words * 32 {
-                        if below[src + (bin / 32) as usize] >> (bin % 32) & 1 == 1 {
-                            let b = if halving { bin / 2 } else { bin };
-                            level[((y * w + x) as usize) * words + (b / 32) as usize] |= 1 << (b % 32);
-                        }
+                    let (dst, src) = (((y * w + x) as usize) * words, ((cy * below_size.0 + cx) as usize) * words);
+                    for i in 0..words {
+                        level[dst + i] |= below[src + i];
                     }
                 }
             }
@@ -216,8 +201,6 @@ pub fn reduce_cpu(raw: &[u32], width: u32, height: u32, bins: u32) -> Vec<u32> {
         }
         below = level;
         below_size = (w, h);
-        below_words = words as u32;
-        below_shift = shift;
     }
     out
 }
@@ -231,9 +214,7 @@ mod tests {
         let l = PyramidLayout::new(200, 100, 384);
         assert_eq!(l.levels(), MAX_PYRAMID_LEVELS);
         assert_eq!(l.sizes[..3], [(100, 50), (50, 25), (25, 13)]);
-        // 12 words halve to 6, 3, 2, 1, 1.
-        assert_eq!((l.shifts.clone(), l.words.clone()), (vec![1, 2, 3, 4, 4], vec![6, 3, 2, 1, 1]));
-        assert_eq!(l.offsets[1], 100 * 52 * 6, "level 1's 100 × 50 columns, padded to 4 × 4 tiles, of 6 words");
+        assert_eq!(l.offsets[1], 100 * 52 * 12, "level 1's 100 × 50 columns padded to 4 × 4 tiles");
         let tiny = PyramidLayout::new(3, 2, 32);
         assert_eq!((tiny.levels(), tiny.sizes.clone()), (1, vec![(2, 1)]));
         assert_eq!(PyramidLayout::new(1, 1, 32).bytes(), 4, "an empty pyramid still binds one word");
@@ -247,11 +228,5 @@ mod tests {
         let p = reduce_cpu(&raw, 3, 2, 32);
         let l = PyramidLayout::new(3, 2, 32);
         assert_eq!((p[l.index(1, 0, 0, 0)], p[l.index(1, 1, 0, 0)]), (0b1_1011, 0b10_0100));
-        // Two words a pixel halve to one: bin k of level 1 is bins 2k and 2k + 1.
-        let raw = [1 << 3, 1 << 31, 0, 0, 0, 0, 0, 1 << 0];
-        let p = reduce_cpu(&raw, 2, 2, 64);
-        let l = PyramidLayout::new(2, 2, 64);
-        assert_eq!(l.words[0], 1);
-        assert_eq!(p[l.index(1, 0, 0, 0)], (1 << 1) | (1 << 31) | (1 << 16));
     }
 }

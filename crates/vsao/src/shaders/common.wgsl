@@ -82,14 +82,6 @@ fn pyramid_size(frame: Frame, l: u32) -> vec2u {
     return (frame.size_px + vec2u((1u << l) - 1u)) >> vec2u(l);
 }
 
-// Halvings of the depth resolution from the grid to pyramid level l: each level halves it until
-// one word is left (pyramid.rs). Bin k of level l covers the grid's bins [k·2^s, (k+1)·2^s).
-fn pyramid_shift(frame: Frame, l: u32) -> u32 {
-    let words = frame.bins / 32u;
-    let halvings = select(0u, firstLeadingBit(words - 1u) + 1u, words > 1u);
-    return min(l, halvings);
-}
-
 // Index of word `w` of column `c` of pyramid level l ≥ 1, each level laid out as the grid is.
 fn pyramid_index(frame: Frame, l: u32, c: vec2u, w: u32) -> u32 {
     return frame.pyramid_offsets[(l - 1u) / 4u][(l - 1u) % 4u] + tiled_index(pyramid_size(frame, l), c, w);

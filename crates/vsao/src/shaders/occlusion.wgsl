@@ -233,9 +233,7 @@ fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
     b1 = min(b1, i32(frame.bins) - 1);
     var found = -1;
     if b0 <= b1 {
-        // A coarse level's bin k holds the grid's bins [k·2^s, (k+1)·2^s).
-        let shift = select(pyramid_shift(frame, level), 0u, level == 0u);
-        found = first_occupied(level, vec2u(cell), u32(b0) >> shift, u32(b1) >> shift, (*t).ascending);
+        found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).ascending);
     }
     if found >= 0 {
         if level == 0u {

@@ -1,8 +1,8 @@
 // The column pyramid: OR-reduced voxel columns, for the exact traversal of the occlusion pass.
 // Reads: the voxel slabs (level 1) or the pyramid's level below. Writes: one pyramid level.
 //
-// Column c of level l holds, in each of its bins, the OR over the 2^l × 2^l pixels it covers of
-// the grid's bins under it: each level also halves the depth resolution, until one word is left. A segment whose depth range in a level-l cell meets no set bit of the cell's column
+// Column c of level l holds, in every bin, the OR of that bin over the 2^l × 2^l pixels it
+// covers. A segment whose depth range in a level-l cell meets no set bit of the cell's column
 // meets no occupied voxel in any pixel of the cell: the traversal skips the cell whole, as a
 // Hi-Z trace skips empty depth tiles (Uludag 2014, "Hi-Z Screen-Space Cone-Traced Reflections").
 
@@ -39,23 +39,11 @@ fn voxel_word(px: vec2u, word: u32) -> u32 {
     }
 }
 
-// Two neighbouring bins ORed into one: the 32 bins of `x` become 16 in the low half, bin k being
-// bins 2k and 2k + 1 of x.
-fn or_pairs(x: u32) -> u32 {
-    var v = (x | (x >> 1u)) & 0x55555555u;
-    v = (v | (v >> 1u)) & 0x33333333u;
-    v = (v | (v >> 2u)) & 0x0f0f0f0fu;
-    v = (v | (v >> 4u)) & 0x00ff00ffu;
-    v = (v | (v >> 8u)) & 0x0000ffffu;
-    return v;
-}
-
-// One thread per column of the target level: the OR of its 2 × 2 child columns, with pairs of
-// bins ORed into one while the depth resolution halves (pyramid.rs). In the tiled layout word w
-// of a column lies w planes after its word 0, so the children's word-0 indices and the plane
-// sizes are found once and the loop over words only strides. (One thread per word, with the
-// word in the dispatch's z, was measured slower on lavapipe: 430 against 190 ms at 1024² and 512
-// bins.)
+// One thread per column of the target level: each word is the OR of that word of the 2 × 2
+// child columns. In the tiled layout word w of a column lies w planes after its word 0, so the
+// four children's word-0 indices and the plane sizes are found once and the loop over words only
+// strides. (One thread per word, with the word in the dispatch's z, was measured slower on
+// lavapipe: 430 against 190 ms at 1024² and 512 bins.)
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn reduce(@builtin(global_invocation_id) id: vec3u) {
     let l = target_level.x;
@@ -68,11 +56,6 @@ fn reduce(@builtin(global_invocation_id) id: vec3u) {
     let child_plane = tiled_index(child_size, vec2u(0u), 1u);
     let plane = tiled_index(size, vec2u(0u), 1u);
     let out0 = pyramid_index(frame, l, c, 0u);
-    let grid_words = frame.bins / 32u;
-    let child_shift = select(pyramid_shift(frame, l - 1u), 0u, l == 1u);
-    let child_words = (grid_words + (1u << child_shift) - 1u) >> child_shift;
-    let halving = pyramid_shift(frame, l) > child_shift;
-    let words = select(child_words, (child_words + 1u) / 2u, halving);
     var child0 = array<u32, 4>(0u, 0u, 0u, 0u);
     var children = 0u;
     for (var k = 0u; k < 4u; k++) {
@@ -86,36 +69,24 @@ fn reduce(@builtin(global_invocation_id) id: vec3u) {
             children++;
         }
     }
+    let words = frame.bins / 32u;
     for (var w = 0u; w < words; w++) {
-        // The child words this word gathers: w alone, or 2w and 2w + 1 when the depth halves.
         var bits = 0u;
-        for (var half = 0u; half < select(1u, 2u, halving); half++) {
-            let cw = select(w, 2u * w + half, halving);
-            if cw >= child_words {
-                continue;
+        if l > 1u {
+            for (var k = 0u; k < children; k++) {
+                bits |= pyramid[child0[k] + w * child_plane];
             }
-            var child_bits = 0u;
-            if l > 1u {
-                for (var k = 0u; k < children; k++) {
-                    child_bits |= pyramid[child0[k] + cw * child_plane];
-                }
-            } else if frame.slabs == 1u {
-                for (var k = 0u; k < children; k++) {
-                    child_bits |= slab0[child0[k] + cw * child_plane];
-                }
-            } else {
-                // A grid split into slabs: each word picks its slab.
-                for (var k = 0u; k < 4u; k++) {
-                    let child = c * 2u + vec2u(k & 1u, k >> 1u);
-                    if all(child < child_size) {
-                        child_bits |= voxel_word(child, cw);
-                    }
-                }
+        } else if frame.slabs == 1u {
+            for (var k = 0u; k < children; k++) {
+                bits |= slab0[child0[k] + w * child_plane];
             }
-            if halving {
-                bits |= or_pairs(child_bits) << (16u * half);
-            } else {
-                bits |= child_bits;
+        } else {
+            // A grid split into slabs: each word picks its slab.
+            for (var k = 0u; k < 4u; k++) {
+                let child = c * 2u + vec2u(k & 1u, k >> 1u);
+                if all(child < child_size) {
+                    bits |= voxel_word(child, w);
+                }
             }
         }
         pyramid[out0 + w * plane] = bits;
