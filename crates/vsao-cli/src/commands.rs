@@ -158,7 +158,7 @@ fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> Result<()> {
     let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
     for &path in &files {
         let target = image_io::resolve_output(path)?;
-        let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let parent = folder_of(&target);
         if !parent.is_dir() {
             return Err(Error::Io { path: path.into(), reason: format!("the folder {} does not exist", parent.display()) });
         }
@@ -187,14 +187,18 @@ fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// The folder a path's file lies in (`.` for a bare file name).
+fn folder_of(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
 /// A path that names the same file as every other path to it: the canonical path where the file
 /// exists, else the canonical folder and the file's name.
 fn file_identity(target: &Path) -> PathBuf {
     if let Ok(p) = std::fs::canonicalize(target) {
         return p;
     }
-    let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    match (std::fs::canonicalize(parent), target.file_name()) {
+    match (std::fs::canonicalize(folder_of(target)), target.file_name()) {
         (Ok(dir), Some(name)) => dir.join(name),
         _ => target.to_path_buf(),
     }
@@ -300,10 +304,7 @@ fn render(a: RenderArgs) -> Result<()> {
         loaded.view.height,
         settings.bins,
         settings.samples,
-        match settings.traversal {
-            vsao::settings::Traversal::Exact => "exact traversal".to_string(),
-            vsao::settings::Traversal::Steps => format!("{} steps", settings.steps),
-        },
+        settings.traversal_label(),
         settings.radius,
         ao.mean_covered().unwrap_or(f64::NAN),
         a.output.display()
@@ -573,15 +574,14 @@ fn bench(a: BenchArgs) -> Result<()> {
     let mut t = String::new();
     let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
     let _ = writeln!(t,
-        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {} traversal{}, denoise {}, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {}, denoise {}, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
         method.name(),
         loaded.scene.name,
         loaded.scene.mesh.triangle_count(),
         view.width,
         view.height,
         base.samples,
-        base.traversal.name(),
-        if base.traversal == vsao::settings::Traversal::Steps { format!(" x {} steps", base.steps) } else { String::new() },
+        base.traversal_label(),
         base.denoise,
         base.radius,
         base.voxelizer,

@@ -154,10 +154,7 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
          then the other. MAE against the reference below, at its own {} spp.\n",
         main.name,
         s0.samples,
-        match s0.traversal {
-            vsao::settings::Traversal::Exact => "exact traversal".to_string(),
-            vsao::settings::Traversal::Steps => format!("{} point steps", s0.steps),
-        },
+        s0.traversal_label(),
         s0.denoise,
         s0.guard_band * 100.0,
         s0.radius,

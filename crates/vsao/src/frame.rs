@@ -46,8 +46,7 @@ pub const TRAVERSAL_EXACT: u32 = 0;
 pub const TRAVERSAL_STEPS: u32 = 1;
 
 /// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
-pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings, layout: &VoxelLayout) -> FrameUniforms {
-    let pyramid = PyramidLayout::new(view.width, view.height, settings.bins);
+pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings, layout: &VoxelLayout, pyramid: &PyramidLayout) -> FrameUniforms {
     let mut pyramid_offsets = [[0; 4]; 2];
     for (l, &offset) in pyramid.offsets.iter().enumerate() {
         pyramid_offsets[l / 4][l % 4] = offset;
@@ -90,7 +89,13 @@ mod tests {
         let cam = Camera { eye: Vec3::Z * 5.0, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0, near: 1.0, far: 9.0 };
         let view = View::new(cam, 200, 100);
         let s = Settings { bins: 384, ..Settings::paper() };
-        let u = frame_uniforms(&view, BinRange { near: 2.0, far: 8.0 }, &s, &VoxelLayout::new(200, 100, 384));
+        let u = frame_uniforms(
+            &view,
+            BinRange { near: 2.0, far: 8.0 },
+            &s,
+            &VoxelLayout::new(200, 100, 384),
+            &PyramidLayout::new(200, 100, 384),
+        );
         assert_eq!(std::mem::size_of::<FrameUniforms>(), 224, "must match the WGSL struct size");
         assert_eq!(u.pyramid_levels, 5);
         assert_eq!(u.pyramid_offsets[0][0], 0, "level 1 starts the pyramid buffer");

@@ -16,7 +16,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::settings::Settings;
 use crate::timing::GpuTimer;
 
@@ -118,20 +118,10 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings) -> Vec<Level
 /// texels and their lengths; with `dispatch_args`, also the indirect dispatch arguments, which
 /// the occlusion pass may not bind (a buffer cannot be both storage and indirect in one dispatch).
 pub(crate) fn level_layout(ctx: &GpuContext, dispatch_args: bool) -> wgpu::BindGroupLayout {
-    let storage = || wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only: false },
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    };
-    let entry = |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
-    let mut entries = vec![
-        entry(0, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }),
-        entry(1, storage()),
-        entry(2, storage()),
-        entry(3, storage()),
-    ];
+    let mut entries =
+        vec![uniform_entry(0), storage_buffer_entry(1, false), storage_buffer_entry(2, false), storage_buffer_entry(3, false)];
     if dispatch_args {
-        entries.push(entry(4, storage()));
+        entries.push(storage_buffer_entry(4, false));
     }
     ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vsao_multires_level_layout"), entries: &entries })
 }

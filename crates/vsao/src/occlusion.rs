@@ -5,7 +5,7 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, storage_texture_entry, texture_2d, texture_entry, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 use crate::voxelize::slab_layout;
 
@@ -91,19 +91,9 @@ impl OcclusionPass {
             return Ok(Vec::new());
         }
         let (layout, pipeline) = self.trace.get_or_init(|| {
-            let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            };
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("vsao_occlusion_trace_layout"),
-                entries: &[storage(4, true), storage(5, false)],
+                entries: &[storage_buffer_entry(4, true), storage_buffer_entry(5, false)],
             });
             let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("vsao_occlusion_trace_pipeline_layout"),

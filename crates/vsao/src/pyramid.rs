@@ -18,7 +18,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::timing::GpuTimer;
 
 /// Most pyramid levels: cells of up to 32 × 32 pixels. A segment of the AO radius seldom spans
@@ -89,23 +89,9 @@ impl PyramidPass {
     /// voxelization's own bind group.
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slab_layout: &wgpu::BindGroupLayout) -> PyramidPass {
         let device = &ctx.device;
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
         let level_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_pyramid_level_layout"),
-            entries: &[
-                entry(
-                    0,
-                    wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
-                ),
-                entry(
-                    1,
-                    wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: false },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                ),
-            ],
+            entries: &[uniform_entry(0), storage_buffer_entry(1, false)],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_pyramid_shader"),

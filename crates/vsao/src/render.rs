@@ -228,9 +228,9 @@ impl Renderer {
         self.serialize_stages = on;
     }
 
-    /// Splits voxel grids larger than `bytes` into 128-bin slabs (default
-    /// [`crate::voxelize::SINGLE_BINDING_BYTES`]); `0` always splits, which lets small tests run
-    /// the path that large grids take. The image is the same either way.
+    /// Splits voxel grids larger than `bytes` into the fewest slabs of at most `bytes` each
+    /// (default [`crate::voxelize::SINGLE_BINDING_BYTES`]); `0` splits as far as it goes, which
+    /// lets small tests run the path that large grids take. The image is the same either way.
     pub fn set_single_binding_bytes(&mut self, bytes: u64) {
         if bytes != self.single_binding_bytes {
             self.single_binding_bytes = bytes;
@@ -444,7 +444,7 @@ impl Renderer {
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
-        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout);
+        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout);
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });

@@ -194,6 +194,14 @@ impl Settings {
         })
     }
 
+    /// How directions are tested, for reports: "exact traversal" or "N point steps".
+    pub fn traversal_label(&self) -> String {
+        match self.traversal {
+            Traversal::Exact => "exact traversal".into(),
+            Traversal::Steps => format!("{} point steps", self.steps),
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         validate_bins(self.bins)?;
         if !(1..=MAX_SAMPLES).contains(&self.samples) {

@@ -83,7 +83,8 @@ pub fn tiled_plane_words(size: (u32, u32)) -> u64 {
 }
 
 impl VoxelLayout {
-    /// The layout of a grid: one buffer up to [`SINGLE_BINDING_BYTES`], else 128-bin slabs.
+    /// The layout of a grid: one buffer up to [`SINGLE_BINDING_BYTES`], else the fewest slabs of
+    /// at most that size.
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
         VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES)
     }

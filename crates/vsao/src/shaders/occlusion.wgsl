@@ -32,7 +32,8 @@ const WORKGROUP: u32 = 8u;
 const ESTIMATOR_AREA: u32 = 0u;
 const TRAVERSAL_EXACT: u32 = 0u;
 // Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
-// coarse cells skip empty space, so this bound is not met in practice; the CPU model counts it.
+// coarse cells skip empty space, so this bound is not met in practice; the test entry reports each
+// traversal's cells, and tests/traversal.rs checks that none reached it.
 const MAX_TRAVERSAL_CELLS: u32 = 512u;
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
