@@ -13,8 +13,12 @@ pub struct Cli {
 
 #[derive(Subcommand)]
 pub enum Command {
-    /// Print the adapter, its backend, and the features and limits vsao uses.
-    Info,
+    /// Print the adapter, its backend, and the features and limits vsao uses; with a scene, what
+    /// the scene holds and how it will be voxelized (closed and open components).
+    Info {
+        /// A built-in scene or a .obj, .ply, .gltf or .glb file.
+        scene: Option<String>,
+    },
     /// Render AO of a scene to a 16-bit grey+alpha PNG.
     Render(RenderArgs),
     /// Write the raw voxel grid of a scene.
@@ -87,7 +91,9 @@ pub struct AoArgs {
     /// weights, the paper's).
     #[arg(long)]
     pub estimator: Option<String>,
-    /// Where the bins go: fit (the scene's depth range, default) or camera (near to far).
+    /// Where the bins go: view (the depths the view sees, widened by the radius; the default
+    /// except in --preset paper), scene (the scene's depth range; "fit" is the same) or camera
+    /// (near to far).
     #[arg(long)]
     pub depth_range: Option<String>,
     /// Voxelization variant: mask (default) or parity.
@@ -113,6 +119,12 @@ pub struct AoArgs {
     /// its size.
     #[arg(long)]
     pub guard_band: Option<f32>,
+    /// Depth of the solid shell voxelized behind each surface of a sheet (an open mesh that
+    /// bounds no volume: a plane, a lidless box), in scene units along the view axis (> 0).
+    /// Default: 2 bins, one point step or the surface's depth change to the next pixel, whichever
+    /// is most. Closed meshes, and open ones with few holes, are voxelized solid whatever this is.
+    #[arg(long)]
+    pub thickness: Option<f32>,
     /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
     /// baselines ssao and gtao (same G-buffer, radius and samples; no voxels).
     #[arg(long, default_value = "vsao")]
@@ -157,8 +169,8 @@ pub struct VoxelizeArgs {
     /// Depth bins per pixel: a multiple of 32 in [32, 1024].
     #[arg(long, default_value_t = 512)]
     pub bins: u32,
-    /// Where the bins go: fit or camera.
-    #[arg(long, default_value = "fit")]
+    /// Where the bins go: view, scene (or fit) or camera.
+    #[arg(long, default_value = "view")]
     pub depth_range: String,
     /// Voxelization variant: mask or parity.
     #[arg(long, default_value = "mask")]

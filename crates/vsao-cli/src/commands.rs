@@ -22,7 +22,10 @@ const WARMUP_FRAMES: u32 = 2;
 
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Info => info(),
+        Command::Info { scene } => match scene {
+            Some(scene) => scene_info(&scene),
+            None => info(),
+        },
         Command::Render(a) => render(a),
         Command::Voxelize(a) => voxelize(a),
         Command::Reference(a) => reference(a),
@@ -100,6 +103,9 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(g) = args.guard_band {
         s.guard_band = g;
     }
+    if let Some(t) = args.thickness {
+        s.thickness = Some(t);
+    }
     if let Some(e) = &args.estimator {
         s.estimator = match e.as_str() {
             "area" => Estimator::Area,
@@ -108,7 +114,7 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
         };
     }
     if let Some(d) = &args.depth_range {
-        s.depth_range = parse_depth_range(d)?;
+        s.depth_range = DepthRange::parse(d)?;
     }
     if let Some(v) = &args.voxelizer {
         s.voxelizer = parse_voxelizer(v)?;
@@ -127,14 +133,6 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     }
     s.validate()?;
     Ok(s)
-}
-
-fn parse_depth_range(s: &str) -> Result<DepthRange> {
-    match s {
-        "fit" => Ok(DepthRange::FitScene),
-        "camera" => Ok(DepthRange::Camera),
-        _ => Err(Error::Setting(format!("--depth-range {s}: expected fit or camera"))),
-    }
 }
 
 fn parse_voxelizer(s: &str) -> Result<Voxelizer> {
@@ -232,6 +230,34 @@ fn scene_input(args: &SceneArgs) -> Vec<&Path> {
 
 fn renderer() -> Result<Renderer> {
     Renderer::new(GpuContext::new_headless()?)
+}
+
+/// What a scene holds and how the voxelization will treat it; needs no adapter.
+fn scene_info(spec: &str) -> Result<()> {
+    let scene = Scene::load(spec)?;
+    let mesh = &scene.mesh;
+    let b = mesh.bounds();
+    let draws = vsao::voxelize::VoxelDraws::plan(mesh);
+    let c = draws.counts;
+    println!("scene:      {}", scene.name);
+    println!("triangles:  {}", mesh.triangle_count());
+    println!("vertices:   {}", mesh.positions.len());
+    println!("bounds:     {:?} to {:?} (diagonal {:.4})", b.min.to_array(), b.max.to_array(), b.extent().length());
+    println!("boundary edges: {}", scene.boundary_edges);
+    println!(
+        "components: {} closed (voxelized solid, by parity), {} open: {} nearly closed (parity with the tail clipped), {} sheets (thin shells)",
+        c.closed,
+        c.open,
+        draws.nearly_closed,
+        c.open - draws.nearly_closed
+    );
+    println!(
+        "parity layers: {}{} (closed components whose bounding boxes overlap go in different layers and are united)",
+        draws.layers.len(),
+        if draws.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
+    );
+    println!("camera:     {}", if scene.camera.is_some() { "from the file" } else { "none (framed on the bounds)" });
+    Ok(())
 }
 
 fn info() -> Result<()> {
@@ -343,6 +369,14 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "steps": s.steps,
         "denoise": s.denoise,
         "guard_band": s.guard_band,
+        "thickness": s.thickness,
+        "components": {
+            "closed": stats.voxels.components.closed,
+            "open": stats.voxels.components.open,
+            "parity_layers": stats.voxels.layers,
+            "united": stats.voxels.united,
+            "capped": stats.voxels.capped,
+        },
         "radius": s.radius,
         "estimator": format!("{:?}", s.estimator).to_lowercase(),
         "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
@@ -351,7 +385,7 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "curvature_threshold": s.curvature_threshold,
         "depth_threshold": s.depth_threshold,
         "depth_range": {
-            "mode": match stats.depth_range { DepthRange::FitScene => "fit", DepthRange::Camera => "camera" },
+            "mode": stats.depth_range.name(),
             "near": stats.range.near,
             "far": stats.range.far,
         },
@@ -440,7 +474,7 @@ fn voxelize(a: VoxelizeArgs) -> Result<()> {
     let loaded = load(&a.scene)?;
     let settings = Settings {
         bins: a.bins,
-        depth_range: parse_depth_range(&a.depth_range)?,
+        depth_range: DepthRange::parse(&a.depth_range)?,
         voxelizer: parse_voxelizer(&a.voxelizer)?,
         ..Settings::paper()
     };

@@ -27,13 +27,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let buffer = |label, bytes: &[u8], usage| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage })
     };
-    let geometry = vsao::SceneGeometry {
-        positions: buffer("engine_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
-        normals: buffer("engine_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX),
-        indices: buffer("engine_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
-        index_count: mesh.indices.len() as u32,
-        bounds: mesh.bounds(),
-    };
+    // Both are closed and apart, so plain parity voxelizes them right.
+    let geometry = vsao::SceneGeometry::from_buffers(
+        buffer("engine_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
+        buffer("engine_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX),
+        buffer("engine_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+        mesh.indices.len() as u32,
+        mesh.bounds(),
+    );
 
     // --- vsao on the engine's device. ---
     let ctx = vsao::GpuContext::from_device(device, queue, adapter.get_info());

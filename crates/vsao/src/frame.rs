@@ -36,6 +36,11 @@ pub struct FrameUniforms {
     pub pyramid_levels: u32,
     /// Word offset of pyramid level l ≥ 1 at `[(l − 1) / 4][(l − 1) % 4]`.
     pub pyramid_offsets: [[u32; 4]; 2],
+    /// Sheets' shell depth (voxelize.wgsl): at least this and 2 bins; `shell_override` > 0
+    /// replaces the rule (`--thickness`).
+    pub shell_min: f32,
+    pub shell_override: f32,
+    pub _pad: [u32; 2],
 }
 
 /// WGSL value of `Frame.estimator` for each estimator.
@@ -75,6 +80,13 @@ pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings, layout:
         },
         pyramid_levels: pyramid.levels(),
         pyramid_offsets,
+        // Never thinner than one point step, which could otherwise step over it.
+        shell_min: match settings.traversal {
+            Traversal::Exact => 0.0,
+            Traversal::Steps => settings.radius / settings.steps as f32,
+        },
+        shell_override: settings.thickness.unwrap_or(0.0),
+        _pad: [0; 2],
     }
 }
 
@@ -96,7 +108,7 @@ mod tests {
             &VoxelLayout::new(200, 100, 384),
             &PyramidLayout::new(200, 100, 384),
         );
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 224, "must match the WGSL struct size");
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 240, "must match the WGSL struct size");
         assert_eq!(u.pyramid_levels, 5);
         assert_eq!(u.pyramid_offsets[0][0], 0, "level 1 starts the pyramid buffer");
         assert_eq!(u.pyramid_offsets[0][1], 100 * 52 * 12, "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words");

@@ -4,21 +4,36 @@ use wgpu::util::DeviceExt;
 
 use crate::error::Result;
 use crate::gpu::GpuContext;
-use crate::scene::{Bounds, Mesh};
+use crate::scene::{Bounds, ComponentCounts, Mesh};
+use crate::voxelize::{Layer, VoxelDraws};
 
 /// Vertex and index buffers the G-buffer and voxelization passes draw.
 ///
 /// The contract for a caller's own buffers: `positions` and `normals` hold tightly packed
 /// `[f32; 3]` in world space (stride 12 bytes) with `VERTEX` usage, `indices` holds `u32`
 /// triangle-list indices with `INDEX` usage, and `bounds` encloses the geometry (used to fit the
-/// depth bins). The voxelization rasterizes exactly these triangles, so they must form closed
-/// surfaces for the parity to be right.
+/// depth bins). [`SceneGeometry::from_buffers`] voxelizes a caller's triangles by plain parity, so
+/// they must form closed, non-overlapping surfaces; [`SceneGeometry::upload`] classifies a mesh's
+/// components and voxelizes open and overlapping ones robustly (see [`crate::voxelize`]).
 pub struct SceneGeometry {
     pub positions: wgpu::Buffer,
     pub normals: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub bounds: Bounds,
+    /// What the voxelization draws: its own index order, layer and shell ranges.
+    pub voxel: VoxelGeometry,
+}
+
+/// The voxelization's view of the geometry (see [`VoxelDraws`]).
+pub struct VoxelGeometry {
+    /// The indices grouped by parity layer, then the sheets.
+    pub indices: wgpu::Buffer,
+    pub layers: Vec<Layer>,
+    pub shell: std::ops::Range<u32>,
+    pub counts: ComponentCounts,
+    pub nearly_closed: usize,
+    pub capped: bool,
 }
 
 impl SceneGeometry {
@@ -29,14 +44,44 @@ impl SceneGeometry {
             let make = |label, contents: &[u8], usage| {
                 ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
+            let draws = VoxelDraws::plan(mesh);
+            let voxel = VoxelGeometry {
+                indices: make("vsao_scene_voxel_indices", bytemuck::cast_slice(&draws.indices), wgpu::BufferUsages::INDEX),
+                layers: draws.layers,
+                shell: draws.shell,
+                counts: draws.counts,
+                nearly_closed: draws.nearly_closed,
+                capped: draws.capped,
+            };
             SceneGeometry {
                 positions: make("vsao_scene_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
                 normals: make("vsao_scene_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX),
                 indices: make("vsao_scene_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 index_count: mesh.indices.len() as u32,
                 bounds: mesh.bounds(),
+                voxel,
             }
         })
+    }
+
+    /// A caller's own buffers (see the type's contract), voxelized by plain parity over all
+    /// `index_count` indices in their order.
+    pub fn from_buffers(
+        positions: wgpu::Buffer,
+        normals: wgpu::Buffer,
+        indices: wgpu::Buffer,
+        index_count: u32,
+        bounds: Bounds,
+    ) -> SceneGeometry {
+        let voxel = VoxelGeometry {
+            indices: indices.clone(),
+            layers: vec![Layer { range: 0..index_count, clip: false }],
+            shell: index_count..index_count,
+            counts: ComponentCounts::default(),
+            nearly_closed: 0,
+            capped: false,
+        };
+        SceneGeometry { positions, normals, indices, index_count, bounds, voxel }
     }
 }
 

@@ -28,6 +28,7 @@ pub mod bench;
 pub mod camera;
 pub mod compare;
 pub mod denoise;
+pub mod depth_fit;
 pub mod error;
 pub mod frame;
 pub mod gbuffer;

@@ -2,8 +2,8 @@
 //!
 //! Same camera, same pixel centres and the same primary surfaces as the rasterized G-buffer:
 //! a primary ray through each pixel centre finds the nearest triangle; its interpolated vertex
-//! normal, turned towards the camera on back faces as the G-buffer pass does, is the shading
-//! normal. From the hit, `spp` cosine-weighted rays of length R (offset along the geometric
+//! normal, turned towards the camera where it faces away (n · v > 0) as the G-buffer pass does,
+//! is the shading normal. From the hit, `spp` cosine-weighted rays of length R (offset along the geometric
 //! normal to avoid self-hits) test visibility; AO = unoccluded fraction. Traversal uses the
 //! `obvhs` binary BVH (PLOC build, Meister & Bittner 2018); its compressed wide BVH was
 //! measured to miss hits for ray origins within ~1e-4 of a flat node (a ray leaving a box corner) and rows run in parallel on rayon.
@@ -123,9 +123,12 @@ impl RayScene {
                         let p = eye + dir * t;
                         let depth = t * dir.dot(world_from_view.transform_vector3(-Vec3::Z));
                         let (mut geo, mut shading) = self.normals_at(tri, p);
+                        // Two-sided, as the G-buffer: both normals turned towards the camera,
+                        // each on its own (a file's normals may disagree with its winding).
                         if geo.dot(dir) > 0.0 {
-                            // A back face: the G-buffer shades the side the camera sees.
                             geo = -geo;
+                        }
+                        if shading.dot(dir) > 0.0 {
                             shading = -shading;
                         }
                         let origin = p + geo * self.offset;

@@ -5,6 +5,7 @@ use glam::Vec3;
 
 use crate::camera::View;
 use crate::denoise::{DenoiseGroups, DenoisePass};
+use crate::depth_fit::{DepthFitPass, DepthFitTargets};
 use crate::error::{Error, Result};
 use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
 use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
@@ -17,7 +18,7 @@ use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, StageTimings};
-use crate::voxelize::{VoxelGrid, VoxelLayout, VoxelizePass};
+use crate::voxelize::{UnionScratch, VoxelDraws, VoxelGrid, VoxelLayout, VoxelizePass};
 
 /// Which AO technique a frame renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,6 +70,24 @@ pub struct FrameStats {
     /// With [`Renderer::set_serialize_stages`]: each stage's wall-clock time on the CPU, from
     /// recording to the end of the wait for it; stages that did not run are 0.
     pub stage_wall_ms: Option<std::collections::BTreeMap<&'static str, f64>>,
+    /// How the geometry was voxelized: closed and open components, parity layers, and whether the
+    /// layers were united (see [`crate::voxelize`]).
+    pub voxels: VoxelStats,
+}
+
+/// What the voxelization did with the geometry's components.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VoxelStats {
+    pub components: crate::scene::ComponentCounts,
+    /// Of the open components, those voxelized as solids with holes (the rest are sheets).
+    pub nearly_closed: usize,
+    /// Parity layers (pairwise disjoint bounding boxes within a layer).
+    pub layers: usize,
+    /// The layers were voxelized apart and united; `false` where they were one parity layer
+    /// (a grid in slabs) or there was one layer.
+    pub united: bool,
+    /// More layers were needed than [`crate::voxelize::MAX_UNION_LAYERS`].
+    pub capped: bool,
 }
 
 /// Nearest a fitted bin range may start, as a fraction of the far distance: in front of the
@@ -80,7 +99,7 @@ const MIN_BIN_NEAR: f32 = 1e-4;
 pub const REQUIRED_STORAGE_BUFFERS: u32 = 12;
 
 /// Most passes one frame records, for the timer.
-const MAX_PASSES: u32 = 64;
+const MAX_PASSES: u32 = 96;
 
 /// Owns the pipelines and the size-dependent targets; renders frames.
 pub struct Renderer {
@@ -93,6 +112,7 @@ pub struct Renderer {
     screen_space_pass: ScreenSpacePass,
     pyramid_pass: PyramidPass,
     denoise_pass: DenoisePass,
+    depth_fit_pass: DepthFitPass,
     timer: GpuTimer,
     targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
@@ -145,6 +165,10 @@ struct Targets {
     occlusion_voxels: wgpu::BindGroup,
     occlusion_inputs: wgpu::BindGroup,
     multires: MultiresTargets,
+    /// Made on the first frame whose geometry has more than one parity layer.
+    union_scratch: Option<UnionScratch>,
+    /// The view fit over vsao's own G-buffer.
+    depth_fit: DepthFitTargets,
 }
 
 impl Renderer {
@@ -178,6 +202,7 @@ impl Renderer {
                 (GBufferPass::new(&ctx, &frame_layout), voxelize, occlusion, multires, screen_space, pyramid, denoise)
             })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
+        let depth_fit_pass = ctx.scoped("creating the pipelines", || DepthFitPass::new(&ctx, &frame_layout))?;
         Ok(Renderer {
             ctx,
             frame_layout,
@@ -188,6 +213,7 @@ impl Renderer {
             screen_space_pass,
             pyramid_pass,
             denoise_pass,
+            depth_fit_pass,
             timer,
             targets: None,
             external_gbuffer: None,
@@ -330,6 +356,7 @@ impl Renderer {
             let occlusion_voxels =
                 grid.bind_group(ctx, &self.occlusion_pass.slab_layout, Some(&pyramid.buffer), "vsao_occlusion_slab_group");
             let gbuffer = GBuffer::new(ctx, width, height);
+            let depth_fit = self.depth_fit_pass.targets(ctx, &gbuffer.depth_vs);
             let visibility = visibility_texture(ctx, width, height);
             let occlusion_inputs = self.occlusion_pass.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
             let denoise_scratch = visibility_texture(ctx, width, height);
@@ -358,6 +385,8 @@ impl Renderer {
                     height,
                     levels,
                 ),
+                union_scratch: None,
+                depth_fit,
             }
         })?;
         self.targets = Some(targets);
@@ -439,7 +468,10 @@ impl Renderer {
             )),
             e => e,
         })?;
-        let range = Renderer::bin_range(view, &geometry.bounds, settings.depth_range, self.unclipped_near());
+        let unclipped_near = self.unclipped_near();
+        // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
+        let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
+        let mut range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let t = self.targets.as_mut().expect("targets were just made");
@@ -477,16 +509,42 @@ impl Renderer {
                 self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
             )),
         };
+        let fit_view = settings.depth_range == DepthRange::FitView && method.is_none_or(|m| m.uses_voxels());
+        let external_fit = external.filter(|_| fit_view).map(|(depth_vs, _)| self.depth_fit_pass.targets(ctx, depth_vs));
+        let fit_targets = external_fit.as_ref().unwrap_or(&t.depth_fit);
+        if fit_view {
+            let cam = view.camera;
+            let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
+            let size = (t.width, t.height);
+            self.depth_fit_pass.record(
+                ctx,
+                &mut encoder,
+                &t.frame_group,
+                &t.frame_buffer,
+                fit_targets,
+                size,
+                nearest,
+                cam.far,
+                &mut self.timer,
+            );
+            cut(&mut encoder, "gbuffer")?;
+        }
         let inputs = external_inputs.as_ref().map_or(&t.occlusion_inputs, |e| &e.0);
         let denoise_groups = external_inputs.as_ref().map_or(&t.denoise_groups, |e| &e.1);
         let size = (t.width, t.height);
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());
+            if VoxelDraws::needs_scratch(&geometry.voxel.layers) && t.grid.layout.slabs == 1 && t.union_scratch.is_none() {
+                let pass = &self.voxelize_pass;
+                let layout = t.grid.layout;
+                t.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
+            }
             self.voxelize_pass.record(
                 &mut encoder,
                 &t.frame_group,
                 &t.voxel_group,
                 &t.grid,
+                t.union_scratch.as_ref(),
                 geometry,
                 &target,
                 settings.voxelizer,
@@ -544,7 +602,19 @@ impl Renderer {
         self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()?;
         let timings = self.timer.read(&self.ctx)?;
-        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall) })
+        if fit_view {
+            range = DepthFitPass::read(&self.ctx, fit_targets)?;
+            t.grid.range = range;
+        }
+        let v = &geometry.voxel;
+        let voxels = VoxelStats {
+            components: v.counts,
+            layers: v.layers.len(),
+            united: VoxelDraws::needs_scratch(&v.layers) && t.union_scratch.is_some(),
+            nearly_closed: v.nearly_closed,
+            capped: v.capped,
+        };
+        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall), voxels })
     }
 
     /// Replaces the last frame's voxel grid with `raw` (the raw-dump layout of

@@ -24,6 +24,28 @@ pub enum DepthRange {
     /// Between the nearest and farthest view depth of the scene's bounding box (clamped to the
     /// camera's near and far): the same bin count, more of it on the geometry.
     FitScene,
+    /// Between the nearest and farthest depth the (guard-banded) view sees, widened by the radius,
+    /// within the scene's fit: found on the GPU each frame ([`crate::depth_fit`]). In an interior
+    /// the view sees a fraction of, the bins go where the samples are.
+    FitView,
+}
+
+impl DepthRange {
+    pub fn parse(s: &str) -> Result<DepthRange> {
+        match s {
+            "view" => Ok(DepthRange::FitView),
+            "scene" | "fit" => Ok(DepthRange::FitScene),
+            "camera" => Ok(DepthRange::Camera),
+            _ => Err(Error::Setting(format!("--depth-range {s}: expected view, scene or camera"))),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            DepthRange::FitView => "view",
+            DepthRange::FitScene => "scene",
+            DepthRange::Camera => "camera",
+        }
+    }
 }
 
 /// How the voxelization pass fills the grid; both give the same grid bit for bit.
@@ -109,6 +131,11 @@ pub struct Settings {
     /// still occludes; the image keeps its size. Directions that leave even the wider frustum
     /// count as open. Costs (1 + 2·band)² the pixels in every stage.
     pub guard_band: f32,
+    /// Depth, in scene units along the view axis, of the solid shell voxelized behind every
+    /// surface of a sheet, an open mesh that bounds no volume (see [`crate::voxelize`]); `None`
+    /// takes the default rule: 2 bins, one point step, or the surface's depth change to the next
+    /// pixel, whichever is most. Closed and nearly closed meshes are voxelized solid.
+    pub thickness: Option<f32>,
 }
 
 impl Default for Settings {
@@ -142,6 +169,7 @@ impl Settings {
             depth_threshold: 0.02,
             denoise: 0,
             guard_band: 0.0,
+            thickness: None,
         }
     }
     /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, a 10% guard band.
@@ -163,6 +191,7 @@ impl Settings {
     /// whose multiresolution buffer is over WebGPU's 128 MiB binding limit.
     pub fn high() -> Settings {
         Settings {
+            depth_range: DepthRange::FitView,
             samples: 12,
             traversal: Traversal::Exact,
             estimator: Estimator::Visibility,
@@ -218,6 +247,11 @@ impl Settings {
         }
         if !(0.0..=MAX_GUARD_BAND).contains(&self.guard_band) {
             return Err(Error::Setting(format!("--guard-band {} is outside [0, {MAX_GUARD_BAND}]", self.guard_band)));
+        }
+        if let Some(t) = self.thickness {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::Setting(format!("--thickness {t} must be a finite number > 0")));
+            }
         }
         if self.denoise > MAX_DENOISE {
             return Err(Error::Setting(format!("--denoise {} is outside [0, {MAX_DENOISE}]", self.denoise)));

@@ -28,11 +28,51 @@
 //! holds the parity of the surfaces in front of its centre. This is right for closed,
 //! non-overlapping surfaces only: where two closed solids overlap, the overlap is inside both,
 //! an even count, and reads as empty; a hole in an open mesh lets a ray through and inverts the
-//! column behind it (§9). The loaders warn about boundary edges.
+//! column behind it (§9).
 //!
 //! With `DEPTH_CLIP_CONTROL`, geometry in front of the near plane is rasterized instead of
 //! clipped, so a solid that crosses the near plane keeps its parity; without it such a solid's
 //! column is inverted.
+//!
+//! # Robust occupancy for real geometry
+//!
+//! Real files are rarely watertight. [`SceneGeometry::upload`] splits the mesh into connected
+//! components (triangles joined through welded vertices, [`crate::scene::Mesh::components`]) and
+//! treats each by its kind ([`ComponentKind`]):
+//!
+//! - **Closed** (every edge shared by two triangles of opposite winding): parity, as above.
+//!   Closed components whose bounding boxes are pairwise disjoint share a *parity layer*; those
+//!   whose boxes overlap go in different layers ([`MAX_UNION_LAYERS`] at most, by a greedy
+//!   colouring). Each layer is voxelized on its own and the layers are united by OR, so solids
+//!   that interpenetrate give their union, not their XOR. A scene of closed, apart meshes is one
+//!   layer, voxelized exactly as before: the same grid bit for bit.
+//! - **Nearly closed** (at most [`NEARLY_CLOSED_FRACTION`] of the edges on a boundary: a scan with
+//!   an open base, a model with seams): parity, in layers of their own, with the *tail* clipped. A
+//!   column whose flips are odd in number has come in through a hole, and its inversion would run
+//!   to the far plane; it is cleared from the last flip on. What remains wrong is confined to the
+//!   columns through holes, between the component's surfaces.
+//! - **Sheets** (the rest: planes, lidless boxes, open slabs, which bound no volume): a *shell*
+//!   behind every fragment, seen from the camera: the bins whose centres lie in `[d, d + T)` are
+//!   set by OR, so nothing can invert. `T` is 2 bins, one point step with
+//!   [`crate::settings::Traversal::Steps`], or the surface's depth change to the next pixel
+//!   (`fwidth`), whichever is most; the last keeps a wall seen at a grazing angle watertight from
+//!   column to column. `--thickness` overrides it. A sheet's true thickness is not in the file;
+//!   thin is what the reference sees. Measured (256², 25% of the diagonal, 128-spp reference):
+//!   thin shells gave MAE 0.013 on `open-box` against 0.021 with `T` = the sheet's smallest
+//!   bounding dimension, and 0.035 without the `fwidth` term. Shells behind
+//!   the nearly closed meshes as well made the helmet, the bunny and the teapot darker and worse
+//!   (helmet 0.039 against 0.035), so those get none.
+//!
+//! The order in a frame: the grid is cleared; the first closed layer is voxelized into it
+//! directly with the chosen [`Voxelizer`]; every other layer is voxelized by parity into a
+//! scratch grid, resolved (and clipped) and ORed in; then the sheets' shells are ORed in.
+//!
+//! **Memory per pixel**, at `bins` bins: the grid's `bins / 8` bytes (64 at 512 bins); the
+//! scratch grid another `bins / 8`, allocated only when the scene has more than one layer or a
+//! nearly closed component. The scratch exists only for grids held in one buffer; a grid split
+//! into slabs voxelizes all layers as one parity layer into the grid (overlaps cancel, tails are
+//! not clipped), and the stats say `united: false`. Sheets cost no memory. The geometry keeps a
+//! second index buffer in layer order.
 
 use glam::{Vec2, Vec3};
 
@@ -40,7 +80,7 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
-use crate::gpu::{compute_pipeline, per_pixel_pass, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, texture_2d, GpuContext};
 use crate::scene::Mesh;
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
@@ -109,6 +149,159 @@ impl VoxelLayout {
     pub fn index(&self, x: u32, y: u32, w: u32) -> (usize, usize) {
         ((w / self.words_per_slab) as usize, tiled_index((self.width, self.height), x, y, w % self.words_per_slab))
     }
+}
+
+/// Most parity layers of closed meshes a frame voxelizes apart and unites (see the module docs),
+/// and as many again of nearly closed ones. Components that would need more go in the last
+/// layer of their kind, where overlaps cancel as in plain parity; [`VoxelDraws::capped`] says so.
+pub const MAX_UNION_LAYERS: usize = 8;
+
+/// An open component whose boundary edges are at most this fraction of its edges is taken for a
+/// solid with a few holes (a scan with an open base, a game model with seams): it is voxelized by
+/// parity with its inverted tail clipped. Measured on the shared models: the
+/// bunny 0.2%, the helmet's two large parts 0.1% and 0.4%, the teapot's parts 3–5%; the open
+/// pieces of the built-in scenes (planes, lidless boxes, open slabs) 23–80%.
+pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
+
+/// How the voxelization treats a connected component (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ComponentKind {
+    /// Watertight: parity, exactly as the paper.
+    Closed,
+    /// A few holes: parity, its tail past the last surface clipped.
+    NearlyClosed,
+    /// A surface that bounds no volume (a plane, a lidless box, an open slab): shells only.
+    Sheet,
+}
+
+impl ComponentKind {
+    pub fn of(c: &crate::scene::Component) -> ComponentKind {
+        if c.closed {
+            ComponentKind::Closed
+        } else if c.boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * c.edges as f64 {
+            ComponentKind::NearlyClosed
+        } else {
+            ComponentKind::Sheet
+        }
+    }
+}
+
+/// One parity layer: components whose bounding boxes are pairwise disjoint, voxelized together.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    /// Its range in [`VoxelDraws::indices`].
+    pub range: std::ops::Range<u32>,
+    /// Nearly closed components: the column's tail behind its last surface is cleared when the
+    /// parity there is odd (a view ray that came in through a hole).
+    pub clip: bool,
+}
+
+/// What the voxelization draws, worked out once per mesh: the triangles grouped into parity
+/// layers (closed components, then nearly closed ones), then the sheets. See the module docs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoxelDraws {
+    /// The mesh's indices, reordered: the closed layers, the clipped layers, the sheets.
+    pub indices: Vec<u32>,
+    pub layers: Vec<Layer>,
+    /// The sheets' range in `indices`: they get shells.
+    pub shell: std::ops::Range<u32>,
+    pub counts: crate::scene::ComponentCounts,
+    /// How many components are nearly closed (of `counts.open`).
+    pub nearly_closed: usize,
+    /// More layers were needed than [`MAX_UNION_LAYERS`].
+    pub capped: bool,
+}
+
+impl VoxelDraws {
+    /// The plan for `mesh` (see [`crate::scene::Mesh::components`]).
+    pub fn plan(mesh: &Mesh) -> VoxelDraws {
+        let components = mesh.components();
+        let counts = crate::scene::ComponentCounts::of(&components);
+        let of_kind = |k: ComponentKind| components.iter().filter(|c| ComponentKind::of(c) == k).collect::<Vec<&crate::scene::Component>>();
+        let mut indices = Vec::with_capacity(mesh.indices.len());
+        let push = |indices: &mut Vec<u32>, c: &crate::scene::Component| {
+            for &t in &c.triangles {
+                indices.extend_from_slice(&mesh.indices[3 * t as usize..3 * t as usize + 3]);
+            }
+        };
+        let mut layers = Vec::new();
+        let mut capped = false;
+        for (kind, clip) in [(ComponentKind::Closed, false), (ComponentKind::NearlyClosed, true)] {
+            let group = of_kind(kind);
+            let (layer_of, over) = union_layers(&group.iter().map(|c| c.bounds).collect::<Vec<_>>());
+            capped |= over;
+            for l in 0..layer_of.iter().map(|&l| l + 1).max().unwrap_or(0) {
+                let start = indices.len() as u32;
+                for (c, _) in group.iter().zip(&layer_of).filter(|(_, &k)| k == l) {
+                    push(&mut indices, c);
+                }
+                layers.push(Layer { range: start..indices.len() as u32, clip });
+            }
+        }
+        let shell_start = indices.len() as u32;
+        for c in of_kind(ComponentKind::Sheet) {
+            push(&mut indices, c);
+        }
+        VoxelDraws {
+            shell: shell_start..indices.len() as u32,
+            indices,
+            layers,
+            counts,
+            nearly_closed: of_kind(ComponentKind::NearlyClosed).len(),
+            capped,
+        }
+    }
+
+    /// Every triangle in one parity layer, in the given order: plain parity voxelization, for
+    /// geometry whose closedness is the caller's to guarantee.
+    pub fn parity_only(indices: &[u32]) -> VoxelDraws {
+        let n = indices.len() as u32;
+        VoxelDraws {
+            indices: indices.to_vec(),
+            layers: vec![Layer { range: 0..n, clip: false }],
+            shell: n..n,
+            counts: Default::default(),
+            nearly_closed: 0,
+            capped: false,
+        }
+    }
+
+    /// Whether voxelizing this needs the union scratch grid: more than one layer, or a clipped one.
+    pub fn needs_scratch(layers: &[Layer]) -> bool {
+        layers.len() > 1 || layers.iter().any(|l| l.clip)
+    }
+}
+
+/// Greedy colouring of boxes so that no two boxes of one colour overlap (touching counts as
+/// overlapping), by a sweep along x: each box takes the lowest colour not used by an earlier box
+/// it overlaps. Returns each box's colour and whether any needed more than
+/// [`MAX_UNION_LAYERS`] (those take the last).
+fn union_layers(boxes: &[crate::scene::Bounds]) -> (Vec<usize>, bool) {
+    let mut order: Vec<usize> = (0..boxes.len()).collect();
+    order.sort_by(|&a, &b| boxes[a].min.x.total_cmp(&boxes[b].min.x));
+    let mut colour = vec![0usize; boxes.len()];
+    let mut active: Vec<usize> = Vec::new();
+    let mut capped = false;
+    for &i in &order {
+        let b = boxes[i];
+        active.retain(|&j| boxes[j].max.x >= b.min.x);
+        let mut used = [false; MAX_UNION_LAYERS];
+        for &j in &active {
+            let o = boxes[j];
+            if o.min.cmple(b.max).all() && b.min.cmple(o.max).all() {
+                used[colour[j]] = true;
+            }
+        }
+        colour[i] = match used.iter().position(|u| !u) {
+            Some(c) => c,
+            None => {
+                capped = true;
+                MAX_UNION_LAYERS - 1
+            }
+        };
+        active.push(i);
+    }
+    (colour, capped)
 }
 
 /// The first bin whose centre is at or behind `depth_vs`, in `[0, bins]`; the CPU twin of
@@ -229,11 +422,40 @@ pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::S
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
 pub struct VoxelizePass {
     pub slab_layout: wgpu::BindGroupLayout,
+    /// The union scratch grid's one binding (see [`UnionScratch`]).
+    pub scratch_layout: wgpu::BindGroupLayout,
     resolve: wgpu::ComputePipeline,
+    resolve_union: wgpu::ComputePipeline,
+    resolve_union_clip: wgpu::ComputePipeline,
     mask: wgpu::RenderPipeline,
     parity: wgpu::RenderPipeline,
+    shell: wgpu::RenderPipeline,
     /// Whether geometry in front of the near plane is rasterized (see the module docs).
     pub unclipped_near: bool,
+}
+
+/// The grid that parity layers are voxelized into before they are united with the main grid;
+/// only for grids held in one buffer (see the module docs).
+pub struct UnionScratch {
+    pub grid: VoxelGrid,
+    /// `grid` bound as a voxel grid (for rasterizing into it).
+    pub as_slabs: wgpu::BindGroup,
+    /// `grid` bound as the scratch of `resolve_union`.
+    pub as_scratch: wgpu::BindGroup,
+}
+
+impl UnionScratch {
+    pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange) -> UnionScratch {
+        assert_eq!(layout.slabs, 1, "the union scratch is one buffer");
+        let grid = VoxelGrid::new(ctx, layout, range);
+        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, "vsao_voxelize_scratch_slab_group");
+        let as_scratch = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_voxelize_scratch_group"),
+            layout: &pass.scratch_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: grid.slabs[0].as_entire_binding() }],
+        });
+        UnionScratch { grid, as_slabs, as_scratch }
+    }
 }
 
 /// A colour target the rasterizer needs but nothing writes: WebGPU has no attachment-less passes.
@@ -254,6 +476,15 @@ impl VoxelizePass {
             immediate_size: 0,
         });
         let compute = |entry: &str| compute_pipeline(ctx, &format!("vsao_voxelize_{entry}_pipeline"), &layout, &module, entry);
+        let scratch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_voxelize_scratch_layout"),
+            entries: &[storage_buffer_entry(0, false)],
+        });
+        let union_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_voxelize_union_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&scratch_layout)],
+            immediate_size: 0,
+        });
         let unclipped_near = ctx.has_depth_clip_control();
         let raster = |entry: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -281,14 +512,28 @@ impl VoxelizePass {
         };
         VoxelizePass {
             resolve: compute("resolve_parity"),
+            resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &module, "resolve_union"),
+            resolve_union_clip: compute_pipeline_with_constants(
+                ctx,
+                "vsao_voxelize_resolve_union_clip_pipeline",
+                &union_layout,
+                &module,
+                "resolve_union",
+                &[("CLIP_TAIL", 1.0)],
+            ),
             mask: raster("fs_mask"),
             parity: raster("fs_parity"),
+            shell: raster("fs_shell"),
             slab_layout,
+            scratch_layout,
             unclipped_near,
         }
     }
 
-    /// Records the voxelization of `geometry` into `grid`. `slabs` is `grid`'s bind group for
+    /// Records the voxelization of `geometry` into `grid`: parity layer 0 with `variant`, each
+    /// further layer into `scratch` and united with the grid, then the open components' shells.
+    /// Without a scratch (a grid in slabs) every layer goes into the grid by parity, so
+    /// overlapping closed meshes cancel there as in the paper. `slabs` is `grid`'s bind group for
     /// [`VoxelizePass::slab_layout`]; `target` is any texture view of the grid's size in
     /// `R8Unorm` (see [`VoxelizePass::dummy_target`]).
     #[allow(clippy::too_many_arguments)]
@@ -298,18 +543,33 @@ impl VoxelizePass {
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
         grid: &VoxelGrid,
+        scratch: Option<&UnionScratch>,
         geometry: &SceneGeometry,
         target: &wgpu::TextureView,
         variant: Voxelizer,
         timer: &mut GpuTimer,
     ) {
         let size = (grid.layout.width, grid.layout.height);
+        let v = &geometry.voxel;
         // Zero the grid before the fragments flip it: a transfer command, which the driver does at
         // memory speed, instead of a compute pass of atomic stores.
         for slab in &grid.slabs {
             encoder.clear_buffer(slab, 0, None);
         }
-        {
+        // With a scratch, the first layer goes into the grid directly if it needs no clipping,
+        // and every other layer through the scratch. Without one (a grid in slabs), all layers
+        // are one parity layer in the grid: overlaps cancel and tails are not clipped.
+        let (direct, through_scratch): (std::ops::Range<u32>, &[Layer]) = match (scratch, v.layers.first(), v.layers.last()) {
+            (_, None, _) | (_, _, None) => (0..0, &[]),
+            (None, Some(a), Some(b)) => (a.range.start..b.range.end, &[]),
+            (Some(_), Some(a), _) if !a.clip => (a.range.clone(), &v.layers[1..]),
+            (Some(_), Some(_), _) => (0..0, &v.layers[..]),
+        };
+        let raster = |encoder: &mut wgpu::CommandEncoder,
+                      timer: &mut GpuTimer,
+                      pipeline: &wgpu::RenderPipeline,
+                      group: &wgpu::BindGroup,
+                      range: std::ops::Range<u32>| {
             let timestamp_writes = timer.render(encoder, "voxelize");
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("vsao_voxelize_raster_pass"),
@@ -324,19 +584,36 @@ impl VoxelizePass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(match variant {
-                Voxelizer::Mask => &self.mask,
-                Voxelizer::Parity => &self.parity,
-            });
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, frame, &[]);
-            pass.set_bind_group(1, slabs, &[]);
+            pass.set_bind_group(1, group, &[]);
             pass.set_vertex_buffer(0, geometry.positions.slice(..));
-            pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+            pass.set_index_buffer(v.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(range, 0, 0..1);
+            drop(pass);
+            timer.end(encoder);
+        };
+        let pipeline = match variant {
+            Voxelizer::Mask => &self.mask,
+            Voxelizer::Parity => &self.parity,
+        };
+        if !direct.is_empty() {
+            raster(encoder, timer, pipeline, slabs, direct);
+            if variant == Voxelizer::Parity {
+                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
+            }
         }
-        timer.end(encoder);
-        if variant == Voxelizer::Parity {
-            per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
+        if let Some(scratch) = scratch {
+            for layer in through_scratch {
+                encoder.clear_buffer(&scratch.grid.slabs[0], 0, None);
+                raster(encoder, timer, &self.parity, &scratch.as_slabs, layer.range.clone());
+                let groups = [frame, slabs, &scratch.as_scratch];
+                let resolve = if layer.clip { &self.resolve_union_clip } else { &self.resolve_union };
+                per_pixel_pass(encoder, "vsao_voxelize_union_pass", "voxelize", resolve, &groups, size, timer);
+            }
+        }
+        if !v.shell.is_empty() {
+            raster(encoder, timer, &self.shell, slabs, v.shell.clone());
         }
     }
 
@@ -404,8 +681,11 @@ pub const COVERAGE_TOLERANCE_PX: f64 = 2.0 / 256.0;
 
 /// The CPU model's grid, and which columns floating-point differences may legitimately change.
 pub struct CpuVoxels {
-    /// The grid in the raw-dump layout.
+    /// The grid in the raw-dump layout: every bit the GPU must set.
     pub words: Vec<u32>,
+    /// Every bit the GPU may set: `words` and, for shells, the bins up to the farthest end the
+    /// GPU's `fwidth` allows. Equal to `words` where there are no shells.
+    pub upper: Vec<u32>,
     /// Per pixel: some fragment lay within [`COVERAGE_TOLERANCE_PX`] of a triangle edge, or its
     /// bin decision would change within [`DEPTH_TOLERANCE`] of its depth. Everywhere else the GPU
     /// must match bit for bit.
@@ -414,51 +694,120 @@ pub struct CpuVoxels {
 
 /// CPU model of the voxelization, for tests: rasterizes `mesh` as the GPU does (pixel centres,
 /// vertices snapped to 1/256 pixel, the top-left fill rule, perspective-correct depth) and flips
-/// parity by the same bin rule. `unclipped_near` must match the GPU pass's.
+/// parity by the same bin rule, every triangle in one parity layer: plain parity, what
+/// [`SceneGeometry::from_buffers`] voxelizes. `unclipped_near` must match the GPU pass's.
 pub fn voxelize_cpu(mesh: &Mesh, view: &View, range: BinRange, bins: u32, unclipped_near: bool) -> CpuVoxels {
+    voxelize_cpu_plan(mesh, &VoxelDraws::parity_only(&mesh.indices), view, range, bins, unclipped_near, &CpuShell::default())
+}
+
+/// The shell rule's inputs that are not in the mesh (see `fs_shell` in voxelize.wgsl).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CpuShell {
+    /// The frame's `shell_min` (one point step, or 0).
+    pub min: f32,
+    /// `--thickness`, if given.
+    pub thickness: Option<f32>,
+}
+
+/// CPU model of the robust voxelization of `draws` (from [`VoxelDraws::plan`]): each parity layer
+/// on its own, its tail clipped where the layer says so, united by OR, then the sheets' shells. A
+/// shell's far end depends on the GPU's `fwidth`, which the model bounds; columns where the bound
+/// leaves the end bin open are ambiguous.
+pub fn voxelize_cpu_plan(
+    mesh: &Mesh,
+    draws: &VoxelDraws,
+    view: &View,
+    range: BinRange,
+    bins: u32,
+    unclipped_near: bool,
+    shell: &CpuShell,
+) -> CpuVoxels {
     validate_bins(bins).expect("valid bins");
     let (w, h) = (view.width, view.height);
     let words = (bins / 32) as usize;
-    let mut flips = vec![0u32; (w * h) as usize * words];
+    let mut grid = vec![0u32; (w * h) as usize * words];
     let mut ambiguous = vec![false; (w * h) as usize];
-    for t in 0..mesh.triangle_count() {
-        let tri_vs = mesh.triangle(t).map(|p| view.view_from_world.transform_point3(p));
-        for poly in clip_in_front(&tri_vs) {
-            rasterize(view, &poly, |x, y, depth, edge_distance_px| {
-                let p = (y * w + x) as usize;
-                if depth.is_nan() {
-                    // Just outside the triangle: the GPU may still cover it.
-                    ambiguous[p] = true;
-                    return;
-                }
-                let tol = DEPTH_TOLERANCE * depth;
-                let near_edge = edge_distance_px < COVERAGE_TOLERANCE_PX;
-                let bin_tie = first_bin_behind(range, bins, depth - tol) != first_bin_behind(range, bins, depth + tol);
-                let near_tie = !unclipped_near && (depth - view.camera.near).abs() < tol;
-                ambiguous[p] |= near_edge || bin_tie || near_tie;
-                if !unclipped_near && depth < view.camera.near {
-                    return;
-                }
-                let first = first_bin_behind(range, bins, depth);
-                if first < bins {
-                    flips[p * words + (first / 32) as usize] ^= 1 << (first % 32);
-                }
-            });
-        }
-    }
-    // Parity to occupancy: a running XOR along depth.
-    for column in flips.chunks_exact_mut(words) {
-        let mut parity = false;
-        for word in column.iter_mut() {
-            let mut out = 0u32;
-            for b in 0..32 {
-                parity ^= (*word >> b) & 1 == 1;
-                out |= (parity as u32) << b;
+    let triangles = |r: &std::ops::Range<u32>| -> Vec<[Vec3; 3]> {
+        draws.indices[r.start as usize..r.end as usize]
+            .chunks_exact(3)
+            .map(|t| [0, 1, 2].map(|k| view.view_from_world.transform_point3(mesh.positions[t[k] as usize])))
+            .collect()
+    };
+    // Every covered fragment of `tris`, with the ambiguity rule shared by parity and shells.
+    let fragments = |tris: &[[Vec3; 3]], ambiguous: &mut Vec<bool>, f: &mut dyn FnMut(usize, f32, (f32, f32))| {
+        for tri_vs in tris {
+            for poly in clip_in_front(tri_vs) {
+                rasterize(view, &poly, |x, y, depth, edge_distance_px, fwidth| {
+                    let p = (y * w + x) as usize;
+                    if depth.is_nan() {
+                        // Just outside the triangle: the GPU may still cover it.
+                        ambiguous[p] = true;
+                        return;
+                    }
+                    let tol = DEPTH_TOLERANCE * depth;
+                    let near_edge = edge_distance_px < COVERAGE_TOLERANCE_PX;
+                    let bin_tie = first_bin_behind(range, bins, depth - tol) != first_bin_behind(range, bins, depth + tol);
+                    let near_tie = !unclipped_near && (depth - view.camera.near).abs() < tol;
+                    ambiguous[p] |= near_edge || bin_tie || near_tie;
+                    if !unclipped_near && depth < view.camera.near {
+                        return;
+                    }
+                    f(p, depth, fwidth);
+                });
             }
-            *word = out;
+        }
+    };
+    for layer in &draws.layers {
+        let mut flips = vec![0u32; (w * h) as usize * words];
+        fragments(&triangles(&layer.range), &mut ambiguous, &mut |p, depth, _| {
+            let first = first_bin_behind(range, bins, depth);
+            if first < bins {
+                flips[p * words + (first / 32) as usize] ^= 1 << (first % 32);
+            }
+        });
+        for (p, column) in flips.chunks_exact(words).enumerate() {
+            let total: u32 = column.iter().map(|f| f.count_ones()).sum();
+            let last = column.iter().enumerate().rev().find(|(_, &f)| f != 0).map(|(k, f)| k as u32 * 32 + 31 - f.leading_zeros());
+            let tail = match last {
+                Some(last) if layer.clip && total % 2 == 1 => last,
+                _ => bins,
+            };
+            // Parity to occupancy: a running XOR along depth, cut at the tail.
+            let mut parity = false;
+            for (k, word) in column.iter().enumerate() {
+                let mut out = 0u32;
+                for b in 0..32 {
+                    parity ^= (word >> b) & 1 == 1;
+                    out |= ((parity && (k as u32 * 32 + b) < tail) as u32) << b;
+                }
+                grid[p * words + k] |= out;
+            }
         }
     }
-    CpuVoxels { words: flips, ambiguous }
+    let bin_size = (range.far - range.near) / bins as f32;
+    let rule = shell.thickness.unwrap_or((2.0 * bin_size).max(shell.min));
+    let mut upper = grid.clone();
+    let mut shell_ambiguous = vec![false; ambiguous.len()];
+    fragments(&triangles(&draws.shell), &mut ambiguous, &mut |p, depth, (fw_lo, fw_hi)| {
+        let first = first_bin_behind(range, bins, depth);
+        let end_for = |t: f32| first_bin_behind(range, bins, depth + rule.max(t)).max(first + 1).min(bins);
+        // The float error of d + T: bins within it of the end are the GPU's to round either way.
+        let tol = DEPTH_TOLERANCE * (depth + rule.max(fw_hi));
+        let (end, end_hi) = (end_for(fw_lo - tol), end_for(fw_hi + tol));
+        if first_bin_behind(range, bins, depth + rule - tol) != first_bin_behind(range, bins, depth + rule + tol) {
+            shell_ambiguous[p] = true;
+        }
+        for b in first..end {
+            grid[p * words + (b / 32) as usize] |= 1 << (b % 32);
+        }
+        for b in first..end_hi {
+            upper[p * words + (b / 32) as usize] |= 1 << (b % 32);
+        }
+    });
+    for (a, s) in ambiguous.iter_mut().zip(shell_ambiguous) {
+        *a |= s;
+    }
+    CpuVoxels { words: grid, upper, ambiguous }
 }
 
 /// Clips a view-space triangle to the half-space in front of the camera (depth ≥ ε), as the
@@ -483,10 +832,12 @@ fn clip_in_front(tri: &[Vec3; 3]) -> Vec<[Vec3; 3]> {
     (1..poly.len().saturating_sub(1)).map(|j| [poly[0], poly[j], poly[j + 1]]).collect()
 }
 
-/// Calls `f(x, y, depth_vs, distance to the nearest edge in pixels)` for every pixel whose centre
-/// the view-space triangle covers; pixels just outside it (within [`COVERAGE_TOLERANCE_PX`]) are
-/// reported with a NaN depth, since the GPU may cover them.
-fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f64)) {
+/// Calls `f(x, y, depth_vs, distance to the nearest edge in pixels, fwidth)` for every pixel whose
+/// centre the view-space triangle covers, where `fwidth` bounds the GPU's `fwidth(depth)` (the
+/// smallest and largest of the forward and backward differences to the neighbouring pixels, on
+/// the triangle's plane: the GPU may take either). Pixels just outside it (within
+/// [`COVERAGE_TOLERANCE_PX`]) are reported with a NaN depth, since the GPU may cover them.
+fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f64, (f32, f32))) {
     let (w, h) = (view.width as f64, view.height as f64);
     // Screen position from the same clip matrix the GPU uses, snapped to 1/256 pixel.
     let snap = |v: f64| (v * 256.0).round() / 256.0;
@@ -530,12 +881,32 @@ fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f
             let distance = (0..3).map(|i| e[i].abs() / lens[i]).fold(f64::INFINITY, f64::min);
             // The edge function of edge i is the barycentric weight of the vertex opposite it,
             // times the area.
-            let l = [edge(ve[1], ve[2], p), edge(ve[2], ve[0], p), edge(ve[0], ve[1], p)].map(|ei| ei / area_exact);
-            let depth = 1.0 / (l[0] * iw[0] + l[1] * iw[1] + l[2] * iw[2]);
+            let depth_at = |p: [f64; 2]| {
+                let l = [edge(ve[1], ve[2], p), edge(ve[2], ve[0], p), edge(ve[0], ve[1], p)].map(|ei| ei / area_exact);
+                1.0 / (l[0] * iw[0] + l[1] * iw[1] + l[2] * iw[2])
+            };
+            let depth = depth_at(p);
+            // The GPU differences a 2 × 2 quad, the pixel's own or (coarse derivatives) one of its
+            // neighbours' rows and columns: bound them over the 3 × 3 neighbourhood.
+            let at = |dx: f64, dy: f64| depth_at([p[0] + dx, p[1] + dy]);
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+            for oy in [-1.0, 0.0, 1.0] {
+                for ox in [-1.0, 0.0, 1.0] {
+                    let ddx = [(at(ox + 1.0, oy) - at(ox, oy)).abs(), (at(ox, oy) - at(ox - 1.0, oy)).abs()];
+                    let ddy = [(at(ox, oy + 1.0) - at(ox, oy)).abs(), (at(ox, oy) - at(ox, oy - 1.0)).abs()];
+                    for a in ddx {
+                        for b in ddy {
+                            lo = lo.min(a + b);
+                            hi = hi.max(a + b);
+                        }
+                    }
+                }
+            }
+            let fwidth = (lo as f32, hi as f32);
             if inside {
-                f(x, y, depth as f32, distance);
+                f(x, y, depth as f32, distance, fwidth);
             } else if (0..3).all(|i| e[i] / lens[i] > -COVERAGE_TOLERANCE_PX) {
-                f(x, y, f32::NAN, distance);
+                f(x, y, f32::NAN, distance, fwidth);
             }
         }
     }

@@ -198,6 +198,8 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
             estimator: Estimator::Visibility,
             samples: 1,
             guard_band: 0.0,
+            // The grid is random; its depth range is the box's, whatever the view sees.
+            depth_range: vsao::settings::DepthRange::FitScene,
             ..Settings::default()
         };
         r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();

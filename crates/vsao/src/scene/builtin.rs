@@ -1,5 +1,7 @@
-//! Built-in procedural scenes. Every solid is closed and no two solids touch or overlap, because
-//! parity voxelization cancels where closed solids share space (inside both = even = empty).
+//! Built-in procedural scenes. In the paper's scenes (`default`, `sphere`, `box`, `torus`, `wall`,
+//! `plane`) every solid is closed and no two touch or overlap, so plain parity voxelizes them
+//! right. The open-geometry scenes (`room`, `open-box`, `overlap`, `flipped-floor`) are as real
+//! files are: single-sided planes, open slabs, overlapping solids and a floor wound upside down.
 
 use std::f32::consts::TAU;
 
@@ -9,7 +11,9 @@ use super::{Mesh, Scene, DEFAULT_CREASE_ANGLE_DEG};
 use crate::camera::Camera;
 
 /// Names accepted by [`builtin`].
-pub const BUILTIN_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane"];
+pub const BUILTIN_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane", "room", "open-box", "overlap", "flipped-floor"];
+/// The built-in scenes made of closed, non-overlapping solids only.
+pub const CLOSED_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane"];
 
 /// Gap left between solids that would otherwise touch, in world units (scenes are a few units big).
 const GAP: f32 = 0.01;
@@ -21,7 +25,15 @@ const GAP: f32 = 0.01;
 ///   occlusion, a corner, and the depth edge where screen-space AO draws halos;
 /// - `sphere`, `box`, `torus`: one solid each, for tests;
 /// - `wall`: a floor slab and a tall wall, the closed-form test case;
-/// - `plane`: a floor slab alone.
+/// - `plane`: a floor slab alone;
+/// - `room`: a long interior of single-sided planes (floor, three walls, ceiling, each facing in;
+///   the end behind the camera open), 26 long, a
+///   table (an open slab: a top without an underside, on four closed legs) and chairs (open seats,
+///   single-sided backs), seen across the room so that most of its length is out of view;
+/// - `open-box`: a box without its lid, single-sided, on a single-sided floor, seen from above;
+/// - `overlap`: two closed boxes that interpenetrate, on a floor slab;
+/// - `flipped-floor`: a single-sided floor whose winding and normals both point down, away from
+///   the camera above it, with a box and a sphere on it.
 pub fn builtin(name: &str) -> Option<Scene> {
     let (mesh, camera) = match name {
         "default" => default_scene(),
@@ -30,6 +42,10 @@ pub fn builtin(name: &str) -> Option<Scene> {
         "torus" => (shapes::torus(Vec3::ZERO, 1.0, 0.35, 64, 24), None),
         "wall" => wall_scene(),
         "plane" => (shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0)), None),
+        "room" => room_scene(),
+        "open-box" => open_box_scene(),
+        "overlap" => overlap_scene(),
+        "flipped-floor" => flipped_floor_scene(),
         _ => return None,
     };
     let mut scene = Scene::from_mesh(name, mesh).expect("built-in scenes are valid");
@@ -67,12 +83,110 @@ fn wall_scene() -> (Mesh, Option<Camera>) {
     (m, Some(camera))
 }
 
-/// Closed procedural solids with outward normals.
+/// A table with an open top slab (no underside) on four closed legs, its top `height` above
+/// `center.y` (the floor), `size.x` by `size.z`.
+fn table(m: &mut Mesh, center: Vec3, size: Vec3, height: f32) {
+    let (hx, hz, top) = (size.x / 2.0, size.z / 2.0, 0.04);
+    let c = Vec3::new(center.x, center.y + height, center.z);
+    m.append(&shapes::cuboid_without(c - Vec3::new(hx, top, hz), c + Vec3::new(hx, 0.0, hz), shapes::Face::Bottom));
+    let leg = 0.05;
+    for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        let p = Vec3::new(center.x + sx * (hx - 2.0 * leg), center.y, center.z + sz * (hz - 2.0 * leg));
+        m.append(&shapes::cuboid(p - Vec3::new(leg / 2.0, 0.0, leg / 2.0), p + Vec3::new(leg / 2.0, height - top, leg / 2.0)));
+    }
+}
+
+/// A chair facing `facing` (+1: its back towards −z, −1: towards +z): an open seat on four
+/// legs and a single-sided back.
+fn chair(m: &mut Mesh, center: Vec3, facing: f32) {
+    table(m, center, Vec3::new(0.45, 0.0, 0.45), 0.46);
+    let back_z = center.z - facing * 0.24;
+    // Facing the seat: u × v = +z·facing.
+    m.append(&shapes::quad(
+        Vec3::new(center.x - 0.22 * facing, center.y + 0.5, back_z),
+        Vec3::new(0.44 * facing, 0.0, 0.0),
+        Vec3::new(0.0, 0.45, 0.0),
+    ));
+}
+
+fn room_scene() -> (Mesh, Option<Camera>) {
+    let (x0, x1, y1, z0, z1) = (-3.0, 3.0, 3.0, -24.0, 2.0);
+    let mut m = Mesh::default();
+    // Five single-sided planes, each facing into the room; the end behind the camera is open.
+    m.append(&shapes::quad(Vec3::new(x0, 0.0, z1), Vec3::new(x1 - x0, 0.0, 0.0), Vec3::new(0.0, 0.0, z0 - z1)));
+    m.append(&shapes::quad(Vec3::new(x0, y1, z0), Vec3::new(x1 - x0, 0.0, 0.0), Vec3::new(0.0, 0.0, z1 - z0)));
+    m.append(&shapes::quad(Vec3::new(x0, 0.0, z0), Vec3::new(0.0, y1, 0.0), Vec3::new(0.0, 0.0, z1 - z0)));
+    m.append(&shapes::quad(Vec3::new(x1, 0.0, z1), Vec3::new(0.0, y1, 0.0), Vec3::new(0.0, 0.0, z0 - z1)));
+    m.append(&shapes::quad(Vec3::new(x1, 0.0, z0), Vec3::new(0.0, y1, 0.0), Vec3::new(x0 - x1, 0.0, 0.0)));
+    // A table with chairs, in view; another, far down the room, out of it.
+    for z in [-2.5, -16.5] {
+        table(&mut m, Vec3::new(-1.2, 0.0, z), Vec3::new(1.8, 0.0, 0.9), 0.75);
+        chair(&mut m, Vec3::new(-1.6, 0.0, z - 0.75), 1.0);
+        chair(&mut m, Vec3::new(-0.8, 0.0, z + 0.75), -1.0);
+    }
+    let camera =
+        Camera { eye: Vec3::new(2.4, 1.7, 0.8), target: Vec3::new(-3.0, 0.6, -1.6), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 40.0 };
+    (m, Some(camera))
+}
+
+fn open_box_scene() -> (Mesh, Option<Camera>) {
+    let mut m = shapes::quad(Vec3::new(-4.0, 0.0, 4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -8.0));
+    m.append(&shapes::cuboid_without(Vec3::new(-1.0, GAP, -1.0), Vec3::new(1.0, 1.2, 1.0), shapes::Face::Top));
+    let camera =
+        Camera { eye: Vec3::new(1.5, 4.5, 4.0), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
+    (m, Some(camera))
+}
+
+fn overlap_scene() -> (Mesh, Option<Camera>) {
+    let mut m = shapes::cuboid(Vec3::new(-4.0, -0.3, -4.0), Vec3::new(4.0, 0.0, 4.0));
+    m.append(&shapes::cuboid(Vec3::new(-1.2, GAP, -1.0), Vec3::new(0.4, 1.4, 0.6)));
+    m.append(&shapes::cuboid(Vec3::new(-0.3, GAP, -0.3), Vec3::new(1.3, 0.8, 1.3)));
+    let camera =
+        Camera { eye: Vec3::new(2.5, 3.0, 4.5), target: Vec3::new(0.0, 0.4, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
+    (m, Some(camera))
+}
+
+fn flipped_floor_scene() -> (Mesh, Option<Camera>) {
+    // Wound (and so normalled) downwards: its face looks away from the camera.
+    let mut m = shapes::quad(Vec3::new(-4.0, 0.0, -4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 8.0));
+    m.append(&shapes::cuboid(Vec3::new(-1.5, GAP, -1.0), Vec3::new(-0.3, 1.0, 0.2)));
+    m.append(&shapes::uv_sphere(Vec3::new(1.0, 0.7 + GAP, 0.3), 0.7, 48, 24));
+    let camera =
+        Camera { eye: Vec3::new(1.0, 3.5, 4.5), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
+    (m, Some(camera))
+}
+
+/// Procedural solids with outward normals, and the open pieces real files are made of.
 pub mod shapes {
     use super::*;
 
+    /// A face of an axis-aligned box.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Face {
+        Back,
+        Front,
+        Left,
+        Right,
+        Bottom,
+        Top,
+    }
+
     /// An axis-aligned box from `min` to `max`, with flat faces.
     pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
+        box_faces(min, max, None)
+    }
+
+    /// An axis-aligned box without one face: an open, single-sided shell.
+    pub fn cuboid_without(min: Vec3, max: Vec3, missing: Face) -> Mesh {
+        box_faces(min, max, Some(missing))
+    }
+
+    /// A single-sided parallelogram from `origin` along `u` and `v`, facing `u × v`.
+    pub fn quad(origin: Vec3, u: Vec3, v: Vec3) -> Mesh {
+        with_normals(vec![origin, origin + u, origin + u + v, origin + v], vec![0, 1, 2, 0, 2, 3])
+    }
+
+    fn box_faces(min: Vec3, max: Vec3, missing: Option<Face>) -> Mesh {
         let p = [
             Vec3::new(min.x, min.y, min.z),
             Vec3::new(max.x, min.y, min.z),
@@ -83,11 +197,14 @@ pub mod shapes {
             Vec3::new(max.x, max.y, max.z),
             Vec3::new(min.x, max.y, max.z),
         ];
-        // Counter-clockwise seen from outside.
+        // Counter-clockwise seen from outside, in the order of `Face`.
         let quads = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
+        let faces = [Face::Back, Face::Front, Face::Left, Face::Right, Face::Bottom, Face::Top];
         let mut indices = Vec::with_capacity(36);
-        for q in quads {
-            indices.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
+        for (q, f) in quads.iter().zip(faces) {
+            if Some(f) != missing {
+                indices.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
+            }
         }
         with_normals(p.to_vec(), indices)
     }
@@ -161,7 +278,7 @@ mod tests {
 
     #[test]
     fn builtin_solids_are_closed_and_outward() {
-        for name in BUILTIN_SCENES {
+        for name in CLOSED_SCENES {
             let s = builtin(name).unwrap();
             assert_eq!(s.boundary_edges, 0, "{name} has holes");
             // Outward: the signed volume (divergence theorem) is positive.

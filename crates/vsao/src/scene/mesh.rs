@@ -193,6 +193,100 @@ impl Mesh {
     }
 }
 
+/// One connected piece of a mesh (triangles joined through shared, welded vertices) and
+/// whether it is closed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Component {
+    /// Its triangles, as indices into the mesh's triangle list, ascending.
+    pub triangles: Vec<u32>,
+    /// Every edge is shared by exactly two of its triangles with opposite winding, after welding
+    /// equal positions: a watertight, consistently oriented surface, which parity voxelizes right.
+    pub closed: bool,
+    pub bounds: Bounds,
+    /// Distinct edges, and those used by one triangle only (holes' rims).
+    pub edges: usize,
+    pub boundary_edges: usize,
+}
+
+/// How many components of each kind a mesh has ([`Mesh::components`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ComponentCounts {
+    pub closed: usize,
+    pub open: usize,
+}
+
+impl ComponentCounts {
+    pub fn of(components: &[Component]) -> ComponentCounts {
+        let closed = components.iter().filter(|c| c.closed).count();
+        ComponentCounts { closed, open: components.len() - closed }
+    }
+}
+
+impl Mesh {
+    /// The mesh's connected components, classified closed or open (see [`Component::closed`]).
+    /// Degenerate triangles (two corners at one position) join their vertices but have no edges
+    /// of their own. Components come in the order of their first triangle.
+    pub fn components(&self) -> Vec<Component> {
+        let (weld, _) = weld_by_position(&self.positions);
+        // Union-find over welded vertices, joined along every triangle.
+        let mut parent: Vec<u32> = (0..self.positions.len() as u32).collect();
+        fn find(parent: &mut [u32], mut i: u32) -> u32 {
+            while parent[i as usize] != i {
+                parent[i as usize] = parent[parent[i as usize] as usize];
+                i = parent[i as usize];
+            }
+            i
+        }
+        for tri in self.indices.chunks_exact(3) {
+            let a = find(&mut parent, weld[tri[0] as usize]);
+            for &v in &tri[1..] {
+                let b = find(&mut parent, weld[v as usize]);
+                if a != b {
+                    parent[b as usize] = a;
+                }
+            }
+        }
+        // Per undirected edge: how many triangles use it, and the sum of its directions (+1 for
+        // a → b with a < b, −1 for b → a). Opposite winding in exactly two triangles sums to 0.
+        let mut edges: HashMap<(u32, u32), (u32, i32)> = HashMap::new();
+        for tri in self.indices.chunks_exact(3) {
+            for e in 0..3 {
+                let (a, b) = (weld[tri[e] as usize], weld[tri[(e + 1) % 3] as usize]);
+                if a == b {
+                    continue;
+                }
+                let entry = edges.entry((a.min(b), a.max(b))).or_default();
+                entry.0 += 1;
+                entry.1 += if a < b { 1 } else { -1 };
+            }
+        }
+        let mut of_root: HashMap<u32, usize> = HashMap::new();
+        let mut out: Vec<Component> = Vec::new();
+        for (t, tri) in self.indices.chunks_exact(3).enumerate() {
+            let root = find(&mut parent, weld[tri[0] as usize]);
+            let k = *of_root.entry(root).or_insert_with(|| {
+                out.push(Component { triangles: Vec::new(), closed: true, bounds: Bounds::EMPTY, edges: 0, boundary_edges: 0 });
+                out.len() - 1
+            });
+            let c = &mut out[k];
+            c.triangles.push(t as u32);
+            for e in 0..3 {
+                c.bounds.grow(self.positions[tri[e] as usize]);
+                let (a, b) = (weld[tri[e] as usize], weld[tri[(e + 1) % 3] as usize]);
+                if a != b && edges[&(a.min(b), a.max(b))] != (2, 0) {
+                    c.closed = false;
+                }
+            }
+        }
+        for (&(a, _), &(uses, _)) in &edges {
+            let c = &mut out[of_root[&find(&mut parent, a)]];
+            c.edges += 1;
+            c.boundary_edges += usize::from(uses == 1);
+        }
+        out
+    }
+}
+
 /// Maps each vertex to the first vertex with bit-identical position; returns the map and the
 /// number of distinct positions.
 fn weld_by_position(positions: &[Vec3]) -> (Vec<u32>, usize) {

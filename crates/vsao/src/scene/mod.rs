@@ -13,8 +13,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-pub use builtin::{builtin, shapes, BUILTIN_SCENES};
-pub use mesh::{Bounds, Mesh, DEFAULT_CREASE_ANGLE_DEG};
+pub use builtin::{builtin, shapes, BUILTIN_SCENES, CLOSED_SCENES};
+pub use mesh::{Bounds, Component, ComponentCounts, Mesh, DEFAULT_CREASE_ANGLE_DEG};
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
@@ -145,14 +145,21 @@ impl Scene {
         self.mesh.append(&slab);
     }
 
-    /// One line for the user when parity voxelization will be wrong for this scene, else `None`.
+    /// One line for the user when the scene is not watertight, else `None`: its open parts are
+    /// voxelized robustly (see [`crate::voxelize`]), which is close to, but not, a solid's truth.
     pub fn watertight_warning(&self) -> Option<String> {
         (self.boundary_edges > 0).then(|| {
+            let draws = crate::voxelize::VoxelDraws::plan(&self.mesh);
+            let c = draws.counts;
             format!(
-                "warning: {} has {} boundary edges (holes): parity voxelization assumes closed surfaces, so \
-                 voxels behind the holes may be missing or inverted; closed solids that overlap also cancel \
-                 (inside both = empty)",
-                self.name, self.boundary_edges
+                "note: {} has {} boundary edges (holes): of its {} components, {} are closed, {} nearly closed (voxelized \
+                 by parity with the tails behind holes clipped) and {} open sheets (voxelized as thin shells)",
+                self.name,
+                self.boundary_edges,
+                c.closed + c.open,
+                c.closed,
+                draws.nearly_closed,
+                c.open - draws.nearly_closed
             )
         })
     }

@@ -26,6 +26,10 @@ struct Frame {
     // level l ≥ 1 in the pyramid buffer at [(l − 1) / 4][(l − 1) % 4].
     pyramid_levels: u32,
     pyramid_offsets: array<vec4u, 2>,
+    // Depth of the shell behind sheets (voxelize.wgsl).
+    shell_min: f32,
+    shell_override: f32,
+    _pad: vec2u,
 }
 
 // Depths are snapped to 1/DEPTH_SUBSTEPS of a bin before binning, as rasterizers snap vertices to

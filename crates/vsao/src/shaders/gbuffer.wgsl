@@ -6,7 +6,7 @@
 struct VertexOut {
     @builtin(position) clip: vec4f,
     @location(0) normal_vs: vec3f,
-    @location(1) depth_vs: f32,
+    @location(1) pos_vs: vec3f,
 }
 
 @vertex
@@ -16,7 +16,7 @@ fn vs_main(@location(0) pos_ws: vec3f, @location(1) normal_ws: vec3f) -> VertexO
     out.clip = frame.clip_from_view * pos_vs;
     // view_from_world is rigid, so it transforms normals as directions.
     out.normal_vs = (frame.view_from_world * vec4f(normal_ws, 0.0)).xyz;
-    out.depth_vs = -pos_vs.z;
+    out.pos_vs = pos_vs.xyz;
     return out;
 }
 
@@ -26,15 +26,16 @@ struct GBufferOut {
 }
 
 @fragment
-fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> GBufferOut {
-    // The back side of an open surface (the bunny's holes) is shaded as seen: its normal faces
-    // the camera.
+fn fs_main(in: VertexOut) -> GBufferOut {
+    // Every surface is two-sided: the interpolated normal is turned towards the camera (n · v < 0
+    // for the view ray v = pos_vs), whatever the winding or the file's normals say. Back sides of
+    // open surfaces and floors modelled upside down are shaded as seen. The reference does the same.
     var n = normalize(in.normal_vs);
-    if !front {
+    if dot(n, in.pos_vs) > 0.0 {
         n = -n;
     }
     var out: GBufferOut;
-    out.depth_vs = in.depth_vs;
+    out.depth_vs = -in.pos_vs.z;
     out.normal_vs = vec4f(n, 1.0);
     return out;
 }

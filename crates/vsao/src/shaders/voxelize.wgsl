@@ -1,5 +1,7 @@
-// Screen-space solid voxelization (§3, after Eisemann & Décoret 2008).
-// Reads: scene positions (vertex buffer). Writes: the voxel slabs, by atomic XOR.
+// Screen-space solid voxelization (§3, after Eisemann & Décoret 2008), made robust to open and
+// overlapping meshes (voxelize.rs documents the layers and shells).
+// Reads: scene positions (vertex buffer). Writes: the voxel slabs,
+// by atomic XOR (parity) and OR (unions, shells); the union scratch grid.
 //
 // Every triangle is rasterized, front and back, with no depth test. A fragment at view depth d
 // flips the parity of the bins behind d; after all fragments a bin is 1 exactly where its centre
@@ -29,6 +31,21 @@ fn voxel_xor(px: vec2u, word: u32, mask: u32) {
         case 5u: { atomicXor(&slab5[i], mask); }
         case 6u: { atomicXor(&slab6[i], mask); }
         case 7u: { atomicXor(&slab7[i], mask); }
+        default: {}
+    }
+}
+
+fn voxel_or(px: vec2u, word: u32, mask: u32) {
+    let i = voxel_index(frame, px, word);
+    switch voxel_slab(frame, word) {
+        case 0u: { atomicOr(&slab0[i], mask); }
+        case 1u: { atomicOr(&slab1[i], mask); }
+        case 2u: { atomicOr(&slab2[i], mask); }
+        case 3u: { atomicOr(&slab3[i], mask); }
+        case 4u: { atomicOr(&slab4[i], mask); }
+        case 5u: { atomicOr(&slab5[i], mask); }
+        case 6u: { atomicOr(&slab6[i], mask); }
+        case 7u: { atomicOr(&slab7[i], mask); }
         default: {}
     }
 }
@@ -102,6 +119,37 @@ fn fs_parity(in: VertexOut) {
     }
 }
 
+// A sheet (an open surface that bounds no volume), seen from the camera, gets a thin solid shell
+// behind it: the bins whose centres lie in [d, d + T) along the view axis are set, whatever was
+// there (an OR: shells and solids unite, and nothing inverts). T is at least 2 bins, one point
+// step (shell_min) and the surface's depth change to the next pixel, or `shell_override`.
+@fragment
+fn fs_shell(in: VertexOut) {
+    let px = vec2u(in.clip.xy);
+    var t = max(2.0 * bin_size(frame), frame.shell_min);
+    if frame.shell_override > 0.0 {
+        t = frame.shell_override;
+    }
+    // Seen at a grazing angle, a shell thinner than the depth change between pixels would not
+    // touch from column to column, and a traversal could pass between its voxels.
+    t = max(t, fwidth(in.depth_vs));
+    let first = first_bin_behind(frame, in.depth_vs);
+    // At least the fragment's own bin, so that no surface is lost between bin centres.
+    let end = min(max(first_bin_behind(frame, in.depth_vs + t), first + 1u), frame.bins);
+    if first >= end {
+        return;
+    }
+    for (var w = first / 32u; w <= (end - 1u) / 32u; w++) {
+        let lo = max(first, w * 32u) - w * 32u;
+        let hi = min(end, w * 32u + 32u) - w * 32u;
+        var mask = 0xffffffffu << lo;
+        if hi < 32u {
+            mask &= (1u << hi) - 1u;
+        }
+        voxel_or(px, w, mask);
+    }
+}
+
 const WORKGROUP: u32 = 8u;
 
 // Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
@@ -123,5 +171,59 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
         x ^= carry;
         voxel_store(id.xy, w, x);
         carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+    }
+}
+
+// The union scratch grid: one parity layer's flips, laid out as a one-buffer grid.
+@group(2) @binding(0) var<storage, read_write> scratch: array<u32>;
+
+// Whether resolve_union clears the tail of an odd column (a layer of nearly closed meshes).
+override CLIP_TAIL: bool = false;
+
+// Resolves the layer in `scratch` (a running XOR along depth, as resolve_parity) and ORs it into
+// the grid: closed solids of different layers unite instead of cancelling. With CLIP_TAIL, a
+// column whose flips are odd in number (a view ray that came in through a hole) is cleared from
+// its last flip on: without it the inversion would run to the far plane.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    let words = frame.bins / 32u;
+    // The tail: bins from `tail` on are cleared (bins when nothing is clipped).
+    var tail = frame.bins;
+    if CLIP_TAIL {
+        var odd = 0u;
+        var last = 0u;
+        for (var w = 0u; w < words; w++) {
+            let f = scratch[voxel_index(frame, id.xy, w)];
+            odd ^= countOneBits(f) & 1u;
+            if f != 0u {
+                last = w * 32u + 31u - countLeadingZeros(f);
+            }
+        }
+        if odd != 0u {
+            tail = last;
+        }
+    }
+    var carry = 0u;
+    for (var w = 0u; w < words; w++) {
+        var x = scratch[voxel_index(frame, id.xy, w)];
+        x ^= x << 1u;
+        x ^= x << 2u;
+        x ^= x << 4u;
+        x ^= x << 8u;
+        x ^= x << 16u;
+        x ^= carry;
+        carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+        // Keep the bins below the tail.
+        if tail <= w * 32u {
+            x = 0u;
+        } else if tail < w * 32u + 32u {
+            x &= (1u << (tail - w * 32u)) - 1u;
+        }
+        if x != 0u {
+            voxel_store(id.xy, w, voxel_load(id.xy, w) | x);
+        }
     }
 }
