@@ -47,6 +47,9 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
         return Err(Error::Setting(format!("--size {w}x{h}: width and height must be at least 1")));
     }
     let scene = Scene::load(&args.scene)?;
+    for w in &scene.warnings {
+        eprintln!("vsao: warning: {}: {w}", scene.name);
+    }
     if let Some(warning) = scene.watertight_warning() {
         eprintln!("vsao: {warning}");
     }
@@ -257,6 +260,9 @@ fn scene_info(spec: &str) -> Result<()> {
         if draws.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
     );
     println!("camera:     {}", if scene.camera.is_some() { "from the file" } else { "none (framed on the bounds)" });
+    for w in &scene.warnings {
+        println!("warning:    {w}");
+    }
     Ok(())
 }
 

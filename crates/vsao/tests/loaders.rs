@@ -156,3 +156,85 @@ fn gltf_to_glb(json: &str, bin: &[u8]) -> Vec<u8> {
     out.extend(b);
     out
 }
+
+/// Real files are imperfect: an OBJ whose material library is missing, or does not parse, or whose
+/// names are Latin-1, loads its geometry with one warning line each.
+#[test]
+fn obj_loads_despite_missing_or_broken_materials_and_latin1_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let geometry = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let cases: [(&str, Vec<u8>, Option<&str>, &str); 3] = [
+        ("missing.obj", format!("mtllib nowhere.mtl\nusemtl a\n{geometry}").into_bytes(), None, "nowhere.mtl could not be read"),
+        (
+            "broken.obj",
+            format!("mtllib broken.mtl\nusemtl a\n{geometry}").into_bytes(),
+            Some("newmtl a\nKd x y z\n"),
+            "broken.mtl does not parse",
+        ),
+        ("latin1.obj", [b"o caf\xe9\nusemtl m\xe9tal\n".as_slice(), geometry.as_bytes()].concat(), None, "not valid UTF-8"),
+    ];
+    for (name, obj, mtl, warning) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, obj).unwrap();
+        if let Some(mtl) = mtl {
+            std::fs::write(dir.path().join("broken.mtl"), mtl).unwrap();
+        }
+        let s = Scene::load_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.mesh.triangle_count(), 1, "{name}");
+        assert_eq!(s.warnings.len(), 1, "{name}: {:?}", s.warnings);
+        assert!(s.warnings[0].contains(warning), "{name}: {:?}", s.warnings);
+    }
+}
+
+/// glTF nodes that reuse one mesh under several transforms give every instance, written to a
+/// file and read back.
+#[test]
+fn gltf_instances_each_get_their_transform() {
+    let dir = tempfile::tempdir().unwrap();
+    let positions: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let bin: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.path().join("tri.bin"), &bin).unwrap();
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"mesh": 0},
+            {"mesh": 0, "translation": [5.0, 0.0, 0.0]},
+            // An instance inside a transformed parent: 2× scale, then +10 in z.
+            {"translation": [0.0, 0.0, 10.0], "children": [3]},
+            {"mesh": 0, "scale": [2.0, 2.0, 2.0]}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "buffers": [{"uri": "tri.bin", "byteLength": bin.len()}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}]
+    });
+    let path = dir.path().join("instances.gltf");
+    std::fs::write(&path, serde_json::to_string(&gltf).unwrap()).unwrap();
+    let s = Scene::load_file(&path).unwrap();
+    assert_eq!(s.mesh.triangle_count(), 3, "one triangle per instance");
+    let mut corners: Vec<[f32; 3]> = (0..3).map(|t| s.mesh.triangle(t)[1].to_array()).collect();
+    corners.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(corners, vec![[1.0, 0.0, 0.0], [2.0, 0.0, 10.0], [6.0, 0.0, 0.0]]);
+    // Three separate triangles: three open sheets.
+    let c = vsao::scene::ComponentCounts::of(&s.mesh.components());
+    assert_eq!((c.closed, c.open), (0, 3));
+}
+
+/// What the gltf crate cannot read is refused by name, not with a parse error.
+#[test]
+fn gltf_1_and_draco_are_refused_by_name() {
+    let v1 = br#"{"asset": {"version": "1.0"}, "meshes": {"m": {"primitives": []}}}"#;
+    let e = Scene::from_bytes(vsao::scene::Format::Gltf, v1, "v1.gltf").unwrap_err().to_string();
+    assert!(e.contains("glTF 1.0 is not supported; convert it to glTF 2.0"), "{e}");
+    let no_asset = br#"{"meshes": {"m": {"primitives": []}}, "nodes": {}}"#;
+    assert!(Scene::from_bytes(vsao::scene::Format::Gltf, no_asset, "v1.gltf").unwrap_err().to_string().contains("glTF 1.0"));
+    let mut glb1 = b"glTF".to_vec();
+    glb1.extend(1u32.to_le_bytes());
+    glb1.extend(20u32.to_le_bytes());
+    glb1.extend([0u8; 8]);
+    assert!(Scene::from_bytes(vsao::scene::Format::Gltf, &glb1, "v1.glb").unwrap_err().to_string().contains("glTF 1.0 (binary"));
+    let draco = br#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"], "meshes": []}"#;
+    let e = Scene::from_bytes(vsao::scene::Format::Gltf, draco, "d.gltf").unwrap_err().to_string();
+    assert!(e.contains("Draco-compressed glTF (KHR_draco_mesh_compression) is not supported"), "{e}");
+}

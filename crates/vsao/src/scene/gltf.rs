@@ -26,6 +26,7 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
             return Err(format!("malformed glTF: the GLB header declares {} bytes of a {}-byte file", declared.unwrap_or(0), bytes.len()));
         }
     }
+    refuse_unsupported(bytes)?;
     let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| format!("malformed glTF: {e}"))?;
     // gltf-json 1.4's validation indexes a primitive's POSITION accessor without a bounds check
     // and panics on a file that names a missing one (found by fuzzing); check first.
@@ -73,6 +74,49 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
         out.mesh.normals.clear();
     }
     Ok((out.mesh, out.camera, has_normals))
+}
+
+/// Refuses, by name, what the `gltf` crate cannot read and would report as a parse error: glTF
+/// 1.0 (JSON with `asset.version` 1.x, or a version-1 GLB) and geometry compressed by an
+/// extension the file requires (Draco, meshopt).
+fn refuse_unsupported(bytes: &[u8]) -> std::result::Result<(), String> {
+    const CONVERT: &str = "convert it to glTF 2.0 (Blender, or the Khronos glTF-Pipeline, reads it)";
+    let json = if bytes.starts_with(b"glTF") {
+        let version = bytes.get(4..8).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        if version == Some(1) {
+            return Err(format!("glTF 1.0 (binary, KHR_binary_glTF) is not supported; {CONVERT}"));
+        }
+        // GLB 2: the JSON chunk follows the 12-byte header and its own 8-byte header.
+        let len = bytes.get(12..16).map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+        bytes.get(20..20usize.saturating_add(len)).unwrap_or(&[])
+    } else {
+        bytes
+    };
+    let Ok(value) = serde_json::from_slice::<serde_json::Value>(json) else {
+        // Not JSON at all: the gltf crate says what is wrong.
+        return Ok(());
+    };
+    let version = value.pointer("/asset/version").and_then(|v| v.as_str());
+    // glTF 1.0 also allowed no `asset`, and named its objects by id in maps, not arrays.
+    let version_1 =
+        version.is_some_and(|v| v.starts_with('1')) || (version.is_none() && value.get("meshes").is_some_and(|m| m.is_object()));
+    if version_1 {
+        return Err(format!("glTF 1.0 is not supported; {CONVERT}"));
+    }
+    let required: Vec<&str> =
+        value.get("extensionsRequired").and_then(|e| e.as_array()).map_or(Vec::new(), |a| a.iter().filter_map(|e| e.as_str()).collect());
+    for (ext, what) in [
+        ("KHR_draco_mesh_compression", "Draco-compressed"),
+        ("EXT_meshopt_compression", "meshopt-compressed"),
+        ("KHR_mesh_quantization", "quantized"),
+    ] {
+        if required.contains(&ext) {
+            return Err(format!(
+                "{what} glTF ({ext}) is not supported; decompress it first (for example `gltf-transform copy` with glTF-Transform, or re-export from Blender)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The accessors vsao reads (POSITION, NORMAL, indices) must have the shape the gltf crate's

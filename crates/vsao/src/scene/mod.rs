@@ -35,6 +35,9 @@ pub struct Scene {
     pub camera: Option<Camera>,
     /// Edges used by one triangle only; see [`Mesh::boundary_edge_count`].
     pub boundary_edges: usize,
+    /// What was wrong with the file beside its geometry (a missing material library, say), one
+    /// line each: the geometry loaded anyway.
+    pub warnings: Vec<String>,
 }
 
 impl Scene {
@@ -42,7 +45,7 @@ impl Scene {
     pub fn from_mesh(name: impl Into<String>, mesh: Mesh) -> Result<Scene> {
         mesh.validate()?;
         let boundary_edges = mesh.boundary_edge_count();
-        Ok(Scene { name: name.into(), mesh, camera: None, boundary_edges })
+        Ok(Scene { name: name.into(), mesh, camera: None, boundary_edges, warnings: Vec::new() })
     }
 
     /// Loads a built-in scene by name, or a file by extension: `.obj`, `.ply`, `.gltf`, `.glb`.
@@ -72,16 +75,18 @@ impl Scene {
         if meta.len() > MAX_FILE_BYTES {
             return Err(Error::load(path, format!("file is {} bytes, over the {MAX_FILE_BYTES}-byte limit", meta.len())));
         }
-        let parsed = match ext.as_str() {
+        let (parsed, warnings) = match ext.as_str() {
             "obj" => obj::load(path)?,
-            "ply" => ply::load(path)?,
-            _ => gltf::load(path)?,
+            "ply" => (ply::load(path)?, Vec::new()),
+            _ => (gltf::load(path)?, Vec::new()),
         };
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        Scene::from_parsed(name, parsed).map_err(|e| match e {
+        let mut scene = Scene::from_parsed(name, parsed).map_err(|e| match e {
             Error::Scene(reason) => Error::load(path, reason),
             other => other,
-        })
+        })?;
+        scene.warnings = warnings;
+        Ok(scene)
     }
 
     /// Parses a mesh file held in memory, as [`Scene::load_file`] does a file on disk. A `.gltf`'s
@@ -93,7 +98,11 @@ impl Scene {
             Format::Gltf => gltf::parse(bytes, None),
         }
         .map_err(Error::Scene)?;
-        Scene::from_parsed(name.to_string(), parsed)
+        let mut scene = Scene::from_parsed(name.to_string(), parsed)?;
+        if format == Format::Obj {
+            scene.warnings = obj::warnings(bytes, None);
+        }
+        Ok(scene)
     }
 
     /// Normals where the file has none, then the checks of [`Scene::from_mesh`].

@@ -8,9 +8,43 @@ use super::{read_file, Mesh, MAX_ELEMENTS};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 
-pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
+pub(super) fn load(path: &Path) -> Result<((Mesh, Option<Camera>, bool), Vec<String>)> {
     let bytes = read_file(path)?;
-    parse(&bytes).map_err(|reason| Error::load(path, reason))
+    let parsed = parse(&bytes).map_err(|reason| Error::load(path, reason))?;
+    Ok((parsed, warnings(&bytes, path.parent())))
+}
+
+/// What is wrong with an OBJ file beside its geometry, one line each: a material library that is
+/// missing or does not parse (looked up beside the file, as `mtllib` names it; AO needs no
+/// materials, so the geometry loads), and bytes that are not UTF-8 (names in Latin-1, say).
+pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
+    let mut out = Vec::new();
+    if std::str::from_utf8(bytes).is_err() {
+        out.push("not valid UTF-8: names were read with replacement characters; the geometry is unaffected".to_string());
+    }
+    let Some(folder) = folder else { return out };
+    for line in bytes.split(|&b| b == b'\n') {
+        let line = String::from_utf8_lossy(line);
+        let mut words = line.split_whitespace();
+        if words.next() != Some("mtllib") {
+            continue;
+        }
+        // A library name may contain spaces; tobj takes the rest of the line, as here.
+        let name = words.collect::<Vec<_>>().join(" ");
+        if name.is_empty() {
+            continue;
+        }
+        let mtl = folder.join(&name);
+        match std::fs::File::open(&mtl) {
+            Err(e) => out.push(format!("material library {name} could not be read ({e}); the geometry is loaded without materials")),
+            Ok(f) => {
+                if let Err(e) = tobj::load_mtl_buf(&mut std::io::BufReader::new(f)) {
+                    out.push(format!("material library {name} does not parse ({e}); the geometry is loaded without materials"));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Parses OBJ text; materials are not read (AO needs none).
@@ -21,6 +55,10 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
         return Err(format!("too large: over {MAX_ELEMENTS} lines"));
     }
     check_faces(bytes)?;
+    // tobj reads lines as UTF-8 and fails the file on any other byte; names are all that can hold
+    // one (a Latin-1 `usemtl`, say), and vsao reads none, so replace them.
+    let text = String::from_utf8_lossy(bytes);
+    let bytes = text.as_bytes();
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _materials) =
@@ -106,6 +144,14 @@ mod tests {
         assert_eq!(m.triangle_count(), 2);
         assert_eq!(m.positions.len(), 4);
         assert!(m.normals.iter().all(|n| *n == Vec3::Z));
+    }
+
+    #[test]
+    fn latin1_names_do_not_fail_the_file() {
+        let text = b"o caf\xe9\nusemtl m\xe9tal\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let (m, _, _) = parse(text).unwrap();
+        assert_eq!(m.triangle_count(), 1);
+        assert_eq!(warnings(text, None).len(), 1, "one line about the encoding");
     }
 
     #[test]
