@@ -174,6 +174,10 @@ impl Scene {
     }
 }
 
+/// What a loader parses from a file: the mesh, the file's camera, and whether the file had
+/// normals for every vertex.
+pub(crate) type Parsed = (Mesh, Option<Camera>, bool);
+
 /// The mesh file formats vsao reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {

@@ -8,7 +8,7 @@ use super::{read_file, Mesh, MAX_ELEMENTS};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 
-pub(super) fn load(path: &Path) -> Result<((Mesh, Option<Camera>, bool), Vec<String>)> {
+pub(super) fn load(path: &Path) -> Result<(super::Parsed, Vec<String>)> {
     let bytes = read_file(path)?;
     let parsed = parse(&bytes).map_err(|reason| Error::load(path, reason))?;
     Ok((parsed, warnings(&bytes, path.parent())))
