@@ -34,7 +34,8 @@ pub enum Command {
 /// What to look at and from where.
 #[derive(Args, Clone)]
 pub struct SceneArgs {
-    /// A .obj/.ply/.gltf/.glb file or a built-in scene (default, sphere, box, torus, wall, plane).
+    /// A .obj/.ply/.gltf/.glb file or a built-in scene (default, sphere, box, torus, wall, plane,
+    /// and the open-geometry scenes room, open-box, overlap, flipped-floor).
     #[arg(default_value = "default")]
     pub scene: String,
     /// Image size, WIDTHxHEIGHT.

@@ -203,6 +203,15 @@ impl Run {
         let mut scenes = vec![&default, &main];
         scenes.extend(helmet.as_ref());
         self.two_radii(&scenes, &main)?;
+        eprintln!("vsao-results: real and open geometry");
+        let mut open: Vec<Staged> = Vec::new();
+        for name in ["room", "open-box", "overlap", "flipped-floor"] {
+            open.push(self.stage_builtin(name)?);
+        }
+        let mut open_scenes: Vec<&Staged> = open.iter().collect();
+        open_scenes.extend(helmet.as_ref());
+        open_scenes.push(&main);
+        self.open_geometry(&open_scenes, &main, helmet.as_ref())?;
         report::footer(self);
         let md_path = self.out.join("results.md");
         let md = std::mem::take(&mut self.md);
@@ -494,6 +503,96 @@ impl Run {
         }
         report::two_radii(self, size, spp, &rows, main, table_size, &cost);
         Ok(())
+    }
+
+    /// The open-geometry scenes and the helmet at both radii: vsao (robust voxelization), vsao on
+    /// plain parity (what it was before), ssao and gtao, with the frame's time; a figure at 25%;
+    /// then the costs: the guard band, the robust voxelization, and the depth bins fitted to the
+    /// view against the scene's on the interior.
+    fn open_geometry(&mut self, scenes: &[&Staged], main: &Staged, helmet: Option<&Staged>) -> Result<()> {
+        let size = self.plan.quality_size;
+        let spp = self.plan.reference_spp;
+        let mut rows = Vec::new();
+        let mut figure = Vec::new();
+        for s in scenes {
+            let plain = self.plain_parity(s)?;
+            for fraction in RADII {
+                let radius = s.radius * fraction / DEFAULT_RADIUS_FRACTION;
+                let (reference, _) = self.reference_at(s, size, spp, 0, radius)?;
+                let base = Settings { radius, ..Settings::default() };
+                let mut per = Vec::new();
+                for (name, method, robust) in [
+                    ("vsao", Method::Vsao, true),
+                    ("vsao, plain parity", Method::Vsao, false),
+                    ("ssao", Method::Ssao, true),
+                    ("gtao", Method::Gtao, true),
+                ] {
+                    let geometry = if robust { &s.geometry } else { &plain };
+                    let view = s.view(size);
+                    let (warmup, frames) = (self.plan.warmup, self.plan.frames);
+                    let run = time_frames(&mut self.r, geometry, &view, &base, method, warmup, frames)?;
+                    let ao = self.r.read_ao()?;
+                    let m = compare(&ao, &reference, None)?;
+                    if fraction == RADII[1] && matches!(name, "vsao" | "gtao") {
+                        figure.push((s.name.clone(), name, ao.clone(), reference.clone()));
+                    }
+                    per.push((name.to_string(), m, run.headline_total()));
+                }
+                rows.push((s.name.clone(), fraction, per));
+            }
+        }
+        // One row a scene: reference, vsao, gtao at 25%, and vsao's |error|.
+        let mut grid_rows = Vec::new();
+        for s in scenes {
+            let panels: Vec<_> = figure.iter().filter(|(n, ..)| *n == s.name).collect();
+            let (Some(v), Some(g)) = (panels.iter().find(|p| p.1 == "vsao"), panels.iter().find(|p| p.1 == "gtao")) else { continue };
+            let (hm, hm_h) = heatmap(&v.2, &v.3, HEATMAP_SCALE);
+            grid_rows.push(vec![ao_rgb(&v.3), ao_rgb(&v.2), ao_rgb(&g.2), Rgb { width: size, height: hm_h, data: hm }]);
+        }
+        grid(&self.image_path("open_geometry.png"), &grid_rows)?;
+        // Costs at the table's size.
+        let table_size = self.plan.table_size;
+        let mut cost = Vec::new();
+        let base = Settings { radius: main.radius, ..Settings::default() };
+        cost.push((format!("{}, gtao", main.name), self.time(main, table_size, &base, Method::Gtao)?));
+        cost.push((
+            format!("{}, vsao, no guard band", main.name),
+            self.time(main, table_size, &Settings { guard_band: 0.0, ..base }, Method::Vsao)?,
+        ));
+        cost.push((format!("{}, vsao (10% guard band)", main.name), self.time(main, table_size, &base, Method::Vsao)?));
+        for s in [Some(main), helmet].into_iter().flatten() {
+            let plain = self.plain_parity(s)?;
+            let settings = Settings { radius: s.radius, ..Settings::default() };
+            let view = s.view(table_size);
+            let (warmup, frames) = (self.plan.warmup, self.plan.frames);
+            let p = time_frames(&mut self.r, &plain, &view, &settings, Method::Vsao, warmup, frames)?;
+            cost.push((format!("{}, vsao, plain parity", s.name), p));
+            if !std::ptr::eq(s, main) {
+                cost.push((format!("{}, vsao (robust)", s.name), self.time(s, table_size, &settings, Method::Vsao)?));
+            }
+        }
+        // Depth bins on the interior: fitted to the view against the scene's bounds.
+        let room = scenes.iter().find(|s| s.name.starts_with("room")).copied();
+        let mut bins_rows = Vec::new();
+        if let Some(room) = room {
+            let (reference, _) = self.reference_at(room, size, spp, 0, room.radius)?;
+            for bins in [128, 256, 512] {
+                for depth_range in [vsao::settings::DepthRange::FitView, vsao::settings::DepthRange::FitScene] {
+                    let settings = Settings { radius: room.radius, bins, depth_range, ..Settings::default() };
+                    let stats = self.r.render(&room.geometry, &room.view(size), &settings, Method::Vsao)?;
+                    let ao = self.r.read_ao()?;
+                    bins_rows.push((bins, depth_range, stats.range, compare(&ao, &reference, None)?));
+                }
+            }
+        }
+        report::open_geometry(self, size, spp, &rows, table_size, &cost, &bins_rows);
+        Ok(())
+    }
+
+    /// `s`'s geometry voxelized by plain parity, as before the robust voxelization.
+    fn plain_parity(&self, s: &Staged) -> Result<SceneGeometry> {
+        let g = SceneGeometry::upload(&self.r.ctx, &s.scene.mesh)?;
+        Ok(SceneGeometry::from_buffers(g.positions, g.normals, g.indices, g.index_count, g.bounds))
     }
 
     /// Every mesh file in the models folder, by name.

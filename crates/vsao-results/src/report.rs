@@ -474,6 +474,94 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
     run.data.insert("two_radii".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json}));
 }
 
+/// One scene at one radius of the open-geometry section: per method, its metrics and frame ms.
+pub type OpenRow = (String, f32, Vec<(String, Metrics, f64)>);
+
+pub fn open_geometry(
+    run: &mut Run,
+    size: u32,
+    spp: u32,
+    rows: &[OpenRow],
+    table_size: u32,
+    cost: &[(String, BenchRun)],
+    bins_rows: &[(u32, vsao::settings::DepthRange, vsao::frame::BinRange, Metrics)],
+) {
+    let image = rel(&run.images.join("open_geometry.png"), &run.out);
+    let md = &mut run.md;
+    let _ = writeln!(
+        md,
+        "## Real and open geometry
+"
+    );
+    let _ = writeln!(
+        md,
+        "The built-in open scenes (`room`: an interior of single-sided planes, 26 long, with tables and chairs of open \
+         slabs, seen across; `open-box`: a lidless single-sided box on a single-sided floor; `overlap`: two \
+         interpenetrating closed boxes; `flipped-floor`: a floor wound and normalled upside down), the flight helmet \
+         and the bunny on its floor. {size}×{size}, the defaults but for the radius, against a {spp}-spp reference. \
+         `vsao` voxelizes each component by its kind (closed: parity, united across overlaps; nearly closed: parity \
+         with the tail behind holes clipped; sheets: thin shells; see `vsao::voxelize`); `vsao, plain parity` is the \
+         same frame on the paper's parity voxelization of every triangle. ms is the frame's wall-clock median at this \
+         size.\n"
+    );
+    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | ms |\n|---|---|---|---|---|---|---|");
+    let mut data = Vec::new();
+    for (scene, fraction, per) in rows {
+        for (name, m, ms) in per {
+            let _ =
+                writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", fraction * 100.0, m.mae, m.bias, m.ssim);
+        }
+        let get = |want: &str| per.iter().find(|(n, ..)| n == want).map(|(_, m, _)| m.clone());
+        if let (Some(v), Some(g)) = (get("vsao"), get("gtao")) {
+            let standing = if v.mae < g.mae { "below" } else { "not below" };
+            let _ = writeln!(
+                md,
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {standing} GTAO's {:.4}* | | | | |",
+                fraction * 100.0,
+                v.mae,
+                g.mae
+            );
+        }
+        data.push(json!({"scene": scene, "radius_fraction": fraction,
+                         "methods": per.iter().map(|(n, m, ms)| json!({"method": n, "metrics": metrics_json(m), "frame_ms": ms})).collect::<Vec<_>>()}));
+    }
+    let _ = writeln!(
+        md,
+        "\nAt 25%, one row a scene: reference, vsao, gtao, and |vsao − reference| (0 to 0.25).\n\n![open geometry]({image})\n"
+    );
+    let _ = writeln!(md, "### What the guard band and the robust voxelization cost\n");
+    let _ = writeln!(
+        md,
+        "{table_size}×{table_size}, radius 8% of the diagonal, the defaults; medians over the timed frames, in one run. \
+         The guard band widens every stage; the robust voxelization adds a pass per extra parity layer and the shells.\n"
+    );
+    let _ = writeln!(md, "| frame | voxelize ms | frame ms |\n|---|---|---|");
+    let mut cost_json = Vec::new();
+    for (name, r) in cost {
+        let _ = writeln!(md, "| {name} | {:.1} | {:.1} |", r.headline("voxelize").median, r.headline_total());
+        cost_json.push(json!({"frame": name, "run": run_json(r)}));
+    }
+    if !bins_rows.is_empty() {
+        let _ = writeln!(md, "\n### Depth bins on the interior\n");
+        let _ = writeln!(
+            md,
+            "`room` at 8% of its diagonal, {size}×{size}: the bins fitted to the depths the view sees, widened by R \
+             (`--depth-range view`, the default), against the scene's bounds (`scene`).\n"
+        );
+        let _ = writeln!(md, "| bins | depth range | bins span | MAE | bias |\n|---|---|---|---|---|");
+        for (bins, mode, range, m) in bins_rows {
+            let _ = writeln!(md, "| {bins} | {} | {:.2}–{:.2} | {:.4} | {:+.4} |", mode.name(), range.near, range.far, m.mae, m.bias);
+        }
+    }
+    let _ = writeln!(md);
+    let bins_json: Vec<_> = bins_rows
+        .iter()
+        .map(|(b, mode, r, m)| json!({"bins": b, "depth_range": mode.name(), "near": r.near, "far": r.far, "metrics": metrics_json(m)}))
+        .collect();
+    run.data
+        .insert("open_geometry".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json, "bins": bins_json}));
+}
+
 pub fn footer(run: &mut Run) {
     if run.r.ctx.adapter_info.device_type != vsao::wgpu::DeviceType::Cpu {
         return;

@@ -44,6 +44,9 @@ fn quick_run_writes_every_section() {
         "## Reference against VSAO",
         "## Screen-space baselines",
         "## AO at two radii",
+        "## Real and open geometry",
+        "### What the guard band and the robust voxelization cost",
+        "### Depth bins on the interior",
     ] {
         assert!(md.contains(heading), "results.md lacks {heading}");
     }
@@ -60,6 +63,7 @@ fn quick_run_writes_every_section() {
         "baselines_0.png",
         "baselines_1.png",
         "two_radii.png",
+        "open_geometry.png",
     ] {
         let p = out.path().join("results").join(img);
         assert!(is_png(&p), "{} is missing or not a PNG", p.display());
@@ -76,6 +80,12 @@ fn quick_run_writes_every_section() {
     }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
     assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 4);
+    // The open scenes (four built-in, the main model) at two radii, four methods each; the
+    // interior's bins at three counts and two fits.
+    let open = &json["open_geometry"];
+    assert_eq!(open["rows"].as_array().unwrap().len(), 10);
+    assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 4));
+    assert_eq!(open["bins"].as_array().unwrap().len(), 6);
 }
 
 #[test]

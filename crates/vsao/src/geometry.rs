@@ -75,7 +75,7 @@ impl SceneGeometry {
     ) -> SceneGeometry {
         let voxel = VoxelGeometry {
             indices: indices.clone(),
-            layers: vec![Layer { range: 0..index_count, clip: false }],
+            layers: vec![Layer { range: 0..index_count, clip: false, bounds }],
             shell: index_count..index_count,
             counts: ComponentCounts::default(),
             nearly_closed: 0,

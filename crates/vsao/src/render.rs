@@ -540,6 +540,8 @@ impl Renderer {
                 t.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
             }
             self.voxelize_pass.record(
+                ctx,
+                view,
                 &mut encoder,
                 &t.frame_group,
                 &t.voxel_group,

@@ -194,7 +194,61 @@ pub struct Layer {
     /// Nearly closed components: the column's tail behind its last surface is cleared when the
     /// parity there is odd (a view ray that came in through a hole).
     pub clip: bool,
+    /// The box around its components: the pixels and depths its resolve pass covers.
+    pub bounds: crate::scene::Bounds,
 }
+
+/// Where a layer can have fragments in a view: a pixel rectangle and a view-depth interval, from
+/// its bounding box, with a pixel of margin; the whole image when the box reaches behind the
+/// camera.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LayerExtent {
+    pub origin: [u32; 2],
+    pub size: [u32; 2],
+    pub depth_lo: f32,
+    pub depth_hi: f32,
+    pub _pad: [u32; 2],
+}
+
+impl LayerExtent {
+    pub fn of(bounds: &crate::scene::Bounds, view: &View) -> LayerExtent {
+        let (w, h) = (view.width, view.height);
+        let all = LayerExtent { origin: [0, 0], size: [w, h], depth_lo: 0.0, depth_hi: f32::MAX, _pad: [0; 2] };
+        if bounds.is_empty() {
+            return all;
+        }
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        let (mut d_lo, mut d_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for c in bounds.corners() {
+            let p = view.view_from_world.transform_point3(c);
+            let depth = -p.z;
+            d_lo = d_lo.min(depth);
+            d_hi = d_hi.max(depth);
+            if depth <= 1e-6 * view.camera.far {
+                return LayerExtent { depth_lo: d_lo.min(0.0), ..all };
+            }
+            let clip = view.clip_from_view * p.extend(1.0);
+            let px = Vec2::new((clip.x / clip.w + 1.0) * 0.5 * w as f32, (1.0 - clip.y / clip.w) * 0.5 * h as f32);
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+        let x0 = (lo.x.floor() - 1.0).clamp(0.0, w as f32) as u32;
+        let y0 = (lo.y.floor() - 1.0).clamp(0.0, h as f32) as u32;
+        let x1 = (hi.x.ceil() + 1.0).clamp(0.0, w as f32) as u32;
+        let y1 = (hi.y.ceil() + 1.0).clamp(0.0, h as f32) as u32;
+        // Depths with a little room for the float error of the fragments' interpolation.
+        let pad = 1e-4 * d_hi.abs().max(1.0);
+        LayerExtent { origin: [x0, y0], size: [x1 - x0, y1 - y0], depth_lo: d_lo - pad, depth_hi: d_hi + pad, _pad: [0; 2] }
+    }
+}
+
+/// Side of `resolve_union`'s workgroups; must equal `WORKGROUP` in voxelize.wgsl.
+const UNION_WORKGROUP: u32 = 8;
+
+/// Stride of the per-layer extents in their uniform buffer: WebGPU's default
+/// `min_uniform_buffer_offset_alignment`.
+pub const LAYER_STRIDE: u64 = 256;
 
 /// What the voxelization draws, worked out once per mesh: the triangles grouped into parity
 /// layers (closed components, then nearly closed ones), then the sheets. See the module docs.
@@ -232,10 +286,13 @@ impl VoxelDraws {
             capped |= over;
             for l in 0..layer_of.iter().map(|&l| l + 1).max().unwrap_or(0) {
                 let start = indices.len() as u32;
+                let mut bounds = crate::scene::Bounds::EMPTY;
                 for (c, _) in group.iter().zip(&layer_of).filter(|(_, &k)| k == l) {
                     push(&mut indices, c);
+                    bounds.grow(c.bounds.min);
+                    bounds.grow(c.bounds.max);
                 }
-                layers.push(Layer { range: start..indices.len() as u32, clip });
+                layers.push(Layer { range: start..indices.len() as u32, clip, bounds });
             }
         }
         let shell_start = indices.len() as u32;
@@ -258,7 +315,7 @@ impl VoxelDraws {
         let n = indices.len() as u32;
         VoxelDraws {
             indices: indices.to_vec(),
-            layers: vec![Layer { range: 0..n, clip: false }],
+            layers: vec![Layer { range: 0..n, clip: false, bounds: crate::scene::Bounds::EMPTY }],
             shell: n..n,
             counts: Default::default(),
             nearly_closed: 0,
@@ -424,6 +481,8 @@ pub struct VoxelizePass {
     pub slab_layout: wgpu::BindGroupLayout,
     /// The union scratch grid's one binding (see [`UnionScratch`]).
     pub scratch_layout: wgpu::BindGroupLayout,
+    /// A layer's extent, a uniform at a dynamic offset.
+    pub extent_layout: wgpu::BindGroupLayout,
     resolve: wgpu::ComputePipeline,
     resolve_union: wgpu::ComputePipeline,
     resolve_union_clip: wgpu::ComputePipeline,
@@ -442,6 +501,9 @@ pub struct UnionScratch {
     pub as_slabs: wgpu::BindGroup,
     /// `grid` bound as the scratch of `resolve_union`.
     pub as_scratch: wgpu::BindGroup,
+    /// Each layer's [`LayerExtent`] in this frame, [`LAYER_STRIDE`] apart.
+    extents: wgpu::Buffer,
+    extents_group: wgpu::BindGroup,
 }
 
 impl UnionScratch {
@@ -454,7 +516,25 @@ impl UnionScratch {
             layout: &pass.scratch_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: grid.slabs[0].as_entire_binding() }],
         });
-        UnionScratch { grid, as_slabs, as_scratch }
+        let extents = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_voxelize_layer_extents"),
+            size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let extents_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_voxelize_layer_extent_group"),
+            layout: &pass.extent_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &extents,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<LayerExtent>() as u64),
+                }),
+            }],
+        });
+        UnionScratch { grid, as_slabs, as_scratch, extents, extents_group }
     }
 }
 
@@ -480,9 +560,22 @@ impl VoxelizePass {
             label: Some("vsao_voxelize_scratch_layout"),
             entries: &[storage_buffer_entry(0, false)],
         });
+        let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_voxelize_layer_extent_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<LayerExtent>() as u64),
+                },
+                count: None,
+            }],
+        });
         let union_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_voxelize_union_pipeline_layout"),
-            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&scratch_layout)],
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&scratch_layout), Some(&extent_layout)],
             immediate_size: 0,
         });
         let unclipped_near = ctx.has_depth_clip_control();
@@ -526,6 +619,7 @@ impl VoxelizePass {
             shell: raster("fs_shell"),
             slab_layout,
             scratch_layout,
+            extent_layout,
             unclipped_near,
         }
     }
@@ -539,6 +633,8 @@ impl VoxelizePass {
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
+        ctx: &GpuContext,
+        view: &View,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
@@ -603,13 +699,33 @@ impl VoxelizePass {
                 per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
             }
         }
-        if let Some(scratch) = scratch {
-            for layer in through_scratch {
-                encoder.clear_buffer(&scratch.grid.slabs[0], 0, None);
+        if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
+            // Each resolve covers only its layer's pixels and depths, and zeroes the scratch words
+            // it reads, so that the next layer finds it clear: one clear a frame, for safety.
+            encoder.clear_buffer(&scratch.grid.slabs[0], 0, None);
+            let extents: Vec<LayerExtent> = through_scratch.iter().map(|l| LayerExtent::of(&l.bounds, view)).collect();
+            let mut bytes = vec![0u8; (LAYER_STRIDE as usize) * extents.len()];
+            for (k, e) in extents.iter().enumerate() {
+                let at = k * LAYER_STRIDE as usize;
+                bytes[at..at + std::mem::size_of::<LayerExtent>()].copy_from_slice(bytemuck::bytes_of(e));
+            }
+            ctx.queue.write_buffer(&scratch.extents, 0, &bytes);
+            for (k, (layer, extent)) in through_scratch.iter().zip(&extents).enumerate() {
+                if extent.size[0] == 0 || extent.size[1] == 0 {
+                    continue;
+                }
                 raster(encoder, timer, &self.parity, &scratch.as_slabs, layer.range.clone());
-                let groups = [frame, slabs, &scratch.as_scratch];
-                let resolve = if layer.clip { &self.resolve_union_clip } else { &self.resolve_union };
-                per_pixel_pass(encoder, "vsao_voxelize_union_pass", "voxelize", resolve, &groups, size, timer);
+                let timestamp_writes = timer.compute(encoder, "voxelize");
+                let mut pass =
+                    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_union_pass"), timestamp_writes });
+                pass.set_pipeline(if layer.clip { &self.resolve_union_clip } else { &self.resolve_union });
+                pass.set_bind_group(0, frame, &[]);
+                pass.set_bind_group(1, slabs, &[]);
+                pass.set_bind_group(2, &scratch.as_scratch, &[]);
+                pass.set_bind_group(3, &scratch.extents_group, &[(k as u64 * LAYER_STRIDE) as u32]);
+                pass.dispatch_workgroups(extent.size[0].div_ceil(UNION_WORKGROUP), extent.size[1].div_ceil(UNION_WORKGROUP), 1);
+                drop(pass);
+                timer.end(encoder);
             }
         }
         if !v.shell.is_empty() {
