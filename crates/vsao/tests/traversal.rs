@@ -17,8 +17,8 @@ use vsao::occlusion::TraceQuery;
 use vsao::settings::{Estimator, Traversal};
 use vsao::{Method, SceneGeometry, Settings, View};
 
-/// occlusion.wgsl's SELF_MARGIN_BINS: 4 of the voxelization's 256 depth substeps per bin.
-const SELF_MARGIN_BINS: f64 = 4.0 / 256.0;
+/// occlusion.wgsl's SELF_MARGIN_BINS: one bin.
+const SELF_MARGIN_BINS: f64 = 1.0;
 
 /// xorshift64*: a fixed, dependency-free random stream for the grids and queries.
 struct Rng(u64);

@@ -39,12 +39,13 @@ const MAX_TRAVERSAL_CELLS: u32 = 512u;
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
 // passing within this distance of a pixel corner are the traversal's only ties.
 const BOUNDARY_NUDGE_PX: f32 = 1e-3;
-// The voxelization snaps depths to 1/DEPTH_SUBSTEPS of a bin, so a bin whose centre lies up to
-// half a substep in front of a surface can be occupied by the surface's own solid. Seen from a
-// point on that surface, such a centre is a hair above the tangent plane and would block every
-// direction. Only centres farther than this in front of the plane (in bins, along the column's
-// ray) occlude: 4 substeps, well above the snapping and float error, and 1.6% of a bin.
-const SELF_MARGIN_BINS: f32 = 4.0 / DEPTH_SUBSTEPS;
+// Only voxel centres farther than this in front of the shaded point's tangent plane (in bins,
+// along the column's ray) occlude: one bin, the grid's own resolution in depth. The grid holds a
+// surface only to within a bin, so nearer than that its own solid, a coincident or touching part
+// and a neighbouring facet under a smooth normal cannot be told apart (docs/estimator.md, "The
+// margin": measured on the flight helmet, whose base and straps came out streaked dark with a
+// margin of 4/256 of a bin).
+const SELF_MARGIN_BINS: f32 = 1.0;
 
 fn voxel_word(px: vec2u, word: u32) -> u32 {
     let i = voxel_index(frame, px, word);
