@@ -120,14 +120,15 @@ pub struct AoArgs {
     /// its size.
     #[arg(long)]
     pub guard_band: Option<f32>,
-    /// Depth of the solid shell voxelized behind each surface of a sheet (an open mesh that
-    /// bounds no volume: a plane, a lidless box), in scene units along the view axis (> 0).
-    /// Default: 2 bins, one point step or the surface's depth change to the next pixel, whichever
-    /// is most. Closed meshes, and open ones with few holes, are voxelized solid whatever this is.
+    /// How thick a surface is taken to be, in scene units along the view axis (> 0). vsao: the
+    /// solid shell voxelized behind each surface of a sheet (an open mesh that bounds no volume: a
+    /// plane, a lidless box). vbao: how far behind each depth sample occludes (default R/4).
+    /// vsao's default: 2 bins, one point step or the surface's depth change to the next pixel,
+    /// whichever is most; closed meshes, and open ones with few holes, are solid whatever this is.
     #[arg(long)]
     pub thickness: Option<f32>,
     /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
-    /// baselines ssao and gtao (same G-buffer, radius and samples; no voxels).
+    /// baselines ssao, gtao and vbao (visibility bitmask; same G-buffer and radius; no voxels).
     #[arg(long, default_value = "vsao")]
     pub method: String,
 }

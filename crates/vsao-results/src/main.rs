@@ -411,11 +411,11 @@ impl Run {
         Ok(())
     }
 
-    /// vsao, vsao-full, ssao and gtao on the same G-buffer, radius and samples, against the reference.
+    /// vsao, vsao-full, ssao, gtao and vbao on the same G-buffer, radius and samples, against the reference.
     fn baselines(&mut self, scenes: &[&Staged]) -> Result<()> {
         let size = self.plan.quality_size;
         let spp = self.plan.reference_spp;
-        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao];
+        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao, Method::Vbao];
         let mut results = Vec::new();
         for (k, s) in scenes.iter().enumerate() {
             let (reference, depth) = self.reference(s, size, spp, 0)?;
@@ -461,6 +461,7 @@ impl Run {
                     ("vsao, --preset paper", Method::Vsao, Settings { radius, ..Settings::paper() }),
                     ("ssao", Method::Ssao, base),
                     ("gtao", Method::Gtao, base),
+                    ("vbao", Method::Vbao, base),
                 ];
                 let mut per = Vec::new();
                 for (name, method, settings) in variants {
@@ -526,6 +527,7 @@ impl Run {
                     ("vsao, plain parity", Method::Vsao, false),
                     ("ssao", Method::Ssao, true),
                     ("gtao", Method::Gtao, true),
+                    ("vbao", Method::Vbao, true),
                 ] {
                     let geometry = if robust { &s.geometry } else { &plain };
                     let view = s.view(size);

@@ -399,8 +399,10 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
                 g.mae
             );
         }
-        let _ =
-            writeln!(md, "Top row: reference, vsao, ssao, gtao; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n");
+        let _ = writeln!(
+            md,
+            "Top row: reference, vsao, ssao, gtao, vbao; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n"
+        );
         data.push(json!({"scene": scene, "methods": per_method.iter().map(|(m, r, x)| json!({"method": m.name(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
     }
     run.data.insert("baselines".into(), json!({"size": size, "reference_spp": spp, "scenes": data}));
@@ -432,14 +434,17 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         let get = |want: &str| per.iter().find(|(n, _)| n == want).map(|(_, m)| m.clone());
         data.push(json!({"scene": scene, "radius_fraction": fraction,
                          "methods": per.iter().map(|(n, m)| json!({"method": n, "metrics": metrics_json(m)})).collect::<Vec<_>>()}));
-        if let (Some(v), Some(g), Some(p)) = (get("vsao"), get("gtao"), get("vsao, --preset paper")) {
-            let standing = if v.mae < g.mae { "below" } else { "not below" };
+        if let (Some(v), Some(g), Some(b), Some(p)) = (get("vsao"), get("gtao"), get("vbao"), get("vsao, --preset paper")) {
+            let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {standing} GTAO's {:.4}; the paper's point stepping {:.4}* | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4} and {} VBAO's {:.4}; the paper's point stepping {:.4}* | | | |",
                 fraction * 100.0,
                 v.mae,
+                standing(&g),
                 g.mae,
+                standing(&b),
+                b.mae,
                 p.mae
             );
         }
@@ -512,14 +517,17 @@ pub fn open_geometry(
                 writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", fraction * 100.0, m.mae, m.bias, m.ssim);
         }
         let get = |want: &str| per.iter().find(|(n, ..)| n == want).map(|(_, m, _)| m.clone());
-        if let (Some(v), Some(g)) = (get("vsao"), get("gtao")) {
-            let standing = if v.mae < g.mae { "below" } else { "not below" };
+        if let (Some(v), Some(g), Some(b)) = (get("vsao"), get("gtao"), get("vbao")) {
+            let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {standing} GTAO's {:.4}* | | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4} and {} VBAO's {:.4}* | | | | |",
                 fraction * 100.0,
                 v.mae,
-                g.mae
+                standing(&g),
+                g.mae,
+                standing(&b),
+                b.mae
             );
         }
         data.push(json!({"scene": scene, "radius_fraction": fraction,

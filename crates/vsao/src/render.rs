@@ -33,6 +33,9 @@ pub enum Method {
     /// Screen-space baseline: horizon-based GTAO as XeGTAO computes it ([`crate::screen_space`]).
     /// No voxelization.
     Gtao,
+    /// Screen-space peer: visibility-bitmask AO (Therrien et al. 2023), cosine-weighted
+    /// ([`crate::screen_space`]). No voxelization.
+    Vbao,
 }
 
 impl Method {
@@ -42,6 +45,7 @@ impl Method {
             Method::VsaoFull => "vsao-full",
             Method::Ssao => "ssao",
             Method::Gtao => "gtao",
+            Method::Vbao => "vbao",
         }
     }
     pub fn parse(s: &str) -> Result<Method> {
@@ -50,7 +54,8 @@ impl Method {
             "vsao-full" => Ok(Method::VsaoFull),
             "ssao" => Ok(Method::Ssao),
             "gtao" => Ok(Method::Gtao),
-            _ => Err(Error::Setting(format!("--method {s}: expected vsao, vsao-full, ssao or gtao"))),
+            "vbao" => Ok(Method::Vbao),
+            _ => Err(Error::Setting(format!("--method {s}: expected vsao, vsao-full, ssao, gtao or vbao"))),
         }
     }
 
@@ -231,6 +236,11 @@ impl Renderer {
     /// Sets the constants method `gtao` renders with (see [`crate::screen_space::GtaoConstants`]).
     pub fn set_gtao_constants(&mut self, constants: crate::screen_space::GtaoConstants) -> Result<()> {
         self.screen_space_pass.set_gtao_constants(&self.ctx, constants)
+    }
+
+    /// Sets VBAO's sample counts (see [`crate::screen_space::VbaoConstants`]).
+    pub fn set_vbao_constants(&mut self, constants: crate::screen_space::VbaoConstants) -> Result<()> {
+        self.screen_space_pass.set_vbao_constants(&self.ctx, constants)
     }
 
     /// Sets the weight of the coarse result blended into marked texels of the finer level (method
@@ -571,6 +581,10 @@ impl Renderer {
             }
             Some(Method::Gtao) => {
                 self.screen_space_pass.record_gtao(&mut encoder, [frame, inputs], size, &mut self.timer);
+                cut(&mut encoder, "occlusion")?;
+            }
+            Some(Method::Vbao) => {
+                self.screen_space_pass.record_vbao(&mut encoder, [frame, inputs], size, &mut self.timer);
                 cut(&mut encoder, "occlusion")?;
             }
             Some(Method::Vsao) => {

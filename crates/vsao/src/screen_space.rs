@@ -11,7 +11,15 @@
 //!   spatial denoiser are left out: every tap reads the full-resolution depth, and no method here
 //!   is denoised.
 //!
-//! Both see only the first surface: what lies behind it is either solid to infinity (SSAO, cut by
+//! - **VBAO** ([`Method::Vbao`](crate::Method::Vbao)): the visibility bitmask of Therrien, Levesque
+//!   & Gilet 2023 in its ground-truth form: per slice (4 slices × 4 samples per side, Bevy's
+//!   "High"), 32 sectors of the slice's hemisphere; each depth sample, extruded `thickness` behind
+//!   along the view ray (default R/4, `--thickness`) and clipped to the AO sphere, occludes the
+//!   sectors it spans; the unoccluded ones are integrated cosine-weighted in closed form, with no
+//!   radius multiplier, falloff or power. Bevy counts sectors unweighted; this departs from it
+//!   there, as EEVEE-Next does.
+//!
+//! SSAO and GTAO see only the first surface: what lies behind it is either solid to infinity (SSAO, cut by
 //! the range check) or does not exist (GTAO's horizons). `docs/baselines.md` measures the difference.
 
 use crate::error::{Error, Result};
@@ -24,7 +32,9 @@ pub struct ScreenSpacePass {
     module: wgpu::ShaderModule,
     ssao: wgpu::ComputePipeline,
     gtao: wgpu::ComputePipeline,
+    vbao: wgpu::ComputePipeline,
     pub gtao_constants: GtaoConstants,
+    pub vbao_constants: VbaoConstants,
 }
 
 impl ScreenSpacePass {
@@ -44,6 +54,15 @@ impl ScreenSpacePass {
         ScreenSpacePass {
             ssao: compute_pipeline(ctx, "vsao_ssao_pipeline", &layout, &module, "ssao"),
             gtao: compute_pipeline_with_constants(ctx, "vsao_gtao_pipeline", &layout, &module, "gtao", &constants.overrides()),
+            vbao: compute_pipeline_with_constants(
+                ctx,
+                "vsao_vbao_pipeline",
+                &layout,
+                &module,
+                "vbao",
+                &VbaoConstants::default().overrides(),
+            ),
+            vbao_constants: VbaoConstants::default(),
             layout,
             module,
             gtao_constants: constants,
@@ -65,9 +84,51 @@ impl ScreenSpacePass {
         per_pixel_pass(encoder, "vsao_ssao_pass", "occlusion", &self.ssao, &groups, size, timer);
     }
 
+    /// Rebuilds the VBAO pipeline with other sample counts.
+    pub fn set_vbao_constants(&mut self, ctx: &GpuContext, constants: VbaoConstants) -> Result<()> {
+        constants.validate()?;
+        self.vbao = ctx.scoped("creating the VBAO pipeline", || {
+            compute_pipeline_with_constants(ctx, "vsao_vbao_pipeline", &self.layout, &self.module, "vbao", &constants.overrides())
+        })?;
+        self.vbao_constants = constants;
+        Ok(())
+    }
+
+    /// Records VBAO for every pixel; timed as the occlusion stage.
+    pub fn record_vbao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
+        per_pixel_pass(encoder, "vsao_vbao_pass", "occlusion", &self.vbao, &groups, size, timer);
+    }
+
     /// Records GTAO for every pixel; timed as the occlusion stage.
     pub fn record_gtao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
         per_pixel_pass(encoder, "vsao_gtao_pass", "occlusion", &self.gtao, &groups, size, timer);
+    }
+}
+
+/// VBAO's sample counts. `Default` is Bevy's "High" preset: 4 slices × 4 samples per side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VbaoConstants {
+    pub slices: u32,
+    /// Depth samples on each side of a slice.
+    pub steps: u32,
+}
+
+impl Default for VbaoConstants {
+    fn default() -> Self {
+        VbaoConstants { slices: 4, steps: 4 }
+    }
+}
+
+impl VbaoConstants {
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=64).contains(&self.slices) || !(1..=64).contains(&self.steps) {
+            return Err(Error::Setting(format!("VBAO slices {} and steps {} must be in [1, 64]", self.slices, self.steps)));
+        }
+        Ok(())
+    }
+
+    fn overrides(&self) -> Vec<(&'static str, f64)> {
+        vec![("VBAO_SLICES", self.slices as f64), ("VBAO_STEPS", self.steps as f64)]
     }
 }
 

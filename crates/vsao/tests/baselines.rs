@@ -1,4 +1,4 @@
-//! The screen-space baselines (SSAO, GTAO) against closed forms, and the halo they are compared on.
+//! The screen-space baselines (SSAO, GTAO, VBAO) against closed forms, and the halo they are compared on.
 
 mod common;
 
@@ -16,7 +16,7 @@ fn plane_alone_is_unoccluded() {
     let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
     let view = View::new(cam, 96, 96);
     let s = Settings { radius: 1.0, ..Settings::paper() };
-    for method in [Method::Ssao, Method::Gtao] {
+    for method in [Method::Ssao, Method::Gtao, Method::Vbao] {
         let ao = render(&mut r, &mesh, &view, &s, method);
         let top: Vec<f32> = (0..96 * 96).filter(|&i| ao.covered[i]).map(|i| ao.value[i]).collect();
         let mean = top.iter().sum::<f32>() / top.len() as f32;
@@ -24,8 +24,8 @@ fn plane_alone_is_unoccluded() {
         eprintln!("{}: mean {mean:.4}, {darker} of {} pixels under 0.95", method.name(), top.len());
         // GTAO's 3 slices integrate the plane's visibility only on average over the slice angle.
         assert!(mean > 0.98, "{}: mean visibility {mean} on a plane", method.name());
-        if method == Method::Ssao {
-            assert!(darker * 100 < top.len(), "ssao: {darker} pixels darker than 0.95");
+        if method != Method::Gtao {
+            assert!(darker * 100 < top.len(), "{}: {darker} pixels darker than 0.95", method.name());
         }
     }
 }
@@ -96,6 +96,23 @@ fn a_wall_far_behind_a_pillar_stays_unoccluded() {
 }
 
 #[test]
+fn vbao_follows_the_half_space_closed_form() {
+    // The wall is thick and tall: with a thickness beyond R every depth sample of it occludes to
+    // the horizon, as the true wall does, so with many slices and samples VBAO's cosine-weighted
+    // sector integral must reach the closed form (measured within 0.006); with the defaults (4 × 4)
+    // its sparse samples miss part of the wall.
+    let mut r = common::renderer();
+    let s = Settings { radius: 2.0, thickness: Some(100.0), ..Settings::paper() };
+    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 32, steps: 32 }).unwrap();
+    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Vbao) {
+        eprintln!("d = {d}: VBAO (32 × 32) {mean:.4}, closed form {expected:.4}");
+        // Stated tolerance: 0.02, for the 32 sectors (π/32 of the slice each) and pixel-quantized taps.
+        assert!((mean - expected).abs() < 0.02, "d = {d}: VBAO {mean:.4}, closed form {expected:.4}");
+    }
+    assert!(r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }).is_err());
+}
+
+#[test]
 fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // A thin pillar 0.55R in front of a wall: SSAO takes everything behind the pillar's face as
     // solid, so wall pixels beside the pillar see step points "inside" a pillar that is really
@@ -129,6 +146,23 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // Stated tolerances: VSAO within 0.02 of the reference on average; SSAO darker by over 0.03.
     assert!(bias[0].abs() < 0.02, "vsao is off the reference by {} beside the pillar", bias[0]);
     assert!(bias[1] < -0.03, "ssao is not darker than the reference beside a thin pillar: {}", bias[1]);
+    // VBAO with the pillar's true thickness (0.25) and many samples sees what is behind it, as VSAO
+    // does: within 0.03 of the reference, against SSAO's darkening (measured +0.023: a sector is
+    // marked only when the pillar covers its centre, so the thin pillar's edges count open).
+    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();
+    let sv = Settings { thickness: Some(0.25), ..s };
+    let ao = render(&mut r, &mesh, &view, &sv, Method::Vbao);
+    let depth = r.read_depth().unwrap();
+    let band: Vec<usize> = (0..128 * 128)
+        .filter(|&i| {
+            let (x, y) = ((i % 128) as u32, (i / 128) as u32);
+            let p = view.position_vs(x, y, depth.value[i]);
+            (depth.value[i] - 8.0).abs() < 1e-3 && (0.3..1.3).contains(&p.x.abs()) && p.y.abs() < 2.0
+        })
+        .collect();
+    let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
+    eprintln!("vbao (16 × 16, thickness 0.25): mean(AO - reference) beside the pillar {b:+.4}");
+    assert!(b.abs() < 0.03, "vbao is off the reference by {b} beside the pillar");
 }
 
 #[test]

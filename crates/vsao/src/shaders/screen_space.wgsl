@@ -186,3 +186,138 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
     visibility = max(0.03, pow(saturate(visibility), GTAO_FINAL_VALUE_POWER));
     textureStore(visibility_out, px, vec4f(visibility));
 }
+
+// ---- VBAO: visibility bitmask, after Therrien, Levesque & Gilet 2023, in its GT form ----
+//
+// Per slice, as GTAO, but the hemisphere of the slice is 32 sectors of equal angle, and each depth
+// sample occludes the sectors between its front point and a back point `thickness` behind it along
+// the view ray (the depth buffer's surface, extruded), the segment clipped to the AO sphere. The
+// slice's visibility is the cosine-weighted integral over the unoccluded sectors, in closed form
+// per sector against the normal projected into the slice, as GTAO integrates its arc; no radius
+// multiplier, falloff or final power, so that the estimate tends to the hard-cut cosine-weighted AO
+// the reference computes (the form EEVEE-Next's horizon scan uses). Bevy's `ssao.wgsl` counts
+// sectors unweighted; vsao weights them.
+
+override VBAO_SLICES: u32 = 4u;
+override VBAO_STEPS: u32 = 4u;
+const VBAO_SECTORS: u32 = 32u;
+// The thickness of each depth sample when --thickness is not given, as a fraction of R: scenes
+// have no unit, and a surface seen in the depth buffer is taken to be this deep behind.
+const VBAO_DEFAULT_THICKNESS: f32 = 0.25;
+
+// ∫ cos(t − γ)|sin t| dt between 0 and h (either sign of h): GTAO's arc integral.
+fn vbao_arc(h: f32, gamma: f32) -> f32 {
+    return (cos(gamma) + 2.0 * h * sin(gamma) - cos(2.0 * h - gamma)) / 4.0;
+}
+
+// ∫ cos(t − γ)|sin t| dt over [a, b], a ≤ b.
+fn vbao_sector_weight(a: f32, b: f32, gamma: f32) -> f32 {
+    if a >= 0.0 {
+        return vbao_arc(b, gamma) - vbao_arc(a, gamma);
+    }
+    if b <= 0.0 {
+        return vbao_arc(a, gamma) - vbao_arc(b, gamma);
+    }
+    return vbao_arc(a, gamma) + vbao_arc(b, gamma);
+}
+
+// The slice angle of `d` (from the view vector, towards `ortho`), as a fraction of the slice's
+// hemisphere [γ − π/2, γ + π/2].
+fn vbao_fraction(d: vec3f, view_vec: vec3f, ortho: vec3f, gamma: f32) -> f32 {
+    let theta = atan2(dot(d, ortho), dot(d, view_vec));
+    return (theta - gamma + HALF_PI) / PI;
+}
+
+// Marks the sectors a sample's thickness segment [delta, delta − thickness·v] covers, within R.
+fn vbao_occlude(delta: vec3f, view_vec: vec3f, ortho: vec3f, gamma: f32, thickness: f32, bits: u32) -> u32 {
+    // x(t) = delta − t·thickness·v, t ∈ [0, 1]; keep the part with |x| ≤ R.
+    let back = -thickness * view_vec;
+    let qa = dot(back, back);
+    let qb = 2.0 * dot(delta, back);
+    let qc = dot(delta, delta) - frame.radius * frame.radius;
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 || qa <= 0.0 {
+        return bits;
+    }
+    let root = sqrt(disc);
+    let t0 = max((-qb - root) / (2.0 * qa), 0.0);
+    let t1 = min((-qb + root) / (2.0 * qa), 1.0);
+    if t0 > t1 {
+        return bits;
+    }
+    let f0 = vbao_fraction(delta + t0 * back, view_vec, ortho, gamma);
+    let f1 = vbao_fraction(delta + t1 * back, view_vec, ortho, gamma);
+    let lo = saturate(min(f0, f1));
+    let hi = saturate(max(f0, f1));
+    // The sectors whose centres the interval covers: rounding outwards (Bevy's floor and ceil)
+    // widens every occluder by up to a sector on each side, a bias towards occluded (measured
+    // −0.03 against the closed form at d = R/8).
+    let first = u32(max(ceil(lo * f32(VBAO_SECTORS) - 0.5), 0.0));
+    let end = min(u32(max(floor(hi * f32(VBAO_SECTORS) - 0.5) + 1.0, 0.0)), VBAO_SECTORS);
+    if end <= first {
+        return bits;
+    }
+    return insertBits(bits, 0xffffffffu, first, end - first);
+}
+
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn vbao(@builtin(global_invocation_id) id: vec3u) {
+    let px = id.xy;
+    let depth = shaded_depth(px);
+    if depth <= 0.0 {
+        return;
+    }
+    let centre = vec2f(px) + 0.5;
+    let p = position_vs_from_px(frame, centre, depth * 0.99999);
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    let view_vec = normalize(-p);
+    let noise = pixel_jitter(px, frame.seed);
+    var thickness = VBAO_DEFAULT_THICKNESS * frame.radius;
+    if frame.shell_override > 0.0 {
+        thickness = frame.shell_override;
+    }
+    let pixel_size_vs = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
+    let radius_px = frame.radius / pixel_size_vs;
+    if radius_px < GTAO_PIXEL_TOO_CLOSE {
+        textureStore(visibility_out, px, vec4f(1.0));
+        return;
+    }
+    let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
+    var visibility = 0.0;
+    for (var slice = 0u; slice < VBAO_SLICES; slice++) {
+        let phi = (f32(slice) + noise.x) / f32(VBAO_SLICES) * PI;
+        let omega = vec2f(cos(phi), -sin(phi)) * radius_px;
+        let direction = vec3f(cos(phi), sin(phi), 0.0);
+        let ortho = normalize(direction - dot(direction, view_vec) * view_vec);
+        let axis = normalize(cross(ortho, view_vec));
+        let projected_normal = n - axis * dot(n, axis);
+        let projected_length = length(projected_normal);
+        let cos_norm = saturate(dot(projected_normal, view_vec) / max(projected_length, 1e-6));
+        let gamma = sign(dot(ortho, projected_normal)) * acos(cos_norm);
+        var bits = 0u;
+        for (var step = 0u; step < VBAO_STEPS; step++) {
+            let step_noise = fract(noise.y + f32(slice + step * VBAO_STEPS) * GOLDEN);
+            var s = (f32(step) + step_noise) / f32(VBAO_STEPS);
+            s = s * s + min_s;
+            let offset = round(s * omega);
+            for (var side = 0u; side < 2u; side++) {
+                let q_px = centre + select(-offset, offset, side == 0u);
+                let z = depth_at(q_px);
+                if z <= 0.0 {
+                    continue;
+                }
+                let delta = position_vs_from_px(frame, floor(q_px) + 0.5, z) - p;
+                bits = vbao_occlude(delta, view_vec, ortho, gamma, thickness, bits);
+            }
+        }
+        var open = 0.0;
+        for (var k = 0u; k < VBAO_SECTORS; k++) {
+            if (bits & (1u << k)) == 0u {
+                let a = gamma - HALF_PI + PI * f32(k) / f32(VBAO_SECTORS);
+                open += vbao_sector_weight(a, a + PI / f32(VBAO_SECTORS), gamma);
+            }
+        }
+        visibility += projected_length * open;
+    }
+    textureStore(visibility_out, px, vec4f(saturate(visibility / f32(VBAO_SLICES))));
+}
