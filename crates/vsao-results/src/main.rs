@@ -461,11 +461,14 @@ impl Run {
                     ("vsao, --preset paper", Method::Vsao, Settings { radius, ..Settings::paper() }),
                     ("ssao", Method::Ssao, base),
                     ("gtao", Method::Gtao, base),
+                    ("gtao, exact", Method::Gtao, base),
                     ("vbao", Method::Vbao, base),
                 ];
                 let mut per = Vec::new();
                 for (name, method, settings) in variants {
+                    self.exact_gtao(name == "gtao, exact")?;
                     let ao = self.render(s, size, &settings, method)?;
+                    self.exact_gtao(false)?;
                     let m = compare(&ao, &reference, None)?;
                     // The figure: the default scene at the larger radius.
                     if k == 0 && fraction == RADII[1] && matches!(name, "vsao" | "vsao, --denoise 0" | "vsao, --preset paper") {
@@ -527,12 +530,15 @@ impl Run {
                     ("vsao, plain parity", Method::Vsao, false),
                     ("ssao", Method::Ssao, true),
                     ("gtao", Method::Gtao, true),
+                    ("gtao, exact", Method::Gtao, true),
                     ("vbao", Method::Vbao, true),
                 ] {
                     let geometry = if robust { &s.geometry } else { &plain };
                     let view = s.view(size);
                     let (warmup, frames) = (self.plan.warmup, self.plan.frames);
+                    self.exact_gtao(name == "gtao, exact")?;
                     let run = time_frames(&mut self.r, geometry, &view, &base, method, warmup, frames)?;
+                    self.exact_gtao(false)?;
                     let ao = self.r.read_ao()?;
                     let m = compare(&ao, &reference, None)?;
                     if fraction == RADII[1] && matches!(name, "vsao" | "gtao") {
@@ -588,6 +594,17 @@ impl Run {
             }
         }
         report::open_geometry(self, size, spp, &rows, table_size, &cost, &bins_rows);
+        Ok(())
+    }
+
+    /// GTAO's constants: its exact horizon integral at XeGTAO's sample counts (`GtaoConstants::exact`:
+    /// no radius multiplier, falloff or power), or XeGTAO's tuned defaults.
+    fn exact_gtao(&mut self, exact: bool) -> Result<()> {
+        let d = vsao::screen_space::GtaoConstants::default();
+        let c = if exact { vsao::screen_space::GtaoConstants::exact(d.slices, d.steps) } else { d };
+        if self.r.gtao_constants() != c {
+            self.r.set_gtao_constants(c)?;
+        }
         Ok(())
     }
 

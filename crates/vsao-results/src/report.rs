@@ -420,9 +420,10 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
          strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
          12 directions, binary visibility, 2 denoise passes, a {guard:.0}% guard band); `--denoise 0` the same without \
-         the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao \
-         and gtao on the same G-buffer, radius, denoiser and guard band. Bias is mean(method − reference): positive is \
-         too light.\n",
+         the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao, \
+         gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no radius multiplier, falloff or power, \
+         at the same 3 × 3 samples) and vbao (4 × 4, thickness R/4) on the same G-buffer, radius, denoiser and guard \
+         band. Bias is mean(method − reference): positive is too light.\n",
         guard = vsao::Settings::default().guard_band * 100.0
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
@@ -506,8 +507,8 @@ pub fn open_geometry(
          and the bunny on its floor. {size}×{size}, the defaults but for the radius, against a {spp}-spp reference. \
          `vsao` voxelizes each component by its kind (closed: parity, united across overlaps; nearly closed: parity \
          with the tail behind holes clipped; sheets: thin shells; see `vsao::voxelize`); `vsao, plain parity` is the \
-         same frame on the paper's parity voxelization of every triangle. ms is the frame's wall-clock median at this \
-         size.\n"
+         same frame on the paper's parity voxelization of every triangle; `gtao, exact` is GTAO's horizon integral \
+         without XeGTAO's heuristics. ms is the frame's wall-clock median at this size.\n"
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | ms |\n|---|---|---|---|---|---|---|");
     let mut data = Vec::new();

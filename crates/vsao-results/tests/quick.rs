@@ -80,11 +80,11 @@ fn quick_run_writes_every_section() {
     }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
     assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 5);
-    // The open scenes (four built-in, the main model) at two radii, five methods each; the
+    // The open scenes (four built-in, the main model) at two radii, six methods each; the
     // interior's bins at three counts and two fits.
     let open = &json["open_geometry"];
     assert_eq!(open["rows"].as_array().unwrap().len(), 10);
-    assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 5));
+    assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 6));
     assert_eq!(open["bins"].as_array().unwrap().len(), 6);
 }
 

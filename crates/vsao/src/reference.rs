@@ -1,7 +1,8 @@
 //! Ray-traced reference AO on the CPU (the paper's OptiX ground truth, §8).
 //!
 //! Same camera, same pixel centres and the same primary surfaces as the rasterized G-buffer:
-//! a primary ray through each pixel centre finds the nearest triangle; its interpolated vertex
+//! a primary ray through each pixel centre finds the nearest triangle between the camera's near
+//! and far planes, as the G-buffer clips; its interpolated vertex
 //! normal, turned towards the camera where it faces away (n · v > 0) as the G-buffer pass does,
 //! is the shading normal. From the hit, `spp` cosine-weighted rays of length R (offset along the geometric
 //! normal to avoid self-hits) test visibility; AO = unoccluded fraction. Traversal uses the
@@ -69,7 +70,12 @@ impl RayScene {
 
     /// The nearest hit along a ray: (t, triangle index).
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<(f32, usize)> {
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        self.closest_hit_between(origin, dir, 0.0, tmax)
+    }
+
+    /// The nearest hit along a ray with t in `[tmin, tmax]`.
+    pub fn closest_hit_between(&self, origin: Vec3, dir: Vec3, tmin: f32, tmax: f32) -> Option<(f32, usize)> {
+        let ray = Ray::new(origin.into(), dir.into(), tmin, tmax);
         let mut hit = RayHit::none();
         self.bvh
             .ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
@@ -117,7 +123,10 @@ impl RayScene {
                     .map(|x| {
                         let dir_vs = view.ray_vs(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
                         let dir = world_from_view.transform_vector3(dir_vs).normalize();
-                        let Some((t, tri)) = self.closest_hit(eye, dir, f32::INFINITY) else {
+                        // The G-buffer's surfaces: the nearest hit between the near and far planes.
+                        let along = dir.dot(world_from_view.transform_vector3(-Vec3::Z)).max(1e-6);
+                        let (t_near, t_far) = (view.camera.near / along, view.camera.far / along);
+                        let Some((t, tri)) = self.closest_hit_between(eye, dir, t_near, t_far) else {
                             return (f32::NAN, 0.0, 1);
                         };
                         let p = eye + dir * t;

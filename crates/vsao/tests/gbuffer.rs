@@ -70,3 +70,42 @@ fn image_orientation_follows_the_conventions() {
     assert!(!depth.is_covered(80 - 1 - px.x as u32, px.y as u32), "mirrored in x would be wrong");
     assert!(!depth.is_covered(px.x as u32, 60 - 1 - px.y as u32), "mirrored in y would be wrong");
 }
+
+/// The reference sees the G-buffer's surfaces: where a box crosses the near plane, both show what
+/// lies behind the clipped part (the box's far faces), and nothing beyond the far plane.
+#[test]
+fn reference_primary_hits_are_the_gbuffers_between_near_and_far() {
+    let mut r = common::renderer();
+    // A box whose front face (z = 4) lies 0.3 from the eye, inside the near plane (0.5): both must
+    // show its back face (z = 3.2, 1.1 away) through the clipped front; a floor reaches past the
+    // far plane (12).
+    let mut mesh = shapes::cuboid(Vec3::new(-0.3, -0.2, 3.2), Vec3::new(0.3, 0.2, 4.0));
+    mesh.append(&shapes::cuboid(Vec3::new(-8.0, -1.2, -30.0), Vec3::new(8.0, -1.0, 6.0)));
+    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let cam = common::camera(Vec3::new(0.0, 0.0, 4.3), Vec3::new(0.0, -0.3, -1.0), 70.0, 0.5, 12.0);
+    let view = common::view(cam, 64, 64);
+    let settings = Settings { bins: 128, guard_band: 0.0, ..Settings::default() };
+    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
+    let depth = r.read_depth().unwrap();
+    let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, 1, 0.1, 0, &|_| {}).unwrap().depth;
+    let (mut agree, mut behind_near, mut disagree) = (0, 0, 0);
+    for i in 0..64 * 64 {
+        match (depth.covered[i], reference.covered[i]) {
+            (true, true) => {
+                let (a, b) = (depth.value[i], reference.value[i]);
+                if (a - b).abs() <= 1e-3 * a.max(1.0) {
+                    agree += 1;
+                    behind_near += usize::from(a > 0.5 && a < 1.5);
+                } else {
+                    disagree += 1;
+                }
+            }
+            (false, false) => agree += 1,
+            _ => disagree += 1,
+        }
+    }
+    eprintln!("{agree} pixels agree ({behind_near} on the clipped box), {disagree} differ");
+    assert!(behind_near > 200, "the box must cover much of the view: {behind_near}");
+    // Silhouette pixels may differ (tessellation and coverage): under 3%.
+    assert!(disagree * 33 < 64 * 64, "{disagree} pixels differ between the G-buffer and the reference");
+}
