@@ -112,6 +112,17 @@ fn vbao_follows_the_half_space_closed_form() {
     assert!(r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }).is_err());
 }
 
+/// Wall pixels (view depth 8) beside the thin pillar, within R of it sideways.
+fn wall_beside_pillar(view: &View, depth: &vsao::image_io::AoImage) -> Vec<usize> {
+    (0..128 * 128)
+        .filter(|&i| {
+            let (x, y) = ((i % 128) as u32, (i / 128) as u32);
+            let p = view.position_vs(x, y, depth.value[i]);
+            (depth.value[i] - 8.0).abs() < 1e-3 && (0.3..1.3).contains(&p.x.abs()) && p.y.abs() < 2.0
+        })
+        .collect()
+}
+
 #[test]
 fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // A thin pillar 0.55R in front of a wall: SSAO takes everything behind the pillar's face as
@@ -129,15 +140,7 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     let mut bias = Vec::new();
     for method in [Method::VsaoFull, Method::Ssao] {
         let ao = render(&mut r, &mesh, &view, &s, method);
-        let depth = r.read_depth().unwrap();
-        // Wall pixels beside the pillar, within R of it sideways.
-        let band: Vec<usize> = (0..128 * 128)
-            .filter(|&i| {
-                let (x, y) = ((i % 128) as u32, (i / 128) as u32);
-                let p = view.position_vs(x, y, depth.value[i]);
-                (depth.value[i] - 8.0).abs() < 1e-3 && (0.3..1.3).contains(&p.x.abs()) && p.y.abs() < 2.0
-            })
-            .collect();
+        let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
         assert!(band.len() > 500, "only {} wall pixels beside the pillar", band.len());
         let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
         eprintln!("{}: mean(AO - reference) beside the pillar {b:+.4} over {} pixels", method.name(), band.len());
@@ -152,14 +155,7 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();
     let sv = Settings { thickness: Some(0.25), ..s };
     let ao = render(&mut r, &mesh, &view, &sv, Method::Vbao);
-    let depth = r.read_depth().unwrap();
-    let band: Vec<usize> = (0..128 * 128)
-        .filter(|&i| {
-            let (x, y) = ((i % 128) as u32, (i / 128) as u32);
-            let p = view.position_vs(x, y, depth.value[i]);
-            (depth.value[i] - 8.0).abs() < 1e-3 && (0.3..1.3).contains(&p.x.abs()) && p.y.abs() < 2.0
-        })
-        .collect();
+    let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
     let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
     eprintln!("vbao (16 × 16, thickness 0.25): mean(AO - reference) beside the pillar {b:+.4}");
     assert!(b.abs() < 0.03, "vbao is off the reference by {b} beside the pillar");

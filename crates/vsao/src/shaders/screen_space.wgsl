@@ -122,6 +122,44 @@ fn gtao_horizon(p: vec3f, view_vec: vec3f, q_px: vec2f, low_cos: f32, horizon_co
     return max(horizon_cos, cos_h);
 }
 
+// The shaded point of the horizon methods (GTAO, VBAO): pixel centre, position (moved a hair
+// towards the camera against depth-buffer imprecision, as XeGTAO does), normal and view vector.
+struct HorizonPoint {
+    centre: vec2f,
+    p: vec3f,
+    n: vec3f,
+    view_vec: vec3f,
+}
+
+fn horizon_point(px: vec2u, depth: f32) -> HorizonPoint {
+    let centre = vec2f(px) + 0.5;
+    let p = position_vs_from_px(frame, centre, depth * 0.99999);
+    return HorizonPoint(centre, p, normalize(textureLoad(normal_vs_tex, px, 0).xyz), normalize(-p));
+}
+
+// One slice at screen angle phi: its direction on screen (y down, scaled to `radius_px`), the
+// unit direction in view space within the slice orthogonal to the view vector, and the normal
+// projected into the slice: its length, the cosine of its angle to the view vector, and that
+// angle γ, signed towards `ortho`.
+struct HorizonSlice {
+    omega: vec2f,
+    ortho: vec3f,
+    projected_length: f32,
+    cos_norm: f32,
+    gamma: f32,
+}
+
+fn horizon_slice(phi: f32, radius_px: f32, hp: HorizonPoint) -> HorizonSlice {
+    let direction = vec3f(cos(phi), sin(phi), 0.0);
+    let ortho = normalize(direction - dot(direction, hp.view_vec) * hp.view_vec);
+    let axis = normalize(cross(ortho, hp.view_vec));
+    let projected_normal = hp.n - axis * dot(hp.n, axis);
+    let projected_length = length(projected_normal);
+    let cos_norm = saturate(dot(projected_normal, hp.view_vec) / max(projected_length, 1e-6));
+    let gamma = sign(dot(ortho, projected_normal)) * acos(cos_norm);
+    return HorizonSlice(vec2f(cos(phi), -sin(phi)) * radius_px, ortho, projected_length, cos_norm, gamma);
+}
+
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn gtao(@builtin(global_invocation_id) id: vec3u) {
     let px = id.xy;
@@ -129,11 +167,10 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
     if depth <= 0.0 {
         return;
     }
-    let centre = vec2f(px) + 0.5;
-    // XeGTAO moves the centre a hair towards the camera against depth-buffer imprecision (fp32 value).
-    let p = position_vs_from_px(frame, centre, depth * 0.99999);
-    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
-    let view_vec = normalize(-p);
+    let hp = horizon_point(px, depth);
+    let centre = hp.centre;
+    let p = hp.p;
+    let view_vec = hp.view_vec;
     let noise = pixel_jitter(px, frame.seed);
 
     // The effect radius in pixels at this depth.
@@ -149,16 +186,11 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
 
     for (var slice = 0u; slice < GTAO_SLICES; slice++) {
         let phi = (f32(slice) + noise.x) / f32(GTAO_SLICES) * PI;
-        // The slice's direction on screen (y down) and in view space (y up).
-        let omega = vec2f(cos(phi), -sin(phi)) * radius_px;
-        let direction = vec3f(cos(phi), sin(phi), 0.0);
-        let ortho_direction = direction - dot(direction, view_vec) * view_vec;
-        let axis = normalize(cross(ortho_direction, view_vec));
-        let projected_normal = n - axis * dot(n, axis);
-        let sign_norm = sign(dot(ortho_direction, projected_normal));
-        var projected_length = length(projected_normal);
-        let cos_norm = saturate(dot(projected_normal, view_vec) / max(projected_length, 1e-6));
-        let angle_n = sign_norm * acos(cos_norm);
+        let sl = horizon_slice(phi, radius_px, hp);
+        let omega = sl.omega;
+        let cos_norm = sl.cos_norm;
+        let angle_n = sl.gamma;
+        var projected_length = sl.projected_length;
         let low_cos0 = cos(angle_n + HALF_PI);
         let low_cos1 = cos(angle_n - HALF_PI);
         var horizon_cos0 = low_cos0;
@@ -267,10 +299,10 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
     if depth <= 0.0 {
         return;
     }
-    let centre = vec2f(px) + 0.5;
-    let p = position_vs_from_px(frame, centre, depth * 0.99999);
-    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
-    let view_vec = normalize(-p);
+    let hp = horizon_point(px, depth);
+    let centre = hp.centre;
+    let p = hp.p;
+    let view_vec = hp.view_vec;
     let noise = pixel_jitter(px, frame.seed);
     var thickness = VBAO_DEFAULT_THICKNESS * frame.radius;
     if frame.shell_override > 0.0 {
@@ -286,14 +318,10 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
     var visibility = 0.0;
     for (var slice = 0u; slice < VBAO_SLICES; slice++) {
         let phi = (f32(slice) + noise.x) / f32(VBAO_SLICES) * PI;
-        let omega = vec2f(cos(phi), -sin(phi)) * radius_px;
-        let direction = vec3f(cos(phi), sin(phi), 0.0);
-        let ortho = normalize(direction - dot(direction, view_vec) * view_vec);
-        let axis = normalize(cross(ortho, view_vec));
-        let projected_normal = n - axis * dot(n, axis);
-        let projected_length = length(projected_normal);
-        let cos_norm = saturate(dot(projected_normal, view_vec) / max(projected_length, 1e-6));
-        let gamma = sign(dot(ortho, projected_normal)) * acos(cos_norm);
+        let sl = horizon_slice(phi, radius_px, hp);
+        let omega = sl.omega;
+        let ortho = sl.ortho;
+        let gamma = sl.gamma;
         var bits = 0u;
         for (var step = 0u; step < VBAO_STEPS; step++) {
             let step_noise = fract(noise.y + f32(slice + step * VBAO_STEPS) * GOLDEN);
@@ -317,7 +345,7 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
                 open += vbao_sector_weight(a, a + PI / f32(VBAO_SECTORS), gamma);
             }
         }
-        visibility += projected_length * open;
+        visibility += sl.projected_length * open;
     }
     textureStore(visibility_out, px, vec4f(saturate(visibility / f32(VBAO_SLICES))));
 }
