@@ -255,7 +255,7 @@ fn scene_info(spec: &str) -> Result<()> {
         c.open - draws.nearly_closed
     );
     println!(
-        "parity layers: {}{} (closed components whose bounding boxes overlap go in different layers and are united)",
+        "parity layers: {}{} (components whose bounding boxes overlap go in different layers, united; nearly closed ones in layers of their own)",
         draws.layers.len(),
         if draws.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
     );
