@@ -241,7 +241,7 @@ fn scene_info(spec: &str) -> Result<()> {
     let mesh = &scene.mesh;
     let b = mesh.bounds();
     let draws = vsao::voxelize::VoxelDraws::plan(mesh);
-    let c = draws.counts;
+    let c = draws.plan.counts;
     println!("scene:      {}", scene.name);
     println!("triangles:  {}", mesh.triangle_count());
     println!("vertices:   {}", mesh.positions.len());
@@ -251,13 +251,13 @@ fn scene_info(spec: &str) -> Result<()> {
         "components: {} closed (voxelized solid, by parity), {} open: {} nearly closed (parity with the tail clipped), {} sheets (thin shells)",
         c.closed,
         c.open,
-        draws.nearly_closed,
-        c.open - draws.nearly_closed
+        c.nearly_closed,
+        c.sheets()
     );
     println!(
         "parity layers: {}{} (components whose bounding boxes overlap go in different layers, united; nearly closed ones in layers of their own)",
-        draws.layers.len(),
-        if draws.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
+        draws.plan.layers.len(),
+        if draws.plan.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
     );
     println!("camera:     {}", if scene.camera.is_some() { "from the file" } else { "none (framed on the bounds)" });
     for w in &scene.warnings {
@@ -379,6 +379,7 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "components": {
             "closed": stats.voxels.components.closed,
             "open": stats.voxels.components.open,
+            "nearly_closed": stats.voxels.components.nearly_closed,
             "parity_layers": stats.voxels.layers,
             "united": stats.voxels.united,
             "capped": stats.voxels.capped,

@@ -4,8 +4,8 @@ use wgpu::util::DeviceExt;
 
 use crate::error::Result;
 use crate::gpu::GpuContext;
-use crate::scene::{Bounds, ComponentCounts, Mesh};
-use crate::voxelize::{Layer, VoxelDraws};
+use crate::scene::{Bounds, Mesh};
+use crate::voxelize::{VoxelDraws, VoxelPlan};
 
 /// Vertex and index buffers the G-buffer and voxelization passes draw.
 ///
@@ -29,11 +29,7 @@ pub struct SceneGeometry {
 pub struct VoxelGeometry {
     /// The indices grouped by parity layer, then the sheets.
     pub indices: wgpu::Buffer,
-    pub layers: Vec<Layer>,
-    pub shell: std::ops::Range<u32>,
-    pub counts: ComponentCounts,
-    pub nearly_closed: usize,
-    pub capped: bool,
+    pub plan: VoxelPlan,
 }
 
 impl SceneGeometry {
@@ -47,11 +43,7 @@ impl SceneGeometry {
             let draws = VoxelDraws::plan(mesh);
             let voxel = VoxelGeometry {
                 indices: make("vsao_scene_voxel_indices", bytemuck::cast_slice(&draws.indices), wgpu::BufferUsages::INDEX),
-                layers: draws.layers,
-                shell: draws.shell,
-                counts: draws.counts,
-                nearly_closed: draws.nearly_closed,
-                capped: draws.capped,
+                plan: draws.plan,
             };
             SceneGeometry {
                 positions: make("vsao_scene_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
@@ -73,14 +65,7 @@ impl SceneGeometry {
         index_count: u32,
         bounds: Bounds,
     ) -> SceneGeometry {
-        let voxel = VoxelGeometry {
-            indices: indices.clone(),
-            layers: vec![Layer { range: 0..index_count, clip: false, bounds }],
-            shell: index_count..index_count,
-            counts: ComponentCounts::default(),
-            nearly_closed: 0,
-            capped: false,
-        };
+        let voxel = VoxelGeometry { indices: indices.clone(), plan: VoxelPlan::parity_only(index_count, bounds) };
         SceneGeometry { positions, normals, indices, index_count, bounds, voxel }
     }
 }

@@ -18,7 +18,7 @@ use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, StageTimings};
-use crate::voxelize::{UnionScratch, VoxelDraws, VoxelGrid, VoxelLayout, VoxelizePass};
+use crate::voxelize::{UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
 
 /// Which AO technique a frame renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,8 +84,6 @@ pub struct FrameStats {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct VoxelStats {
     pub components: crate::scene::ComponentCounts,
-    /// Of the open components, those voxelized as solids with holes (the rest are sheets).
-    pub nearly_closed: usize,
     /// Parity layers (pairwise disjoint bounding boxes within a layer).
     pub layers: usize,
     /// The layers were voxelized apart and united; `false` where they were one parity layer
@@ -544,7 +542,7 @@ impl Renderer {
         let size = (t.width, t.height);
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());
-            if VoxelDraws::needs_scratch(&geometry.voxel.layers) && t.grid.layout.slabs == 1 && t.union_scratch.is_none() {
+            if geometry.voxel.plan.needs_scratch() && t.grid.layout.slabs == 1 && t.union_scratch.is_none() {
                 let pass = &self.voxelize_pass;
                 let layout = t.grid.layout;
                 t.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
@@ -622,13 +620,12 @@ impl Renderer {
             range = DepthFitPass::read(&self.ctx, fit_targets)?;
             t.grid.range = range;
         }
-        let v = &geometry.voxel;
+        let plan = &geometry.voxel.plan;
         let voxels = VoxelStats {
-            components: v.counts,
-            layers: v.layers.len(),
-            united: VoxelDraws::needs_scratch(&v.layers) && t.union_scratch.is_some(),
-            nearly_closed: v.nearly_closed,
-            capped: v.capped,
+            components: plan.counts,
+            layers: plan.layers.len(),
+            united: plan.needs_scratch() && t.union_scratch.is_some(),
+            capped: plan.capped,
         };
         Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall), voxels })
     }

@@ -81,7 +81,8 @@ use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
 use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, texture_2d, GpuContext};
-use crate::scene::Mesh;
+use crate::scene::{Bounds, Component, ComponentCounts, Mesh};
+pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
 use crate::settings::{validate_bins, Voxelizer};
 use crate::timing::GpuTimer;
 
@@ -153,38 +154,8 @@ impl VoxelLayout {
 
 /// Most parity layers of closed meshes a frame voxelizes apart and unites (see the module docs),
 /// and as many again of nearly closed ones. Components that would need more go in the last
-/// layer of their kind, where overlaps cancel as in plain parity; [`VoxelDraws::capped`] says so.
+/// layer of their kind, where overlaps cancel as in plain parity; [`VoxelPlan::capped`] says so.
 pub const MAX_UNION_LAYERS: usize = 8;
-
-/// An open component whose boundary edges are at most this fraction of its edges is taken for a
-/// solid with a few holes (a scan with an open base, a game model with seams): it is voxelized by
-/// parity with its inverted tail clipped. Measured on the shared models: the
-/// bunny 0.2%, the helmet's two large parts 0.1% and 0.4%, the teapot's parts 3–5%; the open
-/// pieces of the built-in scenes (planes, lidless boxes, open slabs) 23–80%.
-pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
-
-/// How the voxelization treats a connected component (see the module docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ComponentKind {
-    /// Watertight: parity, exactly as the paper.
-    Closed,
-    /// A few holes: parity, its tail past the last surface clipped.
-    NearlyClosed,
-    /// A surface that bounds no volume (a plane, a lidless box, an open slab): shells only.
-    Sheet,
-}
-
-impl ComponentKind {
-    pub fn of(c: &crate::scene::Component) -> ComponentKind {
-        if c.closed {
-            ComponentKind::Closed
-        } else if c.boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * c.edges as f64 {
-            ComponentKind::NearlyClosed
-        } else {
-            ComponentKind::Sheet
-        }
-    }
-}
 
 /// One parity layer: components whose bounding boxes are pairwise disjoint, voxelized together.
 #[derive(Clone, Debug, PartialEq)]
@@ -195,7 +166,7 @@ pub struct Layer {
     /// parity there is odd (a view ray that came in through a hole).
     pub clip: bool,
     /// The box around its components: the pixels and depths its resolve pass covers.
-    pub bounds: crate::scene::Bounds,
+    pub bounds: Bounds,
 }
 
 /// Where a layer can have fragments in a view: a pixel rectangle and a view-depth interval, from
@@ -212,7 +183,7 @@ pub struct LayerExtent {
 }
 
 impl LayerExtent {
-    pub fn of(bounds: &crate::scene::Bounds, view: &View) -> LayerExtent {
+    pub fn of(bounds: &Bounds, view: &View) -> LayerExtent {
         let (w, h) = (view.width, view.height);
         let all = LayerExtent { origin: [0, 0], size: [w, h], depth_lo: 0.0, depth_hi: f32::MAX, _pad: [0; 2] };
         if bounds.is_empty() {
@@ -250,30 +221,41 @@ const UNION_WORKGROUP: u32 = 8;
 /// `min_uniform_buffer_offset_alignment`.
 pub const LAYER_STRIDE: u64 = 256;
 
-/// What the voxelization draws, worked out once per mesh: the triangles grouped into parity
-/// layers (closed components, then nearly closed ones), then the sheets. See the module docs.
+/// How the voxelization treats a mesh, worked out once per mesh: the parity layers (closed
+/// components, then nearly closed ones) and the sheets, as ranges of an index order of its own
+/// ([`VoxelDraws::indices`]). See the module docs.
 #[derive(Clone, Debug, PartialEq)]
-pub struct VoxelDraws {
-    /// The mesh's indices, reordered: the closed layers, the clipped layers, the sheets.
-    pub indices: Vec<u32>,
+pub struct VoxelPlan {
     pub layers: Vec<Layer>,
-    /// The sheets' range in `indices`: they get shells.
+    /// The sheets' range in the index order: they get shells.
     pub shell: std::ops::Range<u32>,
-    pub counts: crate::scene::ComponentCounts,
-    /// How many components are nearly closed (of `counts.open`).
-    pub nearly_closed: usize,
+    pub counts: ComponentCounts,
     /// More layers were needed than [`MAX_UNION_LAYERS`].
     pub capped: bool,
+}
+
+impl VoxelPlan {
+    /// Whether voxelizing this needs the union scratch grid: more than one layer, or a clipped one.
+    pub fn needs_scratch(&self) -> bool {
+        self.layers.len() > 1 || self.layers.iter().any(|l| l.clip)
+    }
+}
+
+/// A [`VoxelPlan`] and the mesh's indices reordered for it: the closed layers, the clipped
+/// layers, the sheets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoxelDraws {
+    pub indices: Vec<u32>,
+    pub plan: VoxelPlan,
 }
 
 impl VoxelDraws {
     /// The plan for `mesh` (see [`crate::scene::Mesh::components`]).
     pub fn plan(mesh: &Mesh) -> VoxelDraws {
         let components = mesh.components();
-        let counts = crate::scene::ComponentCounts::of(&components);
-        let of_kind = |k: ComponentKind| components.iter().filter(|c| ComponentKind::of(c) == k).collect::<Vec<&crate::scene::Component>>();
+        let of_kind = |k: ComponentKind| components.iter().filter(|c| c.kind() == k).collect::<Vec<&Component>>();
         let mut indices = Vec::with_capacity(mesh.indices.len());
-        let push = |indices: &mut Vec<u32>, c: &crate::scene::Component| {
+        let push = |indices: &mut Vec<u32>, c: &Component| {
             for &t in &c.triangles {
                 indices.extend_from_slice(&mesh.indices[3 * t as usize..3 * t as usize + 3]);
             }
@@ -286,7 +268,7 @@ impl VoxelDraws {
             capped |= over;
             for l in 0..layer_of.iter().map(|&l| l + 1).max().unwrap_or(0) {
                 let start = indices.len() as u32;
-                let mut bounds = crate::scene::Bounds::EMPTY;
+                let mut bounds = Bounds::EMPTY;
                 for (c, _) in group.iter().zip(&layer_of).filter(|(_, &k)| k == l) {
                     push(&mut indices, c);
                     bounds.grow(c.bounds.min);
@@ -299,33 +281,26 @@ impl VoxelDraws {
         for c in of_kind(ComponentKind::Sheet) {
             push(&mut indices, c);
         }
-        VoxelDraws {
-            shell: shell_start..indices.len() as u32,
-            indices,
-            layers,
-            counts,
-            nearly_closed: of_kind(ComponentKind::NearlyClosed).len(),
-            capped,
-        }
+        let plan = VoxelPlan { shell: shell_start..indices.len() as u32, layers, counts: ComponentCounts::of(&components), capped };
+        VoxelDraws { indices, plan }
     }
 
     /// Every triangle in one parity layer, in the given order: plain parity voxelization, for
     /// geometry whose closedness is the caller's to guarantee.
     pub fn parity_only(indices: &[u32]) -> VoxelDraws {
-        let n = indices.len() as u32;
-        VoxelDraws {
-            indices: indices.to_vec(),
-            layers: vec![Layer { range: 0..n, clip: false, bounds: crate::scene::Bounds::EMPTY }],
-            shell: n..n,
-            counts: Default::default(),
-            nearly_closed: 0,
+        VoxelDraws { indices: indices.to_vec(), plan: VoxelPlan::parity_only(indices.len() as u32, Bounds::EMPTY) }
+    }
+}
+
+impl VoxelPlan {
+    /// All `index_count` indices in one parity layer (see [`VoxelDraws::parity_only`]).
+    pub fn parity_only(index_count: u32, bounds: Bounds) -> VoxelPlan {
+        VoxelPlan {
+            layers: vec![Layer { range: 0..index_count, clip: false, bounds }],
+            shell: index_count..index_count,
+            counts: ComponentCounts::default(),
             capped: false,
         }
-    }
-
-    /// Whether voxelizing this needs the union scratch grid: more than one layer, or a clipped one.
-    pub fn needs_scratch(layers: &[Layer]) -> bool {
-        layers.len() > 1 || layers.iter().any(|l| l.clip)
     }
 }
 
@@ -333,7 +308,7 @@ impl VoxelDraws {
 /// overlapping), by a sweep along x: each box takes the lowest colour not used by an earlier box
 /// it overlaps. Returns each box's colour and whether any needed more than
 /// [`MAX_UNION_LAYERS`] (those take the last).
-fn union_layers(boxes: &[crate::scene::Bounds]) -> (Vec<usize>, bool) {
+fn union_layers(boxes: &[Bounds]) -> (Vec<usize>, bool) {
     let mut order: Vec<usize> = (0..boxes.len()).collect();
     order.sort_by(|&a, &b| boxes[a].min.x.total_cmp(&boxes[b].min.x));
     let mut colour = vec![0usize; boxes.len()];
@@ -647,6 +622,7 @@ impl VoxelizePass {
     ) {
         let size = (grid.layout.width, grid.layout.height);
         let v = &geometry.voxel;
+        let plan = &v.plan;
         // Zero the grid before the fragments flip it: a transfer command, which the driver does at
         // memory speed, instead of a compute pass of atomic stores.
         for slab in &grid.slabs {
@@ -655,11 +631,11 @@ impl VoxelizePass {
         // With a scratch, the first layer goes into the grid directly if it needs no clipping,
         // and every other layer through the scratch. Without one (a grid in slabs), all layers
         // are one parity layer in the grid: overlaps cancel and tails are not clipped.
-        let (direct, through_scratch): (std::ops::Range<u32>, &[Layer]) = match (scratch, v.layers.first(), v.layers.last()) {
+        let (direct, through_scratch): (std::ops::Range<u32>, &[Layer]) = match (scratch, plan.layers.first(), plan.layers.last()) {
             (_, None, _) | (_, _, None) => (0..0, &[]),
             (None, Some(a), Some(b)) => (a.range.start..b.range.end, &[]),
-            (Some(_), Some(a), _) if !a.clip => (a.range.clone(), &v.layers[1..]),
-            (Some(_), Some(_), _) => (0..0, &v.layers[..]),
+            (Some(_), Some(a), _) if !a.clip => (a.range.clone(), &plan.layers[1..]),
+            (Some(_), Some(_), _) => (0..0, &plan.layers[..]),
         };
         let raster = |encoder: &mut wgpu::CommandEncoder,
                       timer: &mut GpuTimer,
@@ -728,8 +704,8 @@ impl VoxelizePass {
                 timer.end(encoder);
             }
         }
-        if !v.shell.is_empty() {
-            raster(encoder, timer, &self.shell, slabs, v.shell.clone());
+        if !plan.shell.is_empty() {
+            raster(encoder, timer, &self.shell, slabs, plan.shell.clone());
         }
     }
 
@@ -850,10 +826,11 @@ pub fn voxelize_cpu_plan(
             .collect()
     };
     // Every covered fragment of `tris`, with the ambiguity rule shared by parity and shells.
-    let fragments = |tris: &[[Vec3; 3]], ambiguous: &mut Vec<bool>, f: &mut dyn FnMut(usize, f32, (f32, f32))| {
+    // `fwidth` only for shells, whose far end depends on it.
+    let fragments = |tris: &[[Vec3; 3]], fwidth: bool, ambiguous: &mut Vec<bool>, f: &mut dyn FnMut(usize, f32, (f32, f32))| {
         for tri_vs in tris {
             for poly in clip_in_front(tri_vs) {
-                rasterize(view, &poly, |x, y, depth, edge_distance_px, fwidth| {
+                rasterize(view, &poly, fwidth, |x, y, depth, edge_distance_px, fwidth| {
                     let p = (y * w + x) as usize;
                     if depth.is_nan() {
                         // Just outside the triangle: the GPU may still cover it.
@@ -873,9 +850,9 @@ pub fn voxelize_cpu_plan(
             }
         }
     };
-    for layer in &draws.layers {
+    for layer in &draws.plan.layers {
         let mut flips = vec![0u32; (w * h) as usize * words];
-        fragments(&triangles(&layer.range), &mut ambiguous, &mut |p, depth, _| {
+        fragments(&triangles(&layer.range), false, &mut ambiguous, &mut |p, depth, _| {
             let first = first_bin_behind(range, bins, depth);
             if first < bins {
                 flips[p * words + (first / 32) as usize] ^= 1 << (first % 32);
@@ -904,7 +881,7 @@ pub fn voxelize_cpu_plan(
     let rule = shell.thickness.unwrap_or((2.0 * bin_size).max(shell.min));
     let mut upper = grid.clone();
     let mut shell_ambiguous = vec![false; ambiguous.len()];
-    fragments(&triangles(&draws.shell), &mut ambiguous, &mut |p, depth, (fw_lo, fw_hi)| {
+    fragments(&triangles(&draws.plan.shell), true, &mut ambiguous, &mut |p, depth, (fw_lo, fw_hi)| {
         let first = first_bin_behind(range, bins, depth);
         let end_for = |t: f32| first_bin_behind(range, bins, depth + rule.max(t)).max(first + 1).min(bins);
         // The float error of d + T: bins within it of the end are the GPU's to round either way.
@@ -924,6 +901,25 @@ pub fn voxelize_cpu_plan(
         *a |= s;
     }
     CpuVoxels { words: grid, upper, ambiguous }
+}
+
+/// The smallest and largest `fwidth` the GPU may compute for the depth `at(dx, dy)` at a pixel
+/// offset `(dx, dy)` from the pixel (see [`rasterize`]).
+fn fwidth_bounds(at: impl Fn(f64, f64) -> f64) -> (f32, f32) {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for oy in [-1.0, 0.0, 1.0] {
+        for ox in [-1.0, 0.0, 1.0] {
+            let ddx = [(at(ox + 1.0, oy) - at(ox, oy)).abs(), (at(ox, oy) - at(ox - 1.0, oy)).abs()];
+            let ddy = [(at(ox, oy + 1.0) - at(ox, oy)).abs(), (at(ox, oy) - at(ox, oy - 1.0)).abs()];
+            for a in ddx {
+                for b in ddy {
+                    lo = lo.min(a + b);
+                    hi = hi.max(a + b);
+                }
+            }
+        }
+    }
+    (lo as f32, hi as f32)
 }
 
 /// Clips a view-space triangle to the half-space in front of the camera (depth ≥ ε), as the
@@ -949,11 +945,13 @@ fn clip_in_front(tri: &[Vec3; 3]) -> Vec<[Vec3; 3]> {
 }
 
 /// Calls `f(x, y, depth_vs, distance to the nearest edge in pixels, fwidth)` for every pixel whose
-/// centre the view-space triangle covers, where `fwidth` bounds the GPU's `fwidth(depth)` (the
-/// smallest and largest of the forward and backward differences to the neighbouring pixels, on
-/// the triangle's plane: the GPU may take either). Pixels just outside it (within
-/// [`COVERAGE_TOLERANCE_PX`]) are reported with a NaN depth, since the GPU may cover them.
-fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f64, (f32, f32))) {
+/// centre the view-space triangle covers. With `want_fwidth`, `fwidth` bounds the GPU's
+/// `fwidth(depth)`: the smallest and largest sum of forward or backward differences in x and y,
+/// on the triangle's plane, over the pixel's 3 × 3 neighbourhood (the GPU differences within a
+/// 2 × 2 quad, perhaps a neighbour's row or column); else it is (0, 0). Pixels just outside the
+/// triangle (within [`COVERAGE_TOLERANCE_PX`]) are reported with a NaN depth, since the GPU may
+/// cover them.
+fn rasterize(view: &View, tri_vs: &[Vec3; 3], want_fwidth: bool, mut f: impl FnMut(u32, u32, f32, f64, (f32, f32))) {
     let (w, h) = (view.width as f64, view.height as f64);
     // Screen position from the same clip matrix the GPU uses, snapped to 1/256 pixel.
     let snap = |v: f64| (v * 256.0).round() / 256.0;
@@ -1002,23 +1000,7 @@ fn rasterize(view: &View, tri_vs: &[Vec3; 3], mut f: impl FnMut(u32, u32, f32, f
                 1.0 / (l[0] * iw[0] + l[1] * iw[1] + l[2] * iw[2])
             };
             let depth = depth_at(p);
-            // The GPU differences a 2 × 2 quad, the pixel's own or (coarse derivatives) one of its
-            // neighbours' rows and columns: bound them over the 3 × 3 neighbourhood.
-            let at = |dx: f64, dy: f64| depth_at([p[0] + dx, p[1] + dy]);
-            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-            for oy in [-1.0, 0.0, 1.0] {
-                for ox in [-1.0, 0.0, 1.0] {
-                    let ddx = [(at(ox + 1.0, oy) - at(ox, oy)).abs(), (at(ox, oy) - at(ox - 1.0, oy)).abs()];
-                    let ddy = [(at(ox, oy + 1.0) - at(ox, oy)).abs(), (at(ox, oy) - at(ox, oy - 1.0)).abs()];
-                    for a in ddx {
-                        for b in ddy {
-                            lo = lo.min(a + b);
-                            hi = hi.max(a + b);
-                        }
-                    }
-                }
-            }
-            let fwidth = (lo as f32, hi as f32);
+            let fwidth = if want_fwidth { fwidth_bounds(|dx, dy| depth_at([p[0] + dx, p[1] + dy])) } else { (0.0, 0.0) };
             if inside {
                 f(x, y, depth as f32, distance, fwidth);
             } else if (0..3).all(|i| e[i] / lens[i] > -COVERAGE_TOLERANCE_PX) {

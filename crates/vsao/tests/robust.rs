@@ -123,9 +123,9 @@ fn robust_voxelization_matches_its_cpu_model() {
     }
     // The cases cover every kind of layer and the shells.
     let plans: Vec<VoxelDraws> = cases.iter().map(|(_, m, _)| VoxelDraws::plan(m)).collect();
-    assert!(plans.iter().any(|p| p.layers.iter().filter(|l| !l.clip).count() > 1), "no union of closed layers");
-    assert!(plans.iter().any(|p| p.layers.iter().any(|l| l.clip)), "no clipped layer");
-    assert!(plans.iter().any(|p| !p.shell.is_empty()), "no sheets");
+    assert!(plans.iter().any(|p| p.plan.layers.iter().filter(|l| !l.clip).count() > 1), "no union of closed layers");
+    assert!(plans.iter().any(|p| p.plan.layers.iter().any(|l| l.clip)), "no clipped layer");
+    assert!(plans.iter().any(|p| !p.plan.shell.is_empty()), "no sheets");
 }
 
 /// The regression for closed scenes: their plan is one parity layer with no shells, and the GPU
@@ -135,10 +135,10 @@ fn closed_scenes_voxelize_by_plain_parity_bit_for_bit() {
     let mut r = common::renderer();
     for name in vsao::scene::CLOSED_SCENES {
         let scene = builtin(name).unwrap();
-        let draws = VoxelDraws::plan(&scene.mesh);
-        assert_eq!(draws.layers.len(), 1, "{name}: closed, apart solids are one layer");
-        assert!(!draws.layers[0].clip && draws.shell.is_empty(), "{name}");
-        assert_eq!(draws.counts.open, 0, "{name}");
+        let plan = VoxelDraws::plan(&scene.mesh).plan;
+        assert_eq!(plan.layers.len(), 1, "{name}: closed, apart solids are one layer");
+        assert!(!plan.layers[0].clip && plan.shell.is_empty(), "{name}");
+        assert_eq!(plan.counts.open, 0, "{name}");
         let view = small_view(&scene, 80, 64);
         let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
         for voxelizer in [Voxelizer::Mask, Voxelizer::Parity] {

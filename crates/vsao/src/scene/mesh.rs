@@ -178,18 +178,7 @@ impl Mesh {
     /// voxelization assumes none: each is a hole that a view ray can slip through, flipping the
     /// inside and outside of everything behind it along that ray (paper §9).
     pub fn boundary_edge_count(&self) -> usize {
-        let (weld, _) = weld_by_position(&self.positions);
-        let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
-        for tri in self.indices.chunks_exact(3) {
-            for e in 0..3 {
-                let (a, b) = (weld[tri[e] as usize], weld[tri[(e + 1) % 3] as usize]);
-                if a == b {
-                    continue;
-                }
-                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-            }
-        }
-        uses.values().filter(|&&n| n == 1).count()
+        self.components().iter().map(|c| c.boundary_edges).sum()
     }
 }
 
@@ -208,17 +197,56 @@ pub struct Component {
     pub boundary_edges: usize,
 }
 
+/// An open component whose boundary edges are at most this fraction of its edges is taken for a
+/// solid with a few holes (a scan with an open base, a game model with seams): it is voxelized by
+/// parity with its inverted tail clipped. Measured on the shared models: the
+/// bunny 0.2%, the helmet's two large parts 0.1% and 0.4%, the teapot's parts 3–5%; the open
+/// pieces of the built-in scenes (planes, lidless boxes, open slabs) 23–80%.
+pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
+
+/// What a component is, for its voxelization (see [`crate::voxelize`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ComponentKind {
+    /// Watertight: parity, exactly as the paper.
+    Closed,
+    /// A few holes: parity, its tail past the last surface clipped.
+    NearlyClosed,
+    /// A surface that bounds no volume (a plane, a lidless box, an open slab): shells only.
+    Sheet,
+}
+
+impl Component {
+    pub fn kind(&self) -> ComponentKind {
+        if self.closed {
+            ComponentKind::Closed
+        } else if self.boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * self.edges as f64 {
+            ComponentKind::NearlyClosed
+        } else {
+            ComponentKind::Sheet
+        }
+    }
+}
+
 /// How many components of each kind a mesh has ([`Mesh::components`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ComponentCounts {
     pub closed: usize,
+    /// Every component that is not closed: the nearly closed ones and the sheets.
     pub open: usize,
+    /// Of the open ones, those with a few holes ([`ComponentKind::NearlyClosed`]).
+    pub nearly_closed: usize,
 }
 
 impl ComponentCounts {
     pub fn of(components: &[Component]) -> ComponentCounts {
-        let closed = components.iter().filter(|c| c.closed).count();
-        ComponentCounts { closed, open: components.len() - closed }
+        let count = |k: ComponentKind| components.iter().filter(|c| c.kind() == k).count();
+        let closed = count(ComponentKind::Closed);
+        ComponentCounts { closed, open: components.len() - closed, nearly_closed: count(ComponentKind::NearlyClosed) }
+    }
+
+    /// The open components that bound no volume.
+    pub fn sheets(&self) -> usize {
+        self.open - self.nearly_closed
     }
 }
 

@@ -14,7 +14,7 @@ use std::path::Path;
 use glam::Vec3;
 
 pub use builtin::{builtin, shapes, BUILTIN_SCENES, CLOSED_SCENES};
-pub use mesh::{Bounds, Component, ComponentCounts, Mesh, DEFAULT_CREASE_ANGLE_DEG};
+pub use mesh::{Bounds, Component, ComponentCounts, ComponentKind, Mesh, DEFAULT_CREASE_ANGLE_DEG, NEARLY_CLOSED_FRACTION};
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
@@ -158,8 +158,7 @@ impl Scene {
     /// voxelized robustly (see [`crate::voxelize`]), which is close to, but not, a solid's truth.
     pub fn watertight_warning(&self) -> Option<String> {
         (self.boundary_edges > 0).then(|| {
-            let draws = crate::voxelize::VoxelDraws::plan(&self.mesh);
-            let c = draws.counts;
+            let c = ComponentCounts::of(&self.mesh.components());
             format!(
                 "note: {} has {} boundary edges (holes): of its {} components, {} are closed, {} nearly closed (voxelized \
                  by parity with the tails behind holes clipped) and {} open sheets (voxelized as thin shells)",
@@ -167,8 +166,8 @@ impl Scene {
                 self.boundary_edges,
                 c.closed + c.open,
                 c.closed,
-                draws.nearly_closed,
-                c.open - draws.nearly_closed
+                c.nearly_closed,
+                c.sheets()
             )
         })
     }

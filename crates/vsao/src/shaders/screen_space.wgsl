@@ -123,18 +123,21 @@ fn gtao_horizon(p: vec3f, view_vec: vec3f, q_px: vec2f, low_cos: f32, horizon_co
 }
 
 // The shaded point of the horizon methods (GTAO, VBAO): pixel centre, position (moved a hair
-// towards the camera against depth-buffer imprecision, as XeGTAO does), normal and view vector.
+// towards the camera against depth-buffer imprecision, as XeGTAO does), normal, view vector, and
+// the size of a pixel at its depth (to turn R into pixels).
 struct HorizonPoint {
     centre: vec2f,
     p: vec3f,
     n: vec3f,
     view_vec: vec3f,
+    pixel_size: f32,
 }
 
 fn horizon_point(px: vec2u, depth: f32) -> HorizonPoint {
     let centre = vec2f(px) + 0.5;
     let p = position_vs_from_px(frame, centre, depth * 0.99999);
-    return HorizonPoint(centre, p, normalize(textureLoad(normal_vs_tex, px, 0).xyz), normalize(-p));
+    let pixel_size = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
+    return HorizonPoint(centre, p, normalize(textureLoad(normal_vs_tex, px, 0).xyz), normalize(-p), pixel_size);
 }
 
 // One slice at screen angle phi: its direction on screen (y down, scaled to `radius_px`), the
@@ -168,14 +171,10 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let hp = horizon_point(px, depth);
-    let centre = hp.centre;
-    let p = hp.p;
-    let view_vec = hp.view_vec;
     let noise = pixel_jitter(px, frame.seed);
 
     // The effect radius in pixels at this depth.
-    let pixel_size_vs = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
-    let radius_px = frame.radius * GTAO_RADIUS_MULTIPLIER / pixel_size_vs;
+    let radius_px = frame.radius * GTAO_RADIUS_MULTIPLIER / hp.pixel_size;
     if radius_px < GTAO_PIXEL_TOO_CLOSE {
         textureStore(visibility_out, px, vec4f(1.0));   // the radius is under a pixel: nothing to see
         return;
@@ -201,8 +200,8 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
             s = pow(s, GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
             // Samples at pixel centres, as XeGTAO rounds the offset.
             let offset = round(s * omega);
-            horizon_cos0 = gtao_horizon(p, view_vec, centre + offset, low_cos0, horizon_cos0);
-            horizon_cos1 = gtao_horizon(p, view_vec, centre - offset, low_cos1, horizon_cos1);
+            horizon_cos0 = gtao_horizon(hp.p, hp.view_vec, hp.centre + offset, low_cos0, horizon_cos0);
+            horizon_cos1 = gtao_horizon(hp.p, hp.view_vec, hp.centre - offset, low_cos1, horizon_cos1);
         }
         // XeGTAO's fudge towards 1 for a small bias reduction with few slices.
         projected_length = mix(projected_length, 1.0, 0.05);
@@ -300,16 +299,12 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let hp = horizon_point(px, depth);
-    let centre = hp.centre;
-    let p = hp.p;
-    let view_vec = hp.view_vec;
     let noise = pixel_jitter(px, frame.seed);
     var thickness = VBAO_DEFAULT_THICKNESS * frame.radius;
     if frame.shell_override > 0.0 {
         thickness = frame.shell_override;
     }
-    let pixel_size_vs = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
-    let radius_px = frame.radius / pixel_size_vs;
+    let radius_px = frame.radius / hp.pixel_size;
     if radius_px < GTAO_PIXEL_TOO_CLOSE {
         textureStore(visibility_out, px, vec4f(1.0));
         return;
@@ -329,13 +324,13 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
             s = s * s + min_s;
             let offset = round(s * omega);
             for (var side = 0u; side < 2u; side++) {
-                let q_px = centre + select(-offset, offset, side == 0u);
+                let q_px = hp.centre + select(-offset, offset, side == 0u);
                 let z = depth_at(q_px);
                 if z <= 0.0 {
                     continue;
                 }
-                let delta = position_vs_from_px(frame, floor(q_px) + 0.5, z) - p;
-                bits = vbao_occlude(delta, view_vec, ortho, gamma, thickness, bits);
+                let delta = position_vs_from_px(frame, floor(q_px) + 0.5, z) - hp.p;
+                bits = vbao_occlude(delta, hp.view_vec, ortho, gamma, thickness, bits);
             }
         }
         var open = 0.0;
