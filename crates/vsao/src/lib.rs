@@ -66,4 +66,9 @@ macro_rules! shader_source {
     ($file:literal) => {
         std::borrow::Cow::Borrowed(concat!(include_str!("shaders/common.wgsl"), "\n", include_str!(concat!("shaders/", $file))))
     };
+    // With the voxel grid's bindings and accessors for a slab count (voxelize::slab_wgsl)
+    // appended: WGSL's module-scope declarations may come in any order.
+    ($file:literal, $slabs:expr) => {
+        std::borrow::Cow::Owned(format!("{}\n{}", $crate::shader_source!($file), $slabs))
+    };
 }

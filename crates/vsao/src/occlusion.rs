@@ -7,9 +7,18 @@
 
 use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
-use crate::voxelize::slab_layout;
+use crate::voxelize::{slab_layout, slab_wgsl, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+/// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
+/// the occlusion, multiresolution and screen-space passes).
+pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
+    ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("vsao_occlusion_inputs_layout"),
+        entries: &[texture_entry(0), texture_entry(1), storage_texture_entry(2, VISIBILITY_FORMAT)],
+    })
+}
 
 pub struct OcclusionPass {
     pub slab_layout: wgpu::BindGroupLayout,
@@ -40,17 +49,20 @@ pub struct TraceQuery {
 }
 
 impl OcclusionPass {
-    /// `level_layout` is the multiresolution pass's (a level's constants and the buffer).
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, level_layout: wgpu::BindGroupLayout) -> OcclusionPass {
+    /// The pass for grids of `slabs` slabs. `level_layout` is the multiresolution pass's (a
+    /// level's constants and the buffer); `inputs_layout` is [`inputs_layout`]'s.
+    pub fn new(
+        ctx: &GpuContext,
+        frame_layout: &wgpu::BindGroupLayout,
+        level_layout: wgpu::BindGroupLayout,
+        inputs_layout: wgpu::BindGroupLayout,
+        slabs: u32,
+    ) -> OcclusionPass {
         let device = &ctx.device;
-        let slab_layout = slab_layout(ctx, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
-        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("vsao_occlusion_inputs_layout"),
-            entries: &[texture_entry(0), texture_entry(1), storage_texture_entry(2, VISIBILITY_FORMAT)],
-        });
+        let slab_layout = slab_layout(ctx, slabs, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_occlusion_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl")),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(slabs, SlabAccess::Read))),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_occlusion_pipeline_layout"),

@@ -85,9 +85,9 @@ pub struct PyramidPass {
 }
 
 impl PyramidPass {
-    /// `slab_layout` is the voxelization's (read-write slabs): the pass reads the grid through the
-    /// voxelization's own bind group.
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slab_layout: &wgpu::BindGroupLayout) -> PyramidPass {
+    /// The pass for grids of `slabs` slabs. `slab_layout` is the voxelization's (read-write
+    /// slabs): the pass reads the grid through the voxelization's own bind group.
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slab_layout: &wgpu::BindGroupLayout, slabs: u32) -> PyramidPass {
         let device = &ctx.device;
         let level_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_pyramid_level_layout"),
@@ -95,7 +95,10 @@ impl PyramidPass {
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_pyramid_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("pyramid.wgsl")),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
+                "pyramid.wgsl",
+                crate::voxelize::slab_wgsl(slabs, crate::voxelize::SlabAccess::ReadWrite)
+            )),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_pyramid_pipeline_layout"),

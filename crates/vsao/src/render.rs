@@ -13,7 +13,7 @@ use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
 use crate::multires::{level_layout, MultiresPass, MultiresTargets};
-use crate::occlusion::{visibility_texture, OcclusionPass, TraceQuery, TraceResult};
+use crate::occlusion::{inputs_layout, visibility_texture, OcclusionPass, TraceQuery, TraceResult};
 use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings, Traversal};
@@ -108,12 +108,11 @@ const MAX_PASSES: u32 = 96;
 pub struct Renderer {
     pub ctx: GpuContext,
     frame_layout: wgpu::BindGroupLayout,
+    inputs_layout: wgpu::BindGroupLayout,
     gbuffer_pass: GBufferPass,
-    voxelize_pass: VoxelizePass,
-    occlusion_pass: OcclusionPass,
+    grid_passes: GridPasses,
     multires_pass: MultiresPass,
     screen_space_pass: ScreenSpacePass,
-    pyramid_pass: PyramidPass,
     denoise_pass: DenoisePass,
     depth_fit_pass: DepthFitPass,
     timer: GpuTimer,
@@ -126,6 +125,32 @@ pub struct Renderer {
     single_binding_bytes: u64,
     /// The last frame's image within its guard-banded targets: margins and size, in pixels.
     crop: Crop,
+}
+
+/// The passes that bind the voxel grid, built for its slab count: their shaders declare exactly
+/// the grid's slabs (see [`crate::voxelize::slab_wgsl`]). Built for one slab with the renderer,
+/// and again only when a frame's grid needs another count.
+struct GridPasses {
+    slabs: u32,
+    voxelize: VoxelizePass,
+    pyramid: PyramidPass,
+    occlusion: OcclusionPass,
+}
+
+impl GridPasses {
+    fn new(
+        ctx: &GpuContext,
+        frame_layout: &wgpu::BindGroupLayout,
+        inputs_layout: &wgpu::BindGroupLayout,
+        slabs: u32,
+    ) -> Result<GridPasses> {
+        ctx.scoped("creating the pipelines", || {
+            let voxelize = VoxelizePass::new(ctx, frame_layout, slabs);
+            let pyramid = PyramidPass::new(ctx, frame_layout, &voxelize.slab_layout, slabs);
+            let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), slabs);
+            GridPasses { slabs, voxelize, pyramid, occlusion }
+        })
+    }
 }
 
 /// Where the requested image lies in the (guard-banded) targets.
@@ -194,27 +219,24 @@ impl Renderer {
                 count: None,
             }],
         });
-        let (gbuffer_pass, voxelize_pass, occlusion_pass, multires_pass, screen_space_pass, pyramid_pass, denoise_pass) =
-            ctx.scoped("creating the pipelines", || {
-                let occlusion = OcclusionPass::new(&ctx, &frame_layout, level_layout(&ctx, false));
-                let multires = MultiresPass::new(&ctx, &frame_layout, &occlusion.inputs_layout, level_layout(&ctx, true));
-                let screen_space = ScreenSpacePass::new(&ctx, &frame_layout, &occlusion.inputs_layout);
-                let voxelize = VoxelizePass::new(&ctx, &frame_layout);
-                let pyramid = PyramidPass::new(&ctx, &frame_layout, &voxelize.slab_layout);
-                let denoise = DenoisePass::new(&ctx, &frame_layout);
-                (GBufferPass::new(&ctx, &frame_layout), voxelize, occlusion, multires, screen_space, pyramid, denoise)
-            })?;
+        let inputs_layout = inputs_layout(&ctx);
+        let (gbuffer_pass, multires_pass, screen_space_pass, denoise_pass) = ctx.scoped("creating the pipelines", || {
+            let multires = MultiresPass::new(&ctx, &frame_layout, &inputs_layout, level_layout(&ctx, true));
+            let screen_space = ScreenSpacePass::new(&ctx, &frame_layout, &inputs_layout);
+            let denoise = DenoisePass::new(&ctx, &frame_layout);
+            (GBufferPass::new(&ctx, &frame_layout), multires, screen_space, denoise)
+        })?;
+        let grid_passes = GridPasses::new(&ctx, &frame_layout, &inputs_layout, 1)?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
         let depth_fit_pass = ctx.scoped("creating the pipelines", || DepthFitPass::new(&ctx, &frame_layout))?;
         Ok(Renderer {
             ctx,
             frame_layout,
+            inputs_layout,
             gbuffer_pass,
-            voxelize_pass,
-            occlusion_pass,
+            grid_passes,
             multires_pass,
             screen_space_pass,
-            pyramid_pass,
             denoise_pass,
             depth_fit_pass,
             timer,
@@ -274,7 +296,7 @@ impl Renderer {
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
     pub fn unclipped_near(&self) -> bool {
-        self.voxelize_pass.unclipped_near
+        self.grid_passes.voxelize.unclipped_near
     }
 
     /// Checks an image size, bin count and multiresolution level count against the device's
@@ -345,7 +367,12 @@ impl Renderer {
             }
         }
         self.targets = None;
+        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes);
+        if layout.slabs != self.grid_passes.slabs {
+            self.grid_passes = GridPasses::new(&self.ctx, &self.frame_layout, &self.inputs_layout, layout.slabs)?;
+        }
         let ctx = &self.ctx;
+        let passes = &self.grid_passes;
         let targets = ctx.scoped("allocating the frame's targets", || {
             let frame_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_frame_uniforms"),
@@ -358,15 +385,14 @@ impl Renderer {
                 layout: &self.frame_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
-            let grid = VoxelGrid::new(ctx, VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes), range);
-            let pyramid = self.pyramid_pass.targets(ctx, width, height, bins);
-            let voxel_group = grid.bind_group(ctx, &self.voxelize_pass.slab_layout, None, "vsao_voxelize_slab_group");
-            let occlusion_voxels =
-                grid.bind_group(ctx, &self.occlusion_pass.slab_layout, Some(&pyramid.buffer), "vsao_occlusion_slab_group");
+            let grid = VoxelGrid::new(ctx, layout, range);
+            let pyramid = passes.pyramid.targets(ctx, width, height, bins);
+            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, "vsao_voxelize_slab_group");
+            let occlusion_voxels = grid.bind_group(ctx, &passes.occlusion.slab_layout, Some(&pyramid.buffer), "vsao_occlusion_slab_group");
             let gbuffer = GBuffer::new(ctx, width, height);
             let depth_fit = self.depth_fit_pass.targets(ctx, &gbuffer.depth_vs);
             let visibility = visibility_texture(ctx, width, height);
-            let occlusion_inputs = self.occlusion_pass.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
+            let occlusion_inputs = passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
             let denoise_scratch = visibility_texture(ctx, width, height);
             let denoise_groups = self.denoise_pass.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch);
             Targets {
@@ -388,7 +414,7 @@ impl Renderer {
                 multires: MultiresTargets::new(
                     ctx,
                     &self.multires_pass.level_layout,
-                    &self.occlusion_pass.level_layout,
+                    &passes.occlusion.level_layout,
                     width,
                     height,
                     levels,
@@ -513,7 +539,7 @@ impl Renderer {
                 None
             }
             Some((depth_vs, normal_vs)) => Some((
-                self.occlusion_pass.inputs(ctx, depth_vs, normal_vs, &t.visibility),
+                self.grid_passes.occlusion.inputs(ctx, depth_vs, normal_vs, &t.visibility),
                 self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
             )),
         };
@@ -543,11 +569,11 @@ impl Renderer {
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());
             if geometry.voxel.plan.needs_scratch() && t.grid.layout.slabs == 1 && t.union_scratch.is_none() {
-                let pass = &self.voxelize_pass;
+                let pass = &self.grid_passes.voxelize;
                 let layout = t.grid.layout;
                 t.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
             }
-            self.voxelize_pass.record(
+            self.grid_passes.voxelize.record(
                 ctx,
                 view,
                 &mut encoder,
@@ -562,7 +588,7 @@ impl Renderer {
             );
             cut(&mut encoder, "voxelize")?;
             if method.is_some() && settings.traversal == Traversal::Exact {
-                self.pyramid_pass.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+                self.grid_passes.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
                 cut(&mut encoder, "pyramid")?;
             }
         }
@@ -570,7 +596,7 @@ impl Renderer {
         match method {
             None => {}
             Some(Method::VsaoFull) => {
-                self.occlusion_pass.record_full(&mut encoder, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
+                self.grid_passes.occlusion.record_full(&mut encoder, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
                 cut(&mut encoder, "occlusion")?;
             }
             Some(Method::Ssao) => {
@@ -592,7 +618,7 @@ impl Renderer {
                 cut(&mut encoder, "curvature")?;
                 m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
                 cut(&mut encoder, "refine")?;
-                self.occlusion_pass.record_levels(&mut encoder, frame, &t.occlusion_voxels, inputs, &t.multires, &mut self.timer);
+                self.grid_passes.occlusion.record_levels(&mut encoder, frame, &t.occlusion_voxels, inputs, &t.multires, &mut self.timer);
                 cut(&mut encoder, "occlusion")?;
                 m.record_upsample(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
                 cut(&mut encoder, "upsample")?;
@@ -646,7 +672,7 @@ impl Renderer {
         t.grid.write_raw(&self.ctx, raw);
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         self.timer.reset();
-        self.pyramid_pass.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+        self.grid_passes.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
         self.ctx.scoped("rebuilding the column pyramid", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()
     }
@@ -656,7 +682,7 @@ impl Renderer {
     /// many cells it visited. A debugging and testing facility.
     pub fn trace_segments(&self, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
         let t = self.targets()?;
-        self.occlusion_pass.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, queries)
+        self.grid_passes.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, queries)
     }
 
     /// The last frame's column pyramid, in [`crate::pyramid`]'s layout.

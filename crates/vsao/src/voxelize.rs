@@ -350,8 +350,6 @@ pub struct VoxelGrid {
     pub layout: VoxelLayout,
     pub range: BinRange,
     pub slabs: Vec<wgpu::Buffer>,
-    /// Bound in the unused slab slots.
-    dummy: wgpu::Buffer,
 }
 
 impl VoxelGrid {
@@ -366,22 +364,12 @@ impl VoxelGrid {
                 })
             })
             .collect();
-        let dummy = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vsao_voxelize_slab_unused"),
-            size: 4,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        VoxelGrid { layout, range, slabs, dummy }
+        VoxelGrid { layout, range, slabs }
     }
 
-    /// The buffer bound at slab slot `s` (the dummy past the last slab).
-    pub(crate) fn slot(&self, s: u32) -> &wgpu::Buffer {
-        self.slabs.get(s as usize).unwrap_or(&self.dummy)
-    }
-
-    /// Bind group of the eight slab slots for `layout`, and the column pyramid at slot 8 when
-    /// the layout has it (the occlusion pass's).
+    /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
+    /// count), and the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it (the
+    /// occlusion pass's).
     pub(crate) fn bind_group(
         &self,
         ctx: &GpuContext,
@@ -389,10 +377,14 @@ impl VoxelGrid {
         pyramid: Option<&wgpu::Buffer>,
         label: &str,
     ) -> wgpu::BindGroup {
-        let mut entries: Vec<_> =
-            (0..MAX_SLABS).map(|s| wgpu::BindGroupEntry { binding: s, resource: self.slot(s).as_entire_binding() }).collect();
+        let mut entries: Vec<_> = self
+            .slabs
+            .iter()
+            .enumerate()
+            .map(|(s, b)| wgpu::BindGroupEntry { binding: s as u32, resource: b.as_entire_binding() })
+            .collect();
         if let Some(p) = pyramid {
-            entries.push(wgpu::BindGroupEntry { binding: MAX_SLABS, resource: p.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: PYRAMID_BINDING, resource: p.as_entire_binding() });
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }
@@ -432,11 +424,20 @@ impl VoxelGrid {
     }
 }
 
-/// Bind group layout of the eight slab slots, read-write or read-only, for `visibility`; read-only
-/// layouts also bind the column pyramid at slot 8 (see [`crate::pyramid`]).
-pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::ShaderStages, label: &str) -> wgpu::BindGroupLayout {
-    let slots = if read_only { MAX_SLABS + 1 } else { MAX_SLABS };
-    let entries: Vec<_> = (0..slots)
+/// Binding of the column pyramid in the occlusion pass's voxel group, after the most slabs.
+pub const PYRAMID_BINDING: u32 = MAX_SLABS;
+
+/// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`; read-only
+/// layouts also bind the column pyramid at [`PYRAMID_BINDING`] (see [`crate::pyramid`]).
+pub(crate) fn slab_layout(
+    ctx: &GpuContext,
+    slabs: u32,
+    read_only: bool,
+    visibility: wgpu::ShaderStages,
+    label: &str,
+) -> wgpu::BindGroupLayout {
+    let bindings = (0..slabs).chain(read_only.then_some(PYRAMID_BINDING));
+    let entries: Vec<_> = bindings
         .map(|s| wgpu::BindGroupLayoutEntry {
             binding: s,
             visibility,
@@ -449,6 +450,64 @@ pub(crate) fn slab_layout(ctx: &GpuContext, read_only: bool, visibility: wgpu::S
         })
         .collect();
     ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+}
+
+/// How a shader module reaches the voxel grid (see [`slab_wgsl`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SlabAccess {
+    /// The voxelization: atomic slabs, with `voxel_xor`, `voxel_or`, `voxel_load` and `voxel_store`.
+    Atomic,
+    /// Read-write slabs read plainly (the column pyramid, through the voxelization's bind group),
+    /// with `voxel_word`.
+    ReadWrite,
+    /// Read-only slabs (the occlusion pass), with `voxel_word`.
+    Read,
+}
+
+/// The WGSL of a module's voxel slabs (group 1, bindings `0..slabs`) and the functions that
+/// address word `word` of pixel `px` in them, for a grid of `slabs` slabs. Modules are built for
+/// the grid's slab count, so that a grid in one buffer — the usual case — is read and written with
+/// no choice of slab at all. (Through an eight-way `switch` on the slab, as one module for every
+/// count needs, lavapipe executes every case for every read: measured 10.9 s against 6.3 s for
+/// `vsao-full`'s occlusion, bunny + floor at 1024², 512 bins.)
+pub(crate) fn slab_wgsl(slabs: u32, access: SlabAccess) -> String {
+    use std::fmt::Write;
+    let (qualifier, element) = match access {
+        SlabAccess::Atomic => ("read_write", "atomic<u32>"),
+        SlabAccess::ReadWrite => ("read_write", "u32"),
+        SlabAccess::Read => ("read", "u32"),
+    };
+    let mut out = format!("// Generated by voxelize.rs (slab_wgsl) for a grid of {slabs} slab(s).\n");
+    for s in 0..slabs {
+        writeln!(out, "@group(1) @binding({s}) var<storage, {qualifier}> slab{s}: array<{element}>;").unwrap();
+    }
+    // One function: a body per slab, chosen by the word's slab when there are several.
+    let mut function = |signature: &str, body: &str, fallback: &str| {
+        writeln!(out, "fn {signature} {{").unwrap();
+        if slabs == 1 {
+            writeln!(out, "    let i = tiled_index(frame.size_px, px, word);").unwrap();
+            writeln!(out, "    {};", body.replace("SLAB", "slab0")).unwrap();
+        } else {
+            writeln!(out, "    let i = voxel_index(frame, px, word);").unwrap();
+            writeln!(out, "    switch voxel_slab(frame, word) {{").unwrap();
+            for s in 0..slabs {
+                writeln!(out, "        case {s}u: {{ {}; }}", body.replace("SLAB", &format!("slab{s}"))).unwrap();
+            }
+            writeln!(out, "        default: {{ {fallback} }}").unwrap();
+            writeln!(out, "    }}").unwrap();
+        }
+        writeln!(out, "}}").unwrap();
+    };
+    match access {
+        SlabAccess::Atomic => {
+            function("voxel_xor(px: vec2u, word: u32, mask: u32)", "atomicXor(&SLAB[i], mask)", "");
+            function("voxel_or(px: vec2u, word: u32, mask: u32)", "atomicOr(&SLAB[i], mask)", "");
+            function("voxel_load(px: vec2u, word: u32) -> u32", "return atomicLoad(&SLAB[i])", "return 0u;");
+            function("voxel_store(px: vec2u, word: u32, value: u32)", "atomicStore(&SLAB[i], value)", "");
+        }
+        SlabAccess::ReadWrite | SlabAccess::Read => function("voxel_word(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;"),
+    }
+    out
 }
 
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
@@ -517,13 +576,14 @@ impl UnionScratch {
 const DUMMY_TARGET: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 impl VoxelizePass {
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> VoxelizePass {
+    /// The pass for grids of `slabs` slabs.
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slabs: u32) -> VoxelizePass {
         let device = &ctx.device;
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let slab_layout = slab_layout(ctx, false, stages, "vsao_voxelize_slab_layout");
+        let slab_layout = slab_layout(ctx, slabs, false, stages, "vsao_voxelize_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_voxelize_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("voxelize.wgsl")),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("voxelize.wgsl", slab_wgsl(slabs, SlabAccess::Atomic))),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_voxelize_pipeline_layout"),

@@ -14,14 +14,8 @@
 // The blocked direction's contribution is set by the estimator.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(1) @binding(0) var<storage, read> slab0: array<u32>;
-@group(1) @binding(1) var<storage, read> slab1: array<u32>;
-@group(1) @binding(2) var<storage, read> slab2: array<u32>;
-@group(1) @binding(3) var<storage, read> slab3: array<u32>;
-@group(1) @binding(4) var<storage, read> slab4: array<u32>;
-@group(1) @binding(5) var<storage, read> slab5: array<u32>;
-@group(1) @binding(6) var<storage, read> slab6: array<u32>;
-@group(1) @binding(7) var<storage, read> slab7: array<u32>;
+// The voxel slabs and voxel_word(px, word) are appended for the grid's slab count (voxelize.rs,
+// slab_wgsl); the column pyramid is binding 8 whatever the count.
 @group(1) @binding(8) var<storage, read> pyramid: array<u32>;
 @group(2) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
@@ -47,31 +41,8 @@ const BOUNDARY_NUDGE_PX: f32 = 1e-3;
 // margin of 4/256 of a bin).
 const SELF_MARGIN_BINS: f32 = 1.0;
 
-fn voxel_word(px: vec2u, word: u32) -> u32 {
-    let i = voxel_index(frame, px, word);
-    switch voxel_slab(frame, word) {
-        case 0u: { return slab0[i]; }
-        case 1u: { return slab1[i]; }
-        case 2u: { return slab2[i]; }
-        case 3u: { return slab3[i]; }
-        case 4u: { return slab4[i]; }
-        case 5u: { return slab5[i]; }
-        case 6u: { return slab6[i]; }
-        case 7u: { return slab7[i]; }
-        default: { return 0u; }
-    }
-}
-
 fn voxel_occupied(px: vec2u, bin: u32) -> bool {
     return ((voxel_word(px, bin / 32u) >> (bin % 32u)) & 1u) != 0u;
-}
-
-// Word `w` of column `c` of pyramid level `l`; level 0 is the grid itself.
-fn column_word(l: u32, c: vec2u, w: u32) -> u32 {
-    if l == 0u {
-        return voxel_word(c, w);
-    }
-    return pyramid[pyramid_index(frame, l, c, w)];
 }
 
 // The bits of word `w` that are bins in [b0, b1].
@@ -87,14 +58,42 @@ fn range_mask(w: u32, b0: u32, b1: u32) -> u32 {
     return m;
 }
 
-// The first occupied bin of column `c` (level `l`) in [b0, b1], nearest first when `ascending`,
-// else farthest first; -1 if none.
+// Word offset of pyramid level l ≥ 1 in its buffer, by selects: an index into the uniform array
+// that differs between invocations is a per-invocation memory read on lavapipe.
+fn pyramid_offset(l: u32) -> u32 {
+    let o = frame.pyramid_offsets;
+    var r = o[0].x;
+    r = select(r, o[0].y, l == 2u);
+    r = select(r, o[0].z, l == 3u);
+    r = select(r, o[0].w, l == 4u);
+    r = select(r, o[1].x, l == 5u);
+    r = select(r, o[1].y, l == 6u);
+    r = select(r, o[1].z, l == 7u);
+    return select(r, o[1].w, l == 8u);
+}
+
+// The first occupied bin of column `c` (level `l`; level 0 is the grid itself) in [b0, b1],
+// nearest first when `ascending`, else farthest first; -1 if none. In the tiled layout word w of a
+// column lies w planes after its word 0, so the column's address is found once.
 fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let w0 = b0 / 32u;
     let w1 = b1 / 32u;
+    let size = pyramid_size(frame, l);
+    let base = tiled_index(size, c, 0u);
+    let plane = tiled_index(size, vec2u(0u), 1u);
+    let in_grid = l == 0u && frame.slabs == 1u;
+    let offset = select(pyramid_offset(l), 0u, l == 0u);
     for (var k = 0u; k <= w1 - w0; k++) {
         let w = select(w1 - k, w0 + k, ascending);
-        let bits = column_word(l, c, w) & range_mask(w, b0, b1);
+        var word: u32;
+        if in_grid {
+            word = slab0[base + w * plane];
+        } else if l == 0u {
+            word = voxel_word(c, w);
+        } else {
+            word = pyramid[offset + base + w * plane];
+        }
+        let bits = word & range_mask(w, b0, b1);
         if bits != 0u {
             return i32(w * 32u + select(firstLeadingBit(bits), firstTrailingBit(bits), ascending));
         }
@@ -217,7 +216,7 @@ fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
     (*t).cells += 1u;
     let level = (*t).level;
     let cell_px = f32(1u << level);
-    let cell = floor(pos / cell_px);
+    let cell = floor(pos * (1.0 / cell_px));
     // The screen parameter where the segment leaves the cell.
     let far_edge = (cell + select(vec2f(0.0), vec2f(1.0), (*t).d > vec2f(0.0))) * cell_px;
     let te = select(vec2f(2.0), (far_edge - (*t).s0) * (*t).inv_d, (*t).d != vec2f(0.0));

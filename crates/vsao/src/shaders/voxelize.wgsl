@@ -9,76 +9,9 @@
 // on a storage buffer.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// One slab of up to 128 bins per buffer, as the paper's 4 × 128-bit targets; unused slabs are
-// bound to a dummy buffer and never touched.
-@group(1) @binding(0) var<storage, read_write> slab0: array<atomic<u32>>;
-@group(1) @binding(1) var<storage, read_write> slab1: array<atomic<u32>>;
-@group(1) @binding(2) var<storage, read_write> slab2: array<atomic<u32>>;
-@group(1) @binding(3) var<storage, read_write> slab3: array<atomic<u32>>;
-@group(1) @binding(4) var<storage, read_write> slab4: array<atomic<u32>>;
-@group(1) @binding(5) var<storage, read_write> slab5: array<atomic<u32>>;
-@group(1) @binding(6) var<storage, read_write> slab6: array<atomic<u32>>;
-@group(1) @binding(7) var<storage, read_write> slab7: array<atomic<u32>>;
-
-fn voxel_xor(px: vec2u, word: u32, mask: u32) {
-    let i = voxel_index(frame, px, word);
-    switch voxel_slab(frame, word) {
-        case 0u: { atomicXor(&slab0[i], mask); }
-        case 1u: { atomicXor(&slab1[i], mask); }
-        case 2u: { atomicXor(&slab2[i], mask); }
-        case 3u: { atomicXor(&slab3[i], mask); }
-        case 4u: { atomicXor(&slab4[i], mask); }
-        case 5u: { atomicXor(&slab5[i], mask); }
-        case 6u: { atomicXor(&slab6[i], mask); }
-        case 7u: { atomicXor(&slab7[i], mask); }
-        default: {}
-    }
-}
-
-fn voxel_or(px: vec2u, word: u32, mask: u32) {
-    let i = voxel_index(frame, px, word);
-    switch voxel_slab(frame, word) {
-        case 0u: { atomicOr(&slab0[i], mask); }
-        case 1u: { atomicOr(&slab1[i], mask); }
-        case 2u: { atomicOr(&slab2[i], mask); }
-        case 3u: { atomicOr(&slab3[i], mask); }
-        case 4u: { atomicOr(&slab4[i], mask); }
-        case 5u: { atomicOr(&slab5[i], mask); }
-        case 6u: { atomicOr(&slab6[i], mask); }
-        case 7u: { atomicOr(&slab7[i], mask); }
-        default: {}
-    }
-}
-
-fn voxel_load(px: vec2u, word: u32) -> u32 {
-    let i = voxel_index(frame, px, word);
-    switch voxel_slab(frame, word) {
-        case 0u: { return atomicLoad(&slab0[i]); }
-        case 1u: { return atomicLoad(&slab1[i]); }
-        case 2u: { return atomicLoad(&slab2[i]); }
-        case 3u: { return atomicLoad(&slab3[i]); }
-        case 4u: { return atomicLoad(&slab4[i]); }
-        case 5u: { return atomicLoad(&slab5[i]); }
-        case 6u: { return atomicLoad(&slab6[i]); }
-        case 7u: { return atomicLoad(&slab7[i]); }
-        default: { return 0u; }
-    }
-}
-
-fn voxel_store(px: vec2u, word: u32, value: u32) {
-    let i = voxel_index(frame, px, word);
-    switch voxel_slab(frame, word) {
-        case 0u: { atomicStore(&slab0[i], value); }
-        case 1u: { atomicStore(&slab1[i], value); }
-        case 2u: { atomicStore(&slab2[i], value); }
-        case 3u: { atomicStore(&slab3[i], value); }
-        case 4u: { atomicStore(&slab4[i], value); }
-        case 5u: { atomicStore(&slab5[i], value); }
-        case 6u: { atomicStore(&slab6[i], value); }
-        case 7u: { atomicStore(&slab7[i], value); }
-        default: {}
-    }
-}
+// The voxel slabs and voxel_xor, voxel_or, voxel_load, voxel_store (word `word` of pixel `px`)
+// are appended for the grid's slab count (voxelize.rs, slab_wgsl): one binding and no choice of
+// slab when the grid fits one buffer.
 
 struct VertexOut {
     @builtin(position) clip: vec4f,
