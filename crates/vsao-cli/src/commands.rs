@@ -611,6 +611,13 @@ fn bench(a: BenchArgs) -> Result<()> {
         };
         runs.push((run, mae));
     }
+    // GTAO on the same G-buffer, radius, guard band and denoiser, in the same run: the ratio
+    // survives a noisy machine where absolute times do not.
+    let gtao = if method.uses_voxels() {
+        Some(vsao::bench::time_frames(&mut r, &geometry, view, &base, Method::Gtao, WARMUP_FRAMES, a.frames)?)
+    } else {
+        None
+    };
     // The table goes to standard output, or to stderr when the JSON does (`--json -`).
     let mut t = String::new();
     let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
@@ -654,6 +661,14 @@ fn bench(a: BenchArgs) -> Result<()> {
         let _ = write!(t, "{:>26}", cell(run.wall));
     }
     let _ = writeln!(t);
+    if let Some(g) = &gtao {
+        let _ = write!(t, "{:<10}", "/ gtao");
+        for (run, _) in &runs {
+            let _ = write!(t, "{:>26}", format!("{:.2}x", run.wall.median / g.wall.median));
+        }
+        let _ = writeln!(t);
+        let _ = writeln!(t, "gtao, same run: wall {} ms (median of frames, as above)", cell(g.wall));
+    }
     let _ = writeln!(t, "wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
     for st in STAGES {
         let _ = write!(t, "{st:<10}");
@@ -702,12 +717,18 @@ fn bench(a: BenchArgs) -> Result<()> {
                 if let Some(m) = mae {
                     j["mae_vs_reference"] = json!(m);
                 }
+                if let Some(g) = &gtao {
+                    j["wall_ratio_to_gtao"] = json!(run.wall.median / g.wall.median);
+                }
                 j
             })
             .collect();
         let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
                            "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": base.guard_band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                            "frames": a.frames, "runs": runs_json});
+        if let Some(g) = &gtao {
+            j["gtao_wall_ms"] = json!(g.wall.median);
+        }
         if let Some(rt) = &reference {
             j["reference_ms"] = json!(rt.total_ms());
             j["reference_spp"] = json!(base.samples);

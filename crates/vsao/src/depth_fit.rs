@@ -8,11 +8,13 @@
 //! host reads it after the frame for its stats.
 
 use crate::frame::{BinRange, FrameUniforms};
-use crate::gpu::{compute_pipeline, storage_buffer_entry, texture_entry, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, storage_buffer_entry, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 
 /// Bytes of the fit buffer: min and max depth bits, then the fitted near and far.
 const FIT_BYTES: u64 = 16;
+/// Pixels one thread of the reduction covers along each axis (depth_fit.wgsl's `BLOCK`).
+const BLOCK: u32 = 4;
 
 pub struct DepthFitPass {
     pub layout: wgpu::BindGroupLayout,
@@ -43,7 +45,15 @@ impl DepthFitPass {
             immediate_size: 0,
         });
         let pipeline = |entry: &str| compute_pipeline(ctx, &format!("vsao_depth_fit_{entry}_pipeline"), &pipeline_layout, &module, entry);
-        DepthFitPass { reduce: pipeline("reduce"), finish: pipeline("finish"), layout }
+        let reduce = compute_pipeline_with_constants(
+            ctx,
+            "vsao_depth_fit_reduce_pipeline",
+            &pipeline_layout,
+            &module,
+            "reduce",
+            &[("BLOCK", BLOCK as f64)],
+        );
+        DepthFitPass { reduce, finish: pipeline("finish"), layout }
     }
 
     /// The fit's buffer and bind group over `depth_vs`.
@@ -84,7 +94,8 @@ impl DepthFitPass {
     ) {
         let init = [0x7f80_0000u32, 0, nearest.to_bits(), far.to_bits()];
         ctx.queue.write_buffer(&targets.buffer, 0, bytemuck::cast_slice(&init));
-        crate::gpu::per_pixel_pass(encoder, "vsao_depth_fit_reduce_pass", "gbuffer", &self.reduce, &[frame, &targets.group], size, timer);
+        let blocks = (size.0.div_ceil(BLOCK), size.1.div_ceil(BLOCK));
+        crate::gpu::per_pixel_pass(encoder, "vsao_depth_fit_reduce_pass", "gbuffer", &self.reduce, &[frame, &targets.group], blocks, timer);
         {
             let timestamp_writes = timer.compute(encoder, "gbuffer");
             let mut pass =

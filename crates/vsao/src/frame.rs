@@ -51,10 +51,18 @@ pub const TRAVERSAL_EXACT: u32 = 0;
 pub const TRAVERSAL_STEPS: u32 = 1;
 
 /// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
-pub fn frame_uniforms(view: &View, range: BinRange, settings: &Settings, layout: &VoxelLayout, pyramid: &PyramidLayout) -> FrameUniforms {
+/// The pyramid's levels lie from word `pyramid_base` of the buffer that holds them on.
+pub fn frame_uniforms(
+    view: &View,
+    range: BinRange,
+    settings: &Settings,
+    layout: &VoxelLayout,
+    pyramid: &PyramidLayout,
+    pyramid_base: u32,
+) -> FrameUniforms {
     let mut pyramid_offsets = [[0; 4]; 2];
     for (l, &offset) in pyramid.offsets.iter().enumerate() {
-        pyramid_offsets[l / 4][l % 4] = offset;
+        pyramid_offsets[l / 4][l % 4] = pyramid_base + offset;
     }
     FrameUniforms {
         view_from_world: view.view_from_world.to_cols_array_2d(),
@@ -107,11 +115,16 @@ mod tests {
             &s,
             &VoxelLayout::new(200, 100, 384),
             &PyramidLayout::new(200, 100, 384),
+            1000,
         );
         assert_eq!(std::mem::size_of::<FrameUniforms>(), 240, "must match the WGSL struct size");
         assert_eq!(u.pyramid_levels, 5);
-        assert_eq!(u.pyramid_offsets[0][0], 0, "level 1 starts the pyramid buffer");
-        assert_eq!(u.pyramid_offsets[0][1], 100 * 52 * 12, "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words");
+        assert_eq!(u.pyramid_offsets[0][0], 1000, "level 1 starts at the pyramid's base");
+        assert_eq!(
+            u.pyramid_offsets[0][1],
+            1000 + 100 * 52 * 12,
+            "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words"
+        );
         assert_eq!(u.size_px, [200, 100]);
         assert_eq!((u.slabs, u.words_per_slab), (1, 12), "a grid under 128 MiB is one buffer");
         assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);

@@ -5,9 +5,12 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
+use crate::gpu::{
+    compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext,
+};
+use crate::settings::{Estimator, Traversal};
 use crate::timing::GpuTimer;
-use crate::voxelize::{slab_layout, slab_wgsl, SlabAccess};
+use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
@@ -24,12 +27,53 @@ pub struct OcclusionPass {
     pub slab_layout: wgpu::BindGroupLayout,
     pub level_layout: wgpu::BindGroupLayout,
     pub inputs_layout: wgpu::BindGroupLayout,
-    full: wgpu::ComputePipeline,
-    level: wgpu::ComputePipeline,
     module: wgpu::ShaderModule,
     frame_layout: wgpu::BindGroupLayout,
-    /// The `trace_queries` test entry and its layout, made on first use.
-    trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+    layout: wgpu::PipelineLayout,
+    level_pipeline_layout: wgpu::PipelineLayout,
+    /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
+    variants: [std::sync::OnceLock<VariantPipelines>; 4],
+    /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
+    trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
+}
+
+/// What the pass's pipelines are specialised on: how a direction is tested and how a blocked one
+/// counts. Both are pipeline constants (`TRAVERSAL`, `ESTIMATOR` in occlusion.wgsl), not uniforms,
+/// so that each pipeline holds only its own path. On lavapipe every branch in the traversal loop
+/// costs its whole body whether or not it is taken: with the area estimator's code in a branch the
+/// visibility estimator never takes, `vsao-full`'s occlusion took 640 ms against 441 ms without it
+/// (bunny + floor, 512², 512 bins).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Variant {
+    pub traversal: Traversal,
+    pub estimator: Estimator,
+}
+
+impl Variant {
+    pub fn of(settings: &crate::settings::Settings) -> Variant {
+        Variant { traversal: settings.traversal, estimator: settings.estimator }
+    }
+    fn index(&self) -> usize {
+        2 * (self.traversal == Traversal::Steps) as usize + (self.estimator == Estimator::Area) as usize
+    }
+    fn constants(&self) -> [(&'static str, f64); 2] {
+        let traversal = match self.traversal {
+            Traversal::Exact => crate::frame::TRAVERSAL_EXACT,
+            Traversal::Steps => crate::frame::TRAVERSAL_STEPS,
+        };
+        let estimator = match self.estimator {
+            Estimator::Area => crate::frame::ESTIMATOR_AREA,
+            Estimator::Visibility => crate::frame::ESTIMATOR_VISIBILITY,
+        };
+        [("TRAVERSAL", traversal as f64), ("ESTIMATOR", estimator as f64)]
+    }
+}
+
+/// One variant's pipelines: every pixel, the multiresolution lists, and the test entry.
+struct VariantPipelines {
+    full: wgpu::ComputePipeline,
+    level: wgpu::ComputePipeline,
+    trace: std::sync::OnceLock<wgpu::ComputePipeline>,
 }
 
 /// What [`OcclusionPass::trace`] found for one query: the voxel `(x, y, bin)` the traversal
@@ -49,20 +93,21 @@ pub struct TraceQuery {
 }
 
 impl OcclusionPass {
-    /// The pass for grids of `slabs` slabs. `level_layout` is the multiresolution pass's (a
+    /// The pass for grids of `shape`. `level_layout` is the multiresolution pass's (a
     /// level's constants and the buffer); `inputs_layout` is [`inputs_layout`]'s.
     pub fn new(
         ctx: &GpuContext,
         frame_layout: &wgpu::BindGroupLayout,
         level_layout: wgpu::BindGroupLayout,
         inputs_layout: wgpu::BindGroupLayout,
-        slabs: u32,
+        shape: GridShape,
     ) -> OcclusionPass {
         let device = &ctx.device;
-        let slab_layout = slab_layout(ctx, slabs, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
+        let slab_layout =
+            slab_layout(ctx, shape.slabs, true, !shape.pyramid_in_grid, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_occlusion_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(slabs, SlabAccess::Read))),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(shape, SlabAccess::Read))),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_occlusion_pipeline_layout"),
@@ -74,18 +119,53 @@ impl OcclusionPass {
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout), Some(&level_layout)],
             immediate_size: 0,
         });
-        let full = compute_pipeline(ctx, "vsao_occlusion_full_pipeline", &layout, &module, "occlusion_full");
-        let level = compute_pipeline(ctx, "vsao_occlusion_level_pipeline", &level_pipeline_layout, &module, "occlusion_level");
-        OcclusionPass {
+        let pass = OcclusionPass {
             slab_layout,
             level_layout,
             inputs_layout,
-            full,
-            level,
             module,
+            layout,
+            level_pipeline_layout,
+            variants: Default::default(),
             frame_layout: frame_layout.clone(),
             trace: std::sync::OnceLock::new(),
-        }
+        };
+        // The default variant now, so that a renderer's first frame does not wait on it.
+        pass.variant_pipelines(ctx, Variant { traversal: Traversal::Exact, estimator: Estimator::Visibility });
+        pass
+    }
+
+    fn variant_pipelines(&self, ctx: &GpuContext, v: Variant) -> &VariantPipelines {
+        self.variants[v.index()].get_or_init(|| {
+            let c = v.constants();
+            VariantPipelines {
+                full: compute_pipeline_with_constants(
+                    ctx,
+                    "vsao_occlusion_full_pipeline",
+                    &self.layout,
+                    &self.module,
+                    "occlusion_full",
+                    &c,
+                ),
+                level: compute_pipeline_with_constants(
+                    ctx,
+                    "vsao_occlusion_level_pipeline",
+                    &self.level_pipeline_layout,
+                    &self.module,
+                    "occlusion_level",
+                    &c,
+                ),
+                trace: std::sync::OnceLock::new(),
+            }
+        })
+    }
+
+    /// Makes the pipelines of variant `v` if they are not made yet; the frame's recording then
+    /// only records.
+    pub fn prepare(&self, ctx: &GpuContext, v: Variant) -> crate::Result<()> {
+        ctx.scoped("creating the occlusion pipelines", || {
+            self.variant_pipelines(ctx, v);
+        })
     }
 
     /// Traverses each query's segment with the frame's settings and returns, per query, the voxel
@@ -96,13 +176,14 @@ impl OcclusionPass {
         ctx: &GpuContext,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
+        variant: Variant,
         queries: &[TraceQuery],
     ) -> crate::Result<Vec<TraceResult>> {
         use wgpu::util::DeviceExt;
         if queries.is_empty() {
             return Ok(Vec::new());
         }
-        let (layout, pipeline) = self.trace.get_or_init(|| {
+        let (layout, pipeline_layout) = self.trace.get_or_init(|| {
             let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("vsao_occlusion_trace_layout"),
                 entries: &[storage_buffer_entry(4, true), storage_buffer_entry(5, false)],
@@ -112,7 +193,11 @@ impl OcclusionPass {
                 bind_group_layouts: &[Some(&self.frame_layout), Some(&self.slab_layout), None, Some(&layout)],
                 immediate_size: 0,
             });
-            (layout, compute_pipeline(ctx, "vsao_occlusion_trace_pipeline", &pipeline_layout, &self.module, "trace_queries"))
+            (layout, pipeline_layout)
+        });
+        let pipeline = self.variant_pipelines(ctx, variant).trace.get_or_init(|| {
+            let c = variant.constants();
+            compute_pipeline_with_constants(ctx, "vsao_occlusion_trace_pipeline", pipeline_layout, &self.module, "trace_queries", &c)
         });
         let data: Vec<[f32; 4]> =
             queries.iter().flat_map(|q| [q.p.extend(0.0), q.n.extend(0.0), q.dir.extend(0.0)]).map(|v| v.to_array()).collect();
@@ -172,17 +257,25 @@ impl OcclusionPass {
         })
     }
 
-    /// Records occlusion for every pixel (`vsao-full`).
+    /// The pipelines of a variant [`OcclusionPass::prepare`] made.
+    fn prepared(&self, v: Variant) -> &VariantPipelines {
+        self.variants[v.index()].get().expect("OcclusionPass::prepare made the variant's pipelines")
+    }
+
+    /// Records occlusion for every pixel (`vsao-full`), with variant `v` (prepared).
+    #[allow(clippy::too_many_arguments)]
     pub fn record_full(
         &self,
         encoder: &mut wgpu::CommandEncoder,
+        v: Variant,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
         size: (u32, u32),
         timer: &mut GpuTimer,
     ) {
-        per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", &self.full, &[frame, slabs, inputs], size, timer);
+        let pipeline = &self.prepared(v).full;
+        per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", pipeline, &[frame, slabs, inputs], size, timer);
     }
 
     /// Records occlusion at the marked texels of every level, coarsest first (`vsao`, §7.2).
@@ -190,6 +283,7 @@ impl OcclusionPass {
     pub fn record_levels(
         &self,
         encoder: &mut wgpu::CommandEncoder,
+        v: Variant,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
@@ -200,7 +294,7 @@ impl OcclusionPass {
             let timestamp_writes = timer.compute(encoder, "occlusion");
             let mut pass =
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_occlusion_level_pass"), timestamp_writes });
-            pass.set_pipeline(&self.level);
+            pass.set_pipeline(&self.prepared(v).level);
             for (i, g) in [frame, slabs, inputs, &multires.occlusion_groups[l]].iter().enumerate() {
                 pass.set_bind_group(i as u32, *g, &[]);
             }

@@ -71,33 +71,45 @@ struct LevelUniform {
     _pad: [u32; 3],
 }
 
-/// The pyramid buffer of one image size and bin count, with a bind group per level.
+/// The pyramid of one image size and bin count, with a bind group per level: in its own buffer,
+/// or in the grid's first slab after the grid ([`crate::voxelize::GridShape`]).
 pub struct PyramidTargets {
     pub layout: PyramidLayout,
-    pub buffer: wgpu::Buffer,
+    /// The pyramid's own buffer; `None` when it lies in the grid's.
+    pub buffer: Option<wgpu::Buffer>,
+    /// Word offset of level 1 in the buffer that holds it.
+    pub base: u32,
     groups: Vec<wgpu::BindGroup>,
 }
 
 /// The pass that builds the pyramid from the voxel grid.
 pub struct PyramidPass {
     pub level_layout: wgpu::BindGroupLayout,
-    reduce: wgpu::ComputePipeline,
+    reduce_grid: wgpu::ComputePipeline,
+    reduce_pyramid: wgpu::ComputePipeline,
+    pyramid_in_grid: bool,
 }
 
 impl PyramidPass {
-    /// The pass for grids of `slabs` slabs. `slab_layout` is the voxelization's (read-write
-    /// slabs): the pass reads the grid through the voxelization's own bind group.
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slab_layout: &wgpu::BindGroupLayout, slabs: u32) -> PyramidPass {
+    /// The pass for grids of `shape`. `slab_layout` is the voxelization's (read-write slabs): the
+    /// pass reads the grid through the voxelization's own bind group, and writes the pyramid there
+    /// too when it lies in the grid's buffer.
+    pub fn new(
+        ctx: &GpuContext,
+        frame_layout: &wgpu::BindGroupLayout,
+        slab_layout: &wgpu::BindGroupLayout,
+        shape: crate::voxelize::GridShape,
+    ) -> PyramidPass {
         let device = &ctx.device;
-        let level_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("vsao_pyramid_level_layout"),
-            entries: &[uniform_entry(0), storage_buffer_entry(1, false)],
-        });
+        let own_buffer = [storage_buffer_entry(1, false)];
+        let entries = [&[uniform_entry(0)][..], if shape.pyramid_in_grid { &[] } else { &own_buffer[..] }].concat();
+        let level_layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vsao_pyramid_level_layout"), entries: &entries });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_pyramid_shader"),
             source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
                 "pyramid.wgsl",
-                crate::voxelize::slab_wgsl(slabs, crate::voxelize::SlabAccess::ReadWrite)
+                crate::voxelize::slab_wgsl(shape, crate::voxelize::SlabAccess::ReadWrite)
             )),
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -105,19 +117,24 @@ impl PyramidPass {
             bind_group_layouts: &[Some(frame_layout), Some(slab_layout), Some(&level_layout)],
             immediate_size: 0,
         });
-        let reduce = compute_pipeline(ctx, "vsao_pyramid_reduce_pipeline", &layout, &module, "reduce");
-        PyramidPass { level_layout, reduce }
+        let reduce_grid = compute_pipeline(ctx, "vsao_pyramid_reduce_grid_pipeline", &layout, &module, "reduce_grid");
+        let reduce_pyramid = compute_pipeline(ctx, "vsao_pyramid_reduce_pyramid_pipeline", &layout, &module, "reduce_pyramid");
+        PyramidPass { level_layout, reduce_grid, reduce_pyramid, pyramid_in_grid: shape.pyramid_in_grid }
     }
 
-    /// The pyramid buffer and its per-level bind groups for an image size and bin count.
-    pub fn targets(&self, ctx: &GpuContext, width: u32, height: u32, bins: u32) -> PyramidTargets {
+    /// The pyramid's per-level bind groups for an image size and bin count, and its own buffer
+    /// unless it lies in the grid's, at word `base_in_grid` of the grid's first slab.
+    pub fn targets(&self, ctx: &GpuContext, width: u32, height: u32, bins: u32, base_in_grid: u32) -> PyramidTargets {
         let layout = PyramidLayout::new(width, height, bins);
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vsao_pyramid_buffer"),
-            size: layout.bytes(),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
+        let buffer = (!self.pyramid_in_grid).then(|| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vsao_pyramid_buffer"),
+                size: layout.bytes(),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
         });
+        let base = if self.pyramid_in_grid { base_in_grid } else { 0 };
         let groups = (1..=layout.levels())
             .map(|level| {
                 let uniform = wgpu::util::DeviceExt::create_buffer_init(
@@ -128,17 +145,18 @@ impl PyramidPass {
                         usage: wgpu::BufferUsages::UNIFORM,
                     },
                 );
+                let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
+                if let Some(b) = &buffer {
+                    entries.push(wgpu::BindGroupEntry { binding: 1, resource: b.as_entire_binding() });
+                }
                 ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(&format!("vsao_pyramid_level{level}_group")),
                     layout: &self.level_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: buffer.as_entire_binding() },
-                    ],
+                    entries: &entries,
                 })
             })
             .collect();
-        PyramidTargets { layout, buffer, groups }
+        PyramidTargets { layout, buffer, base, groups }
     }
 
     /// Records the reduction of every level, finest first (stage "pyramid"). `slabs` is the
@@ -153,7 +171,8 @@ impl PyramidPass {
     ) {
         for (l, group) in targets.groups.iter().enumerate() {
             let size = targets.layout.sizes[l];
-            per_pixel_pass(encoder, "vsao_pyramid_reduce_pass", "pyramid", &self.reduce, &[frame, slabs, group], size, timer);
+            let pipeline = if l == 0 { &self.reduce_grid } else { &self.reduce_pyramid };
+            per_pixel_pass(encoder, "vsao_pyramid_reduce_pass", "pyramid", pipeline, &[frame, slabs, group], size, timer);
         }
     }
 }

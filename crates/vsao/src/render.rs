@@ -13,12 +13,12 @@ use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
 use crate::multires::{level_layout, MultiresPass, MultiresTargets};
-use crate::occlusion::{inputs_layout, visibility_texture, OcclusionPass, TraceQuery, TraceResult};
+use crate::occlusion::{inputs_layout, visibility_texture, OcclusionPass, TraceQuery, TraceResult, Variant};
 use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, StageTimings};
-use crate::voxelize::{UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
+use crate::voxelize::{GridShape, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
 
 /// Which AO technique a frame renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,13 +125,16 @@ pub struct Renderer {
     single_binding_bytes: u64,
     /// The last frame's image within its guard-banded targets: margins and size, in pixels.
     crop: Crop,
+    /// The occlusion pipelines' variant of the last frame that ran them (for `trace_segments`).
+    variant: Variant,
 }
 
-/// The passes that bind the voxel grid, built for its slab count: their shaders declare exactly
-/// the grid's slabs (see [`crate::voxelize::slab_wgsl`]). Built for one slab with the renderer,
-/// and again only when a frame's grid needs another count.
+/// The passes that bind the voxel grid, built for its shape: their shaders declare exactly the
+/// grid's slabs, and the pyramid's own buffer only where it has one (see
+/// [`crate::voxelize::slab_wgsl`]). Built for one slab with the pyramid in it with the renderer,
+/// and again only when a frame's grid needs another shape.
 struct GridPasses {
-    slabs: u32,
+    shape: GridShape,
     voxelize: VoxelizePass,
     pyramid: PyramidPass,
     occlusion: OcclusionPass,
@@ -142,13 +145,13 @@ impl GridPasses {
         ctx: &GpuContext,
         frame_layout: &wgpu::BindGroupLayout,
         inputs_layout: &wgpu::BindGroupLayout,
-        slabs: u32,
+        shape: GridShape,
     ) -> Result<GridPasses> {
         ctx.scoped("creating the pipelines", || {
-            let voxelize = VoxelizePass::new(ctx, frame_layout, slabs);
-            let pyramid = PyramidPass::new(ctx, frame_layout, &voxelize.slab_layout, slabs);
-            let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), slabs);
-            GridPasses { slabs, voxelize, pyramid, occlusion }
+            let voxelize = VoxelizePass::new(ctx, frame_layout, shape.slabs);
+            let pyramid = PyramidPass::new(ctx, frame_layout, &voxelize.slab_layout, shape);
+            let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), shape);
+            GridPasses { shape, voxelize, pyramid, occlusion }
         })
     }
 }
@@ -226,7 +229,7 @@ impl Renderer {
             let denoise = DenoisePass::new(&ctx, &frame_layout);
             (GBufferPass::new(&ctx, &frame_layout), multires, screen_space, denoise)
         })?;
-        let grid_passes = GridPasses::new(&ctx, &frame_layout, &inputs_layout, 1)?;
+        let grid_passes = GridPasses::new(&ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
         let depth_fit_pass = ctx.scoped("creating the pipelines", || DepthFitPass::new(&ctx, &frame_layout))?;
         Ok(Renderer {
@@ -245,6 +248,7 @@ impl Renderer {
             serialize_stages: false,
             single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
             crop: Crop::default(),
+            variant: Variant::of(&Settings::default()),
         })
     }
 
@@ -368,8 +372,13 @@ impl Renderer {
         }
         self.targets = None;
         let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes);
-        if layout.slabs != self.grid_passes.slabs {
-            self.grid_passes = GridPasses::new(&self.ctx, &self.frame_layout, &self.inputs_layout, layout.slabs)?;
+        // The pyramid shares the grid's buffer when both fit one binding.
+        let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        let limits = self.ctx.device.limits();
+        let binding = self.single_binding_bytes.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let shape = GridShape { slabs: layout.slabs, pyramid_in_grid: layout.slabs == 1 && layout.slab_bytes() + pyramid_bytes <= binding };
+        if shape != self.grid_passes.shape {
+            self.grid_passes = GridPasses::new(&self.ctx, &self.frame_layout, &self.inputs_layout, shape)?;
         }
         let ctx = &self.ctx;
         let passes = &self.grid_passes;
@@ -385,10 +394,11 @@ impl Renderer {
                 layout: &self.frame_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
-            let grid = VoxelGrid::new(ctx, layout, range);
-            let pyramid = passes.pyramid.targets(ctx, width, height, bins);
+            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
+            let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
             let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, "vsao_voxelize_slab_group");
-            let occlusion_voxels = grid.bind_group(ctx, &passes.occlusion.slab_layout, Some(&pyramid.buffer), "vsao_occlusion_slab_group");
+            let occlusion_voxels =
+                grid.bind_group(ctx, &passes.occlusion.slab_layout, pyramid.buffer.as_ref(), "vsao_occlusion_slab_group");
             let gbuffer = GBuffer::new(ctx, width, height);
             let depth_fit = self.depth_fit_pass.targets(ctx, &gbuffer.depth_vs);
             let visibility = visibility_texture(ctx, width, height);
@@ -508,9 +518,14 @@ impl Renderer {
         let mut range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
+        let variant = Variant::of(settings);
+        if method.is_some_and(|m| m.uses_voxels()) {
+            self.grid_passes.occlusion.prepare(&self.ctx, variant)?;
+            self.variant = variant;
+        }
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
-        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout);
+        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
         let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
@@ -596,7 +611,7 @@ impl Renderer {
         match method {
             None => {}
             Some(Method::VsaoFull) => {
-                self.grid_passes.occlusion.record_full(&mut encoder, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
+                self.grid_passes.occlusion.record_full(&mut encoder, variant, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
                 cut(&mut encoder, "occlusion")?;
             }
             Some(Method::Ssao) => {
@@ -618,7 +633,15 @@ impl Renderer {
                 cut(&mut encoder, "curvature")?;
                 m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
                 cut(&mut encoder, "refine")?;
-                self.grid_passes.occlusion.record_levels(&mut encoder, frame, &t.occlusion_voxels, inputs, &t.multires, &mut self.timer);
+                self.grid_passes.occlusion.record_levels(
+                    &mut encoder,
+                    variant,
+                    frame,
+                    &t.occlusion_voxels,
+                    inputs,
+                    &t.multires,
+                    &mut self.timer,
+                );
                 cut(&mut encoder, "occlusion")?;
                 m.record_upsample(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
                 cut(&mut encoder, "upsample")?;
@@ -682,14 +705,21 @@ impl Renderer {
     /// many cells it visited. A debugging and testing facility.
     pub fn trace_segments(&self, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
         let t = self.targets()?;
-        self.grid_passes.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, queries)
+        self.grid_passes.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, self.variant, queries)
+    }
+
+    /// How the last frame's voxel grid and column pyramid were laid out in buffers.
+    pub fn grid_shape(&self) -> Result<GridShape> {
+        self.targets()?;
+        Ok(self.grid_passes.shape)
     }
 
     /// The last frame's column pyramid, in [`crate::pyramid`]'s layout.
     pub fn read_pyramid(&self) -> Result<Vec<u32>> {
         let t = self.targets()?;
-        let bytes = self.ctx.read_buffer(&t.pyramid.buffer)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[..t.pyramid.layout.total_words as usize].to_vec())
+        let bytes = self.ctx.read_buffer(t.pyramid.buffer.as_ref().unwrap_or(&t.grid.slabs[0]))?;
+        let base = t.pyramid.base as usize;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[base..base + t.pyramid.layout.total_words as usize].to_vec())
     }
 
     fn targets(&self) -> Result<&Targets> {

@@ -20,6 +20,33 @@ pub fn pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
     Vec2::new((h0 >> 8) as f32, (h1 >> 8) as f32) / 16_777_216.0
 }
 
+/// The GPU passes' per-pixel rotation and shift of the sample set (`pixel_jitter` in
+/// shaders/common.wgsl): the pixel's index along a Hilbert curve over 64 × 64 tiles (XeGTAO's
+/// HilbertIndex), stepped along the R2 sequence, `SEED_STRIDE` points a seed.
+pub fn gpu_pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
+    const HILBERT_WIDTH: u32 = 64;
+    const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
+    const SEED_STRIDE: u32 = 288;
+    let (mut x, mut y) = (x % HILBERT_WIDTH, y % HILBERT_WIDTH);
+    let mut index = 0u32;
+    let mut level = HILBERT_WIDTH / 2;
+    while level > 0 {
+        let rx = ((x & level) > 0) as u32;
+        let ry = ((y & level) > 0) as u32;
+        index += level * level * ((3 * rx) ^ ry);
+        if ry == 0 {
+            if rx == 1 {
+                x = HILBERT_WIDTH - 1 - x;
+                y = HILBERT_WIDTH - 1 - y;
+            }
+            std::mem::swap(&mut x, &mut y);
+        }
+        level /= 2;
+    }
+    let i = (index + SEED_STRIDE * seed) as f32;
+    Vec2::new((0.5 + i * R2.x).fract(), (0.5 + i * R2.y).fract())
+}
+
 /// Direction `i` of `n` in the local frame (z = normal), density cos θ / π (Malley's method on
 /// a shifted Fibonacci lattice).
 pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
@@ -27,6 +54,23 @@ pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
     let phi = std::f32::consts::TAU * (i as f32 * GOLDEN + jitter.y).fract();
     let r = u.sqrt();
     Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u).max(0.0).sqrt())
+}
+
+/// `cosine_direction(i, n, jitter)` for i = 0..n as the occlusion pass computes them: the
+/// azimuth's cosine and sine carried from one direction to the next by a rotation of 2π·GOLDEN
+/// instead of evaluated anew (occlusion.wgsl, `directions_next`).
+pub fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
+    const ROTATION: Vec2 = Vec2::new(-0.737_368_9, -0.675_490_3);
+    let phi = std::f32::consts::TAU * jitter.y;
+    let mut a = Vec2::new(phi.cos(), phi.sin());
+    (0..n)
+        .map(|i| {
+            let u = ((i as f32 + 0.5) / n as f32 + jitter.x).fract();
+            let d = Vec3::new(u.sqrt() * a.x, u.sqrt() * a.y, (1.0 - u).max(0.0).sqrt());
+            a = Vec2::new(a.x * ROTATION.x - a.y * ROTATION.y, a.x * ROTATION.y + a.y * ROTATION.x);
+            d
+        })
+        .collect()
 }
 
 /// An orthonormal basis whose third column is the unit vector `n` (Duff et al. 2017).
@@ -40,6 +84,26 @@ pub fn tangent_frame(n: Vec3) -> Mat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rotated sequence stays within its rounding of the evaluated one. Per index the two
+    /// drift apart by at most the rotation's rounding (≈ 2 ulp of 1, 2.4e-7) and the evaluated
+    /// angle's own (the ulp of i·GOLDEN, times 2π: ≤ 2.3e-7 per index), so by 4.7e-7 · n over
+    /// n directions.
+    #[test]
+    fn rotated_directions_follow_the_evaluated_ones() {
+        for n in [12, 48, 144, crate::settings::MAX_SAMPLES] {
+            let mut worst = 0.0f32;
+            for k in 0..64 {
+                let j = pixel_jitter(k, 3 * k + 1, 7);
+                for (i, d) in cosine_directions_rotated(n, j).into_iter().enumerate() {
+                    worst = worst.max((d - cosine_direction(i as u32, n, j)).abs().max_element());
+                }
+            }
+            let bound = 4.7e-7 * n as f32;
+            assert!(worst <= bound, "{n} directions: drift {worst:e} over the bound {bound:e}");
+            eprintln!("{n} directions: drift {worst:e} (bound {bound:e})");
+        }
+    }
 
     /// The cosine sampler's density round-trips: the histogram of cos θ over many pixels' sets
     /// matches the density 2 cos θ sin θ of θ, i.e. cos²θ is uniform on [0, 1], and the azimuth

@@ -250,19 +250,31 @@ fn exact_traversal_keeps_planes_open_and_creases_dark() {
     assert!((mean - expected).abs() < 0.05, "the crease: {mean:.4} against {expected:.4}");
 }
 
-/// Grids too large for one binding are split into 128-bin slabs; small tests force the split and
-/// must get the same image bit for bit.
+/// Grids too large for one binding are split into 128-bin slabs, and the column pyramid shares
+/// the grid's buffer only when both fit one binding; small tests force each shape and must get the
+/// same image bit for bit.
 #[test]
-fn split_slabs_give_the_same_image_as_one_buffer() {
+fn every_grid_shape_gives_the_same_image() {
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 64, 48);
     for s in [Settings { radius: 1.5, ..Settings::default() }, Settings { radius: 1.5, ..Settings::paper() }] {
-        r.set_single_binding_bytes(vsao::voxelize::SINGLE_BINDING_BYTES);
-        let one = render(&mut r, &scene.mesh, &view, &s);
-        r.set_single_binding_bytes(0);
-        let split = render(&mut r, &scene.mesh, &view, &s);
-        assert_eq!(one, split, "{:?}", s.traversal);
+        let wide = view.with_guard_band(s.guard_band).0;
+        let grid_bytes = vsao::voxelize::VoxelLayout::new(wide.width, wide.height, s.bins).slab_bytes();
+        // Grid and pyramid in one buffer; the grid alone in one; the grid in slabs.
+        let mut images = Vec::new();
+        for (bytes, shape) in [
+            (vsao::voxelize::SINGLE_BINDING_BYTES, (1, true)),
+            (grid_bytes, (1, false)),
+            (0, ((s.bins / 32).min(vsao::voxelize::MAX_SLABS), false)),
+        ] {
+            r.set_single_binding_bytes(bytes);
+            images.push(render(&mut r, &scene.mesh, &view, &s));
+            let g = r.grid_shape().unwrap();
+            assert_eq!((g.slabs, g.pyramid_in_grid), shape, "{bytes} bytes a binding");
+        }
+        assert_eq!(images[0], images[1], "{:?}: the pyramid in the grid's buffer or its own", s.traversal);
+        assert_eq!(images[0], images[2], "{:?}: the grid in one buffer or in slabs", s.traversal);
     }
 }
 

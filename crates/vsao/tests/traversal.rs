@@ -241,3 +241,57 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
     // Ties are segments within 0.004 px of a pixel corner or 0.002 bins of a bin boundary.
     assert!(ties * 100 < checked, "{ties} ties among {checked} queries");
 }
+
+/// The occlusion pass's per-pixel loop (every direction of a pixel in one loop, the directions'
+/// azimuths carried by a rotation, pipelines specialised on the settings) gives the AO of its
+/// directions traversed one by one through the test entry. The two differ only where a direction's
+/// few ulps of rotation drift (sampling.rs) or of arithmetic order move a segment across a tie: a
+/// pixel corner or a bin boundary, which the random-grid test above finds in under 1% of segments.
+#[test]
+fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
+    let mut r = common::renderer();
+    let scene = vsao::scene::builtin("default").unwrap();
+    let (w, h) = (48, 36);
+    let view = View::new(scene.camera.unwrap(), w, h);
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let s = Settings { radius: 3.0, denoise: 0, guard_band: 0.0, ..Settings::default() };
+    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
+    let ao = r.read_ao().unwrap();
+    let depth = r.read_depth().unwrap();
+    let normals = r.read_normals().unwrap();
+    let mut queries = Vec::new();
+    let mut pixels = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            if !depth.covered[i] {
+                continue;
+            }
+            let p = view.position_vs(x, y, depth.value[i]);
+            let n = normals[i].normalize();
+            let basis = vsao::sampling::tangent_frame(n);
+            let jitter = vsao::sampling::gpu_pixel_jitter(x, y, s.seed);
+            queries.extend((0..s.samples).map(|k| TraceQuery {
+                p,
+                n,
+                dir: basis * vsao::sampling::cosine_direction(k, s.samples, jitter),
+            }));
+            pixels.push(i);
+        }
+    }
+    let hits = r.trace_segments(&queries).unwrap();
+    let (mut differ, mut occluded) = (0, 0);
+    for (k, &i) in pixels.iter().enumerate() {
+        let blocked = hits[k * s.samples as usize..(k + 1) * s.samples as usize].iter().filter(|t| t.hit.is_some()).count();
+        let one_by_one = 1.0 - blocked as f32 / s.samples as f32;
+        occluded += (blocked > 0) as usize;
+        let d = (ao.value[i] - one_by_one).abs();
+        if d > 1e-6 {
+            differ += 1;
+            assert!(d <= 1.0 / s.samples as f32 + 1e-6, "pixel {i}: {} against {one_by_one}: more than one direction apart", ao.value[i]);
+        }
+    }
+    eprintln!("{} pixels, {occluded} occluded, {differ} differ by one direction", pixels.len());
+    assert!(occluded * 4 > pixels.len(), "the view must hold occlusion: {occluded} of {} pixels", pixels.len());
+    assert!(differ * 100 <= pixels.len(), "{differ} of {} pixels differ", pixels.len());
+}

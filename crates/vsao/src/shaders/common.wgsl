@@ -74,12 +74,9 @@ fn tiled_index(size: vec2u, c: vec2u, w: u32) -> u32 {
     return (w * tiles.x * tiles.y + tile) * (TILE * TILE) + (c.y % TILE) * TILE + c.x % TILE;
 }
 
-fn voxel_slab(frame: Frame, word: u32) -> u32 {
-    return word / frame.words_per_slab;
-}
-fn voxel_index(frame: Frame, px: vec2u, word: u32) -> u32 {
-    return tiled_index(frame.size_px, px, word % frame.words_per_slab);
-}
+// The modules that bind the grid also get, for its slab count, SLABS, voxel_slab(frame, word)
+// and voxel_index(frame, px, word): the slab of word `word` and its index there
+// (voxelize.rs, slab_wgsl).
 
 // Columns of pyramid level l: level l covers 2^l × 2^l pixels a column.
 fn pyramid_size(frame: Frame, l: u32) -> vec2u {

@@ -13,6 +13,11 @@ var<workgroup> wg_min: atomic<u32>;
 var<workgroup> wg_max: atomic<u32>;
 
 const WORKGROUP: u32 = 8u;
+// Pixels a thread reduces along each axis, in registers, before the workgroup's atomics: on
+// lavapipe an atomic costs far more than a texel read (one atomic pair per pixel: 29 ms of the
+// G-buffer stage at 1228²; one per 4 × 4 pixels: under 5 ms). depth_fit.rs dispatches a thread
+// per block.
+override BLOCK: u32 = 4u;
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn reduce(@builtin(global_invocation_id) id: vec3u, @builtin(local_invocation_index) local: u32) {
@@ -21,13 +26,22 @@ fn reduce(@builtin(global_invocation_id) id: vec3u, @builtin(local_invocation_in
         atomicStore(&wg_max, 0u);
     }
     workgroupBarrier();
-    if all(id.xy < frame.size_px) {
-        let d = textureLoad(depth_vs, id.xy, 0).r;
-        // 0 is the background.
-        if d > 0.0 {
-            atomicMin(&wg_min, bitcast<u32>(d));
-            atomicMax(&wg_max, bitcast<u32>(d));
+    var lo = 0x7f800000u;
+    var hi = 0u;
+    for (var k = 0u; k < BLOCK * BLOCK; k++) {
+        let px = id.xy * BLOCK + vec2u(k % BLOCK, k / BLOCK);
+        if all(px < frame.size_px) {
+            let d = textureLoad(depth_vs, px, 0).r;
+            // 0 is the background.
+            if d > 0.0 {
+                lo = min(lo, bitcast<u32>(d));
+                hi = max(hi, bitcast<u32>(d));
+            }
         }
+    }
+    if hi != 0u {
+        atomicMin(&wg_min, lo);
+        atomicMax(&wg_max, hi);
     }
     workgroupBarrier();
     if local == 0u {

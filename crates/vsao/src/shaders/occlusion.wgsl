@@ -14,15 +14,19 @@
 // The blocked direction's contribution is set by the estimator.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// The voxel slabs and voxel_word(px, word) are appended for the grid's slab count (voxelize.rs,
-// slab_wgsl); the column pyramid is binding 8 whatever the count.
-@group(1) @binding(8) var<storage, read> pyramid: array<u32>;
+// The voxel slabs, voxel_word(px, word) and pyramid_word(i) are appended for the grid's shape
+// (voxelize.rs, slab_wgsl): the column pyramid is binding 8, or the grid's first slab after the
+// grid.
 @group(2) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
 const WORKGROUP: u32 = 8u;
-// Values of `Frame.estimator` and `Frame.traversal`; frame.rs holds the same.
+// How a direction is tested and how a blocked one counts: pipeline constants, so that each
+// pipeline holds only its own path (occlusion.rs, Variant). Their values are frame.rs's
+// TRAVERSAL_* and ESTIMATOR_*.
+override TRAVERSAL: u32 = 0u;
+override ESTIMATOR: u32 = 1u;
 const ESTIMATOR_AREA: u32 = 0u;
 const TRAVERSAL_EXACT: u32 = 0u;
 // Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
@@ -81,17 +85,18 @@ fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let size = pyramid_size(frame, l);
     let base = tiled_index(size, c, 0u);
     let plane = tiled_index(size, vec2u(0u), 1u);
-    let in_grid = l == 0u && frame.slabs == 1u;
     let offset = select(pyramid_offset(l), 0u, l == 0u);
     for (var k = 0u; k <= w1 - w0; k++) {
         let w = select(w1 - k, w0 + k, ascending);
         var word: u32;
-        if in_grid {
+        if PYRAMID_IN_GRID || l > 0u {
+            // With the pyramid in the grid's buffer, every level, the grid included (at offset
+            // 0), is read through one binding.
+            word = pyramid_word(offset + base + w * plane);
+        } else if SLABS == 1u {
             word = slab0[base + w * plane];
-        } else if l == 0u {
-            word = voxel_word(c, w);
         } else {
-            word = pyramid[offset + base + w * plane];
+            word = voxel_word(c, w);
         }
         let bits = word & range_mask(w, b0, b1);
         if bits != 0u {
@@ -158,24 +163,37 @@ struct Hit {
 // the next direction as soon as one ends (visibility_at): neighbouring invocations, which run in
 // lockstep, then wait on the longest sum of their directions' cells, not on the longest cell
 // count of each direction in turn (Aila & Laine 2009, "while-while" traversal).
+//
+// The state holds only what differs between directions (the origin's screen point and inverse
+// depth are the pixel's, in Origin), and nothing that follows from the rest.
 struct Trace {
-    s0: vec2f,
     d: vec2f,
     // σ per pixel along each axis (0 on an axis the segment does not move along).
     inv_d: vec2f,
-    nudge: vec2f,
-    k0: f32,
+    // 1/z1 − 1/z0: negative when the segment goes away from the camera.
     dk: f32,
     sigma: f32,
     z_sigma: f32,
     level: u32,
     cells: u32,
-    ascending: bool,
     done: bool,
 }
 
-fn trace_begin(p: vec3f, dir: vec3f) -> Trace {
+// What the traversals of one shaded point share, found once per pixel: its position, screen
+// point and inverse depth.
+struct Origin {
+    p: vec3f,
+    s0: vec2f,
+    k0: f32,
+}
+
+fn trace_origin(p: vec3f) -> Origin {
+    return Origin(p, px_from_position_vs(frame, p).xy, 1.0 / -p.z);
+}
+
+fn trace_begin(o: Origin, dir: vec3f) -> Trace {
     var t: Trace;
+    let p = o.p;
     var q = p + dir * frame.radius;
     let z0 = -p.z;
     var z1 = -q.z;
@@ -189,13 +207,9 @@ fn trace_begin(p: vec3f, dir: vec3f) -> Trace {
             z1 = frame.bin_near;
         }
     }
-    t.s0 = px_from_position_vs(frame, p).xy;
-    t.d = px_from_position_vs(frame, q).xy - t.s0;
+    t.d = px_from_position_vs(frame, q).xy - o.s0;
     t.inv_d = select(vec2f(0.0), 1.0 / t.d, t.d != vec2f(0.0));
-    t.nudge = sign(t.d) * BOUNDARY_NUDGE_PX;
-    t.k0 = 1.0 / z0;
-    t.dk = 1.0 / z1 - t.k0;
-    t.ascending = z1 > z0;
+    t.dk = 1.0 / z1 - o.k0;
     t.sigma = 0.0;
     t.z_sigma = z0;
     t.level = 0u;
@@ -205,9 +219,9 @@ fn trace_begin(p: vec3f, dir: vec3f) -> Trace {
 
 // Visits one cell. Returns the voxel (x, y, bin) hit, with bin = -1 if none; sets `done` when
 // the traversal is over (a hit, the segment's end, the screen's edge, or MAX_TRAVERSAL_CELLS).
-fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
+fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     let none = vec3i(0, 0, -1);
-    let pos = (*t).s0 + (*t).d * (*t).sigma + (*t).nudge;
+    let pos = o.s0 + (*t).d * (*t).sigma + sign((*t).d) * BOUNDARY_NUDGE_PX;
     if (*t).done || (*t).sigma >= 1.0 || (*t).cells >= MAX_TRAVERSAL_CELLS
         || any(pos < vec2f(0.0)) || any(pos >= vec2f(frame.size_px)) {
         (*t).done = true;
@@ -219,9 +233,9 @@ fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
     let cell = floor(pos * (1.0 / cell_px));
     // The screen parameter where the segment leaves the cell.
     let far_edge = (cell + select(vec2f(0.0), vec2f(1.0), (*t).d > vec2f(0.0))) * cell_px;
-    let te = select(vec2f(2.0), (far_edge - (*t).s0) * (*t).inv_d, (*t).d != vec2f(0.0));
+    let te = select(vec2f(2.0), (far_edge - o.s0) * (*t).inv_d, (*t).d != vec2f(0.0));
     let exit = max(min(1.0, min(te.x, te.y)), (*t).sigma);
-    let z_exit = 1.0 / ((*t).k0 + (*t).dk * exit);
+    let z_exit = 1.0 / (o.k0 + (*t).dk * exit);
     let bins_per_depth = 1.0 / bin_size(frame);
     var b0 = i32(floor((min((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
     var b1 = i32(floor((max((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
@@ -234,7 +248,7 @@ fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
     b1 = min(b1, i32(frame.bins) - 1);
     var found = -1;
     if b0 <= b1 {
-        found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).ascending);
+        found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).dk < 0.0);
     }
     if found >= 0 {
         if level == 0u {
@@ -252,9 +266,10 @@ fn trace_step(t: ptr<function, Trace>, plane: vec4f) -> vec3i {
 
 // One whole traversal (the test entry's).
 fn trace_exact(p: vec3f, plane: vec4f, dir: vec3f) -> Hit {
-    var t = trace_begin(p, dir);
+    let origin = trace_origin(p);
+    var t = trace_begin(origin, dir);
     loop {
-        let r = trace_step(&t, plane);
+        let r = trace_step(&t, origin, plane);
         if r.z >= 0 {
             return Hit(vec2u(r.xy), r.z, t.cells);
         }
@@ -350,10 +365,40 @@ fn voxel_area_weight(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
 
 // What a blocked direction whose first occupied voxel is (px, bin) adds to the occlusion.
 fn occlusion_of(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
-    if frame.estimator == ESTIMATOR_AREA {
+    if ESTIMATOR == ESTIMATOR_AREA {
         return voxel_area_weight(p, n, px, bin);
     }
     return 1.0;
+}
+
+// cosine_direction's sequence for one pixel, with the azimuth's cosine and sine carried from one
+// direction to the next by a fixed rotation of 2π·GOLDEN instead of evaluated anew: the traversal
+// loop (visibility_at) starts a direction in any iteration where one of its neighbouring
+// invocations needs one, and on lavapipe it then pays for sin and cos in every invocation
+// (measured: 451 against 414 ms for vsao-full's occlusion, bunny + floor at 512²). The rotation
+// and the evaluated angle each round by a few ulps a direction: the two sequences differ by under
+// 4.7e-7 per direction, 3e-6 over 12 and 4e-4 over 1024 (sampling.rs, cosine_directions_rotated,
+// checks it).
+struct Directions {
+    azimuth: vec2f,
+    jitter_u: f32,
+    n: u32,
+}
+
+const GOLDEN_ROTATION: vec2f = vec2f(-0.7373688780783406, -0.6754902942615011);   // (cos, sin)(2π·GOLDEN)
+
+fn directions_begin(n: u32, jitter: vec2f) -> Directions {
+    let phi = 2.0 * PI * jitter.y;
+    return Directions(vec2f(cos(phi), sin(phi)), jitter.x, n);
+}
+
+// Direction i of the sequence in the local frame; call with i = 0, 1, 2, … in turn.
+fn directions_next(d: ptr<function, Directions>, i: u32) -> vec3f {
+    let a = (*d).azimuth;
+    let u = fract((f32(i) + 0.5) / f32((*d).n) + (*d).jitter_u);
+    let r = GOLDEN_ROTATION;
+    (*d).azimuth = vec2f(a.x * r.x - a.y * r.y, a.x * r.y + a.y * r.x);
+    return vec3f(sqrt(u) * a, sqrt(max(0.0, 1.0 - u)));
 }
 
 // Visibility at pixel `px` of the G-buffer, 1 on background, from `samples` directions rotated
@@ -370,12 +415,14 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
     let plane = tangent_plane(p, n);
     let jitter = pixel_jitter(pattern_px, frame.seed);
     var occlusion = 0.0;
-    if frame.traversal == TRAVERSAL_EXACT {
+    if TRAVERSAL == TRAVERSAL_EXACT {
         // All directions in one loop: when one ends, the next begins in the same iteration.
         var i = 0u;
-        var t = trace_begin(p, basis * cosine_direction(0u, samples, jitter));
+        let origin = trace_origin(p);
+        var dirs = directions_begin(samples, jitter);
+        var t = trace_begin(origin, basis * directions_next(&dirs, 0u));
         loop {
-            let r = trace_step(&t, plane);
+            let r = trace_step(&t, origin, plane);
             if r.z >= 0 {
                 occlusion += occlusion_of(p, n, vec2u(r.xy), u32(r.z));
             }
@@ -384,7 +431,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                 if i >= samples {
                     break;
                 }
-                t = trace_begin(p, basis * cosine_direction(i, samples, jitter));
+                t = trace_begin(origin, basis * directions_next(&dirs, i));
             }
         }
     } else {
@@ -442,7 +489,7 @@ fn trace_queries(@builtin(global_invocation_id) id: vec3u) {
     let n = queries[3u * id.x + 1u].xyz;
     let dir = queries[3u * id.x + 2u].xyz;
     var hit: Hit;
-    if frame.traversal == TRAVERSAL_EXACT {
+    if TRAVERSAL == TRAVERSAL_EXACT {
         hit = trace_exact(p, tangent_plane(p, n), dir);
     } else {
         hit = trace_steps(p, n, dir);

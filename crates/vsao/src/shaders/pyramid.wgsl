@@ -11,7 +11,8 @@
 // the grid's slab count (voxelize.rs, slab_wgsl): reading the grid through it keeps the pass free
 // of a second, read-only binding of the same buffers.
 @group(2) @binding(0) var<uniform> target_level: vec4u;
-@group(2) @binding(1) var<storage, read_write> pyramid: array<u32>;
+// The pyramid's buffer (its own at group 2, binding 1, or the grid's first slab), read and written
+// through pyramid_word(i) and pyramid_store(i, value), declared with the slabs.
 
 const WORKGROUP: u32 = 8u;
 
@@ -19,49 +20,76 @@ const WORKGROUP: u32 = 8u;
 // child columns. The children are clamped to the level below, so that at an odd edge a child
 // repeats, which the OR ignores: no branch and no per-thread array, which lavapipe keeps in
 // memory (measured with the slab bindings specialised: 61 against 287 ms, bunny + floor at 1024²
-// with the 10% guard band, 512 bins, wall-clock). In the tiled layout word w of a
-// column lies w planes after its word 0, so the loop over words only strides. (One thread per
-// word, with the word in the dispatch's z, was measured slower on lavapipe: 430 against 190 ms.)
-@compute @workgroup_size(WORKGROUP, WORKGROUP)
-fn reduce(@builtin(global_invocation_id) id: vec3u) {
-    let l = target_level.x;
+// with the 10% guard band, 512 bins, wall-clock). In the tiled layout word w of a column lies w
+// planes after its word 0, so the loop over words only strides. (One thread per word, with the
+// word in the dispatch's z, was measured slower on lavapipe: 430 against 190 ms.) Level 1 reads
+// the grid and the levels above read the pyramid: two entry points.
+struct Children {
+    c00: vec2u,
+    c10: vec2u,
+    c01: vec2u,
+    c11: vec2u,
+    out0: u32,
+    plane: u32,
+    child_plane: u32,
+}
+
+fn children(c: vec2u, l: u32) -> Children {
     let size = pyramid_size(frame, l);
-    let c = id.xy;
-    if any(c >= size) {
-        return;
-    }
     let child_size = pyramid_size(frame, l - 1u);
     let last = child_size - vec2u(1u);
     let c00 = min(c * 2u, last);
     let c11 = min(c * 2u + vec2u(1u), last);
-    let c10 = vec2u(c11.x, c00.y);
-    let c01 = vec2u(c00.x, c11.y);
-    let plane = tiled_index(size, vec2u(0u), 1u);
-    let child_plane = tiled_index(child_size, vec2u(0u), 1u);
-    let out0 = pyramid_index(frame, l, c, 0u);
+    return Children(
+        c00,
+        vec2u(c11.x, c00.y),
+        vec2u(c00.x, c11.y),
+        c11,
+        pyramid_index(frame, l, c, 0u),
+        tiled_index(size, vec2u(0u), 1u),
+        tiled_index(child_size, vec2u(0u), 1u),
+    );
+}
+
+// Level 1, from the grid.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn reduce_grid(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= pyramid_size(frame, 1u)) {
+        return;
+    }
+    let k = children(id.xy, 1u);
     let words = frame.bins / 32u;
-    if l > 1u {
-        let i00 = pyramid_index(frame, l - 1u, c00, 0u);
-        let i10 = pyramid_index(frame, l - 1u, c10, 0u);
-        let i01 = pyramid_index(frame, l - 1u, c01, 0u);
-        let i11 = pyramid_index(frame, l - 1u, c11, 0u);
+    if SLABS == 1u {
+        let i00 = voxel_index(frame, k.c00, 0u);
+        let i10 = voxel_index(frame, k.c10, 0u);
+        let i01 = voxel_index(frame, k.c01, 0u);
+        let i11 = voxel_index(frame, k.c11, 0u);
         for (var w = 0u; w < words; w++) {
-            let o = w * child_plane;
-            pyramid[out0 + w * plane] = pyramid[i00 + o] | pyramid[i10 + o] | pyramid[i01 + o] | pyramid[i11 + o];
-        }
-    } else if frame.slabs == 1u {
-        let i00 = voxel_index(frame, c00, 0u);
-        let i10 = voxel_index(frame, c10, 0u);
-        let i01 = voxel_index(frame, c01, 0u);
-        let i11 = voxel_index(frame, c11, 0u);
-        for (var w = 0u; w < words; w++) {
-            let o = w * child_plane;
-            pyramid[out0 + w * plane] = slab0[i00 + o] | slab0[i10 + o] | slab0[i01 + o] | slab0[i11 + o];
+            let o = w * k.child_plane;
+            pyramid_store(k.out0 + w * k.plane, slab0[i00 + o] | slab0[i10 + o] | slab0[i01 + o] | slab0[i11 + o]);
         }
     } else {
         // A grid split into slabs: each word picks its slab.
         for (var w = 0u; w < words; w++) {
-            pyramid[out0 + w * plane] = voxel_word(c00, w) | voxel_word(c10, w) | voxel_word(c01, w) | voxel_word(c11, w);
+            pyramid_store(k.out0 + w * k.plane, voxel_word(k.c00, w) | voxel_word(k.c10, w) | voxel_word(k.c01, w) | voxel_word(k.c11, w));
         }
+    }
+}
+
+// Level l > 1, from level l − 1.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn reduce_pyramid(@builtin(global_invocation_id) id: vec3u) {
+    let l = target_level.x;
+    if any(id.xy >= pyramid_size(frame, l)) {
+        return;
+    }
+    let k = children(id.xy, l);
+    let i00 = pyramid_index(frame, l - 1u, k.c00, 0u);
+    let i10 = pyramid_index(frame, l - 1u, k.c10, 0u);
+    let i01 = pyramid_index(frame, l - 1u, k.c01, 0u);
+    let i11 = pyramid_index(frame, l - 1u, k.c11, 0u);
+    for (var w = 0u; w < frame.bins / 32u; w++) {
+        let o = w * k.child_plane;
+        pyramid_store(k.out0 + w * k.plane, pyramid_word(i00 + o) | pyramid_word(i10 + o) | pyramid_word(i01 + o) | pyramid_word(i11 + o));
     }
 }
