@@ -97,7 +97,7 @@ pub struct AoArgs {
     /// (near to far).
     #[arg(long)]
     pub depth_range: Option<String>,
-    /// Voxelization variant: mask (default) or parity.
+    /// Voxelization variant: parity (the default: one flip per fragment, then a resolve pass) or mask (each fragment flips every bin behind it); the same grid either way
     #[arg(long)]
     pub voxelizer: Option<String>,
     /// Seed of the per-pixel sample pattern.

@@ -121,6 +121,9 @@ pub struct Run {
     images: PathBuf,
     /// Everything measured, written beside results.md as results.json.
     data: serde_json::Map<String, serde_json::Value>,
+    /// The results.json this run replaces, if any: the stage table shows its costs beside this
+    /// run's.
+    previous: Option<serde_json::Value>,
     md: String,
 }
 
@@ -179,7 +182,9 @@ fn run_cli() -> Result<()> {
     if !r.ctx.has_timestamps() {
         return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which the timings need".into() });
     }
-    let mut run = Run { r, plan, out, images, data: Default::default(), md: String::new() };
+    // Read before anything is written: a missing or unreadable file only leaves the comparison out.
+    let previous = std::fs::read_to_string(out.join("results.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let mut run = Run { r, plan, out, images, data: Default::default(), previous, md: String::new() };
     run.all()
 }
 

@@ -143,6 +143,48 @@ fn stage_table(md: &mut String, runs: &[(BenchRun, f64)], wall: bool) {
     let _ = writeln!(md, "\n");
 }
 
+/// The first run of the stage table beside the same run of the results this run replaces (its
+/// results.json, read before it was overwritten): what a change of the code did to each stage. Left
+/// out when there is no previous file, or its first run had other settings or another adapter.
+fn against_previous(run: &mut Run, main: &Staged, now: &BenchRun) {
+    let Some(prev) = &run.previous else { return };
+    let machine = &prev["machine"];
+    let Some(old) = prev["table"]["methods"].get(0).and_then(|m| m["runs"].get(0)).map(|r| &r["run"]) else { return };
+    let same = prev["table"]["scene"] == json!(main.name)
+        && machine["adapter"] == json!(run.r.ctx.adapter_label())
+        && old["method"] == json!(now.method.name())
+        && old["bins"] == json!(now.settings.bins)
+        && old["samples"] == json!(now.settings.samples)
+        && old["width"] == json!(now.width);
+    let headline = old["headline"].as_str().unwrap_or("stages_wall_ms");
+    if !same || (headline == "stages_wall_ms") != now.wall_is_headline {
+        return;
+    }
+    let md = &mut run.md;
+    let _ = writeln!(
+        md,
+        "Against the results this run replaced (commit {}, {}), the same configuration ({} bins, {} samples), {}, ms:\n",
+        machine["commit"].as_str().unwrap_or("?"),
+        machine["date"].as_str().unwrap_or("?"),
+        now.settings.bins,
+        now.settings.samples,
+        if now.wall_is_headline { "wall-clock per stage" } else { "GPU timestamps" }
+    );
+    let _ = writeln!(md, "| stage | before | now | now / before |\n|---|---|---|---|");
+    let mut totals = (0.0, 0.0);
+    for st in STAGES {
+        let before = old[headline][st]["median"].as_f64().unwrap_or(f64::NAN);
+        let now_ms = now.headline(st).median;
+        totals.0 += before;
+        totals.1 += now_ms;
+        let ratio = if before > 0.0 { format!("{:.2}", now_ms / before) } else { "–".into() };
+        let _ = writeln!(md, "| {st} | {before:.1} | {now_ms:.1} | {ratio} |");
+    }
+    let _ = writeln!(md, "| **total** | **{:.1}** | **{:.1}** | **{:.2}** |", totals.0, totals.1, totals.1 / totals.0);
+    let frame_before = old["wall_ms"].as_f64().unwrap_or(f64::NAN);
+    let _ = writeln!(md, "| frame, end to end | {frame_before:.1} | {:.1} | {:.2} |\n", now.wall.median, now.wall.median / frame_before);
+}
+
 pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(BenchRun, f64)>)], rt: &ReferenceTiming) {
     let s0 = &tables[0].1[0].0.settings;
     let md = &mut run.md;
@@ -187,14 +229,24 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
             ),
             (false, _) => format!(
                 "Unlike the paper, voxelization does not grow clearly with the bin count here (×{vox:.2} from {lo} to {hi} \
-                 bins; occlusion ×{occ:.2}). The mask voxelizer writes one atomic per 32 bins from a fragment's bin to the \
-                 far end, so its cost follows the fragments more than the bins when few bins lie behind each surface."
+                 bins; occlusion ×{occ:.2}). {}",
+                match first.settings.voxelizer {
+                    vsao::settings::Voxelizer::Mask =>
+                        "The mask voxelizer writes one atomic per 32 bins from a fragment's bin \
+                        to the far end, so its cost follows the fragments more than the bins when few bins lie behind each surface.",
+                    vsao::settings::Voxelizer::Parity =>
+                        "The parity voxelizer writes one atomic per fragment whatever the bin \
+                        count; only its resolve pass, one pass over every word of every pixel, grows with the bins, and the \
+                        fragments cost more than it here.",
+                }
             ),
         };
         let _ = writeln!(md, "{verdict}\n");
         data.push(json!({"method": method.name(), "runs": runs.iter().map(|(r, mae)| json!({"run": run_json(r), "mae_vs_reference": mae})).collect::<Vec<_>>(),
                          "voxelize_ratio": vox, "occlusion_ratio": occ}));
     }
+    against_previous(run, main, &tables[0].1[0].0);
+    let md = &mut run.md;
     let best = tables.iter().flat_map(|(_, runs)| runs.iter()).map(|(r, _)| r.headline_total()).fold(f64::INFINITY, f64::min);
     let full_512 = tables.iter().find(|(m, _)| *m == Method::VsaoFull).map(|(_, runs)| runs[0].0.headline_total()).unwrap_or(f64::NAN);
     let _ = writeln!(

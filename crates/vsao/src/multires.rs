@@ -12,7 +12,8 @@
 //!    marked texels (the others exit at once);
 //! 4. **upsample**: finest-but-one to finest, valid unmarked texels take the bilinear blend of the
 //!    valid texels one level up (Nichols et al. 2010);
-//! 5. **gather**: level 0 becomes the visibility image.
+//! 5. **gather**: level 0 becomes the visibility image (with two levels or more, the finest
+//!    upsampling pass writes it, and gather records nothing).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -363,7 +364,8 @@ impl MultiresPass {
         }
     }
 
-    /// The gather into the visibility image (stage "gather").
+    /// The gather into the visibility image (stage "gather"), with one level; with more, the
+    /// finest upsampling pass writes the image and this records nothing.
     pub fn record_gather(
         &self,
         enc: &mut wgpu::CommandEncoder,
@@ -372,6 +374,9 @@ impl MultiresPass {
         t: &MultiresTargets,
         timer: &mut GpuTimer,
     ) {
+        if t.layout.levels() > 1 {
+            return;
+        }
         self.level_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, frame, inputs, t, 0, timer);
     }
 }

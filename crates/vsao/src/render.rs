@@ -365,8 +365,15 @@ impl Renderer {
     }
 
     fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, levels: u32, range: BinRange) -> Result<()> {
-        if let Some(t) = &self.targets {
-            if (t.width, t.height, t.bins, t.multires.layout.levels()) == (width, height, bins, levels) {
+        if let Some(t) = &mut self.targets {
+            if (t.width, t.height, t.bins) == (width, height, bins) {
+                // A change of levels remakes only the multiresolution buffer, not the grid.
+                if t.multires.layout.levels() != levels {
+                    let (ctx, passes) = (&self.ctx, &self.grid_passes);
+                    t.multires = ctx.scoped("allocating the multiresolution buffer", || {
+                        MultiresTargets::new(ctx, &self.multires_pass.level_layout, &passes.occlusion.level_layout, width, height, levels)
+                    })?;
+                }
                 return Ok(());
             }
         }

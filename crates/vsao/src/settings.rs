@@ -152,12 +152,15 @@ impl Settings {
         Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
-            // Measured faster (`vsao bench ../shared/models/stanford-bunny.obj --floor --size
-            // 1024x1024 --method vsao-full --voxelizer V`, lavapipe, wall-clock per stage):
-            // voxelize 502 ms against 555 ms at 512 bins, 186 against 206 at 128. The parity
-            // variant's one atomic per fragment does not pay for its extra per-pixel resolve pass
-            // over every word.
-            voxelizer: Voxelizer::Mask,
+            // Both give the same grid bit for bit; parity measured faster once the grid was one
+            // binding with no choice of slab (`vsao bench SCENE --bins 512 --voxelizer V`,
+            // 1024², lavapipe, wall-clock): the default scene 79–92 ms against 98 for the mask,
+            // 58–68 against 82–86 with `--preset paper`; bunny + floor 145–149 against 143–157,
+            // where the bunny goes through the union scratch by parity either way. The mask's up
+            // to bins/32 atomics per fragment cost more than parity's one atomic and its resolve
+            // pass over every word. (Before that, with eight slab bindings, the mask won: 502
+            // against 555 ms, bunny + floor, vsao-full.)
+            voxelizer: Voxelizer::Parity,
             samples: 36,
             traversal: Traversal::Steps,
             steps: 2,

@@ -222,3 +222,22 @@ fn multiresolution_is_deterministic_and_cheaper() {
     let covered = (0..layout.sizes[0].0 * layout.sizes[0].1).filter(|&i| flags(&t[i as usize]) & COVERED != 0).count();
     assert!(marked * 2 < covered, "{marked} marked texels for {covered} covered pixels");
 }
+
+/// A change of levels between frames remakes only the multiresolution buffer: the image is the one
+/// a fresh renderer gives.
+#[test]
+fn changing_levels_between_frames_gives_a_fresh_renderers_image() {
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 64, 48);
+    let mut r = common::renderer();
+    let image = |r: &mut Renderer, levels: u32| {
+        let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+        r.render(&geometry, &view, &Settings { radius: 1.5, levels, ..Settings::default() }, Method::Vsao).unwrap();
+        r.read_ao().unwrap()
+    };
+    let (four, two, four_again) = (image(&mut r, 4), image(&mut r, 2), image(&mut r, 4));
+    let mut fresh = common::renderer();
+    assert_eq!(two, image(&mut fresh, 2), "two levels after four");
+    assert_eq!(four, four_again, "four levels after two");
+    assert_ne!(four, two, "the level count changes the image");
+}

@@ -154,6 +154,10 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     let t = multires[i];
     let flags = texel_flags(t);
     if (flags & VALID) == 0u {
+        // At level 0 only the background is not valid (refine); its visibility is 1, as gather's.
+        if level.level == 0u {
+            textureStore(visibility_out, id.xy, vec4f(1.0));
+        }
         return;
     }
     let marked = (flags & MARKED) != 0u;
@@ -189,9 +193,14 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         ao = multires[texel_index(level.parent_offset, level.parent_size, pt)].z;
     }
     multires[i] = vec4f(t.xy, ao, t.w);
+    // The finest level is also the image: the gather's work, without its pass over the buffer.
+    if level.level == 0u {
+        textureStore(visibility_out, id.xy, vec4f(ao));
+    }
 }
 
-// Final gather: level 0 of the multiresolution buffer becomes the visibility image.
+// Final gather: level 0 of the multiresolution buffer becomes the visibility image. Only with one
+// level, where no upsampling runs; with more, the finest upsampling writes the image.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn gather(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= frame.size_px) {

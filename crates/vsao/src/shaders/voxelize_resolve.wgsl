@@ -1,0 +1,115 @@
+// The voxelization's compute passes (voxelize.rs): the parity resolve, and the union of a parity
+// layer from the scratch grid into the grid. Reads and writes the voxel slabs with plain loads and
+// stores: nothing runs beside these passes, so they need no atomics (voxel_load, voxel_store are
+// appended for the grid's slab count, voxelize.rs, slab_wgsl).
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+const WORKGROUP: u32 = 8u;
+
+// Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
+// along depth. Within a word the prefix XOR takes five shift-XORs; the carry into the next word
+// is the parity of everything before it.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= frame.size_px) {
+        return;
+    }
+    var carry = 0u;
+    for (var w = 0u; w < frame.bins / 32u; w++) {
+        var x = voxel_load(id.xy, w);
+        x ^= x << 1u;
+        x ^= x << 2u;
+        x ^= x << 4u;
+        x ^= x << 8u;
+        x ^= x << 16u;
+        x ^= carry;
+        voxel_store(id.xy, w, x);
+        carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+    }
+}
+
+// The union scratch grid: one parity layer's flips, laid out as a one-buffer grid.
+@group(2) @binding(0) var<storage, read_write> scratch: array<u32>;
+
+// Where the layer being resolved can have fragments (voxelize.rs, LayerExtent).
+struct LayerExtent {
+    origin: vec2u,
+    size: vec2u,
+    depth_lo: f32,
+    depth_hi: f32,
+    _pad: vec2u,
+}
+@group(3) @binding(0) var<uniform> layer: LayerExtent;
+
+// Whether resolve_union clears the tail of an odd column (a layer of nearly closed meshes).
+override CLIP_TAIL: bool = false;
+
+// Resolves the layer in `scratch` (a running XOR along depth, as resolve_parity) and ORs it into
+// the grid: closed solids of different layers unite instead of cancelling. With CLIP_TAIL, a
+// column whose flips are odd in number (a view ray that came in through a hole) is cleared from
+// its last flip on: without it the inversion would run to the far plane.
+//
+// Only the layer's pixels and the words of its depths are visited: no flip lies outside them,
+// and past the last word the parity holds. Each scratch word read is zeroed for the next layer.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= layer.size) {
+        return;
+    }
+    let px = layer.origin + id.xy;
+    if any(px >= frame.size_px) {
+        return;
+    }
+    let words = frame.bins / 32u;
+    let w_lo = first_bin_behind(frame, layer.depth_lo) / 32u;
+    let w_hi = min(first_bin_behind(frame, layer.depth_hi) / 32u, words - 1u);
+    if w_lo > w_hi {
+        return;
+    }
+    // The tail: bins from `tail` on are cleared (bins when nothing is clipped).
+    var tail = frame.bins;
+    if CLIP_TAIL {
+        var odd = 0u;
+        var last = 0u;
+        for (var w = w_lo; w <= w_hi; w++) {
+            let f = scratch[voxel_index(frame, px, w)];
+            odd ^= countOneBits(f) & 1u;
+            if f != 0u {
+                last = w * 32u + 31u - countLeadingZeros(f);
+            }
+        }
+        if odd != 0u {
+            tail = last;
+        }
+    }
+    var carry = 0u;
+    for (var w = w_lo; w <= w_hi; w++) {
+        let i = voxel_index(frame, px, w);
+        var x = scratch[i];
+        scratch[i] = 0u;
+        x ^= x << 1u;
+        x ^= x << 2u;
+        x ^= x << 4u;
+        x ^= x << 8u;
+        x ^= x << 16u;
+        x ^= carry;
+        carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+        // Keep the bins below the tail.
+        if tail <= w * 32u {
+            x = 0u;
+        } else if tail < w * 32u + 32u {
+            x &= (1u << (tail - w * 32u)) - 1u;
+        }
+        if x != 0u {
+            voxel_store(px, w, voxel_load(px, w) | x);
+        }
+    }
+    // A solid that reaches past the bins' far end (its back face is not in the grid) fills the
+    // rest of the column; a clipped tail has already ended.
+    if carry != 0u && tail == frame.bins {
+        for (var w = w_hi + 1u; w < words; w++) {
+            voxel_store(px, w, 0xffffffffu);
+        }
+    }
+}
