@@ -284,7 +284,7 @@ fn info() -> Result<()> {
     println!("max storage binding: {} MiB", l.max_storage_buffer_binding_size >> 20);
     println!("max buffer size:     {} MiB", l.max_buffer_size >> 20);
     println!(
-        "storage buffers per stage: {} (vsao binds up to {}: 8 voxel slabs, the column pyramid, 3 multiresolution buffers)",
+        "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
         l.max_storage_buffers_per_shader_stage,
         vsao::render::REQUIRED_STORAGE_BUFFERS
     );

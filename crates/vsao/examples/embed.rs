@@ -1,15 +1,39 @@
-//! Embedding vsao in an engine: the engine owns the wgpu device and the scene's buffers; vsao
-//! records its passes on that device and reads those buffers.
+//! Embedding vsao in an engine's frame. The engine owns everything: a device created with
+//! WebGPU's default limits, the scene's buffers, the command encoder and the submission. Every
+//! frame vsao records its passes into the engine's encoder and returns; the engine then binds the
+//! AO texture in a shading pass of its own and submits. Nothing waits until the last frame, whose
+//! shaded image is read back and saved.
 //!
-//!     cargo run -p vsao --example embed -- out.png
+//!     cargo run --release -p vsao --example embed -- out.png [FRAMES]
+
+use std::time::Instant;
 
 use glam::Vec3;
-use wgpu::util::DeviceExt;
+
+/// The engine's shading pass: a grey albedo lit by ambient light, scaled by the AO.
+const SHADE_WGSL: &str = "
+@group(0) @binding(0) var ao: texture_2d<f32>;
+@group(0) @binding(1) var shaded: texture_storage_2d<rgba8unorm, write>;
+
+@compute @workgroup_size(8, 8)
+fn shade(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= textureDimensions(ao)) {
+        return;
+    }
+    let albedo = vec3f(0.8, 0.78, 0.75);
+    textureStore(shaded, id.xy, vec4f(albedo * textureLoad(ao, id.xy, 0).r, 1.0));
+}
+";
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "embed.png".into());
+    let mut args = std::env::args().skip(1);
+    let out = args.next().unwrap_or_else(|| "embed.png".into());
+    let frames: usize = args.next().map(|f| f.parse()).transpose()?.unwrap_or(100);
+    if frames == 0 {
+        return Err("FRAMES must be at least 1".into());
+    }
 
-    // --- The engine's side: its instance, adapter and device, created its own way. ---
+    // --- The engine's side: its instance, adapter and device, with WebGPU's default limits. ---
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))?;
     // Ask for what vsao can use, where the adapter has it; none of it is required.
@@ -17,7 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("engine_device"),
         required_features: features,
-        required_limits: adapter.limits(),
+        required_limits: wgpu::Limits::default(),
         ..Default::default()
     }))?;
 
@@ -25,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-3.0, -0.2, -3.0), Vec3::new(3.0, 0.0, 3.0));
     mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(-0.7, 0.01, -0.7), Vec3::new(0.7, 1.4, 0.7)));
     let buffer = |label, bytes: &[u8], usage| {
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage })
+        wgpu::util::DeviceExt::create_buffer_init(&device, &wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage })
     };
     // Both are closed and apart, so plain parity voxelizes them right.
     let geometry = vsao::SceneGeometry::from_buffers(
@@ -35,24 +59,111 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mesh.indices.len() as u32,
         mesh.bounds(),
     );
+    let (width, height) = (512, 384);
+    let shaded = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("engine_shaded"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let shade_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("engine_shade"),
+        source: wgpu::ShaderSource::Wgsl(SHADE_WGSL.into()),
+    });
+    let shade = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("engine_shade"),
+        layout: None,
+        module: &shade_module,
+        entry_point: Some("shade"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
 
-    // --- vsao on the engine's device. ---
-    let ctx = vsao::GpuContext::from_device(device, queue, adapter.get_info());
+    // --- vsao on the engine's device: it leaves the device's error handlers alone. ---
+    let ctx = vsao::GpuContext::from_device(device.clone(), queue.clone(), adapter.get_info());
     let mut renderer = vsao::Renderer::new(ctx)?;
-    let camera = vsao::Camera {
-        eye: Vec3::new(3.0, 2.5, 4.0),
-        target: Vec3::new(0.0, 0.5, 0.0),
-        up: Vec3::Y,
-        fov_y_deg: 45.0,
-        near: 0.5,
-        far: 20.0,
+    renderer.set_frame_timing(true);
+    let settings = vsao::Settings { radius: 1.0, ..vsao::Settings::default() };
+    let mut shade_group = None;
+    let mut record_ms = Vec::with_capacity(frames);
+    for frame in 0..frames {
+        // The camera orbits: every frame is a new view.
+        let angle = 0.6 + 0.01 * frame as f32;
+        let camera = vsao::Camera {
+            eye: Vec3::new(5.0 * angle.cos(), 2.5, 5.0 * angle.sin()),
+            target: Vec3::new(0.0, 0.5, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.5,
+            far: 20.0,
+        };
+        let view = vsao::View::new(camera, width, height);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("engine_frame") });
+        let start = Instant::now();
+        renderer.encode(&mut encoder, &geometry, &view, &settings, vsao::Method::Vsao)?;
+        record_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        // The AO texture is made with the first frame and kept: bind it once.
+        let group = shade_group.get_or_insert_with(|| {
+            let ao = renderer.ao_output().expect("a frame was recorded");
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("engine_shade"),
+                layout: &shade.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(ao.view) },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&shaded.create_view(&Default::default())),
+                    },
+                ],
+            })
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("engine_shade"), timestamp_writes: None });
+            pass.set_pipeline(&shade);
+            pass.set_bind_group(0, &*group, &[]);
+            pass.dispatch_workgroups(width.div_ceil(8), height.div_ceil(8), 1);
+        }
+        queue.submit([encoder.finish()]);
+    }
+
+    // --- The last frame, read back: the shaded image, as a grey PNG of its red channel. ---
+    let row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("engine_readback"),
+        size: (row * height) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        shaded.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+        },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+    );
+    queue.submit([encoder.finish()]);
+    readback.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+    device.poll(wgpu::PollType::wait_indefinitely())?;
+    let value: Vec<f32> = {
+        let bytes = readback.slice(..).get_mapped_range()?;
+        (0..height).flat_map(|y| (0..width).map(move |x| (y * row + 4 * x) as usize)).map(|i| bytes[i] as f32 / 255.0).collect()
     };
-    let view = vsao::View::new(camera, 512, 384);
-    let settings = vsao::Settings { radius: 1.0, ..vsao::Settings::medium() };
-    let stats = renderer.render(&geometry, &view, &settings, vsao::Method::VsaoFull)?;
-    // An engine would bind the visibility texture directly; here it is read back and saved.
-    let ao = renderer.read_ao()?;
-    vsao::image_io::write_ao_png(std::path::Path::new(&out), &ao)?;
-    println!("mean visibility {:.3}, GPU total {:?} ms -> {out}", ao.mean_covered().unwrap_or(1.0), stats.timings.total_ms());
+    let image = vsao::image_io::AoImage { width, height, covered: vec![true; value.len()], value };
+    vsao::image_io::write_ao_png(std::path::Path::new(&out), &image)?;
+
+    record_ms.sort_by(f64::total_cmp);
+    let timings = renderer.frame_timings();
+    println!(
+        "{frames} frames of {width}x{height} recorded into the engine's encoder: vsao's recording {:.3} ms a frame on the CPU (median; slowest {:.2} ms), GPU stages of a recent frame {:?} ms -> {out}",
+        record_ms[record_ms.len() / 2],
+        record_ms.last().copied().unwrap_or(0.0),
+        timings.and_then(|t| t.total_ms()),
+    );
     Ok(())
 }

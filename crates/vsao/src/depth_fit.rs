@@ -58,7 +58,7 @@ impl DepthFitPass {
 
     /// The fit's buffer and bind group over `depth_vs`.
     pub fn targets(&self, ctx: &GpuContext, depth_vs: &wgpu::Texture) -> DepthFitTargets {
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_depth_fit"),
             size: FIT_BYTES,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,

@@ -1,7 +1,5 @@
 //! Scene geometry on the GPU: the caller's own buffers, or ones uploaded from a [`Mesh`].
 
-use wgpu::util::DeviceExt;
-
 use crate::error::Result;
 use crate::gpu::GpuContext;
 use crate::scene::{Bounds, Mesh};
@@ -38,7 +36,7 @@ impl SceneGeometry {
         mesh.validate()?;
         ctx.scoped("uploading the scene", || {
             let make = |label, contents: &[u8], usage| {
-                ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+                ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
             let draws = VoxelDraws::plan(mesh);
             let voxel = VoxelGeometry {

@@ -22,6 +22,8 @@ pub struct GpuContext {
     /// GPU errors raised outside an error scope (device lost, say), kept to be reported as
     /// [`Error::Gpu`] at the next check instead of aborting the process.
     uncaptured: Arc<Mutex<Option<String>>>,
+    /// Buffers and textures vsao has created through this context (see [`GpuContext::created`]).
+    created: Arc<[std::sync::atomic::AtomicU64; 2]>,
 }
 
 impl GpuContext {
@@ -54,28 +56,57 @@ impl GpuContext {
         };
         let (device, queue) =
             pollster::block_on(adapter.request_device(&desc)).map_err(|e| Error::Adapter(format!("{}: {e}", info.name)))?;
-        Ok(GpuContext::from_device(device, queue, info))
-    }
-
-    /// Wraps a caller's device and queue. vsao uses whatever features and limits the device was
-    /// created with: timestamps if it has `TIMESTAMP_QUERY`, near-plane handling if it has
-    /// `DEPTH_CLIP_CONTROL`. Installs an uncaptured-error handler so that GPU errors become
-    /// [`Error::Gpu`] rather than a panic; a caller who wants its own handler can set it after.
-    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> GpuContext {
-        let uncaptured = Arc::new(Mutex::new(None));
-        let sink = uncaptured.clone();
-        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+        let ctx = GpuContext::from_device(device, queue, info);
+        // The device is ours: its uncaptured errors and its loss become Error::Gpu at the next
+        // check instead of wgpu's default panic.
+        let sink = ctx.uncaptured.clone();
+        ctx.device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
             slot.get_or_insert_with(|| e.to_string());
         }));
-        let lost = uncaptured.clone();
-        device.set_device_lost_callback(move |reason, msg| {
+        let lost = ctx.uncaptured.clone();
+        ctx.device.set_device_lost_callback(move |reason, msg| {
             if reason != wgpu::DeviceLostReason::Destroyed {
                 let mut slot = lost.lock().unwrap_or_else(|p| p.into_inner());
                 slot.get_or_insert_with(|| format!("device lost: {msg}"));
             }
         });
-        GpuContext { device, queue, adapter_info, uncaptured }
+        Ok(ctx)
+    }
+
+    /// Wraps a caller's device and queue. vsao uses whatever features and limits the device was
+    /// created with: timestamps if it has `TIMESTAMP_QUERY`, near-plane handling if it has
+    /// `DEPTH_CLIP_CONTROL`, grids split into as many slabs as its storage-buffer limit allows.
+    /// The caller's uncaptured-error handler and device-lost callback stay the caller's: vsao's
+    /// own errors come back from its calls, through error scopes around what it creates and
+    /// records.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> GpuContext {
+        GpuContext { device, queue, adapter_info, uncaptured: Arc::new(Mutex::new(None)), created: Arc::default() }
+    }
+
+    /// How many buffers and textures vsao has created on this context: a frame recorded with
+    /// nothing changed since the last creates none.
+    pub fn created(&self) -> (u64, u64) {
+        let [b, t] = &*self.created;
+        (b.load(std::sync::atomic::Ordering::Relaxed), t.load(std::sync::atomic::Ordering::Relaxed))
+    }
+
+    /// `Device::create_buffer`, counted.
+    pub fn create_buffer(&self, desc: &wgpu::BufferDescriptor) -> wgpu::Buffer {
+        self.created[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.device.create_buffer(desc)
+    }
+
+    /// `DeviceExt::create_buffer_init`, counted.
+    pub fn create_buffer_init(&self, desc: &wgpu::util::BufferInitDescriptor) -> wgpu::Buffer {
+        self.created[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        wgpu::util::DeviceExt::create_buffer_init(&self.device, desc)
+    }
+
+    /// `Device::create_texture`, counted.
+    pub fn create_texture(&self, desc: &wgpu::TextureDescriptor) -> wgpu::Texture {
+        self.created[1].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.device.create_texture(desc)
     }
 
     pub fn has_timestamps(&self) -> bool {
@@ -128,7 +159,7 @@ impl GpuContext {
     /// Reads a buffer back to the CPU, through a staging copy (`src` needs `COPY_SRC` usage).
     pub fn read_buffer(&self, src: &wgpu::Buffer) -> Result<Vec<u8>> {
         let size = src.size();
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+        let staging = self.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_readback_buffer"),
             size,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
@@ -164,7 +195,7 @@ impl GpuContext {
         let texel = tex.format().block_copy_size(None).ok_or_else(|| Error::Gpu("texture format has no copy size".into()))?;
         let row = w * texel;
         let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+        let staging = self.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_readback_texture"),
             size: (padded * h) as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
@@ -301,7 +332,7 @@ pub(crate) fn texture_2d(
     format: wgpu::TextureFormat,
     usage: wgpu::TextureUsages,
 ) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
+    ctx.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,

@@ -52,7 +52,7 @@ pub use error::{Error, Result};
 pub use geometry::SceneGeometry;
 pub use glam;
 pub use gpu::GpuContext;
-pub use render::{Method, Renderer};
+pub use render::{AoOutput, Method, Renderer};
 pub use scene::{Mesh, Scene};
 pub use settings::Settings;
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).

@@ -75,7 +75,11 @@ pub struct LevelUniforms {
     pub curvature_threshold: f32,
     pub depth_threshold: f32,
     pub samples: u32,
-    pub _pad: [u32; 2],
+    /// Most workgroups an indirect dispatch takes along one dimension (the device's
+    /// `max_compute_workgroups_per_dimension`, 65 535 in WebGPU): a longer list of marked texels
+    /// is dispatched as rows of this many.
+    pub max_groups: u32,
+    pub _pad: u32,
 }
 
 /// Most directions a coarse texel takes, as a multiple of [`Settings::samples`]. A texel of level l
@@ -91,7 +95,7 @@ pub fn level_samples(samples: u32, l: u32) -> u32 {
 }
 
 /// The constants of every level, from the layout and the settings.
-pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings) -> Vec<LevelUniforms> {
+pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings, max_groups: u32) -> Vec<LevelUniforms> {
     let n = layout.levels() as usize;
     (0..n)
         .map(|l| {
@@ -109,7 +113,8 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings) -> Vec<Level
                 curvature_threshold: settings.curvature_threshold,
                 depth_threshold: settings.depth_threshold,
                 samples: level_samples(settings.samples, l as u32),
-                _pad: [0; 2],
+                max_groups,
+                _pad: 0,
             }
         })
         .collect()
@@ -153,20 +158,20 @@ impl MultiresTargets {
         levels: u32,
     ) -> MultiresTargets {
         let layout = MultiresLayout::new(width, height, levels);
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_multires_buffer"),
             size: layout.texels as u64 * TEXEL_BYTES,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let worklist = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let worklist = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_multires_worklist"),
             size: layout.texels as u64 * 4,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
         let small = |label, usage| {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: DISPATCH_BYTES * crate::settings::MAX_LEVELS as u64,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | usage,
@@ -177,7 +182,7 @@ impl MultiresTargets {
         let dispatch = small("vsao_multires_dispatch", wgpu::BufferUsages::INDIRECT);
         let uniforms: Vec<wgpu::Buffer> = (0..levels)
             .map(|l| {
-                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                ctx.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(&format!("vsao_multires_level{l}_uniforms")),
                     size: std::mem::size_of::<LevelUniforms>() as u64,
                     usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -206,9 +211,10 @@ impl MultiresTargets {
         MultiresTargets { layout, buffer, counts, dispatch, uniforms, groups, occlusion_groups }
     }
 
-    /// Uploads the level constants for `settings`.
-    pub fn write_uniforms(&self, ctx: &GpuContext, settings: &Settings) {
-        for (u, values) in self.uniforms.iter().zip(level_uniforms(&self.layout, settings)) {
+    /// Uploads the level constants for `settings`, with indirect dispatches of at most
+    /// `max_groups` workgroups a dimension.
+    pub fn write_uniforms(&self, ctx: &GpuContext, settings: &Settings, max_groups: u32) {
+        for (u, values) in self.uniforms.iter().zip(level_uniforms(&self.layout, settings, max_groups)) {
             ctx.queue.write_buffer(u, 0, bytemuck::bytes_of(&values));
         }
     }

@@ -179,7 +179,6 @@ impl OcclusionPass {
         variant: Variant,
         queries: &[TraceQuery],
     ) -> crate::Result<Vec<TraceResult>> {
-        use wgpu::util::DeviceExt;
         if queries.is_empty() {
             return Ok(Vec::new());
         }
@@ -201,12 +200,12 @@ impl OcclusionPass {
         });
         let data: Vec<[f32; 4]> =
             queries.iter().flat_map(|q| [q.p.extend(0.0), q.n.extend(0.0), q.dir.extend(0.0)]).map(|v| v.to_array()).collect();
-        let input = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let input = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("vsao_occlusion_trace_queries"),
             contents: bytemuck::cast_slice(&data),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let output = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let output = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_occlusion_trace_results"),
             size: 16 * queries.len() as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,

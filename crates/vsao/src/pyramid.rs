@@ -127,7 +127,7 @@ impl PyramidPass {
     pub fn targets(&self, ctx: &GpuContext, width: u32, height: u32, bins: u32, base_in_grid: u32) -> PyramidTargets {
         let layout = PyramidLayout::new(width, height, bins);
         let buffer = (!self.pyramid_in_grid).then(|| {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_pyramid_buffer"),
                 size: layout.bytes(),
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
@@ -137,14 +137,11 @@ impl PyramidPass {
         let base = if self.pyramid_in_grid { base_in_grid } else { 0 };
         let groups = (1..=layout.levels())
             .map(|level| {
-                let uniform = wgpu::util::DeviceExt::create_buffer_init(
-                    &ctx.device,
-                    &wgpu::util::BufferInitDescriptor {
-                        label: Some(&format!("vsao_pyramid_level{level}_uniform")),
-                        contents: bytemuck::bytes_of(&LevelUniform { level, _pad: [0; 3] }),
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    },
-                );
+                let uniform = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(&format!("vsao_pyramid_level{level}_uniform")),
+                    contents: bytemuck::bytes_of(&LevelUniform { level, _pad: [0; 3] }),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
                 let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
                 if let Some(b) = &buffer {
                     entries.push(wgpu::BindGroupEntry { binding: 1, resource: b.as_entire_binding() });

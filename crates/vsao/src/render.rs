@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
 use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
+use crate::gpu::texture_2d;
 use crate::gpu::GpuContext;
 use crate::image_io::AoImage;
 use crate::multires::{level_layout, MultiresPass, MultiresTargets};
@@ -65,6 +66,24 @@ impl Method {
     }
 }
 
+/// The AO texture the frames of [`Renderer::encode`] write (see [`Renderer::ao_output`]).
+pub struct AoOutput<'a> {
+    pub texture: &'a wgpu::Texture,
+    pub view: &'a wgpu::TextureView,
+    pub format: wgpu::TextureFormat,
+}
+
+/// What recording a frame's passes leaves for the caller that submits it.
+struct Recorded {
+    /// The bin range set on the CPU; with `fit_view`, the GPU replaces it with the view's fit.
+    range: BinRange,
+    fit_view: bool,
+    /// The fit's targets over a caller's G-buffer, made for this frame.
+    external_fit: Option<DepthFitTargets>,
+    /// With serialized stages, each stage's wall-clock time.
+    wall: std::collections::BTreeMap<&'static str, f64>,
+}
+
 /// What one frame measured.
 #[derive(Clone, Debug)]
 pub struct FrameStats {
@@ -97,9 +116,13 @@ pub struct VoxelStats {
 /// camera, but not at it, where the view frustum has no width.
 const MIN_BIN_NEAR: f32 = 1e-4;
 
-/// Storage buffers one shader stage binds at most (the multiresolution occlusion pass: eight voxel
-/// slabs, the column pyramid, the multiresolution buffer, its lists and their lengths).
-pub const REQUIRED_STORAGE_BUFFERS: u32 = 12;
+/// Storage buffers the multiresolution occlusion pass binds beside the grid's slabs: the column
+/// pyramid (when it has a buffer of its own), the multiresolution buffer, its lists and their
+/// lengths. It binds the most of any stage; a grid of `s` slabs needs `s` + this many.
+pub const STORAGE_BUFFERS_BESIDE_SLABS: u32 = 4;
+/// Storage buffers a shader stage must allow: one slab and the rest. WebGPU's default
+/// (`wgpu::Limits::default()`), 8, holds grids of up to 4 slabs: 4 × 128 MiB.
+pub const REQUIRED_STORAGE_BUFFERS: u32 = 1 + STORAGE_BUFFERS_BESIDE_SLABS;
 
 /// Most passes one frame records, for the timer.
 const MAX_PASSES: u32 = 96;
@@ -127,6 +150,13 @@ pub struct Renderer {
     crop: Crop,
     /// The occlusion pipelines' variant of the last frame that ran them (for `trace_segments`).
     variant: Variant,
+    /// Most workgroups of an indirect dispatch along one dimension (the device's limit, unless a
+    /// test lowers it).
+    max_dispatch_groups: u32,
+    /// The AO output of [`Renderer::encode`], the requested view's size, and its view.
+    output: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// Whether [`Renderer::encode`] times its stages.
+    frame_timing: bool,
 }
 
 /// The passes that bind the voxel grid, built for its shape: their shaders declare exactly the
@@ -204,9 +234,11 @@ struct Targets {
 
 impl Renderer {
     pub fn new(ctx: GpuContext) -> Result<Renderer> {
-        // The multiresolution occlusion pass binds the 8 voxel slabs, the multiresolution buffer,
-        // the marked-texel lists and their lengths. Refuse up front rather than fail inside wgpu.
+        // The multiresolution occlusion pass binds the grid, the pyramid, the multiresolution
+        // buffer, the marked-texel lists and their lengths. Refuse up front rather than fail
+        // inside wgpu.
         let storage = ctx.device.limits().max_storage_buffers_per_shader_stage;
+        let limits_max_groups = ctx.device.limits().max_compute_workgroups_per_dimension;
         if storage < REQUIRED_STORAGE_BUFFERS {
             return Err(Error::Unsupported {
                 adapter: ctx.adapter_label(),
@@ -249,6 +281,9 @@ impl Renderer {
             single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
             crop: Crop::default(),
             variant: Variant::of(&Settings::default()),
+            max_dispatch_groups: limits_max_groups,
+            output: None,
+            frame_timing: false,
         })
     }
 
@@ -298,6 +333,19 @@ impl Renderer {
         }
     }
 
+    /// Most slabs a grid may be split into on this device: a stage binds the slabs and
+    /// [`STORAGE_BUFFERS_BESIDE_SLABS`] more.
+    fn max_slabs(&self) -> u32 {
+        let storage = self.ctx.device.limits().max_storage_buffers_per_shader_stage;
+        storage.saturating_sub(STORAGE_BUFFERS_BESIDE_SLABS).clamp(1, crate::voxelize::MAX_SLABS)
+    }
+
+    /// Caps indirect dispatches at `groups` workgroups a dimension, below the device's limit: lets
+    /// small tests run the rows-of-workgroups path that only very long lists of texels take.
+    pub fn set_max_dispatch_groups(&mut self, groups: u32) {
+        self.max_dispatch_groups = groups.clamp(1, self.ctx.device.limits().max_compute_workgroups_per_dimension);
+    }
+
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
     pub fn unclipped_near(&self) -> bool {
         self.grid_passes.voxelize.unclipped_near
@@ -314,13 +362,14 @@ impl Renderer {
         if width > max || height > max {
             return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
         }
-        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes);
+        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs());
         let slab_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if layout.slab_bytes() > slab_limit {
             return Err(Error::Setting(format!(
-                "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB), over the adapter's {} MiB storage binding limit",
+                "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB in {} slabs, the most one stage of this device can bind), over the adapter's {} MiB storage binding limit",
                 layout.slab_bytes() >> 20,
                 layout.total_bytes() >> 20,
+                layout.slabs,
                 slab_limit >> 20
             )));
         }
@@ -378,7 +427,7 @@ impl Renderer {
             }
         }
         self.targets = None;
-        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes);
+        let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs());
         // The pyramid shares the grid's buffer when both fit one binding.
         let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
         let limits = self.ctx.device.limits();
@@ -390,7 +439,7 @@ impl Renderer {
         let ctx = &self.ctx;
         let passes = &self.grid_passes;
         let targets = ctx.scoped("allocating the frame's targets", || {
-            let frame_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            let frame_buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_frame_uniforms"),
                 size: std::mem::size_of::<FrameUniforms>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -442,6 +491,79 @@ impl Renderer {
         })?;
         self.targets = Some(targets);
         Ok(())
+    }
+
+    /// Records a whole frame of `method` into the caller's `encoder`, in the paper's order, and
+    /// returns: nothing is submitted and nothing waited for. The AO is then in
+    /// [`Renderer::ao_output`] once the caller has submitted the encoder. Resources are made on
+    /// the first frame and when the size, bins or levels change, and reused otherwise.
+    ///
+    /// The frame's constants are written with `Queue::write_buffer`, which takes effect at the
+    /// next submission: submit each frame's encoder before recording the next frame. Per-stage
+    /// times, with [`Renderer::set_frame_timing`], arrive a few frames later through
+    /// [`Renderer::frame_timings`].
+    pub fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        geometry: &SceneGeometry,
+        view: &View,
+        settings: &Settings,
+        method: Method,
+    ) -> Result<()> {
+        self.external_gbuffer = None;
+        self.timer.set_enabled(self.frame_timing);
+        self.record_passes(encoder, geometry, view, settings, Some(method), None, false)?;
+        let crop = self.crop;
+        let ctx = &self.ctx;
+        if self.output.as_ref().is_none_or(|(t, _)| (t.width(), t.height()) != (crop.width, crop.height)) {
+            let texture = ctx.scoped("allocating the AO output", || {
+                texture_2d(
+                    ctx,
+                    "vsao_ao_output",
+                    crop.width,
+                    crop.height,
+                    crate::occlusion::VISIBILITY_FORMAT,
+                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+                )
+            })?;
+            let view = texture.create_view(&Default::default());
+            self.output = Some((texture, view));
+        }
+        let (output, _) = self.output.as_ref().expect("just made");
+        let t = self.targets.as_ref().expect("the frame made its targets");
+        encoder.copy_texture_to_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &t.visibility,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: crop.x, y: crop.y, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            output.as_image_copy(),
+            wgpu::Extent3d { width: crop.width, height: crop.height, depth_or_array_layers: 1 },
+        );
+        if self.frame_timing {
+            self.timer.copy_for_later(&self.ctx, encoder);
+        }
+        Ok(())
+    }
+
+    /// The AO of the frames [`Renderer::encode`] records, to bind in the caller's own passes:
+    /// visibility in [0, 1] (1 on background), one texel per pixel of the requested view, with
+    /// `TEXTURE_BINDING` usage. `None` before the first frame.
+    pub fn ao_output(&self) -> Option<AoOutput<'_>> {
+        self.output.as_ref().map(|(texture, view)| AoOutput { texture, view, format: crate::occlusion::VISIBILITY_FORMAT })
+    }
+
+    /// Times the stages of the frames [`Renderer::encode`] records, where the device has
+    /// timestamp queries; off by default.
+    pub fn set_frame_timing(&mut self, on: bool) {
+        self.frame_timing = on;
+    }
+
+    /// Per-stage GPU times of the most recent recorded frame whose timestamps have come back,
+    /// a few frames behind, without waiting; `None` until one has (or with timing off).
+    pub fn frame_timings(&mut self) -> Option<StageTimings> {
+        self.timer.latest(&self.ctx).cloned()
     }
 
     /// Renders one frame of `method` and waits for it.
@@ -498,6 +620,8 @@ impl Renderer {
         self.record(geometry, view, settings, Some(method), Some((depth_vs, normal_vs)))
     }
 
+    /// Records the frame into an encoder of its own, submits it and waits for it: the blocking
+    /// path of the CLI, the tests and the benchmarks, which read back every result.
     fn record(
         &mut self,
         geometry: &SceneGeometry,
@@ -506,6 +630,44 @@ impl Renderer {
         method: Option<Method>,
         external: Option<(&wgpu::Texture, &wgpu::Texture)>,
     ) -> Result<FrameStats> {
+        self.timer.set_enabled(true);
+        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
+        let serialize = self.serialize_stages;
+        let recorded = self.record_passes(&mut encoder, geometry, view, settings, method, external, serialize)?;
+        self.timer.resolve(&mut encoder);
+        self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
+        self.ctx.wait()?;
+        let timings = self.timer.read(&self.ctx)?;
+        let t = self.targets.as_mut().expect("the frame made its targets");
+        let mut range = recorded.range;
+        if recorded.fit_view {
+            range = DepthFitPass::read(&self.ctx, recorded.external_fit.as_ref().unwrap_or(&t.depth_fit))?;
+            t.grid.range = range;
+        }
+        let plan = &geometry.voxel.plan;
+        let voxels = VoxelStats {
+            components: plan.counts,
+            layers: plan.layers.len(),
+            united: plan.needs_scratch() && t.union_scratch.is_some(),
+            capped: plan.capped,
+        };
+        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(recorded.wall), voxels })
+    }
+
+    /// Records the frame's passes, in the paper's order, into `encoder`. With `serialize`, each
+    /// stage is submitted and waited for before the next (benchmarks; see
+    /// [`Renderer::set_serialize_stages`]), and its wall-clock time kept.
+    #[allow(clippy::too_many_arguments)]
+    fn record_passes(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        geometry: &SceneGeometry,
+        view: &View,
+        settings: &Settings,
+        method: Option<Method>,
+        external: Option<(&wgpu::Texture, &wgpu::Texture)>,
+        serialize: bool,
+    ) -> Result<Recorded> {
         settings.validate()?;
         view.camera.validate()?;
         // Every stage runs over the guard-banded view; read-backs crop to the requested one.
@@ -522,7 +684,7 @@ impl Renderer {
         let unclipped_near = self.unclipped_near();
         // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
         let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
-        let mut range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
+        let range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let variant = Variant::of(settings);
@@ -535,8 +697,6 @@ impl Renderer {
         let uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
-        let serialize = self.serialize_stages;
         let ctx = &self.ctx;
         let mut wall: std::collections::BTreeMap<&'static str, f64> = crate::timing::STAGES.iter().map(|&s| (s, 0.0)).collect();
         let mut since = std::time::Instant::now();
@@ -556,8 +716,8 @@ impl Renderer {
         // The paper's pipeline, in order.
         let external_inputs = match external {
             None => {
-                self.gbuffer_pass.record(&mut encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
-                cut(&mut encoder, "gbuffer")?;
+                self.gbuffer_pass.record(encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
+                cut(encoder, "gbuffer")?;
                 None
             }
             Some((depth_vs, normal_vs)) => Some((
@@ -572,18 +732,8 @@ impl Renderer {
             let cam = view.camera;
             let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
             let size = (t.width, t.height);
-            self.depth_fit_pass.record(
-                ctx,
-                &mut encoder,
-                &t.frame_group,
-                &t.frame_buffer,
-                fit_targets,
-                size,
-                nearest,
-                cam.far,
-                &mut self.timer,
-            );
-            cut(&mut encoder, "gbuffer")?;
+            self.depth_fit_pass.record(ctx, encoder, &t.frame_group, &t.frame_buffer, fit_targets, size, nearest, cam.far, &mut self.timer);
+            cut(encoder, "gbuffer")?;
         }
         let inputs = external_inputs.as_ref().map_or(&t.occlusion_inputs, |e| &e.0);
         let denoise_groups = external_inputs.as_ref().map_or(&t.denoise_groups, |e| &e.1);
@@ -598,7 +748,7 @@ impl Renderer {
             self.grid_passes.voxelize.record(
                 ctx,
                 view,
-                &mut encoder,
+                encoder,
                 &t.frame_group,
                 &t.voxel_group,
                 &t.grid,
@@ -608,40 +758,40 @@ impl Renderer {
                 settings.voxelizer,
                 &mut self.timer,
             );
-            cut(&mut encoder, "voxelize")?;
+            cut(encoder, "voxelize")?;
             if method.is_some() && settings.traversal == Traversal::Exact {
-                self.grid_passes.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
-                cut(&mut encoder, "pyramid")?;
+                self.grid_passes.pyramid.record(encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+                cut(encoder, "pyramid")?;
             }
         }
         let frame = &t.frame_group;
         match method {
             None => {}
             Some(Method::VsaoFull) => {
-                self.grid_passes.occlusion.record_full(&mut encoder, variant, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
-                cut(&mut encoder, "occlusion")?;
+                self.grid_passes.occlusion.record_full(encoder, variant, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
+                cut(encoder, "occlusion")?;
             }
             Some(Method::Ssao) => {
-                self.screen_space_pass.record_ssao(&mut encoder, [frame, inputs], size, &mut self.timer);
-                cut(&mut encoder, "occlusion")?;
+                self.screen_space_pass.record_ssao(encoder, [frame, inputs], size, &mut self.timer);
+                cut(encoder, "occlusion")?;
             }
             Some(Method::Gtao) => {
-                self.screen_space_pass.record_gtao(&mut encoder, [frame, inputs], size, &mut self.timer);
-                cut(&mut encoder, "occlusion")?;
+                self.screen_space_pass.record_gtao(encoder, [frame, inputs], size, &mut self.timer);
+                cut(encoder, "occlusion")?;
             }
             Some(Method::Vbao) => {
-                self.screen_space_pass.record_vbao(&mut encoder, [frame, inputs], size, &mut self.timer);
-                cut(&mut encoder, "occlusion")?;
+                self.screen_space_pass.record_vbao(encoder, [frame, inputs], size, &mut self.timer);
+                cut(encoder, "occlusion")?;
             }
             Some(Method::Vsao) => {
                 let m = &self.multires_pass;
-                t.multires.write_uniforms(ctx, settings);
-                m.record_metrics(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder, "curvature")?;
-                m.record_refine(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder, "refine")?;
+                t.multires.write_uniforms(ctx, settings, self.max_dispatch_groups);
+                m.record_metrics(encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(encoder, "curvature")?;
+                m.record_refine(encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(encoder, "refine")?;
                 self.grid_passes.occlusion.record_levels(
-                    &mut encoder,
+                    encoder,
                     variant,
                     frame,
                     &t.occlusion_voxels,
@@ -649,41 +799,18 @@ impl Renderer {
                     &t.multires,
                     &mut self.timer,
                 );
-                cut(&mut encoder, "occlusion")?;
-                m.record_upsample(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder, "upsample")?;
-                m.record_gather(&mut encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(&mut encoder, "gather")?;
+                cut(encoder, "occlusion")?;
+                m.record_upsample(encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(encoder, "upsample")?;
+                m.record_gather(encoder, frame, inputs, &t.multires, &mut self.timer);
+                cut(encoder, "gather")?;
             }
         }
         if method.is_some() && settings.denoise > 0 {
-            self.denoise_pass.record(
-                &mut encoder,
-                frame,
-                denoise_groups,
-                &t.visibility,
-                &t.denoise_scratch,
-                settings.denoise,
-                &mut self.timer,
-            );
-            cut(&mut encoder, "denoise")?;
+            self.denoise_pass.record(encoder, frame, denoise_groups, &t.visibility, &t.denoise_scratch, settings.denoise, &mut self.timer);
+            cut(encoder, "denoise")?;
         }
-        self.timer.resolve(&mut encoder);
-        self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
-        self.ctx.wait()?;
-        let timings = self.timer.read(&self.ctx)?;
-        if fit_view {
-            range = DepthFitPass::read(&self.ctx, fit_targets)?;
-            t.grid.range = range;
-        }
-        let plan = &geometry.voxel.plan;
-        let voxels = VoxelStats {
-            components: plan.counts,
-            layers: plan.layers.len(),
-            united: plan.needs_scratch() && t.union_scratch.is_some(),
-            capped: plan.capped,
-        };
-        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(wall), voxels })
+        Ok(Recorded { range, fit_view, external_fit, wall })
     }
 
     /// Replaces the last frame's voxel grid with `raw` (the raw-dump layout of

@@ -46,7 +46,35 @@ pub struct GpuTimer {
     in_encoder: bool,
     /// The end slot of the pass being recorded, when timed on the encoder.
     open: Option<u32>,
+    /// Whether passes are timed at all (see [`GpuTimer::set_enabled`]).
+    enabled: bool,
+    /// Buffers the resolved timestamps of recorded frames are copied into, read when mapped
+    /// (see [`GpuTimer::copy_for_later`]).
+    ring: Vec<RingSlot>,
+    /// Frames recorded through [`GpuTimer::copy_for_later`], to tell which were submitted.
+    frame: u64,
+    latest: Option<StageTimings>,
 }
+
+/// Timestamps that travel N frames behind: one readback buffer, the stages of the frame it
+/// holds, and how far its mapping has got.
+struct RingSlot {
+    buffer: wgpu::Buffer,
+    stages: Vec<&'static str>,
+    state: SlotState,
+}
+
+#[derive(Clone)]
+enum SlotState {
+    Free,
+    /// Copied into by the frame of this number, not yet mapped.
+    Copied(u64),
+    /// Mapping requested; the flag is set when it is done.
+    Mapping(std::sync::Arc<std::sync::atomic::AtomicBool>),
+}
+
+/// Readback buffers of the timestamp ring: a frame's timings are read up to this many frames later.
+const RING_SLOTS: usize = 3;
 
 impl GpuTimer {
     /// A recorder for up to `max_passes` passes in one frame.
@@ -57,7 +85,7 @@ impl GpuTimer {
                 ty: wgpu::QueryType::Timestamp,
                 count: 2 * max_passes,
             });
-            let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            let resolve = ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_timer_resolve"),
                 size: 16 * max_passes as u64,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
@@ -66,7 +94,97 @@ impl GpuTimer {
             (set, resolve)
         });
         let in_encoder = ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
-        GpuTimer { queries, stages: Vec::new(), capacity: max_passes, in_encoder, open: None }
+        let ring = if queries.is_some() {
+            (0..RING_SLOTS)
+                .map(|k| RingSlot {
+                    buffer: ctx.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some(&format!("vsao_timer_ring{k}")),
+                        size: 16 * max_passes as u64,
+                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    }),
+                    stages: Vec::new(),
+                    state: SlotState::Free,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        GpuTimer { queries, stages: Vec::new(), capacity: max_passes, in_encoder, open: None, enabled: true, ring, frame: 0, latest: None }
+    }
+
+    /// With `false`, passes are not timed: no timestamp is written.
+    pub fn set_enabled(&mut self, on: bool) {
+        self.enabled = on;
+    }
+
+    /// Resolves this frame's timestamps and copies them into a free readback buffer of the ring,
+    /// to be read once the frame has been submitted and has run (`latest`). Never waits; when
+    /// no buffer is free (the GPU is more than the ring behind), this frame's timings are dropped.
+    pub fn copy_for_later(&mut self, ctx: &GpuContext, encoder: &mut wgpu::CommandEncoder) {
+        self.collect_through(ctx, self.frame);
+        self.frame += 1;
+        let Some((set, resolve)) = &self.queries else { return };
+        if self.stages.is_empty() {
+            return;
+        }
+        let Some(slot) = self.ring.iter_mut().find(|s| matches!(s.state, SlotState::Free)) else { return };
+        let n = 2 * self.stages.len() as u32;
+        encoder.resolve_query_set(set, 0..n, resolve, 0);
+        encoder.copy_buffer_to_buffer(resolve, 0, &slot.buffer, 0, 8 * n as u64);
+        slot.stages = self.stages.clone();
+        slot.state = SlotState::Copied(self.frame);
+    }
+
+    /// Maps the ring's buffers of frames up to `submitted` (frame numbers of
+    /// [`GpuTimer::copy_for_later`]; a frame is taken to be submitted once the next one is being
+    /// recorded) and reads those whose mapping is done. Never waits.
+    pub fn collect_through(&mut self, ctx: &GpuContext, submitted: u64) {
+        let period_ns = ctx.queue.get_timestamp_period() as f64;
+        for slot in &mut self.ring {
+            if let SlotState::Copied(f) = slot.state {
+                if f <= submitted {
+                    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+                    let flag = done.clone();
+                    slot.buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                        if r.is_ok() {
+                            flag.store(true, std::sync::atomic::Ordering::Release);
+                        }
+                    });
+                    slot.state = SlotState::Mapping(done);
+                }
+            }
+        }
+        let _ = ctx.device.poll(wgpu::PollType::Poll);
+        for slot in &mut self.ring {
+            if let SlotState::Mapping(done) = &slot.state {
+                if done.load(std::sync::atomic::Ordering::Acquire) {
+                    let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
+                    let read = if let Ok(bytes) = slot.buffer.slice(..).get_mapped_range() {
+                        let ticks: &[u64] = bytemuck::cast_slice(&bytes[..16 * slot.stages.len()]);
+                        for (k, stage) in slot.stages.iter().enumerate() {
+                            let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
+                            *ms.get_mut(stage).expect("known stage") += dt as f64 * period_ns * 1e-6;
+                        }
+                        true
+                    } else {
+                        false
+                    };
+                    slot.buffer.unmap();
+                    slot.state = SlotState::Free;
+                    if read {
+                        self.latest = Some(StageTimings { ms: Some(ms) });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The timings of the most recent frame whose timestamps have been read, if any: reads what
+    /// has arrived of the frames before the last recorded one, without waiting.
+    pub fn latest(&mut self, ctx: &GpuContext) -> Option<&StageTimings> {
+        self.collect_through(ctx, self.frame.saturating_sub(1));
+        self.latest.as_ref()
     }
 
     /// Forgets the passes of the previous frame.
@@ -76,7 +194,7 @@ impl GpuTimer {
 
     fn slot(&mut self, stage: &'static str) -> Option<u32> {
         debug_assert!(STAGES.contains(&stage), "unknown stage {stage}");
-        if self.stages.len() as u32 >= self.capacity {
+        if !self.enabled || self.stages.len() as u32 >= self.capacity {
             return None;
         }
         self.queries.as_ref()?;

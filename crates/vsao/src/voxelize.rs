@@ -127,14 +127,15 @@ impl VoxelLayout {
     /// The layout of a grid: one buffer up to [`SINGLE_BINDING_BYTES`], else the fewest slabs of
     /// at most that size.
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
-        VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES)
+        VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES, MAX_SLABS)
     }
     /// As [`VoxelLayout::new`], with slabs of at most `single_binding_bytes`: the fewest slabs
-    /// (up to [`MAX_SLABS`]) that fit, else as many as there are (the size check then refuses).
-    pub fn with_single_binding(width: u32, height: u32, bins: u32, single_binding_bytes: u64) -> VoxelLayout {
+    /// (up to `max_slabs`, at most [`MAX_SLABS`]) that fit, else as many as there may be (the size
+    /// check then refuses).
+    pub fn with_single_binding(width: u32, height: u32, bins: u32, single_binding_bytes: u64, max_slabs: u32) -> VoxelLayout {
         let words = (bins / 32).max(1);
         let plane_bytes = tiled_plane_words((width, height)) * 4;
-        let max_slabs = MAX_SLABS.min(words);
+        let max_slabs = max_slabs.clamp(1, MAX_SLABS).min(words);
         let slabs = (1..=max_slabs).find(|&s| words.div_ceil(s) as u64 * plane_bytes <= single_binding_bytes).unwrap_or(max_slabs);
         VoxelLayout { width, height, bins, words: bins / 32, slabs, words_per_slab: words.div_ceil(slabs) }
     }
@@ -358,7 +359,7 @@ impl VoxelGrid {
     pub fn new(ctx: &GpuContext, layout: VoxelLayout, range: BinRange, extra_bytes: u64) -> VoxelGrid {
         let slabs = (0..layout.slabs)
             .map(|s| {
-                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                ctx.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(&format!("vsao_voxelize_slab{s}")),
                     size: layout.slab_bytes() + if s == 0 { extra_bytes } else { 0 },
                     usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
@@ -608,7 +609,7 @@ impl UnionScratch {
             layout: &pass.scratch_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: grid.slabs[0].as_entire_binding() }],
         });
-        let extents = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_voxelize_layer_extents"),
             size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -1147,7 +1148,7 @@ mod tests {
         let l = VoxelLayout::new(10, 10, 512);
         assert_eq!((l.words, l.slabs, l.words_per_slab), (16, 1, 16));
         // Nothing fits in 0 bytes: as many slabs as there can be.
-        let split = |bins| VoxelLayout::with_single_binding(10, 10, bins, 0);
+        let split = |bins| VoxelLayout::with_single_binding(10, 10, bins, 0, MAX_SLABS);
         assert_eq!([512, 160, 32].map(|b| (split(b).words, split(b).slabs, split(b).words_per_slab)), [(16, 8, 2), (5, 5, 1), (1, 1, 1)]);
         // The fewest slabs that fit: 3072² at 512 bins (36 MiB a word) in 6 slabs of 3 words.
         let wide = VoxelLayout::new(3072, 3072, 512);

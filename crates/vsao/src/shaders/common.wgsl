@@ -189,8 +189,9 @@ struct Level {
     depth_threshold: f32,
     // Directions per texel computed at this level (coarse levels take more; multires.rs).
     samples: u32,
+    // Most workgroups of an indirect dispatch along one dimension (multires.rs).
+    max_groups: u32,
     _pad0: u32,
-    _pad1: u32,
 }
 
 // Most levels, and the workgroup size of passes over a level's list of marked texels.

@@ -127,12 +127,16 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
     multires[i] = vec4f(t.xy, t.z, f32(flags));
 }
 
-// Turns each level's list length into its occlusion dispatch size (one thread per texel).
+// Turns each level's list length into its occlusion dispatch size (one thread per texel): rows of
+// at most max_groups workgroups, so that no dimension exceeds the device's limit (a 2048² image
+// with a 10% guard band and one level lists 6 million texels, 94 000 workgroups of 64).
 @compute @workgroup_size(MAX_LEVELS)
 fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
     let count = atomicLoad(&counts[l]);
-    dispatch[3u * l] = (count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP;
-    dispatch[3u * l + 1u] = 1u;
+    let groups = (count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP;
+    let x = min(groups, level.max_groups);
+    dispatch[3u * l] = x;
+    dispatch[3u * l + 1u] = select(1u, (groups + x - 1u) / x, x > 0u);
     dispatch[3u * l + 2u] = 1u;
 }
 

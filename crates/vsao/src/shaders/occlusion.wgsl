@@ -463,11 +463,14 @@ fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
 @group(3) @binding(3) var<storage, read_write> counts: array<u32>;
 
 @compute @workgroup_size(LIST_WORKGROUP)
-fn occlusion_level(@builtin(global_invocation_id) id: vec3u) {
-    if id.x >= counts[level.level] {
+fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
+                   @builtin(local_invocation_index) lane: u32) {
+    // The list's entry: the dispatch is rows of workgroups (multires.wgsl, prepare_dispatch).
+    let entry = (group.y * groups.x + group.x) * LIST_WORKGROUP + lane;
+    if entry >= counts[level.level] {
         return;
     }
-    let local = worklist[level.offset + id.x];
+    let local = worklist[level.offset + entry];
     let t = vec2u(local % level.size.x, local / level.size.x);
     let i = level.offset + local;
     let texel = multires[i];

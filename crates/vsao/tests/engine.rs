@@ -1,0 +1,172 @@
+//! vsao as an engine calls it: on a device created with WebGPU's default limits, recording into
+//! the caller's encoder, handing over its AO texture, allocating nothing per frame, and leaving the
+//! caller's error handlers alone.
+
+mod common;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use glam::Vec3;
+use vsao::image_io::AoImage;
+use vsao::scene::builtin;
+use vsao::{GpuContext, Method, Renderer, SceneGeometry, Settings, View};
+
+/// A device as an engine would make one: WebGPU's default limits, and the features vsao can use.
+fn default_limits_context() -> GpuContext {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).expect("an adapter");
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("engine"),
+        required_features: adapter.features() & vsao::gpu::OPTIONAL_FEATURES,
+        required_limits: wgpu::Limits::default(),
+        ..Default::default()
+    }))
+    .expect("a device with the default limits");
+    GpuContext::from_device(device, queue, adapter.get_info())
+}
+
+/// The visibility texture `texture` (R32Float) read back.
+fn read_r32(ctx: &GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
+    bytemuck::cast_slice::<u8, f32>(&ctx.read_texture(texture).unwrap()).to_vec()
+}
+
+fn default_view(w: u32, h: u32) -> (vsao::Scene, View) {
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), w, h);
+    (scene, view)
+}
+
+/// WebGPU's default limits (8 storage buffers a stage, 128 MiB bindings) hold every pass: the
+/// image is the one the adapter's own limits give, bit for bit, for every method.
+#[test]
+fn a_device_with_default_limits_renders_every_method() {
+    let (scene, view) = default_view(64, 48);
+    let mut engine = Renderer::new(default_limits_context()).expect("a renderer on default limits");
+    let mut own = common::renderer();
+    let s = Settings { radius: 1.5, ..Settings::default() };
+    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Ssao] {
+        let a = common::render_ao(&mut engine, &scene.mesh, &view, &s, method);
+        let b = common::render_ao(&mut own, &scene.mesh, &view, &s, method);
+        assert_eq!(a, b, "{}", method.name());
+    }
+    // A grid past one 128 MiB binding takes slabs, within the 8 storage buffers a stage.
+    let big = View::new(scene.camera.unwrap(), 1400, 1400);
+    let fits = engine.check_size(big.width, big.height, 1024, 4);
+    assert!(fits.is_ok(), "{fits:?}");
+}
+
+/// One frame recorded into the caller's encoder gives, once submitted, in the AO output texture,
+/// the image the blocking render gives.
+#[test]
+fn a_frame_recorded_into_the_callers_encoder_is_the_rendered_image() {
+    let (scene, view) = default_view(80, 60);
+    let mut r = Renderer::new(default_limits_context()).unwrap();
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let s = Settings { radius: 1.5, ..Settings::default() };
+    let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
+    r.encode(&mut encoder, &geometry, &view, &s, Method::Vsao).unwrap();
+    r.ctx.queue.submit([encoder.finish()]);
+    let out = r.ao_output().expect("an output after a frame");
+    assert_eq!((out.texture.width(), out.texture.height(), out.format), (80, 60, wgpu::TextureFormat::R32Float));
+    assert!(out.texture.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING));
+    let encoded = read_r32(&r.ctx, out.texture);
+    r.render(&geometry, &view, &s, Method::Vsao).unwrap();
+    let rendered = r.read_ao().unwrap();
+    let expected: Vec<f32> = rendered.value.iter().zip(&rendered.covered).map(|(&v, &c)| if c { v } else { 1.0 }).collect();
+    assert_eq!(encoded, expected);
+}
+
+/// After the first frame, frames with new views create no buffer and no texture, and the
+/// per-stage times come back through the ring without a wait inside vsao.
+#[test]
+fn frames_after_the_first_allocate_nothing() {
+    let (scene, view) = default_view(64, 48);
+    let mut r = Renderer::new(default_limits_context()).unwrap();
+    r.set_frame_timing(true);
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let s = Settings { radius: 1.5, ..Settings::default() };
+    let mut created = Vec::new();
+    let mut timed = None;
+    for frame in 0..8 {
+        let mut camera = view.camera;
+        camera.eye += Vec3::new(0.05 * frame as f32, 0.0, 0.0);
+        let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
+        r.encode(&mut encoder, &geometry, &View::new(camera, view.width, view.height), &s, Method::Vsao).unwrap();
+        r.ctx.queue.submit([encoder.finish()]);
+        created.push(r.ctx.created());
+        // The engine's own wait between frames (vsao never waits): lets the timestamps arrive.
+        r.ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+        timed = timed.or(r.frame_timings().filter(|_| r.ctx.has_timestamps()));
+    }
+    assert!(created.windows(2).skip(1).all(|w| w[0] == w[1]), "buffers and textures created after each frame: {created:?}");
+    if r.ctx.has_timestamps() {
+        let t = timed.expect("the timestamps of an earlier frame");
+        assert!(t.stage_ms("occlusion").unwrap() > 0.0, "{t:?}");
+    }
+}
+
+/// Long lists of marked texels are dispatched as rows of workgroups within the device's limit per
+/// dimension; capped at 2 workgroups a row, the image is the same.
+#[test]
+fn long_lists_are_dispatched_in_rows() {
+    let (scene, view) = default_view(64, 48);
+    let mut r = common::renderer();
+    let s = Settings { radius: 1.5, levels: 1, ..Settings::default() };
+    let whole = common::render_ao(&mut r, &scene.mesh, &view, &s, Method::Vsao);
+    r.set_max_dispatch_groups(2);
+    let rows = common::render_ao(&mut r, &scene.mesh, &view, &s, Method::Vsao);
+    assert_eq!(whole, rows);
+    let covered = whole.covered.iter().filter(|&&c| c).count();
+    assert!(covered > 2 * 64 * 2, "the list must need more than one row: {covered} texels");
+}
+
+/// The caller's uncaptured-error handler stays the caller's: vsao installs none on a device it
+/// did not create.
+#[test]
+fn the_callers_error_handler_stays_in_place() {
+    let ctx = default_limits_context();
+    let seen = Arc::new(AtomicUsize::new(0));
+    let count = seen.clone();
+    ctx.device.on_uncaptured_error(Arc::new(move |_| {
+        count.fetch_add(1, Ordering::SeqCst);
+    }));
+    let mut r = Renderer::new(ctx.clone()).unwrap();
+    let (scene, view) = default_view(32, 24);
+    let _: AoImage = common::render_ao(&mut r, &scene.mesh, &view, &Settings { radius: 1.5, ..Settings::default() }, Method::Vsao);
+    // An error of the caller's own: MAP_READ may only be combined with COPY_DST.
+    let _bad = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("invalid"),
+        size: 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    assert_eq!(seen.load(Ordering::SeqCst), 1, "the caller's handler saw its error");
+}
+
+/// The embed example (built with the tests) runs headless: a frame loop in its own encoder on a
+/// default-limits device, writing the shaded image.
+#[test]
+fn the_embed_example_runs_headless() {
+    // `cargo test` builds the examples beside the tests, as examples/embed-HASH: the newest is
+    // this build's.
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().and_then(|deps| deps.parent()).unwrap().join("examples");
+    let example = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("embed-") && e.path().extension().is_none())
+        .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok())
+        .map(|e| e.path())
+        .unwrap_or_else(|| panic!("no embed example in {} (cargo test builds the examples)", dir.display()));
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("embed.png");
+    let out = std::process::Command::new(&example).arg(&png).arg("5").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("5 frames"), "{stdout}");
+    let image = vsao::image_io::read_png(&png).unwrap();
+    let mean = image.value.iter().sum::<f32>() / image.value.len() as f32;
+    // The albedo's red, 0.8, darkened where the box meets the floor.
+    assert!(mean > 0.3 && mean < 0.8, "mean shaded value {mean}");
+}
