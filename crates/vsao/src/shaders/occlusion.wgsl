@@ -78,7 +78,9 @@ fn pyramid_offset(l: u32) -> u32 {
 
 // The first occupied bin of column `c` (level `l`; level 0 is the grid itself) in [b0, b1],
 // nearest first when `ascending`, else farthest first; -1 if none. In the tiled layout word w of a
-// column lies w planes after its word 0, so the column's address is found once.
+// column lies w planes after its word 0, so the column's address is found once. The loop breaks
+// rather than returns from its body, and tests its end at the bottom (most ranges are one word):
+// measured 383 against 409 ms for vsao-full's occlusion on lavapipe (bunny + floor, 512²).
 fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let w0 = b0 / 32u;
     let w1 = b1 / 32u;
@@ -86,7 +88,9 @@ fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let base = tiled_index(size, c, 0u);
     let plane = tiled_index(size, vec2u(0u), 1u);
     let offset = select(pyramid_offset(l), 0u, l == 0u);
-    for (var k = 0u; k <= w1 - w0; k++) {
+    var found = -1;
+    var k = 0u;
+    loop {
         let w = select(w1 - k, w0 + k, ascending);
         var word: u32;
         if PYRAMID_IN_GRID || l > 0u {
@@ -100,10 +104,15 @@ fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
         }
         let bits = word & range_mask(w, b0, b1);
         if bits != 0u {
-            return i32(w * 32u + select(firstLeadingBit(bits), firstTrailingBit(bits), ascending));
+            found = i32(w * 32u + select(firstLeadingBit(bits), firstTrailingBit(bits), ascending));
+            break;
+        }
+        k++;
+        if k > w1 - w0 {
+            break;
         }
     }
-    return -1;
+    return found;
 }
 
 // The tangent plane through a shaded point `p` with normal `n`, as the shaded point's traversals
