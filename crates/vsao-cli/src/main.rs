@@ -11,6 +11,13 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // The Vulkan loader's window-system probe connects to Wayland, whose library prints
+    // "error: XDG_RUNTIME_DIR is invalid or not set" on every run without a session. vsao opens
+    // no window: a runtime directory with no display socket makes the probe fail quietly, and
+    // stderr then carries only vsao's own lines. Set before any thread starts.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error,wgpu_hal=off")).format_timestamp(None).init();
     // A panic is a bug, but the user still gets one line, not a backtrace dump.
     std::panic::set_hook(Box::new(|info| {

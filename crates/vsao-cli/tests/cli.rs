@@ -75,3 +75,19 @@ fn render_voxelize_reference_compare() {
     assert!(m["pixels"].as_u64().unwrap() > 500 && m["mae"].as_f64().unwrap() < 0.5);
     assert!(dir.path().join("h.png").is_file());
 }
+
+/// Without a desktop session (no XDG_RUNTIME_DIR, as in CI), stderr carries only vsao's own
+/// lines: the Vulkan loader's Wayland probe stays quiet.
+#[test]
+fn stderr_carries_only_vsaos_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vsao"))
+        .env_remove("XDG_RUNTIME_DIR")
+        .args(["render", "default", "--size", "32x24", "-o"])
+        .arg(dir.path().join("ao.png"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.lines().all(|l| l.starts_with("vsao:")), "{stderr}");
+}

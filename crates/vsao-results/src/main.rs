@@ -128,6 +128,11 @@ pub struct Run {
 }
 
 fn main() {
+    // As vsao's CLI: without a session, the Vulkan loader's Wayland probe would print an error
+    // line on every run; a runtime directory with no display socket keeps it quiet.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     if let Err(e) = run_cli() {
         eprintln!("vsao-results: error: {e}");
         std::process::exit(if matches!(e, Error::Setting(_)) { 2 } else { 1 });

@@ -135,6 +135,78 @@ impl View {
         View { camera, width, height, view_from_world: camera.view_from_world(), clip_from_view: camera.clip_from_view(aspect) }
     }
 
+    /// A view from an engine's matrices. `view_from_world` must be rigid (a rotation and a
+    /// translation) and `clip_from_view` a symmetric, right-handed perspective onto wgpu's clip
+    /// space (view depth `near` → NDC z 0, `far` → 1) with the image's aspect ratio, as
+    /// `glam::camera::rh::proj::directx::perspective` makes (WebGPU's convention). Every pass
+    /// rebuilds view-space positions from the field of
+    /// view these imply, so the view is remade from the camera they describe, and matrices that
+    /// camera cannot reproduce are refused with what is wrong: an off-axis, orthographic,
+    /// reverse-Z or infinite-far projection, or a view matrix with scale or shear.
+    ///
+    /// ```
+    /// use vsao::glam::camera::rh::{proj::directx, view};
+    /// use vsao::glam::Vec3;
+    /// let look = view::look_at_mat4(Vec3::new(0.0, 2.0, 6.0), Vec3::ZERO, Vec3::Y);
+    /// let proj = directx::perspective(50f32.to_radians(), 640.0 / 480.0, 0.1, 100.0);
+    /// let view = vsao::View::from_matrices(look, proj, 640, 480).unwrap();
+    /// assert!((view.camera.fov_y_deg - 50.0).abs() < 1e-3);
+    /// let reverse_z = directx::perspective(50f32.to_radians(), 640.0 / 480.0, 100.0, 0.1);
+    /// assert!(vsao::View::from_matrices(look, reverse_z, 640, 480).is_err());
+    /// ```
+    pub fn from_matrices(view_from_world: Mat4, clip_from_view: Mat4, width: u32, height: u32) -> Result<View> {
+        let bad = |what: &str| Err(Error::Setting(format!("clip_from_view: {what}")));
+        if width == 0 || height == 0 {
+            return Err(Error::Setting(format!("view size {width}x{height}: width and height must be at least 1")));
+        }
+        let p = clip_from_view;
+        if !p.is_finite() {
+            return bad("not finite");
+        }
+        if p.z_axis.w != -1.0 || p.w_axis.w != 0.0 {
+            return bad(
+                "not a right-handed perspective (clip w must be −z_view): orthographic and left-handed projections are not supported",
+            );
+        }
+        if p.z_axis.x != 0.0 || p.z_axis.y != 0.0 || p.x_axis.y != 0.0 || p.y_axis.x != 0.0 {
+            return bad("an off-axis or sheared projection; the passes need a symmetric frustum");
+        }
+        // z_clip = a·z_view + b with a = far/(near − far), b = near·far/(near − far): a < −1 for
+        // any near < far; a = −1 is an infinite far plane and a > 0 reverse-Z.
+        let (a, b) = (p.z_axis.z, p.w_axis.z);
+        if a == -1.0 {
+            return bad("an infinite far plane; the depth bins need a finite far");
+        }
+        if a > -1.0 {
+            return bad("reverse-Z (near maps to 1); the passes take near to 0 and far to 1");
+        }
+        let (near, far) = (b / a, b / (a + 1.0));
+        let f = p.y_axis.y;
+        let aspect = width as f32 / height as f32;
+        if f <= 0.0 || ((p.x_axis.x * aspect) / f - 1.0).abs() > 1e-4 {
+            return bad("its aspect ratio is not the image's, or its y axis is flipped");
+        }
+        let m = view_from_world;
+        let r = glam::Mat3::from_mat4(m);
+        if (r.transpose() * r - glam::Mat3::IDENTITY).to_cols_array().iter().any(|e| e.abs() > 1e-4)
+            || (r.determinant() - 1.0).abs() > 1e-4
+            || m.row(3) != Vec4::W
+        {
+            return Err(Error::Setting("view_from_world: not a rotation and a translation (scale, shear or a mirror)".into()));
+        }
+        let eye = -(r.transpose() * m.w_axis.truncate());
+        let (up, back) = (r.row(1), r.row(2));
+        let camera = Camera { eye, target: eye - back, up, fov_y_deg: 2.0 * (1.0 / f).atan().to_degrees(), near, far };
+        camera.validate()?;
+        let view = View::new(camera, width, height);
+        // The camera must give back the caller's matrices, or the passes and the caller disagree.
+        let close = |x: Mat4, y: Mat4| x.abs_diff_eq(y, 1e-3 * y.to_cols_array().iter().fold(1.0f32, |m, e| m.max(e.abs())));
+        if !close(view.view_from_world, view_from_world) || !close(view.clip_from_view, clip_from_view) {
+            return Err(Error::Setting("view_from_world, clip_from_view: no camera vsao can rebuild gives these matrices".into()));
+        }
+        Ok(view)
+    }
+
     /// Half-extents of the image plane at view depth 1: `(tan(fov_x/2), tan(fov_y/2))`.
     pub fn tan_half_fov(&self) -> Vec2 {
         let ty = (0.5 * self.camera.fov_y_deg.to_radians()).tan();
@@ -183,6 +255,36 @@ impl View {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An engine's matrices give back the view vsao builds for the same camera; what vsao cannot
+    /// rebuild is refused by name.
+    #[test]
+    fn views_from_matrices_round_trip_and_refuse_what_they_cannot_rebuild() {
+        let cam = camera();
+        let own = View::new(cam, 320, 200);
+        let view = View::from_matrices(own.view_from_world, own.clip_from_view, 320, 200).unwrap();
+        assert!(view.view_from_world.abs_diff_eq(own.view_from_world, 1e-5));
+        assert!(view.clip_from_view.abs_diff_eq(own.clip_from_view, 1e-4));
+        assert!((view.camera.near - cam.near).abs() < 1e-4 && (view.camera.far - cam.far).abs() < 1e-2);
+        assert!(view.ray_vs(Vec2::new(3.5, 7.5)).abs_diff_eq(own.ray_vs(Vec2::new(3.5, 7.5)), 1e-5));
+        // glam's own constructors, as engines use them.
+        use glam::camera::rh::{proj::directx, view::look_at_mat4};
+        let look = look_at_mat4(cam.eye, cam.target, cam.up);
+        let proj = directx::perspective(cam.fov_y_deg.to_radians(), 1.6, cam.near, cam.far);
+        assert!(View::from_matrices(look, proj, 320, 200).is_ok());
+        let refused = |v: Mat4, p: Mat4, w: u32, h: u32| View::from_matrices(v, p, w, h).unwrap_err().to_string();
+        let reverse = directx::perspective(cam.fov_y_deg.to_radians(), 1.6, cam.far, cam.near);
+        assert!(refused(look, reverse, 320, 200).contains("reverse-Z"));
+        let infinite = directx::perspective_infinite(cam.fov_y_deg.to_radians(), 1.6, cam.near);
+        assert!(refused(look, infinite, 320, 200).contains("infinite"));
+        let ortho = directx::orthographic(-1.0, 1.0, -1.0, 1.0, cam.near, cam.far);
+        assert!(refused(look, ortho, 320, 200).contains("orthographic"));
+        let mut off_axis = proj;
+        off_axis.z_axis.x = 0.1;
+        assert!(refused(look, off_axis, 320, 200).contains("off-axis"));
+        assert!(refused(look, proj, 200, 200).contains("aspect"));
+        assert!(refused(look * Mat4::from_scale(Vec3::splat(2.0)), proj, 320, 200).contains("view_from_world"));
+    }
 
     fn camera() -> Camera {
         Camera { eye: Vec3::new(1.0, 2.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 50.0, near: 0.5, far: 20.0 }
