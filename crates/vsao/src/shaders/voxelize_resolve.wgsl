@@ -7,6 +7,18 @@
 
 const WORKGROUP: u32 = 8u;
 
+// The running XOR of a word's bits from bin 0 up (five shift-XORs), continued from `carry`, the
+// parity of everything before the word (all ones or all zeros).
+fn prefix_xor(word: u32, carry: u32) -> u32 {
+    var x = word;
+    x ^= x << 1u;
+    x ^= x << 2u;
+    x ^= x << 4u;
+    x ^= x << 8u;
+    x ^= x << 16u;
+    return x ^ carry;
+}
+
 // Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
 // along depth. Within a word the prefix XOR takes five shift-XORs; the carry into the next word
 // is the parity of everything before it.
@@ -17,13 +29,7 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
     }
     var carry = 0u;
     for (var w = 0u; w < frame.bins / 32u; w++) {
-        var x = voxel_load(id.xy, w);
-        x ^= x << 1u;
-        x ^= x << 2u;
-        x ^= x << 4u;
-        x ^= x << 8u;
-        x ^= x << 16u;
-        x ^= carry;
+        let x = prefix_xor(voxel_load(id.xy, w), carry);
         voxel_store(id.xy, w, x);
         carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
     }
@@ -86,14 +92,8 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     var carry = 0u;
     for (var w = w_lo; w <= w_hi; w++) {
         let i = voxel_index(frame, px, w);
-        var x = scratch[i];
+        var x = prefix_xor(scratch[i], carry);
         scratch[i] = 0u;
-        x ^= x << 1u;
-        x ^= x << 2u;
-        x ^= x << 4u;
-        x ^= x << 8u;
-        x ^= x << 16u;
-        x ^= carry;
         carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
         // Keep the bins below the tail.
         if tail <= w * 32u {
