@@ -15,6 +15,7 @@ pub struct DenoisePass {
 }
 
 /// The two bind groups of one G-buffer and AO pair: visibility → scratch, scratch → visibility.
+#[derive(Clone)]
 pub struct DenoiseGroups {
     pub forth: wgpu::BindGroup,
     pub back: wgpu::BindGroup,

@@ -23,6 +23,7 @@ pub struct DepthFitPass {
 }
 
 /// The fit's buffer and its bind group over one depth texture.
+#[derive(Clone)]
 pub struct DepthFitTargets {
     pub buffer: wgpu::Buffer,
     pub group: wgpu::BindGroup,

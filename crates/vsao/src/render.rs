@@ -230,6 +230,18 @@ struct Targets {
     union_scratch: Option<UnionScratch>,
     /// The view fit over vsao's own G-buffer.
     depth_fit: DepthFitTargets,
+    /// The bind groups over the last caller's G-buffer (`render_with_gbuffer`).
+    external: Option<ExternalGroups>,
+}
+
+/// Bind groups over a caller's G-buffer textures, kept while the same textures come back.
+#[derive(Clone)]
+struct ExternalGroups {
+    depth: wgpu::Texture,
+    normal: wgpu::Texture,
+    inputs: wgpu::BindGroup,
+    denoise: DenoiseGroups,
+    fit: DepthFitTargets,
 }
 
 impl Renderer {
@@ -487,6 +499,7 @@ impl Renderer {
                 ),
                 union_scratch: None,
                 depth_fit,
+                external: None,
             }
         })?;
         self.targets = Some(targets);
@@ -714,19 +727,28 @@ impl Renderer {
             Ok(())
         };
         // The paper's pipeline, in order.
-        let external_inputs = match external {
+        let external_groups = match external {
             None => {
                 self.gbuffer_pass.record(encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
                 cut(encoder, "gbuffer")?;
                 None
             }
-            Some((depth_vs, normal_vs)) => Some((
-                self.grid_passes.occlusion.inputs(ctx, depth_vs, normal_vs, &t.visibility),
-                self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
-            )),
+            Some((depth_vs, normal_vs)) => {
+                // Made for a caller's textures once, and again only when they change.
+                if !t.external.as_ref().is_some_and(|e| &e.depth == depth_vs && &e.normal == normal_vs) {
+                    t.external = Some(ExternalGroups {
+                        depth: depth_vs.clone(),
+                        normal: normal_vs.clone(),
+                        inputs: self.grid_passes.occlusion.inputs(ctx, depth_vs, normal_vs, &t.visibility),
+                        denoise: self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
+                        fit: self.depth_fit_pass.targets(ctx, depth_vs),
+                    });
+                }
+                t.external.clone()
+            }
         };
         let fit_view = settings.depth_range == DepthRange::FitView && method.is_none_or(|m| m.uses_voxels());
-        let external_fit = external.filter(|_| fit_view).map(|(depth_vs, _)| self.depth_fit_pass.targets(ctx, depth_vs));
+        let external_fit = external_groups.as_ref().filter(|_| fit_view).map(|e| e.fit.clone());
         let fit_targets = external_fit.as_ref().unwrap_or(&t.depth_fit);
         if fit_view {
             let cam = view.camera;
@@ -735,8 +757,8 @@ impl Renderer {
             self.depth_fit_pass.record(ctx, encoder, &t.frame_group, &t.frame_buffer, fit_targets, size, nearest, cam.far, &mut self.timer);
             cut(encoder, "gbuffer")?;
         }
-        let inputs = external_inputs.as_ref().map_or(&t.occlusion_inputs, |e| &e.0);
-        let denoise_groups = external_inputs.as_ref().map_or(&t.denoise_groups, |e| &e.1);
+        let inputs = external_groups.as_ref().map_or(&t.occlusion_inputs, |e| &e.inputs);
+        let denoise_groups = external_groups.as_ref().map_or(&t.denoise_groups, |e| &e.denoise);
         let size = (t.width, t.height);
         if method.is_none_or(|m| m.uses_voxels()) {
             let target = t.dummy_target.create_view(&Default::default());

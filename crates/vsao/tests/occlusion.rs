@@ -117,6 +117,15 @@ fn callers_gbuffer_gives_the_same_ao() {
     r.ctx.queue.submit([enc.finish()]);
     r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
     assert_eq!(r.read_ao().unwrap(), own);
+    // The same textures again: their bind groups and the fit's buffer are kept. A blocking frame
+    // reads back the fitted bin range and, where the adapter has them, the timestamps, each
+    // through a staging buffer; that is all it creates.
+    let fit = Settings { depth_range: vsao::settings::DepthRange::FitView, ..s };
+    r.render_with_gbuffer(&geometry, &view, &fit, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
+    let (buffers, textures) = r.ctx.created();
+    r.render_with_gbuffer(&geometry, &view, &fit, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
+    let readbacks = 1 + r.ctx.has_timestamps() as u64;
+    assert_eq!(r.ctx.created(), (buffers + readbacks, textures), "a frame over the same G-buffer creates only its read-backs");
     // A G-buffer of the wrong size is refused with a clear error.
     let small = vsao::gbuffer::GBuffer::new(&r.ctx, 32, 32);
     let err = r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &small.depth_vs, &small.normal_vs).unwrap_err();
