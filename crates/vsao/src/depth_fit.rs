@@ -8,13 +8,13 @@
 //! host reads it after the frame for its stats.
 
 use crate::frame::{BinRange, FrameUniforms};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, storage_buffer_entry, texture_entry, GpuContext};
+use crate::gpu::{compute_pipeline, storage_buffer_entry, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 
 /// Bytes of the fit buffer: min and max depth bits, then the fitted near and far.
 const FIT_BYTES: u64 = 16;
-/// Pixels one thread of the reduction covers along each axis (depth_fit.wgsl's `BLOCK`).
-const BLOCK: u32 = 4;
+/// Pixels one thread of the reduction covers along each axis (`DEPTH_FIT_BLOCK` in the shaders).
+pub const BLOCK: u32 = 4;
 
 pub struct DepthFitPass {
     pub layout: wgpu::BindGroupLayout,
@@ -46,15 +46,7 @@ impl DepthFitPass {
             immediate_size: 0,
         });
         let pipeline = |entry: &str| compute_pipeline(ctx, &format!("vsao_depth_fit_{entry}_pipeline"), &pipeline_layout, &module, entry);
-        let reduce = compute_pipeline_with_constants(
-            ctx,
-            "vsao_depth_fit_reduce_pipeline",
-            &pipeline_layout,
-            &module,
-            "reduce",
-            &[("BLOCK", BLOCK as f64)],
-        );
-        DepthFitPass { reduce, finish: pipeline("finish"), layout }
+        DepthFitPass { reduce: pipeline("reduce"), finish: pipeline("finish"), layout }
     }
 
     /// The fit's buffer and bind group over `depth_vs`.

@@ -216,7 +216,7 @@ impl GpuContext {
     }
 }
 
-/// Compute workgroup edge, pixels; must equal `WORKGROUP` in the shaders.
+/// Compute workgroup edge, pixels; the shaders get it as `WORKGROUP` (`shared_wgsl`).
 pub(crate) const WORKGROUP: u32 = 8;
 
 /// Records one timed compute pass of `pipeline` with a thread per pixel of a `size` image, bind

@@ -58,13 +58,44 @@ pub use settings::Settings;
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).
 pub use wgpu;
 
-/// A pass's WGSL source: `shaders/common.wgsl` (frame constants, projection, bin math, voxel
-/// layout) followed by the pass's own file, joined at compile time.
+/// The constants the host and the shaders share, as WGSL declarations: every module starts with
+/// them, so each has one definition, on the Rust side.
+#[doc(hidden)]
+pub fn shared_wgsl() -> String {
+    let u32s = [
+        ("WORKGROUP", gpu::WORKGROUP),
+        ("LIST_WORKGROUP", multires::LIST_WORKGROUP),
+        ("MAX_LEVELS", settings::MAX_LEVELS),
+        ("COVERED", multires::COVERED),
+        ("VALID", multires::VALID),
+        ("MARKED", multires::MARKED),
+        ("TILE", voxelize::TILE),
+        ("TRAVERSAL_EXACT", frame::TRAVERSAL_EXACT),
+        ("TRAVERSAL_STEPS", frame::TRAVERSAL_STEPS),
+        ("ESTIMATOR_AREA", frame::ESTIMATOR_AREA),
+        ("ESTIMATOR_VISIBILITY", frame::ESTIMATOR_VISIBILITY),
+        ("DEPTH_FIT_BLOCK", depth_fit::BLOCK),
+    ];
+    let mut out = String::from("// Shared with the host (lib.rs, shared_wgsl).\n");
+    for (name, value) in u32s {
+        out.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    out.push_str(&format!("const DEPTH_SUBSTEPS: f32 = {:?};\n", voxelize::DEPTH_SUBSTEPS));
+    out
+}
+
+/// A pass's WGSL source: the shared constants ([`shared_wgsl`]), `shaders/common.wgsl` (frame
+/// constants, projection, bin math, voxel layout) and the pass's own file.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! shader_source {
     ($file:literal) => {
-        std::borrow::Cow::Borrowed(concat!(include_str!("shaders/common.wgsl"), "\n", include_str!(concat!("shaders/", $file))))
+        std::borrow::Cow::<'static, str>::Owned(format!(
+            "{}\n{}\n{}",
+            $crate::shared_wgsl(),
+            include_str!("shaders/common.wgsl"),
+            include_str!(concat!("shaders/", $file))
+        ))
     };
     // With the voxel grid's bindings and accessors for a slab count (voxelize::slab_wgsl)
     // appended: WGSL's module-scope declarations may come in any order.

@@ -23,11 +23,11 @@ use crate::timing::GpuTimer;
 
 /// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
 pub const TEXEL_BYTES: u64 = 16;
-/// Threads per workgroup of the passes over lists (common.wgsl's LIST_WORKGROUP).
+/// Threads per workgroup of the passes over lists; the shaders get it as `LIST_WORKGROUP`.
 pub const LIST_WORKGROUP: u32 = 64;
 /// Bytes of one level's indirect dispatch arguments: x, y, z.
 pub const DISPATCH_BYTES: u64 = 12;
-/// Texel flags; must equal those in common.wgsl.
+/// Texel flags; the shaders get them under the same names (`shared_wgsl`).
 pub const COVERED: u32 = 1;
 pub const VALID: u32 = 2;
 pub const MARKED: u32 = 4;

@@ -93,7 +93,7 @@ pub const MAX_SLABS: u32 = 8;
 /// could differ between neighbouring pixels at different depths. (On lavapipe the occlusion stage
 /// measured the same either way, within the machine's noise.)
 pub const SINGLE_BINDING_BYTES: u64 = 128 << 20;
-/// Depth snapping, in steps per bin; must equal `DEPTH_SUBSTEPS` in common.wgsl.
+/// Depth snapping, in steps per bin; the shaders get it as `DEPTH_SUBSTEPS` (`shared_wgsl`).
 pub const DEPTH_SUBSTEPS: f32 = 256.0;
 
 /// How the bits of a grid are spread over the slabs; see the module docs.
@@ -107,7 +107,7 @@ pub struct VoxelLayout {
     pub words_per_slab: u32,
 }
 
-/// Side of the pixel tiles of the word-major layout; must equal `TILE` in common.wgsl.
+/// Side of the pixel tiles of the word-major layout; the shaders get it as `TILE` (`shared_wgsl`).
 pub const TILE: u32 = 4;
 
 /// Index of word `w` of column `(x, y)` in a tiled, word-major grid of `size` columns: the CPU
@@ -215,8 +215,8 @@ impl LayerExtent {
     }
 }
 
-/// Side of `resolve_union`'s workgroups; must equal `WORKGROUP` in voxelize.wgsl.
-const UNION_WORKGROUP: u32 = 8;
+/// Side of `resolve_union`'s workgroups: the shaders' `WORKGROUP`.
+const UNION_WORKGROUP: u32 = crate::gpu::WORKGROUP;
 
 /// Stride of the per-layer extents in their uniform buffer: WebGPU's default
 /// `min_uniform_buffer_offset_alignment`.

@@ -32,10 +32,9 @@ struct Frame {
     _pad: vec2u,
 }
 
-// Depths are snapped to 1/DEPTH_SUBSTEPS of a bin before binning, as rasterizers snap vertices to
+// Depths are snapped to 1/DEPTH_SUBSTEPS (shared with the host) of a bin before binning, as rasterizers snap vertices to
 // sub-pixel steps: geometry exactly on a bin centre then bins the same way whatever the last bit
 // of its interpolated depth, so the GPU grid matches its CPU model bit for bit.
-const DEPTH_SUBSTEPS: f32 = 256.0;
 
 fn bin_size(frame: Frame) -> f32 {
     return (frame.bin_far - frame.bin_near) / f32(frame.bins);
@@ -63,7 +62,6 @@ fn bin_of_depth(frame: Frame, depth_vs: f32) -> i32 {
 // one 64-byte line holds one word of a 4 × 4 block of neighbouring pixels, which a traversal
 // crossing them reads in turn. Word `w` of pixel `px` lives in slab w / words_per_slab at
 // tiled_index(size, px, w % words_per_slab).
-const TILE: u32 = 4u;
 
 // Index of word `w` of column `c` in a tiled, word-major grid of `size` columns:
 // ((w·T + tile)·TILE² + (c.y % TILE)·TILE + c.x % TILE), with T = ⌈W/TILE⌉·⌈H/TILE⌉ tiles and
@@ -194,14 +192,12 @@ struct Level {
     _pad0: u32,
 }
 
-// Most levels, and the workgroup size of passes over a level's list of marked texels.
-const MAX_LEVELS: u32 = 8u;
-const LIST_WORKGROUP: u32 = 64u;
+// MAX_LEVELS (most levels), LIST_WORKGROUP (the workgroup size of passes over a level's list of
+// marked texels) and the flags below are shared with the host (lib.rs, shared_wgsl).
 
-// Flags, stored as small exact integers in w.
-const COVERED: u32 = 1u;   // some pixel of the texel has geometry
-const VALID: u32 = 2u;     // the texel is smooth enough at this level: its AO is defined here
-const MARKED: u32 = 4u;    // AO is computed at this level (valid here, not valid one level up)
+// Flags, stored as small exact integers in w: COVERED (some pixel of the texel has geometry),
+// VALID (the texel is smooth enough at this level: its AO is defined here), MARKED (AO is computed
+// at this level: valid here, not valid one level up).
 
 // Index in the multiresolution buffer of texel `t` of the level at `offset` with `size` texels.
 fn texel_index(offset: u32, size: vec2u, t: vec2u) -> u32 {

@@ -12,7 +12,6 @@
 @group(1) @binding(2) var ao_in: texture_2d<f32>;
 @group(1) @binding(3) var ao_out: texture_storage_2d<r32float, write>;
 
-const WORKGROUP: u32 = 8u;
 // A neighbour counts fully when its distance from the centre's tangent plane is 0, and not at all
 // from this fraction of its distance to the centre on: a tilted plane keeps every neighbour, a
 // depth edge (plane distance about the distance itself) keeps none.

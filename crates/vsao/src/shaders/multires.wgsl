@@ -14,7 +14,6 @@
 @group(2) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 @group(2) @binding(4) var<storage, read_write> dispatch: array<u32>;
 
-const WORKGROUP: u32 = 8u;
 // AO of a texel not yet computed or upsampled: out of [0, 1], so that reading one by mistake
 // shows in the result (the tests check that none does).
 const NOT_COMPUTED: f32 = -1.0;

@@ -21,14 +21,11 @@
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
-const WORKGROUP: u32 = 8u;
 // How a direction is tested and how a blocked one counts: pipeline constants, so that each
 // pipeline holds only its own path (occlusion.rs, Variant). Their values are frame.rs's
-// TRAVERSAL_* and ESTIMATOR_*.
+// TRAVERSAL_* and ESTIMATOR_*, declared for every module with the other shared constants.
 override TRAVERSAL: u32 = 0u;
 override ESTIMATOR: u32 = 1u;
-const ESTIMATOR_AREA: u32 = 0u;
-const TRAVERSAL_EXACT: u32 = 0u;
 // Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
 // coarse cells skip empty space, so this bound is not met in practice; the test entry reports each
 // traversal's cells, and tests/traversal.rs checks that none reached it.

@@ -14,7 +14,6 @@
 // The pyramid's buffer (its own at group 2, binding 1, or the grid's first slab), read and written
 // through pyramid_word(i) and pyramid_store(i, value), declared with the slabs.
 
-const WORKGROUP: u32 = 8u;
 
 // One thread per column of the target level: each word is the OR of that word of the 2 × 2
 // child columns. The children are clamped to the level below, so that at an odd edge a child

@@ -7,7 +7,6 @@
 @group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(1) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
-const WORKGROUP: u32 = 8u;
 
 // View depth at a pixel-space point, 0 off screen and on background (no surface known there).
 fn depth_at(q_px: vec2f) -> f32 {

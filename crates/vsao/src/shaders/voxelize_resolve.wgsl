@@ -5,7 +5,6 @@
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
-const WORKGROUP: u32 = 8u;
 
 // The running XOR of a word's bits from bin 0 up (five shift-XORs), continued from `carry`, the
 // parity of everything before the word (all ones or all zeros).
