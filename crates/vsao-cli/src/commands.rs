@@ -602,22 +602,24 @@ fn bench(a: BenchArgs) -> Result<()> {
         None
     };
     let mut runs = Vec::new();
+    // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
+    // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.
+    let mut gtao = Vec::new();
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
-        let run = vsao::bench::time_frames(&mut r, &geometry, view, &s, method, WARMUP_FRAMES, a.frames)?;
+        let run = if method.uses_voxels() {
+            let (run, g, ratio) = vsao::bench::time_against(&mut r, &geometry, view, &s, method, Method::Gtao, WARMUP_FRAMES, a.frames)?;
+            gtao.push((g, ratio));
+            run
+        } else {
+            vsao::bench::time_frames(&mut r, &geometry, view, &s, method, WARMUP_FRAMES, a.frames)?
+        };
         let mae = match &reference {
             Some(rt) => Some(compare(&r.read_ao()?, &rt.image, None)?.mae),
             None => None,
         };
         runs.push((run, mae));
     }
-    // GTAO on the same G-buffer, radius, guard band and denoiser, in the same run: the ratio
-    // survives a noisy machine where absolute times do not.
-    let gtao = if method.uses_voxels() {
-        Some(vsao::bench::time_frames(&mut r, &geometry, view, &base, Method::Gtao, WARMUP_FRAMES, a.frames)?)
-    } else {
-        None
-    };
     // The table goes to standard output, or to stderr when the JSON does (`--json -`).
     let mut t = String::new();
     let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
@@ -661,13 +663,16 @@ fn bench(a: BenchArgs) -> Result<()> {
         let _ = write!(t, "{:>26}", cell(run.wall));
     }
     let _ = writeln!(t);
-    if let Some(g) = &gtao {
+    if !gtao.is_empty() {
         let _ = write!(t, "{:<10}", "/ gtao");
-        for (run, _) in &runs {
-            let _ = write!(t, "{:>26}", format!("{:.2}x", run.wall.median / g.wall.median));
+        for (_, ratio) in &gtao {
+            let _ = write!(t, "{:>26}", format!("{:.2}x [{:.2}-{:.2}]", ratio.median, ratio.min, ratio.max));
         }
-        let _ = writeln!(t);
-        let _ = writeln!(t, "gtao, same run: wall {} ms (median of frames, as above)", cell(g.wall));
+        let _ = write!(t, "\n{:<10}", "gtao wall");
+        for (g, _) in &gtao {
+            let _ = write!(t, "{:>26}", cell(g.wall));
+        }
+        let _ = writeln!(t, "\n(gtao's frames interleaved with vsao's; / gtao: the median of the frame pairs' ratios)");
     }
     let _ = writeln!(t, "wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
     for st in STAGES {
@@ -717,17 +722,19 @@ fn bench(a: BenchArgs) -> Result<()> {
                 if let Some(m) = mae {
                     j["mae_vs_reference"] = json!(m);
                 }
-                if let Some(g) = &gtao {
-                    j["wall_ratio_to_gtao"] = json!(run.wall.median / g.wall.median);
-                }
                 j
             })
             .collect();
         let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
                            "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": base.guard_band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                            "frames": a.frames, "runs": runs_json});
-        if let Some(g) = &gtao {
-            j["gtao_wall_ms"] = json!(g.wall.median);
+        if !gtao.is_empty() {
+            let runs = j["runs"].as_array_mut().expect("runs is an array");
+            for (run, (g, ratio)) in runs.iter_mut().zip(&gtao) {
+                run["gtao_wall_ms"] = json!(g.wall.median);
+                run["wall_ratio_to_gtao"] = json!(ratio.median);
+                run["wall_ratio_to_gtao_min_max"] = json!([ratio.min, ratio.max]);
+            }
         }
         if let Some(rt) = &reference {
             j["reference_ms"] = json!(rt.total_ms());

@@ -83,6 +83,55 @@ fn find(stages: &[(&'static str, Spread)], name: &str) -> Spread {
     stages.iter().find(|(n, _)| *n == name).map(|(_, s)| *s).unwrap_or(Spread { median: 0.0, min: 0.0, max: 0.0 })
 }
 
+/// One timed frame: its timestamps, its wall-clock time and each stage's.
+struct Sample {
+    timings: StageTimings,
+    wall: f64,
+    stage_wall: std::collections::BTreeMap<&'static str, f64>,
+}
+
+fn sample(r: &mut Renderer, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Method) -> Result<Sample> {
+    let t0 = Instant::now();
+    let stats = r.render(geometry, view, settings, method)?;
+    Ok(Sample { timings: stats.timings, wall: t0.elapsed().as_secs_f64() * 1e3, stage_wall: stats.stage_wall_ms.unwrap_or_default() })
+}
+
+/// Runs `f` with the stages submitted one by one, so that each stage's timestamps hold its own
+/// work only, after checking what benchmarks need.
+fn serialized<T>(r: &mut Renderer, frames: u32, f: impl FnOnce(&mut Renderer) -> Result<T>) -> Result<T> {
+    if !r.ctx.has_timestamps() {
+        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which benchmarks need".into() });
+    }
+    if frames == 0 {
+        return Err(Error::Setting("--frames must be at least 1".into()));
+    }
+    r.set_serialize_stages(true);
+    let result = f(r);
+    r.set_serialize_stages(false);
+    result
+}
+
+fn summarize(r: &Renderer, view: &View, settings: &Settings, method: Method, samples: &[Sample]) -> BenchRun {
+    let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&samples.iter().map(|s| f(&s.timings)).collect::<Vec<_>>());
+    let stages = STAGES.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
+    let total = spread(&|t| t.total_ms().unwrap_or(0.0));
+    let stages_wall = STAGES
+        .iter()
+        .map(|&st| (st, Spread::of(&samples.iter().map(|s| s.stage_wall.get(st).copied().unwrap_or(0.0)).collect::<Vec<_>>())))
+        .collect();
+    BenchRun {
+        settings: *settings,
+        method,
+        width: view.width,
+        height: view.height,
+        stages,
+        total,
+        wall: Spread::of(&samples.iter().map(|s| s.wall).collect::<Vec<_>>()),
+        stages_wall,
+        wall_is_headline: r.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu,
+    }
+}
+
 /// Renders `warmup` untimed frames, then `frames` timed ones. Needs timestamp queries.
 pub fn time_frames(
     r: &mut Renderer,
@@ -93,51 +142,42 @@ pub fn time_frames(
     warmup: u32,
     frames: u32,
 ) -> Result<BenchRun> {
-    if !r.ctx.has_timestamps() {
-        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which benchmarks need".into() });
-    }
-    if frames == 0 {
-        return Err(Error::Setting("--frames must be at least 1".into()));
-    }
-    // Stages submitted one by one, so that each stage's timestamps hold its own work only.
-    r.set_serialize_stages(true);
-    let result = (|| {
+    let samples = serialized(r, frames, |r| {
         for _ in 0..warmup {
             r.render(geometry, view, settings, method)?;
         }
-        let mut timings: Vec<StageTimings> = Vec::new();
-        let mut wall = Vec::new();
-        let mut stage_wall = Vec::new();
-        for _ in 0..frames {
-            let t0 = Instant::now();
-            let stats = r.render(geometry, view, settings, method)?;
-            wall.push(t0.elapsed().as_secs_f64() * 1e3);
-            timings.push(stats.timings);
-            stage_wall.push(stats.stage_wall_ms.unwrap_or_default());
+        (0..frames).map(|_| sample(r, geometry, view, settings, method)).collect::<Result<Vec<_>>>()
+    })?;
+    Ok(summarize(r, view, settings, method, &samples))
+}
+
+/// `method` against `baseline` on the same view and settings, their frames interleaved (one of
+/// each in turn, after `warmup` of each), so that both meet the same machine: on a CPU adapter
+/// a machine's load drifts over seconds. Returns both runs and the median of the frame pairs'
+/// wall-clock ratios, method over baseline.
+#[allow(clippy::too_many_arguments)]
+pub fn time_against(
+    r: &mut Renderer,
+    geometry: &SceneGeometry,
+    view: &View,
+    settings: &Settings,
+    method: Method,
+    baseline: Method,
+    warmup: u32,
+    frames: u32,
+) -> Result<(BenchRun, BenchRun, Spread)> {
+    let pairs = serialized(r, frames, |r| {
+        for _ in 0..warmup {
+            r.render(geometry, view, settings, method)?;
+            r.render(geometry, view, settings, baseline)?;
         }
-        Ok((timings, wall, stage_wall))
-    })();
-    r.set_serialize_stages(false);
-    let (timings, wall, stage_wall) = result?;
-    let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&timings.iter().map(f).collect::<Vec<_>>());
-    let stages = STAGES.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
-    let total = spread(&|t| t.total_ms().unwrap_or(0.0));
-    let stages_wall = STAGES
-        .iter()
-        .map(|&st| (st, Spread::of(&stage_wall.iter().map(|w| w.get(st).copied().unwrap_or(0.0)).collect::<Vec<_>>())))
-        .collect();
-    let wall_is_headline = r.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu;
-    Ok(BenchRun {
-        settings: *settings,
-        method,
-        width: view.width,
-        height: view.height,
-        stages,
-        total,
-        wall: Spread::of(&wall),
-        stages_wall,
-        wall_is_headline,
-    })
+        (0..frames)
+            .map(|_| Ok((sample(r, geometry, view, settings, method)?, sample(r, geometry, view, settings, baseline)?)))
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let ratio = Spread::of(&pairs.iter().map(|(m, b)| m.wall / b.wall).collect::<Vec<_>>());
+    let (ms, bs): (Vec<Sample>, Vec<Sample>) = pairs.into_iter().unzip();
+    Ok((summarize(r, view, settings, method, &ms), summarize(r, view, settings, baseline, &bs), ratio))
 }
 
 /// The reference's cost for a view: BVH build plus tracing, wall-clock on the CPU.
