@@ -8,9 +8,12 @@ use std::time::Instant;
 use crate::camera::View;
 use crate::error::{Error, Result};
 use crate::geometry::SceneGeometry;
+#[cfg(feature = "reference")]
 use crate::image_io::AoImage;
+#[cfg(feature = "reference")]
 use crate::reference::RayScene;
 use crate::render::{Method, Renderer};
+#[cfg(feature = "reference")]
 use crate::scene::Mesh;
 use crate::settings::Settings;
 use crate::timing::{StageTimings, STAGES};
@@ -181,6 +184,7 @@ pub fn time_against(
 }
 
 /// The reference's cost for a view: BVH build plus tracing, wall-clock on the CPU.
+#[cfg(feature = "reference")]
 pub struct ReferenceTiming {
     pub build_ms: f64,
     pub trace_ms: f64,
@@ -188,6 +192,7 @@ pub struct ReferenceTiming {
     pub image: AoImage,
 }
 
+#[cfg(feature = "reference")]
 impl ReferenceTiming {
     pub fn total_ms(&self) -> f64 {
         self.build_ms + self.trace_ms
@@ -198,6 +203,7 @@ impl ReferenceTiming {
 }
 
 /// Builds the reference's BVH and traces `spp` rays per pixel, timing both.
+#[cfg(feature = "reference")]
 pub fn time_reference(mesh: &Mesh, view: &View, spp: u32, radius: f32, seed: u32) -> Result<ReferenceTiming> {
     let t0 = Instant::now();
     let scene = RayScene::new(mesh)?;

@@ -134,10 +134,12 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+#[cfg(feature = "images")]
 fn png_err(e: png::EncodingError) -> std::io::Error {
     std::io::Error::other(e)
 }
 
+#[cfg(feature = "images")]
 fn write_png(path: &Path, width: u32, height: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) -> Result<()> {
     write_atomic(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
@@ -150,11 +152,13 @@ fn write_png(path: &Path, width: u32, height: u32, color: png::ColorType, depth:
 }
 
 /// Quantizes [0, 1] to 16 bits, rounding to nearest.
+#[cfg(feature = "images")]
 fn to_u16(v: f32) -> u16 {
     (v.clamp(0.0, 1.0) * 65535.0).round() as u16
 }
 
 /// Writes an AO image as a 16-bit grey + alpha PNG (big-endian samples, as PNG stores them).
+#[cfg(feature = "images")]
 pub fn write_ao_png(path: &Path, img: &AoImage) -> Result<()> {
     let mut data = Vec::with_capacity(img.value.len() * 4);
     for (&v, &c) in img.value.iter().zip(&img.covered) {
@@ -165,11 +169,13 @@ pub fn write_ao_png(path: &Path, img: &AoImage) -> Result<()> {
 }
 
 /// Writes an 8-bit RGB PNG (debug views, shaded images).
+#[cfg(feature = "images")]
 pub fn write_rgb_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
     write_png(path, width, height, png::ColorType::Rgb, png::BitDepth::Eight, rgb)
 }
 
 /// Writes an image as float channels `Y` (value) and `A` (coverage) in OpenEXR.
+#[cfg(feature = "images")]
 pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
     use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
     let w = img.width as usize;
@@ -186,6 +192,7 @@ pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
 
 /// Reads an EXR written by [`write_exr`] (or any EXR with a `Y`, `Z` or `R` channel; an `A`
 /// channel, if present, gives coverage, else a value of 0 means background).
+#[cfg(feature = "images")]
 pub fn read_exr(path: &Path) -> Result<AoImage> {
     let image = exr::prelude::read_first_flat_layer_from_file(path).map_err(|e| Error::io(path, format!("not a readable EXR: {e}")))?;
     let layer = &image.layer_data;
@@ -208,17 +215,20 @@ pub fn read_exr(path: &Path) -> Result<AoImage> {
 
 /// Reads a PNG as an AO image: the first channel is the value (scaled to [0, 1]); alpha, if
 /// present, is coverage (> half = covered), else every pixel is covered.
+#[cfg(feature = "images")]
 pub fn read_png(path: &Path) -> Result<AoImage> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     decode_png(std::io::BufReader::new(file), path)
 }
 
 /// As [`read_png`], from the bytes of a PNG in memory (standard output, say).
+#[cfg(feature = "images")]
 pub fn read_png_bytes(bytes: &[u8]) -> Result<AoImage> {
     decode_png(std::io::Cursor::new(bytes), Path::new("PNG bytes"))
 }
 
 /// Decodes a PNG from `source`; errors name `path`.
+#[cfg(feature = "images")]
 fn decode_png<R: std::io::BufRead + std::io::Seek>(source: R, path: &Path) -> Result<AoImage> {
     let mut decoder = png::Decoder::new(source);
     decoder.set_transformations(png::Transformations::EXPAND);

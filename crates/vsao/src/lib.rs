@@ -38,6 +38,7 @@ pub mod image_io;
 pub mod multires;
 pub mod occlusion;
 pub mod pyramid;
+#[cfg(feature = "reference")]
 pub mod reference;
 pub mod render;
 pub mod sampling;

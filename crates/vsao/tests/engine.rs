@@ -170,3 +170,21 @@ fn the_embed_example_runs_headless() {
     // The albedo's red, 0.8, darkened where the box meets the floor.
     assert!(mean > 0.3 && mean < 0.8, "mean shaded value {mean}");
 }
+
+/// `vsao = { default-features = false }` is the GPU core alone: no scene loader, no image codec,
+/// no ray tracer or thread pool among its dependencies.
+#[test]
+fn the_core_alone_pulls_in_no_loader_image_or_ray_tracing_crate() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["tree", "-p", "vsao", "--no-default-features", "-e", "normal", "--prefix", "none", "--offline"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let tree = String::from_utf8_lossy(&out.stdout);
+    assert!(tree.lines().any(|l| l.starts_with("wgpu ")), "{tree}");
+    for name in ["tobj", "gltf", "ply-rs-bw", "obvhs", "rayon", "png", "exr"] {
+        assert!(!tree.lines().any(|l| l.split(' ').next() == Some(name)), "{name} in the core's tree:\n{tree}");
+    }
+}

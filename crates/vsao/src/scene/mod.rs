@@ -4,9 +4,12 @@
 //! procedural scenes, and the floor slab.
 
 mod builtin;
+#[cfg(feature = "loaders")]
 mod gltf;
 mod mesh;
+#[cfg(feature = "loaders")]
 mod obj;
+#[cfg(feature = "loaders")]
 mod ply;
 
 use std::path::Path;
@@ -75,11 +78,7 @@ impl Scene {
         if meta.len() > MAX_FILE_BYTES {
             return Err(Error::load(path, format!("file is {} bytes, over the {MAX_FILE_BYTES}-byte limit", meta.len())));
         }
-        let (parsed, warnings) = match ext.as_str() {
-            "obj" => obj::load(path)?,
-            "ply" => (ply::load(path)?, Vec::new()),
-            _ => (gltf::load(path)?, Vec::new()),
-        };
+        let (parsed, warnings) = parse_file(path, &ext)?;
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let mut scene = Scene::from_parsed(name, parsed).map_err(|e| match e {
             Error::Scene(reason) => Error::load(path, reason),
@@ -91,6 +90,7 @@ impl Scene {
 
     /// Parses a mesh file held in memory, as [`Scene::load_file`] does a file on disk. A `.gltf`'s
     /// external buffers cannot be found from memory (embedded and `.glb` buffers can).
+    #[cfg(feature = "loaders")]
     pub fn from_bytes(format: Format, bytes: &[u8], name: &str) -> Result<Scene> {
         let parsed = match format {
             Format::Obj => obj::parse(bytes),
@@ -177,6 +177,22 @@ impl Scene {
 /// normals for every vertex.
 pub(crate) type Parsed = (Mesh, Option<Camera>, bool);
 
+/// A mesh file of a known extension, parsed, with the loader's warnings.
+#[cfg(feature = "loaders")]
+fn parse_file(path: &Path, ext: &str) -> Result<(Parsed, Vec<String>)> {
+    Ok(match ext {
+        "obj" => obj::load(path)?,
+        "ply" => (ply::load(path)?, Vec::new()),
+        _ => (gltf::load(path)?, Vec::new()),
+    })
+}
+
+/// Without the `loaders` feature no file is read.
+#[cfg(not(feature = "loaders"))]
+fn parse_file(path: &Path, ext: &str) -> Result<(Parsed, Vec<String>)> {
+    Err(Error::load(path, format!("this build of vsao reads no .{ext} files (the `loaders` feature is off)")))
+}
+
 /// The mesh file formats vsao reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -204,6 +220,7 @@ const FLOOR_MARGIN: f32 = 0.6;
 const FLOOR_THICKNESS: f32 = 0.05;
 
 /// Reads a whole file, mapping the I/O error onto the path.
+#[cfg(feature = "loaders")]
 fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::load(path, e))
 }
