@@ -33,8 +33,9 @@ fn main() -> ExitCode {
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            // One line, whatever a parser's message holds.
-            let line = e.to_string().split_whitespace().collect::<Vec<_>>().join(" ");
+            // One line, whatever a parser's message holds, naming flags where the library names
+            // its parameters.
+            let line = as_flags(&e.to_string().split_whitespace().collect::<Vec<_>>().join(" "));
             eprintln!("vsao: error: {line}");
             ExitCode::from(match e {
                 vsao::Error::Setting(_) => 2,
@@ -42,4 +43,44 @@ fn main() -> ExitCode {
             })
         }
     }
+}
+
+/// The library's parameters, as its messages name them (`samples`), and the flags that set them.
+const FLAGS: [(&str, &str); 26] = [
+    ("samples", "--samples"),
+    ("steps", "--steps"),
+    ("radius", "--radius"),
+    ("levels", "--levels"),
+    ("guard_band", "--guard-band"),
+    ("thickness", "--thickness"),
+    ("denoise", "--denoise"),
+    ("curvature_threshold", "--curvature-threshold"),
+    ("depth_threshold", "--depth-threshold"),
+    ("bins", "--bins"),
+    ("preset", "--preset"),
+    ("traversal", "--traversal"),
+    ("depth_range", "--depth-range"),
+    ("method", "--method"),
+    ("estimator", "--estimator"),
+    ("voxelizer", "--voxelizer"),
+    ("size", "--size"),
+    ("eye", "--eye"),
+    ("target", "--target"),
+    ("up", "--up"),
+    ("fov_y_deg", "--fov"),
+    ("near", "--near"),
+    ("far", "--far"),
+    ("spp", "--spp"),
+    ("depth", "--depth"),
+    ("frames", "--frames"),
+];
+
+/// A library message with its parameter names (`` `guard_band` ``) turned into the flags a user
+/// of the command line types (`--guard-band`).
+fn as_flags(message: &str) -> String {
+    let mut out = message.to_string();
+    for (name, flag) in FLAGS {
+        out = out.replace(&format!("`{name}`"), flag);
+    }
+    out
 }

@@ -106,7 +106,7 @@ fn serialized<T>(r: &mut Renderer, frames: u32, f: impl FnOnce(&mut Renderer) ->
         return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which benchmarks need".into() });
     }
     if frames == 0 {
-        return Err(Error::Setting("--frames must be at least 1".into()));
+        return Err(Error::Setting("`frames` must be at least 1".into()));
     }
     r.set_serialize_stages(true);
     let result = f(r);

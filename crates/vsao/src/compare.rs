@@ -36,7 +36,7 @@ pub fn compare(a: &AoImage, b: &AoImage, depth: Option<&AoImage>) -> Result<Metr
     }
     if let Some(d) = depth {
         if (d.width, d.height) != (a.width, a.height) {
-            return Err(Error::Setting(format!("--depth is {}x{}, the images {}x{}", d.width, d.height, a.width, a.height)));
+            return Err(Error::Setting(format!("`depth` is {}x{}, the images {}x{}", d.width, d.height, a.width, a.height)));
         }
     }
     let both: Vec<bool> = a.covered.iter().zip(&b.covered).map(|(&x, &y)| x && y).collect();

@@ -56,7 +56,7 @@ impl Method {
             "ssao" => Ok(Method::Ssao),
             "gtao" => Ok(Method::Gtao),
             "vbao" => Ok(Method::Vbao),
-            _ => Err(Error::Setting(format!("--method {s}: expected vsao, vsao-full, ssao, gtao or vbao"))),
+            _ => Err(Error::Setting(format!("`method` {s}: expected vsao, vsao-full, ssao, gtao or vbao"))),
         }
     }
 
@@ -368,17 +368,17 @@ impl Renderer {
     pub fn check_size(&self, width: u32, height: u32, bins: u32, levels: u32) -> Result<()> {
         let limits = self.ctx.device.limits();
         if width == 0 || height == 0 {
-            return Err(Error::Setting(format!("--size {width}x{height}: width and height must be at least 1")));
+            return Err(Error::Setting(format!("`size` {width}x{height}: width and height must be at least 1")));
         }
         let max = limits.max_texture_dimension_2d;
         if width > max || height > max {
-            return Err(Error::Setting(format!("--size {width}x{height}: the adapter allows at most {max} pixels a side")));
+            return Err(Error::Setting(format!("`size` {width}x{height}: the adapter allows at most {max} pixels a side")));
         }
         let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs());
         let slab_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if layout.slab_bytes() > slab_limit {
             return Err(Error::Setting(format!(
-                "--size {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB in {} slabs, the most one stage of this device can bind), over the adapter's {} MiB storage binding limit",
+                "`size` {width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB in {} slabs, the most one stage of this device can bind), over the adapter's {} MiB storage binding limit",
                 layout.slab_bytes() >> 20,
                 layout.total_bytes() >> 20,
                 layout.slabs,
@@ -388,7 +388,7 @@ impl Renderer {
         let multires = crate::multires::MultiresLayout::new(width, height, levels).texels as u64 * crate::multires::TEXEL_BYTES;
         if multires > slab_limit {
             return Err(Error::Setting(format!(
-                "--size {width}x{height} with {levels} levels needs a multiresolution buffer of {} MiB, over the adapter's {} MiB storage binding limit",
+                "`size` {width}x{height} with {levels} levels needs a multiresolution buffer of {} MiB, over the adapter's {} MiB storage binding limit",
                 multires >> 20,
                 slab_limit >> 20
             )));
@@ -396,7 +396,7 @@ impl Renderer {
         let pyramid = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
         if pyramid > slab_limit {
             return Err(Error::Setting(format!(
-                "--size {width}x{height} with {bins} bins needs a column pyramid of {} MiB, over the adapter's {} MiB storage binding limit",
+                "`size` {width}x{height} with {bins} bins needs a column pyramid of {} MiB, over the adapter's {} MiB storage binding limit",
                 pyramid >> 20,
                 slab_limit >> 20
             )));
@@ -610,7 +610,7 @@ impl Renderer {
     ) -> Result<FrameStats> {
         if settings.guard_band > 0.0 {
             return Err(Error::Setting(format!(
-                "--guard-band {}: a caller's G-buffer covers the view alone, with no guard band; set guard_band to 0",
+                "`guard_band` {}: a caller's G-buffer covers the view alone, with no guard band; set it to 0",
                 settings.guard_band
             )));
         }
@@ -689,7 +689,7 @@ impl Renderer {
         let view = &wide;
         self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
             Error::Setting(m) if (mx, my) != (0, 0) => Error::Setting(format!(
-                "{m} (the {asked_width}x{asked_height} image widened by --guard-band {}; a smaller band or size fits)",
+                "{m} (the {asked_width}x{asked_height} image widened by `guard_band` {}; a smaller band or size fits)",
                 settings.guard_band
             )),
             e => e,

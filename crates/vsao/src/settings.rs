@@ -36,7 +36,7 @@ impl DepthRange {
             "view" => Ok(DepthRange::FitView),
             "scene" | "fit" => Ok(DepthRange::FitScene),
             "camera" => Ok(DepthRange::Camera),
-            _ => Err(Error::Setting(format!("--depth-range {s}: expected view, scene or camera"))),
+            _ => Err(Error::Setting(format!("`depth_range` {s}: expected view, scene or camera"))),
         }
     }
     pub fn name(&self) -> &'static str {
@@ -76,7 +76,7 @@ impl Traversal {
         match s {
             "exact" => Ok(Traversal::Exact),
             "steps" => Ok(Traversal::Steps),
-            _ => Err(Error::Setting(format!("--traversal {s}: expected exact or steps"))),
+            _ => Err(Error::Setting(format!("`traversal` {s}: expected exact or steps"))),
         }
     }
     pub fn name(&self) -> &'static str {
@@ -222,7 +222,7 @@ impl Settings {
             "high" => Settings::high(),
             "ultra" => Settings::ultra(),
             "paper" => Settings::paper(),
-            _ => return Err(Error::Setting(format!("--preset {name}: expected one of low, medium, high, ultra, paper"))),
+            _ => return Err(Error::Setting(format!("`preset` {name}: expected one of low, medium, high, ultra, paper"))),
         })
     }
 
@@ -237,29 +237,29 @@ impl Settings {
     pub fn validate(&self) -> Result<()> {
         validate_bins(self.bins)?;
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(Error::Setting(format!("--samples {} is outside [1, {MAX_SAMPLES}]", self.samples)));
+            return Err(Error::Setting(format!("`samples` {} is outside [1, {MAX_SAMPLES}]", self.samples)));
         }
         if !(1..=MAX_STEPS).contains(&self.steps) {
-            return Err(Error::Setting(format!("--steps {} is outside [1, {MAX_STEPS}]", self.steps)));
+            return Err(Error::Setting(format!("`steps` {} is outside [1, {MAX_STEPS}]", self.steps)));
         }
         if !(self.radius.is_finite() && self.radius > 0.0) {
-            return Err(Error::Setting(format!("--radius {} must be a finite number > 0", self.radius)));
+            return Err(Error::Setting(format!("`radius` {} must be a finite number > 0", self.radius)));
         }
         if !(1..=MAX_LEVELS).contains(&self.levels) {
-            return Err(Error::Setting(format!("--levels {} is outside [1, {MAX_LEVELS}]", self.levels)));
+            return Err(Error::Setting(format!("`levels` {} is outside [1, {MAX_LEVELS}]", self.levels)));
         }
         if !(0.0..=MAX_GUARD_BAND).contains(&self.guard_band) {
-            return Err(Error::Setting(format!("--guard-band {} is outside [0, {MAX_GUARD_BAND}]", self.guard_band)));
+            return Err(Error::Setting(format!("`guard_band` {} is outside [0, {MAX_GUARD_BAND}]", self.guard_band)));
         }
         if let Some(t) = self.thickness {
             if !(t.is_finite() && t > 0.0) {
-                return Err(Error::Setting(format!("--thickness {t} must be a finite number > 0")));
+                return Err(Error::Setting(format!("`thickness` {t} must be a finite number > 0")));
             }
         }
         if self.denoise > MAX_DENOISE {
-            return Err(Error::Setting(format!("--denoise {} is outside [0, {MAX_DENOISE}]", self.denoise)));
+            return Err(Error::Setting(format!("`denoise` {} is outside [0, {MAX_DENOISE}]", self.denoise)));
         }
-        for (flag, v) in [("--curvature-threshold", self.curvature_threshold), ("--depth-threshold", self.depth_threshold)] {
+        for (flag, v) in [("`curvature_threshold`", self.curvature_threshold), ("`depth_threshold`", self.depth_threshold)] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(Error::Setting(format!("{flag} {v} is outside [0, 1]")));
             }
@@ -271,7 +271,7 @@ impl Settings {
 /// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
 pub fn validate_bins(bins: u32) -> Result<()> {
     if !(MIN_BINS..=MAX_BINS).contains(&bins) || bins % 32 != 0 {
-        return Err(Error::Setting(format!("--bins {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
+        return Err(Error::Setting(format!("`bins` {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
     }
     Ok(())
 }
@@ -306,17 +306,17 @@ mod tests {
     #[test]
     fn bad_settings_name_their_flag() {
         let cases = [
-            (Settings { samples: 0, ..Settings::paper() }, "--samples"),
-            (Settings { steps: 99, ..Settings::paper() }, "--steps"),
-            (Settings { radius: -1.0, ..Settings::paper() }, "--radius"),
-            (Settings { radius: f32::NAN, ..Settings::paper() }, "--radius"),
-            (Settings { levels: 0, ..Settings::paper() }, "--levels"),
-            (Settings { levels: 9, ..Settings::paper() }, "--levels"),
-            (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "--curvature-threshold"),
-            (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "--depth-threshold"),
-            (Settings { denoise: 5, ..Settings::paper() }, "--denoise"),
-            (Settings { guard_band: 0.6, ..Settings::paper() }, "--guard-band"),
-            (Settings { guard_band: f32::NAN, ..Settings::paper() }, "--guard-band"),
+            (Settings { samples: 0, ..Settings::paper() }, "`samples`"),
+            (Settings { steps: 99, ..Settings::paper() }, "`steps`"),
+            (Settings { radius: -1.0, ..Settings::paper() }, "`radius`"),
+            (Settings { radius: f32::NAN, ..Settings::paper() }, "`radius`"),
+            (Settings { levels: 0, ..Settings::paper() }, "`levels`"),
+            (Settings { levels: 9, ..Settings::paper() }, "`levels`"),
+            (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "`curvature_threshold`"),
+            (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "`depth_threshold`"),
+            (Settings { denoise: 5, ..Settings::paper() }, "`denoise`"),
+            (Settings { guard_band: 0.6, ..Settings::paper() }, "`guard_band`"),
+            (Settings { guard_band: f32::NAN, ..Settings::paper() }, "`guard_band`"),
         ];
         for (s, flag) in cases {
             assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");
