@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 
-/// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most the
-/// shaders bind (one storage buffer per slab).
+/// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most a grid is
+/// split into (one storage buffer per slab; see [`crate::voxelize`]).
 pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
 pub const MAX_SAMPLES: u32 = 1024;

@@ -10,12 +10,16 @@
 //!
 //! On the GPU the grid is one storage buffer when it fits in [`SINGLE_BINDING_BYTES`] (WebGPU's
 //! default binding limit, 128 MiB: 1024² at 1024 bins, 2048² at 256), so that every read and
-//! write addresses one buffer. A larger grid is split over the fewest `slabs` (up to 8) of
+//! write addresses one buffer. A larger grid is split over the fewest `slabs` (up to 8, and up to
+//! the device's storage buffers a stage less 4: 4 on WebGPU's default limits) of
 //! `words_per_slab = ⌈(bins/32) / slabs⌉` words a pixel that each fit that limit, as the paper
 //! splits 512 bins over 4 × 128-bit targets: 4K at 1024 bins takes 8 slabs of 127 MiB.
 //! Word `w` of pixel `(x, y)` is element `(y·W + x)·words_per_slab + w % words_per_slab` of slab
-//! `w / words_per_slab`. Every shader reads this layout through the helpers in
-//! `shaders/common.wgsl`.
+//! `w / words_per_slab`. The passes that bind the grid are built for its shape: their shaders
+//! declare exactly its slabs and address them through functions generated for that count
+//! (`slab_wgsl`), so a grid in one buffer is read with no choice of slab. When the grid and the
+//! column pyramid fit one binding together, the pyramid lies in the grid's buffer after it
+//! ([`GridShape`]).
 //!
 //! The raw dump (`vsao voxelize`, [`VoxelGrid::read_raw`]) interleaves the slabs back into one
 //! array of little-endian `u32`: word index `(y·W + x)·(bins/32) + w`, bin 0 nearest the camera,
