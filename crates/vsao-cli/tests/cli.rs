@@ -72,7 +72,21 @@ fn render_voxelize_reference_compare() {
     for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "halo_mae"] {
         assert!(m.get(key).is_some(), "compare lacks {key}");
     }
-    assert!(m["pixels"].as_u64().unwrap() > 500 && m["mae"].as_f64().unwrap() < 0.5);
+    // Both images are estimates from 4 directions a pixel. Where the reference reads v, each has
+    // a standard deviation of at most sqrt(v(1 − v)/4) (binary directions; vsao's denoiser only
+    // lowers its own), so their difference has E|d| ≤ sqrt(2/π)·sqrt(2·v(1 − v)/4). The bound adds
+    // 0.03 for vsao's own error, three times its MAE against a converged reference at this radius
+    // (docs/results.md).
+    let gt = vsao::image_io::read_png(std::path::Path::new(&p("gt.png"))).unwrap();
+    let (sum, n) = gt.value.iter().zip(&gt.covered).filter(|(_, &c)| c).fold((0.0, 0usize), |(s, n), (&v, _)| {
+        let v = v as f64;
+        (s + (2.0 / std::f64::consts::PI).sqrt() * (2.0 * v * (1.0 - v) / 4.0).sqrt(), n + 1)
+    });
+    let bound = sum / n as f64 + 0.03;
+    let mae = m["mae"].as_f64().unwrap();
+    assert!(m["pixels"].as_u64().unwrap() > 500, "{m}");
+    assert!(mae < bound, "MAE {mae:.4} against the 4-spp reference, over the noise bound {bound:.4}");
+    eprintln!("MAE {mae:.4}, noise bound {bound:.4}");
     assert!(dir.path().join("h.png").is_file());
 }
 
