@@ -163,6 +163,10 @@ impl OcclusionPass {
     /// Makes the pipelines of variant `v` if they are not made yet; the frame's recording then
     /// only records.
     pub fn prepare(&self, ctx: &GpuContext, v: Variant) -> crate::Result<()> {
+        // Every frame asks: only the first for a variant pays for an error scope.
+        if self.variants[v.index()].get().is_some() {
+            return Ok(());
+        }
         ctx.scoped("creating the occlusion pipelines", || {
             self.variant_pipelines(ctx, v);
         })

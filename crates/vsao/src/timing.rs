@@ -73,6 +73,18 @@ enum SlotState {
     Mapping(std::sync::Arc<std::sync::atomic::AtomicBool>),
 }
 
+/// Resolved timestamps (a start and an end per pass, in `stages`' order) summed per stage.
+fn per_stage(ctx: &GpuContext, stages: &[&'static str], resolved: &[u8]) -> StageTimings {
+    let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
+    let ticks: &[u64] = bytemuck::cast_slice(&resolved[..16 * stages.len()]);
+    let period_ns = ctx.queue.get_timestamp_period() as f64;
+    for (k, stage) in stages.iter().enumerate() {
+        let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
+        *ms.get_mut(stage).expect("known stage") += dt as f64 * period_ns * 1e-6;
+    }
+    StageTimings { ms: Some(ms) }
+}
+
 /// Readback buffers of the timestamp ring: a frame's timings are read up to this many frames later.
 const RING_SLOTS: usize = 3;
 
@@ -140,7 +152,6 @@ impl GpuTimer {
     /// [`GpuTimer::copy_for_later`]; a frame is taken to be submitted once the next one is being
     /// recorded) and reads those whose mapping is done. Never waits.
     pub fn collect_through(&mut self, ctx: &GpuContext, submitted: u64) {
-        let period_ns = ctx.queue.get_timestamp_period() as f64;
         for slot in &mut self.ring {
             if let SlotState::Copied(f) = slot.state {
                 if f <= submitted {
@@ -159,21 +170,11 @@ impl GpuTimer {
         for slot in &mut self.ring {
             if let SlotState::Mapping(done) = &slot.state {
                 if done.load(std::sync::atomic::Ordering::Acquire) {
-                    let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
-                    let read = if let Ok(bytes) = slot.buffer.slice(..).get_mapped_range() {
-                        let ticks: &[u64] = bytemuck::cast_slice(&bytes[..16 * slot.stages.len()]);
-                        for (k, stage) in slot.stages.iter().enumerate() {
-                            let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
-                            *ms.get_mut(stage).expect("known stage") += dt as f64 * period_ns * 1e-6;
-                        }
-                        true
-                    } else {
-                        false
-                    };
+                    let read = slot.buffer.slice(..).get_mapped_range().ok().map(|bytes| per_stage(ctx, &slot.stages, &bytes));
                     slot.buffer.unmap();
                     slot.state = SlotState::Free;
-                    if read {
-                        self.latest = Some(StageTimings { ms: Some(ms) });
+                    if read.is_some() {
+                        self.latest = read;
                     }
                 }
             }
@@ -251,16 +252,10 @@ impl GpuTimer {
         let Some((_, buf)) = &self.queries else {
             return Ok(StageTimings { ms: None });
         };
-        let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
-        if !self.stages.is_empty() {
-            let bytes = ctx.read_buffer(buf)?;
-            let ticks: &[u64] = bytemuck::cast_slice(&bytes[..16 * self.stages.len()]);
-            let period_ns = ctx.queue.get_timestamp_period() as f64;
-            for (k, stage) in self.stages.iter().enumerate() {
-                let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
-                *ms.get_mut(stage).expect("known stage") += dt as f64 * period_ns * 1e-6;
-            }
+        if self.stages.is_empty() {
+            return Ok(per_stage(ctx, &[], &[]));
         }
-        Ok(StageTimings { ms: Some(ms) })
+        let bytes = ctx.read_buffer(buf)?;
+        Ok(per_stage(ctx, &self.stages, &bytes))
     }
 }

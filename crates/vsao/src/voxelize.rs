@@ -463,7 +463,7 @@ pub(crate) fn slab_layout(
 /// How a shader module reaches the voxel grid (see [`slab_wgsl`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum SlabAccess {
-    /// The voxelization: atomic slabs, with `voxel_xor`, `voxel_or`, `voxel_load` and `voxel_store`.
+    /// The voxelization's rasterization: atomic slabs, with `voxel_xor` and `voxel_or`.
     Atomic,
     /// Read-write slabs read plainly (the column pyramid, through the voxelization's bind group),
     /// with `voxel_word`.
@@ -525,8 +525,6 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
         SlabAccess::Atomic => {
             function("voxel_xor(px: vec2u, word: u32, mask: u32)", "atomicXor(&SLAB[i], mask)", "");
             function("voxel_or(px: vec2u, word: u32, mask: u32)", "atomicOr(&SLAB[i], mask)", "");
-            function("voxel_load(px: vec2u, word: u32) -> u32", "return atomicLoad(&SLAB[i])", "return 0u;");
-            function("voxel_store(px: vec2u, word: u32, value: u32)", "atomicStore(&SLAB[i], value)", "");
         }
         SlabAccess::Resolve => {
             function("voxel_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");

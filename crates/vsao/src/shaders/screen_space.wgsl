@@ -162,6 +162,18 @@ fn horizon_slice(phi: f32, radius_px: f32, hp: HorizonPoint) -> HorizonSlice {
     return HorizonSlice(vec2f(cos(phi), -sin(phi)) * radius_px, ortho, projected_length, cos_norm, gamma);
 }
 
+// The screen angle of slice `slice` of `slices`, rotated by the pixel's noise (XeGTAO's).
+fn slice_angle(slice: u32, slices: u32, noise: vec2f) -> f32 {
+    return (f32(slice) + noise.x) / f32(slices) * PI;
+}
+
+// Where step `step` of `steps` lies along a slice, in (0, 1], before its distribution: jittered
+// per slice and step along the golden-ratio sequence (XeGTAO's).
+fn step_fraction(slice: u32, step: u32, steps: u32, noise: vec2f) -> f32 {
+    let step_noise = fract(noise.y + f32(slice + step * steps) * GOLDEN);
+    return (f32(step) + step_noise) / f32(steps);
+}
+
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn gtao(@builtin(global_invocation_id) id: vec3u) {
     let px = id.xy;
@@ -183,8 +195,7 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
     let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
 
     for (var slice = 0u; slice < GTAO_SLICES; slice++) {
-        let phi = (f32(slice) + noise.x) / f32(GTAO_SLICES) * PI;
-        let sl = horizon_slice(phi, radius_px, hp);
+        let sl = horizon_slice(slice_angle(slice, GTAO_SLICES, noise), radius_px, hp);
         let omega = sl.omega;
         let cos_norm = sl.cos_norm;
         let angle_n = sl.gamma;
@@ -194,9 +205,7 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
         var horizon_cos0 = low_cos0;
         var horizon_cos1 = low_cos1;
         for (var step = 0u; step < GTAO_STEPS; step++) {
-            let step_noise = fract(noise.y + f32(slice + step * GTAO_STEPS) * GOLDEN);
-            var s = (f32(step) + step_noise) / f32(GTAO_STEPS);
-            s = pow(s, GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
+            let s = pow(step_fraction(slice, step, GTAO_STEPS, noise), GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
             // Samples at pixel centres, as XeGTAO rounds the offset.
             let offset = round(s * omega);
             horizon_cos0 = gtao_horizon(hp.p, hp.view_vec, hp.centre + offset, low_cos0, horizon_cos0);
@@ -311,16 +320,14 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
     let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
     var visibility = 0.0;
     for (var slice = 0u; slice < VBAO_SLICES; slice++) {
-        let phi = (f32(slice) + noise.x) / f32(VBAO_SLICES) * PI;
-        let sl = horizon_slice(phi, radius_px, hp);
+        let sl = horizon_slice(slice_angle(slice, VBAO_SLICES, noise), radius_px, hp);
         let omega = sl.omega;
         let ortho = sl.ortho;
         let gamma = sl.gamma;
         var bits = 0u;
         for (var step = 0u; step < VBAO_STEPS; step++) {
-            let step_noise = fract(noise.y + f32(slice + step * VBAO_STEPS) * GOLDEN);
-            var s = (f32(step) + step_noise) / f32(VBAO_STEPS);
-            s = s * s + min_s;
+            let f = step_fraction(slice, step, VBAO_STEPS, noise);
+            let s = f * f + min_s;
             let offset = round(s * omega);
             for (var side = 0u; side < 2u; side++) {
                 let q_px = hp.centre + select(-offset, offset, side == 0u);

@@ -9,7 +9,7 @@
 // on a storage buffer.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// The voxel slabs and voxel_xor, voxel_or, voxel_load, voxel_store (word `word` of pixel `px`)
+// The voxel slabs and voxel_xor, voxel_or (word `word` of pixel `px`)
 // are appended for the grid's slab count (voxelize.rs, slab_wgsl): one binding and no choice of
 // slab when the grid fits one buffer.
 
