@@ -29,6 +29,9 @@ pub enum Command {
     Compare(CompareArgs),
     /// Time the stages on the GPU over several frames and bin counts.
     Bench(BenchArgs),
+    /// Open a window on the scene: move the camera, turn the knobs, compare methods side by side.
+    #[cfg(feature = "viewer")]
+    View(ViewArgs),
 }
 
 /// What to look at and from where.
@@ -162,6 +165,38 @@ pub struct RenderArgs {
     /// Bin shown by the debug voxel slice (default: the middle bin).
     #[arg(long)]
     pub debug_slice: Option<u32>,
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    /// The scene and the camera, as `render` frames them; --size is the size the AO is rendered
+    /// at (the window shows it scaled).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub ao: AoArgs,
+    /// Frames averaged while the view is still, each with new sample offsets, [1, 256].
+    #[arg(long, default_value_t = 16)]
+    pub accumulate: u32,
+    /// Start with a split view against this method (left: --method, right: this); a voxel
+    /// method takes `:steps` for the paper's point stepping (vsao:steps).
+    #[arg(long)]
+    pub wipe: Option<String>,
+    /// What the image shows: shaded (with the AO), ao, normals, depth, voxel-count, voxel-slice,
+    /// curvature, discontinuity or refinement.
+    #[arg(long, default_value = "shaded")]
+    pub show: String,
+    /// Where Ctrl+S (and the save button) writes the AO image, as `render` writes it (default:
+    /// vsao-view-N.png in the working folder).
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// With --screenshot: write it as soon as the first view's frames are averaged, then close.
+    #[arg(long, requires = "screenshot")]
+    pub exit_after_screenshot: bool,
+    /// Each frame, write the window rectangles of named widgets and the viewer's state to this
+    /// file (for scripts that drive the window).
+    #[arg(long, hide = true)]
+    pub widget_map: Option<PathBuf>,
 }
 
 #[derive(Args)]

@@ -7,6 +7,7 @@ use std::time::Instant;
 use serde_json::json;
 use vsao::camera::View;
 use vsao::compare::{compare, heatmap};
+use vsao::debug::{debug_image, shade, DebugImage};
 use vsao::image_io::{self, AoImage};
 use vsao::reference::RayScene;
 use vsao::render::FrameStats;
@@ -16,7 +17,6 @@ use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Se
 
 use crate::args::{AoArgs, BenchArgs, Cli, Command, CompareArgs, ReferenceArgs, RenderArgs, SceneArgs, VoxelizeArgs};
 
-/// Default AO radius as a fraction of the scene's bounding-box diagonal (before any floor).
 /// Warm-up frames `bench` renders before timing.
 const WARMUP_FRAMES: u32 = 2;
 
@@ -31,7 +31,42 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Reference(a) => reference(a),
         Command::Compare(a) => compare_cmd(a),
         Command::Bench(a) => bench(a),
+        #[cfg(feature = "viewer")]
+        Command::View(a) => view(a),
     }
+}
+
+/// Most frames `view` averages.
+#[cfg(feature = "viewer")]
+const MAX_ACCUMULATE: u32 = 256;
+
+#[cfg(feature = "viewer")]
+fn view(a: crate::args::ViewArgs) -> Result<()> {
+    check_outputs(&[a.screenshot.as_deref()], &scene_input(&a.scene))?;
+    if !(1..=MAX_ACCUMULATE).contains(&a.accumulate) {
+        return Err(Error::Setting(format!("--accumulate {} is outside [1, {MAX_ACCUMULATE}]", a.accumulate)));
+    }
+    let method = Method::parse(&a.ao.method)?;
+    let loaded = load(&a.scene)?;
+    let settings = settings(&a.ao, loaded.default_radius)?;
+    let wipe = a.wipe.as_deref().map(vsao_view::Technique::parse).transpose()?;
+    let showing = vsao_view::Showing::parse(&a.show, settings.bins)?;
+    vsao_view::run(vsao_view::Options {
+        scene: loaded.scene,
+        camera: loaded.view.camera,
+        size: a.scene.size,
+        settings,
+        preset: a.ao.preset.clone(),
+        method,
+        default_radius: loaded.default_radius,
+        floor: a.scene.floor,
+        accumulate: a.accumulate,
+        wipe,
+        showing,
+        screenshot: a.screenshot,
+        exit_after_screenshot: a.exit_after_screenshot,
+        widget_map: a.widget_map,
+    })
 }
 
 /// A loaded scene, its camera and its default radius.
@@ -304,6 +339,11 @@ fn render(a: RenderArgs) -> Result<()> {
     let method = Method::parse(&a.ao.method)?;
     let loaded = load(&a.scene)?;
     let settings = settings(&a.ao, loaded.default_radius)?;
+    // Refused before anything is rendered or written.
+    let slice = a.debug_slice.unwrap_or(settings.bins / 2);
+    if slice >= settings.bins {
+        return Err(Error::Setting(format!("--debug-slice {slice} is outside [0, {})", settings.bins)));
+    }
     let mut r = renderer()?;
     let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
     let stats = r.render(&geometry, &loaded.view, &settings, method)?;
@@ -316,18 +356,15 @@ fn render(a: RenderArgs) -> Result<()> {
         image_io::write_exr(p, &r.read_depth()?)?;
     }
     if let Some(p) = &a.shaded {
-        let rgb = shade(&ao, &r.read_normals()?);
-        image_io::write_rgb_png(p, ao.width, ao.height, &rgb)?;
+        let shaded = shade(&ao, &r.read_normals()?);
+        image_io::write_rgb_png(p, shaded.width, shaded.height, &shaded.rgb)?;
     }
     if let Some(p) = &a.stats {
         let j = stats_json(&r, &loaded, &settings, method, &stats);
         write_json(p, &j)?;
     }
     if let Some(dir) = &a.debug {
-        write_debug(&r, dir, &settings, a.debug_slice, method.uses_voxels())?;
-        if method == Method::Vsao {
-            write_multires_debug(&r, dir)?;
-        }
+        write_debug(&r, dir, slice, method)?;
     }
     eprintln!(
         "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}: mean visibility {:.4} -> {}",
@@ -342,25 +379,6 @@ fn render(a: RenderArgs) -> Result<()> {
         a.output.display()
     );
     Ok(())
-}
-
-/// Ambient share of the shaded image's lighting; the rest is the key light.
-const AMBIENT: f32 = 0.45;
-/// Grey albedo of the shaded image.
-const ALBEDO: f32 = 0.85;
-
-/// The final gather's shaded view: albedo × (ambient × AO + key light × max(0, n·l)), with l from
-/// the upper left of the camera, in view space. Background is black.
-fn shade(ao: &AoImage, normals: &[vsao::glam::Vec3]) -> Vec<u8> {
-    let light = vsao::glam::Vec3::new(-0.4, 0.7, 0.6).normalize();
-    let mut rgb = Vec::with_capacity(ao.value.len() * 3);
-    for (i, n) in normals.iter().enumerate() {
-        let v = if ao.covered[i] { ALBEDO * (AMBIENT * ao.value[i] + (1.0 - AMBIENT) * n.dot(light).max(0.0)) } else { 0.0 };
-        // Linear to sRGB, so the PNG shows what the light does.
-        let srgb = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
-        rgb.extend([(srgb.clamp(0.0, 1.0) * 255.0).round() as u8; 3]);
-    }
-    rgb
 }
 
 fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats: &FrameStats) -> serde_json::Value {
@@ -412,68 +430,22 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     image_io::write_atomic(path, |w| writeln!(w, "{text}"))
 }
 
-/// normals.png and depth.png; with `voxels`, also voxel_count.png and voxel_slice_K.png.
-fn write_debug(r: &Renderer, dir: &Path, s: &Settings, slice: Option<u32>, voxels: bool) -> Result<()> {
-    let depth = r.read_depth()?;
-    let normals = r.read_normals()?;
-    let (w, h) = (depth.width, depth.height);
-    let (grid, range) = r.read_voxels()?;
-    let words = (s.bins / 32) as usize;
-    let slice = slice.unwrap_or(s.bins / 2);
-    if slice >= s.bins {
-        return Err(Error::Setting(format!("--debug-slice {slice} is outside [0, {})", s.bins)));
+/// The stages' images (see [`vsao::debug`]): normals and depth; with `voxels`, the voxel count
+/// and a slice; for method vsao, curvature, discontinuity and the level each pixel's AO was
+/// computed at.
+fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<()> {
+    let mut images = vec![DebugImage::Normals, DebugImage::Depth];
+    if method.uses_voxels() {
+        images.extend([DebugImage::VoxelCount, DebugImage::VoxelSlice(slice)]);
     }
-    let grey = |v: f32| [(v.clamp(0.0, 1.0) * 255.0).round() as u8; 3];
-    let mut n_rgb = Vec::new();
-    let mut d_rgb = Vec::new();
-    let mut count_rgb = Vec::new();
-    let mut slice_rgb = Vec::new();
-    for p in 0..(w * h) as usize {
-        let n = normals[p];
-        n_rgb.extend(if depth.covered[p] { [n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8) } else { [0; 3] });
-        // Nearer is brighter, over the bin range.
-        d_rgb.extend(if depth.covered[p] { grey(1.0 - (depth.value[p] - range.near) / (range.far - range.near)) } else { [0; 3] });
-        let column = &grid[p * words..(p + 1) * words];
-        let occupied: u32 = column.iter().map(|w| w.count_ones()).sum();
-        count_rgb.extend(grey(occupied as f32 / s.bins as f32 * 4.0));
-        let bit = column[(slice / 32) as usize] >> (slice % 32) & 1;
-        slice_rgb.extend(grey(bit as f32));
+    if method == Method::Vsao {
+        images.extend([DebugImage::Curvature, DebugImage::Discontinuity, DebugImage::Refinement]);
     }
-    image_io::write_rgb_png(&dir.join("normals.png"), w, h, &n_rgb)?;
-    image_io::write_rgb_png(&dir.join("depth.png"), w, h, &d_rgb)?;
-    if !voxels {
-        return Ok(());
+    for which in images {
+        let image = debug_image(r, which)?;
+        image_io::write_rgb_png(&dir.join(which.file_name()), image.width, image.height, &image.rgb)?;
     }
-    image_io::write_rgb_png(&dir.join("voxel_count.png"), w, h, &count_rgb)?;
-    image_io::write_rgb_png(&dir.join(format!("voxel_slice_{slice}.png")), w, h, &slice_rgb)?;
     Ok(())
-}
-
-/// Curvature, discontinuity, and the level at which each pixel's AO was computed (level 0 white,
-/// each coarser level darker).
-fn write_multires_debug(r: &Renderer, dir: &Path) -> Result<()> {
-    use vsao::multires::{COVERED, MARKED};
-    let (layout, texels) = r.read_multires()?;
-    let (w, h) = layout.sizes[0];
-    let levels = layout.levels();
-    let (mut curv, mut disc, mut level_rgb) = (Vec::new(), Vec::new(), Vec::new());
-    for y in 0..h {
-        for x in 0..w {
-            let t = texels[layout.index(0, x, y)];
-            let grey = |v: f32| [(v.clamp(0.0, 1.0) * 255.0).round() as u8; 3];
-            curv.extend(grey(t[0]));
-            disc.extend(grey(t[1] * 10.0));
-            let computed_at = (0..levels).find(|&l| texels[layout.index(l, x >> l, y >> l)][3] as u32 & MARKED != 0);
-            level_rgb.extend(match computed_at {
-                _ if t[3] as u32 & COVERED == 0 => [0, 0, 64],
-                Some(l) => grey(1.0 - l as f32 / levels as f32),
-                None => [255, 0, 0],
-            });
-        }
-    }
-    image_io::write_rgb_png(&dir.join("curvature.png"), w, h, &curv)?;
-    image_io::write_rgb_png(&dir.join("discontinuity.png"), w, h, &disc)?;
-    image_io::write_rgb_png(&dir.join("refinement.png"), w, h, &level_rgb)
 }
 
 fn voxelize(a: VoxelizeArgs) -> Result<()> {

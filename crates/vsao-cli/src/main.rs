@@ -46,7 +46,7 @@ fn main() -> ExitCode {
 }
 
 /// The library's parameters, as its messages name them (`samples`), and the flags that set them.
-const FLAGS: [(&str, &str); 26] = [
+const FLAGS: [(&str, &str); 28] = [
     ("samples", "--samples"),
     ("steps", "--steps"),
     ("radius", "--radius"),
@@ -73,6 +73,8 @@ const FLAGS: [(&str, &str); 26] = [
     ("spp", "--spp"),
     ("depth", "--depth"),
     ("frames", "--frames"),
+    ("wipe", "--wipe"),
+    ("show", "--show"),
 ];
 
 /// A library message with its parameter names (`` `guard_band` ``) turned into the flags a user

@@ -23,6 +23,9 @@ pub enum Error {
     /// The GPU reported an error (out of memory, validation, device lost).
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// A window could not be opened or drawn into (`vsao view`).
+    #[error("{0}")]
+    Window(String),
     /// An image or data file could not be written or read.
     #[error("{path}: {reason}")]
     Io { path: PathBuf, reason: String },

@@ -27,6 +27,7 @@
 pub mod bench;
 pub mod camera;
 pub mod compare;
+pub mod debug;
 pub mod denoise;
 pub mod depth_fit;
 pub mod error;

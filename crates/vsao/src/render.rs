@@ -882,6 +882,13 @@ impl Renderer {
         self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
+    /// Where the requested image starts in the last frame's guard-banded targets (the G-buffer
+    /// textures of [`Renderer::gbuffer_textures`], the multiresolution buffer), in pixels; (0, 0)
+    /// without a guard band.
+    pub fn output_origin(&self) -> (u32, u32) {
+        (self.crop.x, self.crop.y)
+    }
+
     /// The last frame's multiresolution buffer (method `vsao`): its layout and every texel as
     /// `[concave curvature, depth discontinuity, AO, flags]`, over the guard-banded frame.
     pub fn read_multires(&self) -> Result<(crate::multires::MultiresLayout, Vec<[f32; 4]>)> {

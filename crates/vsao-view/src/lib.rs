@@ -1,0 +1,667 @@
+//! `vsao view`: VSAO in a window, as an engine runs it, with its settings as live knobs.
+//!
+//! The viewer is an engine of its own on vsao's API: it creates the device and the window's
+//! surface, and every frame records vsao's frame ([`vsao::Renderer::encode`]) into its own
+//! command encoder, then its own passes over vsao's AO texture ([`vsao::Renderer::ao_output`]):
+//! a running mean over frames while the view is still ([`present`]), and the display of the mean,
+//! shaded or as it is. egui draws the knobs in the same encoder; one submission a frame. Per-stage
+//! GPU times come from vsao's timestamp ring, a few frames late, never waited for.
+//!
+//! Two sides can render at once, with a wipe between them: each side is a `Renderer` of its
+//! own (its own targets), sharing the device and the geometry.
+
+mod navigate;
+mod panel;
+mod present;
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use vsao::debug::debug_image;
+use vsao::{wgpu, Camera, Error, GpuContext, Method, Renderer, Scene, SceneGeometry, Settings, View};
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::window::{Window, WindowId};
+
+use crate::navigate::Mode;
+use crate::panel::{Knobs, Rects, Status};
+pub use crate::panel::{Showing, Technique};
+pub use crate::present::Shown;
+use crate::present::{DisplayParams, Present};
+
+/// What `vsao view` starts with: the scene as `vsao render` frames it, and the flags.
+pub struct Options {
+    /// The scene, with its floor when `floor` (as [`Scene::framed`] returns it).
+    pub scene: Scene,
+    pub camera: Camera,
+    /// The image's size in pixels: the AO is rendered at this size, and shown scaled to the window.
+    pub size: (u32, u32),
+    pub settings: Settings,
+    pub preset: String,
+    pub method: Method,
+    /// The default radius of the scene ([`vsao::scene::Framed::default_radius`]).
+    pub default_radius: f32,
+    /// Add a floor to files dropped on the window too.
+    pub floor: bool,
+    /// Frames averaged while the view is still.
+    pub accumulate: u32,
+    /// Start with a wipe against this technique.
+    pub wipe: Option<Technique>,
+    /// What the image shows first.
+    pub showing: Showing,
+    /// Where Ctrl+S saves the AO; with `exit_after_screenshot`, saved there as soon as the
+    /// average is complete, after which the viewer closes.
+    pub screenshot: Option<PathBuf>,
+    pub exit_after_screenshot: bool,
+    /// Each frame, write the screen rectangles of the named knobs and the viewer's state to this
+    /// file (for tests that drive the window).
+    pub widget_map: Option<PathBuf>,
+}
+
+/// Width of the side panel, in points.
+const PANEL_WIDTH: f32 = 300.0;
+/// Least height of the window, in points: the panel's knobs fit.
+const MIN_HEIGHT: f64 = 720.0;
+/// Fly speed: this fraction of the scene's diagonal a second.
+const FLY_SPEED: f32 = 0.25;
+
+/// Opens the window and runs until it is closed. Errors that end the viewer (no adapter, no
+/// window system) come back as one line; errors while it runs are shown in the window.
+pub fn run(options: Options) -> vsao::Result<()> {
+    let event_loop =
+        EventLoop::new().map_err(|e| Error::Window(format!("cannot open a window: {e} (is a display available? set DISPLAY)")))?;
+    event_loop.set_control_flow(ControlFlow::Wait);
+    let mut app = App::new(options);
+    event_loop.run_app(&mut app).map_err(|e| Error::Window(format!("the window's event loop failed: {e}")))?;
+    match app.fatal {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// The loaded scene and what the knobs' ranges derive from.
+struct Loaded {
+    name: String,
+    scene: Scene,
+    /// The object's diagonal (without the floor): the radius slider's scale.
+    diagonal: f32,
+    home: Camera,
+}
+
+/// The flags that matter after the start.
+struct Outputs {
+    floor: bool,
+    screenshot: Option<PathBuf>,
+    exit_after_screenshot: bool,
+    widget_map: Option<PathBuf>,
+}
+
+struct App {
+    outputs: Outputs,
+    loaded: Loaded,
+    knobs: Knobs,
+    camera: Camera,
+    egui: egui::Context,
+    gpu: Option<Gpu>,
+    /// Frames averaged into the shown image so far.
+    accumulated: u32,
+    /// Frames of AO rendered since the start.
+    rendered: u64,
+    message: Option<(String, bool)>,
+    frame_ms: Option<f64>,
+    last_frame: Option<Instant>,
+    stages: Option<std::collections::BTreeMap<&'static str, f64>>,
+    /// The stage image shown, and whether it is of the last frame.
+    stage_texture: Option<egui::TextureHandle>,
+    stage_stale: bool,
+    saved_to: Option<String>,
+    screenshot_done: bool,
+    fatal: Option<Error>,
+}
+
+/// The window's GPU side: surface, device, vsao's renderers, the viewer's passes and egui's.
+struct Gpu {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    ctx: GpuContext,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    present: Present,
+    shown_id: Option<egui::TextureId>,
+    renderers: [Option<Renderer>; 2],
+    geometry: SceneGeometry,
+    /// GPU errors outside vsao's own calls (the device is the viewer's: it owns the handlers).
+    uncaptured: Arc<Mutex<Option<String>>>,
+}
+
+impl App {
+    fn new(options: Options) -> App {
+        let diagonal = options.default_radius / vsao::scene::DEFAULT_RADIUS_FRACTION;
+        let knobs = panel::knobs(
+            options.method,
+            &options.preset,
+            options.settings,
+            options.size,
+            options.accumulate,
+            options.wipe,
+            options.showing,
+        );
+        let Options { scene, camera, floor, screenshot, exit_after_screenshot, widget_map, .. } = options;
+        let loaded = Loaded { name: scene.name.clone(), scene, diagonal, home: camera };
+        let outputs = Outputs { floor, screenshot, exit_after_screenshot, widget_map };
+        App {
+            camera,
+            outputs,
+            loaded,
+            knobs,
+            egui: egui::Context::default(),
+            gpu: None,
+            accumulated: 0,
+            rendered: 0,
+            message: None,
+            frame_ms: None,
+            last_frame: None,
+            stages: None,
+            stage_texture: None,
+            stage_stale: true,
+            saved_to: None,
+            screenshot_done: false,
+            fatal: None,
+        }
+    }
+
+    /// Loads a dropped file in place of the scene; on failure the scene stays and the error shows.
+    fn open(&mut self, path: &Path) {
+        let gpu = self.gpu.as_mut().expect("files arrive through the window");
+        let result = Scene::load_file(path).and_then(|scene| {
+            let warnings = scene.warnings.clone();
+            let aspect = self.knobs.size.0 as f32 / self.knobs.size.1 as f32;
+            let framed = scene.framed(self.outputs.floor, aspect);
+            let geometry = SceneGeometry::upload(&gpu.ctx, &framed.scene.mesh)?;
+            Ok((framed, geometry, warnings))
+        });
+        match result {
+            Ok((framed, geometry, warnings)) => {
+                gpu.geometry = geometry;
+                self.knobs.settings.radius = framed.default_radius;
+                self.loaded = Loaded {
+                    name: path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned()),
+                    diagonal: framed.default_radius / vsao::scene::DEFAULT_RADIUS_FRACTION,
+                    home: framed.camera,
+                    scene: framed.scene,
+                };
+                self.camera = framed.camera;
+                self.message = warnings.first().map(|w| (format!("warning: {w}"), false));
+                self.accumulated = 0;
+            }
+            Err(e) => self.message = Some((format!("{}: {e}", path.display()), true)),
+        }
+    }
+
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> vsao::Result<Gpu> {
+        let window_error = |what: &str, e: &dyn std::fmt::Display| Error::Window(format!("{what}: {e}"));
+        let (w, h) = self.knobs.size;
+        let attributes = Window::default_attributes()
+            .with_title(format!("vsao view — {}", self.loaded.name))
+            .with_inner_size(winit::dpi::LogicalSize::new(w as f64 + PANEL_WIDTH as f64, (h as f64).max(MIN_HEIGHT)));
+        let window = Arc::new(event_loop.create_window(attributes).map_err(|e| window_error("cannot open a window", &e))?);
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        // As the headless context: GL lacks the fragment-stage storage atomics vsao needs.
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance.create_surface(window.clone()).map_err(|e| window_error("cannot draw into the window", &e))?;
+        let adapter = pollster::block_on(
+            instance.request_adapter(&wgpu::RequestAdapterOptions { compatible_surface: Some(&surface), ..Default::default() }),
+        )
+        .map_err(|e| Error::Adapter(format!("none can draw into the window: {e}")))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("vsao_view"),
+            required_features: adapter.features() & vsao::gpu::OPTIONAL_FEATURES,
+            // The adapter's own limits, as `vsao render` takes them: the largest grids.
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Adapter(format!("{}: {e}", info.name)))?;
+        let uncaptured = Arc::new(Mutex::new(None));
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            sink.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert_with(|| e.to_string());
+        }));
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&adapter);
+        // egui draws in gamma space into a non-sRGB target.
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| !f.is_srgb())
+            .or(caps.formats.first().copied())
+            .ok_or_else(|| Error::Window("the window's surface offers no format".into()))?;
+        let mut config = surface
+            .get_default_config(&adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| Error::Window("the adapter cannot draw into this window".into()))?;
+        config.format = format;
+        surface.configure(&device, &config);
+        let ctx = GpuContext::from_device(device.clone(), queue, info);
+        let renderer = Renderer::new(ctx.clone())?;
+        let geometry = SceneGeometry::upload(&ctx, &self.loaded.scene.mesh)?;
+        let max_side = device.limits().max_texture_dimension_2d as usize;
+        let egui_state = egui_winit::State::new(
+            self.egui.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            window.theme(),
+            Some(max_side),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &device,
+            format,
+            // No dithering: the window shows the AO as it is, to the level (a test compares it
+            // with `vsao render --shaded`).
+            egui_wgpu::RendererOptions { dithering: false, ..Default::default() },
+        );
+        let present = Present::new(&device);
+        let mut renderers = [Some(renderer), None];
+        if let Some(r) = renderers[0].as_mut() {
+            r.set_frame_timing(true);
+        }
+        Ok(Gpu { window, surface, config, ctx, egui_state, egui_renderer, present, shown_id: None, renderers, geometry, uncaptured })
+    }
+
+    /// One frame: the panel, then (while the average is incomplete) vsao's frame for each side
+    /// and its accumulation, the display, egui; one submission.
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        let input = gpu.egui_state.take_egui_input(&gpu.window);
+        let before = self.knobs.clone();
+        let before_camera = self.camera;
+        let mut rects: Rects = Vec::new();
+        let mut requests = panel::Requests::default();
+        let mut image_rect = egui::Rect::NOTHING;
+        let shown_id = gpu.shown_id;
+        let stage_texture = self.stage_texture.as_ref().map(|t| t.id());
+        let status = Status {
+            scene: self.loaded.name.clone(),
+            adapter: gpu.ctx.adapter_label(),
+            accumulated: self.accumulated,
+            frame_ms: self.frame_ms,
+            stages: self.stages.clone(),
+            message: self.message.clone(),
+            diagonal: self.loaded.diagonal,
+            saved_to: self.saved_to.clone(),
+        };
+        let mut output = self.egui.run_ui(input, |ui| {
+            egui::Panel::left("knobs").resizable(false).exact_size(PANEL_WIDTH).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    requests = panel::show(ui, &mut self.knobs, &status, &mut rects);
+                });
+            });
+            egui::CentralPanel::no_frame().show(ui, |ui| {
+                let available = ui.available_rect_before_wrap();
+                let (_, response) = ui.allocate_exact_size(available.size(), egui::Sense::click_and_drag());
+                // The image, scaled to fit the panel, its aspect kept.
+                let (w, h) = (self.knobs.size.0 as f32, self.knobs.size.1 as f32);
+                let scale = (available.width() / w).min(available.height() / h);
+                image_rect = egui::Rect::from_center_size(available.center(), egui::vec2(w * scale, h * scale));
+                let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+                let texture = match self.knobs.showing {
+                    Showing::Stage(_) => stage_texture,
+                    Showing::Live(_) => shown_id,
+                };
+                if let Some(id) = texture {
+                    ui.painter().image(id, image_rect, uv, egui::Color32::WHITE);
+                }
+                if self.knobs.wipe && matches!(self.knobs.showing, Showing::Live(_)) {
+                    let x = image_rect.left() + self.knobs.split * image_rect.width();
+                    ui.painter().line_segment(
+                        [egui::pos2(x, image_rect.top()), egui::pos2(x, image_rect.bottom())],
+                        (1.5, egui::Color32::from_rgb(255, 200, 0)),
+                    );
+                    let font = egui::FontId::proportional(13.0);
+                    let color = egui::Color32::from_rgb(255, 200, 0);
+                    ui.painter().text(
+                        image_rect.left_top() + egui::vec2(6.0, 4.0),
+                        egui::Align2::LEFT_TOP,
+                        self.knobs.sides[0].label(),
+                        font.clone(),
+                        color,
+                    );
+                    ui.painter().text(
+                        image_rect.right_top() + egui::vec2(-6.0, 4.0),
+                        egui::Align2::RIGHT_TOP,
+                        self.knobs.sides[1].label(),
+                        font,
+                        color,
+                    );
+                }
+                // The HUD, over the panel's lower left corner.
+                let font = egui::FontId::monospace(11.0);
+                let lines = panel::hud_lines(&status);
+                let line_height = 14.0;
+                let mut pos = available.left_bottom() + egui::vec2(8.0, -8.0 - line_height * lines.len() as f32);
+                for line in lines {
+                    ui.painter().text(pos, egui::Align2::LEFT_TOP, line, font.clone(), egui::Color32::from_gray(200));
+                    pos.y += line_height;
+                }
+                navigate_with(ui, &response, &mut self.camera, self.knobs.navigation, self.loaded.diagonal, image_rect.height() / h);
+            });
+        });
+        gpu.egui_state.handle_platform_output(&gpu.window, output.platform_output);
+        if requests.reset_camera {
+            self.camera = self.loaded.home;
+        }
+        if self.camera != before_camera {
+            navigate::refit(&mut self.camera, &self.loaded.scene.mesh.bounds());
+        }
+        if panel::changes_ao(&before, &self.knobs) || self.camera != before_camera {
+            self.accumulated = 0;
+        }
+        if self.knobs.showing != before.showing || self.accumulated == 0 {
+            self.stage_stale = true;
+        }
+        if self.knobs.size != before.size {
+            // Keep the framing's aspect: the fov is vertical, so only the width changes the view.
+            gpu.window.request_redraw();
+        }
+
+        let device = gpu.ctx.device.clone();
+        let queue = gpu.ctx.queue.clone();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_view_frame") });
+        let (w, h) = self.knobs.size;
+        if gpu.present.resize(&device, w, h) {
+            let view = gpu.present.shown().expect("just made");
+            match gpu.shown_id {
+                Some(id) => gpu.egui_renderer.update_egui_texture_from_wgpu_texture(&device, view, wgpu::FilterMode::Linear, id),
+                None => gpu.shown_id = Some(gpu.egui_renderer.register_native_texture(&device, view, wgpu::FilterMode::Linear)),
+            }
+            self.accumulated = 0;
+        }
+        let mut rendered_now = false;
+        if self.accumulated < self.knobs.accumulate {
+            match render_sides(gpu, &mut encoder, &self.knobs, &self.camera, self.accumulated) {
+                Ok(()) => {
+                    self.accumulated += 1;
+                    self.rendered += 1;
+                    rendered_now = true;
+                    if self.message.as_ref().is_some_and(|(_, e)| *e) {
+                        self.message = None;
+                    }
+                }
+                Err(e) => {
+                    self.message = Some((e, true));
+                    // Nothing more to average until a knob changes.
+                    self.accumulated = self.knobs.accumulate;
+                }
+            }
+        }
+        if let (Some(r), Showing::Live(shown)) = (gpu.renderers[0].as_ref(), self.knobs.showing) {
+            if let Ok((depth, normals)) = r.gbuffer_textures() {
+                let split = if self.knobs.wipe { (self.knobs.split * w as f32).round() as u32 } else { u32::MAX };
+                let params = DisplayParams { shown, split, origin: r.output_origin(), near: self.camera.near, far: self.camera.far };
+                let (nv, dv) = (normals.create_view(&Default::default()), depth.create_view(&Default::default()));
+                gpu.present.display(&device, &queue, &mut encoder, params, &nv, &dv);
+            }
+        }
+
+        // egui, over the whole window.
+        let ppp = output.pixels_per_point;
+        let jobs = self.egui.tessellate(output.shapes, ppp);
+        let mut textures = std::mem::take(&mut output.textures_delta);
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                gpu.egui_renderer.update_texture(&device, &queue, id, &delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [gpu.config.width, gpu.config.height], pixels_per_point: ppp };
+        let extra = gpu.egui_renderer.update_buffers(&device, &queue, &mut encoder, &jobs, &screen);
+        let frame = match gpu.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                gpu.surface.configure(&device, &gpu.config);
+                None
+            }
+            _ => None,
+        };
+        if let Some(frame) = &frame {
+            let target = frame.texture.create_view(&Default::default());
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("vsao_view_egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.03, g: 0.03, b: 0.035, a: 1.0 }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            gpu.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        queue.submit(extra.into_iter().chain([encoder.finish()]));
+        if let Some(frame) = frame {
+            gpu.window.pre_present_notify();
+            queue.present(frame);
+        }
+        for id in textures.free.drain() {
+            gpu.egui_renderer.free_texture(&id);
+        }
+        if let Some(e) = gpu.uncaptured.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            self.message = Some((format!("GPU error: {e}"), true));
+        }
+
+        if rendered_now {
+            // Once more, so that the panel shows the frame just averaged.
+            gpu.window.request_redraw();
+            let now = Instant::now();
+            if let Some(last) = self.last_frame {
+                self.frame_ms = Some(now.duration_since(last).as_secs_f64() * 1e3);
+            }
+            self.last_frame = Some(now);
+        } else {
+            self.last_frame = None;
+        }
+        if let Some(t) = gpu.renderers[0].as_mut().and_then(|r| r.frame_timings()).and_then(|t| t.ms) {
+            self.stages = Some(t);
+        }
+        if let Showing::Stage(which) = self.knobs.showing {
+            if self.stage_stale && self.accumulated > 0 {
+                self.stage_stale = false;
+                let uses = self.knobs.sides[0].method;
+                let fits = (!which.needs_voxels() || uses.uses_voxels()) && (!which.needs_multires() || uses == Method::Vsao);
+                let image = if fits {
+                    gpu.renderers[0].as_ref().map(|r| debug_image(r, which).map_err(|e| e.to_string()))
+                } else {
+                    Some(Err(format!(
+                        "{} needs method {}",
+                        panel_label(which),
+                        if which.needs_multires() { "vsao" } else { "vsao or vsao-full" }
+                    )))
+                };
+                match image {
+                    Some(Ok(img)) => {
+                        let color = egui::ColorImage::from_rgb([img.width as usize, img.height as usize], &img.rgb);
+                        self.stage_texture = Some(self.egui.load_texture("vsao_view_stage", color, egui::TextureOptions::NEAREST));
+                    }
+                    Some(Err(e)) => {
+                        self.stage_texture = None;
+                        self.message = Some((e, true));
+                    }
+                    None => {}
+                }
+                gpu.window.request_redraw();
+            }
+        }
+
+        let complete = self.accumulated >= self.knobs.accumulate;
+        let save_now = requests.save || self.egui.input(|i| i.modifiers.command && i.key_pressed(egui::Key::S));
+        let batch = self.outputs.exit_after_screenshot && complete && !self.screenshot_done && self.rendered > 0;
+        if save_now || batch {
+            let path = self.outputs.screenshot.clone().unwrap_or_else(|| next_free("vsao-view", "png"));
+            match save_ao(gpu, &path) {
+                Ok(()) => self.saved_to = Some(path.display().to_string()),
+                Err(e) => {
+                    if batch {
+                        self.fatal = Some(Error::Window(format!("saving the AO: {e}")));
+                    }
+                    self.message = Some((e, true));
+                }
+            }
+            if batch {
+                self.screenshot_done = true;
+                event_loop.exit();
+            }
+        }
+        if let Some(path) = &self.outputs.widget_map {
+            write_widget_map(path, &rects, image_rect, ppp, self.rendered, self.accumulated, complete);
+        }
+        let repaint_now = output.viewport_output.get(&egui::ViewportId::ROOT).is_some_and(|v| v.repaint_delay.is_zero());
+        if !complete || repaint_now {
+            gpu.window.request_redraw();
+        }
+    }
+}
+
+fn panel_label(which: vsao::debug::DebugImage) -> String {
+    Showing::Stage(which).label()
+}
+
+/// Records vsao's frame for each shown side and folds it into that side's mean.
+fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs, camera: &Camera, frame: u32) -> Result<(), String> {
+    let sides = if knobs.wipe { 2 } else { 1 };
+    let view = View::new(*camera, knobs.size.0, knobs.size.1);
+    gpu.present.set_frames(&gpu.ctx.queue, frame);
+    for side in 0..sides {
+        let settings = panel::side_settings(knobs, side, frame);
+        settings.validate().map_err(|e| e.to_string())?;
+        if gpu.renderers[side].is_none() {
+            gpu.renderers[side] = Some(Renderer::new(gpu.ctx.clone()).map_err(|e| e.to_string())?);
+        }
+        let renderer = gpu.renderers[side].as_mut().expect("just made");
+        renderer.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| e.to_string())?;
+        renderer.encode(encoder, &gpu.geometry, &view, &settings, knobs.sides[side].method).map_err(|e| e.to_string())?;
+        let ao = renderer.ao_output().expect("a frame was recorded");
+        gpu.present.accumulate(&gpu.ctx.device, encoder, side, ao.view);
+    }
+    Ok(())
+}
+
+/// Turns the panel's drags, wheel and keys over the image into camera moves. `pixels_per_point`
+/// maps the shown image's points to the rendered image's pixels.
+fn navigate_with(ui: &egui::Ui, response: &egui::Response, camera: &mut Camera, mode: Mode, diagonal: f32, points_per_pixel: f32) {
+    let delta = response.drag_delta() / points_per_pixel.max(1e-6);
+    if response.dragged_by(egui::PointerButton::Primary) {
+        navigate::turn(camera, mode, delta.x, delta.y);
+    } else if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
+        let height = ui.available_rect_before_wrap().height().max(1.0) / points_per_pixel.max(1e-6);
+        navigate::pan(camera, delta.x, delta.y, height);
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            match mode {
+                Mode::Orbit => navigate::dolly(camera, scroll),
+                Mode::Fly => navigate::fly(camera, scroll * 0.002 * diagonal, 0.0, 0.0),
+            }
+        }
+    }
+    if mode == Mode::Fly && !ui.ctx().egui_wants_keyboard_input() {
+        let (dt, keys) = ui.input(|i| {
+            let k = |key| if i.key_down(key) { 1.0 } else { 0.0 };
+            (
+                i.stable_dt.min(0.25),
+                [k(egui::Key::W) - k(egui::Key::S), k(egui::Key::D) - k(egui::Key::A), k(egui::Key::E) - k(egui::Key::Q)],
+            )
+        });
+        if keys != [0.0; 3] {
+            let step = FLY_SPEED * diagonal * dt;
+            navigate::fly(camera, keys[0] * step, keys[1] * step, keys[2] * step);
+            ui.ctx().request_repaint();
+        }
+    }
+}
+
+/// Writes side 0's averaged AO to `path` as `vsao render` writes its AO (16-bit grey + alpha).
+fn save_ao(gpu: &Gpu, path: &Path) -> Result<(), String> {
+    let renderer = gpu.renderers[0].as_ref().ok_or("nothing rendered yet")?;
+    let mut ao = renderer.read_ao().map_err(|e| e.to_string())?;
+    let mean = gpu.present.mean(0).ok_or("nothing rendered yet")?;
+    let bytes = gpu.ctx.read_buffer(mean).map_err(|e| e.to_string())?;
+    ao.value = bytemuck::cast_slice::<u8, f32>(&bytes).to_vec();
+    vsao::image_io::write_ao_png(path, &ao).map_err(|e| e.to_string())
+}
+
+/// `stem-N.ext` in the working folder for the first N that is free.
+fn next_free(stem: &str, ext: &str) -> PathBuf {
+    (1..).map(|n| PathBuf::from(format!("{stem}-{n}.{ext}"))).find(|p| !p.exists()).expect("some number is free")
+}
+
+/// The named widgets' rectangles in window pixels, one `name x0 y0 x1 y1` a line, then
+/// `state RENDERED ACCUMULATED complete|busy`; replaced whole, so a reader never sees half.
+fn write_widget_map(path: &Path, rects: &Rects, image: egui::Rect, ppp: f32, rendered: u64, accumulated: u32, complete: bool) {
+    let mut text = String::new();
+    for (name, r) in rects.iter().chain(std::iter::once(&("image", image))) {
+        text.push_str(&format!("{name} {:.0} {:.0} {:.0} {:.0}\n", r.min.x * ppp, r.min.y * ppp, r.max.x * ppp, r.max.y * ppp));
+    }
+    text.push_str(&format!("state {rendered} {accumulated} {}\n", if complete { "complete" } else { "busy" }));
+    let tmp = path.with_extension("tmp");
+    if std::fs::write(&tmp, text).is_ok() {
+        let _ = std::fs::rename(&tmp, path);
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gpu.is_some() {
+            return;
+        }
+        match self.start(event_loop) {
+            Ok(gpu) => {
+                gpu.window.request_redraw();
+                self.gpu = Some(gpu);
+            }
+            Err(e) => {
+                self.fatal = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        let response = gpu.egui_state.on_window_event(&gpu.window, &event);
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
+                gpu.config.width = size.width;
+                gpu.config.height = size.height;
+                gpu.surface.configure(&gpu.ctx.device, &gpu.config);
+                gpu.window.request_redraw();
+            }
+            WindowEvent::DroppedFile(path) => {
+                self.open(&path);
+                if let Some(gpu) = &self.gpu {
+                    gpu.window.set_title(&format!("vsao view — {}", self.loaded.name));
+                    gpu.window.request_redraw();
+                }
+            }
+            WindowEvent::RedrawRequested => self.redraw(event_loop),
+            _ => {
+                if response.repaint {
+                    gpu.window.request_redraw();
+                }
+            }
+        }
+    }
+}

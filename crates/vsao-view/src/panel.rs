@@ -1,0 +1,371 @@
+//! The viewer's state a user changes, and the side panel of knobs that changes it.
+
+use std::collections::BTreeMap;
+
+use vsao::debug::DebugImage;
+use vsao::settings::{Estimator, Traversal, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_LEVELS, MAX_STEPS, MIN_BINS};
+use vsao::{Method, Settings};
+
+use crate::navigate::Mode;
+use crate::present::Shown;
+
+/// What one side of the image renders: a method, and for the voxel methods how a direction is
+/// tested (the exact traversal, or the paper's point stepping).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Technique {
+    pub method: Method,
+    pub traversal: Traversal,
+}
+
+impl Technique {
+    /// Every choice the method menus offer.
+    pub const ALL: [Technique; 7] = [
+        Technique { method: Method::Vsao, traversal: Traversal::Exact },
+        Technique { method: Method::Vsao, traversal: Traversal::Steps },
+        Technique { method: Method::VsaoFull, traversal: Traversal::Exact },
+        Technique { method: Method::VsaoFull, traversal: Traversal::Steps },
+        Technique { method: Method::Ssao, traversal: Traversal::Exact },
+        Technique { method: Method::Gtao, traversal: Traversal::Exact },
+        Technique { method: Method::Vbao, traversal: Traversal::Exact },
+    ];
+
+    /// What `--wipe` names: a method, with `:steps` for a voxel method's point stepping
+    /// (`vsao:steps`).
+    pub fn parse(s: &str) -> vsao::Result<Technique> {
+        let (name, steps) = match s.strip_suffix(":steps") {
+            Some(name) => (name, true),
+            None => (s, false),
+        };
+        let method = Method::parse(name)?;
+        if steps && !method.uses_voxels() {
+            return Err(vsao::Error::Setting(format!("`wipe` {s}: only vsao and vsao-full step (:steps)")));
+        }
+        Ok(Technique { method, traversal: if steps { Traversal::Steps } else { Traversal::Exact } })
+    }
+
+    pub fn label(&self) -> String {
+        match (self.method.uses_voxels(), self.traversal) {
+            (true, Traversal::Steps) => format!("{} (point steps)", self.method.name()),
+            _ => self.method.name().to_string(),
+        }
+    }
+}
+
+/// What the image shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Showing {
+    /// Drawn on the GPU from the accumulated AO and the G-buffer.
+    Live(Shown),
+    /// One of the stages' images, read back from the last frame (see [`vsao::debug`]).
+    Stage(DebugImage),
+}
+
+impl Showing {
+    /// What `--show` names: shaded, ao, normals, depth, voxel-count, voxel-slice (the middle bin
+    /// of `bins`), curvature, discontinuity, refinement.
+    pub fn parse(s: &str, bins: u32) -> vsao::Result<Showing> {
+        Ok(match s {
+            "shaded" => Showing::Live(Shown::Shaded),
+            "ao" => Showing::Live(Shown::Ao),
+            "normals" => Showing::Live(Shown::Normals),
+            "depth" => Showing::Live(Shown::Depth),
+            "voxel-count" => Showing::Stage(DebugImage::VoxelCount),
+            "voxel-slice" => Showing::Stage(DebugImage::VoxelSlice(bins / 2)),
+            "curvature" => Showing::Stage(DebugImage::Curvature),
+            "discontinuity" => Showing::Stage(DebugImage::Discontinuity),
+            "refinement" => Showing::Stage(DebugImage::Refinement),
+            _ => {
+                return Err(vsao::Error::Setting(format!(
+                    "`show` {s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity or refinement"
+                )))
+            }
+        })
+    }
+
+    pub fn label(&self) -> String {
+        match self {
+            Showing::Live(Shown::Shaded) => "shaded, with AO".into(),
+            Showing::Live(Shown::Ao) => "AO".into(),
+            Showing::Live(Shown::Normals) => "normals".into(),
+            Showing::Live(Shown::Depth) => "depth".into(),
+            Showing::Stage(DebugImage::VoxelCount) => "voxel count".into(),
+            Showing::Stage(DebugImage::VoxelSlice(_)) => "voxel slice".into(),
+            Showing::Stage(DebugImage::Curvature) => "curvature".into(),
+            Showing::Stage(DebugImage::Discontinuity) => "depth discontinuity".into(),
+            Showing::Stage(DebugImage::Refinement) => "refinement level".into(),
+            Showing::Stage(d) => d.file_name(),
+        }
+    }
+}
+
+/// Everything the knobs set. A change to anything but `showing`, `split` and the panel's own
+/// state restarts the accumulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Knobs {
+    pub sides: [Technique; 2],
+    /// Split view between `sides[0]` (left) and `sides[1]` (right).
+    pub wipe: bool,
+    /// Where the split lies, as a fraction of the width.
+    pub split: f32,
+    pub preset: String,
+    pub settings: Settings,
+    /// The image's size in pixels (what `--size` sets).
+    pub size: (u32, u32),
+    pub showing: Showing,
+    pub slice: u32,
+    pub navigation: Mode,
+    /// Frames averaged while the view is still.
+    pub accumulate: u32,
+}
+
+/// What the panel shows besides the knobs.
+pub struct Status {
+    pub scene: String,
+    pub adapter: String,
+    pub accumulated: u32,
+    pub frame_ms: Option<f64>,
+    pub stages: Option<BTreeMap<&'static str, f64>>,
+    /// A line for the user, and whether it is an error.
+    pub message: Option<(String, bool)>,
+    pub diagonal: f32,
+    pub saved_to: Option<String>,
+}
+
+/// What the panel asks of the viewer, besides changed knobs.
+#[derive(Default)]
+pub struct Requests {
+    pub reset_camera: bool,
+    pub save: bool,
+}
+
+/// Widgets whose screen rectangles a test may ask for (`--widget-map`), by name.
+pub type Rects = Vec<(&'static str, egui::Rect)>;
+
+pub const PRESETS: [&str; 5] = ["low", "medium", "high", "ultra", "paper"];
+
+/// The HUD's lines: the frame's cost, from vsao's timestamp ring (never waited for), and the
+/// adapter.
+pub fn hud_lines(status: &Status) -> Vec<String> {
+    let mut lines = vec![match status.frame_ms {
+        Some(ms) => format!("frame {ms:.1} ms (one accumulated frame to the next)"),
+        None => "frame –".into(),
+    }];
+    match &status.stages {
+        Some(stages) => {
+            // In the paper's order, the stages that ran.
+            let ran: Vec<String> = vsao::timing::STAGES
+                .iter()
+                .filter_map(|s| stages.get(s).filter(|&&ms| ms > 0.0).map(|ms| format!("{s} {ms:.2}")))
+                .collect();
+            lines.push(format!("GPU {:.2} ms:", stages.values().sum::<f64>()));
+            for chunk in ran.chunks(4) {
+                lines.push(format!("  {}", chunk.join(" · ")));
+            }
+        }
+        None => lines.push("GPU stage times: waiting (or no timestamp queries)".into()),
+    }
+    lines.push(status.adapter.clone());
+    lines
+}
+
+/// The side panel. Changes `knobs` in place; returns what else was asked.
+pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects) -> Requests {
+    let mut requests = Requests::default();
+    ui.heading("vsao view");
+    ui.label(format!("scene: {}", status.scene));
+    ui.label(egui::RichText::new("Drop a .obj, .ply, .gltf or .glb file on the window to open it.").small());
+    if let Some((text, is_error)) = &status.message {
+        let color = if *is_error { egui::Color32::from_rgb(255, 110, 100) } else { egui::Color32::from_rgb(230, 200, 90) };
+        ui.label(egui::RichText::new(text).color(color));
+    }
+    ui.separator();
+
+    technique_menu(ui, "method", &mut knobs.sides[0], rects, "method");
+    ui.horizontal(|ui| {
+        let r = ui.checkbox(&mut knobs.wipe, "wipe against");
+        rects.push(("wipe", r.rect));
+        if knobs.wipe {
+            technique_menu(ui, "", &mut knobs.sides[1], rects, "method_b");
+        }
+    });
+    if knobs.wipe {
+        let r = ui.add(egui::Slider::new(&mut knobs.split, 0.0..=1.0).text("split"));
+        rects.push(("split", rail(ui, &r)));
+    }
+
+    let before = knobs.preset.clone();
+    egui::ComboBox::from_label("preset").selected_text(knobs.preset.as_str()).show_ui(ui, |ui| {
+        for p in PRESETS {
+            ui.selectable_value(&mut knobs.preset, p.to_string(), p);
+        }
+    });
+    if knobs.preset != before {
+        // A preset sets everything but the radius and the seed, as `--preset` does.
+        if let Ok(mut s) = Settings::preset(&knobs.preset) {
+            s.radius = knobs.settings.radius;
+            s.seed = knobs.settings.seed;
+            for side in &mut knobs.sides {
+                side.traversal = s.traversal;
+            }
+            knobs.settings = s;
+        }
+    }
+
+    let s = &mut knobs.settings;
+    let d = status.diagonal.max(1e-6);
+    let r = ui.add(egui::Slider::new(&mut s.radius, 0.005 * d..=0.5 * d).logarithmic(true).text("radius"));
+    rects.push(("radius", rail(ui, &r)));
+    ui.label(egui::RichText::new(format!("{:.1}% of the diagonal", 100.0 * s.radius / d)).small());
+    let r = ui.add(egui::Slider::new(&mut s.bins, MIN_BINS..=MAX_BINS).step_by(32.0).text("bins"));
+    rects.push(("bins", rail(ui, &r)));
+    let r = ui.add(egui::Slider::new(&mut s.samples, 1..=128).logarithmic(true).text("directions"));
+    rects.push(("samples", rail(ui, &r)));
+    let stepping = knobs.sides.iter().any(|t| t.method.uses_voxels() && t.traversal == Traversal::Steps);
+    ui.add_enabled(stepping, egui::Slider::new(&mut s.steps, 1..=MAX_STEPS).text("steps"));
+    let multires = knobs.sides.iter().any(|t| t.method == Method::Vsao);
+    ui.add_enabled(multires, egui::Slider::new(&mut s.levels, 1..=MAX_LEVELS).text("levels"));
+    ui.add_enabled(multires, egui::Slider::new(&mut s.curvature_threshold, 0.0..=1.0).text("curvature threshold"));
+    ui.add_enabled(multires, egui::Slider::new(&mut s.depth_threshold, 0.0..=1.0).text("depth threshold"));
+    ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
+    ui.add(egui::Slider::new(&mut s.guard_band, 0.0..=MAX_GUARD_BAND).text("guard band"));
+    ui.horizontal(|ui| {
+        let mut auto = s.thickness.is_none();
+        if ui.checkbox(&mut auto, "default thickness").changed() {
+            s.thickness = if auto { None } else { Some(0.02 * d) };
+        }
+    });
+    if let Some(t) = &mut s.thickness {
+        ui.add(egui::Slider::new(t, 0.0005 * d..=0.2 * d).logarithmic(true).text("thickness"));
+    }
+    ui.horizontal(|ui| {
+        ui.label("estimator");
+        ui.selectable_value(&mut s.estimator, Estimator::Visibility, "visibility");
+        ui.selectable_value(&mut s.estimator, Estimator::Area, "area");
+    });
+    ui.add(egui::DragValue::new(&mut s.seed).prefix("seed "));
+    ui.horizontal(|ui| {
+        ui.label("size");
+        ui.add(egui::DragValue::new(&mut knobs.size.0).range(16..=4096));
+        ui.label("×");
+        ui.add(egui::DragValue::new(&mut knobs.size.1).range(16..=4096));
+    });
+    ui.separator();
+
+    egui::ComboBox::from_label("show").selected_text(knobs.showing.label()).show_ui(ui, |ui| {
+        for choice in [
+            Showing::Live(Shown::Shaded),
+            Showing::Live(Shown::Ao),
+            Showing::Live(Shown::Normals),
+            Showing::Live(Shown::Depth),
+            Showing::Stage(DebugImage::VoxelCount),
+            Showing::Stage(DebugImage::VoxelSlice(knobs.slice)),
+            Showing::Stage(DebugImage::Curvature),
+            Showing::Stage(DebugImage::Discontinuity),
+            Showing::Stage(DebugImage::Refinement),
+        ] {
+            let label = choice.label();
+            ui.selectable_value(&mut knobs.showing, choice, label);
+        }
+    });
+    if let Showing::Stage(DebugImage::VoxelSlice(_)) = knobs.showing {
+        let top = knobs.settings.bins - 1;
+        knobs.slice = knobs.slice.min(top);
+        ui.add(egui::Slider::new(&mut knobs.slice, 0..=top).text("bin"));
+        knobs.showing = Showing::Stage(DebugImage::VoxelSlice(knobs.slice));
+    }
+    ui.horizontal(|ui| {
+        ui.label("camera");
+        ui.selectable_value(&mut knobs.navigation, Mode::Orbit, "orbit");
+        ui.selectable_value(&mut knobs.navigation, Mode::Fly, "fly");
+        requests.reset_camera = ui.button("reset").clicked();
+    });
+    ui.label(
+        egui::RichText::new(match knobs.navigation {
+            Mode::Orbit => "drag: turn · right drag: pan · wheel: zoom",
+            Mode::Fly => "drag: look · W A S D Q E: move · wheel: forward",
+        })
+        .small(),
+    );
+    let r = ui.add(egui::Slider::new(&mut knobs.accumulate, 1..=256).logarithmic(true).text("frames to average"));
+    rects.push(("accumulate", rail(ui, &r)));
+    ui.add(
+        egui::ProgressBar::new(status.accumulated as f32 / knobs.accumulate.max(1) as f32)
+            .text(format!("{} / {} frames", status.accumulated, knobs.accumulate)),
+    );
+    ui.horizontal(|ui| {
+        requests.save |= ui.button("save AO (Ctrl+S)").clicked();
+        if let Some(p) = &status.saved_to {
+            ui.label(egui::RichText::new(format!("→ {p}")).small());
+        }
+    });
+    requests
+}
+
+fn technique_menu(ui: &mut egui::Ui, label: &str, technique: &mut Technique, rects: &mut Rects, name: &'static str) {
+    ui.horizontal(|ui| {
+        let r = egui::ComboBox::from_id_salt(name).selected_text(technique.label()).show_ui(ui, |ui| {
+            for t in Technique::ALL {
+                ui.selectable_value(technique, t, t.label());
+            }
+        });
+        rects.push((name, r.response.rect));
+        if !label.is_empty() {
+            ui.label(label);
+        }
+    });
+}
+
+/// A slider's rail: the part a click sets the value on (left, `slider_width` wide), not its
+/// number box and label.
+fn rail(ui: &egui::Ui, response: &egui::Response) -> egui::Rect {
+    egui::Rect::from_min_size(response.rect.min, egui::vec2(ui.spacing().slider_width, response.rect.height()))
+}
+
+/// The knobs as the flags set them: the first side is `method` with the settings' traversal;
+/// with `wipe`, the second side is that technique, else GTAO against a voxel method and vsao
+/// against the others.
+pub fn knobs(
+    method: Method,
+    preset: &str,
+    settings: Settings,
+    size: (u32, u32),
+    accumulate: u32,
+    wipe: Option<Technique>,
+    showing: Showing,
+) -> Knobs {
+    let first = Technique { method, traversal: settings.traversal };
+    let other = if method.uses_voxels() {
+        Technique { method: Method::Gtao, traversal: Traversal::Exact }
+    } else {
+        Technique { method: Method::Vsao, traversal: Traversal::Exact }
+    };
+    Knobs {
+        sides: [first, wipe.unwrap_or(other)],
+        wipe: wipe.is_some(),
+        split: 0.5,
+        preset: preset.to_string(),
+        slice: match showing {
+            Showing::Stage(DebugImage::VoxelSlice(k)) => k,
+            _ => settings.bins / 2,
+        },
+        settings,
+        size,
+        showing,
+        navigation: Mode::Orbit,
+        accumulate: accumulate.max(1),
+    }
+}
+
+/// Whether going from `a` to `b` changes the AO (and so restarts the accumulation).
+pub fn changes_ao(a: &Knobs, b: &Knobs) -> bool {
+    a.settings != b.settings || a.size != b.size || a.sides[0] != b.sides[0] || (b.wipe && (!a.wipe || a.sides[1] != b.sides[1]))
+}
+
+/// The camera a side renders with is the viewer's; this is the settings it renders with.
+pub fn side_settings(knobs: &Knobs, side: usize, frame: u32) -> Settings {
+    let mut s = knobs.settings;
+    s.traversal = knobs.sides[side].traversal;
+    // Each accumulated frame draws new sample offsets.
+    s.seed = s.seed.wrapping_add(frame);
+    s
+}

@@ -1,0 +1,164 @@
+//! Images of a rendered frame's intermediate stages, as `vsao render --debug` writes them and
+//! `vsao view` shows them, and the shaded view with the AO applied. Each is read back from the
+//! last frame's GPU targets and cropped to the requested image (the guard band left out).
+
+use glam::Vec3;
+
+use crate::error::{Error, Result};
+use crate::image_io::AoImage;
+use crate::multires::{COVERED, MARKED};
+use crate::render::Renderer;
+
+/// An 8-bit RGB image, row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RgbImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<u8>,
+}
+
+/// Which stage's image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DebugImage {
+    /// View-space normals, `0.5 · n + 0.5` as RGB; black on background.
+    Normals,
+    /// View depth over the frame's bin range, nearer brighter; black on background.
+    Depth,
+    /// Occupied bins of each column, 4 × count / bins as grey (a quarter of the bins is white).
+    VoxelCount,
+    /// One bin of every column: white where occupied.
+    VoxelSlice(u32),
+    /// Concave curvature (times the radius) at the finest level (method `vsao`).
+    Curvature,
+    /// Relative depth discontinuity, × 10 (method `vsao`).
+    Discontinuity,
+    /// The level each pixel's AO was computed at: level 0 white, each coarser level darker, red
+    /// where none was (a bug), dark blue on background (method `vsao`).
+    Refinement,
+}
+
+impl DebugImage {
+    /// The file name `vsao render --debug` gives the image.
+    pub fn file_name(&self) -> String {
+        match self {
+            DebugImage::Normals => "normals.png".into(),
+            DebugImage::Depth => "depth.png".into(),
+            DebugImage::VoxelCount => "voxel_count.png".into(),
+            DebugImage::VoxelSlice(k) => format!("voxel_slice_{k}.png"),
+            DebugImage::Curvature => "curvature.png".into(),
+            DebugImage::Discontinuity => "discontinuity.png".into(),
+            DebugImage::Refinement => "refinement.png".into(),
+        }
+    }
+
+    /// Whether the image reads the voxel grid (methods `vsao` and `vsao-full`).
+    pub fn needs_voxels(&self) -> bool {
+        matches!(self, DebugImage::VoxelCount | DebugImage::VoxelSlice(_))
+    }
+
+    /// Whether the image reads the multiresolution buffer (method `vsao`).
+    pub fn needs_multires(&self) -> bool {
+        matches!(self, DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement)
+    }
+}
+
+fn grey(v: f32) -> [u8; 3] {
+    [(v.clamp(0.0, 1.0) * 255.0).round() as u8; 3]
+}
+
+/// The last frame's image of `which`. Voxel images need a frame of a voxel method, multiresolution
+/// images one of method `vsao`; a bin outside the grid is refused by name.
+pub fn debug_image(r: &Renderer, which: DebugImage) -> Result<RgbImage> {
+    let depth = r.read_depth()?;
+    let (w, h) = (depth.width, depth.height);
+    let pixels = (w * h) as usize;
+    let mut rgb = Vec::with_capacity(pixels * 3);
+    match which {
+        DebugImage::Normals => {
+            let normals = r.read_normals()?;
+            for (n, &c) in normals.iter().zip(&depth.covered) {
+                rgb.extend(if c { [n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8) } else { [0; 3] });
+            }
+        }
+        DebugImage::Depth => {
+            let (_, range) = r.read_voxels()?;
+            for (&d, &c) in depth.value.iter().zip(&depth.covered) {
+                rgb.extend(if c { grey(1.0 - (d - range.near) / (range.far - range.near)) } else { [0; 3] });
+            }
+        }
+        DebugImage::VoxelCount | DebugImage::VoxelSlice(_) => {
+            let (grid, _) = r.read_voxels()?;
+            let words = grid.len() / pixels.max(1);
+            let bins = (words * 32) as u32;
+            if let DebugImage::VoxelSlice(k) = which {
+                if k >= bins {
+                    return Err(Error::Setting(format!("`debug_slice` {k} is outside [0, {bins})")));
+                }
+            }
+            for column in grid.chunks_exact(words) {
+                rgb.extend(match which {
+                    DebugImage::VoxelSlice(k) => grey((column[(k / 32) as usize] >> (k % 32) & 1) as f32),
+                    _ => grey(column.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / bins as f32 * 4.0),
+                });
+            }
+        }
+        DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {
+            let (layout, texels) = r.read_multires()?;
+            let levels = layout.levels();
+            let (ox, oy) = r.output_origin();
+            for y in oy..oy + h {
+                for x in ox..ox + w {
+                    let t = texels[layout.index(0, x, y)];
+                    rgb.extend(match which {
+                        DebugImage::Curvature => grey(t[0]),
+                        DebugImage::Discontinuity => grey(t[1] * 10.0),
+                        _ => {
+                            let computed_at = (0..levels).find(|&l| texels[layout.index(l, x >> l, y >> l)][3] as u32 & MARKED != 0);
+                            match computed_at {
+                                _ if t[3] as u32 & COVERED == 0 => [0, 0, 64],
+                                Some(l) => grey(1.0 - l as f32 / levels as f32),
+                                None => [255, 0, 0],
+                            }
+                        }
+                    });
+                }
+            }
+        }
+    }
+    Ok(RgbImage { width: w, height: h, rgb })
+}
+
+/// Ambient share of the shaded view's lighting; the rest is the key light.
+pub const SHADE_AMBIENT: f32 = 0.45;
+/// Grey albedo of the shaded view.
+pub const SHADE_ALBEDO: f32 = 0.85;
+/// The shaded view's key light, in view space: from the upper left of the camera (normalized by
+/// [`shade_light`]).
+const SHADE_LIGHT: Vec3 = Vec3::new(-0.4, 0.7, 0.6);
+
+/// The shaded view's light direction, unit length, in view space.
+pub fn shade_light() -> Vec3 {
+    SHADE_LIGHT.normalize()
+}
+
+/// The shaded view: albedo × (ambient × AO + key light × max(0, n·l)), as sRGB. Background is black.
+pub fn shade(ao: &AoImage, normals: &[Vec3]) -> RgbImage {
+    let light = shade_light();
+    let mut rgb = Vec::with_capacity(ao.value.len() * 3);
+    for (i, n) in normals.iter().enumerate() {
+        let v =
+            if ao.covered[i] { SHADE_ALBEDO * (SHADE_AMBIENT * ao.value[i] + (1.0 - SHADE_AMBIENT) * n.dot(light).max(0.0)) } else { 0.0 };
+        rgb.extend([(srgb_from_linear(v) * 255.0).round() as u8; 3]);
+    }
+    RgbImage { width: ao.width, height: ao.height, rgb }
+}
+
+/// Linear to sRGB, so that an 8-bit image shows what the light does.
+pub fn srgb_from_linear(v: f32) -> f32 {
+    let v = v.clamp(0.0, 1.0);
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
