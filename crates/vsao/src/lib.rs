@@ -16,8 +16,10 @@
 //!    final image;
 //! 6. **denoise** ([`denoise`]): an edge-aware spatial filter over the AO.
 //!
-//! Two screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO
-//! and GTAO, on the same G-buffer, radius and samples.
+//! Three screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO,
+//! GTAO and VBAO, on the same G-buffer, radius and samples. [`debug`] reads the stages' images of the
+//! last frame back (normals, depth, voxel count and slice, curvature, refinement level), as
+//! `vsao render --debug` writes them and `vsao view` (the `vsao-view` crate) shows them.
 //!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
 //! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
