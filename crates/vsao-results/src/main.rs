@@ -620,8 +620,7 @@ impl Run {
 
     /// `s`'s geometry voxelized by plain parity, as before the robust voxelization.
     fn plain_parity(&self, s: &Staged) -> Result<SceneGeometry> {
-        let g = SceneGeometry::upload(&self.r.ctx, &s.scene.mesh)?;
-        Ok(SceneGeometry::from_buffers(g.positions, g.normals, g.indices, g.index_count, g.bounds))
+        SceneGeometry::upload_plain(&self.r.ctx, &s.scene.mesh)
     }
 
     /// Every mesh file in the models folder, by name.

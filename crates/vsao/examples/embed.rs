@@ -1,7 +1,8 @@
 //! Embedding vsao in an engine's frame. The engine owns everything: a device created with
 //! WebGPU's default limits, the scene's buffers, the command encoder and the submission. Every
 //! frame vsao records its passes into the engine's encoder and returns; the engine then binds the
-//! AO texture in a shading pass of its own and submits. Nothing waits until the last frame, whose
+//! AO texture in a shading pass of its own and submits. The scene is drawn from the engine's own
+//! buffers: interleaved vertices, 16-bit indices, instances. Nothing waits until the last frame, whose
 //! shaded image is read back and saved.
 //!
 //!     cargo run --release -p vsao --example embed -- out.png [FRAMES]
@@ -25,6 +26,52 @@ fn shade(@builtin(global_invocation_id) id: vec3u) {
 }
 ";
 
+/// The engine's geometry as engines hold it: one interleaved vertex buffer (position, normal and
+/// texture coordinates, 32 bytes a vertex) and one `u16` index buffer for two meshes, a floor slab
+/// and a box; the box drawn twice, as two instances (one turned by 45°). All three are closed and
+/// apart, as vsao's parity voxelization of a caller's draws needs.
+fn engine_geometry(ctx: &vsao::GpuContext) -> Result<vsao::SceneGeometry, Box<dyn std::error::Error>> {
+    let floor = vsao::scene::shapes::cuboid(Vec3::new(-3.0, -0.2, -3.0), Vec3::new(3.0, 0.0, 3.0));
+    let cube = vsao::scene::shapes::cuboid(Vec3::new(-0.7, 0.01, -0.7), Vec3::new(0.7, 1.4, 0.7));
+    let (mut vertices, mut indices) = (Vec::<f32>::new(), Vec::<u16>::new());
+    let mut ranges = Vec::new();
+    for mesh in [&floor, &cube] {
+        let base = (vertices.len() / 8) as u16;
+        let start = indices.len() as u32;
+        for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+            vertices.extend_from_slice(&[p.x, p.y, p.z, n.x, n.y, n.z, 0.0, 0.0]);
+        }
+        indices.extend(mesh.indices.iter().map(|&i| base + i as u16));
+        ranges.push(start..indices.len() as u32);
+    }
+    // wgpu wants buffer sizes in multiples of 4 bytes.
+    if indices.len() % 2 == 1 {
+        indices.push(0);
+    }
+    let buffer = |label, bytes: &[u8], usage| {
+        wgpu::util::DeviceExt::create_buffer_init(
+            &ctx.device,
+            &wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage },
+        )
+    };
+    let vertex_buffer = buffer("engine_vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
+    let index_buffer = buffer("engine_indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX);
+    let draw = |range: std::ops::Range<u32>, instances: Vec<glam::Mat4>| vsao::geometry::Draw {
+        positions: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 0, stride: 32 },
+        normals: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 12, stride: 32 },
+        indices: index_buffer.clone(),
+        index_format: wgpu::IndexFormat::Uint16,
+        index_range: range,
+        base_vertex: 0,
+        instances,
+        sheet: false,
+    };
+    let turned = glam::Mat4::from_translation(Vec3::new(1.8, 0.0, 0.3)) * glam::Mat4::from_rotation_y(std::f32::consts::FRAC_PI_4);
+    let draws = vec![draw(ranges[0].clone(), vec![glam::Mat4::IDENTITY]), draw(ranges[1].clone(), vec![glam::Mat4::IDENTITY, turned])];
+    let bounds = vsao::scene::Bounds { min: Vec3::new(-3.0, -0.2, -3.0), max: Vec3::new(3.0, 1.4, 3.0) };
+    Ok(vsao::SceneGeometry::from_draws(ctx, draws, bounds)?)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let out = args.next().unwrap_or_else(|| "embed.png".into());
@@ -45,20 +92,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     }))?;
 
-    // The engine's geometry in its own buffers: a floor slab and a box resting on it.
-    let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-3.0, -0.2, -3.0), Vec3::new(3.0, 0.0, 3.0));
-    mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(-0.7, 0.01, -0.7), Vec3::new(0.7, 1.4, 0.7)));
-    let buffer = |label, bytes: &[u8], usage| {
-        wgpu::util::DeviceExt::create_buffer_init(&device, &wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage })
-    };
-    // Both are closed and apart, so plain parity voxelizes them right.
-    let geometry = vsao::SceneGeometry::from_buffers(
-        buffer("engine_positions", bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX),
-        buffer("engine_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX),
-        buffer("engine_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
-        mesh.indices.len() as u32,
-        mesh.bounds(),
-    );
     let (width, height) = (512, 384);
     let shaded = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("engine_shaded"),
@@ -85,6 +118,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // --- vsao on the engine's device: it leaves the device's error handlers alone. ---
     let ctx = vsao::GpuContext::from_device(device.clone(), queue.clone(), adapter.get_info());
+    let geometry = engine_geometry(&ctx)?;
     let mut renderer = vsao::Renderer::new(ctx)?;
     renderer.set_frame_timing(true);
     let settings = vsao::Settings { radius: 1.0, ..vsao::Settings::default() };
@@ -160,10 +194,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     record_ms.sort_by(f64::total_cmp);
     let timings = renderer.frame_timings();
     println!(
-        "{frames} frames of {width}x{height} recorded into the engine's encoder: vsao's recording {:.3} ms a frame on the CPU (median; slowest {:.2} ms), GPU stages of a recent frame {:?} ms -> {out}",
+        "{frames} frames of {width}x{height} recorded into the engine's encoder: vsao's recording {:.3} ms a frame on the CPU (median; slowest {:.2} ms), GPU stages of a recent frame {} -> {out}",
         record_ms[record_ms.len() / 2],
         record_ms.last().copied().unwrap_or(0.0),
-        timings.and_then(|t| t.total_ms()),
+        timings.and_then(|t| t.total_ms()).map_or_else(|| "unavailable (no timestamp queries)".to_string(), |ms| format!("{ms:.1} ms")),
     );
     Ok(())
 }

@@ -5,7 +5,7 @@
 //! from view depth and the pixel's ray, so it is not stored. An engine with its own G-buffer
 //! supplies textures in these formats instead of running this pass.
 
-use crate::geometry::{SceneGeometry, NORMAL_LAYOUT, POSITION_LAYOUT};
+use crate::geometry::{normal_layout, position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{texture_2d, GpuContext};
 use crate::timing::GpuTimer;
 
@@ -36,7 +36,10 @@ impl GBuffer {
 }
 
 pub struct GBufferPass {
-    pipeline: wgpu::RenderPipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    /// One pipeline per (position stride, normal stride) of the draws seen so far.
+    pipelines: std::collections::HashMap<(u64, u64), wgpu::RenderPipeline>,
 }
 
 impl GBufferPass {
@@ -51,35 +54,49 @@ impl GBufferPass {
             bind_group_layouts: &[Some(frame_layout)],
             immediate_size: 0,
         });
-        let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("vsao_gbuffer_pipeline"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(POSITION_LAYOUT), Some(NORMAL_LAYOUT)],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let mut pass = GBufferPass { module, layout, pipelines: Default::default() };
+        pass.prepare(ctx, 12, 12);
+        pass
+    }
+
+    /// Whether the pipeline for these strides is made.
+    pub fn has(&self, position_stride: u64, normal_stride: u64) -> bool {
+        self.pipelines.contains_key(&(position_stride, normal_stride))
+    }
+
+    /// Makes the pipeline for draws of these strides, once.
+    pub fn prepare(&mut self, ctx: &GpuContext, position_stride: u64, normal_stride: u64) {
+        let (module, layout) = (&self.module, &self.layout);
+        self.pipelines.entry((position_stride, normal_stride)).or_insert_with(|| {
+            let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("vsao_gbuffer_pipeline"),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(position_layout(position_stride)), Some(INSTANCE_LAYOUT), Some(normal_layout(normal_stride))],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         });
-        GBufferPass { pipeline }
     }
 
     pub fn record(
@@ -114,12 +131,11 @@ impl GBufferPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, frame, &[]);
-        pass.set_vertex_buffer(0, geometry.positions.slice(..));
-        pass.set_vertex_buffer(1, geometry.normals.slice(..));
-        pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+        for (k, d) in geometry.draws.iter().enumerate() {
+            pass.set_pipeline(&self.pipelines[&(d.positions.stride, d.normals.stride)]);
+            geometry.draw_instances(&mut pass, k, true);
+        }
         drop(pass);
         timer.end(encoder);
     }

@@ -22,9 +22,9 @@
 //! `vsao render --debug` writes them and `vsao view` (the `vsao-view` crate) shows them.
 //!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
-//! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own vertex and
-//! index buffers; see [`GpuContext::from_device`], [`geometry::SceneGeometry`] and
-//! `examples/embed.rs`.
+//! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own draws
+//! (vertex buffers of any stride, `u16` or `u32` indices, instance transforms); see
+//! [`GpuContext::from_device`], [`geometry::SceneGeometry::from_draws`] and `examples/embed.rs`.
 
 pub mod bench;
 pub mod camera;

@@ -667,6 +667,22 @@ impl Renderer {
         Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(recorded.wall), voxels })
     }
 
+    /// Makes the raster pipelines for the strides of `geometry`'s draws that no frame has drawn yet.
+    fn prepare_draws(&mut self, geometry: &SceneGeometry) -> Result<()> {
+        let ctx = &self.ctx;
+        let (gbuffer, voxelize) = (&mut self.gbuffer_pass, &mut self.grid_passes.voxelize);
+        let new = geometry.draws.iter().any(|d| !gbuffer.has(d.positions.stride, d.normals.stride) || !voxelize.has(d.positions.stride));
+        if new {
+            ctx.scoped("creating the pipelines for the draws' strides", || {
+                for d in &geometry.draws {
+                    gbuffer.prepare(ctx, d.positions.stride, d.normals.stride);
+                    voxelize.prepare(ctx, d.positions.stride);
+                }
+            })?;
+        }
+        Ok(())
+    }
+
     /// Records the frame's passes, in the paper's order, into `encoder`. With `serialize`, each
     /// stage is submitted and waited for before the next (benchmarks; see
     /// [`Renderer::set_serialize_stages`]), and its wall-clock time kept.
@@ -700,6 +716,7 @@ impl Renderer {
         let range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
+        self.prepare_draws(geometry)?;
         let variant = Variant::of(settings);
         if method.is_some_and(|m| m.uses_voxels()) {
             self.grid_passes.occlusion.prepare(&self.ctx, variant)?;

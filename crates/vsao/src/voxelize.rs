@@ -67,6 +67,10 @@
 //!   the nearly closed meshes as well made the helmet, the bunny and the teapot darker and worse
 //!   (helmet 0.039 against 0.035), so those get none.
 //!
+//! An engine's draws ([`SceneGeometry::from_draws`]) are not classified (their triangles stay on
+//! the GPU): the draws that are not marked as sheets are one parity layer, so each must be closed
+//! and apart from the others, and the sheets get shells as above.
+//!
 //! The order in a frame: the grid is cleared; the first closed layer is voxelized into it
 //! directly with the chosen [`Voxelizer`]; every other layer is voxelized by parity into a
 //! scratch grid, resolved (and clipped) and ORed in; then the sheets' shells are ORed in.
@@ -83,7 +87,7 @@ use glam::{Vec2, Vec3};
 use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
-use crate::geometry::{SceneGeometry, POSITION_LAYOUT};
+use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, texture_2d, GpuContext};
 use crate::scene::{Bounds, Component, ComponentCounts, Mesh};
 pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
@@ -581,11 +585,19 @@ pub struct VoxelizePass {
     resolve: wgpu::ComputePipeline,
     resolve_union: wgpu::ComputePipeline,
     resolve_union_clip: wgpu::ComputePipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    /// The mask, parity and shell raster pipelines, one set per position stride seen so far.
+    rasters: std::collections::HashMap<u64, Rasters>,
+    /// Whether geometry in front of the near plane is rasterized (see the module docs).
+    pub unclipped_near: bool,
+}
+
+/// The raster pipelines for one position stride.
+struct Rasters {
     mask: wgpu::RenderPipeline,
     parity: wgpu::RenderPipeline,
     shell: wgpu::RenderPipeline,
-    /// Whether geometry in front of the near plane is rasterized (see the module docs).
-    pub unclipped_near: bool,
 }
 
 /// The grid that parity layers are voxelized into before they are united with the main grid;
@@ -631,6 +643,14 @@ impl UnionScratch {
         });
         UnionScratch { grid, as_slabs, as_scratch, extents, extents_group }
     }
+}
+
+/// Which raster pipeline draws.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Entry {
+    Mask,
+    Parity,
+    Shell,
 }
 
 /// A colour target the rasterizer needs but nothing writes: WebGPU has no attachment-less passes.
@@ -684,30 +704,6 @@ impl VoxelizePass {
             immediate_size: 0,
         });
         let unclipped_near = ctx.has_depth_clip_control();
-        let raster = |entry: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(POSITION_LAYOUT)],
-                },
-                // All faces, no culling, no depth test: every surface crossing flips the parity.
-                primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format: DUMMY_TARGET, blend: None, write_mask: wgpu::ColorWrites::empty() })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
         VoxelizePass {
             resolve: compute_pipeline(ctx, "vsao_voxelize_resolve_parity_pipeline", &layout, &resolve_module, "resolve_parity"),
             resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &resolve_module, "resolve_union"),
@@ -719,14 +715,61 @@ impl VoxelizePass {
                 "resolve_union",
                 &[("CLIP_TAIL", 1.0)],
             ),
-            mask: raster("fs_mask"),
-            parity: raster("fs_parity"),
-            shell: raster("fs_shell"),
+            module,
+            layout,
+            rasters: Default::default(),
             slab_layout,
             scratch_layout,
             extent_layout,
             unclipped_near,
         }
+        .prepared(ctx, 12)
+    }
+
+    fn prepared(mut self, ctx: &GpuContext, stride: u64) -> VoxelizePass {
+        self.prepare(ctx, stride);
+        self
+    }
+
+    /// Whether the raster pipelines for this position stride are made.
+    pub fn has(&self, stride: u64) -> bool {
+        self.rasters.contains_key(&stride)
+    }
+
+    /// Makes the raster pipelines for draws of this position stride, once.
+    pub fn prepare(&mut self, ctx: &GpuContext, stride: u64) {
+        let (module, layout, unclipped_near) = (&self.module, &self.layout, self.unclipped_near);
+        self.rasters.entry(stride).or_insert_with(|| {
+            let raster = |entry: &str| {
+                ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(position_layout(stride)), Some(INSTANCE_LAYOUT)],
+                    },
+                    // All faces, no culling, no depth test: every surface crossing flips the parity.
+                    primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
+                    depth_stencil: None,
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: DUMMY_TARGET,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::empty(),
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            Rasters { mask: raster("fs_mask"), parity: raster("fs_parity"), shell: raster("fs_shell") }
+        });
     }
 
     /// Records the voxelization of `geometry` into `grid`: parity layer 0 with `variant`, each
@@ -767,9 +810,16 @@ impl VoxelizePass {
             (Some(_), Some(a), _) if !a.clip => (a.range.clone(), &plan.layers[1..]),
             (Some(_), Some(_), _) => (0..0, &plan.layers[..]),
         };
+        // What a raster pass draws: a range of a mesh's voxel index order, or, for draws, the
+        // closed ones (a parity layer) or the sheets (shells).
+        #[derive(Clone, Copy, PartialEq)]
+        enum Pick {
+            Parity,
+            Shell,
+        }
         let raster = |encoder: &mut wgpu::CommandEncoder,
                       timer: &mut GpuTimer,
-                      pipeline: &wgpu::RenderPipeline,
+                      entry: Entry,
                       group: &wgpu::BindGroup,
                       range: std::ops::Range<u32>| {
             let timestamp_writes = timer.render(encoder, "voxelize");
@@ -786,18 +836,42 @@ impl VoxelizePass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, frame, &[]);
             pass.set_bind_group(1, group, &[]);
-            pass.set_vertex_buffer(0, geometry.positions.slice(..));
-            pass.set_index_buffer(v.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(range, 0, 0..1);
+            let pipeline = |stride: u64| {
+                let r = &self.rasters[&stride];
+                match entry {
+                    Entry::Mask => &r.mask,
+                    Entry::Parity => &r.parity,
+                    Entry::Shell => &r.shell,
+                }
+            };
+            match &v.indices {
+                Some(indices) => {
+                    // A mesh: its one draw's vertices, the range of its voxel index order.
+                    let d = &geometry.draws[0];
+                    pass.set_pipeline(pipeline(d.positions.stride));
+                    pass.set_vertex_buffer(0, d.positions.buffer.slice(d.positions.offset..));
+                    pass.set_vertex_buffer(1, geometry.instances.slice(..));
+                    pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(range, 0, 0..1);
+                }
+                None => {
+                    let pick = if entry == Entry::Shell { Pick::Shell } else { Pick::Parity };
+                    for (k, d) in geometry.draws.iter().enumerate() {
+                        if d.sheet == (pick == Pick::Shell) {
+                            pass.set_pipeline(pipeline(d.positions.stride));
+                            geometry.draw_instances(&mut pass, k, false);
+                        }
+                    }
+                }
+            }
             drop(pass);
             timer.end(encoder);
         };
         let pipeline = match variant {
-            Voxelizer::Mask => &self.mask,
-            Voxelizer::Parity => &self.parity,
+            Voxelizer::Mask => Entry::Mask,
+            Voxelizer::Parity => Entry::Parity,
         };
         if !direct.is_empty() {
             raster(encoder, timer, pipeline, slabs, direct);
@@ -820,7 +894,7 @@ impl VoxelizePass {
                 if extent.size[0] == 0 || extent.size[1] == 0 {
                     continue;
                 }
-                raster(encoder, timer, &self.parity, &scratch.as_slabs, layer.range.clone());
+                raster(encoder, timer, Entry::Parity, &scratch.as_slabs, layer.range.clone());
                 let timestamp_writes = timer.compute(encoder, "voxelize");
                 let mut pass =
                     encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_union_pass"), timestamp_writes });
@@ -835,7 +909,7 @@ impl VoxelizePass {
             }
         }
         if !plan.shell.is_empty() {
-            raster(encoder, timer, &self.shell, slabs, plan.shell.clone());
+            raster(encoder, timer, Entry::Shell, slabs, plan.shell.clone());
         }
     }
 
@@ -917,7 +991,7 @@ pub struct CpuVoxels {
 /// CPU model of the voxelization, for tests: rasterizes `mesh` as the GPU does (pixel centres,
 /// vertices snapped to 1/256 pixel, the top-left fill rule, perspective-correct depth) and flips
 /// parity by the same bin rule, every triangle in one parity layer: plain parity, what
-/// [`SceneGeometry::from_buffers`] voxelizes. `unclipped_near` must match the GPU pass's.
+/// [`SceneGeometry::upload_plain`] voxelizes. `unclipped_near` must match the GPU pass's.
 pub fn voxelize_cpu(mesh: &Mesh, view: &View, range: BinRange, bins: u32, unclipped_near: bool) -> CpuVoxels {
     voxelize_cpu_plan(mesh, &VoxelDraws::parity_only(&mesh.indices), view, range, bins, unclipped_near, &CpuShell::default())
 }

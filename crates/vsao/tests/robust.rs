@@ -164,12 +164,7 @@ fn overlapping_closed_boxes_unite() {
     let mut occupied_share = Vec::new();
     for robust in [true, false] {
         let m = &scene.mesh;
-        let geometry = if robust {
-            SceneGeometry::upload(&r.ctx, m).unwrap()
-        } else {
-            let plain = SceneGeometry::upload(&r.ctx, m).unwrap();
-            SceneGeometry::from_buffers(plain.positions, plain.normals, plain.indices, plain.index_count, plain.bounds)
-        };
+        let geometry = if robust { SceneGeometry::upload(&r.ctx, m).unwrap() } else { SceneGeometry::upload_plain(&r.ctx, m).unwrap() };
         let stats = r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
         assert_eq!(stats.voxels.united, robust);
         let (grid, range) = r.read_voxels().unwrap();
@@ -256,8 +251,7 @@ fn sheets_and_flipped_floors_match_the_reference() {
         eprintln!("{name}: {got:.4} against the reference {want:.4} over {} pixels", pixels.len());
         assert!((got - want).abs() < 0.03, "{name}: {got:.4} against the reference {want:.4}");
         assert!(want > 0.2 && want < 0.95, "{name}: the region must be partly occluded in the reference: {want:.4}");
-        let plain = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
-        let plain = SceneGeometry::from_buffers(plain.positions, plain.normals, plain.indices, plain.index_count, plain.bounds);
+        let plain = SceneGeometry::upload_plain(&r.ctx, &mesh).unwrap();
         r.render(&plain, &view, &settings, Method::VsaoFull).unwrap();
         let parity = mean(&r.read_ao().unwrap(), &pixels);
         eprintln!("{name}: plain parity {parity:.4}");

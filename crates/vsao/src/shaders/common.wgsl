@@ -214,3 +214,19 @@ fn representative_px(t: vec2u, l: u32, size_px: vec2u) -> vec2u {
     let half = (1u << l) >> 1u;
     return min(t * (1u << l) + vec2u(half), size_px - vec2u(1u));
 }
+
+// A drawn instance, the vertex stage's per-instance input (geometry.rs, INSTANCE_LAYOUT): world
+// from object by columns, and the normals' matrix (its inverse transpose) by columns.
+struct Instance {
+    @location(2) world_0: vec4f,
+    @location(3) world_1: vec4f,
+    @location(4) world_2: vec4f,
+    @location(5) world_3: vec4f,
+    @location(6) normal_0: vec4f,
+    @location(7) normal_1: vec4f,
+    @location(8) normal_2: vec4f,
+}
+
+fn world_position(instance: Instance, pos_os: vec3f) -> vec4f {
+    return mat4x4f(instance.world_0, instance.world_1, instance.world_2, instance.world_3) * vec4f(pos_os, 1.0);
+}

@@ -1,5 +1,6 @@
 // G-buffer pass (§8 "Deferred Shading"): view depth and view-space normal per pixel.
-// Reads: positions, normals (vertex buffers). Writes: depth_vs (R32Float), normal_vs (Rgba16Float).
+// Reads: positions, normals (vertex buffers, object space), each instance's transforms.
+// Writes: depth_vs (R32Float), normal_vs (Rgba16Float).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
@@ -10,8 +11,10 @@ struct VertexOut {
 }
 
 @vertex
-fn vs_main(@location(0) pos_ws: vec3f, @location(1) normal_ws: vec3f) -> VertexOut {
-    let pos_vs = frame.view_from_world * vec4f(pos_ws, 1.0);
+fn vs_main(@location(0) pos_os: vec3f, @location(1) normal_os: vec3f, instance: Instance) -> VertexOut {
+    let pos_vs = frame.view_from_world * world_position(instance, pos_os);
+    // The normal's matrix (the inverse transpose) keeps it perpendicular under non-uniform scale.
+    let normal_ws = mat3x3f(instance.normal_0.xyz, instance.normal_1.xyz, instance.normal_2.xyz) * normal_os;
     var out: VertexOut;
     out.clip = frame.clip_from_view * pos_vs;
     // view_from_world is rigid, so it transforms normals as directions.

@@ -19,8 +19,8 @@ struct VertexOut {
 }
 
 @vertex
-fn vs_main(@location(0) pos_ws: vec3f) -> VertexOut {
-    let pos_vs = frame.view_from_world * vec4f(pos_ws, 1.0);
+fn vs_main(@location(0) pos_os: vec3f, instance: Instance) -> VertexOut {
+    let pos_vs = frame.view_from_world * world_position(instance, pos_os);
     var out: VertexOut;
     out.clip = frame.clip_from_view * pos_vs;
     out.depth_vs = -pos_vs.z;
