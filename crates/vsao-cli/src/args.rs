@@ -118,9 +118,10 @@ pub struct AoArgs {
     /// Passes of the edge-aware denoiser over the AO of any method, [0, 4]; 0 is off.
     #[arg(long)]
     pub denoise: Option<u32>,
-    /// Guard band: every stage covers a frustum wider than the image by this fraction of its size
-    /// on each side, [0, 0.5], so that geometry just off screen still occludes. The image keeps
-    /// its size.
+    /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
+    /// fraction of its size on each side, [0, 0.5], so that geometry just off screen still
+    /// occludes. The image keeps its size; AO is computed only for it (and the pixels around it
+    /// that the denoiser reads).
     #[arg(long)]
     pub guard_band: Option<f32>,
     /// How thick a surface is taken to be, in scene units along the view axis (> 0). vsao: the

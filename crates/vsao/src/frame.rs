@@ -41,7 +41,17 @@ pub struct FrameUniforms {
     pub shell_min: f32,
     pub shell_override: f32,
     pub _pad: [u32; 2],
+    /// The pixels whose AO is computed, `[min, max)`: the requested image and
+    /// [`ACTIVE_MARGIN`] pixels around it (the denoiser's reach), within the guard-banded frame.
+    /// The guard band's other pixels are rasterized and voxelized, so that they occlude, but
+    /// never shaded: nothing shows or reads their AO.
+    pub active_min: [u32; 2],
+    pub active_max: [u32; 2],
 }
+
+/// Pixels around the requested image whose AO is still computed: the denoiser's passes each read
+/// one pixel further out ([`crate::settings::MAX_DENOISE`] at most), and two more for safety.
+pub const ACTIVE_MARGIN: u32 = crate::settings::MAX_DENOISE + 2;
 
 /// WGSL value of `Frame.estimator` for each estimator.
 pub const ESTIMATOR_AREA: u32 = 0;
@@ -95,6 +105,18 @@ pub fn frame_uniforms(
         },
         shell_override: settings.thickness.unwrap_or(0.0),
         _pad: [0; 2],
+        active_min: [0, 0],
+        active_max: [view.width, view.height],
+    }
+}
+
+impl FrameUniforms {
+    /// Computes AO only in the `width` × `height` image at (`x`, `y`) of the frame and
+    /// [`ACTIVE_MARGIN`] pixels around it.
+    pub fn with_active_image(mut self, x: u32, y: u32, width: u32, height: u32) -> FrameUniforms {
+        self.active_min = [x.saturating_sub(ACTIVE_MARGIN), y.saturating_sub(ACTIVE_MARGIN)];
+        self.active_max = [(x + width + ACTIVE_MARGIN).min(self.size_px[0]), (y + height + ACTIVE_MARGIN).min(self.size_px[1])];
+        self
     }
 }
 
@@ -117,7 +139,12 @@ mod tests {
             &PyramidLayout::new(200, 100, 384),
             1000,
         );
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 240, "must match the WGSL struct size");
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 256, "must match the WGSL struct size");
+        assert_eq!((u.active_min, u.active_max), ([0, 0], [200, 100]), "every pixel, without a guard band");
+        let a = u.with_active_image(20, 10, 160, 80);
+        assert_eq!((a.active_min, a.active_max), ([20 - ACTIVE_MARGIN, 10 - ACTIVE_MARGIN], [180 + ACTIVE_MARGIN, 90 + ACTIVE_MARGIN]));
+        let edge = u.with_active_image(2, 0, 198, 100);
+        assert_eq!((edge.active_min, edge.active_max), ([0, 0], [200, 100]), "clamped to the frame");
         assert_eq!(u.pyramid_levels, 5);
         assert_eq!(u.pyramid_offsets[0][0], 1000, "level 1 starts at the pyramid's base");
         assert_eq!(

@@ -157,6 +157,8 @@ pub struct Renderer {
     output: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Whether [`Renderer::encode`] times its stages.
     frame_timing: bool,
+    /// Compute AO in the whole guard band too (see [`Renderer::set_shade_guard_band`]).
+    shade_guard_band: bool,
 }
 
 /// The passes that bind the voxel grid, built for its shape: their shaders declare exactly the
@@ -296,6 +298,7 @@ impl Renderer {
             max_dispatch_groups: limits_max_groups,
             output: None,
             frame_timing: false,
+            shade_guard_band: false,
         })
     }
 
@@ -567,6 +570,14 @@ impl Renderer {
         self.output.as_ref().map(|(texture, view)| AoOutput { texture, view, format: crate::occlusion::VISIBILITY_FORMAT })
     }
 
+    /// Computes AO over the whole guard-banded frame instead of only the image and the margin the
+    /// denoiser reads (off by default). The image is the same either way; a check of that, and
+    /// of what the band's shading would cost.
+    #[doc(hidden)]
+    pub fn set_shade_guard_band(&mut self, on: bool) {
+        self.shade_guard_band = on;
+    }
+
     /// Times the stages of the frames [`Renderer::encode`] records, where the device has
     /// timestamp queries; off by default.
     pub fn set_frame_timing(&mut self, on: bool) {
@@ -699,7 +710,8 @@ impl Renderer {
     ) -> Result<Recorded> {
         settings.validate()?;
         view.camera.validate()?;
-        // Every stage runs over the guard-banded view; read-backs crop to the requested one.
+        // The G-buffer and the voxels cover the guard-banded view, AO only the requested one and
+        // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
         let (wide, (mx, my)) = view.with_guard_band(settings.guard_band);
         let (asked_width, asked_height) = (view.width, view.height);
         let view = &wide;
@@ -724,7 +736,11 @@ impl Renderer {
         }
         let t = self.targets.as_mut().expect("targets were just made");
         t.grid.range = range;
-        let uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
+        let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
+        if !self.shade_guard_band {
+            let c = self.crop;
+            uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
+        }
         self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.timer.reset();
         let ctx = &self.ctx;

@@ -189,8 +189,9 @@ impl Settings {
     /// MAE 0.026 and bunny 0.012 (0.023 and 0.010 with 36 directions, at three times the occlusion
     /// cost); with guard bands of 10%, 15% and 25% the default scene's MAE is 0.021, 0.019 and 0.016
     /// (bias +0.011, +0.009, +0.005), the bunny's 0.012 throughout. The frame's cost against GTAO's
-    /// in the same run (bunny + floor, 1024², lavapipe, GTAO with the same guard band) is 2.4× at
-    /// 10% and 2.5× at 25% (docs/performance.md). The default is 10%, not 25%: a band of 25% makes a
+    /// in the same run (bunny + floor, 1024², lavapipe, GTAO with the same guard band) is 2.3× at
+    /// 10% and 2.9× at 25% (where the grid needs two slabs), with AO computed only for the image
+    /// in both (docs/performance.md). The default is 10%, not 25%: a band of 25% makes a
     /// 2048² frame 3072², whose multiresolution buffer is over WebGPU's 128 MiB binding limit.
     pub fn high() -> Settings {
         Settings {

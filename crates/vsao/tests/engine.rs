@@ -188,3 +188,54 @@ fn the_core_alone_pulls_in_no_loader_image_or_ray_tracing_crate() {
         assert!(!tree.lines().any(|l| l.split(' ').next() == Some(name)), "{name} in the core's tree:\n{tree}");
     }
 }
+
+/// The guard band is rasterized and voxelized, so that what lies just off screen occludes, but
+/// its AO is computed only where the image or the denoiser reads it: the image is the one a frame
+/// that shades the whole band gives, bit for bit, and no texel far in the band is marked.
+#[test]
+fn the_guard_band_occludes_but_is_not_shaded() {
+    use vsao::multires::MARKED;
+    let (scene, view) = default_view(80, 60);
+    let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let settings = Settings { radius: 3.34, guard_band: 0.25, denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
+    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao] {
+        let mut images = Vec::new();
+        let mut marked_far = Vec::new();
+        for shade_band in [false, true] {
+            r.set_shade_guard_band(shade_band);
+            r.render(&geometry, &view, &settings, method).unwrap();
+            images.push(r.read_ao().unwrap());
+            if method == Method::Vsao {
+                // Level 0 texels more than twice the margin out from the image.
+                let (layout, texels) = r.read_multires().unwrap();
+                let (ox, oy) = r.output_origin();
+                let far = 2 * vsao::frame::ACTIVE_MARGIN + 2;
+                let (w, h) = layout.sizes[0];
+                let mut n = 0;
+                for y in 0..h {
+                    for x in 0..w {
+                        let outside = x + far < ox || y + far < oy || x >= ox + 80 + far || y >= oy + 60 + far;
+                        if outside && texels[layout.index(0, x, y)][3] as u32 & MARKED != 0 {
+                            n += 1;
+                        }
+                    }
+                }
+                marked_far.push(n);
+            }
+        }
+        assert_eq!(images[0], images[1], "{}: the image does not depend on the band's AO", method.name());
+        if method == Method::Vsao {
+            assert_eq!(marked_far[0], 0, "no texel far in the band is computed");
+            assert!(marked_far[1] > 100, "shading the band computes its texels ({})", marked_far[1]);
+        }
+    }
+    r.set_shade_guard_band(false);
+    // And the band still occludes: without it the image is lighter (the default scene's walls
+    // reach past the image's edges).
+    r.render(&geometry, &view, &Settings { guard_band: 0.25, ..settings }, Method::VsaoFull).unwrap();
+    let with_band = r.read_ao().unwrap().mean_covered().unwrap();
+    r.render(&geometry, &view, &Settings { guard_band: 0.0, ..settings }, Method::VsaoFull).unwrap();
+    let without = r.read_ao().unwrap().mean_covered().unwrap();
+    assert!(with_band < without - 0.002, "the band's geometry occludes: mean {with_band:.4} with it, {without:.4} without");
+}

@@ -30,6 +30,25 @@ struct Frame {
     shell_min: f32,
     shell_override: f32,
     _pad: vec2u,
+    // The pixels whose AO is computed, [active_min, active_max): the requested image and a margin
+    // (frame.rs, ACTIVE_MARGIN). The rest of the guard band occludes but is not shaded.
+    active_min: vec2u,
+    active_max: vec2u,
+}
+
+// Whether pixel `px`'s AO is computed (see Frame.active_min).
+fn is_active(frame: Frame, px: vec2u) -> bool {
+    return all(px >= frame.active_min) && all(px < frame.active_max);
+}
+
+// Whether texel `t` of multiresolution level `l` is computed: its footprint of 2^l pixels a side,
+// widened by two texels, meets the active pixels. Two texels: upsampling a texel reads its
+// parent's neighbours, one parent texel (two of this level's) away, so those are computed too.
+fn is_active_texel(frame: Frame, t: vec2u, l: u32) -> bool {
+    let s = i32(1u << l);
+    let lo = vec2i(t) * s - 2 * s;
+    let hi = (vec2i(t) + 1) * s + 2 * s;
+    return all(hi > vec2i(frame.active_min)) && all(lo < vec2i(frame.active_max));
 }
 
 // Depths are snapped to 1/DEPTH_SUBSTEPS (shared with the host) of a bin before binning, as rasterizers snap vertices to

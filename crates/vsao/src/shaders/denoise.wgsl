@@ -21,7 +21,7 @@ const NORMAL_POWER: f32 = 8.0;
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn denoise(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
+    if any(id.xy >= frame.size_px) || !is_active(frame, id.xy) {
         return;
     }
     let px = vec2i(id.xy);

@@ -108,7 +108,10 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
     let i = texel_index(level.offset, level.size, id.xy);
     let t = multires[i];
     var flags = texel_flags(t) & COVERED;
-    if flags != 0u && (level.level == 0u || !needs_refinement(t)) {
+    // Texels in the guard band beyond the active pixels are neither valid nor marked: no AO is
+    // computed or upsampled there. A parent's footprint holds its children's, so a computed
+    // texel's parent is computed too, and the texels the image needs are as without the band.
+    if flags != 0u && is_active_texel(frame, id.xy, level.level) && (level.level == 0u || !needs_refinement(t)) {
         flags |= VALID;
         var parent_smooth = false;
         if level.level + 1u < level.levels {

@@ -453,7 +453,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) {
+    if any(id.xy >= frame.size_px) || !is_active(frame, id.xy) {
         return;
     }
     textureStore(visibility_out, id.xy, vec4f(visibility_at(id.xy, id.xy, frame.samples)));

@@ -19,7 +19,7 @@ fn depth_at(q_px: vec2f) -> f32 {
 // The view depth of the pixel a thread shades, or 0 where there is nothing to shade: outside the
 // image, or on background, whose visibility (1) it writes.
 fn shaded_depth(px: vec2u) -> f32 {
-    if any(px >= frame.size_px) {
+    if any(px >= frame.size_px) || !is_active(frame, px) {
         return 0.0;
     }
     let depth = textureLoad(depth_vs_tex, px, 0).r;
