@@ -132,7 +132,9 @@ pub struct AoArgs {
     #[arg(long)]
     pub thickness: Option<f32>,
     /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
-    /// baselines ssao, gtao and vbao (visibility bitmask; same G-buffer and radius; no voxels).
+    /// baselines ssao, gtao, vbao (visibility bitmask) and vbao-2layer (the bitmask over a second
+    /// depth layer, the nearest surface --thickness behind the first); same G-buffer and radius;
+    /// no voxels.
     #[arg(long, default_value = "vsao")]
     pub method: String,
 }

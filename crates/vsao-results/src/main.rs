@@ -421,11 +421,11 @@ impl Run {
         Ok(())
     }
 
-    /// vsao, vsao-full, ssao, gtao and vbao on the same G-buffer, radius and samples, against the reference.
+    /// vsao, vsao-full, ssao, gtao, vbao and vbao-2layer on the same G-buffer, radius and samples, against the reference.
     fn baselines(&mut self, scenes: &[&Staged]) -> Result<()> {
         let size = self.plan.quality_size;
         let spp = self.plan.reference_spp;
-        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao, Method::Vbao];
+        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao, Method::Vbao, Method::Vbao2Layer];
         let mut results = Vec::new();
         for (k, s) in scenes.iter().enumerate() {
             let (reference, depth) = self.reference(s, size, spp, 0)?;
@@ -473,6 +473,7 @@ impl Run {
                     ("gtao", Method::Gtao, base),
                     ("gtao, exact", Method::Gtao, base),
                     ("vbao", Method::Vbao, base),
+                    ("vbao-2layer", Method::Vbao2Layer, base),
                 ];
                 let mut per = Vec::new();
                 for (name, method, settings) in variants {
@@ -542,6 +543,7 @@ impl Run {
                     ("gtao", Method::Gtao, true),
                     ("gtao, exact", Method::Gtao, true),
                     ("vbao", Method::Vbao, true),
+                    ("vbao-2layer", Method::Vbao2Layer, true),
                 ] {
                     let geometry = if robust { &s.geometry } else { &plain };
                     let view = s.view(size);

@@ -410,7 +410,7 @@ pub type BaselineScene = (String, Vec<(Method, BenchRun, Metrics)>);
 pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) {
     let images: Vec<String> = (0..results.len()).map(|k| rel(&run.images.join(format!("baselines_{k}.png")), &run.out)).collect();
     let md = &mut run.md;
-    let _ = writeln!(md, "## Screen-space baselines: SSAO and GTAO on the halo metric\n");
+    let _ = writeln!(md, "## Screen-space baselines: SSAO, GTAO, VBAO and two-layer VBAO on the halo metric\n");
     let _ = writeln!(
         md,
         "{size}×{size}; every method on the same G-buffer with the same radius, and vsao, vsao-full and ssao with the same \
@@ -453,7 +453,7 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
         }
         let _ = writeln!(
             md,
-            "Top row: reference, vsao, ssao, gtao, vbao; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n"
+            "Top row: reference, vsao, ssao, gtao, vbao, vbao-2layer; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n"
         );
         data.push(json!({"scene": scene, "methods": per_method.iter().map(|(m, r, x)| json!({"method": m.name(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
     }
@@ -474,8 +474,9 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
          12 directions, binary visibility, 2 denoise passes, a {guard:.0}% guard band); `--denoise 0` the same without \
          the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao, \
          gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no radius multiplier, falloff or power, \
-         at the same 3 × 3 samples) and vbao (4 × 4, thickness R/4) on the same G-buffer, radius, denoiser and guard \
-         band. Bias is mean(method − reference): positive is too light.\n",
+         at the same 3 × 3 samples), vbao (4 × 4, thickness R/4) and vbao-2layer (the same over a second depth layer, \
+         the nearest surface R/4 behind the first) on the same G-buffer, radius, denoiser and guard band. Bias is \
+         mean(method − reference): positive is too light.\n",
         guard = vsao::Settings::default().guard_band * 100.0
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
@@ -487,17 +488,21 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         let get = |want: &str| per.iter().find(|(n, _)| n == want).map(|(_, m)| m.clone());
         data.push(json!({"scene": scene, "radius_fraction": fraction,
                          "methods": per.iter().map(|(n, m)| json!({"method": n, "metrics": metrics_json(m)})).collect::<Vec<_>>()}));
-        if let (Some(v), Some(g), Some(b), Some(p)) = (get("vsao"), get("gtao"), get("vbao"), get("vsao, --preset paper")) {
+        if let (Some(v), Some(g), Some(b), Some(b2), Some(p)) =
+            (get("vsao"), get("gtao"), get("vbao"), get("vbao-2layer"), get("vsao, --preset paper"))
+        {
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4} and {} VBAO's {:.4}; the paper's point stepping {:.4}* | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}; the paper's point stepping {:.4}* | | | |",
                 fraction * 100.0,
                 v.mae,
                 standing(&g),
                 g.mae,
                 standing(&b),
                 b.mae,
+                standing(&b2),
+                b2.mae,
                 p.mae
             );
         }
@@ -570,17 +575,19 @@ pub fn open_geometry(
                 writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", fraction * 100.0, m.mae, m.bias, m.ssim);
         }
         let get = |want: &str| per.iter().find(|(n, ..)| n == want).map(|(_, m, _)| m.clone());
-        if let (Some(v), Some(g), Some(b)) = (get("vsao"), get("gtao"), get("vbao")) {
+        if let (Some(v), Some(g), Some(b), Some(b2)) = (get("vsao"), get("gtao"), get("vbao"), get("vbao-2layer")) {
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4} and {} VBAO's {:.4}* | | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}* | | | | |",
                 fraction * 100.0,
                 v.mae,
                 standing(&g),
                 g.mae,
                 standing(&b),
-                b.mae
+                b.mae,
+                standing(&b2),
+                b2.mae
             );
         }
         data.push(json!({"scene": scene, "radius_fraction": fraction,
@@ -594,7 +601,8 @@ pub fn open_geometry(
     let _ = writeln!(
         md,
         "{table_size}×{table_size}, radius 8% of the diagonal, the defaults; medians over the timed frames, in one run. \
-         The guard band widens every stage; the robust voxelization adds a pass per extra parity layer and the shells.\n"
+         The guard band widens the G-buffer and the voxelization (AO is computed for the image only); the robust \
+         voxelization adds a pass per extra parity layer and the shells.\n"
     );
     let _ = writeln!(md, "| frame | voxelize ms | frame ms |\n|---|---|---|");
     let mut cost_json = Vec::new();

@@ -79,12 +79,12 @@ fn quick_run_writes_every_section() {
         assert!(md.contains(&format!("**{total:.1}**")), "the table's {key} {total:.1} is not in results.md");
     }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
-    assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 5);
-    // The open scenes (four built-in, the main model) at two radii, six methods each; the
+    assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 6);
+    // The open scenes (four built-in, the main model) at two radii, seven methods each; the
     // interior's bins at three counts and two fits.
     let open = &json["open_geometry"];
     assert_eq!(open["rows"].as_array().unwrap().len(), 10);
-    assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 6));
+    assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 7));
     assert_eq!(open["bins"].as_array().unwrap().len(), 6);
 }
 

@@ -19,7 +19,7 @@ pub struct Technique {
 
 impl Technique {
     /// Every choice the method menus offer.
-    pub const ALL: [Technique; 7] = [
+    pub const ALL: [Technique; 8] = [
         Technique { method: Method::Vsao, traversal: Traversal::Exact },
         Technique { method: Method::Vsao, traversal: Traversal::Steps },
         Technique { method: Method::VsaoFull, traversal: Traversal::Exact },
@@ -27,6 +27,7 @@ impl Technique {
         Technique { method: Method::Ssao, traversal: Traversal::Exact },
         Technique { method: Method::Gtao, traversal: Traversal::Exact },
         Technique { method: Method::Vbao, traversal: Traversal::Exact },
+        Technique { method: Method::Vbao2Layer, traversal: Traversal::Exact },
     ];
 
     /// What `--wipe` names: a method, with `:steps` for a voxel method's point stepping

@@ -40,7 +40,10 @@ pub struct FrameUniforms {
     /// replaces the rule (`--thickness`).
     pub shell_min: f32,
     pub shell_override: f32,
-    pub _pad: [u32; 2],
+    /// vbao-2layer: the second depth layer is the nearest surface at least this far behind the
+    /// first (view depth, world units).
+    pub second_layer_gap: f32,
+    pub _pad: u32,
     /// The pixels whose AO is computed, `[min, max)`: the requested image and
     /// [`ACTIVE_MARGIN`] pixels around it (the denoiser's reach), within the guard-banded frame.
     /// The guard band's other pixels are rasterized and voxelized, so that they occlude, but
@@ -104,7 +107,9 @@ pub fn frame_uniforms(
             Traversal::Steps => settings.radius / settings.steps as f32,
         },
         shell_override: settings.thickness.unwrap_or(0.0),
-        _pad: [0; 2],
+        // The second layer starts where the first layer's extrusion ends (docs/baselines.md).
+        second_layer_gap: settings.thickness.unwrap_or(crate::screen_space::VBAO_DEFAULT_THICKNESS * settings.radius),
+        _pad: 0,
         active_min: [0, 0],
         active_max: [view.width, view.height],
     }

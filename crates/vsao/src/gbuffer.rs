@@ -40,6 +40,20 @@ pub struct GBufferPass {
     layout: wgpu::PipelineLayout,
     /// One pipeline per (position stride, normal stride) of the draws seen so far.
     pipelines: std::collections::HashMap<(u64, u64), wgpu::RenderPipeline>,
+    /// The second depth layer's (vbao-2layer): group 1 is the first layer's depth.
+    second_layout: wgpu::PipelineLayout,
+    pub first_layer_layout: wgpu::BindGroupLayout,
+    second: std::collections::HashMap<(u64, u64), wgpu::RenderPipeline>,
+}
+
+/// The second depth layer of a frame (vbao-2layer): the nearest surface at least
+/// `second_layer_gap` behind the first, as view depth, 0 where there is none.
+pub struct SecondLayer {
+    pub depth_vs: wgpu::Texture,
+    depth: wgpu::Texture,
+    /// The first layer's depth, which the pass reads, and its bind group.
+    pub first: wgpu::Texture,
+    first_group: wgpu::BindGroup,
 }
 
 impl GBufferPass {
@@ -54,9 +68,127 @@ impl GBufferPass {
             bind_group_layouts: &[Some(frame_layout)],
             immediate_size: 0,
         });
-        let mut pass = GBufferPass { module, layout, pipelines: Default::default() };
+        let first_layer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_first_layer_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let second_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_second_layer_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&first_layer_layout)],
+            immediate_size: 0,
+        });
+        let mut pass =
+            GBufferPass { module, layout, pipelines: Default::default(), second_layout, first_layer_layout, second: Default::default() };
         pass.prepare(ctx, 12, 12);
         pass
+    }
+
+    /// Whether the second layer's pipeline for these strides is made.
+    pub fn has_second(&self, position_stride: u64, normal_stride: u64) -> bool {
+        self.second.contains_key(&(position_stride, normal_stride))
+    }
+
+    /// Makes the second layer's pipeline for draws of these strides, once.
+    pub fn prepare_second(&mut self, ctx: &GpuContext, position_stride: u64, normal_stride: u64) {
+        let (module, layout) = (&self.module, &self.second_layout);
+        self.second.entry((position_stride, normal_stride)).or_insert_with(|| {
+            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("vsao_second_layer_pipeline"),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(position_layout(position_stride)), Some(INSTANCE_LAYOUT), Some(normal_layout(normal_stride))],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_second_layer"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState { format: DEPTH_VS_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+    }
+
+    /// The second layer's targets over `first` (the first layer's view depth, `R32Float`).
+    pub fn second_layer(&self, ctx: &GpuContext, first: &wgpu::Texture) -> SecondLayer {
+        let (w, h) = (first.width(), first.height());
+        let depth_vs = texture_2d(
+            ctx,
+            "vsao_second_layer_depth_vs",
+            w,
+            h,
+            DEPTH_VS_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        );
+        let depth = texture_2d(ctx, "vsao_second_layer_depth", w, h, DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let view = first.create_view(&Default::default());
+        let first_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_first_layer_group"),
+            layout: &self.first_layer_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
+        });
+        SecondLayer { depth_vs, depth, first: first.clone(), first_group }
+    }
+
+    /// Records the second depth layer (timed as part of the G-buffer).
+    pub fn record_second(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        geometry: &SceneGeometry,
+        layer: &SecondLayer,
+        timer: &mut GpuTimer,
+    ) {
+        let depth_vs = layer.depth_vs.create_view(&Default::default());
+        let depth = layer.depth.create_view(&Default::default());
+        let timestamp_writes = timer.render(encoder, "gbuffer");
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("vsao_second_layer_pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &depth_vs,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, &layer.first_group, &[]);
+        for (k, d) in geometry.draws.iter().enumerate() {
+            pass.set_pipeline(&self.second[&(d.positions.stride, d.normals.stride)]);
+            geometry.draw_instances(&mut pass, k, true);
+        }
+        drop(pass);
+        timer.end(encoder);
     }
 
     /// Whether the pipeline for these strides is made.

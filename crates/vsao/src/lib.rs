@@ -85,6 +85,7 @@ pub fn shared_wgsl() -> String {
         out.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
     out.push_str(&format!("const DEPTH_SUBSTEPS: f32 = {:?};\n", voxelize::DEPTH_SUBSTEPS));
+    out.push_str(&format!("const VBAO_DEFAULT_THICKNESS: f32 = {:?};\n", screen_space::VBAO_DEFAULT_THICKNESS));
     out
 }
 

@@ -8,7 +8,7 @@ use crate::denoise::{DenoiseGroups, DenoisePass};
 use crate::depth_fit::{DepthFitPass, DepthFitTargets};
 use crate::error::{Error, Result};
 use crate::frame::{frame_uniforms, BinRange, FrameUniforms};
-use crate::gbuffer::{GBuffer, GBufferPass, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
+use crate::gbuffer::{GBuffer, GBufferPass, SecondLayer, DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
 use crate::gpu::texture_2d;
 use crate::gpu::GpuContext;
@@ -37,6 +37,9 @@ pub enum Method {
     /// Screen-space peer: visibility-bitmask AO (Therrien et al. 2023), cosine-weighted
     /// ([`crate::screen_space`]). No voxelization.
     Vbao,
+    /// VBAO over two depth layers: the G-buffer's and the nearest surface a gap behind it
+    /// (Mara et al. 2016's deep G-buffer, from one more depth-only pass). No voxelization.
+    Vbao2Layer,
 }
 
 impl Method {
@@ -47,6 +50,7 @@ impl Method {
             Method::Ssao => "ssao",
             Method::Gtao => "gtao",
             Method::Vbao => "vbao",
+            Method::Vbao2Layer => "vbao-2layer",
         }
     }
     pub fn parse(s: &str) -> Result<Method> {
@@ -56,7 +60,8 @@ impl Method {
             "ssao" => Ok(Method::Ssao),
             "gtao" => Ok(Method::Gtao),
             "vbao" => Ok(Method::Vbao),
-            _ => Err(Error::Setting(format!("`method` {s}: expected vsao, vsao-full, ssao, gtao or vbao"))),
+            "vbao-2layer" => Ok(Method::Vbao2Layer),
+            _ => Err(Error::Setting(format!("`method` {s}: expected vsao, vsao-full, ssao, gtao, vbao or vbao-2layer"))),
         }
     }
 
@@ -234,6 +239,10 @@ struct Targets {
     depth_fit: DepthFitTargets,
     /// The bind groups over the last caller's G-buffer (`render_with_gbuffer`).
     external: Option<ExternalGroups>,
+    /// vbao-2layer's second depth layer and VBAO's group over it, made on its first frame (and
+    /// again for another first layer); VBAO's group over the first layer, for one layer.
+    second_layer: Option<(SecondLayer, wgpu::BindGroup)>,
+    one_layer_group: Option<(wgpu::Texture, wgpu::BindGroup)>,
 }
 
 /// Bind groups over a caller's G-buffer textures, kept while the same textures come back.
@@ -503,6 +512,8 @@ impl Renderer {
                 union_scratch: None,
                 depth_fit,
                 external: None,
+                second_layer: None,
+                one_layer_group: None,
             }
         })?;
         self.targets = Some(targets);
@@ -679,15 +690,22 @@ impl Renderer {
     }
 
     /// Makes the raster pipelines for the strides of `geometry`'s draws that no frame has drawn yet.
-    fn prepare_draws(&mut self, geometry: &SceneGeometry) -> Result<()> {
+    /// With `second_layer`, also the second depth layer's (vbao-2layer).
+    fn prepare_draws(&mut self, geometry: &SceneGeometry, second_layer: bool) -> Result<()> {
         let ctx = &self.ctx;
         let (gbuffer, voxelize) = (&mut self.gbuffer_pass, &mut self.grid_passes.voxelize);
-        let new = geometry.draws.iter().any(|d| !gbuffer.has(d.positions.stride, d.normals.stride) || !voxelize.has(d.positions.stride));
+        let new = geometry.draws.iter().any(|d| {
+            let (p, n) = (d.positions.stride, d.normals.stride);
+            !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n))
+        });
         if new {
             ctx.scoped("creating the pipelines for the draws' strides", || {
                 for d in &geometry.draws {
                     gbuffer.prepare(ctx, d.positions.stride, d.normals.stride);
                     voxelize.prepare(ctx, d.positions.stride);
+                    if second_layer {
+                        gbuffer.prepare_second(ctx, d.positions.stride, d.normals.stride);
+                    }
                 }
             })?;
         }
@@ -728,7 +746,7 @@ impl Renderer {
         let range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
-        self.prepare_draws(geometry)?;
+        self.prepare_draws(geometry, method == Some(Method::Vbao2Layer))?;
         let variant = Variant::of(settings);
         if method.is_some_and(|m| m.uses_voxels()) {
             self.grid_passes.occlusion.prepare(&self.ctx, variant)?;
@@ -835,7 +853,25 @@ impl Renderer {
                 cut(encoder, "occlusion")?;
             }
             Some(Method::Vbao) => {
-                self.screen_space_pass.record_vbao(encoder, [frame, inputs], size, &mut self.timer);
+                let first = external.map_or(&t.gbuffer.depth_vs, |(d, _)| d);
+                if t.one_layer_group.as_ref().is_none_or(|(d, _)| d != first) {
+                    t.one_layer_group = Some((first.clone(), self.screen_space_pass.layer_group(ctx, first)));
+                }
+                let layer = &t.one_layer_group.as_ref().expect("just made").1;
+                self.screen_space_pass.record_vbao(encoder, [frame, inputs, layer], false, size, &mut self.timer);
+                cut(encoder, "occlusion")?;
+            }
+            Some(Method::Vbao2Layer) => {
+                let first = external.map_or(&t.gbuffer.depth_vs, |(d, _)| d);
+                if t.second_layer.as_ref().is_none_or(|(l, _)| &l.first != first) {
+                    let layer = ctx.scoped("allocating the second depth layer", || self.gbuffer_pass.second_layer(ctx, first))?;
+                    let group = self.screen_space_pass.layer_group(ctx, &layer.depth_vs);
+                    t.second_layer = Some((layer, group));
+                }
+                let (layer, group) = t.second_layer.as_ref().expect("just made");
+                self.gbuffer_pass.record_second(encoder, frame, geometry, layer, &mut self.timer);
+                cut(encoder, "gbuffer")?;
+                self.screen_space_pass.record_vbao(encoder, [frame, inputs, group], true, size, &mut self.timer);
                 cut(encoder, "occlusion")?;
             }
             Some(Method::Vsao) => {

@@ -27,12 +27,21 @@ use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pa
 use crate::timing::GpuTimer;
 
 /// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
+/// VBAO's thickness of a depth sample when `thickness` is not set, as a fraction of the radius;
+/// vbao-2layer's second layer starts as far behind the first.
+pub const VBAO_DEFAULT_THICKNESS: f32 = 0.25;
+
 pub struct ScreenSpacePass {
     layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
     ssao: wgpu::ComputePipeline,
     gtao: wgpu::ComputePipeline,
+    /// VBAO's pipelines bind the second depth layer too (group 2): one layer and two.
+    vbao_layout: wgpu::PipelineLayout,
     vbao: wgpu::ComputePipeline,
+    vbao_2layer: wgpu::ComputePipeline,
+    /// Group 2 of the VBAO pipelines: the second layer's depth.
+    pub layer_layout: wgpu::BindGroupLayout,
     pub gtao_constants: GtaoConstants,
     pub vbao_constants: VbaoConstants,
 }
@@ -51,17 +60,32 @@ impl ScreenSpacePass {
             immediate_size: 0,
         });
         let constants = GtaoConstants::default();
+        let layer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_second_layer_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let vbao_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_vbao_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(inputs_layout), Some(&layer_layout)],
+            immediate_size: 0,
+        });
+        let (vbao, vbao_2layer) = vbao_pipelines(ctx, &vbao_layout, &module, VbaoConstants::default());
         ScreenSpacePass {
             ssao: compute_pipeline(ctx, "vsao_ssao_pipeline", &layout, &module, "ssao"),
             gtao: compute_pipeline_with_constants(ctx, "vsao_gtao_pipeline", &layout, &module, "gtao", &constants.overrides()),
-            vbao: compute_pipeline_with_constants(
-                ctx,
-                "vsao_vbao_pipeline",
-                &layout,
-                &module,
-                "vbao",
-                &VbaoConstants::default().overrides(),
-            ),
+            vbao,
+            vbao_2layer,
+            vbao_layout,
+            layer_layout,
             vbao_constants: VbaoConstants::default(),
             layout,
             module,
@@ -87,16 +111,35 @@ impl ScreenSpacePass {
     /// Rebuilds the VBAO pipeline with other sample counts.
     pub fn set_vbao_constants(&mut self, ctx: &GpuContext, constants: VbaoConstants) -> Result<()> {
         constants.validate()?;
-        self.vbao = ctx.scoped("creating the VBAO pipeline", || {
-            compute_pipeline_with_constants(ctx, "vsao_vbao_pipeline", &self.layout, &self.module, "vbao", &constants.overrides())
-        })?;
+        (self.vbao, self.vbao_2layer) =
+            ctx.scoped("creating the VBAO pipelines", || vbao_pipelines(ctx, &self.vbao_layout, &self.module, constants))?;
         self.vbao_constants = constants;
         Ok(())
     }
 
     /// Records VBAO for every pixel; timed as the occlusion stage.
-    pub fn record_vbao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
-        per_pixel_pass(encoder, "vsao_vbao_pass", "occlusion", &self.vbao, &groups, size, timer);
+    /// VBAO over one depth layer, or with `two_layers` over the second as well; `groups` end with
+    /// the second layer's (any `R32Float` texture of the frame's size with one layer).
+    pub fn record_vbao(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        groups: [&wgpu::BindGroup; 3],
+        two_layers: bool,
+        size: (u32, u32),
+        timer: &mut GpuTimer,
+    ) {
+        let pipeline = if two_layers { &self.vbao_2layer } else { &self.vbao };
+        per_pixel_pass(encoder, "vsao_vbao_pass", "occlusion", pipeline, &groups, size, timer);
+    }
+
+    /// Group 2 of the VBAO pipelines over `depth` (`R32Float`).
+    pub fn layer_group(&self, ctx: &GpuContext, depth: &wgpu::Texture) -> wgpu::BindGroup {
+        let view = depth.create_view(&Default::default());
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_second_layer_group"),
+            layout: &self.layer_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
+        })
     }
 
     /// Records GTAO for every pixel; timed as the occlusion stage.
@@ -106,6 +149,20 @@ impl ScreenSpacePass {
 }
 
 /// VBAO's sample counts. `Default` is Bevy's "High" preset: 4 slices × 4 samples per side.
+/// VBAO's pipelines for one layer and for two.
+fn vbao_pipelines(
+    ctx: &GpuContext,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    constants: VbaoConstants,
+) -> (wgpu::ComputePipeline, wgpu::ComputePipeline) {
+    let mut overrides = constants.overrides();
+    let one = compute_pipeline_with_constants(ctx, "vsao_vbao_pipeline", layout, module, "vbao", &overrides);
+    overrides.push(("VBAO_LAYERS", 2.0));
+    let two = compute_pipeline_with_constants(ctx, "vsao_vbao_2layer_pipeline", layout, module, "vbao", &overrides);
+    (one, two)
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct VbaoConstants {
     pub slices: u32,

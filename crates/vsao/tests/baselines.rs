@@ -1,4 +1,5 @@
-//! The screen-space baselines (SSAO, GTAO, VBAO) against closed forms, and the halo they are compared on.
+//! The screen-space baselines (SSAO, GTAO, VBAO, VBAO over two layers) against closed forms and
+//! the reference, and the halo they are compared on.
 
 mod common;
 
@@ -16,7 +17,7 @@ fn plane_alone_is_unoccluded() {
     let cam = Camera { eye: Vec3::new(0.5, 3.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 20.0 };
     let view = View::new(cam, 96, 96);
     let s = Settings { radius: 1.0, ..Settings::paper() };
-    for method in [Method::Ssao, Method::Gtao, Method::Vbao] {
+    for method in [Method::Ssao, Method::Gtao, Method::Vbao, Method::Vbao2Layer] {
         let ao = render(&mut r, &mesh, &view, &s, method);
         let top: Vec<f32> = (0..96 * 96).filter(|&i| ao.covered[i]).map(|i| ao.value[i]).collect();
         let mean = top.iter().sum::<f32>() / top.len() as f32;
@@ -104,10 +105,14 @@ fn vbao_follows_the_half_space_closed_form() {
     let mut r = common::renderer();
     let s = Settings { radius: 2.0, thickness: Some(100.0), ..Settings::paper() };
     r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 32, steps: 32 }).unwrap();
-    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Vbao) {
-        eprintln!("d = {d}: VBAO (32 × 32) {mean:.4}, closed form {expected:.4}");
-        // Stated tolerance: 0.02, for the 32 sectors (π/32 of the slice each) and pixel-quantized taps.
-        assert!((mean - expected).abs() < 0.02, "d = {d}: VBAO {mean:.4}, closed form {expected:.4}");
+    // Two layers: the wall's back is nearer than the gap (the thickness) behind its front, so
+    // there is no second layer in front of the floor, and the same closed form holds.
+    for method in [Method::Vbao, Method::Vbao2Layer] {
+        for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, method) {
+            eprintln!("d = {d}: {} (32 × 32) {mean:.4}, closed form {expected:.4}", method.name());
+            // Stated tolerance: 0.02, for the 32 sectors (π/32 of the slice each) and pixel-quantized taps.
+            assert!((mean - expected).abs() < 0.02, "d = {d}: {} {mean:.4}, closed form {expected:.4}", method.name());
+        }
     }
     assert!(r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }).is_err());
 }
@@ -159,6 +164,62 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
     eprintln!("vbao (16 × 16, thickness 0.25): mean(AO - reference) beside the pillar {b:+.4}");
     assert!(b.abs() < 0.03, "vbao is off the reference by {b} beside the pillar");
+    // Over two layers the pillar's back face is the second layer where the pillar is seen, and
+    // it too is extruded by the thickness, into the empty space between pillar and wall: darker
+    // than the reference (measured −0.041), but less wrong than SSAO, which takes all of that
+    // space as solid.
+    let ao = render(&mut r, &mesh, &view, &sv, Method::Vbao2Layer);
+    let b2 = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
+    eprintln!("vbao-2layer (16 × 16, thickness 0.25): mean(AO - reference) beside the pillar {b2:+.4}");
+    assert!(b2 < 0.0 && b2.abs() < 0.75 * bias[1].abs(), "vbao-2layer beside the pillar {b2:+.4}, ssao {:+.4}", bias[1]);
+}
+
+#[test]
+fn a_hidden_occluder_is_seen_by_the_second_layer() {
+    // A box on the floor, and floor points beside it that it occludes (R = 1). A plate near the
+    // camera, over 2 from the floor points, hides the box's whole projection but not the points.
+    // The depth buffer holds the plate where the box is: one-layer VBAO finds no occluder there;
+    // the second layer (the nearest surface a gap behind the plate) is the box, and VBAO over two
+    // layers sees it. The voxels hold the box behind the plate too.
+    let mut r = common::renderer();
+    let mut visible = shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0));
+    visible.append(&shapes::cuboid(Vec3::new(0.3, 0.01, -0.5), Vec3::new(1.0, 1.0, 0.5)));
+    let mut mesh = visible.clone();
+    mesh.append(&shapes::cuboid(Vec3::new(0.13, 0.88, 2.95), Vec3::new(0.6, 1.58, 3.0)));
+    let cam = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
+    let (w, h) = (160u32, 160u32);
+    let view = View::new(cam, w, h);
+    let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: 0.0, ..Settings::default() };
+    let rs = vsao::reference::RayScene::new(&mesh).unwrap();
+    let reference = rs.render(&view, 256, s.radius, 1, &|_| {}).unwrap().ao;
+    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();
+    // The plate is over 2 from the region, beyond R: the reference is the same without it.
+    let mut off = Vec::new();
+    for (method, m) in [(Method::Vbao, &mesh), (Method::Vbao2Layer, &mesh), (Method::Vbao, &visible), (Method::VsaoFull, &mesh)] {
+        let ao = render(&mut r, m, &view, &s, method);
+        let depth = r.read_depth().unwrap();
+        let world_from_view = view.view_from_world.inverse();
+        // Floor points 0.1 to 0.65 from the box's face, beside it.
+        let region: Vec<usize> = (0..(w * h) as usize)
+            .filter(|&i| {
+                let p = world_from_view.transform_point3(view.position_vs(i as u32 % w, i as u32 / w, depth.value[i]));
+                depth.covered[i] && p.y.abs() < 1e-3 && (-0.35..0.2).contains(&p.x) && p.z.abs() < 0.45
+            })
+            .collect();
+        assert!(region.len() > 100, "{} floor pixels beside the box", region.len());
+        let bias = region.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / region.len() as f32;
+        let want = region.iter().map(|&i| reference.value[i]).sum::<f32>() / region.len() as f32;
+        eprintln!("{}: mean(AO − reference) {bias:+.4} over {} pixels (reference {want:.4})", method.name(), region.len());
+        assert!(want < 0.85, "the box occludes the region in the reference ({want:.4})");
+        off.push(bias);
+    }
+    // VBAO's own error with the box in view (its thickness R/4 makes the box thin): the second
+    // layer, with the box hidden, must find it as well as the first finds it in view, and one
+    // layer must miss it.
+    eprintln!("vbao with the plate removed: {:+.4}", off[2]);
+    assert!(off[0] > off[2] + 0.05, "one layer misses the hidden box: {:+.4} against {:+.4} in view", off[0], off[2]);
+    assert!((off[1] - off[2]).abs() < 0.02, "two layers see it as one sees it in view: {:+.4} against {:+.4}", off[1], off[2]);
+    assert!(off[3].abs() < 0.03, "the voxels see it: {:+.4}", off[3]);
 }
 
 #[test]

@@ -45,7 +45,7 @@ fn a_device_with_default_limits_renders_every_method() {
     let mut engine = Renderer::new(default_limits_context()).expect("a renderer on default limits");
     let mut own = common::renderer();
     let s = Settings { radius: 1.5, ..Settings::default() };
-    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Ssao] {
+    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Vbao2Layer, Method::Ssao] {
         let a = common::render_ao(&mut engine, &scene.mesh, &view, &s, method);
         let b = common::render_ao(&mut own, &scene.mesh, &view, &s, method);
         assert_eq!(a, b, "{}", method.name());
@@ -199,7 +199,7 @@ fn the_guard_band_occludes_but_is_not_shaded() {
     let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
     let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
     let settings = Settings { radius: 3.34, guard_band: 0.25, denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
-    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao] {
+    for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Vbao2Layer] {
         let mut images = Vec::new();
         let mut marked_far = Vec::new();
         for shade_band in [false, true] {

@@ -29,7 +29,9 @@ struct Frame {
     // Depth of the shell behind sheets (voxelize.wgsl).
     shell_min: f32,
     shell_override: f32,
-    _pad: vec2u,
+    // vbao-2layer: the second depth layer lies at least this far behind the first.
+    second_layer_gap: f32,
+    _pad: u32,
     // The pixels whose AO is computed, [active_min, active_max): the requested image and a margin
     // (frame.rs, ACTIVE_MARGIN). The rest of the guard band occludes but is not shaded.
     active_min: vec2u,

@@ -42,3 +42,19 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     out.normal_vs = vec4f(n, 1.0);
     return out;
 }
+
+// The second depth layer (vbao-2layer; Mara et al. 2016, "Deep G-Buffers", in its portable form:
+// no geometry shader, one more depth-only pass). A fragment is kept when it lies at least
+// `second_layer_gap` behind the first layer at its pixel; the depth test keeps the nearest kept.
+// Writes: the second layer's view depth (R32Float, 0 where there is none).
+@group(1) @binding(0) var first_layer: texture_2d<f32>;
+
+@fragment
+fn fs_second_layer(in: VertexOut) -> @location(0) f32 {
+    let depth = -in.pos_vs.z;
+    let first = textureLoad(first_layer, vec2u(in.clip.xy), 0).r;
+    if depth < first + frame.second_layer_gap {
+        discard;
+    }
+    return depth;
+}

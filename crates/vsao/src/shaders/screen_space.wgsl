@@ -240,9 +240,23 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
 override VBAO_SLICES: u32 = 4u;
 override VBAO_STEPS: u32 = 4u;
 const VBAO_SECTORS: u32 = 32u;
-// The thickness of each depth sample when --thickness is not given, as a fraction of R: scenes
-// have no unit, and a surface seen in the depth buffer is taken to be this deep behind.
-const VBAO_DEFAULT_THICKNESS: f32 = 0.25;
+// VBAO_DEFAULT_THICKNESS (shared with the host): the thickness of each depth sample when
+// --thickness is not given, as a fraction of R: scenes have no unit, and a surface seen in the
+// depth buffer is taken to be this deep behind.
+
+// vbao-2layer (Mara et al. 2016's deep G-buffer, two layers): each sample also tests the second
+// layer, the nearest surface at least Frame.second_layer_gap behind the first, extruded by the
+// same thickness. Group 2 holds it; the one-layer pipeline binds it too but never reads it.
+override VBAO_LAYERS: u32 = 1u;
+@group(2) @binding(0) var second_layer_tex: texture_2d<f32>;
+
+// The second layer's view depth at a pixel-space point, 0 off screen and where there is none.
+fn second_depth_at(q_px: vec2f) -> f32 {
+    if any(q_px < vec2f(0.0)) || any(q_px >= vec2f(frame.size_px)) {
+        return 0.0;
+    }
+    return textureLoad(second_layer_tex, vec2u(q_px), 0).r;
+}
 
 // ∫ cos(t − γ)|sin t| dt between 0 and h (either sign of h): GTAO's arc integral.
 fn vbao_arc(h: f32, gamma: f32) -> f32 {
@@ -337,6 +351,13 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
                 }
                 let delta = position_vs_from_px(frame, floor(q_px) + 0.5, z) - hp.p;
                 bits = vbao_occlude(delta, hp.view_vec, ortho, gamma, thickness, bits);
+                if VBAO_LAYERS > 1u {
+                    let z2 = second_depth_at(q_px);
+                    if z2 > 0.0 {
+                        let delta2 = position_vs_from_px(frame, floor(q_px) + 0.5, z2) - hp.p;
+                        bits = vbao_occlude(delta2, hp.view_vec, ortho, gamma, thickness, bits);
+                    }
+                }
             }
         }
         var open = 0.0;
