@@ -25,7 +25,7 @@ pub enum Command {
     Voxelize(VoxelizeArgs),
     /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
     Reference(ReferenceArgs),
-    /// Compare two AO images: mae, rmse, psnr, ssim, bias, halo_mae.
+    /// Compare two AO images: mae, rmse, psnr, ssim, bias; with --depth, halo_mae and halo_bias.
     Compare(CompareArgs),
     /// Time the stages on the GPU over several frames and bin counts.
     Bench(BenchArgs),
@@ -257,9 +257,16 @@ pub struct CompareArgs {
     /// |A − B| at the top of the heatmap's colour scale.
     #[arg(long, default_value_t = 0.25)]
     pub heatmap_scale: f32,
-    /// View depth (EXR from `--depth-out`), for halo_mae.
-    #[arg(long)]
+    /// View depth (EXR from `--depth-out`), for halo_mae and halo_bias: the far side of each depth
+    /// edge out to the AO radius projected at its depth; needs --radius and --fov.
+    #[arg(long, requires_all = ["radius", "fov"])]
     pub depth: Option<PathBuf>,
+    /// With --depth: the AO radius the images were rendered with (world units).
+    #[arg(long, requires = "depth", allow_hyphen_values = true)]
+    pub radius: Option<f32>,
+    /// With --depth: the camera's vertical field of view, degrees.
+    #[arg(long, requires = "depth", allow_hyphen_values = true)]
+    pub fov: Option<f32>,
 }
 
 #[derive(Args)]

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use serde_json::json;
 use vsao::camera::View;
-use vsao::compare::{compare, heatmap};
+use vsao::compare::{compare, heatmap, HaloBand};
 use vsao::debug::{debug_image, shade, DebugImage};
 use vsao::image_io::{self, AoImage};
 use vsao::reference::RayScene;
@@ -530,9 +530,16 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     }
     let (ia, ib) = (read_image(&a.a)?, read_image(&a.b)?);
     let depth = a.depth.as_deref().map(image_io::read_exr).transpose()?;
-    let m = compare(&ia, &ib, depth.as_ref())?;
+    let (radius, fov) = (a.radius.unwrap_or(f32::NAN), a.fov.unwrap_or(f32::NAN));
+    if depth.is_some() && !(radius.is_finite() && radius > 0.0) {
+        return Err(Error::Setting(format!("--radius {radius} must be > 0")));
+    }
+    if depth.is_some() && !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
+        return Err(Error::Setting(format!("--fov {fov} is outside (0, 180)")));
+    }
+    let m = compare(&ia, &ib, depth.as_ref().map(|d| HaloBand::new(d, radius, fov)))?;
     let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },
-                   "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_pixels": m.halo_pixels});
+                   "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels});
     // The metrics line goes to standard output, unless an output file does (`-`).
     if [a.json.as_deref(), a.heatmap.as_deref()].into_iter().flatten().any(image_io::is_stdout) {
         eprintln!("{j}");

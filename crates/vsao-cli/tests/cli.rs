@@ -67,9 +67,26 @@ fn render_voxelize_reference_compare() {
     assert_eq!((meta["width"].as_u64(), meta["height"].as_u64(), meta["bins"].as_u64()), (Some(40), Some(24), Some(128)));
     assert!(meta["far"].as_f64() > meta["near"].as_f64());
     vsao(&["reference", "default", "--size", "48x32", "--spp", "4", "-o", &p("gt.png")]);
-    let out = vsao(&["compare", &p("ao.png"), &p("gt.png"), "--depth", &p("d.exr"), "--json", &p("m.json"), "--heatmap", &p("h.png")]);
+    // The default scene's camera (fov 50°) and radius (8% of its diagonal).
+    let radius = format!("{}", vsao::scene::builtin("default").unwrap().default_radius());
+    let out = vsao(&[
+        "compare",
+        &p("ao.png"),
+        &p("gt.png"),
+        "--depth",
+        &p("d.exr"),
+        "--radius",
+        &radius,
+        "--fov",
+        "50",
+        "--json",
+        &p("m.json"),
+        "--heatmap",
+        &p("h.png"),
+    ]);
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "halo_mae"] {
+    assert!(m["halo_pixels"].as_u64().unwrap() > 0, "the default scene has far sides of depth edges");
+    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "halo_mae", "halo_bias"] {
         assert!(m.get(key).is_some(), "compare lacks {key}");
     }
     // Both images are estimates from 4 directions a pixel. Where the reference reads v, each has

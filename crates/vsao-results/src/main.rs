@@ -18,7 +18,7 @@ mod report;
 use std::path::{Path, PathBuf};
 
 use vsao::bench::{time_frames, time_reference, BenchRun};
-use vsao::compare::{compare, heatmap, Metrics};
+use vsao::compare::{compare, heatmap, HaloBand, Metrics};
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
 use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
@@ -410,8 +410,10 @@ impl Run {
             }
             let s = self.stage_model(&file, true)?;
             let (reference, depth) = self.reference(&s, size, spp, 0)?;
-            let ao = self.render(&s, size, &self.settings(&s), Method::Vsao)?;
-            let m = compare(&ao, &reference, Some(&depth))?;
+            let settings = self.settings(&s);
+            let ao = self.render(&s, size, &settings, Method::Vsao)?;
+            let halo = HaloBand::new(&depth, settings.radius, s.view(size).camera.fov_y_deg);
+            let m = compare(&ao, &reference, Some(halo))?;
             let (hm, hm_h) = heatmap(&ao, &reference, HEATMAP_SCALE);
             rows.push(vec![ao_rgb(&reference), ao_rgb(&ao), Rgb { width: size, height: hm_h, data: hm }]);
             metrics.push((s.name.clone(), s.scene.mesh.triangle_count(), s.scene.boundary_edges, m));
@@ -425,24 +427,34 @@ impl Run {
     fn baselines(&mut self, scenes: &[&Staged]) -> Result<()> {
         let size = self.plan.quality_size;
         let spp = self.plan.reference_spp;
-        let methods = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao, Method::Vbao, Method::Vbao2Layer];
+        let methods = [
+            ("vsao", Method::Vsao),
+            ("vsao-full", Method::VsaoFull),
+            ("ssao", Method::Ssao),
+            ("gtao", Method::Gtao),
+            ("gtao, exact", Method::Gtao),
+            ("vbao", Method::Vbao),
+            ("vbao-2layer", Method::Vbao2Layer),
+        ];
         let mut results = Vec::new();
         for (k, s) in scenes.iter().enumerate() {
             let (reference, depth) = self.reference(s, size, spp, 0)?;
             let mut row = vec![ao_rgb(&reference)];
             let mut heat = vec![Rgb { width: size, height: size, data: vec![255; (size * size * 3) as usize] }];
             let mut per_method = Vec::new();
-            for method in methods {
+            for (name, method) in methods {
                 let settings = self.settings(s);
+                self.exact_gtao(name == "gtao, exact")?;
                 let run = self.time(s, size, &settings, method)?;
                 let ao = self.r.read_ao()?;
-                let m = compare(&ao, &reference, Some(&depth))?;
-                if method != Method::VsaoFull {
+                let halo = HaloBand::new(&depth, settings.radius, s.view(size).camera.fov_y_deg);
+                let m = compare(&ao, &reference, Some(halo))?;
+                if method != Method::VsaoFull && name != "gtao, exact" {
                     row.push(ao_rgb(&ao));
                     let (hm, hm_h) = heatmap(&ao, &reference, HEATMAP_SCALE);
                     heat.push(Rgb { width: size, height: hm_h, data: hm });
                 }
-                per_method.push((method, run, m));
+                per_method.push((name.to_string(), method, run, m));
             }
             grid(&self.image_path(&format!("baselines_{k}.png")), &[row, heat])?;
             results.push((s.name.clone(), per_method));
@@ -686,5 +698,5 @@ pub(crate) fn rel(path: &Path, base: &Path) -> String {
 }
 
 pub(crate) fn metrics_json(m: &Metrics) -> serde_json::Value {
-    serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_pixels": m.halo_pixels})
+    serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
 }

@@ -405,7 +405,8 @@ pub fn figure5(run: &mut Run, metrics: &[(String, usize, usize, Metrics)]) {
 }
 
 /// One scene's baselines: its name and, per method, its timing and its metrics.
-pub type BaselineScene = (String, Vec<(Method, BenchRun, Metrics)>);
+/// A scene's name, and each method's row: its name, method, timing and metrics.
+pub type BaselineScene = (String, Vec<(String, Method, BenchRun, Metrics)>);
 
 pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) {
     let images: Vec<String> = (0..results.len()).map(|k| rel(&run.images.join(format!("baselines_{k}.png")), &run.out)).collect();
@@ -415,29 +416,35 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
         md,
         "{size}×{size}; every method on the same G-buffer with the same radius, and vsao, vsao-full and ssao with the same \
          12 directions (vsao exactly traversed), and the same 2 denoise passes and 25% guard band for all; gtao at XeGTAO's defaults (3 slices × 3 steps per side, thin-occluder compensation 0; see \
-         [baselines.md](baselines.md)). Metrics against a {spp}-spp reference with `compare --depth`'s halo band.\n"
+         [baselines.md](baselines.md)) and `gtao, exact` its horizon integral without the radius multiplier, falloff \
+         and power; vbao and vbao-2layer at 4 × 4 taps, thickness R/4. Metrics against a {spp}-spp reference; the halo band is `compare --depth`'s: the \
+         far side of every depth edge, out to the AO radius projected at its depth, where a screen-space method's halo \
+         lies (halo bias < 0: darker than the reference there).\n"
     );
     let mut data = Vec::new();
     for ((scene, per_method), image) in results.iter().zip(&images) {
         let _ = writeln!(md, "### {scene}\n");
-        let _ =
-            writeln!(md, "| method | MAE | RMSE | SSIM | bias | halo MAE | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|");
-        for (method, r, m) in per_method {
+        let _ = writeln!(
+            md,
+            "| method | MAE | RMSE | SSIM | bias | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|"
+        );
+        for (name, _, r, m) in per_method {
             let _ = writeln!(
                 md,
-                "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {:.1} | {:.1} |",
-                method.name(),
+                "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {} | {:.1} | {:.1} |",
+                name,
                 m.mae,
                 m.rmse,
                 m.ssim,
                 m.bias,
                 m.halo_mae.map_or("–".into(), |h| format!("{h:.4}")),
+                m.halo_bias.map_or("–".into(), |h| format!("{h:+.4}")),
                 r.headline("occlusion").median,
                 r.headline_total()
             );
         }
-        let get = |want: Method| per_method.iter().find(|(m, _, _)| *m == want).map(|(_, _, m)| m.clone());
-        if let (Some(v), Some(s), Some(g)) = (get(Method::Vsao), get(Method::Ssao), get(Method::Gtao)) {
+        let get = |want: &str| per_method.iter().find(|(n, ..)| n == want).map(|(.., m)| m.clone());
+        if let (Some(v), Some(s), Some(g)) = (get("vsao"), get("ssao"), get("gtao")) {
             let (vh, sh, gh) = (v.halo_mae.unwrap_or(f64::NAN), s.halo_mae.unwrap_or(f64::NAN), g.halo_mae.unwrap_or(f64::NAN));
             let halo = if vh <= 0.5 * sh { "at most half" } else { "more than half" };
             let mae = if v.mae < s.mae { "lower than" } else { "not lower than" };
@@ -455,7 +462,7 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
             md,
             "Top row: reference, vsao, ssao, gtao, vbao, vbao-2layer; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n"
         );
-        data.push(json!({"scene": scene, "methods": per_method.iter().map(|(m, r, x)| json!({"method": m.name(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
+        data.push(json!({"scene": scene, "methods": per_method.iter().map(|(n, _, r, x)| json!({"method": n, "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
     }
     run.data.insert("baselines".into(), json!({"size": size, "reference_spp": spp, "scenes": data}));
 }

@@ -79,7 +79,7 @@ fn quick_run_writes_every_section() {
         assert!(md.contains(&format!("**{total:.1}**")), "the table's {key} {total:.1} is not in results.md");
     }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
-    assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 6);
+    assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 7);
     // The open scenes (four built-in, the main model) at two radii, seven methods each; the
     // interior's bins at three counts and two fits.
     let open = &json["open_geometry"];

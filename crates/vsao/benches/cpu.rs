@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use vsao::compare::compare;
+use vsao::compare::{compare, HaloBand};
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
 use vsao::scene::{Format, Scene};
@@ -91,7 +91,7 @@ fn metrics(c: &mut Criterion) {
             bench.iter(|| compare(black_box(&a), black_box(&b), None).unwrap())
         });
         group.bench_function(BenchmarkId::new("with halo band", format!("{size}x{size}")), |bench| {
-            bench.iter(|| compare(black_box(&a), black_box(&b), Some(&depth)).unwrap())
+            bench.iter(|| compare(black_box(&a), black_box(&b), Some(HaloBand::new(&depth, 1.0, 45.0))).unwrap())
         });
     }
     group.finish();

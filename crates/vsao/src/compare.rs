@@ -3,18 +3,39 @@
 //! - `mae`, `rmse`, `bias` = mean(A − B), `psnr` = 10·log10(1 / mse) (values in [0, 1]);
 //! - `ssim`: Wang et al. 2004 with an 11 × 11 Gaussian window (σ = 1.5), C1 = (0.01)², C2 = (0.03)²,
 //!   local statistics taken over the covered pixels of each window, averaged over covered pixels;
-//! - `halo_mae`: the MAE in the *halo band*, where screen-space AO draws halos. A pixel is a depth
-//!   discontinuity when a 4-neighbour is background or its view depth differs by more than
-//!   [`DISCONTINUITY_RELATIVE`] of the nearer depth; the band is every pixel within
-//!   [`HALO_BAND_PX`] pixels (Chebyshev distance) of one.
+//! - `halo_mae` and `halo_bias`: the MAE and mean(A − B) in the *halo band*, where screen-space AO
+//!   draws its halos: on the far side of each depth edge, out to the projected AO radius. Two
+//!   covered 4-neighbours form a depth edge when their view depths differ by more than
+//!   [`DISCONTINUITY_RELATIVE`] of the nearer. From the far pixel `f` of each edge, the band holds
+//!   every pixel within `r_px(f)` of it (Euclidean, pixel centres) that lies farther than the edge's
+//!   near depth by that same relative jump: the surface behind the silhouette, whose points see the
+//!   near object within a screen distance it covers. `r_px(d) = R · H / (2 · d · tan(fov_y / 2))`
+//!   is the AO radius R projected at view depth `d` in an image `H` pixels high; it is capped at
+//!   [`HALO_MAX_PX`]. An SSAO halo (the far surface darkened by the near object in front of it,
+//!   beyond R in depth) lies there; the near side and background edges (nothing behind) do not.
 
 use crate::error::{Error, Result};
 use crate::image_io::AoImage;
 
 /// Relative depth jump between neighbours that counts as a discontinuity.
 pub const DISCONTINUITY_RELATIVE: f32 = 0.05;
-/// Half-width of the halo band around discontinuities, pixels.
-pub const HALO_BAND_PX: i32 = 4;
+/// Widest the halo band reaches from an edge, pixels (a radius projected near the camera is huge).
+pub const HALO_MAX_PX: f32 = 128.0;
+
+/// What the halo band needs: the view depth of the images (0 on background) and the AO radius in
+/// pixels at view depth 1 ([`HaloBand::radius_px_at_unit_depth`]).
+#[derive(Clone, Copy, Debug)]
+pub struct HaloBand<'a> {
+    pub depth: &'a AoImage,
+    pub radius_px_at_unit_depth: f32,
+}
+
+impl<'a> HaloBand<'a> {
+    /// For AO of `radius` rendered with a vertical field of view of `fov_y_deg` degrees.
+    pub fn new(depth: &'a AoImage, radius: f32, fov_y_deg: f32) -> HaloBand<'a> {
+        HaloBand { depth, radius_px_at_unit_depth: radius * depth.height as f32 / (2.0 * (0.5 * fov_y_deg.to_radians()).tan()) }
+    }
+}
 
 /// The metrics `vsao compare` prints.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -26,17 +47,22 @@ pub struct Metrics {
     pub ssim: f64,
     pub bias: f64,
     pub halo_mae: Option<f64>,
+    pub halo_bias: Option<f64>,
     pub halo_pixels: Option<usize>,
 }
 
-/// Compares `a` with `b` (the reference, by convention); `depth` enables `halo_mae`.
-pub fn compare(a: &AoImage, b: &AoImage, depth: Option<&AoImage>) -> Result<Metrics> {
+/// Compares `a` with `b` (the reference, by convention); `halo` enables `halo_mae` and `halo_bias`.
+pub fn compare(a: &AoImage, b: &AoImage, halo: Option<HaloBand>) -> Result<Metrics> {
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::Setting(format!("images differ in size: {}x{} and {}x{}", a.width, a.height, b.width, b.height)));
     }
-    if let Some(d) = depth {
+    if let Some(h) = halo {
+        let d = h.depth;
         if (d.width, d.height) != (a.width, a.height) {
             return Err(Error::Setting(format!("`depth` is {}x{}, the images {}x{}", d.width, d.height, a.width, a.height)));
+        }
+        if !(h.radius_px_at_unit_depth.is_finite() && h.radius_px_at_unit_depth > 0.0) {
+            return Err(Error::Setting(format!("the halo band's radius {} must be > 0", h.radius_px_at_unit_depth)));
         }
     }
     let both: Vec<bool> = a.covered.iter().zip(&b.covered).map(|(&x, &y)| x && y).collect();
@@ -49,57 +75,54 @@ pub fn compare(a: &AoImage, b: &AoImage, depth: Option<&AoImage>) -> Result<Metr
     let mse = diffs().map(|d| d * d).sum::<f64>() / n as f64;
     let bias = diffs().sum::<f64>() / n as f64;
     let psnr = if mse > 0.0 { 10.0 * (1.0 / mse).log10() } else { f64::INFINITY };
-    let (halo_mae, halo_pixels) = match depth {
-        Some(d) => {
-            let band = halo_band(d);
+    let (halo_mae, halo_bias, halo_pixels) = match halo {
+        Some(h) => {
+            let band = halo_band(h);
             let idx: Vec<usize> = (0..both.len()).filter(|&i| both[i] && band[i]).collect();
-            let m = (!idx.is_empty())
-                .then(|| idx.iter().map(|&i| (a.value[i] as f64 - b.value[i] as f64).abs()).sum::<f64>() / idx.len() as f64);
-            (m, Some(idx.len()))
+            let mean = |f: &dyn Fn(f64) -> f64| {
+                (!idx.is_empty()).then(|| idx.iter().map(|&i| f(a.value[i] as f64 - b.value[i] as f64)).sum::<f64>() / idx.len() as f64)
+            };
+            (mean(&f64::abs), mean(&|d| d), Some(idx.len()))
         }
-        None => (None, None),
+        None => (None, None, None),
     };
-    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim: ssim(a, b, &both), bias, halo_mae, halo_pixels })
+    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim: ssim(a, b, &both), bias, halo_mae, halo_bias, halo_pixels })
 }
 
-/// The halo band of a view-depth image (see the module docs).
-pub fn halo_band(depth: &AoImage) -> Vec<bool> {
+/// The halo band (see the module docs): the far side of each depth edge, out to the projected
+/// AO radius.
+pub fn halo_band(halo: HaloBand) -> Vec<bool> {
+    let depth = halo.depth;
     let (w, h) = (depth.width as i32, depth.height as i32);
     let at = |x: i32, y: i32| (y * w + x) as usize;
-    let mut edge = vec![false; (w * h) as usize];
+    let mut band = vec![false; (w * h) as usize];
     for y in 0..h {
         for x in 0..w {
-            let i = at(x, y);
             for (dx, dy) in [(1, 0), (0, 1)] {
                 let (nx, ny) = (x + dx, y + dy);
-                if nx >= w || ny >= h {
+                let (i, j) = (at(x, y), at(nx.min(w - 1), ny.min(h - 1)));
+                if nx >= w || ny >= h || !depth.covered[i] || !depth.covered[j] {
                     continue;
                 }
-                let j = at(nx, ny);
-                let jump = match (depth.covered[i], depth.covered[j]) {
-                    (true, true) => {
-                        let (d0, d1) = (depth.value[i], depth.value[j]);
-                        (d0 - d1).abs() > DISCONTINUITY_RELATIVE * d0.min(d1)
-                    }
-                    (false, false) => false,
-                    _ => true,
-                };
-                if jump {
-                    edge[i] = true;
-                    edge[j] = true;
+                let (d0, d1) = (depth.value[i], depth.value[j]);
+                let near = d0.min(d1);
+                if (d0 - d1).abs() <= DISCONTINUITY_RELATIVE * near {
+                    continue;
                 }
-            }
-        }
-    }
-    let mut band = vec![false; edge.len()];
-    for y in 0..h {
-        for x in 0..w {
-            if !edge[at(x, y)] {
-                continue;
-            }
-            for by in (y - HALO_BAND_PX).max(0)..=(y + HALO_BAND_PX).min(h - 1) {
-                for bx in (x - HALO_BAND_PX).max(0)..=(x + HALO_BAND_PX).min(w - 1) {
-                    band[at(bx, by)] = true;
+                // The far pixel, and every pixel within the radius projected at its depth that
+                // lies behind the edge's near side.
+                let (fx, fy, fd) = if d0 > d1 { (x, y, d0) } else { (nx, ny, d1) };
+                let behind = near * (1.0 + DISCONTINUITY_RELATIVE);
+                let r = (halo.radius_px_at_unit_depth / fd).min(HALO_MAX_PX);
+                let reach = r.floor() as i32;
+                for by in (fy - reach).max(0)..=(fy + reach).min(h - 1) {
+                    for bx in (fx - reach).max(0)..=(fx + reach).min(w - 1) {
+                        let k = at(bx, by);
+                        let (ex, ey) = ((bx - fx) as f32, (by - fy) as f32);
+                        if !band[k] && depth.covered[k] && depth.value[k] > behind && ex * ex + ey * ey <= r * r {
+                            band[k] = true;
+                        }
+                    }
                 }
             }
         }
@@ -242,28 +265,44 @@ mod tests {
     }
 
     #[test]
-    fn halo_band_surrounds_depth_edges() {
-        // Left half at depth 2, right half at depth 5: one vertical edge at x = 15|16.
-        let depth = image(32, 8, |x, _| if x < 16 { 2.0 } else { 5.0 });
-        let band = halo_band(&depth);
-        for x in 0..32i32 {
-            let inside = (x - 15).abs() <= HALO_BAND_PX || (x - 16).abs() <= HALO_BAND_PX;
-            assert_eq!(band[x as usize], inside, "x = {x}");
+    fn the_halo_band_is_the_far_side_out_to_the_projected_radius() {
+        // Left at depth 2 (the near object), right at depth 5 (the surface behind it): one
+        // vertical edge at x = 15|16. R projected at depth 5 is 6 pixels.
+        let depth = image(48, 8, |x, _| if x < 16 { 2.0 } else { 5.0 });
+        let halo = HaloBand { depth: &depth, radius_px_at_unit_depth: 30.0 };
+        let band = halo_band(halo);
+        for x in 0..48i32 {
+            let inside = (16..=16 + 6).contains(&x);
+            assert_eq!(band[x as usize + 48 * 4], inside, "x = {x}: only the far side, out to 6 pixels");
         }
-        // Errors only far from the edge leave halo_mae at 0; errors on it show.
-        let b = image(32, 8, |_, _| 0.5);
-        let far = image(32, 8, |x, _| if x < 4 { 0.9 } else { 0.5 });
-        let near = image(32, 8, |x, _| if (14..18).contains(&x) { 0.9 } else { 0.5 });
-        assert_eq!(compare(&far, &b, Some(&depth)).unwrap().halo_mae, Some(0.0));
-        let m = compare(&near, &b, Some(&depth)).unwrap();
-        let band_px = (2 + 2 * HALO_BAND_PX as usize) * 8;
-        assert_eq!(m.halo_pixels, Some(band_px));
-        assert!((m.halo_mae.unwrap() - 0.4 * 32.0 / band_px as f64).abs() < 1e-6);
+        // Errors on the near side or beyond the radius leave halo_mae at 0; a dark halo on the far
+        // side shows in both the MAE and the (negative) bias.
+        let b = image(48, 8, |_, _| 0.5);
+        let near_side = image(48, 8, |x, _| if (10..16).contains(&x) { 0.9 } else { 0.5 });
+        let beyond = image(48, 8, |x, _| if x > 24 { 0.9 } else { 0.5 });
+        for a in [&near_side, &beyond] {
+            let m = compare(a, &b, Some(halo)).unwrap();
+            assert_eq!((m.halo_mae, m.halo_bias), (Some(0.0), Some(0.0)));
+        }
+        let dark = image(48, 8, |x, _| if (16..20).contains(&x) { 0.2 } else { 0.5 });
+        let m = compare(&dark, &b, Some(halo)).unwrap();
+        assert_eq!(m.halo_pixels, Some(7 * 8));
+        assert!((m.halo_mae.unwrap() - 0.3 * 4.0 / 7.0).abs() < 1e-6);
+        assert!((m.halo_bias.unwrap() + 0.3 * 4.0 / 7.0).abs() < 1e-6);
+        // The radius from the camera: 30 px at depth 1 is R = 1 at 48 px high with fov_y = 2·atan(0.8).
+        let fov = 2.0 * 0.8f32.atan().to_degrees();
+        assert!((HaloBand::new(&depth, 1.0, fov).radius_px_at_unit_depth - 8.0 / (2.0 * 0.8)).abs() < 1e-4);
     }
 
     #[test]
-    fn smooth_depth_has_no_band() {
+    fn smooth_depth_and_background_edges_have_no_band() {
         let depth = image(16, 16, |x, y| 3.0 + 0.01 * (x + y) as f32);
-        assert!(halo_band(&depth).iter().all(|&b| !b));
+        assert!(halo_band(HaloBand { depth: &depth, radius_px_at_unit_depth: 50.0 }).iter().all(|&b| !b));
+        // A silhouette against the background has nothing behind it.
+        let mut sil = image(16, 16, |_, _| 3.0);
+        for i in 0..16 * 8 {
+            sil.covered[i] = false;
+        }
+        assert!(halo_band(HaloBand { depth: &sil, radius_px_at_unit_depth: 50.0 }).iter().all(|&b| !b));
     }
 }
