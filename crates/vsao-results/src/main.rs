@@ -17,7 +17,7 @@ mod report;
 
 use std::path::{Path, PathBuf};
 
-use vsao::bench::{time_frames, time_reference, BenchRun};
+use vsao::bench::{time_against, time_frames, time_reference, BenchRun};
 use vsao::compare::{compare, heatmap, HaloBand, Metrics};
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
@@ -517,16 +517,18 @@ impl Run {
             bottom.push(Rgb { width: size, height: hm_h, data: hm });
         }
         grid(&self.image_path("two_radii.png"), &[top, bottom])?;
-        // The frame's cost at the paper's table size, vsao against GTAO in the same run.
+        // The frame's cost at the paper's table size against GTAO's, their frames interleaved
+        // so that both meet the same load on a machine whose speed drifts (as `vsao bench`).
         let table_size = self.plan.table_size;
         let base = Settings { radius: main.radius, ..Settings::default() };
         let mut cost = Vec::new();
-        for (name, method, settings) in [
-            ("gtao", Method::Gtao, base),
-            ("vsao", Method::Vsao, base),
-            ("vsao, --preset paper", Method::Vsao, Settings { radius: main.radius, ..Settings::paper() }),
-        ] {
-            cost.push((name, self.time(main, table_size, &settings, method)?));
+        let view = main.view(table_size);
+        let (warmup, frames) = (self.plan.warmup, self.plan.frames);
+        for (name, settings) in [("vsao", base), ("vsao, --preset paper", Settings { radius: main.radius, ..Settings::paper() })] {
+            let (run, gtao, ratio) =
+                time_against(&mut self.r, &main.geometry, &view, &settings, Method::Vsao, Method::Gtao, warmup, frames)?;
+            cost.push((format!("gtao (beside {name})"), gtao, None));
+            cost.push((name.to_string(), run, Some(ratio)));
         }
         report::two_radii(self, size, spp, &rows, main, table_size, &cost);
         Ok(())

@@ -470,7 +470,11 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
 /// One scene at one radius: each variant's name and metrics.
 pub type RadiusRow = (String, f32, Vec<(String, Metrics)>);
 
-pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &Staged, table_size: u32, cost: &[(&str, BenchRun)]) {
+/// A frame's cost: its name, its run, and (beside GTAO's) the median and range of the ratios of
+/// interleaved frame pairs.
+pub type CostRow = (String, BenchRun, Option<vsao::bench::Spread>);
+
+pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &Staged, table_size: u32, cost: &[CostRow]) {
     let image = rel(&run.images.join("two_radii.png"), &run.out);
     let md = &mut run.md;
     let _ = writeln!(md, "## AO at two radii: 8% and 25% of the scene's diagonal\n");
@@ -522,23 +526,20 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
     let _ = writeln!(md, "### The frame's cost against GTAO's\n");
     let _ = writeln!(
         md,
-        "{}, {table_size}×{table_size}, radius 8% of the diagonal, the defaults; median over the timed frames, in one run \
-         (a ratio survives a noisy machine).\n",
+        "{}, {table_size}×{table_size}, radius 8% of the diagonal, the defaults; medians over the timed frames. Each vsao \
+         frame is timed beside a GTAO frame, interleaved, so that both meet the same load on a machine whose speed \
+         drifts; × gtao is the median of the pairs' wall-clock ratios, with their range (a ratio survives a noisy \
+         machine, a time does not). Both compute AO only for the image, not for the guard band.\n",
         main.name
     );
     let _ = writeln!(md, "| method | occlusion ms | denoise ms | frame ms | × gtao |\n|---|---|---|---|---|");
-    let gtao = cost.iter().find(|(n, _)| *n == "gtao").map_or(f64::NAN, |(_, r)| r.headline_total());
     let mut cost_json = Vec::new();
-    for (name, r) in cost {
+    for (name, r, ratio) in cost {
         let total = r.headline_total();
-        let _ = writeln!(
-            md,
-            "| {name} | {:.1} | {:.1} | {total:.1} | {:.2} |",
-            r.headline("occlusion").median,
-            r.headline("denoise").median,
-            total / gtao
-        );
-        cost_json.push(json!({"method": name, "run": run_json(r), "ratio_to_gtao": total / gtao}));
+        let shown = ratio.as_ref().map_or("–".into(), |s| format!("{:.2} [{:.2}–{:.2}]", s.median, s.min, s.max));
+        let _ =
+            writeln!(md, "| {name} | {:.1} | {:.1} | {total:.1} | {shown} |", r.headline("occlusion").median, r.headline("denoise").median);
+        cost_json.push(json!({"method": name, "run": run_json(r), "wall_ratio_to_gtao": ratio.as_ref().map(|s| json!({"median": s.median, "min": s.min, "max": s.max}))}));
     }
     let _ = writeln!(md);
     run.data.insert("two_radii".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json}));
