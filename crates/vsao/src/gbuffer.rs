@@ -6,7 +6,7 @@
 //! supplies textures in these formats instead of running this pass.
 
 use crate::geometry::{normal_layout, position_layout, SceneGeometry, INSTANCE_LAYOUT};
-use crate::gpu::{texture_2d, GpuContext};
+use crate::gpu::{texture_2d, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 
 pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -33,6 +33,41 @@ impl GBuffer {
             depth: make("vsao_gbuffer_depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT),
         }
     }
+}
+
+/// A pipeline that draws a draw's triangles of these (position, normal) strides with `gbuffer.wgsl`'s
+/// vertex stage, both sides, the nearest fragment kept, into `targets` with fragment entry `entry`.
+fn depth_tested(
+    ctx: &GpuContext,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    label: &str,
+    entry: &str,
+    (position_stride, normal_stride): (u64, u64),
+    targets: &[Option<wgpu::ColorTargetState>],
+) -> wgpu::RenderPipeline {
+    ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(position_layout(position_stride)), Some(INSTANCE_LAYOUT), Some(normal_layout(normal_stride))],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState { module, entry_point: Some(entry), compilation_options: Default::default(), targets }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 pub struct GBufferPass {
@@ -70,16 +105,7 @@ impl GBufferPass {
         });
         let first_layer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_first_layer_layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
+            entries: &[wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::FRAGMENT, ..texture_entry(0) }],
         });
         let second_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_second_layer_pipeline_layout"),
@@ -101,33 +127,8 @@ impl GBufferPass {
     pub fn prepare_second(&mut self, ctx: &GpuContext, position_stride: u64, normal_stride: u64) {
         let (module, layout) = (&self.module, &self.second_layout);
         self.second.entry((position_stride, normal_stride)).or_insert_with(|| {
-            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("vsao_second_layer_pipeline"),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(position_layout(position_stride)), Some(INSTANCE_LAYOUT), Some(normal_layout(normal_stride))],
-                },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_second_layer"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format: DEPTH_VS_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            let target = Some(wgpu::ColorTargetState { format: DEPTH_VS_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL });
+            depth_tested(ctx, module, layout, "vsao_second_layer_pipeline", "fs_second_layer", (position_stride, normal_stride), &[target])
         });
     }
 
@@ -201,33 +202,8 @@ impl GBufferPass {
         let (module, layout) = (&self.module, &self.layout);
         self.pipelines.entry((position_stride, normal_stride)).or_insert_with(|| {
             let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-            ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("vsao_gbuffer_pipeline"),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(position_layout(position_stride)), Some(INSTANCE_LAYOUT), Some(normal_layout(normal_stride))],
-                },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            let targets = [target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)];
+            depth_tested(ctx, module, layout, "vsao_gbuffer_pipeline", "fs_main", (position_stride, normal_stride), &targets)
         });
     }
 

@@ -23,7 +23,7 @@
 //! the range check) or does not exist (GTAO's horizons). `docs/baselines.md` measures the difference.
 
 use crate::error::{Error, Result};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, texture_entry, GpuContext};
 use crate::timing::GpuTimer;
 
 /// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
@@ -62,16 +62,7 @@ impl ScreenSpacePass {
         let constants = GtaoConstants::default();
         let layer_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_second_layer_layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
+            entries: &[texture_entry(0)],
         });
         let vbao_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_vbao_pipeline_layout"),
