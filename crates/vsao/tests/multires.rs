@@ -241,3 +241,41 @@ fn changing_levels_between_frames_gives_a_fresh_renderers_image() {
     assert_eq!(four, four_again, "four levels after two");
     assert_ne!(four, two, "the level count changes the image");
 }
+
+/// vsao approximates vsao-full: the multiresolution image differs from the full-resolution one by
+/// no more than the two estimates' own noise allows, and not on average. Each pixel's visibility
+/// is a mean over `samples` binary directions, so where vsao-full reads v each image has a
+/// standard deviation of at most sqrt(v(1 − v)/samples) (coarse texels take more directions, so
+/// vsao's is lower); two independent estimates differ by E|d| ≤ sqrt(2/π)·sqrt(2·v(1 − v)/samples).
+/// The bound adds 0.01 for the upsampling's interpolation across smooth surfaces.
+#[test]
+fn vsao_approximates_vsao_full() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 128, 96);
+    // 25% of the diagonal, no denoiser: the noise is the sampling's alone.
+    let s = Settings { radius: 3.34, denoise: 0, ..Settings::default() };
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
+    let full = r.read_ao().unwrap();
+    r.render(&geometry, &view, &s, Method::Vsao).unwrap();
+    let multi = r.read_ao().unwrap();
+    let covered: Vec<usize> = (0..full.value.len()).filter(|&i| full.covered[i]).collect();
+    let n = covered.len() as f64;
+    let samples = s.samples as f64;
+    let (mut mae, mut bias, mut bound, mut var_sum) = (0.0, 0.0, 0.0, 0.0);
+    for &i in &covered {
+        let (a, b) = (multi.value[i] as f64, full.value[i] as f64);
+        mae += (a - b).abs() / n;
+        bias += (a - b) / n;
+        let var = 2.0 * b * (1.0 - b) / samples;
+        bound += (2.0 / std::f64::consts::PI).sqrt() * var.sqrt() / n;
+        var_sum += var;
+    }
+    // The mean difference of n independent pixels has σ = sqrt(Σ var)/n; allow 4σ and the same
+    // 0.01 of interpolation.
+    let bias_bound = 4.0 * var_sum.sqrt() / n + 0.01;
+    eprintln!("vsao against vsao-full over {n} pixels: MAE {mae:.4} (bound {:.4}), bias {bias:+.4} (bound {bias_bound:.4})", bound + 0.01);
+    assert!(mae <= bound + 0.01, "MAE {mae:.4} over the noise bound {:.4}", bound + 0.01);
+    assert!(bias.abs() <= bias_bound, "bias {bias:+.4} beyond {bias_bound:.4}");
+}
