@@ -153,6 +153,18 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     }
     // Stated tolerances: VSAO within 0.02 of the reference on average; SSAO darker by over 0.03.
     assert!(bias[0].abs() < 0.02, "vsao is off the reference by {} beside the pillar", bias[0]);
+    // And at the default settings (multiresolution, 12 directions traversed exactly, denoised,
+    // a guard band): the same 0.02, plus four standard errors of the band's mean over its binary
+    // directions (each pixel's σ at most sqrt(v(1 − v)/12)).
+    let d = Settings { radius: 1.0, ..Settings::default() };
+    let ao = render(&mut r, &mesh, &view, &d, Method::Vsao);
+    let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
+    let n = band.len() as f32;
+    let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / n;
+    let var: f32 = band.iter().map(|&i| reference.value[i] * (1.0 - reference.value[i]) / d.samples as f32).sum();
+    let tolerance = 0.02 + 4.0 * var.sqrt() / n;
+    eprintln!("vsao at the defaults: mean(AO - reference) beside the pillar {b:+.4} (tolerance {tolerance:.4})");
+    assert!(b.abs() < tolerance, "vsao at the defaults is off the reference by {b:+.4} beside the pillar");
     assert!(bias[1] < -0.03, "ssao is not darker than the reference beside a thin pillar: {}", bias[1]);
     // VBAO with the pillar's true thickness (0.25) and many samples sees what is behind it, as VSAO
     // does: within 0.03 of the reference, against SSAO's darkening (measured +0.023: a sector is
