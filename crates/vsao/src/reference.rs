@@ -4,8 +4,13 @@
 //! a primary ray through each pixel centre finds the nearest triangle between the camera's near
 //! and far planes, as the G-buffer clips; its interpolated vertex
 //! normal, turned towards the camera where it faces away (n · v > 0) as the G-buffer pass does,
-//! is the shading normal. From the hit, `spp` cosine-weighted rays of length R (offset along the geometric
-//! normal to avoid self-hits) test visibility; AO = unoccluded fraction. Traversal uses the
+//! is the shading normal. From the hit, `spp` cosine-weighted rays of length R test visibility;
+//! AO = unoccluded fraction. The rays start off the surface as pbrt-v4 starts them
+//! (`OffsetRayOrigin`): the hit is rebuilt from its barycentrics, whose floating-point error is at
+//! most γ₇·(|b₀p₀| + |b₁p₁| + |b₂p₂|) per axis, and the origin is pushed along the geometric normal
+//! by that error's projection onto it, then rounded away from the surface; the hit triangle
+//! itself, which cannot occlude its own hemisphere, is skipped. So the offset scales with the
+//! hit's coordinates, not with the scene's extent. Traversal uses the
 //! `obvhs` binary BVH (PLOC build, Meister & Bittner 2018); its compressed wide BVH was
 //! measured to miss hits for ray origins within ~1e-4 of a flat node (a ray leaving a box corner) and rows run in parallel on rayon.
 //!
@@ -29,8 +34,24 @@ use crate::image_io::AoImage;
 use crate::sampling::{cosine_direction, pixel_jitter, tangent_frame};
 use crate::scene::Mesh;
 
-/// Self-hit offset along the geometric normal, as a fraction of the scene's extent.
-const RAY_OFFSET: f32 = 1e-4;
+/// The next f32 above `v` (`f32::next_up`, which needs Rust 1.86).
+fn next_up(v: f32) -> f32 {
+    if v.is_nan() || v == f32::INFINITY {
+        return v;
+    }
+    if v == 0.0 {
+        return f32::from_bits(1);
+    }
+    let bits = v.to_bits();
+    f32::from_bits(if v > 0.0 { bits + 1 } else { bits - 1 })
+}
+
+/// pbrt's γ(n) = nε / (1 − nε), ε half the f32 machine epsilon: the relative error bound of n
+/// rounded operations.
+fn gamma(n: u32) -> f32 {
+    let e = f32::EPSILON * 0.5 * n as f32;
+    e / (1.0 - e)
+}
 /// Mixed into the reference's seed so that its per-pixel sample sets are independent of the GPU
 /// passes' for the same seed: with equal sets the two images' noise would be correlated and
 /// their difference would look smaller than it is.
@@ -43,7 +64,6 @@ pub struct RayScene {
     bvh: Bvh2,
     tris: Vec<Triangle>,
     mesh: Mesh,
-    offset: f32,
 }
 
 /// The reference render: visibility and view depth per pixel, and how many rays it took.
@@ -64,8 +84,7 @@ impl RayScene {
             .collect();
         let bvh =
             obvhs::bvh2::builder::build_bvh2_from_tris(&tris, obvhs::BvhBuildParams::medium_build(), &mut std::time::Duration::default());
-        let offset = RAY_OFFSET * mesh.bounds().extent().max_element().max(1e-6);
-        Ok(RayScene { bvh, tris, mesh: mesh.clone(), offset })
+        Ok(RayScene { bvh, tris, mesh: mesh.clone() })
     }
 
     /// The nearest hit along a ray: (t, triangle index).
@@ -82,10 +101,43 @@ impl RayScene {
             .then(|| (hit.t, self.bvh.primitive_indices[hit.primitive_id as usize] as usize))
     }
 
-    /// Whether anything lies along the ray within `(0, tmax]`.
-    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+    /// Whether anything but triangle `skip` lies along the ray within `(0, tmax]`.
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32, skip: Option<usize>) -> bool {
         let ray = Ray::new(origin.into(), dir.into(), 0.0, tmax);
-        !self.bvh.ray_traverse_miss(ray, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+        !self.bvh.ray_traverse_miss(ray, |r, id| {
+            let t = self.bvh.primitive_indices[id] as usize;
+            if Some(t) == skip {
+                f32::INFINITY
+            } else {
+                self.tris[t].intersect(r)
+            }
+        })
+    }
+
+    /// pbrt-v4's ray origin off triangle `t` at `p` on the side of `n` (unit): the point rebuilt
+    /// from its barycentrics, pushed along `n` by its error bound, rounded away from the surface.
+    fn offset_origin(&self, t: usize, p: Vec3, n: Vec3) -> Vec3 {
+        let [a, b, c] = self.mesh.triangle(t);
+        let e = (b - a).cross(c - a);
+        let area2 = e.length_squared().max(f32::MIN_POSITIVE);
+        let wa = ((c - b).cross(p - b).dot(e) / area2).clamp(0.0, 1.0);
+        let wb = ((a - c).cross(p - c).dot(e) / area2).clamp(0.0, 1.0 - wa);
+        let wc = 1.0 - wa - wb;
+        let q = wa * a + wb * b + wc * c;
+        let error = gamma(7) * ((wa * a).abs() + (wb * b).abs() + (wc * c).abs());
+        let d = n.abs().dot(error);
+        let o = q + n * d;
+        // Round each coordinate away from the surface: the push itself is rounded.
+        let away = |v: f32, s: f32| {
+            if s > 0.0 {
+                next_up(v)
+            } else if s < 0.0 {
+                -next_up(-v)
+            } else {
+                v
+            }
+        };
+        Vec3::new(away(o.x, n.x), away(o.y, n.y), away(o.z, n.z))
     }
 
     /// Geometric normal (by winding) and interpolated vertex normal of triangle `t` at `p`.
@@ -140,10 +192,12 @@ impl RayScene {
                         if shading.dot(dir) > 0.0 {
                             shading = -shading;
                         }
-                        let origin = p + geo * self.offset;
+                        let origin = self.offset_origin(tri, p, geo);
                         let basis = tangent_frame(shading);
                         let jitter = pixel_jitter(x, y, seed ^ REFERENCE_STREAM);
-                        let open = (0..spp).filter(|&i| !self.occluded(origin, basis * cosine_direction(i, spp, jitter), radius)).count();
+                        let open = (0..spp)
+                            .filter(|&i| !self.occluded(origin, basis * cosine_direction(i, spp, jitter), radius, Some(tri)))
+                            .count();
                         (open as f32 / spp as f32, depth, 1 + spp as u64)
                     })
                     .collect();
@@ -167,5 +221,21 @@ impl RayScene {
             }
         }
         Ok(ReferenceImage { ao, depth, rays })
+    }
+}
+
+#[cfg(test)]
+mod offset_tests {
+    use super::*;
+
+    #[test]
+    fn next_up_is_the_next_float() {
+        for v in [0.0f32, 1.0, -1.0, 1e-30, -1e-30, 123.456, -7.5e6] {
+            let u = next_up(v);
+            assert!(u > v, "{v}");
+            // No float lies between the two: their midpoint rounds to one of them.
+            let mid = v + (u - v) * 0.5;
+            assert!(mid == v || mid == u, "{v}");
+        }
     }
 }

@@ -19,6 +19,41 @@ fn plane_alone_gives_one() {
     assert!(covered.iter().all(|&v| v == 1.0), "nothing is above a lone plane");
 }
 
+/// The rays' offset scales with the hit's coordinates, not the scene's extent: a floor of many
+/// small coplanar triangles, 0.05 across, lying some 300 from the origin (where one f32 step is
+/// 1.5·10⁻⁵, more than a scene-extent offset of 10⁻⁴ × 0.05), is unoccluded everywhere, and a wall
+/// standing on it still occludes it.
+#[test]
+fn rays_leave_a_small_surface_far_from_the_origin() {
+    let at = Vec3::new(200.0, 180.0, -150.0);
+    let size = 0.05;
+    let mut floor = vsao::Mesh::default();
+    for i in 0..8 {
+        for j in 0..8 {
+            let o = at + Vec3::new(i as f32, 0.0, j as f32) * (size / 8.0);
+            floor.append(&shapes::quad(o, Vec3::X * (size / 8.0), Vec3::Z * (size / 8.0)));
+        }
+    }
+    let cam = Camera {
+        eye: at + Vec3::new(0.3, 0.8, 1.0) * size,
+        target: at + Vec3::new(0.5, 0.0, 0.5) * size,
+        up: Vec3::Y,
+        fov_y_deg: 50.0,
+        near: 0.01 * size,
+        far: 10.0 * size,
+    };
+    let view = View::new(cam, 48, 48);
+    let img = RayScene::new(&floor).unwrap().render(&view, 32, 0.3 * size, 0, &|_| {}).unwrap().ao;
+    let covered: Vec<f32> = (0..48 * 48).filter(|&i| img.covered[i]).map(|i| img.value[i]).collect();
+    assert!(covered.len() > 500, "{} floor pixels", covered.len());
+    let dark = covered.iter().filter(|&&v| v < 1.0).count();
+    assert_eq!(dark, 0, "{dark} of {} pixels of a lone floor see an occluder", covered.len());
+    let mut walled = floor.clone();
+    walled.append(&shapes::cuboid(at, at + Vec3::new(0.1, 1.0, 1.0) * size));
+    let img = RayScene::new(&walled).unwrap().render(&view, 32, 0.3 * size, 0, &|_| {}).unwrap().ao;
+    assert!((0..48 * 48).any(|i| img.covered[i] && img.value[i] < 0.8), "the wall occludes the floor beside it");
+}
+
 #[test]
 fn inside_a_small_closed_box_gives_zero() {
     let mesh = shapes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5));
