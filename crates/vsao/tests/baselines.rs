@@ -37,10 +37,12 @@ fn ssao_follows_the_half_space_closed_form() {
     // what SSAO assumes, so SSAO too must reach the closed form with many samples.
     let mut r = common::renderer();
     let s = Settings { radius: 2.0, samples: 256, steps: 8, ..Settings::paper() };
-    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Ssao) {
+    for common::FloorMean { d, mean, expected, pixels } in common::wall_floor_means(&mut r, &s, Method::Ssao) {
         eprintln!("d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
-        // Stated tolerance: 0.04, for the depth bias (2% of R) and pixel-quantized depth taps.
-        assert!((mean - expected).abs() < 0.04, "d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
+        // Tolerance: four standard errors of the strip's mean over its binary directions, and 0.02
+        // for the depth bias (2% of R, which moves the wall by as much) and pixel-quantized taps.
+        let sigma = (expected * (1.0 - expected) / s.samples as f32 / pixels as f32).sqrt();
+        assert!((mean - expected).abs() < 4.0 * sigma + 0.02, "d = {d}: SSAO {mean:.4}, closed form {expected:.4}");
     }
 }
 
@@ -54,8 +56,9 @@ fn gtao_horizon_integral_follows_the_half_space_closed_form() {
     r.set_gtao_constants(GtaoConstants::exact(32, 32)).unwrap();
     for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {
         eprintln!("d = {d}: GTAO (exact) {mean:.4}, closed form {expected:.4}");
-        // Stated tolerance: 0.04, for pixel-quantized horizon taps.
-        assert!((mean - expected).abs() < 0.04, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
+        // Stated tolerance: 0.02 (measured 0.0083 at most), for horizon taps rounded to pixel
+        // centres.
+        assert!((mean - expected).abs() < 0.02, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
     }
     r.set_gtao_constants(GtaoConstants::default()).unwrap();
     for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {

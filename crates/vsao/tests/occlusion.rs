@@ -77,8 +77,12 @@ fn floor_beside_a_wall_follows_the_half_space_closed_form() {
     // Many samples and bins: the closed form holds for VSAO in that limit.
     let s = Settings { radius: 2.0, samples: 256, steps: 8, bins: 512, ..Settings::paper() };
     for common::FloorMean { d, mean, expected, pixels: n } in common::wall_floor_means(&mut r, &s, Method::VsaoFull) {
-        // Stated tolerance: 0.04 absolute, for voxel quantization at 512 bins and 8 steps.
-        assert!((mean - expected).abs() < 0.04, "d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
+        // Tolerance: four standard errors of the strip's mean over its binary directions, and 0.01
+        // for the voxels: the wall's face is placed to half a bin (the 12-deep range in 512 bins,
+        // about 1% of R), and the AO's slope in d/R is under 1.
+        let sigma = (expected * (1.0 - expected) / s.samples as f32 / n as f32).sqrt();
+        let tolerance = 4.0 * sigma + 0.01;
+        assert!((mean - expected).abs() < tolerance, "d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
         eprintln!("d = {d}: VSAO {mean:.4}, closed form {expected:.4} over {n} pixels");
     }
 }
