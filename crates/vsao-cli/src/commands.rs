@@ -7,7 +7,7 @@ use std::time::Instant;
 use serde_json::json;
 use vsao::camera::View;
 use vsao::compare::{compare, heatmap, HaloBand};
-use vsao::debug::{debug_image, shade, DebugImage};
+use vsao::debug::{debug_images, shade, DebugImage};
 use vsao::image_io::{self, AoImage};
 use vsao::reference::RayScene;
 use vsao::render::FrameStats;
@@ -441,8 +441,7 @@ fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<(
     if method == Method::Vsao {
         images.extend([DebugImage::Curvature, DebugImage::Discontinuity, DebugImage::Refinement]);
     }
-    for which in images {
-        let image = debug_image(r, which)?;
+    for (which, image) in images.iter().zip(debug_images(r, &images)?) {
         image_io::write_rgb_png(&dir.join(which.file_name()), image.width, image.height, &image.rgb)?;
     }
     Ok(())

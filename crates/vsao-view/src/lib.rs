@@ -543,13 +543,12 @@ fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs
     let view = View::new(*camera, knobs.size.0, knobs.size.1);
     gpu.present.set_frames(&gpu.ctx.queue, frame);
     for side in 0..sides {
+        // Settings out of range and sizes over the device's limits come back from encode.
         let settings = panel::side_settings(knobs, side, frame);
-        settings.validate().map_err(|e| e.to_string())?;
         if gpu.renderers[side].is_none() {
             gpu.renderers[side] = Some(Renderer::new(gpu.ctx.clone()).map_err(|e| e.to_string())?);
         }
         let renderer = gpu.renderers[side].as_mut().expect("just made");
-        renderer.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| e.to_string())?;
         renderer.encode(encoder, &gpu.geometry, &view, &settings, knobs.sides[side].method).map_err(|e| e.to_string())?;
         let ao = renderer.ao_output().expect("a frame was recorded");
         gpu.present.accumulate(&gpu.ctx.device, encoder, side, ao.view);

@@ -69,63 +69,75 @@ fn grey(v: f32) -> [u8; 3] {
 /// The last frame's image of `which`. Voxel images need a frame of a voxel method, multiresolution
 /// images one of method `vsao`; a bin outside the grid is refused by name.
 pub fn debug_image(r: &Renderer, which: DebugImage) -> Result<RgbImage> {
+    Ok(debug_images(r, &[which])?.remove(0))
+}
+
+/// The last frame's images of each of `which`, in order, each read-back done once for all of
+/// them (the voxel grid is the largest: `bins / 8` bytes a pixel).
+pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>> {
     let depth = r.read_depth()?;
     let (w, h) = (depth.width, depth.height);
     let pixels = (w * h) as usize;
-    let mut rgb = Vec::with_capacity(pixels * 3);
-    match which {
-        DebugImage::Normals => {
-            let normals = r.read_normals()?;
-            for (n, &c) in normals.iter().zip(&depth.covered) {
-                rgb.extend(if c { [n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8) } else { [0; 3] });
-            }
-        }
-        DebugImage::Depth => {
-            let (_, range) = r.read_voxels()?;
-            for (&d, &c) in depth.value.iter().zip(&depth.covered) {
-                rgb.extend(if c { grey(1.0 - (d - range.near) / (range.far - range.near)) } else { [0; 3] });
-            }
-        }
-        DebugImage::VoxelCount | DebugImage::VoxelSlice(_) => {
-            let (grid, _) = r.read_voxels()?;
-            let words = grid.len() / pixels.max(1);
-            let bins = (words * 32) as u32;
-            if let DebugImage::VoxelSlice(k) = which {
-                if k >= bins {
-                    return Err(Error::Setting(format!("`debug_slice` {k} is outside [0, {bins})")));
+    let normals = if which.contains(&DebugImage::Normals) { Some(r.read_normals()?) } else { None };
+    let grid = if which.iter().any(DebugImage::needs_voxels) { Some(r.read_voxels()?.0) } else { None };
+    let multires = if which.iter().any(DebugImage::needs_multires) { Some(r.read_multires()?) } else { None };
+    let mut images = Vec::with_capacity(which.len());
+    for &one in which {
+        let mut rgb = Vec::with_capacity(pixels * 3);
+        match one {
+            DebugImage::Normals => {
+                for (n, &c) in normals.as_ref().expect("read above").iter().zip(&depth.covered) {
+                    rgb.extend(if c { [n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8) } else { [0; 3] });
                 }
             }
-            for column in grid.chunks_exact(words) {
-                rgb.extend(match which {
-                    DebugImage::VoxelSlice(k) => grey((column[(k / 32) as usize] >> (k % 32) & 1) as f32),
-                    _ => grey(column.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / bins as f32 * 4.0),
-                });
+            DebugImage::Depth => {
+                let range = r.last_bin_range()?;
+                for (&d, &c) in depth.value.iter().zip(&depth.covered) {
+                    rgb.extend(if c { grey(1.0 - (d - range.near) / (range.far - range.near)) } else { [0; 3] });
+                }
             }
-        }
-        DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {
-            let (layout, texels) = r.read_multires()?;
-            let levels = layout.levels();
-            let (ox, oy) = r.output_origin();
-            for y in oy..oy + h {
-                for x in ox..ox + w {
-                    let t = texels[layout.index(0, x, y)];
-                    rgb.extend(match which {
-                        DebugImage::Curvature => grey(t[0]),
-                        DebugImage::Discontinuity => grey(t[1] * 10.0),
-                        _ => {
-                            let computed_at = (0..levels).find(|&l| texels[layout.index(l, x >> l, y >> l)][3] as u32 & MARKED != 0);
-                            match computed_at {
-                                _ if t[3] as u32 & COVERED == 0 => [0, 0, 64],
-                                Some(l) => grey(1.0 - l as f32 / levels as f32),
-                                None => [255, 0, 0],
-                            }
-                        }
+            DebugImage::VoxelCount | DebugImage::VoxelSlice(_) => {
+                let grid = grid.as_ref().expect("read above");
+                let words = grid.len() / pixels.max(1);
+                let bins = (words * 32) as u32;
+                if let DebugImage::VoxelSlice(k) = one {
+                    if k >= bins {
+                        return Err(Error::Setting(format!("`debug_slice` {k} is outside [0, {bins})")));
+                    }
+                }
+                for column in grid.chunks_exact(words) {
+                    rgb.extend(match one {
+                        DebugImage::VoxelSlice(k) => grey((column[(k / 32) as usize] >> (k % 32) & 1) as f32),
+                        _ => grey(column.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / bins as f32 * 4.0),
                     });
                 }
             }
+            DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {
+                let (layout, texels) = multires.as_ref().expect("read above");
+                let levels = layout.levels();
+                let (ox, oy) = r.output_origin();
+                for y in oy..oy + h {
+                    for x in ox..ox + w {
+                        let t = texels[layout.index(0, x, y)];
+                        rgb.extend(match one {
+                            DebugImage::Curvature => grey(t[0]),
+                            DebugImage::Discontinuity => grey(t[1] * 10.0),
+                            _ => {
+                                let computed_at = (0..levels).find(|&l| texels[layout.index(l, x >> l, y >> l)][3] as u32 & MARKED != 0);
+                                match computed_at {
+                                    _ if t[3] as u32 & COVERED == 0 => [0, 0, 64],
+                                    Some(l) => grey(1.0 - l as f32 / levels as f32),
+                                    None => [255, 0, 0],
+                                }
+                            }
+                        });
+                    }
+                }
+            }
         }
+        images.push(RgbImage { width: w, height: h, rgb });
     }
-    Ok(RgbImage { width: w, height: h, rgb })
+    Ok(images)
 }
 
 /// Ambient share of the shaded view's lighting; the rest is the key light.

@@ -164,32 +164,8 @@ impl GBufferPass {
     ) {
         let depth_vs = layer.depth_vs.create_view(&Default::default());
         let depth = layer.depth.create_view(&Default::default());
-        let timestamp_writes = timer.render(encoder, "gbuffer");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("vsao_second_layer_pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &depth_vs,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, &layer.first_group, &[]);
-        for (k, d) in geometry.draws.iter().enumerate() {
-            pass.set_pipeline(&self.second[&(d.positions.stride, d.normals.stride)]);
-            geometry.draw_instances(&mut pass, k, true);
-        }
-        drop(pass);
-        timer.end(encoder);
+        let groups = [frame, &layer.first_group];
+        draw_depth_tested(encoder, "vsao_second_layer_pass", &[&depth_vs], &depth, &groups, &self.second, geometry, timer);
     }
 
     /// Whether the pipeline for these strides is made.
@@ -218,33 +194,55 @@ impl GBufferPass {
         let depth_vs = gbuffer.depth_vs.create_view(&Default::default());
         let normal_vs = gbuffer.normal_vs.create_view(&Default::default());
         let depth = gbuffer.depth.create_view(&Default::default());
-        let clear = |view| {
+        draw_depth_tested(encoder, "vsao_gbuffer_pass", &[&depth_vs, &normal_vs], &depth, &[frame], &self.pipelines, geometry, timer);
+    }
+}
+
+/// Records one pass of every draw into `colors` (cleared to 0) and a depth buffer (cleared to
+/// the far plane, not kept), each draw with the pipeline of its strides from `pipelines`; timed as
+/// part of the G-buffer.
+#[allow(clippy::too_many_arguments)]
+fn draw_depth_tested(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    colors: &[&wgpu::TextureView],
+    depth: &wgpu::TextureView,
+    groups: &[&wgpu::BindGroup],
+    pipelines: &std::collections::HashMap<(u64, u64), wgpu::RenderPipeline>,
+    geometry: &SceneGeometry,
+    timer: &mut GpuTimer,
+) {
+    let attachments: Vec<_> = colors
+        .iter()
+        .map(|&view| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
             })
-        };
-        let timestamp_writes = timer.render(encoder, "gbuffer");
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("vsao_gbuffer_pass"),
-            color_attachments: &[clear(&depth_vs), clear(&normal_vs)],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, frame, &[]);
-        for (k, d) in geometry.draws.iter().enumerate() {
-            pass.set_pipeline(&self.pipelines[&(d.positions.stride, d.normals.stride)]);
-            geometry.draw_instances(&mut pass, k, true);
-        }
-        drop(pass);
-        timer.end(encoder);
+        })
+        .collect();
+    let timestamp_writes = timer.render(encoder, "gbuffer");
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &attachments,
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    for (i, g) in groups.iter().enumerate() {
+        pass.set_bind_group(i as u32, *g, &[]);
     }
+    for (k, d) in geometry.draws.iter().enumerate() {
+        pass.set_pipeline(&pipelines[&(d.positions.stride, d.normals.stride)]);
+        geometry.draw_instances(&mut pass, k, true);
+    }
+    drop(pass);
+    timer.end(encoder);
 }

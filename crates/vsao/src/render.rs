@@ -951,6 +951,12 @@ impl Renderer {
         self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
+    /// The depths the last frame's bins span (after the view's fit, once a frame has been waited
+    /// for; [`Renderer::encode`]'s frames keep the range set on the CPU).
+    pub fn last_bin_range(&self) -> Result<BinRange> {
+        Ok(self.targets()?.grid.range)
+    }
+
     /// Where the requested image starts in the last frame's guard-banded targets (the G-buffer
     /// textures of [`Renderer::gbuffer_textures`], the multiresolution buffer), in pixels; (0, 0)
     /// without a guard band.

@@ -704,7 +704,7 @@ impl VoxelizePass {
             immediate_size: 0,
         });
         let unclipped_near = ctx.has_depth_clip_control();
-        VoxelizePass {
+        let mut pass = VoxelizePass {
             resolve: compute_pipeline(ctx, "vsao_voxelize_resolve_parity_pipeline", &layout, &resolve_module, "resolve_parity"),
             resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &resolve_module, "resolve_union"),
             resolve_union_clip: compute_pipeline_with_constants(
@@ -722,13 +722,10 @@ impl VoxelizePass {
             scratch_layout,
             extent_layout,
             unclipped_near,
-        }
-        .prepared(ctx, 12)
-    }
-
-    fn prepared(mut self, ctx: &GpuContext, stride: u64) -> VoxelizePass {
-        self.prepare(ctx, stride);
-        self
+        };
+        // Tightly packed positions, what an uploaded mesh draws.
+        pass.prepare(ctx, 12);
+        pass
     }
 
     /// Whether the raster pipelines for this position stride are made.
