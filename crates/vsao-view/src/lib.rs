@@ -356,7 +356,7 @@ impl App {
             self.camera = self.loaded.home;
         }
         if self.camera != before_camera {
-            navigate::refit(&mut self.camera, &self.loaded.scene.mesh.bounds());
+            self.camera.fit_near_far(&self.loaded.scene.mesh.bounds());
         }
         if panel::changes_ao(&before, &self.knobs) || self.camera != before_camera {
             self.accumulated = 0;
@@ -485,7 +485,7 @@ impl App {
                 } else {
                     Some(Err(format!(
                         "{} needs method {}",
-                        panel_label(which),
+                        Showing::Stage(which).label(),
                         if which.needs_multires() { "vsao" } else { "vsao or vsao-full" }
                     )))
                 };
@@ -531,10 +531,6 @@ impl App {
             gpu.window.request_redraw();
         }
     }
-}
-
-fn panel_label(which: vsao::debug::DebugImage) -> String {
-    Showing::Stage(which).label()
 }
 
 /// Records vsao's frame for each shown side and folds it into that side's mean.

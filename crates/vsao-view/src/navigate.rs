@@ -4,7 +4,6 @@
 //! scene after every move, as `vsao render` fits them for a camera given by flags.
 
 use vsao::glam::Vec3;
-use vsao::scene::Bounds;
 use vsao::Camera;
 
 /// How mouse drags and keys move the camera.
@@ -46,7 +45,7 @@ pub fn turn(cam: &mut Camera, mode: Mode, dx: f32, dy: f32) {
     // tilted towards the viewer); fly: dragging up looks up.
     let sign = if mode == Mode::Orbit { -1.0 } else { 1.0 };
     let new_elevation = (elevation + sign * pitch).clamp(-max, max);
-    let horizontal = (dir - up * dir.dot(up)).normalize_or(any_perpendicular(up));
+    let horizontal = (dir - up * dir.dot(up)).normalize_or(up.any_orthonormal_vector());
     let side = up.cross(horizontal);
     let (s, c) = yaw.sin_cos();
     let turned = horizontal * c + side * s;
@@ -87,20 +86,11 @@ pub fn fly(cam: &mut Camera, forward: f32, right: f32, up: f32) {
     cam.target += shift;
 }
 
-/// Near and far around `bounds` as seen from the camera now.
-pub fn refit(cam: &mut Camera, bounds: &Bounds) {
-    cam.fit_near_far(bounds);
-}
-
 /// The camera's right, up and forward unit vectors.
 fn basis(cam: &Camera) -> (Vec3, Vec3, Vec3) {
     let forward = (cam.target - cam.eye).normalize();
-    let right = forward.cross(cam.up).normalize_or(any_perpendicular(forward));
+    let right = forward.cross(cam.up).normalize_or(forward.any_orthonormal_vector());
     (right, right.cross(forward), forward)
-}
-
-fn any_perpendicular(v: Vec3) -> Vec3 {
-    v.any_orthonormal_vector()
 }
 
 #[cfg(test)]
