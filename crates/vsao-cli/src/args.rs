@@ -121,9 +121,10 @@ pub struct AoArgs {
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its size on each side, [0, 0.5], so that geometry just off screen still
     /// occludes. The image keeps its size; AO is computed only for it (and the pixels around it
-    /// that the denoiser reads).
+    /// that the denoiser reads). `auto` (the default but in --preset paper): the band that holds
+    /// the radius's reach from the nearest geometry, 10% to 35%, narrowed to what the adapter holds.
     #[arg(long)]
-    pub guard_band: Option<f32>,
+    pub guard_band: Option<String>,
     /// How thick a surface is taken to be, in scene units along the view axis (> 0). vsao: the
     /// solid shell voxelized behind each surface of a sheet (an open mesh that bounds no volume: a
     /// plane, a lidless box). vbao: how far behind each depth sample occludes (default R/4).

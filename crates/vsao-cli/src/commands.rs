@@ -138,8 +138,11 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(n) = args.denoise {
         s.denoise = n;
     }
-    if let Some(g) = args.guard_band {
-        s.guard_band = g;
+    if let Some(g) = &args.guard_band {
+        s.guard_band = match g.as_str() {
+            "auto" => None,
+            g => Some(g.parse().map_err(|_| Error::Setting(format!("--guard-band {g}: expected a fraction in [0, 0.5] or auto")))?),
+        };
     }
     if let Some(t) = args.thickness {
         s.thickness = Some(t);
@@ -367,7 +370,7 @@ fn render(a: RenderArgs) -> Result<()> {
         write_debug(&r, dir, slice, method)?;
     }
     eprintln!(
-        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}: mean visibility {:.4} -> {}",
+        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}, guard band {:.0}%: mean visibility {:.4} -> {}",
         method.name(),
         loaded.view.width,
         loaded.view.height,
@@ -375,6 +378,7 @@ fn render(a: RenderArgs) -> Result<()> {
         settings.samples,
         settings.traversal_label(),
         settings.radius,
+        stats.guard_band * 100.0,
         ao.mean_covered().unwrap_or(f64::NAN),
         a.output.display()
     );
@@ -392,7 +396,7 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "traversal": s.traversal.name(),
         "steps": s.steps,
         "denoise": s.denoise,
-        "guard_band": s.guard_band,
+        "guard_band": stats.guard_band,
         "thickness": s.thickness,
         "components": {
             "closed": stats.voxels.components.closed,
@@ -579,6 +583,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     } else {
         None
     };
+    let band = r.guard_band(view, &loaded.scene.mesh.bounds(), &base);
     let mut runs = Vec::new();
     // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
     // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.
@@ -602,7 +607,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     let mut t = String::new();
     let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
     let _ = writeln!(t,
-        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {}, denoise {}, radius {:.4}, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
+        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {}, denoise {}, radius {:.4}, guard band {:.0}%, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
         method.name(),
         loaded.scene.name,
         loaded.scene.mesh.triangle_count(),
@@ -612,6 +617,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         base.traversal_label(),
         base.denoise,
         base.radius,
+        band * 100.0,
         base.voxelizer,
         base.estimator,
         a.frames
@@ -704,7 +710,7 @@ fn bench(a: BenchArgs) -> Result<()> {
             })
             .collect();
         let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
-                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": base.guard_band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
+                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
                            "frames": a.frames, "runs": runs_json});
         if !gtao.is_empty() {
             let runs = j["runs"].as_array_mut().expect("runs is an array");

@@ -591,9 +591,9 @@ impl Run {
         cost.push((format!("{}, gtao", main.name), self.time(main, table_size, &base, Method::Gtao)?));
         cost.push((
             format!("{}, vsao, no guard band", main.name),
-            self.time(main, table_size, &Settings { guard_band: 0.0, ..base }, Method::Vsao)?,
+            self.time(main, table_size, &Settings { guard_band: Some(0.0), ..base }, Method::Vsao)?,
         ));
-        cost.push((format!("{}, vsao (10% guard band)", main.name), self.time(main, table_size, &base, Method::Vsao)?));
+        cost.push((format!("{}, vsao (the guard band's rule)", main.name), self.time(main, table_size, &base, Method::Vsao)?));
         for s in [Some(main), helmet].into_iter().flatten() {
             let plain = self.plain_parity(s)?;
             let settings = Settings { radius: s.radius, ..Settings::default() };

@@ -191,14 +191,14 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
     let _ = writeln!(md, "## The paper's table (§8): stages against bin count\n");
     let _ = writeln!(
         md,
-        "{}, {size}×{size}, {} samples, {}, {} denoise passes, a {:.0}% guard band, radius {:.4} (8% of the model's \
+        "{}, {size}×{size}, {} samples, {}, {} denoise passes, {}, radius {:.4} (8% of the model's \
          diagonal), {:?} voxelizer, {:?} estimator. Median [min–max] over the timed frames; the headline table first, \
          then the other. MAE against the reference below, at its own {} spp.\n",
         main.name,
         s0.samples,
         s0.traversal_label(),
         s0.denoise,
-        s0.guard_band * 100.0,
+        guard_band_label(s0.guard_band),
         s0.radius,
         s0.voxelizer,
         s0.estimator,
@@ -482,13 +482,13 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         md,
         "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
          strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
-         12 directions, binary visibility, 2 denoise passes, a {guard:.0}% guard band); `--denoise 0` the same without \
+         12 directions, binary visibility, 2 denoise passes, {guard}); `--denoise 0` the same without \
          the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao, \
          gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no radius multiplier, falloff or power, \
          at the same 3 × 3 samples), vbao (4 × 4, thickness R/4) and vbao-2layer (the same over a second depth layer, \
          the nearest surface R/4 behind the first) on the same G-buffer, radius, denoiser and guard band. Bias is \
          mean(method − reference): positive is too light.\n",
-        guard = vsao::Settings::default().guard_band * 100.0
+        guard = guard_band_label(vsao::Settings::default().guard_band)
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
     let mut data = Vec::new();
@@ -648,4 +648,16 @@ pub fn footer(run: &mut Run) {
         "## Not measured here\n\nGPU hardware: this run had no GPU, only lavapipe. A run of `cargo run --release -p \
          vsao-results` on a machine with a GPU (Vulkan, Metal or DX12) writes the same file with its numbers.\n"
     );
+}
+
+/// How a table's settings widen the frame: a fixed guard band, or the rule's.
+fn guard_band_label(band: Option<f32>) -> String {
+    match band {
+        Some(g) => format!("a {:.0}% guard band", g * 100.0),
+        None => format!(
+            "the guard band of the radius's rule ({:.0}–{:.0}%, `vsao::settings::auto_guard_band`)",
+            vsao::settings::AUTO_GUARD_BAND_MIN * 100.0,
+            vsao::settings::AUTO_GUARD_BAND_MAX * 100.0
+        ),
+    }
 }

@@ -228,7 +228,15 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
     ui.add_enabled(multires, egui::Slider::new(&mut s.curvature_threshold, 0.0..=1.0).text("curvature threshold"));
     ui.add_enabled(multires, egui::Slider::new(&mut s.depth_threshold, 0.0..=1.0).text("depth threshold"));
     ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
-    ui.add(egui::Slider::new(&mut s.guard_band, 0.0..=MAX_GUARD_BAND).text("guard band"));
+    ui.horizontal(|ui| {
+        let mut auto = s.guard_band.is_none();
+        if ui.checkbox(&mut auto, "guard band from the radius").changed() {
+            s.guard_band = if auto { None } else { Some(vsao::settings::AUTO_GUARD_BAND_MIN) };
+        }
+    });
+    if let Some(g) = &mut s.guard_band {
+        ui.add(egui::Slider::new(g, 0.0..=MAX_GUARD_BAND).text("guard band"));
+    }
     ui.horizontal(|ui| {
         let mut auto = s.thickness.is_none();
         if ui.checkbox(&mut auto, "default thickness").changed() {

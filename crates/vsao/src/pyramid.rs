@@ -8,7 +8,7 @@
 //! one buffer, each laid out as the grid is (word-major in 4 × 4 tiles, [`crate::voxelize`]): word
 //! `w` of column `(x, y)` of level `l` is element `offset[l] + tiled_index(size_l, x, y, w)`. The
 //! whole pyramid is about a third of the grid (Σ 4^−l), 21 MiB beside the grid's 64 MiB at 1024²
-//! and 512 bins, and must fit one binding (2458², a 2048² image with the default 10% guard band,
+//! and 512 bins, and must fit one binding (2458², a 2048² image with a 10% guard band,
 //! takes 123 MiB at 512 bins).
 //!
 //! Halving the depth resolution at each level would make it a seventh of the grid, but was

@@ -87,6 +87,8 @@ struct Recorded {
     external_fit: Option<DepthFitTargets>,
     /// With serialized stages, each stage's wall-clock time.
     wall: std::collections::BTreeMap<&'static str, f64>,
+    /// The guard band the frame took (see [`Renderer::guard_band`]).
+    guard_band: f32,
 }
 
 /// What one frame measured.
@@ -94,6 +96,9 @@ struct Recorded {
 pub struct FrameStats {
     pub range: BinRange,
     pub depth_range: DepthRange,
+    /// The guard band the frame took, a fraction of the image on each side (see
+    /// [`Renderer::guard_band`]).
+    pub guard_band: f32,
     /// Per-stage GPU times from timestamp queries.
     pub timings: StageTimings,
     /// With [`Renderer::set_serialize_stages`]: each stage's wall-clock time on the CPU, from
@@ -416,6 +421,24 @@ impl Renderer {
         Ok(())
     }
 
+    /// The guard band a frame of `view` takes: `settings.guard_band` where it is set, else the rule
+    /// of [`crate::settings::auto_guard_band`], narrowed step by step to the widest band whose
+    /// widened frame this device can hold (down to none, where the image alone is then checked).
+    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings) -> f32 {
+        if let Some(g) = settings.guard_band {
+            return g;
+        }
+        let mut band = crate::settings::auto_guard_band(view, bounds, settings.radius);
+        while band > 0.0 {
+            let (wide, _) = view.with_guard_band(band);
+            if self.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok() {
+                break;
+            }
+            band = (band - crate::settings::AUTO_GUARD_BAND_STEP).max(0.0);
+        }
+        band
+    }
+
     /// The bin range for a view and settings: the camera's, or fitted to the scene's bounds.
     /// When the voxelization rasterizes geometry in front of the near plane (`unclipped_near`),
     /// the fitted range reaches in front of it too: a wall just behind the camera's near plane,
@@ -630,10 +653,9 @@ impl Renderer {
         depth_vs: &wgpu::Texture,
         normal_vs: &wgpu::Texture,
     ) -> Result<FrameStats> {
-        if settings.guard_band > 0.0 {
+        if let Some(g) = settings.guard_band.filter(|&g| g > 0.0) {
             return Err(Error::Setting(format!(
-                "`guard_band` {}: a caller's G-buffer covers the view alone, with no guard band; set it to 0",
-                settings.guard_band
+                "`guard_band` {g}: a caller's G-buffer covers the view alone, with no guard band; set it to 0 or leave it to the rule"
             )));
         }
         for (name, tex, format) in [("depth_vs", depth_vs, DEPTH_VS_FORMAT), ("normal_vs", normal_vs, NORMAL_VS_FORMAT)] {
@@ -686,7 +708,14 @@ impl Renderer {
             united: plan.needs_scratch() && t.union_scratch.is_some(),
             capped: plan.capped,
         };
-        Ok(FrameStats { range, depth_range: settings.depth_range, timings, stage_wall_ms: serialize.then_some(recorded.wall), voxels })
+        Ok(FrameStats {
+            range,
+            depth_range: settings.depth_range,
+            guard_band: recorded.guard_band,
+            timings,
+            stage_wall_ms: serialize.then_some(recorded.wall),
+            voxels,
+        })
     }
 
     /// Makes the raster pipelines for the strides of `geometry`'s draws that no frame has drawn yet.
@@ -730,13 +759,13 @@ impl Renderer {
         view.camera.validate()?;
         // The G-buffer and the voxels cover the guard-banded view, AO only the requested one and
         // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
-        let (wide, (mx, my)) = view.with_guard_band(settings.guard_band);
+        let band = if external.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
+        let (wide, (mx, my)) = view.with_guard_band(band);
         let (asked_width, asked_height) = (view.width, view.height);
         let view = &wide;
         self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
             Error::Setting(m) if (mx, my) != (0, 0) => Error::Setting(format!(
-                "{m} (the {asked_width}x{asked_height} image widened by `guard_band` {}; a smaller band or size fits)",
-                settings.guard_band
+                "{m} (the {asked_width}x{asked_height} image widened by `guard_band` {band}; a smaller band or size fits)"
             )),
             e => e,
         })?;
@@ -901,7 +930,7 @@ impl Renderer {
             self.denoise_pass.record(encoder, frame, denoise_groups, &t.visibility, &t.denoise_scratch, settings.denoise, &mut self.timer);
             cut(encoder, "denoise")?;
         }
-        Ok(Recorded { range, fit_view, external_fit, wall })
+        Ok(Recorded { range, fit_view, external_fit, wall, guard_band: band })
     }
 
     /// Replaces the last frame's voxel grid with `raw` (the raw-dump layout of

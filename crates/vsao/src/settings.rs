@@ -11,6 +11,11 @@ pub const MAX_SAMPLES: u32 = 1024;
 pub const MAX_STEPS: u32 = 32;
 /// Widest guard band: half the image on each side (4× the pixels).
 pub const MAX_GUARD_BAND: f32 = 0.5;
+/// The guard band's rule ([`auto_guard_band`]) takes multiples of this step, so that a small
+/// change of radius or camera keeps the targets' size, and stays within these bounds.
+pub const AUTO_GUARD_BAND_STEP: f32 = 0.05;
+pub const AUTO_GUARD_BAND_MIN: f32 = 0.1;
+pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
 /// Most multiresolution levels: level 7 is 1/128 of the image a side.
@@ -129,8 +134,11 @@ pub struct Settings {
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen
     /// still occludes; the image keeps its size. Directions that leave even the wider frustum
-    /// count as open. Costs (1 + 2·band)² the pixels in every stage.
-    pub guard_band: f32,
+    /// count as open. Costs (1 + 2·band)² the pixels in the G-buffer, the voxelization and the
+    /// pyramid. `None` takes the rule of [`auto_guard_band`]: the band that holds the radius's
+    /// reach from the nearest geometry, between 10% and 35%, narrowed where the device cannot hold
+    /// the widened frame.
+    pub guard_band: Option<f32>,
     /// Depth, in scene units along the view axis, of the solid shell voxelized behind every
     /// surface of a sheet, an open mesh that bounds no volume (see [`crate::voxelize`]); `None`
     /// takes the default rule: 2 bins, one point step, or the surface's depth change to the next
@@ -171,28 +179,26 @@ impl Settings {
             curvature_threshold: 0.05,
             depth_threshold: 0.02,
             denoise: 0,
-            guard_band: 0.0,
+            guard_band: Some(0.0),
             thickness: None,
         }
     }
-    /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, a 10% guard band.
+    /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, the guard band's rule.
     pub fn low() -> Settings {
         Settings { bins: 128, samples: 6, ..Settings::high() }
     }
-    /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes, a 10% guard band.
+    /// Balanced: 256 bins, 8 directions, exact traversal, two denoise passes, the guard band's rule.
     pub fn medium() -> Settings {
         Settings { bins: 256, samples: 8, ..Settings::high() }
     }
     /// The default: the paper's 512 bins, 12 directions each traversed exactly, binary
-    /// visibility, two denoise passes, a guard band of 10% on each side. Measured at 512², radius
-    /// 25% of the diagonal, against the 256-spp reference: without the guard band, default scene
-    /// MAE 0.026 and bunny 0.012 (0.023 and 0.010 with 36 directions, at three times the occlusion
-    /// cost); with guard bands of 10%, 15% and 25% the default scene's MAE is 0.021, 0.019 and 0.016
-    /// (bias +0.011, +0.009, +0.005), the bunny's 0.012 throughout. The frame's cost against GTAO's
-    /// in the same run (bunny + floor, 1024², lavapipe, GTAO with the same guard band) is 2.3× at
-    /// 10% and 2.9× at 25% (where the grid needs two slabs), with AO computed only for the image
-    /// in both (docs/performance.md). The default is 10%, not 25%: a band of 25% makes a
-    /// 2048² frame 3072², whose multiresolution buffer is over WebGPU's 128 MiB binding limit.
+    /// visibility, two denoise passes, and the guard band of [`auto_guard_band`]. Measured at
+    /// 512², radius 25% of the diagonal, against the 256-spp reference: without a guard band the
+    /// default scene's MAE is 0.026 and the bunny's 0.012 (0.023 and 0.010 with 36 directions, at
+    /// three times the occlusion cost); with the rule's band (35% there) the default scene's is
+    /// 0.013, bias +0.003, the bunny's 0.009. The frame's cost against GTAO's in the same run
+    /// (lavapipe, 1024², GTAO with the same band) is 2.7× on the bunny + floor at 8% of the
+    /// diagonal (a 10% band), and 2.6× on the default scene at 25% (docs/performance.md).
     pub fn high() -> Settings {
         Settings {
             depth_range: DepthRange::FitView,
@@ -200,13 +206,13 @@ impl Settings {
             traversal: Traversal::Exact,
             estimator: Estimator::Visibility,
             denoise: 2,
-            guard_band: 0.1,
+            guard_band: None,
             ..Settings::paper()
         }
     }
-    /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes, a 25% guard band.
+    /// Quality: 1024 bins, 36 directions, exact traversal, two denoise passes, the guard band's rule.
     pub fn ultra() -> Settings {
-        Settings { bins: 1024, samples: 36, guard_band: 0.25, ..Settings::high() }
+        Settings { bins: 1024, samples: 36, ..Settings::high() }
     }
 
     /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
@@ -249,8 +255,10 @@ impl Settings {
         if !(1..=MAX_LEVELS).contains(&self.levels) {
             return Err(Error::Setting(format!("`levels` {} is outside [1, {MAX_LEVELS}]", self.levels)));
         }
-        if !(0.0..=MAX_GUARD_BAND).contains(&self.guard_band) {
-            return Err(Error::Setting(format!("`guard_band` {} is outside [0, {MAX_GUARD_BAND}]", self.guard_band)));
+        if let Some(g) = self.guard_band {
+            if !(0.0..=MAX_GUARD_BAND).contains(&g) {
+                return Err(Error::Setting(format!("`guard_band` {g} is outside [0, {MAX_GUARD_BAND}]")));
+            }
         }
         if let Some(t) = self.thickness {
             if !(t.is_finite() && t > 0.0) {
@@ -267,6 +275,37 @@ impl Settings {
         }
         Ok(())
     }
+}
+
+/// The guard band a view needs at `radius`: the fraction of the image that a sample's reach covers
+/// at the scene's depth, so that what lies within the radius of a surface at the image's edge is in
+/// the widened frustum.
+///
+/// A sphere of radius R around a point at view depth z projects to R / (z·tan θ) of the image's
+/// half-extent along an axis whose half-angle is θ, so R / (2·z·tan θ) of its full extent; the
+/// band takes the wider axis (the smaller tan θ). z is the view depth of the centre of the scene's
+/// bounds, not before the near plane: the typical depth of what the image's edges show for a
+/// camera that frames the scene (nearer content there reaches further out than the band); for a
+/// camera inside the scene (an interior) whose centre is near or behind it, the band takes its
+/// widest. The result is rounded up to [`AUTO_GUARD_BAND_STEP`] and held within
+/// [`AUTO_GUARD_BAND_MIN`], [`AUTO_GUARD_BAND_MAX`]. For a scene framed by [`crate::Camera::frame`]
+/// (its bounding sphere fills the narrower field of view, 2·half-angle = 40°) the reach is cos 20°
+/// = 0.94 of the radius as a fraction of the diagonal: 10% at 8% (the floor), 25% at 25%.
+///
+/// Measured in docs/performance.md (512², 256-spp reference): on the default scene at 25% of
+/// the diagonal, a fixed 10% band gives MAE 0.021 and bias +0.011, the rule's 35% 0.013 and
+/// +0.003; the bunny and the helmet, whose occluders are on screen, move by under 0.0005 at any
+/// band.
+pub fn auto_guard_band(view: &crate::camera::View, bounds: &crate::scene::Bounds, radius: f32) -> f32 {
+    let depth = (-view.view_from_world.transform_point3(bounds.center()).z).max(view.camera.near);
+    let tan = view.tan_half_fov();
+    let reach = radius / (2.0 * depth * tan.x.min(tan.y));
+    if !reach.is_finite() {
+        return AUTO_GUARD_BAND_MAX;
+    }
+    // The small offset keeps a reach of exactly k steps at k, not k + 1, through rounding.
+    let stepped = (reach / AUTO_GUARD_BAND_STEP - 1e-4).ceil() * AUTO_GUARD_BAND_STEP;
+    stepped.clamp(AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_MAX)
 }
 
 /// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
@@ -288,7 +327,7 @@ mod tests {
         }
         let p = Settings::paper();
         assert_eq!((p.bins, p.samples, p.steps), (512, 36, 2));
-        assert_eq!((p.traversal, p.estimator, p.denoise, p.guard_band), (Traversal::Steps, Estimator::Area, 0, 0.0));
+        assert_eq!((p.traversal, p.estimator, p.denoise, p.guard_band), (Traversal::Steps, Estimator::Area, 0, Some(0.0)));
         assert_eq!(Settings::default(), Settings::high());
         assert_eq!(Settings::default().traversal, Traversal::Exact);
         assert!(Settings::preset("max").is_err());
@@ -316,8 +355,8 @@ mod tests {
             (Settings { curvature_threshold: -0.1, ..Settings::paper() }, "`curvature_threshold`"),
             (Settings { depth_threshold: f32::NAN, ..Settings::paper() }, "`depth_threshold`"),
             (Settings { denoise: 5, ..Settings::paper() }, "`denoise`"),
-            (Settings { guard_band: 0.6, ..Settings::paper() }, "`guard_band`"),
-            (Settings { guard_band: f32::NAN, ..Settings::paper() }, "`guard_band`"),
+            (Settings { guard_band: Some(0.6), ..Settings::paper() }, "`guard_band`"),
+            (Settings { guard_band: Some(f32::NAN), ..Settings::paper() }, "`guard_band`"),
         ];
         for (s, flag) in cases {
             assert!(s.validate().unwrap_err().to_string().contains(flag), "{flag}");

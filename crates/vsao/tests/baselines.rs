@@ -204,7 +204,7 @@ fn a_hidden_occluder_is_seen_by_the_second_layer() {
     let cam = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
     let (w, h) = (160u32, 160u32);
     let view = View::new(cam, w, h);
-    let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: 0.0, ..Settings::default() };
+    let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: Some(0.0), ..Settings::default() };
     let rs = vsao::reference::RayScene::new(&mesh).unwrap();
     let reference = rs.render(&view, 256, s.radius, 1, &|_| {}).unwrap().ao;
     r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();

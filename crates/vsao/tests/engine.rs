@@ -198,7 +198,8 @@ fn the_guard_band_occludes_but_is_not_shaded() {
     let (scene, view) = default_view(80, 60);
     let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
     let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
-    let settings = Settings { radius: 3.34, guard_band: 0.25, denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
+    let settings =
+        Settings { radius: 3.34, guard_band: Some(0.25), denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
     for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Vbao2Layer] {
         let mut images = Vec::new();
         let mut marked_far = Vec::new();
@@ -233,9 +234,44 @@ fn the_guard_band_occludes_but_is_not_shaded() {
     r.set_shade_guard_band(false);
     // And the band still occludes: without it the image is lighter (the default scene's walls
     // reach past the image's edges).
-    r.render(&geometry, &view, &Settings { guard_band: 0.25, ..settings }, Method::VsaoFull).unwrap();
+    r.render(&geometry, &view, &Settings { guard_band: Some(0.25), ..settings }, Method::VsaoFull).unwrap();
     let with_band = r.read_ao().unwrap().mean_covered().unwrap();
-    r.render(&geometry, &view, &Settings { guard_band: 0.0, ..settings }, Method::VsaoFull).unwrap();
+    r.render(&geometry, &view, &Settings { guard_band: Some(0.0), ..settings }, Method::VsaoFull).unwrap();
     let without = r.read_ao().unwrap().mean_covered().unwrap();
     assert!(with_band < without - 0.002, "the band's geometry occludes: mean {with_band:.4} with it, {without:.4} without");
+}
+
+/// The guard band's rule: for a scene framed by `Camera::frame` the reach of R from the scene's
+/// centre is R·cos 20° / diagonal of the image (the bounding sphere fills the 40° field), rounded
+/// up to a step and held within the rule's bounds; where the device cannot hold the widened frame
+/// it narrows to the widest band that fits, while a band that is set is taken as set.
+#[test]
+fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
+    use vsao::settings::{AUTO_GUARD_BAND_MAX, AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_STEP};
+    let scene = builtin("sphere").unwrap();
+    let bounds = scene.mesh.bounds();
+    let diagonal = bounds.extent().length();
+    let engine = Renderer::new(default_limits_context()).unwrap();
+    let small = View::new(vsao::Camera::frame(&bounds, 1.0), 256, 256);
+    let half_angle = (0.5 * vsao::camera::AUTO_FOV_Y_DEG).to_radians();
+    for fraction in [0.02, 0.08, 0.25, 0.3, 0.6] {
+        let settings = Settings { radius: fraction * diagonal, ..Settings::default() };
+        let reach = fraction * half_angle.cos();
+        let expected = ((reach / AUTO_GUARD_BAND_STEP).ceil() * AUTO_GUARD_BAND_STEP).clamp(AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_MAX);
+        let band = engine.guard_band(&small, &bounds, &settings);
+        assert!((band - expected).abs() < 1e-5, "radius {fraction} of the diagonal: band {band}, expected {expected}");
+        let set = Settings { guard_band: Some(0.05), ..settings };
+        assert_eq!(engine.guard_band(&small, &bounds, &set), 0.05, "a band that is set is taken as set");
+    }
+    // At 2048² with 25% of the diagonal the rule's 25% makes a 3072² frame, whose multiresolution
+    // buffer is over the default 128 MiB binding: the band narrows to the widest that fits.
+    let big = View::new(vsao::Camera::frame(&bounds, 1.0), 2048, 2048);
+    let settings = Settings { radius: 0.25 * diagonal, ..Settings::default() };
+    let band = engine.guard_band(&big, &bounds, &settings);
+    let fits = |b: f32| {
+        let (wide, _) = big.with_guard_band(b);
+        engine.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok()
+    };
+    assert!(band < 0.25 && fits(band), "narrowed to {band}");
+    assert!(!fits(band + AUTO_GUARD_BAND_STEP), "the widest band that fits: {band}");
 }

@@ -84,7 +84,7 @@ fn reference_primary_hits_are_the_gbuffers_between_near_and_far() {
     let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 4.3), Vec3::new(0.0, -0.3, -1.0), 70.0, 0.5, 12.0);
     let view = common::view(cam, 64, 64);
-    let settings = Settings { bins: 128, guard_band: 0.0, ..Settings::default() };
+    let settings = Settings { bins: 128, guard_band: Some(0.0), ..Settings::default() };
     r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
     let depth = r.read_depth().unwrap();
     let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, 1, 0.1, 0, &|_| {}).unwrap().depth;

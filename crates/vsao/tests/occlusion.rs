@@ -272,7 +272,7 @@ fn every_grid_shape_gives_the_same_image() {
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 64, 48);
     for s in [Settings { radius: 1.5, ..Settings::default() }, Settings { radius: 1.5, ..Settings::paper() }] {
-        let wide = view.with_guard_band(s.guard_band).0;
+        let wide = view.with_guard_band(r.guard_band(&view, &scene.mesh.bounds(), &s)).0;
         let grid_bytes = vsao::voxelize::VoxelLayout::new(wide.width, wide.height, s.bins).slab_bytes();
         // Grid and pyramid in one buffer; the grid alone in one; the grid in slabs.
         let mut images = Vec::new();
@@ -311,7 +311,7 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
     let mut means = Vec::new();
     let mut depths = Vec::new();
     for guard_band in [0.0, 0.25] {
-        let s = Settings { radius, guard_band, ..Settings::default() };
+        let s = Settings { radius, guard_band: Some(guard_band), ..Settings::default() };
         let ao = render(&mut r, &mesh, &view, &s);
         assert_eq!((ao.width, ao.height), (w, h), "the image keeps its size");
         let depth = r.read_depth().unwrap();

@@ -117,7 +117,7 @@ fn robust_voxelization_matches_its_cpu_model() {
             (512, Voxelizer::Parity, DepthRange::FitView),
             (512, Voxelizer::Mask, DepthRange::FitView),
         ] {
-            let settings = Settings { bins, voxelizer, depth_range, guard_band: 0.0, ..Settings::default() };
+            let settings = Settings { bins, voxelizer, depth_range, guard_band: Some(0.0), ..Settings::default() };
             check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
         }
     }
@@ -142,7 +142,7 @@ fn closed_scenes_voxelize_by_plain_parity_bit_for_bit() {
         let view = small_view(&scene, 80, 64);
         let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
         for voxelizer in [Voxelizer::Mask, Voxelizer::Parity] {
-            let settings = Settings { bins: 256, voxelizer, guard_band: 0.0, ..Settings::default() };
+            let settings = Settings { bins: 256, voxelizer, guard_band: Some(0.0), ..Settings::default() };
             r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
             let (gpu, range) = r.read_voxels().unwrap();
             let model = voxelize_cpu(&scene.mesh, &view, range, 256, r.unclipped_near());
@@ -160,7 +160,7 @@ fn overlapping_closed_boxes_unite() {
     let view = small_view(&scene, 96, 80);
     // The boxes of the `overlap` scene; the overlap is x ∈ [−0.3, 0.4], y ∈ [0.01, 0.8], z ∈ [−0.3, 0.6].
     let inside_both = |p: Vec3| p.x > -0.3 && p.x < 0.4 && p.y > 0.01 && p.y < 0.8 && p.z > -0.3 && p.z < 0.6;
-    let settings = Settings { bins: 256, guard_band: 0.0, depth_range: DepthRange::FitScene, ..Settings::default() };
+    let settings = Settings { bins: 256, guard_band: Some(0.0), depth_range: DepthRange::FitScene, ..Settings::default() };
     let mut occupied_share = Vec::new();
     for robust in [true, false] {
         let m = &scene.mesh;

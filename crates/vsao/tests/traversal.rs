@@ -197,7 +197,7 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
             traversal: Traversal::Exact,
             estimator: Estimator::Visibility,
             samples: 1,
-            guard_band: 0.0,
+            guard_band: Some(0.0),
             // The grid is random; its depth range is the box's, whatever the view sees.
             depth_range: vsao::settings::DepthRange::FitScene,
             ..Settings::default()
@@ -254,7 +254,7 @@ fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
     let (w, h) = (48, 36);
     let view = View::new(scene.camera.unwrap(), w, h);
     let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
-    let s = Settings { radius: 3.0, denoise: 0, guard_band: 0.0, ..Settings::default() };
+    let s = Settings { radius: 3.0, denoise: 0, guard_band: Some(0.0), ..Settings::default() };
     r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
     let ao = r.read_ao().unwrap();
     let depth = r.read_depth().unwrap();
