@@ -29,6 +29,15 @@ pub struct DepthFitTargets {
     pub group: wgpu::BindGroup,
 }
 
+impl DepthFitTargets {
+    /// Starts the next frame's fit: nothing seen yet, bounded by `nearest` and `far` as the camera
+    /// bounds it. Written with the queue, so it takes effect at the frame's submission.
+    pub fn start(&self, ctx: &GpuContext, nearest: f32, far: f32) {
+        let init = [0x7f80_0000u32, 0, nearest.to_bits(), far.to_bits()];
+        ctx.queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(&init));
+    }
+}
+
 impl DepthFitPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> DepthFitPass {
         let device = &ctx.device;
@@ -71,22 +80,17 @@ impl DepthFitPass {
 
     /// Records the fit over a `size` G-buffer and its copy into `frame_buffer`'s bin range. The
     /// frame's uniforms must hold the scene's fit, which bounds this one and stands in for it
-    /// when nothing is visible; `nearest` and `far` bound it as the camera does.
-    #[allow(clippy::too_many_arguments)]
+    /// when nothing is visible; `targets` must have been started for this frame
+    /// ([`DepthFitTargets::start`]).
     pub fn record(
         &self,
-        ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         frame_buffer: &wgpu::Buffer,
         targets: &DepthFitTargets,
         size: (u32, u32),
-        nearest: f32,
-        far: f32,
         timer: &mut GpuTimer,
     ) {
-        let init = [0x7f80_0000u32, 0, nearest.to_bits(), far.to_bits()];
-        ctx.queue.write_buffer(&targets.buffer, 0, bytemuck::cast_slice(&init));
         let blocks = (size.0.div_ceil(BLOCK), size.1.div_ceil(BLOCK));
         crate::gpu::per_pixel_pass(encoder, "vsao_depth_fit_reduce_pass", "gbuffer", &self.reduce, &[frame, &targets.group], blocks, timer);
         {

@@ -13,11 +13,12 @@ pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const NORMAL_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// The G-buffer textures of one image size.
+/// The G-buffer textures of one image size, and the views the pass draws into.
 pub struct GBuffer {
     pub depth_vs: wgpu::Texture,
     pub normal_vs: wgpu::Texture,
-    depth: wgpu::Texture,
+    /// Views of `depth_vs`, `normal_vs` and the depth-test texture.
+    attachments: [wgpu::TextureView; 3],
 }
 
 impl GBuffer {
@@ -27,11 +28,11 @@ impl GBuffer {
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC
             | wgpu::TextureUsages::COPY_DST;
-        GBuffer {
-            depth_vs: make("vsao_gbuffer_depth_vs", DEPTH_VS_FORMAT, color),
-            normal_vs: make("vsao_gbuffer_normal_vs", NORMAL_VS_FORMAT, color),
-            depth: make("vsao_gbuffer_depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT),
-        }
+        let depth_vs = make("vsao_gbuffer_depth_vs", DEPTH_VS_FORMAT, color);
+        let normal_vs = make("vsao_gbuffer_normal_vs", NORMAL_VS_FORMAT, color);
+        let depth = make("vsao_gbuffer_depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let attachments = [&depth_vs, &normal_vs, &depth].map(|t| t.create_view(&Default::default()));
+        GBuffer { depth_vs, normal_vs, attachments }
     }
 }
 
@@ -85,7 +86,8 @@ pub struct GBufferPass {
 /// `second_layer_gap` behind the first, as view depth, 0 where there is none.
 pub struct SecondLayer {
     pub depth_vs: wgpu::Texture,
-    depth: wgpu::Texture,
+    /// Views of `depth_vs` and the depth-test texture.
+    attachments: [wgpu::TextureView; 2],
     /// The first layer's depth, which the pass reads, and its bind group.
     pub first: wgpu::Texture,
     first_group: wgpu::BindGroup,
@@ -150,7 +152,8 @@ impl GBufferPass {
             layout: &self.first_layer_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
         });
-        SecondLayer { depth_vs, depth, first: first.clone(), first_group }
+        let attachments = [&depth_vs, &depth].map(|t| t.create_view(&Default::default()));
+        SecondLayer { depth_vs, attachments, first: first.clone(), first_group }
     }
 
     /// Records the second depth layer (timed as part of the G-buffer).
@@ -162,10 +165,9 @@ impl GBufferPass {
         layer: &SecondLayer,
         timer: &mut GpuTimer,
     ) {
-        let depth_vs = layer.depth_vs.create_view(&Default::default());
-        let depth = layer.depth.create_view(&Default::default());
+        let [depth_vs, depth] = &layer.attachments;
         let groups = [frame, &layer.first_group];
-        draw_depth_tested(encoder, "vsao_second_layer_pass", &[&depth_vs], &depth, &groups, &self.second, geometry, timer);
+        draw_depth_tested(encoder, "vsao_second_layer_pass", &[depth_vs], depth, &groups, &self.second, geometry, timer);
     }
 
     /// Whether the pipeline for these strides is made.
@@ -191,10 +193,8 @@ impl GBufferPass {
         gbuffer: &GBuffer,
         timer: &mut GpuTimer,
     ) {
-        let depth_vs = gbuffer.depth_vs.create_view(&Default::default());
-        let normal_vs = gbuffer.normal_vs.create_view(&Default::default());
-        let depth = gbuffer.depth.create_view(&Default::default());
-        draw_depth_tested(encoder, "vsao_gbuffer_pass", &[&depth_vs, &normal_vs], &depth, &[frame], &self.pipelines, geometry, timer);
+        let [depth_vs, normal_vs, depth] = &gbuffer.attachments;
+        draw_depth_tested(encoder, "vsao_gbuffer_pass", &[depth_vs, normal_vs], depth, &[frame], &self.pipelines, geometry, timer);
     }
 }
 

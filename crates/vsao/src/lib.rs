@@ -16,6 +16,13 @@
 //!    final image;
 //! 6. **denoise** ([`denoise`]): an edge-aware spatial filter over the AO.
 //!
+//! Inside a [`Renderer`] (`render.rs`) the parts are those of an engine's renderer: the pipelines,
+//! made once per device and added to only for what no frame has needed (a vertex stride, a
+//! traversal variant, a grid shape); one view's targets, made for its size with the bind groups
+//! over them; and `record_frame`, one function that records every pass from those two in the
+//! order above and changes neither. [`Renderer::encode`] records a frame into the caller's
+//! encoder; [`Renderer::render`] records, submits and waits, for read-backs.
+//!
 //! Three screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO,
 //! GTAO and VBAO, on the same G-buffer, radius and samples. [`debug`] reads the stages' images of the
 //! last frame back (normals, depth, voxel count and slice, curvature, refinement level), as

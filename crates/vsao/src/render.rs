@@ -137,19 +137,17 @@ pub const REQUIRED_STORAGE_BUFFERS: u32 = 1 + STORAGE_BUFFERS_BESIDE_SLABS;
 /// Most passes one frame records, for the timer.
 const MAX_PASSES: u32 = 96;
 
-/// Owns the pipelines and the size-dependent targets; renders frames.
+/// Renders frames: records the paper's pipeline into an encoder, and reads its results back.
+///
+/// It has three parts, as an engine's renderer does: [`Pipelines`], made once per device;
+/// [`ViewTargets`], one view's textures and buffers with the bind groups over them, made for its
+/// size; and `record_frame`, which records every pass from those two in the paper's order and
+/// changes neither. What a frame needs that is not there yet is made before it is recorded.
 pub struct Renderer {
     pub ctx: GpuContext,
-    frame_layout: wgpu::BindGroupLayout,
-    inputs_layout: wgpu::BindGroupLayout,
-    gbuffer_pass: GBufferPass,
-    grid_passes: GridPasses,
-    multires_pass: MultiresPass,
-    screen_space_pass: ScreenSpacePass,
-    denoise_pass: DenoisePass,
-    depth_fit_pass: DepthFitPass,
+    pipelines: Pipelines,
+    targets: Option<ViewTargets>,
     timer: GpuTimer,
-    targets: Option<Targets>,
     /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
     external_gbuffer: Option<wgpu::Texture>,
     /// Submit each stage on its own and wait for it (see [`Renderer::set_serialize_stages`]).
@@ -198,6 +196,81 @@ impl GridPasses {
     }
 }
 
+/// Every pass's pipelines and the layouts they share, made once per device. They are added to
+/// only when a frame needs what no frame has needed yet: a draw's vertex stride, an occlusion
+/// variant, another grid shape; recording a frame only reads them.
+struct Pipelines {
+    frame_layout: wgpu::BindGroupLayout,
+    inputs_layout: wgpu::BindGroupLayout,
+    gbuffer: GBufferPass,
+    grid: GridPasses,
+    multires: MultiresPass,
+    screen_space: ScreenSpacePass,
+    denoise: DenoisePass,
+    depth_fit: DepthFitPass,
+}
+
+impl Pipelines {
+    fn new(ctx: &GpuContext) -> Result<Pipelines> {
+        let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_frame_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            }],
+        });
+        let inputs_layout = inputs_layout(ctx);
+        let (gbuffer, multires, screen_space, denoise, depth_fit) = ctx.scoped("creating the pipelines", || {
+            (
+                GBufferPass::new(ctx, &frame_layout),
+                MultiresPass::new(ctx, &frame_layout, &inputs_layout, level_layout(ctx, true)),
+                ScreenSpacePass::new(ctx, &frame_layout, &inputs_layout),
+                DenoisePass::new(ctx, &frame_layout),
+                DepthFitPass::new(ctx, &frame_layout),
+            )
+        })?;
+        let grid = GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?;
+        Ok(Pipelines { frame_layout, inputs_layout, gbuffer, grid, multires, screen_space, denoise, depth_fit })
+    }
+
+    /// Rebuilds the passes that bind the voxel grid for a grid of another shape.
+    fn reshape(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
+        if shape != self.grid.shape {
+            self.grid = GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, shape)?;
+        }
+        Ok(())
+    }
+
+    /// Makes what a frame of `method` over `geometry` draws with that no frame has needed: raster
+    /// pipelines for its draws' strides (and the second depth layer's, for vbao-2layer), and the
+    /// occlusion pipelines of `variant`.
+    fn prepare(&mut self, ctx: &GpuContext, geometry: &SceneGeometry, method: Option<Method>, variant: Variant) -> Result<()> {
+        let second_layer = method == Some(Method::Vbao2Layer);
+        let (gbuffer, voxelize) = (&mut self.gbuffer, &mut self.grid.voxelize);
+        let new = geometry.draws.iter().any(|d| {
+            let (p, n) = (d.positions.stride, d.normals.stride);
+            !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n))
+        });
+        if new {
+            ctx.scoped("creating the pipelines for the draws' strides", || {
+                for d in &geometry.draws {
+                    gbuffer.prepare(ctx, d.positions.stride, d.normals.stride);
+                    voxelize.prepare(ctx, d.positions.stride);
+                    if second_layer {
+                        gbuffer.prepare_second(ctx, d.positions.stride, d.normals.stride);
+                    }
+                }
+            })?;
+        }
+        if method.is_some_and(|m| m.uses_voxels()) {
+            self.grid.occlusion.prepare(ctx, variant)?;
+        }
+        Ok(())
+    }
+}
+
 /// Where the requested image lies in the (guard-banded) targets.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Crop {
@@ -219,8 +292,11 @@ impl Crop {
     }
 }
 
-/// Resources of one image size and bin count.
-struct Targets {
+/// One view's targets at one size, bin count and level count, and the bind groups over them.
+/// Made on the view's first frame and again when its size or bins change (a change of levels
+/// remakes only the multiresolution buffer); what only some frames bind is made on the first
+/// frame that binds it ([`ViewTargets::prepare`]).
+struct ViewTargets {
     width: u32,
     height: u32,
     bins: u32,
@@ -230,7 +306,8 @@ struct Targets {
     grid: VoxelGrid,
     voxel_group: wgpu::BindGroup,
     pyramid: PyramidTargets,
-    dummy_target: wgpu::Texture,
+    /// The colour target the voxelization's raster passes need and never write, and its view.
+    dummy_target: (wgpu::Texture, wgpu::TextureView),
     visibility: wgpu::Texture,
     /// The denoiser's second texture, and its bind groups over vsao's own G-buffer.
     denoise_scratch: wgpu::Texture,
@@ -248,6 +325,126 @@ struct Targets {
     /// again for another first layer); VBAO's group over the first layer, for one layer.
     second_layer: Option<(SecondLayer, wgpu::BindGroup)>,
     one_layer_group: Option<(wgpu::Texture, wgpu::BindGroup)>,
+}
+
+impl ViewTargets {
+    /// The targets of a `layout` grid (its size and bins) of `shape`, with `levels`
+    /// multiresolution levels, over `pipelines`' layouts.
+    fn new(
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        layout: VoxelLayout,
+        shape: GridShape,
+        levels: u32,
+        range: BinRange,
+    ) -> Result<ViewTargets> {
+        let (width, height, bins) = (layout.width, layout.height, layout.bins);
+        let passes = &pipelines.grid;
+        let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        ctx.scoped("allocating the frame's targets", || {
+            let frame_buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vsao_frame_uniforms"),
+                size: std::mem::size_of::<FrameUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("vsao_frame_group"),
+                layout: &pipelines.frame_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
+            });
+            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
+            let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
+            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, "vsao_voxelize_slab_group");
+            let occlusion_voxels =
+                grid.bind_group(ctx, &passes.occlusion.slab_layout, pyramid.buffer.as_ref(), "vsao_occlusion_slab_group");
+            let gbuffer = GBuffer::new(ctx, width, height);
+            let depth_fit = pipelines.depth_fit.targets(ctx, &gbuffer.depth_vs);
+            let visibility = visibility_texture(ctx, width, height);
+            let occlusion_inputs = passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
+            let denoise_scratch = visibility_texture(ctx, width, height);
+            let denoise_groups = pipelines.denoise.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch);
+            let dummy = VoxelizePass::dummy_target(ctx, width, height);
+            let dummy_view = dummy.create_view(&Default::default());
+            let multires =
+                MultiresTargets::new(ctx, &pipelines.multires.level_layout, &passes.occlusion.level_layout, width, height, levels);
+            ViewTargets {
+                width,
+                height,
+                bins,
+                frame_buffer,
+                frame_group,
+                gbuffer,
+                grid,
+                voxel_group,
+                pyramid,
+                dummy_target: (dummy, dummy_view),
+                visibility,
+                denoise_scratch,
+                denoise_groups,
+                occlusion_voxels,
+                occlusion_inputs,
+                multires,
+                union_scratch: None,
+                depth_fit,
+                external: None,
+                second_layer: None,
+                one_layer_group: None,
+            }
+        })
+    }
+
+    /// Makes what a frame of `method` over `geometry` binds and no earlier frame made: the
+    /// groups over a caller's G-buffer (`external`: its depth and normals), the union scratch
+    /// grid, VBAO's group over the first depth layer, and vbao-2layer's second layer.
+    fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        geometry: &SceneGeometry,
+        method: Option<Method>,
+        external: Option<(&wgpu::Texture, &wgpu::Texture)>,
+    ) -> Result<()> {
+        if let Some((depth_vs, normal_vs)) = external {
+            // Made for a caller's textures once, and again only when they change.
+            if !self.external.as_ref().is_some_and(|e| &e.depth == depth_vs && &e.normal == normal_vs) {
+                self.external = Some(ExternalGroups {
+                    depth: depth_vs.clone(),
+                    normal: normal_vs.clone(),
+                    inputs: pipelines.grid.occlusion.inputs(ctx, depth_vs, normal_vs, &self.visibility),
+                    denoise: pipelines.denoise.groups(ctx, depth_vs, normal_vs, &self.visibility, &self.denoise_scratch),
+                    fit: pipelines.depth_fit.targets(ctx, depth_vs),
+                });
+            }
+        }
+        let voxels = method.is_none_or(|m| m.uses_voxels());
+        if voxels && geometry.voxel.plan.needs_scratch() && self.grid.layout.slabs == 1 && self.union_scratch.is_none() {
+            let (pass, layout, range) = (&pipelines.grid.voxelize, self.grid.layout, self.grid.range);
+            self.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
+        }
+        let first = external.map_or(&self.gbuffer.depth_vs, |(d, _)| d);
+        match method {
+            Some(Method::Vbao) if self.one_layer_group.as_ref().is_none_or(|(d, _)| d != first) => {
+                self.one_layer_group = Some((first.clone(), pipelines.screen_space.layer_group(ctx, first)));
+            }
+            Some(Method::Vbao2Layer) if self.second_layer.as_ref().is_none_or(|(l, _)| &l.first != first) => {
+                let layer = ctx.scoped("allocating the second depth layer", || pipelines.gbuffer.second_layer(ctx, first))?;
+                let group = pipelines.screen_space.layer_group(ctx, &layer.depth_vs);
+                self.second_layer = Some((layer, group));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The depth fit's targets of a frame over vsao's own G-buffer, or over the caller's.
+    fn depth_fit(&self, external: bool) -> &DepthFitTargets {
+        if external {
+            &self.external.as_ref().expect("prepared for the caller's G-buffer").fit
+        } else {
+            &self.depth_fit
+        }
+    }
 }
 
 /// Bind groups over a caller's G-buffer textures, kept while the same textures come back.
@@ -273,35 +470,11 @@ impl Renderer {
                 missing: format!("{REQUIRED_STORAGE_BUFFERS} storage buffers per shader stage (the device allows {storage})"),
             });
         }
-        let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("vsao_frame_layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
-                count: None,
-            }],
-        });
-        let inputs_layout = inputs_layout(&ctx);
-        let (gbuffer_pass, multires_pass, screen_space_pass, denoise_pass) = ctx.scoped("creating the pipelines", || {
-            let multires = MultiresPass::new(&ctx, &frame_layout, &inputs_layout, level_layout(&ctx, true));
-            let screen_space = ScreenSpacePass::new(&ctx, &frame_layout, &inputs_layout);
-            let denoise = DenoisePass::new(&ctx, &frame_layout);
-            (GBufferPass::new(&ctx, &frame_layout), multires, screen_space, denoise)
-        })?;
-        let grid_passes = GridPasses::new(&ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?;
+        let pipelines = Pipelines::new(&ctx)?;
         let timer = GpuTimer::new(&ctx, MAX_PASSES);
-        let depth_fit_pass = ctx.scoped("creating the pipelines", || DepthFitPass::new(&ctx, &frame_layout))?;
         Ok(Renderer {
             ctx,
-            frame_layout,
-            inputs_layout,
-            gbuffer_pass,
-            grid_passes,
-            multires_pass,
-            screen_space_pass,
-            denoise_pass,
-            depth_fit_pass,
+            pipelines,
             timer,
             targets: None,
             external_gbuffer: None,
@@ -318,17 +491,17 @@ impl Renderer {
 
     /// GTAO's constants (XeGTAO's defaults unless set).
     pub fn gtao_constants(&self) -> crate::screen_space::GtaoConstants {
-        self.screen_space_pass.gtao_constants
+        self.pipelines.screen_space.gtao_constants
     }
 
     /// Sets the constants method `gtao` renders with (see [`crate::screen_space::GtaoConstants`]).
     pub fn set_gtao_constants(&mut self, constants: crate::screen_space::GtaoConstants) -> Result<()> {
-        self.screen_space_pass.set_gtao_constants(&self.ctx, constants)
+        self.pipelines.screen_space.set_gtao_constants(&self.ctx, constants)
     }
 
     /// Sets VBAO's sample counts (see [`crate::screen_space::VbaoConstants`]).
     pub fn set_vbao_constants(&mut self, constants: crate::screen_space::VbaoConstants) -> Result<()> {
-        self.screen_space_pass.set_vbao_constants(&self.ctx, constants)
+        self.pipelines.screen_space.set_vbao_constants(&self.ctx, constants)
     }
 
     /// Sets the weight of the coarse result blended into marked texels of the finer level (method
@@ -338,7 +511,7 @@ impl Renderer {
             return Err(Error::Setting(format!("coarse blend {blend} is outside [0, 1]")));
         }
         let ctx = &self.ctx;
-        let pass = &mut self.multires_pass;
+        let pass = &mut self.pipelines.multires;
         ctx.scoped("rebuilding the upsampling pipeline", || pass.set_coarse_blend(ctx, blend))
     }
 
@@ -377,7 +550,7 @@ impl Renderer {
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
     pub fn unclipped_near(&self) -> bool {
-        self.grid_passes.voxelize.unclipped_near
+        self.pipelines.grid.voxelize.unclipped_near
     }
 
     /// Checks an image size, bin count and multiresolution level count against the device's
@@ -460,14 +633,16 @@ impl Renderer {
         BinRange { near: (lo - pad).max(nearest), far: (hi + pad).min(cam.far) }
     }
 
+    /// Makes the view's targets for this size, bins and levels unless the last frame's are.
     fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, levels: u32, range: BinRange) -> Result<()> {
+        let ctx = &self.ctx;
         if let Some(t) = &mut self.targets {
             if (t.width, t.height, t.bins) == (width, height, bins) {
                 // A change of levels remakes only the multiresolution buffer, not the grid.
                 if t.multires.layout.levels() != levels {
-                    let (ctx, passes) = (&self.ctx, &self.grid_passes);
+                    let p = &self.pipelines;
                     t.multires = ctx.scoped("allocating the multiresolution buffer", || {
-                        MultiresTargets::new(ctx, &self.multires_pass.level_layout, &passes.occlusion.level_layout, width, height, levels)
+                        MultiresTargets::new(ctx, &p.multires.level_layout, &p.grid.occlusion.level_layout, width, height, levels)
                     })?;
                 }
                 return Ok(());
@@ -477,69 +652,11 @@ impl Renderer {
         let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs());
         // The pyramid shares the grid's buffer when both fit one binding.
         let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
-        let limits = self.ctx.device.limits();
+        let limits = ctx.device.limits();
         let binding = self.single_binding_bytes.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
         let shape = GridShape { slabs: layout.slabs, pyramid_in_grid: layout.slabs == 1 && layout.slab_bytes() + pyramid_bytes <= binding };
-        if shape != self.grid_passes.shape {
-            self.grid_passes = GridPasses::new(&self.ctx, &self.frame_layout, &self.inputs_layout, shape)?;
-        }
-        let ctx = &self.ctx;
-        let passes = &self.grid_passes;
-        let targets = ctx.scoped("allocating the frame's targets", || {
-            let frame_buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("vsao_frame_uniforms"),
-                size: std::mem::size_of::<FrameUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("vsao_frame_group"),
-                layout: &self.frame_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
-            });
-            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
-            let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
-            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, "vsao_voxelize_slab_group");
-            let occlusion_voxels =
-                grid.bind_group(ctx, &passes.occlusion.slab_layout, pyramid.buffer.as_ref(), "vsao_occlusion_slab_group");
-            let gbuffer = GBuffer::new(ctx, width, height);
-            let depth_fit = self.depth_fit_pass.targets(ctx, &gbuffer.depth_vs);
-            let visibility = visibility_texture(ctx, width, height);
-            let occlusion_inputs = passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
-            let denoise_scratch = visibility_texture(ctx, width, height);
-            let denoise_groups = self.denoise_pass.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch);
-            Targets {
-                width,
-                height,
-                bins,
-                frame_buffer,
-                frame_group,
-                gbuffer,
-                grid,
-                voxel_group,
-                pyramid,
-                dummy_target: VoxelizePass::dummy_target(ctx, width, height),
-                visibility,
-                denoise_scratch,
-                denoise_groups,
-                occlusion_voxels,
-                occlusion_inputs,
-                multires: MultiresTargets::new(
-                    ctx,
-                    &self.multires_pass.level_layout,
-                    &passes.occlusion.level_layout,
-                    width,
-                    height,
-                    levels,
-                ),
-                union_scratch: None,
-                depth_fit,
-                external: None,
-                second_layer: None,
-                one_layer_group: None,
-            }
-        })?;
-        self.targets = Some(targets);
+        self.pipelines.reshape(ctx, shape)?;
+        self.targets = Some(ViewTargets::new(ctx, &self.pipelines, layout, shape, levels, range)?);
         Ok(())
     }
 
@@ -718,29 +835,6 @@ impl Renderer {
         })
     }
 
-    /// Makes the raster pipelines for the strides of `geometry`'s draws that no frame has drawn yet.
-    /// With `second_layer`, also the second depth layer's (vbao-2layer).
-    fn prepare_draws(&mut self, geometry: &SceneGeometry, second_layer: bool) -> Result<()> {
-        let ctx = &self.ctx;
-        let (gbuffer, voxelize) = (&mut self.gbuffer_pass, &mut self.grid_passes.voxelize);
-        let new = geometry.draws.iter().any(|d| {
-            let (p, n) = (d.positions.stride, d.normals.stride);
-            !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n))
-        });
-        if new {
-            ctx.scoped("creating the pipelines for the draws' strides", || {
-                for d in &geometry.draws {
-                    gbuffer.prepare(ctx, d.positions.stride, d.normals.stride);
-                    voxelize.prepare(ctx, d.positions.stride);
-                    if second_layer {
-                        gbuffer.prepare_second(ctx, d.positions.stride, d.normals.stride);
-                    }
-                }
-            })?;
-        }
-        Ok(())
-    }
-
     /// Records the frame's passes, in the paper's order, into `encoder`. With `serialize`, each
     /// stage is submitted and waited for before the next (benchmarks; see
     /// [`Renderer::set_serialize_stages`]), and its wall-clock time kept.
@@ -773,24 +867,43 @@ impl Renderer {
         // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
         let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
         let range = Renderer::bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
+        let voxels = method.is_none_or(|m| m.uses_voxels());
+        let fit_view = settings.depth_range == DepthRange::FitView && voxels;
+
+        // What the frame needs and no frame has made: pipelines, targets, bind groups.
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
         self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
-        self.prepare_draws(geometry, method == Some(Method::Vbao2Layer))?;
         let variant = Variant::of(settings);
+        let ctx = &self.ctx;
+        self.pipelines.prepare(ctx, geometry, method, variant)?;
         if method.is_some_and(|m| m.uses_voxels()) {
-            self.grid_passes.occlusion.prepare(&self.ctx, variant)?;
             self.variant = variant;
         }
         let t = self.targets.as_mut().expect("targets were just made");
+        t.prepare(ctx, &self.pipelines, geometry, method, external)?;
+
+        // The frame's constants, written with the queue: they take effect at the submission,
+        // ahead of every command recorded below.
         t.grid.range = range;
         let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
         if !self.shade_guard_band {
             let c = self.crop;
             uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
         }
-        self.ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        if fit_view {
+            let cam = view.camera;
+            let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
+            t.depth_fit(external.is_some()).start(ctx, nearest, cam.far);
+        }
+        if let (true, Some(scratch)) = (voxels, &mut t.union_scratch) {
+            scratch.write_extents(ctx, &geometry.voxel.plan, view);
+        }
+        if method == Some(Method::Vsao) {
+            t.multires.write_uniforms(ctx, settings, self.max_dispatch_groups);
+        }
+
         self.timer.reset();
-        let ctx = &self.ctx;
         let mut wall: std::collections::BTreeMap<&'static str, f64> = crate::timing::STAGES.iter().map(|&s| (s, 0.0)).collect();
         let mut since = std::time::Instant::now();
         // With `serialize_stages`, each stage is submitted and waited for before the next, and
@@ -806,130 +919,9 @@ impl Renderer {
             }
             Ok(())
         };
-        // The paper's pipeline, in order.
-        let external_groups = match external {
-            None => {
-                self.gbuffer_pass.record(encoder, &t.frame_group, geometry, &t.gbuffer, &mut self.timer);
-                cut(encoder, "gbuffer")?;
-                None
-            }
-            Some((depth_vs, normal_vs)) => {
-                // Made for a caller's textures once, and again only when they change.
-                if !t.external.as_ref().is_some_and(|e| &e.depth == depth_vs && &e.normal == normal_vs) {
-                    t.external = Some(ExternalGroups {
-                        depth: depth_vs.clone(),
-                        normal: normal_vs.clone(),
-                        inputs: self.grid_passes.occlusion.inputs(ctx, depth_vs, normal_vs, &t.visibility),
-                        denoise: self.denoise_pass.groups(ctx, depth_vs, normal_vs, &t.visibility, &t.denoise_scratch),
-                        fit: self.depth_fit_pass.targets(ctx, depth_vs),
-                    });
-                }
-                t.external.clone()
-            }
-        };
-        let fit_view = settings.depth_range == DepthRange::FitView && method.is_none_or(|m| m.uses_voxels());
-        let external_fit = external_groups.as_ref().filter(|_| fit_view).map(|e| e.fit.clone());
-        let fit_targets = external_fit.as_ref().unwrap_or(&t.depth_fit);
-        if fit_view {
-            let cam = view.camera;
-            let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
-            let size = (t.width, t.height);
-            self.depth_fit_pass.record(ctx, encoder, &t.frame_group, &t.frame_buffer, fit_targets, size, nearest, cam.far, &mut self.timer);
-            cut(encoder, "gbuffer")?;
-        }
-        let inputs = external_groups.as_ref().map_or(&t.occlusion_inputs, |e| &e.inputs);
-        let denoise_groups = external_groups.as_ref().map_or(&t.denoise_groups, |e| &e.denoise);
-        let size = (t.width, t.height);
-        if method.is_none_or(|m| m.uses_voxels()) {
-            let target = t.dummy_target.create_view(&Default::default());
-            if geometry.voxel.plan.needs_scratch() && t.grid.layout.slabs == 1 && t.union_scratch.is_none() {
-                let pass = &self.grid_passes.voxelize;
-                let layout = t.grid.layout;
-                t.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
-            }
-            self.grid_passes.voxelize.record(
-                ctx,
-                view,
-                encoder,
-                &t.frame_group,
-                &t.voxel_group,
-                &t.grid,
-                t.union_scratch.as_ref(),
-                geometry,
-                &target,
-                settings.voxelizer,
-                &mut self.timer,
-            );
-            cut(encoder, "voxelize")?;
-            if method.is_some() && settings.traversal == Traversal::Exact {
-                self.grid_passes.pyramid.record(encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
-                cut(encoder, "pyramid")?;
-            }
-        }
-        let frame = &t.frame_group;
-        match method {
-            None => {}
-            Some(Method::VsaoFull) => {
-                self.grid_passes.occlusion.record_full(encoder, variant, frame, &t.occlusion_voxels, inputs, size, &mut self.timer);
-                cut(encoder, "occlusion")?;
-            }
-            Some(Method::Ssao) => {
-                self.screen_space_pass.record_ssao(encoder, [frame, inputs], size, &mut self.timer);
-                cut(encoder, "occlusion")?;
-            }
-            Some(Method::Gtao) => {
-                self.screen_space_pass.record_gtao(encoder, [frame, inputs], size, &mut self.timer);
-                cut(encoder, "occlusion")?;
-            }
-            Some(Method::Vbao) => {
-                let first = external.map_or(&t.gbuffer.depth_vs, |(d, _)| d);
-                if t.one_layer_group.as_ref().is_none_or(|(d, _)| d != first) {
-                    t.one_layer_group = Some((first.clone(), self.screen_space_pass.layer_group(ctx, first)));
-                }
-                let layer = &t.one_layer_group.as_ref().expect("just made").1;
-                self.screen_space_pass.record_vbao(encoder, [frame, inputs, layer], false, size, &mut self.timer);
-                cut(encoder, "occlusion")?;
-            }
-            Some(Method::Vbao2Layer) => {
-                let first = external.map_or(&t.gbuffer.depth_vs, |(d, _)| d);
-                if t.second_layer.as_ref().is_none_or(|(l, _)| &l.first != first) {
-                    let layer = ctx.scoped("allocating the second depth layer", || self.gbuffer_pass.second_layer(ctx, first))?;
-                    let group = self.screen_space_pass.layer_group(ctx, &layer.depth_vs);
-                    t.second_layer = Some((layer, group));
-                }
-                let (layer, group) = t.second_layer.as_ref().expect("just made");
-                self.gbuffer_pass.record_second(encoder, frame, geometry, layer, &mut self.timer);
-                cut(encoder, "gbuffer")?;
-                self.screen_space_pass.record_vbao(encoder, [frame, inputs, group], true, size, &mut self.timer);
-                cut(encoder, "occlusion")?;
-            }
-            Some(Method::Vsao) => {
-                let m = &self.multires_pass;
-                t.multires.write_uniforms(ctx, settings, self.max_dispatch_groups);
-                m.record_metrics(encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(encoder, "curvature")?;
-                m.record_refine(encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(encoder, "refine")?;
-                self.grid_passes.occlusion.record_levels(
-                    encoder,
-                    variant,
-                    frame,
-                    &t.occlusion_voxels,
-                    inputs,
-                    &t.multires,
-                    &mut self.timer,
-                );
-                cut(encoder, "occlusion")?;
-                m.record_upsample(encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(encoder, "upsample")?;
-                m.record_gather(encoder, frame, inputs, &t.multires, &mut self.timer);
-                cut(encoder, "gather")?;
-            }
-        }
-        if method.is_some() && settings.denoise > 0 {
-            self.denoise_pass.record(encoder, frame, denoise_groups, &t.visibility, &t.denoise_scratch, settings.denoise, &mut self.timer);
-            cut(encoder, "denoise")?;
-        }
+        let frame = Frame { geometry, settings, method, variant, external: external.is_some(), fit_view };
+        record_frame(&self.pipelines, t, &frame, encoder, &mut self.timer, &mut cut)?;
+        let external_fit = external.is_some().then(|| t.depth_fit(true).clone()).filter(|_| fit_view);
         Ok(Recorded { range, fit_view, external_fit, wall, guard_band: band })
     }
 
@@ -949,7 +941,7 @@ impl Renderer {
         t.grid.write_raw(&self.ctx, raw);
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         self.timer.reset();
-        self.grid_passes.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+        self.pipelines.grid.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
         self.ctx.scoped("rebuilding the column pyramid", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()
     }
@@ -959,13 +951,13 @@ impl Renderer {
     /// many cells it visited. A debugging and testing facility.
     pub fn trace_segments(&self, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
         let t = self.targets()?;
-        self.grid_passes.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, self.variant, queries)
+        self.pipelines.grid.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, self.variant, queries)
     }
 
     /// How the last frame's voxel grid and column pyramid were laid out in buffers.
     pub fn grid_shape(&self) -> Result<GridShape> {
         self.targets()?;
-        Ok(self.grid_passes.shape)
+        Ok(self.pipelines.grid.shape)
     }
 
     /// The last frame's column pyramid, in [`crate::pyramid`]'s layout.
@@ -976,7 +968,7 @@ impl Renderer {
         Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[base..base + t.pyramid.layout.total_words as usize].to_vec())
     }
 
-    fn targets(&self) -> Result<&Targets> {
+    fn targets(&self) -> Result<&ViewTargets> {
         self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
@@ -1041,6 +1033,101 @@ impl Renderer {
         let raw = t.grid.read_raw(&self.ctx)?;
         Ok((self.crop.apply(&raw, t.width, t.grid.layout.words as usize), t.grid.range))
     }
+}
+
+/// What one frame records, settled before recording.
+struct Frame<'a> {
+    geometry: &'a SceneGeometry,
+    settings: &'a Settings,
+    /// `None`: the G-buffer and the voxelization only.
+    method: Option<Method>,
+    variant: Variant,
+    /// The caller's G-buffer stands in for vsao's own (`render_with_gbuffer`).
+    external: bool,
+    /// The bins are fitted to what the view sees, on the GPU.
+    fit_view: bool,
+}
+
+/// The frame, in the paper's order: G-buffer → (view fit) → voxelize → (pyramid) → occlusion, by
+/// the method's passes (for `vsao`: curvature → refine → occlusion → upsample → gather) →
+/// denoise. It only records: it reads the pipelines and the view's targets, which were made and
+/// written for this frame beforehand, and changes neither. `cut` ends each stage (with
+/// serialized stages, it submits it and waits).
+fn record_frame(
+    p: &Pipelines,
+    t: &ViewTargets,
+    f: &Frame,
+    encoder: &mut wgpu::CommandEncoder,
+    timer: &mut GpuTimer,
+    cut: &mut dyn FnMut(&mut wgpu::CommandEncoder, &'static str) -> Result<()>,
+) -> Result<()> {
+    let frame = &t.frame_group;
+    let size = (t.width, t.height);
+    let external = t.external.as_ref().filter(|_| f.external);
+    let inputs = external.map_or(&t.occlusion_inputs, |e| &e.inputs);
+    if !f.external {
+        p.gbuffer.record(encoder, frame, f.geometry, &t.gbuffer, timer);
+        cut(encoder, "gbuffer")?;
+    }
+    if f.fit_view {
+        p.depth_fit.record(encoder, frame, &t.frame_buffer, t.depth_fit(f.external), size, timer);
+        cut(encoder, "gbuffer")?;
+    }
+    if f.method.is_none_or(|m| m.uses_voxels()) {
+        let grid = (&t.voxel_group, &t.grid, t.union_scratch.as_ref());
+        p.grid.voxelize.record(encoder, frame, grid.0, grid.1, grid.2, f.geometry, &t.dummy_target.1, f.settings.voxelizer, timer);
+        cut(encoder, "voxelize")?;
+        if f.method.is_some() && f.settings.traversal == Traversal::Exact {
+            p.grid.pyramid.record(encoder, frame, &t.voxel_group, &t.pyramid, timer);
+            cut(encoder, "pyramid")?;
+        }
+    }
+    match f.method {
+        None => return Ok(()),
+        Some(Method::VsaoFull) => {
+            p.grid.occlusion.record_full(encoder, f.variant, frame, &t.occlusion_voxels, inputs, size, timer);
+            cut(encoder, "occlusion")?;
+        }
+        Some(Method::Ssao) => {
+            p.screen_space.record_ssao(encoder, [frame, inputs], size, timer);
+            cut(encoder, "occlusion")?;
+        }
+        Some(Method::Gtao) => {
+            p.screen_space.record_gtao(encoder, [frame, inputs], size, timer);
+            cut(encoder, "occlusion")?;
+        }
+        Some(Method::Vbao) => {
+            let layer = &t.one_layer_group.as_ref().expect("prepared for vbao").1;
+            p.screen_space.record_vbao(encoder, [frame, inputs, layer], false, size, timer);
+            cut(encoder, "occlusion")?;
+        }
+        Some(Method::Vbao2Layer) => {
+            let (layer, group) = t.second_layer.as_ref().expect("prepared for vbao-2layer");
+            p.gbuffer.record_second(encoder, frame, f.geometry, layer, timer);
+            cut(encoder, "gbuffer")?;
+            p.screen_space.record_vbao(encoder, [frame, inputs, group], true, size, timer);
+            cut(encoder, "occlusion")?;
+        }
+        Some(Method::Vsao) => {
+            let m = &t.multires;
+            p.multires.record_metrics(encoder, frame, inputs, m, timer);
+            cut(encoder, "curvature")?;
+            p.multires.record_refine(encoder, frame, inputs, m, timer);
+            cut(encoder, "refine")?;
+            p.grid.occlusion.record_levels(encoder, f.variant, frame, &t.occlusion_voxels, inputs, m, timer);
+            cut(encoder, "occlusion")?;
+            p.multires.record_upsample(encoder, frame, inputs, m, timer);
+            cut(encoder, "upsample")?;
+            p.multires.record_gather(encoder, frame, inputs, m, timer);
+            cut(encoder, "gather")?;
+        }
+    }
+    if f.settings.denoise > 0 {
+        let groups = external.map_or(&t.denoise_groups, |e| &e.denoise);
+        p.denoise.record(encoder, frame, groups, &t.visibility, &t.denoise_scratch, f.settings.denoise, timer);
+        cut(encoder, "denoise")?;
+    }
+    Ok(())
 }
 
 /// IEEE half to f32.

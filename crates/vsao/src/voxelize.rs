@@ -608,9 +608,11 @@ pub struct UnionScratch {
     pub as_slabs: wgpu::BindGroup,
     /// `grid` bound as the scratch of `resolve_union`.
     pub as_scratch: wgpu::BindGroup,
-    /// Each layer's [`LayerExtent`] in this frame, [`LAYER_STRIDE`] apart.
+    /// Each layer's [`LayerExtent`] in this frame, [`LAYER_STRIDE`] apart, and the same on the
+    /// CPU for the dispatch sizes (written by [`UnionScratch::write_extents`]).
     extents: wgpu::Buffer,
     extents_group: wgpu::BindGroup,
+    frame_extents: Vec<LayerExtent>,
 }
 
 impl UnionScratch {
@@ -641,7 +643,35 @@ impl UnionScratch {
                 }),
             }],
         });
-        UnionScratch { grid, as_slabs, as_scratch, extents, extents_group }
+        UnionScratch { grid, as_slabs, as_scratch, extents, extents_group, frame_extents: Vec::new() }
+    }
+
+    /// Writes where each layer that goes through the scratch lies in `view`'s frame, for the next
+    /// frame recorded: the union's dispatch covers only its layer's pixels and depths.
+    pub fn write_extents(&mut self, ctx: &GpuContext, plan: &VoxelPlan, view: &View) {
+        let (_, through_scratch) = split_layers(plan, true);
+        self.frame_extents = through_scratch.iter().map(|l| LayerExtent::of(&l.bounds, view)).collect();
+        let mut bytes = vec![0u8; (LAYER_STRIDE as usize) * self.frame_extents.len()];
+        for (k, e) in self.frame_extents.iter().enumerate() {
+            let at = k * LAYER_STRIDE as usize;
+            bytes[at..at + std::mem::size_of::<LayerExtent>()].copy_from_slice(bytemuck::bytes_of(e));
+        }
+        if !bytes.is_empty() {
+            ctx.queue.write_buffer(&self.extents, 0, &bytes);
+        }
+    }
+}
+
+/// Which of `plan`'s index range goes straight into the grid, and which layers go through the
+/// union scratch. With a scratch, the first layer goes into the grid directly if it needs no
+/// clipping, and every other layer through the scratch. Without one (a grid in slabs), all layers
+/// are one parity layer in the grid: overlaps cancel and tails are not clipped.
+fn split_layers(plan: &VoxelPlan, scratch: bool) -> (std::ops::Range<u32>, &[Layer]) {
+    match (scratch, plan.layers.first(), plan.layers.last()) {
+        (_, None, _) | (_, _, None) => (0..0, &[]),
+        (false, Some(a), Some(b)) => (a.range.start..b.range.end, &[]),
+        (true, Some(a), _) if !a.clip => (a.range.clone(), &plan.layers[1..]),
+        (true, Some(_), _) => (0..0, &plan.layers[..]),
     }
 }
 
@@ -774,12 +804,11 @@ impl VoxelizePass {
     /// Without a scratch (a grid in slabs) every layer goes into the grid by parity, so
     /// overlapping closed meshes cancel there as in the paper. `slabs` is `grid`'s bind group for
     /// [`VoxelizePass::slab_layout`]; `target` is any texture view of the grid's size in
-    /// `R8Unorm` (see [`VoxelizePass::dummy_target`]).
+    /// `R8Unorm` (see [`VoxelizePass::dummy_target`]); the scratch's extents are this frame's
+    /// ([`UnionScratch::write_extents`]).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
-        ctx: &GpuContext,
-        view: &View,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
@@ -798,15 +827,7 @@ impl VoxelizePass {
         for slab in &grid.slabs {
             encoder.clear_buffer(slab, 0, Some(grid.layout.slab_bytes()));
         }
-        // With a scratch, the first layer goes into the grid directly if it needs no clipping,
-        // and every other layer through the scratch. Without one (a grid in slabs), all layers
-        // are one parity layer in the grid: overlaps cancel and tails are not clipped.
-        let (direct, through_scratch): (std::ops::Range<u32>, &[Layer]) = match (scratch, plan.layers.first(), plan.layers.last()) {
-            (_, None, _) | (_, _, None) => (0..0, &[]),
-            (None, Some(a), Some(b)) => (a.range.start..b.range.end, &[]),
-            (Some(_), Some(a), _) if !a.clip => (a.range.clone(), &plan.layers[1..]),
-            (Some(_), Some(_), _) => (0..0, &plan.layers[..]),
-        };
+        let (direct, through_scratch) = split_layers(plan, scratch.is_some());
         // What a raster pass draws: a range of a mesh's voxel index order, or, for draws, the
         // closed ones (a parity layer) or the sheets (shells).
         #[derive(Clone, Copy, PartialEq)]
@@ -880,14 +901,8 @@ impl VoxelizePass {
             // Each resolve covers only its layer's pixels and depths, and zeroes the scratch words
             // it reads, so that the next layer finds it clear: one clear a frame, for safety.
             encoder.clear_buffer(&scratch.grid.slabs[0], 0, None);
-            let extents: Vec<LayerExtent> = through_scratch.iter().map(|l| LayerExtent::of(&l.bounds, view)).collect();
-            let mut bytes = vec![0u8; (LAYER_STRIDE as usize) * extents.len()];
-            for (k, e) in extents.iter().enumerate() {
-                let at = k * LAYER_STRIDE as usize;
-                bytes[at..at + std::mem::size_of::<LayerExtent>()].copy_from_slice(bytemuck::bytes_of(e));
-            }
-            ctx.queue.write_buffer(&scratch.extents, 0, &bytes);
-            for (k, (layer, extent)) in through_scratch.iter().zip(&extents).enumerate() {
+            debug_assert_eq!(scratch.frame_extents.len(), through_scratch.len(), "write_extents ran for this frame");
+            for (k, (layer, extent)) in through_scratch.iter().zip(&scratch.frame_extents).enumerate() {
                 if extent.size[0] == 0 || extent.size[1] == 0 {
                     continue;
                 }
