@@ -183,9 +183,13 @@ pub struct ViewArgs {
     #[arg(long, default_value_t = 16)]
     pub accumulate: u32,
     /// Start with a split view against this method (left: --method, right: this); a voxel
-    /// method takes `:steps` for the paper's point stepping (vsao:steps).
+    /// method takes `:steps` for the paper's point stepping (vsao:steps). `reference`: the
+    /// ray-traced reference of the view, traced on the CPU with a progress bar, a still.
     #[arg(long)]
     pub wipe: Option<String>,
+    /// Rays a pixel of the viewer's reference, [1, 65536] (default 128).
+    #[arg(long)]
+    pub reference_spp: Option<u32>,
     /// What the image shows: shaded (with the AO), ao, normals, depth, voxel-count, voxel-slice,
     /// curvature, discontinuity or refinement.
     #[arg(long, default_value = "shaded")]

@@ -49,7 +49,12 @@ fn view(a: crate::args::ViewArgs) -> Result<()> {
     let method = Method::parse(&a.ao.method)?;
     let loaded = load(&a.scene)?;
     let settings = settings(&a.ao, loaded.default_radius)?;
-    let wipe = a.wipe.as_deref().map(vsao_view::Technique::parse).transpose()?;
+    let wipe = a.wipe.as_deref().map(vsao_view::Wipe::parse).transpose()?;
+    if let Some(spp) = a.reference_spp {
+        if !(1..=vsao::reference::MAX_SPP).contains(&spp) {
+            return Err(Error::Setting(format!("--reference-spp {spp} is outside [1, {}]", vsao::reference::MAX_SPP)));
+        }
+    }
     let showing = vsao_view::Showing::parse(&a.show, settings.bins)?;
     vsao_view::run(vsao_view::Options {
         scene: loaded.scene,
@@ -62,6 +67,7 @@ fn view(a: crate::args::ViewArgs) -> Result<()> {
         floor: a.scene.floor,
         accumulate: a.accumulate,
         wipe,
+        reference_spp: a.reference_spp,
         showing,
         screenshot: a.screenshot,
         exit_after_screenshot: a.exit_after_screenshot,

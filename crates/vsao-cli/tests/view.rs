@@ -229,3 +229,58 @@ fn the_viewers_screenshot_is_renders_image() {
     eprintln!("against 64 directions in one frame: MAE {err_one:.4} (1 frame of 4), {err_sixteen:.4} (16 frames of 4 averaged)");
     assert!(err_sixteen < 0.5 * err_one, "the average converges: MAE {err_one:.4} (1 frame) → {err_sixteen:.4} (16 frames)");
 }
+
+/// `--wipe reference`: the right side of the split is the ray-traced reference of the view,
+/// traced on demand, pixel for pixel the image `vsao reference` writes for the same view, seed and
+/// rays; the left side stays vsao's frame.
+#[test]
+fn the_reference_wipe_shows_the_ray_traced_image() {
+    require_tools();
+    let dir = tempfile::tempdir().unwrap();
+    let script = format!(
+        r#"{HELPERS}
+"$VSAO" view default --size {SIZE} --accumulate 1 --show ao --wipe reference --reference-spp 16 --widget-map map.txt 2>viewer.log &
+pid=$!
+settled 0
+import -window root -depth 8 window.ppm
+cp map.txt map_shown.txt
+kill $pid
+"$VSAO" reference default --size {SIZE} --spp 16 -o reference.png 2>>viewer.log
+"$VSAO" render default --size {SIZE} -o render.png 2>>viewer.log
+"#
+    );
+    under_xvfb(dir.path(), &script);
+    let map = std::fs::read_to_string(dir.path().join("map_shown.txt")).unwrap();
+    let [x0, y0, ..] = widget(&map, "image");
+    let window = Rgb::read(&dir.path().join("window.ppm"));
+    let read = |name: &str| vsao::image_io::read_png(&dir.path().join(name)).unwrap();
+    let (reference, render) = (read("reference.png"), read("render.png"));
+    let (w, h) = (reference.width as usize, reference.height as usize);
+    // The AO view shows visibility v as the grey level round(255·v). Away from the split's line
+    // (drawn at the middle column, 1.5 points wide) and the labels over the top corners (the top
+    // 24 rows), each side is its own image.
+    let off_by = |image: &vsao::image_io::AoImage, columns: std::ops::Range<usize>| {
+        let (mut off, mut n) = (0, 0);
+        for y in 24..h {
+            for x in columns.clone() {
+                if image.covered[y * w + x] {
+                    n += 1;
+                    if (window.grey(x0 + x, y0 + y) - 255.0 * image.value[y * w + x] as f64).abs() > 1.0 {
+                        off += 1;
+                    }
+                }
+            }
+        }
+        (off, n)
+    };
+    let (off_right, n_right) = off_by(&reference, w / 2 + 3..w);
+    let (off_left, n_left) = off_by(&render, 0..w / 2 - 3);
+    eprintln!("reference side: {off_right} of {n_right} pixels off by more than a level; vsao side: {off_left} of {n_left}");
+    assert!(n_right > w * h / 4 && n_left > w * h / 4, "both halves show the scene");
+    // As in the shaded test: 8-bit rounding on two paths may differ by a level at a boundary.
+    assert!(off_right * 1000 <= n_right, "the right side is the reference: {off_right} of {n_right} pixels differ");
+    assert!(off_left * 1000 <= n_left, "the left side is vsao's frame: {off_left} of {n_left} pixels differ");
+    // And the two sides differ: the reference is not vsao's image.
+    let (off_cross, _) = off_by(&render, w / 2 + 3..w);
+    assert!(off_cross > n_right / 4, "the reference side differs from vsao's frame ({off_cross} of {n_right} pixels)");
+}

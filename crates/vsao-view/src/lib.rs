@@ -8,13 +8,16 @@
 //! GPU times come from vsao's timestamp ring, a few frames late, never waited for.
 //!
 //! Two sides can render at once, with a wipe between them: each side is a `Renderer` of its
-//! own (its own targets), sharing the device and the geometry.
+//! own (its own targets), sharing the device and the geometry. The right side may instead be the
+//! ray-traced reference of the current view ([`vsao::reference`]), traced on demand on a thread
+//! of its own with a progress bar, and shown as a still until the view changes.
 
 mod navigate;
 mod panel;
 mod present;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -26,8 +29,8 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::navigate::Mode;
-use crate::panel::{Knobs, Rects, Status};
-pub use crate::panel::{Showing, Technique};
+use crate::panel::{Knobs, Rects, ReferenceState, Status};
+pub use crate::panel::{Showing, Technique, Wipe};
 pub use crate::present::Shown;
 use crate::present::{DisplayParams, Present};
 
@@ -47,8 +50,10 @@ pub struct Options {
     pub floor: bool,
     /// Frames averaged while the view is still.
     pub accumulate: u32,
-    /// Start with a wipe against this technique.
-    pub wipe: Option<Technique>,
+    /// Start with a split view against this.
+    pub wipe: Option<Wipe>,
+    /// Rays a pixel of the reference (`None`: the viewer's default).
+    pub reference_spp: Option<u32>,
     /// What the image shows first.
     pub showing: Showing,
     /// Where Ctrl+S saves the AO; with `exit_after_screenshot`, saved there as soon as the
@@ -119,6 +124,82 @@ struct App {
     saved_to: Option<String>,
     screenshot_done: bool,
     fatal: Option<Error>,
+    /// The reference still: being traced, or traced, for the view in its key.
+    reference: Option<ReferenceJob>,
+    /// Counts the scenes opened, so that a reference knows its scene.
+    scene_generation: u64,
+}
+
+/// What a reference is of: a view, at a size, radius, seed and ray count, of a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ReferenceKey {
+    camera: Camera,
+    size: (u32, u32),
+    radius: f32,
+    seed: u32,
+    spp: u32,
+    scene: u64,
+}
+
+/// A traced reference's visibility a pixel, or why there is none.
+type Traced = Result<Vec<f32>, String>;
+
+/// A reference traced on a thread: rows done so far, then the visibility a pixel (or why not).
+struct ReferenceJob {
+    key: ReferenceKey,
+    rows_done: Arc<AtomicUsize>,
+    result: Arc<Mutex<Option<Traced>>>,
+    /// Loaded into the right side's mean for display.
+    loaded: bool,
+}
+
+/// What a reference of the current view would be of.
+fn reference_key(knobs: &Knobs, camera: &Camera, scene: u64) -> ReferenceKey {
+    let s = &knobs.settings;
+    ReferenceKey { camera: *camera, size: knobs.size, radius: s.radius, seed: s.seed, spp: knobs.reference_spp, scene }
+}
+
+/// Where `job` stands for the view of `key`.
+fn reference_state(job: &Option<ReferenceJob>, key: &ReferenceKey) -> ReferenceState {
+    match job {
+        Some(job) => job.state(key),
+        None => ReferenceState::Idle,
+    }
+}
+
+impl ReferenceJob {
+    /// Starts tracing `mesh` for `key` on a thread of its own; `window` is asked to redraw as rows
+    /// finish, so that the progress shows.
+    fn start(mesh: vsao::Mesh, key: ReferenceKey, window: Arc<Window>) -> ReferenceJob {
+        let rows_done = Arc::new(AtomicUsize::new(0));
+        let result = Arc::new(Mutex::new(None));
+        let (done, out) = (rows_done.clone(), result.clone());
+        std::thread::spawn(move || {
+            let view = View::new(key.camera, key.size.0, key.size.1);
+            let rows = key.size.1 as usize;
+            let traced = vsao::reference::RayScene::new(&mesh).and_then(|rs| {
+                rs.render(&view, key.spp, key.radius, key.seed, &|n| {
+                    done.store(n, Ordering::Relaxed);
+                    // About a hundred redraws over the whole image.
+                    if n % (rows / 100).max(1) == 0 {
+                        window.request_redraw();
+                    }
+                })
+            });
+            *out.lock().unwrap_or_else(|p| p.into_inner()) = Some(traced.map(|r| r.ao.value).map_err(|e| e.to_string()));
+            window.request_redraw();
+        });
+        ReferenceJob { key, rows_done, result, loaded: false }
+    }
+
+    fn state(&self, current: &ReferenceKey) -> ReferenceState {
+        match self.result.lock().unwrap_or_else(|p| p.into_inner()).as_ref() {
+            None => ReferenceState::Running(self.rows_done.load(Ordering::Relaxed) as f32 / self.key.size.1.max(1) as f32),
+            Some(Err(e)) => ReferenceState::Failed(e.clone()),
+            Some(Ok(_)) if self.key != *current => ReferenceState::Stale,
+            Some(Ok(_)) => ReferenceState::Ready,
+        }
+    }
 }
 
 /// The window's GPU side: surface, device, vsao's renderers, the viewer's passes and egui's.
@@ -149,6 +230,10 @@ impl App {
             options.wipe,
             options.showing,
         );
+        let mut knobs = knobs;
+        if let Some(spp) = options.reference_spp {
+            knobs.reference_spp = spp;
+        }
         let Options { scene, camera, floor, screenshot, exit_after_screenshot, widget_map, .. } = options;
         let loaded = Loaded { name: scene.name.clone(), scene, diagonal, home: camera };
         let outputs = Outputs { floor, screenshot, exit_after_screenshot, widget_map };
@@ -170,6 +255,8 @@ impl App {
             saved_to: None,
             screenshot_done: false,
             fatal: None,
+            reference: None,
+            scene_generation: 0,
         }
     }
 
@@ -194,6 +281,7 @@ impl App {
                     scene: framed.scene,
                 };
                 self.camera = framed.camera;
+                self.scene_generation += 1;
                 self.message = warnings.first().map(|w| (format!("warning: {w}"), false));
                 self.accumulated = 0;
             }
@@ -294,7 +382,13 @@ impl App {
             message: self.message.clone(),
             diagonal: self.loaded.diagonal,
             saved_to: self.saved_to.clone(),
+            reference: reference_state(&self.reference, &reference_key(&self.knobs, &self.camera, self.scene_generation)),
         };
+        // The right side of the wipe: a rendered technique, or the reference once traced.
+        let reference_shown = self.knobs.wipe && self.knobs.reference && status.reference == ReferenceState::Ready;
+        let show_wipe = self.knobs.wipe && (!self.knobs.reference || reference_shown);
+        let right_label =
+            if self.knobs.reference { format!("reference ({} rays)", self.knobs.reference_spp) } else { self.knobs.sides[1].label() };
         let mut output = self.egui.run_ui(input, |ui| {
             egui::Panel::left("knobs").resizable(false).exact_size(PANEL_WIDTH).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
@@ -316,7 +410,7 @@ impl App {
                 if let Some(id) = texture {
                     ui.painter().image(id, image_rect, uv, egui::Color32::WHITE);
                 }
-                if self.knobs.wipe && matches!(self.knobs.showing, Showing::Live(_)) {
+                if show_wipe && matches!(self.knobs.showing, Showing::Live(_)) {
                     let x = image_rect.left() + self.knobs.split * image_rect.width();
                     ui.painter().line_segment(
                         [egui::pos2(x, image_rect.top()), egui::pos2(x, image_rect.bottom())],
@@ -334,7 +428,7 @@ impl App {
                     ui.painter().text(
                         image_rect.right_top() + egui::vec2(-6.0, 4.0),
                         egui::Align2::RIGHT_TOP,
-                        self.knobs.sides[1].label(),
+                        right_label.clone(),
                         font,
                         color,
                     );
@@ -364,6 +458,12 @@ impl App {
         if self.knobs.showing != before.showing || self.accumulated == 0 {
             self.stage_stale = true;
         }
+        let wants_reference = self.knobs.wipe && self.knobs.reference;
+        let key = reference_key(&self.knobs, &self.camera, self.scene_generation);
+        let running = matches!(reference_state(&self.reference, &key), ReferenceState::Running(_));
+        if wants_reference && !running && (requests.compute_reference || self.reference.is_none()) {
+            self.reference = Some(ReferenceJob::start(self.loaded.scene.mesh.clone(), key, gpu.window.clone()));
+        }
         if self.knobs.size != before.size {
             // Keep the framing's aspect: the fov is vertical, so only the width changes the view.
             gpu.window.request_redraw();
@@ -380,7 +480,20 @@ impl App {
                 None => gpu.shown_id = Some(gpu.egui_renderer.register_native_texture(&device, view, wgpu::FilterMode::Linear)),
             }
             self.accumulated = 0;
+            if let Some(job) = &mut self.reference {
+                job.loaded = false;
+            }
         }
+        // A reference traced for this view goes into the right side's mean, once.
+        let reference_state = reference_state(&self.reference, &key);
+        if let (Some(job), ReferenceState::Ready) = (&mut self.reference, &reference_state) {
+            if !job.loaded {
+                if let Some(Ok(values)) = job.result.lock().unwrap_or_else(|p| p.into_inner()).as_ref() {
+                    job.loaded = gpu.present.load(&queue, 1, values);
+                }
+            }
+        }
+        let reference_loaded = reference_state == ReferenceState::Ready && self.reference.as_ref().is_some_and(|j| j.loaded);
         let mut rendered_now = false;
         if self.accumulated < self.knobs.accumulate {
             match render_sides(gpu, &mut encoder, &self.knobs, &self.camera, self.accumulated) {
@@ -401,7 +514,8 @@ impl App {
         }
         if let (Some(r), Showing::Live(shown)) = (gpu.renderers[0].as_ref(), self.knobs.showing) {
             if let Ok((depth, normals)) = r.gbuffer_textures() {
-                let split = if self.knobs.wipe { (self.knobs.split * w as f32).round() as u32 } else { u32::MAX };
+                let wipe = self.knobs.wipe && (!self.knobs.reference || reference_loaded);
+                let split = if wipe { (self.knobs.split * w as f32).round() as u32 } else { u32::MAX };
                 let params = DisplayParams { shown, split, origin: r.output_origin(), near: self.camera.near, far: self.camera.far };
                 let (nv, dv) = (normals.create_view(&Default::default()), depth.create_view(&Default::default()));
                 gpu.present.display(&device, &queue, &mut encoder, params, &nv, &dv);
@@ -504,7 +618,9 @@ impl App {
             }
         }
 
-        let complete = self.accumulated >= self.knobs.accumulate;
+        // Complete once the average is, and the reference asked for is traced (or failed).
+        let reference_done = !wants_reference || matches!(reference_state, ReferenceState::Ready | ReferenceState::Failed(_));
+        let complete = self.accumulated >= self.knobs.accumulate && reference_done;
         let save_now = requests.save || self.egui.input(|i| i.modifiers.command && i.key_pressed(egui::Key::S));
         let batch = self.outputs.exit_after_screenshot && complete && !self.screenshot_done && self.rendered > 0;
         if save_now || batch {
@@ -535,7 +651,8 @@ impl App {
 
 /// Records vsao's frame for each shown side and folds it into that side's mean.
 fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs, camera: &Camera, frame: u32) -> Result<(), String> {
-    let sides = if knobs.wipe { 2 } else { 1 };
+    // With the reference on the right, only the left side renders.
+    let sides = if knobs.wipe && !knobs.reference { 2 } else { 1 };
     let view = View::new(*camera, knobs.size.0, knobs.size.1);
     gpu.present.set_frames(&gpu.ctx.queue, frame);
     for side in 0..sides {

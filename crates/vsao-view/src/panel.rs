@@ -52,6 +52,30 @@ impl Technique {
     }
 }
 
+/// What the right side of a split view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wipe {
+    /// Another technique, rendered live.
+    Against(Technique),
+    /// The ray-traced reference of the view, a still.
+    Reference,
+}
+
+impl Wipe {
+    /// What `--wipe` names: `reference`, or a technique ([`Technique::parse`]).
+    pub fn parse(s: &str) -> vsao::Result<Wipe> {
+        match s {
+            "reference" => Ok(Wipe::Reference),
+            _ => Technique::parse(s).map(Wipe::Against).map_err(|e| match e {
+                vsao::Error::Setting(m) if !m.starts_with("`wipe`") => vsao::Error::Setting(format!(
+                    "`wipe` {s}: expected reference or a method: vsao, vsao-full (either with :steps), ssao, gtao, vbao or vbao-2layer"
+                )),
+                e => e,
+            }),
+        }
+    }
+}
+
 /// What the image shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Showing {
@@ -117,6 +141,25 @@ pub struct Knobs {
     pub navigation: Mode,
     /// Frames averaged while the view is still.
     pub accumulate: u32,
+    /// With `wipe`, the right side is the ray-traced reference of the current view (a still
+    /// image, computed on demand on the CPU) instead of `sides[1]`.
+    pub reference: bool,
+    /// Rays a pixel of the reference.
+    pub reference_spp: u32,
+}
+
+/// Where the reference of the current view stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReferenceState {
+    /// None was asked for this view.
+    Idle,
+    /// Being traced: the fraction done.
+    Running(f32),
+    /// Traced for this view, and shown.
+    Ready,
+    /// Traced for another view, size or radius, and not shown.
+    Stale,
+    Failed(String),
 }
 
 /// What the panel shows besides the knobs.
@@ -130,6 +173,7 @@ pub struct Status {
     pub message: Option<(String, bool)>,
     pub diagonal: f32,
     pub saved_to: Option<String>,
+    pub reference: ReferenceState,
 }
 
 /// What the panel asks of the viewer, besides changed knobs.
@@ -137,6 +181,8 @@ pub struct Status {
 pub struct Requests {
     pub reset_camera: bool,
     pub save: bool,
+    /// Trace the reference for the current view.
+    pub compute_reference: bool,
 }
 
 /// Widgets whose screen rectangles a test may ask for (`--widget-map`), by name.
@@ -186,12 +232,41 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
         let r = ui.checkbox(&mut knobs.wipe, "wipe against");
         rects.push(("wipe", r.rect));
         if knobs.wipe {
-            technique_menu(ui, "", &mut knobs.sides[1], rects, "method_b");
+            // Greyed while the reference takes the right side.
+            let reference = knobs.reference;
+            ui.add_enabled_ui(!reference, |ui| technique_menu(ui, "", &mut knobs.sides[1], rects, "method_b"));
         }
     });
     if knobs.wipe {
         let r = ui.add(egui::Slider::new(&mut knobs.split, 0.0..=1.0).text("split"));
         rects.push(("split", rail(ui, &r)));
+        let r = ui.checkbox(&mut knobs.reference, "right: the ray-traced reference (still)");
+        rects.push(("reference", r.rect));
+        // Choosing the reference asks for it; after that, a camera move makes it stale until
+        // asked again (tracing is far slower than a frame).
+        requests.compute_reference |= r.changed() && knobs.reference && status.reference != ReferenceState::Ready;
+    }
+    if knobs.wipe && knobs.reference {
+        ui.add(egui::Slider::new(&mut knobs.reference_spp, 1..=vsao::reference::MAX_SPP).logarithmic(true).text("reference rays"));
+        match &status.reference {
+            ReferenceState::Running(done) => {
+                ui.add(egui::ProgressBar::new(*done).text(format!("tracing the reference: {:.0}%", done * 100.0)));
+            }
+            ReferenceState::Ready => {
+                ui.label(egui::RichText::new(format!("reference of this view, {} rays a pixel", knobs.reference_spp)).small());
+            }
+            state => {
+                let why = match state {
+                    ReferenceState::Stale => "the reference is of another view".to_string(),
+                    ReferenceState::Failed(e) => format!("the reference failed: {e}"),
+                    _ => "no reference of this view yet".to_string(),
+                };
+                ui.horizontal(|ui| {
+                    ui.label(egui::RichText::new(why).small());
+                    requests.compute_reference |= ui.button("trace it").clicked();
+                });
+            }
+        }
     }
 
     let before = knobs.preset.clone();
@@ -339,7 +414,7 @@ pub fn knobs(
     settings: Settings,
     size: (u32, u32),
     accumulate: u32,
-    wipe: Option<Technique>,
+    wipe: Option<Wipe>,
     showing: Showing,
 ) -> Knobs {
     let first = Technique { method, traversal: settings.traversal };
@@ -349,8 +424,10 @@ pub fn knobs(
         Technique { method: Method::Vsao, traversal: Traversal::Exact }
     };
     Knobs {
-        sides: [first, wipe.unwrap_or(other)],
+        sides: [first, if let Some(Wipe::Against(t)) = wipe { t } else { other }],
         wipe: wipe.is_some(),
+        reference: wipe == Some(Wipe::Reference),
+        reference_spp: DEFAULT_REFERENCE_SPP,
         split: 0.5,
         preset: preset.to_string(),
         slice: match showing {
@@ -367,8 +444,16 @@ pub fn knobs(
 
 /// Whether going from `a` to `b` changes the AO (and so restarts the accumulation).
 pub fn changes_ao(a: &Knobs, b: &Knobs) -> bool {
-    a.settings != b.settings || a.size != b.size || a.sides[0] != b.sides[0] || (b.wipe && (!a.wipe || a.sides[1] != b.sides[1]))
+    let right_rendered = |k: &Knobs| k.wipe && !k.reference;
+    a.settings != b.settings
+        || a.size != b.size
+        || a.sides[0] != b.sides[0]
+        || (right_rendered(b) && (!right_rendered(a) || a.sides[1] != b.sides[1]))
 }
+
+/// Rays a pixel of the viewer's reference unless set: enough for a still to judge by at
+/// interactive sizes (the noise's σ is at most 0.5/√128 = 0.044 a pixel).
+pub const DEFAULT_REFERENCE_SPP: u32 = 128;
 
 /// The camera a side renders with is the viewer's; this is the settings it renders with.
 pub fn side_settings(knobs: &Knobs, side: usize, frame: u32) -> Settings {

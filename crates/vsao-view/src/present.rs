@@ -140,7 +140,7 @@ impl Present {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: 4 * width as u64 * height as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
@@ -168,6 +168,17 @@ impl Present {
     /// The running mean of `side` (0 or 1): one f32 a pixel, row-major.
     pub fn mean(&self, side: usize) -> Option<&wgpu::Buffer> {
         self.means.as_ref().map(|m| &m[side])
+    }
+
+    /// Puts a still image into `side`'s mean (one visibility a pixel, row-major, the image's size),
+    /// for the display to show as it shows an average; `false` where the size is not the image's.
+    pub fn load(&self, queue: &wgpu::Queue, side: usize, values: &[f32]) -> bool {
+        let Some(means) = &self.means else { return false };
+        if values.len() != self.size.0 as usize * self.size.1 as usize {
+            return false;
+        }
+        queue.write_buffer(&means[side], 0, bytemuck::cast_slice(values));
+        true
     }
 
     /// Writes the uniforms of the next accumulation: `frames` already averaged (0 starts over).
