@@ -60,11 +60,138 @@ fn gtao_horizon_integral_follows_the_half_space_closed_form() {
         // centres.
         assert!((mean - expected).abs() < 0.02, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
     }
-    r.set_gtao_constants(GtaoConstants::default()).unwrap();
-    for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {
-        eprintln!("d = {d}: GTAO (XeGTAO defaults) {mean:.4}, closed form {expected:.4}");
-        assert!((mean - expected).abs() < 0.15, "d = {d}: GTAO {mean:.4}, closed form {expected:.4}");
+}
+
+/// GTAO at XeGTAO's tuned defaults (radius × 1.457, a falloff over the outer 61.5%, visibility to
+/// the power 2.2) is a different estimate from the cosine-weighted AO, not a noisy one, so no
+/// closed form bounds it; it is checked instead against a CPU model of the same computation on the
+/// frame's own G-buffer, XeGTAO's `XeGTAO_MainPass` step by step. The two agree to f32 rounding
+/// of sin, cos, acos and pow on two processors (measured: every pixel within 0.0002 on lavapipe),
+/// but where a sample's offset lies on a rounding boundary and goes to the next pixel on one of
+/// them; a half percent of the pixels may do so.
+#[test]
+fn gtao_at_xegtaos_defaults_is_its_cpu_model() {
+    let mut r = common::renderer();
+    let s = Settings { radius: 2.0, ..Settings::paper() };
+    let c = GtaoConstants::default();
+    r.set_gtao_constants(c).unwrap();
+    for (scene, size) in [("wall", 128), ("default", 128)] {
+        let scene = builtin(scene).unwrap();
+        let view = View::new(scene.camera.unwrap(), size, size);
+        let ao = render(&mut r, &scene.mesh, &view, &s, Method::Gtao);
+        let depth = r.read_depth().unwrap();
+        let normals = r.read_normals().unwrap();
+        let model = gtao_model(&view, &depth.value, &normals, s.radius, s.seed, c);
+        let (mut n, mut close, mut sum_gpu, mut sum_model, mut worst) = (0usize, 0usize, 0.0f64, 0.0f64, 0.0f32);
+        for ((&got, &want), _) in ao.value.iter().zip(&model).zip(&depth.covered).filter(|(_, &c)| c) {
+            let diff = (got - want).abs();
+            n += 1;
+            close += (diff < 1e-3) as usize;
+            worst = worst.max(diff);
+            sum_gpu += got as f64;
+            sum_model += want as f64;
+        }
+        let mean_diff = ((sum_gpu - sum_model) / n as f64).abs();
+        eprintln!(
+            "{}: {close} of {n} pixels within 0.001 of the CPU model, worst {worst:.4}, means {:.5} and {:.5}",
+            scene.name,
+            sum_gpu / n as f64,
+            sum_model / n as f64
+        );
+        assert!(close * 1000 >= n * 995, "{}: only {close} of {n} pixels within 0.001 of the CPU model", scene.name);
+        assert!(mean_diff < 2e-4, "{}: the image's mean is {mean_diff:.5} off the model's", scene.name);
     }
+}
+
+/// XeGTAO's main pass on the CPU, as `gtao` in shaders/screen_space.wgsl computes it, over a
+/// G-buffer (view depth, 0 on background; view-space normals): visibility a pixel, 1 on background.
+fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u32, c: GtaoConstants) -> Vec<f32> {
+    use glam::Vec2;
+    use std::f32::consts::{FRAC_PI_2, PI};
+    const PIXEL_TOO_CLOSE: f32 = 1.3;
+    const GOLDEN: f32 = 0.618_034;
+    let (w, h) = (view.width, view.height);
+    let tan = view.tan_half_fov();
+    let position = |px: Vec2, z: f32| Vec3::new((2.0 * px.x / w as f32 - 1.0) * tan.x, (1.0 - 2.0 * px.y / h as f32) * tan.y, -1.0) * z;
+    let depth_at = |q: Vec2| {
+        if q.x < 0.0 || q.y < 0.0 || q.x >= w as f32 || q.y >= h as f32 {
+            return 0.0;
+        }
+        depth[(q.y as u32 * w + q.x as u32) as usize]
+    };
+    let effect_radius = radius * c.radius_multiplier;
+    // One side's horizon cosine after the sample at `q`, with XeGTAO's falloff.
+    let horizon = |p: Vec3, view_vec: Vec3, q: Vec2, low: f32, horizon_cos: f32| {
+        let z = depth_at(q);
+        if z <= 0.0 {
+            return horizon_cos;
+        }
+        let delta = position(q.floor() + 0.5, z) - p;
+        let dist = delta.length();
+        if dist <= 0.0 {
+            return horizon_cos;
+        }
+        let falloff_range = c.falloff_range * effect_radius;
+        let falloff_from = effect_radius * (1.0 - c.falloff_range);
+        let falloff_base = Vec3::new(delta.x, delta.y, delta.z * (1.0 + c.thin_occluder_compensation)).length();
+        let mut weight = if falloff_base <= effect_radius { 1.0 } else { 0.0 };
+        if falloff_range > 0.0 {
+            weight = ((falloff_from - falloff_base) / falloff_range + 1.0).clamp(0.0, 1.0);
+        }
+        let cos_h = low + (delta.dot(view_vec) / dist - low) * weight;
+        horizon_cos.max(cos_h)
+    };
+    let mut out = vec![1.0; depth.len()];
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let d = depth[i];
+            if d <= 0.0 {
+                continue;
+            }
+            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let p = position(centre, d * 0.99999);
+            let n = normals[i].normalize();
+            let view_vec = (-p).normalize();
+            let pixel_size = 2.0 * tan.x / w as f32 * d;
+            let noise = vsao::sampling::gpu_pixel_jitter(x, y, seed);
+            let radius_px = effect_radius / pixel_size;
+            if radius_px < PIXEL_TOO_CLOSE {
+                continue;
+            }
+            let mut visibility = ((10.0 - radius_px) / 100.0).clamp(0.0, 1.0) * 0.5;
+            let min_s = PIXEL_TOO_CLOSE / radius_px;
+            for slice in 0..c.slices {
+                let phi = (slice as f32 + noise.x) / c.slices as f32 * PI;
+                let direction = Vec3::new(phi.cos(), phi.sin(), 0.0);
+                let ortho = (direction - direction.dot(view_vec) * view_vec).normalize();
+                let axis = ortho.cross(view_vec).normalize();
+                let projected = n - axis * n.dot(axis);
+                let mut projected_length = projected.length();
+                let cos_norm = (projected.dot(view_vec) / projected_length.max(1e-6)).clamp(0.0, 1.0);
+                let gamma = ortho.dot(projected).signum() * cos_norm.acos();
+                let omega = Vec2::new(phi.cos(), -phi.sin()) * radius_px;
+                let (low0, low1) = ((gamma + FRAC_PI_2).cos(), (gamma - FRAC_PI_2).cos());
+                let (mut cos0, mut cos1) = (low0, low1);
+                for step in 0..c.steps {
+                    let step_noise = (noise.y + (slice + step * c.steps) as f32 * GOLDEN).fract();
+                    let s = ((step as f32 + step_noise) / c.steps as f32).powf(c.sample_distribution_power) + min_s;
+                    // WGSL's round() takes ties to even.
+                    let offset = Vec2::new((s * omega.x).round_ties_even(), (s * omega.y).round_ties_even());
+                    cos0 = horizon(p, view_vec, centre + offset, low0, cos0);
+                    cos1 = horizon(p, view_vec, centre - offset, low1, cos1);
+                }
+                projected_length += (1.0 - projected_length) * 0.05;
+                let h0 = gamma + (-cos1.clamp(-1.0, 1.0).acos() - gamma).clamp(-FRAC_PI_2, FRAC_PI_2);
+                let h1 = gamma + (cos0.clamp(-1.0, 1.0).acos() - gamma).clamp(-FRAC_PI_2, FRAC_PI_2);
+                let arc = |h: f32| (cos_norm + 2.0 * h * gamma.sin() - (2.0 * h - gamma).cos()) / 4.0;
+                visibility += projected_length * (arc(h0) + arc(h1));
+            }
+            visibility /= c.slices as f32;
+            out[i] = visibility.clamp(0.0, 1.0).powf(c.final_value_power).max(0.03);
+        }
+    }
+    out
 }
 
 #[test]

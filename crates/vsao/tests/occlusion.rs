@@ -61,8 +61,12 @@ fn inside_a_small_closed_box_is_fully_occluded() {
                 let p_ws = cam.eye + view.position_vs(x, y, depth.at(x, y));
                 let middle = (p_ws.x - cam.eye.x).abs() < 0.45 && (p_ws.y - cam.eye.y).abs() < 0.45;
                 if depth.is_covered(x, y) && (depth.at(x, y) - 5.6).abs() < 1e-3 && middle {
+                    // Every direction's point at R lies in a wall, so every direction is blocked:
+                    // visibility is exactly 0, for the area estimator too (it counts a hit less
+                    // than fully only where the voxel straddles the tangent plane, and none of
+                    // these hits does).
                     let v = ao.at(x, y);
-                    assert!(v < 0.05, "{estimator:?}: visibility {v} at {x},{y} inside a closed box");
+                    assert_eq!(v, 0.0, "{estimator:?}: visibility {v} at {x},{y} inside a closed box");
                     checked += 1;
                 }
             }
@@ -242,8 +246,9 @@ fn exact_traversal_keeps_planes_open_and_creases_dark() {
     let open = top.iter().filter(|&&v| v == 1.0).count();
     // The slab's far edge (its side faces) is the only geometry above any pixel's horizon.
     assert!(open * 100 >= top.len() * 99, "{open} of {} plane pixels exactly open", top.len());
-    // The floor right at the wall (d = 0.05 of R = 2) has visibility just over one half.
-    let s = Settings { radius: 2.0, ..Settings::default() };
+    // The floor right at the wall (d within 0.05 of it, R = 2) has visibility just over one half.
+    // 256 directions and no denoiser, so that the tolerance below, from the sample count, is tight.
+    let s = Settings { radius: 2.0, samples: 256, denoise: 0, ..Settings::default() };
     let scene = builtin("wall").unwrap();
     let view = View::new(scene.camera.unwrap(), 192, 192);
     let ao = render(&mut r, &scene.mesh, &view, &s);
@@ -259,8 +264,14 @@ fn exact_traversal_keeps_planes_open_and_creases_dark() {
         .collect();
     assert!(crease.len() > 20);
     let mean = crease.iter().sum::<f32>() / crease.len() as f32;
+    // The strip's mean over d ∈ [0, 0.05] is the closed form at its middle (it is linear there,
+    // slope 2/π per unit of d/R). Tolerance: four standard errors of the mean of the strip's
+    // binary directions, and 0.01 for the wall's face placed to half a pixel (0.02 in d, which
+    // moves the visibility by 0.006).
     let expected = common::half_space_visibility(0.025, 2.0);
-    assert!((mean - expected).abs() < 0.05, "the crease: {mean:.4} against {expected:.4}");
+    let sigma = (expected * (1.0 - expected) / (s.samples as usize * crease.len()) as f32).sqrt();
+    eprintln!("the crease: {mean:.4} against {expected:.4} over {} pixels, tolerance {:.4}", crease.len(), 4.0 * sigma + 0.01);
+    assert!((mean - expected).abs() < 4.0 * sigma + 0.01, "the crease: {mean:.4} against {expected:.4}");
 }
 
 /// Grids too large for one binding are split into 128-bin slabs, and the column pyramid shares
