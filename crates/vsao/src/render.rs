@@ -115,8 +115,8 @@ pub struct VoxelStats {
     pub components: crate::scene::ComponentCounts,
     /// Parity layers (pairwise disjoint bounding boxes within a layer).
     pub layers: usize,
-    /// The layers were voxelized apart and united; `false` where they were one parity layer
-    /// (a grid in slabs) or there was one layer.
+    /// The layers were voxelized apart and united; `false` where they were one parity layer (a
+    /// grid in more slabs than the device can bind twice in one stage) or there was one layer.
     pub united: bool,
     /// More layers were needed than [`crate::voxelize::MAX_UNION_LAYERS`].
     pub capped: bool,
@@ -418,7 +418,9 @@ impl ViewTargets {
             }
         }
         let voxels = method.is_none_or(|m| m.uses_voxels());
-        if voxels && geometry.voxel.plan.needs_scratch() && self.grid.layout.slabs == 1 && self.union_scratch.is_none() {
+        // The union pass binds the grid's slabs and as many of the scratch's.
+        let bindable = 2 * self.grid.layout.slabs <= ctx.device.limits().max_storage_buffers_per_shader_stage;
+        if voxels && geometry.voxel.plan.needs_scratch() && bindable && self.union_scratch.is_none() {
             let (pass, layout, range) = (&pipelines.grid.voxelize, self.grid.layout, self.grid.range);
             self.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
         }

@@ -77,9 +77,11 @@
 //!
 //! **Memory per pixel**, at `bins` bins: the grid's `bins / 8` bytes (64 at 512 bins); the
 //! scratch grid another `bins / 8`, allocated only when the scene has more than one layer or a
-//! nearly closed component. The scratch exists only for grids held in one buffer; a grid split
-//! into slabs voxelizes all layers as one parity layer into the grid (overlaps cancel, tails are
-//! not clipped), and the stats say `united: false`. Sheets cost no memory. The geometry keeps a
+//! nearly closed component, in as many slabs as the grid. The union pass binds both, so a grid
+//! in `s` slabs needs 2·`s` storage buffers in that stage (8 with WebGPU's defaults hold grids of
+//! up to 4 slabs, what those defaults allow anyway); where the device has fewer, all layers are
+//! voxelized as one parity layer into the grid (overlaps cancel, tails are not clipped), and the
+//! stats say `united: false`. Sheets cost no memory. The geometry keeps a
 //! second index buffer in layer order.
 
 use glam::{Vec2, Vec3};
@@ -88,7 +90,7 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, texture_2d, GpuContext};
 use crate::scene::{Bounds, Component, ComponentCounts, Mesh};
 pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
 use crate::settings::{validate_bins, Voxelizer};
@@ -536,6 +538,28 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
         }
         SlabAccess::ReadWrite | SlabAccess::Read => function("voxel_word(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;"),
     }
+    // The union scratch (group 2), laid out as the grid, in as many slabs: `scratch_load` and
+    // `scratch_store` address it as the grid's functions do the grid.
+    if access == SlabAccess::Resolve {
+        for s in 0..slabs {
+            writeln!(out, "@group(2) @binding({s}) var<storage, read_write> scratch{s}: array<u32>;").unwrap();
+        }
+        let mut scratch_function = |signature: &str, body: &str, fallback: &str| {
+            writeln!(out, "fn {signature} {{\n    let i = voxel_index(frame, px, word);").unwrap();
+            if slabs == 1 {
+                writeln!(out, "    {};", body.replace("SLAB", "scratch0")).unwrap();
+            } else {
+                writeln!(out, "    switch voxel_slab(frame, word) {{").unwrap();
+                for s in 0..slabs {
+                    writeln!(out, "        case {s}u: {{ {}; }}", body.replace("SLAB", &format!("scratch{s}"))).unwrap();
+                }
+                writeln!(out, "        default: {{ {fallback} }}\n    }}").unwrap();
+            }
+            writeln!(out, "}}").unwrap();
+        };
+        scratch_function("scratch_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");
+        scratch_function("scratch_store(px: vec2u, word: u32, value: u32)", "SLAB[i] = value", "");
+    }
     // The column pyramid: word i of its buffer, which is the grid's first slab when it shares it.
     let pyramid = if shape.pyramid_in_grid { "slab0" } else { "pyramid" };
     writeln!(out, "const PYRAMID_IN_GRID: bool = {};", shape.pyramid_in_grid).unwrap();
@@ -578,7 +602,7 @@ impl GridShape {
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
 pub struct VoxelizePass {
     pub slab_layout: wgpu::BindGroupLayout,
-    /// The union scratch grid's one binding (see [`UnionScratch`]).
+    /// The union scratch grid's slabs, as many as the grid's (see [`UnionScratch`]).
     pub scratch_layout: wgpu::BindGroupLayout,
     /// A layer's extent, a uniform at a dynamic offset.
     pub extent_layout: wgpu::BindGroupLayout,
@@ -600,8 +624,8 @@ struct Rasters {
     shell: wgpu::RenderPipeline,
 }
 
-/// The grid that parity layers are voxelized into before they are united with the main grid;
-/// only for grids held in one buffer (see the module docs).
+/// The grid that parity layers are voxelized into before they are united with the main grid,
+/// laid out as the grid, in as many slabs (see the module docs).
 pub struct UnionScratch {
     pub grid: VoxelGrid,
     /// `grid` bound as a voxel grid (for rasterizing into it).
@@ -617,14 +641,9 @@ pub struct UnionScratch {
 
 impl UnionScratch {
     pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange) -> UnionScratch {
-        assert_eq!(layout.slabs, 1, "the union scratch is one buffer");
         let grid = VoxelGrid::new(ctx, layout, range, 0);
         let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, "vsao_voxelize_scratch_slab_group");
-        let as_scratch = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("vsao_voxelize_scratch_group"),
-            layout: &pass.scratch_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: grid.slabs[0].as_entire_binding() }],
-        });
+        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, "vsao_voxelize_scratch_group");
         let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_voxelize_layer_extents"),
             size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
@@ -711,10 +730,7 @@ impl VoxelizePass {
                 slab_wgsl(GridShape::slabs(slabs), SlabAccess::Resolve)
             )),
         });
-        let scratch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("vsao_voxelize_scratch_layout"),
-            entries: &[storage_buffer_entry(0, false)],
-        });
+        let scratch_layout = self::slab_layout(ctx, slabs, false, false, wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
         let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_voxelize_layer_extent_layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -900,7 +916,9 @@ impl VoxelizePass {
         if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
             // Each resolve covers only its layer's pixels and depths, and zeroes the scratch words
             // it reads, so that the next layer finds it clear: one clear a frame, for safety.
-            encoder.clear_buffer(&scratch.grid.slabs[0], 0, None);
+            for slab in &scratch.grid.slabs {
+                encoder.clear_buffer(slab, 0, None);
+            }
             debug_assert_eq!(scratch.frame_extents.len(), through_scratch.len(), "write_extents ran for this frame");
             for (k, (layer, extent)) in through_scratch.iter().zip(&scratch.frame_extents).enumerate() {
                 if extent.size[0] == 0 || extent.size[1] == 0 {

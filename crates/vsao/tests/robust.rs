@@ -58,6 +58,7 @@ fn check_plan(
     let stats = r.render(geometry, view, settings, Method::VsaoFull).unwrap();
     let (gpu, range) = r.read_voxels().unwrap();
     assert_eq!(range, stats.range);
+    assert_eq!(stats.voxels.united, draws.plan.needs_scratch(), "{name}: layers united exactly where the plan has several");
     let model = voxelize_cpu_plan(mesh, draws, view, range, settings.bins, r.unclipped_near(), &CpuShell::default());
     let words = (settings.bins / 32) as usize;
     let columns = gpu.len() / words;
@@ -120,6 +121,15 @@ fn robust_voxelization_matches_its_cpu_model() {
             let settings = Settings { bins, voxelizer, depth_range, guard_band: Some(0.0), ..Settings::default() };
             check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
         }
+        // The grid split into slabs (as a wide guard band at 1024² needs on a 128 MiB binding),
+        // the union scratch in as many: the same grid bit for bit.
+        let settings = Settings { bins: 256, guard_band: Some(0.0), ..Settings::default() };
+        let one = check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
+        r.set_single_binding_bytes(0);
+        let split = check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
+        assert!(r.grid_shape().unwrap().slabs > 1, "{name}: the grid was meant to be split");
+        assert!(one == split, "{name}: the grid in slabs differs from the grid in one buffer");
+        r.set_single_binding_bytes(vsao::voxelize::SINGLE_BINDING_BYTES);
     }
     // The cases cover every kind of layer and the shells.
     let plans: Vec<VoxelDraws> = cases.iter().map(|(_, m, _)| VoxelDraws::plan(m)).collect();

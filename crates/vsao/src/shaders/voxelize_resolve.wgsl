@@ -34,8 +34,8 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
     }
 }
 
-// The union scratch grid: one parity layer's flips, laid out as a one-buffer grid.
-@group(2) @binding(0) var<storage, read_write> scratch: array<u32>;
+// The union scratch grid (group 2): one parity layer's flips, laid out as the grid, read and
+// written with scratch_load and scratch_store (appended with the slabs' functions).
 
 // Where the layer being resolved can have fragments (voxelize.rs, LayerExtent).
 struct LayerExtent {
@@ -78,7 +78,7 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
         var odd = 0u;
         var last = 0u;
         for (var w = w_lo; w <= w_hi; w++) {
-            let f = scratch[voxel_index(frame, px, w)];
+            let f = scratch_load(px, w);
             odd ^= countOneBits(f) & 1u;
             if f != 0u {
                 last = w * 32u + 31u - countLeadingZeros(f);
@@ -90,9 +90,8 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     }
     var carry = 0u;
     for (var w = w_lo; w <= w_hi; w++) {
-        let i = voxel_index(frame, px, w);
-        var x = prefix_xor(scratch[i], carry);
-        scratch[i] = 0u;
+        var x = prefix_xor(scratch_load(px, w), carry);
+        scratch_store(px, w, 0u);
         carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
         // Keep the bins below the tail.
         if tail <= w * 32u {
