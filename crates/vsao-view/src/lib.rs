@@ -3,7 +3,7 @@
 //! The viewer is an engine of its own on vsao's API: it creates the device and the window's
 //! surface, and every frame records vsao's frame ([`vsao::Renderer::encode`]) into its own
 //! command encoder, then its own passes over vsao's AO texture ([`vsao::Renderer::ao_output`]):
-//! a running mean over frames while the view is still ([`present`]), and the display of the mean,
+//! a running mean over frames while the view is still (`present`), and the display of the mean,
 //! shaded or as it is. egui draws the knobs in the same encoder; one submission a frame. Per-stage
 //! GPU times come from vsao's timestamp ring, a few frames late, never waited for.
 //!

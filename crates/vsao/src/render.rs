@@ -139,8 +139,8 @@ const MAX_PASSES: u32 = 96;
 
 /// Renders frames: records the paper's pipeline into an encoder, and reads its results back.
 ///
-/// It has three parts, as an engine's renderer does: [`Pipelines`], made once per device;
-/// [`ViewTargets`], one view's textures and buffers with the bind groups over them, made for its
+/// It has three parts, as an engine's renderer does: `Pipelines`, made once per device;
+/// `ViewTargets`, one view's textures and buffers with the bind groups over them, made for its
 /// size; and `record_frame`, which records every pass from those two in the paper's order and
 /// changes neither. What a frame needs that is not there yet is made before it is recorded.
 pub struct Renderer {
