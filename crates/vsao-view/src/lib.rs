@@ -7,8 +7,9 @@
 //! shaded or as it is. egui draws the knobs in the same encoder; one submission a frame. Per-stage
 //! GPU times come from vsao's timestamp ring, a few frames late, never waited for.
 //!
-//! Two sides can render at once, with a wipe between them: each side is a `Renderer` of its
-//! own (its own targets), sharing the device and the geometry. The right side may instead be the
+//! Two sides can render at once, with a wipe between them: one `Renderer`, its own view for the
+//! left side and a second [`vsao::ViewState`] for the right (their own targets, the pipelines
+//! shared), on one device and geometry. The right side may instead be the
 //! ray-traced reference of the current view ([`vsao::reference`]), traced on demand on a thread
 //! of its own with a progress bar, and shown as a still until the view changes.
 
@@ -202,7 +203,8 @@ impl ReferenceJob {
     }
 }
 
-/// The window's GPU side: surface, device, vsao's renderers, the viewer's passes and egui's.
+/// The window's GPU side: surface, device, vsao's renderer and the right side's view, the viewer's
+/// passes and egui's.
 struct Gpu {
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
@@ -212,7 +214,9 @@ struct Gpu {
     egui_renderer: egui_wgpu::Renderer,
     present: Present,
     shown_id: Option<egui::TextureId>,
-    renderers: [Option<Renderer>; 2],
+    /// Renders the left side into its own view, and the right side into `right`.
+    renderer: Renderer,
+    right: vsao::ViewState,
     geometry: SceneGeometry,
     /// GPU errors outside vsao's own calls (the device is the viewer's: it owns the handlers).
     uncaptured: Arc<Mutex<Option<String>>>,
@@ -354,11 +358,10 @@ impl App {
             egui_wgpu::RendererOptions { dithering: false, ..Default::default() },
         );
         let present = Present::new(&device);
-        let mut renderers = [Some(renderer), None];
-        if let Some(r) = renderers[0].as_mut() {
-            r.set_frame_timing(true);
-        }
-        Ok(Gpu { window, surface, config, ctx, egui_state, egui_renderer, present, shown_id: None, renderers, geometry, uncaptured })
+        let mut renderer = renderer;
+        renderer.set_frame_timing(true);
+        let right = vsao::ViewState::new();
+        Ok(Gpu { window, surface, config, ctx, egui_state, egui_renderer, present, shown_id: None, renderer, right, geometry, uncaptured })
     }
 
     /// One frame: the panel, then (while the average is incomplete) vsao's frame for each side
@@ -512,7 +515,8 @@ impl App {
                 }
             }
         }
-        if let (Some(r), Showing::Live(shown)) = (gpu.renderers[0].as_ref(), self.knobs.showing) {
+        if let Showing::Live(shown) = self.knobs.showing {
+            let r = &gpu.renderer;
             if let Ok((depth, normals)) = r.gbuffer_textures() {
                 let wipe = self.knobs.wipe && (!self.knobs.reference || reference_loaded);
                 let split = if wipe { (self.knobs.split * w as f32).round() as u32 } else { u32::MAX };
@@ -586,7 +590,7 @@ impl App {
         } else {
             self.last_frame = None;
         }
-        if let Some(t) = gpu.renderers[0].as_mut().and_then(|r| r.frame_timings()).and_then(|t| t.ms) {
+        if let Some(t) = gpu.renderer.frame_timings().and_then(|t| t.ms) {
             self.stages = Some(t);
         }
         if let Showing::Stage(which) = self.knobs.showing {
@@ -595,7 +599,7 @@ impl App {
                 let uses = self.knobs.sides[0].method;
                 let fits = (!which.needs_voxels() || uses.uses_voxels()) && (!which.needs_multires() || uses == Method::Vsao);
                 let image = if fits {
-                    gpu.renderers[0].as_ref().map(|r| debug_image(r, which).map_err(|e| e.to_string()))
+                    Some(debug_image(&gpu.renderer, which).map_err(|e| e.to_string()))
                 } else {
                     Some(Err(format!(
                         "{} needs method {}",
@@ -655,15 +659,18 @@ fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs
     let sides = if knobs.wipe && !knobs.reference { 2 } else { 1 };
     let view = View::new(*camera, knobs.size.0, knobs.size.1);
     gpu.present.set_frames(&gpu.ctx.queue, frame);
+    // The HUD's stage times are the left side's: the renderer times its own view only.
     for side in 0..sides {
         // Settings out of range and sizes over the device's limits come back from encode.
         let settings = panel::side_settings(knobs, side, frame);
-        if gpu.renderers[side].is_none() {
-            gpu.renderers[side] = Some(Renderer::new(gpu.ctx.clone()).map_err(|e| e.to_string())?);
-        }
-        let renderer = gpu.renderers[side].as_mut().expect("just made");
-        renderer.encode(encoder, &gpu.geometry, &view, &settings, knobs.sides[side].method).map_err(|e| e.to_string())?;
-        let ao = renderer.ao_output().expect("a frame was recorded");
+        let method = knobs.sides[side].method;
+        let r = &mut gpu.renderer;
+        let recorded = match side {
+            0 => r.encode(encoder, &gpu.geometry, &view, &settings, method),
+            _ => r.encode_view(&mut gpu.right, encoder, &gpu.geometry, &view, &settings, method),
+        };
+        recorded.map_err(|e| e.to_string())?;
+        let ao = if side == 0 { r.ao_output() } else { gpu.right.ao_output() }.expect("a frame was recorded");
         gpu.present.accumulate(&gpu.ctx.device, encoder, side, ao.view);
     }
     Ok(())
@@ -706,7 +713,7 @@ fn navigate_with(ui: &egui::Ui, response: &egui::Response, camera: &mut Camera, 
 
 /// Writes side 0's averaged AO to `path` as `vsao render` writes its AO (16-bit grey + alpha).
 fn save_ao(gpu: &Gpu, path: &Path) -> Result<(), String> {
-    let renderer = gpu.renderers[0].as_ref().ok_or("nothing rendered yet")?;
+    let renderer = &gpu.renderer;
     let mut ao = renderer.read_ao().map_err(|e| e.to_string())?;
     let mean = gpu.present.mean(0).ok_or("nothing rendered yet")?;
     let bytes = gpu.ctx.read_buffer(mean).map_err(|e| e.to_string())?;

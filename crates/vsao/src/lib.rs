@@ -21,7 +21,9 @@
 //! traversal variant, a grid shape); one view's targets, made for its size with the bind groups
 //! over them; and `record_frame`, one function that records every pass from those two in the
 //! order above and changes neither. [`Renderer::encode`] records a frame into the caller's
-//! encoder; [`Renderer::render`] records, submits and waits, for read-backs.
+//! encoder; [`Renderer::render`] records, submits and waits, for read-backs. An engine with
+//! several views keeps a [`ViewState`] a view and records each with [`Renderer::encode_view`]:
+//! the views share the pipelines.
 //!
 //! Three screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO,
 //! GTAO and VBAO, on the same G-buffer, radius and samples. [`debug`] reads the stages' images of the
@@ -63,7 +65,7 @@ pub use error::{Error, Result};
 pub use geometry::SceneGeometry;
 pub use glam;
 pub use gpu::GpuContext;
-pub use render::{AoOutput, Method, Renderer};
+pub use render::{AoOutput, Method, Renderer, ViewState};
 pub use scene::{Mesh, Scene};
 pub use settings::Settings;
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).

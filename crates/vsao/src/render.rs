@@ -146,27 +146,55 @@ const MAX_PASSES: u32 = 96;
 pub struct Renderer {
     pub ctx: GpuContext,
     pipelines: Pipelines,
-    targets: Option<ViewTargets>,
+    /// The view that frames render into, unless [`Renderer::encode_view`] swaps in another.
+    view: ViewState,
     timer: GpuTimer,
-    /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
-    external_gbuffer: Option<wgpu::Texture>,
     /// Submit each stage on its own and wait for it (see [`Renderer::set_serialize_stages`]).
     serialize_stages: bool,
     /// The largest voxel grid kept in one buffer (see [`crate::voxelize`]).
     single_binding_bytes: u64,
-    /// The last frame's image within its guard-banded targets: margins and size, in pixels.
-    crop: Crop,
-    /// The occlusion pipelines' variant of the last frame that ran them (for `trace_segments`).
-    variant: Variant,
     /// Most workgroups of an indirect dispatch along one dimension (the device's limit, unless a
     /// test lowers it).
     max_dispatch_groups: u32,
-    /// The AO output of [`Renderer::encode`], the requested view's size, and its view.
-    output: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Whether [`Renderer::encode`] times its stages.
     frame_timing: bool,
     /// Compute AO in the whole guard band too (see [`Renderer::set_shade_guard_band`]).
     shade_guard_band: bool,
+}
+
+/// One view's resources: its targets (made for its size), the AO output of its frames, and what its
+/// last frame was. A [`Renderer`] holds one, which [`Renderer::encode`] and [`Renderer::render`]
+/// render into; an engine with several views (split screen, a reflection, a second camera) keeps
+/// one `ViewState` a view and records each with [`Renderer::encode_view`], every view sharing the
+/// renderer's pipelines.
+pub struct ViewState {
+    targets: Option<ViewTargets>,
+    /// The image within its guard-banded targets: margins and size, in pixels.
+    crop: Crop,
+    /// The occlusion pipelines' variant of the last frame that ran them (for `trace_segments`).
+    variant: Variant,
+    /// The AO output of [`Renderer::encode`], the requested view's size, and its view.
+    output: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// The caller's depth texture when the last frame used one (see `render_with_gbuffer`).
+    external_gbuffer: Option<wgpu::Texture>,
+}
+
+impl Default for ViewState {
+    fn default() -> Self {
+        ViewState { targets: None, crop: Crop::default(), variant: Variant::of(&Settings::default()), output: None, external_gbuffer: None }
+    }
+}
+
+impl ViewState {
+    /// A view with nothing made yet: its first frame makes its targets.
+    pub fn new() -> ViewState {
+        ViewState::default()
+    }
+
+    /// The AO of this view's frames, as [`Renderer::ao_output`] gives the renderer's own view's.
+    pub fn ao_output(&self) -> Option<AoOutput<'_>> {
+        self.output.as_ref().map(|(texture, view)| AoOutput { texture, view, format: crate::occlusion::VISIBILITY_FORMAT })
+    }
 }
 
 /// The passes that bind the voxel grid, built for its shape: their shaders declare exactly the
@@ -203,7 +231,8 @@ struct Pipelines {
     frame_layout: wgpu::BindGroupLayout,
     inputs_layout: wgpu::BindGroupLayout,
     gbuffer: GBufferPass,
-    grid: GridPasses,
+    /// The passes that bind the grid, one set per grid shape that a view's targets have had.
+    grids: Vec<GridPasses>,
     multires: MultiresPass,
     screen_space: ScreenSpacePass,
     denoise: DenoisePass,
@@ -231,24 +260,41 @@ impl Pipelines {
                 DepthFitPass::new(ctx, &frame_layout),
             )
         })?;
-        let grid = GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?;
-        Ok(Pipelines { frame_layout, inputs_layout, gbuffer, grid, multires, screen_space, denoise, depth_fit })
+        let grids = vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
+        Ok(Pipelines { frame_layout, inputs_layout, gbuffer, grids, multires, screen_space, denoise, depth_fit })
     }
 
-    /// Rebuilds the passes that bind the voxel grid for a grid of another shape.
-    fn reshape(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
-        if shape != self.grid.shape {
-            self.grid = GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, shape)?;
+    /// Makes the passes that bind a grid of `shape`, unless they are made.
+    fn add_grid(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
+        if !self.grids.iter().any(|g| g.shape == shape) {
+            self.grids.push(GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, shape)?);
         }
         Ok(())
+    }
+
+    /// The passes that bind a grid of `shape` (made by [`Pipelines::add_grid`]).
+    fn grid(&self, shape: GridShape) -> &GridPasses {
+        self.grids.iter().find(|g| g.shape == shape).expect("the grid's passes were made with its targets")
+    }
+
+    fn grid_mut(&mut self, shape: GridShape) -> &mut GridPasses {
+        self.grids.iter_mut().find(|g| g.shape == shape).expect("the grid's passes were made with its targets")
     }
 
     /// Makes what a frame of `method` over `geometry` draws with that no frame has needed: raster
     /// pipelines for its draws' strides (and the second depth layer's, for vbao-2layer), and the
     /// occlusion pipelines of `variant`.
-    fn prepare(&mut self, ctx: &GpuContext, geometry: &SceneGeometry, method: Option<Method>, variant: Variant) -> Result<()> {
+    fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        shape: GridShape,
+        geometry: &SceneGeometry,
+        method: Option<Method>,
+        variant: Variant,
+    ) -> Result<()> {
         let second_layer = method == Some(Method::Vbao2Layer);
-        let (gbuffer, voxelize) = (&mut self.gbuffer, &mut self.grid.voxelize);
+        let grid = self.grids.iter_mut().find(|g| g.shape == shape).expect("the grid's passes were made with its targets");
+        let (gbuffer, voxelize) = (&mut self.gbuffer, &mut grid.voxelize);
         let new = geometry.draws.iter().any(|d| {
             let (p, n) = (d.positions.stride, d.normals.stride);
             !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n))
@@ -265,7 +311,7 @@ impl Pipelines {
             })?;
         }
         if method.is_some_and(|m| m.uses_voxels()) {
-            self.grid.occlusion.prepare(ctx, variant)?;
+            self.grid_mut(shape).occlusion.prepare(ctx, variant)?;
         }
         Ok(())
     }
@@ -300,6 +346,8 @@ struct ViewTargets {
     width: u32,
     height: u32,
     bins: u32,
+    /// The grid's shape, which picks the passes that bind it.
+    shape: GridShape,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
     gbuffer: GBuffer,
@@ -339,7 +387,7 @@ impl ViewTargets {
         range: BinRange,
     ) -> Result<ViewTargets> {
         let (width, height, bins) = (layout.width, layout.height, layout.bins);
-        let passes = &pipelines.grid;
+        let passes = pipelines.grid(shape);
         let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
         ctx.scoped("allocating the frame's targets", || {
             let frame_buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
@@ -372,6 +420,7 @@ impl ViewTargets {
                 width,
                 height,
                 bins,
+                shape,
                 frame_buffer,
                 frame_group,
                 gbuffer,
@@ -411,7 +460,7 @@ impl ViewTargets {
                 self.external = Some(ExternalGroups {
                     depth: depth_vs.clone(),
                     normal: normal_vs.clone(),
-                    inputs: pipelines.grid.occlusion.inputs(ctx, depth_vs, normal_vs, &self.visibility),
+                    inputs: pipelines.grid(self.shape).occlusion.inputs(ctx, depth_vs, normal_vs, &self.visibility),
                     denoise: pipelines.denoise.groups(ctx, depth_vs, normal_vs, &self.visibility, &self.denoise_scratch),
                     fit: pipelines.depth_fit.targets(ctx, depth_vs),
                 });
@@ -421,7 +470,7 @@ impl ViewTargets {
         // The union pass binds the grid's slabs and as many of the scratch's.
         let bindable = 2 * self.grid.layout.slabs <= ctx.device.limits().max_storage_buffers_per_shader_stage;
         if voxels && geometry.voxel.plan.needs_scratch() && bindable && self.union_scratch.is_none() {
-            let (pass, layout, range) = (&pipelines.grid.voxelize, self.grid.layout, self.grid.range);
+            let (pass, layout, range) = (&pipelines.grid(self.shape).voxelize, self.grid.layout, self.grid.range);
             self.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
         }
         let first = external.map_or(&self.gbuffer.depth_vs, |(d, _)| d);
@@ -477,15 +526,11 @@ impl Renderer {
         Ok(Renderer {
             ctx,
             pipelines,
+            view: ViewState::default(),
             timer,
-            targets: None,
-            external_gbuffer: None,
             serialize_stages: false,
             single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
-            crop: Crop::default(),
-            variant: Variant::of(&Settings::default()),
             max_dispatch_groups: limits_max_groups,
-            output: None,
             frame_timing: false,
             shade_guard_band: false,
         })
@@ -533,7 +578,7 @@ impl Renderer {
     pub fn set_single_binding_bytes(&mut self, bytes: u64) {
         if bytes != self.single_binding_bytes {
             self.single_binding_bytes = bytes;
-            self.targets = None;
+            self.view.targets = None;
         }
     }
 
@@ -552,7 +597,7 @@ impl Renderer {
 
     /// Whether geometry in front of the near plane is voxelized (see [`crate::voxelize`]).
     pub fn unclipped_near(&self) -> bool {
-        self.pipelines.grid.voxelize.unclipped_near
+        self.pipelines.grids[0].voxelize.unclipped_near
     }
 
     /// Checks an image size, bin count and multiresolution level count against the device's
@@ -638,27 +683,27 @@ impl Renderer {
     /// Makes the view's targets for this size, bins and levels unless the last frame's are.
     fn ensure_targets(&mut self, width: u32, height: u32, bins: u32, levels: u32, range: BinRange) -> Result<()> {
         let ctx = &self.ctx;
-        if let Some(t) = &mut self.targets {
-            if (t.width, t.height, t.bins) == (width, height, bins) {
-                // A change of levels remakes only the multiresolution buffer, not the grid.
-                if t.multires.layout.levels() != levels {
-                    let p = &self.pipelines;
-                    t.multires = ctx.scoped("allocating the multiresolution buffer", || {
-                        MultiresTargets::new(ctx, &p.multires.level_layout, &p.grid.occlusion.level_layout, width, height, levels)
-                    })?;
-                }
-                return Ok(());
-            }
-        }
-        self.targets = None;
         let layout = VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs());
         // The pyramid shares the grid's buffer when both fit one binding.
         let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
         let limits = ctx.device.limits();
         let binding = self.single_binding_bytes.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
         let shape = GridShape { slabs: layout.slabs, pyramid_in_grid: layout.slabs == 1 && layout.slab_bytes() + pyramid_bytes <= binding };
-        self.pipelines.reshape(ctx, shape)?;
-        self.targets = Some(ViewTargets::new(ctx, &self.pipelines, layout, shape, levels, range)?);
+        if let Some(t) = &mut self.view.targets {
+            if (t.width, t.height, t.bins, t.shape) == (width, height, bins, shape) {
+                // A change of levels remakes only the multiresolution buffer, not the grid.
+                if t.multires.layout.levels() != levels {
+                    let p = &self.pipelines;
+                    t.multires = ctx.scoped("allocating the multiresolution buffer", || {
+                        MultiresTargets::new(ctx, &p.multires.level_layout, &p.grid(shape).occlusion.level_layout, width, height, levels)
+                    })?;
+                }
+                return Ok(());
+            }
+        }
+        self.view.targets = None;
+        self.pipelines.add_grid(ctx, shape)?;
+        self.view.targets = Some(ViewTargets::new(ctx, &self.pipelines, layout, shape, levels, range)?);
         Ok(())
     }
 
@@ -679,12 +724,12 @@ impl Renderer {
         settings: &Settings,
         method: Method,
     ) -> Result<()> {
-        self.external_gbuffer = None;
+        self.view.external_gbuffer = None;
         self.timer.set_enabled(self.frame_timing);
         self.record_passes(encoder, geometry, view, settings, Some(method), None, false)?;
-        let crop = self.crop;
+        let crop = self.view.crop;
         let ctx = &self.ctx;
-        if self.output.as_ref().is_none_or(|(t, _)| (t.width(), t.height()) != (crop.width, crop.height)) {
+        if self.view.output.as_ref().is_none_or(|(t, _)| (t.width(), t.height()) != (crop.width, crop.height)) {
             let texture = ctx.scoped("allocating the AO output", || {
                 texture_2d(
                     ctx,
@@ -696,10 +741,10 @@ impl Renderer {
                 )
             })?;
             let view = texture.create_view(&Default::default());
-            self.output = Some((texture, view));
+            self.view.output = Some((texture, view));
         }
-        let (output, _) = self.output.as_ref().expect("just made");
-        let t = self.targets.as_ref().expect("the frame made its targets");
+        let (output, _) = self.view.output.as_ref().expect("just made");
+        let t = self.view.targets.as_ref().expect("the frame made its targets");
         encoder.copy_texture_to_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &t.visibility,
@@ -720,7 +765,31 @@ impl Renderer {
     /// visibility in [0, 1] (1 on background), one texel per pixel of the requested view, with
     /// `TEXTURE_BINDING` usage. `None` before the first frame.
     pub fn ao_output(&self) -> Option<AoOutput<'_>> {
-        self.output.as_ref().map(|(texture, view)| AoOutput { texture, view, format: crate::occlusion::VISIBILITY_FORMAT })
+        self.view.ao_output()
+    }
+
+    /// Records a frame of `method` for another view, `state`, into `encoder`, as
+    /// [`Renderer::encode`] does for the renderer's own: the pipelines are shared, the targets and
+    /// the AO output (`state.ao_output()`) are the view's. Frames of other views are not timed:
+    /// [`Renderer::frame_timings`] stays the renderer's own view's. Several views may be recorded
+    /// into one encoder; each writes its constants into its own targets.
+    pub fn encode_view(
+        &mut self,
+        state: &mut ViewState,
+        encoder: &mut wgpu::CommandEncoder,
+        geometry: &SceneGeometry,
+        view: &View,
+        settings: &Settings,
+        method: Method,
+    ) -> Result<()> {
+        // The timer's ring takes a frame as submitted once the next is recorded, which frames of
+        // several views in one encoder are not: only the own view's frames are timed.
+        let timing = std::mem::replace(&mut self.frame_timing, false);
+        std::mem::swap(&mut self.view, state);
+        let recorded = self.encode(encoder, geometry, view, settings, method);
+        std::mem::swap(&mut self.view, state);
+        self.frame_timing = timing;
+        recorded
     }
 
     /// Computes AO over the whole guard-banded frame instead of only the image and the margin the
@@ -755,7 +824,7 @@ impl Renderer {
 
     /// Records the frame in the paper's order, up to occlusion when `method` is given.
     fn record_frame(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Option<Method>) -> Result<FrameStats> {
-        self.external_gbuffer = None;
+        self.view.external_gbuffer = None;
         self.record(geometry, view, settings, method, None)
     }
 
@@ -792,7 +861,7 @@ impl Renderer {
                 return Err(Error::Setting(format!("G-buffer texture {name} lacks TEXTURE_BINDING usage")));
             }
         }
-        self.external_gbuffer = Some(depth_vs.clone());
+        self.view.external_gbuffer = Some(depth_vs.clone());
         self.record(geometry, view, settings, Some(method), Some((depth_vs, normal_vs)))
     }
 
@@ -814,7 +883,7 @@ impl Renderer {
         self.ctx.scoped("recording the frame", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()?;
         let timings = self.timer.read(&self.ctx)?;
-        let t = self.targets.as_mut().expect("the frame made its targets");
+        let t = self.view.targets.as_mut().expect("the frame made its targets");
         let mut range = recorded.range;
         if recorded.fit_view {
             range = DepthFitPass::read(&self.ctx, recorded.external_fit.as_ref().unwrap_or(&t.depth_fit))?;
@@ -874,14 +943,15 @@ impl Renderer {
 
         // What the frame needs and no frame has made: pipelines, targets, bind groups.
         self.ensure_targets(view.width, view.height, settings.bins, settings.levels, range)?;
-        self.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
+        self.view.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let variant = Variant::of(settings);
         let ctx = &self.ctx;
-        self.pipelines.prepare(ctx, geometry, method, variant)?;
+        let shape = self.view.targets.as_ref().expect("targets were just made").shape;
+        self.pipelines.prepare(ctx, shape, geometry, method, variant)?;
         if method.is_some_and(|m| m.uses_voxels()) {
-            self.variant = variant;
+            self.view.variant = variant;
         }
-        let t = self.targets.as_mut().expect("targets were just made");
+        let t = self.view.targets.as_mut().expect("targets were just made");
         t.prepare(ctx, &self.pipelines, geometry, method, external)?;
 
         // The frame's constants, written with the queue: they take effect at the submission,
@@ -889,7 +959,7 @@ impl Renderer {
         t.grid.range = range;
         let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
         if !self.shade_guard_band {
-            let c = self.crop;
+            let c = self.view.crop;
             uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
         }
         ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
@@ -931,10 +1001,10 @@ impl Renderer {
     /// [`Renderer::read_voxels`]) and rebuilds the column pyramid over it: for checking the
     /// occlusion pass's traversal on grids of the caller's making, with [`Renderer::trace_segments`].
     pub fn load_voxels(&mut self, raw: &[u32]) -> Result<()> {
-        let t = self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))?;
+        let t = self.view.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))?;
         let l = t.grid.layout;
         let expected = (l.width * l.height * l.words) as usize;
-        if self.crop.x != 0 || self.crop.y != 0 {
+        if self.view.crop.x != 0 || self.view.crop.y != 0 {
             return Err(Error::Setting("loading a voxel grid needs a frame rendered without a guard band".into()));
         }
         if raw.len() != expected {
@@ -943,7 +1013,7 @@ impl Renderer {
         t.grid.write_raw(&self.ctx, raw);
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         self.timer.reset();
-        self.pipelines.grid.pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
+        self.pipelines.grid(t.shape).pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut self.timer);
         self.ctx.scoped("rebuilding the column pyramid", || self.ctx.queue.submit([encoder.finish()]))?;
         self.ctx.wait()
     }
@@ -953,13 +1023,12 @@ impl Renderer {
     /// many cells it visited. A debugging and testing facility.
     pub fn trace_segments(&self, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
         let t = self.targets()?;
-        self.pipelines.grid.occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, self.variant, queries)
+        self.pipelines.grid(t.shape).occlusion.trace(&self.ctx, &t.frame_group, &t.occlusion_voxels, self.view.variant, queries)
     }
 
     /// How the last frame's voxel grid and column pyramid were laid out in buffers.
     pub fn grid_shape(&self) -> Result<GridShape> {
-        self.targets()?;
-        Ok(self.pipelines.grid.shape)
+        Ok(self.targets()?.shape)
     }
 
     /// The last frame's column pyramid, in [`crate::pyramid`]'s layout.
@@ -971,7 +1040,7 @@ impl Renderer {
     }
 
     fn targets(&self) -> Result<&ViewTargets> {
-        self.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
+        self.view.targets.as_ref().ok_or_else(|| Error::Gpu("no frame has been rendered yet".into()))
     }
 
     /// The depths the last frame's bins span (after the view's fit, once a frame has been waited
@@ -984,7 +1053,7 @@ impl Renderer {
     /// textures of [`Renderer::gbuffer_textures`], the multiresolution buffer), in pixels; (0, 0)
     /// without a guard band.
     pub fn output_origin(&self) -> (u32, u32) {
-        (self.crop.x, self.crop.y)
+        (self.view.crop.x, self.view.crop.y)
     }
 
     /// The last frame's multiresolution buffer (method `vsao`): its layout and every texel as
@@ -1005,26 +1074,26 @@ impl Renderer {
     /// the requested image when a guard band widened the frame.
     pub fn read_depth(&self) -> Result<AoImage> {
         let t = self.targets()?;
-        let bytes = self.ctx.read_texture(self.external_gbuffer.as_ref().unwrap_or(&t.gbuffer.depth_vs))?;
-        let value = self.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
+        let bytes = self.ctx.read_texture(self.view.external_gbuffer.as_ref().unwrap_or(&t.gbuffer.depth_vs))?;
+        let value = self.view.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
         let covered = value.iter().map(|&d| d > 0.0).collect();
-        Ok(AoImage { width: self.crop.width, height: self.crop.height, value, covered })
+        Ok(AoImage { width: self.view.crop.width, height: self.view.crop.height, value, covered })
     }
 
     /// The last frame's AO: visibility in [0, 1], covered where the G-buffer has geometry.
     pub fn read_ao(&self) -> Result<AoImage> {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(&t.visibility)?;
-        let value = self.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
+        let value = self.view.crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
         let covered = self.read_depth()?.covered;
-        Ok(AoImage { width: self.crop.width, height: self.crop.height, value, covered })
+        Ok(AoImage { width: self.view.crop.width, height: self.view.crop.height, value, covered })
     }
 
     /// The last frame's view-space normals (zero on background).
     pub fn read_normals(&self) -> Result<Vec<Vec3>> {
         let t = self.targets()?;
         let bytes = self.ctx.read_texture(&t.gbuffer.normal_vs)?;
-        let halves = self.crop.apply(bytemuck::cast_slice::<u8, u16>(&bytes), t.width, 4);
+        let halves = self.view.crop.apply(bytemuck::cast_slice::<u8, u16>(&bytes), t.width, 4);
         Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
     }
 
@@ -1033,7 +1102,7 @@ impl Renderer {
     pub fn read_voxels(&self) -> Result<(Vec<u32>, BinRange)> {
         let t = self.targets()?;
         let raw = t.grid.read_raw(&self.ctx)?;
-        Ok((self.crop.apply(&raw, t.width, t.grid.layout.words as usize), t.grid.range))
+        Ok((self.view.crop.apply(&raw, t.width, t.grid.layout.words as usize), t.grid.range))
     }
 }
 
@@ -1075,19 +1144,20 @@ fn record_frame(
         p.depth_fit.record(encoder, frame, &t.frame_buffer, t.depth_fit(f.external), size, timer);
         cut(encoder, "gbuffer")?;
     }
+    let g = p.grid(t.shape);
     if f.method.is_none_or(|m| m.uses_voxels()) {
         let grid = (&t.voxel_group, &t.grid, t.union_scratch.as_ref());
-        p.grid.voxelize.record(encoder, frame, grid.0, grid.1, grid.2, f.geometry, &t.dummy_target.1, f.settings.voxelizer, timer);
+        g.voxelize.record(encoder, frame, grid.0, grid.1, grid.2, f.geometry, &t.dummy_target.1, f.settings.voxelizer, timer);
         cut(encoder, "voxelize")?;
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {
-            p.grid.pyramid.record(encoder, frame, &t.voxel_group, &t.pyramid, timer);
+            g.pyramid.record(encoder, frame, &t.voxel_group, &t.pyramid, timer);
             cut(encoder, "pyramid")?;
         }
     }
     match f.method {
         None => return Ok(()),
         Some(Method::VsaoFull) => {
-            p.grid.occlusion.record_full(encoder, f.variant, frame, &t.occlusion_voxels, inputs, size, timer);
+            g.occlusion.record_full(encoder, f.variant, frame, &t.occlusion_voxels, inputs, size, timer);
             cut(encoder, "occlusion")?;
         }
         Some(Method::Ssao) => {
@@ -1116,7 +1186,7 @@ fn record_frame(
             cut(encoder, "curvature")?;
             p.multires.record_refine(encoder, frame, inputs, m, timer);
             cut(encoder, "refine")?;
-            p.grid.occlusion.record_levels(encoder, f.variant, frame, &t.occlusion_voxels, inputs, m, timer);
+            g.occlusion.record_levels(encoder, f.variant, frame, &t.occlusion_voxels, inputs, m, timer);
             cut(encoder, "occlusion")?;
             p.multires.record_upsample(encoder, frame, inputs, m, timer);
             cut(encoder, "upsample")?;

@@ -106,6 +106,42 @@ fn frames_after_the_first_allocate_nothing() {
     }
 }
 
+/// Several views share one renderer's pipelines: each `ViewState` keeps its own targets and AO
+/// output, so frames of two views of different sizes, recorded alternately, give each view the
+/// image the renderer's own view renders for it, and after each view's first frame nothing more is
+/// allocated.
+#[test]
+fn views_share_the_renderers_pipelines() {
+    let (scene, a) = default_view(64, 48);
+    let mut camera = a.camera;
+    camera.eye = Vec3::new(-3.0, 4.0, 6.0);
+    let b = View::new(camera, 40, 40);
+    let mut r = Renderer::new(default_limits_context()).unwrap();
+    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let s = Settings { radius: 1.5, ..Settings::default() };
+    let mut states = [vsao::ViewState::new(), vsao::ViewState::new()];
+    let mut created = Vec::new();
+    for _ in 0..3 {
+        for (state, view) in states.iter_mut().zip([&a, &b]) {
+            let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
+            r.encode_view(state, &mut encoder, &geometry, view, &s, Method::Vsao).unwrap();
+            r.ctx.queue.submit([encoder.finish()]);
+        }
+        created.push(r.ctx.created());
+    }
+    assert!(created.windows(2).all(|w| w[0] == w[1]), "buffers and textures created after the views' first frames: {created:?}");
+    assert!(r.ao_output().is_none(), "the renderer's own view rendered nothing");
+    for (state, view) in states.iter().zip([&a, &b]) {
+        let out = state.ao_output().expect("the view's output");
+        assert_eq!((out.texture.width(), out.texture.height()), (view.width, view.height));
+        let encoded = read_r32(&r.ctx, out.texture);
+        r.render(&geometry, view, &s, Method::Vsao).unwrap();
+        let rendered = r.read_ao().unwrap();
+        let expected: Vec<f32> = rendered.value.iter().zip(&rendered.covered).map(|(&v, &c)| if c { v } else { 1.0 }).collect();
+        assert_eq!(encoded, expected, "{}x{}: the view's own image", view.width, view.height);
+    }
+}
+
 /// Long lists of marked texels are dispatched as rows of workgroups within the device's limit per
 /// dimension; capped at 2 workgroups a row, the image is the same.
 #[test]
