@@ -1146,8 +1146,8 @@ fn record_frame(
     }
     let g = p.grid(t.shape);
     if f.method.is_none_or(|m| m.uses_voxels()) {
-        let grid = (&t.voxel_group, &t.grid, t.union_scratch.as_ref());
-        g.voxelize.record(encoder, frame, grid.0, grid.1, grid.2, f.geometry, &t.dummy_target.1, f.settings.voxelizer, timer);
+        let (scratch, target) = (t.union_scratch.as_ref(), &t.dummy_target.1);
+        g.voxelize.record(encoder, frame, &t.voxel_group, &t.grid, scratch, f.geometry, target, f.settings.voxelizer, timer);
         cut(encoder, "voxelize")?;
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {
             g.pyramid.record(encoder, frame, &t.voxel_group, &t.pyramid, timer);
