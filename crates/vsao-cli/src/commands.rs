@@ -589,7 +589,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     } else {
         None
     };
-    let band = r.guard_band(view, &loaded.scene.mesh.bounds(), &base);
+    let band = r.guard_band(view, &geometry.bounds, &base);
     let mut runs = Vec::new();
     // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
     // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.

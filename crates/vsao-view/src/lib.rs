@@ -225,7 +225,7 @@ struct Gpu {
 impl App {
     fn new(options: Options) -> App {
         let diagonal = options.default_radius / vsao::scene::DEFAULT_RADIUS_FRACTION;
-        let knobs = panel::knobs(
+        let mut knobs = panel::knobs(
             options.method,
             &options.preset,
             options.settings,
@@ -234,7 +234,6 @@ impl App {
             options.wipe,
             options.showing,
         );
-        let mut knobs = knobs;
         if let Some(spp) = options.reference_spp {
             knobs.reference_spp = spp;
         }

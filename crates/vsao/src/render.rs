@@ -993,7 +993,7 @@ impl Renderer {
         };
         let frame = Frame { geometry, settings, method, variant, external: external.is_some(), fit_view };
         record_frame(&self.pipelines, t, &frame, encoder, &mut self.timer, &mut cut)?;
-        let external_fit = external.is_some().then(|| t.depth_fit(true).clone()).filter(|_| fit_view);
+        let external_fit = (fit_view && external.is_some()).then(|| t.depth_fit(true).clone());
         Ok(Recorded { range, fit_view, external_fit, wall, guard_band: band })
     }
 

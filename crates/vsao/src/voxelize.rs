@@ -510,17 +510,24 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
     for s in 0..slabs {
         writeln!(out, "@group(1) @binding({s}) var<storage, {qualifier}> slab{s}: array<{element}>;").unwrap();
     }
-    // One function: a body per slab, chosen by the word's slab when there are several.
-    let mut function = |signature: &str, body: &str, fallback: &str| {
+    // The union scratch (group 2, for the resolve passes), laid out as the grid, in as many slabs.
+    if access == SlabAccess::Resolve {
+        for s in 0..slabs {
+            writeln!(out, "@group(2) @binding({s}) var<storage, read_write> scratch{s}: array<u32>;").unwrap();
+        }
+    }
+    // One function over the slabs named `array`0, `array`1, …: a body per slab, chosen by the
+    // word's slab when there are several.
+    let mut function = |array: &str, signature: &str, body: &str, fallback: &str| {
         writeln!(out, "fn {signature} {{").unwrap();
         if slabs == 1 {
             writeln!(out, "    let i = tiled_index(frame.size_px, px, word);").unwrap();
-            writeln!(out, "    {};", body.replace("SLAB", "slab0")).unwrap();
+            writeln!(out, "    {};", body.replace("SLAB", &format!("{array}0"))).unwrap();
         } else {
             writeln!(out, "    let i = voxel_index(frame, px, word);").unwrap();
             writeln!(out, "    switch voxel_slab(frame, word) {{").unwrap();
             for s in 0..slabs {
-                writeln!(out, "        case {s}u: {{ {}; }}", body.replace("SLAB", &format!("slab{s}"))).unwrap();
+                writeln!(out, "        case {s}u: {{ {}; }}", body.replace("SLAB", &format!("{array}{s}"))).unwrap();
             }
             writeln!(out, "        default: {{ {fallback} }}").unwrap();
             writeln!(out, "    }}").unwrap();
@@ -529,36 +536,19 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
     };
     match access {
         SlabAccess::Atomic => {
-            function("voxel_xor(px: vec2u, word: u32, mask: u32)", "atomicXor(&SLAB[i], mask)", "");
-            function("voxel_or(px: vec2u, word: u32, mask: u32)", "atomicOr(&SLAB[i], mask)", "");
+            function("slab", "voxel_xor(px: vec2u, word: u32, mask: u32)", "atomicXor(&SLAB[i], mask)", "");
+            function("slab", "voxel_or(px: vec2u, word: u32, mask: u32)", "atomicOr(&SLAB[i], mask)", "");
         }
         SlabAccess::Resolve => {
-            function("voxel_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");
-            function("voxel_store(px: vec2u, word: u32, value: u32)", "SLAB[i] = value", "");
+            function("slab", "voxel_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");
+            function("slab", "voxel_store(px: vec2u, word: u32, value: u32)", "SLAB[i] = value", "");
+            // The scratch, addressed as the grid.
+            function("scratch", "scratch_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");
+            function("scratch", "scratch_store(px: vec2u, word: u32, value: u32)", "SLAB[i] = value", "");
         }
-        SlabAccess::ReadWrite | SlabAccess::Read => function("voxel_word(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;"),
-    }
-    // The union scratch (group 2), laid out as the grid, in as many slabs: `scratch_load` and
-    // `scratch_store` address it as the grid's functions do the grid.
-    if access == SlabAccess::Resolve {
-        for s in 0..slabs {
-            writeln!(out, "@group(2) @binding({s}) var<storage, read_write> scratch{s}: array<u32>;").unwrap();
+        SlabAccess::ReadWrite | SlabAccess::Read => {
+            function("slab", "voxel_word(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;")
         }
-        let mut scratch_function = |signature: &str, body: &str, fallback: &str| {
-            writeln!(out, "fn {signature} {{\n    let i = voxel_index(frame, px, word);").unwrap();
-            if slabs == 1 {
-                writeln!(out, "    {};", body.replace("SLAB", "scratch0")).unwrap();
-            } else {
-                writeln!(out, "    switch voxel_slab(frame, word) {{").unwrap();
-                for s in 0..slabs {
-                    writeln!(out, "        case {s}u: {{ {}; }}", body.replace("SLAB", &format!("scratch{s}"))).unwrap();
-                }
-                writeln!(out, "        default: {{ {fallback} }}\n    }}").unwrap();
-            }
-            writeln!(out, "}}").unwrap();
-        };
-        scratch_function("scratch_load(px: vec2u, word: u32) -> u32", "return SLAB[i]", "return 0u;");
-        scratch_function("scratch_store(px: vec2u, word: u32, value: u32)", "SLAB[i] = value", "");
     }
     // The column pyramid: word i of its buffer, which is the grid's first slab when it shares it.
     let pyramid = if shape.pyramid_in_grid { "slab0" } else { "pyramid" };
