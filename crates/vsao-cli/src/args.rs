@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use vsao::settings::{DepthRange, Estimator, Preset, Traversal, Voxelizer};
+use vsao::Method;
 
 #[derive(Parser)]
 #[command(name = "vsao", version, about = "Voxel-Space Ambient Occlusion (Penmatsa & Wyman 2012) on the GPU")]
@@ -72,8 +74,8 @@ pub struct AoArgs {
     /// Start from a preset: low, medium, high (the default: 512 bins, 12 directions traversed
     /// exactly, binary visibility, 2 denoise passes), ultra, or paper (the paper's 512 bins,
     /// 36 × 2 point steps, area estimator, no denoiser).
-    #[arg(long, default_value = "high")]
-    pub preset: String,
+    #[arg(long, value_enum, default_value_t = Preset::High)]
+    pub preset: Preset,
     /// Depth bins per pixel: a multiple of 32 in [32, 1024] (bench: a comma-separated list,
     /// default 512,384,256,128).
     #[arg(long, value_delimiter = ',')]
@@ -83,8 +85,8 @@ pub struct AoArgs {
     pub samples: Option<u32>,
     /// How a direction is tested: exact (the whole segment to the radius, through every voxel
     /// column it crosses; the default) or steps (the paper's point stepping: --steps points).
-    #[arg(long)]
-    pub traversal: Option<String>,
+    #[arg(long, value_enum)]
+    pub traversal: Option<Traversal>,
     /// Points along each direction with --traversal steps (the exact traversal does not step).
     #[arg(long)]
     pub steps: Option<u32>,
@@ -93,16 +95,16 @@ pub struct AoArgs {
     pub radius: Option<f32>,
     /// How a blocked direction counts: visibility (1, the default) or area (eq. 8's face
     /// weights, the paper's).
-    #[arg(long)]
-    pub estimator: Option<String>,
+    #[arg(long, value_enum)]
+    pub estimator: Option<Estimator>,
     /// Where the bins go: view (the depths the view sees, widened by the radius; the default
     /// except in --preset paper), scene (the scene's depth range; "fit" is the same) or camera
     /// (near to far).
-    #[arg(long)]
-    pub depth_range: Option<String>,
+    #[arg(long, value_enum)]
+    pub depth_range: Option<DepthRange>,
     /// Voxelization variant: parity (the default: one flip per fragment, then a resolve pass) or mask (each fragment flips every bin behind it); the same grid either way
-    #[arg(long)]
-    pub voxelizer: Option<String>,
+    #[arg(long, value_enum)]
+    pub voxelizer: Option<Voxelizer>,
     /// Seed of the per-pixel sample pattern.
     #[arg(long)]
     pub seed: Option<u32>,
@@ -136,8 +138,8 @@ pub struct AoArgs {
     /// baselines ssao, gtao, vbao (visibility bitmask) and vbao-2layer (the bitmask over a second
     /// depth layer, the nearest surface --thickness behind the first); same G-buffer and radius;
     /// no voxels.
-    #[arg(long, default_value = "vsao")]
-    pub method: String,
+    #[arg(long, value_enum, default_value_t = Method::Vsao)]
+    pub method: Method,
 }
 
 #[derive(Args)]
@@ -214,12 +216,12 @@ pub struct VoxelizeArgs {
     /// Depth bins per pixel: a multiple of 32 in [32, 1024].
     #[arg(long, default_value_t = 512)]
     pub bins: u32,
-    /// Where the bins go: view, scene (or fit) or camera.
-    #[arg(long, default_value = "view")]
-    pub depth_range: String,
-    /// Voxelization variant: mask or parity.
-    #[arg(long, default_value = "mask")]
-    pub voxelizer: String,
+    /// Where the bins go: view (the default), scene (or fit) or camera.
+    #[arg(long, value_enum)]
+    pub depth_range: Option<DepthRange>,
+    /// Voxelization variant: parity (the default) or mask; the same grid either way.
+    #[arg(long, value_enum)]
+    pub voxelizer: Option<Voxelizer>,
     /// Raw grid: little-endian u32, word (y·W + x)·(bins/32) + w, bit b of word w = bin 32w + b.
     #[arg(short, long)]
     pub output: PathBuf,

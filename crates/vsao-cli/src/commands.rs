@@ -11,8 +11,7 @@ use vsao::debug::{debug_images, shade, DebugImage};
 use vsao::image_io::{self, AoImage};
 use vsao::reference::RayScene;
 use vsao::render::FrameStats;
-use vsao::settings::{DepthRange, Estimator, Voxelizer};
-use vsao::timing::STAGES;
+use vsao::timing::Stage;
 use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings};
 
 use crate::args::{AoArgs, BenchArgs, Cli, Command, CompareArgs, ReferenceArgs, RenderArgs, SceneArgs, VoxelizeArgs};
@@ -46,7 +45,7 @@ fn view(a: crate::args::ViewArgs) -> Result<()> {
     if !(1..=MAX_ACCUMULATE).contains(&a.accumulate) {
         return Err(Error::Setting(format!("--accumulate {} is outside [1, {MAX_ACCUMULATE}]", a.accumulate)));
     }
-    let method = Method::parse(&a.ao.method)?;
+    let method = a.ao.method;
     let loaded = load(&a.scene)?;
     let settings = settings(&a.ao, loaded.default_radius)?;
     let wipe = a.wipe.as_deref().map(vsao_view::Wipe::parse).transpose()?;
@@ -61,7 +60,7 @@ fn view(a: crate::args::ViewArgs) -> Result<()> {
         camera: loaded.view.camera,
         size: a.scene.size,
         settings,
-        preset: a.ao.preset.clone(),
+        preset: a.ao.preset,
         method,
         default_radius: loaded.default_radius,
         floor: a.scene.floor,
@@ -125,7 +124,7 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
 }
 
 fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
-    let mut s = Settings::preset(&args.preset)?;
+    let mut s = args.preset.settings();
     s.radius = args.radius.unwrap_or(default_radius);
     match args.bins[..] {
         [] => {}
@@ -138,8 +137,8 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(n) = args.steps {
         s.steps = n;
     }
-    if let Some(t) = &args.traversal {
-        s.traversal = vsao::settings::Traversal::parse(t)?;
+    if let Some(t) = args.traversal {
+        s.traversal = t;
     }
     if let Some(n) = args.denoise {
         s.denoise = n;
@@ -153,18 +152,14 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(t) = args.thickness {
         s.thickness = Some(t);
     }
-    if let Some(e) = &args.estimator {
-        s.estimator = match e.as_str() {
-            "area" => Estimator::Area,
-            "visibility" => Estimator::Visibility,
-            _ => return Err(Error::Setting(format!("--estimator {e}: expected area or visibility"))),
-        };
+    if let Some(e) = args.estimator {
+        s.estimator = e;
     }
-    if let Some(d) = &args.depth_range {
-        s.depth_range = DepthRange::parse(d)?;
+    if let Some(d) = args.depth_range {
+        s.depth_range = d;
     }
-    if let Some(v) = &args.voxelizer {
-        s.voxelizer = parse_voxelizer(v)?;
+    if let Some(v) = args.voxelizer {
+        s.voxelizer = v;
     }
     if let Some(seed) = args.seed {
         s.seed = seed;
@@ -180,14 +175,6 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     }
     s.validate()?;
     Ok(s)
-}
-
-fn parse_voxelizer(s: &str) -> Result<Voxelizer> {
-    match s {
-        "parity" => Ok(Voxelizer::Parity),
-        "mask" => Ok(Voxelizer::Mask),
-        _ => Err(Error::Setting(format!("--voxelizer {s}: expected parity or mask"))),
-    }
 }
 
 /// Checks a command's outputs before any work, with one clear line for the first problem: each
@@ -312,7 +299,7 @@ fn scene_info(spec: &str) -> Result<()> {
 
 fn info() -> Result<()> {
     let r = renderer()?;
-    let ctx = &r.ctx;
+    let ctx = r.context();
     let l = ctx.device.limits();
     let i = &ctx.adapter_info;
     println!("adapter:   {}", i.name);
@@ -345,7 +332,7 @@ fn render(a: RenderArgs) -> Result<()> {
             return Err(Error::Io { path: d.clone(), reason: "the --debug folder does not exist".into() });
         }
     }
-    let method = Method::parse(&a.ao.method)?;
+    let method = a.ao.method;
     let loaded = load(&a.scene)?;
     let settings = settings(&a.ao, loaded.default_radius)?;
     // Refused before anything is rendered or written.
@@ -354,18 +341,18 @@ fn render(a: RenderArgs) -> Result<()> {
         return Err(Error::Setting(format!("--debug-slice {slice} is outside [0, {})", settings.bins)));
     }
     let mut r = renderer()?;
-    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
-    let stats = r.render(&geometry, &loaded.view, &settings, method)?;
-    let ao = r.read_ao()?;
+    let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;
+    let stats = r.render(&vsao::FrameInput::new(&geometry, &loaded.view, &settings, method))?;
+    let ao = r.last_frame().read_ao()?;
     image_io::write_ao_png(&a.output, &ao)?;
     if let Some(p) = &a.exr {
         image_io::write_exr(p, &ao)?;
     }
     if let Some(p) = &a.depth_out {
-        image_io::write_exr(p, &r.read_depth()?)?;
+        image_io::write_exr(p, &r.last_frame().read_depth()?)?;
     }
     if let Some(p) = &a.shaded {
-        let shaded = shade(&ao, &r.read_normals()?);
+        let shaded = shade(&ao, &r.last_frame().read_normals()?);
         image_io::write_rgb_png(p, shaded.width, shaded.height, &shaded.rgb)?;
     }
     if let Some(p) = &a.stats {
@@ -413,8 +400,8 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
             "capped": stats.voxels.capped,
         },
         "radius": s.radius,
-        "estimator": format!("{:?}", s.estimator).to_lowercase(),
-        "voxelizer": format!("{:?}", s.voxelizer).to_lowercase(),
+        "estimator": s.estimator.name(),
+        "voxelizer": s.voxelizer.name(),
         "seed": s.seed,
         "levels": s.levels,
         "curvature_threshold": s.curvature_threshold,
@@ -426,11 +413,11 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         },
         "width": loaded.view.width,
         "height": loaded.view.height,
-        "adapter": r.ctx.adapter_label(),
+        "adapter": r.context().adapter_label(),
         "timings_ms": stats.timings.to_json(),
     });
     if method == Method::Gtao {
-        j["gtao"] = r.gtao_constants().to_json();
+        j["gtao"] = s.gtao.to_json();
     }
     j
 }
@@ -460,21 +447,22 @@ fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<(
 fn voxelize(a: VoxelizeArgs) -> Result<()> {
     check_outputs(&[Some(a.output.as_path()), a.meta.as_deref()], &scene_input(&a.scene))?;
     let loaded = load(&a.scene)?;
+    let defaults = Settings::default();
     let settings = Settings {
         bins: a.bins,
-        depth_range: DepthRange::parse(&a.depth_range)?,
-        voxelizer: parse_voxelizer(&a.voxelizer)?,
+        depth_range: a.depth_range.unwrap_or(defaults.depth_range),
+        voxelizer: a.voxelizer.unwrap_or(defaults.voxelizer),
         ..Settings::paper()
     };
     vsao::settings::validate_bins(a.bins)?;
     let mut r = renderer()?;
-    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;
     let stats = r.voxelize(&geometry, &loaded.view, &settings)?;
-    let (grid, range) = r.read_voxels()?;
+    let (grid, range) = r.last_frame().read_voxels()?;
     image_io::write_atomic(&a.output, |w| w.write_all(le_bytes(&grid).as_slice()))?;
     if let Some(m) = &a.meta {
         let j = json!({"width": loaded.view.width, "height": loaded.view.height, "bins": a.bins, "near": range.near, "far": range.far,
-                       "voxelizer": a.voxelizer, "timings_ms": stats.timings.to_json()});
+                       "voxelizer": settings.voxelizer.name(), "timings_ms": stats.timings.to_json()});
         write_json(m, &j)?;
     }
     let occupied: u64 = grid.iter().map(|w| w.count_ones() as u64).sum();
@@ -576,12 +564,12 @@ fn bench(a: BenchArgs) -> Result<()> {
     }
     let loaded = load(&a.scene)?;
     let base = settings(&AoArgs { bins: vec![bins_list[0]], ..a.ao.clone() }, loaded.default_radius)?;
-    let method = Method::parse(&a.ao.method)?;
+    let method = a.ao.method;
     let mut r = renderer()?;
-    if !r.ctx.has_timestamps() {
-        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which bench needs".into() });
+    if !r.context().has_timestamps() {
+        return Err(Error::Unsupported { adapter: r.context().adapter_label(), missing: "timestamp queries, which bench needs".into() });
     }
-    let geometry = SceneGeometry::upload(&r.ctx, &loaded.scene.mesh)?;
+    let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;
     let view = &loaded.view;
     let reference = if a.reference {
         eprintln!("vsao: timing the reference ({} spp, {}x{})...", base.samples, view.width, view.height);
@@ -589,149 +577,155 @@ fn bench(a: BenchArgs) -> Result<()> {
     } else {
         None
     };
-    let band = r.guard_band(view, &geometry.bounds, &base);
-    let mut runs = Vec::new();
-    // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
-    // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.
-    let mut gtao = Vec::new();
+    let frames = vsao::bench::Frames { warmup: WARMUP_FRAMES, frames: a.frames };
+    let mut report = BenchReport {
+        adapter: r.context().adapter_label(),
+        scene: loaded.scene.name.clone(),
+        triangles: loaded.scene.mesh.triangle_count(),
+        method,
+        base,
+        band: r.guard_band(view, &geometry.bounds, &base),
+        frames: a.frames,
+        runs: Vec::new(),
+        gtao: Vec::new(),
+        reference,
+    };
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
+        let frame = vsao::FrameInput::new(&geometry, view, &s, method);
+        // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
+        // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.
         let run = if method.uses_voxels() {
-            let (run, g, ratio) = vsao::bench::time_against(&mut r, &geometry, view, &s, method, Method::Gtao, WARMUP_FRAMES, a.frames)?;
-            gtao.push((g, ratio));
+            let (run, g, ratio) = vsao::bench::time_against(&mut r, &frame, Method::Gtao, frames)?;
+            report.gtao.push((g, ratio));
             run
         } else {
-            vsao::bench::time_frames(&mut r, &geometry, view, &s, method, WARMUP_FRAMES, a.frames)?
+            vsao::bench::time_frames(&mut r, &frame, frames)?
         };
-        let mae = match &reference {
-            Some(rt) => Some(compare(&r.read_ao()?, &rt.image, None)?.mae),
+        let mae = match &report.reference {
+            Some(rt) => Some(compare(&r.last_frame().read_ao()?, &rt.image, None)?.mae),
             None => None,
         };
-        runs.push((run, mae));
+        report.runs.push((run, mae));
     }
     // The table goes to standard output, or to stderr when the JSON does (`--json -`).
-    let mut t = String::new();
-    let _ = writeln!(t, "adapter: {}", r.ctx.adapter_label());
-    let _ = writeln!(t,
-        "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {}, denoise {}, radius {:.4}, guard band {:.0}%, {:?} voxelizer, {:?} estimator; {} frames, median [min-max] ms",
-        method.name(),
-        loaded.scene.name,
-        loaded.scene.mesh.triangle_count(),
-        view.width,
-        view.height,
-        base.samples,
-        base.traversal_label(),
-        base.denoise,
-        base.radius,
-        band * 100.0,
-        base.voxelizer,
-        base.estimator,
-        a.frames
-    );
-    let cell = |s: vsao::bench::Spread| format!("{:.2} [{:.2}-{:.2}]", s.median, s.min, s.max);
-    let _ = write!(t, "{:<10}", "stage");
-    for (run, _) in &runs {
-        let _ = write!(t, "{:>26}", format!("{} bins", run.settings.bins));
-    }
-    let _ = writeln!(t);
-    for st in STAGES {
-        let _ = write!(t, "{st:<10}");
-        for (run, _) in &runs {
-            let _ = write!(t, "{:>26}", cell(run.stage(st)));
-        }
-        let _ = writeln!(t);
-    }
-    let _ = write!(t, "{:<10}", "total");
-    for (run, _) in &runs {
-        let _ = write!(t, "{:>26}", cell(run.total));
-    }
-    let _ = writeln!(t);
-    // The CPU's view of the same frames: what a frame costs the caller end to end, and each
-    // stage's share (stages are submitted one by one while timed).
-    let _ = write!(t, "{:<10}", "wall");
-    for (run, _) in &runs {
-        let _ = write!(t, "{:>26}", cell(run.wall));
-    }
-    let _ = writeln!(t);
-    if !gtao.is_empty() {
-        let _ = write!(t, "{:<10}", "/ gtao");
-        for (_, ratio) in &gtao {
-            let _ = write!(t, "{:>26}", format!("{:.2}x [{:.2}-{:.2}]", ratio.median, ratio.min, ratio.max));
-        }
-        let _ = write!(t, "\n{:<10}", "gtao wall");
-        for (g, _) in &gtao {
-            let _ = write!(t, "{:>26}", cell(g.wall));
-        }
-        let _ = writeln!(t, "\n(gtao's frames interleaved with vsao's; / gtao: the median of the frame pairs' ratios)");
-    }
-    let _ = writeln!(t, "wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
-    for st in STAGES {
-        let _ = write!(t, "{st:<10}");
-        for (run, _) in &runs {
-            let _ = write!(t, "{:>26}", cell(run.stage_wall(st)));
-        }
-        let _ = writeln!(t);
-    }
-    if let Some(rt) = &reference {
-        let _ = write!(t, "{:<10}", "mae");
-        for (_, mae) in &runs {
-            let _ = write!(t, "{:>26}", format!("{:.4}", mae.unwrap_or(f64::NAN)));
-        }
-        let _ = writeln!(t);
-        let _ = writeln!(
-            t,
-            "reference: {:.1} ms on the CPU ({:.1} BVH + {:.1} trace, {:.2} Mrays/s, {} threads); speedup over it: {}",
-            rt.total_ms(),
-            rt.build_ms,
-            rt.trace_ms,
-            rt.mrays_per_s(),
-            rayon::current_num_threads(),
-            runs.iter()
-                .map(|(run, _)| format!("{:.1}x at {} bins", rt.total_ms() / run.total.median, run.settings.bins))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
+    let table = report.table(view);
     if a.json.as_deref().is_some_and(image_io::is_stdout) {
-        eprint!("{t}");
+        eprint!("{table}");
     } else {
-        print!("{t}");
+        print!("{table}");
     }
     if let Some(p) = &a.json {
-        let runs_json: Vec<_> = runs
+        write_json(p, &report.json(view))?;
+    }
+    Ok(())
+}
+
+/// What `bench` measured: a run a bin count, GTAO's interleaved runs beside the voxel methods'
+/// with the frame pairs' ratios, and the reference's cost.
+struct BenchReport {
+    adapter: String,
+    scene: String,
+    triangles: usize,
+    method: Method,
+    base: Settings,
+    band: f32,
+    frames: u32,
+    runs: Vec<(vsao::bench::BenchRun, Option<f64>)>,
+    gtao: Vec<(vsao::bench::BenchRun, vsao::bench::Spread)>,
+    reference: Option<vsao::bench::ReferenceTiming>,
+}
+
+impl BenchReport {
+    /// One row of the table: `label`, then a cell a run.
+    fn row(t: &mut String, label: &str, cells: impl Iterator<Item = String>) {
+        let _ = write!(t, "{label:<10}");
+        for c in cells {
+            let _ = write!(t, "{c:>26}");
+        }
+        let _ = writeln!(t);
+    }
+
+    /// The table: each stage's GPU time and wall-clock time a bin count, the frame's ratio to
+    /// GTAO's, and the error against the reference.
+    fn table(&self, view: &View) -> String {
+        let (base, runs) = (&self.base, &self.runs);
+        let mut t = String::new();
+        let _ = writeln!(t, "adapter: {}", self.adapter);
+        let _ = writeln!(t,
+            "method: {}; scene: {} ({} triangles), {}x{}, {} samples, {}, denoise {}, radius {:.4}, guard band {:.0}%, {} voxelizer, {} estimator; {} frames, median [min-max] ms",
+            self.method.name(), self.scene, self.triangles, view.width, view.height, base.samples, base.traversal_label(), base.denoise,
+            base.radius, self.band * 100.0, base.voxelizer.name(), base.estimator.name(), self.frames
+        );
+        let cell = |s: vsao::bench::Spread| format!("{:.2} [{:.2}-{:.2}]", s.median, s.min, s.max);
+        Self::row(&mut t, "stage", runs.iter().map(|(run, _)| format!("{} bins", run.settings.bins)));
+        for st in Stage::ALL {
+            Self::row(&mut t, st.name(), runs.iter().map(|(run, _)| cell(run.stage(st))));
+        }
+        Self::row(&mut t, "total", runs.iter().map(|(run, _)| cell(run.total)));
+        // The CPU's view of the same frames: what a frame costs the caller end to end, and each
+        // stage's share (stages are submitted one by one while timed).
+        Self::row(&mut t, "wall", runs.iter().map(|(run, _)| cell(run.wall)));
+        if !self.gtao.is_empty() {
+            Self::row(&mut t, "/ gtao", self.gtao.iter().map(|(_, r)| format!("{:.2}x [{:.2}-{:.2}]", r.median, r.min, r.max)));
+            Self::row(&mut t, "gtao wall", self.gtao.iter().map(|(g, _)| cell(g.wall)));
+            let _ = writeln!(t, "(gtao's frames interleaved with vsao's; / gtao: the median of the frame pairs' ratios)");
+        }
+        let _ = writeln!(t, "wall-clock per stage on the CPU, ms (submitted and waited for one by one):");
+        for st in Stage::ALL {
+            Self::row(&mut t, st.name(), runs.iter().map(|(run, _)| cell(run.stage_wall(st))));
+        }
+        if let Some(rt) = &self.reference {
+            Self::row(&mut t, "mae", runs.iter().map(|(_, mae)| format!("{:.4}", mae.unwrap_or(f64::NAN))));
+            let speedups: Vec<String> =
+                runs.iter().map(|(run, _)| format!("{:.1}x at {} bins", rt.total_ms() / run.total.median, run.settings.bins)).collect();
+            let _ = writeln!(
+                t,
+                "reference: {:.1} ms on the CPU ({:.1} BVH + {:.1} trace, {:.2} Mrays/s, {} threads); speedup over it: {}",
+                rt.total_ms(),
+                rt.build_ms,
+                rt.trace_ms,
+                rt.mrays_per_s(),
+                rayon::current_num_threads(),
+                speedups.join(", ")
+            );
+        }
+        t
+    }
+
+    /// The same as JSON.
+    fn json(&self, view: &View) -> serde_json::Value {
+        let base = &self.base;
+        let by_stage = |v: &[(Stage, vsao::bench::Spread)], f: &dyn Fn(&vsao::bench::Spread) -> serde_json::Value| {
+            v.iter().map(|(n, s)| (n.name().to_string(), f(s))).collect::<serde_json::Map<String, serde_json::Value>>()
+        };
+        let mut runs: Vec<_> = self
+            .runs
             .iter()
             .map(|(run, mae)| {
-                let st: serde_json::Map<String, serde_json::Value> =
-                    run.stages.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
-                let range: serde_json::Map<String, serde_json::Value> =
-                    run.stages.iter().map(|(n, s)| (n.to_string(), json!([s.min, s.max]))).collect();
-                let walls: serde_json::Map<String, serde_json::Value> =
-                    run.stages_wall.iter().map(|(n, s)| (n.to_string(), json!(s.median))).collect();
-                let mut j = json!({"bins": run.settings.bins, "stages_ms": st, "stages_min_max_ms": range, "total_ms": run.total.median,
-                                   "wall_ms": run.wall.median, "stages_wall_ms": walls});
+                let mut j = json!({"bins": run.settings.bins, "stages_ms": by_stage(&run.stages, &|s| json!(s.median)),
+                                   "stages_min_max_ms": by_stage(&run.stages, &|s| json!([s.min, s.max])), "total_ms": run.total.median,
+                                   "wall_ms": run.wall.median, "stages_wall_ms": by_stage(&run.stages_wall, &|s| json!(s.median))});
                 if let Some(m) = mae {
                     j["mae_vs_reference"] = json!(m);
                 }
                 j
             })
             .collect();
-        let mut j = json!({"adapter": r.ctx.adapter_label(), "method": method.name(), "scene": loaded.scene.name, "width": view.width, "height": view.height,
-                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise, "guard_band": band, "radius": base.radius, "voxelizer": format!("{:?}", base.voxelizer).to_lowercase(),
-                           "frames": a.frames, "runs": runs_json});
-        if !gtao.is_empty() {
-            let runs = j["runs"].as_array_mut().expect("runs is an array");
-            for (run, (g, ratio)) in runs.iter_mut().zip(&gtao) {
-                run["gtao_wall_ms"] = json!(g.wall.median);
-                run["wall_ratio_to_gtao"] = json!(ratio.median);
-                run["wall_ratio_to_gtao_min_max"] = json!([ratio.min, ratio.max]);
-            }
+        for (run, (g, ratio)) in runs.iter_mut().zip(&self.gtao) {
+            run["gtao_wall_ms"] = json!(g.wall.median);
+            run["wall_ratio_to_gtao"] = json!(ratio.median);
+            run["wall_ratio_to_gtao_min_max"] = json!([ratio.min, ratio.max]);
         }
-        if let Some(rt) = &reference {
+        let mut j = json!({"adapter": self.adapter, "method": self.method.name(), "scene": self.scene, "width": view.width, "height": view.height,
+                           "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise,
+                           "guard_band": self.band, "radius": base.radius, "voxelizer": base.voxelizer.name(),
+                           "frames": self.frames, "runs": runs});
+        if let Some(rt) = &self.reference {
             j["reference_ms"] = json!(rt.total_ms());
             j["reference_spp"] = json!(base.samples);
             j["reference_threads"] = json!(rayon::current_num_threads());
         }
-        write_json(p, &j)?;
+        j
     }
-    Ok(())
 }

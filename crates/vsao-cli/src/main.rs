@@ -33,56 +33,52 @@ fn main() -> ExitCode {
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            // One line, whatever a parser's message holds, naming flags where the library names
-            // its parameters.
-            let line = as_flags(&e.to_string().split_whitespace().collect::<Vec<_>>().join(" "));
-            eprintln!("vsao: error: {line}");
+            // One line, whatever a parser's message holds, naming the flag that sets a setting.
+            let line = match &e {
+                vsao::Error::Invalid { param, message } => format!("invalid setting: {} {message}", flag(*param)),
+                e => e.to_string(),
+            };
+            eprintln!("vsao: error: {}", line.split_whitespace().collect::<Vec<_>>().join(" "));
             ExitCode::from(match e {
-                vsao::Error::Setting(_) => 2,
+                vsao::Error::Setting(_) | vsao::Error::Invalid { .. } => 2,
                 _ => 1,
             })
         }
     }
 }
 
-/// The library's parameters, as its messages name them (`samples`), and the flags that set them.
-const FLAGS: [(&str, &str); 28] = [
-    ("samples", "--samples"),
-    ("steps", "--steps"),
-    ("radius", "--radius"),
-    ("levels", "--levels"),
-    ("guard_band", "--guard-band"),
-    ("thickness", "--thickness"),
-    ("denoise", "--denoise"),
-    ("curvature_threshold", "--curvature-threshold"),
-    ("depth_threshold", "--depth-threshold"),
-    ("bins", "--bins"),
-    ("preset", "--preset"),
-    ("traversal", "--traversal"),
-    ("depth_range", "--depth-range"),
-    ("method", "--method"),
-    ("estimator", "--estimator"),
-    ("voxelizer", "--voxelizer"),
-    ("size", "--size"),
-    ("eye", "--eye"),
-    ("target", "--target"),
-    ("up", "--up"),
-    ("fov_y_deg", "--fov"),
-    ("near", "--near"),
-    ("far", "--far"),
-    ("spp", "--spp"),
-    ("depth", "--depth"),
-    ("frames", "--frames"),
-    ("wipe", "--wipe"),
-    ("show", "--show"),
-];
-
-/// A library message with its parameter names (`` `guard_band` ``) turned into the flags a user
-/// of the command line types (`--guard-band`).
-fn as_flags(message: &str) -> String {
-    let mut out = message.to_string();
-    for (name, flag) in FLAGS {
-        out = out.replace(&format!("`{name}`"), flag);
+/// The flag that sets a library setting.
+fn flag(param: vsao::error::Param) -> &'static str {
+    use vsao::error::Param;
+    match param {
+        Param::Bins => "--bins",
+        Param::Samples => "--samples",
+        Param::Steps => "--steps",
+        Param::Radius => "--radius",
+        Param::Levels => "--levels",
+        Param::GuardBand => "--guard-band",
+        Param::Thickness => "--thickness",
+        Param::Denoise => "--denoise",
+        Param::CurvatureThreshold => "--curvature-threshold",
+        Param::DepthThreshold => "--depth-threshold",
+        Param::CoarseBlend => "the coarse blend (no flag)",
+        Param::Preset => "--preset",
+        Param::Traversal => "--traversal",
+        Param::DepthRange => "--depth-range",
+        Param::Method => "--method",
+        Param::Estimator => "--estimator",
+        Param::Voxelizer => "--voxelizer",
+        Param::Size => "--size",
+        Param::Eye => "--eye",
+        Param::Target => "--target",
+        Param::Up => "--up",
+        Param::Fov => "--fov",
+        Param::Near => "--near",
+        Param::Far => "--far",
+        Param::Spp => "--spp",
+        Param::DebugSlice => "--debug-slice",
+        Param::Frames => "--frames",
+        Param::Wipe => "--wipe",
+        Param::Show => "--show",
     }
-    out
 }

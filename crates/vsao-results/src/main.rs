@@ -17,11 +17,12 @@ mod report;
 
 use std::path::{Path, PathBuf};
 
-use vsao::bench::{time_against, time_frames, time_reference, BenchRun};
+use vsao::bench::{time_against, time_frames, time_reference, BenchRun, Frames};
 use vsao::compare::{compare, heatmap, HaloBand, Metrics};
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
-use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
+use vsao::timing::Stage;
+use vsao::{Error, FrameInput, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
 
 use plot::{ao_rgb, grid, line_plot, Rgb, Series};
 
@@ -51,6 +52,11 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The warm-up and timed frames of each benchmark.
+    fn frames(&self) -> Frames {
+        Frames { warmup: self.warmup, frames: self.frames }
+    }
+
     fn full(models: PathBuf, frames: u32) -> Plan {
         Plan {
             quick: false,
@@ -184,8 +190,11 @@ fn run_cli() -> Result<()> {
     let images = out.join("results");
     std::fs::create_dir_all(&images).map_err(|e| Error::Io { path: images.clone(), reason: e.to_string() })?;
     let r = Renderer::new(GpuContext::new_headless()?)?;
-    if !r.ctx.has_timestamps() {
-        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which the timings need".into() });
+    if !r.context().has_timestamps() {
+        return Err(Error::Unsupported {
+            adapter: r.context().adapter_label(),
+            missing: "timestamp queries, which the timings need".into(),
+        });
     }
     // Read before anything is written: a missing or unreadable file only leaves the comparison out.
     let previous = std::fs::read_to_string(out.join("results.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
@@ -234,7 +243,7 @@ impl Run {
 
     fn stage(&self, name: String, scene: Scene, floor: bool) -> Result<Staged> {
         let framed = scene.framed(floor, 1.0);
-        let geometry = SceneGeometry::upload(&self.r.ctx, &framed.scene.mesh)?;
+        let geometry = SceneGeometry::upload(self.r.context(), &framed.scene.mesh)?;
         Ok(Staged { name, scene: framed.scene, geometry, camera: framed.camera, radius: framed.default_radius })
     }
 
@@ -256,13 +265,12 @@ impl Run {
 
     fn time(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<BenchRun> {
         let view = s.view(size);
-        let (warmup, frames) = (self.plan.warmup, self.plan.frames);
-        time_frames(&mut self.r, &s.geometry, &view, settings, method, warmup, frames)
+        time_frames(&mut self.r, &FrameInput::new(&s.geometry, &view, settings, method), self.plan.frames())
     }
 
     fn render(&mut self, s: &Staged, size: u32, settings: &Settings, method: Method) -> Result<AoImage> {
-        self.r.render(&s.geometry, &s.view(size), settings, method)?;
-        self.r.read_ao()
+        self.r.render(&FrameInput::new(&s.geometry, &s.view(size), settings, method))?;
+        self.r.last_frame().read_ao()
     }
 
     /// A reference image and its depth (for the halo band), with the given seed.
@@ -292,7 +300,7 @@ impl Run {
             for &bins in &self.plan.table_bins.clone() {
                 let s = Settings { bins, ..base };
                 let run = self.time(main, size, &s, method)?;
-                let mae = compare(&self.r.read_ao()?, &rt.image, None)?.mae;
+                let mae = compare(&self.r.last_frame().read_ao()?, &rt.image, None)?.mae;
                 runs.push((run, mae));
             }
             tables.push((method, runs));
@@ -443,10 +451,9 @@ impl Run {
             let mut heat = vec![Rgb { width: size, height: size, data: vec![255; (size * size * 3) as usize] }];
             let mut per_method = Vec::new();
             for (name, method) in methods {
-                let settings = self.settings(s);
-                self.exact_gtao(name == "gtao, exact")?;
+                let settings = Settings { gtao: gtao_constants(name == "gtao, exact"), ..self.settings(s) };
                 let run = self.time(s, size, &settings, method)?;
-                let ao = self.r.read_ao()?;
+                let ao = self.r.last_frame().read_ao()?;
                 let halo = HaloBand::new(&depth, settings.radius, s.view(size).camera.fov_y_deg);
                 let m = compare(&ao, &reference, Some(halo))?;
                 if method != Method::VsaoFull && name != "gtao, exact" {
@@ -483,15 +490,13 @@ impl Run {
                     ("vsao, --preset paper", Method::Vsao, Settings { radius, ..Settings::paper() }),
                     ("ssao", Method::Ssao, base),
                     ("gtao", Method::Gtao, base),
-                    ("gtao, exact", Method::Gtao, base),
+                    ("gtao, exact", Method::Gtao, Settings { gtao: gtao_constants(true), ..base }),
                     ("vbao", Method::Vbao, base),
                     ("vbao-2layer", Method::Vbao2Layer, base),
                 ];
                 let mut per = Vec::new();
                 for (name, method, settings) in variants {
-                    self.exact_gtao(name == "gtao, exact")?;
                     let ao = self.render(s, size, &settings, method)?;
-                    self.exact_gtao(false)?;
                     let m = compare(&ao, &reference, None)?;
                     // The figure: the default scene at the larger radius.
                     if k == 0 && fraction == RADII[1] && matches!(name, "vsao" | "vsao, --denoise 0" | "vsao, --preset paper") {
@@ -523,10 +528,9 @@ impl Run {
         let base = Settings { radius: main.radius, ..Settings::default() };
         let mut cost = Vec::new();
         let view = main.view(table_size);
-        let (warmup, frames) = (self.plan.warmup, self.plan.frames);
         for (name, settings) in [("vsao", base), ("vsao, --preset paper", Settings { radius: main.radius, ..Settings::paper() })] {
-            let (run, gtao, ratio) =
-                time_against(&mut self.r, &main.geometry, &view, &settings, Method::Vsao, Method::Gtao, warmup, frames)?;
+            let frame = FrameInput::new(&main.geometry, &view, &settings, Method::Vsao);
+            let (run, gtao, ratio) = time_against(&mut self.r, &frame, Method::Gtao, self.plan.frames())?;
             cost.push((format!("gtao (beside {name})"), gtao, None));
             cost.push((name.to_string(), run, Some(ratio)));
         }
@@ -561,11 +565,9 @@ impl Run {
                 ] {
                     let geometry = if robust { &s.geometry } else { &plain };
                     let view = s.view(size);
-                    let (warmup, frames) = (self.plan.warmup, self.plan.frames);
-                    self.exact_gtao(name == "gtao, exact")?;
-                    let run = time_frames(&mut self.r, geometry, &view, &base, method, warmup, frames)?;
-                    self.exact_gtao(false)?;
-                    let ao = self.r.read_ao()?;
+                    let settings = Settings { gtao: gtao_constants(name == "gtao, exact"), ..base };
+                    let run = time_frames(&mut self.r, &FrameInput::new(geometry, &view, &settings, method), self.plan.frames())?;
+                    let ao = self.r.last_frame().read_ao()?;
                     let m = compare(&ao, &reference, None)?;
                     if fraction == RADII[1] && matches!(name, "vsao" | "gtao") {
                         figure.push((s.name.clone(), name, ao.clone(), reference.clone()));
@@ -598,8 +600,7 @@ impl Run {
             let plain = self.plain_parity(s)?;
             let settings = Settings { radius: s.radius, ..Settings::default() };
             let view = s.view(table_size);
-            let (warmup, frames) = (self.plan.warmup, self.plan.frames);
-            let p = time_frames(&mut self.r, &plain, &view, &settings, Method::Vsao, warmup, frames)?;
+            let p = time_frames(&mut self.r, &FrameInput::new(&plain, &view, &settings, Method::Vsao), self.plan.frames())?;
             cost.push((format!("{}, vsao, plain parity", s.name), p));
             if !std::ptr::eq(s, main) {
                 cost.push((format!("{}, vsao (robust)", s.name), self.time(s, table_size, &settings, Method::Vsao)?));
@@ -613,8 +614,8 @@ impl Run {
             for bins in [128, 256, 512] {
                 for depth_range in [vsao::settings::DepthRange::FitView, vsao::settings::DepthRange::FitScene] {
                     let settings = Settings { radius: room.radius, bins, depth_range, ..Settings::default() };
-                    let stats = self.r.render(&room.geometry, &room.view(size), &settings, Method::Vsao)?;
-                    let ao = self.r.read_ao()?;
+                    let stats = self.r.render(&FrameInput::new(&room.geometry, &room.view(size), &settings, Method::Vsao))?;
+                    let ao = self.r.last_frame().read_ao()?;
                     bins_rows.push((bins, depth_range, stats.range, compare(&ao, &reference, None)?));
                 }
             }
@@ -623,20 +624,9 @@ impl Run {
         Ok(())
     }
 
-    /// GTAO's constants: its exact horizon integral at XeGTAO's sample counts (`GtaoConstants::exact`:
-    /// no radius multiplier, falloff or power), or XeGTAO's tuned defaults.
-    fn exact_gtao(&mut self, exact: bool) -> Result<()> {
-        let d = vsao::screen_space::GtaoConstants::default();
-        let c = if exact { vsao::screen_space::GtaoConstants::exact(d.slices, d.steps) } else { d };
-        if self.r.gtao_constants() != c {
-            self.r.set_gtao_constants(c)?;
-        }
-        Ok(())
-    }
-
     /// `s`'s geometry voxelized by plain parity, as before the robust voxelization.
     fn plain_parity(&self, s: &Staged) -> Result<SceneGeometry> {
-        SceneGeometry::upload_plain(&self.r.ctx, &s.scene.mesh)
+        SceneGeometry::upload_plain(self.r.context(), &s.scene.mesh)
     }
 
     /// Every mesh file in the models folder, by name.
@@ -661,17 +651,28 @@ const RADII: [f32; 2] = [0.08, 0.25];
 /// The fraction of the diagonal that `Scene::framed`'s default radius is.
 const DEFAULT_RADIUS_FRACTION: f32 = 0.08;
 
+/// GTAO's constants: its exact horizon integral at XeGTAO's sample counts (`GtaoConstants::exact`:
+/// no radius multiplier, falloff or power), or XeGTAO's tuned defaults.
+fn gtao_constants(exact: bool) -> vsao::screen_space::GtaoConstants {
+    let d = vsao::screen_space::GtaoConstants::default();
+    if exact {
+        vsao::screen_space::GtaoConstants::exact(d.slices, d.steps)
+    } else {
+        d
+    }
+}
+
 /// Heatmap scale: |A − B| = 0.25 is the brightest colour.
 const HEATMAP_SCALE: f32 = 0.25;
 
 /// One series per stage group against x: the two per-pixel stages, the multiresolution stages
 /// together, and the total.
 fn stage_series(runs: &[(f64, BenchRun)]) -> Vec<Series> {
-    let groups: [(&str, &[&str]); 5] = [
-        ("gbuffer", &["gbuffer"]),
-        ("voxelize", &["voxelize"]),
-        ("occlusion", &["occlusion"]),
-        ("curvature+refine+upsample+gather", &["curvature", "refine", "upsample", "gather"]),
+    let groups: [(&str, &[Stage]); 5] = [
+        ("gbuffer", &[Stage::GBuffer, Stage::DepthFit]),
+        ("voxelize", &[Stage::Voxelize]),
+        ("occlusion", &[Stage::Occlusion]),
+        ("curvature+refine+upsample+gather", &[Stage::Curvature, Stage::Refine, Stage::Upsample, Stage::Gather]),
         ("total", &[]),
     ];
     groups
@@ -680,7 +681,7 @@ fn stage_series(runs: &[(f64, BenchRun)]) -> Vec<Series> {
             name: name.to_string(),
             points: runs
                 .iter()
-                .map(|(x, r)| (*x, if stages.is_empty() { r.headline_total() } else { stages.iter().map(|s| r.headline(s).median).sum() }))
+                .map(|(x, r)| (*x, if stages.is_empty() { r.headline_total() } else { stages.iter().map(|&s| r.headline(s).median).sum() }))
                 .collect(),
         })
         .collect()

@@ -6,14 +6,14 @@ use std::fmt::Write;
 use serde_json::json;
 use vsao::bench::{BenchRun, ReferenceTiming};
 use vsao::compare::Metrics;
-use vsao::timing::STAGES;
+use vsao::timing::Stage;
 use vsao::Method;
 
 use crate::plot::Series;
 use crate::{metrics_json, rel, Run, Staged};
 
 fn run_json(r: &BenchRun) -> serde_json::Value {
-    let spread = |v: &[(&str, vsao::bench::Spread)]| -> serde_json::Map<String, serde_json::Value> {
+    let spread = |v: &[(Stage, vsao::bench::Spread)]| -> serde_json::Map<String, serde_json::Value> {
         v.iter().map(|(n, s)| (n.to_string(), json!({"median": s.median, "min": s.min, "max": s.max}))).collect()
     };
     json!({"method": r.method.name(), "width": r.width, "height": r.height, "bins": r.settings.bins, "samples": r.settings.samples,
@@ -57,7 +57,7 @@ fn git_commit() -> Option<String> {
 }
 
 pub fn header(run: &mut Run) {
-    let adapter = run.r.ctx.adapter_label();
+    let adapter = run.r.context().adapter_label();
     let threads = rayon::current_num_threads();
     let cpu = cpu_model();
     let os = os_name();
@@ -107,7 +107,7 @@ pub fn header(run: &mut Run) {
 
 /// Stages × bin counts of one kind of figure: `wall` per-stage wall-clock, else GPU timestamps.
 fn stage_table(md: &mut String, runs: &[(BenchRun, f64)], wall: bool) {
-    let pick = |r: &BenchRun, st: &str| if wall { r.stage_wall(st) } else { r.stage(st) };
+    let pick = |r: &BenchRun, st: Stage| if wall { r.stage_wall(st) } else { r.stage(st) };
     let _ = write!(md, "| {}, ms |", if wall { "wall-clock per stage" } else { "GPU timestamps" });
     for (r, _) in runs {
         let _ = write!(md, " {} bins |", r.settings.bins);
@@ -117,7 +117,7 @@ fn stage_table(md: &mut String, runs: &[(BenchRun, f64)], wall: bool) {
         let _ = write!(md, "---|");
     }
     let _ = writeln!(md);
-    for st in STAGES {
+    for st in Stage::ALL {
         let _ = write!(md, "| {st} |");
         for (r, _) in runs {
             let s = pick(r, st);
@@ -127,7 +127,7 @@ fn stage_table(md: &mut String, runs: &[(BenchRun, f64)], wall: bool) {
     }
     let _ = write!(md, "| **total** |");
     for (r, _) in runs {
-        let total: f64 = STAGES.iter().map(|st| pick(r, st).median).sum();
+        let total: f64 = Stage::ALL.iter().map(|&st| pick(r, st).median).sum();
         let _ = write!(md, " **{total:.1}** |");
     }
     if wall {
@@ -151,7 +151,7 @@ fn against_previous(run: &mut Run, main: &Staged, now: &BenchRun) {
     let machine = &prev["machine"];
     let Some(old) = prev["table"]["methods"].get(0).and_then(|m| m["runs"].get(0)).map(|r| &r["run"]) else { return };
     let same = prev["table"]["scene"] == json!(main.name)
-        && machine["adapter"] == json!(run.r.ctx.adapter_label())
+        && machine["adapter"] == json!(run.r.context().adapter_label())
         && old["method"] == json!(now.method.name())
         && old["bins"] == json!(now.settings.bins)
         && old["samples"] == json!(now.settings.samples)
@@ -172,8 +172,8 @@ fn against_previous(run: &mut Run, main: &Staged, now: &BenchRun) {
     );
     let _ = writeln!(md, "| stage | before | now | now / before |\n|---|---|---|---|");
     let mut totals = (0.0, 0.0);
-    for st in STAGES {
-        let before = old[headline][st]["median"].as_f64().unwrap_or(f64::NAN);
+    for st in Stage::ALL {
+        let before = old[headline][st.name()]["median"].as_f64().unwrap_or(f64::NAN);
         let now_ms = now.headline(st).median;
         totals.0 += before;
         totals.1 += now_ms;
@@ -212,8 +212,8 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
         stage_table(md, runs, !wall_first);
         let first = &runs[0].0;
         let last = &runs[runs.len() - 1].0;
-        let vox = first.headline("voxelize").median / last.headline("voxelize").median;
-        let occ = first.headline("occlusion").median / last.headline("occlusion").median;
+        let vox = first.headline(Stage::Voxelize).median / last.headline(Stage::Voxelize).median;
+        let occ = first.headline(Stage::Occlusion).median / last.headline(Stage::Occlusion).median;
         let (hi, lo) = (first.settings.bins, last.settings.bins);
         let vox_grows = vox > 1.2;
         let occ_flat = (0.85..=1.18).contains(&occ);
@@ -290,14 +290,15 @@ pub fn scaling(
         main.name, run.plan.scale_size
     );
     // Growth exponents between the ends of each sweep: time ∝ x^k.
-    let slope = |runs: &[(f64, BenchRun)], stage: &str| {
+    // `None`: the whole frame.
+    let slope = |runs: &[(f64, BenchRun)], stage: Option<Stage>| {
         let (a, b) = (&runs[0], &runs[runs.len() - 1]);
-        let t = |r: &BenchRun| if stage == "total" { r.headline_total() } else { r.headline(stage).median };
+        let t = |r: &BenchRun| stage.map_or_else(|| r.headline_total(), |st| r.headline(st).median);
         (t(&b.1) / t(&a.1)).ln() / (b.0 / a.0).ln()
     };
     let _ = writeln!(md, "| sweep | x | total ms | voxelize ms | occlusion ms |\n|---|---|---|---|---|");
     let mut row = |sweep: &str, x: f64, r: &BenchRun| {
-        let (total, vox, occ) = (r.headline_total(), r.headline("voxelize").median, r.headline("occlusion").median);
+        let (total, vox, occ) = (r.headline_total(), r.headline(Stage::Voxelize).median, r.headline(Stage::Occlusion).median);
         let _ = writeln!(md, "| {sweep} | {x} | {total:.1} | {vox:.1} | {occ:.1} |");
     };
     for (name, runs) in [("pixels", by_size), ("bins", by_bins), ("samples", by_samples)] {
@@ -313,11 +314,11 @@ pub fn scaling(
         md,
         "\nGrowth exponents k (time ∝ x^k between the ends of each sweep): total against pixels {:.2}, voxelize against bins \
          {:.2}, occlusion against samples {:.2}, voxelize against triangles {:.2}, total against triangles {:.2}.\n",
-        slope(by_size, "total"),
-        slope(by_bins, "voxelize"),
-        slope(by_samples, "occlusion"),
-        slope(&tri, "voxelize"),
-        slope(&tri, "total")
+        slope(by_size, None),
+        slope(by_bins, Some(Stage::Voxelize)),
+        slope(by_samples, Some(Stage::Occlusion)),
+        slope(&tri, Some(Stage::Voxelize)),
+        slope(&tri, None)
     );
     let _ = writeln!(md, "![resolution]({p_res})\n![triangles]({p_tri})\n![bins]({p_bins})\n![samples]({p_samp})\n");
     let js = |runs: &[(f64, BenchRun)]| runs.iter().map(|(x, r)| json!({"x": x, "run": run_json(r)})).collect::<Vec<_>>();
@@ -439,7 +440,7 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
                 m.bias,
                 m.halo_mae.map_or("–".into(), |h| format!("{h:.4}")),
                 m.halo_bias.map_or("–".into(), |h| format!("{h:+.4}")),
-                r.headline("occlusion").median,
+                r.headline(Stage::Occlusion).median,
                 r.headline_total()
             );
         }
@@ -537,8 +538,12 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
     for (name, r, ratio) in cost {
         let total = r.headline_total();
         let shown = ratio.as_ref().map_or("–".into(), |s| format!("{:.2} [{:.2}–{:.2}]", s.median, s.min, s.max));
-        let _ =
-            writeln!(md, "| {name} | {:.1} | {:.1} | {total:.1} | {shown} |", r.headline("occlusion").median, r.headline("denoise").median);
+        let _ = writeln!(
+            md,
+            "| {name} | {:.1} | {:.1} | {total:.1} | {shown} |",
+            r.headline(Stage::Occlusion).median,
+            r.headline(Stage::Denoise).median
+        );
         cost_json.push(json!({"method": name, "run": run_json(r), "wall_ratio_to_gtao": ratio.as_ref().map(|s| json!({"median": s.median, "min": s.min, "max": s.max}))}));
     }
     let _ = writeln!(md);
@@ -615,7 +620,7 @@ pub fn open_geometry(
     let _ = writeln!(md, "| frame | voxelize ms | frame ms |\n|---|---|---|");
     let mut cost_json = Vec::new();
     for (name, r) in cost {
-        let _ = writeln!(md, "| {name} | {:.1} | {:.1} |", r.headline("voxelize").median, r.headline_total());
+        let _ = writeln!(md, "| {name} | {:.1} | {:.1} |", r.headline(Stage::Voxelize).median, r.headline_total());
         cost_json.push(json!({"frame": name, "run": run_json(r)}));
     }
     if !bins_rows.is_empty() {
@@ -640,7 +645,7 @@ pub fn open_geometry(
 }
 
 pub fn footer(run: &mut Run) {
-    if run.r.ctx.adapter_info.device_type != vsao::wgpu::DeviceType::Cpu {
+    if run.r.context().adapter_info.device_type != vsao::wgpu::DeviceType::Cpu {
         return;
     }
     let _ = writeln!(

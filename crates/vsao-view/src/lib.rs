@@ -8,7 +8,7 @@
 //! GPU times come from vsao's timestamp ring, a few frames late, never waited for.
 //!
 //! Two sides can render at once, with a wipe between them: one `Renderer`, its own view for the
-//! left side and a second [`vsao::ViewState`] for the right (their own targets, the pipelines
+//! left side and a second [`vsao::ViewTargets`] for the right (their own targets, the pipelines
 //! shared), on one device and geometry. The right side may instead be the
 //! ray-traced reference of the current view ([`vsao::reference`]), traced on demand on a thread
 //! of its own with a progress bar, and shown as a still until the view changes.
@@ -43,7 +43,7 @@ pub struct Options {
     /// The image's size in pixels: the AO is rendered at this size, and shown scaled to the window.
     pub size: (u32, u32),
     pub settings: Settings,
-    pub preset: String,
+    pub preset: vsao::settings::Preset,
     pub method: Method,
     /// The default radius of the scene ([`vsao::scene::Framed::default_radius`]).
     pub default_radius: f32,
@@ -118,7 +118,7 @@ struct App {
     message: Option<(String, bool)>,
     frame_ms: Option<f64>,
     last_frame: Option<Instant>,
-    stages: Option<std::collections::BTreeMap<&'static str, f64>>,
+    stages: Option<std::collections::BTreeMap<vsao::timing::Stage, f64>>,
     /// The stage image shown, and whether it is of the last frame.
     stage_texture: Option<egui::TextureHandle>,
     stage_stale: bool,
@@ -216,7 +216,7 @@ struct Gpu {
     shown_id: Option<egui::TextureId>,
     /// Renders the left side into its own view, and the right side into `right`.
     renderer: Renderer,
-    right: vsao::ViewState,
+    right: vsao::ViewTargets,
     geometry: SceneGeometry,
     /// GPU errors outside vsao's own calls (the device is the viewer's: it owns the handlers).
     uncaptured: Arc<Mutex<Option<String>>>,
@@ -225,15 +225,8 @@ struct Gpu {
 impl App {
     fn new(options: Options) -> App {
         let diagonal = options.default_radius / vsao::scene::DEFAULT_RADIUS_FRACTION;
-        let mut knobs = panel::knobs(
-            options.method,
-            &options.preset,
-            options.settings,
-            options.size,
-            options.accumulate,
-            options.wipe,
-            options.showing,
-        );
+        let mut knobs =
+            panel::knobs(options.method, options.preset, options.settings, options.size, options.accumulate, options.wipe, options.showing);
         if let Some(spp) = options.reference_spp {
             knobs.reference_spp = spp;
         }
@@ -359,7 +352,7 @@ impl App {
         let present = Present::new(&device);
         let mut renderer = renderer;
         renderer.set_frame_timing(true);
-        let right = vsao::ViewState::new();
+        let right = vsao::ViewTargets::new();
         Ok(Gpu { window, surface, config, ctx, egui_state, egui_renderer, present, shown_id: None, renderer, right, geometry, uncaptured })
     }
 
@@ -516,10 +509,11 @@ impl App {
         }
         if let Showing::Live(shown) = self.knobs.showing {
             let r = &gpu.renderer;
-            if let Ok((depth, normals)) = r.gbuffer_textures() {
+            if let Ok((depth, normals)) = r.last_frame().gbuffer_textures() {
                 let wipe = self.knobs.wipe && (!self.knobs.reference || reference_loaded);
                 let split = if wipe { (self.knobs.split * w as f32).round() as u32 } else { u32::MAX };
-                let params = DisplayParams { shown, split, origin: r.output_origin(), near: self.camera.near, far: self.camera.far };
+                let params =
+                    DisplayParams { shown, split, origin: r.last_frame().output_origin(), near: self.camera.near, far: self.camera.far };
                 let (nv, dv) = (normals.create_view(&Default::default()), depth.create_view(&Default::default()));
                 gpu.present.display(&device, &queue, &mut encoder, params, &nv, &dv);
             }
@@ -665,12 +659,12 @@ fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs
         let method = knobs.sides[side].method;
         let r = &mut gpu.renderer;
         let recorded = match side {
-            0 => r.encode(encoder, &gpu.geometry, &view, &settings, method),
-            _ => r.encode_view(&mut gpu.right, encoder, &gpu.geometry, &view, &settings, method),
+            0 => r.encode(encoder, &vsao::FrameInput::new(&gpu.geometry, &view, &settings, method)),
+            _ => r.encode_view(&mut gpu.right, encoder, &vsao::FrameInput::new(&gpu.geometry, &view, &settings, method)),
         };
         recorded.map_err(|e| e.to_string())?;
         let ao = if side == 0 { r.ao_output() } else { gpu.right.ao_output() }.expect("a frame was recorded");
-        gpu.present.accumulate(&gpu.ctx.device, encoder, side, ao.view);
+        gpu.present.accumulate(&gpu.ctx.device, encoder, side, ao.texture_view);
     }
     Ok(())
 }
@@ -713,7 +707,7 @@ fn navigate_with(ui: &egui::Ui, response: &egui::Response, camera: &mut Camera, 
 /// Writes side 0's averaged AO to `path` as `vsao render` writes its AO (16-bit grey + alpha).
 fn save_ao(gpu: &Gpu, path: &Path) -> Result<(), String> {
     let renderer = &gpu.renderer;
-    let mut ao = renderer.read_ao().map_err(|e| e.to_string())?;
+    let mut ao = renderer.last_frame().read_ao().map_err(|e| e.to_string())?;
     let mean = gpu.present.mean(0).ok_or("nothing rendered yet")?;
     let bytes = gpu.ctx.read_buffer(mean).map_err(|e| e.to_string())?;
     ao.value = bytemuck::cast_slice::<u8, f32>(&bytes).to_vec();

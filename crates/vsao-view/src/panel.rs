@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use vsao::debug::DebugImage;
-use vsao::settings::{Estimator, Traversal, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_LEVELS, MAX_STEPS, MIN_BINS};
+use vsao::settings::{Estimator, Preset, Traversal, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_LEVELS, MAX_STEPS, MIN_BINS};
 use vsao::{Method, Settings};
 
 use crate::navigate::Mode;
@@ -39,7 +39,7 @@ impl Technique {
         };
         let method = Method::parse(name)?;
         if steps && !method.uses_voxels() {
-            return Err(vsao::Error::Setting(format!("`wipe` {s}: only vsao and vsao-full step (:steps)")));
+            return Err(vsao::Error::invalid(vsao::error::Param::Wipe, format!("{s}: only vsao and vsao-full step (:steps)")));
         }
         Ok(Technique { method, traversal: if steps { Traversal::Steps } else { Traversal::Exact } })
     }
@@ -67,9 +67,10 @@ impl Wipe {
         match s {
             "reference" => Ok(Wipe::Reference),
             _ => Technique::parse(s).map(Wipe::Against).map_err(|e| match e {
-                vsao::Error::Setting(m) if !m.starts_with("`wipe`") => vsao::Error::Setting(format!(
-                    "`wipe` {s}: expected reference or a method: vsao, vsao-full (either with :steps), ssao, gtao, vbao or vbao-2layer"
-                )),
+                vsao::Error::Invalid { param: vsao::error::Param::Method, .. } => vsao::Error::invalid(
+                    vsao::error::Param::Wipe,
+                    format!("{s}: expected reference or a method: vsao, vsao-full (either with :steps), ssao, gtao, vbao or vbao-2layer"),
+                ),
                 e => e,
             }),
         }
@@ -100,9 +101,10 @@ impl Showing {
             "discontinuity" => Showing::Stage(DebugImage::Discontinuity),
             "refinement" => Showing::Stage(DebugImage::Refinement),
             _ => {
-                return Err(vsao::Error::Setting(format!(
-                    "`show` {s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity or refinement"
-                )))
+                return Err(vsao::Error::invalid(
+                    vsao::error::Param::Show,
+                    format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity or refinement"),
+                ))
             }
         })
     }
@@ -132,7 +134,7 @@ pub struct Knobs {
     pub wipe: bool,
     /// Where the split lies, as a fraction of the width.
     pub split: f32,
-    pub preset: String,
+    pub preset: Preset,
     pub settings: Settings,
     /// The image's size in pixels (what `--size` sets).
     pub size: (u32, u32),
@@ -168,7 +170,7 @@ pub struct Status {
     pub adapter: String,
     pub accumulated: u32,
     pub frame_ms: Option<f64>,
-    pub stages: Option<BTreeMap<&'static str, f64>>,
+    pub stages: Option<BTreeMap<vsao::timing::Stage, f64>>,
     /// A line for the user, and whether it is an error.
     pub message: Option<(String, bool)>,
     pub diagonal: f32,
@@ -188,8 +190,6 @@ pub struct Requests {
 /// Widgets whose screen rectangles a test may ask for (`--widget-map`), by name.
 pub type Rects = Vec<(&'static str, egui::Rect)>;
 
-pub const PRESETS: [&str; 5] = ["low", "medium", "high", "ultra", "paper"];
-
 /// The HUD's lines: the frame's cost, from vsao's timestamp ring (never waited for), and the
 /// adapter.
 pub fn hud_lines(status: &Status) -> Vec<String> {
@@ -200,7 +200,7 @@ pub fn hud_lines(status: &Status) -> Vec<String> {
     match &status.stages {
         Some(stages) => {
             // In the paper's order, the stages that ran.
-            let ran: Vec<String> = vsao::timing::STAGES
+            let ran: Vec<String> = vsao::timing::Stage::ALL
                 .iter()
                 .filter_map(|s| stages.get(s).filter(|&&ms| ms > 0.0).map(|ms| format!("{s} {ms:.2}")))
                 .collect();
@@ -269,22 +269,21 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
         }
     }
 
-    let before = knobs.preset.clone();
-    egui::ComboBox::from_label("preset").selected_text(knobs.preset.as_str()).show_ui(ui, |ui| {
-        for p in PRESETS {
-            ui.selectable_value(&mut knobs.preset, p.to_string(), p);
+    let before = knobs.preset;
+    egui::ComboBox::from_label("preset").selected_text(knobs.preset.name()).show_ui(ui, |ui| {
+        for p in Preset::ALL {
+            ui.selectable_value(&mut knobs.preset, p, p.name());
         }
     });
     if knobs.preset != before {
         // A preset sets everything but the radius and the seed, as `--preset` does.
-        if let Ok(mut s) = Settings::preset(&knobs.preset) {
-            s.radius = knobs.settings.radius;
-            s.seed = knobs.settings.seed;
-            for side in &mut knobs.sides {
-                side.traversal = s.traversal;
-            }
-            knobs.settings = s;
+        let mut s = knobs.preset.settings();
+        s.radius = knobs.settings.radius;
+        s.seed = knobs.settings.seed;
+        for side in &mut knobs.sides {
+            side.traversal = s.traversal;
         }
+        knobs.settings = s;
     }
 
     let s = &mut knobs.settings;
@@ -410,7 +409,7 @@ fn rail(ui: &egui::Ui, response: &egui::Response) -> egui::Rect {
 /// against the others.
 pub fn knobs(
     method: Method,
-    preset: &str,
+    preset: Preset,
     settings: Settings,
     size: (u32, u32),
     accumulate: u32,
@@ -429,7 +428,7 @@ pub fn knobs(
         reference: wipe == Some(Wipe::Reference),
         reference_spp: DEFAULT_REFERENCE_SPP,
         split: 0.5,
-        preset: preset.to_string(),
+        preset,
         slice: match showing {
             Showing::Stage(DebugImage::VoxelSlice(k)) => k,
             _ => settings.bins / 2,

@@ -286,11 +286,11 @@ mod tests {
         for n in 0..frames {
             let settings = Settings { radius: framed.default_radius, seed: n, samples: 4, ..Settings::default() };
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
-            renderer.encode(&mut encoder, &geometry, &view, &settings, Method::VsaoFull).unwrap();
+            renderer.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
             present.set_frames(&ctx.queue, n);
-            present.accumulate(&ctx.device, &mut encoder, 0, renderer.ao_output().unwrap().view);
+            present.accumulate(&ctx.device, &mut encoder, 0, renderer.ao_output().unwrap().texture_view);
             ctx.queue.submit([encoder.finish()]);
-            let ao = renderer.read_ao().unwrap();
+            let ao = renderer.last_frame().read_ao().unwrap();
             for (s, &v) in sum.iter_mut().zip(&ao.value) {
                 differ |= n > 0 && (*s / n as f64 - v as f64).abs() > 1e-3;
                 *s += v as f64;

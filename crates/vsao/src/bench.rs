@@ -1,22 +1,21 @@
 //! Timing frames for benchmarks: warm-up frames, then timed frames, each stage's median, min and
 //! max over the timed frames from timestamp queries, with the stages submitted one by one
-//! ([`Renderer::set_serialize_stages`]). `vsao bench` and the results generator share
-//! this, so every published number is measured the same way.
+//! (on one submission a CPU adapter's later stages can run inside an earlier one's timestamps).
+//! `vsao bench` and the results generator share this, so every published number is measured the same way.
 
 use std::time::Instant;
 
 use crate::camera::View;
-use crate::error::{Error, Result};
-use crate::geometry::SceneGeometry;
+use crate::error::{Error, Param, Result};
 #[cfg(feature = "reference")]
 use crate::image_io::AoImage;
 #[cfg(feature = "reference")]
 use crate::reference::RayScene;
-use crate::render::{Method, Renderer};
+use crate::render::{FrameInput, Method, Renderer};
 #[cfg(feature = "reference")]
 use crate::scene::Mesh;
 use crate::settings::Settings;
-use crate::timing::{StageTimings, STAGES};
+use crate::timing::{Stage, StageTimings};
 
 /// Median, min and max of one quantity over the timed frames, in milliseconds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,8 +42,8 @@ pub struct BenchRun {
     pub method: Method,
     pub width: u32,
     pub height: u32,
-    /// Every stage of [`STAGES`], in order; 0 for the stages the method does not run.
-    pub stages: Vec<(&'static str, Spread)>,
+    /// Every stage of [`Stage::ALL`], in order; 0 for the stages the method does not run.
+    pub stages: Vec<(Stage, Spread)>,
     /// Sum of the stages' GPU times.
     pub total: Spread,
     /// Wall-clock time of a whole frame on the CPU, from recording to the readback of its
@@ -52,135 +51,123 @@ pub struct BenchRun {
     pub wall: Spread,
     /// Each stage's wall-clock time, stage by stage (the stages are submitted one by one): on a
     /// CPU adapter such as lavapipe, where the work runs on the CPU, the more reliable figure.
-    pub stages_wall: Vec<(&'static str, Spread)>,
+    pub stages_wall: Vec<(Stage, Spread)>,
     /// Whether the per-stage wall-clock times, not the timestamps, stand for the stage costs: on
-    /// a CPU adapter (lavapipe). There the work runs on the CPU, so its wall-clock time is its
-    /// cost, while the timestamps were measured to miss the tail of a render pass's deferred
-    /// rasterization (voxelize 322 ms by timestamps, 502 ms by the clock, bunny 1024², 512 bins)
-    /// and, in some runs, to put a stage's time into another's.
+    /// a CPU adapter (lavapipe), where the work runs on the CPU, so that its wall-clock time is
+    /// its cost, while the timestamps can miss the tail of a render pass's deferred
+    /// rasterization and put a stage's time into another's (docs/performance.md).
     pub wall_is_headline: bool,
 }
 
 impl BenchRun {
-    pub fn stage(&self, name: &str) -> Spread {
-        find(&self.stages, name)
+    pub fn stage(&self, stage: Stage) -> Spread {
+        find(&self.stages, stage)
     }
-    pub fn stage_wall(&self, name: &str) -> Spread {
-        find(&self.stages_wall, name)
+    pub fn stage_wall(&self, stage: Stage) -> Spread {
+        find(&self.stages_wall, stage)
     }
     /// The stage's cost: its wall-clock time on a CPU adapter, else its GPU time.
-    pub fn headline(&self, name: &str) -> Spread {
+    pub fn headline(&self, stage: Stage) -> Spread {
         if self.wall_is_headline {
-            self.stage_wall(name)
+            self.stage_wall(stage)
         } else {
-            self.stage(name)
+            self.stage(stage)
         }
     }
     /// The frame's cost, as the sum of [`BenchRun::headline`] medians.
     pub fn headline_total(&self) -> f64 {
-        STAGES.iter().map(|s| self.headline(s).median).sum()
+        Stage::ALL.iter().map(|&s| self.headline(s).median).sum()
     }
 }
 
-fn find(stages: &[(&'static str, Spread)], name: &str) -> Spread {
-    stages.iter().find(|(n, _)| *n == name).map(|(_, s)| *s).unwrap_or(Spread { median: 0.0, min: 0.0, max: 0.0 })
+fn find(stages: &[(Stage, Spread)], stage: Stage) -> Spread {
+    stages.iter().find(|(s, _)| *s == stage).map(|(_, s)| *s).unwrap_or(Spread { median: 0.0, min: 0.0, max: 0.0 })
 }
 
 /// One timed frame: its timestamps, its wall-clock time and each stage's.
 struct Sample {
     timings: StageTimings,
     wall: f64,
-    stage_wall: std::collections::BTreeMap<&'static str, f64>,
+    stage_wall: std::collections::BTreeMap<Stage, f64>,
 }
 
-fn sample(r: &mut Renderer, geometry: &SceneGeometry, view: &View, settings: &Settings, method: Method) -> Result<Sample> {
+fn sample(r: &mut Renderer, frame: &FrameInput) -> Result<Sample> {
     let t0 = Instant::now();
-    let stats = r.render(geometry, view, settings, method)?;
+    let stats = r.render(frame)?;
     Ok(Sample { timings: stats.timings, wall: t0.elapsed().as_secs_f64() * 1e3, stage_wall: stats.stage_wall_ms.unwrap_or_default() })
+}
+
+/// How many frames a benchmark renders: `warmup` untimed frames, then `frames` timed ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Frames {
+    pub warmup: u32,
+    pub frames: u32,
 }
 
 /// Runs `f` with the stages submitted one by one, so that each stage's timestamps hold its own
 /// work only, after checking what benchmarks need.
 fn serialized<T>(r: &mut Renderer, frames: u32, f: impl FnOnce(&mut Renderer) -> Result<T>) -> Result<T> {
-    if !r.ctx.has_timestamps() {
-        return Err(Error::Unsupported { adapter: r.ctx.adapter_label(), missing: "timestamp queries, which benchmarks need".into() });
+    let ctx = r.context();
+    if !ctx.has_timestamps() {
+        return Err(Error::Unsupported { adapter: ctx.adapter_label(), missing: "timestamp queries, which benchmarks need".into() });
     }
     if frames == 0 {
-        return Err(Error::Setting("`frames` must be at least 1".into()));
+        return Err(Error::invalid(Param::Frames, "must be at least 1"));
     }
-    r.set_serialize_stages(true);
+    r.shared.serialize_stages = true;
     let result = f(r);
-    r.set_serialize_stages(false);
+    r.shared.serialize_stages = false;
     result
 }
 
-fn summarize(r: &Renderer, view: &View, settings: &Settings, method: Method, samples: &[Sample]) -> BenchRun {
+fn summarize(r: &Renderer, frame: &FrameInput, method: Method, samples: &[Sample]) -> BenchRun {
     let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&samples.iter().map(|s| f(&s.timings)).collect::<Vec<_>>());
-    let stages = STAGES.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
+    let stages = Stage::ALL.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
     let total = spread(&|t| t.total_ms().unwrap_or(0.0));
-    let stages_wall = STAGES
+    let stages_wall = Stage::ALL
         .iter()
-        .map(|&st| (st, Spread::of(&samples.iter().map(|s| s.stage_wall.get(st).copied().unwrap_or(0.0)).collect::<Vec<_>>())))
+        .map(|&st| (st, Spread::of(&samples.iter().map(|s| s.stage_wall.get(&st).copied().unwrap_or(0.0)).collect::<Vec<_>>())))
         .collect();
     BenchRun {
-        settings: *settings,
+        settings: *frame.settings,
         method,
-        width: view.width,
-        height: view.height,
+        width: frame.view.width,
+        height: frame.view.height,
         stages,
         total,
         wall: Spread::of(&samples.iter().map(|s| s.wall).collect::<Vec<_>>()),
         stages_wall,
-        wall_is_headline: r.ctx.adapter_info.device_type == wgpu::DeviceType::Cpu,
+        wall_is_headline: r.context().adapter_info.device_type == wgpu::DeviceType::Cpu,
     }
 }
 
-/// Renders `warmup` untimed frames, then `frames` timed ones. Needs timestamp queries.
-pub fn time_frames(
-    r: &mut Renderer,
-    geometry: &SceneGeometry,
-    view: &View,
-    settings: &Settings,
-    method: Method,
-    warmup: u32,
-    frames: u32,
-) -> Result<BenchRun> {
-    let samples = serialized(r, frames, |r| {
-        for _ in 0..warmup {
-            r.render(geometry, view, settings, method)?;
+/// Renders `n.warmup` untimed frames, then `n.frames` timed ones. Needs timestamp queries.
+pub fn time_frames(r: &mut Renderer, frame: &FrameInput, n: Frames) -> Result<BenchRun> {
+    let samples = serialized(r, n.frames, |r| {
+        for _ in 0..n.warmup {
+            r.render(frame)?;
         }
-        (0..frames).map(|_| sample(r, geometry, view, settings, method)).collect::<Result<Vec<_>>>()
+        (0..n.frames).map(|_| sample(r, frame)).collect::<Result<Vec<_>>>()
     })?;
-    Ok(summarize(r, view, settings, method, &samples))
+    Ok(summarize(r, frame, frame.method, &samples))
 }
 
-/// `method` against `baseline` on the same view and settings, their frames interleaved (one of
-/// each in turn, after `warmup` of each), so that both meet the same machine: on a CPU adapter
-/// a machine's load drifts over seconds. Returns both runs and the median of the frame pairs'
-/// wall-clock ratios, method over baseline.
-#[allow(clippy::too_many_arguments)]
-pub fn time_against(
-    r: &mut Renderer,
-    geometry: &SceneGeometry,
-    view: &View,
-    settings: &Settings,
-    method: Method,
-    baseline: Method,
-    warmup: u32,
-    frames: u32,
-) -> Result<(BenchRun, BenchRun, Spread)> {
-    let pairs = serialized(r, frames, |r| {
-        for _ in 0..warmup {
-            r.render(geometry, view, settings, method)?;
-            r.render(geometry, view, settings, baseline)?;
+/// `frame`'s method against `baseline` on the same view and settings, their frames interleaved
+/// (one of each in turn, after `n.warmup` of each), so that both meet the same machine: on a CPU
+/// adapter a machine's load drifts over seconds. Returns both runs and the median of the frame
+/// pairs' wall-clock ratios, method over baseline.
+pub fn time_against(r: &mut Renderer, frame: &FrameInput, baseline: Method, n: Frames) -> Result<(BenchRun, BenchRun, Spread)> {
+    let base = FrameInput { method: baseline, ..*frame };
+    let pairs = serialized(r, n.frames, |r| {
+        for _ in 0..n.warmup {
+            r.render(frame)?;
+            r.render(&base)?;
         }
-        (0..frames)
-            .map(|_| Ok((sample(r, geometry, view, settings, method)?, sample(r, geometry, view, settings, baseline)?)))
-            .collect::<Result<Vec<_>>>()
+        (0..n.frames).map(|_| Ok((sample(r, frame)?, sample(r, &base)?))).collect::<Result<Vec<_>>>()
     })?;
     let ratio = Spread::of(&pairs.iter().map(|(m, b)| m.wall / b.wall).collect::<Vec<_>>());
     let (ms, bs): (Vec<Sample>, Vec<Sample>) = pairs.into_iter().unzip();
-    Ok((summarize(r, view, settings, method, &ms), summarize(r, view, settings, baseline, &bs), ratio))
+    Ok((summarize(r, frame, frame.method, &ms), summarize(r, &base, baseline, &bs), ratio))
 }
 
 /// The reference's cost for a view: BVH build plus tracing, wall-clock on the CPU.

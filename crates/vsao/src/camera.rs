@@ -9,7 +9,7 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::scene::Bounds;
 
 /// Vertical field of view of an automatically framed camera, in degrees.
@@ -61,16 +61,16 @@ impl Camera {
         }
         let forward = self.target - self.eye;
         if forward.length_squared() <= f32::EPSILON * self.eye.length_squared().max(1.0) {
-            return Err(Error::Setting(format!("`eye` equals `target` ({:?}): the camera has no direction", self.eye)));
+            return Err(Error::invalid(Param::Eye, format!("{:?} equals the target: the camera has no direction", self.eye)));
         }
         if self.up.length_squared() == 0.0 {
-            return Err(Error::Setting("`up` is the zero vector".into()));
+            return Err(Error::invalid(Param::Up, "is the zero vector"));
         }
         if forward.normalize().cross(self.up.normalize()).length() < 1e-4 {
-            return Err(Error::Setting("`up` is parallel to the view direction".into()));
+            return Err(Error::invalid(Param::Up, "is parallel to the view direction"));
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
-            return Err(Error::Setting(format!("`fov_y_deg` {} is outside (0, 180) degrees", self.fov_y_deg)));
+            return Err(Error::invalid(Param::Fov, format!("{} is outside (0, 180) degrees", self.fov_y_deg)));
         }
         if !(self.near > 0.0 && self.far > self.near) {
             return Err(Error::Setting(format!("near {} and far {} must satisfy 0 < near < far", self.near, self.far)));
@@ -310,7 +310,7 @@ mod tests {
         assert!(camera().validate().is_ok());
         let mut c = camera();
         c.target = c.eye;
-        assert!(c.validate().unwrap_err().to_string().contains("`eye` equals `target`"));
+        assert!(c.validate().unwrap_err().to_string().contains("`eye` [1.0, 2.0, 5.0] equals the target"));
         let mut c = camera();
         c.up = Vec3::ZERO;
         assert!(c.validate().unwrap_err().to_string().contains("zero vector"));

@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::image_io::AoImage;
 use crate::multires::{COVERED, MARKED};
 use crate::render::Renderer;
@@ -75,12 +75,13 @@ pub fn debug_image(r: &Renderer, which: DebugImage) -> Result<RgbImage> {
 /// The last frame's images of each of `which`, in order, each read-back done once for all of
 /// them (the voxel grid is the largest: `bins / 8` bytes a pixel).
 pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>> {
-    let depth = r.read_depth()?;
+    let last = r.last_frame();
+    let depth = last.read_depth()?;
     let (w, h) = (depth.width, depth.height);
     let pixels = (w * h) as usize;
-    let normals = if which.contains(&DebugImage::Normals) { Some(r.read_normals()?) } else { None };
-    let grid = if which.iter().any(DebugImage::needs_voxels) { Some(r.read_voxels()?.0) } else { None };
-    let multires = if which.iter().any(DebugImage::needs_multires) { Some(r.read_multires()?) } else { None };
+    let normals = if which.contains(&DebugImage::Normals) { Some(last.read_normals()?) } else { None };
+    let grid = if which.iter().any(DebugImage::needs_voxels) { Some(last.read_voxels()?.0) } else { None };
+    let multires = if which.iter().any(DebugImage::needs_multires) { Some(last.read_multires()?) } else { None };
     let mut images = Vec::with_capacity(which.len());
     for &one in which {
         let mut rgb = Vec::with_capacity(pixels * 3);
@@ -91,7 +92,7 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                 }
             }
             DebugImage::Depth => {
-                let range = r.last_bin_range()?;
+                let range = last.bin_range()?;
                 for (&d, &c) in depth.value.iter().zip(&depth.covered) {
                     rgb.extend(if c { grey(1.0 - (d - range.near) / (range.far - range.near)) } else { [0; 3] });
                 }
@@ -102,7 +103,7 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                 let bins = (words * 32) as u32;
                 if let DebugImage::VoxelSlice(k) = one {
                     if k >= bins {
-                        return Err(Error::Setting(format!("`debug_slice` {k} is outside [0, {bins})")));
+                        return Err(Error::invalid(Param::DebugSlice, format!("{k} is outside [0, {bins})")));
                     }
                 }
                 for column in grid.chunks_exact(words) {
@@ -115,7 +116,7 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
             DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {
                 let (layout, texels) = multires.as_ref().expect("read above");
                 let levels = layout.levels();
-                let (ox, oy) = r.output_origin();
+                let (ox, oy) = last.output_origin();
                 for y in oy..oy + h {
                     for x in ox..ox + w {
                         let t = texels[layout.index(0, x, y)];

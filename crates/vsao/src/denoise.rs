@@ -7,7 +7,7 @@
 
 use crate::gpu::{compute_pipeline, per_pixel_pass, storage_texture_entry, texture_entry, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 pub struct DenoisePass {
     pub layout: wgpu::BindGroupLayout,
@@ -19,6 +19,9 @@ pub struct DenoisePass {
 pub struct DenoiseGroups {
     pub forth: wgpu::BindGroup,
     pub back: wgpu::BindGroup,
+    /// The textures the groups filter between: the result ends in `visibility`.
+    pub(crate) visibility: wgpu::Texture,
+    pub(crate) scratch: wgpu::Texture,
 }
 
 impl DenoisePass {
@@ -64,25 +67,28 @@ impl DenoisePass {
                 ],
             })
         };
-        DenoiseGroups { forth: group("vsao_denoise_forth_group", &v, &s), back: group("vsao_denoise_back_group", &s, &v) }
+        DenoiseGroups {
+            forth: group("vsao_denoise_forth_group", &v, &s),
+            back: group("vsao_denoise_back_group", &s, &v),
+            visibility: visibility.clone(),
+            scratch: scratch.clone(),
+        }
     }
 
     /// Records `passes` rounds, leaving the result in the visibility texture (stage "denoise").
-    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         groups: &DenoiseGroups,
-        visibility: &wgpu::Texture,
-        scratch: &wgpu::Texture,
         passes: u32,
         timer: &mut GpuTimer,
     ) {
+        let (visibility, scratch) = (&groups.visibility, &groups.scratch);
         let size = (visibility.width(), visibility.height());
         for i in 0..passes {
             let group = if i % 2 == 0 { &groups.forth } else { &groups.back };
-            per_pixel_pass(encoder, "vsao_denoise_pass", "denoise", &self.pipeline, &[frame, group], size, timer);
+            per_pixel_pass(encoder, "vsao_denoise_pass", Stage::Denoise, &self.pipeline, &[frame, group], size, timer);
         }
         if passes % 2 == 1 {
             encoder.copy_texture_to_texture(scratch.as_image_copy(), visibility.as_image_copy(), visibility.size());

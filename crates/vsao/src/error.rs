@@ -11,9 +11,16 @@ pub enum Error {
     /// A scene was built, but its content is unusable (empty, NaN, bad indices).
     #[error("invalid scene: {0}")]
     Scene(String),
-    /// A setting or flag is outside its accepted range.
+    /// A setting is outside its accepted range: `param` names it, so that a front end can name
+    /// its own flag or keyword for it.
+    #[error("invalid setting: `{}` {message}", param.name())]
+    Invalid { param: Param, message: String },
+    /// Settings that do not go together, or a value that is not one setting's.
     #[error("invalid setting: {0}")]
     Setting(String),
+    /// A frame's results were asked for before any frame was rendered.
+    #[error("no frame has been rendered yet")]
+    NoFrame,
     /// No GPU adapter could be found or a device could not be created.
     #[error("no usable GPU adapter: {0}")]
     Adapter(String),
@@ -31,7 +38,87 @@ pub enum Error {
     Io { path: PathBuf, reason: String },
 }
 
+/// A setting an error can be about, by the library's name for it ([`Param::name`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Param {
+    Bins,
+    Samples,
+    Steps,
+    Radius,
+    Levels,
+    GuardBand,
+    Thickness,
+    Denoise,
+    CurvatureThreshold,
+    DepthThreshold,
+    CoarseBlend,
+    Preset,
+    Traversal,
+    DepthRange,
+    Method,
+    Estimator,
+    Voxelizer,
+    Size,
+    Eye,
+    Target,
+    Up,
+    Fov,
+    Near,
+    Far,
+    Spp,
+    DebugSlice,
+    Frames,
+    /// The viewer's wipe (`vsao-view`).
+    Wipe,
+    /// The viewer's shown image (`vsao-view`).
+    Show,
+}
+
+impl Param {
+    /// The setting's name in the library: a field of [`crate::Settings`] or [`crate::Camera`],
+    /// or an argument of the function that takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Bins => "bins",
+            Param::Samples => "samples",
+            Param::Steps => "steps",
+            Param::Radius => "radius",
+            Param::Levels => "levels",
+            Param::GuardBand => "guard_band",
+            Param::Thickness => "thickness",
+            Param::Denoise => "denoise",
+            Param::CurvatureThreshold => "curvature_threshold",
+            Param::DepthThreshold => "depth_threshold",
+            Param::CoarseBlend => "coarse_blend",
+            Param::Preset => "preset",
+            Param::Traversal => "traversal",
+            Param::DepthRange => "depth_range",
+            Param::Method => "method",
+            Param::Estimator => "estimator",
+            Param::Voxelizer => "voxelizer",
+            Param::Size => "size",
+            Param::Eye => "eye",
+            Param::Target => "target",
+            Param::Up => "up",
+            Param::Fov => "fov_y_deg",
+            Param::Near => "near",
+            Param::Far => "far",
+            Param::Spp => "spp",
+            Param::DebugSlice => "debug_slice",
+            Param::Frames => "frames",
+            Param::Wipe => "wipe",
+            Param::Show => "show",
+        }
+    }
+}
+
 impl Error {
+    /// A setting outside its range: `message` follows the setting's name, as in
+    /// "`samples` 0 is outside [1, 1024]".
+    pub fn invalid(param: Param, message: impl Into<String>) -> Self {
+        Error::Invalid { param, message: message.into() }
+    }
+
     pub(crate) fn load(path: impl Into<PathBuf>, reason: impl std::fmt::Display) -> Self {
         Error::Load { path: path.into(), reason: reason.to_string() }
     }

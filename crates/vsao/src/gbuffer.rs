@@ -7,7 +7,7 @@
 
 use crate::geometry::{normal_layout, position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{texture_2d, texture_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const NORMAL_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -167,7 +167,8 @@ impl GBufferPass {
     ) {
         let [depth_vs, depth] = &layer.attachments;
         let groups = [frame, &layer.first_group];
-        draw_depth_tested(encoder, "vsao_second_layer_pass", &[depth_vs], depth, &groups, &self.second, geometry, timer);
+        let targets = Attachments { colors: &[depth_vs], depth };
+        draw_depth_tested(encoder, "vsao_second_layer_pass", targets, &groups, &self.second, geometry, timer);
     }
 
     /// Whether the pipeline for these strides is made.
@@ -194,24 +195,31 @@ impl GBufferPass {
         timer: &mut GpuTimer,
     ) {
         let [depth_vs, normal_vs, depth] = &gbuffer.attachments;
-        draw_depth_tested(encoder, "vsao_gbuffer_pass", &[depth_vs, normal_vs], depth, &[frame], &self.pipelines, geometry, timer);
+        let targets = Attachments { colors: &[depth_vs, normal_vs], depth };
+        draw_depth_tested(encoder, "vsao_gbuffer_pass", targets, &[frame], &self.pipelines, geometry, timer);
     }
+}
+
+/// A depth-tested pass's colour attachments and depth buffer.
+#[derive(Clone, Copy)]
+struct Attachments<'a> {
+    colors: &'a [&'a wgpu::TextureView],
+    depth: &'a wgpu::TextureView,
 }
 
 /// Records one pass of every draw into `colors` (cleared to 0) and a depth buffer (cleared to
 /// the far plane, not kept), each draw with the pipeline of its strides from `pipelines`; timed as
 /// part of the G-buffer.
-#[allow(clippy::too_many_arguments)]
 fn draw_depth_tested(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
-    colors: &[&wgpu::TextureView],
-    depth: &wgpu::TextureView,
+    targets: Attachments,
     groups: &[&wgpu::BindGroup],
     pipelines: &std::collections::HashMap<(u64, u64), wgpu::RenderPipeline>,
     geometry: &SceneGeometry,
     timer: &mut GpuTimer,
 ) {
+    let Attachments { colors, depth } = targets;
     let attachments: Vec<_> = colors
         .iter()
         .map(|&view| {
@@ -223,7 +231,7 @@ fn draw_depth_tested(
             })
         })
         .collect();
-    let timestamp_writes = timer.render(encoder, "gbuffer");
+    let timestamp_writes = timer.render(encoder, Stage::GBuffer);
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &attachments,

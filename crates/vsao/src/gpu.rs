@@ -224,7 +224,7 @@ pub(crate) const WORKGROUP: u32 = 8;
 pub(crate) fn per_pixel_pass(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
-    stage: &'static str,
+    stage: crate::timing::Stage,
     pipeline: &wgpu::ComputePipeline,
     groups: &[&wgpu::BindGroup],
     size: (u32, u32),

@@ -184,9 +184,10 @@ pub fn write_exr(path: &Path, img: &AoImage) -> Result<()> {
         (img.value[i], if img.covered[i] { 1.0f32 } else { 0.0 })
     });
     let image = Image::from_channels((img.width as usize, img.height as usize), channels);
-    // exr writes to a seekable stream: encode in memory, then write like any other output.
+    // exr writes to a seekable stream: encode in memory, then write like any other output. One
+    // thread, so that the blocks are written in order and the same image gives the same file.
     let mut bytes = std::io::Cursor::new(Vec::new());
-    image.write().to_buffered(&mut bytes).map_err(|e| Error::io(path, e.to_string()))?;
+    image.write().non_parallel().to_buffered(&mut bytes).map_err(|e| Error::io(path, e.to_string()))?;
     write_atomic(path, |w| w.write_all(bytes.get_ref()))
 }
 

@@ -2,10 +2,15 @@
 //!
 //! An implementation of Penmatsa & Wyman, *Voxel-Space Ambient Occlusion* (2012) with wgpu.
 //!
-//! The pipeline follows the paper, in order, and [`Renderer::render`] records it so:
-//! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading");
-//! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3);
-//!    The voxel columns are then OR-reduced into a pyramid ([`pyramid`]) for the exact traversal;
+//! The pipeline follows the paper, in order; each stage is a module (and a shader of the same
+//! name in `shaders/`), and [`timing::Stage`] names them in timings and GPU captures:
+//! 1. **G-buffer** ([`gbuffer`]): view depth and view-space normals (§8, "Deferred Shading"),
+//!    and the bins fitted to what the view sees ([`depth_fit`]);
+//! 2. **voxelization** ([`voxelize`]): a screen-space solid voxelization by XOR parity (§3):
+//!    the grid's layout (`voxelize/layout.rs`), how a mesh's components are voxelized
+//!    (`plan.rs`), the passes (`pass.rs`), the shader code generated for a grid's shape
+//!    (`wgsl.rs`) and a CPU model the tests check the GPU against (`cpu_model.rs`). The voxel
+//!    columns are then OR-reduced into a pyramid ([`pyramid`]) for the exact traversal;
 //! 3. **curvature and refinement** ([`multires`]): concave curvature and depth discontinuities
 //!    decide, per level of a mip chain, where AO must be computed finely (§7);
 //! 4. **occlusion** ([`occlusion`]): cosine-weighted hemisphere directions, each traversed
@@ -16,24 +21,30 @@
 //!    final image;
 //! 6. **denoise** ([`denoise`]): an edge-aware spatial filter over the AO.
 //!
-//! Inside a [`Renderer`] (`render.rs`) the parts are those of an engine's renderer: the pipelines,
-//! made once per device and added to only for what no frame has needed (a vertex stride, a
-//! traversal variant, a grid shape); one view's targets, made for its size with the bind groups
-//! over them; and `record_frame`, one function that records every pass from those two in the
-//! order above and changes neither. [`Renderer::encode`] records a frame into the caller's
-//! encoder; [`Renderer::render`] records, submits and waits, for read-backs. An engine with
-//! several views keeps a [`ViewState`] a view and records each with [`Renderer::encode_view`]:
-//! the views share the pipelines.
+//! The per-frame constants come from one pure function ([`frame::frame_uniforms`]).
+//!
+//! [`Renderer`] (`render/`) is what an engine calls, in three parts as an engine's renderer has
+//! them: the pipelines (`render/pipelines.rs`), made once per device and added to only for what
+//! no frame has needed (a vertex stride, a traversal variant, a grid shape, a baseline's
+//! constants); a view's targets ([`ViewTargets`], `render/targets.rs`), made for its size with
+//! the bind groups over them; and the frame (`render/record.rs`), which makes what a frame lacks,
+//! writes its constants, and records every pass in the order above, changing neither.
+//! [`Renderer::encode`] records a frame ([`FrameInput`]: geometry, view, settings, method, and
+//! optionally the caller's own G-buffer) into the caller's encoder; [`Renderer::render`] records,
+//! submits and waits. An engine with several views keeps a [`ViewTargets`] a view and records
+//! each with [`Renderer::encode_view`]: the views share the pipelines. [`readback`] reads a
+//! frame's images and buffers back, [`debug`] turns them into the stages' images.
 //!
 //! Three screen-space baselines run in the same harness for comparison ([`screen_space`]): SSAO,
-//! GTAO and VBAO, on the same G-buffer, radius and samples. [`debug`] reads the stages' images of the
-//! last frame back (normals, depth, voxel count and slice, curvature, refinement level), as
-//! `vsao render --debug` writes them and `vsao view` (the `vsao-view` crate) shows them.
+//! GTAO and VBAO, on the same G-buffer, radius and samples, with their constants in
+//! [`Settings`]. `vsao render --debug` writes the stages' images and `vsao view` (the `vsao-view`
+//! crate) shows them.
 //!
 //! The library renders headless on any wgpu adapter (Vulkan, Metal, DX12; Mesa's lavapipe on a
 //! machine without a GPU), or into a caller's own `wgpu::Device` with the caller's own draws
 //! (vertex buffers of any stride, `u16` or `u32` indices, instance transforms); see
-//! [`GpuContext::from_device`], [`geometry::SceneGeometry::from_draws`] and `examples/embed.rs`.
+//! [`GpuContext::from_device`], [`geometry::SceneGeometry::from_draws`] and `examples/embed/`.
+//! Errors are typed ([`Error`]); one about a setting names it ([`error::Param`]).
 
 pub mod bench;
 pub mod camera;
@@ -50,6 +61,7 @@ pub mod image_io;
 pub mod multires;
 pub mod occlusion;
 pub mod pyramid;
+pub mod readback;
 #[cfg(feature = "reference")]
 pub mod reference;
 pub mod render;
@@ -57,6 +69,8 @@ pub mod sampling;
 pub mod scene;
 pub mod screen_space;
 pub mod settings;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod timing;
 pub mod voxelize;
 
@@ -65,7 +79,7 @@ pub use error::{Error, Result};
 pub use geometry::SceneGeometry;
 pub use glam;
 pub use gpu::GpuContext;
-pub use render::{AoOutput, Method, Renderer, ViewState};
+pub use render::{AoOutput, CallerGBuffer, FrameInput, FrameStats, Method, Renderer, ViewTargets};
 pub use scene::{Mesh, Scene};
 pub use settings::Settings;
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).

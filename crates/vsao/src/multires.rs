@@ -19,7 +19,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::settings::Settings;
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 /// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
 pub const TEXEL_BYTES: u64 = 16;
@@ -232,13 +232,15 @@ impl MultiresTargets {
     }
 }
 
-/// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
-/// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
-/// `COARSE_BLEND` of multires.wgsl. Measured at 512², radius 25% of the diagonal, the defaults,
-/// against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on the default scene,
-/// 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the paper's smooth
-/// transition between levels, at no measurable cost in error.
-pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
+pub use crate::settings::DEFAULT_COARSE_BLEND;
+
+/// One compute entry point of multires.wgsl, with its pass label and the stage it is timed as.
+#[derive(Clone, Copy)]
+struct Kernel<'a> {
+    label: &'a str,
+    stage: Stage,
+    pipeline: &'a wgpu::ComputePipeline,
+}
 
 /// The curvature, refine, upsample and gather passes.
 pub struct MultiresPass {
@@ -251,6 +253,8 @@ pub struct MultiresPass {
     prepare_dispatch: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
+    /// The weight of the coarse result the upsampling pipeline was built with.
+    pub coarse_blend: f32,
 }
 
 impl MultiresPass {
@@ -279,6 +283,7 @@ impl MultiresPass {
             prepare_dispatch: pipeline("prepare_dispatch"),
             upsample: pipeline("upsample"),
             gather: pipeline("gather"),
+            coarse_blend: DEFAULT_COARSE_BLEND,
             level_layout,
             layout,
             module,
@@ -296,23 +301,22 @@ impl MultiresPass {
             "upsample",
             &[("COARSE_BLEND", blend as f64)],
         );
+        self.coarse_blend = blend;
     }
 
-    /// Records `pipeline` over level `l`, a thread per texel, with that level's bind group.
-    #[allow(clippy::too_many_arguments)]
+    /// Records `kernel` over level `l`, a thread per texel, with that level's bind group after
+    /// `groups` (the frame's and the inputs').
     fn level_pass(
         &self,
         enc: &mut wgpu::CommandEncoder,
-        label: &str,
-        stage: &'static str,
-        pipeline: &wgpu::ComputePipeline,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        kernel: Kernel,
+        groups: [&wgpu::BindGroup; 2],
         t: &MultiresTargets,
         l: usize,
         timer: &mut GpuTimer,
     ) {
-        per_pixel_pass(enc, label, stage, pipeline, &[frame, inputs, &t.groups[l]], t.layout.sizes[l], timer);
+        let [frame, inputs] = groups;
+        per_pixel_pass(enc, kernel.label, kernel.stage, kernel.pipeline, &[frame, inputs, &t.groups[l]], t.layout.sizes[l], timer);
     }
 
     /// Curvature and discontinuity at level 0, then their mip chain (stage "curvature").
@@ -324,9 +328,23 @@ impl MultiresPass {
         t: &MultiresTargets,
         timer: &mut GpuTimer,
     ) {
-        self.level_pass(enc, "vsao_multires_metrics_pass", "curvature", &self.metrics, frame, inputs, t, 0, timer);
+        self.level_pass(
+            enc,
+            Kernel { label: "vsao_multires_metrics_pass", stage: Stage::Curvature, pipeline: &self.metrics },
+            [frame, inputs],
+            t,
+            0,
+            timer,
+        );
         for l in 1..t.layout.levels() as usize {
-            self.level_pass(enc, "vsao_multires_reduce_pass", "curvature", &self.reduce, frame, inputs, t, l, timer);
+            self.level_pass(
+                enc,
+                Kernel { label: "vsao_multires_reduce_pass", stage: Stage::Curvature, pipeline: &self.reduce },
+                [frame, inputs],
+                t,
+                l,
+                timer,
+            );
         }
     }
 
@@ -342,13 +360,20 @@ impl MultiresPass {
     ) {
         enc.clear_buffer(&t.counts, 0, None);
         for l in 0..t.layout.levels() as usize {
-            self.level_pass(enc, "vsao_multires_refine_pass", "refine", &self.refine, frame, inputs, t, l, timer);
+            self.level_pass(
+                enc,
+                Kernel { label: "vsao_multires_refine_pass", stage: Stage::Refine, pipeline: &self.refine },
+                [frame, inputs],
+                t,
+                l,
+                timer,
+            );
         }
         // One workgroup of MAX_LEVELS threads, one per level.
         per_pixel_pass(
             enc,
             "vsao_multires_prepare_dispatch_pass",
-            "refine",
+            Stage::Refine,
             &self.prepare_dispatch,
             &[frame, inputs, &t.groups[0]],
             (1, 1),
@@ -366,7 +391,14 @@ impl MultiresPass {
         timer: &mut GpuTimer,
     ) {
         for l in (0..t.layout.levels().saturating_sub(1) as usize).rev() {
-            self.level_pass(enc, "vsao_multires_upsample_pass", "upsample", &self.upsample, frame, inputs, t, l, timer);
+            self.level_pass(
+                enc,
+                Kernel { label: "vsao_multires_upsample_pass", stage: Stage::Upsample, pipeline: &self.upsample },
+                [frame, inputs],
+                t,
+                l,
+                timer,
+            );
         }
     }
 
@@ -383,7 +415,14 @@ impl MultiresPass {
         if t.layout.levels() > 1 {
             return;
         }
-        self.level_pass(enc, "vsao_multires_gather_pass", "gather", &self.gather, frame, inputs, t, 0, timer);
+        self.level_pass(
+            enc,
+            Kernel { label: "vsao_multires_gather_pass", stage: Stage::Gather, pipeline: &self.gather },
+            [frame, inputs],
+            t,
+            0,
+            timer,
+        );
     }
 }
 

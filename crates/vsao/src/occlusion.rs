@@ -9,7 +9,7 @@ use crate::gpu::{
     compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext,
 };
 use crate::settings::{Estimator, Traversal};
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -266,35 +266,32 @@ impl OcclusionPass {
     }
 
     /// Records occlusion for every pixel (`vsao-full`), with variant `v` (prepared).
-    #[allow(clippy::too_many_arguments)]
+    /// `groups` are the frame's, the grid's ([`OcclusionPass::slab_layout`]) and the inputs'.
     pub fn record_full(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         v: Variant,
-        frame: &wgpu::BindGroup,
-        slabs: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        groups: [&wgpu::BindGroup; 3],
         size: (u32, u32),
         timer: &mut GpuTimer,
     ) {
         let pipeline = &self.prepared(v).full;
-        per_pixel_pass(encoder, "vsao_occlusion_full_pass", "occlusion", pipeline, &[frame, slabs, inputs], size, timer);
+        per_pixel_pass(encoder, "vsao_occlusion_full_pass", Stage::Occlusion, pipeline, &groups, size, timer);
     }
 
     /// Records occlusion at the marked texels of every level, coarsest first (`vsao`, §7.2).
-    #[allow(clippy::too_many_arguments)]
+    /// `groups` as for [`OcclusionPass::record_full`].
     pub fn record_levels(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         v: Variant,
-        frame: &wgpu::BindGroup,
-        slabs: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        groups: [&wgpu::BindGroup; 3],
         multires: &crate::multires::MultiresTargets,
         timer: &mut GpuTimer,
     ) {
+        let [frame, slabs, inputs] = groups;
         for l in (0..multires.layout.levels() as usize).rev() {
-            let timestamp_writes = timer.compute(encoder, "occlusion");
+            let timestamp_writes = timer.compute(encoder, Stage::Occlusion);
             let mut pass =
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_occlusion_level_pass"), timestamp_writes });
             pass.set_pipeline(&self.prepared(v).level);

@@ -19,7 +19,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 /// Most pyramid levels: cells of up to 32 × 32 pixels. A segment of the AO radius seldom spans
 /// more on screen, and coarser cells would almost never be empty at the segment's depths.
@@ -169,7 +169,7 @@ impl PyramidPass {
         for (l, group) in targets.groups.iter().enumerate() {
             let size = targets.layout.sizes[l];
             let pipeline = if l == 0 { &self.reduce_grid } else { &self.reduce_pyramid };
-            per_pixel_pass(encoder, "vsao_pyramid_reduce_pass", "pyramid", pipeline, &[frame, slabs, group], size, timer);
+            per_pixel_pass(encoder, "vsao_pyramid_reduce_pass", Stage::Pyramid, pipeline, &[frame, slabs, group], size, timer);
         }
     }
 }

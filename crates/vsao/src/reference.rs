@@ -29,7 +29,7 @@ use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use crate::camera::View;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::image_io::AoImage;
 use crate::sampling::{cosine_direction, pixel_jitter, tangent_frame};
 use crate::scene::Mesh;
@@ -159,10 +159,10 @@ impl RayScene {
     /// is called with the number of rows finished.
     pub fn render(&self, view: &View, spp: u32, radius: f32, seed: u32, progress: &(dyn Fn(usize) + Sync)) -> Result<ReferenceImage> {
         if !(1..=MAX_SPP).contains(&spp) {
-            return Err(Error::Setting(format!("`spp` {spp} is outside [1, {MAX_SPP}]")));
+            return Err(Error::invalid(Param::Spp, format!("{spp} is outside [1, {MAX_SPP}]")));
         }
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(Error::Setting(format!("`radius` {radius} must be a finite number > 0")));
+            return Err(Error::invalid(Param::Radius, format!("{radius} must be a finite number > 0")));
         }
         let (w, h) = (view.width, view.height);
         let world_from_view = view.view_from_world.inverse();

@@ -24,7 +24,7 @@
 
 use crate::error::{Error, Result};
 use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, texture_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 /// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
 /// VBAO's thickness of a depth sample when `thickness` is not set, as a fraction of the radius;
@@ -96,7 +96,7 @@ impl ScreenSpacePass {
 
     /// Records SSAO for every pixel; timed as the occlusion stage.
     pub fn record_ssao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
-        per_pixel_pass(encoder, "vsao_ssao_pass", "occlusion", &self.ssao, &groups, size, timer);
+        per_pixel_pass(encoder, "vsao_ssao_pass", Stage::Occlusion, &self.ssao, &groups, size, timer);
     }
 
     /// Rebuilds the VBAO pipeline with other sample counts.
@@ -120,7 +120,7 @@ impl ScreenSpacePass {
         timer: &mut GpuTimer,
     ) {
         let pipeline = if two_layers { &self.vbao_2layer } else { &self.vbao };
-        per_pixel_pass(encoder, "vsao_vbao_pass", "occlusion", pipeline, &groups, size, timer);
+        per_pixel_pass(encoder, "vsao_vbao_pass", Stage::Occlusion, pipeline, &groups, size, timer);
     }
 
     /// Group 2 of the VBAO pipelines over `depth` (`R32Float`).
@@ -135,7 +135,7 @@ impl ScreenSpacePass {
 
     /// Records GTAO for every pixel; timed as the occlusion stage.
     pub fn record_gtao(&self, encoder: &mut wgpu::CommandEncoder, groups: [&wgpu::BindGroup; 2], size: (u32, u32), timer: &mut GpuTimer) {
-        per_pixel_pass(encoder, "vsao_gtao_pass", "occlusion", &self.gtao, &groups, size, timer);
+        per_pixel_pass(encoder, "vsao_gtao_pass", Stage::Occlusion, &self.gtao, &groups, size, timer);
     }
 }
 

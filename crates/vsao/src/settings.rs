@@ -1,7 +1,8 @@
 //! User settings: one struct with `Default` and named presets, validated with messages that give
 //! the accepted range.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
+use crate::screen_space::{GtaoConstants, VbaoConstants};
 
 /// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most a grid is
 /// split into (one storage buffer per slab; see [`crate::voxelize`]).
@@ -21,17 +22,28 @@ pub const MAX_DENOISE: u32 = 4;
 /// Most multiresolution levels: level 7 is 1/128 of the image a side.
 pub const MAX_LEVELS: u32 = 8;
 
+/// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
+/// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
+/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]). Measured at 512², radius 25% of the diagonal, the defaults,
+/// against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on the default scene,
+/// 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the paper's smooth
+/// transition between levels, at no measurable cost in error.
+pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
+
 /// Where the depth bins go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum DepthRange {
     /// Between the camera's near and far planes, as the paper does (§3).
     Camera,
     /// Between the nearest and farthest view depth of the scene's bounding box (clamped to the
     /// camera's near and far): the same bin count, more of it on the geometry.
+    #[cfg_attr(feature = "clap", value(name = "scene", alias = "fit"))]
     FitScene,
     /// Between the nearest and farthest depth the (guard-banded) view sees, widened by the radius,
     /// within the scene's fit: found on the GPU each frame ([`crate::depth_fit`]). In an interior
     /// the view sees a fraction of, the bins go where the samples are.
+    #[cfg_attr(feature = "clap", value(name = "view"))]
     FitView,
 }
 
@@ -41,7 +53,7 @@ impl DepthRange {
             "view" => Ok(DepthRange::FitView),
             "scene" | "fit" => Ok(DepthRange::FitScene),
             "camera" => Ok(DepthRange::Camera),
-            _ => Err(Error::Setting(format!("`depth_range` {s}: expected view, scene or camera"))),
+            _ => Err(Error::invalid(Param::DepthRange, format!("{s}: expected view, scene or camera"))),
         }
     }
     pub fn name(&self) -> &'static str {
@@ -55,6 +67,7 @@ impl DepthRange {
 
 /// How the voxelization pass fills the grid; both give the same grid bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Voxelizer {
     /// Eisemann & Décoret's mask: each fragment XORs ones from its bin to the far plane, up to
     /// bins/32 atomics per fragment.
@@ -64,8 +77,25 @@ pub enum Voxelizer {
     Parity,
 }
 
+impl Voxelizer {
+    pub fn parse(s: &str) -> Result<Voxelizer> {
+        match s {
+            "parity" => Ok(Voxelizer::Parity),
+            "mask" => Ok(Voxelizer::Mask),
+            _ => Err(Error::invalid(Param::Voxelizer, format!("{s}: expected parity or mask"))),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Voxelizer::Parity => "parity",
+            Voxelizer::Mask => "mask",
+        }
+    }
+}
+
 /// How the occlusion pass tests a sample direction (see docs/estimator.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Traversal {
     /// The whole segment from the shaded point to R, through every voxel column it crosses
     /// (coarse to fine over the column pyramid): blocked exactly when it passes through an
@@ -81,7 +111,7 @@ impl Traversal {
         match s {
             "exact" => Ok(Traversal::Exact),
             "steps" => Ok(Traversal::Steps),
-            _ => Err(Error::Setting(format!("`traversal` {s}: expected exact or steps"))),
+            _ => Err(Error::invalid(Param::Traversal, format!("{s}: expected exact or steps"))),
         }
     }
     pub fn name(&self) -> &'static str {
@@ -94,12 +124,76 @@ impl Traversal {
 
 /// How an occupied voxel found by a sample turns into occlusion (see docs/estimator.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Estimator {
     /// The area form of the rendering equation over the voxel's faces (eq. 1–8), normalised to
     /// be consistent with ray-traced AO.
     Area,
     /// Binary visibility: AO = 1 − hits / samples.
     Visibility,
+}
+
+impl Estimator {
+    pub fn parse(s: &str) -> Result<Estimator> {
+        match s {
+            "area" => Ok(Estimator::Area),
+            "visibility" => Ok(Estimator::Visibility),
+            _ => Err(Error::invalid(Param::Estimator, format!("{s}: expected area or visibility"))),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Estimator::Area => "area",
+            Estimator::Visibility => "visibility",
+        }
+    }
+}
+
+/// A named starting point for [`Settings`] ([`Settings::preset`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Preset {
+    /// [`Settings::low`].
+    Low,
+    /// [`Settings::medium`].
+    Medium,
+    /// [`Settings::high`], the default.
+    High,
+    /// [`Settings::ultra`].
+    Ultra,
+    /// [`Settings::paper`].
+    Paper,
+}
+
+impl Preset {
+    pub const ALL: [Preset; 5] = [Preset::Low, Preset::Medium, Preset::High, Preset::Ultra, Preset::Paper];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Preset::Low => "low",
+            Preset::Medium => "medium",
+            Preset::High => "high",
+            Preset::Ultra => "ultra",
+            Preset::Paper => "paper",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Preset> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| Error::invalid(Param::Preset, format!("{s}: expected one of low, medium, high, ultra, paper")))
+    }
+
+    pub fn settings(&self) -> Settings {
+        match self {
+            Preset::Low => Settings::low(),
+            Preset::Medium => Settings::medium(),
+            Preset::High => Settings::high(),
+            Preset::Ultra => Settings::ultra(),
+            Preset::Paper => Settings::paper(),
+        }
+    }
 }
 
 /// Everything that shapes a VSAO image.
@@ -144,6 +238,13 @@ pub struct Settings {
     /// takes the default rule: 2 bins, one point step, or the surface's depth change to the next
     /// pixel, whichever is most. Closed and nearly closed meshes are voxelized solid.
     pub thickness: Option<f32>,
+    /// Weight of the coarse result blended into the marked texels of the finer level, [0, 1]
+    /// (method `vsao`, §7.2; see [`DEFAULT_COARSE_BLEND`]).
+    pub coarse_blend: f32,
+    /// Method `gtao`'s constants: XeGTAO's defaults unless set.
+    pub gtao: GtaoConstants,
+    /// Methods `vbao` and `vbao-2layer`'s sample counts.
+    pub vbao: VbaoConstants,
 }
 
 impl Default for Settings {
@@ -181,6 +282,9 @@ impl Settings {
             denoise: 0,
             guard_band: Some(0.0),
             thickness: None,
+            coarse_blend: DEFAULT_COARSE_BLEND,
+            gtao: GtaoConstants::default(),
+            vbao: VbaoConstants::default(),
         }
     }
     /// Fast: 128 bins, 6 directions, exact traversal, two denoise passes, the guard band's rule.
@@ -223,14 +327,7 @@ impl Settings {
     /// assert!(vsao::Settings::preset("max").is_err());
     /// ```
     pub fn preset(name: &str) -> Result<Settings> {
-        Ok(match name {
-            "low" => Settings::low(),
-            "medium" => Settings::medium(),
-            "high" => Settings::high(),
-            "ultra" => Settings::ultra(),
-            "paper" => Settings::paper(),
-            _ => return Err(Error::Setting(format!("`preset` {name}: expected one of low, medium, high, ultra, paper"))),
-        })
+        Ok(Preset::parse(name)?.settings())
     }
 
     /// How directions are tested, for reports: "exact traversal" or "N point steps".
@@ -244,35 +341,40 @@ impl Settings {
     pub fn validate(&self) -> Result<()> {
         validate_bins(self.bins)?;
         if !(1..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(Error::Setting(format!("`samples` {} is outside [1, {MAX_SAMPLES}]", self.samples)));
+            return Err(Error::invalid(Param::Samples, format!("{} is outside [1, {MAX_SAMPLES}]", self.samples)));
         }
         if !(1..=MAX_STEPS).contains(&self.steps) {
-            return Err(Error::Setting(format!("`steps` {} is outside [1, {MAX_STEPS}]", self.steps)));
+            return Err(Error::invalid(Param::Steps, format!("{} is outside [1, {MAX_STEPS}]", self.steps)));
         }
         if !(self.radius.is_finite() && self.radius > 0.0) {
-            return Err(Error::Setting(format!("`radius` {} must be a finite number > 0", self.radius)));
+            return Err(Error::invalid(Param::Radius, format!("{} must be a finite number > 0", self.radius)));
         }
         if !(1..=MAX_LEVELS).contains(&self.levels) {
-            return Err(Error::Setting(format!("`levels` {} is outside [1, {MAX_LEVELS}]", self.levels)));
+            return Err(Error::invalid(Param::Levels, format!("{} is outside [1, {MAX_LEVELS}]", self.levels)));
         }
         if let Some(g) = self.guard_band {
             if !(0.0..=MAX_GUARD_BAND).contains(&g) {
-                return Err(Error::Setting(format!("`guard_band` {g} is outside [0, {MAX_GUARD_BAND}]")));
+                return Err(Error::invalid(Param::GuardBand, format!("{g} is outside [0, {MAX_GUARD_BAND}]")));
             }
         }
         if let Some(t) = self.thickness {
             if !(t.is_finite() && t > 0.0) {
-                return Err(Error::Setting(format!("`thickness` {t} must be a finite number > 0")));
+                return Err(Error::invalid(Param::Thickness, format!("{t} must be a finite number > 0")));
             }
         }
         if self.denoise > MAX_DENOISE {
-            return Err(Error::Setting(format!("`denoise` {} is outside [0, {MAX_DENOISE}]", self.denoise)));
+            return Err(Error::invalid(Param::Denoise, format!("{} is outside [0, {MAX_DENOISE}]", self.denoise)));
         }
-        for (flag, v) in [("`curvature_threshold`", self.curvature_threshold), ("`depth_threshold`", self.depth_threshold)] {
+        for (param, v) in [(Param::CurvatureThreshold, self.curvature_threshold), (Param::DepthThreshold, self.depth_threshold)] {
             if !(0.0..=1.0).contains(&v) {
-                return Err(Error::Setting(format!("{flag} {v} is outside [0, 1]")));
+                return Err(Error::invalid(param, format!("{v} is outside [0, 1]")));
             }
         }
+        if !(0.0..=1.0).contains(&self.coarse_blend) {
+            return Err(Error::invalid(Param::CoarseBlend, format!("{} is outside [0, 1]", self.coarse_blend)));
+        }
+        self.gtao.validate()?;
+        self.vbao.validate()?;
         Ok(())
     }
 }
@@ -311,7 +413,7 @@ pub fn auto_guard_band(view: &crate::camera::View, bounds: &crate::scene::Bounds
 /// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
 pub fn validate_bins(bins: u32) -> Result<()> {
     if !(MIN_BINS..=MAX_BINS).contains(&bins) || bins % 32 != 0 {
-        return Err(Error::Setting(format!("`bins` {bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
+        return Err(Error::invalid(Param::Bins, format!("{bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
     }
     Ok(())
 }

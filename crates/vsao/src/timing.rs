@@ -6,30 +6,82 @@ use std::collections::BTreeMap;
 use crate::error::Result;
 use crate::gpu::GpuContext;
 
-/// The stages in pipeline order: the paper's (§8 table), with the column pyramid of the exact
-/// traversal after the voxelization and the denoiser at the end. Stats and benchmarks report
-/// exactly these.
-pub const STAGES: [&str; 9] = ["gbuffer", "voxelize", "pyramid", "curvature", "refine", "occlusion", "upsample", "gather", "denoise"];
+/// A stage of the frame, in pipeline order: the paper's (§8 table), with the view's depth fit
+/// after the G-buffer, the column pyramid of the exact traversal after the voxelization and the
+/// denoiser at the end. The timer sums each pass's time into its stage; stats, benchmarks, the
+/// viewer's HUD and GPU captures (a debug group a stage) name them so.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    GBuffer,
+    /// The bins fitted to what the view sees ([`crate::depth_fit`]).
+    DepthFit,
+    Voxelize,
+    Pyramid,
+    Curvature,
+    Refine,
+    Occlusion,
+    Upsample,
+    Gather,
+    Denoise,
+}
+
+impl Stage {
+    /// Every stage, in pipeline order.
+    pub const ALL: [Stage; 10] = [
+        Stage::GBuffer,
+        Stage::DepthFit,
+        Stage::Voxelize,
+        Stage::Pyramid,
+        Stage::Curvature,
+        Stage::Refine,
+        Stage::Occlusion,
+        Stage::Upsample,
+        Stage::Gather,
+        Stage::Denoise,
+    ];
+
+    /// The stage's name in stats, JSON and debug groups.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::GBuffer => "gbuffer",
+            Stage::DepthFit => "depth_fit",
+            Stage::Voxelize => "voxelize",
+            Stage::Pyramid => "pyramid",
+            Stage::Curvature => "curvature",
+            Stage::Refine => "refine",
+            Stage::Occlusion => "occlusion",
+            Stage::Upsample => "upsample",
+            Stage::Gather => "gather",
+            Stage::Denoise => "denoise",
+        }
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Per-stage GPU times in milliseconds, or `None` when the adapter has no timestamp queries.
 /// Stages that did not run are 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageTimings {
-    pub ms: Option<BTreeMap<&'static str, f64>>,
+    pub ms: Option<BTreeMap<Stage, f64>>,
 }
 
 impl StageTimings {
     pub fn total_ms(&self) -> Option<f64> {
         self.ms.as_ref().map(|m| m.values().sum())
     }
-    pub fn stage_ms(&self, stage: &str) -> Option<f64> {
-        self.ms.as_ref().map(|m| m.get(stage).copied().unwrap_or(0.0))
+    pub fn stage_ms(&self, stage: Stage) -> Option<f64> {
+        self.ms.as_ref().map(|m| m.get(&stage).copied().unwrap_or(0.0))
     }
     /// `{"gbuffer": ms, …, "total": ms}`, with `null`s when timings are unavailable.
     pub fn to_json(&self) -> serde_json::Value {
         let mut obj = serde_json::Map::new();
-        for s in STAGES {
-            obj.insert(s.into(), self.stage_ms(s).map_or(serde_json::Value::Null, Into::into));
+        for s in Stage::ALL {
+            obj.insert(s.name().into(), self.stage_ms(s).map_or(serde_json::Value::Null, Into::into));
         }
         obj.insert("total".into(), self.total_ms().map_or(serde_json::Value::Null, Into::into));
         serde_json::Value::Object(obj)
@@ -39,7 +91,7 @@ impl StageTimings {
 /// Hands out timestamp-query slots to passes and reads them back per stage.
 pub struct GpuTimer {
     queries: Option<(wgpu::QuerySet, wgpu::Buffer)>,
-    stages: Vec<&'static str>,
+    stages: Vec<Stage>,
     capacity: u32,
     /// Timestamps written on the encoder around each pass (`TIMESTAMP_QUERY_INSIDE_ENCODERS`)
     /// rather than by the pass itself: see [`GpuTimer::compute`].
@@ -60,7 +112,7 @@ pub struct GpuTimer {
 /// holds, and how far its mapping has got.
 struct RingSlot {
     buffer: wgpu::Buffer,
-    stages: Vec<&'static str>,
+    stages: Vec<Stage>,
     state: SlotState,
 }
 
@@ -74,8 +126,8 @@ enum SlotState {
 }
 
 /// Resolved timestamps (a start and an end per pass, in `stages`' order) summed per stage.
-fn per_stage(ctx: &GpuContext, stages: &[&'static str], resolved: &[u8]) -> StageTimings {
-    let mut ms: BTreeMap<&'static str, f64> = STAGES.iter().map(|&s| (s, 0.0)).collect();
+fn per_stage(ctx: &GpuContext, stages: &[Stage], resolved: &[u8]) -> StageTimings {
+    let mut ms: BTreeMap<Stage, f64> = Stage::ALL.iter().map(|&s| (s, 0.0)).collect();
     let ticks: &[u64] = bytemuck::cast_slice(&resolved[..16 * stages.len()]);
     let period_ns = ctx.queue.get_timestamp_period() as f64;
     for (k, stage) in stages.iter().enumerate() {
@@ -193,8 +245,7 @@ impl GpuTimer {
         self.stages.clear();
     }
 
-    fn slot(&mut self, stage: &'static str) -> Option<u32> {
-        debug_assert!(STAGES.contains(&stage), "unknown stage {stage}");
+    fn slot(&mut self, stage: Stage) -> Option<u32> {
         if !self.enabled || self.stages.len() as u32 >= self.capacity {
             return None;
         }
@@ -208,19 +259,19 @@ impl GpuTimer {
     /// [`GpuTimer::end`] once the pass is over. The encoder's timestamps are preferred because a
     /// pass's start timestamp is a top-of-pipe write, which lavapipe takes whenever it next flushes
     /// (often after the pass's work), while an encoder timestamp waits for the work before it.
-    pub fn compute(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    pub fn compute(&mut self, encoder: &mut wgpu::CommandEncoder, stage: Stage) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
         let (query_set, i) = self.start(encoder, stage)?;
         Some(wgpu::ComputePassTimestampWrites { query_set, beginning_of_pass_write_index: Some(i), end_of_pass_write_index: Some(i + 1) })
     }
 
     /// As [`GpuTimer::compute`], for a render pass.
-    pub fn render(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+    pub fn render(&mut self, encoder: &mut wgpu::CommandEncoder, stage: Stage) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
         let (query_set, i) = self.start(encoder, stage)?;
         Some(wgpu::RenderPassTimestampWrites { query_set, beginning_of_pass_write_index: Some(i), end_of_pass_write_index: Some(i + 1) })
     }
 
     /// The slot for the pass's own writes, or `None` when the start went on the encoder.
-    fn start(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
+    fn start(&mut self, encoder: &mut wgpu::CommandEncoder, stage: Stage) -> Option<(&wgpu::QuerySet, u32)> {
         let i = self.slot(stage)?;
         let (set, _) = self.queries.as_ref()?;
         if self.in_encoder {

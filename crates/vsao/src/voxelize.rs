@@ -94,7 +94,7 @@ use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pa
 use crate::scene::{Bounds, Component, ComponentCounts, Mesh};
 pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
 use crate::settings::{validate_bins, Voxelizer};
-use crate::timing::GpuTimer;
+use crate::timing::{GpuTimer, Stage};
 
 /// The most slabs a shader binds (1024 bins).
 pub const MAX_SLABS: u32 = 8;
@@ -846,7 +846,7 @@ impl VoxelizePass {
                       entry: Entry,
                       group: &wgpu::BindGroup,
                       range: std::ops::Range<u32>| {
-            let timestamp_writes = timer.render(encoder, "voxelize");
+            let timestamp_writes = timer.render(encoder, Stage::Voxelize);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("vsao_voxelize_raster_pass"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -900,7 +900,7 @@ impl VoxelizePass {
         if !direct.is_empty() {
             raster(encoder, timer, pipeline, slabs, direct);
             if variant == Voxelizer::Parity {
-                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
+                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", Stage::Voxelize, &self.resolve, &[frame, slabs], size, timer);
             }
         }
         if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
@@ -915,7 +915,7 @@ impl VoxelizePass {
                     continue;
                 }
                 raster(encoder, timer, Entry::Parity, &scratch.as_slabs, layer.range.clone());
-                let timestamp_writes = timer.compute(encoder, "voxelize");
+                let timestamp_writes = timer.compute(encoder, Stage::Voxelize);
                 let mut pass =
                     encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_union_pass"), timestamp_writes });
                 pass.set_pipeline(if layer.clip { &self.resolve_union_clip } else { &self.resolve_union });

@@ -52,8 +52,7 @@ fn gtao_horizon_integral_follows_the_half_space_closed_form() {
     // slice run from the floor up to the horizon), so with XeGTAO's heuristics off and many slices
     // and steps, GTAO must reach the closed form; with the defaults it must be close.
     let mut r = common::renderer();
-    let s = Settings { radius: 2.0, ..Settings::paper() };
-    r.set_gtao_constants(GtaoConstants::exact(32, 32)).unwrap();
+    let s = Settings { radius: 2.0, gtao: GtaoConstants::exact(32, 32), ..Settings::paper() };
     for common::FloorMean { d, mean, expected, .. } in common::wall_floor_means(&mut r, &s, Method::Gtao) {
         eprintln!("d = {d}: GTAO (exact) {mean:.4}, closed form {expected:.4}");
         // Stated tolerance: 0.02 (measured 0.0083 at most), for horizon taps rounded to pixel
@@ -72,15 +71,14 @@ fn gtao_horizon_integral_follows_the_half_space_closed_form() {
 #[test]
 fn gtao_at_xegtaos_defaults_is_its_cpu_model() {
     let mut r = common::renderer();
-    let s = Settings { radius: 2.0, ..Settings::paper() };
     let c = GtaoConstants::default();
-    r.set_gtao_constants(c).unwrap();
+    let s = Settings { radius: 2.0, gtao: c, ..Settings::paper() };
     for (scene, size) in [("wall", 128), ("default", 128)] {
         let scene = builtin(scene).unwrap();
         let view = View::new(scene.camera.unwrap(), size, size);
         let ao = render(&mut r, &scene.mesh, &view, &s, Method::Gtao);
-        let depth = r.read_depth().unwrap();
-        let normals = r.read_normals().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
+        let normals = r.last_frame().read_normals().unwrap();
         let model = gtao_model(&view, &depth.value, &normals, s.radius, s.seed, c);
         let (mut n, mut close, mut sum_gpu, mut sum_model, mut worst) = (0usize, 0usize, 0.0f64, 0.0f64, 0.0f32);
         for ((&got, &want), _) in ao.value.iter().zip(&model).zip(&depth.covered).filter(|(_, &c)| c) {
@@ -197,11 +195,14 @@ fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u
 #[test]
 fn bad_gtao_constants_are_refused() {
     let mut r = common::renderer();
+    let scene = builtin("sphere").unwrap();
+    let geometry = vsao::SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    let view = View::new(scene.camera.unwrap(), 16, 16);
     for c in [GtaoConstants { slices: 0, ..Default::default() }, GtaoConstants { falloff_range: f32::NAN, ..Default::default() }] {
-        let e = r.set_gtao_constants(c).unwrap_err();
+        let s = Settings { gtao: c, ..Settings::paper() };
+        let e = r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Gtao)).unwrap_err();
         assert!(matches!(e, vsao::Error::Setting(_)), "{e}");
     }
-    assert_eq!(r.gtao_constants(), GtaoConstants::default());
 }
 
 #[test]
@@ -218,7 +219,7 @@ fn a_wall_far_behind_a_pillar_stays_unoccluded() {
     let s = Settings { radius: 0.6, samples: 64, ..Settings::paper() };
     for method in [Method::VsaoFull, Method::Ssao] {
         let ao = render(&mut r, &mesh, &view, &s, method);
-        let depth = r.read_depth().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
         let wall: Vec<f32> = (0..128 * 128).filter(|&i| (depth.value[i] - 8.0).abs() < 1e-3).map(|i| ao.value[i]).collect();
         let mean = wall.iter().sum::<f32>() / wall.len() as f32;
         eprintln!("{}: wall mean {mean:.4} over {} pixels", method.name(), wall.len());
@@ -233,8 +234,8 @@ fn vbao_follows_the_half_space_closed_form() {
     // sector integral must reach the closed form (measured within 0.006); with the defaults (4 × 4)
     // its sparse samples miss part of the wall.
     let mut r = common::renderer();
-    let s = Settings { radius: 2.0, thickness: Some(100.0), ..Settings::paper() };
-    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 32, steps: 32 }).unwrap();
+    let vbao = vsao::screen_space::VbaoConstants { slices: 32, steps: 32 };
+    let s = Settings { radius: 2.0, thickness: Some(100.0), vbao, ..Settings::paper() };
     // Two layers: the wall's back is nearer than the gap (the thickness) behind its front, so
     // there is no second layer in front of the floor, and the same closed form holds.
     for method in [Method::Vbao, Method::Vbao2Layer] {
@@ -244,7 +245,7 @@ fn vbao_follows_the_half_space_closed_form() {
             assert!((mean - expected).abs() < 0.02, "d = {d}: {} {mean:.4}, closed form {expected:.4}", method.name());
         }
     }
-    assert!(r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }).is_err());
+    assert!(Settings { vbao: vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }, ..s }.validate().is_err());
 }
 
 /// Wall pixels (view depth 8) beside the thin pillar, within R of it sideways.
@@ -275,7 +276,7 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     let mut bias = Vec::new();
     for method in [Method::VsaoFull, Method::Ssao] {
         let ao = render(&mut r, &mesh, &view, &s, method);
-        let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
+        let band = wall_beside_pillar(&view, &r.last_frame().read_depth().unwrap());
         assert!(band.len() > 500, "only {} wall pixels beside the pillar", band.len());
         let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
         eprintln!("{}: mean(AO - reference) beside the pillar {b:+.4} over {} pixels", method.name(), band.len());
@@ -288,7 +289,7 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // directions (each pixel's σ at most sqrt(v(1 − v)/12)).
     let d = Settings { radius: 1.0, ..Settings::default() };
     let ao = render(&mut r, &mesh, &view, &d, Method::Vsao);
-    let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
+    let band = wall_beside_pillar(&view, &r.last_frame().read_depth().unwrap());
     let n = band.len() as f32;
     let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / n;
     let var: f32 = band.iter().map(|&i| reference.value[i] * (1.0 - reference.value[i]) / d.samples as f32).sum();
@@ -299,10 +300,9 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // VBAO with the pillar's true thickness (0.25) and many samples sees what is behind it, as VSAO
     // does: within 0.03 of the reference, against SSAO's darkening (measured +0.023: a sector is
     // marked only when the pillar covers its centre, so the thin pillar's edges count open).
-    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();
-    let sv = Settings { thickness: Some(0.25), ..s };
+    let sv = Settings { thickness: Some(0.25), vbao: vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }, ..s };
     let ao = render(&mut r, &mesh, &view, &sv, Method::Vbao);
-    let band = wall_beside_pillar(&view, &r.read_depth().unwrap());
+    let band = wall_beside_pillar(&view, &r.last_frame().read_depth().unwrap());
     let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
     eprintln!("vbao (16 × 16, thickness 0.25): mean(AO - reference) beside the pillar {b:+.4}");
     assert!(b.abs() < 0.03, "vbao is off the reference by {b} beside the pillar");
@@ -331,15 +331,15 @@ fn a_hidden_occluder_is_seen_by_the_second_layer() {
     let cam = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
     let (w, h) = (160u32, 160u32);
     let view = View::new(cam, w, h);
-    let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: Some(0.0), ..Settings::default() };
+    let vbao = vsao::screen_space::VbaoConstants { slices: 16, steps: 16 };
+    let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: Some(0.0), vbao, ..Settings::default() };
     let rs = vsao::reference::RayScene::new(&mesh).unwrap();
     let reference = rs.render(&view, 256, s.radius, 1, &|_| {}).unwrap().ao;
-    r.set_vbao_constants(vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }).unwrap();
     // The plate is over 2 from the region, beyond R: the reference is the same without it.
     let mut off = Vec::new();
     for (method, m) in [(Method::Vbao, &mesh), (Method::Vbao2Layer, &mesh), (Method::Vbao, &visible), (Method::VsaoFull, &mesh)] {
         let ao = render(&mut r, m, &view, &s, method);
-        let depth = r.read_depth().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
         let world_from_view = view.view_from_world.inverse();
         // Floor points 0.1 to 0.65 from the box's face, beside it.
         let region: Vec<usize> = (0..(w * h) as usize)

@@ -106,10 +106,12 @@ fn draws_as_engines_hold_them_give_the_meshs_image() {
     let mine = SceneGeometry::upload_plain(&ctx, &mesh).unwrap();
     let theirs = SceneGeometry::from_draws(&ctx, as_draws(&ctx, &p), mesh.bounds()).unwrap();
     for method in [Method::Vsao, Method::VsaoFull, Method::Gtao] {
-        r.render(&mine, &view, &settings, method).unwrap();
-        let (want_ao, want_n, (want_grid, _)) = (r.read_ao().unwrap(), r.read_normals().unwrap(), r.read_voxels().unwrap());
-        let stats = r.render(&theirs, &view, &settings, method).unwrap();
-        let (got_ao, got_n, (got_grid, _)) = (r.read_ao().unwrap(), r.read_normals().unwrap(), r.read_voxels().unwrap());
+        r.render(&vsao::FrameInput::new(&mine, &view, &settings, method)).unwrap();
+        let (want_ao, want_n, (want_grid, _)) =
+            (r.last_frame().read_ao().unwrap(), r.last_frame().read_normals().unwrap(), r.last_frame().read_voxels().unwrap());
+        let stats = r.render(&vsao::FrameInput::new(&theirs, &view, &settings, method)).unwrap();
+        let (got_ao, got_n, (got_grid, _)) =
+            (r.last_frame().read_ao().unwrap(), r.last_frame().read_normals().unwrap(), r.last_frame().read_voxels().unwrap());
         assert_eq!(got_n, want_n, "{}: the G-buffer's normals (the non-uniform scale's through the normals' matrix)", method.name());
         assert_eq!(got_ao, want_ao, "{}: the AO", method.name());
         if method.uses_voxels() {
@@ -118,7 +120,7 @@ fn draws_as_engines_hold_them_give_the_meshs_image() {
         }
     }
     // Something is there to compare: the boxes occlude the floor around them.
-    let ao = r.read_ao().unwrap();
+    let ao = r.last_frame().read_ao().unwrap();
     assert!(ao.value.iter().zip(&ao.covered).any(|(&v, &c)| c && v < 0.7));
 }
 
@@ -145,15 +147,15 @@ fn a_sheet_draw_is_voxelized_as_a_meshs_sheet() {
         sheet,
     };
     let uploaded = SceneGeometry::upload(&ctx, &mesh).unwrap();
-    let s = r.render(&uploaded, &view, &settings, Method::VsaoFull).unwrap();
+    let s = r.render(&vsao::FrameInput::new(&uploaded, &view, &settings, Method::VsaoFull)).unwrap();
     assert_eq!((s.voxels.components.closed, s.voxels.components.open), (1, 1), "the mesh: a closed box and an open sheet");
-    let (want, _) = r.read_voxels().unwrap();
-    let want_ao = r.read_ao().unwrap();
+    let (want, _) = r.last_frame().read_voxels().unwrap();
+    let want_ao = r.last_frame().read_ao().unwrap();
     let draws = SceneGeometry::from_draws(&ctx, vec![draw(&cube, false), draw(&plane, true)], mesh.bounds()).unwrap();
-    r.render(&draws, &view, &settings, Method::VsaoFull).unwrap();
-    let (got, _) = r.read_voxels().unwrap();
+    r.render(&vsao::FrameInput::new(&draws, &view, &settings, Method::VsaoFull)).unwrap();
+    let (got, _) = r.last_frame().read_voxels().unwrap();
     assert_eq!(got, want, "the same grid");
-    assert_eq!(r.read_ao().unwrap(), want_ao);
+    assert_eq!(r.last_frame().read_ao().unwrap(), want_ao);
     // The sheet has a shell: some column holds bins behind the plane alone.
     assert!(got.iter().any(|&w| w != 0));
 }

@@ -3,6 +3,8 @@
 //! caller's error handlers alone.
 
 mod common;
+#[path = "../examples/embed/scene.rs"]
+mod embed_scene;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -62,17 +64,17 @@ fn a_device_with_default_limits_renders_every_method() {
 fn a_frame_recorded_into_the_callers_encoder_is_the_rendered_image() {
     let (scene, view) = default_view(80, 60);
     let mut r = Renderer::new(default_limits_context()).unwrap();
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let s = Settings { radius: 1.5, ..Settings::default() };
-    let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
-    r.encode(&mut encoder, &geometry, &view, &s, Method::Vsao).unwrap();
-    r.ctx.queue.submit([encoder.finish()]);
+    let mut encoder = r.context().device.create_command_encoder(&Default::default());
+    r.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+    r.context().queue.submit([encoder.finish()]);
     let out = r.ao_output().expect("an output after a frame");
     assert_eq!((out.texture.width(), out.texture.height(), out.format), (80, 60, wgpu::TextureFormat::R32Float));
     assert!(out.texture.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING));
-    let encoded = read_r32(&r.ctx, out.texture);
-    r.render(&geometry, &view, &s, Method::Vsao).unwrap();
-    let rendered = r.read_ao().unwrap();
+    let encoded = read_r32(r.context(), out.texture);
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+    let rendered = r.last_frame().read_ao().unwrap();
     let expected: Vec<f32> = rendered.value.iter().zip(&rendered.covered).map(|(&v, &c)| if c { v } else { 1.0 }).collect();
     assert_eq!(encoded, expected);
 }
@@ -84,29 +86,59 @@ fn frames_after_the_first_allocate_nothing() {
     let (scene, view) = default_view(64, 48);
     let mut r = Renderer::new(default_limits_context()).unwrap();
     r.set_frame_timing(true);
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let s = Settings { radius: 1.5, ..Settings::default() };
     let mut created = Vec::new();
     let mut timed = None;
     for frame in 0..8 {
         let mut camera = view.camera;
         camera.eye += Vec3::new(0.05 * frame as f32, 0.0, 0.0);
-        let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
-        r.encode(&mut encoder, &geometry, &View::new(camera, view.width, view.height), &s, Method::Vsao).unwrap();
-        r.ctx.queue.submit([encoder.finish()]);
-        created.push(r.ctx.created());
+        let mut encoder = r.context().device.create_command_encoder(&Default::default());
+        r.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &View::new(camera, view.width, view.height), &s, Method::Vsao)).unwrap();
+        r.context().queue.submit([encoder.finish()]);
+        created.push(r.context().created());
         // The engine's own wait between frames (vsao never waits): lets the timestamps arrive.
-        r.ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-        timed = timed.or(r.frame_timings().filter(|_| r.ctx.has_timestamps()));
+        r.context().device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+        timed = timed.or(r.frame_timings().filter(|_| r.context().has_timestamps()));
     }
     assert!(created.windows(2).skip(1).all(|w| w[0] == w[1]), "buffers and textures created after each frame: {created:?}");
-    if r.ctx.has_timestamps() {
+    if r.context().has_timestamps() {
         let t = timed.expect("the timestamps of an earlier frame");
-        assert!(t.stage_ms("occlusion").unwrap() > 0.0, "{t:?}");
+        check_stage_times(&t, &s);
+        // A blocking frame's stages lie within the time from its recording to the end of the
+        // wait for it.
+        let start = std::time::Instant::now();
+        let stats = r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+        let wall = start.elapsed().as_secs_f64() * 1e3;
+        check_stage_times(&stats.timings, &s);
+        let total = stats.timings.total_ms().unwrap();
+        assert!(total <= wall, "the stages' {total:.2} ms exceed the frame's {wall:.2} ms");
     }
 }
 
-/// Several views share one renderer's pipelines: each `ViewState` keeps its own targets and AO
+/// Every stage a `vsao` frame with `s` runs has a time, every other stage 0, and the total is
+/// their sum.
+fn check_stage_times(t: &vsao::timing::StageTimings, s: &Settings) {
+    use vsao::timing::Stage;
+    let ms = t.ms.as_ref().expect("timestamps");
+    assert_eq!(ms.keys().copied().collect::<Vec<_>>(), Stage::ALL.to_vec(), "every stage is reported, in order");
+    for stage in Stage::ALL {
+        // With more than one multiresolution level the last upsampling writes the image and
+        // nothing is gathered.
+        let runs = match stage {
+            Stage::Gather => s.levels == 1,
+            Stage::Upsample => s.levels > 1,
+            Stage::Denoise => s.denoise > 0,
+            _ => true,
+        };
+        let v = t.stage_ms(stage).unwrap();
+        assert!(if runs { v > 0.0 } else { v == 0.0 }, "{stage}: {v} ms, where it {} run", if runs { "does" } else { "does not" });
+    }
+    let sum: f64 = Stage::ALL.iter().map(|&st| t.stage_ms(st).unwrap()).sum();
+    assert!((t.total_ms().unwrap() - sum).abs() < 1e-9);
+}
+
+/// Several views share one renderer's pipelines: each `ViewTargets` keeps its own targets and AO
 /// output, so frames of two views of different sizes, recorded alternately, give each view the
 /// image the renderer's own view renders for it, and after each view's first frame nothing more is
 /// allocated.
@@ -117,26 +149,26 @@ fn views_share_the_renderers_pipelines() {
     camera.eye = Vec3::new(-3.0, 4.0, 6.0);
     let b = View::new(camera, 40, 40);
     let mut r = Renderer::new(default_limits_context()).unwrap();
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let s = Settings { radius: 1.5, ..Settings::default() };
-    let mut states = [vsao::ViewState::new(), vsao::ViewState::new()];
+    let mut states = [vsao::ViewTargets::new(), vsao::ViewTargets::new()];
     let mut created = Vec::new();
     for _ in 0..3 {
         for (state, view) in states.iter_mut().zip([&a, &b]) {
-            let mut encoder = r.ctx.device.create_command_encoder(&Default::default());
-            r.encode_view(state, &mut encoder, &geometry, view, &s, Method::Vsao).unwrap();
-            r.ctx.queue.submit([encoder.finish()]);
+            let mut encoder = r.context().device.create_command_encoder(&Default::default());
+            r.encode_view(state, &mut encoder, &vsao::FrameInput::new(&geometry, view, &s, Method::Vsao)).unwrap();
+            r.context().queue.submit([encoder.finish()]);
         }
-        created.push(r.ctx.created());
+        created.push(r.context().created());
     }
     assert!(created.windows(2).all(|w| w[0] == w[1]), "buffers and textures created after the views' first frames: {created:?}");
     assert!(r.ao_output().is_none(), "the renderer's own view rendered nothing");
     for (state, view) in states.iter().zip([&a, &b]) {
         let out = state.ao_output().expect("the view's output");
         assert_eq!((out.texture.width(), out.texture.height()), (view.width, view.height));
-        let encoded = read_r32(&r.ctx, out.texture);
-        r.render(&geometry, view, &s, Method::Vsao).unwrap();
-        let rendered = r.read_ao().unwrap();
+        let encoded = read_r32(r.context(), out.texture);
+        r.render(&vsao::FrameInput::new(&geometry, view, &s, Method::Vsao)).unwrap();
+        let rendered = r.last_frame().read_ao().unwrap();
         let expected: Vec<f32> = rendered.value.iter().zip(&rendered.covered).map(|(&v, &c)| if c { v } else { 1.0 }).collect();
         assert_eq!(encoded, expected, "{}x{}: the view's own image", view.width, view.height);
     }
@@ -150,7 +182,7 @@ fn long_lists_are_dispatched_in_rows() {
     let mut r = common::renderer();
     let s = Settings { radius: 1.5, levels: 1, ..Settings::default() };
     let whole = common::render_ao(&mut r, &scene.mesh, &view, &s, Method::Vsao);
-    r.set_max_dispatch_groups(2);
+    vsao::testing::set_max_dispatch_groups(&mut r, 2);
     let rows = common::render_ao(&mut r, &scene.mesh, &view, &s, Method::Vsao);
     assert_eq!(whole, rows);
     let covered = whole.covered.iter().filter(|&&c| c).count();
@@ -180,31 +212,39 @@ fn the_callers_error_handler_stays_in_place() {
     assert_eq!(seen.load(Ordering::SeqCst), 1, "the caller's handler saw its error");
 }
 
-/// The embed example (built with the tests) runs headless: a frame loop in its own encoder on a
-/// default-limits device, writing the shaded image.
+/// The embed example (built with the tests) runs headless, a frame loop in its own encoder on a
+/// default-limits device, and its image is vsao's own render of its last view, shaded as its
+/// shading pass shades it, to the grey level.
 #[test]
-fn the_embed_example_runs_headless() {
-    // `cargo test` builds the examples beside the tests, as examples/embed-HASH: the newest is
-    // this build's.
+fn the_embed_example_shows_the_renderers_image() {
+    // `cargo test` builds the examples beside the tests: target/<profile>/examples/embed.
     let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|deps| deps.parent()).unwrap().join("examples");
-    let example = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with("embed-") && e.path().extension().is_none())
-        .max_by_key(|e| e.metadata().and_then(|m| m.modified()).ok())
-        .map(|e| e.path())
-        .unwrap_or_else(|| panic!("no embed example in {} (cargo test builds the examples)", dir.display()));
+    let profile_dir = exe.parent().and_then(|deps| deps.parent()).unwrap();
+    let example = profile_dir.join("examples").join(format!("embed{}", std::env::consts::EXE_SUFFIX));
+    assert!(example.exists(), "no embed example at {} (cargo test builds the examples)", example.display());
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("embed.png");
-    let out = std::process::Command::new(&example).arg(&png).arg("5").output().unwrap();
+    let frames = 5;
+    let out = std::process::Command::new(&example).arg(&png).arg(frames.to_string()).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("5 frames"), "{stdout}");
+    assert!(stdout.contains(&format!("{frames} frames")), "{stdout}");
     let image = vsao::image_io::read_png(&png).unwrap();
-    let mean = image.value.iter().sum::<f32>() / image.value.len() as f32;
-    // The albedo's red, 0.8, darkened where the box meets the floor.
-    assert!(mean > 0.3 && mean < 0.8, "mean shaded value {mean}");
+
+    // The same view, rendered and read back by vsao on a device like the example's.
+    let mut r = Renderer::new(default_limits_context()).unwrap();
+    let geometry = embed_scene::engine_geometry(r.context()).unwrap();
+    let (view, settings) = (embed_scene::view(frames - 1), embed_scene::settings());
+    r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::Vsao)).unwrap();
+    let ao = r.last_frame().read_ao().unwrap();
+    assert_eq!((image.width, image.height), (ao.width, ao.height));
+    let mut worst = 0.0f32;
+    for ((&shown, &v), &covered) in image.value.iter().zip(&ao.value).zip(&ao.covered) {
+        // The AO output is 1 on background; the shading pass writes 8-bit unorm.
+        let expected = (embed_scene::ALBEDO_RED * if covered { v } else { 1.0 } * 255.0).round() / 255.0;
+        worst = worst.max((shown - expected).abs());
+    }
+    assert!(worst <= 1.0 / 255.0 + 1e-6, "the example's image is off vsao's render by {} grey levels", worst * 255.0);
 }
 
 /// `vsao = { default-features = false }` is the GPU core alone: no scene loader, no image codec,
@@ -233,20 +273,20 @@ fn the_guard_band_occludes_but_is_not_shaded() {
     use vsao::multires::MARKED;
     let (scene, view) = default_view(80, 60);
     let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let settings =
         Settings { radius: 3.34, guard_band: Some(0.25), denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
     for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Vbao2Layer] {
         let mut images = Vec::new();
         let mut marked_far = Vec::new();
         for shade_band in [false, true] {
-            r.set_shade_guard_band(shade_band);
-            r.render(&geometry, &view, &settings, method).unwrap();
-            images.push(r.read_ao().unwrap());
+            vsao::testing::set_shade_guard_band(&mut r, shade_band);
+            r.render(&vsao::FrameInput::new(&geometry, &view, &settings, method)).unwrap();
+            images.push(r.last_frame().read_ao().unwrap());
             if method == Method::Vsao {
                 // Level 0 texels more than twice the margin out from the image.
-                let (layout, texels) = r.read_multires().unwrap();
-                let (ox, oy) = r.output_origin();
+                let (layout, texels) = r.last_frame().read_multires().unwrap();
+                let (ox, oy) = r.last_frame().output_origin();
                 let far = 2 * vsao::frame::ACTIVE_MARGIN + 2;
                 let (w, h) = layout.sizes[0];
                 let mut n = 0;
@@ -267,13 +307,13 @@ fn the_guard_band_occludes_but_is_not_shaded() {
             assert!(marked_far[1] > 100, "shading the band computes its texels ({})", marked_far[1]);
         }
     }
-    r.set_shade_guard_band(false);
+    vsao::testing::set_shade_guard_band(&mut r, false);
     // And the band still occludes: without it the image is lighter (the default scene's walls
     // reach past the image's edges).
-    r.render(&geometry, &view, &Settings { guard_band: Some(0.25), ..settings }, Method::VsaoFull).unwrap();
-    let with_band = r.read_ao().unwrap().mean_covered().unwrap();
-    r.render(&geometry, &view, &Settings { guard_band: Some(0.0), ..settings }, Method::VsaoFull).unwrap();
-    let without = r.read_ao().unwrap().mean_covered().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &Settings { guard_band: Some(0.25), ..settings }, Method::VsaoFull)).unwrap();
+    let with_band = r.last_frame().read_ao().unwrap().mean_covered().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &Settings { guard_band: Some(0.0), ..settings }, Method::VsaoFull)).unwrap();
+    let without = r.last_frame().read_ao().unwrap().mean_covered().unwrap();
     assert!(with_band < without - 0.002, "the band's geometry occludes: mean {with_band:.4} with it, {without:.4} without");
 }
 

@@ -13,13 +13,13 @@ use vsao::{Method, SceneGeometry, Settings};
 fn gbuffer_matches_cpu_ray_sphere_intersection() {
     let mut r = common::renderer();
     let mesh = shapes::uv_sphere(Vec3::ZERO, 1.0, 256, 128);
-    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, 40.0, 1.0, 10.0);
     let view = common::view(cam, 64, 48);
     let settings = Settings { bins: 128, depth_range: DepthRange::Camera, ..Settings::paper() };
-    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
-    let depth = r.read_depth().unwrap();
-    let normals = r.read_normals().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
+    let normals = r.last_frame().read_normals().unwrap();
     let (mut checked, mut max_err) = (0, 0.0f32);
     for y in 0..48 {
         for x in 0..64 {
@@ -58,12 +58,12 @@ fn image_orientation_follows_the_conventions() {
     let mut r = common::renderer();
     // A small box up and to the right of the view centre.
     let mesh = shapes::cuboid(Vec3::new(0.9, 0.5, -0.1), Vec3::new(1.1, 0.7, 0.1));
-    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50.0, 1.0, 10.0);
     let view = common::view(cam, 80, 60);
     let settings = Settings { bins: 128, ..Settings::paper() };
-    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
-    let depth = r.read_depth().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
     let (px, _) = view.project_vs(view.view_from_world.transform_point3(Vec3::new(1.0, 0.6, 0.1)));
     assert!(px.x > 40.0 && px.y < 30.0, "upper right: {px}");
     assert!(depth.is_covered(px.x as u32, px.y as u32));
@@ -81,12 +81,12 @@ fn reference_primary_hits_are_the_gbuffers_between_near_and_far() {
     // far plane (12).
     let mut mesh = shapes::cuboid(Vec3::new(-0.3, -0.2, 3.2), Vec3::new(0.3, 0.2, 4.0));
     mesh.append(&shapes::cuboid(Vec3::new(-8.0, -1.2, -30.0), Vec3::new(8.0, -1.0, 6.0)));
-    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let cam = common::camera(Vec3::new(0.0, 0.0, 4.3), Vec3::new(0.0, -0.3, -1.0), 70.0, 0.5, 12.0);
     let view = common::view(cam, 64, 64);
     let settings = Settings { bins: 128, guard_band: Some(0.0), ..Settings::default() };
-    r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
-    let depth = r.read_depth().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
     let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, 1, 0.1, 0, &|_| {}).unwrap().depth;
     let (mut agree, mut behind_near, mut disagree) = (0, 0, 0);
     for i in 0..64 * 64 {

@@ -8,9 +8,9 @@ use vsao::scene::{builtin, shapes};
 use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
 
 fn run(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, s: &Settings) -> (MultiresLayout, Vec<[f32; 4]>) {
-    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
-    r.render(&geometry, view, s, Method::Vsao).unwrap();
-    r.read_multires().unwrap()
+    let geometry = SceneGeometry::upload(r.context(), mesh).unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, view, s, Method::Vsao)).unwrap();
+    r.last_frame().read_multires().unwrap()
 }
 
 fn flags(t: &[f32; 4]) -> u32 {
@@ -127,12 +127,10 @@ fn upsampling_reads_only_valid_texels() {
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 96, 80);
-    let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
-    r.set_coarse_blend(0.0).unwrap();
+    let s = Settings { radius: 1.0, samples: 8, coarse_blend: 0.0, ..Settings::paper() };
     let (_, computed) = run(&mut r, &scene.mesh, &view, &s);
-    let blend = vsao::multires::DEFAULT_COARSE_BLEND;
-    r.set_coarse_blend(blend).unwrap();
-    let (layout, t) = run(&mut r, &scene.mesh, &view, &s);
+    let blend = vsao::settings::DEFAULT_COARSE_BLEND;
+    let (layout, t) = run(&mut r, &scene.mesh, &view, &Settings { coarse_blend: blend, ..s });
     let mut model = computed.clone();
     // Forget everything the GPU upsampled; keep what it computed at marked texels.
     for v in model.iter_mut() {
@@ -191,7 +189,7 @@ fn upsampling_reads_only_valid_texels() {
     assert!(checked > 5000, "{checked}");
     assert!(blended > 100, "only {blended} marked texels took in the coarse result");
     // The final image: covered pixels carry level-0 values, all computed.
-    let ao = r.read_ao().unwrap();
+    let ao = r.last_frame().read_ao().unwrap();
     for y in 0..80 {
         for x in 0..96 {
             if ao.is_covered(x, y) {
@@ -209,15 +207,15 @@ fn multiresolution_is_deterministic_and_cheaper() {
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 128, 96);
     let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let mut images = Vec::new();
     for _ in 0..3 {
-        r.render(&geometry, &view, &s, Method::Vsao).unwrap();
-        images.push(r.read_ao().unwrap());
+        r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+        images.push(r.last_frame().read_ao().unwrap());
     }
     assert!(images.windows(2).all(|w| w[0] == w[1]));
     // Fewer pixels are computed than vsao-full computes: count the marked texels.
-    let (layout, t) = r.read_multires().unwrap();
+    let (layout, t) = r.last_frame().read_multires().unwrap();
     let marked = t.iter().filter(|v| flags(v) & MARKED != 0).count();
     let covered = (0..layout.sizes[0].0 * layout.sizes[0].1).filter(|&i| flags(&t[i as usize]) & COVERED != 0).count();
     assert!(marked * 2 < covered, "{marked} marked texels for {covered} covered pixels");
@@ -231,9 +229,9 @@ fn changing_levels_between_frames_gives_a_fresh_renderers_image() {
     let view = View::new(scene.camera.unwrap(), 64, 48);
     let mut r = common::renderer();
     let image = |r: &mut Renderer, levels: u32| {
-        let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
-        r.render(&geometry, &view, &Settings { radius: 1.5, levels, ..Settings::default() }, Method::Vsao).unwrap();
-        r.read_ao().unwrap()
+        let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+        r.render(&vsao::FrameInput::new(&geometry, &view, &Settings { radius: 1.5, levels, ..Settings::default() }, Method::Vsao)).unwrap();
+        r.last_frame().read_ao().unwrap()
     };
     let (four, two, four_again) = (image(&mut r, 4), image(&mut r, 2), image(&mut r, 4));
     let mut fresh = common::renderer();
@@ -242,40 +240,59 @@ fn changing_levels_between_frames_gives_a_fresh_renderers_image() {
     assert_ne!(four, two, "the level count changes the image");
 }
 
-/// vsao approximates vsao-full: the multiresolution image differs from the full-resolution one by
-/// no more than the two estimates' own noise allows, and not on average. Each pixel's visibility
-/// is a mean over `samples` binary directions, so where vsao-full reads v each image has a
-/// standard deviation of at most sqrt(v(1 − v)/samples) (coarse texels take more directions, so
-/// vsao's is lower); two independent estimates differ by E|d| ≤ sqrt(2/π)·sqrt(2·v(1 − v)/samples).
-/// The bound adds 0.01 for the upsampling's interpolation across smooth surfaces.
+/// vsao approximates vsao-full, as the shared sample pattern says it must. A level-0 texel that
+/// refinement marked is computed by the same estimator as vsao-full's pixel, at the same pixel,
+/// with the same directions (the pattern is indexed by texel, and a level-0 texel is its pixel):
+/// without the coarse blend the two images are equal there, bit for bit. Every other pixel is
+/// upsampled from coarser texels computed with n_l = `level_samples(samples, l)` directions of
+/// another rotation: where vsao-full reads v, the two are independent means of binary
+/// directions, so they differ by E|d| ≤ sqrt(2/π)·sqrt(v(1 − v)(1/samples + 1/n_l)), and their
+/// mean difference over m pixels has σ ≤ sqrt(Σ var)/m. The bounds add 0.01 for the
+/// upsampling's interpolation across smooth surfaces.
 #[test]
 fn vsao_approximates_vsao_full() {
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 128, 96);
-    // 25% of the diagonal, no denoiser: the noise is the sampling's alone.
-    let s = Settings { radius: 3.34, denoise: 0, ..Settings::default() };
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
-    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
-    let full = r.read_ao().unwrap();
-    r.render(&geometry, &view, &s, Method::Vsao).unwrap();
-    let multi = r.read_ao().unwrap();
-    let covered: Vec<usize> = (0..full.value.len()).filter(|&i| full.covered[i]).collect();
-    let n = covered.len() as f64;
+    // 25% of the diagonal, no denoiser, no blend: the difference is the sampling's and the
+    // upsampling's alone. No guard band: the multiresolution buffer is the image's.
+    let s = Settings { radius: 3.34, denoise: 0, coarse_blend: 0.0, guard_band: Some(0.0), ..Settings::default() };
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
+    let full = r.last_frame().read_ao().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+    let multi = r.last_frame().read_ao().unwrap();
+    let (layout, texels) = r.last_frame().read_multires().unwrap();
+    let w = view.width;
+    let (mut shared, mut upsampled) = (0usize, Vec::new());
+    for i in (0..full.value.len()).filter(|&i| full.covered[i]) {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let level = (0..layout.levels()).find(|&l| flags(&texels[layout.index(l, x >> l, y >> l)]) & MARKED != 0);
+        match level {
+            Some(0) => {
+                assert_eq!(multi.value[i], full.value[i], "pixel ({x}, {y}), computed at level 0, differs from vsao-full's");
+                shared += 1;
+            }
+            Some(l) => upsampled.push((i, vsao::multires::level_samples(s.samples, l) as f64)),
+            None => panic!("pixel ({x}, {y}) is covered but computed at no level"),
+        }
+    }
+    let m = upsampled.len() as f64;
+    assert!(shared > 0 && m > 0.0, "both kinds of pixel: {shared} computed at level 0, {m} upsampled");
     let samples = s.samples as f64;
     let (mut mae, mut bias, mut bound, mut var_sum) = (0.0, 0.0, 0.0, 0.0);
-    for &i in &covered {
+    for &(i, n_l) in &upsampled {
         let (a, b) = (multi.value[i] as f64, full.value[i] as f64);
-        mae += (a - b).abs() / n;
-        bias += (a - b) / n;
-        let var = 2.0 * b * (1.0 - b) / samples;
-        bound += (2.0 / std::f64::consts::PI).sqrt() * var.sqrt() / n;
+        mae += (a - b).abs() / m;
+        bias += (a - b) / m;
+        let var = b * (1.0 - b) * (1.0 / samples + 1.0 / n_l);
+        bound += (2.0 / std::f64::consts::PI).sqrt() * var.sqrt() / m;
         var_sum += var;
     }
-    // The mean difference of n independent pixels has σ = sqrt(Σ var)/n; allow 4σ and the same
-    // 0.01 of interpolation.
-    let bias_bound = 4.0 * var_sum.sqrt() / n + 0.01;
-    eprintln!("vsao against vsao-full over {n} pixels: MAE {mae:.4} (bound {:.4}), bias {bias:+.4} (bound {bias_bound:.4})", bound + 0.01);
-    assert!(mae <= bound + 0.01, "MAE {mae:.4} over the noise bound {:.4}", bound + 0.01);
+    let (mae_bound, bias_bound) = (bound + 0.01, 4.0 * var_sum.sqrt() / m + 0.01);
+    eprintln!(
+        "vsao against vsao-full: {shared} pixels computed at level 0, equal; {m} upsampled: MAE {mae:.4} (bound {mae_bound:.4}), bias {bias:+.4} (bound {bias_bound:.4})"
+    );
+    assert!(mae <= mae_bound, "MAE {mae:.4} over the noise bound {mae_bound:.4}");
     assert!(bias.abs() <= bias_bound, "bias {bias:+.4} beyond {bias_bound:.4}");
 }

@@ -44,7 +44,7 @@ fn inside_a_small_closed_box_is_fully_occluded() {
     let cam =
         Camera { eye: Vec3::new(0.05, 0.03, 5.0), target: Vec3::new(0.05, 0.03, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 4.7, far: 12.0 };
     let view = View::new(cam, 64, 64);
-    if !r.unclipped_near() {
+    if !r.context().has_depth_clip_control() {
         eprintln!("skipped: the adapter lacks DEPTH_CLIP_CONTROL, so the front wall is not voxelized");
         return;
     }
@@ -52,7 +52,7 @@ fn inside_a_small_closed_box_is_fully_occluded() {
         // From any point of the cavity every direction enters a wall within 1.5.
         let s = Settings { radius: 2.0, estimator, ..Settings::paper() };
         let ao = render(&mut r, &mesh, &view, &s);
-        let depth = r.read_depth().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
         let mut checked = 0;
         for y in 0..64 {
             for x in 0..64 {
@@ -111,32 +111,34 @@ fn callers_gbuffer_gives_the_same_ao() {
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 64, 48);
     let s = Settings { radius: 1.0, samples: 8, ..Settings::paper() };
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
-    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
-    let own = r.read_ao().unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
+    let own = r.last_frame().read_ao().unwrap();
     // "The engine's" G-buffer: drawn by a separate renderer on the same device into its textures.
-    let mut engine = Renderer::new(r.ctx.clone()).unwrap();
-    let gbuffer = vsao::gbuffer::GBuffer::new(&r.ctx, 64, 48);
-    engine.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
-    let mut enc = r.ctx.device.create_command_encoder(&Default::default());
-    let (theirs_depth, theirs_normal) = engine.gbuffer_textures().unwrap();
+    let mut engine = Renderer::new(r.context().clone()).unwrap();
+    let gbuffer = vsao::gbuffer::GBuffer::new(r.context(), 64, 48);
+    engine.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
+    let mut enc = r.context().device.create_command_encoder(&Default::default());
+    let (theirs_depth, theirs_normal) = engine.last_frame().gbuffer_textures().unwrap();
     enc.copy_texture_to_texture(theirs_depth.as_image_copy(), gbuffer.depth_vs.as_image_copy(), theirs_depth.size());
     enc.copy_texture_to_texture(theirs_normal.as_image_copy(), gbuffer.normal_vs.as_image_copy(), theirs_normal.size());
-    r.ctx.queue.submit([enc.finish()]);
-    r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
-    assert_eq!(r.read_ao().unwrap(), own);
+    r.context().queue.submit([enc.finish()]);
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull).with_gbuffer(&gbuffer.depth_vs, &gbuffer.normal_vs)).unwrap();
+    assert_eq!(r.last_frame().read_ao().unwrap(), own);
     // The same textures again: their bind groups and the fit's buffer are kept. A blocking frame
     // reads back the fitted bin range and, where the adapter has them, the timestamps, each
     // through a staging buffer; that is all it creates.
     let fit = Settings { depth_range: vsao::settings::DepthRange::FitView, ..s };
-    r.render_with_gbuffer(&geometry, &view, &fit, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
-    let (buffers, textures) = r.ctx.created();
-    r.render_with_gbuffer(&geometry, &view, &fit, Method::VsaoFull, &gbuffer.depth_vs, &gbuffer.normal_vs).unwrap();
-    let readbacks = 1 + r.ctx.has_timestamps() as u64;
-    assert_eq!(r.ctx.created(), (buffers + readbacks, textures), "a frame over the same G-buffer creates only its read-backs");
+    r.render(&vsao::FrameInput::new(&geometry, &view, &fit, Method::VsaoFull).with_gbuffer(&gbuffer.depth_vs, &gbuffer.normal_vs)).unwrap();
+    let (buffers, textures) = r.context().created();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &fit, Method::VsaoFull).with_gbuffer(&gbuffer.depth_vs, &gbuffer.normal_vs)).unwrap();
+    let readbacks = 1 + r.context().has_timestamps() as u64;
+    assert_eq!(r.context().created(), (buffers + readbacks, textures), "a frame over the same G-buffer creates only its read-backs");
     // A G-buffer of the wrong size is refused with a clear error.
-    let small = vsao::gbuffer::GBuffer::new(&r.ctx, 32, 32);
-    let err = r.render_with_gbuffer(&geometry, &view, &s, Method::VsaoFull, &small.depth_vs, &small.normal_vs).unwrap_err();
+    let small = vsao::gbuffer::GBuffer::new(r.context(), 32, 32);
+    let err = r
+        .render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull).with_gbuffer(&small.depth_vs, &small.normal_vs))
+        .unwrap_err();
     assert!(err.to_string().contains("expected R32Float 64x48"), "{err}");
 }
 
@@ -203,7 +205,7 @@ fn a_thin_slab_hovering_over_the_floor_darkens_it() {
     let mut means = Vec::new();
     for (name, s) in [("exact", Settings { radius, ..Settings::default() }), ("paper", Settings { radius, ..Settings::paper() })] {
         let ao = render(&mut r, &mesh, &view, &s);
-        let depth = r.read_depth().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
         let world_from_view = view.view_from_world.inverse();
         let (mut sum, mut sum_ref, mut n) = (0.0, 0.0, 0);
         for y in 0..h_px {
@@ -252,7 +254,7 @@ fn exact_traversal_keeps_planes_open_and_creases_dark() {
     let scene = builtin("wall").unwrap();
     let view = View::new(scene.camera.unwrap(), 192, 192);
     let ao = render(&mut r, &scene.mesh, &view, &s);
-    let depth = r.read_depth().unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
     let world_from_view = view.view_from_world.inverse();
     let crease: Vec<f32> = (0..192 * 192)
         .filter(|&i| depth.covered[i])
@@ -292,9 +294,9 @@ fn every_grid_shape_gives_the_same_image() {
             (grid_bytes, (1, false)),
             (0, ((s.bins / 32).min(vsao::voxelize::MAX_SLABS), false)),
         ] {
-            r.set_single_binding_bytes(bytes);
+            vsao::testing::set_single_binding_bytes(&mut r, bytes);
             images.push(render(&mut r, &scene.mesh, &view, &s));
-            let g = r.grid_shape().unwrap();
+            let g = r.last_frame().grid_shape().unwrap();
             assert_eq!((g.slabs, g.pyramid_in_grid), shape, "{bytes} bytes a binding");
         }
         assert_eq!(images[0], images[1], "{:?}: the pyramid in the grid's buffer or its own", s.traversal);
@@ -325,7 +327,7 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
         let s = Settings { radius, guard_band: Some(guard_band), ..Settings::default() };
         let ao = render(&mut r, &mesh, &view, &s);
         assert_eq!((ao.width, ao.height), (w, h), "the image keeps its size");
-        let depth = r.read_depth().unwrap();
+        let depth = r.last_frame().read_depth().unwrap();
         // The left tenth of the image: the floor within 0.41 of the wall.
         let left: Vec<usize> = (0..h).flat_map(|y| (0..w / 10).map(move |x| (y * w + x) as usize)).filter(|&i| depth.covered[i]).collect();
         assert!(left.len() > 500);

@@ -55,11 +55,11 @@ fn check_plan(
     view: &View,
     settings: &Settings,
 ) -> Vec<u32> {
-    let stats = r.render(geometry, view, settings, Method::VsaoFull).unwrap();
-    let (gpu, range) = r.read_voxels().unwrap();
+    let stats = r.render(&vsao::FrameInput::new(geometry, view, settings, Method::VsaoFull)).unwrap();
+    let (gpu, range) = r.last_frame().read_voxels().unwrap();
     assert_eq!(range, stats.range);
     assert_eq!(stats.voxels.united, draws.plan.needs_scratch(), "{name}: layers united exactly where the plan has several");
-    let model = voxelize_cpu_plan(mesh, draws, view, range, settings.bins, r.unclipped_near(), &CpuShell::default());
+    let model = voxelize_cpu_plan(mesh, draws, view, range, settings.bins, r.context().has_depth_clip_control(), &CpuShell::default());
     let words = (settings.bins / 32) as usize;
     let columns = gpu.len() / words;
     let ambiguous = model.ambiguous.iter().filter(|&&a| a).count();
@@ -112,7 +112,7 @@ fn robust_voxelization_matches_its_cpu_model() {
         .collect();
     for (name, mesh, view) in &cases {
         let draws = VoxelDraws::plan(mesh);
-        let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
+        let geometry = SceneGeometry::upload(r.context(), mesh).unwrap();
         for (bins, voxelizer, depth_range) in [
             (128, Voxelizer::Mask, DepthRange::FitScene),
             (512, Voxelizer::Parity, DepthRange::FitView),
@@ -125,11 +125,11 @@ fn robust_voxelization_matches_its_cpu_model() {
         // the union scratch in as many: the same grid bit for bit.
         let settings = Settings { bins: 256, guard_band: Some(0.0), ..Settings::default() };
         let one = check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
-        r.set_single_binding_bytes(0);
+        vsao::testing::set_single_binding_bytes(&mut r, 0);
         let split = check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
-        assert!(r.grid_shape().unwrap().slabs > 1, "{name}: the grid was meant to be split");
+        assert!(r.last_frame().grid_shape().unwrap().slabs > 1, "{name}: the grid was meant to be split");
         assert!(one == split, "{name}: the grid in slabs differs from the grid in one buffer");
-        r.set_single_binding_bytes(vsao::voxelize::SINGLE_BINDING_BYTES);
+        vsao::testing::set_single_binding_bytes(&mut r, vsao::voxelize::SINGLE_BINDING_BYTES);
     }
     // The cases cover every kind of layer and the shells.
     let plans: Vec<VoxelDraws> = cases.iter().map(|(_, m, _)| VoxelDraws::plan(m)).collect();
@@ -150,12 +150,12 @@ fn closed_scenes_voxelize_by_plain_parity_bit_for_bit() {
         assert!(!plan.layers[0].clip && plan.shell.is_empty(), "{name}");
         assert_eq!(plan.counts.open, 0, "{name}");
         let view = small_view(&scene, 80, 64);
-        let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+        let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
         for voxelizer in [Voxelizer::Mask, Voxelizer::Parity] {
             let settings = Settings { bins: 256, voxelizer, guard_band: Some(0.0), ..Settings::default() };
-            r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
-            let (gpu, range) = r.read_voxels().unwrap();
-            let model = voxelize_cpu(&scene.mesh, &view, range, 256, r.unclipped_near());
+            r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
+            let (gpu, range) = r.last_frame().read_voxels().unwrap();
+            let model = voxelize_cpu(&scene.mesh, &view, range, 256, r.context().has_depth_clip_control());
             assert!(mismatches(&gpu, &model, 8).is_empty(), "{name} {voxelizer:?}: differs from plain parity");
         }
     }
@@ -174,10 +174,11 @@ fn overlapping_closed_boxes_unite() {
     let mut occupied_share = Vec::new();
     for robust in [true, false] {
         let m = &scene.mesh;
-        let geometry = if robust { SceneGeometry::upload(&r.ctx, m).unwrap() } else { SceneGeometry::upload_plain(&r.ctx, m).unwrap() };
-        let stats = r.render(&geometry, &view, &settings, Method::VsaoFull).unwrap();
+        let geometry =
+            if robust { SceneGeometry::upload(r.context(), m).unwrap() } else { SceneGeometry::upload_plain(r.context(), m).unwrap() };
+        let stats = r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::VsaoFull)).unwrap();
         assert_eq!(stats.voxels.united, robust);
-        let (grid, range) = r.read_voxels().unwrap();
+        let (grid, range) = r.last_frame().read_voxels().unwrap();
         let (mut inside, mut set) = (0usize, 0usize);
         let dz = (range.far - range.near) / 256.0;
         let world_from_view = view.view_from_world.inverse();
@@ -210,7 +211,7 @@ fn mean(img: &AoImage, pixels: &[usize]) -> f32 {
 
 /// The pixels whose visible point (from the frame's depth) satisfies `keep`.
 fn pixels_where(r: &Renderer, view: &View, keep: impl Fn(Vec3) -> bool) -> Vec<usize> {
-    let depth = r.read_depth().unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
     let world_from_view = view.view_from_world.inverse();
     (0..(view.width * view.height) as usize)
         .filter(|&i| {
@@ -261,9 +262,9 @@ fn sheets_and_flipped_floors_match_the_reference() {
         eprintln!("{name}: {got:.4} against the reference {want:.4} over {} pixels", pixels.len());
         assert!((got - want).abs() < 0.03, "{name}: {got:.4} against the reference {want:.4}");
         assert!(want > 0.2 && want < 0.95, "{name}: the region must be partly occluded in the reference: {want:.4}");
-        let plain = SceneGeometry::upload_plain(&r.ctx, &mesh).unwrap();
-        r.render(&plain, &view, &settings, Method::VsaoFull).unwrap();
-        let parity = mean(&r.read_ao().unwrap(), &pixels);
+        let plain = SceneGeometry::upload_plain(r.context(), &mesh).unwrap();
+        r.render(&vsao::FrameInput::new(&plain, &view, &settings, Method::VsaoFull)).unwrap();
+        let parity = mean(&r.last_frame().read_ao().unwrap(), &pixels);
         eprintln!("{name}: plain parity {parity:.4}");
         if plain_gap > 0.0 {
             assert!((parity - want).abs() > plain_gap, "{name}: plain parity {parity:.4} was expected to be off the reference {want:.4}");

@@ -187,7 +187,7 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
     let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 50.0, 1.0, 12.0);
     let view = View::new(cam, w, h);
     let mesh = vsao::scene::shapes::cuboid(Vec3::splat(-2.0), Vec3::splat(2.0));
-    let geometry = SceneGeometry::upload(&r.ctx, &mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let (mut checked, mut ties, mut hits) = (0usize, 0usize, 0usize);
     for (bins, radius) in [(128u32, 1.5f32), (256, 0.6), (64, 3.0)] {
@@ -202,11 +202,11 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
             depth_range: vsao::settings::DepthRange::FitScene,
             ..Settings::default()
         };
-        r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
-        let (_, range) = r.read_voxels().unwrap();
+        r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
+        let (_, range) = r.last_frame().read_voxels().unwrap();
         let raw = random_grid(&mut rng, w, h, bins);
-        r.load_voxels(&raw).unwrap();
-        assert_eq!(r.read_pyramid().unwrap(), vsao::pyramid::reduce_cpu(&raw, w, h, bins), "{bins} bins: the pyramid");
+        vsao::testing::load_voxels(&mut r, &raw).unwrap();
+        assert_eq!(r.last_frame().read_pyramid().unwrap(), vsao::pyramid::reduce_cpu(&raw, w, h, bins), "{bins} bins: the pyramid");
         let grid = Grid { raw: &raw, view: &view, range, bins };
         let queries: Vec<TraceQuery> = (0..4000)
             .map(|_| {
@@ -220,7 +220,7 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
                 TraceQuery { p, n, dir }
             })
             .collect();
-        let gpu = r.trace_segments(&queries).unwrap();
+        let gpu = vsao::testing::trace_segments(&r, &queries).unwrap();
         // No traversal may end at the shader's MAX_TRAVERSAL_CELLS cap, which would cut it short.
         let most = gpu.iter().map(|g| g.cells).max().unwrap();
         assert!(most < 512, "{bins} bins, R = {radius}: a traversal visited {most} cells, the cap");
@@ -253,12 +253,12 @@ fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
     let scene = vsao::scene::builtin("default").unwrap();
     let (w, h) = (48, 36);
     let view = View::new(scene.camera.unwrap(), w, h);
-    let geometry = SceneGeometry::upload(&r.ctx, &scene.mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let s = Settings { radius: 3.0, denoise: 0, guard_band: Some(0.0), ..Settings::default() };
-    r.render(&geometry, &view, &s, Method::VsaoFull).unwrap();
-    let ao = r.read_ao().unwrap();
-    let depth = r.read_depth().unwrap();
-    let normals = r.read_normals().unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
+    let ao = r.last_frame().read_ao().unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
+    let normals = r.last_frame().read_normals().unwrap();
     let mut queries = Vec::new();
     let mut pixels = Vec::new();
     for y in 0..h {
@@ -279,7 +279,7 @@ fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
             pixels.push(i);
         }
     }
-    let hits = r.trace_segments(&queries).unwrap();
+    let hits = vsao::testing::trace_segments(&r, &queries).unwrap();
     let (mut differ, mut occluded) = (0, 0);
     for (k, &i) in pixels.iter().enumerate() {
         let blocked = hits[k * s.samples as usize..(k + 1) * s.samples as usize].iter().filter(|t| t.hit.is_some()).count();

@@ -11,14 +11,14 @@ use vsao::{Camera, Mesh, Method, Renderer, SceneGeometry, Settings, View};
 
 /// Renders `mesh` with both voxelizers and compares each grid with the CPU model.
 fn check(r: &mut Renderer, name: &str, mesh: &Mesh, view: &View, bins: u32, depth_range: DepthRange) -> Vec<u32> {
-    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
+    let geometry = SceneGeometry::upload(r.context(), mesh).unwrap();
     let mut grids = Vec::new();
     for voxelizer in [Voxelizer::Mask, Voxelizer::Parity] {
         let settings = Settings { bins, depth_range, voxelizer, ..Settings::paper() };
-        let stats = r.render(&geometry, view, &settings, Method::VsaoFull).unwrap();
-        let (gpu, range) = r.read_voxels().unwrap();
+        let stats = r.render(&vsao::FrameInput::new(&geometry, view, &settings, Method::VsaoFull)).unwrap();
+        let (gpu, range) = r.last_frame().read_voxels().unwrap();
         assert_eq!(range, stats.range);
-        let model = voxelize_cpu(mesh, view, range, bins, r.unclipped_near());
+        let model = voxelize_cpu(mesh, view, range, bins, r.context().has_depth_clip_control());
         let cpu = &model.words;
         let words = (bins / 32) as usize;
         let columns = gpu.len() / words;
@@ -122,7 +122,7 @@ fn geometry_crossing_near_and_far() {
     let view = View::new(cam, 64, 48);
     let mesh = shapes::cuboid(Vec3::new(-0.7, -0.6, -8.0), Vec3::new(0.9, 0.5, -0.5));
     let grid = check(&mut r, "near-far box", &mesh, &view, 128, DepthRange::Camera);
-    if r.unclipped_near() {
+    if r.context().has_depth_clip_control() {
         // The camera looks down the box from outside its front face (at depth 0.5, before near),
         // so along the centre ray every bin is inside.
         let p = (24 * 64 + 32) * 4;

@@ -27,9 +27,9 @@ pub fn scene_of(mesh: Mesh) -> Scene {
 
 /// Renders `method` for `mesh` and reads the AO back.
 pub fn render_ao(r: &mut Renderer, mesh: &Mesh, view: &View, settings: &Settings, method: Method) -> AoImage {
-    let geometry = SceneGeometry::upload(&r.ctx, mesh).unwrap();
-    r.render(&geometry, view, settings, method).unwrap();
-    r.read_ao().unwrap()
+    let geometry = SceneGeometry::upload(r.context(), mesh).unwrap();
+    r.render(&vsao::FrameInput::new(&geometry, view, settings, method)).unwrap();
+    r.last_frame().read_ao().unwrap()
 }
 
 /// Cosine-weighted AO limited to radius R on a floor at distance d from a tall wall:
@@ -62,7 +62,7 @@ pub fn wall_floor_means_within(r: &mut Renderer, settings: &Settings, method: Me
     let (w, h) = (192, 192);
     let view = View::new(scene.camera.unwrap(), w, h);
     let ao = render_ao(r, &scene.mesh, &view, settings, method);
-    let depth = r.read_depth().unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
     let world_from_view = view.view_from_world.inverse();
     [0.25f32, 0.5, 1.0, 1.5]
         .iter()

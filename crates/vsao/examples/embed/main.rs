@@ -5,11 +5,13 @@
 //! buffers: interleaved vertices, 16-bit indices, instances. Nothing waits until the last frame, whose
 //! shaded image is read back and saved.
 //!
+//! The scene, its views and its settings are in `scene.rs`.
+//!
 //!     cargo run --release -p vsao --example embed -- out.png [FRAMES]
 
 use std::time::Instant;
 
-use glam::Vec3;
+mod scene;
 
 /// The engine's shading pass: a grey albedo lit by ambient light, scaled by the AO.
 const SHADE_WGSL: &str = "
@@ -21,56 +23,10 @@ fn shade(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= textureDimensions(ao)) {
         return;
     }
-    let albedo = vec3f(0.8, 0.78, 0.75);
+    let albedo = vec3f(0.8, 0.78, 0.75); // scene::ALBEDO_RED, then green and blue
     textureStore(shaded, id.xy, vec4f(albedo * textureLoad(ao, id.xy, 0).r, 1.0));
 }
 ";
-
-/// The engine's geometry as engines hold it: one interleaved vertex buffer (position, normal and
-/// texture coordinates, 32 bytes a vertex) and one `u16` index buffer for two meshes, a floor slab
-/// and a box; the box drawn twice, as two instances (one turned by 45°). All three are closed and
-/// apart, as vsao's parity voxelization of a caller's draws needs.
-fn engine_geometry(ctx: &vsao::GpuContext) -> Result<vsao::SceneGeometry, Box<dyn std::error::Error>> {
-    let floor = vsao::scene::shapes::cuboid(Vec3::new(-3.0, -0.2, -3.0), Vec3::new(3.0, 0.0, 3.0));
-    let cube = vsao::scene::shapes::cuboid(Vec3::new(-0.7, 0.01, -0.7), Vec3::new(0.7, 1.4, 0.7));
-    let (mut vertices, mut indices) = (Vec::<f32>::new(), Vec::<u16>::new());
-    let mut ranges = Vec::new();
-    for mesh in [&floor, &cube] {
-        let base = (vertices.len() / 8) as u16;
-        let start = indices.len() as u32;
-        for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
-            vertices.extend_from_slice(&[p.x, p.y, p.z, n.x, n.y, n.z, 0.0, 0.0]);
-        }
-        indices.extend(mesh.indices.iter().map(|&i| base + i as u16));
-        ranges.push(start..indices.len() as u32);
-    }
-    // wgpu wants buffer sizes in multiples of 4 bytes.
-    if indices.len() % 2 == 1 {
-        indices.push(0);
-    }
-    let buffer = |label, bytes: &[u8], usage| {
-        wgpu::util::DeviceExt::create_buffer_init(
-            &ctx.device,
-            &wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage },
-        )
-    };
-    let vertex_buffer = buffer("engine_vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
-    let index_buffer = buffer("engine_indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX);
-    let draw = |range: std::ops::Range<u32>, instances: Vec<glam::Mat4>| vsao::geometry::Draw {
-        positions: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 0, stride: 32 },
-        normals: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 12, stride: 32 },
-        indices: index_buffer.clone(),
-        index_format: wgpu::IndexFormat::Uint16,
-        index_range: range,
-        base_vertex: 0,
-        instances,
-        sheet: false,
-    };
-    let turned = glam::Mat4::from_translation(Vec3::new(1.8, 0.0, 0.3)) * glam::Mat4::from_rotation_y(std::f32::consts::FRAC_PI_4);
-    let draws = vec![draw(ranges[0].clone(), vec![glam::Mat4::IDENTITY]), draw(ranges[1].clone(), vec![glam::Mat4::IDENTITY, turned])];
-    let bounds = vsao::scene::Bounds { min: Vec3::new(-3.0, -0.2, -3.0), max: Vec3::new(3.0, 1.4, 3.0) };
-    Ok(vsao::SceneGeometry::from_draws(ctx, draws, bounds)?)
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -92,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     }))?;
 
-    let (width, height) = (512, 384);
+    let (width, height) = scene::SIZE;
     let shaded = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("engine_shaded"),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
@@ -118,27 +74,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // --- vsao on the engine's device: it leaves the device's error handlers alone. ---
     let ctx = vsao::GpuContext::from_device(device.clone(), queue.clone(), adapter.get_info());
-    let geometry = engine_geometry(&ctx)?;
+    let geometry = scene::engine_geometry(&ctx)?;
     let mut renderer = vsao::Renderer::new(ctx)?;
     renderer.set_frame_timing(true);
-    let settings = vsao::Settings { radius: 1.0, ..vsao::Settings::default() };
+    let settings = scene::settings();
     let mut shade_group = None;
     let mut record_ms = Vec::with_capacity(frames);
     for frame in 0..frames {
         // The camera orbits: every frame is a new view.
-        let angle = 0.6 + 0.01 * frame as f32;
-        let camera = vsao::Camera {
-            eye: Vec3::new(5.0 * angle.cos(), 2.5, 5.0 * angle.sin()),
-            target: Vec3::new(0.0, 0.5, 0.0),
-            up: Vec3::Y,
-            fov_y_deg: 45.0,
-            near: 0.5,
-            far: 20.0,
-        };
-        let view = vsao::View::new(camera, width, height);
+        let view = scene::view(frame);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("engine_frame") });
         let start = Instant::now();
-        renderer.encode(&mut encoder, &geometry, &view, &settings, vsao::Method::Vsao)?;
+        renderer.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &view, &settings, vsao::Method::Vsao))?;
         record_ms.push(start.elapsed().as_secs_f64() * 1e3);
         // The AO texture is made with the first frame and kept: bind it once.
         let group = shade_group.get_or_insert_with(|| {
@@ -147,7 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 label: Some("engine_shade"),
                 layout: &shade.get_bind_group_layout(0),
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(ao.view) },
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(ao.texture_view) },
                     wgpu::BindGroupEntry {
                         binding: 1,
                         resource: wgpu::BindingResource::TextureView(&shaded.create_view(&Default::default())),

@@ -1,0 +1,111 @@
+//! Reading a frame back: the images and buffers of a view's last frame, copied to the CPU and
+//! waited for. For tools, tests and debug views; an engine's frame needs none of it.
+
+use glam::Vec3;
+
+use crate::error::{Error, Result};
+use crate::frame::BinRange;
+use crate::image_io::AoImage;
+use crate::render::{Renderer, Targets, ViewTargets};
+use crate::voxelize::GridShape;
+
+/// A view's last frame, borrowed from its renderer, to read back. Every read fails with
+/// [`Error::NoFrame`] before the view's first frame.
+pub struct LastFrame<'a> {
+    renderer: &'a Renderer,
+    view: &'a ViewTargets,
+}
+
+impl<'a> LastFrame<'a> {
+    /// The last frame of `view`, a view of `renderer`'s ([`Renderer::encode_view`]); a
+    /// renderer's own view's is [`Renderer::last_frame`].
+    pub fn of_view(renderer: &'a Renderer, view: &'a ViewTargets) -> LastFrame<'a> {
+        LastFrame { renderer, view }
+    }
+
+    fn ctx(&self) -> &'a crate::GpuContext {
+        &self.renderer.shared.ctx
+    }
+
+    fn targets(&self) -> Result<&'a Targets> {
+        self.view.sized.as_ref().ok_or(Error::NoFrame)
+    }
+
+    /// How the frame's voxel grid and column pyramid were laid out in buffers.
+    pub fn grid_shape(&self) -> Result<GridShape> {
+        Ok(self.targets()?.shape)
+    }
+
+    /// The depths the frame's bins span (after the view's fit, once a frame has been waited
+    /// for; [`Renderer::encode`]'s frames keep the range set on the CPU).
+    pub fn bin_range(&self) -> Result<BinRange> {
+        Ok(self.targets()?.grid.range)
+    }
+
+    /// Where the requested image starts in the frame's guard-banded targets (the G-buffer
+    /// textures of [`LastFrame::gbuffer_textures`], the multiresolution buffer), in pixels; (0, 0)
+    /// without a guard band.
+    pub fn output_origin(&self) -> (u32, u32) {
+        (self.view.crop.x, self.view.crop.y)
+    }
+
+    /// vsao's own G-buffer textures (view depth, view-space normals) of the frame, over the
+    /// guard-banded frame.
+    pub fn gbuffer_textures(&self) -> Result<(&'a wgpu::Texture, &'a wgpu::Texture)> {
+        let t = self.targets()?;
+        Ok((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs))
+    }
+
+    /// The frame's column pyramid, in [`crate::pyramid`]'s layout.
+    pub fn read_pyramid(&self) -> Result<Vec<u32>> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_buffer(t.pyramid.buffer.as_ref().unwrap_or(&t.grid.slabs[0]))?;
+        let base = t.pyramid.base as usize;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[base..base + t.pyramid.layout.total_words as usize].to_vec())
+    }
+
+    /// The frame's multiresolution buffer (method `vsao`): its layout and every texel as
+    /// `[concave curvature, depth discontinuity, AO, flags]`, over the guard-banded frame.
+    pub fn read_multires(&self) -> Result<(crate::multires::MultiresLayout, Vec<[f32; 4]>)> {
+        let t = self.targets()?;
+        Ok((t.multires.layout.clone(), t.multires.read(self.ctx())?))
+    }
+
+    /// The frame's view depth (0 on background): vsao's G-buffer, or the caller's; cropped to
+    /// the requested image when a guard band widened the frame.
+    pub fn read_depth(&self) -> Result<AoImage> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_texture(self.view.caller_depth.as_ref().unwrap_or(&t.gbuffer.depth_vs))?;
+        let crop = self.view.crop;
+        let value = crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
+        let covered = value.iter().map(|&d| d > 0.0).collect();
+        Ok(AoImage { width: crop.width, height: crop.height, value, covered })
+    }
+
+    /// The frame's AO: visibility in [0, 1], covered where the G-buffer has geometry.
+    pub fn read_ao(&self) -> Result<AoImage> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_texture(&t.visibility)?;
+        let crop = self.view.crop;
+        let value = crop.apply(bytemuck::cast_slice::<u8, f32>(&bytes), t.width, 1);
+        let covered = self.read_depth()?.covered;
+        Ok(AoImage { width: crop.width, height: crop.height, value, covered })
+    }
+
+    /// The frame's view-space normals (zero on background).
+    pub fn read_normals(&self) -> Result<Vec<Vec3>> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_texture(&t.gbuffer.normal_vs)?;
+        let halves = self.view.crop.apply(bytemuck::cast_slice::<u8, u16>(&bytes), t.width, 4);
+        let f16 = |bits: u16| half::f16::from_bits(bits).to_f32();
+        Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
+    }
+
+    /// The frame's voxel grid in the raw-dump layout, cropped to the requested image, with its
+    /// bin range.
+    pub fn read_voxels(&self) -> Result<(Vec<u32>, BinRange)> {
+        let t = self.targets()?;
+        let raw = t.grid.read_raw(self.ctx())?;
+        Ok((self.view.crop.apply(&raw, t.width, t.grid.layout.words as usize), t.grid.range))
+    }
+}

@@ -1,0 +1,369 @@
+//! A frame, in two steps: [`Shared::prepare_frame`] makes what the frame needs and writes its
+//! constants; [`record_frame`] records its passes in the paper's order and changes nothing.
+
+use std::collections::BTreeMap;
+
+use crate::camera::View;
+use crate::depth_fit::DepthFitTargets;
+use crate::error::{Error, Param, Result};
+use crate::frame::{frame_uniforms, BinRange};
+use crate::geometry::SceneGeometry;
+use crate::gpu::GpuContext;
+use crate::multires::MultiresTargets;
+use crate::occlusion::Variant;
+use crate::settings::{DepthRange, Settings, Traversal};
+use crate::timing::{GpuTimer, Stage};
+use crate::voxelize::{GridShape, VoxelLayout};
+
+use super::pipelines::Pipelines;
+use super::targets::{Crop, Targets, ViewTargets};
+use super::{CallerGBuffer, Method, MIN_BIN_NEAR, STORAGE_BUFFERS_BESIDE_SLABS};
+
+/// What every view of a renderer shares: the device, the pipelines, the timer, and the knobs
+/// that change how (never what) a frame is recorded.
+pub(crate) struct Shared {
+    pub ctx: GpuContext,
+    pub pipelines: Pipelines,
+    pub timer: GpuTimer,
+    /// Submit each stage on its own and wait for it (benchmarks, [`crate::bench`]): on one
+    /// submission a CPU adapter's later stages can run inside an earlier one's timestamps.
+    pub serialize_stages: bool,
+    /// The largest voxel grid kept in one buffer (see [`crate::voxelize`]).
+    pub single_binding_bytes: u64,
+    /// Most workgroups of an indirect dispatch along one dimension (the device's limit, unless a
+    /// test lowers it).
+    pub max_dispatch_groups: u32,
+    /// Compute AO in the whole guard band too, not only the image and the denoiser's margin.
+    pub shade_guard_band: bool,
+    /// Record each stage as a debug group named for it, so that a GPU capture (RenderDoc, Xcode)
+    /// shows the frame stage by stage: on GPUs. A CPU adapter has no capture tool, and Mesa's
+    /// lavapipe (22.3) crashes on debug labels.
+    pub debug_groups: bool,
+}
+
+/// What one frame is: the geometry, the view, the settings, the method (`None`: the G-buffer
+/// and the voxelization only) and the caller's G-buffer, if it drew one.
+#[derive(Clone, Copy)]
+pub(crate) struct Job<'a> {
+    pub geometry: &'a SceneGeometry,
+    pub view: &'a View,
+    pub settings: &'a Settings,
+    pub method: Option<Method>,
+    pub gbuffer: Option<CallerGBuffer<'a>>,
+}
+
+/// What preparing a frame leaves for the caller that submits it.
+pub(crate) struct Prepared {
+    /// The bin range set on the CPU; with `fit_view`, the GPU replaces it with the view's fit.
+    pub range: BinRange,
+    pub fit_view: bool,
+    /// The fit's targets over a caller's G-buffer.
+    pub caller_fit: Option<DepthFitTargets>,
+    /// With serialized stages, each stage's wall-clock time.
+    pub wall: BTreeMap<Stage, f64>,
+    /// The guard band the frame took (see [`crate::Renderer::guard_band`]).
+    pub guard_band: f32,
+}
+
+impl Shared {
+    /// Most slabs a grid may be split into on this device: a stage binds the slabs and
+    /// [`STORAGE_BUFFERS_BESIDE_SLABS`] more.
+    fn max_slabs(&self) -> u32 {
+        let storage = self.ctx.device.limits().max_storage_buffers_per_shader_stage;
+        storage.saturating_sub(STORAGE_BUFFERS_BESIDE_SLABS).clamp(1, crate::voxelize::MAX_SLABS)
+    }
+
+    /// The grid's layout for an image size and bin count on this device.
+    pub fn voxel_layout(&self, width: u32, height: u32, bins: u32) -> VoxelLayout {
+        VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs())
+    }
+
+    /// See [`crate::Renderer::check_size`].
+    pub fn check_size(&self, width: u32, height: u32, bins: u32, levels: u32) -> Result<()> {
+        let limits = self.ctx.device.limits();
+        if width == 0 || height == 0 {
+            return Err(Error::invalid(Param::Size, format!("{width}x{height}: width and height must be at least 1")));
+        }
+        let max = limits.max_texture_dimension_2d;
+        if width > max || height > max {
+            return Err(Error::invalid(Param::Size, format!("{width}x{height}: the adapter allows at most {max} pixels a side")));
+        }
+        let layout = self.voxel_layout(width, height, bins);
+        let slab_limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        if layout.slab_bytes() > slab_limit {
+            return Err(Error::invalid(Param::Size, format!("{width}x{height} with {bins} bins needs voxel slabs of {} MiB (grid {} MiB in {} slabs, the most one stage of this device can bind), over the adapter's {} MiB storage binding limit",
+                layout.slab_bytes() >> 20,
+                layout.total_bytes() >> 20,
+                layout.slabs,
+                slab_limit >> 20
+            )));
+        }
+        let multires = crate::multires::MultiresLayout::new(width, height, levels).texels as u64 * crate::multires::TEXEL_BYTES;
+        if multires > slab_limit {
+            return Err(Error::invalid(Param::Size, format!("{width}x{height} with {levels} levels needs a multiresolution buffer of {} MiB, over the adapter's {} MiB storage binding limit",
+                multires >> 20,
+                slab_limit >> 20
+            )));
+        }
+        let pyramid = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        if pyramid > slab_limit {
+            return Err(Error::invalid(
+                Param::Size,
+                format!(
+                    "{width}x{height} with {bins} bins needs a column pyramid of {} MiB, over the adapter's {} MiB storage binding limit",
+                    pyramid >> 20,
+                    slab_limit >> 20
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// See [`crate::Renderer::guard_band`].
+    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings) -> f32 {
+        if let Some(g) = settings.guard_band {
+            return g;
+        }
+        let mut band = crate::settings::auto_guard_band(view, bounds, settings.radius);
+        while band > 0.0 {
+            let (wide, _) = view.with_guard_band(band);
+            if self.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok() {
+                break;
+            }
+            band = (band - crate::settings::AUTO_GUARD_BAND_STEP).max(0.0);
+        }
+        band
+    }
+
+    /// Makes `vt`'s targets for this size, bins and levels unless its last frame's are.
+    fn ensure_targets(&mut self, vt: &mut ViewTargets, (width, height): (u32, u32), settings: &Settings, range: BinRange) -> Result<()> {
+        let (bins, levels) = (settings.bins, settings.levels);
+        let ctx = &self.ctx;
+        let layout = self.voxel_layout(width, height, bins);
+        // The pyramid shares the grid's buffer when both fit one binding.
+        let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        let limits = ctx.device.limits();
+        let binding = self.single_binding_bytes.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let shape = GridShape { slabs: layout.slabs, pyramid_in_grid: layout.slabs == 1 && layout.slab_bytes() + pyramid_bytes <= binding };
+        if let Some(t) = &mut vt.sized {
+            if (t.width, t.height, t.bins, t.shape) == (width, height, bins, shape) {
+                // A change of levels remakes only the multiresolution buffer, not the grid.
+                if t.multires.layout.levels() != levels {
+                    let p = &self.pipelines;
+                    t.multires = ctx.scoped("allocating the multiresolution buffer", || {
+                        MultiresTargets::new(ctx, &p.multires.level_layout, &p.grid(shape).occlusion.level_layout, width, height, levels)
+                    })?;
+                }
+                return Ok(());
+            }
+        }
+        vt.sized = None;
+        self.pipelines.add_grid(ctx, shape)?;
+        vt.sized = Some(Targets::new(ctx, &self.pipelines, layout, shape, levels, range)?);
+        Ok(())
+    }
+
+    /// Makes what the frame needs that `vt` and the pipelines lack, writes its constants with the
+    /// queue (they take effect at the submission, ahead of every command recorded after them),
+    /// and records its passes into `encoder`. With `serialize_stages`, each stage is submitted
+    /// and waited for before the next, and its wall-clock time kept.
+    pub fn prepare_frame(&mut self, vt: &mut ViewTargets, encoder: &mut wgpu::CommandEncoder, job: &Job) -> Result<Prepared> {
+        let Job { geometry, view, settings, method, gbuffer } = *job;
+        settings.validate()?;
+        view.camera.validate()?;
+        if let Some(g) = gbuffer {
+            g.check(view, settings)?;
+        }
+        // The G-buffer and the voxels cover the guard-banded view, AO only the requested one and
+        // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
+        let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
+        let (wide, (mx, my)) = view.with_guard_band(band);
+        let (asked_width, asked_height) = (view.width, view.height);
+        let view = &wide;
+        self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
+            Error::Invalid { param, message } if (mx, my) != (0, 0) => Error::invalid(
+                param,
+                format!(
+                    "{message} (the {asked_width}x{asked_height} image widened by a guard band of {band}; a smaller band or size fits)"
+                ),
+            ),
+            e => e,
+        })?;
+        let unclipped_near = self.pipelines.unclipped_near();
+        // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
+        let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
+        let range = bin_range(view, &geometry.bounds, cpu_mode, unclipped_near);
+        let voxels = method.is_none_or(|m| m.uses_voxels());
+        let fit_view = settings.depth_range == DepthRange::FitView && voxels;
+
+        // What the frame needs and no frame has made: pipelines, targets, bind groups.
+        self.ensure_targets(vt, (view.width, view.height), settings, range)?;
+        vt.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
+        let ctx = &self.ctx;
+        let shape = vt.sized.as_ref().expect("targets were just made").shape;
+        self.pipelines.prepare(ctx, shape, geometry, method, settings)?;
+        let variant = Variant::of(settings);
+        if method.is_some_and(|m| m.uses_voxels()) {
+            vt.variant = variant;
+        }
+        vt.caller_depth = gbuffer.map(|g| g.depth_vs.clone());
+        let t = vt.sized.as_mut().expect("targets were just made");
+        t.prepare(ctx, &self.pipelines, geometry, method, gbuffer)?;
+
+        t.grid.range = range;
+        let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
+        if !self.shade_guard_band {
+            let c = vt.crop;
+            uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
+        }
+        ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        if fit_view {
+            let cam = view.camera;
+            let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
+            t.depth_fit(gbuffer.is_some()).start(ctx, nearest, cam.far);
+        }
+        if let (true, Some(scratch)) = (voxels, &mut t.union_scratch) {
+            scratch.write_extents(ctx, &geometry.voxel.plan, view);
+        }
+        if method == Some(Method::Vsao) {
+            t.multires.write_uniforms(ctx, settings, self.max_dispatch_groups);
+        }
+
+        self.timer.reset();
+        let mut wall: BTreeMap<Stage, f64> = Stage::ALL.iter().map(|&s| (s, 0.0)).collect();
+        let mut since = std::time::Instant::now();
+        let serialize = self.serialize_stages;
+        let mut cut = |encoder: &mut wgpu::CommandEncoder, stage: Stage| -> Result<()> {
+            if serialize {
+                let done = std::mem::replace(encoder, ctx.device.create_command_encoder(&Default::default()));
+                ctx.scoped("recording the frame", || ctx.queue.submit([done.finish()]))?;
+                ctx.wait()?;
+                let now = std::time::Instant::now();
+                *wall.get_mut(&stage).expect("every stage is counted") += (now - since).as_secs_f64() * 1e3;
+                since = now;
+            }
+            Ok(())
+        };
+        let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view };
+        let mut recorder = Recorder { encoder, debug_groups: self.debug_groups, timer: &mut self.timer, cut: &mut cut };
+        record_frame(&self.pipelines, t, &frame, &mut recorder)?;
+        let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
+        Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band })
+    }
+}
+
+/// The bin range for a view and settings: the camera's, or fitted to the scene's bounds.
+/// When the voxelization rasterizes geometry in front of the near plane (`unclipped_near`),
+/// the fitted range reaches in front of it too: a wall just behind the camera's near plane,
+/// clipped from the G-buffer, still occludes what lies beyond it.
+fn bin_range(view: &View, geometry_bounds: &crate::scene::Bounds, mode: DepthRange, unclipped_near: bool) -> BinRange {
+    let cam = view.camera;
+    let camera = BinRange { near: cam.near, far: cam.far };
+    if mode == DepthRange::Camera {
+        return camera;
+    }
+    let (lo, hi) = cam.depth_extent(geometry_bounds);
+    let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };
+    let (lo, hi) = (lo.max(nearest), hi.min(cam.far));
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        return camera;
+    }
+    // Pad a little so the nearest and farthest surfaces fall inside bins, not on the ends.
+    let pad = 1e-3 * (hi - lo);
+    BinRange { near: (lo - pad).max(nearest), far: (hi + pad).min(cam.far) }
+}
+
+/// What one frame records, settled before recording.
+struct Frame<'a> {
+    geometry: &'a SceneGeometry,
+    settings: &'a Settings,
+    /// `None`: the G-buffer and the voxelization only.
+    method: Option<Method>,
+    variant: Variant,
+    /// The caller's G-buffer stands in for vsao's own.
+    caller: bool,
+    /// The bins are fitted to what the view sees, on the GPU.
+    fit_view: bool,
+}
+
+/// Where a frame's passes go: the encoder, the timer, and `cut`, which ends each stage (with
+/// serialized stages, it submits the stage and waits for it).
+struct Recorder<'a> {
+    encoder: &'a mut wgpu::CommandEncoder,
+    /// Whether each stage is a debug group (see [`Shared::debug_groups`]).
+    debug_groups: bool,
+    timer: &'a mut GpuTimer,
+    cut: &'a mut dyn FnMut(&mut wgpu::CommandEncoder, Stage) -> Result<()>,
+}
+
+impl Recorder<'_> {
+    /// Records one stage's passes inside a debug group named for it, then ends the stage.
+    fn stage(&mut self, stage: Stage, passes: impl FnOnce(&mut wgpu::CommandEncoder, &mut GpuTimer)) -> Result<()> {
+        if self.debug_groups {
+            self.encoder.push_debug_group(stage.name());
+        }
+        passes(self.encoder, self.timer);
+        if self.debug_groups {
+            self.encoder.pop_debug_group();
+        }
+        (self.cut)(self.encoder, stage)
+    }
+}
+
+/// The frame, in the paper's order: G-buffer → (view fit) → voxelize → (pyramid) → occlusion, by
+/// the method's passes (for `vsao`: curvature → refine → occlusion → upsample → gather) →
+/// denoise. It only records: it reads the pipelines and the view's targets, which were made and
+/// written for this frame beforehand, and changes neither.
+fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Result<()> {
+    let frame = &t.frame_group;
+    let size = (t.width, t.height);
+    let caller = t.caller.as_ref().filter(|_| f.caller);
+    let inputs = caller.map_or(&t.occlusion_inputs, |c| &c.inputs);
+    if !f.caller {
+        rec.stage(Stage::GBuffer, |e, timer| p.gbuffer.record(e, frame, f.geometry, &t.gbuffer, timer))?;
+    }
+    if f.fit_view {
+        rec.stage(Stage::DepthFit, |e, timer| p.depth_fit.record(e, frame, &t.frame_buffer, t.depth_fit(f.caller), size, timer))?;
+    }
+    let g = p.grid(t.shape);
+    if f.method.is_none_or(|m| m.uses_voxels()) {
+        let (scratch, dummy) = (t.union_scratch.as_ref(), &t.dummy_target.1);
+        rec.stage(Stage::Voxelize, |e, timer| {
+            g.voxelize.record(e, frame, &t.voxel_group, &t.grid, scratch, f.geometry, dummy, f.settings.voxelizer, timer)
+        })?;
+        if f.method.is_some() && f.settings.traversal == Traversal::Exact {
+            rec.stage(Stage::Pyramid, |e, timer| g.pyramid.record(e, frame, &t.voxel_group, &t.pyramid, timer))?;
+        }
+    }
+    let voxel_groups = [frame, &t.occlusion_voxels, inputs];
+    match f.method {
+        None => return Ok(()),
+        Some(Method::VsaoFull) => {
+            rec.stage(Stage::Occlusion, |e, timer| g.occlusion.record_full(e, f.variant, voxel_groups, size, timer))?;
+        }
+        Some(Method::Ssao) => rec.stage(Stage::Occlusion, |e, timer| p.screen_space.record_ssao(e, [frame, inputs], size, timer))?,
+        Some(Method::Gtao) => rec.stage(Stage::Occlusion, |e, timer| p.screen_space.record_gtao(e, [frame, inputs], size, timer))?,
+        Some(Method::Vbao) => {
+            let layer = &t.one_layer_group.as_ref().expect("prepared for vbao").1;
+            rec.stage(Stage::Occlusion, |e, timer| p.screen_space.record_vbao(e, [frame, inputs, layer], false, size, timer))?;
+        }
+        Some(Method::Vbao2Layer) => {
+            let (layer, group) = t.second_layer.as_ref().expect("prepared for vbao-2layer");
+            rec.stage(Stage::GBuffer, |e, timer| p.gbuffer.record_second(e, frame, f.geometry, layer, timer))?;
+            rec.stage(Stage::Occlusion, |e, timer| p.screen_space.record_vbao(e, [frame, inputs, group], true, size, timer))?;
+        }
+        Some(Method::Vsao) => {
+            let m = &t.multires;
+            rec.stage(Stage::Curvature, |e, timer| p.multires.record_metrics(e, frame, inputs, m, timer))?;
+            rec.stage(Stage::Refine, |e, timer| p.multires.record_refine(e, frame, inputs, m, timer))?;
+            rec.stage(Stage::Occlusion, |e, timer| g.occlusion.record_levels(e, f.variant, voxel_groups, m, timer))?;
+            rec.stage(Stage::Upsample, |e, timer| p.multires.record_upsample(e, frame, inputs, m, timer))?;
+            rec.stage(Stage::Gather, |e, timer| p.multires.record_gather(e, frame, inputs, m, timer))?;
+        }
+    }
+    if f.settings.denoise > 0 {
+        let groups = caller.map_or(&t.denoise_groups, |c| &c.denoise);
+        rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, timer))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,61 @@
+//! Knobs that let small tests run the paths only large frames take, and direct access to the
+//! traversal (feature `testing`). None changes an image.
+
+use crate::error::{Error, Result};
+use crate::occlusion::{TraceQuery, TraceResult};
+use crate::render::Renderer;
+
+/// Splits voxel grids larger than `bytes` into the fewest slabs of at most `bytes` each
+/// (default [`crate::voxelize::SINGLE_BINDING_BYTES`]); `0` splits as far as it goes, which lets
+/// small tests run the path that large grids take. The image is the same either way.
+pub fn set_single_binding_bytes(r: &mut Renderer, bytes: u64) {
+    if bytes != r.shared.single_binding_bytes {
+        r.shared.single_binding_bytes = bytes;
+        r.own.sized = None;
+    }
+}
+
+/// Caps indirect dispatches at `groups` workgroups a dimension, below the device's limit: lets
+/// small tests run the rows-of-workgroups path that only very long lists of texels take.
+pub fn set_max_dispatch_groups(r: &mut Renderer, groups: u32) {
+    let limit = r.shared.ctx.device.limits().max_compute_workgroups_per_dimension;
+    r.shared.max_dispatch_groups = groups.clamp(1, limit);
+}
+
+/// Computes AO over the whole guard-banded frame instead of only the image and the margin the
+/// denoiser reads (off by default): the image is the same either way.
+pub fn set_shade_guard_band(r: &mut Renderer, on: bool) {
+    r.shared.shade_guard_band = on;
+}
+
+/// Replaces the last frame's voxel grid with `raw` (the raw-dump layout of
+/// [`crate::readback::LastFrame::read_voxels`]) and rebuilds the column pyramid over it: for
+/// checking the occlusion pass's traversal on grids of the caller's making, with
+/// [`trace_segments`].
+pub fn load_voxels(r: &mut Renderer, raw: &[u32]) -> Result<()> {
+    let t = r.own.sized.as_ref().ok_or(Error::NoFrame)?;
+    let l = t.grid.layout;
+    let expected = (l.width * l.height * l.words) as usize;
+    if r.own.crop.x != 0 || r.own.crop.y != 0 {
+        return Err(Error::Setting("loading a voxel grid needs a frame rendered without a guard band".into()));
+    }
+    if raw.len() != expected {
+        return Err(Error::Setting(format!("a voxel grid of {} words; expected {expected}", raw.len())));
+    }
+    let shared = &mut r.shared;
+    t.grid.write_raw(&shared.ctx, raw);
+    let mut encoder = shared.ctx.device.create_command_encoder(&Default::default());
+    shared.timer.reset();
+    shared.pipelines.grid(t.shape).pyramid.record(&mut encoder, &t.frame_group, &t.voxel_group, &t.pyramid, &mut shared.timer);
+    shared.ctx.scoped("rebuilding the column pyramid", || shared.ctx.queue.submit([encoder.finish()]))?;
+    shared.ctx.wait()
+}
+
+/// Traverses each query's segment through the current voxel grid with the last frame's
+/// settings (radius, traversal, bins) and returns where the occlusion pass would stop and how
+/// many cells it visited.
+pub fn trace_segments(r: &Renderer, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
+    let t = r.own.sized.as_ref().ok_or(Error::NoFrame)?;
+    let occlusion = &r.shared.pipelines.grid(t.shape).occlusion;
+    occlusion.trace(&r.shared.ctx, &t.frame_group, &t.occlusion_voxels, r.own.variant, queries)
+}
