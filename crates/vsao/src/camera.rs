@@ -9,8 +9,8 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
+use crate::bounds::Bounds;
 use crate::error::{Error, Result};
-use crate::scene::Bounds;
 
 /// Vertical field of view of an automatically framed camera, in degrees.
 pub const AUTO_FOV_Y_DEG: f32 = 40.0;

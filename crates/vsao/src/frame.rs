@@ -2,17 +2,11 @@
 
 use bytemuck::{Pod, Zeroable};
 
+pub use crate::bounds::BinRange;
 use crate::camera::View;
 use crate::pyramid::PyramidLayout;
 use crate::settings::{Estimator, Settings, Traversal};
 use crate::voxelize::VoxelLayout;
-
-/// The view-depth interval the bins divide, world units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BinRange {
-    pub near: f32,
-    pub far: f32,
-}
 
 /// Mirrors `struct Frame` in shaders/common.wgsl.
 #[repr(C)]

@@ -36,6 +36,7 @@
 //! [`GpuContext::from_device`], [`geometry::SceneGeometry::from_draws`] and `examples/embed.rs`.
 
 pub mod bench;
+mod bounds;
 pub mod camera;
 pub mod compare;
 pub mod debug;

@@ -4,6 +4,7 @@ use std::collections::HashMap;
 
 use glam::{Mat4, Vec3};
 
+pub use crate::bounds::Bounds;
 use crate::error::{Error, Result};
 
 /// Angle between two faces' normals above which the edge they share is kept sharp when normals
@@ -18,46 +19,6 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Three indices a triangle into `positions`/`normals`.
     pub indices: Vec<u32>,
-}
-
-/// An axis-aligned bounding box.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bounds {
-    pub min: Vec3,
-    pub max: Vec3,
-}
-
-impl Bounds {
-    /// The empty box, which any point grows.
-    pub const EMPTY: Bounds = Bounds { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
-
-    pub fn grow(&mut self, p: Vec3) {
-        self.min = self.min.min(p);
-        self.max = self.max.max(p);
-    }
-    pub fn is_empty(&self) -> bool {
-        self.min.x > self.max.x
-    }
-    pub fn center(&self) -> Vec3 {
-        0.5 * (self.min + self.max)
-    }
-    pub fn extent(&self) -> Vec3 {
-        self.max - self.min
-    }
-    /// The eight corners, for projecting the box into a camera.
-    pub fn corners(&self) -> [Vec3; 8] {
-        let (a, b) = (self.min, self.max);
-        [
-            Vec3::new(a.x, a.y, a.z),
-            Vec3::new(b.x, a.y, a.z),
-            Vec3::new(a.x, b.y, a.z),
-            Vec3::new(b.x, b.y, a.z),
-            Vec3::new(a.x, a.y, b.z),
-            Vec3::new(b.x, a.y, b.z),
-            Vec3::new(a.x, b.y, b.z),
-            Vec3::new(b.x, b.y, b.z),
-        ]
-    }
 }
 
 impl Mesh {
