@@ -5,9 +5,9 @@
 //! Every method's AO goes through the same filter when [`crate::Settings::denoise`] is above 0, so
 //! that VSAO and the screen-space baselines are compared on equal terms.
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, storage_texture_entry, texture_entry, GpuContext};
+use crate::gpu::{compute_pipeline, storage_texture_entry, texture_entry, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
-use crate::timing::GpuTimer;
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 pub struct DenoisePass {
     pub layout: wgpu::BindGroupLayout,

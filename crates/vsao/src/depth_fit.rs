@@ -9,7 +9,7 @@
 
 use crate::frame::{BinRange, FrameUniforms};
 use crate::gpu::{compute_pipeline, storage_buffer_entry, texture_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 /// Bytes of the fit buffer: min and max depth bits, then the fitted near and far.
 const FIT_BYTES: u64 = 16;
@@ -92,7 +92,7 @@ impl DepthFitPass {
         timer: &mut GpuTimer,
     ) {
         let blocks = (size.0.div_ceil(BLOCK), size.1.div_ceil(BLOCK));
-        crate::gpu::per_pixel_pass(encoder, "vsao_depth_fit_reduce_pass", "gbuffer", &self.reduce, &[frame, &targets.group], blocks, timer);
+        per_pixel_pass(encoder, "vsao_depth_fit_reduce_pass", "gbuffer", &self.reduce, &[frame, &targets.group], blocks, timer);
         {
             let timestamp_writes = timer.compute(encoder, "gbuffer");
             let mut pass =

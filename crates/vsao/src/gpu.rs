@@ -219,28 +219,6 @@ impl GpuContext {
 /// Compute workgroup edge, pixels; the shaders get it as `WORKGROUP` (`shared_wgsl`).
 pub(crate) const WORKGROUP: u32 = 8;
 
-/// Records one timed compute pass of `pipeline` with a thread per pixel of a `size` image, bind
-/// groups set in the order of their `@group` indices.
-pub(crate) fn per_pixel_pass(
-    encoder: &mut wgpu::CommandEncoder,
-    label: &str,
-    stage: &'static str,
-    pipeline: &wgpu::ComputePipeline,
-    groups: &[&wgpu::BindGroup],
-    size: (u32, u32),
-    timer: &mut crate::timing::GpuTimer,
-) {
-    let timestamp_writes = timer.compute(encoder, stage);
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-    pass.set_pipeline(pipeline);
-    for (i, g) in groups.iter().enumerate() {
-        pass.set_bind_group(i as u32, *g, &[]);
-    }
-    pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
-    drop(pass);
-    timer.end(encoder);
-}
-
 /// A compute pipeline of `entry` in `module`, labelled `label`.
 pub(crate) fn compute_pipeline(
     ctx: &GpuContext,

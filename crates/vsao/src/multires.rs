@@ -17,9 +17,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
+use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::settings::Settings;
-use crate::timing::GpuTimer;
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 /// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
 pub const TEXEL_BYTES: u64 = 16;

@@ -5,11 +5,9 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{
-    compute_pipeline_with_constants, per_pixel_pass, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext,
-};
+use crate::gpu::{compute_pipeline_with_constants, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::settings::{Estimator, Traversal};
-use crate::timing::GpuTimer;
+use crate::timing::{per_pixel_pass, GpuTimer};
 use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;

@@ -18,8 +18,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::{compute_pipeline, per_pixel_pass, storage_buffer_entry, uniform_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 /// Most pyramid levels: cells of up to 32 × 32 pixels. A segment of the AO radius seldom spans
 /// more on screen, and coarser cells would almost never be empty at the segment's depths.

@@ -23,8 +23,8 @@
 //! the range check) or does not exist (GTAO's horizons). `docs/baselines.md` measures the difference.
 
 use crate::error::{Error, Result};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, texture_entry, GpuContext};
-use crate::timing::GpuTimer;
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, texture_entry, GpuContext};
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 /// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
 /// VBAO's thickness of a depth sample when `thickness` is not set, as a fraction of the radius;

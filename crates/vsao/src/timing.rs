@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::error::Result;
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuContext, WORKGROUP};
 
 /// The stages in pipeline order: the paper's (§8 table), with the column pyramid of the exact
 /// traversal after the voxelization and the denoiser at the end. Stats and benchmarks report
@@ -258,4 +258,26 @@ impl GpuTimer {
         let bytes = ctx.read_buffer(buf)?;
         Ok(per_stage(ctx, &self.stages, &bytes))
     }
+}
+
+/// Records one timed compute pass of `pipeline` with a thread per pixel of a `size` image, bind
+/// groups set in the order of their `@group` indices.
+pub(crate) fn per_pixel_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    stage: &'static str,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    size: (u32, u32),
+    timer: &mut GpuTimer,
+) {
+    let timestamp_writes = timer.compute(encoder, stage);
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+    pass.set_pipeline(pipeline);
+    for (i, g) in groups.iter().enumerate() {
+        pass.set_bind_group(i as u32, *g, &[]);
+    }
+    pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
+    drop(pass);
+    timer.end(encoder);
 }

@@ -90,11 +90,11 @@ use crate::camera::View;
 use crate::error::Result;
 use crate::frame::BinRange;
 use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, per_pixel_pass, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, texture_2d, GpuContext};
 use crate::scene::{Bounds, Component, ComponentCounts, Mesh};
 pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
 use crate::settings::{validate_bins, Voxelizer};
-use crate::timing::GpuTimer;
+use crate::timing::{per_pixel_pass, GpuTimer};
 
 /// The most slabs a shader binds (1024 bins).
 pub const MAX_SLABS: u32 = 8;
