@@ -11,7 +11,7 @@ use glam::{Mat3, Mat4};
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::scene::{Bounds, ComponentCounts, Mesh};
-use crate::voxelize::{Layer, VoxelDraws, VoxelPlan};
+use crate::voxel_plan::{Layer, VoxelDraws, VoxelPlan};
 
 /// Where a `[f32; 3]` vertex attribute lies in a vertex buffer: the first vertex's at `offset`
 /// bytes, each next one `stride` bytes further. Both are multiples of 4.

@@ -59,6 +59,7 @@ pub mod scene;
 pub mod screen_space;
 pub mod settings;
 pub mod timing;
+mod voxel_plan;
 pub mod voxelize;
 
 pub use camera::{Camera, View};
@@ -100,7 +101,8 @@ pub fn shared_wgsl() -> String {
 }
 
 /// A pass's WGSL source: the shared constants ([`shared_wgsl`]), `shaders/common.wgsl` (frame
-/// constants, projection, bin math, voxel layout) and the pass's own file.
+/// constants, projection, bin math, voxel layout) and the pass's own file in `shaders/`, found
+/// from the crate's root so that a pass in a submodule (`voxelize/pass.rs`) names it as any other.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! shader_source {
@@ -108,8 +110,8 @@ macro_rules! shader_source {
         std::borrow::Cow::<'static, str>::Owned(format!(
             "{}\n{}\n{}",
             $crate::shared_wgsl(),
-            include_str!("shaders/common.wgsl"),
-            include_str!(concat!("shaders/", $file))
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/src/shaders/common.wgsl")),
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/src/shaders/", $file))
         ))
     };
     // With the voxel grid's bindings and accessors for a slab count (voxelize::slab_wgsl)

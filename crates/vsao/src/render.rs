@@ -19,7 +19,7 @@ use crate::pyramid::{PyramidPass, PyramidTargets};
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, StageTimings};
-use crate::voxelize::{GridShape, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
+use crate::voxelize::{GridShape, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass, VoxelizeTargets};
 
 /// Which AO technique a frame renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1146,8 +1146,9 @@ fn record_frame(
     }
     let g = p.grid(t.shape);
     if f.method.is_none_or(|m| m.uses_voxels()) {
-        let (scratch, target) = (t.union_scratch.as_ref(), &t.dummy_target.1);
-        g.voxelize.record(encoder, frame, &t.voxel_group, &t.grid, scratch, f.geometry, target, f.settings.voxelizer, timer);
+        let targets =
+            VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
+        g.voxelize.record(encoder, frame, targets, f.geometry, f.settings.voxelizer, timer);
         cut(encoder, "voxelize")?;
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {
             g.pyramid.record(encoder, frame, &t.voxel_group, &t.pyramid, timer);

@@ -95,7 +95,7 @@ fn tiled_index(size: vec2u, c: vec2u, w: u32) -> u32 {
 
 // The modules that bind the grid also get, for its slab count, SLABS, voxel_slab(frame, word)
 // and voxel_index(frame, px, word): the slab of word `word` and its index there
-// (voxelize.rs, slab_wgsl).
+// (voxelize/wgsl.rs, slab_wgsl).
 
 // Columns of pyramid level l: level l covers 2^l × 2^l pixels a column.
 fn pyramid_size(frame: Frame, l: u32) -> vec2u {

@@ -1,0 +1,509 @@
+//! The voxelization pass (§3) on the GPU: the grid's buffers ([`VoxelGrid`]), the pipelines
+//! ([`VoxelizePass`]), the union scratch that parity layers go through ([`UnionScratch`]), and the
+//! recording of one frame's voxelization in the order [`crate::voxelize`] gives.
+
+use glam::Vec2;
+
+use super::layout::{GridShape, VoxelLayout};
+use super::wgsl::{slab_layout, slab_wgsl, SlabAccess, PYRAMID_BINDING};
+use crate::bounds::{BinRange, Bounds};
+use crate::camera::View;
+use crate::error::Result;
+use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
+use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, texture_2d, GpuContext};
+use crate::settings::Voxelizer;
+use crate::timing::{per_pixel_pass, GpuTimer};
+use crate::voxel_plan::{Layer, VoxelPlan, MAX_UNION_LAYERS};
+
+/// The voxel grid on the GPU: one storage buffer per slab.
+pub struct VoxelGrid {
+    pub layout: VoxelLayout,
+    pub range: BinRange,
+    pub slabs: Vec<wgpu::Buffer>,
+}
+
+impl VoxelGrid {
+    /// A grid, with `extra_bytes` more after the grid in its first slab (the column pyramid's
+    /// place when it shares the grid's buffer, [`crate::pyramid`]).
+    pub fn new(ctx: &GpuContext, layout: VoxelLayout, range: BinRange, extra_bytes: u64) -> VoxelGrid {
+        let slabs = (0..layout.slabs)
+            .map(|s| {
+                ctx.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(&format!("vsao_voxelize_slab{s}")),
+                    size: layout.slab_bytes() + if s == 0 { extra_bytes } else { 0 },
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
+        VoxelGrid { layout, range, slabs }
+    }
+
+    /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
+    /// count), and the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it (the
+    /// occlusion pass's).
+    pub(crate) fn bind_group(
+        &self,
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        pyramid: Option<&wgpu::Buffer>,
+        label: &str,
+    ) -> wgpu::BindGroup {
+        let mut entries: Vec<_> = self
+            .slabs
+            .iter()
+            .enumerate()
+            .map(|(s, b)| wgpu::BindGroupEntry { binding: s as u32, resource: b.as_entire_binding() })
+            .collect();
+        if let Some(p) = pyramid {
+            entries.push(wgpu::BindGroupEntry { binding: PYRAMID_BINDING, resource: p.as_entire_binding() });
+        }
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+    }
+
+    /// Writes a grid in the raw-dump layout into the slabs (for tests of the passes that read it).
+    pub fn write_raw(&self, ctx: &GpuContext, raw: &[u32]) {
+        let l = self.layout;
+        let mut slabs = vec![vec![0u32; (l.slab_bytes() / 4) as usize]; l.slabs as usize];
+        for y in 0..l.height {
+            for x in 0..l.width {
+                for w in 0..l.words {
+                    let (s, i) = l.index(x, y, w);
+                    slabs[s][i] = raw[((y * l.width + x) * l.words + w) as usize];
+                }
+            }
+        }
+        for (buffer, words) in self.slabs.iter().zip(&slabs) {
+            ctx.queue.write_buffer(buffer, 0, bytemuck::cast_slice(words));
+        }
+    }
+
+    /// Reads the grid back in the raw-dump layout (see [`crate::voxelize`]).
+    pub fn read_raw(&self, ctx: &GpuContext) -> Result<Vec<u32>> {
+        let l = self.layout;
+        let slabs: Vec<Vec<u32>> =
+            self.slabs.iter().map(|b| ctx.read_buffer(b).map(|v| bytemuck::cast_slice(&v).to_vec())).collect::<Result<_>>()?;
+        let mut out = vec![0u32; (l.width * l.height * l.words) as usize];
+        for y in 0..l.height {
+            for x in 0..l.width {
+                for w in 0..l.words {
+                    let (s, i) = l.index(x, y, w);
+                    out[((y * l.width + x) * l.words + w) as usize] = slabs[s][i];
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// What one frame's voxelization writes, and through which bindings: the grid, its bind group,
+/// the union scratch, and the colour target its raster passes need: one view's, and passed
+/// together to [`VoxelizePass::record`].
+#[derive(Clone, Copy)]
+pub struct VoxelizeTargets<'a> {
+    /// The grid the frame's voxels go into.
+    pub grid: &'a VoxelGrid,
+    /// `grid`'s bind group for [`VoxelizePass::slab_layout`].
+    pub slabs: &'a wgpu::BindGroup,
+    /// The union scratch, its extents written for this frame ([`UnionScratch::write_extents`]);
+    /// `None` voxelizes every layer into the grid as one parity layer.
+    pub scratch: Option<&'a UnionScratch>,
+    /// Any texture view of the grid's size in `R8Unorm` (see [`VoxelizePass::dummy_target`]).
+    pub target: &'a wgpu::TextureView,
+}
+
+/// The voxelization pass: clear, rasterize, and (parity variant) resolve.
+pub struct VoxelizePass {
+    pub slab_layout: wgpu::BindGroupLayout,
+    /// The union scratch grid's slabs, as many as the grid's (see [`UnionScratch`]).
+    pub scratch_layout: wgpu::BindGroupLayout,
+    /// A layer's extent, a uniform at a dynamic offset.
+    pub extent_layout: wgpu::BindGroupLayout,
+    resolve: wgpu::ComputePipeline,
+    resolve_union: wgpu::ComputePipeline,
+    resolve_union_clip: wgpu::ComputePipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    /// The mask, parity and shell raster pipelines, one set per position stride seen so far.
+    rasters: std::collections::HashMap<u64, Rasters>,
+    /// Whether geometry in front of the near plane is rasterized (see [`crate::voxelize`]).
+    pub unclipped_near: bool,
+}
+
+/// The raster pipelines for one position stride.
+struct Rasters {
+    mask: wgpu::RenderPipeline,
+    parity: wgpu::RenderPipeline,
+    shell: wgpu::RenderPipeline,
+}
+
+/// The grid that parity layers are voxelized into before they are united with the main grid,
+/// laid out as the grid, in as many slabs (see [`crate::voxelize`]).
+pub struct UnionScratch {
+    pub grid: VoxelGrid,
+    /// `grid` bound as a voxel grid (for rasterizing into it).
+    pub as_slabs: wgpu::BindGroup,
+    /// `grid` bound as the scratch of `resolve_union`.
+    pub as_scratch: wgpu::BindGroup,
+    /// Each layer's [`LayerExtent`] in this frame, [`LAYER_STRIDE`] apart, and the same on the
+    /// CPU for the dispatch sizes (written by [`UnionScratch::write_extents`]).
+    extents: wgpu::Buffer,
+    extents_group: wgpu::BindGroup,
+    frame_extents: Vec<LayerExtent>,
+}
+
+impl UnionScratch {
+    pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange) -> UnionScratch {
+        let grid = VoxelGrid::new(ctx, layout, range, 0);
+        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, "vsao_voxelize_scratch_slab_group");
+        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, "vsao_voxelize_scratch_group");
+        let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_voxelize_layer_extents"),
+            size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let extents_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_voxelize_layer_extent_group"),
+            layout: &pass.extent_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &extents,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<LayerExtent>() as u64),
+                }),
+            }],
+        });
+        UnionScratch { grid, as_slabs, as_scratch, extents, extents_group, frame_extents: Vec::new() }
+    }
+
+    /// Writes where each layer that goes through the scratch lies in `view`'s frame, for the next
+    /// frame recorded: the union's dispatch covers only its layer's pixels and depths.
+    pub fn write_extents(&mut self, ctx: &GpuContext, plan: &VoxelPlan, view: &View) {
+        let (_, through_scratch) = split_layers(plan, true);
+        self.frame_extents = through_scratch.iter().map(|l| LayerExtent::of(&l.bounds, view)).collect();
+        let mut bytes = vec![0u8; (LAYER_STRIDE as usize) * self.frame_extents.len()];
+        for (k, e) in self.frame_extents.iter().enumerate() {
+            let at = k * LAYER_STRIDE as usize;
+            bytes[at..at + std::mem::size_of::<LayerExtent>()].copy_from_slice(bytemuck::bytes_of(e));
+        }
+        if !bytes.is_empty() {
+            ctx.queue.write_buffer(&self.extents, 0, &bytes);
+        }
+    }
+}
+
+/// Which of `plan`'s index range goes straight into the grid, and which layers go through the
+/// union scratch. With a scratch, the first layer goes into the grid directly if it needs no
+/// clipping, and every other layer through the scratch. Without one (a grid in slabs), all layers
+/// are one parity layer in the grid: overlaps cancel and tails are not clipped.
+fn split_layers(plan: &VoxelPlan, scratch: bool) -> (std::ops::Range<u32>, &[Layer]) {
+    match (scratch, plan.layers.first(), plan.layers.last()) {
+        (_, None, _) | (_, _, None) => (0..0, &[]),
+        (false, Some(a), Some(b)) => (a.range.start..b.range.end, &[]),
+        (true, Some(a), _) if !a.clip => (a.range.clone(), &plan.layers[1..]),
+        (true, Some(_), _) => (0..0, &plan.layers[..]),
+    }
+}
+
+/// Which raster pipeline draws.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Entry {
+    Mask,
+    Parity,
+    Shell,
+}
+
+/// A colour target the rasterizer needs but nothing writes: WebGPU has no attachment-less passes.
+const DUMMY_TARGET: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+impl VoxelizePass {
+    /// The pass for grids of `slabs` slabs.
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slabs: u32) -> VoxelizePass {
+        let device = &ctx.device;
+        let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let slab_layout = slab_layout(ctx, slabs, false, false, stages, "vsao_voxelize_slab_layout");
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_voxelize_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
+                "voxelize.wgsl",
+                slab_wgsl(GridShape::slabs(slabs), SlabAccess::Atomic)
+            )),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_voxelize_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout)],
+            immediate_size: 0,
+        });
+        let resolve_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_voxelize_resolve_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
+                "voxelize_resolve.wgsl",
+                slab_wgsl(GridShape::slabs(slabs), SlabAccess::Resolve)
+            )),
+        });
+        let scratch_layout = self::slab_layout(ctx, slabs, false, false, wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
+        let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_voxelize_layer_extent_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<LayerExtent>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let union_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_voxelize_union_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&scratch_layout), Some(&extent_layout)],
+            immediate_size: 0,
+        });
+        let unclipped_near = ctx.has_depth_clip_control();
+        let mut pass = VoxelizePass {
+            resolve: compute_pipeline(ctx, "vsao_voxelize_resolve_parity_pipeline", &layout, &resolve_module, "resolve_parity"),
+            resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &resolve_module, "resolve_union"),
+            resolve_union_clip: compute_pipeline_with_constants(
+                ctx,
+                "vsao_voxelize_resolve_union_clip_pipeline",
+                &union_layout,
+                &resolve_module,
+                "resolve_union",
+                &[("CLIP_TAIL", 1.0)],
+            ),
+            module,
+            layout,
+            rasters: Default::default(),
+            slab_layout,
+            scratch_layout,
+            extent_layout,
+            unclipped_near,
+        };
+        // Tightly packed positions, what an uploaded mesh draws.
+        pass.prepare(ctx, 12);
+        pass
+    }
+
+    /// Whether the raster pipelines for this position stride are made.
+    pub fn has(&self, stride: u64) -> bool {
+        self.rasters.contains_key(&stride)
+    }
+
+    /// Makes the raster pipelines for draws of this position stride, once.
+    pub fn prepare(&mut self, ctx: &GpuContext, stride: u64) {
+        let (module, layout, unclipped_near) = (&self.module, &self.layout, self.unclipped_near);
+        self.rasters.entry(stride).or_insert_with(|| {
+            let raster = |entry: &str| {
+                ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(position_layout(stride)), Some(INSTANCE_LAYOUT)],
+                    },
+                    // All faces, no culling, no depth test: every surface crossing flips the parity.
+                    primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
+                    depth_stencil: None,
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: DUMMY_TARGET,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::empty(),
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            Rasters { mask: raster("fs_mask"), parity: raster("fs_parity"), shell: raster("fs_shell") }
+        });
+    }
+
+    /// Records the voxelization of `geometry` into `targets.grid`: parity layer 0 with `variant`,
+    /// each further layer into the union scratch and united with the grid, then the open
+    /// components' shells. Without a scratch (a grid in slabs) every layer goes into the grid by
+    /// parity, so overlapping closed meshes cancel there as in the paper.
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        targets: VoxelizeTargets<'_>,
+        geometry: &SceneGeometry,
+        variant: Voxelizer,
+        timer: &mut GpuTimer,
+    ) {
+        let VoxelizeTargets { grid, slabs, scratch, target } = targets;
+        let size = (grid.layout.width, grid.layout.height);
+        let v = &geometry.voxel;
+        let plan = &v.plan;
+        // Zero the grid before the fragments flip it: a transfer command, which the driver does at
+        // memory speed, instead of a compute pass of atomic stores.
+        for slab in &grid.slabs {
+            encoder.clear_buffer(slab, 0, Some(grid.layout.slab_bytes()));
+        }
+        let (direct, through_scratch) = split_layers(plan, scratch.is_some());
+        // What a raster pass draws: a range of a mesh's voxel index order, or, for draws, the
+        // closed ones (a parity layer) or the sheets (shells).
+        #[derive(Clone, Copy, PartialEq)]
+        enum Pick {
+            Parity,
+            Shell,
+        }
+        let raster = |encoder: &mut wgpu::CommandEncoder,
+                      timer: &mut GpuTimer,
+                      entry: Entry,
+                      group: &wgpu::BindGroup,
+                      range: std::ops::Range<u32>| {
+            let timestamp_writes = timer.render(encoder, "voxelize");
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("vsao_voxelize_raster_pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, group, &[]);
+            let pipeline = |stride: u64| {
+                let r = &self.rasters[&stride];
+                match entry {
+                    Entry::Mask => &r.mask,
+                    Entry::Parity => &r.parity,
+                    Entry::Shell => &r.shell,
+                }
+            };
+            match &v.indices {
+                Some(indices) => {
+                    // A mesh: its one draw's vertices, the range of its voxel index order.
+                    let d = &geometry.draws[0];
+                    pass.set_pipeline(pipeline(d.positions.stride));
+                    pass.set_vertex_buffer(0, d.positions.buffer.slice(d.positions.offset..));
+                    pass.set_vertex_buffer(1, geometry.instances.slice(..));
+                    pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(range, 0, 0..1);
+                }
+                None => {
+                    let pick = if entry == Entry::Shell { Pick::Shell } else { Pick::Parity };
+                    for (k, d) in geometry.draws.iter().enumerate() {
+                        if d.sheet == (pick == Pick::Shell) {
+                            pass.set_pipeline(pipeline(d.positions.stride));
+                            geometry.draw_instances(&mut pass, k, false);
+                        }
+                    }
+                }
+            }
+            drop(pass);
+            timer.end(encoder);
+        };
+        let pipeline = match variant {
+            Voxelizer::Mask => Entry::Mask,
+            Voxelizer::Parity => Entry::Parity,
+        };
+        if !direct.is_empty() {
+            raster(encoder, timer, pipeline, slabs, direct);
+            if variant == Voxelizer::Parity {
+                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", "voxelize", &self.resolve, &[frame, slabs], size, timer);
+            }
+        }
+        if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
+            // Each resolve covers only its layer's pixels and depths, and zeroes the scratch words
+            // it reads, so that the next layer finds it clear: one clear a frame, for safety.
+            for slab in &scratch.grid.slabs {
+                encoder.clear_buffer(slab, 0, None);
+            }
+            debug_assert_eq!(scratch.frame_extents.len(), through_scratch.len(), "write_extents ran for this frame");
+            for (k, (layer, extent)) in through_scratch.iter().zip(&scratch.frame_extents).enumerate() {
+                if extent.size[0] == 0 || extent.size[1] == 0 {
+                    continue;
+                }
+                raster(encoder, timer, Entry::Parity, &scratch.as_slabs, layer.range.clone());
+                let timestamp_writes = timer.compute(encoder, "voxelize");
+                let mut pass =
+                    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_union_pass"), timestamp_writes });
+                pass.set_pipeline(if layer.clip { &self.resolve_union_clip } else { &self.resolve_union });
+                pass.set_bind_group(0, frame, &[]);
+                pass.set_bind_group(1, slabs, &[]);
+                pass.set_bind_group(2, &scratch.as_scratch, &[]);
+                pass.set_bind_group(3, &scratch.extents_group, &[(k as u64 * LAYER_STRIDE) as u32]);
+                pass.dispatch_workgroups(extent.size[0].div_ceil(UNION_WORKGROUP), extent.size[1].div_ceil(UNION_WORKGROUP), 1);
+                drop(pass);
+                timer.end(encoder);
+            }
+        }
+        if !plan.shell.is_empty() {
+            raster(encoder, timer, Entry::Shell, slabs, plan.shell.clone());
+        }
+    }
+
+    /// The never-written colour target the raster pass needs, for a grid of `width × height`.
+    pub fn dummy_target(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Texture {
+        texture_2d(ctx, "vsao_voxelize_dummy_target", width, height, DUMMY_TARGET, wgpu::TextureUsages::RENDER_ATTACHMENT)
+    }
+}
+
+/// Where a layer can have fragments in a view: a pixel rectangle and a view-depth interval, from
+/// its bounding box, with a pixel of margin; the whole image when the box reaches behind the
+/// camera.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LayerExtent {
+    pub origin: [u32; 2],
+    pub size: [u32; 2],
+    pub depth_lo: f32,
+    pub depth_hi: f32,
+    pub _pad: [u32; 2],
+}
+
+impl LayerExtent {
+    pub fn of(bounds: &Bounds, view: &View) -> LayerExtent {
+        let (w, h) = (view.width, view.height);
+        let all = LayerExtent { origin: [0, 0], size: [w, h], depth_lo: 0.0, depth_hi: f32::MAX, _pad: [0; 2] };
+        if bounds.is_empty() {
+            return all;
+        }
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        let (mut d_lo, mut d_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for c in bounds.corners() {
+            let p = view.view_from_world.transform_point3(c);
+            let depth = -p.z;
+            d_lo = d_lo.min(depth);
+            d_hi = d_hi.max(depth);
+            if depth <= 1e-6 * view.camera.far {
+                return LayerExtent { depth_lo: d_lo.min(0.0), ..all };
+            }
+            let clip = view.clip_from_view * p.extend(1.0);
+            let px = Vec2::new((clip.x / clip.w + 1.0) * 0.5 * w as f32, (1.0 - clip.y / clip.w) * 0.5 * h as f32);
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+        let x0 = (lo.x.floor() - 1.0).clamp(0.0, w as f32) as u32;
+        let y0 = (lo.y.floor() - 1.0).clamp(0.0, h as f32) as u32;
+        let x1 = (hi.x.ceil() + 1.0).clamp(0.0, w as f32) as u32;
+        let y1 = (hi.y.ceil() + 1.0).clamp(0.0, h as f32) as u32;
+        // Depths with a little room for the float error of the fragments' interpolation.
+        let pad = 1e-4 * d_hi.abs().max(1.0);
+        LayerExtent { origin: [x0, y0], size: [x1 - x0, y1 - y0], depth_lo: d_lo - pad, depth_hi: d_hi + pad, _pad: [0; 2] }
+    }
+}
+
+/// Side of `resolve_union`'s workgroups: the shaders' `WORKGROUP`.
+const UNION_WORKGROUP: u32 = crate::gpu::WORKGROUP;
+
+/// Stride of the per-layer extents in their uniform buffer: WebGPU's default
+/// `min_uniform_buffer_offset_alignment`.
+pub const LAYER_STRIDE: u64 = 256;
