@@ -47,6 +47,7 @@
 //! Errors are typed ([`Error`]); one about a setting names it ([`error::Param`]).
 
 pub mod bench;
+mod bounds;
 pub mod camera;
 pub mod compare;
 pub mod debug;
@@ -72,6 +73,7 @@ pub mod settings;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod timing;
+mod voxel_plan;
 pub mod voxelize;
 
 pub use camera::{Camera, View};
@@ -113,7 +115,8 @@ pub fn shared_wgsl() -> String {
 }
 
 /// A pass's WGSL source: the shared constants ([`shared_wgsl`]), `shaders/common.wgsl` (frame
-/// constants, projection, bin math, voxel layout) and the pass's own file.
+/// constants, projection, bin math, voxel layout) and the pass's own file in `shaders/`, found
+/// from the crate's root so that a pass in a submodule (`voxelize/pass.rs`) names it as any other.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! shader_source {
@@ -121,8 +124,8 @@ macro_rules! shader_source {
         std::borrow::Cow::<'static, str>::Owned(format!(
             "{}\n{}\n{}",
             $crate::shared_wgsl(),
-            include_str!("shaders/common.wgsl"),
-            include_str!(concat!("shaders/", $file))
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/src/shaders/common.wgsl")),
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/src/shaders/", $file))
         ))
     };
     // With the voxel grid's bindings and accessors for a slab count (voxelize::slab_wgsl)

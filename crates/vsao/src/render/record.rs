@@ -13,7 +13,7 @@ use crate::multires::MultiresTargets;
 use crate::occlusion::Variant;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, Stage};
-use crate::voxelize::{GridShape, VoxelLayout};
+use crate::voxelize::{GridShape, VoxelLayout, VoxelizeTargets};
 
 use super::pipelines::Pipelines;
 use super::targets::{Crop, Targets, ViewTargets};
@@ -327,10 +327,9 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
     }
     let g = p.grid(t.shape);
     if f.method.is_none_or(|m| m.uses_voxels()) {
-        let (scratch, dummy) = (t.union_scratch.as_ref(), &t.dummy_target.1);
-        rec.stage(Stage::Voxelize, |e, timer| {
-            g.voxelize.record(e, frame, &t.voxel_group, &t.grid, scratch, f.geometry, dummy, f.settings.voxelizer, timer)
-        })?;
+        let targets =
+            VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
+        rec.stage(Stage::Voxelize, |e, timer| g.voxelize.record(e, frame, targets, f.geometry, f.settings.voxelizer, timer))?;
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {
             rec.stage(Stage::Pyramid, |e, timer| g.pyramid.record(e, frame, &t.voxel_group, &t.pyramid, timer))?;
         }
