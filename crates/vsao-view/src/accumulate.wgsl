@@ -1,12 +1,6 @@
 // The viewer's temporal accumulation: a running mean of the frames' AO while the view is still.
 
-struct Accumulate {
-    width: u32,
-    height: u32,
-    // Frames already averaged into `sum`; 0 starts over.
-    frames: u32,
-    _pad: u32,
-}
+// `struct Accumulate` is declared from the Rust side (present.rs, AccumulateUniforms).
 
 @group(0) @binding(0) var<uniform> acc: Accumulate;
 @group(0) @binding(1) var ao: texture_2d<f32>;

@@ -1,30 +1,9 @@
 // The viewer's display of the accumulated AO (shaded, as AO, or as a G-buffer channel) into the
 // image egui shows.
 
-struct Display {
-    width: u32,
-    height: u32,
-    // Where the image starts in the guard-banded G-buffer textures.
-    origin_x: u32,
-    origin_y: u32,
-    // MODE_* below.
-    mode: u32,
-    // Pixels left of this column show `mean_a`, the rest `mean_b` (width or more: no wipe).
-    split: u32,
-    near: f32,
-    far: f32,
-    light: vec3<f32>,
-    ambient: f32,
-    albedo: f32,
-    _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
-}
-
-const MODE_SHADED: u32 = 0u;
-const MODE_AO: u32 = 1u;
-const MODE_NORMALS: u32 = 2u;
-const MODE_DEPTH: u32 = 3u;
+// `struct Display` and the modes MODE_SHADED, MODE_AO, MODE_NORMALS and MODE_DEPTH of its `mode`
+// are declared from the Rust side (present.rs, DisplayUniforms and Shown); pixels left of
+// `split` show `mean_a`, the rest `mean_b`.
 
 @group(0) @binding(0) var<uniform> display: Display;
 @group(0) @binding(1) var<storage, read> mean_a: array<f32>;

@@ -30,30 +30,78 @@ pub struct DisplayParams {
     pub far: f32,
 }
 
+/// The accumulation's uniforms, `struct Accumulate` of accumulate.wgsl ([`shader_source`]).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct AccumulateUniforms {
     width: u32,
     height: u32,
+    /// Frames already averaged into the mean; 0 starts over.
     frames: u32,
     _pad: u32,
 }
 
+/// The display's uniforms, `struct Display` of display.wgsl ([`shader_source`]).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct DisplayUniforms {
     width: u32,
     height: u32,
+    /// Where the image starts in the guard-banded G-buffer textures.
     origin_x: u32,
     origin_y: u32,
+    /// A [`Shown`], as `u32` (`MODE_*` in display.wgsl).
     mode: u32,
+    /// Pixels left of this column show side 0, the rest side 1 (width or more: no wipe).
     split: u32,
     near: f32,
     far: f32,
     light: [f32; 3],
     ambient: f32,
     albedo: f32,
-    _pad: [f32; 3],
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+/// The uniforms' structs, each field's WGSL type given once here: the shaders' declarations are
+/// generated from them, and a test checks each field's WGSL offset against the Rust struct's.
+fn shared_structs() -> [vsao::SharedStruct; 2] {
+    [
+        vsao::shared_struct!(AccumulateUniforms as Accumulate { width: "u32", height: "u32", frames: "u32", _pad: "u32" }),
+        vsao::shared_struct!(DisplayUniforms as Display {
+            width: "u32",
+            height: "u32",
+            origin_x: "u32",
+            origin_y: "u32",
+            mode: "u32",
+            split: "u32",
+            near: "f32",
+            far: "f32",
+            light: "vec3f",
+            ambient: "f32",
+            albedo: "f32",
+            _pad0: "f32",
+            _pad1: "f32",
+            _pad2: "f32",
+        }),
+    ]
+}
+
+/// A viewer shader's source: the uniforms' structs and the display modes ([`Shown`]) declared from
+/// the Rust side, then the file's own WGSL.
+fn shader_source(file: &str) -> String {
+    let mut out = String::new();
+    for s in shared_structs() {
+        out.push_str(&s.wgsl());
+    }
+    for (name, shown) in
+        [("MODE_SHADED", Shown::Shaded), ("MODE_AO", Shown::Ao), ("MODE_NORMALS", Shown::Normals), ("MODE_DEPTH", Shown::Depth)]
+    {
+        out.push_str(&format!("const {name}: u32 = {}u;\n", shown as u32));
+    }
+    out.push_str(file);
+    out
 }
 
 /// The format of the shown image: egui samples its textures as gamma-encoded 8-bit RGBA.
@@ -83,7 +131,7 @@ impl Present {
     pub fn new(device: &wgpu::Device) -> Present {
         let accumulate_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_view_accumulate"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("accumulate.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(shader_source(include_str!("accumulate.wgsl")).into()),
         });
         let accumulate = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("vsao_view_accumulate"),
@@ -95,7 +143,7 @@ impl Present {
         });
         let display_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_view_display"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("display.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(shader_source(include_str!("display.wgsl")).into()),
         });
         let display = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("vsao_view_display"),
@@ -232,7 +280,9 @@ impl Present {
             light: light.to_array(),
             ambient: vsao::debug::SHADE_AMBIENT,
             albedo: vsao::debug::SHADE_ALBEDO,
-            _pad: [0.0; 3],
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
         };
         queue.write_buffer(&self.display_uniforms, 0, bytemuck::bytes_of(&u));
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -269,6 +319,19 @@ impl Present {
 mod tests {
     use super::*;
     use vsao::{GpuContext, Method, Renderer, Scene, SceneGeometry, Settings, View};
+
+    /// Every field of the uniforms lies where the shaders read it: offset and size in WGSL (as
+    /// naga lays out the generated declarations of both shaders) against the Rust struct's.
+    #[test]
+    fn uniform_layouts_match_the_shaders() {
+        for file in [include_str!("accumulate.wgsl"), include_str!("display.wgsl")] {
+            let source = shader_source(file);
+            for s in shared_structs() {
+                let mismatches = s.layout_mismatches(&source);
+                assert!(mismatches.is_empty(), "{}", mismatches.join("\n"));
+            }
+        }
+    }
 
     /// The GPU's running mean against the plain average of the same frames read back one by one.
     #[test]

@@ -4,7 +4,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::camera::View;
 use crate::pyramid::PyramidLayout;
-use crate::settings::{Estimator, Settings, Traversal};
+use crate::settings::{Settings, Traversal};
 use crate::voxelize::VoxelLayout;
 
 /// The view-depth interval the bins divide, world units.
@@ -14,28 +14,25 @@ pub struct BinRange {
     pub far: f32,
 }
 
-/// Mirrors `struct Frame` in shaders/common.wgsl.
+/// The frame's constants, `struct Frame` of every shader (declared from [`crate::shared_structs`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct FrameUniforms {
     pub view_from_world: [[f32; 4]; 4],
     pub clip_from_view: [[f32; 4]; 4],
     pub size_px: [u32; 2],
+    /// (tan(fov_x/2), tan(fov_y/2)): the image plane's half-extent at view depth 1.
     pub tan_half_fov: [f32; 2],
+    /// Depth bins: uniform in view depth from `bin_near` to `bin_far` (§3).
     pub bin_near: f32,
     pub bin_far: f32,
     pub bins: u32,
     pub words_per_slab: u32,
+    /// Occlusion settings (§6).
     pub radius: f32,
     pub samples: u32,
     pub steps: u32,
     pub seed: u32,
-    pub estimator: u32,
-    pub slabs: u32,
-    pub traversal: u32,
-    pub pyramid_levels: u32,
-    /// Word offset of pyramid level l ≥ 1 at `[(l − 1) / 4][(l − 1) % 4]`.
-    pub pyramid_offsets: [[u32; 4]; 2],
     /// Sheets' shell depth (voxelize.wgsl): at least this and 2 bins; `shell_override` > 0
     /// replaces the rule (`--thickness`).
     pub shell_min: f32,
@@ -43,7 +40,10 @@ pub struct FrameUniforms {
     /// vbao-2layer: the second depth layer is the nearest surface at least this far behind the
     /// first (view depth, world units).
     pub second_layer_gap: f32,
-    pub _pad: u32,
+    /// Levels of the column pyramid above the grid itself (pyramid.wgsl).
+    pub pyramid_levels: u32,
+    /// Word offset of pyramid level l ≥ 1 in the pyramid's buffer, at `[(l − 1) / 4][(l − 1) % 4]`.
+    pub pyramid_offsets: [[u32; 4]; 2],
     /// The pixels whose AO is computed, `[min, max)`: the requested image and
     /// [`ACTIVE_MARGIN`] pixels around it (the denoiser's reach), within the guard-banded frame.
     /// The guard band's other pixels are rasterized and voxelized, so that they occlude, but
@@ -56,10 +56,11 @@ pub struct FrameUniforms {
 /// one pixel further out ([`crate::settings::MAX_DENOISE`] at most), and two more for safety.
 pub const ACTIVE_MARGIN: u32 = crate::settings::MAX_DENOISE + 2;
 
-/// WGSL value of `Frame.estimator` for each estimator.
+/// Value of the occlusion pipelines' `ESTIMATOR` constant for each estimator (occlusion.wgsl,
+/// [`crate::occlusion::Variant`]).
 pub const ESTIMATOR_AREA: u32 = 0;
 pub const ESTIMATOR_VISIBILITY: u32 = 1;
-/// WGSL value of `Frame.traversal` for each traversal (occlusion.wgsl).
+/// Value of the occlusion pipelines' `TRAVERSAL` constant for each traversal.
 pub const TRAVERSAL_EXACT: u32 = 0;
 pub const TRAVERSAL_STEPS: u32 = 1;
 
@@ -90,17 +91,6 @@ pub fn frame_uniforms(
         samples: settings.samples,
         steps: settings.steps,
         seed: settings.seed,
-        estimator: match settings.estimator {
-            Estimator::Area => ESTIMATOR_AREA,
-            Estimator::Visibility => ESTIMATOR_VISIBILITY,
-        },
-        slabs: layout.slabs,
-        traversal: match settings.traversal {
-            Traversal::Exact => TRAVERSAL_EXACT,
-            Traversal::Steps => TRAVERSAL_STEPS,
-        },
-        pyramid_levels: pyramid.levels(),
-        pyramid_offsets,
         // Never thinner than one point step, which could otherwise step over it.
         shell_min: match settings.traversal {
             Traversal::Exact => 0.0,
@@ -109,7 +99,8 @@ pub fn frame_uniforms(
         shell_override: settings.thickness.unwrap_or(0.0),
         // The second layer starts where the first layer's extrusion ends (docs/baselines.md).
         second_layer_gap: settings.thickness.unwrap_or(crate::screen_space::VBAO_DEFAULT_THICKNESS * settings.radius),
-        _pad: 0,
+        pyramid_levels: pyramid.levels(),
+        pyramid_offsets,
         active_min: [0, 0],
         active_max: [view.width, view.height],
     }
@@ -144,7 +135,6 @@ mod tests {
             &PyramidLayout::new(200, 100, 384),
             1000,
         );
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 256, "must match the WGSL struct size");
         assert_eq!((u.active_min, u.active_max), ([0, 0], [200, 100]), "every pixel, without a guard band");
         let a = u.with_active_image(20, 10, 160, 80);
         assert_eq!((a.active_min, a.active_max), ([20 - ACTIVE_MARGIN, 10 - ACTIVE_MARGIN], [180 + ACTIVE_MARGIN, 90 + ACTIVE_MARGIN]));
@@ -158,7 +148,7 @@ mod tests {
             "level 2 follows level 1's 100 × 50 columns (in 4 × 4 tiles) of 12 words"
         );
         assert_eq!(u.size_px, [200, 100]);
-        assert_eq!((u.slabs, u.words_per_slab), (1, 12), "a grid under 128 MiB is one buffer");
+        assert_eq!(u.words_per_slab, 12, "a grid under 128 MiB is one buffer");
         assert!((u.tan_half_fov[1] - 30f32.to_radians().tan()).abs() < 1e-6);
         assert!((u.tan_half_fov[0] - 2.0 * u.tan_half_fov[1]).abs() < 1e-6);
     }

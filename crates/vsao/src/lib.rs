@@ -71,10 +71,128 @@ pub use settings::Settings;
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).
 pub use wgpu;
 
-/// The constants the host and the shaders share, as WGSL declarations: every module starts with
-/// them, so each has one definition, on the Rust side.
+/// A `#[repr(C)]` struct that shaders declare, described on the Rust side ([`shared_struct!`]):
+/// its WGSL name and its fields in order, each with its WGSL type and its offset and size in the
+/// Rust struct.
+#[doc(hidden)]
+#[derive(Clone, Debug)]
+pub struct SharedStruct {
+    /// The struct's name in WGSL.
+    pub name: &'static str,
+    /// The Rust struct's name, for the declaration's comment and for messages.
+    pub rust: &'static str,
+    /// `size_of` the Rust struct.
+    pub size: usize,
+    pub fields: Vec<SharedField>,
+}
+
+/// One field of a [`SharedStruct`]: the same name in Rust and in WGSL.
+#[doc(hidden)]
+#[derive(Clone, Debug)]
+pub struct SharedField {
+    pub name: &'static str,
+    pub wgsl_type: &'static str,
+    /// `offset_of` and `size_of` the field in the Rust struct.
+    pub offset: usize,
+    pub size: usize,
+}
+
+impl SharedStruct {
+    /// The struct's WGSL declaration.
+    pub fn wgsl(&self) -> String {
+        let mut out = format!("// `{}` on the host (generated: lib.rs, shared_structs).\nstruct {} {{\n", self.rust, self.name);
+        for f in &self.fields {
+            out.push_str(&format!("    {}: {},\n", f.name, f.wgsl_type));
+        }
+        out.push_str("}\n");
+        out
+    }
+
+    /// Where the WGSL layout of `self`, as `module` (WGSL source that declares it) lays it out,
+    /// differs from the Rust struct's, one line a difference: each field's name, offset and size,
+    /// and the struct's size. The struct is also bound as a uniform, so that WGSL's uniform
+    /// layout rules are checked too.
+    pub fn layout_mismatches(&self, module: &str) -> Vec<String> {
+        use wgpu::naga;
+        let source = format!("{module}\n@group(0) @binding(0) var<uniform> layout_check: {};\n", self.name);
+        let parsed = match naga::front::wgsl::parse_str(&source) {
+            Ok(parsed) => parsed,
+            Err(e) => return vec![format!("{}: {}", self.name, e.emit_to_string(&source))],
+        };
+        let mut out = Vec::new();
+        let flags = naga::valid::ValidationFlags::all();
+        if let Err(e) = naga::valid::Validator::new(flags, naga::valid::Capabilities::empty()).validate(&parsed) {
+            out.push(format!("{}: {}", self.name, e.emit_to_string(&source)));
+        }
+        let mut layouter = naga::proc::Layouter::default();
+        if let Err(e) = layouter.update(parsed.to_ctx()) {
+            return vec![format!("{}: {e}", self.name)];
+        }
+        let Some((_, ty)) = parsed.types.iter().find(|(_, t)| t.name.as_deref() == Some(self.name)) else {
+            return vec![format!("{}: no such WGSL struct", self.name)];
+        };
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            return vec![format!("{}: not a struct in WGSL", self.name)];
+        };
+        if members.len() != self.fields.len() {
+            out.push(format!("{}: {} fields in WGSL, {} in {}", self.name, members.len(), self.fields.len(), self.rust));
+        }
+        for (m, f) in members.iter().zip(&self.fields) {
+            let wgsl = (m.name.as_deref().unwrap_or(""), m.offset as usize, layouter[m.ty].size as usize);
+            if wgsl != (f.name, f.offset, f.size) {
+                out.push(format!(
+                    "{}.{}: at {} ({} bytes) in WGSL, {}.{} at {} ({} bytes)",
+                    self.name, wgsl.0, wgsl.1, wgsl.2, self.rust, f.name, f.offset, f.size
+                ));
+            }
+        }
+        if *span as usize != self.size {
+            out.push(format!("{}: {span} bytes in WGSL, {} in {}", self.name, self.size, self.rust));
+        }
+        out
+    }
+}
+
+/// `size_of` the field that `field` projects to.
+#[doc(hidden)]
+pub fn field_size<S, F>(_field: fn(&S) -> &F) -> usize {
+    std::mem::size_of::<F>()
+}
+
+/// A [`SharedStruct`] of a `#[repr(C)]` struct in scope:
+/// `shared_struct!(RustStruct as WgslName { field: "wgsl type", … })`, every field of the Rust
+/// struct, in order (one left out or misspelt does not compile; one out of order is a layout
+/// mismatch).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! shared_struct {
+    ($rust:ident as $name:ident { $($field:ident: $ty:literal),* $(,)? }) => {{
+        // Names every field of the Rust struct: one left out does not compile.
+        let _every_field = |v: $rust| {
+            let $rust { $($field: _),* } = v;
+        };
+        $crate::SharedStruct {
+            name: stringify!($name),
+            rust: stringify!($rust),
+            size: std::mem::size_of::<$rust>(),
+            fields: vec![$($crate::SharedField {
+                name: stringify!($field),
+                wgsl_type: $ty,
+                offset: std::mem::offset_of!($rust, $field),
+                size: $crate::field_size(|s: &$rust| &s.$field),
+            }),*],
+        }
+    }};
+}
+
+/// The constants and structs the host and the shaders share, as WGSL declarations: every module
+/// starts with them, so each has one definition, on the Rust side. The structs are those of
+/// [`shared_structs`]; the `*_DEFAULT_*` constants are the defaults of pipeline constants
+/// (`override`s) that the host sets per pipeline.
 #[doc(hidden)]
 pub fn shared_wgsl() -> String {
+    let gtao = screen_space::GtaoConstants::default();
+    let vbao = screen_space::VbaoConstants::default();
     let u32s = [
         ("WORKGROUP", gpu::WORKGROUP),
         ("LIST_WORKGROUP", multires::LIST_WORKGROUP),
@@ -87,19 +205,108 @@ pub fn shared_wgsl() -> String {
         ("TRAVERSAL_STEPS", frame::TRAVERSAL_STEPS),
         ("ESTIMATOR_AREA", frame::ESTIMATOR_AREA),
         ("ESTIMATOR_VISIBILITY", frame::ESTIMATOR_VISIBILITY),
+        ("MAX_TRAVERSAL_CELLS", occlusion::MAX_TRAVERSAL_CELLS),
         ("DEPTH_FIT_BLOCK", depth_fit::BLOCK),
+        ("HILBERT_WIDTH", sampling::HILBERT_WIDTH),
+        ("SEED_STRIDE", sampling::SEED_STRIDE),
+        ("GTAO_DEFAULT_SLICES", gtao.slices),
+        ("GTAO_DEFAULT_STEPS", gtao.steps),
+        ("VBAO_DEFAULT_SLICES", vbao.slices),
+        ("VBAO_DEFAULT_STEPS", vbao.steps),
     ];
+    let f32s = [
+        ("DEPTH_SUBSTEPS", voxelize::DEPTH_SUBSTEPS),
+        ("VBAO_DEFAULT_THICKNESS", screen_space::VBAO_DEFAULT_THICKNESS),
+        ("GOLDEN", sampling::GOLDEN),
+        ("DEFAULT_COARSE_BLEND", multires::DEFAULT_COARSE_BLEND),
+        ("GTAO_DEFAULT_RADIUS_MULTIPLIER", gtao.radius_multiplier),
+        ("GTAO_DEFAULT_FALLOFF_RANGE", gtao.falloff_range),
+        ("GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER", gtao.sample_distribution_power),
+        ("GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION", gtao.thin_occluder_compensation),
+        ("GTAO_DEFAULT_FINAL_VALUE_POWER", gtao.final_value_power),
+    ];
+    let vec2fs = [("R2", sampling::R2), ("GOLDEN_ROTATION", sampling::GOLDEN_ROTATION)];
     let mut out = String::from("// Shared with the host (lib.rs, shared_wgsl).\n");
     for (name, value) in u32s {
         out.push_str(&format!("const {name}: u32 = {value}u;\n"));
     }
-    out.push_str(&format!("const DEPTH_SUBSTEPS: f32 = {:?};\n", voxelize::DEPTH_SUBSTEPS));
-    out.push_str(&format!("const VBAO_DEFAULT_THICKNESS: f32 = {:?};\n", screen_space::VBAO_DEFAULT_THICKNESS));
+    for (name, value) in f32s {
+        out.push_str(&format!("const {name}: f32 = {};\n", wgsl_f32(value)));
+    }
+    for (name, value) in vec2fs {
+        out.push_str(&format!("const {name}: vec2f = vec2f({}, {});\n", wgsl_f32(value.x), wgsl_f32(value.y)));
+    }
+    for s in shared_structs() {
+        out.push_str(&s.wgsl());
+    }
     out
 }
 
-/// A pass's WGSL source: the shared constants ([`shared_wgsl`]), `shaders/common.wgsl` (frame
-/// constants, projection, bin math, voxel layout) and the pass's own file.
+/// A WGSL literal of exactly `value`: its f32 value written out in full, so that the shader's
+/// conversion of the literal to f32 cannot round it elsewhere.
+fn wgsl_f32(value: f32) -> String {
+    format!("{:?}", f64::from(value))
+}
+
+/// The structs the host writes into buffers that the shaders declare (uniforms), each described
+/// once, here: the WGSL declarations are generated from these ([`shared_wgsl`]), and
+/// `tests/layouts.rs` checks every field's offset and size in WGSL against the Rust struct's.
+#[doc(hidden)]
+pub fn shared_structs() -> Vec<SharedStruct> {
+    use frame::FrameUniforms;
+    use multires::LevelUniforms;
+    use pyramid::LevelUniform;
+    use voxelize::LayerExtent;
+    vec![
+        shared_struct!(FrameUniforms as Frame {
+            view_from_world: "mat4x4f",
+            clip_from_view: "mat4x4f",
+            size_px: "vec2u",
+            tan_half_fov: "vec2f",
+            bin_near: "f32",
+            bin_far: "f32",
+            bins: "u32",
+            words_per_slab: "u32",
+            radius: "f32",
+            samples: "u32",
+            steps: "u32",
+            seed: "u32",
+            shell_min: "f32",
+            shell_override: "f32",
+            second_layer_gap: "f32",
+            pyramid_levels: "u32",
+            pyramid_offsets: "array<vec4u, 2>",
+            active_min: "vec2u",
+            active_max: "vec2u",
+        }),
+        shared_struct!(LevelUniforms as Level {
+            level: "u32",
+            levels: "u32",
+            size: "vec2u",
+            offset: "u32",
+            parent_offset: "u32",
+            parent_size: "vec2u",
+            child_size: "vec2u",
+            child_offset: "u32",
+            curvature_threshold: "f32",
+            depth_threshold: "f32",
+            samples: "u32",
+            max_groups: "u32",
+            _pad: "u32",
+        }),
+        shared_struct!(LevelUniform as PyramidLevel { level: "u32", _pad0: "u32", _pad1: "u32", _pad2: "u32" }),
+        shared_struct!(LayerExtent as LayerExtent {
+            origin: "vec2u",
+            size: "vec2u",
+            depth_lo: "f32",
+            depth_hi: "f32",
+            _pad: "vec2u",
+        }),
+    ]
+}
+
+/// A pass's WGSL source: the shared constants and structs ([`shared_wgsl`]), `shaders/common.wgsl`
+/// (projection, bin math, voxel layout, sampling) and the pass's own file.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! shader_source {

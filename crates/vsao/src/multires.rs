@@ -60,7 +60,8 @@ impl MultiresLayout {
     }
 }
 
-/// Mirrors `struct Level` in common.wgsl.
+/// A level's constants, `struct Level` of the multiresolution and occlusion shaders (declared from
+/// [`crate::shared_structs`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct LevelUniforms {
@@ -74,6 +75,7 @@ pub struct LevelUniforms {
     pub child_offset: u32,
     pub curvature_threshold: f32,
     pub depth_threshold: f32,
+    /// Directions per texel computed at this level (coarse levels take more: [`level_samples`]).
     pub samples: u32,
     /// Most workgroups an indirect dispatch takes along one dimension (the device's
     /// `max_compute_workgroups_per_dimension`, 65 535 in WebGPU): a longer list of marked texels

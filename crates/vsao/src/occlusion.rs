@@ -14,6 +14,11 @@ use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
+/// Most cells one traversal visits (occlusion.wgsl). A segment crosses at most a few hundred
+/// pixels at level 0 and coarse cells skip empty space, so this bound is not met in practice; the
+/// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
+pub const MAX_TRAVERSAL_CELLS: u32 = 512;
+
 /// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
 /// the occlusion, multiresolution and screen-space passes).
 pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {

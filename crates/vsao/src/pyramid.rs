@@ -63,12 +63,15 @@ impl PyramidLayout {
     }
 }
 
-/// Mirrors `target_level` in pyramid.wgsl (a vec4u: uniform members are 16-byte aligned).
+/// The level a reduction writes, `struct PyramidLevel` of pyramid.wgsl (declared from
+/// [`crate::shared_structs`]), padded to the 16 bytes of a uniform binding's alignment.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct LevelUniform {
-    level: u32,
-    _pad: [u32; 3],
+pub(crate) struct LevelUniform {
+    pub(crate) level: u32,
+    pub(crate) _pad0: u32,
+    pub(crate) _pad1: u32,
+    pub(crate) _pad2: u32,
 }
 
 /// The pyramid of one image size and bin count, with a bind group per level: in its own buffer,
@@ -139,7 +142,7 @@ impl PyramidPass {
             .map(|level| {
                 let uniform = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(&format!("vsao_pyramid_level{level}_uniform")),
-                    contents: bytemuck::bytes_of(&LevelUniform { level, _pad: [0; 3] }),
+                    contents: bytemuck::bytes_of(&LevelUniform { level, _pad0: 0, _pad1: 0, _pad2: 0 }),
                     usage: wgpu::BufferUsages::UNIFORM,
                 });
                 let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];

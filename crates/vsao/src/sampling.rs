@@ -1,10 +1,22 @@
 //! The sample pattern, the CPU twin of the sampling helpers in shaders/common.wgsl: the reference
-//! and the GPU passes draw their directions from the same family of point sets.
+//! and the GPU passes draw their directions from the same family of point sets. The constants
+//! here are the shaders' too (`shared_wgsl` declares them for every module).
 
 use glam::{Mat3, Vec2, Vec3};
 
 /// The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
-const GOLDEN: f32 = 0.618_034;
+pub const GOLDEN: f32 = 0.618_034;
+/// (cos, sin)(2π·[`GOLDEN`]): the rotation from one direction's azimuth to the next.
+pub const GOLDEN_ROTATION: Vec2 = Vec2::new(-0.737_368_9, -0.675_490_3);
+
+/// Side of the tile over which the GPU's per-pixel pattern repeats (XeGTAO's XE_HILBERT_WIDTH).
+pub const HILBERT_WIDTH: u32 = 64;
+/// The R2 sequence's increments, 1/φ₂ and 1/φ₂² for the plastic number φ₂ (Roberts 2018, "The
+/// Unreasonable Effectiveness of Quasirandom Sequences").
+pub const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
+/// Stride of the R2 sequence between seeds: XeGTAO's 288 between frames, which keeps successive
+/// seeds' patterns apart along the sequence.
+pub const SEED_STRIDE: u32 = 288;
 
 /// PCG hash (Jarzynski & Olano 2020).
 pub fn pcg_hash(v: u32) -> u32 {
@@ -21,12 +33,9 @@ pub fn pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
 }
 
 /// The GPU passes' per-pixel rotation and shift of the sample set (`pixel_jitter` in
-/// shaders/common.wgsl): the pixel's index along a Hilbert curve over 64 × 64 tiles (XeGTAO's
-/// HilbertIndex), stepped along the R2 sequence, `SEED_STRIDE` points a seed.
+/// shaders/common.wgsl): the pixel's index along a Hilbert curve over [`HILBERT_WIDTH`]² tiles
+/// (XeGTAO's HilbertIndex), stepped along the [`R2`] sequence, [`SEED_STRIDE`] points a seed.
 pub fn gpu_pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
-    const HILBERT_WIDTH: u32 = 64;
-    const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
-    const SEED_STRIDE: u32 = 288;
     let (mut x, mut y) = (x % HILBERT_WIDTH, y % HILBERT_WIDTH);
     let mut index = 0u32;
     let mut level = HILBERT_WIDTH / 2;
@@ -60,14 +69,13 @@ pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
 /// azimuth's cosine and sine carried from one direction to the next by a rotation of 2π·GOLDEN
 /// instead of evaluated anew (occlusion.wgsl, `directions_next`).
 pub fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
-    const ROTATION: Vec2 = Vec2::new(-0.737_368_9, -0.675_490_3);
     let phi = std::f32::consts::TAU * jitter.y;
     let mut a = Vec2::new(phi.cos(), phi.sin());
     (0..n)
         .map(|i| {
             let u = ((i as f32 + 0.5) / n as f32 + jitter.x).fract();
             let d = Vec3::new(u.sqrt() * a.x, u.sqrt() * a.y, (1.0 - u).max(0.0).sqrt());
-            a = Vec2::new(a.x * ROTATION.x - a.y * ROTATION.y, a.x * ROTATION.y + a.y * ROTATION.x);
+            a = Vec2::new(a.x * GOLDEN_ROTATION.x - a.y * GOLDEN_ROTATION.y, a.x * GOLDEN_ROTATION.y + a.y * GOLDEN_ROTATION.x);
             d
         })
         .collect()

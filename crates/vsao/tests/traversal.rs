@@ -223,7 +223,8 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
         let gpu = r.trace_segments(&queries).unwrap();
         // No traversal may end at the shader's MAX_TRAVERSAL_CELLS cap, which would cut it short.
         let most = gpu.iter().map(|g| g.cells).max().unwrap();
-        assert!(most < 512, "{bins} bins, R = {radius}: a traversal visited {most} cells, the cap");
+        let cap = vsao::occlusion::MAX_TRAVERSAL_CELLS;
+        assert!(most < cap, "{bins} bins, R = {radius}: a traversal visited {most} cells, the cap of {cap}");
         for (q, got) in queries.iter().zip(&gpu) {
             let loose = cpu_trace(&grid, q.p, q.n, q.dir, radius, 1.0);
             let tight = cpu_trace(&grid, q.p, q.n, q.dir, radius, -1.0);

@@ -1,42 +1,9 @@
 // Shared by every vsao shader (prepended to each pass's source): the per-frame constants, the
 // camera projection, the depth-bin math and the voxel layout. One copy; no pass re-derives them.
 
-// Mirrors `FrameUniforms` in frame.rs field for field.
-struct Frame {
-    view_from_world: mat4x4f,
-    clip_from_view: mat4x4f,
-    size_px: vec2u,
-    // (tan(fov_x/2), tan(fov_y/2)): the image plane's half-extent at view depth 1.
-    tan_half_fov: vec2f,
-    // Depth bins: uniform in view depth over [bin_near, bin_far] (§3).
-    bin_near: f32,
-    bin_far: f32,
-    bins: u32,
-    words_per_slab: u32,
-    // Occlusion settings (§6).
-    radius: f32,
-    samples: u32,
-    steps: u32,
-    seed: u32,
-    estimator: u32,
-    slabs: u32,
-    // How a direction is tested: TRAVERSAL_EXACT or TRAVERSAL_STEPS (occlusion.wgsl).
-    traversal: u32,
-    // Levels of the column pyramid above the grid itself (pyramid.wgsl), and the word offset of
-    // level l ≥ 1 in the pyramid buffer at [(l − 1) / 4][(l − 1) % 4].
-    pyramid_levels: u32,
-    pyramid_offsets: array<vec4u, 2>,
-    // Depth of the shell behind sheets (voxelize.wgsl).
-    shell_min: f32,
-    shell_override: f32,
-    // vbao-2layer: the second depth layer lies at least this far behind the first.
-    second_layer_gap: f32,
-    _pad: u32,
-    // The pixels whose AO is computed, [active_min, active_max): the requested image and a margin
-    // (frame.rs, ACTIVE_MARGIN). The rest of the guard band occludes but is not shaded.
-    active_min: vec2u,
-    active_max: vec2u,
-}
+// `struct Frame`, the per-frame constants, is declared with the shared constants, from
+// `FrameUniforms` (frame.rs, which documents its fields), as are the other structs the host
+// writes into uniforms: `Level`, `PyramidLevel`, `LayerExtent` (lib.rs, shared_structs).
 
 // Whether pixel `px`'s AO is computed (see Frame.active_min).
 fn is_active(frame: Frame, px: vec2u) -> bool {
@@ -124,17 +91,9 @@ fn px_from_position_vs(frame: Frame, pos_vs: vec3f) -> vec3f {
 // ---- Sampling (shared by every AO method, so they differ only in how they test occlusion) ----
 
 const PI: f32 = 3.14159265358979;
-// The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
-const GOLDEN: f32 = 0.61803398874989;
-
-// Side of the tile over which the per-pixel pattern repeats (XeGTAO's XE_HILBERT_WIDTH).
-const HILBERT_WIDTH: u32 = 64u;
-// The R2 sequence's increments, 1/φ₂ and 1/φ₂² for the plastic number φ₂ (Roberts 2018, "The
-// Unreasonable Effectiveness of Quasirandom Sequences").
-const R2: vec2f = vec2f(0.75487766624669276, 0.56984029099805327);
-// Stride of the sequence between seeds: XeGTAO's 288 between frames, which keeps successive
-// seeds' patterns apart along the sequence.
-const SEED_STRIDE: u32 = 288u;
+// GOLDEN (the Fibonacci lattice's second coordinate), HILBERT_WIDTH (the side of the tile over
+// which the per-pixel pattern repeats), R2 (the R2 sequence's increments) and SEED_STRIDE (the
+// sequence's stride between seeds) are shared with the host, which documents them (sampling.rs).
 
 // Index of pixel (x, y) of a HILBERT_WIDTH² tile along the Hilbert curve (XeGTAO's HilbertIndex).
 fn hilbert_index(px: vec2u) -> u32 {
@@ -194,24 +153,7 @@ fn tangent_frame(n: vec3f) -> mat3x3f {
 // Texel t of level l covers pixels [t·2^l, (t+1)·2^l). Each texel is a vec4f: x = concave
 // curvature, y = depth discontinuity (both max-pooled over the texel), z = AO, w = flags.
 
-// Mirrors `LevelUniforms` in multires.rs.
-struct Level {
-    level: u32,
-    levels: u32,
-    size: vec2u,
-    offset: u32,
-    parent_offset: u32,
-    parent_size: vec2u,
-    child_size: vec2u,
-    child_offset: u32,
-    curvature_threshold: f32,
-    depth_threshold: f32,
-    // Directions per texel computed at this level (coarse levels take more; multires.rs).
-    samples: u32,
-    // Most workgroups of an indirect dispatch along one dimension (multires.rs).
-    max_groups: u32,
-    _pad0: u32,
-}
+// A level's constants are `struct Level`, declared from `LevelUniforms` (multires.rs).
 
 // MAX_LEVELS (most levels), LIST_WORKGROUP (the workgroup size of passes over a level's list of
 // marked texels) and the flags below are shared with the host (lib.rs, shared_wgsl).

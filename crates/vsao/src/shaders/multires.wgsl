@@ -149,7 +149,8 @@ fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
 // result of a coarse layer is also integrated into the next finer layer, producing a smooth
 // transition between layers" (§7.2). Every texel's AO stands at its representative pixel
 // (common.wgsl), so the bilinear weights are taken between those pixels' centres.
-override COARSE_BLEND: f32 = 0.5;   // multires.rs: DEFAULT_COARSE_BLEND
+// The host sets COARSE_BLEND only to change it (multires.rs, set_coarse_blend).
+override COARSE_BLEND: f32 = DEFAULT_COARSE_BLEND;
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn upsample(@builtin(global_invocation_id) id: vec3u) {

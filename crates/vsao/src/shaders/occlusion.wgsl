@@ -22,14 +22,12 @@
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
 // How a direction is tested and how a blocked one counts: pipeline constants, so that each
-// pipeline holds only its own path (occlusion.rs, Variant). Their values are frame.rs's
-// TRAVERSAL_* and ESTIMATOR_*, declared for every module with the other shared constants.
-override TRAVERSAL: u32 = 0u;
-override ESTIMATOR: u32 = 1u;
-// Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
-// coarse cells skip empty space, so this bound is not met in practice; the test entry reports each
-// traversal's cells, and tests/traversal.rs checks that none reached it.
-const MAX_TRAVERSAL_CELLS: u32 = 512u;
+// pipeline holds only its own path. The host sets both for every pipeline (occlusion.rs,
+// Variant::constants) to one of frame.rs's TRAVERSAL_* and ESTIMATOR_*, declared for every
+// module with the other shared constants; the defaults are the default variant's.
+override TRAVERSAL: u32 = TRAVERSAL_EXACT;
+override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
+// MAX_TRAVERSAL_CELLS (shared with the host, occlusion.rs): most cells one traversal visits.
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
 // passing within this distance of a pixel corner are the traversal's only ties.
@@ -391,7 +389,7 @@ struct Directions {
     n: u32,
 }
 
-const GOLDEN_ROTATION: vec2f = vec2f(-0.7373688780783406, -0.6754902942615011);   // (cos, sin)(2π·GOLDEN)
+// GOLDEN_ROTATION, (cos, sin)(2π·GOLDEN), is shared with the host (sampling.rs).
 
 fn directions_begin(n: u32, jitter: vec2f) -> Directions {
     let phi = 2.0 * PI * jitter.y;

@@ -10,7 +10,7 @@
 // The voxelization's own bind group (read-write slabs), declared with voxel_word(px, word) for
 // the grid's slab count (voxelize.rs, slab_wgsl): reading the grid through it keeps the pass free
 // of a second, read-only binding of the same buffers.
-@group(2) @binding(0) var<uniform> target_level: vec4u;
+@group(2) @binding(0) var<uniform> target_level: PyramidLevel;
 // The pyramid's buffer (its own at group 2, binding 1, or the grid's first slab), read and written
 // through pyramid_word(i) and pyramid_store(i, value), declared with the slabs.
 
@@ -78,7 +78,7 @@ fn reduce_grid(@builtin(global_invocation_id) id: vec3u) {
 // Level l > 1, from level l − 1.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn reduce_pyramid(@builtin(global_invocation_id) id: vec3u) {
-    let l = target_level.x;
+    let l = target_level.level;
     if any(id.xy >= pyramid_size(frame, l)) {
         return;
     }

@@ -83,14 +83,16 @@ fn ssao(@builtin(global_invocation_id) id: vec3u) {
 // constants are XeGTAO's defaults (XeGTAO.h, "High" quality preset); the effect radius is vsao's R.
 
 // Pipeline-overridable so that tests can run the same code in its limit of many slices and steps
-// without XeGTAO's heuristics; the values here are XeGTAO's defaults (`GtaoConstants` mirrors them).
-override GTAO_SLICES: u32 = 3u;                       // XeGTAO "High": 3 slices
-override GTAO_STEPS: u32 = 3u;                        // 3 steps per side of each slice
-override GTAO_RADIUS_MULTIPLIER: f32 = 1.457;         // XE_GTAO_DEFAULT_RADIUS_MULTIPLIER
-override GTAO_FALLOFF_RANGE: f32 = 0.615;             // XE_GTAO_DEFAULT_FALLOFF_RANGE
-override GTAO_SAMPLE_DISTRIBUTION_POWER: f32 = 2.0;   // XE_GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER
-override GTAO_THIN_OCCLUDER_COMPENSATION: f32 = 0.0;  // XE_GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION
-override GTAO_FINAL_VALUE_POWER: f32 = 2.2;           // XE_GTAO_DEFAULT_FINAL_VALUE_POWER
+// without XeGTAO's heuristics. The host sets them all from `GtaoConstants` (screen_space.rs); the
+// defaults, GTAO_DEFAULT_*, are `GtaoConstants::default()`, XeGTAO's defaults (shared_wgsl).
+override GTAO_SLICES: u32 = GTAO_DEFAULT_SLICES;
+// Steps per side of each slice.
+override GTAO_STEPS: u32 = GTAO_DEFAULT_STEPS;
+override GTAO_RADIUS_MULTIPLIER: f32 = GTAO_DEFAULT_RADIUS_MULTIPLIER;
+override GTAO_FALLOFF_RANGE: f32 = GTAO_DEFAULT_FALLOFF_RANGE;
+override GTAO_SAMPLE_DISTRIBUTION_POWER: f32 = GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER;
+override GTAO_THIN_OCCLUDER_COMPENSATION: f32 = GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION;
+override GTAO_FINAL_VALUE_POWER: f32 = GTAO_DEFAULT_FINAL_VALUE_POWER;
 // XeGTAO skips samples closer than this many pixels to the centre (they only see the surface itself).
 const GTAO_PIXEL_TOO_CLOSE: f32 = 1.3;
 const HALF_PI: f32 = 1.57079632679490;
@@ -237,8 +239,9 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
 // the reference computes (the form EEVEE-Next's horizon scan uses). Bevy's `ssao.wgsl` counts
 // sectors unweighted; vsao weights them.
 
-override VBAO_SLICES: u32 = 4u;
-override VBAO_STEPS: u32 = 4u;
+// Set by the host from `VbaoConstants` (screen_space.rs); the defaults are its Default's.
+override VBAO_SLICES: u32 = VBAO_DEFAULT_SLICES;
+override VBAO_STEPS: u32 = VBAO_DEFAULT_STEPS;
 const VBAO_SECTORS: u32 = 32u;
 // VBAO_DEFAULT_THICKNESS (shared with the host): the thickness of each depth sample when
 // --thickness is not given, as a fraction of R: scenes have no unit, and a surface seen in the
@@ -247,6 +250,8 @@ const VBAO_SECTORS: u32 = 32u;
 // vbao-2layer (Mara et al. 2016's deep G-buffer, two layers): each sample also tests the second
 // layer, the nearest surface at least Frame.second_layer_gap behind the first, extruded by the
 // same thickness. Group 2 holds it; the one-layer pipeline binds it too but never reads it.
+// VBAO_LAYERS is the count of depth layers tested: 1, or 2 in the vbao-2layer pipeline
+// (screen_space.rs, vbao_pipelines).
 override VBAO_LAYERS: u32 = 1u;
 @group(2) @binding(0) var second_layer_tex: texture_2d<f32>;
 

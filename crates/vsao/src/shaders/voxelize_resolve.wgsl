@@ -37,14 +37,8 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
 // The union scratch grid (group 2): one parity layer's flips, laid out as the grid, read and
 // written with scratch_load and scratch_store (appended with the slabs' functions).
 
-// Where the layer being resolved can have fragments (voxelize.rs, LayerExtent).
-struct LayerExtent {
-    origin: vec2u,
-    size: vec2u,
-    depth_lo: f32,
-    depth_hi: f32,
-    _pad: vec2u,
-}
+// Where the layer being resolved can have fragments (`struct LayerExtent`, declared from
+// voxelize.rs's LayerExtent).
 @group(3) @binding(0) var<uniform> layer: LayerExtent;
 
 // Whether resolve_union clears the tail of an odd column (a layer of nearly closed meshes).
