@@ -55,9 +55,9 @@ pub struct BenchRun {
     pub stages_wall: Vec<(&'static str, Spread)>,
     /// Whether the per-stage wall-clock times, not the timestamps, stand for the stage costs: on
     /// a CPU adapter (lavapipe). There the work runs on the CPU, so its wall-clock time is its
-    /// cost, while the timestamps were measured to miss the tail of a render pass's deferred
-    /// rasterization (voxelize 322 ms by timestamps, 502 ms by the clock, bunny 1024², 512 bins)
-    /// and, in some runs, to put a stage's time into another's.
+    /// cost, while the timestamps miss the tail of a render pass's deferred rasterization and, in
+    /// some runs, put a stage's time into another's (docs/performance.md, "Timestamps on
+    /// lavapipe").
     pub wall_is_headline: bool,
 }
 

@@ -44,10 +44,9 @@ pub struct OcclusionPass {
 
 /// What the pass's pipelines are specialised on: how a direction is tested and how a blocked one
 /// counts. Both are pipeline constants (`TRAVERSAL`, `ESTIMATOR` in occlusion.wgsl), not uniforms,
-/// so that each pipeline holds only its own path. On lavapipe every branch in the traversal loop
-/// costs its whole body whether or not it is taken: with the area estimator's code in a branch the
-/// visibility estimator never takes, `vsao-full`'s occlusion took 640 ms against 441 ms without it
-/// (bunny + floor, 512², 512 bins).
+/// so that each pipeline holds only its own path: on lavapipe every branch in the traversal loop
+/// costs its whole body whether or not it is taken, so the area estimator's code in a branch would
+/// slow the visibility estimator that never takes it (docs/performance.md, "What was removed").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Variant {
     pub traversal: Traversal,

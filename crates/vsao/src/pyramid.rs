@@ -11,10 +11,10 @@
 //! and 512 bins, and must fit one binding (2458², a 2048² image with a 10% guard band,
 //! takes 123 MiB at 512 bins).
 //!
-//! Halving the depth resolution at each level would make it a seventh of the grid, but was
-//! measured to double the occlusion stage (bunny + floor, 1024², 512 bins, lavapipe: 2315 against
-//! 1113 ms; at 128 bins 3811 ms): at coarse levels a bin then spans so much depth that cells are
-//! almost never empty, and the traversal stops skipping.
+//! Every level keeps the grid's depth resolution. Halving it at each level would make the pyramid
+//! a seventh of the grid, but at coarse levels a bin would then span so much depth that cells are
+//! almost never empty, and the traversal would stop skipping (docs/performance.md, "Tried and not
+//! kept").
 
 use bytemuck::{Pod, Zeroable};
 

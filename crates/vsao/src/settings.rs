@@ -160,14 +160,9 @@ impl Settings {
         Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
-            // Both give the same grid bit for bit; parity measured faster once the grid was one
-            // binding with no choice of slab (`vsao bench SCENE --bins 512 --voxelizer V`,
-            // 1024², lavapipe, wall-clock): the default scene 79–92 ms against 98 for the mask,
-            // 58–68 against 82–86 with `--preset paper`; bunny + floor 145–149 against 143–157,
-            // where the bunny goes through the union scratch by parity either way. The mask's up
-            // to bins/32 atomics per fragment cost more than parity's one atomic and its resolve
-            // pass over every word. (Before that, with eight slab bindings, the mask won: 502
-            // against 555 ms, bunny + floor, vsao-full.)
+            // Both give the same grid bit for bit; parity is the faster: the mask's up to
+            // bins/32 atomics per fragment cost more than parity's one atomic and its resolve
+            // pass over every word (docs/performance.md, "What was removed").
             voxelizer: Voxelizer::Parity,
             samples: 36,
             traversal: Traversal::Steps,
@@ -196,9 +191,8 @@ impl Settings {
     /// 512², radius 25% of the diagonal, against the 256-spp reference: without a guard band the
     /// default scene's MAE is 0.026 and the bunny's 0.012 (0.023 and 0.010 with 36 directions, at
     /// three times the occlusion cost); with the rule's band (35% there) the default scene's is
-    /// 0.013, bias +0.003, the bunny's 0.009. The frame's cost against GTAO's in the same run
-    /// (lavapipe, 1024², GTAO with the same band) is 2.7× on the bunny + floor at 8% of the
-    /// diagonal (a 10% band), and 2.6× on the default scene at 25% (docs/performance.md).
+    /// 0.013, bias +0.003, the bunny's 0.009. Its frame's cost against GTAO's is in
+    /// docs/performance.md.
     pub fn high() -> Settings {
         Settings {
             depth_range: DepthRange::FitView,

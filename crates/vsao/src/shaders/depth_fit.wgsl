@@ -13,9 +13,8 @@ var<workgroup> wg_min: atomic<u32>;
 var<workgroup> wg_max: atomic<u32>;
 
 // Pixels a thread reduces along each axis, in registers, before the workgroup's atomics: on
-// lavapipe an atomic costs far more than a texel read (one atomic pair per pixel: 29 ms of the
-// G-buffer stage at 1228²; one per 4 × 4 pixels: under 5 ms). depth_fit.rs dispatches a thread
-// per block.
+// lavapipe an atomic costs far more than a texel read (docs/performance.md, "What was removed").
+// depth_fit.rs dispatches a thread per block.
 const BLOCK: u32 = DEPTH_FIT_BLOCK;
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)

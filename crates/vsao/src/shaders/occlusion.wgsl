@@ -74,8 +74,8 @@ fn pyramid_offset(l: u32) -> u32 {
 // The first occupied bin of column `c` (level `l`; level 0 is the grid itself) in [b0, b1],
 // nearest first when `ascending`, else farthest first; -1 if none. In the tiled layout word w of a
 // column lies w planes after its word 0, so the column's address is found once. The loop breaks
-// rather than returns from its body, and tests its end at the bottom (most ranges are one word):
-// measured 383 against 409 ms for vsao-full's occlusion on lavapipe (bunny + floor, 512²).
+// rather than returns from its body, and tests its end at the bottom (most ranges are one word),
+// which lavapipe runs faster (docs/performance.md, "What was removed").
 fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let w0 = b0 / 32u;
     let w1 = b1 / 32u;
@@ -379,10 +379,9 @@ fn occlusion_of(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
 // direction to the next by a fixed rotation of 2π·GOLDEN instead of evaluated anew: the traversal
 // loop (visibility_at) starts a direction in any iteration where one of its neighbouring
 // invocations needs one, and on lavapipe it then pays for sin and cos in every invocation
-// (measured: 451 against 414 ms for vsao-full's occlusion, bunny + floor at 512²). The rotation
-// and the evaluated angle each round by a few ulps a direction: the two sequences differ by under
-// 4.7e-7 per direction, 3e-6 over 12 and 4e-4 over 1024 (sampling.rs, cosine_directions_rotated,
-// checks it).
+// (docs/performance.md, "What was removed"). The rotation and the evaluated angle each round by a
+// few ulps a direction: the two sequences differ by under 4.7e-7 per direction, 3e-6 over 12 and
+// 4e-4 over 1024 (sampling.rs, cosine_directions_rotated, checks it).
 struct Directions {
     azimuth: vec2f,
     jitter_u: f32,

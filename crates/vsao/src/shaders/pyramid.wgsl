@@ -18,11 +18,10 @@
 // One thread per column of the target level: each word is the OR of that word of the 2 × 2
 // child columns. The children are clamped to the level below, so that at an odd edge a child
 // repeats, which the OR ignores: no branch and no per-thread array, which lavapipe keeps in
-// memory (measured with the slab bindings specialised: 61 against 287 ms, bunny + floor at 1024²
-// with the 10% guard band, 512 bins, wall-clock). In the tiled layout word w of a column lies w
-// planes after its word 0, so the loop over words only strides. (One thread per word, with the
-// word in the dispatch's z, was measured slower on lavapipe: 430 against 190 ms.) Level 1 reads
-// the grid and the levels above read the pyramid: two entry points.
+// memory. In the tiled layout word w of a column lies w planes after its word 0, so the loop over
+// words only strides; a thread a column runs faster on lavapipe than a thread a word
+// (docs/performance.md, "What was removed" and "Tried and not kept"). Level 1 reads the grid and
+// the levels above read the pyramid: two entry points.
 struct Children {
     c00: vec2u,
     c10: vec2u,
