@@ -53,9 +53,10 @@ pub struct BenchRun {
     /// CPU adapter such as lavapipe, where the work runs on the CPU, the more reliable figure.
     pub stages_wall: Vec<(Stage, Spread)>,
     /// Whether the per-stage wall-clock times, not the timestamps, stand for the stage costs: on
-    /// a CPU adapter (lavapipe), where the work runs on the CPU, so that its wall-clock time is
-    /// its cost, while the timestamps can miss the tail of a render pass's deferred
-    /// rasterization and put a stage's time into another's (docs/performance.md).
+    /// a CPU adapter (lavapipe). There the work runs on the CPU, so its wall-clock time is its
+    /// cost, while the timestamps miss the tail of a render pass's deferred rasterization and, in
+    /// some runs, put a stage's time into another's (docs/performance.md, "Timestamps on
+    /// lavapipe").
     pub wall_is_headline: bool,
 }
 

@@ -12,6 +12,11 @@ use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
+/// Most cells one traversal visits (occlusion.wgsl). A segment crosses at most a few hundred
+/// pixels at level 0 and coarse cells skip empty space, so this bound is not met in practice; the
+/// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
+pub const MAX_TRAVERSAL_CELLS: u32 = 512;
+
 /// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
 /// the occlusion, multiresolution and screen-space passes).
 pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
@@ -37,10 +42,9 @@ pub struct OcclusionPass {
 
 /// What the pass's pipelines are specialised on: how a direction is tested and how a blocked one
 /// counts. Both are pipeline constants (`TRAVERSAL`, `ESTIMATOR` in occlusion.wgsl), not uniforms,
-/// so that each pipeline holds only its own path. On lavapipe every branch in the traversal loop
-/// costs its whole body whether or not it is taken: with the area estimator's code in a branch the
-/// visibility estimator never takes, `vsao-full`'s occlusion took 640 ms against 441 ms without it
-/// (bunny + floor, 512², 512 bins).
+/// so that each pipeline holds only its own path: on lavapipe every branch in the traversal loop
+/// costs its whole body whether or not it is taken, so the area estimator's code in a branch would
+/// slow the visibility estimator that never takes it (docs/performance.md, "What was removed").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Variant {
     pub traversal: Traversal,

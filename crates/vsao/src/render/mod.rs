@@ -6,9 +6,10 @@
 //! buffers with the bind groups over them, made for its size; and the frame (`record.rs`):
 //! `prepare_frame` makes what a frame needs that those two lack and writes its constants, then
 //! `record_frame` records every pass from them in the paper's order and changes neither.
-//! Reading a frame's images back is [`crate::readback`]'s.
+//! Reading a frame's images back is `readback.rs`'s ([`readback`]).
 
 mod pipelines;
+pub mod readback;
 mod record;
 mod targets;
 
@@ -25,9 +26,9 @@ use crate::gbuffer::{DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
 use crate::gpu::{texture_2d, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
-use crate::readback::LastFrame;
 use crate::settings::{DepthRange, Settings};
 use crate::timing::{GpuTimer, Stage, StageTimings};
+use readback::LastFrame;
 
 use record::Job;
 

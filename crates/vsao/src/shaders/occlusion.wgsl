@@ -22,14 +22,12 @@
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
 
 // How a direction is tested and how a blocked one counts: pipeline constants, so that each
-// pipeline holds only its own path (occlusion.rs, Variant). Their values are frame.rs's
-// TRAVERSAL_* and ESTIMATOR_*, declared for every module with the other shared constants.
-override TRAVERSAL: u32 = 0u;
-override ESTIMATOR: u32 = 1u;
-// Most cells one traversal visits. A segment crosses at most a few hundred pixels at level 0 and
-// coarse cells skip empty space, so this bound is not met in practice; the test entry reports each
-// traversal's cells, and tests/traversal.rs checks that none reached it.
-const MAX_TRAVERSAL_CELLS: u32 = 512u;
+// pipeline holds only its own path. The host sets both for every pipeline (occlusion.rs,
+// Variant::constants) to one of frame.rs's TRAVERSAL_* and ESTIMATOR_*, declared for every
+// module with the other shared constants; the defaults are the default variant's.
+override TRAVERSAL: u32 = TRAVERSAL_EXACT;
+override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
+// MAX_TRAVERSAL_CELLS (shared with the host, occlusion.rs): most cells one traversal visits.
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
 // passing within this distance of a pixel corner are the traversal's only ties.
@@ -76,8 +74,8 @@ fn pyramid_offset(l: u32) -> u32 {
 // The first occupied bin of column `c` (level `l`; level 0 is the grid itself) in [b0, b1],
 // nearest first when `ascending`, else farthest first; -1 if none. In the tiled layout word w of a
 // column lies w planes after its word 0, so the column's address is found once. The loop breaks
-// rather than returns from its body, and tests its end at the bottom (most ranges are one word):
-// measured 383 against 409 ms for vsao-full's occlusion on lavapipe (bunny + floor, 512²).
+// rather than returns from its body, and tests its end at the bottom (most ranges are one word),
+// which lavapipe runs faster (docs/performance.md, "What was removed").
 fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     let w0 = b0 / 32u;
     let w1 = b1 / 32u;
@@ -381,17 +379,16 @@ fn occlusion_of(p: vec3f, n: vec3f, px: vec2u, bin: u32) -> f32 {
 // direction to the next by a fixed rotation of 2π·GOLDEN instead of evaluated anew: the traversal
 // loop (visibility_at) starts a direction in any iteration where one of its neighbouring
 // invocations needs one, and on lavapipe it then pays for sin and cos in every invocation
-// (measured: 451 against 414 ms for vsao-full's occlusion, bunny + floor at 512²). The rotation
-// and the evaluated angle each round by a few ulps a direction: the two sequences differ by under
-// 4.7e-7 per direction, 3e-6 over 12 and 4e-4 over 1024 (sampling.rs, cosine_directions_rotated,
-// checks it).
+// (docs/performance.md, "What was removed"). The rotation and the evaluated angle each round by a
+// few ulps a direction: the two sequences differ by under 4.7e-7 per direction, 3e-6 over 12 and
+// 4e-4 over 1024 (sampling.rs, cosine_directions_rotated, checks it).
 struct Directions {
     azimuth: vec2f,
     jitter_u: f32,
     n: u32,
 }
 
-const GOLDEN_ROTATION: vec2f = vec2f(-0.7373688780783406, -0.6754902942615011);   // (cos, sin)(2π·GOLDEN)
+// GOLDEN_ROTATION, (cos, sin)(2π·GOLDEN), is shared with the host (sampling.rs).
 
 fn directions_begin(n: u32, jitter: vec2f) -> Directions {
     let phi = 2.0 * PI * jitter.y;

@@ -3,10 +3,10 @@
 
 use glam::Vec3;
 
+use super::{Renderer, Targets, ViewTargets};
 use crate::error::{Error, Result};
 use crate::frame::BinRange;
 use crate::image_io::AoImage;
-use crate::render::{Renderer, Targets, ViewTargets};
 use crate::voxelize::GridShape;
 
 /// A view's last frame, borrowed from its renderer, to read back. Every read fails with
