@@ -435,33 +435,25 @@ impl Run {
     fn baselines(&mut self, scenes: &[&Staged]) -> Result<()> {
         let size = self.plan.quality_size;
         let spp = self.plan.reference_spp;
-        let methods = [
-            ("vsao", Method::Vsao),
-            ("vsao-full", Method::VsaoFull),
-            ("ssao", Method::Ssao),
-            ("gtao", Method::Gtao),
-            ("gtao, exact", Method::Gtao),
-            ("vbao", Method::Vbao),
-            ("vbao-2layer", Method::Vbao2Layer),
-        ];
+        let rows = [Row::Vsao, Row::VsaoFull, Row::Ssao, Row::Gtao, Row::GtaoExact, Row::Vbao, Row::Vbao2Layer];
         let mut results = Vec::new();
         for (k, s) in scenes.iter().enumerate() {
             let (reference, depth) = self.reference(s, size, spp, 0)?;
             let mut row = vec![ao_rgb(&reference)];
             let mut heat = vec![Rgb { width: size, height: size, data: vec![255; (size * size * 3) as usize] }];
             let mut per_method = Vec::new();
-            for (name, method) in methods {
-                let settings = Settings { gtao: gtao_constants(name == "gtao, exact"), ..self.settings(s) };
+            for row_kind in rows {
+                let (method, settings) = (row_kind.method(), row_kind.settings(self.settings(s)));
                 let run = self.time(s, size, &settings, method)?;
                 let ao = self.r.last_frame().read_ao()?;
                 let halo = HaloBand::new(&depth, settings.radius, s.view(size).camera.fov_y_deg);
                 let m = compare(&ao, &reference, Some(halo))?;
-                if method != Method::VsaoFull && name != "gtao, exact" {
+                if !matches!(row_kind, Row::VsaoFull | Row::GtaoExact) {
                     row.push(ao_rgb(&ao));
                     let (hm, hm_h) = heatmap(&ao, &reference, HEATMAP_SCALE);
                     heat.push(Rgb { width: size, height: hm_h, data: hm });
                 }
-                per_method.push((name.to_string(), method, run, m));
+                per_method.push((row_kind, run, m));
             }
             grid(&self.image_path(&format!("baselines_{k}.png")), &[row, heat])?;
             results.push((s.name.clone(), per_method));
@@ -484,35 +476,35 @@ impl Run {
                 let (reference, _) = self.reference_at(s, size, spp, 0, radius)?;
                 let base = Settings { radius, ..Settings::default() };
                 let variants = [
-                    ("vsao", Method::Vsao, base),
-                    ("vsao-full", Method::VsaoFull, base),
-                    ("vsao, --denoise 0", Method::Vsao, Settings { denoise: 0, ..base }),
-                    ("vsao, --preset paper", Method::Vsao, Settings { radius, ..Settings::paper() }),
-                    ("ssao", Method::Ssao, base),
-                    ("gtao", Method::Gtao, base),
-                    ("gtao, exact", Method::Gtao, Settings { gtao: gtao_constants(true), ..base }),
-                    ("vbao", Method::Vbao, base),
-                    ("vbao-2layer", Method::Vbao2Layer, base),
+                    Row::Vsao,
+                    Row::VsaoFull,
+                    Row::VsaoNoDenoise,
+                    Row::VsaoPaper,
+                    Row::Ssao,
+                    Row::Gtao,
+                    Row::GtaoExact,
+                    Row::Vbao,
+                    Row::Vbao2Layer,
                 ];
                 let mut per = Vec::new();
-                for (name, method, settings) in variants {
-                    let ao = self.render(s, size, &settings, method)?;
+                for row in variants {
+                    let ao = self.render(s, size, &row.settings(base), row.method())?;
                     let m = compare(&ao, &reference, None)?;
                     // The figure: the default scene at the larger radius.
-                    if k == 0 && fraction == RADII[1] && matches!(name, "vsao" | "vsao, --denoise 0" | "vsao, --preset paper") {
-                        figure.push((name, ao.clone()));
+                    if k == 0 && fraction == RADII[1] && matches!(row, Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper) {
+                        figure.push((Some(row), ao.clone()));
                     }
-                    per.push((name.to_string(), m));
+                    per.push((row, m));
                 }
                 if k == 0 && fraction == RADII[1] {
-                    figure.insert(0, ("reference", reference.clone()));
+                    figure.insert(0, (None, reference.clone()));
                 }
                 rows.push((s.name.clone(), fraction, per));
             }
         }
-        // Reference, point stepping, exact, exact + denoise; |error| below.
-        let order = ["reference", "vsao, --preset paper", "vsao, --denoise 0", "vsao"];
-        let reference = figure.iter().find(|(n, _)| *n == "reference").map(|(_, a)| a.clone()).expect("the reference is in the figure");
+        // Reference (`None`), point stepping, exact, exact + denoise; |error| below.
+        let order = [None, Some(Row::VsaoPaper), Some(Row::VsaoNoDenoise), Some(Row::Vsao)];
+        let reference = figure.iter().find(|(n, _)| n.is_none()).map(|(_, a)| a.clone()).expect("the reference is in the figure");
         let mut top = Vec::new();
         let mut bottom = Vec::new();
         for want in order {
@@ -528,7 +520,8 @@ impl Run {
         let base = Settings { radius: main.radius, ..Settings::default() };
         let mut cost = Vec::new();
         let view = main.view(table_size);
-        for (name, settings) in [("vsao", base), ("vsao, --preset paper", Settings { radius: main.radius, ..Settings::paper() })] {
+        for row in [Row::Vsao, Row::VsaoPaper] {
+            let (name, settings) = (row.label(), row.settings(base));
             let frame = FrameInput::new(&main.geometry, &view, &settings, Method::Vsao);
             let (run, gtao, ratio) = time_against(&mut self.r, &frame, Method::Gtao, self.plan.frames())?;
             cost.push((format!("gtao (beside {name})"), gtao, None));
@@ -554,25 +547,17 @@ impl Run {
                 let (reference, _) = self.reference_at(s, size, spp, 0, radius)?;
                 let base = Settings { radius, ..Settings::default() };
                 let mut per = Vec::new();
-                for (name, method, robust) in [
-                    ("vsao", Method::Vsao, true),
-                    ("vsao, plain parity", Method::Vsao, false),
-                    ("ssao", Method::Ssao, true),
-                    ("gtao", Method::Gtao, true),
-                    ("gtao, exact", Method::Gtao, true),
-                    ("vbao", Method::Vbao, true),
-                    ("vbao-2layer", Method::Vbao2Layer, true),
-                ] {
-                    let geometry = if robust { &s.geometry } else { &plain };
+                for row in [Row::Vsao, Row::VsaoPlainParity, Row::Ssao, Row::Gtao, Row::GtaoExact, Row::Vbao, Row::Vbao2Layer] {
+                    let geometry = if row == Row::VsaoPlainParity { &plain } else { &s.geometry };
                     let view = s.view(size);
-                    let settings = Settings { gtao: gtao_constants(name == "gtao, exact"), ..base };
-                    let run = time_frames(&mut self.r, &FrameInput::new(geometry, &view, &settings, method), self.plan.frames())?;
+                    let settings = row.settings(base);
+                    let run = time_frames(&mut self.r, &FrameInput::new(geometry, &view, &settings, row.method()), self.plan.frames())?;
                     let ao = self.r.last_frame().read_ao()?;
                     let m = compare(&ao, &reference, None)?;
-                    if fraction == RADII[1] && matches!(name, "vsao" | "gtao") {
-                        figure.push((s.name.clone(), name, ao.clone(), reference.clone()));
+                    if fraction == RADII[1] && matches!(row, Row::Vsao | Row::Gtao) {
+                        figure.push((s.name.clone(), row, ao.clone(), reference.clone()));
                     }
-                    per.push((name.to_string(), m, run.headline_total()));
+                    per.push((row, m, run.headline_total()));
                 }
                 rows.push((s.name.clone(), fraction, per));
             }
@@ -581,7 +566,7 @@ impl Run {
         let mut grid_rows = Vec::new();
         for s in scenes {
             let panels: Vec<_> = figure.iter().filter(|(n, ..)| *n == s.name).collect();
-            let (Some(v), Some(g)) = (panels.iter().find(|p| p.1 == "vsao"), panels.iter().find(|p| p.1 == "gtao")) else { continue };
+            let (Some(v), Some(g)) = (panels.iter().find(|p| p.1 == Row::Vsao), panels.iter().find(|p| p.1 == Row::Gtao)) else { continue };
             let (hm, hm_h) = heatmap(&v.2, &v.3, HEATMAP_SCALE);
             grid_rows.push(vec![ao_rgb(&v.3), ao_rgb(&v.2), ao_rgb(&g.2), Rgb { width: size, height: hm_h, data: hm }]);
         }
@@ -659,6 +644,64 @@ fn gtao_constants(exact: bool) -> vsao::screen_space::GtaoConstants {
         vsao::screen_space::GtaoConstants::exact(d.slices, d.steps)
     } else {
         d
+    }
+}
+
+/// A row of the quality tables: a method and how its settings or voxelization differ from the
+/// defaults. The tables find rows by it and print its label.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Row {
+    Vsao,
+    VsaoFull,
+    /// The defaults without the denoiser.
+    VsaoNoDenoise,
+    /// The paper's settings.
+    VsaoPaper,
+    /// The defaults on the paper's parity voxelization of every triangle.
+    VsaoPlainParity,
+    Ssao,
+    Gtao,
+    /// GTAO's horizon integral without XeGTAO's heuristics ([`gtao_constants`]).
+    GtaoExact,
+    Vbao,
+    Vbao2Layer,
+}
+
+impl Row {
+    pub(crate) fn label(self) -> &'static str {
+        match self {
+            Row::Vsao => "vsao",
+            Row::VsaoFull => "vsao-full",
+            Row::VsaoNoDenoise => "vsao, --denoise 0",
+            Row::VsaoPaper => "vsao, --preset paper",
+            Row::VsaoPlainParity => "vsao, plain parity",
+            Row::Ssao => "ssao",
+            Row::Gtao => "gtao",
+            Row::GtaoExact => "gtao, exact",
+            Row::Vbao => "vbao",
+            Row::Vbao2Layer => "vbao-2layer",
+        }
+    }
+
+    fn method(self) -> Method {
+        match self {
+            Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper | Row::VsaoPlainParity => Method::Vsao,
+            Row::VsaoFull => Method::VsaoFull,
+            Row::Ssao => Method::Ssao,
+            Row::Gtao | Row::GtaoExact => Method::Gtao,
+            Row::Vbao => Method::Vbao,
+            Row::Vbao2Layer => Method::Vbao2Layer,
+        }
+    }
+
+    /// The row's settings, from the defaults `base` (at the radius of the row).
+    fn settings(self, base: Settings) -> Settings {
+        match self {
+            Row::VsaoNoDenoise => Settings { denoise: 0, ..base },
+            Row::VsaoPaper => Settings { radius: base.radius, ..Settings::paper() },
+            Row::GtaoExact => Settings { gtao: gtao_constants(true), ..base },
+            _ => base,
+        }
     }
 }
 

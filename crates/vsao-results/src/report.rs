@@ -10,7 +10,7 @@ use vsao::timing::Stage;
 use vsao::Method;
 
 use crate::plot::Series;
-use crate::{metrics_json, rel, Run, Staged};
+use crate::{metrics_json, rel, Row, Run, Staged};
 
 fn run_json(r: &BenchRun) -> serde_json::Value {
     let spread = |v: &[(Stage, vsao::bench::Spread)]| -> serde_json::Map<String, serde_json::Value> {
@@ -95,7 +95,7 @@ pub fn header(run: &mut Run) {
             md,
             "The adapter is Mesa's lavapipe, Vulkan on the CPU: the absolute times are a CPU's, many times a GPU's, and their \
              ratios differ from a GPU's (rasterization, atomics and memory traffic cost differently). Each stage is submitted \
-             on its own and waited for before the next (`Renderer::set_serialize_stages`), and its wall-clock time is \
+             on its own and waited for before the next (`vsao::bench`), and its wall-clock time is \
              kept beside its timestamps. On this CPU adapter the wall-clock times are the headline figures (every table and \
              plot below but the timestamp tables): lavapipe's timestamps miss the tail of a render pass's deferred \
              rasterization, so the mask voxelizer (a render pass alone) times short while the parity voxelizer (whose resolve \
@@ -407,7 +407,7 @@ pub fn figure5(run: &mut Run, metrics: &[(String, usize, usize, Metrics)]) {
 
 /// One scene's baselines: its name and, per method, its timing and its metrics.
 /// A scene's name, and each method's row: its name, method, timing and metrics.
-pub type BaselineScene = (String, Vec<(String, Method, BenchRun, Metrics)>);
+pub type BaselineScene = (String, Vec<(Row, BenchRun, Metrics)>);
 
 pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) {
     let images: Vec<String> = (0..results.len()).map(|k| rel(&run.images.join(format!("baselines_{k}.png")), &run.out)).collect();
@@ -429,11 +429,11 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
             md,
             "| method | MAE | RMSE | SSIM | bias | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|"
         );
-        for (name, _, r, m) in per_method {
+        for (row, r, m) in per_method {
             let _ = writeln!(
                 md,
                 "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {} | {:.1} | {:.1} |",
-                name,
+                row.label(),
                 m.mae,
                 m.rmse,
                 m.ssim,
@@ -444,8 +444,8 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
                 r.headline_total()
             );
         }
-        let get = |want: &str| per_method.iter().find(|(n, ..)| n == want).map(|(.., m)| m.clone());
-        if let (Some(v), Some(s), Some(g)) = (get("vsao"), get("ssao"), get("gtao")) {
+        let get = |want: Row| per_method.iter().find(|(n, ..)| *n == want).map(|(.., m)| m.clone());
+        if let (Some(v), Some(s), Some(g)) = (get(Row::Vsao), get(Row::Ssao), get(Row::Gtao)) {
             let (vh, sh, gh) = (v.halo_mae.unwrap_or(f64::NAN), s.halo_mae.unwrap_or(f64::NAN), g.halo_mae.unwrap_or(f64::NAN));
             let halo = if vh <= 0.5 * sh { "at most half" } else { "more than half" };
             let mae = if v.mae < s.mae { "lower than" } else { "not lower than" };
@@ -463,13 +463,13 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
             md,
             "Top row: reference, vsao, ssao, gtao, vbao, vbao-2layer; bottom row: |method − reference| (0 to 0.25).\n\n![{scene}]({image})\n"
         );
-        data.push(json!({"scene": scene, "methods": per_method.iter().map(|(n, _, r, x)| json!({"method": n, "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
+        data.push(json!({"scene": scene, "methods": per_method.iter().map(|(n, r, x)| json!({"method": n.label(), "run": run_json(r), "metrics": metrics_json(x)})).collect::<Vec<_>>()}));
     }
     run.data.insert("baselines".into(), json!({"size": size, "reference_spp": spp, "scenes": data}));
 }
 
 /// One scene at one radius: each variant's name and metrics.
-pub type RadiusRow = (String, f32, Vec<(String, Metrics)>);
+pub type RadiusRow = (String, f32, Vec<(Row, Metrics)>);
 
 /// A frame's cost: its name, its run, and (beside GTAO's) the median and range of the ratios of
 /// interleaved frame pairs.
@@ -494,14 +494,15 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
     let mut data = Vec::new();
     for (scene, fraction, per) in rows {
-        for (name, m) in per {
-            let _ = writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} |", fraction * 100.0, m.mae, m.bias, m.ssim);
+        for (row, m) in per {
+            let _ =
+                writeln!(md, "| {scene} | {:.0}% | {} | {:.4} | {:+.4} | {:.3} |", fraction * 100.0, row.label(), m.mae, m.bias, m.ssim);
         }
-        let get = |want: &str| per.iter().find(|(n, _)| n == want).map(|(_, m)| m.clone());
+        let get = |want: Row| per.iter().find(|(n, _)| *n == want).map(|(_, m)| m.clone());
         data.push(json!({"scene": scene, "radius_fraction": fraction,
-                         "methods": per.iter().map(|(n, m)| json!({"method": n, "metrics": metrics_json(m)})).collect::<Vec<_>>()}));
+                         "methods": per.iter().map(|(n, m)| json!({"method": n.label(), "metrics": metrics_json(m)})).collect::<Vec<_>>()}));
         if let (Some(v), Some(g), Some(b), Some(b2), Some(p)) =
-            (get("vsao"), get("gtao"), get("vbao"), get("vbao-2layer"), get("vsao, --preset paper"))
+            (get(Row::Vsao), get(Row::Gtao), get(Row::Vbao), get(Row::Vbao2Layer), get(Row::VsaoPaper))
         {
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
@@ -551,7 +552,7 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
 }
 
 /// One scene at one radius of the open-geometry section: per method, its metrics and frame ms.
-pub type OpenRow = (String, f32, Vec<(String, Metrics, f64)>);
+pub type OpenRow = (String, f32, Vec<(Row, Metrics, f64)>);
 
 pub fn open_geometry(
     run: &mut Run,
@@ -583,12 +584,12 @@ pub fn open_geometry(
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | ms |\n|---|---|---|---|---|---|---|");
     let mut data = Vec::new();
     for (scene, fraction, per) in rows {
-        for (name, m, ms) in per {
-            let _ =
-                writeln!(md, "| {scene} | {:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", fraction * 100.0, m.mae, m.bias, m.ssim);
+        for (row, m, ms) in per {
+            let (name, pct) = (row.label(), fraction * 100.0);
+            let _ = writeln!(md, "| {scene} | {pct:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", m.mae, m.bias, m.ssim);
         }
-        let get = |want: &str| per.iter().find(|(n, ..)| n == want).map(|(_, m, _)| m.clone());
-        if let (Some(v), Some(g), Some(b), Some(b2)) = (get("vsao"), get("gtao"), get("vbao"), get("vbao-2layer")) {
+        let get = |want: Row| per.iter().find(|(n, ..)| *n == want).map(|(_, m, _)| m.clone());
+        if let (Some(v), Some(g), Some(b), Some(b2)) = (get(Row::Vsao), get(Row::Gtao), get(Row::Vbao), get(Row::Vbao2Layer)) {
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
@@ -604,7 +605,7 @@ pub fn open_geometry(
             );
         }
         data.push(json!({"scene": scene, "radius_fraction": fraction,
-                         "methods": per.iter().map(|(n, m, ms)| json!({"method": n, "metrics": metrics_json(m), "frame_ms": ms})).collect::<Vec<_>>()}));
+                         "methods": per.iter().map(|(n, m, ms)| json!({"method": n.label(), "metrics": metrics_json(m), "frame_ms": ms})).collect::<Vec<_>>()}));
     }
     let _ = writeln!(
         md,

@@ -215,7 +215,8 @@ pub fn hud_lines(status: &Status) -> Vec<String> {
     lines
 }
 
-/// The side panel. Changes `knobs` in place; returns what else was asked.
+/// The side panel, changing `knobs` in place: the scene and the last message, the methods and the wipe, the settings, what the
+/// image shows, the camera and the average. Returns what else was asked.
 pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects) -> Requests {
     let mut requests = Requests::default();
     ui.heading("vsao view");
@@ -227,6 +228,14 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
     }
     ui.separator();
 
+    wipe_section(ui, knobs, status, rects, &mut requests);
+    settings_section(ui, knobs, status, rects);
+    view_section(ui, knobs, status, rects, &mut requests);
+    requests
+}
+
+/// The methods of the two sides, the wipe between them, and the reference on the right.
+fn wipe_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects, requests: &mut Requests) {
     technique_menu(ui, "method", &mut knobs.sides[0], rects, "method");
     ui.horizontal(|ui| {
         let r = ui.checkbox(&mut knobs.wipe, "wipe against");
@@ -268,7 +277,10 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
             }
         }
     }
+}
 
+/// The preset and every setting.
+fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects) {
     let before = knobs.preset;
     egui::ComboBox::from_label("preset").selected_text(knobs.preset.name()).show_ui(ui, |ui| {
         for p in Preset::ALL {
@@ -333,7 +345,10 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
         ui.add(egui::DragValue::new(&mut knobs.size.1).range(16..=4096));
     });
     ui.separator();
+}
 
+/// What the image shows, the camera, the average and saving.
+fn view_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects, requests: &mut Requests) {
     egui::ComboBox::from_label("show").selected_text(knobs.showing.label()).show_ui(ui, |ui| {
         for choice in [
             Showing::Live(Shown::Shaded),
@@ -381,7 +396,6 @@ pub fn show(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut R
             ui.label(egui::RichText::new(format!("→ {p}")).small());
         }
     });
-    requests
 }
 
 fn technique_menu(ui: &mut egui::Ui, label: &str, technique: &mut Technique, rects: &mut Rects, name: &'static str) {

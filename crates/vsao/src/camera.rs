@@ -61,7 +61,10 @@ impl Camera {
         }
         let forward = self.target - self.eye;
         if forward.length_squared() <= f32::EPSILON * self.eye.length_squared().max(1.0) {
-            return Err(Error::invalid(Param::Eye, format!("{:?} equals the target: the camera has no direction", self.eye)));
+            return Err(Error::invalid(
+                Param::Eye,
+                format!("{},{},{} equals the target: the camera has no direction", self.eye.x, self.eye.y, self.eye.z),
+            ));
         }
         if self.up.length_squared() == 0.0 {
             return Err(Error::invalid(Param::Up, "is the zero vector"));
@@ -310,7 +313,7 @@ mod tests {
         assert!(camera().validate().is_ok());
         let mut c = camera();
         c.target = c.eye;
-        assert!(c.validate().unwrap_err().to_string().contains("`eye` [1.0, 2.0, 5.0] equals the target"));
+        assert!(c.validate().unwrap_err().to_string().contains("`eye` 1,2,5 equals the target"));
         let mut c = camera();
         c.up = Vec3::ZERO;
         assert!(c.validate().unwrap_err().to_string().contains("zero vector"));

@@ -306,126 +306,61 @@ impl MultiresPass {
         self.coarse_blend = blend;
     }
 
-    /// Records `kernel` over level `l`, a thread per texel, with that level's bind group after
-    /// `groups` (the frame's and the inputs').
-    fn level_pass(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        kernel: Kernel,
-        groups: [&wgpu::BindGroup; 2],
-        t: &MultiresTargets,
-        l: usize,
-        timer: &mut GpuTimer,
-    ) {
-        let [frame, inputs] = groups;
-        per_pixel_pass(enc, kernel.label, kernel.stage, kernel.pipeline, &[frame, inputs, &t.groups[l]], t.layout.sizes[l], timer);
+    /// Records `kernel` over level `l`, a thread per texel, with that level's bind group after the
+    /// frame's and the inputs'.
+    fn level_pass(&self, enc: &mut wgpu::CommandEncoder, kernel: Kernel, b: LevelBindings, l: usize, timer: &mut GpuTimer) {
+        let groups = [b.frame, b.inputs, &b.targets.groups[l]];
+        per_pixel_pass(enc, kernel.label, kernel.stage, kernel.pipeline, &groups, b.targets.layout.sizes[l], timer);
     }
 
     /// Curvature and discontinuity at level 0, then their mip chain (stage "curvature").
-    pub fn record_metrics(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        t: &MultiresTargets,
-        timer: &mut GpuTimer,
-    ) {
-        self.level_pass(
-            enc,
-            Kernel { label: "vsao_multires_metrics_pass", stage: Stage::Curvature, pipeline: &self.metrics },
-            [frame, inputs],
-            t,
-            0,
-            timer,
-        );
-        for l in 1..t.layout.levels() as usize {
-            self.level_pass(
-                enc,
-                Kernel { label: "vsao_multires_reduce_pass", stage: Stage::Curvature, pipeline: &self.reduce },
-                [frame, inputs],
-                t,
-                l,
-                timer,
-            );
+    pub fn record_metrics(&self, enc: &mut wgpu::CommandEncoder, b: LevelBindings, timer: &mut GpuTimer) {
+        let metrics = Kernel { label: "vsao_multires_metrics_pass", stage: Stage::Curvature, pipeline: &self.metrics };
+        let reduce = Kernel { label: "vsao_multires_reduce_pass", stage: Stage::Curvature, pipeline: &self.reduce };
+        self.level_pass(enc, metrics, b, 0, timer);
+        for l in 1..b.targets.layout.levels() as usize {
+            self.level_pass(enc, reduce, b, l, timer);
         }
     }
 
     /// Refinement flags and the lists of marked texels at every level, then the lists' dispatch
     /// sizes (stage "refine").
-    pub fn record_refine(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        t: &MultiresTargets,
-        timer: &mut GpuTimer,
-    ) {
-        enc.clear_buffer(&t.counts, 0, None);
-        for l in 0..t.layout.levels() as usize {
-            self.level_pass(
-                enc,
-                Kernel { label: "vsao_multires_refine_pass", stage: Stage::Refine, pipeline: &self.refine },
-                [frame, inputs],
-                t,
-                l,
-                timer,
-            );
+    pub fn record_refine(&self, enc: &mut wgpu::CommandEncoder, b: LevelBindings, timer: &mut GpuTimer) {
+        let refine = Kernel { label: "vsao_multires_refine_pass", stage: Stage::Refine, pipeline: &self.refine };
+        enc.clear_buffer(&b.targets.counts, 0, None);
+        for l in 0..b.targets.layout.levels() as usize {
+            self.level_pass(enc, refine, b, l, timer);
         }
         // One workgroup of MAX_LEVELS threads, one per level.
-        per_pixel_pass(
-            enc,
-            "vsao_multires_prepare_dispatch_pass",
-            Stage::Refine,
-            &self.prepare_dispatch,
-            &[frame, inputs, &t.groups[0]],
-            (1, 1),
-            timer,
-        );
+        let groups = [b.frame, b.inputs, &b.targets.groups[0]];
+        per_pixel_pass(enc, "vsao_multires_prepare_dispatch_pass", Stage::Refine, &self.prepare_dispatch, &groups, (1, 1), timer);
     }
 
     /// Upsampling from the finest-but-one level down to 0 (stage "upsample").
-    pub fn record_upsample(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        t: &MultiresTargets,
-        timer: &mut GpuTimer,
-    ) {
-        for l in (0..t.layout.levels().saturating_sub(1) as usize).rev() {
-            self.level_pass(
-                enc,
-                Kernel { label: "vsao_multires_upsample_pass", stage: Stage::Upsample, pipeline: &self.upsample },
-                [frame, inputs],
-                t,
-                l,
-                timer,
-            );
+    pub fn record_upsample(&self, enc: &mut wgpu::CommandEncoder, b: LevelBindings, timer: &mut GpuTimer) {
+        let upsample = Kernel { label: "vsao_multires_upsample_pass", stage: Stage::Upsample, pipeline: &self.upsample };
+        for l in (0..b.targets.layout.levels().saturating_sub(1) as usize).rev() {
+            self.level_pass(enc, upsample, b, l, timer);
         }
     }
 
     /// The gather into the visibility image (stage "gather"), with one level; with more, the
     /// finest upsampling pass writes the image and this records nothing.
-    pub fn record_gather(
-        &self,
-        enc: &mut wgpu::CommandEncoder,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        t: &MultiresTargets,
-        timer: &mut GpuTimer,
-    ) {
-        if t.layout.levels() > 1 {
-            return;
+    pub fn record_gather(&self, enc: &mut wgpu::CommandEncoder, b: LevelBindings, timer: &mut GpuTimer) {
+        if b.targets.layout.levels() == 1 {
+            let gather = Kernel { label: "vsao_multires_gather_pass", stage: Stage::Gather, pipeline: &self.gather };
+            self.level_pass(enc, gather, b, 0, timer);
         }
-        self.level_pass(
-            enc,
-            Kernel { label: "vsao_multires_gather_pass", stage: Stage::Gather, pipeline: &self.gather },
-            [frame, inputs],
-            t,
-            0,
-            timer,
-        );
     }
+}
+
+/// What the multiresolution passes bind: the frame's constants, the inputs (G-buffer in,
+/// visibility out) and the multiresolution targets.
+#[derive(Clone, Copy)]
+pub struct LevelBindings<'a> {
+    pub frame: &'a wgpu::BindGroup,
+    pub inputs: &'a wgpu::BindGroup,
+    pub targets: &'a MultiresTargets,
 }
 
 #[cfg(test)]

@@ -195,7 +195,7 @@ fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u
 #[test]
 fn bad_gtao_constants_are_refused() {
     let mut r = common::renderer();
-    let scene = builtin("sphere").unwrap();
+    let scene = builtin("default").unwrap();
     let geometry = vsao::SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
     let view = View::new(scene.camera.unwrap(), 16, 16);
     for c in [GtaoConstants { slices: 0, ..Default::default() }, GtaoConstants { falloff_range: f32::NAN, ..Default::default() }] {

@@ -9,7 +9,7 @@ use crate::error::{Error, Param, Result};
 use crate::frame::{frame_uniforms, BinRange};
 use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
-use crate::multires::MultiresTargets;
+use crate::multires::{LevelBindings, MultiresTargets};
 use crate::occlusion::Variant;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, Stage};
@@ -352,12 +352,12 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
             rec.stage(Stage::Occlusion, |e, timer| p.screen_space.record_vbao(e, [frame, inputs, group], true, size, timer))?;
         }
         Some(Method::Vsao) => {
-            let m = &t.multires;
-            rec.stage(Stage::Curvature, |e, timer| p.multires.record_metrics(e, frame, inputs, m, timer))?;
-            rec.stage(Stage::Refine, |e, timer| p.multires.record_refine(e, frame, inputs, m, timer))?;
+            let (m, b) = (&t.multires, LevelBindings { frame, inputs, targets: &t.multires });
+            rec.stage(Stage::Curvature, |e, timer| p.multires.record_metrics(e, b, timer))?;
+            rec.stage(Stage::Refine, |e, timer| p.multires.record_refine(e, b, timer))?;
             rec.stage(Stage::Occlusion, |e, timer| g.occlusion.record_levels(e, f.variant, voxel_groups, m, timer))?;
-            rec.stage(Stage::Upsample, |e, timer| p.multires.record_upsample(e, frame, inputs, m, timer))?;
-            rec.stage(Stage::Gather, |e, timer| p.multires.record_gather(e, frame, inputs, m, timer))?;
+            rec.stage(Stage::Upsample, |e, timer| p.multires.record_upsample(e, b, timer))?;
+            rec.stage(Stage::Gather, |e, timer| p.multires.record_gather(e, b, timer))?;
         }
     }
     if f.settings.denoise > 0 {

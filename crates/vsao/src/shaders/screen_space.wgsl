@@ -123,22 +123,27 @@ fn gtao_horizon(p: vec3f, view_vec: vec3f, q_px: vec2f, low_cos: f32, horizon_co
     return max(horizon_cos, cos_h);
 }
 
-// The shaded point of the horizon methods (GTAO, VBAO): pixel centre, position (moved a hair
-// towards the camera against depth-buffer imprecision, as XeGTAO does), normal, view vector, and
-// the size of a pixel at its depth (to turn R into pixels).
+// The shaded point of the horizon methods (GTAO, VBAO) at pixel `px`: its depth (0 where nothing
+// is shaded), pixel centre, position (moved a hair towards the camera against depth-buffer
+// imprecision, as XeGTAO does), normal, view vector, the size of a pixel at its depth (to turn R
+// into pixels), and the pixel's jitter of the slices and steps.
 struct HorizonPoint {
+    depth: f32,
     centre: vec2f,
     p: vec3f,
     n: vec3f,
     view_vec: vec3f,
     pixel_size: f32,
+    noise: vec2f,
 }
 
-fn horizon_point(px: vec2u, depth: f32) -> HorizonPoint {
+fn horizon_point(px: vec2u) -> HorizonPoint {
+    let depth = shaded_depth(px);
     let centre = vec2f(px) + 0.5;
     let p = position_vs_from_px(frame, centre, depth * 0.99999);
     let pixel_size = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
-    return HorizonPoint(centre, p, normalize(textureLoad(normal_vs_tex, px, 0).xyz), normalize(-p), pixel_size);
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    return HorizonPoint(depth, centre, p, n, normalize(-p), pixel_size, pixel_jitter(px, frame.seed));
 }
 
 // One slice at screen angle phi: its direction on screen (y down, scaled to `radius_px`), the
@@ -178,18 +183,15 @@ fn step_fraction(slice: u32, step: u32, steps: u32, noise: vec2f) -> f32 {
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn gtao(@builtin(global_invocation_id) id: vec3u) {
-    let px = id.xy;
-    let depth = shaded_depth(px);
-    if depth <= 0.0 {
+    let hp = horizon_point(id.xy);
+    if hp.depth <= 0.0 {
         return;
     }
-    let hp = horizon_point(px, depth);
-    let noise = pixel_jitter(px, frame.seed);
 
     // The effect radius in pixels at this depth.
     let radius_px = frame.radius * GTAO_RADIUS_MULTIPLIER / hp.pixel_size;
     if radius_px < GTAO_PIXEL_TOO_CLOSE {
-        textureStore(visibility_out, px, vec4f(1.0));   // the radius is under a pixel: nothing to see
+        textureStore(visibility_out, id.xy, vec4f(1.0));   // the radius is under a pixel: nothing to see
         return;
     }
     // XeGTAO fades the effect out where the radius covers only a few pixels.
@@ -197,7 +199,7 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
     let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
 
     for (var slice = 0u; slice < GTAO_SLICES; slice++) {
-        let sl = horizon_slice(slice_angle(slice, GTAO_SLICES, noise), radius_px, hp);
+        let sl = horizon_slice(slice_angle(slice, GTAO_SLICES, hp.noise), radius_px, hp);
         let omega = sl.omega;
         let cos_norm = sl.cos_norm;
         let angle_n = sl.gamma;
@@ -207,7 +209,7 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
         var horizon_cos0 = low_cos0;
         var horizon_cos1 = low_cos1;
         for (var step = 0u; step < GTAO_STEPS; step++) {
-            let s = pow(step_fraction(slice, step, GTAO_STEPS, noise), GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
+            let s = pow(step_fraction(slice, step, GTAO_STEPS, hp.noise), GTAO_SAMPLE_DISTRIBUTION_POWER) + min_s;
             // Samples at pixel centres, as XeGTAO rounds the offset.
             let offset = round(s * omega);
             horizon_cos0 = gtao_horizon(hp.p, hp.view_vec, hp.centre + offset, low_cos0, horizon_cos0);
@@ -225,7 +227,7 @@ fn gtao(@builtin(global_invocation_id) id: vec3u) {
     }
     visibility /= f32(GTAO_SLICES);
     visibility = max(0.03, pow(saturate(visibility), GTAO_FINAL_VALUE_POWER));
-    textureStore(visibility_out, px, vec4f(visibility));
+    textureStore(visibility_out, id.xy, vec4f(visibility));
 }
 
 // ---- VBAO: visibility bitmask, after Therrien, Levesque & Gilet 2023, in its GT form ----
@@ -320,32 +322,29 @@ fn vbao_occlude(delta: vec3f, view_vec: vec3f, ortho: vec3f, gamma: f32, thickne
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn vbao(@builtin(global_invocation_id) id: vec3u) {
-    let px = id.xy;
-    let depth = shaded_depth(px);
-    if depth <= 0.0 {
+    let hp = horizon_point(id.xy);
+    if hp.depth <= 0.0 {
         return;
     }
-    let hp = horizon_point(px, depth);
-    let noise = pixel_jitter(px, frame.seed);
     var thickness = VBAO_DEFAULT_THICKNESS * frame.radius;
     if frame.shell_override > 0.0 {
         thickness = frame.shell_override;
     }
     let radius_px = frame.radius / hp.pixel_size;
     if radius_px < GTAO_PIXEL_TOO_CLOSE {
-        textureStore(visibility_out, px, vec4f(1.0));
+        textureStore(visibility_out, id.xy, vec4f(1.0));
         return;
     }
     let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
     var visibility = 0.0;
     for (var slice = 0u; slice < VBAO_SLICES; slice++) {
-        let sl = horizon_slice(slice_angle(slice, VBAO_SLICES, noise), radius_px, hp);
+        let sl = horizon_slice(slice_angle(slice, VBAO_SLICES, hp.noise), radius_px, hp);
         let omega = sl.omega;
         let ortho = sl.ortho;
         let gamma = sl.gamma;
         var bits = 0u;
         for (var step = 0u; step < VBAO_STEPS; step++) {
-            let f = step_fraction(slice, step, VBAO_STEPS, noise);
+            let f = step_fraction(slice, step, VBAO_STEPS, hp.noise);
             let s = f * f + min_s;
             let offset = round(s * omega);
             for (var side = 0u; side < 2u; side++) {
@@ -374,5 +373,5 @@ fn vbao(@builtin(global_invocation_id) id: vec3u) {
         }
         visibility += sl.projected_length * open;
     }
-    textureStore(visibility_out, px, vec4f(saturate(visibility / f32(VBAO_SLICES))));
+    textureStore(visibility_out, id.xy, vec4f(saturate(visibility / f32(VBAO_SLICES))));
 }
