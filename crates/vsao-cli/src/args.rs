@@ -27,7 +27,8 @@ pub enum Command {
     Voxelize(VoxelizeArgs),
     /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
     Reference(ReferenceArgs),
-    /// Compare two AO images: mae, rmse, psnr, ssim, bias; with --depth, halo_mae and halo_bias.
+    /// Compare two AO images: mae, rmse, psnr, ssim, bias, outliers (share off by > 0.25), p99 and
+    /// FLIP; with --depth, halo_mae and halo_bias.
     Compare(CompareArgs),
     /// Time the stages on the GPU over several frames and bin counts.
     Bench(BenchArgs),
@@ -264,6 +265,9 @@ pub struct CompareArgs {
     /// |A − B| at the top of the heatmap's colour scale.
     #[arg(long, default_value_t = 0.25)]
     pub heatmap_scale: f32,
+    /// Write FLIP's error map (grey: 0 black to 1 white) as an 8-bit PNG.
+    #[arg(long)]
+    pub flip_map: Option<PathBuf>,
     /// View depth (EXR from `--depth-out`), for halo_mae and halo_bias: the far side of each depth
     /// edge out to the AO radius projected at its depth; needs --radius and --fov.
     #[arg(long, requires_all = ["radius", "fov"])]

@@ -521,7 +521,7 @@ fn read_image(path: &Path) -> Result<AoImage> {
 fn compare_cmd(a: CompareArgs) -> Result<()> {
     let mut inputs = vec![a.a.as_path(), a.b.as_path()];
     inputs.extend(a.depth.as_deref());
-    check_outputs(&[a.json.as_deref(), a.heatmap.as_deref()], &inputs)?;
+    check_outputs(&[a.json.as_deref(), a.heatmap.as_deref(), a.flip_map.as_deref()], &inputs)?;
     if !(a.heatmap_scale.is_finite() && a.heatmap_scale > 0.0) {
         return Err(Error::Setting(format!("--heatmap-scale {} must be > 0", a.heatmap_scale)));
     }
@@ -536,9 +536,10 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     }
     let m = compare(&ia, &ib, depth.as_ref().map(|d| HaloBand::new(d, radius, fov)))?;
     let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },
-                   "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels});
+                   "ssim": m.ssim, "bias": m.bias, "outliers": m.outliers, "p99": m.p99, "flip": m.flip,
+                   "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels});
     // The metrics line goes to standard output, unless an output file does (`-`).
-    if [a.json.as_deref(), a.heatmap.as_deref()].into_iter().flatten().any(image_io::is_stdout) {
+    if [a.json.as_deref(), a.heatmap.as_deref(), a.flip_map.as_deref()].into_iter().flatten().any(image_io::is_stdout) {
         eprintln!("{j}");
     } else {
         println!("{j}");
@@ -549,6 +550,10 @@ fn compare_cmd(a: CompareArgs) -> Result<()> {
     if let Some(p) = &a.heatmap {
         let (rgb, h) = heatmap(&ia, &ib, a.heatmap_scale);
         image_io::write_rgb_png(p, ia.width, h, &rgb)?;
+    }
+    if let Some(p) = &a.flip_map {
+        let rgb: Vec<u8> = vsao::compare::flip_map(&ia, &ib).iter().flat_map(|&e| [(e.clamp(0.0, 1.0) * 255.0).round() as u8; 3]).collect();
+        image_io::write_rgb_png(p, ia.width, ia.height, &rgb)?;
     }
     Ok(())
 }

@@ -744,5 +744,6 @@ pub(crate) fn rel(path: &Path, base: &Path) -> String {
 }
 
 pub(crate) fn metrics_json(m: &Metrics) -> serde_json::Value {
-    serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
+    serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "outliers": m.outliers, "p99": m.p99, "flip": m.flip,
+                       "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
 }

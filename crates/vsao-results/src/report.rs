@@ -22,6 +22,14 @@ fn run_json(r: &BenchRun) -> serde_json::Value {
            "headline": if r.wall_is_headline { "stages_wall_ms" } else { "stages_ms" }, "headline_total_ms": r.headline_total()})
 }
 
+/// The columns that see what a mean hides: the share of pixels off by more than
+/// [`vsao::compare::OUTLIER_ERROR`], the 99th percentile of |error|, and FLIP's mean.
+const ARTEFACT_HEADER: &str = "outliers | p99 | FLIP";
+
+fn artefact_cells(m: &Metrics) -> String {
+    format!("{:.2}% | {:.3} | {}", 100.0 * m.outliers, m.p99, m.flip.map_or("–".into(), |f| format!("{f:.4}")))
+}
+
 fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -383,15 +391,16 @@ pub fn figure5(run: &mut Run, metrics: &[(String, usize, usize, Metrics)]) {
          reference, vsao, |vsao − reference| (0 to 0.25, inferno ramp).\n",
         run.plan.reference_spp
     );
-    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | halo MAE |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE |\n|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, tris, edges, m) in metrics {
         let _ = writeln!(
             md,
-            "| {name} | {tris} | {edges} | {:.4} | {:.4} | {:.3} | {:+.4} | {} |",
+            "| {name} | {tris} | {edges} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {} |",
             m.mae,
             m.rmse,
             m.ssim,
             m.bias,
+            artefact_cells(m),
             m.halo_mae.map_or("–".into(), |h| format!("{h:.4}"))
         );
     }
@@ -427,17 +436,18 @@ pub fn baselines(run: &mut Run, size: u32, spp: u32, results: &[BaselineScene]) 
         let _ = writeln!(md, "### {scene}\n");
         let _ = writeln!(
             md,
-            "| method | MAE | RMSE | SSIM | bias | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|"
+            "| method | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for (row, r, m) in per_method {
             let _ = writeln!(
                 md,
-                "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {} | {:.1} | {:.1} |",
+                "| {} | {:.4} | {:.4} | {:.3} | {:+.4} | {} | {} | {} | {:.1} | {:.1} |",
                 row.label(),
                 m.mae,
                 m.rmse,
                 m.ssim,
                 m.bias,
+                artefact_cells(m),
                 m.halo_mae.map_or("–".into(), |h| format!("{h:.4}")),
                 m.halo_bias.map_or("–".into(), |h| format!("{h:+.4}")),
                 r.headline(Stage::Occlusion).median,
@@ -491,12 +501,20 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
          mean(method − reference): positive is too light.\n",
         guard = guard_band_label(vsao::Settings::default().guard_band)
     );
-    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM |\n|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|---|");
     let mut data = Vec::new();
     for (scene, fraction, per) in rows {
         for (row, m) in per {
-            let _ =
-                writeln!(md, "| {scene} | {:.0}% | {} | {:.4} | {:+.4} | {:.3} |", fraction * 100.0, row.label(), m.mae, m.bias, m.ssim);
+            let _ = writeln!(
+                md,
+                "| {scene} | {:.0}% | {} | {:.4} | {:+.4} | {:.3} | {} |",
+                fraction * 100.0,
+                row.label(),
+                m.mae,
+                m.bias,
+                m.ssim,
+                artefact_cells(m)
+            );
         }
         let get = |want: Row| per.iter().find(|(n, _)| *n == want).map(|(_, m)| m.clone());
         data.push(json!({"scene": scene, "radius_fraction": fraction,
@@ -581,12 +599,20 @@ pub fn open_geometry(
          same frame on the paper's parity voxelization of every triangle; `gtao, exact` is GTAO's horizon integral \
          without XeGTAO's heuristics. ms is the frame's wall-clock median at this size.\n"
     );
-    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | ms |\n|---|---|---|---|---|---|---|");
+    let _ =
+        writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} | ms |\n|---|---|---|---|---|---|---|---|---|---|");
     let mut data = Vec::new();
     for (scene, fraction, per) in rows {
         for (row, m, ms) in per {
             let (name, pct) = (row.label(), fraction * 100.0);
-            let _ = writeln!(md, "| {scene} | {pct:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {ms:.1} |", m.mae, m.bias, m.ssim);
+            let _ = writeln!(
+                md,
+                "| {scene} | {pct:.0}% | {name} | {:.4} | {:+.4} | {:.3} | {} | {ms:.1} |",
+                m.mae,
+                m.bias,
+                m.ssim,
+                artefact_cells(m)
+            );
         }
         let get = |want: Row| per.iter().find(|(n, ..)| *n == want).map(|(_, m, _)| m.clone());
         if let (Some(v), Some(g), Some(b), Some(b2)) = (get(Row::Vsao), get(Row::Gtao), get(Row::Vbao), get(Row::Vbao2Layer)) {

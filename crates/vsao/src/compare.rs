@@ -1,6 +1,13 @@
 //! Error metrics between two AO images, over the pixels both cover.
 //!
 //! - `mae`, `rmse`, `bias` = mean(A − B), `psnr` = 10·log10(1 / mse) (values in [0, 1]);
+//! - `outliers`: the share of pixels with |A − B| > [`OUTLIER_ERROR`], and `p99`: the 99th
+//!   percentile of |A − B| (the smallest error that at least 99% of the pixels are at or under),
+//!   which see the few pixels a mean hides (a dark crease, a black silhouette pixel);
+//! - `flip` (feature `images`): the mean of FLIP's error map (Andersson et al. 2020, through
+//!   `nv-flip`) over the covered pixels, the images shown as sRGB greys with the background
+//!   white, at [`nv_flip::DEFAULT_PIXELS_PER_DEGREE`]: a perceptual measure of what the picture
+//!   shows, noise and blotches included;
 //! - `ssim`: Wang et al. 2004 with an 11 × 11 Gaussian window (σ = 1.5), C1 = (0.01)², C2 = (0.03)²,
 //!   local statistics taken over the covered pixels of each window, averaged over covered pixels;
 //! - `halo_mae` and `halo_bias`: the MAE and mean(A − B) in the *halo band*, where screen-space AO
@@ -19,6 +26,8 @@ use crate::image_io::AoImage;
 
 /// Relative depth jump between neighbours that counts as a discontinuity.
 pub const DISCONTINUITY_RELATIVE: f32 = 0.05;
+/// |A − B| beyond which a pixel is an outlier.
+pub const OUTLIER_ERROR: f64 = 0.25;
 /// Widest the halo band reaches from an edge, pixels (a radius projected near the camera is huge).
 pub const HALO_MAX_PX: f32 = 128.0;
 
@@ -46,6 +55,12 @@ pub struct Metrics {
     pub psnr: f64,
     pub ssim: f64,
     pub bias: f64,
+    /// Share of the pixels off by more than [`OUTLIER_ERROR`].
+    pub outliers: f64,
+    /// The 99th percentile of |A − B|.
+    pub p99: f64,
+    /// FLIP's mean error; `None` without the feature `images`.
+    pub flip: Option<f64>,
     pub halo_mae: Option<f64>,
     pub halo_bias: Option<f64>,
     pub halo_pixels: Option<usize>,
@@ -75,6 +90,10 @@ pub fn compare(a: &AoImage, b: &AoImage, halo: Option<HaloBand>) -> Result<Metri
     let mse = diffs().map(|d| d * d).sum::<f64>() / n as f64;
     let bias = diffs().sum::<f64>() / n as f64;
     let psnr = if mse > 0.0 { 10.0 * (1.0 / mse).log10() } else { f64::INFINITY };
+    let mut errors: Vec<f64> = diffs().map(f64::abs).collect();
+    errors.sort_by(f64::total_cmp);
+    let outliers = errors.iter().filter(|&&e| e > OUTLIER_ERROR).count() as f64 / n as f64;
+    let p99 = errors[((0.99 * n as f64).ceil() as usize).clamp(1, n) - 1];
     let (halo_mae, halo_bias, halo_pixels) = match halo {
         Some(h) => {
             let band = halo_band(h);
@@ -86,7 +105,35 @@ pub fn compare(a: &AoImage, b: &AoImage, halo: Option<HaloBand>) -> Result<Metri
         }
         None => (None, None, None),
     };
-    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim: ssim(a, b, &both), bias, halo_mae, halo_bias, halo_pixels })
+    #[cfg(feature = "images")]
+    let flip = Some(flip_mean(a, b, &both));
+    #[cfg(not(feature = "images"))]
+    let flip = None;
+    let ssim = ssim(a, b, &both);
+    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim, bias, outliers, p99, flip, halo_mae, halo_bias, halo_pixels })
+}
+
+/// An AO image as FLIP sees it: sRGB greys, white where `both` is false.
+#[cfg(feature = "images")]
+fn flip_image(img: &AoImage, both: &[bool]) -> nv_flip::FlipImageRgb8 {
+    let grey = |i: usize| if both[i] { (crate::debug::srgb_from_linear(img.value[i].clamp(0.0, 1.0)) * 255.0).round() as u8 } else { 255 };
+    let rgb: Vec<u8> = (0..both.len()).flat_map(|i| [grey(i); 3]).collect();
+    nv_flip::FlipImageRgb8::with_data(img.width, img.height, &rgb)
+}
+
+/// FLIP's error map of `a` against the reference `b`, a value in [0, 1] a pixel.
+#[cfg(feature = "images")]
+pub fn flip_map(a: &AoImage, b: &AoImage) -> Vec<f32> {
+    let both: Vec<bool> = a.covered.iter().zip(&b.covered).map(|(&x, &y)| x && y).collect();
+    nv_flip::flip(flip_image(b, &both), flip_image(a, &both), nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec()
+}
+
+/// The mean of FLIP's error map over the pixels both images cover.
+#[cfg(feature = "images")]
+fn flip_mean(a: &AoImage, b: &AoImage, both: &[bool]) -> f64 {
+    let map = flip_map(a, b);
+    let covered: Vec<f64> = map.iter().zip(both).filter(|(_, &c)| c).map(|(&e, _)| e as f64).collect();
+    covered.iter().sum::<f64>() / covered.len() as f64
 }
 
 /// The halo band (see the module docs): the far side of each depth edge, out to the projected
@@ -237,7 +284,52 @@ mod tests {
         let m = compare(&a, &a, None).unwrap();
         assert_eq!((m.pixels, m.mae, m.rmse, m.bias), (256, 0.0, 0.0, 0.0));
         assert!(m.psnr.is_infinite() && (m.ssim - 1.0).abs() < 1e-12);
+        assert_eq!((m.outliers, m.p99), (0.0, 0.0));
+        #[cfg(feature = "images")]
+        assert_eq!(m.flip, Some(0.0));
         assert_eq!(m.halo_mae, None);
+    }
+
+    /// Of 200 pixels, 3 are off by 0.5 (outliers) and 10 by 0.1: 1.5% outliers, and the 99th
+    /// percentile is the 198th smallest error, one of the 0.5s; with 1 off by 0.5, 0.1.
+    #[test]
+    fn outliers_and_the_99th_percentile_count_the_few_bad_pixels() {
+        let b = image(20, 10, |_, _| 0.5);
+        let a = image(20, 10, |x, y| match (x, y) {
+            (0..=2, 0) => 1.0,
+            (_, 9) if x < 10 => 0.6,
+            _ => 0.5,
+        });
+        let m = compare(&a, &b, None).unwrap();
+        assert!((m.outliers - 0.015).abs() < 1e-12, "{}", m.outliers);
+        assert!((m.p99 - 0.5).abs() < 1e-6, "{}", m.p99);
+        let one = image(20, 10, |x, y| {
+            if (x, y) == (0, 0) {
+                1.0
+            } else if y == 9 && x < 10 {
+                0.6
+            } else {
+                0.5
+            }
+        });
+        let m = compare(&one, &b, None).unwrap();
+        assert!((m.outliers - 0.005).abs() < 1e-12 && (m.p99 - 0.1).abs() < 1e-6, "{m:?}");
+    }
+
+    /// FLIP sees a dark blotch more than faint noise of the same mean error: its mean grows with
+    /// the visibility of the difference, which MAE does not tell apart.
+    #[cfg(feature = "images")]
+    #[test]
+    fn flip_weighs_what_shows() {
+        let b = image(32, 32, |_, _| 0.6);
+        // An 8 × 8 blotch 0.4 darker (MAE 64 · 0.4 / 1024 = 0.025), and ±0.025 checkerboard noise.
+        let blotch = image(32, 32, |x, y| if (12..20).contains(&x) && (12..20).contains(&y) { 0.2 } else { 0.6 });
+        let noise = image(32, 32, |x, y| if (x + y) % 2 == 0 { 0.625 } else { 0.575 });
+        let (mb, mn) = (compare(&blotch, &b, None).unwrap(), compare(&noise, &b, None).unwrap());
+        assert!((mb.mae - mn.mae).abs() < 1e-6);
+        let (fb, fnoise) = (mb.flip.unwrap(), mn.flip.unwrap());
+        assert!(fb > 0.0 && fnoise > 0.0);
+        assert!(fb > fnoise, "FLIP: blotch {fb}, noise {fnoise}");
     }
 
     #[test]
