@@ -2,9 +2,9 @@
 //!
 //! Same camera, same pixel centres and the same primary surfaces as the rasterized G-buffer:
 //! a primary ray through each pixel centre finds the nearest triangle between the camera's near
-//! and far planes, as the G-buffer clips; its interpolated vertex
-//! normal, turned towards the camera where it faces away (n · v > 0) as the G-buffer pass does,
-//! is the shading normal. From the hit, `spp` cosine-weighted rays of length R test visibility;
+//! and far planes, as the G-buffer clips; the triangle's geometric normal is turned towards the
+//! camera, and its interpolated vertex normal, put in that normal's hemisphere as the G-buffer
+//! pass does ([`facing_normals`]), is the shading normal. From the hit, `spp` cosine-weighted rays of length R test visibility;
 //! AO = unoccluded fraction. The rays start off the surface as pbrt-v4 starts them
 //! (`OffsetRayOrigin`): the hit is rebuilt from its barycentrics, whose floating-point error is at
 //! most γ₇·(|b₀p₀| + |b₁p₁| + |b₂p₂|) per axis, and the origin is pushed along the geometric normal
@@ -183,15 +183,8 @@ impl RayScene {
                         };
                         let p = eye + dir * t;
                         let depth = t * dir.dot(world_from_view.transform_vector3(-Vec3::Z));
-                        let (mut geo, mut shading) = self.normals_at(tri, p);
-                        // Two-sided, as the G-buffer: both normals turned towards the camera,
-                        // each on its own (a file's normals may disagree with its winding).
-                        if geo.dot(dir) > 0.0 {
-                            geo = -geo;
-                        }
-                        if shading.dot(dir) > 0.0 {
-                            shading = -shading;
-                        }
+                        let (geo, shading) = self.normals_at(tri, p);
+                        let (geo, shading) = facing_normals(geo, shading, dir);
                         let origin = self.offset_origin(tri, p, geo);
                         let basis = tangent_frame(shading);
                         let jitter = pixel_jitter(x, y, seed ^ REFERENCE_STREAM);
@@ -222,6 +215,17 @@ impl RayScene {
         }
         Ok(ReferenceImage { ao, depth, rays })
     }
+}
+
+/// The normals of a two-sided surface seen along `dir`, as the G-buffer pass orients them and as
+/// pbrt-v4 and Cycles do: the geometric normal turned towards the viewer, and the shading normal
+/// put in its hemisphere (pbrt's `FaceForward`). So the side is decided by the triangle, not by
+/// its interpolated normal, which at a silhouette may face away from the viewer though the
+/// triangle does not; a file's normals that disagree with its winding are turned to agree.
+pub fn facing_normals(geo: Vec3, shading: Vec3, dir: Vec3) -> (Vec3, Vec3) {
+    let geo = if geo.dot(dir) > 0.0 { -geo } else { geo };
+    let shading = if shading.dot(geo) < 0.0 { -shading } else { shading };
+    (geo, shading)
 }
 
 #[cfg(test)]

@@ -109,3 +109,39 @@ fn reference_primary_hits_are_the_gbuffers_between_near_and_far() {
     // Silhouette pixels may differ (tessellation and coverage): under 3%.
     assert!(disagree * 33 < 64 * 64, "{disagree} pixels differ between the G-buffer and the reference");
 }
+
+/// A coarse smooth sphere seen from above at a grazing angle: its side is decided by each
+/// triangle, not by the interpolated normal, which at the silhouette can face away from the
+/// camera though its triangle does not. Every covered pixel's normal lies within the tessellation's
+/// angle of the true radial normal at its surface point (a normal turned inside out would be
+/// opposite it).
+#[test]
+fn silhouette_normals_face_as_their_triangles() {
+    let mut r = common::renderer();
+    // 16 × 8 facets: 22.5° between neighbouring vertex normals.
+    let mesh = shapes::uv_sphere(Vec3::ZERO, 1.0, 16, 8);
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
+    let cam = common::camera(Vec3::new(0.6, 3.6, 1.5), Vec3::ZERO, 40.0, 1.0, 10.0);
+    let view = common::view(cam, 96, 96);
+    let settings = Settings { bins: 128, guard_band: Some(0.0), ..Settings::default() };
+    r.voxelize(&geometry, &view, &settings).unwrap();
+    let last = r.last_frame();
+    let (depth, normals) = (last.read_depth().unwrap(), last.read_normals().unwrap());
+    let centre = view.view_from_world.transform_point3(Vec3::ZERO);
+    let (mut checked, mut worst_cos) = (0, 1.0f32);
+    for y in 0..96 {
+        for x in 0..96 {
+            let i = (y * 96 + x) as usize;
+            if !depth.covered[i] {
+                continue;
+            }
+            let p = view.position_vs(x, y, depth.value[i]);
+            let radial = (p - centre).normalize();
+            worst_cos = worst_cos.min(normals[i].normalize().dot(radial));
+            checked += 1;
+        }
+    }
+    assert!(checked > 2000, "only {checked} pixels");
+    // Within the 22.5° between vertex normals, and more for the facets' flatness: cos 30°.
+    assert!(worst_cos > 30f32.to_radians().cos(), "a normal {:.1}° off the radial one", worst_cos.acos().to_degrees());
+}

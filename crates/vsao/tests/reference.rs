@@ -112,3 +112,100 @@ fn fixed_seed_is_deterministic() {
     let b = rs.render(&view, 8, 1.0, 5, &|_| {}).unwrap().ao;
     assert_eq!(a, b);
 }
+
+/// A smooth-shaded cylinder (its side's normals radial, one vertex ring a cap) of `segments`
+/// sides, along +y, capped flat.
+fn smooth_cylinder(radius: f32, height: f32, segments: u32) -> vsao::Mesh {
+    let mut m = vsao::Mesh::default();
+    let ring = |y: f32| {
+        (0..segments).map(move |s| {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            (Vec3::new(radius * phi.cos(), y, -radius * phi.sin()), Vec3::new(phi.cos(), 0.0, -phi.sin()))
+        })
+    };
+    // The side: two rings with radial normals.
+    for (p, n) in ring(0.0).chain(ring(height)) {
+        m.positions.push(p);
+        m.normals.push(n);
+    }
+    for s in 0..segments {
+        let (a, b, c, d) = (s, (s + 1) % segments, segments + s, segments + (s + 1) % segments);
+        m.indices.extend_from_slice(&[a, b, d, a, d, c]);
+    }
+    // The caps: two more rings with flat normals, fanned around their centres.
+    for (y, up) in [(0.0, -Vec3::Y), (height, Vec3::Y)] {
+        let centre = m.positions.len() as u32;
+        m.positions.push(Vec3::new(0.0, y, 0.0));
+        m.normals.push(up);
+        for (p, _) in ring(y) {
+            m.positions.push(p);
+            m.normals.push(up);
+        }
+        for s in 0..segments {
+            let (a, b) = (centre + 1 + s, centre + 1 + (s + 1) % segments);
+            let triangle = if up.y > 0.0 { [centre, a, b] } else { [centre, b, a] };
+            m.indices.extend_from_slice(&triangle);
+        }
+    }
+    m
+}
+
+/// A convex shape alone is unoccluded: nothing lies over its geometric hemisphere. Its smooth
+/// normals tilt from its facets' by at most half the angle between facets, α, which puts a
+/// share (α − sin α cos α)/π of a cosine-weighted hemisphere below the facet, into the shape
+/// itself: under 0.4% for 22.5° facets. At the silhouettes, where a pixel's interpolated normal
+/// may face away from the camera though its triangle does not, the side is the triangle's: no
+/// pixel is more than 0.1 darker than 1, the closed form, seen head on or from above at a
+/// grazing angle.
+#[test]
+fn silhouettes_of_smooth_convex_shapes_are_not_dark() {
+    let shapes = [("sphere", shapes::uv_sphere(Vec3::new(0.0, 0.5, 0.0), 0.5, 16, 8)), ("cylinder", smooth_cylinder(0.4, 1.0, 16))];
+    for (name, mesh) in shapes {
+        let rs = RayScene::new(&mesh).unwrap();
+        for eye in [Vec3::new(0.0, 0.5, 3.0), Vec3::new(0.3, 2.8, 1.2)] {
+            let cam = Camera { eye, target: Vec3::new(0.0, 0.5, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 0.1, far: 10.0 };
+            let img = rs.render(&View::new(cam, 96, 96), 64, 0.5, 0, &|_| {}).unwrap().ao;
+            let covered: Vec<f32> = (0..96 * 96).filter(|&i| img.covered[i]).map(|i| img.value[i]).collect();
+            assert!(covered.len() > 1000, "{name}: the shape fills the view");
+            let darkest = covered.iter().copied().fold(1.0f32, f32::min);
+            assert!(darkest >= 0.9, "{name} from {eye}: a pixel at {darkest}, where the closed form is 1");
+        }
+    }
+}
+
+/// A point at a right-angled crease of two large planes sees half its hemisphere: 1/2, the wall
+/// closed form at d = 0. Along the crease no pixel falls below 0.3 (the pixels nearest the crease
+/// lie up to a pixel's footprint from it, so they read at or above 1/2 less the 64 rays' noise).
+#[test]
+fn a_right_angled_crease_is_half_open() {
+    let mut mesh = shapes::quad(Vec3::new(-4.0, 0.0, 4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -8.0));
+    mesh.append(&shapes::quad(Vec3::new(-4.0, 0.0, -1.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 4.0, 0.0)));
+    let rs = RayScene::new(&mesh).unwrap();
+    for eye in [Vec3::new(0.3, 2.0, 4.0), Vec3::new(-2.0, 0.6, 3.0)] {
+        let cam = Camera { eye, target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 50.0, near: 0.1, far: 20.0 };
+        let view = View::new(cam, 128, 96);
+        let img = rs.render(&view, 64, 1.0, 0, &|_| {}).unwrap();
+        let (ao, depth) = (&img.ao, &img.depth);
+        // Pixels whose surface point lies within 0.02 of the crease line (y = 0, z = −1).
+        let world_from_view = view.view_from_world.inverse();
+        let mut crease = Vec::new();
+        for y in 0..96u32 {
+            for x in 0..128u32 {
+                let i = (y * 128 + x) as usize;
+                if !ao.covered[i] {
+                    continue;
+                }
+                let ray = view.ray_vs(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                let p = world_from_view.transform_point3(ray * depth.value[i] / -ray.z);
+                if p.y.abs() < 0.02 && (p.z + 1.0).abs() < 0.02 {
+                    crease.push(ao.value[i]);
+                }
+            }
+        }
+        assert!(crease.len() > 20, "the crease is in view from {eye}: {} pixels", crease.len());
+        let darkest = crease.iter().copied().fold(1.0f32, f32::min);
+        let mean = crease.iter().sum::<f32>() / crease.len() as f32;
+        eprintln!("crease from {eye}: {} pixels, mean {mean:.3}, darkest {darkest:.3}", crease.len());
+        assert!(darkest >= 0.3, "a crease pixel at {darkest} from {eye}, where the closed form is 0.5");
+    }
+}

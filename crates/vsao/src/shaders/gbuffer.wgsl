@@ -30,11 +30,19 @@ struct GBufferOut {
 
 @fragment
 fn fs_main(in: VertexOut) -> GBufferOut {
-    // Every surface is two-sided: the interpolated normal is turned towards the camera (n · v < 0
-    // for the view ray v = pos_vs), whatever the winding or the file's normals say. Back sides of
-    // open surfaces and floors modelled upside down are shaded as seen. The reference does the same.
+    // Every surface is two-sided, and its side is decided as renderers decide it (pbrt-v4, Cycles):
+    // the geometric normal, the triangle's plane from the position's screen derivatives, is
+    // turned towards the camera (ng · v < 0 for the view ray v = pos_vs), and the interpolated
+    // shading normal is put in its hemisphere (pbrt's FaceForward). Back sides of open surfaces
+    // and floors modelled upside down are shaded as seen, whatever the winding or the file's
+    // normals say; at a silhouette, where an interpolated normal may face away from the camera
+    // though its triangle does not, it is kept, not turned inside out. The reference does the same.
+    var ng = cross(dpdx(in.pos_vs), dpdy(in.pos_vs));
+    if dot(ng, in.pos_vs) > 0.0 {
+        ng = -ng;
+    }
     var n = normalize(in.normal_vs);
-    if dot(n, in.pos_vs) > 0.0 {
+    if dot(n, ng) < 0.0 {
         n = -n;
     }
     var out: GBufferOut;
