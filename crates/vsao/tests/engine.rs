@@ -351,3 +351,29 @@ fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
     assert!(band < 0.25 && fits(band), "narrowed to {band}");
     assert!(!fits(band + AUTO_GUARD_BAND_STEP), "the widest band that fits: {band}");
 }
+
+/// A frustum wider than the traversal renders is refused before anything runs, naming the field
+/// of view; the guard band's rule narrows the band until the widened frustum fits.
+#[test]
+fn too_wide_a_field_of_view_is_refused_and_the_band_narrows_to_fit() {
+    use vsao::render::MAX_FOV_DEG;
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    let camera = scene.camera.unwrap();
+    let s = Settings { radius: 1.0, ..Settings::default() };
+    // Square images: the vertical field of view is the widest.
+    let wide = View::new(vsao::Camera { fov_y_deg: MAX_FOV_DEG + 5.0, ..camera }, 32, 32);
+    let e = r.render(&vsao::FrameInput::new(&geometry, &wide, &s, Method::Vsao)).unwrap_err();
+    assert!(matches!(e, vsao::Error::Invalid { param: vsao::error::Param::Fov, .. }), "{e}");
+    // 140° fits with no band, not with the rule's 10% or more: the rule narrows to what fits.
+    let view = View::new(vsao::Camera { fov_y_deg: 140.0, ..camera }, 32, 32);
+    let stats = r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::Vsao)).unwrap();
+    let (banded, _) = view.with_guard_band(stats.guard_band);
+    let t = banded.tan_half_fov();
+    assert!(2.0 * t.x.max(t.y).atan().to_degrees() <= MAX_FOV_DEG, "band {} widens past the limit", stats.guard_band);
+    // A band that is set is taken as set, and refused where it does not fit.
+    let set = Settings { guard_band: Some(0.3), ..s };
+    let e = r.render(&vsao::FrameInput::new(&geometry, &view, &set, Method::Vsao)).unwrap_err();
+    assert!(e.to_string().contains("guard band of 0.3"), "{e}");
+}

@@ -16,6 +16,7 @@ mod targets;
 pub use targets::ViewTargets;
 
 pub(crate) use record::Shared;
+pub use record::MAX_FOV_DEG;
 pub(crate) use targets::Targets;
 
 use crate::camera::View;

@@ -127,7 +127,7 @@ impl Shared {
         let mut band = crate::settings::auto_guard_band(view, bounds, settings.radius);
         while band > 0.0 {
             let (wide, _) = view.with_guard_band(band);
-            if self.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok() {
+            if self.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok() && widest_fov_deg(&wide) <= MAX_FOV_DEG {
                 break;
             }
             band = (band - crate::settings::AUTO_GUARD_BAND_STEP).max(0.0);
@@ -178,6 +178,7 @@ impl Shared {
         // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
         let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
         let (wide, (mx, my)) = view.with_guard_band(band);
+        check_fov(view, &wide, band)?;
         let (asked_width, asked_height) = (view.width, view.height);
         let view = &wide;
         self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
@@ -250,6 +251,40 @@ impl Shared {
         let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
         Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band })
     }
+}
+
+/// Widest field of view, along either axis, that the voxel traversal is measured to render
+/// unbiased at (docs/estimator.md, "Wide fields of view"): beyond it a pixel's footprint and the
+/// radius's reach on screen grow so fast towards the edges that the image goes light, and at
+/// 175° white.
+pub const MAX_FOV_DEG: f32 = 150.0;
+
+/// The view's widest field of view, in degrees, along either axis.
+fn widest_fov_deg(view: &View) -> f32 {
+    let t = view.tan_half_fov();
+    2.0 * t.x.max(t.y).atan().to_degrees()
+}
+
+/// Refuses a frame whose (guard-banded) frustum is wider than [`MAX_FOV_DEG`], naming the widest
+/// vertical field of view the image's aspect and `band` allow.
+fn check_fov(view: &View, wide: &View, band: f32) -> Result<()> {
+    let widest = widest_fov_deg(wide);
+    if widest <= MAX_FOV_DEG {
+        return Ok(());
+    }
+    // tan of the widened half-angle = tan(fov_y / 2) · max(aspect, 1) · (1 + 2·band), within tan(MAX / 2).
+    let aspect = (view.width as f32 / view.height as f32).max(1.0);
+    let (w, h) = (wide.width as f32 / view.width as f32, wide.height as f32 / view.height as f32);
+    let allowed = 2.0 * ((0.5 * MAX_FOV_DEG.to_radians()).tan() / (aspect * w.max(h))).atan().to_degrees();
+    let fov = view.camera.fov_y_deg;
+    let with_band = if band > 0.0 { format!(", with the guard band of {band} on each side,") } else { String::new() };
+    Err(Error::invalid(
+        Param::Fov,
+        format!(
+            "{fov}: the {}x{} image{with_band} spans {widest:.1}° along its wider axis, over the {MAX_FOV_DEG}° vsao renders; the widest vertical field of view it allows is {allowed:.1}°",
+            view.width, view.height
+        ),
+    ))
 }
 
 /// The bin range for a view and settings: the camera's, or fitted to the scene's bounds.
