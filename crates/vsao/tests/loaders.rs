@@ -157,19 +157,26 @@ fn gltf_to_glb(json: &str, bin: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Real files are imperfect: an OBJ whose material library is missing, or does not parse, or whose
-/// names are Latin-1, loads its geometry with one warning line each.
+/// Real files are imperfect: an OBJ whose material library is missing, or does not parse, or is
+/// empty while `usemtl` names a material it does not define, or whose names are Latin-1, loads its
+/// geometry with one warning line each.
 #[test]
 fn obj_loads_despite_missing_or_broken_materials_and_latin1_names() {
     let dir = tempfile::tempdir().unwrap();
     let geometry = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-    let cases: [(&str, Vec<u8>, Option<&str>, &str); 3] = [
+    let cases: [(&str, Vec<u8>, Option<&str>, &str); 4] = [
         ("missing.obj", format!("mtllib nowhere.mtl\nusemtl a\n{geometry}").into_bytes(), None, "nowhere.mtl could not be read"),
         (
             "broken.obj",
             format!("mtllib broken.mtl\nusemtl a\n{geometry}").into_bytes(),
             Some("newmtl a\nKd x y z\n"),
             "broken.mtl does not parse",
+        ),
+        (
+            "undefined.obj",
+            format!("mtllib broken.mtl\nusemtl nothing\n{geometry}").into_bytes(),
+            Some(""),
+            "material nothing used but not defined in the material library",
         ),
         ("latin1.obj", [b"o caf\xe9\nusemtl m\xe9tal\n".as_slice(), geometry.as_bytes()].concat(), None, "not valid UTF-8"),
     ];

@@ -16,33 +16,47 @@ pub(super) fn load(path: &Path) -> Result<(super::Parsed, Vec<String>)> {
 
 /// What is wrong with an OBJ file beside its geometry, one line each: a material library that is
 /// missing or does not parse (looked up beside the file, as `mtllib` names it; AO needs no
-/// materials, so the geometry loads), and bytes that are not UTF-8 (names in Latin-1, say).
+/// materials, so the geometry loads), materials that `usemtl` names and no library read defines
+/// (one line for them all), and bytes that are not UTF-8 (names in Latin-1, say).
 pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
     let mut out = Vec::new();
     if std::str::from_utf8(bytes).is_err() {
         out.push("not valid UTF-8: names were read with replacement characters; the geometry is unaffected".to_string());
     }
     let Some(folder) = folder else { return out };
+    let (mut defined, mut read_any, mut used) = (std::collections::HashSet::new(), false, Vec::new());
     for line in bytes.split(|&b| b == b'\n') {
         let line = String::from_utf8_lossy(line);
         let mut words = line.split_whitespace();
-        if words.next() != Some("mtllib") {
-            continue;
-        }
-        // A library name may contain spaces; tobj takes the rest of the line, as here.
+        let keyword = words.next();
+        // A name may contain spaces; tobj takes the rest of the line, as here.
         let name = words.collect::<Vec<_>>().join(" ");
         if name.is_empty() {
             continue;
         }
-        let mtl = folder.join(&name);
-        match std::fs::File::open(&mtl) {
-            Err(e) => out.push(format!("material library {name} could not be read ({e}); the geometry is loaded without materials")),
-            Ok(f) => {
-                if let Err(e) = tobj::load_mtl_buf(&mut std::io::BufReader::new(f)) {
-                    out.push(format!("material library {name} does not parse ({e}); the geometry is loaded without materials"));
-                }
-            }
+        match keyword {
+            Some("usemtl") if !used.contains(&name) => used.push(name),
+            Some("mtllib") => match std::fs::File::open(folder.join(&name)) {
+                Err(e) => out.push(format!("material library {name} could not be read ({e}); the geometry is loaded without materials")),
+                Ok(f) => match tobj::load_mtl_buf(&mut std::io::BufReader::new(f)) {
+                    Ok((_, names)) => {
+                        read_any = true;
+                        defined.extend(names.into_keys());
+                    }
+                    Err(e) => out.push(format!("material library {name} does not parse ({e}); the geometry is loaded without materials")),
+                },
+            },
+            _ => {}
         }
+    }
+    let undefined: Vec<&str> = used.iter().filter(|n| !defined.contains(*n)).map(String::as_str).collect();
+    if read_any && !undefined.is_empty() {
+        out.push(format!(
+            "material{} {} used but not defined in the material library; the geometry is loaded without {}",
+            if undefined.len() == 1 { "" } else { "s" },
+            undefined.join(", "),
+            if undefined.len() == 1 { "it" } else { "them" }
+        ));
     }
     out
 }
