@@ -525,7 +525,7 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}; the paper's point stepping {:.4}* | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}; the paper's point stepping {:.4}* | | | | | | |",
                 fraction * 100.0,
                 v.mae,
                 standing(&g),
@@ -619,7 +619,7 @@ pub fn open_geometry(
             let standing = |o: &Metrics| if v.mae < o.mae { "below" } else { "not below" };
             let _ = writeln!(
                 md,
-                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}* | | | | |",
+                "| | | *{scene}, {:.0}%: vsao's MAE {:.4} is {} GTAO's {:.4}, {} VBAO's {:.4} and {} two-layer VBAO's {:.4}* | | | | | | | |",
                 fraction * 100.0,
                 v.mae,
                 standing(&g),
