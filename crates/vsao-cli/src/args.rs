@@ -25,6 +25,9 @@ pub enum Command {
     Render(RenderArgs),
     /// Write the raw voxel grid of a scene.
     Voxelize(VoxelizeArgs),
+    /// Write the scene as `render` sees it (its floor and instances included) to an OBJ, with the
+    /// camera and the default radius as JSON: for other renderers (scripts/cycles-reference.sh).
+    Export(ExportArgs),
     /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
     Reference(ReferenceArgs),
     /// Compare two AO images: mae, rmse, psnr, ssim, bias, outliers (share off by > 0.25), p99 and
@@ -229,6 +232,19 @@ pub struct VoxelizeArgs {
     /// JSON with width, height, bins, near, far.
     #[arg(long)]
     pub meta: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// The OBJ: positions, normals and triangles, in the scene's own coordinates.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The view as JSON: eye, target, up, fov_y_deg, near, far, width, height, and the default
+    /// radius and the bounds' diagonal.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
 }
 
 #[derive(Args)]

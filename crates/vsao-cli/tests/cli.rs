@@ -86,7 +86,7 @@ fn render_voxelize_reference_compare() {
     ]);
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(m["halo_pixels"].as_u64().unwrap() > 0, "the default scene has far sides of depth edges");
-    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "halo_mae", "halo_bias"] {
+    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "outliers", "p99", "flip", "halo_mae", "halo_bias"] {
         assert!(m.get(key).is_some(), "compare lacks {key}");
     }
     // Both images are estimates from 4 directions a pixel. Where the reference reads v, each has
@@ -105,6 +105,24 @@ fn render_voxelize_reference_compare() {
     assert!(mae < bound, "MAE {mae:.4} against the 4-spp reference, over the noise bound {bound:.4}");
     eprintln!("MAE {mae:.4}, noise bound {bound:.4}");
     assert!(dir.path().join("h.png").is_file());
+}
+
+/// `vsao export` writes the scene as render sees it: the OBJ loads back with the same triangles
+/// and bounds, floor included, and the camera JSON is the camera render frames it with.
+#[test]
+fn export_writes_the_scene_and_its_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |f: &str| dir.path().join(f).to_str().unwrap().to_string();
+    vsao(&["export", "torus", "--floor", "--size", "64x48", "-o", &p("s.obj"), "--camera", &p("c.json")]);
+    let framed = vsao::Scene::load("torus").unwrap().framed(true, 64.0 / 48.0);
+    let back = vsao::Scene::load(&p("s.obj")).unwrap();
+    assert_eq!(back.mesh.triangle_count(), framed.scene.mesh.triangle_count());
+    let (a, b) = (back.mesh.bounds(), framed.scene.mesh.bounds());
+    assert!((a.min - b.min).abs().max_element() < 1e-5 && (a.max - b.max).abs().max_element() < 1e-5, "{a:?} against {b:?}");
+    let c: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("c.json")).unwrap()).unwrap();
+    assert_eq!(c["fov_y_deg"].as_f64().unwrap() as f32, framed.camera.fov_y_deg);
+    assert_eq!((c["width"].as_u64(), c["height"].as_u64()), (Some(64), Some(48)));
+    assert!((c["default_radius"].as_f64().unwrap() as f32 - framed.default_radius).abs() < 1e-6);
 }
 
 /// Without a desktop session (no XDG_RUNTIME_DIR, as in CI), stderr carries only vsao's own

@@ -178,8 +178,8 @@ impl Shared {
         // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
         let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
         let (wide, (mx, my)) = view.with_guard_band(band);
-        check_fov(view, &wide, band)?;
         let (asked_width, asked_height) = (view.width, view.height);
+        let job_view = *view;
         let view = &wide;
         self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
             Error::Invalid { param, message } if (mx, my) != (0, 0) => Error::invalid(
@@ -190,6 +190,7 @@ impl Shared {
             ),
             e => e,
         })?;
+        check_fov(&job_view, view, band)?;
         let unclipped_near = self.pipelines.unclipped_near();
         // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
         let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
