@@ -130,8 +130,8 @@ impl App {
     /// reference's state.
     fn render_ao(&mut self, gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, key: &crate::ReferenceKey) -> (bool, ReferenceState) {
         let (device, queue) = (gpu.ctx.device.clone(), gpu.ctx.queue.clone());
-        let (w, _) = self.knobs.size;
-        if gpu.present.resize(&device, w, self.knobs.size.1) {
+        let (w, h) = self.knobs.size;
+        if gpu.present.resize(&device, w, h) {
             let view = gpu.present.shown().expect("just made");
             match gpu.shown_id {
                 Some(id) => gpu.egui_renderer.update_egui_texture_from_wgpu_texture(&device, view, wgpu::FilterMode::Linear, id),

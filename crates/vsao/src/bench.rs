@@ -121,7 +121,7 @@ fn serialized<T>(r: &mut Renderer, frames: u32, f: impl FnOnce(&mut Renderer) ->
     result
 }
 
-fn summarize(r: &Renderer, frame: &FrameInput, method: Method, samples: &[Sample]) -> BenchRun {
+fn summarize(r: &Renderer, frame: &FrameInput, samples: &[Sample]) -> BenchRun {
     let spread = |f: &dyn Fn(&StageTimings) -> f64| Spread::of(&samples.iter().map(|s| f(&s.timings)).collect::<Vec<_>>());
     let stages = Stage::ALL.iter().map(|&st| (st, spread(&|t| t.stage_ms(st).unwrap_or(0.0)))).collect();
     let total = spread(&|t| t.total_ms().unwrap_or(0.0));
@@ -131,7 +131,7 @@ fn summarize(r: &Renderer, frame: &FrameInput, method: Method, samples: &[Sample
         .collect();
     BenchRun {
         settings: *frame.settings,
-        method,
+        method: frame.method,
         width: frame.view.width,
         height: frame.view.height,
         stages,
@@ -150,7 +150,7 @@ pub fn time_frames(r: &mut Renderer, frame: &FrameInput, n: Frames) -> Result<Be
         }
         (0..n.frames).map(|_| sample(r, frame)).collect::<Result<Vec<_>>>()
     })?;
-    Ok(summarize(r, frame, frame.method, &samples))
+    Ok(summarize(r, frame, &samples))
 }
 
 /// `frame`'s method against `baseline` on the same view and settings, their frames interleaved
@@ -168,7 +168,7 @@ pub fn time_against(r: &mut Renderer, frame: &FrameInput, baseline: Method, n: F
     })?;
     let ratio = Spread::of(&pairs.iter().map(|(m, b)| m.wall / b.wall).collect::<Vec<_>>());
     let (ms, bs): (Vec<Sample>, Vec<Sample>) = pairs.into_iter().unzip();
-    Ok((summarize(r, frame, frame.method, &ms), summarize(r, &base, baseline, &bs), ratio))
+    Ok((summarize(r, frame, &ms), summarize(r, &base, &bs), ratio))
 }
 
 /// The reference's cost for a view: BVH build plus tracing, wall-clock on the CPU.

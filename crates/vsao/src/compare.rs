@@ -125,13 +125,19 @@ fn flip_image(img: &AoImage, both: &[bool]) -> nv_flip::FlipImageRgb8 {
 #[cfg(feature = "images")]
 pub fn flip_map(a: &AoImage, b: &AoImage) -> Vec<f32> {
     let both: Vec<bool> = a.covered.iter().zip(&b.covered).map(|(&x, &y)| x && y).collect();
-    nv_flip::flip(flip_image(b, &both), flip_image(a, &both), nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec()
+    flip_errors(a, b, &both)
+}
+
+/// FLIP's error map, the pixels outside `both` white in both images.
+#[cfg(feature = "images")]
+fn flip_errors(a: &AoImage, b: &AoImage, both: &[bool]) -> Vec<f32> {
+    nv_flip::flip(flip_image(b, both), flip_image(a, both), nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec()
 }
 
 /// The mean of FLIP's error map over the pixels both images cover.
 #[cfg(feature = "images")]
 fn flip_mean(a: &AoImage, b: &AoImage, both: &[bool]) -> f64 {
-    let map = flip_map(a, b);
+    let map = flip_errors(a, b, both);
     let covered: Vec<f64> = map.iter().zip(both).filter(|(_, &c)| c).map(|(&e, _)| e as f64).collect();
     covered.iter().sum::<f64>() / covered.len() as f64
 }

@@ -179,7 +179,6 @@ impl Shared {
         let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
         let (wide, (mx, my)) = view.with_guard_band(band);
         let (asked_width, asked_height) = (view.width, view.height);
-        let job_view = *view;
         let view = &wide;
         self.check_size(view.width, view.height, settings.bins, settings.levels).map_err(|e| match e {
             Error::Invalid { param, message } if (mx, my) != (0, 0) => Error::invalid(
@@ -190,7 +189,7 @@ impl Shared {
             ),
             e => e,
         })?;
-        check_fov(&job_view, view, band)?;
+        check_fov(job.view, view, band)?;
         let unclipped_near = self.pipelines.unclipped_near();
         // The view fit starts from the scene's, which bounds it (see crate::depth_fit).
         let cpu_mode = if settings.depth_range == DepthRange::FitView { DepthRange::FitScene } else { settings.depth_range };
@@ -257,7 +256,7 @@ impl Shared {
 /// Widest field of view, along either axis, that the voxel traversal is measured to render
 /// unbiased at (docs/estimator.md, "Wide fields of view"): beyond it a pixel's footprint and the
 /// radius's reach on screen grow so fast towards the edges that the image goes light, and at
-/// 175° white.
+/// 170° white.
 pub const MAX_FOV_DEG: f32 = 150.0;
 
 /// The view's widest field of view, in degrees, along either axis.
@@ -273,10 +272,10 @@ fn check_fov(view: &View, wide: &View, band: f32) -> Result<()> {
     if widest <= MAX_FOV_DEG {
         return Ok(());
     }
-    // tan of the widened half-angle = tan(fov_y / 2) · max(aspect, 1) · (1 + 2·band), within tan(MAX / 2).
-    let aspect = (view.width as f32 / view.height as f32).max(1.0);
-    let (w, h) = (wide.width as f32 / view.width as f32, wide.height as f32 / view.height as f32);
-    let allowed = 2.0 * ((0.5 * MAX_FOV_DEG.to_radians()).tan() / (aspect * w.max(h))).atan().to_degrees();
+    // The widened frustum keeps the image's pixel size: its half-extents are tan(fov_y / 2)·W'/H
+    // and tan(fov_y / 2)·H'/H for the widened W' × H', the wider within tan(MAX / 2).
+    let widened = wide.width.max(wide.height) as f32 / view.height as f32;
+    let allowed = 2.0 * ((0.5 * MAX_FOV_DEG.to_radians()).tan() / widened).atan().to_degrees();
     let fov = view.camera.fov_y_deg;
     let with_band = if band > 0.0 { format!(", with the guard band of {band} on each side,") } else { String::new() };
     Err(Error::invalid(

@@ -29,6 +29,9 @@ pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
         let line = String::from_utf8_lossy(line);
         let mut words = line.split_whitespace();
         let keyword = words.next();
+        if !matches!(keyword, Some("usemtl" | "mtllib")) {
+            continue;
+        }
         // A name may contain spaces; tobj takes the rest of the line, as here.
         let name = words.collect::<Vec<_>>().join(" ");
         if name.is_empty() {

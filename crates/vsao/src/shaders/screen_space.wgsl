@@ -139,6 +139,9 @@ struct HorizonPoint {
 
 fn horizon_point(px: vec2u) -> HorizonPoint {
     let depth = shaded_depth(px);
+    if depth <= 0.0 {
+        return HorizonPoint();   // nothing shaded here: the caller returns on depth 0
+    }
     let centre = vec2f(px) + 0.5;
     let p = position_vs_from_px(frame, centre, depth * 0.99999);
     let pixel_size = 2.0 * frame.tan_half_fov.x / f32(frame.size_px.x) * depth;
