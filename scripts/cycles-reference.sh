@@ -9,7 +9,7 @@
 # diagonal (default 0.25); OUT a folder for the images (default a temporary one). Flags after `--`
 # (`--floor`, `--eye x,y,z`, ...) go to vsao as they would to `vsao render`. Needs Blender (the
 # Debian package `blender`) and python3; prints `vsao compare`'s metrics of vsao's reference
-# against Cycles'.
+# against Cycles', and writes them to OUT/metrics.json.
 set -eu
 cd "$(dirname "$0")/.."
 SCENE=$1; SIZE=${2:-256x256}; SPP=${3:-256}; FRACTION=${4:-0.25}; OUT=${5:-}
@@ -35,4 +35,4 @@ CYCLES_CLIP_START=$NEAR blender -b --factory-startup --python ../shared/tools/cy
   || { echo "cycles-reference: blender failed (see $OUT/blender.log)" >&2; exit 1; }
 "$V" reference "$SCENE" --size "$SIZE" --radius "$R" --spp "$SPP" -o "$OUT/vsao-reference.png" "$@" 2>/dev/null
 echo "$SCENE at $FRACTION of the diagonal (radius $R), $SIZE, $SPP spp: vsao's reference against Cycles"
-"$V" compare "$OUT/vsao-reference.png" "$OUT/cycles.png" --heatmap "$OUT/difference.png"
+"$V" compare "$OUT/vsao-reference.png" "$OUT/cycles.png" --heatmap "$OUT/difference.png" --json "$OUT/metrics.json"

@@ -44,7 +44,7 @@ pub enum Command {
 #[derive(Args, Clone)]
 pub struct SceneArgs {
     /// A .obj/.ply/.gltf/.glb file or a built-in scene (default, sphere, box, torus, wall, plane,
-    /// and the open-geometry scenes room, open-box, overlap, flipped-floor).
+    /// fins, and the open-geometry scenes room, open-box, overlap, flipped-floor).
     #[arg(default_value = "default")]
     pub scene: String,
     /// Image size, WIDTHxHEIGHT.
@@ -121,6 +121,10 @@ pub struct AoArgs {
     /// Relative depth jump above which vsao refines, [0, 1].
     #[arg(long, allow_hyphen_values = true)]
     pub depth_threshold: Option<f32>,
+    /// For method vsao: also refine at normal edges and upsample only within a surface (true,
+    /// the default but in --preset paper), or as the paper (false).
+    #[arg(long)]
+    pub surface_aware: Option<bool>,
     /// Passes of the edge-aware denoiser over the AO of any method, [0, 4]; 0 is off.
     #[arg(long)]
     pub denoise: Option<u32>,

@@ -174,6 +174,9 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(t) = args.depth_threshold {
         s.depth_threshold = t;
     }
+    if let Some(a) = args.surface_aware {
+        s.surface_aware = a;
+    }
     s.validate()?;
     Ok(s)
 }
@@ -441,6 +444,7 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "levels": s.levels,
         "curvature_threshold": s.curvature_threshold,
         "depth_threshold": s.depth_threshold,
+        "surface_aware": s.surface_aware,
         "depth_range": {
             "mode": stats.depth_range.name(),
             "near": stats.range.near,

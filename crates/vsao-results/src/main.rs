@@ -2,8 +2,10 @@
 //! with its plots and image grids, from those runs alone.
 //!
 //! ```text
-//! cargo run --release -p vsao-results -- [--out docs] [--models ../shared/models] [--frames 5]
+//! cargo run --release -p vsao-results -- [--out docs] [--models ../shared/models] [--frames 5] [--cycles]
 //! ```
+//!
+//! `--cycles` adds the reference against Blender Cycles (scripts/cycles-reference.sh; needs Blender).
 //!
 //! Sections: the paper's §8 table (stages × bin counts), scaling with resolution, triangles, bins
 //! and samples, error against bins and samples (Fig. 1), reference against VSAO per model
@@ -49,6 +51,8 @@ pub struct Plan {
     pub reference_spp: u32,
     /// Models of the Fig. 5 grid, those of them found in `models`.
     pub figure5_models: Vec<String>,
+    /// Also check the reference against Blender Cycles (`--cycles`; needs Blender).
+    pub cycles: bool,
 }
 
 impl Plan {
@@ -76,6 +80,7 @@ impl Plan {
             quality_samples: vec![4, 8, 16, 36, 64, 128, 256],
             reference_spp: 256,
             figure5_models: ["stanford-bunny.obj", "igea.ply", "rocker-arm.obj", "fandisk.obj"].map(String::from).to_vec(),
+            cycles: false,
         }
     }
 
@@ -99,6 +104,7 @@ impl Plan {
             quality_bins: vec![64, 128],
             quality_samples: vec![4, 8],
             reference_spp: 16,
+            cycles: false,
         }
     }
 }
@@ -151,6 +157,7 @@ fn run_cli() -> Result<()> {
     let mut frames = 5;
     let mut quick = false;
     let mut main_model = None;
+    let mut cycles = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = |name: &str| args.next().ok_or_else(|| Error::Setting(format!("{name} needs a value")));
@@ -164,8 +171,9 @@ fn run_cli() -> Result<()> {
             }
             "--main-model" => main_model = Some(value("--main-model")?),
             "--quick" => quick = true,
+            "--cycles" => cycles = true,
             "-h" | "--help" => {
-                println!("vsao-results [--out DIR] [--models DIR] [--frames N] [--main-model FILE] [--quick]");
+                println!("vsao-results [--out DIR] [--models DIR] [--frames N] [--main-model FILE] [--quick] [--cycles]");
                 return Ok(());
             }
             other => return Err(Error::Setting(format!("unknown argument {other}"))),
@@ -174,7 +182,7 @@ fn run_cli() -> Result<()> {
     if !out.is_dir() {
         return Err(Error::Io { path: out, reason: "the output folder does not exist".into() });
     }
-    let plan = if quick {
+    let mut plan = if quick {
         Plan::quick(models, main_model.unwrap_or_else(|| "stanford-bunny.obj".into()))
     } else {
         let mut p = Plan::full(models, frames);
@@ -183,6 +191,10 @@ fn run_cli() -> Result<()> {
         }
         p
     };
+    plan.cycles = cycles;
+    if cycles && !std::process::Command::new("blender").arg("--version").output().is_ok_and(|o| o.status.success()) {
+        return Err(Error::Setting("--cycles needs Blender (the Debian package `blender`) on the PATH".into()));
+    }
     if !plan.models.join(&plan.main_model).is_file() {
         return Err(Error::Io { path: plan.models.join(&plan.main_model), reason: "the table's model is missing (see --models)".into() });
     }
@@ -219,8 +231,10 @@ impl Run {
         self.baselines(&[&default, &main])?;
         eprintln!("vsao-results: two radii");
         let helmet = if self.plan.models.join(HELMET).is_file() { Some(self.stage_model(HELMET, false)?) } else { None };
+        let fins = self.stage_builtin("fins")?;
         let mut scenes = vec![&default, &main];
         scenes.extend(helmet.as_ref());
+        scenes.push(&fins);
         self.two_radii(&scenes, &main)?;
         eprintln!("vsao-results: real and open geometry");
         let mut open: Vec<Staged> = Vec::new();
@@ -231,6 +245,10 @@ impl Run {
         open_scenes.extend(helmet.as_ref());
         open_scenes.push(&main);
         self.open_geometry(&open_scenes, &main, helmet.as_ref())?;
+        if self.plan.cycles {
+            eprintln!("vsao-results: the reference against Cycles");
+            self.cycles(helmet.is_some())?;
+        }
         report::footer(self);
         let md_path = self.out.join("results.md");
         let md = std::mem::take(&mut self.md);
@@ -286,6 +304,53 @@ impl Run {
 
     fn image_path(&self, name: &str) -> PathBuf {
         self.images.join(name)
+    }
+
+    /// vsao's reference against Blender Cycles' AO pass of the same view (scripts/cycles-reference.sh,
+    /// which exports the scene as `vsao render` sees it), at both radii: 256², 256 samples a pixel
+    /// in both.
+    fn cycles(&mut self, helmet: bool) -> Result<()> {
+        let models = self.plan.models.canonicalize().map_err(|e| Error::Io { path: self.plan.models.clone(), reason: e.to_string() })?;
+        let bunny = models.join(&self.plan.main_model).display().to_string();
+        let mut scenes: Vec<(String, String, Vec<&str>)> = vec![
+            ("default (built-in)".into(), "default".into(), vec![]),
+            (
+                format!("{} + floor", self.plan.main_model.rsplit_once('.').map_or(self.plan.main_model.as_str(), |(s, _)| s)),
+                bunny,
+                vec!["--floor"],
+            ),
+        ];
+        if helmet {
+            scenes.push(("FlightHelmet".into(), models.join(HELMET).display().to_string(), vec![]));
+        }
+        for name in ["fins", "room", "open-box", "overlap", "flipped-floor"] {
+            scenes.push((format!("{name} (built-in)"), name.into(), vec![]));
+        }
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/cycles-reference.sh");
+        let (size, spp) = (CYCLES_SIZE, self.plan.reference_spp);
+        let mut rows = Vec::new();
+        for (label, scene, flags) in &scenes {
+            for fraction in RADII {
+                let dir = std::env::temp_dir().join(format!("vsao-results-cycles-{}", std::process::id()));
+                let out = std::process::Command::new("sh")
+                    .arg(&script)
+                    .args([scene.as_str(), &format!("{size}x{size}"), &spp.to_string(), &fraction.to_string()])
+                    .arg(&dir)
+                    .arg("--")
+                    .args(flags)
+                    .output()
+                    .map_err(|e| Error::Io { path: script.clone(), reason: e.to_string() })?;
+                let metrics = std::fs::read_to_string(dir.join("metrics.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+                let _ = std::fs::remove_dir_all(&dir);
+                let Some(metrics) = metrics.filter(|_| out.status.success()) else {
+                    let why = String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("no metrics").to_string();
+                    return Err(Error::Io { path: script.clone(), reason: format!("{label} at {fraction}: {why}") });
+                };
+                rows.push((label.clone(), fraction, metrics));
+            }
+        }
+        report::cycles(self, size, spp, &rows);
+        Ok(())
     }
 
     /// The paper's §8 table: stages × bin counts, for vsao and vsao-full, and the reference's cost.
@@ -478,6 +543,7 @@ impl Run {
                 let variants = [
                     Row::Vsao,
                     Row::VsaoFull,
+                    Row::VsaoBilinear,
                     Row::VsaoNoDenoise,
                     Row::VsaoPaper,
                     Row::Ssao,
@@ -657,6 +723,9 @@ pub(crate) enum Row {
     VsaoNoDenoise,
     /// The paper's settings.
     VsaoPaper,
+    /// The defaults with the paper's multiresolution: no refinement at normal edges, bilinear
+    /// upsampling (`surface_aware` off).
+    VsaoBilinear,
     /// The defaults on the paper's parity voxelization of every triangle.
     VsaoPlainParity,
     Ssao,
@@ -674,6 +743,7 @@ impl Row {
             Row::VsaoFull => "vsao-full",
             Row::VsaoNoDenoise => "vsao, --denoise 0",
             Row::VsaoPaper => "vsao, --preset paper",
+            Row::VsaoBilinear => "vsao, --surface-aware false",
             Row::VsaoPlainParity => "vsao, plain parity",
             Row::Ssao => "ssao",
             Row::Gtao => "gtao",
@@ -685,7 +755,7 @@ impl Row {
 
     fn method(self) -> Method {
         match self {
-            Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper | Row::VsaoPlainParity => Method::Vsao,
+            Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper | Row::VsaoBilinear | Row::VsaoPlainParity => Method::Vsao,
             Row::VsaoFull => Method::VsaoFull,
             Row::Ssao => Method::Ssao,
             Row::Gtao | Row::GtaoExact => Method::Gtao,
@@ -698,12 +768,16 @@ impl Row {
     fn settings(self, base: Settings) -> Settings {
         match self {
             Row::VsaoNoDenoise => Settings { denoise: 0, ..base },
+            Row::VsaoBilinear => Settings { surface_aware: false, ..base },
             Row::VsaoPaper => Settings { radius: base.radius, ..Settings::paper() },
             Row::GtaoExact => Settings { gtao: gtao_constants(true), ..base },
             _ => base,
         }
     }
 }
+
+/// Image size of the Cycles check (Cycles renders on the CPU; 256² keeps the whole table in minutes).
+const CYCLES_SIZE: u32 = 256;
 
 /// Heatmap scale: |A − B| = 0.25 is the brightest colour.
 const HEATMAP_SCALE: f32 = 0.25;

@@ -493,7 +493,8 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         md,
         "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
          strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
-         12 directions, binary visibility, 2 denoise passes, {guard}); `--denoise 0` the same without \
+         12 directions, binary visibility, 2 denoise passes, {guard}); `--surface-aware false` the same with the \
+         paper's multiresolution (no refinement at normal edges, bilinear upsampling); `--denoise 0` the same without \
          the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao, \
          gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no radius multiplier, falloff or power, \
          at the same 3 × 3 samples), vbao (4 × 4, thickness R/4) and vbao-2layer (the same over a second depth layer, \
@@ -669,6 +670,38 @@ pub fn open_geometry(
         .collect();
     run.data
         .insert("open_geometry".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json, "bins": bins_json}));
+}
+
+/// The reference against Cycles: one row per scene and radius, `vsao compare`'s metrics of vsao's
+/// reference against Cycles' AO pass of the same view.
+pub fn cycles(run: &mut Run, size: u32, spp: u32, rows: &[(String, f32, serde_json::Value)]) {
+    let md = &mut run.md;
+    let _ = writeln!(md, "## The reference against Blender Cycles\n");
+    let _ = writeln!(
+        md,
+        "Every figure above is judged against vsao's own reference. Here that reference is checked against an \
+         independent renderer: Blender Cycles' ambient-occlusion pass of the same scene (exported by `vsao export` as \
+         `vsao render` sees it), camera and radius, {size}×{size}, {spp} samples a pixel in both \
+         (`sh scripts/cycles-reference.sh SCENE {size}x{size} {spp} FRACTION`; docs/reference.md). Bias: vsao's \
+         reference − Cycles.\n"
+    );
+    let _ = writeln!(md, "| scene | radius | MAE | bias | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|");
+    let number = |m: &serde_json::Value, k: &str| m.get(k).and_then(|v| v.as_f64());
+    let mut data = Vec::new();
+    for (scene, fraction, m) in rows {
+        let (mae, bias, outliers, p99) = (
+            number(m, "mae").unwrap_or(f64::NAN),
+            number(m, "bias").unwrap_or(f64::NAN),
+            number(m, "outliers").unwrap_or(f64::NAN),
+            number(m, "p99").unwrap_or(f64::NAN),
+        );
+        let flip = number(m, "flip").map_or("–".into(), |f| format!("{f:.4}"));
+        let _ =
+            writeln!(md, "| {scene} | {:.0}% | {mae:.4} | {bias:+.4} | {:.2}% | {p99:.3} | {flip} |", fraction * 100.0, 100.0 * outliers);
+        data.push(json!({"scene": scene, "radius_fraction": fraction, "metrics": m}));
+    }
+    let _ = writeln!(md);
+    run.data.insert("cycles".into(), json!({"size": size, "spp": spp, "rows": data}));
 }
 
 pub fn footer(run: &mut Run) {

@@ -313,6 +313,7 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
     ui.add_enabled(multires, egui::Slider::new(&mut s.levels, 1..=MAX_LEVELS).text("levels"));
     ui.add_enabled(multires, egui::Slider::new(&mut s.curvature_threshold, 0.0..=1.0).text("curvature threshold"));
     ui.add_enabled(multires, egui::Slider::new(&mut s.depth_threshold, 0.0..=1.0).text("depth threshold"));
+    ui.add_enabled(multires, egui::Checkbox::new(&mut s.surface_aware, "keep to surfaces (normal edges, bilateral upsampling)"));
     ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
     ui.horizontal(|ui| {
         let mut auto = s.guard_band.is_none();

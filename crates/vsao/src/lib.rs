@@ -309,7 +309,7 @@ pub fn shared_structs() -> Vec<SharedStruct> {
             depth_threshold: "f32",
             samples: "u32",
             max_groups: "u32",
-            _pad: "u32",
+            surface_aware: "u32",
         }),
         shared_struct!(LevelUniform as PyramidLevel { level: "u32", _pad0: "u32", _pad1: "u32", _pad2: "u32" }),
         shared_struct!(LayerExtent as LayerExtent {

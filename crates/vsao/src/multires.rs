@@ -81,7 +81,8 @@ pub struct LevelUniforms {
     /// `max_compute_workgroups_per_dimension`, 65 535 in WebGPU): a longer list of marked texels
     /// is dispatched as rows of this many.
     pub max_groups: u32,
-    pub _pad: u32,
+    /// [`Settings::surface_aware`], 0 or 1.
+    pub surface_aware: u32,
 }
 
 /// Most directions a coarse texel takes, as a multiple of [`Settings::samples`]. A texel of level l
@@ -116,7 +117,7 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings, max_groups: 
                 depth_threshold: settings.depth_threshold,
                 samples: level_samples(settings.samples, l as u32),
                 max_groups,
-                _pad: 0,
+                surface_aware: settings.surface_aware as u32,
             }
         })
         .collect()

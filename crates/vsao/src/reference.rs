@@ -3,9 +3,10 @@
 //! Same camera, same pixel centres and the same primary surfaces as the rasterized G-buffer:
 //! a primary ray through each pixel centre finds the nearest triangle between the camera's near
 //! and far planes, as the G-buffer clips; the triangle's geometric normal is turned towards the
-//! camera, and its interpolated vertex normal, put in that normal's hemisphere as the G-buffer
-//! pass does ([`facing_normals`]), is the shading normal. From the hit, `spp` cosine-weighted rays of length R test visibility;
-//! AO = unoccluded fraction. The rays start off the surface as pbrt-v4 starts them
+//! camera, and its interpolated vertex normal, put in that normal's hemisphere and turned towards
+//! it as far as Cycles turns shading normals ([`facing_normals`], [`valid_reflection_normal`]), as
+//! the G-buffer pass does, is the shading normal. From the hit, `spp` cosine-weighted rays of
+//! length R test visibility; AO = unoccluded fraction. The rays start off the surface as pbrt-v4 starts them
 //! (`OffsetRayOrigin`): the hit is rebuilt from its barycentrics, whose floating-point error is at
 //! most γ₇·(|b₀p₀| + |b₁p₁| + |b₂p₂|) per axis, and the origin is pushed along the geometric normal
 //! by that error's projection onto it, then rounded away from the surface; the hit triangle
@@ -219,18 +220,85 @@ impl RayScene {
 
 /// The normals of a two-sided surface seen along `dir`, as the G-buffer pass orients them and as
 /// pbrt-v4 and Cycles do: the geometric normal turned towards the viewer, and the shading normal
-/// put in its hemisphere (pbrt's `FaceForward`). So the side is decided by the triangle, not by
+/// put in its hemisphere (pbrt's `FaceForward`), then turned towards it where the viewer's mirror
+/// direction would dip below the surface ([`valid_reflection_normal`]). So the side is decided by the triangle, not by
 /// its interpolated normal, which at a silhouette may face away from the viewer though the
 /// triangle does not; a file's normals that disagree with its winding are turned to agree.
 pub fn facing_normals(geo: Vec3, shading: Vec3, dir: Vec3) -> (Vec3, Vec3) {
     let geo = if geo.dot(dir) > 0.0 { -geo } else { geo };
     let shading = if shading.dot(geo) < 0.0 { -shading } else { shading };
-    (geo, shading)
+    (geo, valid_reflection_normal(geo, -dir, shading))
+}
+
+/// The shading normal `n`, turned towards the geometric normal `ng` just far enough that the
+/// viewer's direction `i` (unit, from the surface towards the eye) mirrors about it to a
+/// direction at least `t = min(0.9 i·ng, 0.01)` above the surface: Cycles' rule for shading
+/// normals (`ensure_valid_reflection`), which its AO pass samples around. At grazing views of a
+/// smoothly shaded edge the interpolated normal leans away from the viewer, and a hemisphere
+/// around it reaches below the surface, where every direction is occluded.
+///
+/// With n' = sin θ x + cos θ ng (x the unit part of n across ng), the mirror of i has height
+/// r'·ng = 2 (n'·i)(n'·ng) − i·ng = i_x sin 2θ + i_z cos 2θ = √(i_x² + i_z²) cos(2θ − α), with
+/// α = atan2(i_x, i_z). It is i_z > t at θ = 0 and below t at n's own angle θ₀, so it crosses
+/// t where 2θ = α ± acos(t/√(i_x² + i_z²)); the largest such θ below θ₀ is the smallest turn.
+pub fn valid_reflection_normal(ng: Vec3, i: Vec3, n: Vec3) -> Vec3 {
+    let iz = i.dot(ng);
+    let t = (0.9 * iz).min(0.01);
+    if (2.0 * n.dot(i) * n - i).dot(ng) >= t {
+        return n;
+    }
+    let across = n - n.dot(ng) * ng;
+    if across.length_squared() < 1e-12 {
+        return n;
+    }
+    let x = across.normalize();
+    let ix = i.dot(x);
+    let len = (ix * ix + iz * iz).sqrt();
+    let theta0 = n.dot(x).atan2(n.dot(ng));
+    let (alpha, beta) = (ix.atan2(iz), (t / len).clamp(-1.0, 1.0).acos());
+    let tau = std::f32::consts::TAU;
+    let best = [alpha - beta, alpha + beta, alpha - beta + tau, alpha + beta - tau]
+        .into_iter()
+        .map(|phi| 0.5 * phi)
+        .filter(|&theta| (0.0..=theta0).contains(&theta))
+        .fold(None, |best: Option<f32>, theta| Some(best.map_or(theta, |b| b.max(theta))));
+    match best {
+        Some(theta) => (theta.sin() * x + theta.cos() * ng).normalize(),
+        None => ng,
+    }
 }
 
 #[cfg(test)]
 mod offset_tests {
     use super::*;
+
+    /// A shading normal whose mirror of the view direction would dip below the surface is turned
+    /// towards the geometric normal, within their plane, until the mirror is t above it: no
+    /// less (the rule) and not much more (the smallest turn); a valid one is kept as it is.
+    #[test]
+    fn shading_normals_turn_just_enough_to_mirror_above_the_surface() {
+        let ng = Vec3::Z;
+        let mut turned = 0;
+        for k in 0..400 {
+            let a = k as f32 * 0.37;
+            let i = Vec3::new(a.cos() * (0.2 + 0.7 * (k % 7) as f32 / 7.0), a.sin() * 0.5, 0.02 + 0.9 * (k % 11) as f32 / 11.0).normalize();
+            let n = Vec3::new((a * 1.7).cos(), (a * 2.3).sin(), 0.05 + (k % 5) as f32 * 0.2).normalize();
+            let t = (0.9 * i.dot(ng)).min(0.01);
+            let m = valid_reflection_normal(ng, i, n);
+            let mirror = |n: Vec3| (2.0 * n.dot(i) * n - i).dot(ng);
+            if mirror(n) >= t {
+                assert_eq!(m, n);
+                continue;
+            }
+            turned += 1;
+            assert!((m.length() - 1.0).abs() < 1e-5 && m.dot(ng) > 0.0, "{m}");
+            assert!(m.dot(n.cross(ng)).abs() < 1e-4, "left the plane of n and ng: {m}");
+            assert!((mirror(m) - t).abs() < 2e-4, "mirror height {} for t {t}", mirror(m));
+            // A little further back towards n, the mirror dips below t again.
+            assert!(mirror((m + 0.02 * (n - m)).normalize()) < t, "a smaller turn would do");
+        }
+        assert!(turned > 50, "only {turned} normals needed turning");
+    }
 
     #[test]
     fn next_up_is_the_next_float() {

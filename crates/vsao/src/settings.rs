@@ -223,6 +223,13 @@ pub struct Settings {
     pub curvature_threshold: f32,
     /// Relative depth jump between neighbouring pixels, [0, 1], above which a texel is refined.
     pub depth_threshold: f32,
+    /// Multiresolution that keeps to surfaces (method `vsao`): a pixel whose neighbour's normal
+    /// turns by more than about 26° (a convex edge as well as a concave one) counts as a depth
+    /// discontinuity, and the upsampling weighs each coarse texel by whether it lies on the fine
+    /// texel's surface (bilateral), so that coarse texels do not show as steps along edges. The
+    /// paper (`false`) refines at concave curvature and depth jumps only and upsamples bilinearly.
+    /// Measured in docs/multires.md ("Keeping to surfaces").
+    pub surface_aware: bool,
     /// Passes of the edge-aware spatial denoiser over the AO, [0, 4]; 0 turns it off.
     pub denoise: u32,
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
@@ -274,6 +281,7 @@ impl Settings {
             levels: 4,
             curvature_threshold: 0.05,
             depth_threshold: 0.02,
+            surface_aware: false,
             denoise: 0,
             guard_band: Some(0.0),
             thickness: None,
@@ -305,6 +313,7 @@ impl Settings {
             estimator: Estimator::Visibility,
             denoise: 2,
             guard_band: None,
+            surface_aware: true,
             ..Settings::paper()
         }
     }

@@ -118,20 +118,94 @@ fn refinement_masks_follow_the_thresholds() {
     }
 }
 
+/// With `surface_aware`, a pixel beside a normal edge (a neighbour on the same depth whose normal
+/// turns by more than acos 0.9) has discontinuity 1, so the edge is refined; elsewhere the metric
+/// is the paper's, unchanged. A box seen across a corner shows three faces and their convex edges,
+/// which the concave curvature and the depth jumps do not mark.
+#[test]
+fn normal_edges_count_as_discontinuities() {
+    let mut r = common::renderer();
+    let mesh = shapes::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let view =
+        View::new(Camera { eye: Vec3::new(2.5, 2.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 10.0 }, 64, 64);
+    let s = Settings { radius: 0.5, samples: 4, ..Settings::paper() };
+    let (_, paper) = run(&mut r, &mesh, &view, &s);
+    let (_, aware) = run(&mut r, &mesh, &view, &Settings { surface_aware: true, ..s });
+    let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
+    let (mut edges, mut paper_unmarked) = (0, 0);
+    for y in 0..64u32 {
+        for x in 0..64u32 {
+            let i = (y * 64 + x) as usize;
+            if !depth.covered[i] {
+                continue;
+            }
+            let (d, n) = (depth.value[i], normals[i].normalize());
+            let across = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
+                let (qx, qy) = (x as i32 + dx, y as i32 + dy);
+                if !(0..64).contains(&qx) || !(0..64).contains(&qy) {
+                    return false;
+                }
+                let j = (qy * 64 + qx) as usize;
+                let dq = depth.value[j];
+                depth.covered[j] && (dq - d).abs() / dq.min(d) <= 0.05 && normals[j].normalize().dot(n) < 0.9
+            });
+            if across {
+                edges += 1;
+                assert_eq!(aware[i][1], 1.0, "pixel {x},{y} beside a normal edge");
+                paper_unmarked += (paper[i][1] <= s.depth_threshold) as usize;
+            } else {
+                assert_eq!(aware[i][1], paper[i][1], "pixel {x},{y} away from normal edges");
+            }
+            assert_eq!(aware[i][0], paper[i][0], "pixel {x},{y}: the curvature does not change");
+        }
+    }
+    assert!(edges > 60, "the box's three edges are in view: {edges} pixels");
+    // Off the silhouette, the paper's metrics do not see the convex edges.
+    assert!(paper_unmarked > 40, "only {paper_unmarked} of {edges} edge pixels are below the paper's depth threshold");
+}
+
 /// Upsampling, level by level, reads only valid texels: the GPU's result equals a CPU model that
-/// skips invalid parents, weighs parents between the representative pixels' centres, blends the
-/// coarse result into marked texels (§7.2), and leaves no level-0 value at the "not computed"
-/// marker. The marked texels' own computed AO comes from a run without the blend.
+/// skips invalid parents, weighs parents between the representative pixels' centres and by
+/// whether their representative pixels lie on this texel's surface (bilateral), blends the coarse
+/// result into marked texels (§7.2), and leaves no level-0 value at the "not computed" marker.
+/// The marked texels' own computed AO comes from a run without the blend.
 #[test]
 fn upsampling_reads_only_valid_texels() {
     let mut r = common::renderer();
+    // The paper's bilinear upsampling, and the bilateral one of `surface_aware`.
+    for surface_aware in [false, true] {
+        upsampling_matches_its_model(&mut r, surface_aware);
+    }
+}
+
+fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 96, 80);
-    let s = Settings { radius: 1.0, samples: 8, coarse_blend: 0.0, ..Settings::paper() };
-    let (_, computed) = run(&mut r, &scene.mesh, &view, &s);
+    let s = Settings { radius: 1.0, samples: 8, coarse_blend: 0.0, surface_aware, ..Settings::paper() };
+    let (_, computed) = run(r, &scene.mesh, &view, &s);
     let blend = vsao::settings::DEFAULT_COARSE_BLEND;
-    let (layout, t) = run(&mut r, &scene.mesh, &view, &Settings { coarse_blend: blend, ..s });
-    let mut model = computed.clone();
+    let (layout, t) = run(r, &scene.mesh, &view, &Settings { coarse_blend: blend, ..s });
+    let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
+    let tan = view.tan_half_fov();
+    // The representative pixel of texel (x, y) of level l (common.wgsl): view-space position and
+    // normal, or None on background.
+    let sample = |x: u32, y: u32, l: u32| {
+        let half = (1u32 << l) >> 1;
+        let (px, py) = ((x * (1 << l) + half).min(95), (y * (1 << l) + half).min(79));
+        let d = depth.at(px, py);
+        let ndc = (2.0 * (px as f32 + 0.5) / 96.0 - 1.0, 1.0 - 2.0 * (py as f32 + 0.5) / 80.0);
+        (d > 0.0).then(|| (Vec3::new(ndc.0 * tan.x, ndc.1 * tan.y, -1.0) * d, normals[(py * 96 + px) as usize].normalize()))
+    };
+    // With surface_aware, parents off this texel's tangent plane by more than 5% of its depth, or
+    // with normals more than acos 0.9 apart, count 1e-4 of their bilinear weight (multires.wgsl,
+    // upsample).
+    let surface_weight = |s: Option<(Vec3, Vec3)>, q: Option<(Vec3, Vec3)>| match (s, q) {
+        _ if !surface_aware => 1.0,
+        (None, _) => 1.0,
+        (Some((p, n)), Some((pq, nq))) if (pq - p).dot(n).abs() <= 0.05 * -p.z && nq.dot(n) >= 0.9 => 1.0,
+        _ => 1e-4,
+    };
+    let (mut model, mut across) = (computed.clone(), 0);
     // Forget everything the GPU upsampled; keep what it computed at marked texels.
     for v in model.iter_mut() {
         if flags(v) & MARKED == 0 {
@@ -155,6 +229,7 @@ fn upsampling_reads_only_valid_texels() {
                 let (bx, by) = (pos.0.floor() as i32, pos.1.floor() as i32);
                 let (fx, fy) = (pos.0 - bx as f32, pos.1 - by as f32);
                 let (mut sum, mut weight) = (0.0f32, 0.0f32);
+                let here = sample(x, y, l);
                 for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                     let qx = (bx + ox).clamp(0, pw as i32 - 1) as u32;
                     let qy = (by + oy).clamp(0, ph as i32 - 1) as u32;
@@ -163,7 +238,9 @@ fn upsampling_reads_only_valid_texels() {
                         continue;
                     }
                     assert!(!p[2].is_nan(), "model read an unset valid texel at level {}", l + 1);
-                    let w = (if ox == 1 { fx } else { 1.0 - fx }) * (if oy == 1 { fy } else { 1.0 - fy });
+                    let bilateral = surface_weight(here, sample(qx, qy, l + 1));
+                    across += (bilateral < 1.0) as usize;
+                    let w = (if ox == 1 { fx } else { 1.0 - fx }) * (if oy == 1 { fy } else { 1.0 - fy }) * bilateral;
                     sum += w * p[2];
                     weight += w;
                 }
@@ -188,6 +265,7 @@ fn upsampling_reads_only_valid_texels() {
     }
     assert!(checked > 5000, "{checked}");
     assert!(blended > 100, "only {blended} marked texels took in the coarse result");
+    assert!(!surface_aware || across > 50, "only {across} valid parents lay on another surface: the bilateral weights went untested");
     // The final image: covered pixels carry level-0 values, all computed.
     let ao = r.last_frame().read_ao().unwrap();
     for y in 0..80 {

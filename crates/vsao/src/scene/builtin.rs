@@ -1,6 +1,6 @@
 //! Built-in procedural scenes. In the paper's scenes (`default`, `sphere`, `box`, `torus`, `wall`,
-//! `plane`) every solid is closed and no two touch or overlap, so plain parity voxelizes them
-//! right. The open-geometry scenes (`room`, `open-box`, `overlap`, `flipped-floor`) are as real
+//! `plane`) and in `fins` every solid is closed and no two touch or overlap (boxes standing on
+//! each other are one solid), so plain parity voxelizes them right. The open-geometry scenes (`room`, `open-box`, `overlap`, `flipped-floor`) are as real
 //! files are: single-sided planes, open slabs, overlapping solids and a floor wound upside down.
 
 use std::f32::consts::TAU;
@@ -11,11 +11,16 @@ use super::{Mesh, Scene, DEFAULT_CREASE_ANGLE_DEG};
 use crate::camera::Camera;
 
 /// Names accepted by [`builtin`].
-pub const BUILTIN_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane", "room", "open-box", "overlap", "flipped-floor"];
+pub const BUILTIN_SCENES: &[&str] =
+    &["default", "sphere", "box", "torus", "wall", "plane", "fins", "room", "open-box", "overlap", "flipped-floor"];
 /// The built-in scenes made of closed, non-overlapping solids only.
-pub const CLOSED_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane"];
+pub const CLOSED_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane", "fins"];
 
-/// Gap left between solids that would otherwise touch, in world units (scenes are a few units big).
+/// Gap left under curved solids resting on a floor, which would otherwise touch it along a point
+/// or a circle, in world units (scenes are a few units big). Boxes stand on the floor without one:
+/// in the paper's scenes they and the floor are one solid ([`shapes::box_union`]); in the open
+/// scenes they are solids or sheets of their own whose bottoms lie on the floor. A slit between
+/// a box and the floor would be seen as a dark line along the crease, truly so.
 const GAP: f32 = 0.01;
 
 /// The built-in scene `name`, or `None` if there is no such scene.
@@ -26,6 +31,9 @@ const GAP: f32 = 0.01;
 /// - `sphere`, `box`, `torus`: one solid each, for tests;
 /// - `wall`: a floor slab and a tall wall, the closed-form test case;
 /// - `plane`: a floor slab alone;
+/// - `fins`: a block on a floor with a dozen thin fins on top, their gaps from 1/75 to 1/10 of
+///   the fins' height ([`FIN_GAPS`]): thin gaps a coarse texel spans, and whose faces see little
+///   of the sky;
 /// - `room`: a long interior of single-sided planes (floor, three walls, ceiling, each facing in;
 ///   the end behind the camera open), 26 long, a
 ///   table (an open slab: a top without an underside, on four closed legs) and chairs (open seats,
@@ -42,6 +50,7 @@ pub fn builtin(name: &str) -> Option<Scene> {
         "torus" => (shapes::torus(Vec3::ZERO, 1.0, 0.35, 64, 24), None),
         "wall" => wall_scene(),
         "plane" => (shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0)), None),
+        "fins" => fins_scene(),
         "room" => room_scene(),
         "open-box" => open_box_scene(),
         "overlap" => overlap_scene(),
@@ -55,29 +64,54 @@ pub fn builtin(name: &str) -> Option<Scene> {
 
 fn default_scene() -> (Mesh, Option<Camera>) {
     let mut m = Mesh::default();
-    // Floor slab, its top at y = 0.
-    m.append(&shapes::cuboid(Vec3::new(-5.0, -0.3, -4.0), Vec3::new(5.0, 0.0, 4.0)));
-    // Back wall and left wall, each standing a gap above the floor and apart from each other.
-    m.append(&shapes::cuboid(Vec3::new(-5.0, GAP, -4.0), Vec3::new(5.0, 3.5, -3.6)));
-    m.append(&shapes::cuboid(Vec3::new(-5.0, GAP, -3.6 + GAP), Vec3::new(-4.6, 3.5, 4.0)));
+    // Floor slab (its top at y = 0), back wall, left wall, a crate close to the back wall (the
+    // crevice between them) and a tall pillar well in front of it (a depth discontinuity against
+    // a far surface): one solid, so that each stands on the floor with a crease at its foot.
+    m.append(&shapes::box_union(&[
+        (Vec3::new(-5.0, -0.3, -4.0), Vec3::new(5.0, 0.0, 4.0)),
+        (Vec3::new(-5.0, 0.0, -4.0), Vec3::new(5.0, 3.5, -3.6)),
+        (Vec3::new(-5.0, 0.0, -3.6), Vec3::new(-4.6, 3.5, 4.0)),
+        (Vec3::new(1.0, 0.0, -3.6 + 0.25), Vec3::new(2.4, 1.4, -3.6 + 1.65)),
+        (Vec3::new(-0.6, 0.0, 0.2), Vec3::new(0.0, 2.6, 0.8)),
+    ]));
     // A sphere resting on the floor: contact occlusion under it.
     m.append(&shapes::uv_sphere(Vec3::new(-2.2, 0.9 + GAP, 0.6), 0.9, 64, 32));
-    // A crate close to the back wall: the crevice between them.
-    m.append(&shapes::cuboid(Vec3::new(1.0, GAP, -3.6 + 0.25), Vec3::new(2.4, 1.4, -3.6 + 1.65)));
     // A torus lying on the floor: occlusion inside its hole.
     m.append(&shapes::torus(Vec3::new(1.9, 0.3 + GAP, 1.2), 0.8, 0.3, 64, 24));
-    // A tall pillar well in front of the back wall: a depth discontinuity against a far surface.
-    m.append(&shapes::cuboid(Vec3::new(-0.6, GAP, 0.2), Vec3::new(0.0, 2.6, 0.8)));
     let camera =
         Camera { eye: Vec3::new(0.8, 2.6, 8.0), target: Vec3::new(-0.2, 0.9, -0.5), up: Vec3::Y, fov_y_deg: 50.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
 }
 
+/// The gaps between consecutive fins of the `fins` scene, front to back, in world units; the fins
+/// are 0.02 thick and 0.6 tall.
+pub const FIN_GAPS: [f32; 11] = [0.06, 0.05, 0.04, 0.035, 0.03, 0.025, 0.02, 0.016, 0.013, 0.01, 0.008];
+
+/// A block on a floor slab with twelve fins standing on it across its width, facing the camera,
+/// which looks down at them from the front: each gap is seen as a slit from a few pixels wide
+/// down to under one at 512² (and from several depth bins deep down to one), and the fins' front
+/// faces deep in the narrow gaps are dark while their tops are open.
+fn fins_scene() -> (Mesh, Option<Camera>) {
+    let (thickness, height, top) = (0.02, 0.6, 0.5);
+    let mut boxes = vec![(Vec3::new(-3.0, -0.2, -2.0), Vec3::new(3.0, 0.0, 2.0)), (Vec3::new(-1.5, 0.0, -1.0), Vec3::new(1.5, top, 1.0))];
+    let mut z = 0.8;
+    for gap in std::iter::once(0.0).chain(FIN_GAPS) {
+        z -= gap;
+        boxes.push((Vec3::new(-1.4, top, z - thickness), Vec3::new(1.4, top + height, z)));
+        z -= thickness;
+    }
+    let camera =
+        Camera { eye: Vec3::new(1.4, 3.4, 5.2), target: Vec3::new(0.0, 0.5, 0.1), up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
+    (shapes::box_union(&boxes), Some(camera))
+}
+
 /// A floor and a tall, long wall standing on it, for the half-space closed form: seen from above
 /// so the floor at distance d from the wall is visible for a range of d.
 fn wall_scene() -> (Mesh, Option<Camera>) {
-    let mut m = shapes::cuboid(Vec3::new(-6.0, -0.5, -3.0), Vec3::new(6.0, 0.0, 6.0));
-    m.append(&shapes::cuboid(Vec3::new(-6.0, GAP, -3.0), Vec3::new(6.0, 8.0, -2.0)));
+    let m = shapes::box_union(&[
+        (Vec3::new(-6.0, -0.5, -3.0), Vec3::new(6.0, 0.0, 6.0)),
+        (Vec3::new(-6.0, 0.0, -3.0), Vec3::new(6.0, 8.0, -2.0)),
+    ]);
     let camera =
         Camera { eye: Vec3::new(0.0, 9.0, 4.0), target: Vec3::new(0.0, 0.0, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 1.0, far: 20.0 };
     (m, Some(camera))
@@ -131,7 +165,7 @@ fn room_scene() -> (Mesh, Option<Camera>) {
 
 fn open_box_scene() -> (Mesh, Option<Camera>) {
     let mut m = shapes::quad(Vec3::new(-4.0, 0.0, 4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -8.0));
-    m.append(&shapes::cuboid_without(Vec3::new(-1.0, GAP, -1.0), Vec3::new(1.0, 1.2, 1.0), shapes::Face::Top));
+    m.append(&shapes::cuboid_without(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.2, 1.0), shapes::Face::Top));
     let camera =
         Camera { eye: Vec3::new(1.5, 4.5, 4.0), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
@@ -139,8 +173,9 @@ fn open_box_scene() -> (Mesh, Option<Camera>) {
 
 fn overlap_scene() -> (Mesh, Option<Camera>) {
     let mut m = shapes::cuboid(Vec3::new(-4.0, -0.3, -4.0), Vec3::new(4.0, 0.0, 4.0));
-    m.append(&shapes::cuboid(Vec3::new(-1.2, GAP, -1.0), Vec3::new(0.4, 1.4, 0.6)));
-    m.append(&shapes::cuboid(Vec3::new(-0.3, GAP, -0.3), Vec3::new(1.3, 0.8, 1.3)));
+    // Standing on the floor, each a solid of its own: their bottoms coincide with the floor's top.
+    m.append(&shapes::cuboid(Vec3::new(-1.2, 0.0, -1.0), Vec3::new(0.4, 1.4, 0.6)));
+    m.append(&shapes::cuboid(Vec3::new(-0.3, 0.0, -0.3), Vec3::new(1.3, 0.8, 1.3)));
     let camera =
         Camera { eye: Vec3::new(2.5, 3.0, 4.5), target: Vec3::new(0.0, 0.4, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
@@ -149,7 +184,7 @@ fn overlap_scene() -> (Mesh, Option<Camera>) {
 fn flipped_floor_scene() -> (Mesh, Option<Camera>) {
     // Wound (and so normalled) downwards: its face looks away from the camera.
     let mut m = shapes::quad(Vec3::new(-4.0, 0.0, -4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 8.0));
-    m.append(&shapes::cuboid(Vec3::new(-1.5, GAP, -1.0), Vec3::new(-0.3, 1.0, 0.2)));
+    m.append(&shapes::cuboid(Vec3::new(-1.5, 0.0, -1.0), Vec3::new(-0.3, 1.0, 0.2)));
     m.append(&shapes::uv_sphere(Vec3::new(1.0, 0.7 + GAP, 0.3), 0.7, 48, 24));
     let camera =
         Camera { eye: Vec3::new(1.0, 3.5, 4.5), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
@@ -207,6 +242,69 @@ pub mod shapes {
             }
         }
         with_normals(p.to_vec(), indices)
+    }
+
+    /// The union of axis-aligned boxes, each `(min, max)`, as one closed solid with flat faces.
+    /// Boxes that touch or overlap become one surface, so that where a wall stands on a floor
+    /// there is a crease, and neither a slit between two solids nor two coincident faces. The
+    /// boxes' bounds split space into a grid of cells; every face between a cell inside some box
+    /// and one outside all of them is emitted, facing out. Faces meet along the grid's lines only,
+    /// so the surface has no T-junctions.
+    pub fn box_union(boxes: &[(Vec3, Vec3)]) -> Mesh {
+        let axis = |a: usize| {
+            let mut v: Vec<f32> = boxes.iter().flat_map(|(lo, hi)| [lo[a], hi[a]]).collect();
+            v.sort_by(f32::total_cmp);
+            v.dedup();
+            v
+        };
+        let g = [axis(0), axis(1), axis(2)];
+        let n = [g[0].len() - 1, g[1].len() - 1, g[2].len() - 1];
+        let inside = |c: [i64; 3]| {
+            if (0..3).any(|a| c[a] < 0 || c[a] >= n[a] as i64) {
+                return false;
+            }
+            let centre = Vec3::from_array(std::array::from_fn(|a| 0.5 * (g[a][c[a] as usize] + g[a][c[a] as usize + 1])));
+            boxes.iter().any(|(lo, hi)| centre.cmpgt(*lo).all() && centre.cmplt(*hi).all())
+        };
+        let mut m = Mesh::default();
+        for i in 0..n[0] as i64 {
+            for j in 0..n[1] as i64 {
+                for k in 0..n[2] as i64 {
+                    if !inside([i, j, k]) {
+                        continue;
+                    }
+                    let c = [i as usize, j as usize, k as usize];
+                    // A corner of the cell, by its grid indices along each axis: taken from the
+                    // grid itself, so that faces which share a corner share its exact position.
+                    let corner = |idx: [usize; 3]| Vec3::new(g[0][idx[0]], g[1][idx[1]], g[2][idx[2]]);
+                    for a in 0..3 {
+                        // The two other axes, in the order that makes the (b, d) winding face +a.
+                        let (b, d) = ((a + 1) % 3, (a + 2) % 3);
+                        for side in [-1i64, 1] {
+                            let mut q = [i, j, k];
+                            q[a] += side;
+                            if inside(q) {
+                                continue;
+                            }
+                            let at = |db: usize, dd: usize| {
+                                let mut idx = c;
+                                idx[a] += (side > 0) as usize;
+                                idx[b] += db;
+                                idx[d] += dd;
+                                corner(idx)
+                            };
+                            let corners = if side > 0 {
+                                vec![at(0, 0), at(1, 0), at(1, 1), at(0, 1)]
+                            } else {
+                                vec![at(0, 0), at(0, 1), at(1, 1), at(1, 0)]
+                            };
+                            m.append(&with_normals(corners, vec![0, 1, 2, 0, 2, 3]));
+                        }
+                    }
+                }
+            }
+        }
+        m
     }
 
     /// A latitude–longitude sphere, closed at the poles by triangle fans.
@@ -289,6 +387,34 @@ mod tests {
                 })
                 .sum();
             assert!(vol > 0.0, "{name} volume {vol}");
+        }
+    }
+
+    /// Boxes that overlap, touch face to face or stand on each other unite into one closed,
+    /// outward solid whose volume is the union's, with faces only where inside meets outside.
+    #[test]
+    fn box_union_is_one_closed_solid() {
+        let boxes = [
+            (Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 0.1, 1.0)),
+            (Vec3::new(0.3, 0.1, 0.2), Vec3::new(0.5, 1.0, 0.4)),
+            (Vec3::new(0.4, 0.5, 0.3), Vec3::new(1.7, 0.7, 0.9)),
+        ];
+        let m = shapes::box_union(&boxes);
+        let s = Scene::from_mesh("union", m).unwrap();
+        assert_eq!(s.boundary_edges, 0);
+        assert_eq!(s.mesh.components().len(), 1);
+        let volume: f32 = (0..s.mesh.triangle_count())
+            .map(|t| {
+                let [a, b, c] = s.mesh.triangle(t);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum();
+        // 0.2 + 0.036 + 0.156, less the 0.1 × 0.2 × 0.1 where the last two overlap.
+        assert!((volume - (0.2 + 0.036 + 0.156 - 0.002)).abs() < 1e-5, "volume {volume}");
+        // No face inside the union: none lies on the plane y = 0.1 within the pillar's foot.
+        for t in 0..s.mesh.triangle_count() {
+            let c = s.mesh.triangle(t).iter().sum::<Vec3>() / 3.0;
+            assert!(!((c.y - 0.1).abs() < 1e-6 && (0.3..0.5).contains(&c.x) && (0.2..0.4).contains(&c.z)), "an inner face at {c}");
         }
     }
 

@@ -28,6 +28,39 @@ struct GBufferOut {
     @location(1) normal_vs: vec4f,
 }
 
+// The shading normal n turned towards the geometric normal ng just far enough that the viewer's
+// direction i mirrors about it to at least t = min(0.9 i·ng, 0.01) above the surface; the
+// derivation is in reference.rs (valid_reflection_normal), which this follows step for step.
+fn valid_reflection_normal(ng: vec3f, i: vec3f, n: vec3f) -> vec3f {
+    let iz = dot(i, ng);
+    let t = min(0.9 * iz, 0.01);
+    if dot(2.0 * dot(n, i) * n - i, ng) >= t {
+        return n;
+    }
+    let across = n - dot(n, ng) * ng;
+    if dot(across, across) < 1e-12 {
+        return n;
+    }
+    let x = normalize(across);
+    let ix = dot(i, x);
+    let len = sqrt(ix * ix + iz * iz);
+    let theta0 = atan2(dot(n, x), dot(n, ng));
+    let alpha = atan2(ix, iz);
+    let beta = acos(clamp(t / len, -1.0, 1.0));
+    let candidates = array<f32, 4>(alpha - beta, alpha + beta, alpha - beta + 2.0 * PI, alpha + beta - 2.0 * PI);
+    var best = -1.0;
+    for (var k = 0; k < 4; k++) {
+        let theta = 0.5 * candidates[k];
+        if theta >= 0.0 && theta <= theta0 {
+            best = max(best, theta);
+        }
+    }
+    if best < 0.0 {
+        return ng;
+    }
+    return normalize(sin(best) * x + cos(best) * ng);
+}
+
 @fragment
 fn fs_main(in: VertexOut) -> GBufferOut {
     // Every surface is two-sided, and its side is decided as renderers decide it (pbrt-v4, Cycles):
@@ -36,15 +69,19 @@ fn fs_main(in: VertexOut) -> GBufferOut {
     // shading normal is put in its hemisphere (pbrt's FaceForward). Back sides of open surfaces
     // and floors modelled upside down are shaded as seen, whatever the winding or the file's
     // normals say; at a silhouette, where an interpolated normal may face away from the camera
-    // though its triangle does not, it is kept, not turned inside out. The reference does the same.
+    // though its triangle does not, it is kept, not turned inside out. Then it is turned towards
+    // ng as far as the viewer's mirror direction needs to clear the surface (Cycles' rule). The
+    // reference does the same (reference.rs, facing_normals and valid_reflection_normal).
     var ng = cross(dpdx(in.pos_vs), dpdy(in.pos_vs));
     if dot(ng, in.pos_vs) > 0.0 {
         ng = -ng;
     }
+    ng = normalize(ng);
     var n = normalize(in.normal_vs);
     if dot(n, ng) < 0.0 {
         n = -n;
     }
+    n = valid_reflection_normal(ng, -normalize(in.pos_vs), n);
     var out: GBufferOut;
     out.depth_vs = -in.pos_vs.z;
     out.normal_vs = vec4f(n, 1.0);

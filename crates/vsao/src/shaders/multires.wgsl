@@ -20,6 +20,10 @@ const NOT_COMPUTED: f32 = -1.0;
 // Relative depth jump between neighbours beyond which they are not one surface: curvature is not
 // taken across it (the discontinuity metric reports it instead).
 const SAME_SURFACE_RELATIVE: f32 = 0.05;
+// Cosine of the largest angle (about 26°) between the normals of two points on one surface, with
+// `surface_aware`: a smooth sphere turns by less between neighbouring pixels and between parent
+// texels; a box's edge by more.
+const SAME_SURFACE_COS: f32 = 0.9;
 
 // §7.1. Concave curvature after Kim et al. 2008 from a pixel and its 4 neighbours: along each
 // neighbour offset, κ = (n_q − n)·(p_q − p) / |p_q − p|², positive where the normals spread
@@ -28,7 +32,8 @@ const SAME_SURFACE_RELATIVE: f32 = 0.05;
 // κ = 0, and at right angles (n·n_q = 0), where κ swings between large values of either sign,
 // the result is clamped to [0, 1].
 // Nichols & Wyman 2009: the depth discontinuity is the largest relative depth jump to a
-// neighbour; a neighbour on the background counts as 1.
+// neighbour; a neighbour on the background counts as 1, and so, with `surface_aware`, does one
+// across a normal edge, convex or concave: there the upsampling could only blend two surfaces.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn metrics(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= frame.size_px) {
@@ -63,6 +68,10 @@ fn metrics(@builtin(global_invocation_id) id: vec3u) {
         }
         let pq = position_vs_from_px(frame, vec2f(q) + 0.5, dq);
         let nq = normalize(textureLoad(normal_vs_tex, q, 0).xyz);
+        // Across a normal edge the upsampling would blend two surfaces' AO: refine there too.
+        if level.surface_aware != 0u && dot(n, nq) < SAME_SURFACE_COS {
+            jump = 1.0;
+        }
         let dp = pq - p;
         let kappa = dot(nq - n, dp) / max(dot(dp, dp), 1e-20);
         concave = max(concave, clamp(-kappa * frame.radius, 0.0, 1.0));
@@ -149,8 +158,41 @@ fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
 // result of a coarse layer is also integrated into the next finer layer, producing a smooth
 // transition between layers" (§7.2). Every texel's AO stands at its representative pixel
 // (common.wgsl), so the bilinear weights are taken between those pixels' centres.
+// With `surface_aware`, the weights are bilateral: a parent whose representative pixel is not on
+// this texel's surface (off its tangent plane, or with a normal turned away) counts
+// OTHER_SURFACE_WEIGHT times its bilinear weight, so that a face's AO does not bleed into the
+// next face in blocks the size of the parent texels where a coarse texel reaches across an edge.
 // The host sets COARSE_BLEND only to change it (multires.rs, set_coarse_blend).
 override COARSE_BLEND: f32 = DEFAULT_COARSE_BLEND;
+// Small rather than 0, so that a texel whose parents are all on other surfaces still takes their
+// bilinear blend, as without the bilateral weights.
+const OTHER_SURFACE_WEIGHT: f32 = 1e-4;
+
+// The representative pixel of texel `t` of level `l`: its view-space position and normal, and
+// whether it is covered.
+struct Sample {
+    p: vec3f,
+    n: vec3f,
+    covered: bool,
+}
+
+fn representative_sample(t: vec2u, l: u32) -> Sample {
+    let px = representative_px(t, l, frame.size_px);
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 {
+        return Sample(vec3f(0.0), vec3f(0.0), false);
+    }
+    let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
+    return Sample(p, normalize(textureLoad(normal_vs_tex, px, 0).xyz), true);
+}
+
+// The bilateral factor of parent sample `q` for the covered texel sample `s`: 1 on the same
+// surface, OTHER_SURFACE_WEIGHT otherwise. (A texel whose own representative pixel is background,
+// a coarse texel only partly covered, has no surface to compare with and takes every parent.)
+fn surface_weight(s: Sample, q: Sample) -> f32 {
+    let same = q.covered && abs(dot(q.p - s.p, s.n)) <= SAME_SURFACE_RELATIVE * -s.p.z && dot(q.n, s.n) >= SAME_SURFACE_COS;
+    return select(OTHER_SURFACE_WEIGHT, 1.0, same);
+}
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn upsample(@builtin(global_invocation_id) id: vec3u) {
@@ -175,16 +217,24 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     let pos = (centre_px - cell - 0.5) / (2.0 * cell);
     let base = vec2i(floor(pos));
     let f = pos - vec2f(base);
+    var here = Sample(vec3f(0.0), vec3f(0.0), false);
+    if level.surface_aware != 0u {
+        here = representative_sample(id.xy, level.level);
+    }
     var sum = 0.0;
     var weight = 0.0;
     for (var k = 0; k < 4; k++) {
         let o = vec2i(k & 1, k >> 1);
-        let q = clamp(base + o, vec2i(0), vec2i(level.parent_size) - 1);
-        let pt = multires[texel_index(level.parent_offset, level.parent_size, vec2u(q))];
+        let q = vec2u(clamp(base + o, vec2i(0), vec2i(level.parent_size) - 1));
+        let pt = multires[texel_index(level.parent_offset, level.parent_size, q)];
         if (texel_flags(pt) & VALID) == 0u {
             continue;
         }
-        let w = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
+        let bilinear = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
+        var w = bilinear;
+        if here.covered {
+            w *= surface_weight(here, representative_sample(q, level.level + 1u));
+        }
         sum += w * pt.z;
         weight += w;
     }
