@@ -221,9 +221,10 @@ impl RayScene {
 /// The normals of a two-sided surface seen along `dir`, as the G-buffer pass orients them and as
 /// pbrt-v4 and Cycles do: the geometric normal turned towards the viewer, and the shading normal
 /// put in its hemisphere (pbrt's `FaceForward`), then turned towards it where the viewer's mirror
-/// direction would dip below the surface ([`valid_reflection_normal`]). So the side is decided by the triangle, not by
-/// its interpolated normal, which at a silhouette may face away from the viewer though the
-/// triangle does not; a file's normals that disagree with its winding are turned to agree.
+/// direction would dip below the surface ([`valid_reflection_normal`]). So the side is decided
+/// by the triangle, not by its interpolated normal, which at a silhouette may face away from the
+/// viewer though the triangle does not; a file's normals that disagree with its winding are
+/// turned to agree.
 pub fn facing_normals(geo: Vec3, shading: Vec3, dir: Vec3) -> (Vec3, Vec3) {
     let geo = if geo.dot(dir) > 0.0 { -geo } else { geo };
     let shading = if shading.dot(geo) < 0.0 { -shading } else { shading };

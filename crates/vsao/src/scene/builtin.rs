@@ -1,7 +1,8 @@
 //! Built-in procedural scenes. In the paper's scenes (`default`, `sphere`, `box`, `torus`, `wall`,
 //! `plane`) and in `fins` every solid is closed and no two touch or overlap (boxes standing on
-//! each other are one solid), so plain parity voxelizes them right. The open-geometry scenes (`room`, `open-box`, `overlap`, `flipped-floor`) are as real
-//! files are: single-sided planes, open slabs, overlapping solids and a floor wound upside down.
+//! each other are one solid), so plain parity voxelizes them right. The open-geometry scenes
+//! (`room`, `open-box`, `overlap`, `flipped-floor`) are as real files are: single-sided planes,
+//! open slabs, overlapping solids and a floor wound upside down.
 
 use std::f32::consts::TAU;
 
@@ -38,7 +39,8 @@ const GAP: f32 = 0.01;
 ///   the end behind the camera open), 26 long, a
 ///   table (an open slab: a top without an underside, on four closed legs) and chairs (open seats,
 ///   single-sided backs), seen across the room so that most of its length is out of view;
-/// - `open-box`: a box without its lid, single-sided, on a single-sided floor, seen from above;
+/// - `open-box`: a box without its lid, four single-sided walls standing on a single-sided floor,
+///   seen from above;
 /// - `overlap`: two closed boxes that interpenetrate, on a floor slab;
 /// - `flipped-floor`: a single-sided floor whose winding and normals both point down, away from
 ///   the camera above it, with a box and a sphere on it.
@@ -165,7 +167,10 @@ fn room_scene() -> (Mesh, Option<Camera>) {
 
 fn open_box_scene() -> (Mesh, Option<Camera>) {
     let mut m = shapes::quad(Vec3::new(-4.0, 0.0, 4.0), Vec3::new(8.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -8.0));
-    m.append(&shapes::cuboid_without(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.2, 1.0), shapes::Face::Top));
+    // Four walls standing on the floor, which is the box's bottom: a bottom face of its own would
+    // lie on the floor's plane, and two coincident surfaces seen through the open top would each
+    // occlude the other's every ray.
+    m.append(&shapes::cuboid_without_faces(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.2, 1.0), &[shapes::Face::Top, shapes::Face::Bottom]));
     let camera =
         Camera { eye: Vec3::new(1.5, 4.5, 4.0), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
@@ -208,12 +213,12 @@ pub mod shapes {
 
     /// An axis-aligned box from `min` to `max`, with flat faces.
     pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
-        box_faces(min, max, None)
+        box_faces(min, max, &[])
     }
 
     /// An axis-aligned box without one face: an open, single-sided shell.
     pub fn cuboid_without(min: Vec3, max: Vec3, missing: Face) -> Mesh {
-        box_faces(min, max, Some(missing))
+        box_faces(min, max, &[missing])
     }
 
     /// A single-sided parallelogram from `origin` along `u` and `v`, facing `u × v`.
@@ -221,7 +226,12 @@ pub mod shapes {
         with_normals(vec![origin, origin + u, origin + u + v, origin + v], vec![0, 1, 2, 0, 2, 3])
     }
 
-    fn box_faces(min: Vec3, max: Vec3, missing: Option<Face>) -> Mesh {
+    /// An axis-aligned box without some of its faces.
+    pub fn cuboid_without_faces(min: Vec3, max: Vec3, missing: &[Face]) -> Mesh {
+        box_faces(min, max, missing)
+    }
+
+    fn box_faces(min: Vec3, max: Vec3, missing: &[Face]) -> Mesh {
         let p = [
             Vec3::new(min.x, min.y, min.z),
             Vec3::new(max.x, min.y, min.z),
@@ -237,7 +247,7 @@ pub mod shapes {
         let faces = [Face::Back, Face::Front, Face::Left, Face::Right, Face::Bottom, Face::Top];
         let mut indices = Vec::with_capacity(36);
         for (q, f) in quads.iter().zip(faces) {
-            if Some(f) != missing {
+            if !missing.contains(&f) {
                 indices.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
             }
         }
