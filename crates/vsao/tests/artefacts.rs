@@ -142,3 +142,34 @@ fn creases_have_no_dark_runs() {
         assert!(worst <= 0.15, "a crease pixel is {worst:.3} darker than the reference at radius {radius}");
     }
 }
+
+/// No dark pixels at the silhouettes of smooth convex shapes: a coarse sphere (16 × 8 facets)
+/// and a 16-sided smooth cylinder on their own, seen head on and from above at a grazing angle;
+/// where the triangle faces the camera but its interpolated normal leans away, vsao's G-buffer
+/// keeps the triangle's side as the reference does. No vsao or vsao-full pixel is more than 0.1
+/// darker than the reference, whose value there is about 1 (the closed form for a convex shape).
+#[test]
+fn silhouettes_of_smooth_convex_shapes_are_not_dark() {
+    let mut r = common::renderer();
+    let shapes = [
+        ("sphere", vsao::scene::shapes::uv_sphere(Vec3::new(0.0, 0.5, 0.0), 0.5, 16, 8)),
+        ("cylinder", common::smooth_cylinder(0.4, 1.0, 16)),
+    ];
+    for (name, mesh) in shapes {
+        let rs = RayScene::new(&mesh).unwrap();
+        for eye in [Vec3::new(0.0, 0.5, 3.0), Vec3::new(0.3, 2.8, 1.2)] {
+            let view = View::new(common::camera(eye, Vec3::new(0.0, 0.5, 0.0), 40.0, 0.1, 10.0), 96, 96);
+            let reference = rs.render(&view, 256, 0.5, 1, &|_| {}).unwrap().ao;
+            for method in [Method::Vsao, Method::VsaoFull] {
+                let s = Settings { radius: 0.5, ..Settings::default() };
+                let ao = common::render_ao(&mut r, &mesh, &view, &s, method);
+                let worst = (0..ao.value.len())
+                    .filter(|&i| ao.covered[i] && reference.covered[i])
+                    .map(|i| reference.value[i] - ao.value[i])
+                    .fold(f32::MIN, f32::max);
+                eprintln!("{name} from {eye}, {}: darkest against the reference by {worst:.3}", method.name());
+                assert!(worst <= 0.1, "{name} from {eye}: a {} pixel {worst:.3} darker than the reference", method.name());
+            }
+        }
+    }
+}

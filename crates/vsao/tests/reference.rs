@@ -113,43 +113,6 @@ fn fixed_seed_is_deterministic() {
     assert_eq!(a, b);
 }
 
-/// A smooth-shaded cylinder (its side's normals radial, one vertex ring a cap) of `segments`
-/// sides, along +y, capped flat.
-fn smooth_cylinder(radius: f32, height: f32, segments: u32) -> vsao::Mesh {
-    let mut m = vsao::Mesh::default();
-    let ring = |y: f32| {
-        (0..segments).map(move |s| {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            (Vec3::new(radius * phi.cos(), y, -radius * phi.sin()), Vec3::new(phi.cos(), 0.0, -phi.sin()))
-        })
-    };
-    // The side: two rings with radial normals.
-    for (p, n) in ring(0.0).chain(ring(height)) {
-        m.positions.push(p);
-        m.normals.push(n);
-    }
-    for s in 0..segments {
-        let (a, b, c, d) = (s, (s + 1) % segments, segments + s, segments + (s + 1) % segments);
-        m.indices.extend_from_slice(&[a, b, d, a, d, c]);
-    }
-    // The caps: two more rings with flat normals, fanned around their centres.
-    for (y, up) in [(0.0, -Vec3::Y), (height, Vec3::Y)] {
-        let centre = m.positions.len() as u32;
-        m.positions.push(Vec3::new(0.0, y, 0.0));
-        m.normals.push(up);
-        for (p, _) in ring(y) {
-            m.positions.push(p);
-            m.normals.push(up);
-        }
-        for s in 0..segments {
-            let (a, b) = (centre + 1 + s, centre + 1 + (s + 1) % segments);
-            let triangle = if up.y > 0.0 { [centre, a, b] } else { [centre, b, a] };
-            m.indices.extend_from_slice(&triangle);
-        }
-    }
-    m
-}
-
 /// A convex shape alone is unoccluded: nothing lies over its geometric hemisphere. Its smooth
 /// normals tilt from its facets' by at most half the angle between facets, α, which puts a
 /// share (α − sin α cos α)/π of a cosine-weighted hemisphere below the facet, into the shape
@@ -159,7 +122,7 @@ fn smooth_cylinder(radius: f32, height: f32, segments: u32) -> vsao::Mesh {
 /// grazing angle.
 #[test]
 fn silhouettes_of_smooth_convex_shapes_are_not_dark() {
-    let shapes = [("sphere", shapes::uv_sphere(Vec3::new(0.0, 0.5, 0.0), 0.5, 16, 8)), ("cylinder", smooth_cylinder(0.4, 1.0, 16))];
+    let shapes = [("sphere", shapes::uv_sphere(Vec3::new(0.0, 0.5, 0.0), 0.5, 16, 8)), ("cylinder", common::smooth_cylinder(0.4, 1.0, 16))];
     for (name, mesh) in shapes {
         let rs = RayScene::new(&mesh).unwrap();
         for eye in [Vec3::new(0.0, 0.5, 3.0), Vec3::new(0.3, 2.8, 1.2)] {

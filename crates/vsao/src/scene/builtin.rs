@@ -170,7 +170,11 @@ fn open_box_scene() -> (Mesh, Option<Camera>) {
     // Four walls standing on the floor, which is the box's bottom: a bottom face of its own would
     // lie on the floor's plane, and two coincident surfaces seen through the open top would each
     // occlude the other's every ray.
-    m.append(&shapes::cuboid_without_faces(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.2, 1.0), &[shapes::Face::Top, shapes::Face::Bottom]));
+    m.append(&shapes::cuboid_without_faces(
+        Vec3::new(-1.0, 0.0, -1.0),
+        Vec3::new(1.0, 1.2, 1.0),
+        &[shapes::Face::Top, shapes::Face::Bottom],
+    ));
     let camera =
         Camera { eye: Vec3::new(1.5, 4.5, 4.0), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
     (m, Some(camera))

@@ -86,3 +86,40 @@ pub fn wall_floor_means_within(r: &mut Renderer, settings: &Settings, method: Me
         })
         .collect()
 }
+
+/// A smooth-shaded cylinder (its side's normals radial, one vertex ring a cap) of `segments`
+/// sides, along +y, capped flat.
+pub fn smooth_cylinder(radius: f32, height: f32, segments: u32) -> vsao::Mesh {
+    let mut m = vsao::Mesh::default();
+    let ring = |y: f32| {
+        (0..segments).map(move |s| {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            (Vec3::new(radius * phi.cos(), y, -radius * phi.sin()), Vec3::new(phi.cos(), 0.0, -phi.sin()))
+        })
+    };
+    // The side: two rings with radial normals.
+    for (p, n) in ring(0.0).chain(ring(height)) {
+        m.positions.push(p);
+        m.normals.push(n);
+    }
+    for s in 0..segments {
+        let (a, b, c, d) = (s, (s + 1) % segments, segments + s, segments + (s + 1) % segments);
+        m.indices.extend_from_slice(&[a, b, d, a, d, c]);
+    }
+    // The caps: two more rings with flat normals, fanned around their centres.
+    for (y, up) in [(0.0, -Vec3::Y), (height, Vec3::Y)] {
+        let centre = m.positions.len() as u32;
+        m.positions.push(Vec3::new(0.0, y, 0.0));
+        m.normals.push(up);
+        for (p, _) in ring(y) {
+            m.positions.push(p);
+            m.normals.push(up);
+        }
+        for s in 0..segments {
+            let (a, b) = (centre + 1 + s, centre + 1 + (s + 1) % segments);
+            let triangle = if up.y > 0.0 { [centre, a, b] } else { [centre, b, a] };
+            m.indices.extend_from_slice(&triangle);
+        }
+    }
+    m
+}
