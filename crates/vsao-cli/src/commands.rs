@@ -290,7 +290,7 @@ fn scene_info(spec: &str) -> Result<()> {
         c.sheets()
     );
     println!(
-        "parity layers: {}{} (components whose bounding boxes overlap go in different layers, united; nearly closed ones in layers of their own)",
+        "parity layers: {}{} (components that may overlap go in different layers, united; nearly closed ones in layers of their own)",
         draws.plan.layers.len(),
         if draws.plan.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
     );

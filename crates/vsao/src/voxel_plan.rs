@@ -18,7 +18,8 @@ use crate::scene::{Component, ComponentCounts, ComponentKind, Mesh};
 /// layer of their kind, where overlaps cancel as in plain parity; [`VoxelPlan::capped`] says so.
 pub const MAX_UNION_LAYERS: usize = 8;
 
-/// One parity layer: components whose bounding boxes are pairwise disjoint, voxelized together.
+/// One parity layer: components that cannot share volume (`solids_may_overlap`: pairwise
+/// disjoint bounding boxes, or one clear of and outside the other), voxelized together.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layer {
     /// Its range in [`VoxelDraws::indices`].
@@ -73,7 +74,10 @@ impl VoxelDraws {
         let mut capped = false;
         for (kind, clip) in [(ComponentKind::Closed, false), (ComponentKind::NearlyClosed, true)] {
             let group = of_kind(kind);
-            let (layer_of, over) = union_layers(&group.iter().map(|c| c.bounds).collect::<Vec<_>>());
+            let boxes: Vec<Bounds> = group.iter().map(|c| c.bounds).collect();
+            // Inside and outside are defined for watertight components only.
+            let (layer_of, over) =
+                union_layers(&boxes, |i, j| kind != ComponentKind::Closed || solids_may_overlap(mesh, group[i], group[j]));
             capped |= over;
             for l in 0..layer_of.iter().map(|&l| l + 1).max().unwrap_or(0) {
                 let start = indices.len() as u32;
@@ -113,11 +117,68 @@ impl VoxelPlan {
     }
 }
 
-/// Greedy colouring of boxes so that no two boxes of one colour overlap (touching counts as
-/// overlapping), by a sweep along x: each box takes the lowest colour not used by an earlier box
-/// it overlaps. Returns each box's colour and whether any needed more than
-/// [`MAX_UNION_LAYERS`] (those take the last).
-fn union_layers(boxes: &[Bounds]) -> (Vec<usize>, bool) {
+/// Most triangles two components may have together for [`solids_may_overlap`] to look at them;
+/// beyond it, overlapping bounding boxes are taken for overlapping solids.
+const OVERLAP_TEST_TRIANGLES: usize = 1 << 20;
+
+/// Whether two solids whose bounding boxes overlap may share volume. They do not when one's
+/// surface stays clear of the other's bounding box and a point of the other lies outside it: the
+/// other's box, which no surface of the first crosses, is then outside the first solid whole. So
+/// a sphere resting on a floor that is one solid with the walls around it (whose box holds the
+/// whole scene) shares a parity layer with them. Touching counts as overlapping, as in
+/// [`union_layers`]; components too large to test are taken to overlap.
+fn solids_may_overlap(mesh: &Mesh, a: &Component, b: &Component) -> bool {
+    if a.triangles.len() + b.triangles.len() > OVERLAP_TEST_TRIANGLES {
+        return true;
+    }
+    let clear_of = |c: &Component, other: &Component| {
+        let surface_clear = c.triangles.iter().all(|&t| {
+            let [p, q, r] = mesh.triangle(t as usize);
+            let (lo, hi) = (p.min(q).min(r), p.max(q).max(r));
+            !(lo.cmple(other.bounds.max).all() && other.bounds.min.cmple(hi).all())
+        });
+        let probe = mesh.triangle(other.triangles[0] as usize)[0];
+        surface_clear && point_is_outside(mesh, c, probe)
+    };
+    !(clear_of(a, b) || clear_of(b, a))
+}
+
+/// Whether `p` lies outside the watertight component `c`, by the parity of a ray's crossings of its
+/// surface. The ray's direction has no simple ratio to the axes, so that it meets edges and
+/// vertices of axis-aligned meshes only by accident; a crossing within 1e-5 of a triangle's edge
+/// (in barycentric terms) answers "not known to be outside".
+fn point_is_outside(mesh: &Mesh, c: &Component, p: glam::Vec3) -> bool {
+    let dir = glam::Vec3::new(0.5773, 0.6213, 0.5301).normalize();
+    let mut crossings = 0u32;
+    for &t in &c.triangles {
+        let [a, b, q] = mesh.triangle(t as usize);
+        let (e1, e2) = (b - a, q - a);
+        let h = dir.cross(e2);
+        let det = e1.dot(h);
+        if det.abs() < 1e-12 {
+            continue;
+        }
+        let s = p - a;
+        let u = s.dot(h) / det;
+        let qv = s.cross(e1);
+        let v = dir.dot(qv) / det;
+        let dist = e2.dot(qv) / det;
+        if u < -1e-5 || v < -1e-5 || u + v > 1.0 + 1e-5 || dist <= 0.0 {
+            continue;
+        }
+        if u < 1e-5 || v < 1e-5 || u + v > 1.0 - 1e-5 {
+            return false;
+        }
+        crossings += 1;
+    }
+    crossings % 2 == 0
+}
+
+/// Greedy colouring of boxes so that no two of one colour overlap (touching counts as
+/// overlapping) unless `may_overlap` says their solids cannot, by a sweep along x: each box
+/// takes the lowest colour not used by an earlier box it overlaps. Returns each box's colour and
+/// whether any needed more than [`MAX_UNION_LAYERS`] (those take the last).
+fn union_layers(boxes: &[Bounds], may_overlap: impl Fn(usize, usize) -> bool) -> (Vec<usize>, bool) {
     let mut order: Vec<usize> = (0..boxes.len()).collect();
     order.sort_by(|&a, &b| boxes[a].min.x.total_cmp(&boxes[b].min.x));
     let mut colour = vec![0usize; boxes.len()];
@@ -129,7 +190,7 @@ fn union_layers(boxes: &[Bounds]) -> (Vec<usize>, bool) {
         let mut used = [false; MAX_UNION_LAYERS];
         for &j in &active {
             let o = boxes[j];
-            if o.min.cmple(b.max).all() && b.min.cmple(o.max).all() {
+            if o.min.cmple(b.max).all() && b.min.cmple(o.max).all() && may_overlap(i, j) {
                 used[colour[j]] = true;
             }
         }
@@ -143,4 +204,45 @@ fn union_layers(boxes: &[Bounds]) -> (Vec<usize>, bool) {
         active.push(i);
     }
     (colour, capped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::shapes;
+    use glam::Vec3;
+
+    fn layers_of(mesh: &Mesh) -> usize {
+        VoxelDraws::plan(mesh).plan.layers.len()
+    }
+
+    /// Solids inside another's bounding box but outside the solid share its layer; solids that
+    /// interpenetrate, touch, or lie inside another do not.
+    #[test]
+    fn layers_part_only_solids_that_may_overlap() {
+        // A floor and a wall as one solid, a sphere on the floor in the corner they make.
+        let mut m = shapes::box_union(&[
+            (Vec3::new(-2.0, -0.2, -2.0), Vec3::new(2.0, 0.0, 2.0)),
+            (Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 2.0, -1.8)),
+        ]);
+        m.append(&shapes::uv_sphere(Vec3::new(0.0, 0.51, 0.0), 0.5, 16, 8));
+        assert_eq!(layers_of(&m), 1, "a sphere clear of the floor and the wall");
+        // The same sphere sunk into the floor.
+        let mut sunk = shapes::box_union(&[
+            (Vec3::new(-2.0, -0.2, -2.0), Vec3::new(2.0, 0.0, 2.0)),
+            (Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 2.0, -1.8)),
+        ]);
+        sunk.append(&shapes::uv_sphere(Vec3::new(0.0, 0.3, 0.0), 0.5, 16, 8));
+        assert_eq!(layers_of(&sunk), 2, "a sphere through the floor");
+        // A box standing on a slab: their faces touch.
+        let mut touching = shapes::cuboid(Vec3::new(-2.0, -0.2, -2.0), Vec3::new(2.0, 0.0, 2.0));
+        touching.append(&shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5)));
+        assert_eq!(layers_of(&touching), 2, "touching solids");
+        // A small box wholly inside a big one: no surface meets, but the small one is inside.
+        let mut inside = shapes::cuboid(Vec3::splat(-2.0), Vec3::splat(2.0));
+        inside.append(&shapes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5)));
+        assert_eq!(layers_of(&inside), 2, "a solid inside another");
+        // The default scene's sphere and torus rest on its floor solid: one layer.
+        assert_eq!(layers_of(&crate::scene::builtin("default").unwrap().mesh), 1);
+    }
 }

@@ -138,9 +138,7 @@ fn robust_voxelization_matches_its_cpu_model() {
     assert!(plans.iter().any(|p| !p.plan.shell.is_empty()), "no sheets");
 }
 
-/// The regression for closed scenes: their plan is parity layers of closed solids with no shells,
-/// one layer unless a solid lies inside another's bounding box (the default scene's sphere and
-/// torus stand within the box of its floor, walls and crate, which are one solid), and the GPU
+/// The regression for closed scenes: their plan is one parity layer with no shells, and the GPU
 /// grid is plain parity's (the CPU model of the paper's voxelization) bit for bit.
 #[test]
 fn closed_scenes_voxelize_by_plain_parity_bit_for_bit() {
@@ -148,9 +146,8 @@ fn closed_scenes_voxelize_by_plain_parity_bit_for_bit() {
     for name in vsao::scene::CLOSED_SCENES {
         let scene = builtin(name).unwrap();
         let plan = VoxelDraws::plan(&scene.mesh).plan;
-        let layers = if *name == "default" { 2 } else { 1 };
-        assert_eq!(plan.layers.len(), layers, "{name}: closed solids apart, by their bounding boxes, are one layer");
-        assert!(plan.layers.iter().all(|l| !l.clip) && plan.shell.is_empty(), "{name}");
+        assert_eq!(plan.layers.len(), 1, "{name}: closed, apart solids are one layer");
+        assert!(!plan.layers[0].clip && plan.shell.is_empty(), "{name}");
         assert_eq!(plan.counts.open, 0, "{name}");
         let view = small_view(&scene, 80, 64);
         let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();

@@ -33,7 +33,7 @@ const GAP: f32 = 0.01;
 /// - `wall`: a floor slab and a tall wall, the closed-form test case;
 /// - `plane`: a floor slab alone;
 /// - `fins`: a block on a floor with a dozen thin fins on top, their gaps from 1/75 to 1/10 of
-///   the fins' height ([`FIN_GAPS`]): thin gaps a coarse texel spans, and whose faces see little
+///   the fins' height (`FIN_GAPS`): thin gaps a coarse texel spans, and whose faces see little
 ///   of the sky;
 /// - `room`: a long interior of single-sided planes (floor, three walls, ceiling, each facing in;
 ///   the end behind the camera open), 26 long, a

@@ -62,9 +62,11 @@
 //! treats each by its kind ([`ComponentKind`]):
 //!
 //! - **Closed** (every edge shared by two triangles of opposite winding): parity, as above.
-//!   Closed components whose bounding boxes are pairwise disjoint share a *parity layer*; those
-//!   whose boxes overlap go in different layers ([`MAX_UNION_LAYERS`] at most, by a greedy
-//!   colouring). Each layer is voxelized on its own and the layers are united by OR, so solids
+//!   Closed components that cannot share volume share a *parity layer*: their bounding boxes are
+//!   disjoint, or one's surface stays clear of the other's box and the other lies outside it (a
+//!   sphere resting on a floor that is one solid with the walls whose box holds it). Those that
+//!   may overlap, touching included, go in different layers ([`MAX_UNION_LAYERS`] at most, by a
+//!   greedy colouring). Each layer is voxelized on its own and the layers are united by OR, so solids
 //!   that interpenetrate give their union, not their XOR. A scene of closed, apart meshes is one
 //!   layer: the paper's parity voxelization, bit for bit.
 //! - **Nearly closed** (at most [`NEARLY_CLOSED_FRACTION`] of the edges on a boundary: a scan with
