@@ -186,15 +186,13 @@ fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
     let blend = vsao::settings::DEFAULT_COARSE_BLEND;
     let (layout, t) = run(r, &scene.mesh, &view, &Settings { coarse_blend: blend, ..s });
     let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
-    let tan = view.tan_half_fov();
     // The representative pixel of texel (x, y) of level l (common.wgsl): view-space position and
     // normal, or None on background.
     let sample = |x: u32, y: u32, l: u32| {
         let half = (1u32 << l) >> 1;
-        let (px, py) = ((x * (1 << l) + half).min(95), (y * (1 << l) + half).min(79));
+        let (px, py) = ((x * (1 << l) + half).min(view.width - 1), (y * (1 << l) + half).min(view.height - 1));
         let d = depth.at(px, py);
-        let ndc = (2.0 * (px as f32 + 0.5) / 96.0 - 1.0, 1.0 - 2.0 * (py as f32 + 0.5) / 80.0);
-        (d > 0.0).then(|| (Vec3::new(ndc.0 * tan.x, ndc.1 * tan.y, -1.0) * d, normals[(py * 96 + px) as usize].normalize()))
+        (d > 0.0).then(|| (view.position_vs(px, py, d), normals[(py * view.width + px) as usize].normalize()))
     };
     // With surface_aware, parents off this texel's tangent plane by more than 5% of its depth, or
     // with normals more than acos 0.9 apart, count 1e-4 of their bilinear weight (multires.wgsl,

@@ -124,7 +124,7 @@ fn wall_scene() -> (Mesh, Option<Camera>) {
 fn table(m: &mut Mesh, center: Vec3, size: Vec3, height: f32) {
     let (hx, hz, top) = (size.x / 2.0, size.z / 2.0, 0.04);
     let c = Vec3::new(center.x, center.y + height, center.z);
-    m.append(&shapes::cuboid_without(c - Vec3::new(hx, top, hz), c + Vec3::new(hx, 0.0, hz), shapes::Face::Bottom));
+    m.append(&shapes::cuboid_without(c - Vec3::new(hx, top, hz), c + Vec3::new(hx, 0.0, hz), &[shapes::Face::Bottom]));
     let leg = 0.05;
     for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
         let p = Vec3::new(center.x + sx * (hx - 2.0 * leg), center.y, center.z + sz * (hz - 2.0 * leg));
@@ -170,11 +170,7 @@ fn open_box_scene() -> (Mesh, Option<Camera>) {
     // Four walls standing on the floor, which is the box's bottom: a bottom face of its own would
     // lie on the floor's plane, and two coincident surfaces seen through the open top would each
     // occlude the other's every ray.
-    m.append(&shapes::cuboid_without_faces(
-        Vec3::new(-1.0, 0.0, -1.0),
-        Vec3::new(1.0, 1.2, 1.0),
-        &[shapes::Face::Top, shapes::Face::Bottom],
-    ));
+    m.append(&shapes::cuboid_without(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 1.2, 1.0), &[shapes::Face::Top, shapes::Face::Bottom]));
     let camera =
         Camera { eye: Vec3::new(1.5, 4.5, 4.0), target: Vec3::new(0.0, 0.3, 0.0), up: Vec3::Y, fov_y_deg: 45.0, near: 0.5, far: 30.0 };
     (m, Some(camera))
@@ -220,19 +216,14 @@ pub mod shapes {
         box_faces(min, max, &[])
     }
 
-    /// An axis-aligned box without one face: an open, single-sided shell.
-    pub fn cuboid_without(min: Vec3, max: Vec3, missing: Face) -> Mesh {
-        box_faces(min, max, &[missing])
+    /// An axis-aligned box without the `missing` faces: an open, single-sided shell.
+    pub fn cuboid_without(min: Vec3, max: Vec3, missing: &[Face]) -> Mesh {
+        box_faces(min, max, missing)
     }
 
     /// A single-sided parallelogram from `origin` along `u` and `v`, facing `u × v`.
     pub fn quad(origin: Vec3, u: Vec3, v: Vec3) -> Mesh {
         with_normals(vec![origin, origin + u, origin + u + v, origin + v], vec![0, 1, 2, 0, 2, 3])
-    }
-
-    /// An axis-aligned box without some of its faces.
-    pub fn cuboid_without_faces(min: Vec3, max: Vec3, missing: &[Face]) -> Mesh {
-        box_faces(min, max, missing)
     }
 
     fn box_faces(min: Vec3, max: Vec3, missing: &[Face]) -> Mesh {
