@@ -135,6 +135,16 @@ pub struct AoArgs {
     /// the radius's reach from the nearest geometry, 10% to 35%, narrowed to what the adapter holds.
     #[arg(long)]
     pub guard_band: Option<String>,
+    /// For vsao with the exact traversal: continue each direction that leaves the screen's voxels
+    /// (out of the frustum, past the far bin, towards the camera) in a world-space occupancy grid
+    /// of the whole scene, so that occluders out of view occlude (on, the default but in --preset
+    /// paper), or count it open (off).
+    #[arg(long, value_parser = parse_on_off)]
+    pub world_grid: Option<bool>,
+    /// The world grid's voxel edge in scene units, or `auto` (the default): a power of two near
+    /// R/64, within 32 MiB.
+    #[arg(long)]
+    pub world_voxel: Option<String>,
     /// How thick a surface is taken to be, in scene units along the view axis (> 0). vsao: the
     /// solid shell voxelized behind each surface of a sheet (an open mesh that bounds no volume: a
     /// plane, a lidless box). vbao: how far behind each depth sample occludes (default R/4).
@@ -331,4 +341,13 @@ fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
         return Err(format!("'{s}' has a non-finite component"));
     }
     Ok(v)
+}
+
+/// `on` or `off` (also `true` or `false`).
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" | "true" => Ok(true),
+        "off" | "false" => Ok(false),
+        _ => Err(format!("{s}: expected on or off")),
+    }
 }

@@ -153,6 +153,15 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(t) = args.thickness {
         s.thickness = Some(t);
     }
+    if let Some(w) = args.world_grid {
+        s.world_grid = w;
+    }
+    if let Some(v) = &args.world_voxel {
+        s.world_voxel = match v.as_str() {
+            "auto" => None,
+            v => Some(v.parse().map_err(|_| Error::Setting(format!("--world-voxel {v}: expected a size in scene units or auto")))?),
+        };
+    }
     if let Some(e) = args.estimator {
         s.estimator = e;
     }
@@ -353,9 +362,15 @@ fn info() -> Result<()> {
     println!("max storage binding: {} MiB", l.max_storage_buffer_binding_size >> 20);
     println!("max buffer size:     {} MiB", l.max_buffer_size >> 20);
     println!(
-        "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
+        "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid, the world grid and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
         l.max_storage_buffers_per_shader_stage,
         vsao::render::REQUIRED_STORAGE_BUFFERS
+    );
+    println!(
+        "world grid:          up to {} MiB, {} voxels a side; by default a voxel of the power of two at most R/{} (a scene's grid, its memory and build time: `vsao render --stats`)",
+        vsao::world_grid::MAX_WORLD_GRID_BYTES >> 20,
+        vsao::world_grid::MAX_WORLD_GRID_SIDE,
+        vsao::world_grid::VOXELS_PER_RADIUS
     );
     Ok(())
 }
@@ -401,7 +416,7 @@ fn render(a: RenderArgs) -> Result<()> {
         write_debug(&r, dir, slice, method)?;
     }
     eprintln!(
-        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}, guard band {:.0}%: mean visibility {:.4} -> {}",
+        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}, guard band {:.0}%{}: mean visibility {:.4} -> {}",
         method.name(),
         loaded.view.width,
         loaded.view.height,
@@ -410,6 +425,15 @@ fn render(a: RenderArgs) -> Result<()> {
         settings.traversal_label(),
         settings.radius,
         stats.guard_band * 100.0,
+        stats.world_grid.as_ref().map_or(String::new(), |w| format!(
+            ", world grid {}×{}×{} of {} ({:.1} MiB, built in {:.0} ms)",
+            w.dims[0],
+            w.dims[1],
+            w.dims[2],
+            w.voxel,
+            w.bytes as f64 / (1 << 20) as f64,
+            w.build_ms
+        )),
         ao.mean_covered().unwrap_or(f64::NAN),
         a.output.display()
     );
@@ -445,6 +469,14 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
         "curvature_threshold": s.curvature_threshold,
         "depth_threshold": s.depth_threshold,
         "surface_aware": s.surface_aware,
+        "world_grid": stats.world_grid.as_ref().map(|w| json!({
+            "dims": w.dims,
+            "voxel": w.voxel,
+            "bytes": w.bytes,
+            "triangles": w.triangles,
+            "build_ms": w.build_ms,
+            "skipped_draws": w.skipped_draws,
+        })),
         "depth_range": {
             "mode": stats.depth_range.name(),
             "near": stats.range.near,
@@ -622,17 +654,22 @@ fn bench(a: BenchArgs) -> Result<()> {
         None
     };
     let frames = vsao::bench::Frames { warmup: WARMUP_FRAMES, frames: a.frames };
+    // The world grid's build, timed on its own (frames reuse it).
+    let uses_grid =
+        matches!(method, Method::Vsao | Method::VsaoFull) && base.world_grid && base.traversal == vsao::settings::Traversal::Exact;
+    let world_grid = if uses_grid { Some(r.update_world_grid(&geometry, &base)?) } else { None };
     let mut report = BenchReport {
         adapter: r.context().adapter_label(),
         scene: loaded.scene.name.clone(),
         triangles: loaded.scene.mesh.triangle_count(),
         method,
         base,
-        band: r.guard_band(view, &geometry.bounds, &base),
+        band: r.guard_band_for(view, &geometry.bounds, &base, method),
         frames: a.frames,
         runs: Vec::new(),
         gtao: Vec::new(),
         reference,
+        world_grid,
     };
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
@@ -678,6 +715,7 @@ struct BenchReport {
     runs: Vec<(vsao::bench::BenchRun, Option<f64>)>,
     gtao: Vec<(vsao::bench::BenchRun, vsao::bench::Spread)>,
     reference: Option<vsao::bench::ReferenceTiming>,
+    world_grid: Option<vsao::world_grid::WorldGridStats>,
 }
 
 impl BenchReport {
@@ -701,6 +739,19 @@ impl BenchReport {
             self.method.name(), self.scene, self.triangles, view.width, view.height, base.samples, base.traversal_label(), base.denoise,
             base.radius, self.band * 100.0, base.voxelizer.name(), base.estimator.name(), self.frames
         );
+        if let Some(w) = &self.world_grid {
+            let _ = writeln!(
+                t,
+                "world grid: {}x{}x{} voxels of {}, {:.2} MiB, built in {:.1} ms ({} triangles; once, not per frame)",
+                w.dims[0],
+                w.dims[1],
+                w.dims[2],
+                w.voxel,
+                w.bytes as f64 / (1 << 20) as f64,
+                w.build_ms,
+                w.triangles
+            );
+        }
         let cell = |s: vsao::bench::Spread| format!("{:.2} [{:.2}-{:.2}]", s.median, s.min, s.max);
         Self::row(&mut t, "stage", runs.iter().map(|(run, _)| format!("{} bins", run.settings.bins)));
         for st in Stage::ALL {
@@ -765,6 +816,9 @@ impl BenchReport {
                            "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise,
                            "guard_band": self.band, "radius": base.radius, "voxelizer": base.voxelizer.name(),
                            "frames": self.frames, "runs": runs});
+        if let Some(w) = &self.world_grid {
+            j["world_grid"] = json!({"dims": w.dims, "voxel": w.voxel, "bytes": w.bytes, "triangles": w.triangles, "build_ms": w.build_ms});
+        }
         if let Some(rt) = &self.reference {
             j["reference_ms"] = json!(rt.total_ms());
             j["reference_spp"] = json!(base.samples);

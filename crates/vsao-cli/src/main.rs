@@ -68,6 +68,8 @@ fn flag(param: vsao::error::Param) -> &'static str {
         Param::Method => "--method",
         Param::Estimator => "--estimator",
         Param::Voxelizer => "--voxelizer",
+        Param::WorldGrid => "--world-grid",
+        Param::WorldVoxel => "--world-voxel",
         Param::Size => "--size",
         Param::Eye => "--eye",
         Param::Target => "--target",

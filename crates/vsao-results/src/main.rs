@@ -238,7 +238,7 @@ impl Run {
         self.two_radii(&scenes, &main)?;
         eprintln!("vsao-results: real and open geometry");
         let mut open: Vec<Staged> = Vec::new();
-        for name in ["room", "open-box", "overlap", "flipped-floor"] {
+        for name in ["room", "cellar", "open-box", "overlap", "flipped-floor"] {
             open.push(self.stage_builtin(name)?);
         }
         let mut open_scenes: Vec<&Staged> = open.iter().collect();
@@ -534,6 +534,7 @@ impl Run {
         let size = self.plan.quality_size;
         let spp = self.plan.reference_spp;
         let mut rows = Vec::new();
+        let mut grids = Vec::new();
         let mut figure = Vec::new();
         for (k, s) in scenes.iter().enumerate() {
             for fraction in RADII {
@@ -544,6 +545,7 @@ impl Run {
                     Row::Vsao,
                     Row::VsaoFull,
                     Row::VsaoBilinear,
+                    Row::VsaoNoWorldGrid,
                     Row::VsaoNoDenoise,
                     Row::VsaoPaper,
                     Row::Ssao,
@@ -565,6 +567,8 @@ impl Run {
                 if k == 0 && fraction == RADII[1] {
                     figure.insert(0, (None, reference.clone()));
                 }
+                // The world grid the defaults use here, built anew to time its build.
+                grids.push((s.name.clone(), fraction, self.r.update_world_grid(&s.geometry, &base)?));
                 rows.push((s.name.clone(), fraction, per));
             }
         }
@@ -594,6 +598,7 @@ impl Run {
             cost.push((name.to_string(), run, Some(ratio)));
         }
         report::two_radii(self, size, spp, &rows, main, table_size, &cost);
+        report::world_grids(self, &grids);
         Ok(())
     }
 
@@ -726,6 +731,8 @@ pub(crate) enum Row {
     /// The defaults with the paper's multiresolution: no refinement at normal edges, bilinear
     /// upsampling (`surface_aware` off).
     VsaoBilinear,
+    /// The defaults without the world grid, with the guard band's rule instead.
+    VsaoNoWorldGrid,
     /// The defaults on the paper's parity voxelization of every triangle.
     VsaoPlainParity,
     Ssao,
@@ -744,6 +751,7 @@ impl Row {
             Row::VsaoNoDenoise => "vsao, --denoise 0",
             Row::VsaoPaper => "vsao, --preset paper",
             Row::VsaoBilinear => "vsao, --surface-aware false",
+            Row::VsaoNoWorldGrid => "vsao, --world-grid off",
             Row::VsaoPlainParity => "vsao, plain parity",
             Row::Ssao => "ssao",
             Row::Gtao => "gtao",
@@ -755,7 +763,9 @@ impl Row {
 
     fn method(self) -> Method {
         match self {
-            Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper | Row::VsaoBilinear | Row::VsaoPlainParity => Method::Vsao,
+            Row::Vsao | Row::VsaoNoDenoise | Row::VsaoPaper | Row::VsaoBilinear | Row::VsaoNoWorldGrid | Row::VsaoPlainParity => {
+                Method::Vsao
+            }
             Row::VsaoFull => Method::VsaoFull,
             Row::Ssao => Method::Ssao,
             Row::Gtao | Row::GtaoExact => Method::Gtao,
@@ -769,6 +779,7 @@ impl Row {
         match self {
             Row::VsaoNoDenoise => Settings { denoise: 0, ..base },
             Row::VsaoBilinear => Settings { surface_aware: false, ..base },
+            Row::VsaoNoWorldGrid => Settings { world_grid: false, ..base },
             Row::VsaoPaper => Settings { radius: base.radius, ..Settings::paper() },
             Row::GtaoExact => Settings { gtao: gtao_constants(true), ..base },
             _ => base,

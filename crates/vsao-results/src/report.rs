@@ -493,14 +493,14 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
         md,
         "{size}×{size}, against a {spp}-spp reference. At 8% AO is faint and most pixels are nearly white; at 25% it is \
          strong, and errors that the small radius hides show. `vsao` and `vsao-full` at the defaults (exact traversal, \
-         12 directions, binary visibility, 2 denoise passes, {guard}); `--surface-aware false` the same with the \
-         paper's multiresolution (no refinement at normal edges, bilinear upsampling); `--denoise 0` the same without \
-         the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area estimator and no guard band; ssao, \
-         gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no radius multiplier, falloff or power, \
-         at the same 3 × 3 samples), vbao (4 × 4, thickness R/4) and vbao-2layer (the same over a second depth layer, \
-         the nearest surface R/4 behind the first) on the same G-buffer, radius, denoiser and guard band. Bias is \
-         mean(method − reference): positive is too light.\n",
-        guard = guard_band_label(vsao::Settings::default().guard_band)
+         12 directions, binary visibility, 2 denoise passes, the world grid and no guard band); `--surface-aware \
+         false` the same with the paper's multiresolution (no refinement at normal edges, bilinear upsampling); \
+         `--world-grid off` the same without the world grid, with the guard band's rule (10–35%) instead; \
+         `--denoise 0` the same without the denoiser; `--preset paper` the paper's 36 × 2 point steps with the area \
+         estimator and no guard band; ssao, gtao (XeGTAO's tuned defaults; `gtao, exact` its horizon integral with no \
+         radius multiplier, falloff or power, at the same 3 × 3 samples), vbao (4 × 4, thickness R/4) and vbao-2layer \
+         (the same over a second depth layer, the nearest surface R/4 behind the first) at the same radius and \
+         denoiser, with the guard band's rule. Bias is mean(method − reference): positive is too light.\n"
     );
     let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|---|");
     let mut data = Vec::new();
@@ -568,6 +568,42 @@ pub fn two_radii(run: &mut Run, size: u32, spp: u32, rows: &[RadiusRow], main: &
     }
     let _ = writeln!(md);
     run.data.insert("two_radii".into(), json!({"size": size, "reference_spp": spp, "rows": data, "cost": cost_json}));
+}
+
+/// The world grids of the two-radii section's scenes: size, memory and build time.
+pub fn world_grids(run: &mut Run, grids: &[(String, f32, vsao::world_grid::WorldGridStats)]) {
+    let md = &mut run.md;
+    let _ = writeln!(
+        md,
+        "### The world grid
+"
+    );
+    let _ = writeln!(
+        md,
+        "The grid the defaults build for each scene and radius (docs/world-grid.md): one bit a voxel, the voxel the \
+         power of two at most R/64 within 32 MiB; built once per geometry and voxel size, not per frame. Build time \
+         from recording to the end of the wait, on this machine.\n"
+    );
+    let _ = writeln!(md, "| scene | radius | voxels | voxel | MiB | triangles | build ms |\n|---|---|---|---|---|---|---|");
+    let mut data = Vec::new();
+    for (scene, fraction, w) in grids {
+        let _ = writeln!(
+            md,
+            "| {scene} | {:.0}% | {}×{}×{} | {} | {:.2} | {} | {:.1} |",
+            fraction * 100.0,
+            w.dims[0],
+            w.dims[1],
+            w.dims[2],
+            w.voxel,
+            w.bytes as f64 / (1 << 20) as f64,
+            w.triangles,
+            w.build_ms
+        );
+        data.push(json!({"scene": scene, "radius_fraction": fraction, "dims": w.dims, "voxel": w.voxel, "bytes": w.bytes,
+                         "triangles": w.triangles, "build_ms": w.build_ms}));
+    }
+    let _ = writeln!(md);
+    run.data.insert("world_grids".into(), json!(data));
 }
 
 /// One scene at one radius of the open-geometry section: per method, its metrics and frame ms.

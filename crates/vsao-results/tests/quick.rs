@@ -44,6 +44,7 @@ fn quick_run_writes_every_section() {
         "## Reference against VSAO",
         "## Screen-space baselines",
         "## AO at two radii",
+        "### The world grid",
         "## Real and open geometry",
         "### What the guard band and the robust voxelization cost",
         "### Depth bins on the interior",
@@ -80,12 +81,16 @@ fn quick_run_writes_every_section() {
     }
     assert_eq!(json["scaling"]["triangles"].as_array().unwrap().len(), 2, "both models are in the triangle sweep");
     assert_eq!(json["baselines"]["scenes"][0]["methods"].as_array().unwrap().len(), 7);
-    // The open scenes (four built-in, the main model) at two radii, seven methods each; the
+    // The open scenes (five built-in, the main model) at two radii, seven methods each; the
     // interior's bins at three counts and two fits.
     let open = &json["open_geometry"];
-    assert_eq!(open["rows"].as_array().unwrap().len(), 10);
+    assert_eq!(open["rows"].as_array().unwrap().len(), 12);
     assert!(open["rows"].as_array().unwrap().iter().all(|r| r["methods"].as_array().unwrap().len() == 7));
     assert_eq!(open["bins"].as_array().unwrap().len(), 6);
+    // A world grid for each scene of the two radii at each radius, with its memory and build.
+    let grids = json["world_grids"].as_array().unwrap();
+    assert_eq!(grids.len(), json["two_radii"]["rows"].as_array().unwrap().len());
+    assert!(grids.iter().all(|g| g["bytes"].as_u64().unwrap() > 0 && g["build_ms"].as_f64().unwrap() > 0.0));
 }
 
 #[test]

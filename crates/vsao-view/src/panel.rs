@@ -315,9 +315,21 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
     ui.add_enabled(multires, egui::Slider::new(&mut s.depth_threshold, 0.0..=1.0).text("depth threshold"));
     ui.add_enabled(multires, egui::Checkbox::new(&mut s.surface_aware, "keep to surfaces (normal edges, bilateral upsampling)"));
     ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
+    let exact = knobs.sides.iter().any(|t| t.method.uses_voxels() && t.traversal == Traversal::Exact);
+    ui.add_enabled(exact, egui::Checkbox::new(&mut s.world_grid, "world grid (occluders out of view)"));
+    ui.horizontal(|ui| {
+        let mut auto = s.world_voxel.is_none();
+        if ui.add_enabled(exact && s.world_grid, egui::Checkbox::new(&mut auto, "world voxel from the radius")).changed() {
+            s.world_voxel = if auto { None } else { Some(s.radius / vsao::world_grid::VOXELS_PER_RADIUS) };
+        }
+    });
+    if let Some(v) = &mut s.world_voxel {
+        let lo = s.radius * vsao::world_grid::MIN_VOXEL_FRACTION_OF_RADIUS;
+        ui.add_enabled(exact && s.world_grid, egui::Slider::new(v, lo..=0.05 * d).logarithmic(true).text("world voxel"));
+    }
     ui.horizontal(|ui| {
         let mut auto = s.guard_band.is_none();
-        if ui.checkbox(&mut auto, "guard band from the radius").changed() {
+        if ui.checkbox(&mut auto, "guard band by the rule (none with the world grid)").changed() {
             s.guard_band = if auto { None } else { Some(vsao::settings::AUTO_GUARD_BAND_MIN) };
         }
     });

@@ -155,10 +155,14 @@ pub fn time_frames(r: &mut Renderer, frame: &FrameInput, n: Frames) -> Result<Be
 
 /// `frame`'s method against `baseline` on the same view and settings, their frames interleaved
 /// (one of each in turn, after `n.warmup` of each), so that both meet the same machine: on a CPU
-/// adapter a machine's load drifts over seconds. Returns both runs and the median of the frame
-/// pairs' wall-clock ratios, method over baseline.
+/// adapter a machine's load drifts over seconds. The baseline takes the guard band `frame`
+/// takes, so that both draw the same G-buffer (a baseline's own rule may give it a wider band
+/// than a frame with the world grid). Returns both runs and the median of the frame pairs'
+/// wall-clock ratios, method over baseline.
 pub fn time_against(r: &mut Renderer, frame: &FrameInput, baseline: Method, n: Frames) -> Result<(BenchRun, BenchRun, Spread)> {
-    let base = FrameInput { method: baseline, ..*frame };
+    let band = r.guard_band_for(frame.view, &frame.geometry.bounds, frame.settings, frame.method);
+    let settings = crate::Settings { guard_band: Some(band), ..*frame.settings };
+    let base = FrameInput { method: baseline, settings: &settings, ..*frame };
     let pairs = serialized(r, n.frames, |r| {
         for _ in 0..n.warmup {
             r.render(frame)?;

@@ -44,6 +44,12 @@ pub struct FrameUniforms {
     /// never shaded: nothing shows or reads their AO.
     pub active_min: [u32; 2],
     pub active_max: [u32; 2],
+    /// World-grid coordinates (voxels from its origin) from view space, and the grid's voxels a
+    /// side; `world_dims[3]` is 1 when the traversal continues in it ([`crate::world_grid`]).
+    pub grid_from_view: [[f32; 4]; 4],
+    pub world_dims: [u32; 4],
+    /// The grid's blocks a side, and the word where their bits start.
+    pub world_blocks: [u32; 4],
 }
 
 /// Pixels around the requested image whose AO is still computed: the denoiser's passes each read
@@ -97,10 +103,23 @@ pub fn frame_uniforms(
         pyramid_offsets,
         active_min: [0, 0],
         active_max: [view.width, view.height],
+        grid_from_view: glam::Mat4::IDENTITY.to_cols_array_2d(),
+        world_dims: [0; 4],
+        world_blocks: [0; 4],
     }
 }
 
 impl FrameUniforms {
+    /// Continues the traversal in the world grid of `layout` ([`crate::world_grid`]).
+    pub fn with_world_grid(mut self, layout: &crate::world_grid::WorldGridLayout, view: &View) -> FrameUniforms {
+        let grid_from_view = layout.grid_from_world() * view.view_from_world.inverse();
+        self.grid_from_view = grid_from_view.to_cols_array_2d();
+        self.world_dims = [layout.dims[0], layout.dims[1], layout.dims[2], 1];
+        let b = layout.block_dims();
+        self.world_blocks = [b[0], b[1], b[2], layout.words() as u32];
+        self
+    }
+
     /// Computes AO only in the `width` × `height` image at (`x`, `y`) of the frame and
     /// [`ACTIVE_MARGIN`] pixels around it.
     pub fn with_active_image(mut self, x: u32, y: u32, width: u32, height: u32) -> FrameUniforms {

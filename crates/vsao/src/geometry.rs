@@ -29,7 +29,10 @@ impl VertexStream {
     }
 }
 
-/// One indexed draw of a caller's triangles (`VERTEX` and `INDEX` buffer usages).
+/// One indexed draw of a caller's triangles (`VERTEX` and `INDEX` buffer usages). The world grid
+/// ([`crate::world_grid`]) reads `positions` and `indices` as storage buffers: a draw whose
+/// buffers lack `STORAGE` usage, or exceed the device's storage binding size, is left out of it
+/// (reported in [`crate::world_grid::WorldGridStats::skipped_draws`]).
 #[derive(Clone, Debug)]
 pub struct Draw {
     /// Object-space positions.
@@ -60,6 +63,9 @@ pub struct SceneGeometry {
     pub(crate) instances: wgpu::Buffer,
     /// Where each draw's instances start in `instances`.
     pub(crate) first_instance: Vec<u32>,
+    /// The world grid built over the draws, for the settings that asked for it last
+    /// ([`crate::Renderer::update_world_grid`]).
+    pub(crate) world: std::sync::Mutex<Option<std::sync::Arc<crate::world_grid::WorldGrid>>>,
 }
 
 /// The voxelization's view of the geometry (see [`VoxelDraws`]).
@@ -104,12 +110,14 @@ impl SceneGeometry {
             ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
         };
         let (draw, voxel) = ctx.scoped("uploading the scene", || {
-            let indices = make("vsao_scene_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX);
+            // Storage too, for the world grid's build.
+            let read = wgpu::BufferUsages::STORAGE;
+            let indices = make("vsao_scene_indices", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX | read);
             let draw = Draw {
                 positions: VertexStream::packed(make(
                     "vsao_scene_positions",
                     bytemuck::cast_slice(&mesh.positions),
-                    wgpu::BufferUsages::VERTEX,
+                    wgpu::BufferUsages::VERTEX | read,
                 )),
                 normals: VertexStream::packed(make("vsao_scene_normals", bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX)),
                 indices,
@@ -187,10 +195,10 @@ impl SceneGeometry {
             ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vsao_scene_instances"),
                 contents: bytemuck::cast_slice(&words),
-                usage: wgpu::BufferUsages::VERTEX,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
             })
         })?;
-        Ok(SceneGeometry { draws, bounds, voxel, instances, first_instance })
+        Ok(SceneGeometry { draws, bounds, voxel, instances, first_instance, world: Default::default() })
     }
 
     /// Records `draw`'s instances into `pass`; its pipeline and bind groups are set.

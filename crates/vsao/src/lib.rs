@@ -76,6 +76,7 @@ pub mod testing;
 pub mod timing;
 mod voxel_plan;
 pub mod voxelize;
+pub mod world_grid;
 
 pub use camera::{Camera, View};
 pub use error::{Error, Result};
@@ -226,6 +227,10 @@ pub fn shared_wgsl() -> String {
         ("DEPTH_FIT_BLOCK", depth_fit::BLOCK),
         ("HILBERT_WIDTH", sampling::HILBERT_WIDTH),
         ("SEED_STRIDE", sampling::SEED_STRIDE),
+        ("MAX_WORLD_STEPS", world_grid::MAX_WORLD_STEPS),
+        ("SUBVOXELS", world_grid::SUBVOXELS as u32),
+        ("BUILD_CHUNK", world_grid::BUILD_CHUNK),
+        ("WORLD_BLOCK", world_grid::BLOCK),
         ("GTAO_DEFAULT_SLICES", gtao.slices),
         ("GTAO_DEFAULT_STEPS", gtao.steps),
         ("VBAO_DEFAULT_SLICES", vbao.slices),
@@ -274,6 +279,7 @@ pub fn shared_structs() -> Vec<SharedStruct> {
     use multires::LevelUniforms;
     use pyramid::LevelUniform;
     use voxelize::LayerExtent;
+    use world_grid::WorldBuildUniforms;
     vec![
         shared_struct!(FrameUniforms as Frame {
             view_from_world: "mat4x4f",
@@ -295,6 +301,9 @@ pub fn shared_structs() -> Vec<SharedStruct> {
             pyramid_offsets: "array<vec4u, 2>",
             active_min: "vec2u",
             active_max: "vec2u",
+            grid_from_view: "mat4x4f",
+            world_dims: "vec4u",
+            world_blocks: "vec4u",
         }),
         shared_struct!(LevelUniforms as Level {
             level: "u32",
@@ -318,6 +327,22 @@ pub fn shared_structs() -> Vec<SharedStruct> {
             depth_lo: "f32",
             depth_hi: "f32",
             _pad: "vec2u",
+        }),
+        shared_struct!(WorldBuildUniforms as WorldBuild {
+            origin: "vec3f",
+            steps_per_unit: "f32",
+            dims: "vec3u",
+            triangles: "u32",
+            position_offset: "u32",
+            position_stride: "u32",
+            index_u16: "u32",
+            first_index: "u32",
+            base_vertex: "i32",
+            first_instance: "u32",
+            row: "u32",
+            entries: "u32",
+            block_dims: "vec3u",
+            block_offset: "u32",
         }),
     ]
 }

@@ -17,6 +17,9 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float
 /// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
 pub const MAX_TRAVERSAL_CELLS: u32 = 512;
 
+/// A trace result's bin for a direction a world voxel blocked (`WORLD_HIT` in occlusion.wgsl).
+const WORLD_HIT: i32 = -2;
+
 /// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
 /// the occlusion, multiresolution and screen-space passes).
 pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
@@ -78,12 +81,22 @@ struct VariantPipelines {
     trace: std::sync::OnceLock<wgpu::ComputePipeline>,
 }
 
-/// What [`OcclusionPass::trace`] found for one query: the voxel `(x, y, bin)` the traversal
-/// stopped at (`None`: the direction is open), and how many cells it visited.
+/// What [`OcclusionPass::trace`] found for one query: the screen voxel `(x, y, bin)` the
+/// traversal stopped at, or the world grid's voxel (its bit index, see
+/// [`crate::world_grid::WorldGridLayout::index`]); neither: the direction is open. And how many
+/// cells and world voxels it visited.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TraceResult {
     pub hit: Option<(u32, u32, u32)>,
+    pub world_hit: Option<u32>,
     pub cells: u32,
+}
+
+impl TraceResult {
+    /// Whether the direction is blocked, by the screen's voxels or the world grid's.
+    pub fn blocked(&self) -> bool {
+        self.hit.is_some() || self.world_hit.is_some()
+    }
 }
 
 /// One query of [`OcclusionPass::trace`]: a shaded point, its normal and a direction, view space.
@@ -106,7 +119,7 @@ impl OcclusionPass {
     ) -> OcclusionPass {
         let device = &ctx.device;
         let slab_layout =
-            slab_layout(ctx, shape.slabs, true, !shape.pyramid_in_grid, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
+            slab_layout(ctx, shape.slabs, true, !shape.pyramid_in_grid, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_occlusion_shader"),
             source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(shape, SlabAccess::Read))),
@@ -238,7 +251,14 @@ impl OcclusionPass {
         ctx.scoped("tracing test segments", || ctx.queue.submit([enc.finish()]))?;
         let bytes = ctx.read_buffer(&output)?;
         let words: &[[u32; 4]] = bytemuck::cast_slice(&bytes);
-        Ok(words.iter().map(|r| TraceResult { hit: (r[2] as i32 >= 0).then_some((r[0], r[1], r[2])), cells: r[3] }).collect())
+        Ok(words
+            .iter()
+            .map(|r| TraceResult {
+                hit: (r[2] as i32 >= 0).then_some((r[0], r[1], r[2])),
+                world_hit: (r[2] as i32 == WORLD_HIT).then_some(r[0]),
+                cells: r[3],
+            })
+            .collect())
     }
 
     /// Bind group of the pass's G-buffer inputs and its output.

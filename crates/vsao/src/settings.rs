@@ -236,15 +236,25 @@ pub struct Settings {
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen
     /// still occludes; the image keeps its size. Directions that leave even the wider frustum
     /// count as open. Costs (1 + 2·band)² the pixels in the G-buffer, the voxelization and the
-    /// pyramid. `None` takes the rule of [`auto_guard_band`]: the band that holds the radius's
-    /// reach from the nearest geometry, between 10% and 35%, narrowed where the device cannot hold
-    /// the widened frame.
+    /// pyramid. `None` takes no band for a frame that continues in the world grid (vsao with
+    /// [`Settings::world_grid`] and the exact traversal), which answers for what lies off screen;
+    /// otherwise (the screen-space baselines too) the rule of
+    /// [`auto_guard_band`]: the band that holds the radius's reach from the nearest geometry,
+    /// between 10% and 35%, narrowed where the device cannot hold the widened frame.
     pub guard_band: Option<f32>,
     /// Depth, in scene units along the view axis, of the solid shell voxelized behind every
     /// surface of a sheet, an open mesh that bounds no volume (see [`crate::voxelize`]); `None`
     /// takes the default rule: 2 bins, one point step, or the surface's depth change to the next
     /// pixel, whichever is most. Closed and nearly closed meshes are voxelized solid.
     pub thickness: Option<f32>,
+    /// Continue each direction that leaves the screen's voxels before the radius (sideways out of
+    /// the guard-banded frustum, past the far bin, or in front of the near bin) in a world-space
+    /// occupancy grid of the whole scene ([`crate::world_grid`]), so that occluders out of view
+    /// occlude. Only with [`Traversal::Exact`]. The paper (`false`) counts such directions open.
+    pub world_grid: bool,
+    /// The world grid's voxel edge, scene units; `None` takes the rule of
+    /// [`crate::world_grid::WorldGridLayout::for_scene`] (R/64 to R/128, within 32 MiB).
+    pub world_voxel: Option<f32>,
     /// Weight of the coarse result blended into the marked texels of the finer level, [0, 1]
     /// (method `vsao`, §7.2; see [`DEFAULT_COARSE_BLEND`]).
     pub coarse_blend: f32,
@@ -285,6 +295,8 @@ impl Settings {
             denoise: 0,
             guard_band: Some(0.0),
             thickness: None,
+            world_grid: false,
+            world_voxel: None,
             coarse_blend: DEFAULT_COARSE_BLEND,
             gtao: GtaoConstants::default(),
             vbao: VbaoConstants::default(),
@@ -314,6 +326,7 @@ impl Settings {
             denoise: 2,
             guard_band: None,
             surface_aware: true,
+            world_grid: true,
             ..Settings::paper()
         }
     }
@@ -363,6 +376,11 @@ impl Settings {
         if let Some(t) = self.thickness {
             if !(t.is_finite() && t > 0.0) {
                 return Err(Error::invalid(Param::Thickness, format!("{t} must be a finite number > 0")));
+            }
+        }
+        if let Some(v) = self.world_voxel {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(Param::WorldVoxel, format!("{v} must be a finite number > 0")));
             }
         }
         if self.denoise > MAX_DENOISE {

@@ -59,3 +59,18 @@ pub fn trace_segments(r: &Renderer, queries: &[TraceQuery]) -> Result<Vec<TraceR
     let occlusion = &r.shared.pipelines.grid(t.shape).occlusion;
     occlusion.trace(&r.shared.ctx, &t.frame_group, &t.occlusion_voxels, r.own.variant, queries)
 }
+
+/// Builds `geometry`'s world grid for `settings` ([`Renderer::update_world_grid`]) and reads it
+/// back: its layout and its buffer's words (the voxels', then the blocks'), for checking against
+/// [`crate::world_grid::voxelize_cpu`] and [`crate::world_grid::block_bits`].
+pub fn read_world_grid(
+    r: &mut Renderer,
+    geometry: &crate::SceneGeometry,
+    settings: &crate::Settings,
+) -> Result<(crate::world_grid::WorldGridLayout, Vec<u32>)> {
+    r.update_world_grid(geometry, settings)?;
+    let grid = geometry.world.lock().unwrap_or_else(|e| e.into_inner()).clone().ok_or(Error::NoFrame)?;
+    let bytes = r.shared.ctx.read_buffer(&grid.buffer)?;
+    let words: &[u32] = bytemuck::cast_slice(&bytes);
+    Ok((grid.layout, words[..(grid.layout.words() + grid.layout.block_words()) as usize].to_vec()))
+}

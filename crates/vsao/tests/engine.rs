@@ -274,8 +274,15 @@ fn the_guard_band_occludes_but_is_not_shaded() {
     let (scene, view) = default_view(80, 60);
     let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
     let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
-    let settings =
-        Settings { radius: 3.34, guard_band: Some(0.25), denoise: vsao::settings::MAX_DENOISE, samples: 6, ..Settings::default() };
+    // Without the world grid, which would answer for the band's geometry as well.
+    let settings = Settings {
+        radius: 3.34,
+        guard_band: Some(0.25),
+        denoise: vsao::settings::MAX_DENOISE,
+        samples: 6,
+        world_grid: false,
+        ..Settings::default()
+    };
     for method in [Method::Vsao, Method::VsaoFull, Method::Gtao, Method::Vbao, Method::Vbao2Layer] {
         let mut images = Vec::new();
         let mut marked_far = Vec::new();
@@ -320,7 +327,8 @@ fn the_guard_band_occludes_but_is_not_shaded() {
 /// The guard band's rule: for a scene framed by `Camera::frame` the reach of R from the scene's
 /// centre is R·cos 20° / diagonal of the image (the bounding sphere fills the 40° field), rounded
 /// up to a step and held within the rule's bounds; where the device cannot hold the widened frame
-/// it narrows to the widest band that fits, while a band that is set is taken as set.
+/// it narrows to the widest band that fits, while a band that is set is taken as set. With the
+/// world grid, which answers for what lies off screen, the rule takes none.
 #[test]
 fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
     use vsao::settings::{AUTO_GUARD_BAND_MAX, AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_STEP};
@@ -331,7 +339,11 @@ fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
     let small = View::new(vsao::Camera::frame(&bounds, 1.0), 256, 256);
     let half_angle = (0.5 * vsao::camera::AUTO_FOV_Y_DEG).to_radians();
     for fraction in [0.02, 0.08, 0.25, 0.3, 0.6] {
-        let settings = Settings { radius: fraction * diagonal, ..Settings::default() };
+        let with_grid = Settings { radius: fraction * diagonal, ..Settings::default() };
+        assert_eq!(engine.guard_band(&small, &bounds, &with_grid), 0.0, "no band with the world grid");
+        let settings = Settings { world_grid: false, ..with_grid };
+        let gtao = engine.guard_band_for(&small, &bounds, &with_grid, vsao::Method::Gtao);
+        assert_eq!(gtao, engine.guard_band(&small, &bounds, &settings), "the baselines keep the rule's band");
         let reach = fraction * half_angle.cos();
         let expected = ((reach / AUTO_GUARD_BAND_STEP).ceil() * AUTO_GUARD_BAND_STEP).clamp(AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_MAX);
         let band = engine.guard_band(&small, &bounds, &settings);
@@ -342,7 +354,7 @@ fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
     // At 2048² with 25% of the diagonal the rule's 25% makes a 3072² frame, whose multiresolution
     // buffer is over the default 128 MiB binding: the band narrows to the widest that fits.
     let big = View::new(vsao::Camera::frame(&bounds, 1.0), 2048, 2048);
-    let settings = Settings { radius: 0.25 * diagonal, ..Settings::default() };
+    let settings = Settings { radius: 0.25 * diagonal, world_grid: false, ..Settings::default() };
     let band = engine.guard_band(&big, &bounds, &settings);
     let fits = |b: f32| {
         let (wide, _) = big.with_guard_band(b);

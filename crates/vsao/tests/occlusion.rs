@@ -305,8 +305,9 @@ fn every_grid_shape_gives_the_same_image() {
 }
 
 /// The guard band: a tall wall just beyond the image's left edge darkens the floor beside it on
-/// screen, as in the reference, which sees the whole scene; without the band those directions
-/// leave the screen and count as open. The image keeps its size and its pixels' rays.
+/// screen, as in the reference, which sees the whole scene; without the band (and without the
+/// world grid, which would hold the wall too) those directions leave the screen and count as
+/// open. The image keeps its size and its pixels' rays.
 #[test]
 fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
     let mut r = common::renderer();
@@ -324,7 +325,7 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
     let mut means = Vec::new();
     let mut depths = Vec::new();
     for guard_band in [0.0, 0.25] {
-        let s = Settings { radius, guard_band: Some(guard_band), ..Settings::default() };
+        let s = Settings { radius, guard_band: Some(guard_band), world_grid: false, ..Settings::default() };
         let ao = render(&mut r, &mesh, &view, &s);
         assert_eq!((ao.width, ao.height), (w, h), "the image keeps its size");
         let depth = r.last_frame().read_depth().unwrap();

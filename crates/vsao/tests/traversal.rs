@@ -283,7 +283,7 @@ fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
     let hits = vsao::testing::trace_segments(&r, &queries).unwrap();
     let (mut differ, mut occluded) = (0, 0);
     for (k, &i) in pixels.iter().enumerate() {
-        let blocked = hits[k * s.samples as usize..(k + 1) * s.samples as usize].iter().filter(|t| t.hit.is_some()).count();
+        let blocked = hits[k * s.samples as usize..(k + 1) * s.samples as usize].iter().filter(|t| t.blocked()).count();
         let one_by_one = 1.0 - blocked as f32 / s.samples as f32;
         occluded += (blocked > 0) as usize;
         let d = (ao.value[i] - one_by_one).abs();

@@ -174,6 +174,8 @@ pub struct FrameStats {
     /// How the geometry was voxelized: closed and open components, parity layers, and whether the
     /// layers were united (see [`crate::voxelize`]).
     pub voxels: VoxelStats,
+    /// The world grid the traversal continued in, and its build (see [`crate::world_grid`]).
+    pub world_grid: Option<crate::world_grid::WorldGridStats>,
 }
 
 /// What the voxelization did with the geometry's components.
@@ -194,11 +196,12 @@ pub struct VoxelStats {
 const MIN_BIN_NEAR: f32 = 1e-4;
 
 /// Storage buffers the multiresolution occlusion pass binds beside the grid's slabs: the column
-/// pyramid (when it has a buffer of its own), the multiresolution buffer, its lists and their
-/// lengths. It binds the most of any stage; a grid of `s` slabs needs `s` + this many.
-pub const STORAGE_BUFFERS_BESIDE_SLABS: u32 = 4;
+/// pyramid (when it has a buffer of its own), the world grid, the multiresolution buffer, its
+/// lists and their lengths. It binds the most of any stage; a grid of `s` slabs needs `s` + this
+/// many.
+pub const STORAGE_BUFFERS_BESIDE_SLABS: u32 = 5;
 /// Storage buffers a shader stage must allow: one slab and the rest. WebGPU's default
-/// (`wgpu::Limits::default()`), 8, holds grids of up to 4 slabs: 4 × 128 MiB.
+/// (`wgpu::Limits::default()`), 8, holds grids of up to 3 slabs: 3 × 128 MiB.
 pub const REQUIRED_STORAGE_BUFFERS: u32 = 1 + STORAGE_BUFFERS_BESIDE_SLABS;
 
 /// Most passes one frame records, for the timer.
@@ -313,11 +316,31 @@ impl Renderer {
         LastFrame::of_view(self, &self.own)
     }
 
-    /// The guard band a frame of `view` takes: `settings.guard_band` where it is set, else the rule
-    /// of [`crate::settings::auto_guard_band`], narrowed step by step to the widest band whose
-    /// widened frame this device can hold (down to none, where the image alone is then checked).
+    /// The guard band a `vsao` frame of `view` takes ([`Renderer::guard_band_for`]).
     pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings) -> f32 {
-        self.shared.guard_band(view, bounds, settings)
+        self.shared.guard_band(view, bounds, settings, Some(Method::Vsao))
+    }
+
+    /// The guard band a frame of `method` takes: `settings.guard_band` where it is set, else none
+    /// where the frame continues its traversal in the world grid (vsao and vsao-full with the
+    /// exact traversal and [`Settings::world_grid`]), else the rule of
+    /// [`crate::settings::auto_guard_band`], narrowed step by step to the widest band whose
+    /// widened frame this device can hold (down to none, where the image alone is then checked).
+    /// The screen-space baselines keep the rule's band: it is their only view of what lies off
+    /// screen.
+    pub fn guard_band_for(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Method) -> f32 {
+        self.shared.guard_band(view, bounds, settings, Some(method))
+    }
+
+    /// Builds `geometry`'s world grid for `settings` now, even if one of the same layout is built:
+    /// for a caller whose geometry's contents changed in the same buffers (an engine's dynamic
+    /// objects). Frames otherwise build it on their own when the geometry or the voxel size is new,
+    /// and never again per frame. Returns what the build did.
+    pub fn update_world_grid(&mut self, geometry: &SceneGeometry, settings: &Settings) -> Result<crate::world_grid::WorldGridStats> {
+        settings.validate()?;
+        *geometry.world.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        let p = &self.shared.pipelines;
+        Ok(record::world_grid(&self.shared.ctx, p, geometry, settings)?.stats.clone())
     }
 
     /// Checks an image size, bin count and multiresolution level count against the device's
@@ -357,6 +380,7 @@ impl Renderer {
             timings,
             stage_wall_ms: shared.serialize_stages.then_some(prepared.wall),
             voxels,
+            world_grid: prepared.world_grid,
         })
     }
 }

@@ -12,6 +12,7 @@ use crate::pyramid::PyramidPass;
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::Settings;
 use crate::voxelize::{GridShape, VoxelizePass};
+use crate::world_grid::WorldGridPass;
 
 use super::Method;
 
@@ -55,6 +56,10 @@ pub(crate) struct Pipelines {
     pub screen_space: ScreenSpacePass,
     pub denoise: DenoisePass,
     pub depth_fit: DepthFitPass,
+    /// The world grid's build, made on the first frame that needs a world grid.
+    pub world_grid: std::sync::OnceLock<WorldGridPass>,
+    /// What the occlusion pass binds as the world grid when the frame has none.
+    pub no_world_grid: wgpu::Buffer,
 }
 
 impl Pipelines {
@@ -79,7 +84,24 @@ impl Pipelines {
             )
         })?;
         let grids = vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
-        Ok(Pipelines { frame_layout, inputs_layout, gbuffer, grids, multires, screen_space, denoise, depth_fit })
+        let no_world_grid = ctx.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_no_world_grid"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        Ok(Pipelines {
+            frame_layout,
+            inputs_layout,
+            gbuffer,
+            grids,
+            multires,
+            screen_space,
+            denoise,
+            depth_fit,
+            world_grid: std::sync::OnceLock::new(),
+            no_world_grid,
+        })
     }
 
     /// Makes the passes that bind a grid of `shape`, unless they are made.

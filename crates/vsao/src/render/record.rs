@@ -2,6 +2,7 @@
 //! constants; [`record_frame`] records its passes in the paper's order and changes nothing.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use crate::camera::View;
 use crate::depth_fit::DepthFitTargets;
@@ -14,6 +15,7 @@ use crate::occlusion::Variant;
 use crate::settings::{DepthRange, Settings, Traversal};
 use crate::timing::{GpuTimer, Stage};
 use crate::voxelize::{GridShape, VoxelLayout, VoxelizeTargets};
+use crate::world_grid::{WorldGrid, WorldGridLayout, WorldGridPass, WorldGridStats};
 
 use super::pipelines::Pipelines;
 use super::targets::{Crop, Targets, ViewTargets};
@@ -63,6 +65,8 @@ pub(crate) struct Prepared {
     pub wall: BTreeMap<Stage, f64>,
     /// The guard band the frame took (see [`crate::Renderer::guard_band`]).
     pub guard_band: f32,
+    /// The world grid the frame continued its traversal in.
+    pub world_grid: Option<WorldGridStats>,
 }
 
 impl Shared {
@@ -119,10 +123,16 @@ impl Shared {
         Ok(())
     }
 
-    /// See [`crate::Renderer::guard_band`].
-    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings) -> f32 {
+    /// See [`crate::Renderer::guard_band_for`].
+    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Option<Method>) -> f32 {
         if let Some(g) = settings.guard_band {
             return g;
+        }
+        // With the world grid, what lies off screen occludes through it: no band (measured in
+        // docs/world-grid.md, "The guard band re-derived"). The G-buffer and voxels alone
+        // (`method` None) take the band of the vsao frame they are for.
+        if uses_world_grid(Some(method.unwrap_or(Method::Vsao)), settings) {
+            return 0.0;
         }
         let mut band = crate::settings::auto_guard_band(view, bounds, settings.radius);
         while band > 0.0 {
@@ -176,7 +186,7 @@ impl Shared {
         }
         // The G-buffer and the voxels cover the guard-banded view, AO only the requested one and
         // the denoiser's margin (FrameUniforms::with_active_image); read-backs crop to it.
-        let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings) };
+        let band = if gbuffer.is_some() { 0.0 } else { self.guard_band(view, &geometry.bounds, settings, method) };
         let (wide, (mx, my)) = view.with_guard_band(band);
         let (asked_width, asked_height) = (view.width, view.height);
         let view = &wide;
@@ -211,8 +221,15 @@ impl Shared {
         let t = vt.sized.as_mut().expect("targets were just made");
         t.prepare(ctx, &self.pipelines, geometry, method, gbuffer)?;
 
+        // The world grid, built when the geometry or the voxel size is new.
+        let world = if uses_world_grid(method, settings) { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
+        t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer));
+
         t.grid.range = range;
         let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
+        if let Some(w) = &world {
+            uniforms = uniforms.with_world_grid(&w.layout, view);
+        }
         if !self.shade_guard_band {
             let c = vt.crop;
             uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
@@ -249,8 +266,28 @@ impl Shared {
         let mut recorder = Recorder { encoder, debug_groups: self.debug_groups, timer: &mut self.timer, cut: &mut cut };
         record_frame(&self.pipelines, t, &frame, &mut recorder)?;
         let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
-        Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band })
+        let world_grid = world.map(|w| w.stats.clone());
+        Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band, world_grid })
     }
+}
+
+/// Whether a frame of `method` continues its traversal in the world grid.
+pub(crate) fn uses_world_grid(method: Option<Method>, settings: &Settings) -> bool {
+    settings.world_grid && settings.traversal == Traversal::Exact && matches!(method, Some(Method::Vsao | Method::VsaoFull))
+}
+
+/// The world grid of `geometry` for `settings`: the one built last, if its layout is the one the
+/// settings ask for, else a new build (which then replaces it).
+pub(crate) fn world_grid(ctx: &GpuContext, pipelines: &Pipelines, geometry: &SceneGeometry, settings: &Settings) -> Result<Arc<WorldGrid>> {
+    let layout = WorldGridLayout::for_scene(&geometry.bounds, settings.radius, settings.world_voxel)?;
+    let mut cache = geometry.world.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(w) = cache.as_ref().filter(|w| w.layout == layout) {
+        return Ok(w.clone());
+    }
+    let pass = pipelines.world_grid.get_or_init(|| WorldGridPass::new(ctx));
+    let built = Arc::new(pass.build(ctx, geometry, layout)?);
+    *cache = Some(built.clone());
+    Ok(built)
 }
 
 /// Widest field of view, along either axis, that the voxel traversal is measured to render

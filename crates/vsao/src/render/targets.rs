@@ -95,6 +95,8 @@ pub(crate) struct Targets {
     /// The denoiser's bind groups over vsao's own G-buffer (and its second texture).
     pub denoise_groups: DenoiseGroups,
     pub occlusion_voxels: wgpu::BindGroup,
+    /// The world grid `occlusion_voxels` binds (the pipelines' empty one when there is none).
+    pub world_grid: wgpu::Buffer,
     pub occlusion_inputs: wgpu::BindGroup,
     pub multires: MultiresTargets,
     /// Made on the first frame whose geometry has more than one parity layer.
@@ -147,9 +149,15 @@ impl Targets {
             });
             let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
             let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
-            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, "vsao_voxelize_slab_group");
-            let occlusion_voxels =
-                grid.bind_group(ctx, &passes.occlusion.slab_layout, pyramid.buffer.as_ref(), "vsao_occlusion_slab_group");
+            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, None, "vsao_voxelize_slab_group");
+            let world_grid = pipelines.no_world_grid.clone();
+            let occlusion_voxels = grid.bind_group(
+                ctx,
+                &passes.occlusion.slab_layout,
+                pyramid.buffer.as_ref(),
+                Some(&world_grid),
+                "vsao_occlusion_slab_group",
+            );
             let gbuffer = GBuffer::new(ctx, width, height);
             let depth_fit = pipelines.depth_fit.targets(ctx, &gbuffer.depth_vs);
             let visibility = visibility_texture(ctx, width, height);
@@ -175,6 +183,7 @@ impl Targets {
                 visibility,
                 denoise_groups,
                 occlusion_voxels,
+                world_grid,
                 occlusion_inputs,
                 multires,
                 union_scratch: None,
@@ -230,6 +239,16 @@ impl Targets {
             _ => {}
         }
         Ok(())
+    }
+
+    /// Binds `world` as the occlusion pass's world grid, unless it is bound.
+    pub fn bind_world_grid(&mut self, ctx: &GpuContext, pipelines: &Pipelines, world: &wgpu::Buffer) {
+        if &self.world_grid == world {
+            return;
+        }
+        let layout = &pipelines.grid(self.shape).occlusion.slab_layout;
+        self.occlusion_voxels = self.grid.bind_group(ctx, layout, self.pyramid.buffer.as_ref(), Some(world), "vsao_occlusion_slab_group");
+        self.world_grid = world.clone();
     }
 
     /// The depth fit's targets of a frame over vsao's own G-buffer, or over the caller's.

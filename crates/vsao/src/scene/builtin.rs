@@ -13,7 +13,7 @@ use crate::camera::Camera;
 
 /// Names accepted by [`builtin`].
 pub const BUILTIN_SCENES: &[&str] =
-    &["default", "sphere", "box", "torus", "wall", "plane", "fins", "room", "open-box", "overlap", "flipped-floor"];
+    &["default", "sphere", "box", "torus", "wall", "plane", "fins", "room", "cellar", "open-box", "overlap", "flipped-floor"];
 /// The built-in scenes made of closed, non-overlapping solids only.
 pub const CLOSED_SCENES: &[&str] = &["default", "sphere", "box", "torus", "wall", "plane", "fins"];
 
@@ -39,6 +39,9 @@ const GAP: f32 = 0.01;
 ///   the end behind the camera open), 26 long, a
 ///   table (an open slab: a top without an underside, on four closed legs) and chairs (open seats,
 ///   single-sided backs), seen across the room so that most of its length is out of view;
+/// - `cellar`: a closed room of single-sided planes, 8 × 8 under a low ceiling (2.4), with a
+///   crate by the far wall, seen from near the other wall: the ceiling above the camera, the
+///   walls beside and behind it, are out of view and occlude most of what it sees;
 /// - `open-box`: a box without its lid, four single-sided walls standing on a single-sided floor,
 ///   seen from above;
 /// - `overlap`: two closed boxes that interpenetrate, on a floor slab;
@@ -54,6 +57,7 @@ pub fn builtin(name: &str) -> Option<Scene> {
         "plane" => (shapes::cuboid(Vec3::new(-4.0, -0.2, -4.0), Vec3::new(4.0, 0.0, 4.0)), None),
         "fins" => fins_scene(),
         "room" => room_scene(),
+        "cellar" => cellar_scene(),
         "open-box" => open_box_scene(),
         "overlap" => overlap_scene(),
         "flipped-floor" => flipped_floor_scene(),
@@ -145,15 +149,26 @@ fn chair(m: &mut Mesh, center: Vec3, facing: f32) {
     ));
 }
 
-fn room_scene() -> (Mesh, Option<Camera>) {
-    let (x0, x1, y1, z0, z1) = (-3.0, 3.0, 3.0, -24.0, 2.0);
+/// The inside of the box from `min` to `max` as single-sided planes facing in: floor, ceiling, the
+/// walls at min.x, max.x and min.z, and with `near_wall` the one at max.z.
+fn inward_planes(min: Vec3, max: Vec3, near_wall: bool) -> Mesh {
+    let (x0, x1, y0, y1, z0, z1) = (min.x, max.x, min.y, max.y, min.z, max.z);
+    let (dx, dy, dz) = (x1 - x0, y1 - y0, z1 - z0);
     let mut m = Mesh::default();
-    // Five single-sided planes, each facing into the room; the end behind the camera is open.
-    m.append(&shapes::quad(Vec3::new(x0, 0.0, z1), Vec3::new(x1 - x0, 0.0, 0.0), Vec3::new(0.0, 0.0, z0 - z1)));
-    m.append(&shapes::quad(Vec3::new(x0, y1, z0), Vec3::new(x1 - x0, 0.0, 0.0), Vec3::new(0.0, 0.0, z1 - z0)));
-    m.append(&shapes::quad(Vec3::new(x0, 0.0, z0), Vec3::new(0.0, y1, 0.0), Vec3::new(0.0, 0.0, z1 - z0)));
-    m.append(&shapes::quad(Vec3::new(x1, 0.0, z1), Vec3::new(0.0, y1, 0.0), Vec3::new(0.0, 0.0, z0 - z1)));
-    m.append(&shapes::quad(Vec3::new(x1, 0.0, z0), Vec3::new(0.0, y1, 0.0), Vec3::new(x0 - x1, 0.0, 0.0)));
+    m.append(&shapes::quad(Vec3::new(x0, y0, z1), Vec3::new(dx, 0.0, 0.0), Vec3::new(0.0, 0.0, -dz)));
+    m.append(&shapes::quad(Vec3::new(x0, y1, z0), Vec3::new(dx, 0.0, 0.0), Vec3::new(0.0, 0.0, dz)));
+    m.append(&shapes::quad(Vec3::new(x0, y0, z0), Vec3::new(0.0, dy, 0.0), Vec3::new(0.0, 0.0, dz)));
+    m.append(&shapes::quad(Vec3::new(x1, y0, z1), Vec3::new(0.0, dy, 0.0), Vec3::new(0.0, 0.0, -dz)));
+    m.append(&shapes::quad(Vec3::new(x1, y0, z0), Vec3::new(0.0, dy, 0.0), Vec3::new(-dx, 0.0, 0.0)));
+    if near_wall {
+        m.append(&shapes::quad(Vec3::new(x0, y0, z1), Vec3::new(0.0, dy, 0.0), Vec3::new(dx, 0.0, 0.0)));
+    }
+    m
+}
+
+fn room_scene() -> (Mesh, Option<Camera>) {
+    // The end behind the camera is open.
+    let mut m = inward_planes(Vec3::new(-3.0, 0.0, -24.0), Vec3::new(3.0, 3.0, 2.0), false);
     // A table with chairs, in view; another, far down the room, out of it.
     for z in [-2.5, -16.5] {
         table(&mut m, Vec3::new(-1.2, 0.0, z), Vec3::new(1.8, 0.0, 0.9), 0.75);
@@ -162,6 +177,14 @@ fn room_scene() -> (Mesh, Option<Camera>) {
     }
     let camera =
         Camera { eye: Vec3::new(2.4, 1.7, 0.8), target: Vec3::new(-3.0, 0.6, -1.6), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 40.0 };
+    (m, Some(camera))
+}
+
+fn cellar_scene() -> (Mesh, Option<Camera>) {
+    let mut m = inward_planes(Vec3::new(-4.0, 0.0, -4.0), Vec3::new(4.0, 2.4, 4.0), true);
+    m.append(&shapes::cuboid(Vec3::new(-1.6, 0.0, -3.6), Vec3::new(-0.6, 0.8, -2.8)));
+    let camera =
+        Camera { eye: Vec3::new(0.4, 1.3, 3.2), target: Vec3::new(0.0, 1.0, -4.0), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 20.0 };
     (m, Some(camera))
 }
 

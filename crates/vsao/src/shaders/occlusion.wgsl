@@ -12,6 +12,9 @@
 //   view depth name one voxel, and the nearest occupied one is the occluder. What lies between
 //   the points is missed.
 // The blocked direction's contribution is set by the estimator.
+// - The world grid (world_grid.rs): with the exact traversal, a direction that leaves the screen's
+//   voxels before R without a hit continues in the world grid from where it left them, by a 3D
+//   DDA (Amanatides & Woo 1987), to R. A world voxel blocks it whole.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The voxel slabs, voxel_word(px, word) and pyramid_word(i) are appended for the grid's shape
@@ -144,7 +147,16 @@ fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
     return vec2i(i32(floor(xc + SELF_MARGIN_BINS)) + 1, i32(frame.bins) - 1);   // behind it: k > x + margin
 }
 
-// A voxel a traversal stopped at: its pixel and bin; bin < 0 when the segment met nothing.
+// trace_step's result for a direction that a world voxel blocked (its z; a screen voxel's is its
+// bin, ≥ 0, and nothing's is -1).
+const WORLD_HIT: i32 = -2;
+// Only world voxels whose boxes lie wholly above the shaded point's tangent plane, and this much
+// more (voxels), occlude: nearer than that, the voxel may hold the point's own surface, which a
+// smooth normal tilts against its facets (docs/world-grid.md, "Self-occlusion").
+const WORLD_SELF_MARGIN: f32 = 0.5;
+
+// A voxel a traversal stopped at: its pixel and bin; bin < 0 when the segment met nothing
+// (WORLD_HIT: a world voxel, whose index is in px.x).
 struct Hit {
     px: vec2u,
     bin: i32,
@@ -171,6 +183,20 @@ struct Hit {
 // The state holds only what differs between directions (the origin's screen point and inverse
 // depth are the pixel's, in Origin), and nothing that follows from the rest.
 struct Trace {
+    // How far along the direction the screen's voxels reach (known_length), scene units.
+    known: f32,
+    // In the world grid: the DDA's voxel; the parameters (scene units along the direction) where
+    // it crosses the next boundary on each axis; the direction in grid units, its reciprocal
+    // (1e30 on an axis it does not move along) and its squared length's reciprocal; the
+    // segment's end; and the voxels and blocks visited.
+    world: bool,
+    voxel: vec3i,
+    t_max: vec3f,
+    dg: vec3f,
+    inv: vec3f,
+    inv_len2: f32,
+    t_end: f32,
+    world_steps: u32,
     d: vec2f,
     // σ per pixel along each axis (0 on an axis the segment does not move along).
     inv_d: vec2f,
@@ -184,15 +210,174 @@ struct Trace {
 }
 
 // What the traversals of one shaded point share, found once per pixel: its position, screen
-// point and inverse depth.
+// point and inverse depth; in world-grid coordinates, its position and tangent plane (unit
+// normal, and the normal's dot product with the position).
 struct Origin {
     p: vec3f,
     s0: vec2f,
     k0: f32,
+    grid_p: vec3f,
+    grid_n: vec3f,
+    grid_h: f32,
 }
 
-fn trace_origin(p: vec3f) -> Origin {
-    return Origin(p, px_from_position_vs(frame, p).xy, 1.0 / -p.z);
+fn trace_origin(p: vec3f, n: vec3f) -> Origin {
+    let m = frame.grid_from_view;
+    let gp = (m * vec4f(p, 1.0)).xyz;
+    let gn = normalize((m * vec4f(n, 0.0)).xyz);
+    return Origin(p, px_from_position_vs(frame, p).xy, 1.0 / -p.z, gp, gn, dot(gn, gp));
+}
+
+// How far from p along `dir` the screen's voxels hold the scene, at most R: to where the ray
+// leaves the guard-banded frustum (its side planes ±x = tan·depth, ±y likewise) or the bins'
+// depths. That region is convex and holds p, so the segment is inside it up to this length and
+// outside after.
+fn known_length(p: vec3f, dir: vec3f) -> f32 {
+    var t = frame.radius;
+    let depth_rate = -dir.z;
+    if depth_rate < 0.0 {
+        t = min(t, (frame.bin_near + p.z) / depth_rate);
+    } else if depth_rate > 0.0 {
+        t = min(t, (frame.bin_far + p.z) / depth_rate);
+    }
+    // Inside where ±x + tan·z ≤ 0 (z = −depth): each plane's value at p and its rate along dir.
+    let tf = vec4f(frame.tan_half_fov.xx, frame.tan_half_fov.yy);
+    let f0 = vec4f(p.x, -p.x, p.y, -p.y) + tf * p.z;
+    let rate = vec4f(dir.x, -dir.x, dir.y, -dir.y) + tf * dir.z;
+    let exits = select(vec4f(frame.radius), -f0 / rate, rate > vec4f(0.0));
+    t = min(t, min(min(exits.x, exits.y), min(exits.z, exits.w)));
+    return max(t, 0.0);
+}
+
+fn world_occupied(c: vec3i) -> bool {
+    let d = frame.world_dims.xyz;
+    let i = u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z));
+    return ((world_grid[i / 32u] >> (i % 32u)) & 1u) != 0u;
+}
+
+// The world grid's coordinates of one scene unit along `dir`.
+fn grid_direction(dir: vec3f) -> vec3f {
+    return (frame.grid_from_view * vec4f(dir, 0.0)).xyz;
+}
+
+// Starts the DDA over the part of the segment the screen's voxels do not hold, [known, R], clipped
+// to the grid's box; ends the traversal when there is none or the world grid is off.
+fn world_begin(t: ptr<function, Trace>, o: Origin, dir: vec3f) {
+    (*t).done = true;
+    if frame.world_dims.w == 0u || (*t).known >= frame.radius {
+        return;
+    }
+    let dg = grid_direction(dir);
+    let moving = dg != vec3f(0.0);
+    let inv = select(vec3f(1e30), 1.0 / dg, moving);
+    let ta = -o.grid_p * inv;
+    let tb = (vec3f(frame.world_dims.xyz) - o.grid_p) * inv;
+    let lo = min(ta, tb);
+    let hi = max(ta, tb);
+    let t0 = max((*t).known, max(max(lo.x, lo.y), lo.z));
+    let t1 = min(frame.radius, min(min(hi.x, hi.y), hi.z));
+    if t0 >= t1 {
+        return;
+    }
+    let start = o.grid_p + dg * t0;
+    let dims = vec3i(frame.world_dims.xyz);
+    (*t).dg = dg;
+    (*t).inv = inv;
+    (*t).inv_len2 = 1.0 / dot(dg, dg);
+    (*t).t_end = t1;
+    (*t).world = true;
+    (*t).world_steps = 0u;
+    (*t).done = false;
+    world_enter(t, o, clamp(vec3i(floor(start + sign(dg) * 1e-4)), vec3i(0), dims - 1));
+}
+
+// Puts the DDA at voxel `v`, which the segment passes through: the parameters of the voxel's far
+// faces on each axis the segment moves along.
+fn world_enter(t: ptr<function, Trace>, o: Origin, v: vec3i) {
+    let exit_face = vec3f(v) + select(vec3f(0.0), vec3f(1.0), (*t).dg > vec3f(0.0));
+    (*t).t_max = select(vec3f(3e38), (exit_face - o.grid_p) * (*t).inv, (*t).dg != vec3f(0.0));
+    (*t).voxel = v;
+}
+
+fn block_occupied(b: vec3u) -> bool {
+    let d = frame.world_blocks.xyz;
+    let i = b.x + d.x * (b.y + d.y * b.z);
+    return ((world_grid[frame.world_blocks.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
+}
+
+// Crosses the empty block that holds the DDA's voxel in one step: to the voxel beyond the face
+// where the segment leaves the block (the first boundary of the block's box it meets), or ends the
+// traversal when that lies past the segment's end or outside the grid.
+fn world_skip_block(t: ptr<function, Trace>, o: Origin, block: vec3u) {
+    let lo = vec3i(block * WORLD_BLOCK);
+    let hi = lo + i32(WORLD_BLOCK);
+    let dg = (*t).dg;
+    let face = vec3f(select(lo, hi, dg > vec3f(0.0)));
+    let te = select(vec3f(3e38), (face - o.grid_p) * (*t).inv, dg != vec3f(0.0));
+    let exit = min(min(te.x, te.y), te.z);
+    if exit >= (*t).t_end {
+        (*t).done = true;
+        return;
+    }
+    let axis = select(select(2u, 1u, te.y <= te.z), 0u, te.x <= te.y && te.x <= te.z);
+    // On the other axes the exit point lies within the block's range; on the exit axis, one past it.
+    var v = clamp(vec3i(floor(o.grid_p + dg * exit)), lo, hi - 1);
+    v[axis] = select(lo[axis] - 1, hi[axis], dg[axis] > 0.0);
+    if any(v < vec3i(0)) || any(v >= vec3i(frame.world_dims.xyz)) {
+        (*t).done = true;
+        return;
+    }
+    world_enter(t, o, v);
+}
+
+// Visits one world voxel, or crosses its block when the block is empty: a hit when it is set, lies
+// above the tangent plane (by
+// WORLD_SELF_MARGIN beyond the half-extent of its box along the normal) and its centre lies
+// within R along the direction; else steps to the next voxel the segment crosses, or ends the
+// traversal at the segment's end. A surface is anywhere in the voxels it touches: taking it at
+// their centres, as the screen's voxels are taken at theirs, leaves the radius unbiased, where
+// taking it at the voxels' near faces would lengthen it by up to a voxel (docs/world-grid.md).
+fn world_step(t: ptr<function, Trace>, o: Origin) -> vec3i {
+    let c = (*t).voxel;
+    (*t).world_steps += 1u;
+    if (*t).world_steps > MAX_WORLD_STEPS {
+        (*t).done = true;
+        return vec3i(0, 0, -1);
+    }
+    let block = vec3u(c) / WORLD_BLOCK;
+    if !block_occupied(block) {
+        world_skip_block(t, o, block);
+        return vec3i(0, 0, -1);
+    }
+    let n = o.grid_n;
+    let centre = vec3f(c) + 0.5;
+    let above = dot(n, centre) - o.grid_h - 0.5 * (abs(n.x) + abs(n.y) + abs(n.z));
+    let along = dot(centre - o.grid_p, (*t).dg) * (*t).inv_len2;
+    if above > WORLD_SELF_MARGIN && along <= frame.radius && world_occupied(c) {
+        (*t).done = true;
+        let d = frame.world_dims.xyz;
+        return vec3i(i32(u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z))), 0, WORLD_HIT);
+    }
+    let tm = (*t).t_max;
+    let next = min(min(tm.x, tm.y), tm.z);
+    if next >= (*t).t_end {
+        (*t).done = true;
+        return vec3i(0, 0, -1);
+    }
+    // The axis whose boundary comes first (ties: x, then y).
+    let axis = select(select(2u, 1u, tm.y <= tm.z), 0u, tm.x <= tm.y && tm.x <= tm.z);
+    let step = vec3i(sign((*t).dg));
+    var v = (*t).voxel;
+    var m = tm;
+    v[axis] += step[axis];
+    m[axis] += abs((*t).inv[axis]);
+    if any(v < vec3i(0)) || any(v >= vec3i(frame.world_dims.xyz)) {
+        (*t).done = true;
+        return vec3i(0, 0, -1);
+    }
+    (*t).voxel = v;
+    (*t).t_max = m;
+    return vec3i(0, 0, -1);
 }
 
 fn trace_begin(o: Origin, dir: vec3f) -> Trace {
@@ -211,6 +396,8 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
             z1 = frame.bin_near;
         }
     }
+    t.known = known_length(p, dir);
+    t.world = false;
     t.d = px_from_position_vs(frame, q).xy - o.s0;
     t.inv_d = select(vec2f(0.0), 1.0 / t.d, t.d != vec2f(0.0));
     t.dk = 1.0 / z1 - o.k0;
@@ -221,14 +408,19 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
     return t;
 }
 
-// Visits one cell. Returns the voxel (x, y, bin) hit, with bin = -1 if none; sets `done` when
-// the traversal is over (a hit, the segment's end, the screen's edge, or MAX_TRAVERSAL_CELLS).
-fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
+// Visits one cell, or one world voxel once the screen's part is over. Returns the voxel
+// (x, y, bin) hit, with bin = -1 if none (WORLD_HIT for a world voxel); sets `done` when the
+// traversal is over (a hit, or the segment's end, the screen's edge or MAX_TRAVERSAL_CELLS
+// without a world grid to continue in).
+fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f, dir: vec3f) -> vec3i {
     let none = vec3i(0, 0, -1);
+    if (*t).world {
+        return world_step(t, o);
+    }
     let pos = o.s0 + (*t).d * (*t).sigma + sign((*t).d) * BOUNDARY_NUDGE_PX;
     if (*t).done || (*t).sigma >= 1.0 || (*t).cells >= MAX_TRAVERSAL_CELLS
         || any(pos < vec2f(0.0)) || any(pos >= vec2f(frame.size_px)) {
-        (*t).done = true;
+        world_begin(t, o, dir);
         return none;
     }
     (*t).cells += 1u;
@@ -268,20 +460,21 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     return none;
 }
 
-// One whole traversal (the test entry's).
-fn trace_exact(p: vec3f, plane: vec4f, dir: vec3f) -> Hit {
-    let origin = trace_origin(p);
+// One whole traversal (the test entry's). Its cells count the world voxels visited too.
+fn trace_exact(p: vec3f, n: vec3f, dir: vec3f) -> Hit {
+    let origin = trace_origin(p, n);
+    let plane = tangent_plane(p, n);
     var t = trace_begin(origin, dir);
     loop {
-        let r = trace_step(&t, origin, plane);
-        if r.z >= 0 {
-            return Hit(vec2u(r.xy), r.z, t.cells);
+        let r = trace_step(&t, origin, plane, dir);
+        if r.z >= 0 || r.z == WORLD_HIT {
+            return Hit(vec2u(u32(r.x), u32(r.y)), r.z, t.cells + t.world_steps);
         }
         if t.done {
-            return Hit(vec2u(0u), -1, t.cells);
+            return Hit(vec2u(0u), -1, t.cells + t.world_steps);
         }
     }
-    return Hit(vec2u(0u), -1, t.cells);
+    return Hit(vec2u(0u), -1, t.cells + t.world_steps);
 }
 
 // The paper's point stepping (§6): the nearest occupied voxel among the `steps` step points.
@@ -421,20 +614,24 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
     if TRAVERSAL == TRAVERSAL_EXACT {
         // All directions in one loop: when one ends, the next begins in the same iteration.
         var i = 0u;
-        let origin = trace_origin(p);
+        let origin = trace_origin(p, n);
         var dirs = directions_begin(samples, jitter);
-        var t = trace_begin(origin, basis * directions_next(&dirs, 0u));
+        var dir = basis * directions_next(&dirs, 0u);
+        var t = trace_begin(origin, dir);
         loop {
-            let r = trace_step(&t, origin, plane);
+            let r = trace_step(&t, origin, plane, dir);
             if r.z >= 0 {
                 occlusion += occlusion_of(p, n, vec2u(r.xy), u32(r.z));
+            } else if r.z == WORLD_HIT {
+                occlusion += 1.0;
             }
             if t.done {
                 i++;
                 if i >= samples {
                     break;
                 }
-                t = trace_begin(origin, basis * directions_next(&dirs, i));
+                dir = basis * directions_next(&dirs, i);
+                t = trace_begin(origin, dir);
             }
         }
     } else {
@@ -482,7 +679,8 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
 
 // Test entry (Renderer::trace_segments): one traversal per query, for checking against the CPU
 // model. A query is three vec4f: the point p, its normal n and the direction (view space).
-// Its result is [hit pixel x, y, bin, cells visited] with bin = -1 (as u32) on a miss.
+// Its result is [hit pixel x, y, bin, cells visited] with bin = -1 (as u32) on a miss and
+// WORLD_HIT for a world voxel, whose index is then in x.
 @group(3) @binding(4) var<storage, read> queries: array<vec4f>;
 @group(3) @binding(5) var<storage, read_write> results: array<vec4u>;
 
@@ -496,7 +694,7 @@ fn trace_queries(@builtin(global_invocation_id) id: vec3u) {
     let dir = queries[3u * id.x + 2u].xyz;
     var hit: Hit;
     if TRAVERSAL == TRAVERSAL_EXACT {
-        hit = trace_exact(p, tangent_plane(p, n), dir);
+        hit = trace_exact(p, n, dir);
     } else {
         hit = trace_steps(p, n, dir);
     }

@@ -40,13 +40,14 @@ impl VoxelGrid {
     }
 
     /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
-    /// count), and the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it (the
-    /// occlusion pass's).
+    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it and the
+    /// world grid at [`super::WORLD_GRID_BINDING`] (both the occlusion pass's).
     pub(crate) fn bind_group(
         &self,
         ctx: &GpuContext,
         layout: &wgpu::BindGroupLayout,
         pyramid: Option<&wgpu::Buffer>,
+        world: Option<&wgpu::Buffer>,
         label: &str,
     ) -> wgpu::BindGroup {
         let mut entries: Vec<_> = self
@@ -57,6 +58,9 @@ impl VoxelGrid {
             .collect();
         if let Some(p) = pyramid {
             entries.push(wgpu::BindGroupEntry { binding: PYRAMID_BINDING, resource: p.as_entire_binding() });
+        }
+        if let Some(w) = world {
+            entries.push(wgpu::BindGroupEntry { binding: super::wgsl::WORLD_GRID_BINDING, resource: w.as_entire_binding() });
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }
@@ -155,8 +159,8 @@ pub struct UnionScratch {
 impl UnionScratch {
     pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange) -> UnionScratch {
         let grid = VoxelGrid::new(ctx, layout, range, 0);
-        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, "vsao_voxelize_scratch_slab_group");
-        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, "vsao_voxelize_scratch_group");
+        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, None, "vsao_voxelize_scratch_slab_group");
+        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, None, "vsao_voxelize_scratch_group");
         let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_voxelize_layer_extents"),
             size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
@@ -223,7 +227,7 @@ impl VoxelizePass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slabs: u32) -> VoxelizePass {
         let device = &ctx.device;
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let slab_layout = slab_layout(ctx, slabs, false, false, stages, "vsao_voxelize_slab_layout");
+        let slab_layout = slab_layout(ctx, slabs, false, false, false, stages, "vsao_voxelize_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_voxelize_shader"),
             source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
@@ -243,7 +247,8 @@ impl VoxelizePass {
                 slab_wgsl(GridShape::slabs(slabs), SlabAccess::Resolve)
             )),
         });
-        let scratch_layout = self::slab_layout(ctx, slabs, false, false, wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
+        let scratch_layout =
+            self::slab_layout(ctx, slabs, false, false, false, wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
         let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_voxelize_layer_extent_layout"),
             entries: &[wgpu::BindGroupLayoutEntry {

@@ -7,18 +7,22 @@ use crate::gpu::GpuContext;
 
 /// Binding of the column pyramid in the occlusion pass's voxel group, after the most slabs.
 pub const PYRAMID_BINDING: u32 = MAX_SLABS;
+/// Binding of the world grid ([`crate::world_grid`]) in the occlusion pass's voxel group.
+pub const WORLD_GRID_BINDING: u32 = MAX_SLABS + 1;
 
-/// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`, and with
-/// `pyramid` the column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]).
+/// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`, with
+/// `pyramid` the column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]), and
+/// with `world` the world grid at [`WORLD_GRID_BINDING`].
 pub(crate) fn slab_layout(
     ctx: &GpuContext,
     slabs: u32,
     read_only: bool,
     pyramid: bool,
+    world: bool,
     visibility: wgpu::ShaderStages,
     label: &str,
 ) -> wgpu::BindGroupLayout {
-    let bindings = (0..slabs).chain(pyramid.then_some(PYRAMID_BINDING));
+    let bindings = (0..slabs).chain(pyramid.then_some(PYRAMID_BINDING)).chain(world.then_some(WORLD_GRID_BINDING));
     let entries: Vec<_> = bindings
         .map(|s| wgpu::BindGroupLayoutEntry {
             binding: s,
@@ -45,7 +49,7 @@ pub(crate) enum SlabAccess {
     /// Read-write slabs read and written plainly (the voxelization's resolve passes, which nothing
     /// runs beside), with `voxel_load` and `voxel_store`.
     Resolve,
-    /// Read-only slabs (the occlusion pass), with `voxel_word`.
+    /// Read-only slabs (the occlusion pass), with `voxel_word`, and the world grid.
     Read,
 }
 
@@ -134,6 +138,7 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
             if !shape.pyramid_in_grid {
                 writeln!(out, "@group(1) @binding({PYRAMID_BINDING}) var<storage, read> pyramid: array<u32>;").unwrap();
             }
+            writeln!(out, "@group(1) @binding({WORLD_GRID_BINDING}) var<storage, read> world_grid: array<u32>;").unwrap();
             writeln!(out, "fn pyramid_word(i: u32) -> u32 {{\n    return {pyramid}[i];\n}}").unwrap();
         }
     }

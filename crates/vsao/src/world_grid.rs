@@ -1,0 +1,598 @@
+//! The world grid: a binary occupancy grid of the whole scene in world space, which the occlusion
+//! traversal continues into where the screen's voxels end (docs/world-grid.md).
+//!
+//! The screen-space voxels (§3–§5) hold only what the guard-banded frustum sees, between the
+//! fitted bins. A direction that leaves that region before the radius — sideways out of the
+//! frustum, past the far bin, or towards the camera in front of the near bin — would otherwise
+//! count as open. The world grid answers for the rest of the segment, with the same binary
+//! visibility and the same radius, by a 3D DDA (Amanatides & Woo 1987) in occlusion.wgsl.
+//!
+//! **What is stored.** A surface voxelization: a voxel is set when any triangle has a point in it
+//! (Schwarz & Seidel 2010's triangle–box overlap: the triangle's plane meets the box, and the
+//! triangle's projections onto the three axis planes meet the box's), voxels being half-open so
+//! that each point lies in one ([`triangle_touches_voxel`]). A line that crosses a surface passes
+//! through the voxel that holds the crossing, and the DDA visits every voxel the line passes
+//! through, so no direction slips through a surface; solids need not be filled for binary
+//! visibility.
+//!
+//! **Layout.** One bit a voxel, voxel (x, y, z) at bit `x + nx·(y + ny·z)` of a `u32` array
+//! (bit i in word i / 32, bit i % 32): rows along x are runs of bits. Then one bit a block of
+//! [`BLOCK`]³ voxels, laid out alike, set when any of its voxels is: the DDA crosses an empty
+//! block in one step. The grid covers the scene's bounds and one voxel around them. Memory is
+//! nx·ny·nz / 8 bytes and 1/64 of that for the blocks, at most [`MAX_WORLD_GRID_BYTES`].
+//!
+//! **Voxel size.** By default ([`WorldGridLayout::for_scene`]) the largest power of two (in scene
+//! units) no larger than R / [`VOXELS_PER_RADIUS`], so that a small change of radius keeps the
+//! grid, doubled until the grid fits [`MAX_WORLD_GRID_BYTES`] and [`MAX_WORLD_GRID_SIDE`] a side.
+//!
+//! **Exact arithmetic.** Vertices are snapped to 1/[`SUBVOXELS`] of a voxel, as rasterizers snap
+//! to sub-pixels, and the overlap test runs on those integers: the edge functions in `i32`, the
+//! plane's value in 64 bits (two `i32` halves on the GPU, which has no 64-bit integers). So the
+//! GPU's grid and the CPU model's ([`voxelize_cpu`]) agree bit for bit wherever their snapped
+//! vertices do; only the transform to world space is floating point.
+
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Param, Result};
+use crate::geometry::SceneGeometry;
+use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
+use crate::scene::{Bounds, Mesh};
+
+/// Default voxel size: at most the radius over this (see the module's docs). Measured in
+/// docs/world-grid.md ("Voxel size").
+pub const VOXELS_PER_RADIUS: f32 = 64.0;
+/// Most memory the grid takes: 32 MiB, 2^28 voxels (512³ is 16 MiB).
+pub const MAX_WORLD_GRID_BYTES: u64 = 32 << 20;
+/// Most voxels along one axis: snapped coordinates then stay within 2^14, which keeps every
+/// product of the overlap test inside the integer ranges it is computed in.
+pub const MAX_WORLD_GRID_SIDE: u32 = 1024;
+/// Snapping steps a voxel: vertices are snapped to 1/16 of a voxel.
+pub const SUBVOXELS: i32 = 16;
+/// Smallest voxel a caller may ask for, as a fraction of the radius: the DDA then crosses at most
+/// √3·256 + 3 voxels a direction, within [`MAX_WORLD_STEPS`].
+pub const MIN_VOXEL_FRACTION_OF_RADIUS: f32 = 1.0 / 256.0;
+/// Most voxels one direction's DDA visits (occlusion.wgsl).
+pub const MAX_WORLD_STEPS: u32 = 448;
+/// Voxels a side of a block: the grid also keeps one bit a block of 4³ voxels (set when any of
+/// its voxels is), so that the DDA crosses empty blocks in one step.
+pub const BLOCK: u32 = 4;
+/// Invocations a workgroup of the build.
+pub const BUILD_WORKGROUP: u32 = 64;
+/// Columns of a triangle's bounding box one build invocation voxelizes: lavapipe ends any
+/// invocation's loops after 65,535 iterations in all, and a column costs at most a few.
+pub const BUILD_CHUNK: u32 = 256;
+
+/// Where the grid lies and how fine it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldGridLayout {
+    /// World position of voxel (0, 0, 0)'s low corner.
+    pub origin: Vec3,
+    /// Edge of a voxel, scene units (a power of two unless the caller chose it).
+    pub voxel: f32,
+    /// Voxels along x, y and z.
+    pub dims: [u32; 3],
+}
+
+impl WorldGridLayout {
+    /// The grid over `bounds` with voxels of `voxel` units: the bounds and one voxel around them,
+    /// the origin on a multiple of the voxel. Refused when it would exceed
+    /// [`MAX_WORLD_GRID_BYTES`] or [`MAX_WORLD_GRID_SIDE`].
+    pub fn with_voxel(bounds: &Bounds, voxel: f32) -> Result<WorldGridLayout> {
+        if !(voxel.is_finite() && voxel > 0.0) {
+            return Err(Error::invalid(Param::WorldVoxel, format!("{voxel} must be a finite number > 0")));
+        }
+        let lo = (bounds.min / voxel).floor() - Vec3::ONE;
+        let hi = (bounds.max / voxel).floor() + Vec3::ONE;
+        let dims_f = hi - lo + Vec3::ONE;
+        let too_big = |why: String| Error::invalid(Param::WorldVoxel, format!("{voxel}: {why}; a larger voxel fits"));
+        if dims_f.max_element() > MAX_WORLD_GRID_SIDE as f32 {
+            return Err(too_big(format!(
+                "the scene's bounds need {}×{}×{} voxels, over {MAX_WORLD_GRID_SIDE} a side",
+                dims_f.x, dims_f.y, dims_f.z
+            )));
+        }
+        let dims = [dims_f.x as u32, dims_f.y as u32, dims_f.z as u32];
+        let layout = WorldGridLayout { origin: lo * voxel, voxel, dims };
+        if layout.bytes() > MAX_WORLD_GRID_BYTES {
+            return Err(too_big(format!(
+                "the scene's bounds need {}×{}×{} voxels, {} MiB, over the {} MiB the world grid may take",
+                dims[0],
+                dims[1],
+                dims[2],
+                layout.bytes() >> 20,
+                MAX_WORLD_GRID_BYTES >> 20
+            )));
+        }
+        Ok(layout)
+    }
+
+    /// The default grid for a scene and radius (see the module's docs), or the caller's voxel.
+    pub fn for_scene(bounds: &Bounds, radius: f32, voxel: Option<f32>) -> Result<WorldGridLayout> {
+        if let Some(v) = voxel {
+            if v < radius * MIN_VOXEL_FRACTION_OF_RADIUS {
+                return Err(Error::invalid(
+                    Param::WorldVoxel,
+                    format!("{v}: finer than 1/256 of the radius {radius}; the traversal would cross more voxels than it visits"),
+                ));
+            }
+            return Self::with_voxel(bounds, v);
+        }
+        let mut v = 2f32.powi((radius / VOXELS_PER_RADIUS).log2().floor() as i32);
+        loop {
+            match Self::with_voxel(bounds, v) {
+                Ok(l) => return Ok(l),
+                Err(_) if v < f32::MAX / 4.0 => v *= 2.0,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    pub fn voxels(&self) -> u64 {
+        self.dims.iter().map(|&d| d as u64).product()
+    }
+    /// Words of the voxels' bits.
+    pub fn words(&self) -> u64 {
+        self.voxels().div_ceil(32)
+    }
+    /// Blocks of [`BLOCK`]³ voxels along x, y and z.
+    pub fn block_dims(&self) -> [u32; 3] {
+        self.dims.map(|d| d.div_ceil(BLOCK))
+    }
+    /// Words of the blocks' bits, which follow the voxels' in the buffer.
+    pub fn block_words(&self) -> u64 {
+        self.block_dims().iter().map(|&d| d as u64).product::<u64>().div_ceil(32)
+    }
+    /// The whole buffer: voxels, then blocks.
+    pub fn bytes(&self) -> u64 {
+        4 * (self.words() + self.block_words())
+    }
+    /// Bit index of voxel (x, y, z).
+    pub fn index(&self, x: u32, y: u32, z: u32) -> u64 {
+        x as u64 + self.dims[0] as u64 * (y as u64 + self.dims[1] as u64 * z as u64)
+    }
+    /// Whether voxel (x, y, z) is set in `words`.
+    pub fn get(&self, words: &[u32], x: u32, y: u32, z: u32) -> bool {
+        let i = self.index(x, y, z);
+        (words[(i / 32) as usize] >> (i % 32)) & 1 != 0
+    }
+    /// Snapping steps a world unit, as the shader multiplies by it.
+    pub fn steps_per_unit(&self) -> f32 {
+        SUBVOXELS as f32 / self.voxel
+    }
+    /// Grid coordinates (voxel units from the origin) from world coordinates.
+    pub fn grid_from_world(&self) -> Mat4 {
+        Mat4::from_scale(Vec3::splat(1.0 / self.voxel)) * Mat4::from_translation(-self.origin)
+    }
+
+    /// A world position snapped to the grid's integer steps, as the build shader snaps it.
+    pub fn snap(&self, p: Vec3) -> [i32; 3] {
+        let u = (p - self.origin) * self.steps_per_unit();
+        let max = [self.dims[0], self.dims[1], self.dims[2]].map(|d| d as i32 * SUBVOXELS);
+        [0, 1, 2].map(|i| ((u[i] + 0.5).floor() as i32).clamp(0, max[i]))
+    }
+}
+
+/// The triangle–box overlap test on snapped coordinates (Schwarz & Seidel 2010, §3): whether the
+/// triangle `v` touches voxel `b` (in voxels). The CPU model's, in `i64` where the shader splits
+/// into two `i32`.
+///
+/// Voxels are half-open, `[lo, lo + 1)` along each axis, so that every point of space lies in
+/// exactly one: a surface on a voxel boundary marks one layer of voxels, not the two whose closed
+/// boxes it touches. The test is the closed-box test for the box moved by an infinitesimal
+/// (ε, ε², ε³) towards the origin (a symbolic perturbation): its ties, where a value is exactly
+/// zero, are decided by the sign of the first non-zero coefficient of the perturbation.
+pub fn triangle_touches_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
+    let s = SUBVOXELS;
+    let lo = b.map(|c| c * s);
+    let e = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
+    let n = cross(e[0], e[1]);
+    // The plane's value n·(x − v0) over the box: lowest and highest at the corners it picks.
+    // Moving the box by −(ε, ε², ε³) moves every value by −(n.x ε + n.y ε² + n.z ε³), whose sign
+    // is the opposite of the first non-zero component of n.
+    let corner = |up: bool| -> i64 {
+        (0..3).map(|i| n[i] as i64 * (lo[i] + if (n[i] > 0) == up && n[i] != 0 { s } else { 0 } - v[0][i]) as i64).sum()
+    };
+    let first = n.iter().copied().find(|&c| c != 0).unwrap_or(0);
+    let (low, high) = (corner(false), corner(true));
+    if !(low < 0 || (low == 0 && first > 0)) || !(high > 0 || (high == 0 && first < 0)) {
+        return false;
+    }
+    // The three projections: onto xy (the sign of n.z orients the edges), yz (n.x) and zx (n.y).
+    // An edge function moves by −(ne_i ε_i + ne_j ε_j), led by the lower axis's term.
+    for (i, j, k) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+        let sign = if n[k] >= 0 { 1 } else { -1 };
+        for (m, em) in e.iter().enumerate() {
+            let ne = [-em[j] * sign, em[i] * sign];
+            let value = ne[0] * (lo[i] - v[m][i]) + ne[1] * (lo[j] - v[m][j]) + (s * ne[0]).max(0) + (s * ne[1]).max(0);
+            let lead = if i < j {
+                if ne[0] != 0 {
+                    ne[0]
+                } else {
+                    ne[1]
+                }
+            } else if ne[1] != 0 {
+                ne[1]
+            } else {
+                ne[0]
+            };
+            if value < 0 || (value == 0 && lead > 0) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+fn sub(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// The voxels a snapped triangle's box may touch, `[lo, hi]` inclusive, within the grid: the
+/// (half-open) voxels that hold its bounding box's corners, and those between.
+fn voxel_bounds(v: &[[i32; 3]; 3], dims: [u32; 3]) -> ([i32; 3], [i32; 3]) {
+    let lo = [0, 1, 2].map(|i| v[0][i].min(v[1][i]).min(v[2][i]) / SUBVOXELS);
+    let hi = [0, 1, 2].map(|i| (v[0][i].max(v[1][i]).max(v[2][i]) / SUBVOXELS).min(dims[i] as i32 - 1));
+    (lo, hi)
+}
+
+/// CPU model of the build: every triangle of `mesh` under each transform of `instances`, snapped
+/// as the shader snaps it, every voxel of its bounding box tested. The grid's words.
+pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -> Vec<u32> {
+    let mut words = vec![0u32; layout.words() as usize];
+    for m in instances {
+        for t in 0..mesh.triangle_count() {
+            let tri = mesh.triangle(t).map(|p| layout.snap(world_position(m, p)));
+            let e = [sub(tri[1], tri[0]), sub(tri[2], tri[1])];
+            if cross(e[0], e[1]) == [0; 3] {
+                continue; // degenerate: no area, blocks no line
+            }
+            let (lo, hi) = voxel_bounds(&tri, layout.dims);
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        if triangle_touches_voxel(&tri, [x, y, z]) {
+                            let i = layout.index(x as u32, y as u32, z as u32);
+                            words[(i / 32) as usize] |= 1 << (i % 32);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    words
+}
+
+/// The blocks' bits of a grid's voxel words (`words`, the voxels' part): a block is set when any of
+/// its voxels is.
+pub fn block_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
+    let b = layout.block_dims();
+    let mut out = vec![0u32; layout.block_words() as usize];
+    for z in 0..layout.dims[2] {
+        for y in 0..layout.dims[1] {
+            for x in 0..layout.dims[0] {
+                if layout.get(words, x, y, z) {
+                    let i = (x / BLOCK + b[0] * (y / BLOCK + b[1] * (z / BLOCK))) as usize;
+                    out[i / 32] |= 1 << (i % 32);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `m · (p, 1)` as the shader computes it (columns times components, summed in order).
+fn world_position(m: &Mat4, p: Vec3) -> Vec3 {
+    (m.x_axis * p.x + m.y_axis * p.y + m.z_axis * p.z + m.w_axis).truncate()
+}
+
+/// The build's constants for one draw (`struct WorldBuild` in world_grid.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WorldBuildUniforms {
+    pub origin: [f32; 3],
+    pub steps_per_unit: f32,
+    pub dims: [u32; 3],
+    pub triangles: u32,
+    /// Positions: word offset of the first vertex and words between vertices.
+    pub position_offset: u32,
+    pub position_stride: u32,
+    /// 1 for `u16` indices, 0 for `u32`.
+    pub index_u16: u32,
+    pub first_index: u32,
+    pub base_vertex: i32,
+    /// The draw's first instance in the instance buffer, and invocations a dispatch row.
+    pub first_instance: u32,
+    pub row: u32,
+    /// Entries of the list of further chunks (triangle, chunk) the build binds.
+    pub entries: u32,
+    /// Blocks along x, y and z, and the word where the blocks' bits start.
+    pub block_dims: [u32; 3],
+    pub block_offset: u32,
+}
+
+/// A built grid: its layout, buffer and what building it took.
+pub struct WorldGrid {
+    pub layout: WorldGridLayout,
+    pub buffer: wgpu::Buffer,
+    pub stats: WorldGridStats,
+}
+
+/// What a build did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WorldGridStats {
+    pub dims: [u32; 3],
+    pub voxel: f32,
+    pub bytes: u64,
+    /// Triangles voxelized, every instance counted.
+    pub triangles: u64,
+    /// Wall-clock time of the build, from recording to the end of the wait for it.
+    pub build_ms: f64,
+    /// Draws left out: their buffers are not readable as storage (see [`crate::geometry::Draw`]).
+    pub skipped_draws: Vec<usize>,
+}
+
+/// The build's pipelines: the count pass and the build.
+pub struct WorldGridPass {
+    count_layout: wgpu::BindGroupLayout,
+    build_layout: wgpu::BindGroupLayout,
+    count: wgpu::ComputePipeline,
+    build: wgpu::ComputePipeline,
+}
+
+/// One dispatch of the build: one instance of one draw.
+struct Job {
+    draw: usize,
+    uniforms: WorldBuildUniforms,
+}
+
+impl WorldGridPass {
+    pub fn new(ctx: &GpuContext) -> WorldGridPass {
+        let inputs = [uniform_entry(0), storage_buffer_entry(1, true), storage_buffer_entry(2, true), storage_buffer_entry(3, true)];
+        let layout = |label, more: &[wgpu::BindGroupLayoutEntry]| {
+            let entries: Vec<_> = inputs.iter().chain(more).cloned().collect();
+            ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+        };
+        let count_layout = layout("vsao_world_count_layout", &[storage_buffer_entry(5, false)]);
+        let build_layout = layout("vsao_world_build_layout", &[storage_buffer_entry(4, false), storage_buffer_entry(6, true)]);
+        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("vsao_world_grid_shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("world_grid.wgsl")),
+        });
+        let pipeline = |label, layout: &wgpu::BindGroupLayout, entry| {
+            let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(layout)],
+                immediate_size: 0,
+            });
+            compute_pipeline(ctx, label, &pipeline_layout, &module, entry)
+        };
+        let count = pipeline("vsao_world_count_pipeline", &count_layout, "count_world_chunks");
+        let build = pipeline("vsao_world_build_pipeline", &build_layout, "build_world_grid");
+        WorldGridPass { count_layout, build_layout, count, build }
+    }
+
+    /// Builds the grid of `layout` over every draw of `geometry` whose buffers can be read as
+    /// storage, and waits for it: a pass counts each triangle's chunks of [`BUILD_CHUNK`]
+    /// columns, the host lists the chunks past each triangle's first, and the build voxelizes
+    /// every chunk.
+    pub fn build(&self, ctx: &GpuContext, geometry: &SceneGeometry, layout: WorldGridLayout) -> Result<WorldGrid> {
+        let start = std::time::Instant::now();
+        let limits = ctx.device.limits();
+        let max_groups = limits.max_compute_workgroups_per_dimension;
+        let mut stats = WorldGridStats { dims: layout.dims, voxel: layout.voxel, bytes: layout.bytes(), ..Default::default() };
+        let readable =
+            |b: &wgpu::Buffer| b.usage().contains(wgpu::BufferUsages::STORAGE) && b.size() <= limits.max_storage_buffer_binding_size;
+        let mut jobs = Vec::new();
+        for (k, d) in geometry.draws.iter().enumerate() {
+            if !readable(&d.positions.buffer) || !readable(&d.indices) {
+                stats.skipped_draws.push(k);
+                continue;
+            }
+            let triangles = (d.index_range.end - d.index_range.start) / 3;
+            if triangles == 0 {
+                continue;
+            }
+            for i in 0..d.instances.len() as u32 {
+                let uniforms = WorldBuildUniforms {
+                    origin: layout.origin.to_array(),
+                    steps_per_unit: layout.steps_per_unit(),
+                    dims: layout.dims,
+                    triangles,
+                    position_offset: (d.positions.offset / 4) as u32,
+                    position_stride: (d.positions.stride / 4) as u32,
+                    index_u16: (d.index_format == wgpu::IndexFormat::Uint16) as u32,
+                    first_index: d.index_range.start,
+                    base_vertex: d.base_vertex,
+                    first_instance: geometry.first_instance[k] + i,
+                    row: 0,
+                    entries: 0,
+                    block_dims: layout.block_dims(),
+                    block_offset: layout.words() as u32,
+                };
+                jobs.push(Job { draw: k, uniforms });
+                stats.triangles += triangles as u64;
+            }
+        }
+        // Rows of workgroups: `n` invocations as (x, y) workgroups and the invocations a row.
+        let rows = |n: u32| {
+            let groups = n.div_ceil(BUILD_WORKGROUP).max(1);
+            (groups.min(max_groups), groups.div_ceil(max_groups), groups.min(max_groups) * BUILD_WORKGROUP)
+        };
+        let buffer = |label, size: u64, usage| {
+            ctx.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(8), usage, mapped_at_creation: false })
+        };
+        let uniform = |u: &WorldBuildUniforms| {
+            ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vsao_world_build_uniforms"),
+                contents: bytemuck::bytes_of(u),
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        };
+        fn inputs<'a>(geometry: &'a SceneGeometry, job: &Job, u: &'a wgpu::Buffer) -> [(u32, wgpu::BindingResource<'a>); 4] {
+            let d = &geometry.draws[job.draw];
+            [
+                (0, u.as_entire_binding()),
+                (1, d.positions.buffer.as_entire_binding()),
+                (2, d.indices.as_entire_binding()),
+                (3, geometry.instances.as_entire_binding()),
+            ]
+        }
+        let group = |layout: &wgpu::BindGroupLayout, entries: Vec<(u32, wgpu::BindingResource<'_>)>| {
+            let entries: Vec<_> = entries.into_iter().map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource }).collect();
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vsao_world_grid_group"), layout, entries: &entries })
+        };
+
+        // The count pass: each triangle's chunks, read back.
+        // Each job's counts start on a multiple of 64 words (256 bytes), the widest storage
+        // offset alignment a device may ask for.
+        let padded = |n: u32| (n as u64).div_ceil(64) * 64;
+        let total: u64 = jobs.iter().map(|j| padded(j.uniforms.triangles)).sum();
+        let storage = wgpu::BufferUsages::STORAGE;
+        let chunks = ctx.scoped("counting the world grid's chunks", || {
+            let chunks = buffer("vsao_world_chunks", 4 * total, storage | wgpu::BufferUsages::COPY_SRC);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            let mut offset = 0u64;
+            for job in &mut jobs {
+                let (gx, gy, row) = rows(job.uniforms.triangles);
+                job.uniforms.row = row;
+                let u = uniform(&job.uniforms);
+                let size = wgpu::BufferSize::new(4 * job.uniforms.triangles as u64);
+                let slice = wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &chunks, offset: 4 * offset, size });
+                let g = group(&self.count_layout, inputs(geometry, job, &u).into_iter().chain([(5, slice)]).collect());
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.count);
+                pass.set_bind_group(0, &g, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+                drop(pass);
+                offset += padded(job.uniforms.triangles);
+            }
+            ctx.queue.submit([enc.finish()]);
+            chunks
+        })?;
+        let counts = ctx.read_buffer(&chunks)?;
+        let counts: &[u32] = bytemuck::cast_slice(&counts);
+
+        // The build: every triangle's first chunk, then the listed ones.
+        let grid = ctx.scoped("allocating the world grid", || {
+            buffer("vsao_world_grid", layout.bytes(), storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST)
+        })?;
+        ctx.scoped("building the world grid", || {
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            enc.clear_buffer(&grid, 0, None);
+            let mut offset = 0usize;
+            for job in &mut jobs {
+                let n = job.uniforms.triangles as usize;
+                let list: Vec<[u32; 2]> =
+                    counts[offset..offset + n].iter().enumerate().flat_map(|(t, &c)| (1..c).map(move |j| [t as u32, j])).collect();
+                offset += padded(job.uniforms.triangles) as usize;
+                job.uniforms.entries = list.len() as u32;
+                let (gx, gy, row) = rows(job.uniforms.triangles + job.uniforms.entries);
+                job.uniforms.row = row;
+                let u = uniform(&job.uniforms);
+                let entries = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vsao_world_build_entries"),
+                    contents: if list.is_empty() { &[0; 8] } else { bytemuck::cast_slice(&list) },
+                    usage: storage,
+                });
+                let more = [(4, grid.as_entire_binding()), (6, entries.as_entire_binding())];
+                let g = group(&self.build_layout, inputs(geometry, job, &u).into_iter().chain(more).collect());
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.build);
+                pass.set_bind_group(0, &g, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            ctx.queue.submit([enc.finish()]);
+        })?;
+        ctx.wait()?;
+        stats.build_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(WorldGrid { layout, buffer: grid, stats })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_bounds() -> Bounds {
+        Bounds { min: Vec3::ZERO, max: Vec3::ONE }
+    }
+
+    #[test]
+    fn default_voxel_is_a_power_of_two_under_the_radius_share() {
+        let l = WorldGridLayout::for_scene(&unit_bounds(), 2.0, None).unwrap();
+        assert_eq!(l.voxel, 1.0 / 32.0);
+        // The bounds and one voxel around them: voxels -1 to 33 (the bounds' far corner, 1, lies
+        // in voxel 32, as the voxels are half-open), 35 of them.
+        assert_eq!(l.dims, [35, 35, 35]);
+        assert_eq!(l.origin, Vec3::splat(-1.0 / 32.0));
+        let l = WorldGridLayout::for_scene(&unit_bounds(), 3.0, None).unwrap();
+        assert_eq!(l.voxel, 1.0 / 32.0, "3/64 rounds down to 1/32");
+    }
+
+    #[test]
+    fn default_voxel_doubles_until_the_grid_fits() {
+        let huge = Bounds { min: Vec3::ZERO, max: Vec3::splat(100.0) };
+        let l = WorldGridLayout::for_scene(&huge, 0.5, None).unwrap();
+        assert!(l.bytes() <= MAX_WORLD_GRID_BYTES && l.dims.iter().all(|&d| d <= MAX_WORLD_GRID_SIDE));
+        assert!(WorldGridLayout::with_voxel(&huge, l.voxel / 2.0).is_err(), "half the voxel no longer fits");
+    }
+
+    #[test]
+    fn a_chosen_voxel_too_fine_or_too_many_is_refused() {
+        let e = WorldGridLayout::for_scene(&unit_bounds(), 1.0, Some(1e-3)).unwrap_err().to_string();
+        assert!(e.contains("1/256 of the radius"), "{e}");
+        let e = WorldGridLayout::with_voxel(&Bounds { min: Vec3::ZERO, max: Vec3::splat(10.0) }, 0.005).unwrap_err().to_string();
+        assert!(e.contains("a side") && e.contains("a larger voxel fits"), "{e}");
+        assert!(WorldGridLayout::with_voxel(&unit_bounds(), f32::NAN).is_err());
+    }
+
+    /// The overlap test against a floating-point brute force: a box touches a triangle exactly
+    /// when some point of the triangle lies in the closed box, found here by sampling the
+    /// triangle densely and by the box's distance to the triangle (which the sampling bounds).
+    #[test]
+    fn overlap_test_matches_the_definition() {
+        let s = SUBVOXELS;
+        // An axis-aligned triangle on the plane z = 16 (a voxel boundary) lies in the layer of
+        // half-open voxels above it only; its corner (4, 0) is the low corner of voxel (4, 0),
+        // which holds it, and nothing of it reaches voxel (5, 0).
+        let flat = [[0, 0, s], [4 * s, 0, s], [0, 4 * s, s]];
+        assert!(triangle_touches_voxel(&flat, [0, 0, 1]) && !triangle_touches_voxel(&flat, [0, 0, 0]));
+        assert!(!triangle_touches_voxel(&flat, [0, 0, 2]));
+        assert!(triangle_touches_voxel(&flat, [4, 0, 1]) && !triangle_touches_voxel(&flat, [5, 0, 1]));
+        // The hypotenuse x + y = 4 voxels passes through voxel (1, 2)'s and (2, 1)'s corners'
+        // neighbourhoods: (1, 2) holds the point (1.5, 2.5), (2, 2) holds only its low corner
+        // (2, 2), which lies on the hypotenuse: in it, as the voxel is half-open at the top.
+        assert!(triangle_touches_voxel(&flat, [1, 2, 1]) && triangle_touches_voxel(&flat, [2, 2, 1]));
+        assert!(!triangle_touches_voxel(&flat, [3, 3, 1]) && !triangle_touches_voxel(&flat, [2, 3, 1]));
+        // A tilted triangle: every voxel its sampled points fall in touches it; those whose
+        // centres are more than half a diagonal from its plane do not.
+        let tri = [[3, 5, 7], [150, 40, 90], [60, 170, 20]];
+        let to_f = |p: [i32; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+        let [a, b, c] = tri.map(to_f);
+        let n = (b - a).cross(c - a).normalize();
+        for i in 0..=100 {
+            for j in 0..=(100 - i) {
+                let p = a + (b - a) * (i as f32 / 100.0) + (c - a) * (j as f32 / 100.0);
+                let v = (p / s as f32).floor();
+                assert!(triangle_touches_voxel(&tri, [v.x as i32, v.y as i32, v.z as i32]), "{p}");
+            }
+        }
+        let mut touched = 0;
+        for z in 0..8 {
+            for y in 0..12 {
+                for x in 0..12 {
+                    let centre = (Vec3::new(x as f32, y as f32, z as f32) + 0.5) * s as f32;
+                    let far = n.dot(centre - a).abs() > 0.5 * s as f32 * n.abs().element_sum() + 1e-3;
+                    let hit = triangle_touches_voxel(&tri, [x, y, z]);
+                    assert!(!(far && hit), "voxel ({x}, {y}, {z}) is off the plane but touched");
+                    touched += hit as u32;
+                }
+            }
+        }
+        assert!(touched > 50, "{touched}");
+    }
+}
