@@ -211,7 +211,7 @@ pub struct ViewArgs {
     #[arg(long)]
     pub reference_spp: Option<u32>,
     /// What the image shows: shaded (with the AO), ao, normals, depth, voxel-count, voxel-slice,
-    /// curvature, discontinuity or refinement.
+    /// curvature, discontinuity, refinement or world-grid.
     #[arg(long, default_value = "shaded")]
     pub show: String,
     /// Where Ctrl+S (and the save button) writes the AO image, as `render` writes it (default:

@@ -500,7 +500,7 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
 
 /// The stages' images (see [`vsao::debug`]): normals and depth; with `voxels`, the voxel count
 /// and a slice; for method vsao, curvature, discontinuity and the level each pixel's AO was
-/// computed at.
+/// computed at; with the world grid, whether it holds what each pixel shows.
 fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<()> {
     let mut images = vec![DebugImage::Normals, DebugImage::Depth];
     if method.uses_voxels() {
@@ -508,6 +508,9 @@ fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<(
     }
     if method == Method::Vsao {
         images.extend([DebugImage::Curvature, DebugImage::Discontinuity, DebugImage::Refinement]);
+    }
+    if r.last_frame().has_world_grid() {
+        images.push(DebugImage::WorldGrid);
     }
     for (which, image) in images.iter().zip(debug_images(r, &images)?) {
         image_io::write_rgb_png(&dir.join(which.file_name()), image.width, image.height, &image.rgb)?;

@@ -628,7 +628,8 @@ pub fn open_geometry(
     let _ = writeln!(
         md,
         "The built-in open scenes (`room`: an interior of single-sided planes, 26 long, with tables and chairs of open \
-         slabs, seen across; `open-box`: a lidless single-sided box on a single-sided floor; `overlap`: two \
+         slabs, seen across; `cellar`: a closed room of single-sided planes under a low ceiling, seen from near one \
+         wall; `open-box`: a lidless single-sided box on a single-sided floor; `overlap`: two \
          interpenetrating closed boxes; `flipped-floor`: a floor wound and normalled upside down), the flight helmet \
          and the bunny on its floor. {size}×{size}, the defaults but for the radius, against a {spp}-spp reference. \
          `vsao` voxelizes each component by its kind (closed: parity, united across overlaps; nearly closed: parity \

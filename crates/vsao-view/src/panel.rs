@@ -88,7 +88,7 @@ pub enum Showing {
 
 impl Showing {
     /// What `--show` names: shaded, ao, normals, depth, voxel-count, voxel-slice (the middle bin
-    /// of `bins`), curvature, discontinuity, refinement.
+    /// of `bins`), curvature, discontinuity, refinement, world-grid.
     pub fn parse(s: &str, bins: u32) -> vsao::Result<Showing> {
         Ok(match s {
             "shaded" => Showing::Live(Shown::Shaded),
@@ -100,10 +100,11 @@ impl Showing {
             "curvature" => Showing::Stage(DebugImage::Curvature),
             "discontinuity" => Showing::Stage(DebugImage::Discontinuity),
             "refinement" => Showing::Stage(DebugImage::Refinement),
+            "world-grid" => Showing::Stage(DebugImage::WorldGrid),
             _ => {
                 return Err(vsao::Error::invalid(
                     vsao::error::Param::Show,
-                    format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity or refinement"),
+                    format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity, refinement or world-grid"),
                 ))
             }
         })
@@ -120,6 +121,7 @@ impl Showing {
             Showing::Stage(DebugImage::Curvature) => "curvature".into(),
             Showing::Stage(DebugImage::Discontinuity) => "depth discontinuity".into(),
             Showing::Stage(DebugImage::Refinement) => "refinement level".into(),
+            Showing::Stage(DebugImage::WorldGrid) => "world grid (white: held, red: missing)".into(),
             Showing::Stage(d) => d.file_name(),
         }
     }
@@ -373,6 +375,7 @@ fn view_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &m
             Showing::Stage(DebugImage::Curvature),
             Showing::Stage(DebugImage::Discontinuity),
             Showing::Stage(DebugImage::Refinement),
+            Showing::Stage(DebugImage::WorldGrid),
         ] {
             let label = choice.label();
             ui.selectable_value(&mut knobs.showing, choice, label);

@@ -35,6 +35,11 @@ pub enum DebugImage {
     /// The level each pixel's AO was computed at: level 0 white, each coarser level darker, red
     /// where none was (a bug), dark blue on background (method `vsao`).
     Refinement,
+    /// Whether the world grid holds what each pixel shows: white where a voxel holding the pixel's
+    /// surface point (on its box or in it) is set, grey where only a neighbouring voxel is (the
+    /// point lies within a voxel of the grid's surface), red where neither is (the grid lacks that
+    /// surface: a draw left out of it); black on background (a frame with the world grid).
+    WorldGrid,
 }
 
 impl DebugImage {
@@ -48,6 +53,7 @@ impl DebugImage {
             DebugImage::Curvature => "curvature.png".into(),
             DebugImage::Discontinuity => "discontinuity.png".into(),
             DebugImage::Refinement => "refinement.png".into(),
+            DebugImage::WorldGrid => "world_grid.png".into(),
         }
     }
 
@@ -82,6 +88,13 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
     let normals = if which.contains(&DebugImage::Normals) { Some(last.read_normals()?) } else { None };
     let grid = if which.iter().any(DebugImage::needs_voxels) { Some(last.read_voxels()?.0) } else { None };
     let multires = if which.iter().any(DebugImage::needs_multires) { Some(last.read_multires()?) } else { None };
+    let world = if which.contains(&DebugImage::WorldGrid) {
+        Some(last.read_world_grid()?.ok_or_else(|| {
+            Error::Setting("the world grid's image needs a frame that used the world grid (vsao or vsao-full, --world-grid on)".into())
+        })?)
+    } else {
+        None
+    };
     let mut images = Vec::with_capacity(which.len());
     for &one in which {
         let mut rgb = Vec::with_capacity(pixels * 3);
@@ -111,6 +124,38 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                         DebugImage::VoxelSlice(k) => grey((column[(k / 32) as usize] >> (k % 32) & 1) as f32),
                         _ => grey(column.iter().map(|w| w.count_ones()).sum::<u32>() as f32 / bins as f32 * 4.0),
                     });
+                }
+            }
+            DebugImage::WorldGrid => {
+                let (layout, grid_from_view, words) = world.as_ref().expect("read above");
+                for y in 0..h {
+                    for x in 0..w {
+                        let i = (y * w + x) as usize;
+                        if !depth.covered[i] {
+                            rgb.extend([0; 3]);
+                            continue;
+                        }
+                        let g = grid_from_view.transform_point3(last.position_vs(x, y, depth.value[i])?);
+                        let set = |v: Vec3, dx: i32, dy: i32, dz: i32| {
+                            let v = [v.x.floor() as i32 + dx, v.y.floor() as i32 + dy, v.z.floor() as i32 + dz];
+                            v.iter().zip(layout.dims).all(|(&c, d)| c >= 0 && c < d as i32)
+                                && layout.get(words, v[0] as u32, v[1] as u32, v[2] as u32)
+                        };
+                        // The voxels within 1/20 of a voxel of the point: a surface on a voxel
+                        // boundary lies in the voxel on one side, and its points reconstructed
+                        // from depth on either, by their rounding.
+                        let corners =
+                            (0..8).map(|k| g + (Vec3::new((k & 1) as f32, (k >> 1 & 1) as f32, (k >> 2) as f32) * 2.0 - 1.0) * 0.05);
+                        let held = corners.clone().any(|c| set(c, 0, 0, 0));
+                        let near = (-1..=1).any(|dz| (-1..=1).any(|dy| (-1..=1).any(|dx| set(g, dx, dy, dz))));
+                        rgb.extend(if held {
+                            [255; 3]
+                        } else if near {
+                            [128; 3]
+                        } else {
+                            [255, 0, 0]
+                        });
+                    }
                 }
             }
             DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {

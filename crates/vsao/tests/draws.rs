@@ -8,9 +8,10 @@ use vsao::scene::{shapes, Bounds, Mesh};
 use vsao::{Camera, GpuContext, Method, Renderer, SceneGeometry, Settings, View};
 
 fn buffer(ctx: &GpuContext, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
-    // Buffer sizes are multiples of 4 bytes.
+    // Buffer sizes are multiples of 4 bytes; storage usage lets the world grid's build read them.
     let mut padded = bytes.to_vec();
     padded.resize(bytes.len().div_ceil(4) * 4, 0);
+    let usage = usage | wgpu::BufferUsages::STORAGE;
     wgpu::util::DeviceExt::create_buffer_init(&ctx.device, &wgpu::util::BufferInitDescriptor { label: None, contents: &padded, usage })
 }
 

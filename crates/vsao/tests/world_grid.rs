@@ -282,3 +282,46 @@ fn handoff_is_continuous_at_the_frustum_edge() {
         }
     }
 }
+
+/// The world grid's debug image: on the default scene every surface the view shows lies in a set
+/// voxel of the grid or beside one (no red), nearly all in one; a draw left out of the grid shows
+/// red.
+#[test]
+fn the_world_grid_holds_what_the_view_shows() {
+    use vsao::debug::{debug_image, DebugImage};
+    let mut r = common::renderer();
+    let scene = vsao::scene::builtin("default").unwrap();
+    let view = common::view(scene.camera.unwrap(), 96, 72);
+    let s = Settings { radius: 1.0, samples: 4, ..Settings::default() };
+    common::render_ao(&mut r, &scene.mesh, &view, &s, vsao::Method::VsaoFull);
+    let image = debug_image(&r, DebugImage::WorldGrid).unwrap();
+    let count = |rgb: [u8; 3]| image.rgb.chunks_exact(3).filter(|p| *p == rgb).count();
+    let (white, grey, red) = (count([255; 3]), count([128; 3]), count([255, 0, 0]));
+    eprintln!("default scene: {white} pixels in a set voxel, {grey} beside one, {red} in neither");
+    assert_eq!(red, 0);
+    assert!(white > 20 * grey && white > 96 * 72 / 2, "{white} white, {grey} grey");
+    // Without the grid there is no image of it.
+    common::render_ao(&mut r, &scene.mesh, &view, &Settings { world_grid: false, ..s }, vsao::Method::VsaoFull);
+    assert!(debug_image(&r, DebugImage::WorldGrid).is_err());
+    // A floor whose buffers the build cannot read is missing from the grid, and shows.
+    let ctx = r.context().clone();
+    let quad = shapes::quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 2.0));
+    let plain = |bytes: &[u8], usage| {
+        wgpu::util::DeviceExt::create_buffer_init(&ctx.device, &wgpu::util::BufferInitDescriptor { label: None, contents: bytes, usage })
+    };
+    let draw = Draw {
+        positions: VertexStream::packed(plain(bytemuck::cast_slice(&quad.positions), wgpu::BufferUsages::VERTEX)),
+        normals: VertexStream::packed(plain(bytemuck::cast_slice(&quad.normals), wgpu::BufferUsages::VERTEX)),
+        indices: plain(bytemuck::cast_slice(&quad.indices), wgpu::BufferUsages::INDEX),
+        index_format: wgpu::IndexFormat::Uint32,
+        index_range: 0..quad.indices.len() as u32,
+        base_vertex: 0,
+        instances: vec![Mat4::IDENTITY],
+        sheet: true,
+    };
+    let geometry = SceneGeometry::from_draws(&ctx, vec![draw], quad.bounds()).unwrap();
+    let above = vsao::Camera { eye: Vec3::new(0.0, 2.0, 0.5), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1, far: 10.0 };
+    r.render(&vsao::FrameInput::new(&geometry, &common::view(above, 48, 48), &s, vsao::Method::VsaoFull)).unwrap();
+    let image = debug_image(&r, DebugImage::WorldGrid).unwrap();
+    assert!(image.rgb.chunks_exact(3).filter(|p| *p == [255, 0, 0]).count() > 500, "the left-out floor shows red");
+}

@@ -56,8 +56,10 @@ pub fn engine_geometry(ctx: &vsao::GpuContext) -> Result<vsao::SceneGeometry, Bo
             &wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage },
         )
     };
-    let vertex_buffer = buffer("engine_vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX);
-    let index_buffer = buffer("engine_indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX);
+    // STORAGE as well, so that the world grid's build can read them.
+    let storage = wgpu::BufferUsages::STORAGE;
+    let vertex_buffer = buffer("engine_vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX | storage);
+    let index_buffer = buffer("engine_indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX | storage);
     let draw = |range: std::ops::Range<u32>, instances: Vec<glam::Mat4>| vsao::geometry::Draw {
         positions: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 0, stride: 32 },
         normals: vsao::geometry::VertexStream { buffer: vertex_buffer.clone(), offset: 12, stride: 32 },

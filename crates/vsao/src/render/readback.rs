@@ -101,6 +101,32 @@ impl<'a> LastFrame<'a> {
         Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())
     }
 
+    /// Whether the frame continued its traversal in a world grid.
+    pub fn has_world_grid(&self) -> bool {
+        self.targets().is_ok_and(|t| t.world_layout.is_some())
+    }
+
+    /// The world grid the frame continued its traversal in (`None` where it had none): its layout,
+    /// grid coordinates from view space, and its words (the voxels', then the blocks').
+    pub fn read_world_grid(&self) -> Result<Option<(crate::world_grid::WorldGridLayout, glam::Mat4, Vec<u32>)>> {
+        let t = self.targets()?;
+        let Some(layout) = t.world_layout else { return Ok(None) };
+        let bytes = self.ctx().read_buffer(&t.world_grid)?;
+        let words: &[u32] = bytemuck::cast_slice(&bytes);
+        let n = (layout.words() + layout.block_words()) as usize;
+        Ok(Some((layout, glam::Mat4::from_cols_array_2d(&t.uniforms.grid_from_view), words[..n].to_vec())))
+    }
+
+    /// View-space position of pixel (x, y) of the requested image at view depth `depth`, through
+    /// the frame's (guard-banded) projection.
+    pub fn position_vs(&self, x: u32, y: u32, depth: f32) -> Result<Vec3> {
+        let u = &self.targets()?.uniforms;
+        let (ox, oy) = self.output_origin();
+        let px = glam::Vec2::new((x + ox) as f32 + 0.5, (y + oy) as f32 + 0.5);
+        let ndc = glam::Vec2::new(2.0 * px.x / u.size_px[0] as f32 - 1.0, 1.0 - 2.0 * px.y / u.size_px[1] as f32);
+        Ok((ndc * glam::Vec2::from(u.tan_half_fov)).extend(-1.0) * depth)
+    }
+
     /// The frame's voxel grid in the raw-dump layout, cropped to the requested image, with its
     /// bin range.
     pub fn read_voxels(&self) -> Result<(Vec<u32>, BinRange)> {

@@ -235,6 +235,8 @@ impl Shared {
             uniforms = uniforms.with_active_image(c.x, c.y, c.width, c.height);
         }
         ctx.queue.write_buffer(&t.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        t.uniforms = uniforms;
+        t.world_layout = world.as_ref().map(|w| w.layout);
         if fit_view {
             let cam = view.camera;
             let nearest = if unclipped_near { MIN_BIN_NEAR * cam.far } else { cam.near };

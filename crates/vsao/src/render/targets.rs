@@ -13,6 +13,7 @@ use crate::occlusion::{visibility_texture, Variant, VISIBILITY_FORMAT};
 use crate::pyramid::PyramidTargets;
 use crate::settings::Settings;
 use crate::voxelize::{GridShape, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
+use bytemuck::Zeroable;
 
 use super::pipelines::Pipelines;
 use super::{AoOutput, CallerGBuffer, Method};
@@ -97,6 +98,9 @@ pub(crate) struct Targets {
     pub occlusion_voxels: wgpu::BindGroup,
     /// The world grid `occlusion_voxels` binds (the pipelines' empty one when there is none).
     pub world_grid: wgpu::Buffer,
+    /// The last frame's world grid and constants, for reading the grid back.
+    pub world_layout: Option<crate::world_grid::WorldGridLayout>,
+    pub uniforms: FrameUniforms,
     pub occlusion_inputs: wgpu::BindGroup,
     pub multires: MultiresTargets,
     /// Made on the first frame whose geometry has more than one parity layer.
@@ -184,6 +188,8 @@ impl Targets {
                 denoise_groups,
                 occlusion_voxels,
                 world_grid,
+                world_layout: None,
+                uniforms: FrameUniforms::zeroed(),
                 occlusion_inputs,
                 multires,
                 union_scratch: None,
