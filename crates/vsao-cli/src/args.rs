@@ -323,6 +323,11 @@ pub struct BenchArgs {
     /// bin count's MAE against it.
     #[arg(long)]
     pub reference: bool,
+    /// Also count the occlusion pass's work in one more frame a bin count (voxel words read,
+    /// cells and world voxels visited: the same on any adapter) and estimate the frame's
+    /// occlusion at a GPU's memory bandwidth.
+    #[arg(long)]
+    pub counters: bool,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,

@@ -362,7 +362,7 @@ fn info() -> Result<()> {
     println!("max storage binding: {} MiB", l.max_storage_buffer_binding_size >> 20);
     println!("max buffer size:     {} MiB", l.max_buffer_size >> 20);
     println!(
-        "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid, the world grid and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
+        "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid, the world grid, the work counters and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
         l.max_storage_buffers_per_shader_stage,
         vsao::render::REQUIRED_STORAGE_BUFFERS
     );
@@ -673,6 +673,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         gtao: Vec::new(),
         reference,
         world_grid,
+        counters: Vec::new(),
     };
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
@@ -691,6 +692,12 @@ fn bench(a: BenchArgs) -> Result<()> {
             None => None,
         };
         report.runs.push((run, mae));
+        if a.counters && matches!(method, Method::Vsao | Method::VsaoFull) {
+            r.set_counters(true)?;
+            r.render(&frame)?;
+            report.counters.push(r.read_counters()?.expect("counters are on"));
+            r.set_counters(false)?;
+        }
     }
     // The table goes to standard output, or to stderr when the JSON does (`--json -`).
     let table = report.table(view);
@@ -719,7 +726,12 @@ struct BenchReport {
     gtao: Vec<(vsao::bench::BenchRun, vsao::bench::Spread)>,
     reference: Option<vsao::bench::ReferenceTiming>,
     world_grid: Option<vsao::world_grid::WorldGridStats>,
+    /// With `--counters`, a run's occlusion counters.
+    counters: Vec<vsao::counters::OcclusionCounters>,
 }
+
+/// Memory bandwidth the counters' estimate divides by: an NVIDIA H100 SXM's HBM3, 3.35 TB/s.
+const ESTIMATE_BANDWIDTH: f64 = 3.35e12;
 
 impl BenchReport {
     /// One row of the table: `label`, then a cell a run.
@@ -773,6 +785,50 @@ impl BenchReport {
         for st in Stage::ALL {
             Self::row(&mut t, st.name(), runs.iter().map(|(run, _)| cell(run.stage_wall(st))));
         }
+        if !self.counters.is_empty() {
+            let _ = writeln!(t, "work counters of the occlusion pass (one frame each, the same on any adapter):");
+            let c = &self.counters;
+            let per = |n: u64, d: u64| n as f64 / d.max(1) as f64;
+            Self::row(&mut t, "points", c.iter().map(|c| c.points.to_string()));
+            Self::row(
+                &mut t,
+                "words/pt",
+                c.iter().map(|c| format!("{:.1} (p99 {})", c.words_per_point(), c.words_per_point_quantile(0.99))),
+            );
+            Self::row(&mut t, "cells/dir", c.iter().map(|c| format!("{:.2}", per(c.screen_cells, c.directions))));
+            Self::row(
+                &mut t,
+                "world/dir",
+                c.iter()
+                    .map(|c| format!("{:.2} ({:.0}% handed)", per(c.world_voxels, c.directions), 100.0 * per(c.handed_off, c.directions))),
+            );
+            Self::row(&mut t, "cut short", c.iter().map(|c| c.cut_short.to_string()));
+            Self::row(&mut t, "MiB read", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / (1 << 20) as f64)));
+            Self::row(&mut t, "est. µs", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6)));
+            // The pyramid's words follow from its layout: each word of levels ≥ 1 is written once,
+            // the OR of its 2 × 2 children's.
+            Self::row(
+                &mut t,
+                "pyramid MiB",
+                self.runs.iter().map(|(run, _)| {
+                    let (wide, _) = view.with_guard_band(self.band);
+                    let words = vsao::pyramid::PyramidLayout::new(wide.width, wide.height, run.settings.bins).total_words as f64;
+                    format!("{:.1} read, {:.1} written", 16.0 * words / (1 << 20) as f64, 4.0 * words / (1 << 20) as f64)
+                }),
+            );
+            let g = base.gtao;
+            let taps = 2 * g.slices * g.steps;
+            let pixels = (view.width * view.height) as f64;
+            let _ = writeln!(
+                t,
+                "(est. µs: the voxel words read at {:.2} TB/s, an H100's memory bandwidth, an estimate that ignores caches; gtao reads {taps} depth taps a pixel (2 × {} slices × {} steps, from its constants), {:.1} MiB of 4-byte depths, est. {:.1} µs)",
+                ESTIMATE_BANDWIDTH / 1e12,
+                g.slices,
+                g.steps,
+                4.0 * taps as f64 * pixels / (1 << 20) as f64,
+                4.0 * taps as f64 * pixels / ESTIMATE_BANDWIDTH * 1e6
+            );
+        }
         if let Some(rt) = &self.reference {
             Self::row(&mut t, "mae", runs.iter().map(|(_, mae)| format!("{:.4}", mae.unwrap_or(f64::NAN))));
             let speedups: Vec<String> =
@@ -819,6 +875,30 @@ impl BenchReport {
                            "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise,
                            "guard_band": self.band, "radius": base.radius, "voxelizer": base.voxelizer.name(),
                            "frames": self.frames, "runs": runs});
+        if !self.counters.is_empty() {
+            let g = base.gtao;
+            j["counters"] = json!(self
+                .counters
+                .iter()
+                .zip(&self.runs)
+                .map(|(c, (run, _))| json!({
+                    "bins": run.settings.bins,
+                    "points": c.points,
+                    "directions": c.directions,
+                    "screen_words": c.screen_words,
+                    "screen_cells": c.screen_cells,
+                    "world_voxels": c.world_voxels,
+                    "world_words": c.world_words,
+                    "cut_short": c.cut_short,
+                    "handed_off": c.handed_off,
+                    "words_per_point_mean": c.words_per_point(),
+                    "words_per_point_p99": c.words_per_point_quantile(0.99),
+                    "bytes_read": c.bytes_read(),
+                    "estimate_us_at_3_35_tb_s": c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6,
+                }))
+                .collect::<Vec<_>>());
+            j["gtao_depth_taps_per_pixel"] = json!(2 * g.slices * g.steps);
+        }
         if let Some(w) = &self.world_grid {
             j["world_grid"] = json!({"dims": w.dims, "voxel": w.voxel, "bytes": w.bytes, "triangles": w.triangles, "build_ms": w.build_ms});
         }

@@ -50,6 +50,7 @@ pub mod bench;
 mod bounds;
 pub mod camera;
 pub mod compare;
+pub mod counters;
 pub mod debug;
 pub mod denoise;
 pub mod depth_fit;
@@ -228,6 +229,9 @@ pub fn shared_wgsl() -> String {
         ("HILBERT_WIDTH", sampling::HILBERT_WIDTH),
         ("SEED_STRIDE", sampling::SEED_STRIDE),
         ("MAX_WORLD_STEPS", world_grid::MAX_WORLD_STEPS),
+        ("COUNTER_TOTALS", counters::TOTALS),
+        ("COUNTER_BUCKETS", counters::HISTOGRAM_BUCKETS),
+        ("COUNTER_BUCKET_WORDS", counters::BUCKET_WORDS),
         ("SUBVOXELS", world_grid::SUBVOXELS as u32),
         ("BUILD_CHUNK", world_grid::BUILD_CHUNK),
         ("WORLD_BLOCK", world_grid::BLOCK),

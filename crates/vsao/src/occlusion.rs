@@ -38,7 +38,7 @@ pub struct OcclusionPass {
     layout: wgpu::PipelineLayout,
     level_pipeline_layout: wgpu::PipelineLayout,
     /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
-    variants: [std::sync::OnceLock<VariantPipelines>; 4],
+    variants: [std::sync::OnceLock<VariantPipelines>; 8],
     /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
     trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
 }
@@ -52,16 +52,18 @@ pub struct OcclusionPass {
 pub struct Variant {
     pub traversal: Traversal,
     pub estimator: Estimator,
+    /// Count the pass's work ([`crate::counters`]); a pipeline without it has none of the code.
+    pub counters: bool,
 }
 
 impl Variant {
     pub fn of(settings: &crate::settings::Settings) -> Variant {
-        Variant { traversal: settings.traversal, estimator: settings.estimator }
+        Variant { traversal: settings.traversal, estimator: settings.estimator, counters: false }
     }
     fn index(&self) -> usize {
-        2 * (self.traversal == Traversal::Steps) as usize + (self.estimator == Estimator::Area) as usize
+        4 * self.counters as usize + 2 * (self.traversal == Traversal::Steps) as usize + (self.estimator == Estimator::Area) as usize
     }
-    fn constants(&self) -> [(&'static str, f64); 2] {
+    fn constants(&self) -> [(&'static str, f64); 3] {
         let traversal = match self.traversal {
             Traversal::Exact => crate::frame::TRAVERSAL_EXACT,
             Traversal::Steps => crate::frame::TRAVERSAL_STEPS,
@@ -70,7 +72,7 @@ impl Variant {
             Estimator::Area => crate::frame::ESTIMATOR_AREA,
             Estimator::Visibility => crate::frame::ESTIMATOR_VISIBILITY,
         };
-        [("TRAVERSAL", traversal as f64), ("ESTIMATOR", estimator as f64)]
+        [("TRAVERSAL", traversal as f64), ("ESTIMATOR", estimator as f64), ("COUNTERS", self.counters as u32 as f64)]
     }
 }
 
@@ -146,7 +148,7 @@ impl OcclusionPass {
             trace: std::sync::OnceLock::new(),
         };
         // The default variant now, so that a renderer's first frame does not wait on it.
-        pass.variant_pipelines(ctx, Variant { traversal: Traversal::Exact, estimator: Estimator::Visibility });
+        pass.variant_pipelines(ctx, Variant { traversal: Traversal::Exact, estimator: Estimator::Visibility, counters: false });
         pass
     }
 

@@ -196,12 +196,12 @@ pub struct VoxelStats {
 const MIN_BIN_NEAR: f32 = 1e-4;
 
 /// Storage buffers the multiresolution occlusion pass binds beside the grid's slabs: the column
-/// pyramid (when it has a buffer of its own), the world grid, the multiresolution buffer, its
-/// lists and their lengths. It binds the most of any stage; a grid of `s` slabs needs `s` + this
+/// pyramid (when it has a buffer of its own), the world grid, the work counters, the
+/// multiresolution buffer, its lists and their lengths. It binds the most of any stage; a grid of `s` slabs needs `s` + this
 /// many.
-pub const STORAGE_BUFFERS_BESIDE_SLABS: u32 = 5;
+pub const STORAGE_BUFFERS_BESIDE_SLABS: u32 = 6;
 /// Storage buffers a shader stage must allow: one slab and the rest. WebGPU's default
-/// (`wgpu::Limits::default()`), 8, holds grids of up to 3 slabs: 3 × 128 MiB.
+/// (`wgpu::Limits::default()`), 8, holds grids of up to 2 slabs: 2 × 128 MiB.
 pub const REQUIRED_STORAGE_BUFFERS: u32 = 1 + STORAGE_BUFFERS_BESIDE_SLABS;
 
 /// Most passes one frame records, for the timer.
@@ -245,6 +245,7 @@ impl Renderer {
             single_binding_bytes: crate::voxelize::SINGLE_BINDING_BYTES,
             max_dispatch_groups,
             shade_guard_band: false,
+            counters: None,
             debug_groups,
         };
         Ok(Renderer { shared, own: ViewTargets::default(), frame_timing: false })
@@ -330,6 +331,33 @@ impl Renderer {
     /// screen.
     pub fn guard_band_for(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Method) -> f32 {
         self.shared.guard_band(view, bounds, settings, Some(method))
+    }
+
+    /// Counts the occlusion pass's work in the frames that follow (`on`), or stops (see
+    /// [`crate::counters`]): frames without counters run none of their code. Each frame starts
+    /// the counts afresh; [`Renderer::read_counters`] reads the last frame's.
+    pub fn set_counters(&mut self, on: bool) -> Result<()> {
+        let ctx = &self.shared.ctx;
+        self.shared.counters = if on {
+            Some(ctx.scoped("allocating the work counters", || {
+                ctx.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("vsao_counters"),
+                    size: 4 * crate::counters::COUNTER_WORDS as u64,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            })?)
+        } else {
+            None
+        };
+        Ok(())
+    }
+
+    /// The last frame's work counters, while they are on (`None` when they are off).
+    pub fn read_counters(&self) -> Result<Option<crate::counters::OcclusionCounters>> {
+        let Some(buffer) = &self.shared.counters else { return Ok(None) };
+        let bytes = self.shared.ctx.read_buffer(buffer)?;
+        Ok(Some(crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes))))
     }
 
     /// Builds `geometry`'s world grid for `settings` now, even if one of the same layout is built:

@@ -58,8 +58,10 @@ pub(crate) struct Pipelines {
     pub depth_fit: DepthFitPass,
     /// The world grid's build, made on the first frame that needs a world grid.
     pub world_grid: std::sync::OnceLock<WorldGridPass>,
-    /// What the occlusion pass binds as the world grid when the frame has none.
+    /// What the occlusion pass binds as the world grid when the frame has none, and as the work
+    /// counters when they are off.
     pub no_world_grid: wgpu::Buffer,
+    pub no_counters: wgpu::Buffer,
 }
 
 impl Pipelines {
@@ -84,12 +86,15 @@ impl Pipelines {
             )
         })?;
         let grids = vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
-        let no_world_grid = ctx.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vsao_no_world_grid"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let small = |label| {
+            ctx.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let (no_world_grid, no_counters) = (small("vsao_no_world_grid"), small("vsao_no_counters"));
         Ok(Pipelines {
             frame_layout,
             inputs_layout,
@@ -101,6 +106,7 @@ impl Pipelines {
             depth_fit,
             world_grid: std::sync::OnceLock::new(),
             no_world_grid,
+            no_counters,
         })
     }
 
@@ -133,6 +139,7 @@ impl Pipelines {
         geometry: &SceneGeometry,
         method: Option<Method>,
         settings: &Settings,
+        variant: Variant,
     ) -> Result<()> {
         let second_layer = method == Some(Method::Vbao2Layer);
         let grid = self.grids.iter_mut().find(|g| g.shape == shape).expect("the grid's passes were made with its targets");
@@ -153,7 +160,7 @@ impl Pipelines {
             })?;
         }
         match method {
-            Some(Method::Vsao | Method::VsaoFull) => grid.occlusion.prepare(ctx, Variant::of(settings))?,
+            Some(Method::Vsao | Method::VsaoFull) => grid.occlusion.prepare(ctx, variant)?,
             Some(Method::Gtao) if self.screen_space.gtao_constants != settings.gtao => {
                 self.screen_space.set_gtao_constants(ctx, settings.gtao)?
             }

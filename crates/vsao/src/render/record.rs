@@ -37,6 +37,8 @@ pub(crate) struct Shared {
     pub max_dispatch_groups: u32,
     /// Compute AO in the whole guard band too, not only the image and the denoiser's margin.
     pub shade_guard_band: bool,
+    /// The work counters' buffer, while they are on ([`crate::Renderer::set_counters`]).
+    pub counters: Option<wgpu::Buffer>,
     /// Record each stage as a debug group named for it, so that a GPU capture (RenderDoc, Xcode)
     /// shows the frame stage by stage: on GPUs. A CPU adapter has no capture tool, and Mesa's
     /// lavapipe (22.3) crashes on debug labels.
@@ -212,8 +214,8 @@ impl Shared {
         vt.crop = Crop { x: mx, y: my, width: view.width - 2 * mx, height: view.height - 2 * my };
         let ctx = &self.ctx;
         let shape = vt.sized.as_ref().expect("targets were just made").shape;
-        self.pipelines.prepare(ctx, shape, geometry, method, settings)?;
-        let variant = Variant::of(settings);
+        let variant = Variant { counters: self.counters.is_some(), ..Variant::of(settings) };
+        self.pipelines.prepare(ctx, shape, geometry, method, settings, variant)?;
         if method.is_some_and(|m| m.uses_voxels()) {
             vt.variant = variant;
         }
@@ -223,7 +225,11 @@ impl Shared {
 
         // The world grid, built when the geometry or the voxel size is new.
         let world = if uses_world_grid(method, settings) { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
-        t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer));
+        let counters = self.counters.as_ref().unwrap_or(&self.pipelines.no_counters);
+        t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer), counters);
+        if let Some(c) = &self.counters {
+            encoder.clear_buffer(c, 0, None);
+        }
 
         t.grid.range = range;
         let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);

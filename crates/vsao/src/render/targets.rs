@@ -96,8 +96,10 @@ pub(crate) struct Targets {
     /// The denoiser's bind groups over vsao's own G-buffer (and its second texture).
     pub denoise_groups: DenoiseGroups,
     pub occlusion_voxels: wgpu::BindGroup,
-    /// The world grid `occlusion_voxels` binds (the pipelines' empty one when there is none).
+    /// The world grid and the work counters `occlusion_voxels` binds (the pipelines' empty ones
+    /// when there are none).
     pub world_grid: wgpu::Buffer,
+    pub counters: wgpu::Buffer,
     /// The last frame's world grid and constants, for reading the grid back.
     pub world_layout: Option<crate::world_grid::WorldGridLayout>,
     pub uniforms: FrameUniforms,
@@ -154,12 +156,12 @@ impl Targets {
             let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
             let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
             let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, None, "vsao_voxelize_slab_group");
-            let world_grid = pipelines.no_world_grid.clone();
+            let (world_grid, counters) = (pipelines.no_world_grid.clone(), pipelines.no_counters.clone());
             let occlusion_voxels = grid.bind_group(
                 ctx,
                 &passes.occlusion.slab_layout,
                 pyramid.buffer.as_ref(),
-                Some(&world_grid),
+                Some((&world_grid, &counters)),
                 "vsao_occlusion_slab_group",
             );
             let gbuffer = GBuffer::new(ctx, width, height);
@@ -188,6 +190,7 @@ impl Targets {
                 denoise_groups,
                 occlusion_voxels,
                 world_grid,
+                counters,
                 world_layout: None,
                 uniforms: FrameUniforms::zeroed(),
                 occlusion_inputs,
@@ -247,14 +250,17 @@ impl Targets {
         Ok(())
     }
 
-    /// Binds `world` as the occlusion pass's world grid, unless it is bound.
-    pub fn bind_world_grid(&mut self, ctx: &GpuContext, pipelines: &Pipelines, world: &wgpu::Buffer) {
-        if &self.world_grid == world {
+    /// Binds `world` and `counters` as the occlusion pass's world grid and work counters, unless
+    /// they are bound.
+    pub fn bind_world_grid(&mut self, ctx: &GpuContext, pipelines: &Pipelines, world: &wgpu::Buffer, counters: &wgpu::Buffer) {
+        if &self.world_grid == world && &self.counters == counters {
             return;
         }
         let layout = &pipelines.grid(self.shape).occlusion.slab_layout;
-        self.occlusion_voxels = self.grid.bind_group(ctx, layout, self.pyramid.buffer.as_ref(), Some(world), "vsao_occlusion_slab_group");
+        let pyramid = self.pyramid.buffer.as_ref();
+        self.occlusion_voxels = self.grid.bind_group(ctx, layout, pyramid, Some((world, counters)), "vsao_occlusion_slab_group");
         self.world_grid = world.clone();
+        self.counters = counters.clone();
     }
 
     /// The depth fit's targets of a frame over vsao's own G-buffer, or over the caller's.

@@ -30,6 +30,12 @@
 // module with the other shared constants; the defaults are the default variant's.
 override TRAVERSAL: u32 = TRAVERSAL_EXACT;
 override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
+// Whether the pass counts its work into `counters` (counters.rs, which numbers the slots); a
+// pipeline without it holds none of the counting.
+override COUNTERS: bool = false;
+// This invocation's voxel words read, screen and world, for the counters.
+var<private> screen_words: u32;
+var<private> world_words: u32;
 // MAX_TRAVERSAL_CELLS (shared with the host, occlusion.rs): most cells one traversal visits.
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
@@ -91,6 +97,9 @@ fn first_occupied(l: u32, c: vec2u, b0: u32, b1: u32, ascending: bool) -> i32 {
     loop {
         let w = select(w1 - k, w0 + k, ascending);
         var word: u32;
+        if COUNTERS {
+            screen_words += 1u;
+        }
         if PYRAMID_IN_GRID || l > 0u {
             // With the pyramid in the grid's buffer, every level, the grid included (at offset
             // 0), is read through one binding.
@@ -250,6 +259,9 @@ fn known_length(p: vec3f, dir: vec3f) -> f32 {
 }
 
 fn world_occupied(c: vec3i) -> bool {
+    if COUNTERS {
+        world_words += 1u;
+    }
     let d = frame.world_dims.xyz;
     let i = u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z));
     return ((world_grid[i / 32u] >> (i % 32u)) & 1u) != 0u;
@@ -300,6 +312,9 @@ fn world_enter(t: ptr<function, Trace>, o: Origin, v: vec3i) {
 }
 
 fn block_occupied(b: vec3u) -> bool {
+    if COUNTERS {
+        world_words += 1u;
+    }
     let d = frame.world_blocks.xyz;
     let i = b.x + d.x * (b.y + d.y * b.z);
     return ((world_grid[frame.world_blocks.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
@@ -597,6 +612,21 @@ fn directions_next(d: ptr<function, Directions>, i: u32) -> vec3f {
     return vec3f(sqrt(u) * a, sqrt(max(0.0, 1.0 - u)));
 }
 
+// Adds one AO sample point's work to the counters (counters.rs): its directions, the voxel words
+// it read, and `tally` (cells, world voxels, directions cut short, directions handed off).
+fn count_point(samples: u32, tally: vec4u) {
+    atomicAdd(&counters[0], 1u);
+    atomicAdd(&counters[1], samples);
+    atomicAdd(&counters[2], screen_words);
+    atomicAdd(&counters[3], tally.x);
+    atomicAdd(&counters[4], tally.y);
+    atomicAdd(&counters[5], world_words);
+    atomicAdd(&counters[6], tally.z);
+    atomicAdd(&counters[7], tally.w);
+    let bucket = min((screen_words + world_words) / COUNTER_BUCKET_WORDS, COUNTER_BUCKETS - 1u);
+    atomicAdd(&counters[COUNTER_TOTALS + bucket], 1u);
+}
+
 // Visibility at pixel `px` of the G-buffer, 1 on background, from `samples` directions rotated
 // by the jitter of `pattern_px`: the per-pixel estimator that both vsao-full and every level of
 // the multiresolution pipeline run.
@@ -618,6 +648,8 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
         var dirs = directions_begin(samples, jitter);
         var dir = basis * directions_next(&dirs, 0u);
         var t = trace_begin(origin, dir);
+        // For the counters: cells and world voxels visited, directions cut short and handed off.
+        var tally = vec4u(0u);
         loop {
             let r = trace_step(&t, origin, plane, dir);
             if r.z >= 0 {
@@ -626,6 +658,10 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                 occlusion += 1.0;
             }
             if t.done {
+                if COUNTERS {
+                    let cut = t.cells >= MAX_TRAVERSAL_CELLS || t.world_steps > MAX_WORLD_STEPS;
+                    tally += vec4u(t.cells, t.world_steps, u32(cut), u32(t.world));
+                }
                 i++;
                 if i >= samples {
                     break;
@@ -633,6 +669,9 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                 dir = basis * directions_next(&dirs, i);
                 t = trace_begin(origin, dir);
             }
+        }
+        if COUNTERS {
+            count_point(samples, tally);
         }
     } else {
         for (var i = 0u; i < samples; i++) {

@@ -11,7 +11,7 @@
 //! On the GPU the grid is one storage buffer when it fits in [`SINGLE_BINDING_BYTES`] (WebGPU's
 //! default binding limit, 128 MiB: 1024² at 1024 bins, 2048² at 256), so that every read and
 //! write addresses one buffer. A larger grid is split over the fewest `slabs` (up to
-//! [`MAX_SLABS`], and up to the device's storage buffers a stage less 5: 3 on WebGPU's default
+//! [`MAX_SLABS`], and up to the device's storage buffers a stage less 6: 2 on WebGPU's default
 //! limits) of `words_per_slab = ⌈(bins/32) / slabs⌉` words a column that each fit that limit, as
 //! the paper splits 512 bins over 4 × 128-bit targets: 4K at 1024 bins takes 8 slabs of
 //! 127 MiB. Word `w` of a column lies in slab `w / words_per_slab`, in its word plane
@@ -137,4 +137,4 @@ pub use layout::{
 };
 pub use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets, LAYER_STRIDE};
 pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess};
-pub use wgsl::{PYRAMID_BINDING, WORLD_GRID_BINDING};
+pub use wgsl::{COUNTERS_BINDING, PYRAMID_BINDING, WORLD_GRID_BINDING};

@@ -40,14 +40,15 @@ impl VoxelGrid {
     }
 
     /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
-    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it and the
-    /// world grid at [`super::WORLD_GRID_BINDING`] (both the occlusion pass's).
+    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it, and the
+    /// world grid and the work counters at [`super::WORLD_GRID_BINDING`] and
+    /// [`super::COUNTERS_BINDING`] (all the occlusion pass's).
     pub(crate) fn bind_group(
         &self,
         ctx: &GpuContext,
         layout: &wgpu::BindGroupLayout,
         pyramid: Option<&wgpu::Buffer>,
-        world: Option<&wgpu::Buffer>,
+        world: Option<(&wgpu::Buffer, &wgpu::Buffer)>,
         label: &str,
     ) -> wgpu::BindGroup {
         let mut entries: Vec<_> = self
@@ -59,8 +60,9 @@ impl VoxelGrid {
         if let Some(p) = pyramid {
             entries.push(wgpu::BindGroupEntry { binding: PYRAMID_BINDING, resource: p.as_entire_binding() });
         }
-        if let Some(w) = world {
+        if let Some((w, c)) = world {
             entries.push(wgpu::BindGroupEntry { binding: super::wgsl::WORLD_GRID_BINDING, resource: w.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry { binding: super::wgsl::COUNTERS_BINDING, resource: c.as_entire_binding() });
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }

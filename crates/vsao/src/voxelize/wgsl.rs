@@ -9,10 +9,13 @@ use crate::gpu::GpuContext;
 pub const PYRAMID_BINDING: u32 = MAX_SLABS;
 /// Binding of the world grid ([`crate::world_grid`]) in the occlusion pass's voxel group.
 pub const WORLD_GRID_BINDING: u32 = MAX_SLABS + 1;
+/// Binding of the work counters ([`crate::counters`]) in the occlusion pass's voxel group.
+pub const COUNTERS_BINDING: u32 = MAX_SLABS + 2;
 
 /// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`, with
 /// `pyramid` the column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]), and
-/// with `world` the world grid at [`WORLD_GRID_BINDING`].
+/// with `world` the world grid at [`WORLD_GRID_BINDING`] and the work counters (read-write) at
+/// [`COUNTERS_BINDING`].
 pub(crate) fn slab_layout(
     ctx: &GpuContext,
     slabs: u32,
@@ -23,8 +26,11 @@ pub(crate) fn slab_layout(
     label: &str,
 ) -> wgpu::BindGroupLayout {
     let bindings = (0..slabs).chain(pyramid.then_some(PYRAMID_BINDING)).chain(world.then_some(WORLD_GRID_BINDING));
+    let counters = world.then_some((COUNTERS_BINDING, false));
     let entries: Vec<_> = bindings
-        .map(|s| wgpu::BindGroupLayoutEntry {
+        .map(|s| (s, read_only))
+        .chain(counters)
+        .map(|(s, read_only)| wgpu::BindGroupLayoutEntry {
             binding: s,
             visibility,
             ty: wgpu::BindingType::Buffer {
@@ -139,6 +145,7 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
                 writeln!(out, "@group(1) @binding({PYRAMID_BINDING}) var<storage, read> pyramid: array<u32>;").unwrap();
             }
             writeln!(out, "@group(1) @binding({WORLD_GRID_BINDING}) var<storage, read> world_grid: array<u32>;").unwrap();
+            writeln!(out, "@group(1) @binding({COUNTERS_BINDING}) var<storage, read_write> counters: array<atomic<u32>>;").unwrap();
             writeln!(out, "fn pyramid_word(i: u32) -> u32 {{\n    return {pyramid}[i];\n}}").unwrap();
         }
     }

@@ -1,0 +1,115 @@
+//! Work counters: what a frame's occlusion pass did, counted on the GPU, so that its cost can be
+//! stated in work that is the same on every adapter rather than in one adapter's milliseconds
+//! (docs/performance.md, "Work counters").
+//!
+//! Off by default: the occlusion pipelines are specialised on the pipeline constant `COUNTERS`,
+//! so a frame without counters runs none of their code ([`crate::Renderer::set_counters`]). With
+//! them, each AO sample point (a pixel for `vsao-full`, a computed texel's representative pixel
+//! for `vsao`) adds, with atomics, to the totals below and to a histogram of the voxel words it
+//! read. Counted for the exact traversal; the paper's point stepping is not counted.
+
+/// Slots of the counters buffer before the histogram.
+pub const TOTALS: u32 = 16;
+/// Buckets of the histogram of voxel words read per AO sample point, [`BUCKET_WORDS`] words each;
+/// the last holds everything above.
+pub const HISTOGRAM_BUCKETS: u32 = 1024;
+pub const BUCKET_WORDS: u32 = 4;
+/// Words of the counters buffer.
+pub const COUNTER_WORDS: u32 = TOTALS + HISTOGRAM_BUCKETS;
+
+/// Slots of the totals (occlusion.wgsl writes them by these numbers).
+pub const POINTS: usize = 0;
+pub const DIRECTIONS: usize = 1;
+pub const SCREEN_WORDS: usize = 2;
+pub const SCREEN_CELLS: usize = 3;
+pub const WORLD_VOXELS: usize = 4;
+pub const WORLD_WORDS: usize = 5;
+pub const CUT_SHORT: usize = 6;
+pub const HANDED_OFF: usize = 7;
+
+/// One frame's occlusion counters.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OcclusionCounters {
+    /// AO sample points: pixels (`vsao-full`) or computed texels (`vsao`).
+    pub points: u64,
+    /// Directions traversed (points × samples).
+    pub directions: u64,
+    /// Words of the screen's voxel grid and column pyramid read.
+    pub screen_words: u64,
+    /// Cells the screen traversal visited, every level of the pyramid counted.
+    pub screen_cells: u64,
+    /// World-grid voxels and blocks the DDA visited, and the world grid's words it read.
+    pub world_voxels: u64,
+    pub world_words: u64,
+    /// Directions that stopped at a traversal's step limit before their end.
+    pub cut_short: u64,
+    /// Directions that continued in the world grid.
+    pub handed_off: u64,
+    /// Histogram of voxel words (screen and world) read per AO sample point.
+    pub histogram: Vec<u64>,
+}
+
+impl OcclusionCounters {
+    /// From the counters buffer's words.
+    pub fn from_words(words: &[u32]) -> OcclusionCounters {
+        let t = |i: usize| words[i] as u64;
+        OcclusionCounters {
+            points: t(POINTS),
+            directions: t(DIRECTIONS),
+            screen_words: t(SCREEN_WORDS),
+            screen_cells: t(SCREEN_CELLS),
+            world_voxels: t(WORLD_VOXELS),
+            world_words: t(WORLD_WORDS),
+            cut_short: t(CUT_SHORT),
+            handed_off: t(HANDED_OFF),
+            histogram: words[TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
+        }
+    }
+
+    /// Voxel words read (screen and world) per AO sample point: the mean.
+    pub fn words_per_point(&self) -> f64 {
+        (self.screen_words + self.world_words) as f64 / self.points.max(1) as f64
+    }
+
+    /// The words per point that `fraction` of the points read at most, to the histogram's
+    /// [`BUCKET_WORDS`]-word resolution (the bucket's upper edge).
+    pub fn words_per_point_quantile(&self, fraction: f64) -> u64 {
+        let total: u64 = self.histogram.iter().sum();
+        let want = (fraction * total as f64).ceil() as u64;
+        let mut seen = 0;
+        for (b, &n) in self.histogram.iter().enumerate() {
+            seen += n;
+            if seen >= want.max(1) {
+                return (b as u64 + 1) * BUCKET_WORDS as u64;
+            }
+        }
+        self.histogram.len() as u64 * BUCKET_WORDS as u64
+    }
+
+    /// Bytes of voxel words the pass read.
+    pub fn bytes_read(&self) -> u64 {
+        4 * (self.screen_words + self.world_words)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_come_from_the_histogram() {
+        let mut words = vec![0u32; COUNTER_WORDS as usize];
+        words[POINTS] = 100;
+        words[SCREEN_WORDS] = 1000;
+        // 90 points read 0–3 words, 9 read 8–11, 1 read 40–43.
+        words[TOTALS as usize] = 90;
+        words[TOTALS as usize + 2] = 9;
+        words[TOTALS as usize + 10] = 1;
+        let c = OcclusionCounters::from_words(&words);
+        assert_eq!(c.words_per_point(), 10.0);
+        assert_eq!(c.words_per_point_quantile(0.5), 4);
+        assert_eq!(c.words_per_point_quantile(0.99), 12);
+        assert_eq!(c.words_per_point_quantile(1.0), 44);
+        assert_eq!(c.bytes_read(), 4000);
+    }
+}

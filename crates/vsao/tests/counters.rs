@@ -1,0 +1,59 @@
+//! The work counters (`vsao::counters`): the same counts for the same frame, counts that add up,
+//! and no change to the image.
+
+mod common;
+
+use vsao::scene::builtin;
+use vsao::{Method, SceneGeometry, Settings, View};
+
+#[test]
+fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 96, 72);
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    let s = Settings { radius: 3.0, samples: 8, ..Settings::default() };
+    for method in [Method::VsaoFull, Method::Vsao] {
+        let frame = vsao::FrameInput::new(&geometry, &view, &s, method);
+        r.render(&frame).unwrap();
+        let plain = r.last_frame().read_ao().unwrap();
+        assert_eq!(r.read_counters().unwrap(), None, "off by default");
+        r.set_counters(true).unwrap();
+        let mut runs = Vec::new();
+        for _ in 0..2 {
+            r.render(&frame).unwrap();
+            assert_eq!(r.last_frame().read_ao().unwrap(), plain, "{}: counting changes no pixel", method.name());
+            runs.push(r.read_counters().unwrap().expect("counters are on"));
+        }
+        r.set_counters(false).unwrap();
+        let c = &runs[0];
+        assert_eq!(runs[0], runs[1], "{}: the same counts for the same frame", method.name());
+        eprintln!(
+            "{}: {} points, {} directions, {:.1} words a point (p99 {}), {:.2} cells and {:.2} world voxels a direction, {} handed off, {} cut short",
+            method.name(),
+            c.points,
+            c.directions,
+            c.words_per_point(),
+            c.words_per_point_quantile(0.99),
+            c.screen_cells as f64 / c.directions as f64,
+            c.world_voxels as f64 / c.directions as f64,
+            c.handed_off,
+            c.cut_short
+        );
+        assert_eq!(c.histogram.iter().sum::<u64>(), c.points, "every point is in the histogram");
+        if method == Method::VsaoFull {
+            // Every covered pixel is a point (no guard band with the world grid), of `samples`
+            // directions.
+            assert_eq!(c.points, plain.covered.iter().filter(|&&v| v).count() as u64);
+            assert_eq!(c.directions, c.points * s.samples as u64);
+        } else {
+            // Each level takes its own number of directions.
+            assert!(c.directions >= c.points, "{} directions", c.directions);
+            assert!(c.points > 0 && c.points < plain.covered.iter().filter(|&&v| v).count() as u64, "{} points", c.points);
+        }
+        assert!(c.screen_cells >= c.directions, "every direction visits a cell");
+        assert!(c.screen_words >= c.screen_cells / 2 && c.world_words > 0, "{c:?}");
+        assert!(c.handed_off > 0 && c.handed_off < c.directions, "{} of {} handed off", c.handed_off, c.directions);
+        assert_eq!(c.cut_short, 0, "no traversal meets its step limit here");
+    }
+}
