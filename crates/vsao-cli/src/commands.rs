@@ -786,7 +786,7 @@ impl BenchReport {
             Self::row(&mut t, st.name(), runs.iter().map(|(run, _)| cell(run.stage_wall(st))));
         }
         if !self.counters.is_empty() {
-            let _ = writeln!(t, "work counters of the occlusion pass (one frame each, the same on any adapter):");
+            let _ = writeln!(t, "work counters of the occlusion pass and the voxelization (one frame each, the same on any adapter):");
             let c = &self.counters;
             let per = |n: u64, d: u64| n as f64 / d.max(1) as f64;
             Self::row(&mut t, "points", c.iter().map(|c| c.points.to_string()));
@@ -804,6 +804,7 @@ impl BenchReport {
             );
             Self::row(&mut t, "cut short", c.iter().map(|c| c.cut_short.to_string()));
             Self::row(&mut t, "MiB read", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / (1 << 20) as f64)));
+            Self::row(&mut t, "vox frags", c.iter().map(|c| format!("{} ({} atomics)", c.voxel_fragments, c.voxel_atomics)));
             Self::row(&mut t, "est. µs", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6)));
             // The pyramid's words follow from its layout: each word of levels ≥ 1 is written once,
             // the OR of its 2 × 2 children's.
@@ -894,6 +895,8 @@ impl BenchReport {
                     "words_per_point_mean": c.words_per_point(),
                     "words_per_point_p99": c.words_per_point_quantile(0.99),
                     "bytes_read": c.bytes_read(),
+                "voxel_fragments": c.voxel_fragments,
+                "voxel_atomics": c.voxel_atomics,
                     "estimate_us_at_3_35_tb_s": c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6,
                 }))
                 .collect::<Vec<_>>());

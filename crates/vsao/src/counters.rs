@@ -1,12 +1,15 @@
-//! Work counters: what a frame's occlusion pass did, counted on the GPU, so that its cost can be
-//! stated in work that is the same on every adapter rather than in one adapter's milliseconds
-//! (docs/performance.md, "Work counters").
+//! Work counters: what a frame's occlusion pass and voxelization did, counted on the GPU, so that
+//! its cost can be stated in work that is the same on every adapter rather than in one adapter's
+//! milliseconds (docs/performance.md, "Work counters").
 //!
 //! Off by default: the occlusion pipelines are specialised on the pipeline constant `COUNTERS`,
 //! so a frame without counters runs none of their code ([`crate::Renderer::set_counters`]). With
 //! them, each AO sample point (a pixel for `vsao-full`, a computed texel's representative pixel
 //! for `vsao`) adds, with atomics, to the totals below and to a histogram of the voxel words it
-//! read. Counted for the exact traversal; the paper's point stepping is not counted.
+//! read. Counted for the exact traversal; the paper's point stepping is not counted. The
+//! voxelization's fragments and atomics are counted by a pass of its own that draws the same
+//! triangles again with the same raster state into fragment entries that only count: the
+//! voxelization's own pipelines are left as they are.
 
 /// Slots of the counters buffer before the histogram.
 pub const TOTALS: u32 = 16;
@@ -26,6 +29,8 @@ pub const WORLD_VOXELS: usize = 4;
 pub const WORLD_WORDS: usize = 5;
 pub const CUT_SHORT: usize = 6;
 pub const HANDED_OFF: usize = 7;
+pub const VOXEL_FRAGMENTS: usize = 8;
+pub const VOXEL_ATOMICS: usize = 9;
 
 /// One frame's occlusion counters.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -45,6 +50,10 @@ pub struct OcclusionCounters {
     pub cut_short: u64,
     /// Directions that continued in the world grid.
     pub handed_off: u64,
+    /// The voxelization's fragments and the atomic operations they issue on the grid (counted
+    /// by drawing the same triangles with the same raster state into entries that only count).
+    pub voxel_fragments: u64,
+    pub voxel_atomics: u64,
     /// Histogram of voxel words (screen and world) read per AO sample point.
     pub histogram: Vec<u64>,
 }
@@ -62,6 +71,8 @@ impl OcclusionCounters {
             world_words: t(WORLD_WORDS),
             cut_short: t(CUT_SHORT),
             handed_off: t(HANDED_OFF),
+            voxel_fragments: t(VOXEL_FRAGMENTS),
+            voxel_atomics: t(VOXEL_ATOMICS),
             histogram: words[TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
         }
     }

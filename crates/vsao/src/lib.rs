@@ -230,6 +230,8 @@ pub fn shared_wgsl() -> String {
         ("SEED_STRIDE", sampling::SEED_STRIDE),
         ("MAX_WORLD_STEPS", world_grid::MAX_WORLD_STEPS),
         ("COUNTER_TOTALS", counters::TOTALS),
+        ("VOXEL_FRAGMENTS", counters::VOXEL_FRAGMENTS as u32),
+        ("VOXEL_ATOMICS", counters::VOXEL_ATOMICS as u32),
         ("COUNTER_BUCKETS", counters::HISTOGRAM_BUCKETS),
         ("COUNTER_BUCKET_WORDS", counters::BUCKET_WORDS),
         ("SUBVOXELS", world_grid::SUBVOXELS as u32),

@@ -29,7 +29,7 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         let c = &runs[0];
         assert_eq!(runs[0], runs[1], "{}: the same counts for the same frame", method.name());
         eprintln!(
-            "{}: {} points, {} directions, {:.1} words a point (p99 {}), {:.2} cells and {:.2} world voxels a direction, {} handed off, {} cut short",
+            "{}: {} points, {} directions, {:.1} words a point (p99 {}), {:.2} cells and {:.2} world voxels a direction, {} handed off, {} cut short; voxelization {} fragments, {} atomics",
             method.name(),
             c.points,
             c.directions,
@@ -38,7 +38,9 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
             c.screen_cells as f64 / c.directions as f64,
             c.world_voxels as f64 / c.directions as f64,
             c.handed_off,
-            c.cut_short
+            c.cut_short,
+            c.voxel_fragments,
+            c.voxel_atomics
         );
         assert_eq!(c.histogram.iter().sum::<u64>(), c.points, "every point is in the histogram");
         if method == Method::VsaoFull {
@@ -55,5 +57,9 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert!(c.screen_words >= c.screen_cells / 2 && c.world_words > 0, "{c:?}");
         assert!(c.handed_off > 0 && c.handed_off < c.directions, "{} of {} handed off", c.handed_off, c.directions);
         assert_eq!(c.cut_short, 0, "no traversal meets its step limit here");
+        // The voxelization (parity, closed solids): one atomic a fragment whose first bin is in
+        // the grid, and every covered pixel has at least two fragments (a solid's front and back).
+        assert!(c.voxel_fragments >= 2 * plain.covered.iter().filter(|&&v| v).count() as u64, "{} fragments", c.voxel_fragments);
+        assert!(c.voxel_atomics <= c.voxel_fragments && c.voxel_atomics * 10 >= c.voxel_fragments * 9, "{c:?}");
     }
 }

@@ -338,14 +338,21 @@ impl Renderer {
     /// the counts afresh; [`Renderer::read_counters`] reads the last frame's.
     pub fn set_counters(&mut self, on: bool) -> Result<()> {
         let ctx = &self.shared.ctx;
+        let layout = &self.shared.pipelines.counters_layout;
         self.shared.counters = if on {
             Some(ctx.scoped("allocating the work counters", || {
-                ctx.create_buffer(&wgpu::BufferDescriptor {
+                let buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("vsao_counters"),
                     size: 4 * crate::counters::COUNTER_WORDS as u64,
                     usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
-                })
+                });
+                let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("vsao_counters_group"),
+                    layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+                });
+                (buffer, group)
             })?)
         } else {
             None
@@ -355,7 +362,7 @@ impl Renderer {
 
     /// The last frame's work counters, while they are on (`None` when they are off).
     pub fn read_counters(&self) -> Result<Option<crate::counters::OcclusionCounters>> {
-        let Some(buffer) = &self.shared.counters else { return Ok(None) };
+        let Some((buffer, _)) = &self.shared.counters else { return Ok(None) };
         let bytes = self.shared.ctx.read_buffer(buffer)?;
         Ok(Some(crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes))))
     }

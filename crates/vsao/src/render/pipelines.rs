@@ -32,10 +32,11 @@ impl GridPasses {
         ctx: &GpuContext,
         frame_layout: &wgpu::BindGroupLayout,
         inputs_layout: &wgpu::BindGroupLayout,
+        counters_layout: &wgpu::BindGroupLayout,
         shape: GridShape,
     ) -> Result<GridPasses> {
         ctx.scoped("creating the pipelines", || {
-            let voxelize = VoxelizePass::new(ctx, frame_layout, shape.slabs);
+            let voxelize = VoxelizePass::new(ctx, frame_layout, counters_layout, shape.slabs);
             let pyramid = PyramidPass::new(ctx, frame_layout, &voxelize.slab_layout, shape);
             let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), shape);
             GridPasses { shape, voxelize, pyramid, occlusion }
@@ -49,6 +50,8 @@ impl GridPasses {
 pub(crate) struct Pipelines {
     pub frame_layout: wgpu::BindGroupLayout,
     pub inputs_layout: wgpu::BindGroupLayout,
+    /// The work counters' group of the voxelization's counting pass ([`crate::counters`]).
+    pub counters_layout: wgpu::BindGroupLayout,
     pub gbuffer: GBufferPass,
     /// The passes that bind the grid, one set per grid shape that a view's targets have had.
     pub grids: Vec<GridPasses>,
@@ -76,6 +79,19 @@ impl Pipelines {
             }],
         });
         let inputs_layout = inputs_layout(ctx);
+        let counters_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_counters_layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
         let (gbuffer, multires, screen_space, denoise, depth_fit) = ctx.scoped("creating the pipelines", || {
             (
                 GBufferPass::new(ctx, &frame_layout),
@@ -85,7 +101,8 @@ impl Pipelines {
                 DepthFitPass::new(ctx, &frame_layout),
             )
         })?;
-        let grids = vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
+        let grids =
+            vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, &counters_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
         let small = |label| {
             ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -98,6 +115,7 @@ impl Pipelines {
         Ok(Pipelines {
             frame_layout,
             inputs_layout,
+            counters_layout,
             gbuffer,
             grids,
             multires,
@@ -113,7 +131,7 @@ impl Pipelines {
     /// Makes the passes that bind a grid of `shape`, unless they are made.
     pub fn add_grid(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
         if !self.grids.iter().any(|g| g.shape == shape) {
-            self.grids.push(GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, shape)?);
+            self.grids.push(GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, &self.counters_layout, shape)?);
         }
         Ok(())
     }
@@ -144,15 +162,19 @@ impl Pipelines {
         let second_layer = method == Some(Method::Vbao2Layer);
         let grid = self.grids.iter_mut().find(|g| g.shape == shape).expect("the grid's passes were made with its targets");
         let (gbuffer, voxelize) = (&mut self.gbuffer, &mut grid.voxelize);
+        let counting = variant.counters && method.is_some_and(|m| m.uses_voxels());
         let new = geometry.draws.iter().any(|d| {
             let (p, n) = (d.positions.stride, d.normals.stride);
-            !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n))
+            !gbuffer.has(p, n) || !voxelize.has(p) || (second_layer && !gbuffer.has_second(p, n)) || (counting && !voxelize.has_counts(p))
         });
         if new {
             ctx.scoped("creating the pipelines for the draws' strides", || {
                 for d in &geometry.draws {
                     gbuffer.prepare(ctx, d.positions.stride, d.normals.stride);
                     voxelize.prepare(ctx, d.positions.stride);
+                    if counting {
+                        voxelize.prepare_counts(ctx, d.positions.stride);
+                    }
                     if second_layer {
                         gbuffer.prepare_second(ctx, d.positions.stride, d.normals.stride);
                     }

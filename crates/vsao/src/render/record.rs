@@ -37,8 +37,9 @@ pub(crate) struct Shared {
     pub max_dispatch_groups: u32,
     /// Compute AO in the whole guard band too, not only the image and the denoiser's margin.
     pub shade_guard_band: bool,
-    /// The work counters' buffer, while they are on ([`crate::Renderer::set_counters`]).
-    pub counters: Option<wgpu::Buffer>,
+    /// The work counters' buffer and the voxelization's counting pass's group over it, while they
+    /// are on ([`crate::Renderer::set_counters`]).
+    pub counters: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     /// Record each stage as a debug group named for it, so that a GPU capture (RenderDoc, Xcode)
     /// shows the frame stage by stage: on GPUs. A CPU adapter has no capture tool, and Mesa's
     /// lavapipe (22.3) crashes on debug labels.
@@ -225,9 +226,9 @@ impl Shared {
 
         // The world grid, built when the geometry or the voxel size is new.
         let world = if uses_world_grid(method, settings) { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
-        let counters = self.counters.as_ref().unwrap_or(&self.pipelines.no_counters);
+        let counters = self.counters.as_ref().map_or(&self.pipelines.no_counters, |(b, _)| b);
         t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer), counters);
-        if let Some(c) = &self.counters {
+        if let Some((c, _)) = &self.counters {
             encoder.clear_buffer(c, 0, None);
         }
 
@@ -270,7 +271,8 @@ impl Shared {
             }
             Ok(())
         };
-        let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view };
+        let counters = self.counters.as_ref().map(|(_, g)| g);
+        let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view, counters };
         let mut recorder = Recorder { encoder, debug_groups: self.debug_groups, timer: &mut self.timer, cut: &mut cut };
         record_frame(&self.pipelines, t, &frame, &mut recorder)?;
         let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
@@ -364,6 +366,8 @@ struct Frame<'a> {
     caller: bool,
     /// The bins are fitted to what the view sees, on the GPU.
     fit_view: bool,
+    /// The voxelization's counting pass's group, while the work counters are on.
+    counters: Option<&'a wgpu::BindGroup>,
 }
 
 /// Where a frame's passes go: the encoder, the timer, and `cut`, which ends each stage (with
@@ -410,6 +414,11 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
         let targets =
             VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
         rec.stage(Stage::Voxelize, |e, timer| g.voxelize.record(e, frame, targets, f.geometry, f.settings.voxelizer, timer))?;
+        if let (Some(counters), Some(_)) = (f.counters, f.method) {
+            let targets =
+                VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
+            rec.stage(Stage::Voxelize, |e, _| g.voxelize.record_counts(e, frame, counters, targets, f.geometry, f.settings.voxelizer))?;
+        }
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {
             rec.stage(Stage::Pyramid, |e, timer| g.pyramid.record(e, frame, &t.voxel_group, &t.pyramid, timer))?;
         }

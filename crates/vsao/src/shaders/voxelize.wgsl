@@ -56,19 +56,26 @@ fn fs_parity(in: VertexOut) {
 // behind it: the bins whose centres lie in [d, d + T) along the view axis are set, whatever was
 // there (an OR: shells and solids unite, and nothing inverts). T is at least 2 bins, one point
 // step (shell_min) and the surface's depth change to the next pixel, or `shell_override`.
-@fragment
-fn fs_shell(in: VertexOut) {
-    let px = vec2u(in.clip.xy);
+// The shell's bins for a fragment at view depth `depth_vs`: [first, end).
+fn shell_bins(depth_vs: f32) -> vec2u {
     var t = max(2.0 * bin_size(frame), frame.shell_min);
     if frame.shell_override > 0.0 {
         t = frame.shell_override;
     }
     // Seen at a grazing angle, a shell thinner than the depth change between pixels would not
     // touch from column to column, and a traversal could pass between its voxels.
-    t = max(t, fwidth(in.depth_vs));
-    let first = first_bin_behind(frame, in.depth_vs);
+    t = max(t, fwidth(depth_vs));
+    let first = first_bin_behind(frame, depth_vs);
     // At least the fragment's own bin, so that no surface is lost between bin centres.
-    let end = min(max(first_bin_behind(frame, in.depth_vs + t), first + 1u), frame.bins);
+    return vec2u(first, min(max(first_bin_behind(frame, depth_vs + t), first + 1u), frame.bins));
+}
+
+@fragment
+fn fs_shell(in: VertexOut) {
+    let px = vec2u(in.clip.xy);
+    let bins = shell_bins(in.depth_vs);
+    let first = bins.x;
+    let end = bins.y;
     if first >= end {
         return;
     }
@@ -81,4 +88,37 @@ fn fs_shell(in: VertexOut) {
         }
         voxel_or(px, w, mask);
     }
+}
+
+// ---- Work counters (counters.rs): the fragments the passes above rasterize and the atomics they
+// issue, counted by drawing the same triangles again with the same raster state into these
+// entries, which only count, when the counters are on (VoxelizePass::record_counts). ----
+
+@group(2) @binding(0) var<storage, read_write> work: array<atomic<u32>>;
+
+fn count_fragment(atomics: u32) {
+    atomicAdd(&work[VOXEL_FRAGMENTS], 1u);
+    atomicAdd(&work[VOXEL_ATOMICS], atomics);
+}
+
+@fragment
+fn fs_count_mask(in: VertexOut) {
+    let first = first_bin_behind(frame, in.depth_vs);
+    count_fragment(frame.bins / 32u - min(first / 32u, frame.bins / 32u));
+}
+
+@fragment
+fn fs_count_parity(in: VertexOut) {
+    count_fragment(u32(first_bin_behind(frame, in.depth_vs) < frame.bins));
+}
+
+// fs_shell's range of bins, one atomic a word it spans.
+@fragment
+fn fs_count_shell(in: VertexOut) {
+    let bins = shell_bins(in.depth_vs);
+    var words = 0u;
+    if bins.x < bins.y {
+        words = (bins.y - 1u) / 32u - bins.x / 32u + 1u;
+    }
+    count_fragment(words);
 }

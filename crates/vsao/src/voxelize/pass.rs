@@ -132,6 +132,10 @@ pub struct VoxelizePass {
     layout: wgpu::PipelineLayout,
     /// The mask, parity and shell raster pipelines, one set per position stride seen so far.
     rasters: std::collections::HashMap<u64, Rasters>,
+    /// The counting pipelines (the same raster state, fragments that only count), made for a
+    /// stride on the first frame with counters ([`VoxelizePass::prepare_counts`]).
+    count_rasters: std::collections::HashMap<u64, Rasters>,
+    count_layout: wgpu::PipelineLayout,
     /// Whether geometry in front of the near plane is rasterized (see [`crate::voxelize`]).
     pub unclipped_near: bool,
 }
@@ -225,8 +229,13 @@ enum Entry {
 const DUMMY_TARGET: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
 impl VoxelizePass {
-    /// The pass for grids of `slabs` slabs.
-    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, slabs: u32) -> VoxelizePass {
+    /// The pass for grids of `slabs` slabs; `counters_layout` is the work counters' group.
+    pub fn new(
+        ctx: &GpuContext,
+        frame_layout: &wgpu::BindGroupLayout,
+        counters_layout: &wgpu::BindGroupLayout,
+        slabs: u32,
+    ) -> VoxelizePass {
         let device = &ctx.device;
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let slab_layout = slab_layout(ctx, slabs, false, false, false, stages, "vsao_voxelize_slab_layout");
@@ -270,6 +279,11 @@ impl VoxelizePass {
             immediate_size: 0,
         });
         let unclipped_near = ctx.has_depth_clip_control();
+        let count_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_voxelize_count_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), None, Some(counters_layout)],
+            immediate_size: 0,
+        });
         let mut pass = VoxelizePass {
             resolve: compute_pipeline(ctx, "vsao_voxelize_resolve_parity_pipeline", &layout, &resolve_module, "resolve_parity"),
             resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &resolve_module, "resolve_union"),
@@ -284,6 +298,8 @@ impl VoxelizePass {
             module,
             layout,
             rasters: Default::default(),
+            count_rasters: Default::default(),
+            count_layout,
             slab_layout,
             scratch_layout,
             extent_layout,
@@ -302,39 +318,82 @@ impl VoxelizePass {
     /// Makes the raster pipelines for draws of this position stride, once.
     pub fn prepare(&mut self, ctx: &GpuContext, stride: u64) {
         let (module, layout, unclipped_near) = (&self.module, &self.layout, self.unclipped_near);
-        self.rasters.entry(stride).or_insert_with(|| {
-            let raster = |entry: &str| {
-                ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
-                    layout: Some(layout),
-                    vertex: wgpu::VertexState {
-                        module,
-                        entry_point: Some("vs_main"),
-                        compilation_options: Default::default(),
-                        buffers: &[Some(position_layout(stride)), Some(INSTANCE_LAYOUT)],
-                    },
-                    // All faces, no culling, no depth test: every surface crossing flips the parity.
-                    primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
-                    depth_stencil: None,
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module,
-                        entry_point: Some(entry),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format: DUMMY_TARGET,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::empty(),
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-            Rasters { mask: raster("fs_mask"), parity: raster("fs_parity"), shell: raster("fs_shell") }
-        });
+        self.rasters.entry(stride).or_insert_with(|| raster_pipelines(ctx, module, layout, stride, unclipped_near, ""));
     }
 
+    /// Makes the counting pipelines for draws of this position stride, once.
+    pub fn prepare_counts(&mut self, ctx: &GpuContext, stride: u64) {
+        let (module, layout, unclipped_near) = (&self.module, &self.count_layout, self.unclipped_near);
+        self.count_rasters.entry(stride).or_insert_with(|| raster_pipelines(ctx, module, layout, stride, unclipped_near, "count_"));
+    }
+
+    /// Whether the counting pipelines for this position stride are made.
+    pub fn has_counts(&self, stride: u64) -> bool {
+        self.count_rasters.contains_key(&stride)
+    }
+}
+
+/// A raster pass over the never-written colour target, which WebGPU's passes need.
+fn raster_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    target: &wgpu::TextureView,
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// The mask, parity and shell raster pipelines of one position stride: entry points `fs_mask`,
+/// `fs_parity`, `fs_shell`, or with `prefix` "count_" the counting ones.
+fn raster_pipelines(
+    ctx: &GpuContext,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    stride: u64,
+    unclipped_near: bool,
+    prefix: &str,
+) -> Rasters {
+    let raster = |entry: &str| {
+        ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(&format!("vsao_voxelize_{entry}_pipeline")),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(position_layout(stride)), Some(INSTANCE_LAYOUT)],
+            },
+            // All faces, no culling, no depth test: every surface crossing flips the parity.
+            primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_near, ..Default::default() },
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState { format: DUMMY_TARGET, blend: None, write_mask: wgpu::ColorWrites::empty() })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    let entry = |name: &str| format!("fs_{prefix}{name}");
+    Rasters { mask: raster(&entry("mask")), parity: raster(&entry("parity")), shell: raster(&entry("shell")) }
+}
+
+impl VoxelizePass {
     /// Records the voxelization of `geometry` into `targets.grid`: parity layer 0 with `variant`,
     /// each further layer into the union scratch and united with the grid, then the open
     /// components' shells. Without a scratch (a grid in slabs) every layer goes into the grid by
@@ -371,19 +430,7 @@ impl VoxelizePass {
                       group: &wgpu::BindGroup,
                       range: std::ops::Range<u32>| {
             let timestamp_writes = timer.render(encoder, Stage::Voxelize);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("vsao_voxelize_raster_pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Discard },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = raster_pass(encoder, "vsao_voxelize_raster_pass", target, timestamp_writes);
             pass.set_bind_group(0, frame, &[]);
             pass.set_bind_group(1, group, &[]);
             let pipeline = |stride: u64| {
@@ -454,6 +501,64 @@ impl VoxelizePass {
         }
         if !plan.shell.is_empty() {
             raster(encoder, timer, Entry::Shell, slabs, plan.shell.clone());
+        }
+    }
+
+    /// Records the counting of what [`VoxelizePass::record`] rasterizes (the work counters,
+    /// `counters`): the same triangles with the same raster state and the same entry for each
+    /// range, into fragment entries that count fragments and the atomics the real entry issues.
+    /// The counting pipelines for the draws' strides are made ([`VoxelizePass::prepare_counts`]).
+    pub fn record_counts(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        counters: &wgpu::BindGroup,
+        targets: VoxelizeTargets<'_>,
+        geometry: &SceneGeometry,
+        variant: Voxelizer,
+    ) {
+        let VoxelizeTargets { scratch, target, .. } = targets;
+        let scratch = scratch.is_some();
+        let mut pass = raster_pass(encoder, "vsao_voxelize_count_pass", target, None);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(2, counters, &[]);
+        fn closed(r: &Rasters, variant: Voxelizer) -> &wgpu::RenderPipeline {
+            if variant == Voxelizer::Mask {
+                &r.mask
+            } else {
+                &r.parity
+            }
+        }
+        let plan = &geometry.voxel.plan;
+        match &geometry.voxel.indices {
+            Some(indices) => {
+                let d = &geometry.draws[0];
+                let r = &self.count_rasters[&d.positions.stride];
+                pass.set_vertex_buffer(0, d.positions.buffer.slice(d.positions.offset..));
+                pass.set_vertex_buffer(1, geometry.instances.slice(..));
+                pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+                let (direct, through_scratch) = split_layers(plan, scratch);
+                if !direct.is_empty() {
+                    pass.set_pipeline(closed(r, variant));
+                    pass.draw_indexed(direct, 0, 0..1);
+                }
+                // The layers through the union scratch are drawn by parity.
+                for layer in through_scratch {
+                    pass.set_pipeline(&r.parity);
+                    pass.draw_indexed(layer.range.clone(), 0, 0..1);
+                }
+                if !plan.shell.is_empty() {
+                    pass.set_pipeline(&r.shell);
+                    pass.draw_indexed(plan.shell.clone(), 0, 0..1);
+                }
+            }
+            None => {
+                for (k, d) in geometry.draws.iter().enumerate() {
+                    let r = &self.count_rasters[&d.positions.stride];
+                    pass.set_pipeline(if d.sheet { &r.shell } else { closed(r, variant) });
+                    geometry.draw_instances(&mut pass, k, false);
+                }
+            }
         }
     }
 
