@@ -32,7 +32,8 @@ impl VertexStream {
 /// One indexed draw of a caller's triangles (`VERTEX` and `INDEX` buffer usages). The world grid
 /// ([`crate::world_grid`]) reads `positions` and `indices` as storage buffers: a draw whose
 /// buffers lack `STORAGE` usage, or exceed the device's storage binding size, is left out of it
-/// (reported in [`crate::world_grid::WorldGridStats::skipped_draws`]).
+/// (reported in [`crate::world_grid::WorldGridStats::skipped_draws`]); where no draw has them,
+/// frames take no world grid and the guard band's rule instead.
 #[derive(Clone, Debug)]
 pub struct Draw {
     /// Object-space positions.
@@ -66,6 +67,15 @@ pub struct SceneGeometry {
     /// The world grid built over the draws, for the settings that asked for it last
     /// ([`crate::Renderer::update_world_grid`]).
     pub(crate) world: std::sync::Mutex<Option<std::sync::Arc<crate::world_grid::WorldGrid>>>,
+}
+
+impl SceneGeometry {
+    /// Whether some draw's positions and indices can be read as storage, so that the world grid
+    /// holds something (see [`Draw`]).
+    pub fn world_grid_readable(&self) -> bool {
+        let storage = |b: &wgpu::Buffer| b.usage().contains(wgpu::BufferUsages::STORAGE);
+        self.draws.iter().any(|d| storage(&d.positions.buffer) && storage(&d.indices))
+    }
 }
 
 /// The voxelization's view of the geometry (see [`VoxelDraws`]).

@@ -122,30 +122,49 @@ fn world_grid_of_instanced_draws_matches_the_cpu_model() {
     assert!(set_voxels(&cpu) > 30_000, "{} voxels", set_voxels(&cpu));
 }
 
-/// A 2 × 2 floor at y = 0 as one engine draw whose buffers lack `STORAGE` usage.
-fn unreadable_floor(ctx: &GpuContext) -> SceneGeometry {
+/// A 2 × 2 floor at y = 0 as an engine draw whose buffers lack `STORAGE` usage; with `readable`,
+/// beside it a small box whose buffers have it.
+fn unreadable_floor(ctx: &GpuContext, readable: bool) -> SceneGeometry {
+    let draw = |mesh: &Mesh, extra: wgpu::BufferUsages, sheet: bool| {
+        let make = |bytes: &[u8], usage: wgpu::BufferUsages| {
+            let usage = usage | extra;
+            wgpu::util::DeviceExt::create_buffer_init(
+                &ctx.device,
+                &wgpu::util::BufferInitDescriptor { label: None, contents: bytes, usage },
+            )
+        };
+        Draw {
+            positions: VertexStream::packed(make(bytemuck::cast_slice(&mesh.positions), wgpu::BufferUsages::VERTEX)),
+            normals: VertexStream::packed(make(bytemuck::cast_slice(&mesh.normals), wgpu::BufferUsages::VERTEX)),
+            indices: make(bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+            index_format: wgpu::IndexFormat::Uint32,
+            index_range: 0..mesh.indices.len() as u32,
+            base_vertex: 0,
+            instances: vec![Mat4::IDENTITY],
+            sheet,
+        }
+    };
     let quad = shapes::quad(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 2.0));
-    let plain = |bytes: &[u8], usage| {
-        wgpu::util::DeviceExt::create_buffer_init(&ctx.device, &wgpu::util::BufferInitDescriptor { label: None, contents: bytes, usage })
-    };
-    let draw = Draw {
-        positions: VertexStream::packed(plain(bytemuck::cast_slice(&quad.positions), wgpu::BufferUsages::VERTEX)),
-        normals: VertexStream::packed(plain(bytemuck::cast_slice(&quad.normals), wgpu::BufferUsages::VERTEX)),
-        indices: plain(bytemuck::cast_slice(&quad.indices), wgpu::BufferUsages::INDEX),
-        index_format: wgpu::IndexFormat::Uint32,
-        index_range: 0..quad.indices.len() as u32,
-        base_vertex: 0,
-        instances: vec![Mat4::IDENTITY],
-        sheet: true,
-    };
-    SceneGeometry::from_draws(ctx, vec![draw], quad.bounds()).unwrap()
+    let mut draws = vec![draw(&quad, wgpu::BufferUsages::empty(), true)];
+    let mut bounds = quad.bounds();
+    if readable {
+        let cube = shapes::cuboid(Vec3::new(0.5, 0.0, -0.9), Vec3::new(0.8, 0.3, -0.6));
+        draws.push(draw(&cube, wgpu::BufferUsages::STORAGE, false));
+        bounds.grow(cube.bounds().max);
+    }
+    SceneGeometry::from_draws(ctx, draws, bounds).unwrap()
 }
 
-/// A draw whose buffers cannot be read as storage is left out of the grid, and said to be.
+/// A draw whose buffers cannot be read as storage is left out of the grid, and said to be; where
+/// no draw can be read, frames take the guard band's rule instead of a grid.
 #[test]
 fn draws_without_storage_usage_are_reported_and_left_out() {
     let mut r = common::renderer();
-    let geometry = unreadable_floor(r.context());
+    let geometry = unreadable_floor(r.context(), false);
+    let above = vsao::Camera { eye: Vec3::new(0.0, 2.0, 0.5), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1, far: 10.0 };
+    let s = Settings { radius: 0.5, samples: 4, ..Settings::default() };
+    let stats = r.render(&vsao::FrameInput::new(&geometry, &common::view(above, 32, 32), &s, vsao::Method::VsaoFull)).unwrap();
+    assert!(stats.world_grid.is_none() && stats.guard_band > 0.0, "{:?}, band {}", stats.world_grid, stats.guard_band);
     let stats = r.update_world_grid(&geometry, &Settings { radius: 1.0, ..Settings::default() }).unwrap();
     assert_eq!(stats.skipped_draws, vec![0]);
     let (_, words) = vsao::testing::read_world_grid(&mut r, &geometry, &Settings { radius: 1.0, ..Settings::default() }).unwrap();
@@ -307,8 +326,9 @@ fn the_world_grid_holds_what_the_view_shows() {
     // Without the grid there is no image of it.
     common::render_ao(&mut r, &scene.mesh, &view, &Settings { world_grid: false, ..s }, vsao::Method::VsaoFull);
     assert!(debug_image(&r, DebugImage::WorldGrid).is_err());
-    // A floor whose buffers the build cannot read is missing from the grid, and shows.
-    let geometry = unreadable_floor(r.context());
+    // A floor whose buffers the build cannot read is missing from the grid (which holds the box
+    // beside it), and shows.
+    let geometry = unreadable_floor(r.context(), true);
     let above = vsao::Camera { eye: Vec3::new(0.0, 2.0, 0.5), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1, far: 10.0 };
     r.render(&vsao::FrameInput::new(&geometry, &common::view(above, 48, 48), &s, vsao::Method::VsaoFull)).unwrap();
     let image = debug_image(&r, DebugImage::WorldGrid).unwrap();

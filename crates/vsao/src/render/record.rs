@@ -183,6 +183,14 @@ impl Shared {
     pub fn prepare_frame(&mut self, vt: &mut ViewTargets, encoder: &mut wgpu::CommandEncoder, job: &Job) -> Result<Prepared> {
         let Job { geometry, view, settings, method, gbuffer } = *job;
         settings.validate()?;
+        // Geometry the world grid cannot read takes the guard band instead.
+        let without_grid;
+        let settings = if settings.world_grid && !geometry.world_grid_readable() {
+            without_grid = Settings { world_grid: false, ..*settings };
+            &without_grid
+        } else {
+            settings
+        };
         view.camera.validate()?;
         if let Some(g) = gbuffer {
             g.check(view, settings)?;
