@@ -331,7 +331,7 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
     }
     ui.horizontal(|ui| {
         let mut auto = s.guard_band.is_none();
-        if ui.checkbox(&mut auto, "guard band by the rule (none with the world grid)").changed() {
+        if ui.checkbox(&mut auto, "guard band by the rule").changed() {
             s.guard_band = if auto { None } else { Some(vsao::settings::AUTO_GUARD_BAND_MIN) };
         }
     });
