@@ -658,9 +658,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     };
     let frames = vsao::bench::Frames { warmup: WARMUP_FRAMES, frames: a.frames };
     // The world grid's build, timed on its own (frames reuse it).
-    let uses_grid =
-        matches!(method, Method::Vsao | Method::VsaoFull) && base.world_grid && base.traversal == vsao::settings::Traversal::Exact;
-    let world_grid = if uses_grid { Some(r.update_world_grid(&geometry, &base)?) } else { None };
+    let world_grid = if method.uses_world_grid(&base) { Some(r.update_world_grid(&geometry, &base)?) } else { None };
     let mut report = BenchReport {
         adapter: r.context().adapter_label(),
         scene: loaded.scene.name.clone(),

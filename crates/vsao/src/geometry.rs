@@ -69,12 +69,21 @@ pub struct SceneGeometry {
     pub(crate) world: std::sync::Mutex<Option<std::sync::Arc<crate::world_grid::WorldGrid>>>,
 }
 
+impl Draw {
+    /// Whether the world grid's build may read the draw's positions and indices: both have
+    /// `STORAGE` usage and fit a storage binding of `max_binding` bytes.
+    pub fn world_grid_readable(&self, max_binding: u64) -> bool {
+        let readable = |b: &wgpu::Buffer| b.usage().contains(wgpu::BufferUsages::STORAGE) && b.size() <= max_binding;
+        readable(&self.positions.buffer) && readable(&self.indices)
+    }
+}
+
 impl SceneGeometry {
-    /// Whether some draw's positions and indices can be read as storage, so that the world grid
-    /// holds something (see [`Draw`]).
-    pub fn world_grid_readable(&self) -> bool {
-        let storage = |b: &wgpu::Buffer| b.usage().contains(wgpu::BufferUsages::STORAGE);
-        self.draws.iter().any(|d| storage(&d.positions.buffer) && storage(&d.indices))
+    /// Whether some draw can be read by the world grid's build ([`Draw::world_grid_readable`]),
+    /// so that the grid holds something, on a device whose storage bindings hold `max_binding`
+    /// bytes.
+    pub fn world_grid_readable(&self, max_binding: u64) -> bool {
+        self.draws.iter().any(|d| d.world_grid_readable(max_binding))
     }
 }
 

@@ -230,6 +230,14 @@ pub fn shared_wgsl() -> String {
         ("SEED_STRIDE", sampling::SEED_STRIDE),
         ("MAX_WORLD_STEPS", world_grid::MAX_WORLD_STEPS),
         ("COUNTER_TOTALS", counters::TOTALS),
+        ("COUNTER_POINTS", counters::POINTS as u32),
+        ("COUNTER_DIRECTIONS", counters::DIRECTIONS as u32),
+        ("COUNTER_SCREEN_WORDS", counters::SCREEN_WORDS as u32),
+        ("COUNTER_SCREEN_CELLS", counters::SCREEN_CELLS as u32),
+        ("COUNTER_WORLD_VOXELS", counters::WORLD_VOXELS as u32),
+        ("COUNTER_WORLD_WORDS", counters::WORLD_WORDS as u32),
+        ("COUNTER_CUT_SHORT", counters::CUT_SHORT as u32),
+        ("COUNTER_HANDED_OFF", counters::HANDED_OFF as u32),
         ("VOXEL_FRAGMENTS", counters::VOXEL_FRAGMENTS as u32),
         ("VOXEL_ATOMICS", counters::VOXEL_ATOMICS as u32),
         ("COUNTER_BUCKETS", counters::HISTOGRAM_BUCKETS),
@@ -253,10 +261,14 @@ pub fn shared_wgsl() -> String {
         ("GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION", gtao.thin_occluder_compensation),
         ("GTAO_DEFAULT_FINAL_VALUE_POWER", gtao.final_value_power),
     ];
+    let i32s = [("WORLD_HIT", occlusion::WORLD_HIT)];
     let vec2fs = [("R2", sampling::R2), ("GOLDEN_ROTATION", sampling::GOLDEN_ROTATION)];
     let mut out = String::from("// Shared with the host (lib.rs, shared_wgsl).\n");
     for (name, value) in u32s {
         out.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    for (name, value) in i32s {
+        out.push_str(&format!("const {name}: i32 = {value}i;\n"));
     }
     for (name, value) in f32s {
         out.push_str(&format!("const {name}: f32 = {};\n", wgsl_f32(value)));

@@ -17,8 +17,9 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float
 /// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
 pub const MAX_TRAVERSAL_CELLS: u32 = 512;
 
-/// A trace result's bin for a direction a world voxel blocked (`WORLD_HIT` in occlusion.wgsl).
-const WORLD_HIT: i32 = -2;
+/// A traversal's bin for a direction that a world voxel blocked (a screen voxel's is its bin,
+/// ≥ 0, and nothing's is -1): what occlusion.wgsl's traversal returns, and the test entry's result.
+pub(crate) const WORLD_HIT: i32 = -2;
 
 /// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
 /// the occlusion, multiresolution and screen-space passes).

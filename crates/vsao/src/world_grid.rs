@@ -384,11 +384,9 @@ impl WorldGridPass {
         let limits = ctx.device.limits();
         let max_groups = limits.max_compute_workgroups_per_dimension;
         let mut stats = WorldGridStats { dims: layout.dims, voxel: layout.voxel, bytes: layout.bytes(), ..Default::default() };
-        let readable =
-            |b: &wgpu::Buffer| b.usage().contains(wgpu::BufferUsages::STORAGE) && b.size() <= limits.max_storage_buffer_binding_size;
         let mut jobs = Vec::new();
         for (k, d) in geometry.draws.iter().enumerate() {
-            if !readable(&d.positions.buffer) || !readable(&d.indices) {
+            if !d.world_grid_readable(limits.max_storage_buffer_binding_size) {
                 stats.skipped_draws.push(k);
                 continue;
             }

@@ -81,6 +81,12 @@ impl Method {
     pub fn uses_voxels(&self) -> bool {
         matches!(self, Method::Vsao | Method::VsaoFull)
     }
+
+    /// Whether a frame of the method with `settings` continues its traversal in the world grid
+    /// ([`crate::world_grid`]): a voxel method with the exact traversal and the grid on.
+    pub fn uses_world_grid(&self, settings: &Settings) -> bool {
+        self.uses_voxels() && settings.world_grid && settings.traversal == crate::settings::Traversal::Exact
+    }
 }
 
 /// The AO texture the frames of [`Renderer::encode`] write (see [`Renderer::ao_output`]).

@@ -134,7 +134,7 @@ impl Shared {
         // With the world grid, what lies off screen occludes through it: no band (measured in
         // docs/world-grid.md, "The guard band re-derived"). The G-buffer and voxels alone
         // (`method` None) take the band of the vsao frame they are for.
-        if uses_world_grid(Some(method.unwrap_or(Method::Vsao)), settings) {
+        if method.unwrap_or(Method::Vsao).uses_world_grid(settings) {
             return 0.0;
         }
         let mut band = crate::settings::auto_guard_band(view, bounds, settings.radius);
@@ -185,7 +185,8 @@ impl Shared {
         settings.validate()?;
         // Geometry the world grid cannot read takes the guard band instead.
         let without_grid;
-        let settings = if settings.world_grid && !geometry.world_grid_readable() {
+        let max_binding = self.ctx.device.limits().max_storage_buffer_binding_size;
+        let settings = if settings.world_grid && !geometry.world_grid_readable(max_binding) {
             without_grid = Settings { world_grid: false, ..*settings };
             &without_grid
         } else {
@@ -233,7 +234,8 @@ impl Shared {
         t.prepare(ctx, &self.pipelines, geometry, method, gbuffer)?;
 
         // The world grid, built when the geometry or the voxel size is new.
-        let world = if uses_world_grid(method, settings) { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
+        let uses_grid = method.is_some_and(|m| m.uses_world_grid(settings));
+        let world = if uses_grid { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
         let counters = self.counters.as_ref().map_or(&self.pipelines.no_counters, |(b, _)| b);
         t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer), counters);
         if let Some((c, _)) = &self.counters {
@@ -287,11 +289,6 @@ impl Shared {
         let world_grid = world.map(|w| w.stats.clone());
         Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band, world_grid })
     }
-}
-
-/// Whether a frame of `method` continues its traversal in the world grid.
-pub(crate) fn uses_world_grid(method: Option<Method>, settings: &Settings) -> bool {
-    settings.world_grid && settings.traversal == Traversal::Exact && matches!(method, Some(Method::Vsao | Method::VsaoFull))
 }
 
 /// The world grid of `geometry` for `settings`: the one built last, if its layout is the one the
@@ -423,8 +420,6 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
             VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
         rec.stage(Stage::Voxelize, |e, timer| g.voxelize.record(e, frame, targets, f.geometry, f.settings.voxelizer, timer))?;
         if let (Some(counters), Some(_)) = (f.counters, f.method) {
-            let targets =
-                VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
             rec.stage(Stage::Voxelize, |e, _| g.voxelize.record_counts(e, frame, counters, targets, f.geometry, f.settings.voxelizer))?;
         }
         if f.method.is_some() && f.settings.traversal == Traversal::Exact {

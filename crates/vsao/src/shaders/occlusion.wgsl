@@ -30,8 +30,8 @@
 // module with the other shared constants; the defaults are the default variant's.
 override TRAVERSAL: u32 = TRAVERSAL_EXACT;
 override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
-// Whether the pass counts its work into `counters` (counters.rs, which numbers the slots); a
-// pipeline without it holds none of the counting.
+// Whether the pass counts its work into `counters` (counters.rs, which numbers the slots, shared
+// as COUNTER_*); a pipeline without it holds none of the counting.
 override COUNTERS: bool = false;
 // This invocation's voxel words read, screen and world, for the counters.
 var<private> screen_words: u32;
@@ -156,9 +156,8 @@ fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
     return vec2i(i32(floor(xc + SELF_MARGIN_BINS)) + 1, i32(frame.bins) - 1);   // behind it: k > x + margin
 }
 
-// trace_step's result for a direction that a world voxel blocked (its z; a screen voxel's is its
-// bin, ≥ 0, and nothing's is -1).
-const WORLD_HIT: i32 = -2;
+// WORLD_HIT (shared with the host, occlusion.rs): trace_step's z for a direction that a world
+// voxel blocked; a screen voxel's is its bin, ≥ 0, and nothing's is -1.
 // Only world voxels whose boxes lie wholly above the shaded point's tangent plane, and this much
 // more (voxels), occlude: nearer than that, the voxel may hold the point's own surface, which a
 // smooth normal tilts against its facets (docs/world-grid.md, "Self-occlusion").
@@ -258,13 +257,23 @@ fn known_length(p: vec3f, dir: vec3f) -> f32 {
     return max(t, 0.0);
 }
 
+// Bit index of world voxel c (world_grid.rs, WorldGridLayout::index).
+fn world_index(c: vec3i) -> u32 {
+    let d = frame.world_dims.xyz;
+    return u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z));
+}
+
 fn world_occupied(c: vec3i) -> bool {
     if COUNTERS {
         world_words += 1u;
     }
-    let d = frame.world_dims.xyz;
-    let i = u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z));
+    let i = world_index(c);
     return ((world_grid[i / 32u] >> (i % 32u)) & 1u) != 0u;
+}
+
+// The axis of `t`'s smallest component (ties: x, then y): the boundary a DDA meets first.
+fn first_axis(t: vec3f) -> u32 {
+    return select(select(2u, 1u, t.y <= t.z), 0u, t.x <= t.y && t.x <= t.z);
 }
 
 // The world grid's coordinates of one scene unit along `dir`.
@@ -334,7 +343,7 @@ fn world_skip_block(t: ptr<function, Trace>, o: Origin, block: vec3u) {
         (*t).done = true;
         return;
     }
-    let axis = select(select(2u, 1u, te.y <= te.z), 0u, te.x <= te.y && te.x <= te.z);
+    let axis = first_axis(te);
     // On the other axes the exit point lies within the block's range; on the exit axis, one past it.
     var v = clamp(vec3i(floor(o.grid_p + dg * exit)), lo, hi - 1);
     v[axis] = select(lo[axis] - 1, hi[axis], dg[axis] > 0.0);
@@ -346,10 +355,9 @@ fn world_skip_block(t: ptr<function, Trace>, o: Origin, block: vec3u) {
 }
 
 // Visits one world voxel, or crosses its block when the block is empty: a hit when it is set, lies
-// above the tangent plane (by
-// WORLD_SELF_MARGIN beyond the half-extent of its box along the normal) and its centre lies
-// within R along the direction; else steps to the next voxel the segment crosses, or ends the
-// traversal at the segment's end. A surface is anywhere in the voxels it touches: taking it at
+// above the tangent plane (by WORLD_SELF_MARGIN beyond the half-extent of its box along the
+// normal) and its centre lies within R along the direction; else steps to the next voxel the
+// segment crosses, or ends the traversal at the segment's end. A surface is anywhere in the voxels it touches: taking it at
 // their centres, as the screen's voxels are taken at theirs, leaves the radius unbiased, where
 // taking it at the voxels' near faces would lengthen it by up to a voxel (docs/world-grid.md).
 fn world_step(t: ptr<function, Trace>, o: Origin) -> vec3i {
@@ -370,8 +378,7 @@ fn world_step(t: ptr<function, Trace>, o: Origin) -> vec3i {
     let along = dot(centre - o.grid_p, (*t).dg) * (*t).inv_len2;
     if above > WORLD_SELF_MARGIN && along <= frame.radius && world_occupied(c) {
         (*t).done = true;
-        let d = frame.world_dims.xyz;
-        return vec3i(i32(u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z))), 0, WORLD_HIT);
+        return vec3i(i32(world_index(c)), 0, WORLD_HIT);
     }
     let tm = (*t).t_max;
     let next = min(min(tm.x, tm.y), tm.z);
@@ -379,8 +386,7 @@ fn world_step(t: ptr<function, Trace>, o: Origin) -> vec3i {
         (*t).done = true;
         return vec3i(0, 0, -1);
     }
-    // The axis whose boundary comes first (ties: x, then y).
-    let axis = select(select(2u, 1u, tm.y <= tm.z), 0u, tm.x <= tm.y && tm.x <= tm.z);
+    let axis = first_axis(tm);
     let step = vec3i(sign((*t).dg));
     var v = (*t).voxel;
     var m = tm;
@@ -615,14 +621,14 @@ fn directions_next(d: ptr<function, Directions>, i: u32) -> vec3f {
 // Adds one AO sample point's work to the counters (counters.rs): its directions, the voxel words
 // it read, and `tally` (cells, world voxels, directions cut short, directions handed off).
 fn count_point(samples: u32, tally: vec4u) {
-    atomicAdd(&counters[0], 1u);
-    atomicAdd(&counters[1], samples);
-    atomicAdd(&counters[2], screen_words);
-    atomicAdd(&counters[3], tally.x);
-    atomicAdd(&counters[4], tally.y);
-    atomicAdd(&counters[5], world_words);
-    atomicAdd(&counters[6], tally.z);
-    atomicAdd(&counters[7], tally.w);
+    atomicAdd(&counters[COUNTER_POINTS], 1u);
+    atomicAdd(&counters[COUNTER_DIRECTIONS], samples);
+    atomicAdd(&counters[COUNTER_SCREEN_WORDS], screen_words);
+    atomicAdd(&counters[COUNTER_SCREEN_CELLS], tally.x);
+    atomicAdd(&counters[COUNTER_WORLD_VOXELS], tally.y);
+    atomicAdd(&counters[COUNTER_WORLD_WORDS], world_words);
+    atomicAdd(&counters[COUNTER_CUT_SHORT], tally.z);
+    atomicAdd(&counters[COUNTER_HANDED_OFF], tally.w);
     let bucket = min((screen_words + world_words) / COUNTER_BUCKET_WORDS, COUNTER_BUCKETS - 1u);
     atomicAdd(&counters[COUNTER_TOTALS + bucket], 1u);
 }
