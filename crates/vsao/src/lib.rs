@@ -229,6 +229,7 @@ pub fn shared_wgsl() -> String {
         ("HILBERT_WIDTH", sampling::HILBERT_WIDTH),
         ("SEED_STRIDE", sampling::SEED_STRIDE),
         ("MAX_WORLD_STEPS", world_grid::MAX_WORLD_STEPS),
+        ("HANDOFF_WORDS", occlusion::HANDOFF_WORDS),
         ("COUNTER_TOTALS", counters::TOTALS),
         ("COUNTER_POINTS", counters::POINTS as u32),
         ("COUNTER_DIRECTIONS", counters::DIRECTIONS as u32),

@@ -17,6 +17,10 @@ pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float
 /// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
 pub const MAX_TRAVERSAL_CELLS: u32 = 512;
 
+/// Words of a shaded point's bit set of the directions the world grid continues (occlusion.wgsl,
+/// `handoff_bits`): one bit for each of up to [`crate::settings::MAX_SAMPLES`] directions.
+pub const HANDOFF_WORDS: u32 = crate::settings::MAX_SAMPLES.div_ceil(32);
+
 /// A traversal's bin for a direction that a world voxel blocked (a screen voxel's is its bin,
 /// ≥ 0, and nothing's is -1): what occlusion.wgsl's traversal returns, and the test entry's result.
 pub(crate) const WORLD_HIT: i32 = -2;

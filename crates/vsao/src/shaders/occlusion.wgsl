@@ -189,22 +189,14 @@ struct Hit {
 // count of each direction in turn (Aila & Laine 2009, "while-while" traversal).
 //
 // The state holds only what differs between directions (the origin's screen point and inverse
-// depth are the pixel's, in Origin), and nothing that follows from the rest.
+// depth are the pixel's, in Origin), and nothing that follows from the rest. A direction that
+// leaves the screen's voxels without a hit is marked `handoff`; its part in the world grid is a
+// WorldTrace, run after the pixel's screen traversals (visibility_at).
 struct Trace {
     // How far along the direction the screen's voxels reach (known_length), scene units.
     known: f32,
-    // In the world grid: the DDA's voxel; the parameters (scene units along the direction) where
-    // it crosses the next boundary on each axis; the direction in grid units, its reciprocal
-    // (1e30 on an axis it does not move along) and its squared length's reciprocal; the
-    // segment's end; and the voxels and blocks visited.
-    world: bool,
-    voxel: vec3i,
-    t_max: vec3f,
-    dg: vec3f,
-    inv: vec3f,
-    inv_len2: f32,
-    t_end: f32,
-    world_steps: u32,
+    // The screen's part ended without a hit short of R with a world grid to continue in.
+    handoff: bool,
     d: vec2f,
     // σ per pixel along each axis (0 on an axis the segment does not move along).
     inv_d: vec2f,
@@ -214,6 +206,21 @@ struct Trace {
     z_sigma: f32,
     level: u32,
     cells: u32,
+    done: bool,
+}
+
+// A direction's part in the world grid, [known, R]: the DDA's voxel; the parameters (scene units
+// along the direction) where it crosses the next boundary on each axis; the direction in grid
+// units, its reciprocal (1e30 on an axis it does not move along) and its squared length's
+// reciprocal; the segment's end; and the voxels and blocks visited.
+struct WorldTrace {
+    voxel: vec3i,
+    t_max: vec3f,
+    dg: vec3f,
+    inv: vec3f,
+    inv_len2: f32,
+    t_end: f32,
+    steps: u32,
     done: bool,
 }
 
@@ -281,12 +288,13 @@ fn grid_direction(dir: vec3f) -> vec3f {
     return (frame.grid_from_view * vec4f(dir, 0.0)).xyz;
 }
 
-// Starts the DDA over the part of the segment the screen's voxels do not hold, [known, R], clipped
-// to the grid's box; ends the traversal when there is none or the world grid is off.
-fn world_begin(t: ptr<function, Trace>, o: Origin, dir: vec3f) {
-    (*t).done = true;
-    if frame.world_dims.w == 0u || (*t).known >= frame.radius {
-        return;
+// The DDA over the part of the segment the screen's voxels do not hold, [known, R], clipped to
+// the grid's box; done at once when there is none or the world grid is off.
+fn world_begin(o: Origin, dir: vec3f, known: f32) -> WorldTrace {
+    var w: WorldTrace;
+    w.done = true;
+    if frame.world_dims.w == 0u || known >= frame.radius {
+        return w;
     }
     let dg = grid_direction(dir);
     let moving = dg != vec3f(0.0);
@@ -295,26 +303,26 @@ fn world_begin(t: ptr<function, Trace>, o: Origin, dir: vec3f) {
     let tb = (vec3f(frame.world_dims.xyz) - o.grid_p) * inv;
     let lo = min(ta, tb);
     let hi = max(ta, tb);
-    let t0 = max((*t).known, max(max(lo.x, lo.y), lo.z));
+    let t0 = max(known, max(max(lo.x, lo.y), lo.z));
     let t1 = min(frame.radius, min(min(hi.x, hi.y), hi.z));
     if t0 >= t1 {
-        return;
+        return w;
     }
     let start = o.grid_p + dg * t0;
     let dims = vec3i(frame.world_dims.xyz);
-    (*t).dg = dg;
-    (*t).inv = inv;
-    (*t).inv_len2 = 1.0 / dot(dg, dg);
-    (*t).t_end = t1;
-    (*t).world = true;
-    (*t).world_steps = 0u;
-    (*t).done = false;
-    world_enter(t, o, clamp(vec3i(floor(start + sign(dg) * 1e-4)), vec3i(0), dims - 1));
+    w.dg = dg;
+    w.inv = inv;
+    w.inv_len2 = 1.0 / dot(dg, dg);
+    w.t_end = t1;
+    w.steps = 0u;
+    w.done = false;
+    world_enter(&w, o, clamp(vec3i(floor(start + sign(dg) * 1e-4)), vec3i(0), dims - 1));
+    return w;
 }
 
 // Puts the DDA at voxel `v`, which the segment passes through: the parameters of the voxel's far
 // faces on each axis the segment moves along.
-fn world_enter(t: ptr<function, Trace>, o: Origin, v: vec3i) {
+fn world_enter(t: ptr<function, WorldTrace>, o: Origin, v: vec3i) {
     let exit_face = vec3f(v) + select(vec3f(0.0), vec3f(1.0), (*t).dg > vec3f(0.0));
     (*t).t_max = select(vec3f(3e38), (exit_face - o.grid_p) * (*t).inv, (*t).dg != vec3f(0.0));
     (*t).voxel = v;
@@ -332,7 +340,7 @@ fn block_occupied(b: vec3u) -> bool {
 // Crosses the empty block that holds the DDA's voxel in one step: to the voxel beyond the face
 // where the segment leaves the block (the first boundary of the block's box it meets), or ends the
 // traversal when that lies past the segment's end or outside the grid.
-fn world_skip_block(t: ptr<function, Trace>, o: Origin, block: vec3u) {
+fn world_skip_block(t: ptr<function, WorldTrace>, o: Origin, block: vec3u) {
     let lo = vec3i(block * WORLD_BLOCK);
     let hi = lo + i32(WORLD_BLOCK);
     let dg = (*t).dg;
@@ -360,10 +368,10 @@ fn world_skip_block(t: ptr<function, Trace>, o: Origin, block: vec3u) {
 // segment crosses, or ends the traversal at the segment's end. A surface is anywhere in the voxels it touches: taking it at
 // their centres, as the screen's voxels are taken at theirs, leaves the radius unbiased, where
 // taking it at the voxels' near faces would lengthen it by up to a voxel (docs/world-grid.md).
-fn world_step(t: ptr<function, Trace>, o: Origin) -> vec3i {
+fn world_step(t: ptr<function, WorldTrace>, o: Origin) -> vec3i {
     let c = (*t).voxel;
-    (*t).world_steps += 1u;
-    if (*t).world_steps > MAX_WORLD_STEPS {
+    (*t).steps += 1u;
+    if (*t).steps > MAX_WORLD_STEPS {
         (*t).done = true;
         return vec3i(0, 0, -1);
     }
@@ -418,7 +426,7 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
         }
     }
     t.known = known_length(p, dir);
-    t.world = false;
+    t.handoff = false;
     t.d = px_from_position_vs(frame, q).xy - o.s0;
     t.inv_d = select(vec2f(0.0), 1.0 / t.d, t.d != vec2f(0.0));
     t.dk = 1.0 / z1 - o.k0;
@@ -429,19 +437,16 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
     return t;
 }
 
-// Visits one cell, or one world voxel once the screen's part is over. Returns the voxel
-// (x, y, bin) hit, with bin = -1 if none (WORLD_HIT for a world voxel); sets `done` when the
-// traversal is over (a hit, or the segment's end, the screen's edge or MAX_TRAVERSAL_CELLS
-// without a world grid to continue in).
-fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f, dir: vec3f) -> vec3i {
+// Visits one cell. Returns the voxel (x, y, bin) hit, with bin = -1 if none; sets `done` when the
+// screen's part is over (a hit, or the segment's end, the screen's edge or MAX_TRAVERSAL_CELLS),
+// and `handoff` when it ended without a hit where a world grid holds the rest of the segment.
+fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     let none = vec3i(0, 0, -1);
-    if (*t).world {
-        return world_step(t, o);
-    }
     let pos = o.s0 + (*t).d * (*t).sigma + sign((*t).d) * BOUNDARY_NUDGE_PX;
     if (*t).done || (*t).sigma >= 1.0 || (*t).cells >= MAX_TRAVERSAL_CELLS
         || any(pos < vec2f(0.0)) || any(pos >= vec2f(frame.size_px)) {
-        world_begin(t, o, dir);
+        (*t).done = true;
+        (*t).handoff = frame.world_dims.w != 0u && (*t).known < frame.radius;
         return none;
     }
     (*t).cells += 1u;
@@ -481,21 +486,32 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f, dir: vec3f) -> v
     return none;
 }
 
-// One whole traversal (the test entry's). Its cells count the world voxels visited too.
+// One whole traversal (the test entry's): the screen's part, then the world grid's. Its cells
+// count the world voxels visited too.
 fn trace_exact(p: vec3f, n: vec3f, dir: vec3f) -> Hit {
     let origin = trace_origin(p, n);
     let plane = tangent_plane(p, n);
     var t = trace_begin(origin, dir);
     loop {
-        let r = trace_step(&t, origin, plane, dir);
-        if r.z >= 0 || r.z == WORLD_HIT {
-            return Hit(vec2u(u32(r.x), u32(r.y)), r.z, t.cells + t.world_steps);
+        let r = trace_step(&t, origin, plane);
+        if r.z >= 0 {
+            return Hit(vec2u(u32(r.x), u32(r.y)), r.z, t.cells);
         }
         if t.done {
-            return Hit(vec2u(0u), -1, t.cells + t.world_steps);
+            break;
         }
     }
-    return Hit(vec2u(0u), -1, t.cells + t.world_steps);
+    if !t.handoff {
+        return Hit(vec2u(0u), -1, t.cells);
+    }
+    var w = world_begin(origin, dir, t.known);
+    while !w.done {
+        let r = world_step(&w, origin);
+        if r.z == WORLD_HIT {
+            return Hit(vec2u(u32(r.x), u32(r.y)), r.z, t.cells + w.steps);
+        }
+    }
+    return Hit(vec2u(0u), -1, t.cells + w.steps);
 }
 
 // The paper's point stepping (§6): the nearest occupied voxel among the `steps` step points.
@@ -633,6 +649,50 @@ fn count_point(samples: u32, tally: vec4u) {
     atomicAdd(&counters[COUNTER_TOTALS + bucket], 1u);
 }
 
+// The directions of the pixel being shaded that the world grid continues (bit i of word i / 32
+// for direction i), and, for the counters, those cut short on the screen. Private variables start
+// at zero in each invocation, and each invocation shades one point.
+var<private> handoff_bits: array<u32, HANDOFF_WORDS>;
+var<private> cut_bits: array<u32, HANDOFF_WORDS>;
+
+// The world grid's part of the marked directions (handoff_bits), in the same sequence as the
+// screen's loop draws them, one DDA after the other in one loop: how many a world voxel blocked,
+// and for the counters the world voxels visited, the directions cut short there (not already cut
+// on the screen) and those handed off.
+fn world_hits(o: Origin, basis: mat3x3f, jitter: vec2f, samples: u32) -> vec4u {
+    var dirs = directions_begin(samples, jitter);
+    var i = 0u;
+    var w: WorldTrace;
+    w.done = true;
+    var out = vec4u(0u);
+    loop {
+        if w.done {
+            if i >= samples {
+                break;
+            }
+            let dir = basis * directions_next(&dirs, i);
+            if (handoff_bits[i / 32u] & (1u << (i % 32u))) != 0u {
+                w = world_begin(o, dir, known_length(o.p, dir));
+                if COUNTERS && !w.done {
+                    out.w += 1u;
+                }
+            }
+            i++;
+            continue;
+        }
+        let r = world_step(&w, o);
+        if r.z == WORLD_HIT {
+            out.x += 1u;
+        }
+        if COUNTERS && w.done {
+            let screen_cut = (cut_bits[(i - 1u) / 32u] & (1u << ((i - 1u) % 32u))) != 0u;
+            out.y += w.steps;
+            out.z += u32(w.steps > MAX_WORLD_STEPS && !screen_cut);
+        }
+    }
+    return out;
+}
+
 // Visibility at pixel `px` of the G-buffer, 1 on background, from `samples` directions rotated
 // by the jitter of `pattern_px`: the per-pixel estimator that both vsao-full and every level of
 // the multiresolution pipeline run.
@@ -648,25 +708,32 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
     let jitter = pixel_jitter(pattern_px, frame.seed);
     var occlusion = 0.0;
     if TRAVERSAL == TRAVERSAL_EXACT {
-        // All directions in one loop: when one ends, the next begins in the same iteration.
+        // All directions in one loop: when one ends, the next begins in the same iteration. Those
+        // the world grid continues are marked, and traversed there after the loop (world_hits):
+        // lavapipe runs every branch of a loop's body in every iteration, so that the DDA's code
+        // in this loop would cost its whole body in each cell step of every direction.
         var i = 0u;
         let origin = trace_origin(p, n);
         var dirs = directions_begin(samples, jitter);
         var dir = basis * directions_next(&dirs, 0u);
         var t = trace_begin(origin, dir);
+        var handoffs = 0u;
         // For the counters: cells and world voxels visited, directions cut short and handed off.
         var tally = vec4u(0u);
         loop {
-            let r = trace_step(&t, origin, plane, dir);
+            let r = trace_step(&t, origin, plane);
             if r.z >= 0 {
                 occlusion += occlusion_of(p, n, vec2u(r.xy), u32(r.z));
-            } else if r.z == WORLD_HIT {
-                occlusion += 1.0;
             }
             if t.done {
+                if t.handoff {
+                    handoff_bits[i / 32u] |= 1u << (i % 32u);
+                    handoffs += 1u;
+                }
                 if COUNTERS {
-                    let cut = t.cells >= MAX_TRAVERSAL_CELLS || t.world_steps > MAX_WORLD_STEPS;
-                    tally += vec4u(t.cells, t.world_steps, u32(cut), u32(t.world));
+                    let cut = t.cells >= MAX_TRAVERSAL_CELLS;
+                    tally += vec4u(t.cells, 0u, u32(cut), 0u);
+                    cut_bits[i / 32u] |= u32(cut) << (i % 32u);
                 }
                 i++;
                 if i >= samples {
@@ -675,6 +742,11 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                 dir = basis * directions_next(&dirs, i);
                 t = trace_begin(origin, dir);
             }
+        }
+        if handoffs > 0u {
+            let world = world_hits(origin, basis, jitter, samples);
+            occlusion += f32(world.x);
+            tally += vec4u(0u, world.yzw);
         }
         if COUNTERS {
             count_point(samples, tally);
