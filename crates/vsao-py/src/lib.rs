@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyUserWarning, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use vsao::error::Param;
@@ -28,6 +28,8 @@ use vsao::{Error, GpuContext, Method, SceneGeometry, Settings, View};
 const MAX_SIDE: i64 = 16384;
 /// Scenes whose GPU geometry a renderer keeps between calls (with its world grid).
 const CACHED_SCENES: usize = 4;
+/// Rays a pixel of `reference` when not given.
+const DEFAULT_SPP: u32 = 64;
 /// What `render(outputs=…)` can return.
 const OUTPUTS: [&str; 3] = ["ao", "depth", "normals"];
 /// Every keyword `render` takes as a setting, in the order the CLI lists its flags.
@@ -83,6 +85,19 @@ fn value_error(line: impl Into<String>) -> PyErr {
     PyValueError::new_err(line.into())
 }
 
+/// Runs `f` with the GIL released. A panic in the library (a bug) becomes a `RuntimeError`
+/// naming it instead of crossing into Python.
+fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> vsao::Result<T> + Send) -> PyResult<T> {
+    match py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))) {
+        Ok(result) => result.map_err(py_err),
+        Err(panic) => {
+            let what =
+                panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_default();
+            Err(PyRuntimeError::new_err(format!("vsao: internal error (a bug): {what}")))
+        }
+    }
+}
+
 /// Numbers each scene, so that a renderer can keep its GPU copy between calls.
 static NEXT_SCENE_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -103,7 +118,7 @@ struct PyScene {
 impl PyScene {
     fn new(py: Python<'_>, mut scene: vsao::Scene, floor: bool) -> PyResult<PyScene> {
         for w in &scene.warnings {
-            let line = std::ffi::CString::new(format!("{}: {w}", scene.name)).unwrap_or_default();
+            let line = std::ffi::CString::new(format!("{}: {w}", scene.name).replace('\0', " ")).unwrap_or_default();
             PyErr::warn(py, &py.get_type::<PyUserWarning>(), &line, 1)?;
         }
         let object_bounds = scene.mesh.bounds();
@@ -201,15 +216,23 @@ impl PyScene {
             if n.len() != positions.len() {
                 return Err(value_error(format!("normals: {} rows for {} vertices", n.len(), positions.len())));
             }
+            if let Some(i) = n.iter().position(|v| !v.is_finite()) {
+                return Err(value_error(format!("normals: row {i} is not finite")));
+            }
         }
-        let mut mesh = Mesh { normals: given.clone().unwrap_or_else(|| vec![Vec3::ZERO; positions.len()]), positions, indices };
-        // Checked before the normals are computed from them.
-        let probe = Mesh { normals: mesh.positions.clone(), ..mesh.clone() };
-        probe.validate().map_err(py_err)?;
-        if given.is_none() {
-            mesh.compute_normals(vsao::scene::DEFAULT_CREASE_ANGLE_DEG);
-        }
-        let scene = vsao::Scene::from_mesh(name, mesh).map_err(py_err)?;
+        let name = name.to_owned();
+        let scene = detached(py, move || {
+            let computed = given.is_none();
+            // Unit normals, as the loaders make them; zeros to be computed otherwise (validate
+            // checks their count, compute_normals fills them).
+            let normals = given.map_or_else(|| vec![Vec3::ZERO; positions.len()], |n| n.iter().map(|v| v.normalize_or_zero()).collect());
+            let mut mesh = Mesh { normals, positions, indices };
+            mesh.validate()?;
+            if computed {
+                mesh.compute_normals(vsao::scene::DEFAULT_CREASE_ANGLE_DEG);
+            }
+            vsao::Scene::from_mesh(name, mesh)
+        })?;
         PyScene::new(py, scene, floor)
     }
 
@@ -251,9 +274,9 @@ impl PyScene {
     }
     /// The axis-aligned bounds, `((min x, y, z), (max x, y, z))`, floor included.
     #[getter]
-    fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+    fn bounds(&self) -> ((f32, f32, f32), (f32, f32, f32)) {
         let b = self.scene.mesh.bounds();
-        (b.min.to_array(), b.max.to_array())
+        (b.min.into(), b.max.into())
     }
     /// The radius when none is given: 8% of the object's bounding-box diagonal (floor left out).
     #[getter]
@@ -301,14 +324,18 @@ fn vec3_array<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyAny> {
 #[pyfunction]
 #[pyo3(signature = (path, floor=false))]
 fn load(py: Python<'_>, path: &Bound<'_, PyAny>, floor: bool) -> PyResult<PyScene> {
-    let scene = if let Ok(s) = path.cast::<PyString>() {
+    let (spec, file): (String, PathBuf) = if let Ok(s) = path.cast::<PyString>() {
         let spec: String = s.extract()?;
-        py.detach(move || vsao::Scene::load(&spec))
+        (spec.clone(), PathBuf::from(spec))
     } else {
         let p: PathBuf = path.extract().map_err(|_| value_error("load: expected a path or a built-in scene's name"))?;
-        py.detach(move || vsao::Scene::load_file(&p))
+        (p.to_string_lossy().into_owned(), p)
+    };
+    let builtin = vsao::scene::BUILTIN_SCENES.contains(&spec.as_str());
+    if !builtin && file.extension().is_some() && !file.exists() {
+        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", file.display())));
     }
-    .map_err(py_err)?;
+    let scene = detached(py, move || if builtin { vsao::Scene::load(&spec) } else { vsao::Scene::load_file(&file) })?;
     PyScene::new(py, scene, floor)
 }
 
@@ -383,20 +410,22 @@ impl PyCamera {
         if !(aspect.is_finite() && aspect > 0.0) {
             return Err(value_error(format!("Camera.frame: aspect {aspect} must be a finite number > 0")));
         }
-        Ok(PyCamera::from_library(scene.default_camera(aspect)))
+        let camera = scene.default_camera(aspect);
+        camera.validate().map_err(py_err)?;
+        Ok(PyCamera::from_library(camera))
     }
 
     #[getter]
-    fn eye(&self) -> [f32; 3] {
-        self.eye
+    fn eye(&self) -> (f32, f32, f32) {
+        self.eye.into()
     }
     #[getter]
-    fn target(&self) -> [f32; 3] {
-        self.target
+    fn target(&self) -> (f32, f32, f32) {
+        self.target.into()
     }
     #[getter]
-    fn up(&self) -> [f32; 3] {
-        self.up
+    fn up(&self) -> (f32, f32, f32) {
+        self.up.into()
     }
     #[getter]
     fn fov(&self) -> f32 {
@@ -442,7 +471,12 @@ fn view_of(scene: &PyScene, camera: Option<&PyCamera>, size: Option<&Bound<'_, P
     let (w, h) = image_size(size)?;
     let camera = match camera {
         Some(c) => c.for_scene(&scene.scene).map_err(py_err)?,
-        None => scene.default_camera(w as f32 / h as f32),
+        None => {
+            let camera = scene.default_camera(w as f32 / h as f32);
+            // A file's own camera may be unusable (a zero-scale node, a field of view of 180°).
+            camera.validate().map_err(py_err)?;
+            camera
+        }
     };
     Ok(View::new(camera, w, h))
 }
@@ -457,8 +491,12 @@ fn radius_of(scene: &PyScene, radius: Option<f64>) -> PyResult<f32> {
 }
 
 fn int_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
-    let n: i64 = v.extract().map_err(|_| value_error(format!("invalid setting: `{key}` expects an integer, got {}", type_name(v))))?;
-    u32::try_from(n).map_err(|_| value_error(format!("invalid setting: `{key}` {n} is not a whole number ≥ 0")))
+    let expected = || value_error(format!("invalid setting: `{key}` expects an integer in [0, {}], got {}", u32::MAX, type_name(v)));
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(expected());
+    }
+    let n: i128 = v.extract().map_err(|_| expected())?;
+    u32::try_from(n).map_err(|_| value_error(format!("invalid setting: `{key}` {n} is outside [0, {}]", u32::MAX)))
 }
 
 fn float_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<f32> {
@@ -550,6 +588,9 @@ fn array_image(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<AoImage> {
     if h == 0 || w == 0 {
         return Err(value_error(format!("{what}: the image is empty ({h}×{w})")));
     }
+    if w > MAX_SIDE as usize || h > MAX_SIDE as usize {
+        return Err(value_error(format!("{what}: {h}×{w} is over the {MAX_SIDE}-pixel side an image may have")));
+    }
     let view = typed.as_array();
     let value: Vec<f32> = view.iter().map(|&v| if v.is_finite() { v } else { 0.0 }).collect();
     let covered = view.iter().map(|v| v.is_finite()).collect();
@@ -603,19 +644,7 @@ struct PyRenderer {
 impl PyRenderer {
     #[new]
     fn new(py: Python<'_>) -> PyResult<PyRenderer> {
-        // The Vulkan loader's window-system probe connects to Wayland, whose library prints
-        // "error: XDG_RUNTIME_DIR is invalid or not set" where there is no session. A runtime
-        // directory with no display socket makes the probe fail quietly, as `vsao` does; it is
-        // set only while the device is made, and only where it is unset.
-        let quiet = std::env::var_os("XDG_RUNTIME_DIR").is_none();
-        if quiet {
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
-        let made = py.detach(|| GpuContext::new_headless().and_then(vsao::Renderer::new));
-        if quiet {
-            std::env::remove_var("XDG_RUNTIME_DIR");
-        }
-        let renderer = made.map_err(py_err)?;
+        let renderer = detached(py, || GpuContext::new_headless().and_then(vsao::Renderer::new))?;
         let info = &renderer.context().adapter_info;
         let (adapter, backend) = (info.name.clone(), format!("{:?}", info.backend).to_lowercase());
         Ok(PyRenderer { state: Mutex::new(RendererState { renderer, geometry: Vec::new() }), adapter, backend })
@@ -661,20 +690,18 @@ impl PyRenderer {
         let want = |name: &str| wanted.as_ref().is_some_and(|w| w.iter().any(|n| n == name));
         let (depth, normals) = (want("depth"), want("normals"));
         let scene: &PyScene = &scene;
-        let rendered = py
-            .detach(|| -> vsao::Result<Rendered> {
-                let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
-                let at = state.cached(scene)?;
-                let RendererState { renderer: r, geometry } = &mut *state;
-                r.render(&vsao::FrameInput::new(&geometry[at].1, &view, &settings, method))?;
-                let frame = r.last_frame();
-                Ok(Rendered {
-                    ao: frame.read_ao()?,
-                    depth: if depth { Some(frame.read_depth()?) } else { None },
-                    normals: if normals { Some(frame.read_normals()?) } else { None },
-                })
+        let rendered = detached(py, || -> vsao::Result<Rendered> {
+            let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+            let at = state.cached(scene)?;
+            let RendererState { renderer: r, geometry } = &mut *state;
+            r.render(&vsao::FrameInput::new(&geometry[at].1, &view, &settings, method))?;
+            let frame = r.last_frame();
+            Ok(Rendered {
+                ao: frame.read_ao()?,
+                depth: if depth { Some(frame.read_depth()?) } else { None },
+                normals: if normals { Some(frame.read_normals()?) } else { None },
             })
-            .map_err(py_err)?;
+        })?;
         let ao = image_array(py, &rendered.ao)?;
         let Some(wanted) = wanted else { return Ok(ao) };
         let out = PyDict::new(py);
@@ -726,7 +753,7 @@ fn normals_array<'py>(py: Python<'py>, normals: &[Vec3], ao: &AoImage) -> PyResu
 /// threads; the same kind of array as `Renderer.render`.
 #[pyfunction]
 #[pyo3(
-    signature = (scene, camera=None, size=None, radius=None, spp=64, seed=0),
+    signature = (scene, camera=None, size=None, radius=None, spp=None, seed=None),
     text_signature = "(scene, camera=None, size=(512, 512), radius=None, spp=64, seed=0)"
 )]
 fn reference<'py>(
@@ -735,16 +762,18 @@ fn reference<'py>(
     camera: Option<PyRef<'py, PyCamera>>,
     size: Option<&Bound<'py, PyAny>>,
     radius: Option<f64>,
-    spp: i64,
-    seed: i64,
+    spp: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let view = view_of(&scene, camera.as_deref(), size)?;
     let radius = radius_of(&scene, radius)?;
-    let spp = u32::try_from(spp)
-        .map_err(|_| value_error(format!("invalid setting: `spp` {spp} is outside [1, {}]", vsao::reference::MAX_SPP)))?;
-    let seed = u32::try_from(seed).map_err(|_| value_error(format!("invalid setting: `seed` {seed} is not a whole number ≥ 0")))?;
+    let spp = spp.map_or(Ok(DEFAULT_SPP), |v| int_setting("spp", v))?;
+    if !(1..=vsao::reference::MAX_SPP).contains(&spp) {
+        return Err(value_error(format!("invalid setting: `spp` {spp} is outside [1, {}]", vsao::reference::MAX_SPP)));
+    }
+    let seed = seed.map_or(Ok(0), |v| int_setting("seed", v))?;
     let scene: &PyScene = &scene;
-    let out = py.detach(|| scene.rays()?.render(&view, spp, radius, seed, &|_| {})).map_err(py_err)?;
+    let out = detached(py, || scene.rays()?.render(&view, spp, radius, seed, &|_| {}))?;
     image_array(py, &out.ao)
 }
 
@@ -754,7 +783,7 @@ fn reference<'py>(
 #[pyfunction]
 fn compare<'py>(py: Python<'py>, a: &Bound<'py, PyAny>, b: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     let (ia, ib) = (array_image(a, "a")?, array_image(b, "b")?);
-    let m = py.detach(|| vsao::compare::compare(&ia, &ib, None)).map_err(py_err)?;
+    let m = detached(py, || vsao::compare::compare(&ia, &ib, None))?;
     let d = PyDict::new(py);
     d.set_item("pixels", m.pixels)?;
     d.set_item("mae", m.mae)?;
@@ -771,19 +800,32 @@ fn compare<'py>(py: Python<'py>, a: &Bound<'py, PyAny>, b: &Bound<'py, PyAny>) -
 /// Writes `ao` as the project's AO PNG: 16-bit grey visibility, alpha 0 where `ao` is NaN.
 #[pyfunction]
 fn save_png(py: Python<'_>, path: PathBuf, ao: &Bound<'_, PyAny>) -> PyResult<()> {
+    if vsao::image_io::is_stdout(&path) {
+        return Err(value_error("save_png: `-` (standard output) is not taken here; give a file's path"));
+    }
     let img = array_image(ao, "ao")?;
-    py.detach(|| vsao::image_io::write_ao_png(&path, &img)).map_err(py_err)
+    detached(py, || vsao::image_io::write_ao_png(&path, &img))
 }
 
 /// Reads an AO PNG (as `vsao render` writes it) into float32 `(H, W)`, NaN on background.
 #[pyfunction]
 fn read_png<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
-    let img = py.detach(|| vsao::image_io::read_png(&path)).map_err(py_err)?;
+    if !path.exists() {
+        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+    }
+    let img = detached(py, || vsao::image_io::read_png(&path))?;
     image_array(py, &img)
 }
 
 #[pymodule]
 fn _vsao(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The Vulkan loader's window-system probe connects to Wayland, whose library prints "error:
+    // XDG_RUNTIME_DIR is invalid or not set" where there is no session. A runtime directory with no
+    // display socket makes the probe fail quietly, as `vsao` does; set on import, where it is
+    // unset, before any of this module's threads run.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     m.add_class::<PyScene>()?;
     m.add_class::<PyCamera>()?;
     m.add_class::<PyRenderer>()?;

@@ -95,42 +95,66 @@ def test_same_call_same_image(renderer):
     assert not np.array_equal(a, c, equal_nan=True)
 
 
-def test_every_setting_is_a_keyword(renderer):
-    values = {
-        "preset": "medium",
-        "bins": 96,
-        "samples": 6,
-        "traversal": "steps",
-        "steps": 3,
-        "estimator": "area",
-        "depth_range": "scene",
-        "voxelizer": "mask",
-        "seed": 2,
-        "levels": 2,
-        "curvature_threshold": 0.2,
-        "depth_threshold": 0.1,
-        "surface_aware": False,
-        "denoise": 1,
-        "guard_band": 0.1,
-        "world_grid": "off",
-        "world_voxel": "auto",
-        "thickness": 0.05,
-    }
-    assert sorted(values) == sorted(vsao.SETTINGS)
-    scene = vsao.load("box")
-    base = renderer.render(scene, size=(32, 32))
-    for key, value in values.items():
-        ao = renderer.render(scene, size=(32, 32), **{key: value})
-        assert ao.shape == (32, 32), key
-    changed = renderer.render(scene, size=(32, 32), **values)
-    assert not np.array_equal(changed, base, equal_nan=True)
+# Every setting keyword with a value away from its default, and the CLI's flags for it.
+SETTING_FLAGS = {
+    "preset": ("medium", ["--preset", "medium"]),
+    "bins": (96, ["--bins", "96"]),
+    "samples": (6, ["--samples", "6"]),
+    "traversal": ("steps", ["--traversal", "steps"]),
+    "steps": (3, ["--traversal", "steps", "--steps", "3"]),
+    "estimator": ("area", ["--estimator", "area"]),
+    "depth_range": ("camera", ["--depth-range", "camera"]),
+    "voxelizer": ("mask", ["--voxelizer", "mask"]),
+    "seed": (2, ["--seed", "2"]),
+    "levels": (2, ["--levels", "2"]),
+    "curvature_threshold": (1.0, ["--curvature-threshold", "1"]),
+    "depth_threshold": (0.001, ["--depth-threshold", "0.001"]),
+    "surface_aware": (False, ["--surface-aware", "false"]),
+    "denoise": (1, ["--denoise", "1"]),
+    "guard_band": (0.1, ["--guard-band", "0.1"]),
+    "world_grid": ("off", ["--world-grid", "off"]),
+    "world_voxel": (0.05, ["--world-voxel", "0.05"]),
+    "thickness": (0.3, ["--thickness", "0.3"]),
+}
 
 
-def test_every_method(renderer):
-    scene = vsao.load("box")
-    means = {m: float(np.nanmean(renderer.render(scene, size=(32, 32), method=m))) for m in vsao.METHODS}
-    assert set(means) == {"vsao", "vsao-full", "ssao", "gtao", "vbao", "vbao-2layer"}
-    assert all(0 < v <= 1 for v in means.values()), means
+def test_every_setting_is_in_the_table():
+    assert sorted(SETTING_FLAGS) == sorted(vsao.SETTINGS)
+
+
+@pytest.mark.parametrize("key", sorted(SETTING_FLAGS))
+def test_every_setting_matches_its_flag(renderer, cli, tmp_path, key):
+    # The room at 25% of its diagonal (walls out of view, sheets, creases, a radius that reaches);
+    # the default scene for the curvature threshold, which the room's flat walls never reach.
+    value, flags = SETTING_FLAGS[key]
+    scene, scene_flags, radius = ("default", [], None) if key == "curvature_threshold" else ("room", ["--radius", "6.7"], 6.7)
+    extra = {"traversal": "steps"} if key == "steps" else {}
+    ao = renderer.render(vsao.load(scene), size=(96, 64), radius=radius, **extra, **{key: value})
+    png = cli_render(cli, tmp_path, [scene, "--size", "96x64", *scene_flags, *flags])
+    same_16_bit(tmp_path, ao, png)
+    # And the setting does something here: the image differs from the defaults', but for the
+    # voxelizer, whose two variants make the same grid by design.
+    base = renderer.render(vsao.load(scene), size=(96, 64), radius=radius)
+    assert np.array_equal(ao, base, equal_nan=True) == (key == "voxelizer"), key
+
+
+@pytest.mark.parametrize("method", ["vsao", "vsao-full", "ssao", "gtao", "vbao", "vbao-2layer"])
+def test_every_method_matches_the_cli(renderer, cli, tmp_path, method):
+    assert method in vsao.METHODS
+    ao = renderer.render(vsao.load("torus"), size=(40, 40), method=method)
+    same_16_bit(tmp_path, ao, cli_render(cli, tmp_path, ["torus", "--size", "40x40", "--method", method]))
+
+
+def test_camera_frame_is_the_default_camera(renderer, cli, tmp_path):
+    scene = vsao.load("default")
+    framed = vsao.Camera.frame(scene, aspect=SIZE[0] / SIZE[1])
+    assert framed.near is not None and framed.far > framed.near
+    assert np.array_equal(renderer.render(scene, framed, size=SIZE), renderer.render(scene, size=SIZE), equal_nan=True)
+    # Near and far given, as the CLI's flags.
+    cam = vsao.Camera(eye=(0, 3, 12), target=(0, 1, 0), fov=40, near=4.0, far=30.0)
+    ao = renderer.render(scene, cam, size=SIZE)
+    flags = ["--eye", "0,3,12", "--target", "0,1,0", "--fov", "40", "--near", "4", "--far", "30"]
+    same_16_bit(tmp_path, ao, cli_render(cli, tmp_path, ["default", "--size", f"{SIZE[0]}x{SIZE[1]}", *flags]))
 
 
 def test_adapter_is_named(renderer):

@@ -93,6 +93,22 @@ def test_from_trimesh_equals_from_arrays(renderer):
         vsao.Scene.from_trimesh(VerticesOnly())
 
 
+def test_ply_loads_as_the_cli_reads_it(renderer, cli, tmp_path):
+    ply = tmp_path / "box.ply"
+    header = f"ply\nformat ascii 1.0\nelement vertex {len(BOX_V)}\nproperty float x\nproperty float y\nproperty float z\n"
+    header += f"element face {len(BOX_F)}\nproperty list uchar int vertex_indices\nend_header\n"
+    body = "".join(f"{x} {y} {z}\n" for x, y, z in BOX_V) + "".join(f"3 {a} {b} {c}\n" for a, b, c in BOX_F)
+    ply.write_text(header + body)
+    scene = vsao.load(ply)
+    assert scene.triangles == 12 and scene.name == "box.ply"
+    ao = renderer.render(scene, size=(40, 40))
+    out = tmp_path / "cli.png"
+    subprocess.run([cli, "render", str(ply), "--size", "40x40", "-o", str(out)], check=True, capture_output=True)
+    mine = tmp_path / "mine.png"
+    vsao.save_png(mine, ao)
+    assert np.array_equal(vsao.read_png(mine), vsao.read_png(out), equal_nan=True)
+
+
 def test_floor_and_file_loading(tmp_path):
     plain, floored = vsao.load("sphere"), vsao.load("sphere", floor=True)
     assert floored.triangles > plain.triangles and floored.floor and not plain.floor
@@ -134,6 +150,17 @@ def test_bad_arrays(vertices, faces, message):
 def test_bad_normals():
     with pytest.raises(ValueError, match="normals: 3 rows for 12 vertices"):
         vsao.Scene.from_arrays(BOX_V, BOX_F, normals=np.zeros((3, 3)))
+    bad = np.tile([0.0, 1.0, 0.0], (12, 1))
+    bad[4, 1] = np.inf
+    with pytest.raises(ValueError, match="normals: row 4 is not finite"):
+        vsao.Scene.from_arrays(BOX_V, BOX_F, normals=bad)
+
+
+def test_given_normals_are_normalised(renderer):
+    up = np.tile([0.0, 1.0, 0.0], (12, 1))
+    unit = renderer.render(vsao.Scene.from_arrays(BOX_V, BOX_F, normals=up), size=(32, 32))
+    long = renderer.render(vsao.Scene.from_arrays(BOX_V, BOX_F, normals=3 * up), size=(32, 32))
+    assert np.array_equal(unit, long, equal_nan=True)
 
 
 @pytest.mark.parametrize(
@@ -142,8 +169,10 @@ def test_bad_normals():
         ({"method": "hbao"}, "`method` hbao: expected vsao"),
         ({"bogus": 1}, "unknown keyword `bogus`; the settings are preset, bins"),
         ({"samples": 0}, "`samples` 0 is outside"),
-        ({"samples": -2}, "`samples` -2 is not a whole number"),
-        ({"samples": 2.5}, "`samples` expects an integer, got float"),
+        ({"samples": -2}, "`samples` -2 is outside \\[0, 4294967295\\]"),
+        ({"samples": 2.5}, "`samples` expects an integer in \\[0, 4294967295\\], got float"),
+        ({"samples": True}, "`samples` expects an integer in \\[0, 4294967295\\], got bool"),
+        ({"seed": 2**32}, "`seed` 4294967296 is outside"),
         ({"bins": 100}, "`bins`"),
         ({"radius": -1.0}, "`radius` -1 must be a finite number > 0"),
         ({"radius": float("nan")}, "`radius` NaN must be"),
@@ -181,14 +210,20 @@ def test_bad_cameras(camera, message):
 def test_bad_files(tmp_path):
     with pytest.raises(ValueError, match="unknown scene: not a built-in scene"):
         vsao.load("no-such-scene")
-    with pytest.raises(ValueError, match="missing.obj"):
+    with pytest.raises(FileNotFoundError, match="missing.obj: no such file"):
         vsao.load(tmp_path / "missing.obj")
+    with pytest.raises(FileNotFoundError, match="missing.gltf: no such file"):
+        vsao.load(str(tmp_path / "missing.gltf"))
     broken = tmp_path / "broken.ply"
     broken.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
     with pytest.raises(ValueError, match="broken.ply"):
         vsao.load(broken)
-    with pytest.raises(OSError, match="nowhere"):
+    with pytest.raises(FileNotFoundError, match="nowhere.png: no such file"):
         vsao.read_png(tmp_path / "nowhere.png")
+    not_png = tmp_path / "text.png"
+    not_png.write_text("not a png")
+    with pytest.raises(OSError, match="text.png"):
+        vsao.read_png(not_png)
 
 
 def test_bad_reference_and_compare_input():
@@ -197,6 +232,8 @@ def test_bad_reference_and_compare_input():
         vsao.reference(scene, size=(8, 8), spp=0)
     with pytest.raises(ValueError, match="`spp` -1 is outside"):
         vsao.reference(scene, size=(8, 8), spp=-1)
+    with pytest.raises(ValueError, match="`spp` 9223372036854775808 is outside"):
+        vsao.reference(scene, size=(8, 8), spp=2**63)
     with pytest.raises(ValueError, match="expected an image of shape \\(H, W\\)"):
         vsao.compare(np.zeros((4, 4, 3)), np.zeros((4, 4)))
     with pytest.raises(ValueError, match="size"):

@@ -38,6 +38,10 @@ def test_png_round_trip(tmp_path):
     assert np.nanmax(np.abs(back - ao)) <= 0.5 / 65535 + 1e-7
     with pytest.raises(OSError):
         vsao.save_png(tmp_path / "no" / "such" / "dir.png", ao)
+    with pytest.raises(ValueError, match="standard output"):
+        vsao.save_png("-", ao)
+    with pytest.raises(ValueError, match="over the 16384-pixel side"):
+        vsao.compare(np.zeros((1, 16385), np.float32), np.zeros((1, 16385), np.float32))
 
 
 def test_vsao_against_the_reference(renderer):
@@ -53,15 +57,17 @@ def test_vsao_against_the_reference(renderer):
 
 
 def ticks_inside(call):
-    """Runs `call` on another thread while this one counts, about once a millisecond: how long
-    the call took and how many counts fell inside it (its first and last tenth left out). With
-    the GIL held for the whole call, none would."""
-    span = {}
+    """Runs `call` again and again on another thread for at least 0.3 s while this one counts,
+    about once a millisecond: how many counts fell inside a call (its first and last tenth left
+    out). With the GIL held for the whole of each call, none would."""
+    spans = []
 
     def timed():
-        span["start"] = time.perf_counter()
-        call()
-        span["end"] = time.perf_counter()
+        start = time.perf_counter()
+        while time.perf_counter() - start < 0.3:
+            t0 = time.perf_counter()
+            call()
+            spans.append((t0, time.perf_counter()))
 
     ticks = []
     worker = threading.Thread(target=timed)
@@ -70,19 +76,21 @@ def ticks_inside(call):
         ticks.append(time.perf_counter())
         time.sleep(0.001)
     worker.join()
-    took = span["end"] - span["start"]
-    inside = [t for t in ticks if span["start"] + 0.1 * took < t < span["end"] - 0.1 * took]
-    return took, len(inside)
+    inside = 0
+    for t0, t1 in spans:
+        margin = 0.1 * (t1 - t0)
+        inside += sum(1 for t in ticks if t0 + margin < t < t1 - margin)
+    return inside
 
 
 def test_a_render_releases_the_gil(renderer):
     scene = vsao.load("default")
     renderer.render(scene, size=(192, 192))  # the first call builds what the scene needs
-    took, inside = ticks_inside(lambda: renderer.render(scene, size=(192, 192)))
-    assert took > 0.02 and inside >= 5, (took, inside)
+    inside = ticks_inside(lambda: renderer.render(scene, size=(192, 192)))
+    assert inside >= 20, inside
 
 
 def test_a_reference_releases_the_gil():
     scene = vsao.load("box")
-    took, inside = ticks_inside(lambda: vsao.reference(scene, size=(256, 256), spp=128))
-    assert took > 0.02 and inside >= 5, (took, inside)
+    inside = ticks_inside(lambda: vsao.reference(scene, size=(256, 256), spp=128))
+    assert inside >= 20, inside

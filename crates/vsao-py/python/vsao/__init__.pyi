@@ -6,7 +6,7 @@ library's one-line message; no usable GPU adapter raises `RuntimeError`.
 """
 
 import os
-from typing import Literal, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -79,11 +79,13 @@ class Scene:
 
 def load(path: Union[str, os.PathLike[str]], floor: bool = False) -> Scene:
     """A built-in scene by name (`SCENES`) or a .obj, .ply, .gltf or .glb file. A file with
-    problems beside its geometry (a missing material library, say) loads with a warning."""
+    problems beside its geometry (a missing material library, say) loads with a warning; a
+    missing file raises FileNotFoundError, a malformed one ValueError."""
 
 class Camera:
     """A pinhole camera; `fov` is the vertical field of view in degrees. `near` and `far` left
-    out are fitted to the scene at each render."""
+    out are fitted to the scene at each render. (The CLI's `--eye`/`--target` keep the framed
+    camera's field of view and up instead of these defaults.)"""
 
     def __init__(
         self,
@@ -127,7 +129,7 @@ class Renderer:
         self,
         scene: Scene,
         camera: Optional[Camera] = None,
-        size: Optional[Tuple[int, int]] = None,
+        size: Optional[Sequence[int]] = None,
         method: str = "vsao",
         radius: Optional[float] = None,
         outputs: None = None,
@@ -161,7 +163,7 @@ class Renderer:
         self,
         scene: Scene,
         camera: Optional[Camera] = None,
-        size: Optional[Tuple[int, int]] = None,
+        size: Optional[Sequence[int]] = None,
         method: str = "vsao",
         radius: Optional[float] = None,
         outputs: Union[Output, Sequence[Output]] = ...,
@@ -173,15 +175,16 @@ class Renderer:
 def reference(
     scene: Scene,
     camera: Optional[Camera] = None,
-    size: Optional[Tuple[int, int]] = None,
+    size: Optional[Sequence[int]] = None,
     radius: Optional[float] = None,
     spp: int = 64,
     seed: int = 0,
 ) -> Image:
     """The ray-traced reference AO: `spp` cosine-weighted rays a pixel to `radius`, on the CPU's
-    threads; the same kind of array as `Renderer.render`, from the same camera and size."""
+    threads; the same kind of array as `Renderer.render`, from the same camera and size (512 x 512
+    by default; the CLI's `vsao reference` defaults to 1024 x 1024 and 36 spp)."""
 
-def compare(a: ArrayLike, b: ArrayLike) -> dict[str, Optional[float]]:
+def compare(a: ArrayLike, b: ArrayLike) -> dict[str, Any]:
     """Metrics of `a` against `b` over the pixels both cover: pixels, mae, rmse, psnr (None when
     identical), bias (mean of a - b), ssim, flip, outliers (share off by more than 0.25), p99."""
 
