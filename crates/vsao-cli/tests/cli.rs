@@ -140,3 +140,23 @@ fn stderr_carries_only_vsaos_lines() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.lines().all(|l| l.starts_with("vsao:")), "{stderr}");
 }
+
+/// `vsao bench --counters` puts the occlusion's and the pyramid's work in its JSON. The pyramid's
+/// words, by hand: a 64² frame (no guard band with the world grid) at 128 bins has 4 words a
+/// column and levels 1–5 of 32², 16², 8², 4² and 2² columns, laid out in 4 × 4 tiles of 16 columns:
+/// 64 + 16 + 4 + 1 + 1 = 86 tiles, 1376 columns, 5504 words, each written once from four read.
+#[test]
+fn bench_counters_are_in_the_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    vsao(&["bench", "sphere", "--size", "64x64", "--frames", "1", "--bins", "128", "--counters", "--json", json.to_str().unwrap()]);
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let c = &j["counters"][0];
+    assert_eq!(c["bins"], 128);
+    assert_eq!(c["pyramid_words_written"], 5504);
+    assert_eq!(c["pyramid_words_read"], 4 * 5504);
+    let (points, directions) = (c["points"].as_u64().unwrap(), c["directions"].as_u64().unwrap());
+    assert!(points > 0 && directions >= 12 * points, "{points} points, {directions} directions");
+    assert!(c["screen_words"].as_u64().unwrap() > 0);
+    assert!(c["voxel_fragments"].as_u64().unwrap() > 0);
+}
