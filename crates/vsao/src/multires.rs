@@ -256,8 +256,10 @@ pub struct MultiresPass {
     prepare_dispatch: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
-    /// The weight of the coarse result the upsampling pipeline was built with.
+    /// The weight of the coarse result, and whether its weights are bilateral, that the
+    /// upsampling pipeline was built with.
     pub coarse_blend: f32,
+    pub surface_aware: bool,
 }
 
 impl MultiresPass {
@@ -287,6 +289,7 @@ impl MultiresPass {
             upsample: pipeline("upsample"),
             gather: pipeline("gather"),
             coarse_blend: DEFAULT_COARSE_BLEND,
+            surface_aware: true,
             level_layout,
             layout,
             module,
@@ -294,17 +297,20 @@ impl MultiresPass {
     }
 
     /// Rebuilds the upsampling with another weight of the coarse result in marked texels
-    /// ([`DEFAULT_COARSE_BLEND`]; 0 keeps their computed AO as it is).
-    pub fn set_coarse_blend(&mut self, ctx: &GpuContext, blend: f32) {
+    /// ([`DEFAULT_COARSE_BLEND`]; 0 keeps their computed AO as it is), with or without bilateral
+    /// weights ([`Settings::surface_aware`]): a pipeline constant, since lavapipe runs the
+    /// surface tests' code even where a uniform turns them off (docs/performance.md).
+    pub fn set_upsampling(&mut self, ctx: &GpuContext, blend: f32, surface_aware: bool) {
         self.upsample = crate::gpu::compute_pipeline_with_constants(
             ctx,
             "vsao_multires_upsample_pipeline",
             &self.layout,
             &self.module,
             "upsample",
-            &[("COARSE_BLEND", blend as f64)],
+            &[("COARSE_BLEND", blend as f64), ("SURFACE_AWARE", surface_aware as u8 as f64)],
         );
         self.coarse_blend = blend;
+        self.surface_aware = surface_aware;
     }
 
     /// Records `kernel` over level `l`, a thread per texel, with that level's bind group after the

@@ -191,9 +191,10 @@ impl Pipelines {
             }
             _ => {}
         }
-        if method == Some(Method::Vsao) && self.multires.coarse_blend != settings.coarse_blend {
+        let upsampling = (self.multires.coarse_blend, self.multires.surface_aware);
+        if method == Some(Method::Vsao) && upsampling != (settings.coarse_blend, settings.surface_aware) {
             let pass = &mut self.multires;
-            ctx.scoped("rebuilding the upsampling pipeline", || pass.set_coarse_blend(ctx, settings.coarse_blend))?;
+            ctx.scoped("rebuilding the upsampling pipeline", || pass.set_upsampling(ctx, settings.coarse_blend, settings.surface_aware))?;
         }
         Ok(())
     }

@@ -162,8 +162,9 @@ fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
 // this texel's surface (off its tangent plane, or with a normal turned away) counts
 // OTHER_SURFACE_WEIGHT times its bilinear weight, so that a face's AO does not bleed into the
 // next face in blocks the size of the parent texels where a coarse texel reaches across an edge.
-// The host sets COARSE_BLEND only to change it (multires.rs, set_coarse_blend).
+// The host sets COARSE_BLEND and SURFACE_AWARE only to change them (multires.rs, set_upsampling).
 override COARSE_BLEND: f32 = DEFAULT_COARSE_BLEND;
+override SURFACE_AWARE: bool = true;
 // Small rather than 0, so that a texel whose parents are all on other surfaces still takes their
 // bilinear blend, as without the bilateral weights.
 const OTHER_SURFACE_WEIGHT: f32 = 1e-4;
@@ -218,7 +219,7 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
     let base = vec2i(floor(pos));
     let f = pos - vec2f(base);
     var here = Sample(vec3f(0.0), vec3f(0.0), false);
-    if level.surface_aware != 0u {
+    if SURFACE_AWARE {
         here = representative_sample(id.xy, level.level);
     }
     var sum = 0.0;
