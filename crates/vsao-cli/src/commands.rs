@@ -884,7 +884,8 @@ impl BenchReport {
                 .counters
                 .iter()
                 .zip(&self.runs)
-                .map(|(c, (run, _))| json!({
+                .map(|(c, (run, _))| (c, run, self.pyramid_words(view, run.settings.bins)))
+                .map(|(c, run, pyramid_words)| json!({
                     "bins": run.settings.bins,
                     "points": c.points,
                     "directions": c.directions,
@@ -900,8 +901,8 @@ impl BenchReport {
                 "voxel_fragments": c.voxel_fragments,
                 "voxel_atomics": c.voxel_atomics,
                     "estimate_us_at_3_35_tb_s": c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6,
-                    "pyramid_words_read": 4 * self.pyramid_words(view, run.settings.bins),
-                    "pyramid_words_written": self.pyramid_words(view, run.settings.bins),
+                    "pyramid_words_read": 4 * pyramid_words,
+                    "pyramid_words_written": pyramid_words,
                 }))
                 .collect::<Vec<_>>());
             j["gtao_depth_taps_per_pixel"] = json!(2 * g.slices * g.steps);

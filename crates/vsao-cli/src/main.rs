@@ -34,11 +34,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line, whatever a parser's message holds, naming the flag that sets a setting.
-            let line = match &e {
-                vsao::Error::Invalid { param, message } => format!("invalid setting: {} {message}", flag(*param)),
-                e => e.to_string(),
-            };
-            eprintln!("vsao: error: {}", line.split_whitespace().collect::<Vec<_>>().join(" "));
+            eprintln!("vsao: error: {}", e.line(|p| flag(p).to_string()));
             ExitCode::from(match e {
                 vsao::Error::Setting(_) | vsao::Error::Invalid { .. } => 2,
                 _ => 1,

@@ -62,18 +62,9 @@ fn keyword(param: Param) -> &'static str {
     }
 }
 
-/// The library's error as one line, with a setting named by its keyword.
-fn message(e: &Error) -> String {
-    let line = match e {
-        Error::Invalid { param, message } => format!("invalid setting: `{}` {message}", keyword(*param)),
-        e => e.to_string(),
-    };
-    line.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-/// The Python exception for a library error.
+/// The Python exception for a library error: its one line, a setting named by its keyword.
 fn py_err(e: Error) -> PyErr {
-    let line = message(&e);
+    let line = e.line(|p| format!("`{}`", keyword(p)));
     match e {
         Error::Adapter(_) | Error::Unsupported { .. } | Error::Gpu(_) | Error::NoFrame | Error::Window(_) => PyRuntimeError::new_err(line),
         Error::Io { .. } => PyOSError::new_err(line),
@@ -136,14 +127,9 @@ impl PyScene {
         })
     }
 
-    /// The camera `vsao render` takes for this scene at `aspect`: the file's own, else one
-    /// framing the object; with a floor, near and far fitted around both.
+    /// The camera `vsao render` takes for this scene at `aspect` ([`vsao::Scene::framing_camera`]).
     fn default_camera(&self, aspect: f32) -> vsao::Camera {
-        let mut camera = self.scene.camera.unwrap_or_else(|| vsao::Camera::frame(&self.object_bounds, aspect));
-        if self.floor {
-            camera.fit_near_far(&self.scene.mesh.bounds());
-        }
-        camera
+        self.scene.framing_camera(&self.object_bounds, self.floor, aspect)
     }
 
     fn rays(&self) -> vsao::Result<Arc<RayScene>> {
@@ -221,17 +207,12 @@ impl PyScene {
             }
         }
         let name = name.to_owned();
-        let scene = detached(py, move || {
-            let computed = given.is_none();
-            // Unit normals, as the loaders make them; zeros to be computed otherwise (validate
-            // checks their count, compute_normals fills them).
-            let normals = given.map_or_else(|| vec![Vec3::ZERO; positions.len()], |n| n.iter().map(|v| v.normalize_or_zero()).collect());
-            let mut mesh = Mesh { normals, positions, indices };
-            mesh.validate()?;
-            if computed {
-                mesh.compute_normals(vsao::scene::DEFAULT_CREASE_ANGLE_DEG);
+        let scene = detached(py, move || match given {
+            // Unit normals, as the loaders make them.
+            Some(n) => {
+                vsao::Scene::from_mesh(name, Mesh { normals: n.iter().map(|v| v.normalize_or_zero()).collect(), positions, indices })
             }
-            vsao::Scene::from_mesh(name, mesh)
+            None => vsao::Scene::from_mesh_computing_normals(name, Mesh { normals: Vec::new(), positions, indices }),
         })?;
         PyScene::new(py, scene, floor)
     }

@@ -117,6 +117,16 @@ impl Param {
 }
 
 impl Error {
+    /// The error as one line (a parser's message may span several), a setting named by `name`
+    /// (the front end's flag or keyword for it, as it should be printed).
+    pub fn line(&self, name: impl Fn(Param) -> String) -> String {
+        let line = match self {
+            Error::Invalid { param, message } => format!("invalid setting: {} {message}", name(*param)),
+            e => e.to_string(),
+        };
+        line.split_whitespace().collect::<Vec<_>>().join(" ")
+    }
+
     /// A setting outside its range: `message` follows the setting's name, as in
     /// "`samples` 0 is outside [1, 1024]".
     pub fn invalid(param: Param, message: impl Into<String>) -> Self {

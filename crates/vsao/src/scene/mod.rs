@@ -106,13 +106,20 @@ impl Scene {
     }
 
     /// Normals where the file has none, then the checks of [`Scene::from_mesh`].
-    fn from_parsed(name: String, (mut mesh, camera, has_normals): (Mesh, Option<Camera>, bool)) -> Result<Scene> {
-        if !has_normals {
-            mesh.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
-        }
-        let mut scene = Scene::from_mesh(name, mesh)?;
+    fn from_parsed(name: String, (mesh, camera, has_normals): (Mesh, Option<Camera>, bool)) -> Result<Scene> {
+        let mut scene = if has_normals { Scene::from_mesh(name, mesh) } else { Scene::from_mesh_computing_normals(name, mesh) }?;
         scene.camera = camera;
         Ok(scene)
+    }
+
+    /// A scene of `mesh`'s positions and triangles, its normals (whatever it holds) computed as
+    /// for a file without them: averaged across smooth edges only ([`DEFAULT_CREASE_ANGLE_DEG`]).
+    /// The triangles are checked before the normals are computed from them.
+    pub fn from_mesh_computing_normals(name: impl Into<String>, mut mesh: Mesh) -> Result<Scene> {
+        mesh.normals = vec![Vec3::ZERO; mesh.positions.len()];
+        mesh.validate()?;
+        mesh.compute_normals(DEFAULT_CREASE_ANGLE_DEG);
+        Scene::from_mesh(name, mesh)
     }
 
     /// The AO radius when none is given: [`DEFAULT_RADIUS_FRACTION`] of the diagonal of the
@@ -125,12 +132,23 @@ impl Scene {
     /// itself, then, with `floor`, a floor added and near/far fitted around both.
     pub fn framed(mut self, floor: bool, aspect: f32) -> Framed {
         let default_radius = self.default_radius();
-        let mut camera = self.default_camera(aspect);
+        let object = self.mesh.bounds();
         if floor {
             self.add_floor();
+        }
+        let camera = self.framing_camera(&object, floor, aspect);
+        Framed { scene: self, camera, default_radius }
+    }
+
+    /// The camera [`Scene::framed`] takes for a scene whose object, before a floor was added
+    /// (`floor`), had the bounds `object`: the file's own, else one framing the object for
+    /// `aspect`; with a floor, near and far fitted around both.
+    pub fn framing_camera(&self, object: &Bounds, floor: bool, aspect: f32) -> Camera {
+        let mut camera = self.camera.unwrap_or_else(|| Camera::frame(object, aspect));
+        if floor {
             camera.fit_near_far(&self.mesh.bounds());
         }
-        Framed { scene: self, camera, default_radius }
+        camera
     }
 
     /// The camera to render with: the file's own, else one framing the scene for `aspect`.

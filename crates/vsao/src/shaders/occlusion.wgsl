@@ -717,7 +717,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
         var dirs = directions_begin(samples, jitter);
         var dir = basis * directions_next(&dirs, 0u);
         var t = trace_begin(origin, dir);
-        var handoffs = 0u;
+        var handoff = false;
         // For the counters: cells and world voxels visited, directions cut short and handed off.
         var tally = vec4u(0u);
         loop {
@@ -728,7 +728,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
             if t.done {
                 if t.handoff {
                     handoff_bits[i / 32u] |= 1u << (i % 32u);
-                    handoffs += 1u;
+                    handoff = true;
                 }
                 if COUNTERS {
                     let cut = t.cells >= MAX_TRAVERSAL_CELLS;
@@ -743,7 +743,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                 t = trace_begin(origin, dir);
             }
         }
-        if handoffs > 0u {
+        if handoff {
             let world = world_hits(origin, basis, jitter, samples);
             occlusion += f32(world.x);
             tally += vec4u(0u, world.yzw);
