@@ -804,14 +804,13 @@ impl BenchReport {
             Self::row(&mut t, "MiB read", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / (1 << 20) as f64)));
             Self::row(&mut t, "vox frags", c.iter().map(|c| format!("{} ({} atomics)", c.voxel_fragments, c.voxel_atomics)));
             Self::row(&mut t, "est. µs", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6)));
+            let mib = |words: u64| 4.0 * words as f64 / (1 << 20) as f64;
             Self::row(
                 &mut t,
-                "pyramid MiB",
-                self.runs.iter().map(|(run, _)| {
-                    let words = self.pyramid_words(view, run.settings.bins) as f64;
-                    format!("{:.1} read, {:.1} written", 16.0 * words / (1 << 20) as f64, 4.0 * words / (1 << 20) as f64)
-                }),
+                "pyr. MiB",
+                c.iter().map(|c| format!("{:.1} read, {:.1} written", mib(c.pyramid_words_read), mib(c.pyramid_words_written))),
             );
+            Self::row(&mut t, "pyr. clear", c.iter().map(|c| format!("{:.1} MiB", mib(c.pyramid_words_cleared))));
             let g = base.gtao;
             let taps = 2 * g.slices * g.steps;
             let pixels = (view.width * view.height) as f64;
@@ -841,13 +840,6 @@ impl BenchReport {
             );
         }
         t
-    }
-
-    /// Words of the column pyramid of a frame of `view` at `bins`, from its layout: each word of
-    /// levels ≥ 1 is written once, the OR of its 2 × 2 children's (four words read).
-    fn pyramid_words(&self, view: &View, bins: u32) -> u64 {
-        let (wide, _) = view.with_guard_band(self.band);
-        vsao::pyramid::PyramidLayout::new(wide.width, wide.height, bins).total_words
     }
 
     /// The same as JSON.
@@ -884,8 +876,7 @@ impl BenchReport {
                 .counters
                 .iter()
                 .zip(&self.runs)
-                .map(|(c, (run, _))| (c, run, self.pyramid_words(view, run.settings.bins)))
-                .map(|(c, run, pyramid_words)| json!({
+                .map(|(c, (run, _))| json!({
                     "bins": run.settings.bins,
                     "points": c.points,
                     "directions": c.directions,
@@ -901,8 +892,9 @@ impl BenchReport {
                 "voxel_fragments": c.voxel_fragments,
                 "voxel_atomics": c.voxel_atomics,
                     "estimate_us_at_3_35_tb_s": c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6,
-                    "pyramid_words_read": 4 * pyramid_words,
-                    "pyramid_words_written": pyramid_words,
+                    "pyramid_words_read": c.pyramid_words_read,
+                    "pyramid_words_written": c.pyramid_words_written,
+                    "pyramid_words_cleared": c.pyramid_words_cleared,
                 }))
                 .collect::<Vec<_>>());
             j["gtao_depth_taps_per_pixel"] = json!(2 * g.slices * g.steps);

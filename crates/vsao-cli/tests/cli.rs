@@ -143,8 +143,9 @@ fn stderr_carries_only_vsaos_lines() {
 
 /// `vsao bench --counters` puts the occlusion's and the pyramid's work in its JSON. The pyramid's
 /// words, by hand: a 64² frame (no guard band with the world grid) at 128 bins has 4 words a
-/// column and levels 1–5 of 32², 16², 8², 4² and 2² columns, laid out in 4 × 4 tiles of 16 columns:
-/// 64 + 16 + 4 + 1 + 1 = 86 tiles, 1376 columns, 5504 words, each written once from four read.
+/// column and levels 1–5 of 32², 16², 8², 4² and 2² columns (1364), laid out in 4 × 4 tiles of 16
+/// columns: 64 + 16 + 4 + 1 + 1 = 86 tiles, 1376 columns, 5504 words, all cleared. Each column
+/// writes its occupied-word mask and the words it names, each from four children's.
 #[test]
 fn bench_counters_are_in_the_json() {
     let dir = tempfile::tempdir().unwrap();
@@ -153,8 +154,10 @@ fn bench_counters_are_in_the_json() {
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let c = &j["counters"][0];
     assert_eq!(c["bins"], 128);
-    assert_eq!(c["pyramid_words_written"], 5504);
-    assert_eq!(c["pyramid_words_read"], 4 * 5504);
+    assert_eq!(c["pyramid_words_cleared"], 5504);
+    let (read, written) = (c["pyramid_words_read"].as_u64().unwrap(), c["pyramid_words_written"].as_u64().unwrap());
+    assert_eq!(read, 4 * written);
+    assert!(written > 1364 && written <= 5 * 1364, "{written} words written: the 1364 masks and up to 4 words each");
     let (points, directions) = (c["points"].as_u64().unwrap(), c["directions"].as_u64().unwrap());
     assert!(points > 0 && directions >= 12 * points, "{points} points, {directions} directions");
     assert!(c["screen_words"].as_u64().unwrap() > 0);

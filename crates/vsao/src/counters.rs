@@ -56,6 +56,13 @@ pub struct OcclusionCounters {
     pub voxel_atomics: u64,
     /// Histogram of voxel words (screen and world) read per AO sample point.
     pub histogram: Vec<u64>,
+    /// The column pyramid's last build ([`crate::pyramid`]), counted from its occupied-word
+    /// masks: words read (each column's four children's masks, and the four children's word for
+    /// each word the column's mask names) and written (the column's mask and those words), and
+    /// the words cleared before it (all of them, by a buffer clear).
+    pub pyramid_words_read: u64,
+    pub pyramid_words_written: u64,
+    pub pyramid_words_cleared: u64,
 }
 
 impl OcclusionCounters {
@@ -74,7 +81,20 @@ impl OcclusionCounters {
             voxel_fragments: t(VOXEL_FRAGMENTS),
             voxel_atomics: t(VOXEL_ATOMICS),
             histogram: words[TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
+            ..Default::default()
         }
+    }
+
+    /// Adds the pyramid's counts from its layout and the word masks of its last build.
+    pub fn add_pyramid(&mut self, layout: &crate::pyramid::PyramidLayout, masks: &[u32]) {
+        for (l, &(w, h)) in layout.sizes.iter().enumerate() {
+            let at = layout.mask_offsets[l + 1] as usize;
+            let words: u64 = masks[at..at + (w * h) as usize].iter().map(|m| m.count_ones() as u64).sum();
+            let columns = w as u64 * h as u64;
+            self.pyramid_words_read += 4 * (columns + words);
+            self.pyramid_words_written += columns + words;
+        }
+        self.pyramid_words_cleared = layout.total_words;
     }
 
     /// Voxel words read (screen and world) per AO sample point: the mean.

@@ -339,14 +339,8 @@ pub fn shared_structs() -> Vec<SharedStruct> {
             max_groups: "u32",
             surface_aware: "u32",
         }),
-        shared_struct!(LevelUniform as PyramidLevel { level: "u32", _pad0: "u32", _pad1: "u32", _pad2: "u32" }),
-        shared_struct!(LayerExtent as LayerExtent {
-            origin: "vec2u",
-            size: "vec2u",
-            depth_lo: "f32",
-            depth_hi: "f32",
-            _pad: "vec2u",
-        }),
+        shared_struct!(LevelUniform as PyramidLevel { level: "u32", mask_below: "u32", mask_level: "u32", _pad: "u32" }),
+        shared_struct!(LayerExtent as LayerExtent { origin: "vec2u", size: "vec2u" }),
         shared_struct!(WorldBuildUniforms as WorldBuild {
             origin: "vec3f",
             steps_per_unit: "f32",

@@ -8,7 +8,7 @@
 use crate::gpu::{compute_pipeline_with_constants, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::settings::{Estimator, Traversal};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
-use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess};
+use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess, SlabExtras};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
@@ -125,8 +125,14 @@ impl OcclusionPass {
         shape: GridShape,
     ) -> OcclusionPass {
         let device = &ctx.device;
-        let slab_layout =
-            slab_layout(ctx, shape.slabs, true, !shape.pyramid_in_grid, true, wgpu::ShaderStages::COMPUTE, "vsao_occlusion_slab_layout");
+        let slab_layout = slab_layout(
+            ctx,
+            shape.slabs,
+            true,
+            SlabExtras { pyramid: !shape.pyramid_in_grid, world: true, masks: false },
+            wgpu::ShaderStages::COMPUTE,
+            "vsao_occlusion_slab_layout",
+        );
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_occlusion_shader"),
             source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(shape, SlabAccess::Read))),

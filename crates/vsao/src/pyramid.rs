@@ -25,7 +25,8 @@ use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 /// more on screen, and coarser cells would almost never be empty at the segment's depths.
 pub const MAX_PYRAMID_LEVELS: u32 = 5;
 
-/// Where each level of the pyramid lies in its buffer; see the module docs.
+/// Where each level of the pyramid lies in its buffer, and each level's occupied-word masks in
+/// the word masks ([`crate::voxelize`], "Word masks"); see the module docs.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PyramidLayout {
     /// Columns of levels 1, 2, …
@@ -34,6 +35,11 @@ pub struct PyramidLayout {
     pub offsets: Vec<u32>,
     pub words_per_column: u32,
     pub total_words: u64,
+    /// Word offset in the word masks of the occupied-word masks of levels 0 (the grid), 1, 2, …,
+    /// one word a column in row-major order, after the grid's flip masks.
+    pub mask_offsets: Vec<u32>,
+    /// Words of the word masks.
+    pub mask_words: u64,
 }
 
 impl PyramidLayout {
@@ -41,13 +47,17 @@ impl PyramidLayout {
         let words_per_column = bins / 32;
         let levels = MAX_PYRAMID_LEVELS.min(width.max(height).max(1).ilog2());
         let (mut sizes, mut offsets, mut total_words) = (Vec::new(), Vec::new(), 0u64);
+        let pixels = width as u64 * height as u64;
+        let (mut mask_offsets, mut mask_words) = (vec![pixels as u32], 2 * pixels);
         for l in 1..=levels {
             let s = (width.div_ceil(1 << l), height.div_ceil(1 << l));
             sizes.push(s);
             offsets.push(total_words as u32);
             total_words += crate::voxelize::tiled_plane_words(s) * words_per_column as u64;
+            mask_offsets.push(mask_words as u32);
+            mask_words += s.0 as u64 * s.1 as u64;
         }
-        PyramidLayout { sizes, offsets, words_per_column, total_words }
+        PyramidLayout { sizes, offsets, words_per_column, total_words, mask_offsets, mask_words }
     }
     /// Levels above the grid.
     pub fn levels(&self) -> u32 {
@@ -69,9 +79,10 @@ impl PyramidLayout {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct LevelUniform {
     pub(crate) level: u32,
-    pub(crate) _pad0: u32,
-    pub(crate) _pad1: u32,
-    pub(crate) _pad2: u32,
+    /// Word offsets of the occupied-word masks of the level below and of this level.
+    pub(crate) mask_below: u32,
+    pub(crate) mask_level: u32,
+    pub(crate) _pad: u32,
 }
 
 /// The pyramid of one image size and bin count, with a bind group per level: in its own buffer,
@@ -82,6 +93,9 @@ pub struct PyramidTargets {
     pub buffer: Option<wgpu::Buffer>,
     /// Word offset of level 1 in the buffer that holds it.
     pub base: u32,
+    /// The buffer that holds the pyramid (its own or the grid's first slab), cleared before the
+    /// levels are reduced.
+    holder: wgpu::Buffer,
     groups: Vec<wgpu::BindGroup>,
 }
 
@@ -126,23 +140,37 @@ impl PyramidPass {
     }
 
     /// The pyramid's per-level bind groups for an image size and bin count, and its own buffer
-    /// unless it lies in the grid's, at word `base_in_grid` of the grid's first slab.
-    pub fn targets(&self, ctx: &GpuContext, width: u32, height: u32, bins: u32, base_in_grid: u32) -> PyramidTargets {
+    /// unless it lies in the grid's, at word `base_in_grid` of the grid's first slab `grid_slab`.
+    pub fn targets(
+        &self,
+        ctx: &GpuContext,
+        width: u32,
+        height: u32,
+        bins: u32,
+        grid_slab: &wgpu::Buffer,
+        base_in_grid: u32,
+    ) -> PyramidTargets {
         let layout = PyramidLayout::new(width, height, bins);
         let buffer = (!self.pyramid_in_grid).then(|| {
             ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_pyramid_buffer"),
                 size: layout.bytes(),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         });
+        let holder = buffer.clone().unwrap_or_else(|| grid_slab.clone());
         let base = if self.pyramid_in_grid { base_in_grid } else { 0 };
         let groups = (1..=layout.levels())
             .map(|level| {
                 let uniform = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(&format!("vsao_pyramid_level{level}_uniform")),
-                    contents: bytemuck::bytes_of(&LevelUniform { level, _pad0: 0, _pad1: 0, _pad2: 0 }),
+                    contents: bytemuck::bytes_of(&LevelUniform {
+                        level,
+                        mask_below: layout.mask_offsets[level as usize - 1],
+                        mask_level: layout.mask_offsets[level as usize],
+                        _pad: 0,
+                    }),
                     usage: wgpu::BufferUsages::UNIFORM,
                 });
                 let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
@@ -156,11 +184,12 @@ impl PyramidPass {
                 })
             })
             .collect();
-        PyramidTargets { layout, buffer, base, groups }
+        PyramidTargets { layout, buffer, base, holder, groups }
     }
 
     /// Records the reduction of every level, finest first (stage "pyramid"). `slabs` is the
-    /// grid's bind group for the voxelization's slab layout.
+    /// grid's bind group for the voxelization's slab layout, its word masks included. The levels
+    /// are cleared first: the reductions write only the words their masks name.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -169,6 +198,9 @@ impl PyramidPass {
         targets: &PyramidTargets,
         timer: &mut GpuTimer,
     ) {
+        if targets.layout.total_words > 0 {
+            encoder.clear_buffer(&targets.holder, targets.base as u64 * 4, Some(targets.layout.total_words * 4));
+        }
         for (l, group) in targets.groups.iter().enumerate() {
             let size = targets.layout.sizes[l];
             let pipeline = if l == 0 { &self.reduce_grid } else { &self.reduce_pyramid };

@@ -27,7 +27,7 @@ pub struct Layer {
     /// Nearly closed components: the column's tail behind its last surface is cleared when the
     /// parity there is odd (a view ray that came in through a hole).
     pub clip: bool,
-    /// The box around its components: the pixels and depths its resolve pass covers.
+    /// The box around its components: the pixels its resolve pass covers.
     pub bounds: Bounds,
 }
 

@@ -57,9 +57,18 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert!(c.screen_words >= c.screen_cells / 2 && c.world_words > 0, "{c:?}");
         assert!(c.handed_off > 0 && c.handed_off < c.directions, "{} of {} handed off", c.handed_off, c.directions);
         assert_eq!(c.cut_short, 0, "no traversal meets its step limit here");
-        // The voxelization (parity, closed solids): one atomic a fragment whose first bin is in
-        // the grid, and every covered pixel has at least two fragments (a solid's front and back).
+        // The voxelization (parity, closed solids): two atomics (the flip and its word in the
+        // flip mask) a fragment whose first bin is in the grid, and every covered pixel has at
+        // least two fragments (a solid's front and back).
         assert!(c.voxel_fragments >= 2 * plain.covered.iter().filter(|&&v| v).count() as u64, "{} fragments", c.voxel_fragments);
-        assert!(c.voxel_atomics <= c.voxel_fragments && c.voxel_atomics * 10 >= c.voxel_fragments * 9, "{c:?}");
+        assert!(c.voxel_atomics <= 2 * c.voxel_fragments && c.voxel_atomics * 10 >= c.voxel_fragments * 18, "{c:?}");
+        // The pyramid: every column's mask, and its nonzero words (closed solids by parity: the
+        // occupied-word masks name exactly those), each from four.
+        let layout = vsao::pyramid::PyramidLayout::new(view.width, view.height, s.bins);
+        let columns: u64 = layout.sizes.iter().map(|&(w, h)| w as u64 * h as u64).sum();
+        let nonzero = r.last_frame().read_pyramid().unwrap().iter().filter(|&&w| w != 0).count() as u64;
+        assert_eq!(c.pyramid_words_written, columns + nonzero);
+        assert_eq!(c.pyramid_words_read, 4 * (columns + nonzero));
+        assert_eq!(c.pyramid_words_cleared, layout.total_words);
     }
 }

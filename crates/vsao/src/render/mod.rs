@@ -366,11 +366,19 @@ impl Renderer {
         Ok(())
     }
 
-    /// The last frame's work counters, while they are on (`None` when they are off).
+    /// The last frame's work counters, while they are on (`None` when they are off), with the
+    /// column pyramid's of the last frame that built one.
     pub fn read_counters(&self) -> Result<Option<crate::counters::OcclusionCounters>> {
         let Some((buffer, _)) = &self.shared.counters else { return Ok(None) };
         let bytes = self.shared.ctx.read_buffer(buffer)?;
-        Ok(Some(crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes))))
+        let mut counters = crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes));
+        if let Some(t) = &self.own.sized {
+            if let Some(masks) = &t.grid.masks {
+                let words = self.shared.ctx.read_buffer(masks)?;
+                counters.add_pyramid(&t.pyramid.layout, bytemuck::cast_slice(&words));
+            }
+        }
+        Ok(Some(counters))
     }
 
     /// Builds `geometry`'s world grid for `settings` now, even if one of the same layout is built:

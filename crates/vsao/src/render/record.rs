@@ -112,7 +112,18 @@ impl Shared {
                 slab_limit >> 20
             )));
         }
-        let pyramid = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        let pyramid_layout = crate::pyramid::PyramidLayout::new(width, height, bins);
+        if pyramid_layout.mask_words * 4 > slab_limit {
+            return Err(Error::invalid(
+                Param::Size,
+                format!(
+                    "{width}x{height} needs word masks of {} MiB, over the adapter's {} MiB storage binding limit",
+                    (pyramid_layout.mask_words * 4) >> 20,
+                    slab_limit >> 20
+                ),
+            ));
+        }
+        let pyramid = pyramid_layout.bytes();
         if pyramid > slab_limit {
             return Err(Error::invalid(
                 Param::Size,

@@ -153,15 +153,18 @@ impl Targets {
                 layout: &pipelines.frame_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
-            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 });
-            let pyramid = passes.pyramid.targets(ctx, width, height, bins, (layout.slab_bytes() / 4) as u32);
-            let voxel_group = grid.bind_group(ctx, &passes.voxelize.slab_layout, None, None, "vsao_voxelize_slab_group");
+            let mask_words = crate::pyramid::PyramidLayout::new(width, height, bins).mask_words;
+            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 }, mask_words);
+            let pyramid = passes.pyramid.targets(ctx, width, height, bins, &grid.slabs[0], (layout.slab_bytes() / 4) as u32);
+            let voxel_group =
+                grid.bind_group(ctx, &passes.voxelize.slab_layout, None, None, grid.masks.as_ref(), "vsao_voxelize_slab_group");
             let (world_grid, counters) = (pipelines.no_world_grid.clone(), pipelines.no_counters.clone());
             let occlusion_voxels = grid.bind_group(
                 ctx,
                 &passes.occlusion.slab_layout,
                 pyramid.buffer.as_ref(),
                 Some((&world_grid, &counters)),
+                None,
                 "vsao_occlusion_slab_group",
             );
             let gbuffer = GBuffer::new(ctx, width, height);
@@ -233,7 +236,9 @@ impl Targets {
         let bindable = 2 * self.grid.layout.slabs <= ctx.device.limits().max_storage_buffers_per_shader_stage;
         if voxels && geometry.voxel.plan.needs_scratch() && bindable && self.union_scratch.is_none() {
             let (pass, layout, range) = (&pipelines.grid(self.shape).voxelize, self.grid.layout, self.grid.range);
-            self.union_scratch = Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range))?);
+            let masks = self.grid.masks.as_ref().expect("the frame's grid has word masks");
+            self.union_scratch =
+                Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range, masks))?);
         }
         let first = caller.map_or(&self.gbuffer.depth_vs, |c| c.depth_vs);
         match method {
@@ -258,7 +263,7 @@ impl Targets {
         }
         let layout = &pipelines.grid(self.shape).occlusion.slab_layout;
         let pyramid = self.pyramid.buffer.as_ref();
-        self.occlusion_voxels = self.grid.bind_group(ctx, layout, pyramid, Some((world, counters)), "vsao_occlusion_slab_group");
+        self.occlusion_voxels = self.grid.bind_group(ctx, layout, pyramid, Some((world, counters)), None, "vsao_occlusion_slab_group");
         self.world_grid = world.clone();
         self.counters = counters.clone();
     }

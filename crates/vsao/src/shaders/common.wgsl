@@ -60,6 +60,27 @@ fn tiled_index(size: vec2u, c: vec2u, w: u32) -> u32 {
     return (w * tiles.x * tiles.y + tile) * (TILE * TILE) + (c.y % TILE) * TILE + c.x % TILE;
 }
 
+// The word masks (voxelize/mod.rs, "Word masks"), one word a column, bit w for the column's word
+// w: first the grid's flip masks (the words that hold a parity layer's flips, not yet resolved),
+// then its occupied-word masks (words that may be nonzero; every other word is zero), then those
+// of each pyramid level.
+fn flip_mask_index(frame: Frame, px: vec2u) -> u32 {
+    return px.y * frame.size_px.x + px.x;
+}
+
+fn occupied_mask_index(frame: Frame, px: vec2u) -> u32 {
+    return frame.size_px.x * frame.size_px.y + flip_mask_index(frame, px);
+}
+
+// Bits lo..=hi of a word mask (hi < 32); none when lo > hi (WGSL takes shifts modulo 32, so
+// that lo = 32 must not reach the shift).
+fn word_bits(lo: u32, hi: u32) -> u32 {
+    if lo > hi {
+        return 0u;
+    }
+    return (0xffffffffu >> (31u - hi)) & (0xffffffffu << lo);
+}
+
 // The modules that bind the grid also get, for its slab count, SLABS, voxel_slab(frame, word)
 // and voxel_index(frame, px, word): the slab of word `word` and its index there
 // (voxelize/wgsl.rs, slab_wgsl).

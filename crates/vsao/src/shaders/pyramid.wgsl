@@ -1,5 +1,6 @@
 // The column pyramid: OR-reduced voxel columns, for the exact traversal of the occlusion pass.
-// Reads: the voxel slabs (level 1) or the pyramid's level below. Writes: one pyramid level.
+// Reads: the voxel slabs (level 1) or the pyramid's level below, and their occupied-word masks.
+// Writes: one pyramid level and its masks.
 //
 // Column c of level l holds, in every bin, the OR of that bin over the 2^l × 2^l pixels it
 // covers. A segment whose depth range in a level-l cell meets no set bit of the cell's column
@@ -49,6 +50,24 @@ fn children(c: vec2u, l: u32) -> Children {
     );
 }
 
+// Index of column c's occupied-word mask in a level of `size` columns whose masks start at
+// `offset` (PyramidLevel's mask_below and mask_level).
+fn mask_index(offset: u32, size: vec2u, c: vec2u) -> u32 {
+    return offset + c.y * size.x + c.x;
+}
+
+// The children's occupied-word masks, and the target's (their OR), which the level above reads.
+// Only the words it names are reduced: every other word is zero in all four children, and the
+// pass clears the pyramid before the first level (PyramidPass::record).
+fn child_masks(k: Children, c: vec2u, l: u32) -> vec4u {
+    let child_size = pyramid_size(frame, l - 1u);
+    let below = target_level.mask_below;
+    let m = vec4u(word_masks[mask_index(below, child_size, k.c00)], word_masks[mask_index(below, child_size, k.c10)],
+                  word_masks[mask_index(below, child_size, k.c01)], word_masks[mask_index(below, child_size, k.c11)]);
+    word_masks[mask_index(target_level.mask_level, pyramid_size(frame, l), c)] = m.x | m.y | m.z | m.w;
+    return m;
+}
+
 // Level 1, from the grid.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn reduce_grid(@builtin(global_invocation_id) id: vec3u) {
@@ -56,19 +75,24 @@ fn reduce_grid(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let k = children(id.xy, 1u);
-    let words = frame.bins / 32u;
+    let m = child_masks(k, id.xy, 1u);
+    var bits = m.x | m.y | m.z | m.w;
     if SLABS == 1u {
         let i00 = voxel_index(frame, k.c00, 0u);
         let i10 = voxel_index(frame, k.c10, 0u);
         let i01 = voxel_index(frame, k.c01, 0u);
         let i11 = voxel_index(frame, k.c11, 0u);
-        for (var w = 0u; w < words; w++) {
+        while bits != 0u {
+            let w = firstTrailingBit(bits);
+            bits &= bits - 1u;
             let o = w * k.child_plane;
             pyramid_store(k.out0 + w * k.plane, slab0[i00 + o] | slab0[i10 + o] | slab0[i01 + o] | slab0[i11 + o]);
         }
     } else {
         // A grid split into slabs: each word picks its slab.
-        for (var w = 0u; w < words; w++) {
+        while bits != 0u {
+            let w = firstTrailingBit(bits);
+            bits &= bits - 1u;
             pyramid_store(k.out0 + w * k.plane, voxel_word(k.c00, w) | voxel_word(k.c10, w) | voxel_word(k.c01, w) | voxel_word(k.c11, w));
         }
     }
@@ -82,11 +106,15 @@ fn reduce_pyramid(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let k = children(id.xy, l);
+    let m = child_masks(k, id.xy, l);
+    var bits = m.x | m.y | m.z | m.w;
     let i00 = pyramid_index(frame, l - 1u, k.c00, 0u);
     let i10 = pyramid_index(frame, l - 1u, k.c10, 0u);
     let i01 = pyramid_index(frame, l - 1u, k.c01, 0u);
     let i11 = pyramid_index(frame, l - 1u, k.c11, 0u);
-    for (var w = 0u; w < frame.bins / 32u; w++) {
+    while bits != 0u {
+        let w = firstTrailingBit(bits);
+        bits &= bits - 1u;
         let o = w * k.child_plane;
         pyramid_store(k.out0 + w * k.plane, pyramid_word(i00 + o) | pyramid_word(i10 + o) | pyramid_word(i01 + o) | pyramid_word(i11 + o));
     }

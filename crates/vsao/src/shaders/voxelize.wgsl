@@ -1,7 +1,8 @@
 // Screen-space solid voxelization (§3, after Eisemann & Décoret 2008), made robust to open and
 // overlapping meshes (voxelize.rs documents the layers and shells).
 // Reads: scene positions (vertex buffer). Writes: the voxel slabs,
-// by atomic XOR (parity) and OR (unions, shells); the union scratch grid.
+// by atomic XOR (parity) and OR (unions, shells); the union scratch grid; the word masks, by
+// atomic OR (flips for parity, occupied words for the mask and shells).
 //
 // Every triangle is rasterized, front and back, with no depth test. A fragment at view depth d
 // flips the parity of the bins behind d; after all fragments a bin is 1 exactly where its centre
@@ -40,15 +41,20 @@ fn fs_mask(in: VertexOut) {
         }
         voxel_xor(px, w, mask);
     }
+    if first / 32u < words {
+        atomicOr(&word_masks[occupied_mask_index(frame, px)], word_bits(first / 32u, words - 1u));
+    }
 }
 
-// One flip at the fragment's first bin; `resolve_parity` spreads it to the far plane.
+// One flip at the fragment's first bin, and its word in the pixel's flip mask; `resolve_parity`
+// spreads it to the far plane.
 @fragment
 fn fs_parity(in: VertexOut) {
     let px = vec2u(in.clip.xy);
     let first = first_bin_behind(frame, in.depth_vs);
     if first < frame.bins {
         voxel_xor(px, first / 32u, 1u << (first % 32u));
+        atomicOr(&word_masks[flip_mask_index(frame, px)], 1u << (first / 32u));
     }
 }
 
@@ -88,6 +94,7 @@ fn fs_shell(in: VertexOut) {
         }
         voxel_or(px, w, mask);
     }
+    atomicOr(&word_masks[occupied_mask_index(frame, px)], word_bits(first / 32u, (end - 1u) / 32u));
 }
 
 // ---- Work counters (counters.rs): the fragments the passes above rasterize and the atomics they
@@ -101,15 +108,17 @@ fn count_fragment(atomics: u32) {
     atomicAdd(&work[VOXEL_ATOMICS], atomics);
 }
 
+// Each entry's atomics: one a grid word it writes, and one on the word masks when it writes any.
 @fragment
 fn fs_count_mask(in: VertexOut) {
     let first = first_bin_behind(frame, in.depth_vs);
-    count_fragment(frame.bins / 32u - min(first / 32u, frame.bins / 32u));
+    let words = frame.bins / 32u - min(first / 32u, frame.bins / 32u);
+    count_fragment(words + u32(words > 0u));
 }
 
 @fragment
 fn fs_count_parity(in: VertexOut) {
-    count_fragment(u32(first_bin_behind(frame, in.depth_vs) < frame.bins));
+    count_fragment(2u * u32(first_bin_behind(frame, in.depth_vs) < frame.bins));
 }
 
 // fs_shell's range of bins, one atomic a word it spans.
@@ -120,5 +129,5 @@ fn fs_count_shell(in: VertexOut) {
     if bins.x < bins.y {
         words = (bins.y - 1u) / 32u - bins.x / 32u + 1u;
     }
-    count_fragment(words);
+    count_fragment(words + u32(words > 0u));
 }

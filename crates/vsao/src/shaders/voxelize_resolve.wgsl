@@ -1,7 +1,7 @@
 // The voxelization's compute passes (voxelize.rs): the parity resolve, and the union of a parity
-// layer from the scratch grid into the grid. Reads and writes the voxel slabs with plain loads and
-// stores: nothing runs beside these passes, so they need no atomics (voxel_load, voxel_store are
-// appended for the grid's slab count, voxelize.rs, slab_wgsl).
+// layer from the scratch grid into the grid. Reads and writes the voxel slabs and the word masks
+// with plain loads and stores: nothing runs beside these passes, so they need no atomics
+// (voxel_load, voxel_store are appended for the grid's slab count, voxelize.rs, slab_wgsl).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
@@ -20,18 +20,40 @@ fn prefix_xor(word: u32, carry: u32) -> u32 {
 
 // Turns parity flips into occupancy: bin k = XOR of the flips at bins 0..=k, a running XOR
 // along depth. Within a word the prefix XOR takes five shift-XORs; the carry into the next word
-// is the parity of everything before it.
+// is the parity of everything before it. Only the words the pixel's flip mask names are read: the
+// others are zero, so that a word before the first flip stays zero, a word between flips is the
+// carry, and past the last flip the carry runs to the far plane. The flip mask is zeroed for the
+// next layer, and the occupied-word mask written.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= frame.size_px) {
         return;
     }
-    var carry = 0u;
-    for (var w = 0u; w < frame.bins / 32u; w++) {
-        let x = prefix_xor(voxel_load(id.xy, w), carry);
-        voxel_store(id.xy, w, x);
-        carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+    let flips = word_masks[flip_mask_index(frame, id.xy)];
+    var occupied = 0u;
+    if flips != 0u {
+        word_masks[flip_mask_index(frame, id.xy)] = 0u;
+        var carry = 0u;
+        let last = firstLeadingBit(flips);
+        for (var w = firstTrailingBit(flips); w <= last; w++) {
+            var x = carry;
+            if ((flips >> w) & 1u) != 0u {
+                x = prefix_xor(voxel_load(id.xy, w), carry);
+                voxel_store(id.xy, w, x);
+            } else if carry != 0u {
+                voxel_store(id.xy, w, x);
+            }
+            carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
+            occupied |= u32(x != 0u) << w;
+        }
+        if carry != 0u {
+            for (var w = last + 1u; w < frame.bins / 32u; w++) {
+                voxel_store(id.xy, w, 0xffffffffu);
+            }
+            occupied |= word_bits(last + 1u, frame.bins / 32u - 1u);
+        }
     }
+    word_masks[occupied_mask_index(frame, id.xy)] = occupied;
 }
 
 // The union scratch grid (group 2): one parity layer's flips, laid out as the grid, read and
@@ -49,8 +71,10 @@ override CLIP_TAIL: bool = false;
 // column whose flips are odd in number (a view ray that came in through a hole) is cleared from
 // its last flip on: without it the inversion would run to the far plane.
 //
-// Only the layer's pixels and the words of its depths are visited: no flip lies outside them,
-// and past the last word the parity holds. Each scratch word read is zeroed for the next layer.
+// Only the layer's pixels, and of each only the scratch words its flip mask names, are visited:
+// every other scratch word is zero, and past the last flip the parity holds. Each scratch word
+// read is zeroed for the next layer, and so is the flip mask; the grid's occupied-word mask gains
+// the words written.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= layer.size) {
@@ -60,22 +84,26 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     if any(px >= frame.size_px) {
         return;
     }
-    let words = frame.bins / 32u;
-    let w_lo = first_bin_behind(frame, layer.depth_lo) / 32u;
-    let w_hi = min(first_bin_behind(frame, layer.depth_hi) / 32u, words - 1u);
-    if w_lo > w_hi {
+    let flips = word_masks[flip_mask_index(frame, px)];
+    if flips == 0u {
         return;
     }
+    word_masks[flip_mask_index(frame, px)] = 0u;
+    let words = frame.bins / 32u;
+    let w_lo = firstTrailingBit(flips);
+    let w_hi = firstLeadingBit(flips);
     // The tail: bins from `tail` on are cleared (bins when nothing is clipped).
     var tail = frame.bins;
     if CLIP_TAIL {
         var odd = 0u;
         var last = 0u;
         for (var w = w_lo; w <= w_hi; w++) {
-            let f = scratch_load(px, w);
-            odd ^= countOneBits(f) & 1u;
-            if f != 0u {
-                last = w * 32u + 31u - countLeadingZeros(f);
+            if ((flips >> w) & 1u) != 0u {
+                let f = scratch_load(px, w);
+                odd ^= countOneBits(f) & 1u;
+                if f != 0u {
+                    last = w * 32u + 31u - countLeadingZeros(f);
+                }
             }
         }
         if odd != 0u {
@@ -83,9 +111,13 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
         }
     }
     var carry = 0u;
+    var occupied = 0u;
     for (var w = w_lo; w <= w_hi; w++) {
-        var x = prefix_xor(scratch_load(px, w), carry);
-        scratch_store(px, w, 0u);
+        var x = carry;
+        if ((flips >> w) & 1u) != 0u {
+            x = prefix_xor(scratch_load(px, w), carry);
+            scratch_store(px, w, 0u);
+        }
         carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
         // Keep the bins below the tail.
         if tail <= w * 32u {
@@ -95,6 +127,7 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
         }
         if x != 0u {
             voxel_store(px, w, voxel_load(px, w) | x);
+            occupied |= 1u << w;
         }
     }
     // A solid that reaches past the bins' far end (its back face is not in the grid) fills the
@@ -103,5 +136,10 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
         for (var w = w_hi + 1u; w < words; w++) {
             voxel_store(px, w, 0xffffffffu);
         }
+        occupied |= word_bits(w_hi + 1u, words - 1u);
+    }
+    if occupied != 0u {
+        let m = occupied_mask_index(frame, px);
+        word_masks[m] |= occupied;
     }
 }

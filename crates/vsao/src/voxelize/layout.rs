@@ -56,6 +56,10 @@ impl VoxelLayout {
         let slabs = (1..=max_slabs).find(|&s| words.div_ceil(s) as u64 * plane_bytes <= single_binding_bytes).unwrap_or(max_slabs);
         VoxelLayout { width, height, bins, words: bins / 32, slabs, words_per_slab: words.div_ceil(slabs) }
     }
+    /// Columns of the grid.
+    pub fn pixels(&self) -> u64 {
+        self.width as u64 * self.height as u64
+    }
     /// Bytes of one slab buffer.
     pub fn slab_bytes(&self) -> u64 {
         tiled_plane_words((self.width, self.height)) * self.words_per_slab as u64 * 4

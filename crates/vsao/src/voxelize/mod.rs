@@ -103,6 +103,29 @@
 //! stats say `united: false`. Sheets cost no memory. The geometry keeps a second index buffer
 //! in layer order.
 //!
+//! # Word masks
+//!
+//! Most of a column's words are zero (a floor is a word or two of solid, the background none), and
+//! on a device where each memory access is paid for lane by lane, reading them all to find that
+//! out was most of the resolve's and the pyramid's cost. Beside the grid lie *word masks*, one
+//! `u32` a column with bit `w` for word `w` (bins ≤ 1024, so at most 32 words), in one buffer
+//! ([`VoxelGrid::masks`], at [`WORD_MASKS_BINDING`] of the voxelization's slab group), laid out by
+//! [`crate::pyramid::PyramidLayout`]'s `mask_offsets`:
+//!
+//! - the grid's *flip masks*, one a pixel: which words hold a parity layer's flips. Each parity
+//!   fragment ORs its word in beside its flip (two atomics a fragment); the resolve reads only
+//!   those words (before the first flip a word stays zero, between flips it is the carry, after
+//!   the last the carry runs to the far plane) and zeroes the mask for the next layer;
+//! - the grid's *occupied-word masks*, one a pixel: which words may be nonzero. The parity
+//!   resolve writes them, the union and the shells OR into them, the mask voxelizer ORs in every
+//!   word from a fragment's first on; a word whose bit is clear is zero;
+//! - the same for each level of the column pyramid, written by its reduction, which reads and
+//!   writes only the words its children's masks name after the pyramid is cleared.
+//!
+//! The grid and the pyramid are what they would be without the masks, bit for bit
+//! (docs/performance.md, "Word masks"). The masks take 4 bytes a pixel twice and a third of that
+//! for the pyramid's levels: 9.3 MiB at 1024².
+//!
 //! # Where things are
 //!
 //! - `layout.rs`: where each bit lies — [`VoxelLayout`], [`tiled_index`], [`TILE`], the slab
@@ -111,7 +134,8 @@
 //! - `pass.rs`: the pass on the GPU — [`VoxelGrid`], [`VoxelizePass`] and its recording of a
 //!   frame, [`VoxelizeTargets`], [`UnionScratch`] and each layer's [`LayerExtent`].
 //! - `wgsl.rs`: the grid as the shaders see it — the slabs' bind group layouts and the generated
-//!   WGSL that declares and addresses them (`slab_wgsl`, `slab_layout`), [`PYRAMID_BINDING`].
+//!   WGSL that declares and addresses them (`slab_wgsl`, `slab_layout`), [`PYRAMID_BINDING`],
+//!   [`WORD_MASKS_BINDING`].
 //! - `cpu_model.rs`: the CPU model the tests check the GPU against — [`voxelize_cpu`],
 //!   [`voxelize_cpu_plan`], [`CpuVoxels`] and the tolerances [`DEPTH_TOLERANCE`] and
 //!   [`COVERAGE_TOLERANCE_PX`].
@@ -136,5 +160,5 @@ pub use layout::{
     first_bin_behind, tiled_index, tiled_plane_words, GridShape, VoxelLayout, DEPTH_SUBSTEPS, MAX_SLABS, SINGLE_BINDING_BYTES, TILE,
 };
 pub use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets, LAYER_STRIDE};
-pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess};
-pub use wgsl::{COUNTERS_BINDING, PYRAMID_BINDING, WORLD_GRID_BINDING};
+pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess, SlabExtras};
+pub use wgsl::{COUNTERS_BINDING, PYRAMID_BINDING, WORD_MASKS_BINDING, WORLD_GRID_BINDING};

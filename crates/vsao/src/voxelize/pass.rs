@@ -5,7 +5,7 @@
 use glam::Vec2;
 
 use super::layout::{GridShape, VoxelLayout};
-use super::wgsl::{slab_layout, slab_wgsl, SlabAccess, PYRAMID_BINDING};
+use super::wgsl::{slab_layout, slab_wgsl, SlabAccess, SlabExtras, PYRAMID_BINDING, WORD_MASKS_BINDING};
 use crate::bounds::{BinRange, Bounds};
 use crate::camera::View;
 use crate::error::Result;
@@ -15,17 +15,21 @@ use crate::settings::Voxelizer;
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 use crate::voxel_plan::{Layer, VoxelPlan, MAX_UNION_LAYERS};
 
-/// The voxel grid on the GPU: one storage buffer per slab.
+/// The voxel grid on the GPU: one storage buffer per slab, and the word masks of the grid and the
+/// column pyramid built over it (see [`crate::voxelize`], "Word masks").
 pub struct VoxelGrid {
     pub layout: VoxelLayout,
     pub range: BinRange,
     pub slabs: Vec<wgpu::Buffer>,
+    /// The word masks; `None` for the union scratch, which shares the grid's.
+    pub masks: Option<wgpu::Buffer>,
 }
 
 impl VoxelGrid {
     /// A grid, with `extra_bytes` more after the grid in its first slab (the column pyramid's
-    /// place when it shares the grid's buffer, [`crate::pyramid`]).
-    pub fn new(ctx: &GpuContext, layout: VoxelLayout, range: BinRange, extra_bytes: u64) -> VoxelGrid {
+    /// place when it shares the grid's buffer, [`crate::pyramid`]), and word masks of
+    /// `mask_words` words unless 0.
+    pub fn new(ctx: &GpuContext, layout: VoxelLayout, range: BinRange, extra_bytes: u64, mask_words: u64) -> VoxelGrid {
         let slabs = (0..layout.slabs)
             .map(|s| {
                 ctx.create_buffer(&wgpu::BufferDescriptor {
@@ -36,19 +40,29 @@ impl VoxelGrid {
                 })
             })
             .collect();
-        VoxelGrid { layout, range, slabs }
+        let masks = (mask_words > 0).then(|| {
+            ctx.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vsao_voxelize_word_masks"),
+                size: mask_words * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        });
+        VoxelGrid { layout, range, slabs, masks }
     }
 
     /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
-    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it, and the
+    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it, the
     /// world grid and the work counters at [`super::WORLD_GRID_BINDING`] and
-    /// [`super::COUNTERS_BINDING`] (all the occlusion pass's).
+    /// [`super::COUNTERS_BINDING`] (all the occlusion pass's), and the word masks at
+    /// [`WORD_MASKS_BINDING`] (the voxelization's).
     pub(crate) fn bind_group(
         &self,
         ctx: &GpuContext,
         layout: &wgpu::BindGroupLayout,
         pyramid: Option<&wgpu::Buffer>,
         world: Option<(&wgpu::Buffer, &wgpu::Buffer)>,
+        masks: Option<&wgpu::Buffer>,
         label: &str,
     ) -> wgpu::BindGroup {
         let mut entries: Vec<_> = self
@@ -63,6 +77,9 @@ impl VoxelGrid {
         if let Some((w, c)) = world {
             entries.push(wgpu::BindGroupEntry { binding: super::wgsl::WORLD_GRID_BINDING, resource: w.as_entire_binding() });
             entries.push(wgpu::BindGroupEntry { binding: super::wgsl::COUNTERS_BINDING, resource: c.as_entire_binding() });
+        }
+        if let Some(m) = masks {
+            entries.push(wgpu::BindGroupEntry { binding: WORD_MASKS_BINDING, resource: m.as_entire_binding() });
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }
@@ -81,6 +98,13 @@ impl VoxelGrid {
         }
         for (buffer, words) in self.slabs.iter().zip(&slabs) {
             ctx.queue.write_buffer(buffer, 0, bytemuck::cast_slice(words));
+        }
+        // No flips to resolve, and each column's nonzero words.
+        if let Some(masks) = &self.masks {
+            let columns = raw.chunks(l.words as usize);
+            let occupied = columns.map(|c| c.iter().enumerate().fold(0u32, |m, (w, &x)| m | (u32::from(x != 0) << w)));
+            let level0: Vec<u32> = std::iter::repeat_n(0, l.pixels() as usize).chain(occupied).collect();
+            ctx.queue.write_buffer(masks, 0, bytemuck::cast_slice(&level0));
         }
     }
 
@@ -163,10 +187,11 @@ pub struct UnionScratch {
 }
 
 impl UnionScratch {
-    pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange) -> UnionScratch {
-        let grid = VoxelGrid::new(ctx, layout, range, 0);
-        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, None, "vsao_voxelize_scratch_slab_group");
-        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, None, "vsao_voxelize_scratch_group");
+    /// The scratch of a grid of `layout`, whose word masks are `masks`.
+    pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange, masks: &wgpu::Buffer) -> UnionScratch {
+        let grid = VoxelGrid::new(ctx, layout, range, 0, 0);
+        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, None, Some(masks), "vsao_voxelize_scratch_slab_group");
+        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, None, None, "vsao_voxelize_scratch_group");
         let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_voxelize_layer_extents"),
             size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
@@ -189,7 +214,7 @@ impl UnionScratch {
     }
 
     /// Writes where each layer that goes through the scratch lies in `view`'s frame, for the next
-    /// frame recorded: the union's dispatch covers only its layer's pixels and depths.
+    /// frame recorded: the union's dispatch covers only its layer's pixels.
     pub fn write_extents(&mut self, ctx: &GpuContext, plan: &VoxelPlan, view: &View) {
         let (_, through_scratch) = split_layers(plan, true);
         self.frame_extents = through_scratch.iter().map(|l| LayerExtent::of(&l.bounds, view)).collect();
@@ -238,7 +263,8 @@ impl VoxelizePass {
     ) -> VoxelizePass {
         let device = &ctx.device;
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let slab_layout = slab_layout(ctx, slabs, false, false, false, stages, "vsao_voxelize_slab_layout");
+        let extras = SlabExtras { masks: true, ..Default::default() };
+        let slab_layout = slab_layout(ctx, slabs, false, extras, stages, "vsao_voxelize_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_voxelize_shader"),
             source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
@@ -259,7 +285,7 @@ impl VoxelizePass {
             )),
         });
         let scratch_layout =
-            self::slab_layout(ctx, slabs, false, false, false, wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
+            self::slab_layout(ctx, slabs, false, SlabExtras::default(), wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
         let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_voxelize_layer_extent_layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -416,6 +442,10 @@ impl VoxelizePass {
         for slab in &grid.slabs {
             encoder.clear_buffer(slab, 0, Some(grid.layout.slab_bytes()));
         }
+        // And the grid's flip and occupied-word masks: the resolves and the shells add to them.
+        if let Some(masks) = &grid.masks {
+            encoder.clear_buffer(masks, 0, Some(2 * grid.layout.pixels() * 4));
+        }
         let (direct, through_scratch) = split_layers(plan, scratch.is_some());
         // What a raster pass draws: a range of a mesh's voxel index order, or, for draws, the
         // closed ones (a parity layer) or the sheets (shells).
@@ -475,7 +505,7 @@ impl VoxelizePass {
             }
         }
         if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
-            // Each resolve covers only its layer's pixels and depths, and zeroes the scratch words
+            // Each resolve covers only its layer's pixels (and words with flips), and zeroes the scratch words
             // it reads, so that the next layer finds it clear: one clear a frame, for safety.
             for slab in &scratch.grid.slabs {
                 encoder.clear_buffer(slab, 0, None);
@@ -568,35 +598,28 @@ impl VoxelizePass {
     }
 }
 
-/// Where a layer can have fragments in a view: a pixel rectangle and a view-depth interval, from
-/// its bounding box, with a pixel of margin; the whole image when the box reaches behind the
-/// camera.
+/// Where a layer can have fragments in a view: a pixel rectangle, from its bounding box, with a
+/// pixel of margin; the whole image when the box reaches behind the camera. (Which of a pixel's
+/// words hold fragments, its flip mask says.)
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct LayerExtent {
     pub origin: [u32; 2],
     pub size: [u32; 2],
-    pub depth_lo: f32,
-    pub depth_hi: f32,
-    pub _pad: [u32; 2],
 }
 
 impl LayerExtent {
     pub fn of(bounds: &Bounds, view: &View) -> LayerExtent {
         let (w, h) = (view.width, view.height);
-        let all = LayerExtent { origin: [0, 0], size: [w, h], depth_lo: 0.0, depth_hi: f32::MAX, _pad: [0; 2] };
+        let all = LayerExtent { origin: [0, 0], size: [w, h] };
         if bounds.is_empty() {
             return all;
         }
         let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
-        let (mut d_lo, mut d_hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for c in bounds.corners() {
             let p = view.view_from_world.transform_point3(c);
-            let depth = -p.z;
-            d_lo = d_lo.min(depth);
-            d_hi = d_hi.max(depth);
-            if depth <= 1e-6 * view.camera.far {
-                return LayerExtent { depth_lo: d_lo.min(0.0), ..all };
+            if -p.z <= 1e-6 * view.camera.far {
+                return all;
             }
             let clip = view.clip_from_view * p.extend(1.0);
             let px = Vec2::new((clip.x / clip.w + 1.0) * 0.5 * w as f32, (1.0 - clip.y / clip.w) * 0.5 * h as f32);
@@ -607,9 +630,7 @@ impl LayerExtent {
         let y0 = (lo.y.floor() - 1.0).clamp(0.0, h as f32) as u32;
         let x1 = (hi.x.ceil() + 1.0).clamp(0.0, w as f32) as u32;
         let y1 = (hi.y.ceil() + 1.0).clamp(0.0, h as f32) as u32;
-        // Depths with a little room for the float error of the fragments' interpolation.
-        let pad = 1e-4 * d_hi.abs().max(1.0);
-        LayerExtent { origin: [x0, y0], size: [x1 - x0, y1 - y0], depth_lo: d_lo - pad, depth_hi: d_hi + pad, _pad: [0; 2] }
+        LayerExtent { origin: [x0, y0], size: [x1 - x0, y1 - y0] }
     }
 }
 

@@ -11,22 +11,33 @@ pub const PYRAMID_BINDING: u32 = MAX_SLABS;
 pub const WORLD_GRID_BINDING: u32 = MAX_SLABS + 1;
 /// Binding of the work counters ([`crate::counters`]) in the occlusion pass's voxel group.
 pub const COUNTERS_BINDING: u32 = MAX_SLABS + 2;
+/// Binding of the word masks ([`super::WordMasks`]) in the voxelization's slab group.
+pub const WORD_MASKS_BINDING: u32 = MAX_SLABS + 3;
 
-/// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`, with
-/// `pyramid` the column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]), and
-/// with `world` the world grid at [`WORLD_GRID_BINDING`] and the work counters (read-write) at
-/// [`COUNTERS_BINDING`].
+/// What a slab group binds beside the slabs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct SlabExtras {
+    /// The column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]).
+    pub pyramid: bool,
+    /// The world grid at [`WORLD_GRID_BINDING`] and the work counters (read-write) at
+    /// [`COUNTERS_BINDING`].
+    pub world: bool,
+    /// The word masks (read-write) at [`WORD_MASKS_BINDING`].
+    pub masks: bool,
+}
+
+/// Bind group layout of `slabs` slabs, read-write or read-only, for `visibility`, with `extras`.
 pub(crate) fn slab_layout(
     ctx: &GpuContext,
     slabs: u32,
     read_only: bool,
-    pyramid: bool,
-    world: bool,
+    extras: SlabExtras,
     visibility: wgpu::ShaderStages,
     label: &str,
 ) -> wgpu::BindGroupLayout {
+    let SlabExtras { pyramid, world, masks } = extras;
     let bindings = (0..slabs).chain(pyramid.then_some(PYRAMID_BINDING)).chain(world.then_some(WORLD_GRID_BINDING));
-    let counters = world.then_some((COUNTERS_BINDING, false));
+    let counters = world.then_some((COUNTERS_BINDING, false)).into_iter().chain(masks.then_some((WORD_MASKS_BINDING, false)));
     let entries: Vec<_> = bindings
         .map(|s| (s, read_only))
         .chain(counters)
@@ -87,6 +98,10 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
     }
     for s in 0..slabs {
         writeln!(out, "@group(1) @binding({s}) var<storage, {qualifier}> slab{s}: array<{element}>;").unwrap();
+    }
+    // The word masks (voxelize/mod.rs, "Word masks"), beside the slabs of the voxelization's group.
+    if access != SlabAccess::Read {
+        writeln!(out, "@group(1) @binding({WORD_MASKS_BINDING}) var<storage, read_write> word_masks: array<{element}>;").unwrap();
     }
     // The union scratch (group 2, for the resolve passes), laid out as the grid, in as many slabs.
     if access == SlabAccess::Resolve {
