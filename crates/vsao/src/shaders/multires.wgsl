@@ -135,7 +135,7 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
             worklist[level.offset + slot] = texel_index(0u, level.size, id.xy);
         }
     }
-    multires[i] = vec4f(t.xy, t.z, f32(flags));
+    multires[i].w = f32(flags);
 }
 
 // Turns each level's list length into its occlusion dispatch size (one thread per texel): rows of
@@ -250,7 +250,8 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         let pt = id.xy / 2u;
         ao = multires[texel_index(level.parent_offset, level.parent_size, pt)].z;
     }
-    multires[i] = vec4f(t.xy, ao, t.w);
+    // Only the AO changes: a store of the one component.
+    multires[i].z = ao;
     // The finest level is also the image: the gather's work, without its pass over the buffer.
     if level.level == 0u {
         textureStore(visibility_out, id.xy, vec4f(ao));

@@ -789,9 +789,7 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
     }
     let local = worklist[level.offset + entry];
     let t = vec2u(local % level.size.x, local / level.size.x);
-    let i = level.offset + local;
-    let texel = multires[i];
-    multires[i] = vec4f(texel.xy, visibility_at(representative_px(t, level.level, frame.size_px), t, level.samples), texel.w);
+    multires[level.offset + local].z = visibility_at(representative_px(t, level.level, frame.size_px), t, level.samples);
 }
 
 // Test entry (Renderer::trace_segments): one traversal per query, for checking against the CPU
