@@ -243,9 +243,9 @@ pub fn table(run: &mut Run, main: &Staged, size: u32, tables: &[(Method, Vec<(Be
                         "The mask voxelizer writes one atomic per 32 bins from a fragment's bin \
                         to the far end, so its cost follows the fragments more than the bins when few bins lie behind each surface.",
                     vsao::settings::Voxelizer::Parity =>
-                        "The parity voxelizer writes one atomic per fragment whatever the bin \
-                        count; only its resolve pass, one pass over every word of every pixel, grows with the bins, and the \
-                        fragments cost more than it here.",
+                        "The parity voxelizer issues two atomics per fragment (the flip and its word's bit in the \
+                        flip mask) whatever the bin count, and its resolve reads only the words that hold flips and writes \
+                        the solid spans between them: neither grows with the bins where a solid is a word or two deep.",
                 }
             ),
         };
