@@ -807,6 +807,11 @@ impl BenchReport {
             let mib = |words: u64| 4.0 * words as f64 / (1 << 20) as f64;
             Self::row(
                 &mut t,
+                "resolve MiB",
+                c.iter().map(|c| format!("{:.1} read, {:.1} written", mib(c.resolve_words_read), mib(c.resolve_words_written))),
+            );
+            Self::row(
+                &mut t,
                 "pyr. MiB",
                 c.iter().map(|c| format!("{:.1} read, {:.1} written", mib(c.pyramid_words_read), mib(c.pyramid_words_written))),
             );
@@ -889,8 +894,10 @@ impl BenchReport {
                     "words_per_point_mean": c.words_per_point(),
                     "words_per_point_p99": c.words_per_point_quantile(0.99),
                     "bytes_read": c.bytes_read(),
-                "voxel_fragments": c.voxel_fragments,
-                "voxel_atomics": c.voxel_atomics,
+                    "voxel_fragments": c.voxel_fragments,
+                    "voxel_atomics": c.voxel_atomics,
+                    "resolve_words_read": c.resolve_words_read,
+                    "resolve_words_written": c.resolve_words_written,
                     "estimate_us_at_3_35_tb_s": c.bytes_read() as f64 / ESTIMATE_BANDWIDTH * 1e6,
                     "pyramid_words_read": c.pyramid_words_read,
                     "pyramid_words_written": c.pyramid_words_written,

@@ -162,4 +162,7 @@ fn bench_counters_are_in_the_json() {
     assert!(points > 0 && directions >= 12 * points, "{points} points, {directions} directions");
     assert!(c["screen_words"].as_u64().unwrap() > 0);
     assert!(c["voxel_fragments"].as_u64().unwrap() > 0);
+    // The sphere is one parity layer, resolved over every pixel: a flip mask read and an
+    // occupied-word mask written each, and more where the sphere is.
+    assert!(c["resolve_words_read"].as_u64().unwrap() > 64 * 64 && c["resolve_words_written"].as_u64().unwrap() > 64 * 64);
 }

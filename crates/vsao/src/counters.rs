@@ -9,7 +9,9 @@
 //! read. Counted for the exact traversal; the paper's point stepping is not counted. The
 //! voxelization's fragments and atomics are counted by a pass of its own that draws the same
 //! triangles again with the same raster state into fragment entries that only count: the
-//! voxelization's own pipelines are left as they are.
+//! voxelization's own pipelines are left as they are. Its resolve passes count their words in
+//! pipelines specialised on `COUNTERS` too, and the column pyramid's words are counted from its
+//! word masks after the frame.
 
 /// Slots of the counters buffer before the histogram.
 pub const TOTALS: u32 = 16;
@@ -31,6 +33,8 @@ pub const CUT_SHORT: usize = 6;
 pub const HANDED_OFF: usize = 7;
 pub const VOXEL_FRAGMENTS: usize = 8;
 pub const VOXEL_ATOMICS: usize = 9;
+pub const RESOLVE_READ: usize = 10;
+pub const RESOLVE_WRITTEN: usize = 11;
 
 /// One frame's occlusion counters.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -54,6 +58,10 @@ pub struct OcclusionCounters {
     /// by drawing the same triangles with the same raster state into entries that only count).
     pub voxel_fragments: u64,
     pub voxel_atomics: u64,
+    /// The voxelization's resolve passes (parity and union): words of the grid, the union scratch
+    /// and the word masks read and written.
+    pub resolve_words_read: u64,
+    pub resolve_words_written: u64,
     /// Histogram of voxel words (screen and world) read per AO sample point.
     pub histogram: Vec<u64>,
     /// The column pyramid's last build ([`crate::pyramid`]), counted from its occupied-word
@@ -80,6 +88,8 @@ impl OcclusionCounters {
             handed_off: t(HANDED_OFF),
             voxel_fragments: t(VOXEL_FRAGMENTS),
             voxel_atomics: t(VOXEL_ATOMICS),
+            resolve_words_read: t(RESOLVE_READ),
+            resolve_words_written: t(RESOLVE_WRITTEN),
             histogram: words[TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
             ..Default::default()
         }

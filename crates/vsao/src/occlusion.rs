@@ -129,7 +129,7 @@ impl OcclusionPass {
             ctx,
             shape.slabs,
             true,
-            SlabExtras { pyramid: !shape.pyramid_in_grid, world: true, masks: false },
+            SlabExtras { pyramid: !shape.pyramid_in_grid, world: true, counters: true, masks: false },
             wgpu::ShaderStages::COMPUTE,
             "vsao_occlusion_slab_layout",
         );

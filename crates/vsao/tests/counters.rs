@@ -62,6 +62,12 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         // least two fragments (a solid's front and back).
         assert!(c.voxel_fragments >= 2 * plain.covered.iter().filter(|&&v| v).count() as u64, "{} fragments", c.voxel_fragments);
         assert!(c.voxel_atomics <= 2 * c.voxel_fragments && c.voxel_atomics * 10 >= c.voxel_fragments * 18, "{c:?}");
+        // The resolves: the parity resolve reads every pixel's flip mask and writes its
+        // occupied-word mask, and more for each covered pixel (its flip words, and the word masks
+        // and words a union adds).
+        let pixels = (view.width * view.height) as u64;
+        let covered = plain.covered.iter().filter(|&&v| v).count() as u64;
+        assert!(c.resolve_words_read >= pixels + covered && c.resolve_words_written >= pixels + covered, "{c:?}");
         // The pyramid: every column's mask, and its nonzero words (closed solids by parity: the
         // occupied-word masks name exactly those), each from four.
         let layout = vsao::pyramid::PyramidLayout::new(view.width, view.height, s.bins);

@@ -12,7 +12,7 @@ use crate::multires::MultiresTargets;
 use crate::occlusion::{visibility_texture, Variant, VISIBILITY_FORMAT};
 use crate::pyramid::PyramidTargets;
 use crate::settings::Settings;
-use crate::voxelize::{GridShape, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
+use crate::voxelize::{GridShape, SlabBuffers, UnionScratch, VoxelGrid, VoxelLayout, VoxelizePass};
 use bytemuck::Zeroable;
 
 use super::pipelines::Pipelines;
@@ -156,15 +156,13 @@ impl Targets {
             let mask_words = crate::pyramid::PyramidLayout::new(width, height, bins).mask_words;
             let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 }, mask_words);
             let pyramid = passes.pyramid.targets(ctx, width, height, bins, &grid.slabs[0], (layout.slab_bytes() / 4) as u32);
-            let voxel_group =
-                grid.bind_group(ctx, &passes.voxelize.slab_layout, None, None, grid.masks.as_ref(), "vsao_voxelize_slab_group");
             let (world_grid, counters) = (pipelines.no_world_grid.clone(), pipelines.no_counters.clone());
+            let voxel_group =
+                grid.bind_group(ctx, &passes.voxelize.slab_layout, voxelize_buffers(&grid, &counters), "vsao_voxelize_slab_group");
             let occlusion_voxels = grid.bind_group(
                 ctx,
                 &passes.occlusion.slab_layout,
-                pyramid.buffer.as_ref(),
-                Some((&world_grid, &counters)),
-                None,
+                occlusion_buffers(&pyramid, &world_grid, &counters),
                 "vsao_occlusion_slab_group",
             );
             let gbuffer = GBuffer::new(ctx, width, height);
@@ -237,8 +235,9 @@ impl Targets {
         if voxels && geometry.voxel.plan.needs_scratch() && bindable && self.union_scratch.is_none() {
             let (pass, layout, range) = (&pipelines.grid(self.shape).voxelize, self.grid.layout, self.grid.range);
             let masks = self.grid.masks.as_ref().expect("the frame's grid has word masks");
+            let counters = &pipelines.no_counters;
             self.union_scratch =
-                Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range, masks))?);
+                Some(ctx.scoped("allocating the union scratch grid", || UnionScratch::new(ctx, pass, layout, range, masks, counters))?);
         }
         let first = caller.map_or(&self.gbuffer.depth_vs, |c| c.depth_vs);
         match method {
@@ -255,15 +254,19 @@ impl Targets {
         Ok(())
     }
 
-    /// Binds `world` and `counters` as the occlusion pass's world grid and work counters, unless
-    /// they are bound.
+    /// Binds `world` and `counters` as the occlusion pass's world grid and work counters, and
+    /// `counters` as the voxelization's, unless they are bound.
     pub fn bind_world_grid(&mut self, ctx: &GpuContext, pipelines: &Pipelines, world: &wgpu::Buffer, counters: &wgpu::Buffer) {
         if &self.world_grid == world && &self.counters == counters {
             return;
         }
-        let layout = &pipelines.grid(self.shape).occlusion.slab_layout;
-        let pyramid = self.pyramid.buffer.as_ref();
-        self.occlusion_voxels = self.grid.bind_group(ctx, layout, pyramid, Some((world, counters)), None, "vsao_occlusion_slab_group");
+        let passes = pipelines.grid(self.shape);
+        let buffers = occlusion_buffers(&self.pyramid, world, counters);
+        self.occlusion_voxels = self.grid.bind_group(ctx, &passes.occlusion.slab_layout, buffers, "vsao_occlusion_slab_group");
+        if &self.counters != counters {
+            let buffers = voxelize_buffers(&self.grid, counters);
+            self.voxel_group = self.grid.bind_group(ctx, &passes.voxelize.slab_layout, buffers, "vsao_voxelize_slab_group");
+        }
         self.world_grid = world.clone();
         self.counters = counters.clone();
     }
@@ -276,4 +279,16 @@ impl Targets {
             &self.depth_fit
         }
     }
+}
+
+/// What the voxelization's slab group binds beside the slabs: the grid's word masks and the work
+/// counters (the resolves').
+fn voxelize_buffers<'a>(grid: &'a VoxelGrid, counters: &'a wgpu::Buffer) -> SlabBuffers<'a> {
+    SlabBuffers { masks: grid.masks.as_ref(), counters: Some(counters), ..Default::default() }
+}
+
+/// What the occlusion pass's slab group binds beside the slabs: the pyramid's own buffer, the
+/// world grid and the work counters.
+fn occlusion_buffers<'a>(pyramid: &'a PyramidTargets, world: &'a wgpu::Buffer, counters: &'a wgpu::Buffer) -> SlabBuffers<'a> {
+    SlabBuffers { pyramid: pyramid.buffer.as_ref(), world: Some(world), counters: Some(counters), masks: None }
 }

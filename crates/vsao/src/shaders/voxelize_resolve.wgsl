@@ -5,6 +5,16 @@
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
+// Whether the passes count the words they read and write into `counters` (counters.rs; declared
+// with the slabs); a pipeline without it holds none of the counting.
+override COUNTERS: bool = false;
+
+// Adds an invocation's words read and written to the counters.
+fn count_words(read: u32, written: u32) {
+    atomicAdd(&counters[COUNTER_RESOLVE_READ], read);
+    atomicAdd(&counters[COUNTER_RESOLVE_WRITTEN], written);
+}
+
 
 // The running XOR of a word's bits from bin 0 up (five shift-XORs), continued from `carry`, the
 // parity of everything before the word (all ones or all zeros).
@@ -31,6 +41,8 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
     }
     let flips = word_masks[flip_mask_index(frame, id.xy)];
     var occupied = 0u;
+    // For the counters: the grid words stored.
+    var stored = 0u;
     if flips != 0u {
         word_masks[flip_mask_index(frame, id.xy)] = 0u;
         var carry = 0u;
@@ -40,8 +52,10 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
             if ((flips >> w) & 1u) != 0u {
                 x = prefix_xor(voxel_load(id.xy, w), carry);
                 voxel_store(id.xy, w, x);
+                stored++;
             } else if carry != 0u {
                 voxel_store(id.xy, w, x);
+                stored++;
             }
             carry = select(0u, 0xffffffffu, (x >> 31u) != 0u);
             occupied |= u32(x != 0u) << w;
@@ -50,10 +64,15 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
             for (var w = last + 1u; w < frame.bins / 32u; w++) {
                 voxel_store(id.xy, w, 0xffffffffu);
             }
+            stored += frame.bins / 32u - 1u - last;
             occupied |= word_bits(last + 1u, frame.bins / 32u - 1u);
         }
     }
     word_masks[occupied_mask_index(frame, id.xy)] = occupied;
+    if COUNTERS {
+        // The flip mask and its flip words read; those words, the carry's and the masks written.
+        count_words(1u + countOneBits(flips), stored + 1u + u32(flips != 0u));
+    }
 }
 
 // The union scratch grid (group 2): one parity layer's flips, laid out as the grid, read and
@@ -86,6 +105,9 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     }
     let flips = word_masks[flip_mask_index(frame, px)];
     if flips == 0u {
+        if COUNTERS {
+            count_words(1u, 0u);
+        }
         return;
     }
     word_masks[flip_mask_index(frame, px)] = 0u;
@@ -132,14 +154,26 @@ fn resolve_union(@builtin(global_invocation_id) id: vec3u) {
     }
     // A solid that reaches past the bins' far end (its back face is not in the grid) fills the
     // rest of the column; a clipped tail has already ended.
+    // For the counters: the grid words ORed into (read and written) and filled (written).
+    let ored = countOneBits(occupied);
+    var filled = 0u;
     if carry != 0u && tail == frame.bins {
         for (var w = w_hi + 1u; w < words; w++) {
             voxel_store(px, w, 0xffffffffu);
         }
+        filled = words - 1u - w_hi;
         occupied |= word_bits(w_hi + 1u, words - 1u);
     }
     if occupied != 0u {
         let m = occupied_mask_index(frame, px);
         word_masks[m] |= occupied;
+    }
+    if COUNTERS {
+        // Read: the flip mask, the flip words (twice with the tail clipped), the grid words ORed
+        // into and the occupied mask; written: the flip mask and flip words zeroed, the grid
+        // words, the occupied mask.
+        let n = countOneBits(flips);
+        let masks = u32(occupied != 0u);
+        count_words(1u + select(1u, 2u, CLIP_TAIL) * n + ored + masks, 1u + n + ored + filled + masks);
     }
 }

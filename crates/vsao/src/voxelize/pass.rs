@@ -10,7 +10,7 @@ use crate::bounds::{BinRange, Bounds};
 use crate::camera::View;
 use crate::error::Result;
 use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
-use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, texture_2d, GpuContext};
+use crate::gpu::{compute_pipeline_with_constants, texture_2d, GpuContext};
 use crate::settings::Voxelizer;
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 use crate::voxel_plan::{Layer, VoxelPlan, MAX_UNION_LAYERS};
@@ -52,17 +52,12 @@ impl VoxelGrid {
     }
 
     /// Bind group of the slabs for `layout` (one of [`slab_layout`]'s, for this grid's slab
-    /// count), the column pyramid at binding [`PYRAMID_BINDING`] when the layout has it, the
-    /// world grid and the work counters at [`super::WORLD_GRID_BINDING`] and
-    /// [`super::COUNTERS_BINDING`] (all the occlusion pass's), and the word masks at
-    /// [`WORD_MASKS_BINDING`] (the voxelization's).
+    /// count) and the buffers of `extras` that the layout has (see [`SlabBuffers`]).
     pub(crate) fn bind_group(
         &self,
         ctx: &GpuContext,
         layout: &wgpu::BindGroupLayout,
-        pyramid: Option<&wgpu::Buffer>,
-        world: Option<(&wgpu::Buffer, &wgpu::Buffer)>,
-        masks: Option<&wgpu::Buffer>,
+        extras: SlabBuffers<'_>,
         label: &str,
     ) -> wgpu::BindGroup {
         let mut entries: Vec<_> = self
@@ -71,15 +66,17 @@ impl VoxelGrid {
             .enumerate()
             .map(|(s, b)| wgpu::BindGroupEntry { binding: s as u32, resource: b.as_entire_binding() })
             .collect();
-        if let Some(p) = pyramid {
-            entries.push(wgpu::BindGroupEntry { binding: PYRAMID_BINDING, resource: p.as_entire_binding() });
-        }
-        if let Some((w, c)) = world {
-            entries.push(wgpu::BindGroupEntry { binding: super::wgsl::WORLD_GRID_BINDING, resource: w.as_entire_binding() });
-            entries.push(wgpu::BindGroupEntry { binding: super::wgsl::COUNTERS_BINDING, resource: c.as_entire_binding() });
-        }
-        if let Some(m) = masks {
-            entries.push(wgpu::BindGroupEntry { binding: WORD_MASKS_BINDING, resource: m.as_entire_binding() });
+        let SlabBuffers { pyramid, world, counters, masks } = extras;
+        let bindings = [
+            (PYRAMID_BINDING, pyramid),
+            (super::wgsl::WORLD_GRID_BINDING, world),
+            (super::wgsl::COUNTERS_BINDING, counters),
+            (WORD_MASKS_BINDING, masks),
+        ];
+        for (binding, buffer) in bindings {
+            if let Some(b) = buffer {
+                entries.push(wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() });
+            }
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
     }
@@ -126,6 +123,19 @@ impl VoxelGrid {
     }
 }
 
+/// The buffers a slab group binds beside the slabs, as [`SlabExtras`] lays them out: the column
+/// pyramid's own buffer at [`PYRAMID_BINDING`], the world grid and the work counters at
+/// [`super::WORLD_GRID_BINDING`] and [`super::COUNTERS_BINDING`] (the occlusion pass's; the
+/// counters also the resolves'), and the word masks at [`WORD_MASKS_BINDING`] (the
+/// voxelization's).
+#[derive(Clone, Copy, Default)]
+pub(crate) struct SlabBuffers<'a> {
+    pub pyramid: Option<&'a wgpu::Buffer>,
+    pub world: Option<&'a wgpu::Buffer>,
+    pub counters: Option<&'a wgpu::Buffer>,
+    pub masks: Option<&'a wgpu::Buffer>,
+}
+
 /// What one frame's voxelization writes, and through which bindings: the grid, its bind group,
 /// the union scratch, and the colour target its raster passes need: one view's, and passed
 /// together to [`VoxelizePass::record`].
@@ -149,9 +159,12 @@ pub struct VoxelizePass {
     pub scratch_layout: wgpu::BindGroupLayout,
     /// A layer's extent, a uniform at a dynamic offset.
     pub extent_layout: wgpu::BindGroupLayout,
-    resolve: wgpu::ComputePipeline,
-    resolve_union: wgpu::ComputePipeline,
-    resolve_union_clip: wgpu::ComputePipeline,
+    resolves: Resolves,
+    /// The same, counting their words into the work counters (`COUNTERS`), made on the first
+    /// frame with counters ([`VoxelizePass::prepare_counts`]).
+    counting_resolves: Option<Resolves>,
+    resolve_module: wgpu::ShaderModule,
+    union_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     /// The mask, parity and shell raster pipelines, one set per position stride seen so far.
@@ -162,6 +175,34 @@ pub struct VoxelizePass {
     count_layout: wgpu::PipelineLayout,
     /// Whether geometry in front of the near plane is rasterized (see [`crate::voxelize`]).
     pub unclipped_near: bool,
+}
+
+/// The resolve passes' pipelines: parity, union, union with the tail clipped.
+struct Resolves {
+    parity: wgpu::ComputePipeline,
+    union: wgpu::ComputePipeline,
+    union_clip: wgpu::ComputePipeline,
+}
+
+impl Resolves {
+    /// The pipelines of `module` (voxelize_resolve.wgsl), counting their words with `counting`.
+    fn new(
+        ctx: &GpuContext,
+        module: &wgpu::ShaderModule,
+        layout: &wgpu::PipelineLayout,
+        union_layout: &wgpu::PipelineLayout,
+        counting: bool,
+    ) -> Resolves {
+        let flag = |on: bool| f64::from(u8::from(on));
+        let make = |label: &str, layout, entry, clip: bool| {
+            compute_pipeline_with_constants(ctx, label, layout, module, entry, &[("COUNTERS", flag(counting)), ("CLIP_TAIL", flag(clip))])
+        };
+        Resolves {
+            parity: make("vsao_voxelize_resolve_parity_pipeline", layout, "resolve_parity", false),
+            union: make("vsao_voxelize_resolve_union_pipeline", union_layout, "resolve_union", false),
+            union_clip: make("vsao_voxelize_resolve_union_clip_pipeline", union_layout, "resolve_union", true),
+        }
+    }
 }
 
 /// The raster pipelines for one position stride.
@@ -187,11 +228,20 @@ pub struct UnionScratch {
 }
 
 impl UnionScratch {
-    /// The scratch of a grid of `layout`, whose word masks are `masks`.
-    pub fn new(ctx: &GpuContext, pass: &VoxelizePass, layout: VoxelLayout, range: BinRange, masks: &wgpu::Buffer) -> UnionScratch {
+    /// The scratch of a grid of `layout`, whose word masks are `masks`; `counters` fills the
+    /// slab group's counters binding, which nothing that draws into the scratch uses.
+    pub fn new(
+        ctx: &GpuContext,
+        pass: &VoxelizePass,
+        layout: VoxelLayout,
+        range: BinRange,
+        masks: &wgpu::Buffer,
+        counters: &wgpu::Buffer,
+    ) -> UnionScratch {
         let grid = VoxelGrid::new(ctx, layout, range, 0, 0);
-        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, None, None, Some(masks), "vsao_voxelize_scratch_slab_group");
-        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, None, None, None, "vsao_voxelize_scratch_group");
+        let buffers = SlabBuffers { masks: Some(masks), counters: Some(counters), ..Default::default() };
+        let as_slabs = grid.bind_group(ctx, &pass.slab_layout, buffers, "vsao_voxelize_scratch_slab_group");
+        let as_scratch = grid.bind_group(ctx, &pass.scratch_layout, SlabBuffers::default(), "vsao_voxelize_scratch_group");
         let extents = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_voxelize_layer_extents"),
             size: LAYER_STRIDE * 2 * MAX_UNION_LAYERS as u64,
@@ -263,7 +313,7 @@ impl VoxelizePass {
     ) -> VoxelizePass {
         let device = &ctx.device;
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let extras = SlabExtras { masks: true, ..Default::default() };
+        let extras = SlabExtras { masks: true, counters: true, ..Default::default() };
         let slab_layout = slab_layout(ctx, slabs, false, extras, stages, "vsao_voxelize_slab_layout");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vsao_voxelize_shader"),
@@ -311,16 +361,10 @@ impl VoxelizePass {
             immediate_size: 0,
         });
         let mut pass = VoxelizePass {
-            resolve: compute_pipeline(ctx, "vsao_voxelize_resolve_parity_pipeline", &layout, &resolve_module, "resolve_parity"),
-            resolve_union: compute_pipeline(ctx, "vsao_voxelize_resolve_union_pipeline", &union_layout, &resolve_module, "resolve_union"),
-            resolve_union_clip: compute_pipeline_with_constants(
-                ctx,
-                "vsao_voxelize_resolve_union_clip_pipeline",
-                &union_layout,
-                &resolve_module,
-                "resolve_union",
-                &[("CLIP_TAIL", 1.0)],
-            ),
+            resolves: Resolves::new(ctx, &resolve_module, &layout, &union_layout, false),
+            counting_resolves: None,
+            resolve_module,
+            union_layout,
             module,
             layout,
             rasters: Default::default(),
@@ -347,15 +391,19 @@ impl VoxelizePass {
         self.rasters.entry(stride).or_insert_with(|| raster_pipelines(ctx, module, layout, stride, unclipped_near, ""));
     }
 
-    /// Makes the counting pipelines for draws of this position stride, once.
+    /// Makes the counting pipelines for draws of this position stride, and the counting
+    /// resolves, once.
     pub fn prepare_counts(&mut self, ctx: &GpuContext, stride: u64) {
         let (module, layout, unclipped_near) = (&self.module, &self.count_layout, self.unclipped_near);
         self.count_rasters.entry(stride).or_insert_with(|| raster_pipelines(ctx, module, layout, stride, unclipped_near, "count_"));
+        if self.counting_resolves.is_none() {
+            self.counting_resolves = Some(Resolves::new(ctx, &self.resolve_module, &self.layout, &self.union_layout, true));
+        }
     }
 
     /// Whether the counting pipelines for this position stride are made.
     pub fn has_counts(&self, stride: u64) -> bool {
-        self.count_rasters.contains_key(&stride)
+        self.count_rasters.contains_key(&stride) && self.counting_resolves.is_some()
     }
 }
 
@@ -423,7 +471,10 @@ impl VoxelizePass {
     /// Records the voxelization of `geometry` into `targets.grid`: parity layer 0 with `variant`,
     /// each further layer into the union scratch and united with the grid, then the open
     /// components' shells. Without a scratch (a grid in slabs) every layer goes into the grid by
-    /// parity, so overlapping closed meshes cancel there as in the paper.
+    /// parity, so overlapping closed meshes cancel there as in the paper. With `counting` the
+    /// resolves count their words into the counters bound in `targets.slabs` (their pipelines
+    /// made by [`VoxelizePass::prepare_counts`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -431,8 +482,10 @@ impl VoxelizePass {
         targets: VoxelizeTargets<'_>,
         geometry: &SceneGeometry,
         variant: Voxelizer,
+        counting: bool,
         timer: &mut GpuTimer,
     ) {
+        let resolves = if counting { self.counting_resolves.as_ref().expect("prepared for counting") } else { &self.resolves };
         let VoxelizeTargets { grid, slabs, scratch, target } = targets;
         let size = (grid.layout.width, grid.layout.height);
         let v = &geometry.voxel;
@@ -501,7 +554,7 @@ impl VoxelizePass {
         if !direct.is_empty() {
             raster(encoder, timer, pipeline, slabs, direct);
             if variant == Voxelizer::Parity {
-                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", Stage::Voxelize, &self.resolve, &[frame, slabs], size, timer);
+                per_pixel_pass(encoder, "vsao_voxelize_resolve_pass", Stage::Voxelize, &resolves.parity, &[frame, slabs], size, timer);
             }
         }
         if let (Some(scratch), false) = (scratch, through_scratch.is_empty()) {
@@ -519,7 +572,7 @@ impl VoxelizePass {
                 let timestamp_writes = timer.compute(encoder, Stage::Voxelize);
                 let mut pass =
                     encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_voxelize_union_pass"), timestamp_writes });
-                pass.set_pipeline(if layer.clip { &self.resolve_union_clip } else { &self.resolve_union });
+                pass.set_pipeline(if layer.clip { &resolves.union_clip } else { &resolves.union });
                 pass.set_bind_group(0, frame, &[]);
                 pass.set_bind_group(1, slabs, &[]);
                 pass.set_bind_group(2, &scratch.as_scratch, &[]);

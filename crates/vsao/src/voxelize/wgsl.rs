@@ -19,9 +19,10 @@ pub const WORD_MASKS_BINDING: u32 = MAX_SLABS + 3;
 pub(crate) struct SlabExtras {
     /// The column pyramid's own buffer at [`PYRAMID_BINDING`] (see [`crate::pyramid`]).
     pub pyramid: bool,
-    /// The world grid at [`WORLD_GRID_BINDING`] and the work counters (read-write) at
-    /// [`COUNTERS_BINDING`].
+    /// The world grid at [`WORLD_GRID_BINDING`].
     pub world: bool,
+    /// The work counters (read-write) at [`COUNTERS_BINDING`].
+    pub counters: bool,
     /// The word masks (read-write) at [`WORD_MASKS_BINDING`].
     pub masks: bool,
 }
@@ -35,9 +36,9 @@ pub(crate) fn slab_layout(
     visibility: wgpu::ShaderStages,
     label: &str,
 ) -> wgpu::BindGroupLayout {
-    let SlabExtras { pyramid, world, masks } = extras;
+    let SlabExtras { pyramid, world, counters, masks } = extras;
     let bindings = (0..slabs).chain(pyramid.then_some(PYRAMID_BINDING)).chain(world.then_some(WORLD_GRID_BINDING));
-    let counters = world.then_some((COUNTERS_BINDING, false)).into_iter().chain(masks.then_some((WORD_MASKS_BINDING, false)));
+    let counters = counters.then_some((COUNTERS_BINDING, false)).into_iter().chain(masks.then_some((WORD_MASKS_BINDING, false)));
     let entries: Vec<_> = bindings
         .map(|s| (s, read_only))
         .chain(counters)
@@ -99,9 +100,13 @@ pub(crate) fn slab_wgsl(shape: GridShape, access: SlabAccess) -> String {
     for s in 0..slabs {
         writeln!(out, "@group(1) @binding({s}) var<storage, {qualifier}> slab{s}: array<{element}>;").unwrap();
     }
-    // The word masks (voxelize/mod.rs, "Word masks"), beside the slabs of the voxelization's group.
+    // The word masks (voxelize/mod.rs, "Word masks"), beside the slabs of the voxelization's group,
+    // and for the resolve passes the work counters.
     if access != SlabAccess::Read {
         writeln!(out, "@group(1) @binding({WORD_MASKS_BINDING}) var<storage, read_write> word_masks: array<{element}>;").unwrap();
+    }
+    if access == SlabAccess::Resolve {
+        writeln!(out, "@group(1) @binding({COUNTERS_BINDING}) var<storage, read_write> counters: array<atomic<u32>>;").unwrap();
     }
     // The union scratch (group 2, for the resolve passes), laid out as the grid, in as many slabs.
     if access == SlabAccess::Resolve {
