@@ -70,10 +70,11 @@ impl DepthRange {
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Voxelizer {
     /// Eisemann & Décoret's mask: each fragment XORs ones from its bin to the far plane, up to
-    /// bins/32 atomics per fragment.
+    /// bins/32 atomics per fragment, and one more on the occupied-word mask.
     Mask,
-    /// Each fragment XORs one bit at its bin; a compute pass then turns the parity flips into
-    /// occupancy with a running XOR along depth. One atomic per fragment.
+    /// Each fragment XORs one bit at its bin and marks its word in the flip mask; a compute pass
+    /// then turns the parity flips into occupancy with a running XOR along depth, over the words
+    /// that hold flips. Two atomics per fragment.
     Parity,
 }
 
@@ -279,8 +280,8 @@ impl Settings {
             bins: 512,
             depth_range: DepthRange::FitScene,
             // Both give the same grid bit for bit; parity is the faster: the mask's up to
-            // bins/32 atomics per fragment cost more than parity's one atomic and its resolve
-            // pass over every word (docs/performance.md, "What was removed").
+            // bins/32 atomics per fragment cost more than parity's two and its resolve pass over
+            // the words that hold flips (docs/performance.md, "What was removed").
             voxelizer: Voxelizer::Parity,
             samples: 36,
             traversal: Traversal::Steps,
