@@ -139,18 +139,9 @@ impl PyramidPass {
         PyramidPass { level_layout, reduce_grid, reduce_pyramid, pyramid_in_grid: shape.pyramid_in_grid }
     }
 
-    /// The pyramid's per-level bind groups for an image size and bin count, and its own buffer
-    /// unless it lies in the grid's, at word `base_in_grid` of the grid's first slab `grid_slab`.
-    pub fn targets(
-        &self,
-        ctx: &GpuContext,
-        width: u32,
-        height: u32,
-        bins: u32,
-        grid_slab: &wgpu::Buffer,
-        base_in_grid: u32,
-    ) -> PyramidTargets {
-        let layout = PyramidLayout::new(width, height, bins);
+    /// The per-level bind groups of a pyramid of `layout`, and its own buffer unless it lies in
+    /// the grid's, at word `base_in_grid` of the grid's first slab `grid_slab`.
+    pub fn targets(&self, ctx: &GpuContext, layout: PyramidLayout, grid_slab: &wgpu::Buffer, base_in_grid: u32) -> PyramidTargets {
         let buffer = (!self.pyramid_in_grid).then(|| {
             ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_pyramid_buffer"),

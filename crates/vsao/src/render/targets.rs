@@ -140,7 +140,8 @@ impl Targets {
     ) -> Result<Targets> {
         let (width, height, bins) = (layout.width, layout.height, layout.bins);
         let passes = pipelines.grid(shape);
-        let pyramid_bytes = crate::pyramid::PyramidLayout::new(width, height, bins).bytes();
+        let pyramid_layout = crate::pyramid::PyramidLayout::new(width, height, bins);
+        let pyramid_bytes = if shape.pyramid_in_grid { pyramid_layout.bytes() } else { 0 };
         ctx.scoped("allocating the frame's targets", || {
             let frame_buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vsao_frame_uniforms"),
@@ -153,9 +154,8 @@ impl Targets {
                 layout: &pipelines.frame_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }],
             });
-            let mask_words = crate::pyramid::PyramidLayout::new(width, height, bins).mask_words;
-            let grid = VoxelGrid::new(ctx, layout, range, if shape.pyramid_in_grid { pyramid_bytes } else { 0 }, mask_words);
-            let pyramid = passes.pyramid.targets(ctx, width, height, bins, &grid.slabs[0], (layout.slab_bytes() / 4) as u32);
+            let grid = VoxelGrid::new(ctx, layout, range, pyramid_bytes, pyramid_layout.mask_words);
+            let pyramid = passes.pyramid.targets(ctx, pyramid_layout, &grid.slabs[0], (layout.slab_bytes() / 4) as u32);
             let (world_grid, counters) = (pipelines.no_world_grid.clone(), pipelines.no_counters.clone());
             let voxel_group =
                 grid.bind_group(ctx, &passes.voxelize.slab_layout, voxelize_buffers(&grid, &counters), "vsao_voxelize_slab_group");

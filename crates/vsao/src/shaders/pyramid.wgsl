@@ -31,6 +31,9 @@ struct Children {
     out0: u32,
     plane: u32,
     child_plane: u32,
+    // Columns of the target level and of the level below.
+    size: vec2u,
+    child_size: vec2u,
 }
 
 fn children(c: vec2u, l: u32) -> Children {
@@ -47,6 +50,8 @@ fn children(c: vec2u, l: u32) -> Children {
         pyramid_index(frame, l, c, 0u),
         tiled_index(size, vec2u(0u), 1u),
         tiled_index(child_size, vec2u(0u), 1u),
+        size,
+        child_size,
     );
 }
 
@@ -59,12 +64,11 @@ fn mask_index(offset: u32, size: vec2u, c: vec2u) -> u32 {
 // The children's occupied-word masks, and the target's (their OR), which the level above reads.
 // Only the words it names are reduced: every other word is zero in all four children, and the
 // pass clears the pyramid before the first level (PyramidPass::record).
-fn child_masks(k: Children, c: vec2u, l: u32) -> vec4u {
-    let child_size = pyramid_size(frame, l - 1u);
+fn child_masks(k: Children, c: vec2u) -> vec4u {
     let below = target_level.mask_below;
-    let m = vec4u(word_masks[mask_index(below, child_size, k.c00)], word_masks[mask_index(below, child_size, k.c10)],
-                  word_masks[mask_index(below, child_size, k.c01)], word_masks[mask_index(below, child_size, k.c11)]);
-    word_masks[mask_index(target_level.mask_level, pyramid_size(frame, l), c)] = m.x | m.y | m.z | m.w;
+    let m = vec4u(word_masks[mask_index(below, k.child_size, k.c00)], word_masks[mask_index(below, k.child_size, k.c10)],
+                  word_masks[mask_index(below, k.child_size, k.c01)], word_masks[mask_index(below, k.child_size, k.c11)]);
+    word_masks[mask_index(target_level.mask_level, k.size, c)] = m.x | m.y | m.z | m.w;
     return m;
 }
 
@@ -75,7 +79,7 @@ fn reduce_grid(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let k = children(id.xy, 1u);
-    let m = child_masks(k, id.xy, 1u);
+    let m = child_masks(k, id.xy);
     var bits = m.x | m.y | m.z | m.w;
     if SLABS == 1u {
         let i00 = voxel_index(frame, k.c00, 0u);
@@ -106,7 +110,7 @@ fn reduce_pyramid(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let k = children(id.xy, l);
-    let m = child_masks(k, id.xy, l);
+    let m = child_masks(k, id.xy);
     var bits = m.x | m.y | m.z | m.w;
     let i00 = pyramid_index(frame, l - 1u, k.c00, 0u);
     let i10 = pyramid_index(frame, l - 1u, k.c10, 0u);
