@@ -77,4 +77,10 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert_eq!(c.pyramid_words_read, 4 * (columns + nonzero));
         assert_eq!(c.pyramid_words_cleared, layout.total_words);
     }
+    // The paper's point stepping builds no pyramid, and none is counted.
+    r.set_counters(true).unwrap();
+    let steps = Settings { traversal: vsao::settings::Traversal::Steps, ..s };
+    r.render(&vsao::FrameInput::new(&geometry, &view, &steps, Method::Vsao)).unwrap();
+    let c = r.read_counters().unwrap().expect("counters are on");
+    assert_eq!((c.pyramid_words_read, c.pyramid_words_written, c.pyramid_words_cleared), (0, 0, 0));
 }

@@ -367,12 +367,13 @@ impl Renderer {
     }
 
     /// The last frame's work counters, while they are on (`None` when they are off), with the
-    /// column pyramid's of the last frame that built one.
+    /// column pyramid's when the last frame of a voxel method built one (the exact traversal).
     pub fn read_counters(&self) -> Result<Option<crate::counters::OcclusionCounters>> {
         let Some((buffer, _)) = &self.shared.counters else { return Ok(None) };
         let bytes = self.shared.ctx.read_buffer(buffer)?;
         let mut counters = crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes));
-        if let Some(t) = &self.own.sized {
+        let pyramid_built = self.own.variant.traversal == crate::settings::Traversal::Exact;
+        if let Some(t) = self.own.sized.as_ref().filter(|_| pyramid_built) {
             if let Some(masks) = &t.grid.masks {
                 let words = self.shared.ctx.read_buffer(masks)?;
                 counters.add_pyramid(&t.pyramid.layout, bytemuck::cast_slice(&words));
