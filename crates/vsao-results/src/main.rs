@@ -307,7 +307,7 @@ impl Run {
     }
 
     /// vsao's reference against Blender Cycles' AO pass of the same view (scripts/cycles-reference.sh,
-    /// which exports the scene as `vsao render` sees it), at both radii: 256², 256 samples a pixel
+    /// which exports the scene as `vsao render` sees it), at both radii: 256², 1024 samples a pixel
     /// in both.
     fn cycles(&mut self, helmet: bool) -> Result<()> {
         let models = self.plan.models.canonicalize().map_err(|e| Error::Io { path: self.plan.models.clone(), reason: e.to_string() })?;
@@ -327,7 +327,7 @@ impl Run {
             scenes.push((format!("{name} (built-in)"), name.into(), vec![]));
         }
         let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/cycles-reference.sh");
-        let (size, spp) = (CYCLES_SIZE, self.plan.reference_spp);
+        let (size, spp) = (CYCLES_SIZE, CYCLES_SPP);
         let mut rows = Vec::new();
         for (label, scene, flags) in &scenes {
             for fraction in RADII {
@@ -789,6 +789,10 @@ impl Row {
 
 /// Image size of the Cycles check (Cycles renders on the CPU; 256² keeps the whole table in minutes).
 const CYCLES_SIZE: u32 = 256;
+/// Samples a pixel of both renderers in the check against Cycles: at 256 their noise alone makes
+/// an MAE of about 0.006 between them on the room at 25% of the diagonal, the table's target, so it
+/// would hide what it is there to find.
+const CYCLES_SPP: u32 = 1024;
 
 /// Heatmap scale: |A − B| = 0.25 is the brightest colour.
 const HEATMAP_SCALE: f32 = 0.25;

@@ -125,6 +125,38 @@ fn draws_as_engines_hold_them_give_the_meshs_image() {
     assert!(ao.value.iter().zip(&ao.covered).any(|(&v, &c)| c && v < 0.7));
 }
 
+/// An instance whose transform mirrors reverses its triangles' winding on screen; the G-buffer
+/// decides their side by that winding, turned back, so the mirrored box shades as the same box
+/// mirrored on the CPU (`Mesh::transform`, which rewinds it): the same normals and the same AO.
+#[test]
+fn a_mirroring_instance_shades_as_its_mirrored_mesh() {
+    let ctx = GpuContext::new_headless().unwrap();
+    let mut r = Renderer::new(ctx.clone()).unwrap();
+    let mut p = parts();
+    p.instances = [p.instances[0], Mat4::from_translation(Vec3::new(1.5, 0.0, 0.5)) * Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0))];
+    let mut mesh = p.floor.clone();
+    for t in p.instances {
+        let mut cube = p.cube.clone();
+        cube.transform(t);
+        mesh.append(&cube);
+    }
+    let view = view_of(&mesh);
+    let settings = Settings { radius: 1.0, samples: 8, ..Settings::default() };
+    let mine = SceneGeometry::upload_plain(&ctx, &mesh).unwrap();
+    let theirs = SceneGeometry::from_draws(&ctx, as_draws(&ctx, &p), mesh.bounds()).unwrap();
+    r.render(&vsao::FrameInput::new(&mine, &view, &settings, Method::Vsao)).unwrap();
+    let (want_ao, want_n) = (r.last_frame().read_ao().unwrap(), r.last_frame().read_normals().unwrap());
+    r.render(&vsao::FrameInput::new(&theirs, &view, &settings, Method::Vsao)).unwrap();
+    let (got_ao, got_n) = (r.last_frame().read_ao().unwrap(), r.last_frame().read_normals().unwrap());
+    let differ = got_n.iter().zip(&want_n).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} pixels' G-buffer normals differ");
+    let differ = got_ao.value.iter().zip(&want_ao.value).filter(|(a, b)| a != b).count();
+    assert!(differ == 0 && got_ao.covered == want_ao.covered, "{differ} pixels' AO differ");
+    // The mirrored box's faces are seen, facing the camera.
+    let camera_side = view.view_from_world.transform_vector3(Vec3::X);
+    assert!(got_n.iter().filter(|n| n.dot(camera_side) > 0.9).count() > 50, "the boxes' +x faces");
+}
+
 /// A draw marked as a sheet is voxelized as the robust path voxelizes an open sheet of a mesh: a
 /// shell behind it, the same grid bit for bit.
 #[test]

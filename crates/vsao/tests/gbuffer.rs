@@ -145,3 +145,73 @@ fn silhouette_normals_face_as_their_triangles() {
     // Within the 22.5° between vertex normals, and more for the facets' flatness: cos 30°.
     assert!(worst_cos > 30f32.to_radians().cos(), "a normal {:.1}° off the radial one", worst_cos.acos().to_degrees());
 }
+
+/// A floor whose vertex normals swing across its triangles, a third of them below its surface,
+/// seen from above and from below its winding: every covered pixel's G-buffer normal is the
+/// reference's at the hit through its centre (`vsao::reference::facing_normals`: turned over
+/// with the triangle seen from behind, bent above the surface, the viewer's mirror clearing it).
+#[test]
+fn swinging_normals_follow_the_references_rule_from_either_side() {
+    let mut r = common::renderer();
+    let n = 10u32;
+    let mut mesh = vsao::Mesh::default();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (-1.0 + 2.0 * i as f32 / n as f32, -1.0 + 2.0 * j as f32 / n as f32);
+            mesh.positions.push(Vec3::new(x, 0.0, z));
+            let a = (j * (n + 1) + i) as f32 * 2.39996;
+            let up = [0.9, 0.35, -0.3][((i + 2 * j) % 3) as usize];
+            mesh.normals.push(Vec3::new(a.cos(), up, a.sin()).normalize());
+        }
+    }
+    let w = n + 1;
+    for j in 0..n {
+        for i in 0..n {
+            let k = j * w + i;
+            // Wound so that (b − a) × (c − a) is +y.
+            mesh.indices.extend([k, k + w, k + 1, k + 1, k + w, k + w + 1]);
+        }
+    }
+    let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
+    let rays = vsao::reference::RayScene::new(&mesh).unwrap();
+    let settings = Settings { bins: 128, guard_band: Some(0.0), ..Settings::default() };
+    let (mut bent, mut worst) = (0, 1.0f32);
+    for eye in [Vec3::new(0.5, 2.2, 2.4), Vec3::new(-0.4, -2.0, 2.6)] {
+        let view = common::view(common::camera(eye, Vec3::ZERO, 50.0, 0.5, 10.0), 64, 64);
+        r.voxelize(&geometry, &view, &settings).unwrap();
+        let last = r.last_frame();
+        let (depth, normals) = (last.read_depth().unwrap(), last.read_normals().unwrap());
+        let world_from_view = view.view_from_world.inverse();
+        let mut covered = 0;
+        for y in 0..64 {
+            for x in 0..64 {
+                let i = (y * 64 + x) as usize;
+                let dir = world_from_view.transform_vector3(view.ray_vs(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5))).normalize();
+                let Some((t, tri)) = rays.closest_hit(eye, dir, 20.0) else {
+                    continue;
+                };
+                if !depth.covered[i] {
+                    continue;
+                }
+                covered += 1;
+                let p = eye + dir * t;
+                let [a, b, c] = mesh.triangle(tri);
+                let face = (b - a).cross(c - a);
+                let wa = (c - b).cross(p - b).dot(face) / face.length_squared();
+                let wb = (a - c).cross(p - c).dot(face) / face.length_squared();
+                let idx = &mesh.indices[3 * tri..3 * tri + 3];
+                let [na, nb, nc] = [0, 1, 2].map(|k| mesh.normals[idx[k] as usize]);
+                let shading = (wa * na + wb * nb + (1.0 - wa - wb) * nc).normalize();
+                let (geo, want) = vsao::reference::facing_normals(face.normalize(), shading, dir);
+                bent += usize::from(shading.dot(geo) < 0.0);
+                let want = view.view_from_world.transform_vector3(want);
+                let cos = normals[i].normalize().dot(want);
+                worst = worst.min(cos);
+                assert!(cos > 0.995, "eye {eye}, pixel {x},{y}: {:?} where the reference has {want}", normals[i]);
+            }
+        }
+        assert!(covered > 1000, "only {covered} pixels from {eye}");
+    }
+    assert!(bent > 300, "only {bent} pixels' normals pointed below the surface");
+    eprintln!("worst agreement cos {worst}, {bent} pixels bent up");
+}

@@ -65,6 +65,35 @@ impl Mesh {
         }
     }
 
+    /// Turns over every connected component whose vertex normals point against its winding
+    /// (the products of each triangle's normal by winding, area-weighted, and its vertex normals'
+    /// sum add to less than zero), and returns how many triangles it turned. The G-buffer and the
+    /// reference decide a surface's side by its winding and turn the vertex normals with it, as
+    /// renderers do; a file wound the other way round from its normals is then still shaded as its
+    /// normals say. A component is turned whole, so it stays closed if it was; the odd triangle
+    /// whose normals swing across it is left as the file has it.
+    pub fn orient_to_normals(&mut self) -> usize {
+        let mut turned = 0;
+        for c in self.components() {
+            let agreement: f32 = c
+                .triangles
+                .iter()
+                .map(|&t| {
+                    let [a, b, c] = self.triangle(t as usize);
+                    let sum: Vec3 = self.indices[3 * t as usize..3 * t as usize + 3].iter().map(|&i| self.normals[i as usize]).sum();
+                    (b - a).cross(c - a).dot(sum)
+                })
+                .sum();
+            if agreement < 0.0 {
+                for &t in &c.triangles {
+                    self.indices.swap(3 * t as usize + 1, 3 * t as usize + 2);
+                }
+                turned += c.triangles.len();
+            }
+        }
+        turned
+    }
+
     /// Checks what every pass relies on: finite positions, indices in range, whole triangles,
     /// at least one triangle, and a normal per vertex.
     pub fn validate(&self) -> Result<()> {
@@ -335,5 +364,37 @@ mod tests {
         let face = (b - a).cross(c - a).normalize();
         assert!(face.dot(m.normals[0]) > 0.99);
         assert!((m.normals[0] + Vec3::Z).length() < 1e-6);
+    }
+
+    /// A box wound inside out from its normals is turned over whole, and stays closed; a box
+    /// whose one vertex normal swings across its face keeps its winding; a well-wound one is left
+    /// alone.
+    #[test]
+    fn components_wound_against_their_normals_are_turned_over() {
+        let agree = |m: &Mesh| {
+            (0..m.triangle_count()).all(|t| {
+                let [a, b, c] = m.triangle(t);
+                let sum: Vec3 = m.indices[3 * t..3 * t + 3].iter().map(|&i| m.normals[i as usize]).sum();
+                (b - a).cross(c - a).dot(sum) > 0.0
+            })
+        };
+        let good = crate::scene::shapes::cuboid(Vec3::ZERO, Vec3::ONE);
+        assert!(agree(&good));
+        let mut inside_out = good.clone();
+        inside_out.append(&crate::scene::shapes::cuboid(Vec3::splat(2.0), Vec3::splat(3.0)));
+        for tri in inside_out.indices[..36].chunks_exact_mut(3) {
+            tri.swap(0, 1);
+        }
+        assert!(!agree(&inside_out));
+        assert_eq!(inside_out.orient_to_normals(), 12, "the inside-out box only");
+        assert!(agree(&inside_out));
+        assert!(inside_out.components().iter().all(|c| c.closed));
+        let mut swinging = good.clone();
+        swinging.normals[0] = -swinging.normals[0];
+        let before = swinging.indices.clone();
+        assert_eq!(swinging.orient_to_normals(), 0);
+        assert_eq!(swinging.indices, before);
+        let mut unchanged = good.clone();
+        assert_eq!(unchanged.orient_to_normals(), 0);
     }
 }

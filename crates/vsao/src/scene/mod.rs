@@ -45,8 +45,9 @@ pub struct Scene {
 
 impl Scene {
     /// Wraps a mesh, computing what the loaders report about it.
-    pub fn from_mesh(name: impl Into<String>, mesh: Mesh) -> Result<Scene> {
+    pub fn from_mesh(name: impl Into<String>, mut mesh: Mesh) -> Result<Scene> {
         mesh.validate()?;
+        mesh.orient_to_normals();
         let boundary_edges = mesh.boundary_edge_count();
         Ok(Scene { name: name.into(), mesh, camera: None, boundary_edges, warnings: Vec::new() })
     }

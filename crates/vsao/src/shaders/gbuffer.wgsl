@@ -8,6 +8,8 @@ struct VertexOut {
     @builtin(position) clip: vec4f,
     @location(0) normal_vs: vec3f,
     @location(1) pos_vs: vec3f,
+    // −1 for an instance whose transform mirrors, which reverses its triangles' winding on screen.
+    @location(2) @interpolate(flat) mirror: f32,
 }
 
 @vertex
@@ -20,6 +22,7 @@ fn vs_main(@location(0) pos_os: vec3f, @location(1) normal_os: vec3f, instance: 
     // view_from_world is rigid, so it transforms normals as directions.
     out.normal_vs = (frame.view_from_world * vec4f(normal_ws, 0.0)).xyz;
     out.pos_vs = pos_vs.xyz;
+    out.mirror = select(1.0, -1.0, determinant(mat3x3f(instance.world_0.xyz, instance.world_1.xyz, instance.world_2.xyz)) < 0.0);
     return out;
 }
 
@@ -62,24 +65,31 @@ fn valid_reflection_normal(ng: vec3f, i: vec3f, n: vec3f) -> vec3f {
 }
 
 @fragment
-fn fs_main(in: VertexOut) -> GBufferOut {
-    // Every surface is two-sided, and its side is decided as renderers decide it (pbrt-v4, Cycles):
-    // the geometric normal, the triangle's plane from the position's screen derivatives, is
-    // turned towards the camera (ng · v < 0 for the view ray v = pos_vs), and the interpolated
-    // shading normal is put in its hemisphere (pbrt's FaceForward). Back sides of open surfaces
-    // and floors modelled upside down are shaded as seen, whatever the winding or the file's
-    // normals say; at a silhouette, where an interpolated normal may face away from the camera
-    // though its triangle does not, it is kept, not turned inside out. Then it is turned towards
-    // ng as far as the viewer's mirror direction needs to clear the surface (Cycles' rule). The
-    // reference does the same (reference.rs, facing_normals and valid_reflection_normal).
+fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
+    // Every surface is two-sided, and its side is decided as Cycles decides it: by the triangle.
+    // The geometric normal, the triangle's plane from the position's screen derivatives, is
+    // turned towards the camera (ng · v < 0 for the view ray v = pos_vs); seen from behind its
+    // winding, the interpolated shading normal is turned over with it. So back sides of open
+    // surfaces and floors modelled upside down are shaded as seen, and at a silhouette, where an
+    // interpolated normal may face away from the camera though its triangle does not, it is kept,
+    // not turned inside out. A shading normal still below the surface (a file's normals swinging
+    // across a triangle) is bent into its tangent plane, then turned towards ng as far as the
+    // viewer's mirror direction needs to clear the surface (Cycles' rule). The reference does the
+    // same (reference.rs, facing_normals); scenes are loaded with their winding agreeing with
+    // their normals (Mesh::orient_to_normals).
     var ng = cross(dpdx(in.pos_vs), dpdy(in.pos_vs));
     if dot(ng, in.pos_vs) > 0.0 {
         ng = -ng;
     }
     ng = normalize(ng);
     var n = normalize(in.normal_vs);
-    if dot(n, ng) < 0.0 {
+    if front_facing != (in.mirror > 0.0) {
         n = -n;
+    }
+    let up = dot(n, ng);
+    if up < 0.0 {
+        let across = n - up * ng;
+        n = select(ng, normalize(across), dot(across, across) > 1e-12);
     }
     n = valid_reflection_normal(ng, -normalize(in.pos_vs), n);
     var out: GBufferOut;
