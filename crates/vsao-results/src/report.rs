@@ -718,9 +718,9 @@ pub fn cycles(run: &mut Run, size: u32, spp: u32, rows: &[(String, f32, serde_js
         md,
         "Every figure above is judged against vsao's own reference. Here that reference is checked against an \
          independent renderer: Blender Cycles' ambient-occlusion pass of the same scene (exported by `vsao export` as \
-         `vsao render` sees it), camera and radius, {size}×{size}, {spp} samples a pixel in both \
-         (`sh scripts/cycles-reference.sh SCENE {size}x{size} {spp} FRACTION`; docs/reference.md). Bias: vsao's \
-         reference − Cycles.\n"
+         `vsao render` sees it), camera and radius, {size}×{size}, {spp} samples a pixel in both, Cycles' \
+         shadow-terminator offset off (`sh scripts/cycles-reference.sh SCENE {size}x{size} {spp} FRACTION`; \
+         docs/reference.md). Bias: vsao's reference − Cycles.\n"
     );
     let _ = writeln!(md, "| scene | radius | MAE | bias | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|");
     let number = |m: &serde_json::Value, k: &str| m.get(k).and_then(|v| v.as_f64());
