@@ -693,7 +693,13 @@ fn bench(a: BenchArgs) -> Result<()> {
         if a.counters && matches!(method, Method::Vsao | Method::VsaoFull) {
             r.set_counters(true)?;
             r.render(&frame)?;
-            report.counters.push(r.read_counters()?.expect("counters are on"));
+            let mut counters = r.read_counters()?.expect("counters are on");
+            if s.denoise > 0 {
+                let (tiles, _) = r.last_frame().read_denoise_tiles()?;
+                // vsao-full filters every pixel; vsao the tiles its upsampling flagged.
+                counters.add_denoise_tiles(&if method == Method::Vsao { tiles } else { vec![1; tiles.len()] });
+            }
+            report.counters.push(counters);
             r.set_counters(false)?;
         }
     }
@@ -816,6 +822,18 @@ impl BenchReport {
                 c.iter().map(|c| format!("{:.1} read, {:.1} written", mib(c.pyramid_words_read), mib(c.pyramid_words_written))),
             );
             Self::row(&mut t, "pyr. clear", c.iter().map(|c| format!("{:.1} MiB", mib(c.pyramid_words_cleared))));
+            Self::row(
+                &mut t,
+                "denoised",
+                c.iter().map(|c| {
+                    format!(
+                        "{} of {} tiles ({:.0}%)",
+                        c.denoise_tiles_filtered,
+                        c.denoise_tiles,
+                        100.0 * per(c.denoise_tiles_filtered, c.denoise_tiles)
+                    )
+                }),
+            );
             let g = base.gtao;
             let taps = 2 * g.slices * g.steps;
             let pixels = (view.width * view.height) as f64;
@@ -902,6 +920,8 @@ impl BenchReport {
                     "pyramid_words_read": c.pyramid_words_read,
                     "pyramid_words_written": c.pyramid_words_written,
                     "pyramid_words_cleared": c.pyramid_words_cleared,
+                    "denoise_tiles": c.denoise_tiles,
+                    "denoise_tiles_filtered": c.denoise_tiles_filtered,
                 }))
                 .collect::<Vec<_>>());
             j["gtao_depth_taps_per_pixel"] = json!(2 * g.slices * g.steps);

@@ -165,4 +165,9 @@ fn bench_counters_are_in_the_json() {
     // The sphere is one parity layer, resolved over every pixel: a flip mask read and an
     // occupied-word mask written each, and more where the sphere is.
     assert!(c["resolve_words_read"].as_u64().unwrap() > 64 * 64 && c["resolve_words_written"].as_u64().unwrap() > 64 * 64);
+    // 8 × 8 tiles of 8 × 8 pixels; the denoiser filters those near pixels computed at level 0
+    // (the sphere's silhouette), not the background's corners.
+    let (tiles, filtered) = (c["denoise_tiles"].as_u64().unwrap(), c["denoise_tiles_filtered"].as_u64().unwrap());
+    assert_eq!(tiles, 64);
+    assert!(filtered > 0 && filtered < tiles, "{filtered} of {tiles} tiles filtered");
 }

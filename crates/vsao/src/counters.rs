@@ -71,6 +71,11 @@ pub struct OcclusionCounters {
     pub pyramid_words_read: u64,
     pub pyramid_words_written: u64,
     pub pyramid_words_cleared: u64,
+    /// The denoiser's tiles ([`crate::denoise::TILE`]² pixels) and those it filtered, from the
+    /// frame's tile flags ([`OcclusionCounters::add_denoise_tiles`]); a method that filters every
+    /// pixel filters every tile.
+    pub denoise_tiles: u64,
+    pub denoise_tiles_filtered: u64,
 }
 
 impl OcclusionCounters {
@@ -105,6 +110,12 @@ impl OcclusionCounters {
             self.pyramid_words_written += columns + words;
         }
         self.pyramid_words_cleared = layout.total_words;
+    }
+
+    /// Adds the denoiser's tiles from a frame's flags (`Frame::read_denoise_tiles`).
+    pub fn add_denoise_tiles(&mut self, flags: &[u32]) {
+        self.denoise_tiles = flags.len() as u64;
+        self.denoise_tiles_filtered = flags.iter().filter(|&&f| f != 0).count() as u64;
     }
 
     /// Voxel words read (screen and world) per AO sample point: the mean.

@@ -11,7 +11,8 @@
 //! 3. **occlusion**: coarsest to finest, the same per-pixel estimator as `vsao-full`, only at
 //!    marked texels (the others exit at once);
 //! 4. **upsample**: finest-but-one to finest, valid unmarked texels take the bilinear blend of the
-//!    valid texels one level up (Nichols et al. 2010);
+//!    valid texels one level up (Nichols et al. 2010); the finest pass also lists the tiles the
+//!    denoiser filters, those near texels computed at level 0 ([`crate::denoise`]);
 //! 5. **gather**: level 0 becomes the visibility image (with two levels or more, the finest
 //!    upsampling pass writes it, and gather records nothing).
 
@@ -83,6 +84,10 @@ pub struct LevelUniforms {
     pub max_groups: u32,
     /// [`Settings::surface_aware`], 0 or 1.
     pub surface_aware: u32,
+    /// [`Settings::denoise`]: how far, in pixels, the denoiser's passes carry a pixel's AO, so how
+    /// far around a texel computed at level 0 the finest upsampling marks the denoiser's tiles.
+    pub denoise_reach: u32,
+    pub _pad: u32,
 }
 
 /// Most directions a coarse texel takes, as a multiple of [`Settings::samples`]. A texel of level l
@@ -118,6 +123,8 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings, max_groups: 
                 samples: level_samples(settings.samples, l as u32),
                 max_groups,
                 surface_aware: settings.surface_aware as u32,
+                denoise_reach: settings.denoise,
+                _pad: 0,
             }
         })
         .collect()
@@ -125,12 +132,15 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings, max_groups: 
 
 /// Bind group layout of a level's constants, the multiresolution buffer, the lists of marked
 /// texels and their lengths; with `dispatch_args`, also the indirect dispatch arguments, which
-/// the occlusion pass may not bind (a buffer cannot be both storage and indirect in one dispatch).
+/// the occlusion pass may not bind (a buffer cannot be both storage and indirect in one dispatch),
+/// and the denoiser's tiles, which the finest upsampling flags.
 pub(crate) fn level_layout(ctx: &GpuContext, dispatch_args: bool) -> wgpu::BindGroupLayout {
     let mut entries =
         vec![uniform_entry(0), storage_buffer_entry(1, false), storage_buffer_entry(2, false), storage_buffer_entry(3, false)];
     if dispatch_args {
         entries.push(storage_buffer_entry(4, false));
+        entries.push(storage_buffer_entry(5, false));
+        entries.push(storage_buffer_entry(6, false));
     }
     ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vsao_multires_level_layout"), entries: &entries })
 }
@@ -143,6 +153,9 @@ pub struct MultiresTargets {
     counts: wgpu::Buffer,
     /// Per level, `[x, y, z]`: the indirect dispatch of its occlusion pass.
     pub dispatch: wgpu::Buffer,
+    /// The denoiser's tiles ([`crate::denoise::DenoiseTiles`]), which the image's other targets
+    /// own and the upsampling flags and lists.
+    denoise_tiles: wgpu::Buffer,
     uniforms: Vec<wgpu::Buffer>,
     /// Per level, for the multiresolution passes and for the occlusion pass.
     pub groups: Vec<wgpu::BindGroup>,
@@ -150,15 +163,15 @@ pub struct MultiresTargets {
 }
 
 impl MultiresTargets {
-    /// `level_layout` is the multiresolution passes' (with dispatch arguments), `occlusion_layout`
-    /// the occlusion pass's (without).
+    /// `level_layout` is the multiresolution passes' (with dispatch arguments and the denoiser's
+    /// tiles), `occlusion_layout` the occlusion pass's (without).
     pub fn new(
         ctx: &GpuContext,
         level_layout: &wgpu::BindGroupLayout,
         occlusion_layout: &wgpu::BindGroupLayout,
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
         levels: u32,
+        denoise_tiles: &crate::denoise::DenoiseTiles,
     ) -> MultiresTargets {
         let layout = MultiresLayout::new(width, height, levels);
         let buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
@@ -202,6 +215,8 @@ impl MultiresTargets {
             ];
             if with_args {
                 entries.push(wgpu::BindGroupEntry { binding: 4, resource: dispatch.as_entire_binding() });
+                entries.push(wgpu::BindGroupEntry { binding: 5, resource: denoise_tiles.tiles.as_entire_binding() });
+                entries.push(wgpu::BindGroupEntry { binding: 6, resource: denoise_tiles.dispatch.as_entire_binding() });
             }
             ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(&format!("vsao_multires_level{l}_group")),
@@ -211,7 +226,7 @@ impl MultiresTargets {
         };
         let groups = uniforms.iter().enumerate().map(|(l, u)| group(l, u, level_layout, true)).collect();
         let occlusion_groups = uniforms.iter().enumerate().map(|(l, u)| group(l, u, occlusion_layout, false)).collect();
-        MultiresTargets { layout, buffer, counts, dispatch, uniforms, groups, occlusion_groups }
+        MultiresTargets { layout, buffer, counts, dispatch, denoise_tiles: denoise_tiles.tiles.clone(), uniforms, groups, occlusion_groups }
     }
 
     /// Uploads the level constants for `settings`, with indirect dispatches of at most
@@ -255,6 +270,7 @@ pub struct MultiresPass {
     refine: wgpu::ComputePipeline,
     prepare_dispatch: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
+    prepare_denoise: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
     /// The weight of the coarse result, and whether its weights are bilateral, that the
     /// upsampling pipeline was built with.
@@ -287,6 +303,7 @@ impl MultiresPass {
             refine: pipeline("refine"),
             prepare_dispatch: pipeline("prepare_dispatch"),
             upsample: pipeline("upsample"),
+            prepare_denoise: pipeline("prepare_denoise"),
             gather: pipeline("gather"),
             coarse_blend: DEFAULT_COARSE_BLEND,
             surface_aware: true,
@@ -343,12 +360,20 @@ impl MultiresPass {
         per_pixel_pass(enc, "vsao_multires_prepare_dispatch_pass", Stage::Refine, &self.prepare_dispatch, &groups, (1, 1), timer);
     }
 
-    /// Upsampling from the finest-but-one level down to 0 (stage "upsample").
+    /// Upsampling from the finest-but-one level down to 0, which also lists the denoiser's tiles,
+    /// then their dispatch (stage "upsample").
     pub fn record_upsample(&self, enc: &mut wgpu::CommandEncoder, b: LevelBindings, timer: &mut GpuTimer) {
         let upsample = Kernel { label: "vsao_multires_upsample_pass", stage: Stage::Upsample, pipeline: &self.upsample };
-        for l in (0..b.targets.layout.levels().saturating_sub(1) as usize).rev() {
+        let levels = b.targets.layout.levels();
+        if levels < 2 {
+            return;
+        }
+        enc.clear_buffer(&b.targets.denoise_tiles, 0, None);
+        for l in (0..levels as usize - 1).rev() {
             self.level_pass(enc, upsample, b, l, timer);
         }
+        let groups = [b.frame, b.inputs, &b.targets.groups[0]];
+        per_pixel_pass(enc, "vsao_multires_prepare_denoise_pass", Stage::Upsample, &self.prepare_denoise, &groups, (1, 1), timer);
     }
 
     /// The gather into the visibility image (stage "gather"), with one level; with more, the

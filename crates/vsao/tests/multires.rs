@@ -297,6 +297,70 @@ fn multiresolution_is_deterministic_and_cheaper() {
     assert!(marked * 2 < covered, "{marked} marked texels for {covered} covered pixels");
 }
 
+/// The denoiser filters only near AO computed at level 0 (denoise.rs, "Smooth tiles"): the tiles
+/// it filters are those within its reach (one pixel a pass) of a texel marked at level 0, by a CPU
+/// model over the frame's flags; a pixel of any other tile keeps the AO of the frame without the
+/// denoiser, bit for bit; and the filtered tiles change it. The default scene at 128 × 96 has both.
+#[test]
+fn the_denoiser_filters_only_tiles_near_pixels_computed_at_level_0() {
+    use vsao::denoise::TILE;
+    let mut r = common::renderer();
+    let scene = builtin("default").unwrap();
+    let view = View::new(scene.camera.unwrap(), 128, 96);
+    let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
+    let settings = |denoise| Settings { radius: 1.5, denoise, ..Settings::default() };
+    r.render(&vsao::FrameInput::new(&geometry, &view, &settings(0), Method::Vsao)).unwrap();
+    let raw = r.last_frame().read_ao().unwrap();
+    for passes in [1, 2] {
+        r.render(&vsao::FrameInput::new(&geometry, &view, &settings(passes), Method::Vsao)).unwrap();
+        let frame = r.last_frame();
+        let (ao, (tiles, mut list), (layout, t)) =
+            (frame.read_ao().unwrap(), frame.read_denoise_tiles().unwrap(), frame.read_multires().unwrap());
+        let (w, h) = layout.sizes[0];
+        assert_eq!((w, h), (raw.width, raw.height), "no guard band at the defaults");
+        let per_row = w.div_ceil(TILE);
+        let mut expect = vec![0u32; (per_row * h.div_ceil(TILE)) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let f = flags(&t[layout.index(0, x, y)]);
+                if f & VALID == 0 || f & MARKED == 0 {
+                    continue;
+                }
+                let (x0, x1) = (x.saturating_sub(passes) / TILE, (x + passes).min(w - 1) / TILE);
+                let (y0, y1) = (y.saturating_sub(passes) / TILE, (y + passes).min(h - 1) / TILE);
+                for ty in y0..=y1 {
+                    for tx in x0..=x1 {
+                        expect[(ty * per_row + tx) as usize] = 1;
+                    }
+                }
+            }
+        }
+        let flagged: Vec<bool> = tiles.iter().map(|&v| v != 0).collect();
+        assert_eq!(flagged, expect.iter().map(|&v| v != 0).collect::<Vec<_>>(), "{passes} passes: tiles against the model");
+        list.sort_unstable();
+        let listed: Vec<u32> = (0..flagged.len() as u32).filter(|&i| flagged[i as usize]).collect();
+        assert_eq!(list, listed, "{passes} passes: every flagged tile listed once");
+        let count = flagged.iter().filter(|&&f| f).count();
+        assert!(count > 0 && count < flagged.len(), "{passes} passes: {count} of {} tiles filtered", flagged.len());
+        let (mut kept, mut changed) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if !raw.covered[i] {
+                    continue;
+                }
+                if flagged[((y / TILE) * per_row + x / TILE) as usize] {
+                    changed += (ao.value[i] != raw.value[i]) as usize;
+                } else {
+                    assert_eq!(ao.value[i].to_bits(), raw.value[i].to_bits(), "{passes} passes: pixel {x},{y} of an unfiltered tile");
+                    kept += 1;
+                }
+            }
+        }
+        assert!(kept > 0 && changed > 0, "{passes} passes: {kept} pixels kept, {changed} changed");
+    }
+}
+
 /// A change of levels between frames remakes only the multiresolution buffer: the image is the one
 /// a fresh renderer gives.
 #[test]

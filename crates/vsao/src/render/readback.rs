@@ -71,6 +71,18 @@ impl<'a> LastFrame<'a> {
         Ok((t.multires.layout.clone(), t.multires.read(self.ctx())?))
     }
 
+    /// The denoiser's tiles of the frame (method `vsao`, [`crate::denoise`]'s "Smooth tiles"):
+    /// their flags, row-major, ⌈W/TILE⌉ a row over the guard-banded frame, nonzero where it
+    /// filters; and the list of the flagged tiles' indices, in the order they were listed.
+    pub fn read_denoise_tiles(&self) -> Result<(Vec<u32>, Vec<u32>)> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_buffer(&t.denoise_tiles.tiles)?;
+        let words = bytemuck::cast_slice::<u8, u32>(&bytes);
+        let n = crate::denoise::tile_count(t.width, t.height) as usize;
+        let count = (words[0] as usize).min(n);
+        Ok((words[1..1 + n].to_vec(), words[1 + n..1 + n + count].to_vec()))
+    }
+
     /// The frame's view depth (0 on background): vsao's G-buffer, or the caller's; cropped to
     /// the requested image when a guard band widened the frame.
     pub fn read_depth(&self) -> Result<AoImage> {

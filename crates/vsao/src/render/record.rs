@@ -175,7 +175,8 @@ impl Shared {
                 if t.multires.layout.levels() != levels {
                     let p = &self.pipelines;
                     t.multires = ctx.scoped("allocating the multiresolution buffer", || {
-                        MultiresTargets::new(ctx, &p.multires.level_layout, &p.grid(shape).occlusion.level_layout, width, height, levels)
+                        let (level_layout, occlusion_layout) = (&p.multires.level_layout, &p.grid(shape).occlusion.level_layout);
+                        MultiresTargets::new(ctx, level_layout, occlusion_layout, (width, height), levels, &t.denoise_tiles)
                     })?;
                 }
                 return Ok(());
@@ -466,7 +467,10 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
     }
     if f.settings.denoise > 0 {
         let groups = caller.map_or(&t.denoise_groups, |c| &c.denoise);
-        rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, timer))?;
+        // Multiresolution VSAO filters only the tiles near its pixels computed at level 0, which
+        // its upsampling flagged (denoise.rs, "Smooth tiles"); with one level there is no upsampling.
+        let smooth_tiles = f.method == Some(Method::Vsao) && t.multires.layout.levels() > 1;
+        rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, smooth_tiles, timer))?;
     }
     Ok(())
 }

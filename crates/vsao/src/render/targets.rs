@@ -1,7 +1,7 @@
 //! One view's GPU state: its targets, made for its size, with the bind groups over them, and the
 //! AO output of its frames.
 
-use crate::denoise::DenoiseGroups;
+use crate::denoise::{DenoiseGroups, DenoiseTiles};
 use crate::depth_fit::DepthFitTargets;
 use crate::error::Result;
 use crate::frame::{BinRange, FrameUniforms};
@@ -95,6 +95,8 @@ pub(crate) struct Targets {
     pub visibility: wgpu::Texture,
     /// The denoiser's bind groups over vsao's own G-buffer (and its second texture).
     pub denoise_groups: DenoiseGroups,
+    /// The denoiser's tiles and their dispatch, which the multiresolution upsampling writes.
+    pub denoise_tiles: DenoiseTiles,
     pub occlusion_voxels: wgpu::BindGroup,
     /// The world grid and the work counters `occlusion_voxels` binds (the pipelines' empty ones
     /// when there are none).
@@ -170,11 +172,13 @@ impl Targets {
             let visibility = visibility_texture(ctx, width, height);
             let occlusion_inputs = passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
             let denoise_scratch = visibility_texture(ctx, width, height);
-            let denoise_groups = pipelines.denoise.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch);
+            let denoise_tiles = DenoiseTiles::new(ctx, width, height);
+            let denoise_groups =
+                pipelines.denoise.groups(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility, &denoise_scratch, &denoise_tiles);
             let dummy = VoxelizePass::dummy_target(ctx, width, height);
             let dummy_view = dummy.create_view(&Default::default());
-            let multires =
-                MultiresTargets::new(ctx, &pipelines.multires.level_layout, &passes.occlusion.level_layout, width, height, levels);
+            let (level_layout, occlusion_layout) = (&pipelines.multires.level_layout, &passes.occlusion.level_layout);
+            let multires = MultiresTargets::new(ctx, level_layout, occlusion_layout, (width, height), levels, &denoise_tiles);
             Targets {
                 width,
                 height,
@@ -189,6 +193,7 @@ impl Targets {
                 dummy_target: (dummy, dummy_view),
                 visibility,
                 denoise_groups,
+                denoise_tiles,
                 occlusion_voxels,
                 world_grid,
                 counters,
@@ -224,7 +229,7 @@ impl Targets {
                     depth: depth_vs.clone(),
                     normal: normal_vs.clone(),
                     inputs: pipelines.grid(self.shape).occlusion.inputs(ctx, depth_vs, normal_vs, &self.visibility),
-                    denoise: pipelines.denoise.groups(ctx, depth_vs, normal_vs, &self.visibility, scratch),
+                    denoise: pipelines.denoise.groups(ctx, depth_vs, normal_vs, &self.visibility, scratch, &self.denoise_tiles),
                     fit: pipelines.depth_fit.targets(ctx, depth_vs),
                 });
             }

@@ -11,6 +11,10 @@
 @group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(1) @binding(2) var ao_in: texture_2d<f32>;
 @group(1) @binding(3) var ao_out: texture_storage_2d<r32float, write>;
+// The DENOISE_TILE × DENOISE_TILE tiles that denoise_listed filters (denoise.rs, "Smooth tiles"),
+// [count, flags[n], list[n]] for the image's n tiles, as the finest upsampling pass wrote them
+// (multires.wgsl).
+@group(1) @binding(4) var<storage, read> tiles: array<u32>;
 
 // A neighbour counts fully when its distance from the centre's tangent plane is 0, and not at all
 // from this fraction of its distance to the centre on: a tilted plane keeps every neighbour, a
@@ -19,12 +23,32 @@ const PLANE_TOLERANCE: f32 = 0.25;
 // Normal weight (n·n_q)^NORMAL_POWER: neighbours across a crease of 30° weigh 0.3, of 60° 0.004.
 const NORMAL_POWER: f32 = 8.0;
 
+// Every pixel.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn denoise(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) || !is_active(frame, id.xy) {
+    denoise_at(id.xy);
+}
+
+// The listed tiles' pixels, a workgroup a tile; the dispatch is rows of workgroups
+// (multires.wgsl, prepare_denoise).
+@compute @workgroup_size(DENOISE_TILE, DENOISE_TILE)
+fn denoise_listed(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
+                  @builtin(local_invocation_id) local: vec3u) {
+    let entry = group.y * groups.x + group.x;
+    if entry >= tiles[0] {
         return;
     }
-    let px = vec2i(id.xy);
+    let per_row = (frame.size_px.x + DENOISE_TILE - 1u) / DENOISE_TILE;
+    let n = per_row * ((frame.size_px.y + DENOISE_TILE - 1u) / DENOISE_TILE);
+    let tile = tiles[1u + n + entry];
+    denoise_at(vec2u(tile % per_row, tile / per_row) * DENOISE_TILE + local.xy);
+}
+
+fn denoise_at(at: vec2u) {
+    if any(at >= frame.size_px) || !is_active(frame, at) {
+        return;
+    }
+    let px = vec2i(at);
     let centre = textureLoad(ao_in, px, 0).r;
     let depth = textureLoad(depth_vs_tex, px, 0).r;
     if depth <= 0.0 {

@@ -13,6 +13,12 @@
 @group(2) @binding(2) var<storage, read_write> worklist: array<u32>;
 @group(2) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 @group(2) @binding(4) var<storage, read_write> dispatch: array<u32>;
+// The denoiser's tiles (denoise.rs, "Smooth tiles"), [count, flags[n], list[n]] for the image's
+// n tiles: the finest upsampling flags those within `level.denoise_reach` pixels of a texel
+// computed at level 0 and lists each once, after the host clears them; prepare_denoise turns the
+// list's length into the denoiser's indirect dispatch [x, y, z].
+@group(2) @binding(5) var<storage, read_write> denoise_tiles: array<atomic<u32>>;
+@group(2) @binding(6) var<storage, read_write> denoise_dispatch: array<u32>;
 
 // AO of a texel not yet computed or upsampled: out of [0, 1], so that reading one by mistake
 // shows in the result (the tests check that none does).
@@ -195,6 +201,36 @@ fn surface_weight(s: Sample, q: Sample) -> f32 {
     return select(OTHER_SURFACE_WEIGHT, 1.0, same);
 }
 
+// Flags and lists the denoiser's tiles that hold a pixel within `level.denoise_reach` of pixel
+// `px` (at most 2 × 2 tiles: the reach is below a tile); the first to flag a tile lists it.
+fn flag_denoise_tiles(px: vec2u) {
+    let reach = vec2i(i32(level.denoise_reach));
+    let tiles = (vec2i(level.size) + i32(DENOISE_TILE) - 1) / i32(DENOISE_TILE);
+    let n = u32(tiles.x * tiles.y);
+    let lo = clamp((vec2i(px) - reach) / i32(DENOISE_TILE), vec2i(0), tiles - 1);
+    let hi = clamp((vec2i(px) + reach) / i32(DENOISE_TILE), vec2i(0), tiles - 1);
+    for (var y = lo.y; y <= hi.y; y++) {
+        for (var x = lo.x; x <= hi.x; x++) {
+            let tile = u32(y * tiles.x + x);
+            if atomicExchange(&denoise_tiles[1u + tile], 1u) == 0u {
+                let slot = atomicAdd(&denoise_tiles[0], 1u);
+                atomicStore(&denoise_tiles[1u + n + slot], tile);
+            }
+        }
+    }
+}
+
+// The denoiser's indirect dispatch over the listed tiles, a workgroup a tile, in rows of at most
+// max_groups workgroups (as prepare_dispatch).
+@compute @workgroup_size(1)
+fn prepare_denoise() {
+    let count = atomicLoad(&denoise_tiles[0]);
+    let x = min(count, level.max_groups);
+    denoise_dispatch[0] = x;
+    denoise_dispatch[1] = select(1u, (count + x - 1u) / x, x > 0u);
+    denoise_dispatch[2] = 1u;
+}
+
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn upsample(@builtin(global_invocation_id) id: vec3u) {
     if any(id.xy >= level.size) {
@@ -211,6 +247,9 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         return;
     }
     let marked = (flags & MARKED) != 0u;
+    if level.level == 0u && marked {
+        flag_denoise_tiles(id.xy);
+    }
     // This texel's representative pixel centre, in the parent level's texel coordinates: parent q
     // stands at pixel q·2^(l+1) + 2^l + 0.5.
     let cell = f32(1u << level.level);
