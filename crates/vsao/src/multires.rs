@@ -406,7 +406,7 @@ mod tests {
         assert_eq!(l.offsets, vec![0, 60, 75]);
         assert_eq!(l.texels, 81);
         assert_eq!(l.index(2, 1, 1), 75 + 3 + 1);
-        assert_eq!(std::mem::size_of::<LevelUniforms>(), 64);
+        assert_eq!(std::mem::size_of::<LevelUniforms>(), 72);
         assert_eq!([0, 1, 2, 3].map(|l| level_samples(36, l)), [36, 72, 144, 144]);
         assert_eq!(level_samples(1000, 3), crate::settings::MAX_SAMPLES);
     }
