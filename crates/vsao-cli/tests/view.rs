@@ -97,6 +97,17 @@ settled() {
     exit 1
 }
 rendered() { awk '$1 == "state" { print $2 }' map.txt; }
+drawn() {
+    # drawn N: the viewer has rendered more than N frames, so it has taken the input before them.
+    for i in $(seq 1 600); do
+        if [ "$(rendered)" -gt "$1" ]; then
+            return 0
+        fi
+        sleep 0.1
+    done
+    echo "the viewer drew nothing after frame $1" >&2
+    exit 1
+}
 "#;
 
 /// The window shows the default scene shaded, as `vsao render --shaded` shades it, and moving the
@@ -115,7 +126,9 @@ cp map.txt map_before.txt
 wid=$(xdotool search --name "vsao view" | head -n 1)
 eval "$(xdotool getwindowgeometry --shell "$wid")"
 set -- $(awk '$1 == "radius" {{ print $2, $3, $4, $5 }}' map.txt)
-# Press on the radius rail's left end and drag to 95% of it.
+# Press on the radius rail's left end and drag to 95% of it. Each step waits for a frame drawn
+# after it, so that the press, the move and the release reach the slider in three frames, however
+# slowly the machine draws (in one frame the slider would take only the press).
 y=$(( ($2 + $4) / 2 ))
 x0=$(( $1 + 4 ))
 x1=$(( $1 + ($3 - $1) * 95 / 100 ))
@@ -124,8 +137,11 @@ xdotool mousemove $((X + x0)) $((Y + y))
 sleep 0.3
 xdotool mousedown 1
 sleep 0.3
+drawn "$n"
+m=$(rendered)
 xdotool mousemove $((X + x1)) $((Y + y))
 sleep 0.3
+drawn "$m"
 xdotool mouseup 1
 sleep 0.3
 settled "$n"
