@@ -17,7 +17,7 @@
 
 use crate::gpu::{compute_pipeline, storage_buffer_entry, storage_texture_entry, texture_entry, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
-use crate::timing::{per_pixel_pass, GpuTimer, Stage};
+use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 
 /// Pixels a side of the denoiser's tiles; the shaders get it as `DENOISE_TILE`.
 pub const TILE: u32 = 8;
@@ -154,19 +154,12 @@ impl DenoisePass {
         }
         for i in 0..passes {
             let group = if i % 2 == 0 { &groups.forth } else { &groups.back };
-            if !smooth_tiles {
+            if smooth_tiles {
+                let args = Dispatch::Indirect(&groups.dispatch, 0);
+                compute_pass(encoder, "vsao_denoise_listed_pass", Stage::Denoise, &self.listed, &[frame, group], args, timer);
+            } else {
                 per_pixel_pass(encoder, "vsao_denoise_pass", Stage::Denoise, &self.pipeline, &[frame, group], size, timer);
-                continue;
             }
-            let timestamp_writes = timer.compute(encoder, Stage::Denoise);
-            let mut pass =
-                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_denoise_listed_pass"), timestamp_writes });
-            pass.set_pipeline(&self.listed);
-            pass.set_bind_group(0, frame, &[]);
-            pass.set_bind_group(1, group, &[]);
-            pass.dispatch_workgroups_indirect(&groups.dispatch, 0);
-            drop(pass);
-            timer.end(encoder);
         }
         if passes % 2 == 1 {
             encoder.copy_texture_to_texture(scratch.as_image_copy(), visibility.as_image_copy(), visibility.size());

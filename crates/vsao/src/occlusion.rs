@@ -7,7 +7,7 @@
 
 use crate::gpu::{compute_pipeline_with_constants, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::settings::{Estimator, Traversal};
-use crate::timing::{per_pixel_pass, GpuTimer, Stage};
+use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess, SlabExtras};
 
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -326,16 +326,9 @@ impl OcclusionPass {
     ) {
         let [frame, slabs, inputs] = groups;
         for l in (0..multires.layout.levels() as usize).rev() {
-            let timestamp_writes = timer.compute(encoder, Stage::Occlusion);
-            let mut pass =
-                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("vsao_occlusion_level_pass"), timestamp_writes });
-            pass.set_pipeline(&self.prepared(v).level);
-            for (i, g) in [frame, slabs, inputs, &multires.occlusion_groups[l]].iter().enumerate() {
-                pass.set_bind_group(i as u32, *g, &[]);
-            }
-            pass.dispatch_workgroups_indirect(&multires.dispatch, l as u64 * crate::multires::DISPATCH_BYTES);
-            drop(pass);
-            timer.end(encoder);
+            let groups = [frame, slabs, inputs, &multires.occlusion_groups[l]];
+            let args = Dispatch::Indirect(&multires.dispatch, l as u64 * crate::multires::DISPATCH_BYTES);
+            compute_pass(encoder, "vsao_occlusion_level_pass", Stage::Occlusion, &self.prepared(v).level, &groups, args, timer);
         }
     }
 }

@@ -311,8 +311,39 @@ impl GpuTimer {
     }
 }
 
-/// Records one timed compute pass of `pipeline` with a thread per pixel of a `size` image, bind
-/// groups set in the order of their `@group` indices.
+/// How a compute pass is dispatched: a thread per pixel of a `(width, height)` image, or from an
+/// indirect dispatch `[x, y, z]` a shader wrote, at a byte offset into its buffer.
+pub(crate) enum Dispatch<'a> {
+    PerPixel((u32, u32)),
+    Indirect(&'a wgpu::Buffer, u64),
+}
+
+/// Records one timed compute pass of `pipeline`, bind groups set in the order of their `@group`
+/// indices.
+pub(crate) fn compute_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    stage: Stage,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    dispatch: Dispatch,
+    timer: &mut GpuTimer,
+) {
+    let timestamp_writes = timer.compute(encoder, stage);
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+    pass.set_pipeline(pipeline);
+    for (i, g) in groups.iter().enumerate() {
+        pass.set_bind_group(i as u32, *g, &[]);
+    }
+    match dispatch {
+        Dispatch::PerPixel(size) => pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1),
+        Dispatch::Indirect(args, offset) => pass.dispatch_workgroups_indirect(args, offset),
+    }
+    drop(pass);
+    timer.end(encoder);
+}
+
+/// [`compute_pass`] with a thread per pixel of a `size` image.
 pub(crate) fn per_pixel_pass(
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
@@ -322,13 +353,5 @@ pub(crate) fn per_pixel_pass(
     size: (u32, u32),
     timer: &mut GpuTimer,
 ) {
-    let timestamp_writes = timer.compute(encoder, stage);
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-    pass.set_pipeline(pipeline);
-    for (i, g) in groups.iter().enumerate() {
-        pass.set_bind_group(i as u32, *g, &[]);
-    }
-    pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
-    drop(pass);
-    timer.end(encoder);
+    compute_pass(encoder, label, stage, pipeline, groups, Dispatch::PerPixel(size), timer);
 }

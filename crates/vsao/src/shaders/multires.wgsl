@@ -150,11 +150,17 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
 @compute @workgroup_size(MAX_LEVELS)
 fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
     let count = atomicLoad(&counts[l]);
-    let groups = (count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP;
+    let rows = dispatch_rows((count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP);
+    dispatch[3u * l] = rows.x;
+    dispatch[3u * l + 1u] = rows.y;
+    dispatch[3u * l + 2u] = rows.z;
+}
+
+// An indirect dispatch of `groups` workgroups as rows of at most level.max_groups: [x, y, 1].
+// The passes it dispatches find their entry as group.y · x + group.x and skip those past the end.
+fn dispatch_rows(groups: u32) -> vec3u {
     let x = min(groups, level.max_groups);
-    dispatch[3u * l] = x;
-    dispatch[3u * l + 1u] = select(1u, (groups + x - 1u) / x, x > 0u);
-    dispatch[3u * l + 2u] = 1u;
+    return vec3u(x, select(1u, (groups + x - 1u) / x, x > 0u), 1u);
 }
 
 // Upsampling (Nichols et al. 2010), level L−2 down to 0. A texel valid here but not marked takes
@@ -220,15 +226,13 @@ fn flag_denoise_tiles(px: vec2u) {
     }
 }
 
-// The denoiser's indirect dispatch over the listed tiles, a workgroup a tile, in rows of at most
-// max_groups workgroups (as prepare_dispatch).
+// The denoiser's indirect dispatch over the listed tiles, a workgroup a tile.
 @compute @workgroup_size(1)
 fn prepare_denoise() {
-    let count = atomicLoad(&denoise_tiles[0]);
-    let x = min(count, level.max_groups);
-    denoise_dispatch[0] = x;
-    denoise_dispatch[1] = select(1u, (count + x - 1u) / x, x > 0u);
-    denoise_dispatch[2] = 1u;
+    let rows = dispatch_rows(atomicLoad(&denoise_tiles[0]));
+    denoise_dispatch[0] = rows.x;
+    denoise_dispatch[1] = rows.y;
+    denoise_dispatch[2] = rows.z;
 }
 
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
