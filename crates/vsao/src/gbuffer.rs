@@ -1,9 +1,10 @@
 //! G-buffer pass (§8 "Deferred Shading").
 //!
-//! Reads the scene geometry; writes, per pixel, the view depth (`R32Float`, 0 on background) and
-//! the view-space normal (`Rgba16Float`, w = 1 where covered). View-space position is rebuilt
-//! from view depth and the pixel's ray, so it is not stored. An engine with its own G-buffer
-//! supplies textures in these formats instead of running this pass.
+//! Reads the scene geometry; writes, per pixel, the view depth (`R32Float`, 0 on background), the
+//! view-space shading normal (`Rgba16Float`, w = 1 where covered) and the triangle's own normal in
+//! the same format (the occlusion pass's plane of the surface's solid). View-space position is
+//! rebuilt from view depth and the pixel's ray, so it is not stored. An engine with its own
+//! G-buffer supplies textures in these formats instead of running this pass.
 
 use crate::geometry::{normal_layout, position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{texture_2d, texture_entry, GpuContext};
@@ -17,8 +18,11 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct GBuffer {
     pub depth_vs: wgpu::Texture,
     pub normal_vs: wgpu::Texture,
-    /// Views of `depth_vs`, `normal_vs` and the depth-test texture.
-    attachments: [wgpu::TextureView; 3],
+    /// The triangle's own (geometric) normal, turned towards the camera, in view space
+    /// (`Rgba16Float`, w = 1 where covered), beside the interpolated shading normal of `normal_vs`.
+    pub geometric_normal_vs: wgpu::Texture,
+    /// Views of `depth_vs`, `normal_vs`, `geometric_normal_vs` and the depth-test texture.
+    attachments: [wgpu::TextureView; 4],
 }
 
 impl GBuffer {
@@ -30,9 +34,10 @@ impl GBuffer {
             | wgpu::TextureUsages::COPY_DST;
         let depth_vs = make("vsao_gbuffer_depth_vs", DEPTH_VS_FORMAT, color);
         let normal_vs = make("vsao_gbuffer_normal_vs", NORMAL_VS_FORMAT, color);
+        let geometric_normal_vs = make("vsao_gbuffer_geometric_normal_vs", NORMAL_VS_FORMAT, color);
         let depth = make("vsao_gbuffer_depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let attachments = [&depth_vs, &normal_vs, &depth].map(|t| t.create_view(&Default::default()));
-        GBuffer { depth_vs, normal_vs, attachments }
+        let attachments = [&depth_vs, &normal_vs, &geometric_normal_vs, &depth].map(|t| t.create_view(&Default::default()));
+        GBuffer { depth_vs, normal_vs, geometric_normal_vs, attachments }
     }
 }
 
@@ -181,7 +186,7 @@ impl GBufferPass {
         let (module, layout) = (&self.module, &self.layout);
         self.pipelines.entry((position_stride, normal_stride)).or_insert_with(|| {
             let target = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-            let targets = [target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT)];
+            let targets = [target(DEPTH_VS_FORMAT), target(NORMAL_VS_FORMAT), target(NORMAL_VS_FORMAT)];
             depth_tested(ctx, module, layout, "vsao_gbuffer_pipeline", "fs_main", (position_stride, normal_stride), &targets)
         });
     }
@@ -194,8 +199,8 @@ impl GBufferPass {
         gbuffer: &GBuffer,
         timer: &mut GpuTimer,
     ) {
-        let [depth_vs, normal_vs, depth] = &gbuffer.attachments;
-        let targets = Attachments { colors: &[depth_vs, normal_vs], depth };
+        let [depth_vs, normal_vs, geometric_normal_vs, depth] = &gbuffer.attachments;
+        let targets = Attachments { colors: &[depth_vs, normal_vs, geometric_normal_vs], depth };
         draw_depth_tested(encoder, "vsao_gbuffer_pass", targets, &[frame], &self.pipelines, geometry, timer);
     }
 }

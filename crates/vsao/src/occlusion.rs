@@ -30,7 +30,7 @@ pub(crate) const WORLD_HIT: i32 = -2;
 pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
     ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("vsao_occlusion_inputs_layout"),
-        entries: &[texture_entry(0), texture_entry(1), storage_texture_entry(2, VISIBILITY_FORMAT)],
+        entries: &[texture_entry(0), texture_entry(1), storage_texture_entry(2, VISIBILITY_FORMAT), texture_entry(3)],
     })
 }
 
@@ -280,10 +280,11 @@ impl OcclusionPass {
         ctx: &GpuContext,
         depth_vs: &wgpu::Texture,
         normal_vs: &wgpu::Texture,
+        geometric_normal_vs: &wgpu::Texture,
         visibility: &wgpu::Texture,
     ) -> wgpu::BindGroup {
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let (d, n, v) = (view(depth_vs), view(normal_vs), view(visibility));
+        let (d, n, g, v) = (view(depth_vs), view(normal_vs), view(geometric_normal_vs), view(visibility));
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("vsao_occlusion_inputs_group"),
             layout: &self.inputs_layout,
@@ -291,6 +292,7 @@ impl OcclusionPass {
                 wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&d) },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&n) },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&v) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&g) },
             ],
         })
     }

@@ -134,6 +134,33 @@ fn callers_gbuffer_gives_the_same_ao() {
     r.render(&vsao::FrameInput::new(&geometry, &view, &fit, Method::VsaoFull).with_gbuffer(&gbuffer.depth_vs, &gbuffer.normal_vs)).unwrap();
     let readbacks = 1 + r.context().has_timestamps() as u64;
     assert_eq!(r.context().created(), (buffers + readbacks, textures), "a frame over the same G-buffer creates only its read-backs");
+    // At the defaults, whose exact traversal reads the geometric normals, with the caller's
+    // geometric normals too: the same image again. The tilted top of a cube makes them differ
+    // from the shading normals.
+    let mut cube = shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
+    cube.normals.iter_mut().filter(|n| n.y > 0.99).for_each(|n| *n = Vec3::new(0.5, 0.75_f32.sqrt(), 0.0));
+    let cube = SceneGeometry::upload(r.context(), &cube).unwrap();
+    let above = View::new(common::camera(Vec3::new(0.4, 3.5, 1.6), Vec3::new(0.0, 0.5, 0.0), 35.0, 0.5, 10.0), 64, 48);
+    let d = Settings { radius: 2.0, ..Settings::default() };
+    r.render(&vsao::FrameInput::new(&cube, &above, &d, Method::VsaoFull)).unwrap();
+    let own = r.last_frame().read_ao().unwrap();
+    engine.render(&vsao::FrameInput::new(&cube, &above, &d, Method::VsaoFull)).unwrap();
+    let (theirs_depth, theirs_normal) = engine.last_frame().gbuffer_textures().unwrap();
+    let theirs_geometric = engine.last_frame().geometric_normal_texture().unwrap();
+    let geometric = vsao::gbuffer::GBuffer::new(r.context(), 64, 48).geometric_normal_vs;
+    let mut enc = r.context().device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_texture(theirs_depth.as_image_copy(), gbuffer.depth_vs.as_image_copy(), theirs_depth.size());
+    enc.copy_texture_to_texture(theirs_normal.as_image_copy(), gbuffer.normal_vs.as_image_copy(), theirs_normal.size());
+    enc.copy_texture_to_texture(theirs_geometric.as_image_copy(), geometric.as_image_copy(), theirs_geometric.size());
+    r.context().queue.submit([enc.finish()]);
+    let input = vsao::FrameInput::new(&cube, &above, &d, Method::VsaoFull);
+    r.render(&input.with_gbuffer_and_geometric_normals(&gbuffer.depth_vs, &gbuffer.normal_vs, &geometric)).unwrap();
+    assert_eq!(r.last_frame().read_ao().unwrap(), own);
+    // Without them the shading normals stand in, for the plane of the solid too: the tilted top's
+    // mean moves away from the closed form (0.933, `directions_below_the_triangle_…`).
+    r.render(&input.with_gbuffer(&gbuffer.depth_vs, &gbuffer.normal_vs)).unwrap();
+    let without = r.last_frame().read_ao().unwrap();
+    assert_ne!(without, own, "the geometric normals must reach the occlusion pass");
     // A G-buffer of the wrong size is refused with a clear error.
     let small = vsao::gbuffer::GBuffer::new(r.context(), 32, 32);
     let err = r
@@ -343,5 +370,58 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
     // The same rays: the guard-banded frame's depth, cropped, is the plain frame's.
     for (a, b) in depths[0].value.iter().zip(&depths[1].value) {
         assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "depth {a} against {b}");
+    }
+}
+
+/// A shading normal tilted θ from its triangle's plane leans its hemisphere below the surface:
+/// that part of the cosine lobe, (1 − cos θ)/2 of it, enters the surface. On the top of a closed
+/// cube smaller than R every such direction meets the cube's inside (the reference traces it
+/// there) while every direction above the top face leaves the convex cube, so the top's
+/// visibility is (1 + cos θ)/2. vsao counts the directions below the triangle as blocked, from
+/// the G-buffer's geometric normals. The tolerance is 4σ of the mean over the top's pixels,
+/// σ ≤ sqrt(v(1 − v)/(N·P)) for N directions at each of P pixels, plus 0.002 for the f16
+/// normals; the control, θ = 0, sees nothing.
+#[test]
+fn directions_below_the_triangle_are_blocked_as_the_reference_finds_them() {
+    let mut r = common::renderer();
+    let view = View::new(common::camera(Vec3::new(0.4, 3.5, 1.6), Vec3::new(0.0, 0.5, 0.0), 35.0, 0.5, 10.0), 64, 64);
+    let world_from_view = view.view_from_world.inverse();
+    let (spp, radius) = (128, 2.0);
+    for theta in [0.0_f32, 30.0] {
+        let tilted = Vec3::new(theta.to_radians().sin(), theta.to_radians().cos(), 0.0);
+        let mut mesh = shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
+        for n in mesh.normals.iter_mut().filter(|n| n.y > 0.99) {
+            *n = tilted;
+        }
+        let expected = (1.0 + theta.to_radians().cos()) / 2.0;
+        let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, spp, radius, 1, &|_| {}).unwrap();
+        // The top face's pixels, from the reference's depth, a pixel in from its edges.
+        let top: Vec<usize> = (0..64 * 64)
+            .filter(|&i| reference.depth.covered[i])
+            .filter(|&i| {
+                let (x, y) = (i as u32 % 64, i as u32 / 64);
+                let p = world_from_view.transform_point3(view.position_vs(x, y, reference.depth.value[i]));
+                (p.y - 1.0).abs() < 1e-3 && p.x.abs() < 0.47 && p.z.abs() < 0.47
+            })
+            .collect();
+        assert!(top.len() > 400, "{} top pixels", top.len());
+        let mean = |img: &vsao::image_io::AoImage| top.iter().map(|&i| img.value[i]).sum::<f32>() / top.len() as f32;
+        let tolerance = |n: u32| 4.0 * (expected * (1.0 - expected) / (n as f32 * top.len() as f32)).sqrt() + 0.002;
+        let reference_mean = mean(&reference.ao);
+        assert!(
+            (reference_mean - expected).abs() <= tolerance(spp),
+            "θ = {theta}°: the reference's top {reference_mean:.4}, closed form {expected:.4}"
+        );
+        for method in [Method::Vsao, Method::VsaoFull] {
+            let s = Settings { radius, ..Settings::default() };
+            let ao = common::render_ao(&mut r, &mesh, &view, &s, method);
+            let got = mean(&ao);
+            eprintln!("θ = {theta}°, {}: top {got:.4}, reference {reference_mean:.4}, closed form {expected:.4}", method.name());
+            assert!(
+                (got - expected).abs() <= tolerance(s.samples),
+                "θ = {theta}°, {}: top {got:.4}, closed form {expected:.4}",
+                method.name()
+            );
+        }
     }
 }

@@ -98,13 +98,20 @@ pub struct AoOutput<'a> {
 
 /// A G-buffer the caller has drawn, to stand in for vsao's own G-buffer pass: `depth_vs` is
 /// `R32Float` view depth (distance along the camera's forward axis, 0 on background) and
-/// `normal_vs` is `Rgba16Float` view-space normals, both of the view's size with
-/// `TEXTURE_BINDING` usage. It covers the view alone, so the frame has no guard band. The
-/// voxelization still draws the frame's geometry.
+/// `normal_vs` is `Rgba16Float` view-space shading normals, both of the view's size with
+/// `TEXTURE_BINDING` usage. `geometric_normal_vs`, where the caller has it, is each pixel's
+/// triangle normal (turned towards the camera) in the same format: the occlusion pass takes the
+/// triangle's plane for the boundary of the surface's solid, and counts the directions of the
+/// shading normal's hemisphere that point below it as blocked (docs/estimator.md, "Below the
+/// facet"). Without it the shading normal stands in for both: no direction is below it, and where
+/// a smooth mesh tilts it against its triangles the surface's own voxels may occlude.
+/// It covers the view alone, so the frame has no guard band. The voxelization still draws the
+/// frame's geometry.
 #[derive(Clone, Copy)]
 pub struct CallerGBuffer<'a> {
     pub depth_vs: &'a wgpu::Texture,
     pub normal_vs: &'a wgpu::Texture,
+    pub geometric_normal_vs: Option<&'a wgpu::Texture>,
 }
 
 impl CallerGBuffer<'_> {
@@ -117,7 +124,10 @@ impl CallerGBuffer<'_> {
                 format!("{g}: a caller's G-buffer covers the view alone, with no guard band; set it to 0 or leave it to the rule"),
             ));
         }
-        for (name, tex, format) in [("depth_vs", self.depth_vs, DEPTH_VS_FORMAT), ("normal_vs", self.normal_vs, NORMAL_VS_FORMAT)] {
+        let textures = [("depth_vs", Some(self.depth_vs), DEPTH_VS_FORMAT), ("normal_vs", Some(self.normal_vs), NORMAL_VS_FORMAT)]
+            .into_iter()
+            .chain([("geometric_normal_vs", self.geometric_normal_vs, NORMAL_VS_FORMAT)]);
+        for (name, tex, format) in textures.filter_map(|(n, t, f)| Some((n, t?, f))) {
             if tex.format() != format || (tex.width(), tex.height()) != (view.width, view.height) {
                 return Err(Error::Setting(format!(
                     "G-buffer texture {name} is {:?} {}x{}; expected {format:?} {}x{}",
@@ -153,9 +163,20 @@ impl<'a> FrameInput<'a> {
         FrameInput { geometry, view, settings, method, gbuffer: None }
     }
 
-    /// The same frame over the caller's G-buffer (see [`CallerGBuffer`]).
+    /// The same frame over the caller's G-buffer (see [`CallerGBuffer`]), without geometric normals.
     pub fn with_gbuffer(self, depth_vs: &'a wgpu::Texture, normal_vs: &'a wgpu::Texture) -> FrameInput<'a> {
-        FrameInput { gbuffer: Some(CallerGBuffer { depth_vs, normal_vs }), ..self }
+        FrameInput { gbuffer: Some(CallerGBuffer { depth_vs, normal_vs, geometric_normal_vs: None }), ..self }
+    }
+
+    /// The same frame over the caller's G-buffer with its geometric (triangle) normals, as vsao's
+    /// own G-buffer pass draws them (see [`CallerGBuffer`]).
+    pub fn with_gbuffer_and_geometric_normals(
+        self,
+        depth_vs: &'a wgpu::Texture,
+        normal_vs: &'a wgpu::Texture,
+        geometric_normal_vs: &'a wgpu::Texture,
+    ) -> FrameInput<'a> {
+        FrameInput { gbuffer: Some(CallerGBuffer { depth_vs, normal_vs, geometric_normal_vs: Some(geometric_normal_vs) }), ..self }
     }
 
     fn job(&self) -> Job<'a> {

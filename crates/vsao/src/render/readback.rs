@@ -56,6 +56,12 @@ impl<'a> LastFrame<'a> {
         Ok((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs))
     }
 
+    /// vsao's own G-buffer's geometric (triangle) normals of the frame, over the guard-banded
+    /// frame, in the format of [`LastFrame::gbuffer_textures`]' normals.
+    pub fn geometric_normal_texture(&self) -> Result<&'a wgpu::Texture> {
+        Ok(&self.targets()?.gbuffer.geometric_normal_vs)
+    }
+
     /// The frame's column pyramid, in [`crate::pyramid`]'s layout.
     pub fn read_pyramid(&self) -> Result<Vec<u32>> {
         let t = self.targets()?;

@@ -124,6 +124,7 @@ pub(crate) struct Targets {
 pub(crate) struct CallerGroups {
     depth: wgpu::Texture,
     normal: wgpu::Texture,
+    geometric: wgpu::Texture,
     pub inputs: wgpu::BindGroup,
     pub denoise: DenoiseGroups,
     pub fit: DepthFitTargets,
@@ -170,7 +171,8 @@ impl Targets {
             let gbuffer = GBuffer::new(ctx, width, height);
             let depth_fit = pipelines.depth_fit.targets(ctx, &gbuffer.depth_vs);
             let visibility = visibility_texture(ctx, width, height);
-            let occlusion_inputs = passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &visibility);
+            let occlusion_inputs =
+                passes.occlusion.inputs(ctx, &gbuffer.depth_vs, &gbuffer.normal_vs, &gbuffer.geometric_normal_vs, &visibility);
             let denoise_scratch = visibility_texture(ctx, width, height);
             let denoise_tiles = DenoiseTiles::new(ctx, width, height);
             let denoise_groups =
@@ -221,14 +223,18 @@ impl Targets {
         method: Option<Method>,
         caller: Option<CallerGBuffer>,
     ) -> Result<()> {
-        if let Some(CallerGBuffer { depth_vs, normal_vs }) = caller {
+        if let Some(CallerGBuffer { depth_vs, normal_vs, geometric_normal_vs }) = caller {
+            // Without geometric normals the shading normals stand in: no direction of their
+            // hemisphere points below them.
+            let geometric = geometric_normal_vs.unwrap_or(normal_vs);
             // Made for a caller's textures once, and again only when they change.
-            if !self.caller.as_ref().is_some_and(|e| &e.depth == depth_vs && &e.normal == normal_vs) {
+            if self.caller.as_ref().is_none_or(|e| (&e.depth, &e.normal, &e.geometric) != (depth_vs, normal_vs, geometric)) {
                 let scratch = &self.denoise_groups.scratch;
                 self.caller = Some(CallerGroups {
                     depth: depth_vs.clone(),
                     normal: normal_vs.clone(),
-                    inputs: pipelines.grid(self.shape).occlusion.inputs(ctx, depth_vs, normal_vs, &self.visibility),
+                    geometric: geometric.clone(),
+                    inputs: pipelines.grid(self.shape).occlusion.inputs(ctx, depth_vs, normal_vs, geometric, &self.visibility),
                     denoise: pipelines.denoise.groups(ctx, depth_vs, normal_vs, &self.visibility, scratch, &self.denoise_tiles),
                     fit: pipelines.depth_fit.targets(ctx, depth_vs),
                 });

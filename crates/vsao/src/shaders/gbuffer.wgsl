@@ -1,6 +1,7 @@
-// G-buffer pass (§8 "Deferred Shading"): view depth and view-space normal per pixel.
+// G-buffer pass (§8 "Deferred Shading"): view depth, view-space shading normal and the
+// triangle's own (geometric) normal per pixel.
 // Reads: positions, normals (vertex buffers, object space), each instance's transforms.
-// Writes: depth_vs (R32Float), normal_vs (Rgba16Float).
+// Writes: depth_vs (R32Float), normal_vs (Rgba16Float), geometric_normal_vs (Rgba16Float).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
@@ -29,6 +30,7 @@ fn vs_main(@location(0) pos_os: vec3f, @location(1) normal_os: vec3f, instance: 
 struct GBufferOut {
     @location(0) depth_vs: f32,
     @location(1) normal_vs: vec4f,
+    @location(2) geometric_normal_vs: vec4f,
 }
 
 // The shading normal n turned towards the geometric normal ng just far enough that the viewer's
@@ -95,6 +97,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     var out: GBufferOut;
     out.depth_vs = -in.pos_vs.z;
     out.normal_vs = vec4f(n, 1.0);
+    out.geometric_normal_vs = vec4f(ng, 1.0);
     return out;
 }
 

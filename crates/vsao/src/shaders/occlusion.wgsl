@@ -1,13 +1,14 @@
 // The VSAO occlusion pass (§4–§6) at full resolution.
-// Reads: G-buffer (depth_vs, normal_vs), the voxel slabs and the column pyramid. Writes:
-// visibility (R32Float).
+// Reads: G-buffer (depth_vs, normal_vs, geometric_normal_vs), the voxel slabs and the column
+// pyramid. Writes: visibility (R32Float).
 //
-// Per pixel: `samples` cosine-weighted directions around the normal. How a direction is tested
-// (docs/estimator.md):
-// - TRAVERSAL_EXACT (the default): the whole segment from the shaded point to R is traversed
-//   through the voxel columns it crosses, coarse to fine over the column pyramid; the direction is
-//   blocked exactly when the segment passes through an occupied voxel that is not the surface's
-//   own solid. The grid's resolution is the only approximation.
+// Per pixel: `samples` cosine-weighted directions around the shading normal. How a direction is
+// tested (docs/estimator.md):
+// - TRAVERSAL_EXACT (the default): a direction below the triangle's own plane (the geometric
+//   normal's) enters the surface and is blocked. Otherwise the whole segment from the shaded point
+//   to R is traversed through the voxel columns it crosses, coarse to fine over the column
+//   pyramid; the direction is blocked exactly when the segment passes through an occupied voxel
+//   that is not the surface's own solid. The grid's resolution is the only approximation.
 // - TRAVERSAL_STEPS (the paper, §6): `steps` points at radii R·s/steps; each point's pixel and
 //   view depth name one voxel, and the nearest occupied one is the occluder. What lies between
 //   the points is missed.
@@ -23,6 +24,7 @@
 @group(2) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+@group(2) @binding(3) var geometric_normal_vs_tex: texture_2d<f32>;
 
 // How a direction is tested and how a blocked one counts: pipeline constants, so that each
 // pipeline holds only its own path. The host sets both for every pipeline (occlusion.rs,
@@ -41,12 +43,11 @@ var<private> world_words: u32;
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
 // passing within this distance of a pixel corner are the traversal's only ties.
 const BOUNDARY_NUDGE_PX: f32 = 1e-3;
-// Only voxel centres farther than this in front of the shaded point's tangent plane (in bins,
+// Only voxel centres farther than this in front of the shaded triangle's plane (in bins,
 // along the column's ray) occlude: one bin, the grid's own resolution in depth. The grid holds a
 // surface only to within a bin, so nearer than that its own solid, a coincident or touching part
-// and a neighbouring facet under a smooth normal cannot be told apart (docs/estimator.md, "The
-// margin": measured on the flight helmet, whose base and straps came out streaked dark with a
-// margin of 4/256 of a bin).
+// and a neighbouring facet cannot be told apart (docs/estimator.md, "The margin": measured on the
+// flight helmet, whose base and straps came out streaked dark with a margin of 4/256 of a bin).
 const SELF_MARGIN_BINS: f32 = 1.0;
 
 fn voxel_occupied(px: vec2u, bin: u32) -> bool {
@@ -158,9 +159,9 @@ fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
 
 // WORLD_HIT (shared with the host, occlusion.rs): trace_step's z for a direction that a world
 // voxel blocked; a screen voxel's is its bin, ≥ 0, and nothing's is -1.
-// Only world voxels whose boxes lie wholly above the shaded point's tangent plane, and this much
-// more (voxels), occlude: nearer than that, the voxel may hold the point's own surface, which a
-// smooth normal tilts against its facets (docs/world-grid.md, "Self-occlusion").
+// Only world voxels whose boxes lie wholly above the shaded triangle's plane, and this much more
+// (voxels), occlude: nearer than that, the voxel may hold the point's own surface, which curves
+// away from its triangle's plane (docs/world-grid.md, "Self-occlusion").
 const WORLD_SELF_MARGIN: f32 = 0.5;
 
 // A voxel a traversal stopped at: its pixel and bin; bin < 0 when the segment met nothing
@@ -437,6 +438,18 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
     return t;
 }
 
+// As trace_begin, but a direction below the facet `ng` (the triangle's plane) enters the surface:
+// it counts as blocked and its trace is over before it starts.
+fn trace_begin_above(o: Origin, dir: vec3f, ng: vec3f, occlusion: ptr<function, f32>) -> Trace {
+    var t = trace_begin(o, dir);
+    if dot(dir, ng) < 0.0 {
+        t.done = true;
+        t.known = frame.radius;
+        *occlusion += 1.0;
+    }
+    return t;
+}
+
 // Visits one cell. Returns the voxel (x, y, bin) hit, with bin = -1 if none; sets `done` when the
 // screen's part is over (a hit, or the segment's end, the screen's edge or MAX_TRAVERSAL_CELLS),
 // and `handoff` when it ended without a hit where a world grid holds the rest of the segment.
@@ -704,7 +717,6 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
     let basis = tangent_frame(n);
-    let plane = tangent_plane(p, n);
     let jitter = pixel_jitter(pattern_px, frame.seed);
     var occlusion = 0.0;
     if TRAVERSAL == TRAVERSAL_EXACT {
@@ -713,10 +725,15 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
         // lavapipe runs every branch of a loop's body in every iteration, so that the DDA's code
         // in this loop would cost its whole body in each cell step of every direction.
         var i = 0u;
-        let origin = trace_origin(p, n);
+        // The triangle's own plane bounds the surface's solid: directions below it enter the
+        // surface (trace_begin_above), and only voxels above it by more than the margin occlude.
+        // The shading normal, tilted against it, orients the cosine lobe alone.
+        let ng = normalize(textureLoad(geometric_normal_vs_tex, px, 0).xyz);
+        let origin = trace_origin(p, ng);
+        let plane = tangent_plane(p, ng);
         var dirs = directions_begin(samples, jitter);
         var dir = basis * directions_next(&dirs, 0u);
-        var t = trace_begin(origin, dir);
+        var t = trace_begin_above(origin, dir, ng, &occlusion);
         var handoff = false;
         // For the counters: cells and world voxels visited, directions cut short and handed off.
         var tally = vec4u(0u);
@@ -740,7 +757,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                     break;
                 }
                 dir = basis * directions_next(&dirs, i);
-                t = trace_begin(origin, dir);
+                t = trace_begin_above(origin, dir, ng, &occlusion);
             }
         }
         if handoff {
