@@ -137,10 +137,8 @@ fn callers_gbuffer_gives_the_same_ao() {
     // At the defaults, whose exact traversal reads the geometric normals, with the caller's
     // geometric normals too: the same image again. The tilted top of a cube makes them differ
     // from the shading normals.
-    let mut cube = shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
-    cube.normals.iter_mut().filter(|n| n.y > 0.99).for_each(|n| *n = Vec3::new(0.5, 0.75_f32.sqrt(), 0.0));
-    let cube = SceneGeometry::upload(r.context(), &cube).unwrap();
-    let above = View::new(common::camera(Vec3::new(0.4, 3.5, 1.6), Vec3::new(0.0, 0.5, 0.0), 35.0, 0.5, 10.0), 64, 48);
+    let cube = SceneGeometry::upload(r.context(), &cube_with_tilted_top(30.0)).unwrap();
+    let above = view_of_the_cubes_top(64, 48);
     let d = Settings { radius: 2.0, ..Settings::default() };
     r.render(&vsao::FrameInput::new(&cube, &above, &d, Method::VsaoFull)).unwrap();
     let own = r.last_frame().read_ao().unwrap();
@@ -373,6 +371,20 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
     }
 }
 
+/// A closed unit cube standing on y = 0 whose top face's vertex normals lean `theta_deg` towards
+/// +x: its shading normal there is tilted against its triangles' normal (+y).
+fn cube_with_tilted_top(theta_deg: f32) -> vsao::Mesh {
+    let theta = theta_deg.to_radians();
+    let mut mesh = shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
+    mesh.normals.iter_mut().filter(|n| n.y > 0.99).for_each(|n| *n = Vec3::new(theta.sin(), theta.cos(), 0.0));
+    mesh
+}
+
+/// A view from above onto the top of [`cube_with_tilted_top`].
+fn view_of_the_cubes_top(w: u32, h: u32) -> View {
+    View::new(common::camera(Vec3::new(0.4, 3.5, 1.6), Vec3::new(0.0, 0.5, 0.0), 35.0, 0.5, 10.0), w, h)
+}
+
 /// A shading normal tilted θ from its triangle's plane leans its hemisphere below the surface:
 /// that part of the cosine lobe, (1 − cos θ)/2 of it, enters the surface. On the top of a closed
 /// cube smaller than R every such direction meets the cube's inside (the reference traces it
@@ -384,15 +396,11 @@ fn the_guard_band_lets_a_wall_just_off_screen_occlude() {
 #[test]
 fn directions_below_the_triangle_are_blocked_as_the_reference_finds_them() {
     let mut r = common::renderer();
-    let view = View::new(common::camera(Vec3::new(0.4, 3.5, 1.6), Vec3::new(0.0, 0.5, 0.0), 35.0, 0.5, 10.0), 64, 64);
+    let view = view_of_the_cubes_top(64, 64);
     let world_from_view = view.view_from_world.inverse();
     let (spp, radius) = (128, 2.0);
     for theta in [0.0_f32, 30.0] {
-        let tilted = Vec3::new(theta.to_radians().sin(), theta.to_radians().cos(), 0.0);
-        let mut mesh = shapes::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5));
-        for n in mesh.normals.iter_mut().filter(|n| n.y > 0.99) {
-            *n = tilted;
-        }
+        let mesh = cube_with_tilted_top(theta);
         let expected = (1.0 + theta.to_radians().cos()) / 2.0;
         let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, spp, radius, 1, &|_| {}).unwrap();
         // The top face's pixels, from the reference's depth, a pixel in from its edges.

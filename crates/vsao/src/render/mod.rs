@@ -124,10 +124,9 @@ impl CallerGBuffer<'_> {
                 format!("{g}: a caller's G-buffer covers the view alone, with no guard band; set it to 0 or leave it to the rule"),
             ));
         }
-        let textures = [("depth_vs", Some(self.depth_vs), DEPTH_VS_FORMAT), ("normal_vs", Some(self.normal_vs), NORMAL_VS_FORMAT)]
-            .into_iter()
-            .chain([("geometric_normal_vs", self.geometric_normal_vs, NORMAL_VS_FORMAT)]);
-        for (name, tex, format) in textures.filter_map(|(n, t, f)| Some((n, t?, f))) {
+        let geometric = self.geometric_normal_vs.map(|t| ("geometric_normal_vs", t, NORMAL_VS_FORMAT));
+        let textures = [("depth_vs", self.depth_vs, DEPTH_VS_FORMAT), ("normal_vs", self.normal_vs, NORMAL_VS_FORMAT)];
+        for (name, tex, format) in textures.into_iter().chain(geometric) {
             if tex.format() != format || (tex.width(), tex.height()) != (view.width, view.height) {
                 return Err(Error::Setting(format!(
                     "G-buffer texture {name} is {:?} {}x{}; expected {format:?} {}x{}",

@@ -444,6 +444,7 @@ fn trace_begin_above(o: Origin, dir: vec3f, ng: vec3f, occlusion: ptr<function, 
     var t = trace_begin(o, dir);
     if dot(dir, ng) < 0.0 {
         t.done = true;
+        // Known to R: trace_step then leaves nothing for the world grid to continue.
         t.known = frame.radius;
         *occlusion += 1.0;
     }
