@@ -141,6 +141,12 @@ pub struct AoArgs {
     /// paper), or count it open (off).
     #[arg(long, value_parser = parse_on_off)]
     pub world_grid: Option<bool>,
+    /// For vsao with the exact traversal: first test each direction against the G-buffer's depths
+    /// over its first pixels on screen, so that surfaces nearer the shaded one than the grid
+    /// resolves (a step lower than a bin, a rim) occlude (on, the default but in --preset paper),
+    /// or leave them to the voxels (off).
+    #[arg(long, value_parser = parse_on_off)]
+    pub near_field: Option<bool>,
     /// The world grid's voxel edge in scene units, or `auto` (the default): a power of two near
     /// R/64, within 32 MiB.
     #[arg(long)]

@@ -156,6 +156,9 @@ fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     if let Some(w) = args.world_grid {
         s.world_grid = w;
     }
+    if let Some(n) = args.near_field {
+        s.near_field = n;
+    }
     if let Some(v) = &args.world_voxel {
         s.world_voxel = match v.as_str() {
             "auto" => None,

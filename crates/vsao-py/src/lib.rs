@@ -33,7 +33,7 @@ const DEFAULT_SPP: u32 = 64;
 /// What `render(outputs=…)` can return.
 const OUTPUTS: [&str; 3] = ["ao", "depth", "normals"];
 /// Every keyword `render` takes as a setting, in the order the CLI lists its flags.
-const SETTINGS: [&str; 18] = [
+const SETTINGS: [&str; 19] = [
     "preset",
     "bins",
     "samples",
@@ -50,6 +50,7 @@ const SETTINGS: [&str; 18] = [
     "denoise",
     "guard_band",
     "world_grid",
+    "near_field",
     "world_voxel",
     "thickness",
 ];
@@ -535,6 +536,7 @@ fn settings_of(kwargs: Option<&Bound<'_, PyDict>>, radius: f32) -> PyResult<Sett
             "depth_threshold" => s.depth_threshold = float_setting(&key, &v)?,
             "surface_aware" => s.surface_aware = bool_setting(&key, &v)?,
             "world_grid" => s.world_grid = bool_setting(&key, &v)?,
+            "near_field" => s.near_field = bool_setting(&key, &v)?,
             "guard_band" => s.guard_band = auto_setting(&key, &v)?,
             "world_voxel" => s.world_voxel = auto_setting(&key, &v)?,
             "thickness" => s.thickness = if v.is_none() { None } else { Some(float_setting(&key, &v)?) },

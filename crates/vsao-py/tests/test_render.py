@@ -113,6 +113,7 @@ SETTING_FLAGS = {
     "denoise": (1, ["--denoise", "1"]),
     "guard_band": (0.1, ["--guard-band", "0.1"]),
     "world_grid": ("off", ["--world-grid", "off"]),
+    "near_field": ("off", ["--near-field", "off"]),
     "world_voxel": (0.05, ["--world-voxel", "0.05"]),
     "thickness": (0.3, ["--thickness", "0.3"]),
 }

@@ -319,6 +319,7 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
     ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
     let exact = knobs.sides.iter().any(|t| t.method.uses_voxels() && t.traversal == Traversal::Exact);
     ui.add_enabled(exact, egui::Checkbox::new(&mut s.world_grid, "world grid (occluders out of view)"));
+    ui.add_enabled(exact, egui::Checkbox::new(&mut s.near_field, "near field (occluders nearer than a bin)"));
     ui.horizontal(|ui| {
         let mut auto = s.world_voxel.is_none();
         if ui.add_enabled(exact && s.world_grid, egui::Checkbox::new(&mut auto, "world voxel from the radius")).changed() {

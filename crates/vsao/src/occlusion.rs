@@ -43,7 +43,7 @@ pub struct OcclusionPass {
     layout: wgpu::PipelineLayout,
     level_pipeline_layout: wgpu::PipelineLayout,
     /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
-    variants: [std::sync::OnceLock<VariantPipelines>; 8],
+    variants: [std::sync::OnceLock<VariantPipelines>; 16],
     /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
     trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
 }
@@ -59,16 +59,26 @@ pub struct Variant {
     pub estimator: Estimator,
     /// Count the pass's work ([`crate::counters`]); a pipeline without it has none of the code.
     pub counters: bool,
+    /// The near field ([`crate::settings::Settings::near_field`]); exact traversal only.
+    pub near_field: bool,
 }
 
 impl Variant {
     pub fn of(settings: &crate::settings::Settings) -> Variant {
-        Variant { traversal: settings.traversal, estimator: settings.estimator, counters: false }
+        Variant {
+            traversal: settings.traversal,
+            estimator: settings.estimator,
+            counters: false,
+            near_field: settings.near_field && settings.traversal == Traversal::Exact,
+        }
     }
     fn index(&self) -> usize {
-        4 * self.counters as usize + 2 * (self.traversal == Traversal::Steps) as usize + (self.estimator == Estimator::Area) as usize
+        8 * self.near_field as usize
+            + 4 * self.counters as usize
+            + 2 * (self.traversal == Traversal::Steps) as usize
+            + (self.estimator == Estimator::Area) as usize
     }
-    fn constants(&self) -> [(&'static str, f64); 3] {
+    fn constants(&self) -> [(&'static str, f64); 4] {
         let traversal = match self.traversal {
             Traversal::Exact => crate::frame::TRAVERSAL_EXACT,
             Traversal::Steps => crate::frame::TRAVERSAL_STEPS,
@@ -77,7 +87,12 @@ impl Variant {
             Estimator::Area => crate::frame::ESTIMATOR_AREA,
             Estimator::Visibility => crate::frame::ESTIMATOR_VISIBILITY,
         };
-        [("TRAVERSAL", traversal as f64), ("ESTIMATOR", estimator as f64), ("COUNTERS", self.counters as u32 as f64)]
+        [
+            ("TRAVERSAL", traversal as f64),
+            ("ESTIMATOR", estimator as f64),
+            ("COUNTERS", self.counters as u32 as f64),
+            ("NEAR_FIELD", self.near_field as u32 as f64),
+        ]
     }
 }
 
@@ -159,7 +174,7 @@ impl OcclusionPass {
             trace: std::sync::OnceLock::new(),
         };
         // The default variant now, so that a renderer's first frame does not wait on it.
-        pass.variant_pipelines(ctx, Variant { traversal: Traversal::Exact, estimator: Estimator::Visibility, counters: false });
+        pass.variant_pipelines(ctx, Variant::of(&crate::settings::Settings::default()));
         pass
     }
 

@@ -253,6 +253,12 @@ pub struct Settings {
     /// occupancy grid of the whole scene ([`crate::world_grid`]), so that occluders out of view
     /// occlude. Only with [`Traversal::Exact`]. The paper (`false`) counts such directions open.
     pub world_grid: bool,
+    /// The near field: each direction of the exact traversal is first tested against the
+    /// G-buffer's depths over its first NEAR_FIELD_PX pixels on screen, so that a surface standing
+    /// above the shaded triangle by less than the grid's margin (a step, a strap on a strap, a rim)
+    /// occludes, where the voxels cannot tell it from the surface's own solid (docs/estimator.md,
+    /// "The near field"). Only with [`Traversal::Exact`]. The paper (`false`) has none.
+    pub near_field: bool,
     /// The world grid's voxel edge, scene units; `None` takes the rule of
     /// [`crate::world_grid::WorldGridLayout::for_scene`] (R/64 to R/128, within 32 MiB).
     pub world_voxel: Option<f32>,
@@ -297,6 +303,7 @@ impl Settings {
             guard_band: Some(0.0),
             thickness: None,
             world_grid: false,
+            near_field: false,
             world_voxel: None,
             coarse_blend: DEFAULT_COARSE_BLEND,
             gtao: GtaoConstants::default(),
@@ -311,8 +318,8 @@ impl Settings {
     pub fn medium() -> Settings {
         Settings { bins: 256, samples: 8, ..Settings::high() }
     }
-    /// The default: the paper's 512 bins, 12 directions each traversed exactly, binary
-    /// visibility, two denoise passes, and the guard band of [`auto_guard_band`]. Measured at
+    /// The default: the paper's 512 bins, 12 directions each traversed exactly (after the near
+    /// field), binary visibility, two denoise passes, and the guard band of [`auto_guard_band`]. Measured at
     /// 512², radius 25% of the diagonal, against the 256-spp reference: without a guard band the
     /// default scene's MAE is 0.026 and the bunny's 0.012 (0.023 and 0.010 with 36 directions, at
     /// three times the occlusion cost); with the rule's band (35% there) the default scene's is
@@ -328,6 +335,7 @@ impl Settings {
             guard_band: None,
             surface_aware: true,
             world_grid: true,
+            near_field: true,
             ..Settings::paper()
         }
     }

@@ -433,3 +433,76 @@ fn directions_below_the_triangle_are_blocked_as_the_reference_finds_them() {
         }
     }
 }
+
+/// Cosine-weighted visibility of a floor point at distance d from a long straight step of height
+/// h, both far below R: ½(1 + a/√(1 + a²)) with a = d/h. Derivation (docs/estimator.md, "The
+/// near field"): a direction at zenith angle θ and azimuth φ from the step's normal meets the
+/// step's face below h when tan θ > a / cos φ, a share cos²θ₀/2 = cos²φ / (2(cos²φ + a²)) of the
+/// cosine lobe at that azimuth; over φ ∈ (−π/2, π/2) that integrates to (1 − a/√(1 + a²))/2. It
+/// is ½ at the step's foot (a right-angled crease) and tends to 1 far from it.
+fn low_step_visibility(d: f32, h: f32) -> f32 {
+    let a = d / h;
+    0.5 * (1.0 + a / (1.0 + a * a).sqrt())
+}
+
+/// A step lower than the grid's margin occludes the floor at its foot: a closed plate 0.4 bin
+/// high (the bins span the camera's clip range) lying on the floor, seen from above. Its voxels
+/// lie within a bin of the floor's plane, where the voxels cannot tell it from the floor's own
+/// solid, so without the near field vsao-full sees the foot open; with it the G-buffer's depths
+/// find the step. Measured over the floor pixels within a pixel's footprint of the step, against
+/// the closed form [`low_step_visibility`] and the reference. The tolerance is 4σ of the band's
+/// mean from its samples (σ ≤ sqrt(v(1 − v)/(N·P))) plus 0.02 for the near field's own model: it
+/// takes the neighbouring pixel's surface to reach that pixel's edge, wherever in the pixel the
+/// step stands (measured: 0.719 against the closed form's 0.693, σ = 0.007).
+#[test]
+fn a_step_lower_than_a_bin_occludes_the_floor_at_its_foot() {
+    let mut r = common::renderer();
+    let (w, h_px) = (128, 128);
+    let cam = common::camera(Vec3::new(0.0, 3.0, 0.5), Vec3::ZERO, 30.0, 0.5, 20.0);
+    let view = View::new(cam, w, h_px);
+    let bins = 512;
+    let step = 0.4 * (cam.far - cam.near) / bins as f32;
+    let mut mesh = shapes::cuboid(Vec3::new(-5.0, -0.3, -5.0), Vec3::new(5.0, 0.0, 5.0));
+    mesh.append(&shapes::cuboid(Vec3::new(0.0, 0.0, -3.0), Vec3::new(3.0, step, 3.0)));
+    let radius = 1.0;
+    let base = Settings { radius, bins, depth_range: vsao::settings::DepthRange::Camera, ..Settings::default() };
+    let spp = 256;
+    let reference = vsao::reference::RayScene::new(&mesh).unwrap().render(&view, spp, radius, 1, &|_| {}).unwrap();
+    let world_from_view = view.view_from_world.inverse();
+    let tan_half = (0.5 * cam.fov_y_deg.to_radians()).tan();
+    // The floor's pixels within a footprint of the step, and the closed form at each.
+    let mut band = Vec::new();
+    for i in 0..(w * h_px) as usize {
+        if !reference.depth.covered[i] {
+            continue;
+        }
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let depth = reference.depth.value[i];
+        let p = world_from_view.transform_point3(view.position_vs(x, y, depth));
+        let footprint = depth * 2.0 * tan_half / h_px as f32;
+        if p.y.abs() < 1e-4 && p.x < 0.0 && -p.x < footprint && p.z.abs() < 0.4 {
+            band.push((i, low_step_visibility(-p.x, step)));
+        }
+    }
+    assert!(band.len() > 40, "{} pixels at the step's foot", band.len());
+    let mean = |img: &vsao::image_io::AoImage| band.iter().map(|&(i, _)| img.value[i]).sum::<f32>() / band.len() as f32;
+    let expected = band.iter().map(|&(_, v)| v).sum::<f32>() / band.len() as f32;
+    let sigma = |n: u32| (expected * (1.0 - expected) / (n as f32 * band.len() as f32)).sqrt();
+    let reference_mean = mean(&reference.ao);
+    assert!(
+        (reference_mean - expected).abs() <= 4.0 * sigma(spp) + 0.01,
+        "the reference's foot {reference_mean:.4}, closed form {expected:.4}"
+    );
+    let mut got = Vec::new();
+    for near_field in [true, false] {
+        let s = Settings { near_field, samples: 64, denoise: 0, ..base };
+        let ao = render(&mut r, &mesh, &view, &s);
+        let m = mean(&ao);
+        eprintln!("near field {near_field}: foot {m:.4}, reference {reference_mean:.4}, closed form {expected:.4}, {} pixels", band.len());
+        got.push((m, s.samples));
+    }
+    let (with, n) = got[0];
+    assert!((with - expected).abs() <= 4.0 * sigma(n) + 0.02, "with the near field: foot {with:.4}, closed form {expected:.4}");
+    // Without it the voxels cannot see the step: the foot stays open, the control.
+    assert!(got[1].0 > 0.97, "without the near field: foot {:.4}, expected about 1", got[1].0);
+}

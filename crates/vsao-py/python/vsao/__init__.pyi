@@ -150,6 +150,7 @@ class Renderer:
         denoise: int = ...,
         guard_band: Union[float, Literal["auto"], None] = ...,
         world_grid: Union[bool, Literal["on", "off"]] = ...,
+        near_field: Union[bool, Literal["on", "off"]] = ...,
         world_voxel: Union[float, Literal["auto"], None] = ...,
         thickness: Optional[float] = ...,
     ) -> Image:

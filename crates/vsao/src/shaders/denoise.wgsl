@@ -5,6 +5,10 @@
 // surface is averaged, and nothing is taken across a depth edge or a crease. Because neighbouring
 // pixels rotate their sample sets along the Hilbert curve's R2 sequence (common.wgsl), their
 // errors are spread evenly and largely cancel in the average.
+// One more edge lies within a surface: the foot of a step, where another surface rises beside
+// the pixel (a lens's rim in its frame, a strap's edge on another strap). AO falls fastest there,
+// from the face's to about half within a pixel, so a line of pixels at the foot is averaged along
+// the line and weighs little against the face beside it, which would lighten it.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
@@ -22,6 +26,31 @@
 const PLANE_TOLERANCE: f32 = 0.25;
 // Normal weight (n·n_q)^NORMAL_POWER: neighbours across a crease of 30° weigh 0.3, of 60° 0.004.
 const NORMAL_POWER: f32 = 8.0;
+// A pixel is at a step's foot when one of its four neighbours stands above its tangent plane by
+// more than this sine of elevation (17°): more than a curved surface's own neighbours rise, or a
+// scanned mesh's facets (docs/estimator.md, "The near field").
+const STEP_SINE: f32 = 0.3;
+// Weight of a neighbour on the other side of a step's foot (one at the foot and one not).
+const ACROSS_STEP_WEIGHT: f32 = 0.25;
+
+// Whether pixel `q` (position `pq`, normal `nq`) is at the foot of a step.
+fn at_step_foot(q: vec2i, pq: vec3f, nq: vec3f) -> bool {
+    let offsets = array<vec2i, 4>(vec2i(1, 0), vec2i(-1, 0), vec2i(0, 1), vec2i(0, -1));
+    var foot = false;
+    for (var k = 0; k < 4; k++) {
+        let r = q + offsets[k];
+        if any(r < vec2i(0)) || any(r >= vec2i(frame.size_px)) {
+            continue;
+        }
+        let dr = textureLoad(depth_vs_tex, r, 0).r;
+        if dr <= 0.0 {
+            continue;
+        }
+        let off = position_vs_from_px(frame, vec2f(r) + 0.5, dr) - pq;
+        foot = foot || dot(off, nq) > STEP_SINE * length(off);
+    }
+    return foot;
+}
 
 // Every pixel.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
@@ -58,6 +87,7 @@ fn denoise_at(at: vec2u) {
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
     // The binomial kernel [1 2 1] ⊗ [1 2 1] / 16, renormalised over the neighbours kept.
+    let foot = at_step_foot(px, p, n);
     var sum = 4.0 * centre;
     var weight = 4.0;
     for (var dy = -1; dy <= 1; dy++) {
@@ -75,7 +105,8 @@ fn denoise_at(at: vec2u) {
             let off = pq - p;
             let plane = saturate(1.0 - abs(dot(off, n)) / (PLANE_TOLERANCE * length(off) + 1e-20));
             let normal = pow(saturate(dot(n, nq)), NORMAL_POWER);
-            let w = f32((2 - abs(dx)) * (2 - abs(dy))) * plane * normal;
+            let step = select(ACROSS_STEP_WEIGHT, 1.0, at_step_foot(q, pq, nq) == foot);
+            let w = f32((2 - abs(dx)) * (2 - abs(dy))) * plane * normal * step;
             sum += w * textureLoad(ao_in, q, 0).r;
             weight += w;
         }
