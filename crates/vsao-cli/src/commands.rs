@@ -809,6 +809,17 @@ impl BenchReport {
                 c.iter()
                     .map(|c| format!("{:.2} ({:.0}% handed)", per(c.world_voxels, c.directions), 100.0 * per(c.handed_off, c.directions))),
             );
+            Self::row(
+                &mut t,
+                "near/dir",
+                c.iter().map(|c| {
+                    format!(
+                        "{:.2} texels ({:.1}% blocked)",
+                        per(c.near_field_texels, c.directions),
+                        100.0 * per(c.near_field_blocked, c.directions)
+                    )
+                }),
+            );
             Self::row(&mut t, "cut short", c.iter().map(|c| c.cut_short.to_string()));
             Self::row(&mut t, "MiB read", c.iter().map(|c| format!("{:.1}", c.bytes_read() as f64 / (1 << 20) as f64)));
             Self::row(&mut t, "vox frags", c.iter().map(|c| format!("{} ({} atomics)", c.voxel_fragments, c.voxel_atomics)));
@@ -912,6 +923,8 @@ impl BenchReport {
                     "world_words": c.world_words,
                     "cut_short": c.cut_short,
                     "handed_off": c.handed_off,
+                    "near_field_texels": c.near_field_texels,
+                    "near_field_blocked": c.near_field_blocked,
                     "words_per_point_mean": c.words_per_point(),
                     "words_per_point_p99": c.words_per_point_quantile(0.99),
                     "bytes_read": c.bytes_read(),

@@ -35,6 +35,8 @@ pub const VOXEL_FRAGMENTS: usize = 8;
 pub const VOXEL_ATOMICS: usize = 9;
 pub const RESOLVE_READ: usize = 10;
 pub const RESOLVE_WRITTEN: usize = 11;
+pub const NEAR_FIELD_TEXELS: usize = 12;
+pub const NEAR_FIELD_BLOCKED: usize = 13;
 
 /// One frame's occlusion counters.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -54,6 +56,11 @@ pub struct OcclusionCounters {
     pub cut_short: u64,
     /// Directions that continued in the world grid.
     pub handed_off: u64,
+    /// The near field's G-buffer texels read (a depth, and a normal where the depth stands above
+    /// the shaded plane, for each of up to two pixels a direction), and the directions it blocked
+    /// ([`crate::settings::Settings::near_field`]).
+    pub near_field_texels: u64,
+    pub near_field_blocked: u64,
     /// The voxelization's fragments and the atomic operations they issue on the grid (counted
     /// by drawing the same triangles with the same raster state into entries that only count).
     pub voxel_fragments: u64,
@@ -91,6 +98,8 @@ impl OcclusionCounters {
             world_words: t(WORLD_WORDS),
             cut_short: t(CUT_SHORT),
             handed_off: t(HANDED_OFF),
+            near_field_texels: t(NEAR_FIELD_TEXELS),
+            near_field_blocked: t(NEAR_FIELD_BLOCKED),
             voxel_fragments: t(VOXEL_FRAGMENTS),
             voxel_atomics: t(VOXEL_ATOMICS),
             resolve_words_read: t(RESOLVE_READ),

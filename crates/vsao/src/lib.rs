@@ -240,6 +240,8 @@ pub fn shared_wgsl() -> String {
         ("COUNTER_WORLD_WORDS", counters::WORLD_WORDS as u32),
         ("COUNTER_CUT_SHORT", counters::CUT_SHORT as u32),
         ("COUNTER_HANDED_OFF", counters::HANDED_OFF as u32),
+        ("COUNTER_NEAR_FIELD_TEXELS", counters::NEAR_FIELD_TEXELS as u32),
+        ("COUNTER_NEAR_FIELD_BLOCKED", counters::NEAR_FIELD_BLOCKED as u32),
         ("COUNTER_RESOLVE_READ", counters::RESOLVE_READ as u32),
         ("COUNTER_RESOLVE_WRITTEN", counters::RESOLVE_WRITTEN as u32),
         ("VOXEL_FRAGMENTS", counters::VOXEL_FRAGMENTS as u32),

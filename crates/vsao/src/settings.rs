@@ -254,7 +254,7 @@ pub struct Settings {
     /// occlude. Only with [`Traversal::Exact`]. The paper (`false`) counts such directions open.
     pub world_grid: bool,
     /// The near field: each direction of the exact traversal is first tested against the
-    /// G-buffer's depths over its first NEAR_FIELD_PX pixels on screen, so that a surface standing
+    /// G-buffer's depths over the first two pixels its path on screen enters, so that a surface standing
     /// above the shaded triangle by less than the grid's margin (a step, a strap on a strap, a rim)
     /// occludes, where the voxels cannot tell it from the surface's own solid (docs/estimator.md,
     /// "The near field"). Only with [`Traversal::Exact`]. The paper (`false`) has none.

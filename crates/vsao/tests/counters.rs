@@ -57,6 +57,10 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert!(c.screen_words >= c.screen_cells / 2 && c.world_words > 0, "{c:?}");
         assert!(c.handed_off > 0 && c.handed_off < c.directions, "{} of {} handed off", c.handed_off, c.directions);
         assert_eq!(c.cut_short, 0, "no traversal meets its step limit here");
+        // The near field reads at most a depth and a normal in each of two pixels a direction, and
+        // blocks some directions at the scene's creases, not most.
+        assert!(c.near_field_texels >= c.directions / 2 && c.near_field_texels <= 4 * c.directions, "{c:?}");
+        assert!(c.near_field_blocked > 0 && 10 * c.near_field_blocked < c.directions, "{c:?}");
         // The voxelization (parity, closed solids): two atomics (the flip and its word in the
         // flip mask) a fragment whose first bin is in the grid, and every covered pixel has at
         // least two fragments (a solid's front and back).
@@ -83,4 +87,11 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
     r.render(&vsao::FrameInput::new(&geometry, &view, &steps, Method::Vsao)).unwrap();
     let c = r.read_counters().unwrap().expect("counters are on");
     assert_eq!((c.pyramid_words_read, c.pyramid_words_written, c.pyramid_words_cleared), (0, 0, 0));
+    // Nor has it a near field; nor has the exact traversal without one.
+    assert_eq!((c.near_field_texels, c.near_field_blocked), (0, 0));
+    let without = Settings { near_field: false, ..s };
+    r.render(&vsao::FrameInput::new(&geometry, &view, &without, Method::Vsao)).unwrap();
+    let c = r.read_counters().unwrap().expect("counters are on");
+    assert_eq!((c.near_field_texels, c.near_field_blocked), (0, 0));
+    assert!(c.directions > 0);
 }

@@ -7,8 +7,8 @@
 // errors are spread evenly and largely cancel in the average.
 // One more edge lies within a surface: the foot of a step, where another surface rises beside
 // the pixel (a lens's rim in its frame, a strap's edge on another strap). AO falls fastest there,
-// from the face's to about half within a pixel, so a line of pixels at the foot is averaged along
-// the line and weighs little against the face beside it, which would lighten it.
+// from the face's to about half within a pixel, so the line of pixels at the foot is averaged
+// along itself and weighs little against the face beside it, which would lighten it.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
@@ -28,17 +28,36 @@ const PLANE_TOLERANCE: f32 = 0.25;
 const NORMAL_POWER: f32 = 8.0;
 // A pixel is at a step's foot when one of its four neighbours stands above its tangent plane by
 // more than this sine of elevation (17°): more than a curved surface's own neighbours rise, or a
-// scanned mesh's facets (docs/estimator.md, "The near field").
+// scanned mesh's facets (docs/estimator.md, "The denoiser at a step's foot").
 const STEP_SINE: f32 = 0.3;
-// Weight of a neighbour on the other side of a step's foot (one at the foot and one not).
+// Weight of a neighbour across a step's foot (one at the foot and the other not).
 const ACROSS_STEP_WEIGHT: f32 = 0.25;
 
-// Whether pixel `q` (position `pq`, normal `nq`) is at the foot of a step.
-fn at_step_foot(q: vec2i, pq: vec3f, nq: vec3f) -> bool {
+// Where steps rise around pixel `px` (position `p`, normal `n`), along the four axes: `.xy` sums
+// the offsets of the neighbours that stand above its tangent plane by more than STEP_SINE (the
+// pixel is at a step's foot), `.zw` those of the axes where the pixel beyond the neighbour stands
+// so above the neighbour (the neighbour is at a foot). The neighbour's own test is made with this
+// pixel's normal, on the same face.
+fn step_rise(px: vec2i, p: vec3f, n: vec3f) -> vec4f {
     let offsets = array<vec2i, 4>(vec2i(1, 0), vec2i(-1, 0), vec2i(0, 1), vec2i(0, -1));
-    var foot = false;
+    var rise = vec4f(0.0);
     for (var k = 0; k < 4; k++) {
-        let r = q + offsets[k];
+        let o = offsets[k];
+        let q = px + o;
+        if any(q < vec2i(0)) || any(q >= vec2i(frame.size_px)) {
+            continue;
+        }
+        let dq = textureLoad(depth_vs_tex, q, 0).r;
+        if dq <= 0.0 {
+            continue;
+        }
+        let pq = position_vs_from_px(frame, vec2f(q) + 0.5, dq);
+        let off = pq - p;
+        if dot(off, n) > STEP_SINE * length(off) {
+            rise += vec4f(vec2f(o), 0.0, 0.0);
+            continue;
+        }
+        let r = q + o;
         if any(r < vec2i(0)) || any(r >= vec2i(frame.size_px)) {
             continue;
         }
@@ -46,10 +65,22 @@ fn at_step_foot(q: vec2i, pq: vec3f, nq: vec3f) -> bool {
         if dr <= 0.0 {
             continue;
         }
-        let off = position_vs_from_px(frame, vec2f(r) + 0.5, dr) - pq;
-        foot = foot || dot(off, nq) > STEP_SINE * length(off);
+        let beyond = position_vs_from_px(frame, vec2f(r) + 0.5, dr) - pq;
+        if dot(beyond, n) > STEP_SINE * length(beyond) {
+            rise += vec4f(0.0, 0.0, vec2f(o));
+        }
     }
-    return foot;
+    return rise;
+}
+
+// Whether neighbour `o` lies across a step's foot from the pixel whose steps rise as `rise`
+// (step_rise): one at the foot and the other not. From a pixel at a foot, that is a neighbour on
+// the far side from the step; from a pixel beside a foot, one on the foot's side.
+fn across_step_foot(o: vec2f, rise: vec4f) -> bool {
+    if any(rise.xy != vec2f(0.0)) {
+        return dot(o, rise.xy) < 0.0;
+    }
+    return dot(o, rise.zw) > 0.0;
 }
 
 // Every pixel.
@@ -87,7 +118,7 @@ fn denoise_at(at: vec2u) {
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
     // The binomial kernel [1 2 1] ⊗ [1 2 1] / 16, renormalised over the neighbours kept.
-    let foot = at_step_foot(px, p, n);
+    let rise = step_rise(px, p, n);
     var sum = 4.0 * centre;
     var weight = 4.0;
     for (var dy = -1; dy <= 1; dy++) {
@@ -105,7 +136,7 @@ fn denoise_at(at: vec2u) {
             let off = pq - p;
             let plane = saturate(1.0 - abs(dot(off, n)) / (PLANE_TOLERANCE * length(off) + 1e-20));
             let normal = pow(saturate(dot(n, nq)), NORMAL_POWER);
-            let step = select(ACROSS_STEP_WEIGHT, 1.0, at_step_foot(q, pq, nq) == foot);
+            let step = select(1.0, ACROSS_STEP_WEIGHT, across_step_foot(vec2f(f32(dx), f32(dy)), rise));
             let w = f32((2 - abs(dx)) * (2 - abs(dy))) * plane * normal * step;
             sum += w * textureLoad(ao_in, q, 0).r;
             weight += w;

@@ -37,9 +37,12 @@ override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
 // Whether the pass counts its work into `counters` (counters.rs, which numbers the slots, shared
 // as COUNTER_*); a pipeline without it holds none of the counting.
 override COUNTERS: bool = false;
-// This invocation's voxel words read, screen and world, for the counters.
+// This invocation's voxel words read, screen and world, and the near field's G-buffer texels read
+// and directions blocked, for the counters.
 var<private> screen_words: u32;
 var<private> world_words: u32;
+var<private> near_texels: u32;
+var<private> near_blocked: u32;
 // MAX_TRAVERSAL_CELLS (shared with the host, occlusion.rs): most cells one traversal visits.
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
@@ -668,6 +671,9 @@ fn near_field_blocked(o: Origin, dir: vec3f, ng: vec3f) -> bool {
         }
         let c = vec2u(cell);
         let depth = textureLoad(depth_vs_tex, c, 0).r;
+        if COUNTERS {
+            near_texels += 1u;
+        }
         if depth <= 0.0 {
             continue;
         }
@@ -679,6 +685,9 @@ fn near_field_blocked(o: Origin, dir: vec3f, ng: vec3f) -> bool {
         }
         // The neighbour's triangle's plane, where the view ray through s meets it (depth ray·z).
         let nc = normalize(textureLoad(geometric_normal_vs_tex, c, 0).xyz);
+        if COUNTERS {
+            near_texels += 1u;
+        }
         let ray = position_vs_from_px(frame, s, 1.0);
         let rn = dot(ray, nc);
         if rn == 0.0 {
@@ -699,6 +708,9 @@ fn near_field(o: Origin, basis: mat3x3f, ng: vec3f, jitter: vec2f, samples: u32)
         let dir = basis * directions_next(&dirs, i);
         if dot(dir, ng) >= 0.0 && near_field_blocked(o, dir, ng) {
             near_bits[i / 32u] |= 1u << (i % 32u);
+            if COUNTERS {
+                near_blocked += 1u;
+            }
         }
     }
 }
@@ -743,6 +755,8 @@ fn count_point(samples: u32, tally: vec4u) {
     atomicAdd(&counters[COUNTER_WORLD_WORDS], world_words);
     atomicAdd(&counters[COUNTER_CUT_SHORT], tally.z);
     atomicAdd(&counters[COUNTER_HANDED_OFF], tally.w);
+    atomicAdd(&counters[COUNTER_NEAR_FIELD_TEXELS], near_texels);
+    atomicAdd(&counters[COUNTER_NEAR_FIELD_BLOCKED], near_blocked);
     let bucket = min((screen_words + world_words) / COUNTER_BUCKET_WORDS, COUNTER_BUCKETS - 1u);
     atomicAdd(&counters[COUNTER_TOTALS + bucket], 1u);
 }
