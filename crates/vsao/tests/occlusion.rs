@@ -453,7 +453,8 @@ fn low_step_visibility(d: f32, h: f32) -> f32 {
 /// the closed form [`low_step_visibility`] and the reference. The tolerance is 4σ of the band's
 /// mean from its samples (σ ≤ sqrt(v(1 − v)/(N·P))) plus 0.02 for the near field's own model: it
 /// takes the neighbouring pixel's surface to reach that pixel's edge, wherever in the pixel the
-/// step stands (measured: 0.719 against the closed form's 0.693, σ = 0.007).
+/// step stands (measured: 0.719 against the closed form's 0.693, σ = 0.007). The reference's is 4σ
+/// plus 0.01 for what the closed form leaves out: the plate's finite length and R.
 #[test]
 fn a_step_lower_than_a_bin_occludes_the_floor_at_its_foot() {
     let mut r = common::renderer();
