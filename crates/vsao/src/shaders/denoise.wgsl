@@ -43,34 +43,37 @@ fn step_rise(px: vec2i, p: vec3f, n: vec3f) -> vec4f {
     var rise = vec4f(0.0);
     for (var k = 0; k < 4; k++) {
         let o = offsets[k];
-        let q = px + o;
-        if any(q < vec2i(0)) || any(q >= vec2i(frame.size_px)) {
+        let q = surface_point(px + o);
+        if q.w == 0.0 {
             continue;
         }
-        let dq = textureLoad(depth_vs_tex, q, 0).r;
-        if dq <= 0.0 {
-            continue;
-        }
-        let pq = position_vs_from_px(frame, vec2f(q) + 0.5, dq);
-        let off = pq - p;
-        if dot(off, n) > STEP_SINE * length(off) {
+        if rises_above(q.xyz - p, n) {
             rise += vec4f(vec2f(o), 0.0, 0.0);
             continue;
         }
-        let r = q + o;
-        if any(r < vec2i(0)) || any(r >= vec2i(frame.size_px)) {
-            continue;
-        }
-        let dr = textureLoad(depth_vs_tex, r, 0).r;
-        if dr <= 0.0 {
-            continue;
-        }
-        let beyond = position_vs_from_px(frame, vec2f(r) + 0.5, dr) - pq;
-        if dot(beyond, n) > STEP_SINE * length(beyond) {
+        let r = surface_point(px + 2 * o);
+        if r.w != 0.0 && rises_above(r.xyz - q.xyz, n) {
             rise += vec4f(0.0, 0.0, vec2f(o));
         }
     }
     return rise;
+}
+
+// The view-space point of pixel `q`'s surface, w = 1; w = 0 off the image or on background.
+fn surface_point(q: vec2i) -> vec4f {
+    if any(q < vec2i(0)) || any(q >= vec2i(frame.size_px)) {
+        return vec4f(0.0);
+    }
+    let depth = textureLoad(depth_vs_tex, q, 0).r;
+    if depth <= 0.0 {
+        return vec4f(0.0);
+    }
+    return vec4f(position_vs_from_px(frame, vec2f(q) + 0.5, depth), 1.0);
+}
+
+// Whether offset `off` climbs above the plane of normal `n` by more than STEP_SINE.
+fn rises_above(off: vec3f, n: vec3f) -> bool {
+    return dot(off, n) > STEP_SINE * length(off);
 }
 
 // Whether neighbour `o` lies across a step's foot from the pixel whose steps rise as `rise`
