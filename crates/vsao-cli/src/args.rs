@@ -2,9 +2,11 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
-use vsao::settings::{DepthRange, Estimator, Preset, Traversal, Voxelizer};
-use vsao::Method;
+use clap::builder::{PossibleValue, PossibleValuesParser};
+use clap::error::ErrorKind;
+use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
+use vsao::settings::{DepthRange, Kind, Preset, Setting, Voxelizer, SETTINGS};
+use vsao::{Method, Settings};
 
 #[derive(Parser)]
 #[command(name = "vsao", version, about = "Voxel-Space Ambient Occlusion (Penmatsa & Wyman 2012) on the GPU")]
@@ -72,98 +74,107 @@ pub struct SceneArgs {
     pub far: Option<f32>,
 }
 
-/// The AO settings shared by render and bench.
-#[derive(Args, Clone)]
+/// The AO settings shared by render, view and bench: the method, the preset, and a flag for each
+/// setting of [`vsao::settings::SETTINGS`], made from the table.
+#[derive(Clone)]
 pub struct AoArgs {
-    /// Start from a preset: low, medium, high (the default: 512 bins, 12 directions traversed
-    /// exactly, binary visibility, 2 denoise passes), ultra, or paper (the paper's 512 bins,
-    /// 36 × 2 point steps, area estimator, no denoiser).
-    #[arg(long, value_enum, default_value_t = Preset::High)]
-    pub preset: Preset,
-    /// Depth bins per pixel: a multiple of 32 in [32, 1024] (bench: a comma-separated list,
-    /// default 512,384,256,128).
-    #[arg(long, value_delimiter = ',')]
-    pub bins: Vec<u32>,
-    /// Hemisphere directions per pixel.
-    #[arg(long)]
-    pub samples: Option<u32>,
-    /// How a direction is tested: exact (the whole segment to the radius, through every voxel
-    /// column it crosses; the default) or steps (the paper's point stepping: --steps points).
-    #[arg(long, value_enum)]
-    pub traversal: Option<Traversal>,
-    /// Points along each direction with --traversal steps (the exact traversal does not step).
-    #[arg(long)]
-    pub steps: Option<u32>,
-    /// AO radius in world units (default: 8% of the scene's bounding-box diagonal).
-    #[arg(long, allow_hyphen_values = true)]
-    pub radius: Option<f32>,
-    /// How a blocked direction counts: visibility (1, the default) or area (eq. 8's face
-    /// weights, the paper's).
-    #[arg(long, value_enum)]
-    pub estimator: Option<Estimator>,
-    /// Where the bins go: view (the depths the view sees, widened by the radius; the default
-    /// except in --preset paper), scene (the scene's depth range; "fit" is the same) or camera
-    /// (near to far).
-    #[arg(long, value_enum)]
-    pub depth_range: Option<DepthRange>,
-    /// Voxelization variant: parity (the default: one flip per fragment, then a resolve pass) or mask (each fragment flips every bin behind it); the same grid either way
-    #[arg(long, value_enum)]
-    pub voxelizer: Option<Voxelizer>,
-    /// Seed of the per-pixel sample pattern.
-    #[arg(long)]
-    pub seed: Option<u32>,
-    /// Multiresolution levels for method vsao, [1, 8].
-    #[arg(long)]
-    pub levels: Option<u32>,
-    /// Concave curvature (times the radius) above which vsao refines, [0, 1].
-    #[arg(long, allow_hyphen_values = true)]
-    pub curvature_threshold: Option<f32>,
-    /// Relative depth jump above which vsao refines, [0, 1].
-    #[arg(long, allow_hyphen_values = true)]
-    pub depth_threshold: Option<f32>,
-    /// For method vsao: also refine at normal edges and upsample only within a surface (true,
-    /// the default but in --preset paper), or as the paper (false).
-    #[arg(long)]
-    pub surface_aware: Option<bool>,
-    /// Passes of the edge-aware denoiser over the AO of any method, [0, 4]; 0 is off.
-    #[arg(long)]
-    pub denoise: Option<u32>,
-    /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
-    /// fraction of its size on each side, [0, 0.5], so that geometry just off screen still
-    /// occludes. The image keeps its size; AO is computed only for it (and the pixels around it
-    /// that the denoiser reads). `auto` (the default but in --preset paper): the band that holds
-    /// the radius's reach from the nearest geometry, 10% to 35%, narrowed to what the adapter holds.
-    #[arg(long)]
-    pub guard_band: Option<String>,
-    /// For vsao with the exact traversal: continue each direction that leaves the screen's voxels
-    /// (out of the frustum, past the far bin, towards the camera) in a world-space occupancy grid
-    /// of the whole scene, so that occluders out of view occlude (on, the default but in --preset
-    /// paper), or count it open (off).
-    #[arg(long, value_parser = parse_on_off)]
-    pub world_grid: Option<bool>,
-    /// For vsao with the exact traversal: first test each direction against the G-buffer's depths
-    /// over its first pixels on screen, so that surfaces nearer the shaded one than the grid
-    /// resolves (a step lower than a bin, a rim) occlude (on, the default but in --preset paper),
-    /// or leave them to the voxels (off).
-    #[arg(long, value_parser = parse_on_off)]
-    pub near_field: Option<bool>,
-    /// The world grid's voxel edge in scene units, or `auto` (the default): a power of two near
-    /// R/64, within 32 MiB.
-    #[arg(long)]
-    pub world_voxel: Option<String>,
-    /// How thick a surface is taken to be, in scene units along the view axis (> 0). vsao: the
-    /// solid shell voxelized behind each surface of a sheet (an open mesh that bounds no volume: a
-    /// plane, a lidless box). vbao: how far behind each depth sample occludes (default R/4).
-    /// vsao's default: 2 bins, one point step or the surface's depth change to the next pixel,
-    /// whichever is most; closed meshes, and open ones with few holes, are solid whatever this is.
-    #[arg(long)]
-    pub thickness: Option<f32>,
-    /// AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space
-    /// baselines ssao, gtao, vbao (visibility bitmask) and vbao-2layer (the bitmask over a second
-    /// depth layer, the nearest surface --thickness behind the first); same G-buffer and radius;
-    /// no voxels.
-    #[arg(long, value_enum, default_value_t = Method::Vsao)]
     pub method: Method,
+    pub preset: Preset,
+    /// Each setting given, with its values as written (a list only for bench's `--bins`), in the
+    /// table's order.
+    pub given: Vec<(&'static Setting, Vec<String>)>,
+}
+
+impl AoArgs {
+    /// The values given for `name`, if its flag was given.
+    pub fn values(&self, name: &str) -> Option<&[String]> {
+        self.given.iter().find(|(s, _)| s.name == name).map(|(_, v)| &v[..])
+    }
+}
+
+/// A flag's help: the table's line, what it accepts, its default and the methods it applies to.
+fn setting_help(entry: &Setting) -> String {
+    let default = match entry.name {
+        // The radius's default is the scene's: its line says so.
+        "radius" => String::new(),
+        _ => format!("; default {} (--preset high)", entry.get(&Settings::default())),
+    };
+    let expected = entry.expected();
+    let (first, rest) = expected.split_at(1);
+    format!("{}. {}{rest}{default}; for {}", entry.help, first.to_uppercase(), entry.applies.label())
+}
+
+/// A parser for one of `names`, listing them in the help as clap lists an enum's.
+fn choice_parser(names: &'static [&'static str], aliases: &'static [(&'static str, &'static str)]) -> PossibleValuesParser {
+    PossibleValuesParser::new(names.iter().map(|n| {
+        let aliases = aliases.iter().filter(|(_, to)| to == n).map(|(a, _)| *a);
+        PossibleValue::new(*n).aliases(aliases)
+    }))
+}
+
+impl Args for AoArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        let cmd = cmd
+            .arg(
+                Arg::new("method")
+                    .long("method")
+                    .value_name("METHOD")
+                    .default_value("vsao")
+                    .value_parser(choice_parser(Method::NAMES, Method::ALIASES))
+                    .help(
+                        "AO method: vsao (multiresolution, the default), vsao-full (every pixel), or the screen-space \
+                         baselines ssao, gtao, vbao (visibility bitmask) and vbao-2layer (the bitmask over a second depth \
+                         layer, the nearest surface --thickness behind the first); same G-buffer and radius; no voxels",
+                    ),
+            )
+            .arg(
+                Arg::new("preset")
+                    .long("preset")
+                    .value_name("PRESET")
+                    .default_value("high")
+                    .value_parser(choice_parser(Preset::NAMES, Preset::ALIASES))
+                    .help(
+                        "Start from a preset: low, medium, high (the default: 512 bins, 12 directions traversed exactly, \
+                         binary visibility, 2 denoise passes), ultra, or paper (the paper's 512 bins, 36 × 2 point steps, \
+                         area estimator, no denoiser)",
+                    ),
+            );
+        SETTINGS.iter().fold(cmd, |cmd, entry| {
+            let arg = Arg::new(entry.name)
+                .long(entry.flag())
+                .value_name(entry.name.to_uppercase())
+                .help(setting_help(entry))
+                .allow_hyphen_values(true);
+            let arg = match entry.kind {
+                Kind::Choice { names, aliases } => arg.value_parser(choice_parser(names, aliases)),
+                _ => arg.value_parser(move |text: &str| {
+                    entry.parse(text).map(|_| text.to_string()).map_err(|_| format!("expected {}", entry.expected()))
+                }),
+            };
+            // Bench times a list of bin counts.
+            let arg = if entry.name == "bins" { arg.value_delimiter(',') } else { arg };
+            cmd.arg(arg)
+        })
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+impl FromArgMatches for AoArgs {
+    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
+        let choice = |id: &str| m.get_one::<String>(id).cloned().unwrap_or_default();
+        let method = Method::parse(&choice("method")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
+        let preset = Preset::parse(&choice("preset")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
+        let given = SETTINGS.iter().filter_map(|entry| m.get_many::<String>(entry.name).map(|v| (entry, v.cloned().collect()))).collect();
+        Ok(AoArgs { method, preset, given })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
 }
 
 #[derive(Args)]
@@ -241,11 +252,11 @@ pub struct VoxelizeArgs {
     #[arg(long, default_value_t = 512)]
     pub bins: u32,
     /// Where the bins go: view (the default), scene (or fit) or camera.
-    #[arg(long, value_enum)]
-    pub depth_range: Option<DepthRange>,
+    #[arg(long, value_parser = choice_parser(DepthRange::NAMES, DepthRange::ALIASES))]
+    pub depth_range: Option<String>,
     /// Voxelization variant: parity (the default) or mask; the same grid either way.
-    #[arg(long, value_enum)]
-    pub voxelizer: Option<Voxelizer>,
+    #[arg(long, value_parser = choice_parser(Voxelizer::NAMES, Voxelizer::ALIASES))]
+    pub voxelizer: Option<String>,
     /// Raw grid: little-endian u32, word (y·W + x)·(bins/32) + w, bit b of word w = bin 32w + b.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -352,13 +363,4 @@ fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
         return Err(format!("'{s}' has a non-finite component"));
     }
     Ok(v)
-}
-
-/// `on` or `off` (also `true` or `false`).
-fn parse_on_off(s: &str) -> Result<bool, String> {
-    match s {
-        "on" | "true" => Ok(true),
-        "off" | "false" => Ok(false),
-        _ => Err(format!("{s}: expected on or off")),
-    }
 }

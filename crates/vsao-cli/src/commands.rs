@@ -8,10 +8,12 @@ use serde_json::json;
 use vsao::camera::View;
 use vsao::compare::{compare, heatmap, HaloBand};
 use vsao::debug::{debug_images, shade, DebugImage};
+use vsao::error::Param;
 use vsao::image_io::{self, AoImage};
 use vsao::reference::RayScene;
-use vsao::render::FrameStats;
+use vsao::settings::{DepthRange, Voxelizer};
 use vsao::timing::Stage;
+use vsao::FrameStats;
 use vsao::{Error, GpuContext, Method, Renderer, Result, Scene, SceneGeometry, Settings};
 
 use crate::args::{AoArgs, BenchArgs, Cli, Command, CompareArgs, ExportArgs, ReferenceArgs, RenderArgs, SceneArgs, VoxelizeArgs};
@@ -124,73 +126,24 @@ fn load(args: &SceneArgs) -> Result<Loaded> {
     Ok(Loaded { view: View::new(cam, w, h), scene, default_radius })
 }
 
+/// The settings the flags give: the preset's, the radius the scene's unless `--radius` is given,
+/// then each setting's flag, checked as a whole. A value that only a derived default makes bad
+/// is named by where it came from.
 fn settings(args: &AoArgs, default_radius: f32) -> Result<Settings> {
     let mut s = args.preset.settings();
-    s.radius = args.radius.unwrap_or(default_radius);
-    match args.bins[..] {
-        [] => {}
-        [b] => s.bins = b,
-        _ => return Err(Error::Setting("--bins takes one bin count here (bench takes a list)".into())),
-    }
-    if let Some(n) = args.samples {
-        s.samples = n;
-    }
-    if let Some(n) = args.steps {
-        s.steps = n;
-    }
-    if let Some(t) = args.traversal {
-        s.traversal = t;
-    }
-    if let Some(n) = args.denoise {
-        s.denoise = n;
-    }
-    if let Some(g) = &args.guard_band {
-        s.guard_band = match g.as_str() {
-            "auto" => None,
-            g => Some(g.parse().map_err(|_| Error::Setting(format!("--guard-band {g}: expected a fraction in [0, 0.5] or auto")))?),
+    s.radius = default_radius;
+    for (entry, values) in &args.given {
+        let [value] = &values[..] else {
+            return Err(Error::Setting(format!("--{} takes one value here (bench takes a list of bin counts)", entry.flag())));
         };
+        entry.set(&mut s, entry.parse(value)?)?;
     }
-    if let Some(t) = args.thickness {
-        s.thickness = Some(t);
+    match s.validate() {
+        Err(Error::Invalid { param: Param::Radius, message }) if args.values("radius").is_none() => {
+            Err(Error::Scene(format!("the scene's default radius (8% of its diagonal) {message}")))
+        }
+        result => result.map(|()| s),
     }
-    if let Some(w) = args.world_grid {
-        s.world_grid = w;
-    }
-    if let Some(n) = args.near_field {
-        s.near_field = n;
-    }
-    if let Some(v) = &args.world_voxel {
-        s.world_voxel = match v.as_str() {
-            "auto" => None,
-            v => Some(v.parse().map_err(|_| Error::Setting(format!("--world-voxel {v}: expected a size in scene units or auto")))?),
-        };
-    }
-    if let Some(e) = args.estimator {
-        s.estimator = e;
-    }
-    if let Some(d) = args.depth_range {
-        s.depth_range = d;
-    }
-    if let Some(v) = args.voxelizer {
-        s.voxelizer = v;
-    }
-    if let Some(seed) = args.seed {
-        s.seed = seed;
-    }
-    if let Some(l) = args.levels {
-        s.levels = l;
-    }
-    if let Some(t) = args.curvature_threshold {
-        s.curvature_threshold = t;
-    }
-    if let Some(t) = args.depth_threshold {
-        s.depth_threshold = t;
-    }
-    if let Some(a) = args.surface_aware {
-        s.surface_aware = a;
-    }
-    s.validate()?;
-    Ok(s)
 }
 
 /// Checks a command's outputs before any work, with one clear line for the first problem: each
@@ -287,7 +240,7 @@ fn scene_info(spec: &str) -> Result<()> {
     let scene = Scene::load(spec)?;
     let mesh = &scene.mesh;
     let b = mesh.bounds();
-    let draws = vsao::voxelize::VoxelDraws::plan(mesh);
+    let draws = vsao::tools::VoxelDraws::plan(mesh);
     let c = draws.plan.counts;
     println!("scene:      {}", scene.name);
     println!("triangles:  {}", mesh.triangle_count());
@@ -304,7 +257,7 @@ fn scene_info(spec: &str) -> Result<()> {
     println!(
         "parity layers: {}{} (components that may overlap go in different layers, united; nearly closed ones in layers of their own)",
         draws.plan.layers.len(),
-        if draws.plan.capped { format!(", capped at {}", vsao::voxelize::MAX_UNION_LAYERS) } else { String::new() }
+        if draws.plan.capped { format!(", capped at {}", vsao::tools::MAX_UNION_LAYERS) } else { String::new() }
     );
     println!("camera:     {}", if scene.camera.is_some() { "from the file" } else { "none (framed on the bounds)" });
     for w in &scene.warnings {
@@ -367,13 +320,13 @@ fn info() -> Result<()> {
     println!(
         "storage buffers per stage: {} (vsao needs {}: the voxel grid, the column pyramid, the world grid, the work counters and 3 multiresolution buffers; a grid split into slabs takes one more a slab)",
         l.max_storage_buffers_per_shader_stage,
-        vsao::render::REQUIRED_STORAGE_BUFFERS
+        vsao::tools::REQUIRED_STORAGE_BUFFERS
     );
     println!(
         "world grid:          up to {} MiB, {} voxels a side; by default a voxel of the power of two at most R/{} (a scene's grid, its memory and build time: `vsao render --stats`)",
-        vsao::world_grid::MAX_WORLD_GRID_BYTES >> 20,
-        vsao::world_grid::MAX_WORLD_GRID_SIDE,
-        vsao::world_grid::VOXELS_PER_RADIUS
+        vsao::tools::MAX_WORLD_GRID_BYTES >> 20,
+        vsao::tools::MAX_WORLD_GRID_SIDE,
+        vsao::tools::VOXELS_PER_RADIUS
     );
     Ok(())
 }
@@ -527,14 +480,14 @@ fn voxelize(a: VoxelizeArgs) -> Result<()> {
     let defaults = Settings::default();
     let settings = Settings {
         bins: a.bins,
-        depth_range: a.depth_range.unwrap_or(defaults.depth_range),
-        voxelizer: a.voxelizer.unwrap_or(defaults.voxelizer),
+        depth_range: a.depth_range.as_deref().map_or(Ok(defaults.depth_range), DepthRange::parse)?,
+        voxelizer: a.voxelizer.as_deref().map_or(Ok(defaults.voxelizer), Voxelizer::parse)?,
         ..Settings::paper()
     };
     vsao::settings::validate_bins(a.bins)?;
     let mut r = renderer()?;
     let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;
-    let stats = r.voxelize(&geometry, &loaded.view, &settings)?;
+    let stats = r.tools().voxelize(&geometry, &loaded.view, &settings)?;
     let (grid, range) = r.last_frame().read_voxels()?;
     image_io::write_atomic(&a.output, |w| w.write_all(le_bytes(&grid).as_slice()))?;
     if let Some(m) = &a.meta {
@@ -640,12 +593,22 @@ fn bench(a: BenchArgs) -> Result<()> {
     if a.frames == 0 {
         return Err(Error::Setting("--frames must be at least 1".into()));
     }
-    let bins_list = if a.ao.bins.is_empty() { vec![512, 384, 256, 128] } else { a.ao.bins.clone() };
-    for &b in &bins_list {
-        vsao::settings::validate_bins(b)?;
-    }
+    let bins_entry = vsao::settings::setting("bins").expect("in the table");
+    let bins_list = match a.ao.values("bins") {
+        None => vec![512, 384, 256, 128],
+        Some(values) => values
+            .iter()
+            .map(|v| match bins_entry.parse(v)? {
+                vsao::settings::Value::Integer(b) => vsao::settings::validate_bins(b).map(|()| b),
+                _ => unreachable!("bins are integers"),
+            })
+            .collect::<Result<Vec<u32>>>()?,
+    };
     let loaded = load(&a.scene)?;
-    let base = settings(&AoArgs { bins: vec![bins_list[0]], ..a.ao.clone() }, loaded.default_radius)?;
+    let mut first = a.ao.clone();
+    first.given.retain(|(entry, _)| entry.name != "bins");
+    first.given.push((bins_entry, vec![bins_list[0].to_string()]));
+    let base = settings(&first, loaded.default_radius)?;
     let method = a.ao.method;
     let mut r = renderer()?;
     if !r.context().has_timestamps() {
@@ -668,7 +631,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         triangles: loaded.scene.mesh.triangle_count(),
         method,
         base,
-        band: r.guard_band_for(view, &geometry.bounds, &base, method),
+        band: r.guard_band(view, &geometry.bounds, &base, method),
         frames: a.frames,
         runs: Vec::new(),
         gtao: Vec::new(),
@@ -694,16 +657,16 @@ fn bench(a: BenchArgs) -> Result<()> {
         };
         report.runs.push((run, mae));
         if a.counters && matches!(method, Method::Vsao | Method::VsaoFull) {
-            r.set_counters(true)?;
+            r.tools().set_counters(true)?;
             r.render(&frame)?;
-            let mut counters = r.read_counters()?.expect("counters are on");
+            let mut counters = r.tools().read_counters()?.expect("counters are on");
             if s.denoise > 0 {
                 let (tiles, _) = r.last_frame().read_denoise_tiles()?;
                 // vsao-full filters every pixel; vsao the tiles its upsampling flagged.
                 counters.add_denoise_tiles(&if method == Method::Vsao { tiles } else { vec![1; tiles.len()] });
             }
             report.counters.push(counters);
-            r.set_counters(false)?;
+            r.tools().set_counters(false)?;
         }
     }
     // The table goes to standard output, or to stderr when the JSON does (`--json -`).
@@ -732,7 +695,7 @@ struct BenchReport {
     runs: Vec<(vsao::bench::BenchRun, Option<f64>)>,
     gtao: Vec<(vsao::bench::BenchRun, vsao::bench::Spread)>,
     reference: Option<vsao::bench::ReferenceTiming>,
-    world_grid: Option<vsao::world_grid::WorldGridStats>,
+    world_grid: Option<vsao::WorldGridStats>,
     /// With `--counters`, a run's occlusion counters.
     counters: Vec<vsao::counters::OcclusionCounters>,
 }

@@ -34,7 +34,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line, whatever a parser's message holds, naming the flag that sets a setting.
-            eprintln!("vsao: error: {}", e.line(|p| flag(p).to_string()));
+            eprintln!("vsao: error: {}", e.line(flag));
             ExitCode::from(match e {
                 vsao::Error::Setting(_) | vsao::Error::Invalid { .. } => 2,
                 _ => 1,
@@ -43,40 +43,11 @@ fn main() -> ExitCode {
     }
 }
 
-/// The flag that sets a library setting.
-fn flag(param: vsao::error::Param) -> &'static str {
-    use vsao::error::Param;
+/// The flag that sets a library setting or a camera value: `--` and its name with `-` for `_`
+/// (the settings' flags are made so from [`vsao::settings::SETTINGS`]), but the field of view's.
+fn flag(param: vsao::error::Param) -> String {
     match param {
-        Param::Bins => "--bins",
-        Param::Samples => "--samples",
-        Param::Steps => "--steps",
-        Param::Radius => "--radius",
-        Param::Levels => "--levels",
-        Param::GuardBand => "--guard-band",
-        Param::Thickness => "--thickness",
-        Param::Denoise => "--denoise",
-        Param::CurvatureThreshold => "--curvature-threshold",
-        Param::DepthThreshold => "--depth-threshold",
-        Param::CoarseBlend => "the coarse blend (no flag)",
-        Param::Preset => "--preset",
-        Param::Traversal => "--traversal",
-        Param::DepthRange => "--depth-range",
-        Param::Method => "--method",
-        Param::Estimator => "--estimator",
-        Param::Voxelizer => "--voxelizer",
-        Param::WorldGrid => "--world-grid",
-        Param::WorldVoxel => "--world-voxel",
-        Param::Size => "--size",
-        Param::Eye => "--eye",
-        Param::Target => "--target",
-        Param::Up => "--up",
-        Param::Fov => "--fov",
-        Param::Near => "--near",
-        Param::Far => "--far",
-        Param::Spp => "--spp",
-        Param::DebugSlice => "--debug-slice",
-        Param::Frames => "--frames",
-        Param::Wipe => "--wipe",
-        Param::Show => "--show",
+        vsao::error::Param::Fov => "--fov".to_string(),
+        p => format!("--{}", p.name().replace('_', "-")),
     }
 }

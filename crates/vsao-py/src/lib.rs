@@ -21,7 +21,7 @@ use vsao::glam::Vec3;
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
 use vsao::scene::{Bounds, Mesh};
-use vsao::settings::{DepthRange, Estimator, Preset, Traversal, Voxelizer};
+use vsao::settings::{setting, Kind, Preset, Value, SETTINGS};
 use vsao::{Error, GpuContext, Method, SceneGeometry, Settings, View};
 
 /// The largest image side a call accepts before asking the adapter (which may allow less).
@@ -32,28 +32,11 @@ const CACHED_SCENES: usize = 4;
 const DEFAULT_SPP: u32 = 64;
 /// What `render(outputs=…)` can return.
 const OUTPUTS: [&str; 3] = ["ao", "depth", "normals"];
-/// Every keyword `render` takes as a setting, in the order the CLI lists its flags.
-const SETTINGS: [&str; 19] = [
-    "preset",
-    "bins",
-    "samples",
-    "traversal",
-    "steps",
-    "estimator",
-    "depth_range",
-    "voxelizer",
-    "seed",
-    "levels",
-    "curvature_threshold",
-    "depth_threshold",
-    "surface_aware",
-    "denoise",
-    "guard_band",
-    "world_grid",
-    "near_field",
-    "world_voxel",
-    "thickness",
-];
+/// Every keyword `render` takes as a setting: the preset, then the table's settings in its order
+/// ([`vsao::settings::SETTINGS`]) but the radius, which is `render`'s own argument.
+fn setting_keywords() -> Vec<&'static str> {
+    std::iter::once("preset").chain(SETTINGS.iter().map(|e| e.name).filter(|n| *n != "radius")).collect()
+}
 
 /// A setting's keyword here: the library's name for it, but the field of view, which is `fov`.
 fn keyword(param: Param) -> &'static str {
@@ -490,14 +473,6 @@ fn str_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
     v.extract().map_err(|_| value_error(format!("invalid setting: `{key}` expects a string, got {}", type_name(v))))
 }
 
-/// A number, or None / `"auto"` for the library's rule.
-fn auto_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Option<f32>> {
-    if v.is_none() || v.extract::<String>().is_ok_and(|s| s == "auto") {
-        return Ok(None);
-    }
-    float_setting(key, v).map(Some)
-}
-
 fn bool_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
     if let Ok(s) = v.extract::<String>() {
         return match s.as_str() {
@@ -524,28 +499,22 @@ fn settings_of(kwargs: Option<&Bound<'_, PyDict>>, radius: f32) -> PyResult<Sett
     s.radius = radius;
     for (k, v) in kwargs.into_iter().flat_map(|k| k.iter()) {
         let key: String = k.extract()?;
-        match key.as_str() {
-            "preset" => {}
-            "bins" => s.bins = int_setting(&key, &v)?,
-            "samples" => s.samples = int_setting(&key, &v)?,
-            "steps" => s.steps = int_setting(&key, &v)?,
-            "seed" => s.seed = int_setting(&key, &v)?,
-            "levels" => s.levels = int_setting(&key, &v)?,
-            "denoise" => s.denoise = int_setting(&key, &v)?,
-            "curvature_threshold" => s.curvature_threshold = float_setting(&key, &v)?,
-            "depth_threshold" => s.depth_threshold = float_setting(&key, &v)?,
-            "surface_aware" => s.surface_aware = bool_setting(&key, &v)?,
-            "world_grid" => s.world_grid = bool_setting(&key, &v)?,
-            "near_field" => s.near_field = bool_setting(&key, &v)?,
-            "guard_band" => s.guard_band = auto_setting(&key, &v)?,
-            "world_voxel" => s.world_voxel = auto_setting(&key, &v)?,
-            "thickness" => s.thickness = if v.is_none() { None } else { Some(float_setting(&key, &v)?) },
-            "traversal" => s.traversal = Traversal::parse(&str_setting(&key, &v)?).map_err(py_err)?,
-            "estimator" => s.estimator = Estimator::parse(&str_setting(&key, &v)?).map_err(py_err)?,
-            "depth_range" => s.depth_range = DepthRange::parse(&str_setting(&key, &v)?).map_err(py_err)?,
-            "voxelizer" => s.voxelizer = Voxelizer::parse(&str_setting(&key, &v)?).map_err(py_err)?,
-            _ => return Err(value_error(format!("invalid setting: unknown keyword `{key}`; the settings are {}", SETTINGS.join(", ")))),
+        if key == "preset" {
+            continue;
         }
+        let Some(entry) = setting(&key).filter(|e| e.name != "radius") else {
+            let known = setting_keywords().join(", ");
+            return Err(value_error(format!("invalid setting: unknown keyword `{key}`; the settings are {known}")));
+        };
+        let value = match entry.kind {
+            Kind::Integer { .. } => Value::Integer(int_setting(&key, &v)?),
+            // None or "auto": the library's rule.
+            Kind::Number { auto: true, .. } if v.is_none() || v.extract::<String>().is_ok_and(|s| s == "auto") => Value::Auto,
+            Kind::Number { .. } => Value::Number(float_setting(&key, &v)?),
+            Kind::Switch => Value::Switch(bool_setting(&key, &v)?),
+            Kind::Choice { .. } => entry.parse(&str_setting(&key, &v)?).map_err(py_err)?,
+        };
+        entry.set(&mut s, value).map_err(py_err)?;
     }
     s.validate().map_err(py_err)?;
     Ok(s)
@@ -820,8 +789,36 @@ fn _vsao(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METHODS", PyTuple::new(m.py(), Method::ALL.iter().map(|x| x.name()))?)?;
     m.add("PRESETS", PyTuple::new(m.py(), Preset::ALL.iter().map(|x| x.name()))?)?;
     m.add("SCENES", PyTuple::new(m.py(), vsao::scene::BUILTIN_SCENES)?)?;
-    m.add("SETTINGS", PyTuple::new(m.py(), SETTINGS)?)?;
+    m.add("SETTINGS", PyTuple::new(m.py(), setting_keywords())?)?;
+    m.add("SETTING_TABLE", setting_table(m.py())?)?;
     m.add("OUTPUTS", PyTuple::new(m.py(), OUTPUTS)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
+}
+
+/// The settings table as Python reads it: a tuple of dicts, one a setting, with its `name`, `kind`
+/// ("integer", "number", "switch" or "choice"), `choices` (a choice's names), `auto` (whether
+/// None / "auto" is accepted), `expected`, `help` and `applies`.
+fn setting_table(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    let rows = SETTINGS
+        .iter()
+        .map(|e| {
+            let d = PyDict::new(py);
+            d.set_item("name", e.name)?;
+            let (kind, choices, auto): (&str, &[&str], bool) = match e.kind {
+                Kind::Integer { .. } => ("integer", &[], false),
+                Kind::Number { auto, .. } => ("number", &[], auto),
+                Kind::Switch => ("switch", &[], false),
+                Kind::Choice { names, .. } => ("choice", names, false),
+            };
+            d.set_item("kind", kind)?;
+            d.set_item("choices", PyTuple::new(py, choices)?)?;
+            d.set_item("auto", auto)?;
+            d.set_item("expected", e.expected())?;
+            d.set_item("help", e.help)?;
+            d.set_item("applies", e.applies.label())?;
+            Ok(d)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    PyTuple::new(py, rows)
 }

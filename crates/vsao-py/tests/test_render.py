@@ -116,6 +116,7 @@ SETTING_FLAGS = {
     "near_field": ("off", ["--near-field", "off"]),
     "world_voxel": (0.05, ["--world-voxel", "0.05"]),
     "thickness": (0.3, ["--thickness", "0.3"]),
+    "coarse_blend": (0.0, ["--coarse-blend", "0"]),
 }
 
 

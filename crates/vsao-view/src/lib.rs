@@ -30,8 +30,8 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use crate::navigate::Mode;
+pub use crate::panel::{controls as setting_controls, Showing, Technique, Wipe};
 use crate::panel::{Knobs, Rects, ReferenceState};
-pub use crate::panel::{Showing, Technique, Wipe};
 use crate::present::Present;
 pub use crate::present::Shown;
 
@@ -304,7 +304,7 @@ impl App {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vsao_view"),
-            required_features: adapter.features() & vsao::gpu::OPTIONAL_FEATURES,
+            required_features: adapter.features() & vsao::OPTIONAL_FEATURES,
             // The adapter's own limits, as `vsao render` takes them: the largest grids.
             required_limits: adapter.limits(),
             ..Default::default()

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use vsao::debug::DebugImage;
-use vsao::settings::{Estimator, Preset, Traversal, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_LEVELS, MAX_STEPS, MIN_BINS};
+use vsao::settings::{Kind, Preset, Range, Setting, Traversal, Unit, Value, SETTINGS};
 use vsao::{Method, Settings};
 
 use crate::navigate::Mode;
@@ -285,7 +285,7 @@ fn wipe_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &m
 fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &mut Rects) {
     let before = knobs.preset;
     egui::ComboBox::from_label("preset").selected_text(knobs.preset.name()).show_ui(ui, |ui| {
-        for p in Preset::ALL {
+        for &p in Preset::ALL {
             ui.selectable_value(&mut knobs.preset, p, p.name());
         }
     });
@@ -300,60 +300,15 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
         knobs.settings = s;
     }
 
-    let s = &mut knobs.settings;
     let d = status.diagonal.max(1e-6);
-    let r = ui.add(egui::Slider::new(&mut s.radius, 0.005 * d..=0.5 * d).logarithmic(true).text("radius"));
-    rects.push(("radius", rail(ui, &r)));
-    ui.label(egui::RichText::new(format!("{:.1}% of the diagonal", 100.0 * s.radius / d)).small());
-    let r = ui.add(egui::Slider::new(&mut s.bins, MIN_BINS..=MAX_BINS).step_by(32.0).text("bins"));
-    rects.push(("bins", rail(ui, &r)));
-    let r = ui.add(egui::Slider::new(&mut s.samples, 1..=128).logarithmic(true).text("directions"));
-    rects.push(("samples", rail(ui, &r)));
-    let stepping = knobs.sides.iter().any(|t| t.method.uses_voxels() && t.traversal == Traversal::Steps);
-    ui.add_enabled(stepping, egui::Slider::new(&mut s.steps, 1..=MAX_STEPS).text("steps"));
-    let multires = knobs.sides.iter().any(|t| t.method == Method::Vsao);
-    ui.add_enabled(multires, egui::Slider::new(&mut s.levels, 1..=MAX_LEVELS).text("levels"));
-    ui.add_enabled(multires, egui::Slider::new(&mut s.curvature_threshold, 0.0..=1.0).text("curvature threshold"));
-    ui.add_enabled(multires, egui::Slider::new(&mut s.depth_threshold, 0.0..=1.0).text("depth threshold"));
-    ui.add_enabled(multires, egui::Checkbox::new(&mut s.surface_aware, "keep to surfaces (normal edges, bilateral upsampling)"));
-    ui.add(egui::Slider::new(&mut s.denoise, 0..=MAX_DENOISE).text("denoise passes"));
-    let exact = knobs.sides.iter().any(|t| t.method.uses_voxels() && t.traversal == Traversal::Exact);
-    ui.add_enabled(exact, egui::Checkbox::new(&mut s.world_grid, "world grid (occluders out of view)"));
-    ui.add_enabled(exact, egui::Checkbox::new(&mut s.near_field, "near field (occluders nearer than a bin)"));
-    ui.horizontal(|ui| {
-        let mut auto = s.world_voxel.is_none();
-        if ui.add_enabled(exact && s.world_grid, egui::Checkbox::new(&mut auto, "world voxel from the radius")).changed() {
-            s.world_voxel = if auto { None } else { Some(s.radius / vsao::world_grid::VOXELS_PER_RADIUS) };
+    for entry in SETTINGS.iter().filter(|e| !PER_SIDE.contains(&e.name)) {
+        let enabled = knobs.sides.iter().any(|t| entry.applies.to(t.method, t.traversal));
+        if let Some(rect) = setting_control(ui, entry, &mut knobs.settings, d, enabled) {
+            rects.push((entry.name, rect));
         }
-    });
-    if let Some(v) = &mut s.world_voxel {
-        let lo = s.radius * vsao::world_grid::MIN_VOXEL_FRACTION_OF_RADIUS;
-        ui.add_enabled(exact && s.world_grid, egui::Slider::new(v, lo..=0.05 * d).logarithmic(true).text("world voxel"));
     }
-    ui.horizontal(|ui| {
-        let mut auto = s.guard_band.is_none();
-        if ui.checkbox(&mut auto, "guard band by the rule").changed() {
-            s.guard_band = if auto { None } else { Some(vsao::settings::AUTO_GUARD_BAND_MIN) };
-        }
-    });
-    if let Some(g) = &mut s.guard_band {
-        ui.add(egui::Slider::new(g, 0.0..=MAX_GUARD_BAND).text("guard band"));
-    }
-    ui.horizontal(|ui| {
-        let mut auto = s.thickness.is_none();
-        if ui.checkbox(&mut auto, "default thickness").changed() {
-            s.thickness = if auto { None } else { Some(0.02 * d) };
-        }
-    });
-    if let Some(t) = &mut s.thickness {
-        ui.add(egui::Slider::new(t, 0.0005 * d..=0.2 * d).logarithmic(true).text("thickness"));
-    }
-    ui.horizontal(|ui| {
-        ui.label("estimator");
-        ui.selectable_value(&mut s.estimator, Estimator::Visibility, "visibility");
-        ui.selectable_value(&mut s.estimator, Estimator::Area, "area");
-    });
-    ui.add(egui::DragValue::new(&mut s.seed).prefix("seed "));
+    let s = &knobs.settings;
+    ui.label(egui::RichText::new(format!("radius {:.1}% of the diagonal", 100.0 * s.radius / d)).small());
     ui.horizontal(|ui| {
         ui.label("size");
         ui.add(egui::DragValue::new(&mut knobs.size.0).range(16..=4096));
@@ -431,6 +386,84 @@ fn technique_menu(ui: &mut egui::Ui, label: &str, technique: &mut Technique, rec
 
 /// A slider's rail: the part a click sets the value on (left, `slider_width` wide), not its
 /// number box and label.
+/// Settings that each side of the image sets for itself (its technique menu), not the panel's
+/// list.
+pub const PER_SIDE: [&str; 1] = ["traversal"];
+
+/// Every setting the viewer lets a user change: the panel's controls, made from
+/// [`vsao::settings::SETTINGS`], and the technique menus' [`PER_SIDE`] ones.
+pub fn controls() -> Vec<&'static str> {
+    SETTINGS.iter().map(|e| e.name).collect()
+}
+
+/// Integer settings wider than this get a number field, not a slider (the seed).
+const SLIDER_SPAN: u32 = 4096;
+
+/// Scene lengths' sliders span these fractions of the scene's diagonal.
+const LENGTH_SPAN: (f32, f32) = (1e-4, 0.5);
+
+/// The control of one setting, by its kind: a slider (logarithmic over a wide range, and over a
+/// length, scaled by the scene's diagonal `d`), a number field, a checkbox or a menu, with an
+/// `auto` checkbox beside a number that takes one. Returns the slider's rail, for scripts that
+/// drag it.
+fn setting_control(ui: &mut egui::Ui, entry: &Setting, s: &mut Settings, d: f32, enabled: bool) -> Option<egui::Rect> {
+    let label = entry.name.replace('_', " ");
+    let mut value = entry.get(s);
+    let mut rail_rect = None;
+    ui.add_enabled_ui(enabled, |ui| match (entry.kind, &mut value) {
+        (Kind::Integer { min, max, multiple_of }, Value::Integer(n)) if max - min <= SLIDER_SPAN => {
+            let slider = egui::Slider::new(n, min..=max).step_by(f64::from(multiple_of)).logarithmic(max >= 64 * min.max(1)).text(label);
+            let r = ui.add(slider).on_hover_text(entry.help);
+            rail_rect = Some(rail(ui, &r));
+        }
+        (Kind::Integer { min, max, .. }, Value::Integer(n)) => {
+            ui.add(egui::DragValue::new(n).range(min..=max).prefix(format!("{label} "))).on_hover_text(entry.help);
+        }
+        (Kind::Number { range, unit, auto }, _) => {
+            let (lo, hi) = match (range, unit) {
+                (Range::Closed(lo, hi), _) => (lo, hi),
+                (Range::Positive, Unit::Scene) => (LENGTH_SPAN.0 * d, LENGTH_SPAN.1 * d),
+                (Range::Positive, Unit::None) => (1e-3, 1e3),
+            };
+            if auto {
+                let mut is_auto = value == Value::Auto;
+                if ui.checkbox(&mut is_auto, format!("{label}: auto")).on_hover_text(entry.help).changed() {
+                    // A value to start from: a fifth into a closed range, a 64th of the radius for a length.
+                    value = if is_auto {
+                        Value::Auto
+                    } else if unit == Unit::Scene {
+                        Value::Number((s.radius / 64.0).clamp(lo, hi))
+                    } else {
+                        Value::Number(lo + 0.2 * (hi - lo))
+                    };
+                }
+            }
+            if let Value::Number(x) = &mut value {
+                let slider = egui::Slider::new(x, lo..=hi).logarithmic(unit == Unit::Scene).text(label);
+                let r = ui.add(slider).on_hover_text(entry.help);
+                rail_rect = Some(rail(ui, &r));
+            }
+        }
+        (Kind::Switch, Value::Switch(on)) => {
+            ui.checkbox(on, label).on_hover_text(entry.help);
+        }
+        (Kind::Choice { names, .. }, Value::Choice(chosen)) => {
+            ui.horizontal(|ui| {
+                ui.label(label).on_hover_text(entry.help);
+                for name in names {
+                    ui.selectable_value(chosen, *name, *name);
+                }
+            });
+        }
+        _ => {}
+    });
+    // The controls keep to the kind, so the value is always one the setting takes.
+    if value != entry.get(s) {
+        entry.set(s, value).expect("a control sets a value of its setting's kind");
+    }
+    rail_rect
+}
+
 fn rail(ui: &egui::Ui, response: &egui::Response) -> egui::Rect {
     egui::Rect::from_min_size(response.rect.min, egui::vec2(ui.spacing().slider_width, response.rect.height()))
 }

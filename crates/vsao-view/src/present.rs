@@ -23,7 +23,7 @@ pub struct DisplayParams {
     pub shown: Shown,
     /// Columns left of `split` show side 0, the rest side 1 (`split` ≥ width: side 0 only).
     pub split: u32,
-    /// Where the image starts in the guard-banded G-buffer ([`vsao::readback::LastFrame::output_origin`]).
+    /// Where the image starts in the guard-banded G-buffer ([`vsao::LastFrame::output_origin`]).
     pub origin: (u32, u32),
     /// The bin range, for the depth view.
     pub near: f32,
@@ -256,7 +256,7 @@ impl Present {
     }
 
     /// Records drawing the means into the shown image. `normals` and `depth` are vsao's G-buffer
-    /// textures ([`vsao::readback::LastFrame::gbuffer_textures`]).
+    /// textures ([`vsao::LastFrame::gbuffer_textures`]).
     pub fn display(
         &self,
         device: &wgpu::Device,

@@ -11,9 +11,10 @@ use crate::error::{Error, Param, Result};
 use crate::image_io::AoImage;
 #[cfg(feature = "reference")]
 use crate::reference::RayScene;
-use crate::render::{FrameInput, Method, Renderer};
+use crate::render::{FrameInput, Renderer};
 #[cfg(feature = "reference")]
 use crate::scene::Mesh;
+use crate::settings::Method;
 use crate::settings::Settings;
 use crate::timing::{Stage, StageTimings};
 
@@ -160,7 +161,7 @@ pub fn time_frames(r: &mut Renderer, frame: &FrameInput, n: Frames) -> Result<Be
 /// than a frame with the world grid). Returns both runs and the median of the frame pairs'
 /// wall-clock ratios, method over baseline.
 pub fn time_against(r: &mut Renderer, frame: &FrameInput, baseline: Method, n: Frames) -> Result<(BenchRun, BenchRun, Spread)> {
-    let band = r.guard_band_for(frame.view, &frame.geometry.bounds, frame.settings, frame.method);
+    let band = r.guard_band(frame.view, &frame.geometry.bounds, frame.settings, frame.method);
     let settings = crate::Settings { guard_band: Some(band), ..*frame.settings };
     let base = FrameInput { method: baseline, settings: &settings, ..*frame };
     let pairs = serialized(r, n.frames, |r| {

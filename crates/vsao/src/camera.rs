@@ -55,9 +55,13 @@ impl Camera {
     /// Rejects what has no view: eye at the target, zero or parallel up, a fov outside (0, 180),
     /// and near/far out of order.
     pub fn validate(&self) -> Result<()> {
-        let finite = self.eye.is_finite() && self.target.is_finite() && self.up.is_finite();
-        if !finite || !self.fov_y_deg.is_finite() || !self.near.is_finite() || !self.far.is_finite() {
-            return Err(Error::Setting("camera values must be finite numbers".into()));
+        let vectors = [(Param::Eye, self.eye), (Param::Target, self.target), (Param::Up, self.up)];
+        if let Some((param, v)) = vectors.into_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::invalid(param, format!("{},{},{} must be finite", v.x, v.y, v.z)));
+        }
+        let numbers = [(Param::Fov, self.fov_y_deg), (Param::Near, self.near), (Param::Far, self.far)];
+        if let Some((param, x)) = numbers.into_iter().find(|(_, x)| !x.is_finite()) {
+            return Err(Error::invalid(param, format!("{x} must be a finite number")));
         }
         let forward = self.target - self.eye;
         if forward.length_squared() <= f32::EPSILON * self.eye.length_squared().max(1.0) {
@@ -75,8 +79,11 @@ impl Camera {
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
             return Err(Error::invalid(Param::Fov, format!("{} is outside (0, 180) degrees", self.fov_y_deg)));
         }
-        if !(self.near > 0.0 && self.far > self.near) {
-            return Err(Error::Setting(format!("near {} and far {} must satisfy 0 < near < far", self.near, self.far)));
+        if self.near <= 0.0 {
+            return Err(Error::invalid(Param::Near, format!("{} must be > 0", self.near)));
+        }
+        if self.far <= self.near {
+            return Err(Error::invalid(Param::Far, format!("{} must be greater than near {}", self.far, self.near)));
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 //! milliseconds (docs/performance.md, "Work counters").
 //!
 //! Off by default: the occlusion pipelines are specialised on the pipeline constant `COUNTERS`,
-//! so a frame without counters runs none of their code ([`crate::Renderer::set_counters`]). With
+//! so a frame without counters runs none of their code ([`crate::render::Tools::set_counters`]). With
 //! them, each AO sample point (a pixel for `vsao-full`, a computed texel's representative pixel
 //! for `vsao`) adds, with atomics, to the totals below and to a histogram of the voxel words it
 //! read. Counted for the exact traversal; the paper's point stepping is not counted. The

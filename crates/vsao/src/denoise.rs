@@ -31,7 +31,7 @@ pub fn tile_count(width: u32, height: u32) -> u32 {
 /// (a flag nonzero where it runs, and the `count` flagged tiles' indices), which the finest
 /// upsampling writes, and the indirect dispatch `[x, y, z]` of their workgroups, in a buffer of
 /// its own.
-pub struct DenoiseTiles {
+pub(crate) struct DenoiseTiles {
     pub tiles: wgpu::Buffer,
     pub dispatch: wgpu::Buffer,
 }
@@ -54,7 +54,7 @@ impl DenoiseTiles {
     }
 }
 
-pub struct DenoisePass {
+pub(crate) struct DenoisePass {
     pub layout: wgpu::BindGroupLayout,
     /// Filtering every pixel, and only the listed tiles'.
     pipeline: wgpu::ComputePipeline,

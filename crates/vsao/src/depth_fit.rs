@@ -16,7 +16,7 @@ const FIT_BYTES: u64 = 16;
 /// Pixels one thread of the reduction covers along each axis (`DEPTH_FIT_BLOCK` in the shaders).
 pub const BLOCK: u32 = 4;
 
-pub struct DepthFitPass {
+pub(crate) struct DepthFitPass {
     pub layout: wgpu::BindGroupLayout,
     reduce: wgpu::ComputePipeline,
     finish: wgpu::ComputePipeline,

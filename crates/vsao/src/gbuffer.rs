@@ -76,7 +76,7 @@ fn depth_tested(
     })
 }
 
-pub struct GBufferPass {
+pub(crate) struct GBufferPass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     /// One pipeline per (position stride, normal stride) of the draws seen so far.

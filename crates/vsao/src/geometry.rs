@@ -64,10 +64,13 @@ pub struct SceneGeometry {
     pub(crate) instances: wgpu::Buffer,
     /// Where each draw's instances start in `instances`.
     pub(crate) first_instance: Vec<u32>,
-    /// The world grid built over the draws, for the settings that asked for it last
-    /// ([`crate::Renderer::update_world_grid`]).
-    pub(crate) world: std::sync::Mutex<Option<std::sync::Arc<crate::world_grid::WorldGrid>>>,
+    /// Tells this geometry from every other made in the process: the key of the world grid that
+    /// a renderer keeps for it.
+    pub(crate) id: u64,
 }
+
+/// The next [`SceneGeometry::id`].
+static NEXT_GEOMETRY_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 impl Draw {
     /// Whether the world grid's build may read the draw's positions and indices: both have
@@ -217,7 +220,8 @@ impl SceneGeometry {
                 usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
             })
         })?;
-        Ok(SceneGeometry { draws, bounds, voxel, instances, first_instance, world: Default::default() })
+        let id = NEXT_GEOMETRY_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(SceneGeometry { draws, bounds, voxel, instances, first_instance, id })
     }
 
     /// Records `draw`'s instances into `pass`; its pipeline and bind groups are set.

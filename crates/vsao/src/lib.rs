@@ -52,43 +52,51 @@ pub mod camera;
 pub mod compare;
 pub mod counters;
 pub mod debug;
-pub mod denoise;
-pub mod depth_fit;
+mod denoise;
+mod depth_fit;
 pub mod error;
-pub mod frame;
-pub mod gbuffer;
+mod frame;
+mod gbuffer;
 pub mod geometry;
-pub mod gpu;
+mod gpu;
 pub mod image_io;
-pub mod multires;
-pub mod occlusion;
-pub mod pyramid;
+mod multires;
+mod occlusion;
+mod pyramid;
 #[cfg(feature = "reference")]
 pub mod reference;
-pub mod render;
-/// Reading a frame back (the renderer's own part, [`render::readback`]).
-pub use render::readback;
-pub mod sampling;
+mod render;
+mod sampling;
 pub mod scene;
-pub mod screen_space;
+mod screen_space;
 pub mod settings;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod timing;
 mod voxel_plan;
-pub mod voxelize;
-pub mod world_grid;
+mod voxelize;
+mod world_grid;
 
 pub use camera::{Camera, View};
 pub use error::{Error, Result};
+pub use frame::BinRange;
 pub use geometry::SceneGeometry;
 pub use glam;
-pub use gpu::GpuContext;
-pub use render::{AoOutput, CallerGBuffer, FrameInput, FrameStats, Method, Renderer, ViewTargets};
+pub use gpu::{GpuContext, OPTIONAL_FEATURES};
+pub use render::{AoOutput, CallerGBuffer, FrameInput, FrameStats, LastFrame, Renderer, ViewTargets, VoxelStats};
 pub use scene::{Mesh, Scene};
-pub use settings::Settings;
+pub use settings::{Method, Preset, Settings};
 /// The wgpu vsao is built on, for callers that bring their own device (`GpuContext::from_device`).
 pub use wgpu;
+pub use world_grid::WorldGridStats;
+
+/// What tools (the CLI, the viewer, the benchmarks) use beside the engine's API: the renderer's
+/// tool side, and the limits they report or check against.
+pub mod tools {
+    pub use crate::render::{Tools, MAX_FOV_DEG, REQUIRED_STORAGE_BUFFERS};
+    pub use crate::voxelize::{VoxelDraws, MAX_UNION_LAYERS};
+    pub use crate::world_grid::{MAX_WORLD_GRID_BYTES, MAX_WORLD_GRID_SIDE, MIN_VOXEL_FRACTION_OF_RADIUS, VOXELS_PER_RADIUS};
+}
 
 /// A `#[repr(C)]` struct that shaders declare, described on the Rust side ([`shared_struct!`]):
 /// its WGSL name and its fields in order, each with its WGSL type and its offset and size in the

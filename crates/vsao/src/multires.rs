@@ -146,7 +146,7 @@ pub(crate) fn level_layout(ctx: &GpuContext, dispatch_args: bool) -> wgpu::BindG
 }
 
 /// The multiresolution buffer of one image size and level count, with a bind group per level.
-pub struct MultiresTargets {
+pub(crate) struct MultiresTargets {
     pub layout: MultiresLayout,
     pub buffer: wgpu::Buffer,
     /// Per level, the number of marked texels.
@@ -237,12 +237,6 @@ impl MultiresTargets {
         }
     }
 
-    /// The number of marked texels per level, of the last frame.
-    pub fn read_counts(&self, ctx: &GpuContext) -> crate::Result<Vec<u32>> {
-        let bytes = ctx.read_buffer(&self.counts)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)[..self.layout.levels() as usize].to_vec())
-    }
-
     /// Reads every texel back: `[curvature, discontinuity, ao, flags]`.
     pub fn read(&self, ctx: &GpuContext) -> crate::Result<Vec<[f32; 4]>> {
         let bytes = ctx.read_buffer(&self.buffer)?;
@@ -261,7 +255,7 @@ struct Kernel<'a> {
 }
 
 /// The curvature, refine, upsample and gather passes.
-pub struct MultiresPass {
+pub(crate) struct MultiresPass {
     pub level_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,

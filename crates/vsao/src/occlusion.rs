@@ -5,7 +5,9 @@
 //! Reads the G-buffer and the voxel slabs; writes visibility in [0, 1] (`R32Float`, 1 on
 //! background).
 
-use crate::gpu::{compute_pipeline_with_constants, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
+#[cfg(any(test, feature = "testing"))]
+use crate::gpu::storage_buffer_entry;
+use crate::gpu::{compute_pipeline_with_constants, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::settings::{Estimator, Traversal};
 use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess, SlabExtras};
@@ -34,17 +36,19 @@ pub fn inputs_layout(ctx: &GpuContext) -> wgpu::BindGroupLayout {
     })
 }
 
-pub struct OcclusionPass {
+pub(crate) struct OcclusionPass {
     pub slab_layout: wgpu::BindGroupLayout,
     pub level_layout: wgpu::BindGroupLayout,
     pub inputs_layout: wgpu::BindGroupLayout,
     module: wgpu::ShaderModule,
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     frame_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     level_pipeline_layout: wgpu::PipelineLayout,
     /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
     variants: [std::sync::OnceLock<VariantPipelines>; 16],
     /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
 }
 
@@ -100,6 +104,7 @@ impl Variant {
 struct VariantPipelines {
     full: wgpu::ComputePipeline,
     level: wgpu::ComputePipeline,
+    #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     trace: std::sync::OnceLock<wgpu::ComputePipeline>,
 }
 
@@ -108,14 +113,17 @@ struct VariantPipelines {
 /// [`crate::world_grid::WorldGridLayout::index`]); neither: the direction is open. And how many
 /// cells and world voxels it visited.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg(any(test, feature = "testing"))]
 pub struct TraceResult {
     pub hit: Option<(u32, u32, u32)>,
     pub world_hit: Option<u32>,
     pub cells: u32,
 }
 
+#[cfg(any(test, feature = "testing"))]
 impl TraceResult {
     /// Whether the direction is blocked, by the screen's voxels or the world grid's.
+    #[cfg(any(test, feature = "testing"))]
     pub fn blocked(&self) -> bool {
         self.hit.is_some() || self.world_hit.is_some()
     }
@@ -123,6 +131,7 @@ impl TraceResult {
 
 /// One query of [`OcclusionPass::trace`]: a shaded point, its normal and a direction, view space.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg(any(test, feature = "testing"))]
 pub struct TraceQuery {
     pub p: glam::Vec3,
     pub n: glam::Vec3,
@@ -218,6 +227,7 @@ impl OcclusionPass {
     /// Traverses each query's segment with the frame's settings and returns, per query, the voxel
     /// it stopped at and the cells it visited: the occlusion pass's per-direction decision, read
     /// back for checks against the CPU model.
+    #[cfg(any(test, feature = "testing"))]
     pub fn trace(
         &self,
         ctx: &GpuContext,

@@ -100,7 +100,7 @@ pub struct PyramidTargets {
 }
 
 /// The pass that builds the pyramid from the voxel grid.
-pub struct PyramidPass {
+pub(crate) struct PyramidPass {
     pub level_layout: wgpu::BindGroupLayout,
     reduce_grid: wgpu::ComputePipeline,
     reduce_pyramid: wgpu::ComputePipeline,
@@ -202,6 +202,7 @@ impl PyramidPass {
 
 /// The CPU model of the pyramid: level `l` (1-based) of a raw grid (`vsao voxelize`'s layout:
 /// word `(y·W + x)·(bins/32) + w`), in the pyramid buffer's layout.
+#[cfg(any(test, feature = "testing"))]
 pub fn reduce_cpu(raw: &[u32], width: u32, height: u32, bins: u32) -> Vec<u32> {
     let layout = PyramidLayout::new(width, height, bins);
     let words = layout.words_per_column as usize;

@@ -35,6 +35,7 @@ pub fn pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
 /// The GPU passes' per-pixel rotation and shift of the sample set (`pixel_jitter` in
 /// shaders/common.wgsl): the pixel's index along a Hilbert curve over [`HILBERT_WIDTH`]² tiles
 /// (XeGTAO's HilbertIndex), stepped along the [`R2`] sequence, [`SEED_STRIDE`] points a seed.
+#[cfg(any(test, feature = "testing"))]
 pub fn gpu_pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
     let (mut x, mut y) = (x % HILBERT_WIDTH, y % HILBERT_WIDTH);
     let mut index = 0u32;
@@ -68,7 +69,8 @@ pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
 /// `cosine_direction(i, n, jitter)` for i = 0..n as the occlusion pass computes them: the
 /// azimuth's cosine and sine carried from one direction to the next by a rotation of 2π·GOLDEN
 /// instead of evaluated anew (occlusion.wgsl, `directions_next`).
-pub fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
+#[cfg(test)]
+fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
     let phi = std::f32::consts::TAU * jitter.y;
     let mut a = Vec2::new(phi.cos(), phi.sin());
     (0..n)

@@ -31,7 +31,7 @@ use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 /// vbao-2layer's second layer starts as far behind the first.
 pub const VBAO_DEFAULT_THICKNESS: f32 = 0.25;
 
-pub struct ScreenSpacePass {
+pub(crate) struct ScreenSpacePass {
     layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
     ssao: wgpu::ComputePipeline,

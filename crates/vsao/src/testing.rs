@@ -1,6 +1,36 @@
 //! Knobs that let small tests run the paths only large frames take, and direct access to the
 //! traversal (feature `testing`). None changes an image.
 
+/// The CPU models, layouts and constants that the tests check each GPU stage against, by the
+/// stage's module.
+pub mod denoise {
+    pub use crate::denoise::TILE;
+}
+pub mod frame {
+    pub use crate::frame::ACTIVE_MARGIN;
+}
+pub mod gbuffer {
+    pub use crate::gbuffer::GBuffer;
+}
+pub mod multires {
+    pub use crate::multires::{level_samples, MultiresLayout, COVERED, MARKED, VALID};
+}
+pub mod occlusion {
+    pub use crate::occlusion::{TraceQuery, MAX_TRAVERSAL_CELLS};
+}
+pub mod pyramid {
+    pub use crate::pyramid::{reduce_cpu, PyramidLayout};
+}
+pub mod sampling {
+    pub use crate::sampling::{cosine_direction, gpu_pixel_jitter, tangent_frame};
+}
+pub mod voxelize {
+    pub use crate::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, VoxelLayout, MAX_SLABS, SINGLE_BINDING_BYTES};
+}
+pub mod world_grid {
+    pub use crate::world_grid::{block_bits, voxelize_cpu, WorldGridLayout};
+}
+
 use crate::error::{Error, Result};
 use crate::occlusion::{TraceQuery, TraceResult};
 use crate::render::Renderer;
@@ -69,7 +99,8 @@ pub fn read_world_grid(
     settings: &crate::Settings,
 ) -> Result<(crate::world_grid::WorldGridLayout, Vec<u32>)> {
     r.update_world_grid(geometry, settings)?;
-    let grid = geometry.world.lock().unwrap_or_else(|e| e.into_inner()).clone().ok_or(Error::NoFrame)?;
+    let shared = &mut r.shared;
+    let grid = shared.world_grids.get(&shared.ctx, &shared.pipelines, geometry, settings)?;
     let bytes = r.shared.ctx.read_buffer(&grid.buffer)?;
     let words: &[u32] = bytemuck::cast_slice(&bytes);
     Ok((grid.layout, words[..(grid.layout.words() + grid.layout.block_words()) as usize].to_vec()))

@@ -36,7 +36,9 @@ use glam::{Mat4, Vec3};
 use crate::error::{Error, Param, Result};
 use crate::geometry::SceneGeometry;
 use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
-use crate::scene::{Bounds, Mesh};
+use crate::scene::Bounds;
+#[cfg(any(test, feature = "testing"))]
+use crate::scene::Mesh;
 
 /// Default voxel size: at most the radius over this (see the module's docs). Measured in
 /// docs/world-grid.md ("Voxel size").
@@ -181,6 +183,7 @@ impl WorldGridLayout {
 /// boxes it touches. The test is the closed-box test for the box moved by an infinitesimal
 /// (ε, ε², ε³) towards the origin (a symbolic perturbation): its ties, where a value is exactly
 /// zero, are decided by the sign of the first non-zero coefficient of the perturbation.
+#[cfg(any(test, feature = "testing"))]
 pub fn triangle_touches_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
     let s = SUBVOXELS;
     let lo = b.map(|c| c * s);
@@ -223,16 +226,19 @@ pub fn triangle_touches_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
     true
 }
 
+#[cfg(any(test, feature = "testing"))]
 fn sub(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+#[cfg(any(test, feature = "testing"))]
 fn cross(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// The voxels a snapped triangle's box may touch, `[lo, hi]` inclusive, within the grid: the
 /// (half-open) voxels that hold its bounding box's corners, and those between.
+#[cfg(any(test, feature = "testing"))]
 fn voxel_bounds(v: &[[i32; 3]; 3], dims: [u32; 3]) -> ([i32; 3], [i32; 3]) {
     let lo = [0, 1, 2].map(|i| v[0][i].min(v[1][i]).min(v[2][i]) / SUBVOXELS);
     let hi = [0, 1, 2].map(|i| (v[0][i].max(v[1][i]).max(v[2][i]) / SUBVOXELS).min(dims[i] as i32 - 1));
@@ -241,6 +247,7 @@ fn voxel_bounds(v: &[[i32; 3]; 3], dims: [u32; 3]) -> ([i32; 3], [i32; 3]) {
 
 /// CPU model of the build: every triangle of `mesh` under each transform of `instances`, snapped
 /// as the shader snaps it, every voxel of its bounding box tested. The grid's words.
+#[cfg(any(test, feature = "testing"))]
 pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -> Vec<u32> {
     let mut words = vec![0u32; layout.words() as usize];
     for m in instances {
@@ -268,6 +275,7 @@ pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -
 
 /// The blocks' bits of a grid's voxel words (`words`, the voxels' part): a block is set when any of
 /// its voxels is.
+#[cfg(any(test, feature = "testing"))]
 pub fn block_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
     let b = layout.block_dims();
     let mut out = vec![0u32; layout.block_words() as usize];
@@ -285,6 +293,7 @@ pub fn block_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
 }
 
 /// `m · (p, 1)` as the shader computes it (columns times components, summed in order).
+#[cfg(any(test, feature = "testing"))]
 fn world_position(m: &Mat4, p: Vec3) -> Vec3 {
     (m.x_axis * p.x + m.y_axis * p.y + m.z_axis * p.z + m.w_axis).truncate()
 }
@@ -336,7 +345,7 @@ pub struct WorldGridStats {
 }
 
 /// The build's pipelines: the count pass and the build.
-pub struct WorldGridPass {
+pub(crate) struct WorldGridPass {
     count_layout: wgpu::BindGroupLayout,
     build_layout: wgpu::BindGroupLayout,
     count: wgpu::ComputePipeline,

@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use vsao::scene::{builtin, shapes};
-use vsao::screen_space::GtaoConstants;
+use vsao::settings::GtaoConstants;
 use vsao::{Camera, Method, Settings, View};
 
 use common::render_ao as render;
@@ -152,7 +152,7 @@ fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u
             let n = normals[i].normalize();
             let view_vec = (-p).normalize();
             let pixel_size = 2.0 * tan.x / w as f32 * d;
-            let noise = vsao::sampling::gpu_pixel_jitter(x, y, seed);
+            let noise = vsao::testing::sampling::gpu_pixel_jitter(x, y, seed);
             let radius_px = effect_radius / pixel_size;
             if radius_px < PIXEL_TOO_CLOSE {
                 continue;
@@ -234,7 +234,7 @@ fn vbao_follows_the_half_space_closed_form() {
     // sector integral must reach the closed form (measured within 0.006); with the defaults (4 × 4)
     // its sparse samples miss part of the wall.
     let mut r = common::renderer();
-    let vbao = vsao::screen_space::VbaoConstants { slices: 32, steps: 32 };
+    let vbao = vsao::settings::VbaoConstants { slices: 32, steps: 32 };
     let s = Settings { radius: 2.0, thickness: Some(100.0), vbao, ..Settings::paper() };
     // Two layers: the wall's back is nearer than the gap (the thickness) behind its front, so
     // there is no second layer in front of the floor, and the same closed form holds.
@@ -245,7 +245,7 @@ fn vbao_follows_the_half_space_closed_form() {
             assert!((mean - expected).abs() < 0.02, "d = {d}: {} {mean:.4}, closed form {expected:.4}", method.name());
         }
     }
-    assert!(Settings { vbao: vsao::screen_space::VbaoConstants { slices: 0, steps: 4 }, ..s }.validate().is_err());
+    assert!(Settings { vbao: vsao::settings::VbaoConstants { slices: 0, steps: 4 }, ..s }.validate().is_err());
 }
 
 /// Wall pixels (view depth 8) beside the thin pillar, within R of it sideways.
@@ -300,7 +300,7 @@ fn thin_pillar_near_a_wall_darkens_ssao_beyond_the_reference() {
     // VBAO with the pillar's true thickness (0.25) and many samples sees what is behind it, as VSAO
     // does: within 0.03 of the reference, against SSAO's darkening (measured +0.023: a sector is
     // marked only when the pillar covers its centre, so the thin pillar's edges count open).
-    let sv = Settings { thickness: Some(0.25), vbao: vsao::screen_space::VbaoConstants { slices: 16, steps: 16 }, ..s };
+    let sv = Settings { thickness: Some(0.25), vbao: vsao::settings::VbaoConstants { slices: 16, steps: 16 }, ..s };
     let ao = render(&mut r, &mesh, &view, &sv, Method::Vbao);
     let band = wall_beside_pillar(&view, &r.last_frame().read_depth().unwrap());
     let b = band.iter().map(|&i| ao.value[i] - reference.value[i]).sum::<f32>() / band.len() as f32;
@@ -331,7 +331,7 @@ fn a_hidden_occluder_is_seen_by_the_second_layer() {
     let cam = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.5, far: 20.0 };
     let (w, h) = (160u32, 160u32);
     let view = View::new(cam, w, h);
-    let vbao = vsao::screen_space::VbaoConstants { slices: 16, steps: 16 };
+    let vbao = vsao::settings::VbaoConstants { slices: 16, steps: 16 };
     let s = Settings { radius: 1.0, samples: 64, denoise: 0, guard_band: Some(0.0), vbao, ..Settings::default() };
     let rs = vsao::reference::RayScene::new(&mesh).unwrap();
     let reference = rs.render(&view, 256, s.radius, 1, &|_| {}).unwrap().ao;

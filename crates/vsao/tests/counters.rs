@@ -17,15 +17,15 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         let frame = vsao::FrameInput::new(&geometry, &view, &s, method);
         r.render(&frame).unwrap();
         let plain = r.last_frame().read_ao().unwrap();
-        assert_eq!(r.read_counters().unwrap(), None, "off by default");
-        r.set_counters(true).unwrap();
+        assert_eq!(r.tools().read_counters().unwrap(), None, "off by default");
+        r.tools().set_counters(true).unwrap();
         let mut runs = Vec::new();
         for _ in 0..2 {
             r.render(&frame).unwrap();
             assert_eq!(r.last_frame().read_ao().unwrap(), plain, "{}: counting changes no pixel", method.name());
-            runs.push(r.read_counters().unwrap().expect("counters are on"));
+            runs.push(r.tools().read_counters().unwrap().expect("counters are on"));
         }
-        r.set_counters(false).unwrap();
+        r.tools().set_counters(false).unwrap();
         let c = &runs[0];
         assert_eq!(runs[0], runs[1], "{}: the same counts for the same frame", method.name());
         eprintln!(
@@ -74,7 +74,7 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert!(c.resolve_words_read >= pixels + covered && c.resolve_words_written >= pixels + covered, "{c:?}");
         // The pyramid: every column's mask, and its nonzero words (closed solids by parity: the
         // occupied-word masks name exactly those), each from four.
-        let layout = vsao::pyramid::PyramidLayout::new(view.width, view.height, s.bins);
+        let layout = vsao::testing::pyramid::PyramidLayout::new(view.width, view.height, s.bins);
         let columns: u64 = layout.sizes.iter().map(|&(w, h)| w as u64 * h as u64).sum();
         let nonzero = r.last_frame().read_pyramid().unwrap().iter().filter(|&&w| w != 0).count() as u64;
         assert_eq!(c.pyramid_words_written, columns + nonzero);
@@ -82,16 +82,16 @@ fn counters_are_deterministic_add_up_and_leave_the_image_alone() {
         assert_eq!(c.pyramid_words_cleared, layout.total_words);
     }
     // The paper's point stepping builds no pyramid, and none is counted.
-    r.set_counters(true).unwrap();
+    r.tools().set_counters(true).unwrap();
     let steps = Settings { traversal: vsao::settings::Traversal::Steps, ..s };
     r.render(&vsao::FrameInput::new(&geometry, &view, &steps, Method::Vsao)).unwrap();
-    let c = r.read_counters().unwrap().expect("counters are on");
+    let c = r.tools().read_counters().unwrap().expect("counters are on");
     assert_eq!((c.pyramid_words_read, c.pyramid_words_written, c.pyramid_words_cleared), (0, 0, 0));
     // Nor has it a near field; nor has the exact traversal without one.
     assert_eq!((c.near_field_texels, c.near_field_blocked), (0, 0));
     let without = Settings { near_field: false, ..s };
     r.render(&vsao::FrameInput::new(&geometry, &view, &without, Method::Vsao)).unwrap();
-    let c = r.read_counters().unwrap().expect("counters are on");
+    let c = r.tools().read_counters().unwrap().expect("counters are on");
     assert_eq!((c.near_field_texels, c.near_field_blocked), (0, 0));
     assert!(c.directions > 0);
 }

@@ -20,7 +20,7 @@ fn default_limits_context() -> GpuContext {
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).expect("an adapter");
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("engine"),
-        required_features: adapter.features() & vsao::gpu::OPTIONAL_FEATURES,
+        required_features: adapter.features() & vsao::OPTIONAL_FEATURES,
         required_limits: wgpu::Limits::default(),
         ..Default::default()
     }))
@@ -54,7 +54,7 @@ fn a_device_with_default_limits_renders_every_method() {
     }
     // A grid past one 128 MiB binding takes slabs, within the 8 storage buffers a stage.
     let big = View::new(scene.camera.unwrap(), 1400, 1400);
-    let fits = engine.check_size(big.width, big.height, 1024, 4);
+    let fits = engine.tools().check_size(big.width, big.height, 1024, 4);
     assert!(fits.is_ok(), "{fits:?}");
 }
 
@@ -270,7 +270,7 @@ fn the_core_alone_pulls_in_no_loader_image_or_ray_tracing_crate() {
 /// that shades the whole band gives, bit for bit, and no texel far in the band is marked.
 #[test]
 fn the_guard_band_occludes_but_is_not_shaded() {
-    use vsao::multires::MARKED;
+    use vsao::testing::multires::MARKED;
     let (scene, view) = default_view(80, 60);
     let mut r = Renderer::new(GpuContext::new_headless().unwrap()).unwrap();
     let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
@@ -294,7 +294,7 @@ fn the_guard_band_occludes_but_is_not_shaded() {
                 // Level 0 texels more than twice the margin out from the image.
                 let (layout, texels) = r.last_frame().read_multires().unwrap();
                 let (ox, oy) = r.last_frame().output_origin();
-                let far = 2 * vsao::frame::ACTIVE_MARGIN + 2;
+                let far = 2 * vsao::testing::frame::ACTIVE_MARGIN + 2;
                 let (w, h) = layout.sizes[0];
                 let mut n = 0;
                 for y in 0..h {
@@ -335,30 +335,30 @@ fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
     let scene = builtin("sphere").unwrap();
     let bounds = scene.mesh.bounds();
     let diagonal = bounds.extent().length();
-    let engine = Renderer::new(default_limits_context()).unwrap();
+    let mut engine = Renderer::new(default_limits_context()).unwrap();
     let small = View::new(vsao::Camera::frame(&bounds, 1.0), 256, 256);
     let half_angle = (0.5 * vsao::camera::AUTO_FOV_Y_DEG).to_radians();
     for fraction in [0.02, 0.08, 0.25, 0.3, 0.6] {
         let with_grid = Settings { radius: fraction * diagonal, ..Settings::default() };
-        assert_eq!(engine.guard_band(&small, &bounds, &with_grid), 0.0, "no band with the world grid");
+        assert_eq!(engine.guard_band(&small, &bounds, &with_grid, vsao::Method::Vsao), 0.0, "no band with the world grid");
         let settings = Settings { world_grid: false, ..with_grid };
-        let gtao = engine.guard_band_for(&small, &bounds, &with_grid, vsao::Method::Gtao);
-        assert_eq!(gtao, engine.guard_band(&small, &bounds, &settings), "the baselines keep the rule's band");
+        let gtao = engine.guard_band(&small, &bounds, &with_grid, vsao::Method::Gtao);
+        assert_eq!(gtao, engine.guard_band(&small, &bounds, &settings, vsao::Method::Vsao), "the baselines keep the rule's band");
         let reach = fraction * half_angle.cos();
         let expected = ((reach / AUTO_GUARD_BAND_STEP).ceil() * AUTO_GUARD_BAND_STEP).clamp(AUTO_GUARD_BAND_MIN, AUTO_GUARD_BAND_MAX);
-        let band = engine.guard_band(&small, &bounds, &settings);
+        let band = engine.guard_band(&small, &bounds, &settings, vsao::Method::Vsao);
         assert!((band - expected).abs() < 1e-5, "radius {fraction} of the diagonal: band {band}, expected {expected}");
         let set = Settings { guard_band: Some(0.05), ..settings };
-        assert_eq!(engine.guard_band(&small, &bounds, &set), 0.05, "a band that is set is taken as set");
+        assert_eq!(engine.guard_band(&small, &bounds, &set, vsao::Method::Vsao), 0.05, "a band that is set is taken as set");
     }
     // At 2048² with 25% of the diagonal the rule's 25% makes a 3072² frame, whose multiresolution
     // buffer is over the default 128 MiB binding: the band narrows to the widest that fits.
     let big = View::new(vsao::Camera::frame(&bounds, 1.0), 2048, 2048);
     let settings = Settings { radius: 0.25 * diagonal, world_grid: false, ..Settings::default() };
-    let band = engine.guard_band(&big, &bounds, &settings);
-    let fits = |b: f32| {
+    let band = engine.guard_band(&big, &bounds, &settings, vsao::Method::Vsao);
+    let mut fits = |b: f32| {
         let (wide, _) = big.with_guard_band(b);
-        engine.check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok()
+        engine.tools().check_size(wide.width, wide.height, settings.bins, settings.levels).is_ok()
     };
     assert!(band < 0.25 && fits(band), "narrowed to {band}");
     assert!(!fits(band + AUTO_GUARD_BAND_STEP), "the widest band that fits: {band}");
@@ -368,7 +368,7 @@ fn the_guard_bands_rule_follows_the_radius_and_fits_the_device() {
 /// of view; the guard band's rule narrows the band until the widened frustum fits.
 #[test]
 fn too_wide_a_field_of_view_is_refused_and_the_band_narrows_to_fit() {
-    use vsao::render::MAX_FOV_DEG;
+    use vsao::tools::MAX_FOV_DEG;
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();

@@ -124,7 +124,7 @@ fn silhouette_normals_face_as_their_triangles() {
     let cam = common::camera(Vec3::new(0.6, 3.6, 1.5), Vec3::ZERO, 40.0, 1.0, 10.0);
     let view = common::view(cam, 96, 96);
     let settings = Settings { bins: 128, guard_band: Some(0.0), ..Settings::default() };
-    r.voxelize(&geometry, &view, &settings).unwrap();
+    r.tools().voxelize(&geometry, &view, &settings).unwrap();
     let last = r.last_frame();
     let (depth, normals) = (last.read_depth().unwrap(), last.read_normals().unwrap());
     let centre = view.view_from_world.transform_point3(Vec3::ZERO);
@@ -178,7 +178,7 @@ fn swinging_normals_follow_the_references_rule_from_either_side() {
     let (mut bent, mut worst) = (0, 1.0f32);
     for eye in [Vec3::new(0.5, 2.2, 2.4), Vec3::new(-0.4, -2.0, 2.6)] {
         let view = common::view(common::camera(eye, Vec3::ZERO, 50.0, 0.5, 10.0), 64, 64);
-        r.voxelize(&geometry, &view, &settings).unwrap();
+        r.tools().voxelize(&geometry, &view, &settings).unwrap();
         let last = r.last_frame();
         let (depth, normals) = (last.read_depth().unwrap(), last.read_normals().unwrap());
         let world_from_view = view.view_from_world.inverse();

@@ -3,8 +3,8 @@
 mod common;
 
 use glam::Vec3;
-use vsao::multires::{MultiresLayout, COVERED, MARKED, VALID};
 use vsao::scene::{builtin, shapes};
+use vsao::testing::multires::{MultiresLayout, COVERED, MARKED, VALID};
 use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
 
 fn run(r: &mut Renderer, mesh: &vsao::Mesh, view: &View, s: &Settings) -> (MultiresLayout, Vec<[f32; 4]>) {
@@ -303,7 +303,7 @@ fn multiresolution_is_deterministic_and_cheaper() {
 /// denoiser, bit for bit; and the filtered tiles change it. The default scene at 128 × 96 has both.
 #[test]
 fn the_denoiser_filters_only_tiles_near_pixels_computed_at_level_0() {
-    use vsao::denoise::TILE;
+    use vsao::testing::denoise::TILE;
     let mut r = common::renderer();
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 128, 96);
@@ -413,7 +413,7 @@ fn vsao_approximates_vsao_full() {
                 assert_eq!(multi.value[i], full.value[i], "pixel ({x}, {y}), computed at level 0, differs from vsao-full's");
                 shared += 1;
             }
-            Some(l) => upsampled.push((i, vsao::multires::level_samples(s.samples, l) as f64)),
+            Some(l) => upsampled.push((i, vsao::testing::multires::level_samples(s.samples, l) as f64)),
             None => panic!("pixel ({x}, {y}) is covered but computed at no level"),
         }
     }

@@ -116,7 +116,7 @@ fn callers_gbuffer_gives_the_same_ao() {
     let own = r.last_frame().read_ao().unwrap();
     // "The engine's" G-buffer: drawn by a separate renderer on the same device into its textures.
     let mut engine = Renderer::new(r.context().clone()).unwrap();
-    let gbuffer = vsao::gbuffer::GBuffer::new(r.context(), 64, 48);
+    let gbuffer = vsao::testing::gbuffer::GBuffer::new(r.context(), 64, 48);
     engine.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
     let mut enc = r.context().device.create_command_encoder(&Default::default());
     let (theirs_depth, theirs_normal) = engine.last_frame().gbuffer_textures().unwrap();
@@ -145,7 +145,7 @@ fn callers_gbuffer_gives_the_same_ao() {
     engine.render(&vsao::FrameInput::new(&cube, &above, &d, Method::VsaoFull)).unwrap();
     let (theirs_depth, theirs_normal) = engine.last_frame().gbuffer_textures().unwrap();
     let theirs_geometric = engine.last_frame().geometric_normal_texture().unwrap();
-    let geometric = vsao::gbuffer::GBuffer::new(r.context(), 64, 48).geometric_normal_vs;
+    let geometric = vsao::testing::gbuffer::GBuffer::new(r.context(), 64, 48).geometric_normal_vs;
     let mut enc = r.context().device.create_command_encoder(&Default::default());
     enc.copy_texture_to_texture(theirs_depth.as_image_copy(), gbuffer.depth_vs.as_image_copy(), theirs_depth.size());
     enc.copy_texture_to_texture(theirs_normal.as_image_copy(), gbuffer.normal_vs.as_image_copy(), theirs_normal.size());
@@ -160,7 +160,7 @@ fn callers_gbuffer_gives_the_same_ao() {
     let without = r.last_frame().read_ao().unwrap();
     assert_ne!(without, own, "the geometric normals must reach the occlusion pass");
     // A G-buffer of the wrong size is refused with a clear error.
-    let small = vsao::gbuffer::GBuffer::new(r.context(), 32, 32);
+    let small = vsao::testing::gbuffer::GBuffer::new(r.context(), 32, 32);
     let err = r
         .render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull).with_gbuffer(&small.depth_vs, &small.normal_vs))
         .unwrap_err();
@@ -310,14 +310,14 @@ fn every_grid_shape_gives_the_same_image() {
     let scene = builtin("default").unwrap();
     let view = View::new(scene.camera.unwrap(), 64, 48);
     for s in [Settings { radius: 1.5, ..Settings::default() }, Settings { radius: 1.5, ..Settings::paper() }] {
-        let wide = view.with_guard_band(r.guard_band(&view, &scene.mesh.bounds(), &s)).0;
-        let grid_bytes = vsao::voxelize::VoxelLayout::new(wide.width, wide.height, s.bins).slab_bytes();
+        let wide = view.with_guard_band(r.guard_band(&view, &scene.mesh.bounds(), &s, vsao::Method::Vsao)).0;
+        let grid_bytes = vsao::testing::voxelize::VoxelLayout::new(wide.width, wide.height, s.bins).slab_bytes();
         // Grid and pyramid in one buffer; the grid alone in one; the grid in slabs.
         let mut images = Vec::new();
         for (bytes, shape) in [
-            (vsao::voxelize::SINGLE_BINDING_BYTES, (1, true)),
+            (vsao::testing::voxelize::SINGLE_BINDING_BYTES, (1, true)),
             (grid_bytes, (1, false)),
-            (0, ((s.bins / 32).min(vsao::voxelize::MAX_SLABS), false)),
+            (0, ((s.bins / 32).min(vsao::testing::voxelize::MAX_SLABS), false)),
         ] {
             vsao::testing::set_single_binding_bytes(&mut r, bytes);
             images.push(render(&mut r, &scene.mesh, &view, &s));

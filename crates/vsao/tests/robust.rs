@@ -9,7 +9,8 @@ use glam::Vec3;
 use vsao::image_io::AoImage;
 use vsao::scene::{builtin, shapes};
 use vsao::settings::{DepthRange, Voxelizer};
-use vsao::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, VoxelDraws};
+use vsao::testing::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels};
+use vsao::tools::VoxelDraws;
 use vsao::{Mesh, Method, Renderer, SceneGeometry, Settings, View};
 
 /// A sphere with a ring of triangles near its south pole left out: nearly closed (a scan with
@@ -129,7 +130,7 @@ fn robust_voxelization_matches_its_cpu_model() {
         let split = check_plan(&mut r, name, mesh, &geometry, &draws, view, &settings);
         assert!(r.last_frame().grid_shape().unwrap().slabs > 1, "{name}: the grid was meant to be split");
         assert!(one == split, "{name}: the grid in slabs differs from the grid in one buffer");
-        vsao::testing::set_single_binding_bytes(&mut r, vsao::voxelize::SINGLE_BINDING_BYTES);
+        vsao::testing::set_single_binding_bytes(&mut r, vsao::testing::voxelize::SINGLE_BINDING_BYTES);
     }
     // The cases cover every kind of layer and the shells.
     let plans: Vec<VoxelDraws> = cases.iter().map(|(_, m, _)| VoxelDraws::plan(m)).collect();

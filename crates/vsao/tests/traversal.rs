@@ -12,9 +12,9 @@
 mod common;
 
 use glam::{Vec2, Vec3};
-use vsao::frame::BinRange;
-use vsao::occlusion::TraceQuery;
 use vsao::settings::{Estimator, Traversal};
+use vsao::testing::occlusion::TraceQuery;
+use vsao::BinRange;
 use vsao::{Method, SceneGeometry, Settings, View};
 
 /// occlusion.wgsl's SELF_MARGIN_BINS: one bin.
@@ -206,7 +206,11 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
         let (_, range) = r.last_frame().read_voxels().unwrap();
         let raw = random_grid(&mut rng, w, h, bins);
         vsao::testing::load_voxels(&mut r, &raw).unwrap();
-        assert_eq!(r.last_frame().read_pyramid().unwrap(), vsao::pyramid::reduce_cpu(&raw, w, h, bins), "{bins} bins: the pyramid");
+        assert_eq!(
+            r.last_frame().read_pyramid().unwrap(),
+            vsao::testing::pyramid::reduce_cpu(&raw, w, h, bins),
+            "{bins} bins: the pyramid"
+        );
         let grid = Grid { raw: &raw, view: &view, range, bins };
         let queries: Vec<TraceQuery> = (0..4000)
             .map(|_| {
@@ -223,7 +227,7 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
         let gpu = vsao::testing::trace_segments(&r, &queries).unwrap();
         // No traversal may end at the shader's MAX_TRAVERSAL_CELLS cap, which would cut it short.
         let most = gpu.iter().map(|g| g.cells).max().unwrap();
-        let cap = vsao::occlusion::MAX_TRAVERSAL_CELLS;
+        let cap = vsao::testing::occlusion::MAX_TRAVERSAL_CELLS;
         assert!(most < cap, "{bins} bins, R = {radius}: a traversal visited {most} cells, the cap of {cap}");
         for (q, got) in queries.iter().zip(&gpu) {
             let loose = cpu_trace(&grid, q.p, q.n, q.dir, radius, 1.0);
@@ -270,12 +274,12 @@ fn the_occlusion_loop_gives_the_ao_of_its_directions_one_by_one() {
             }
             let p = view.position_vs(x, y, depth.value[i]);
             let n = normals[i].normalize();
-            let basis = vsao::sampling::tangent_frame(n);
-            let jitter = vsao::sampling::gpu_pixel_jitter(x, y, s.seed);
+            let basis = vsao::testing::sampling::tangent_frame(n);
+            let jitter = vsao::testing::sampling::gpu_pixel_jitter(x, y, s.seed);
             queries.extend((0..s.samples).map(|k| TraceQuery {
                 p,
                 n,
-                dir: basis * vsao::sampling::cosine_direction(k, s.samples, jitter),
+                dir: basis * vsao::testing::sampling::cosine_direction(k, s.samples, jitter),
             }));
             pixels.push(i);
         }

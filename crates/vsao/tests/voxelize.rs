@@ -3,10 +3,10 @@
 mod common;
 
 use glam::{Mat4, Vec3};
-use vsao::frame::BinRange;
 use vsao::scene::shapes;
 use vsao::settings::{DepthRange, Voxelizer};
-use vsao::voxelize::voxelize_cpu;
+use vsao::testing::voxelize::voxelize_cpu;
+use vsao::BinRange;
 use vsao::{Camera, Mesh, Method, Renderer, SceneGeometry, Settings, View};
 
 /// Renders `mesh` with both voxelizers and compares each grid with the CPU model.

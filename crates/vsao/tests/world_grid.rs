@@ -6,7 +6,7 @@ mod common;
 use glam::{Mat4, Vec3};
 use vsao::geometry::{Draw, VertexStream};
 use vsao::scene::{shapes, Mesh};
-use vsao::world_grid::{block_bits, voxelize_cpu, WorldGridLayout};
+use vsao::testing::world_grid::{block_bits, voxelize_cpu, WorldGridLayout};
 use vsao::{GpuContext, SceneGeometry, Settings};
 
 fn storage_buffer(ctx: &GpuContext, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -287,7 +287,7 @@ fn handoff_is_continuous_at_the_frustum_edge() {
         let p = vs.transform_point3(p_ws);
         assert!(p.x / (-p.z * view.tan_half_fov().x) < 0.9, "the shaded point is in view");
         let n = vs.transform_vector3(Vec3::Y);
-        let query = |dir: Vec3| vsao::occlusion::TraceQuery { p, n, dir: vs.transform_vector3(dir.normalize()) };
+        let query = |dir: Vec3| vsao::testing::occlusion::TraceQuery { p, n, dir: vs.transform_vector3(dir.normalize()) };
         let queries = [query(Vec3::new(1.0, 0.3, 0.0)), query(Vec3::new(1.0, 1.2, 0.0))];
         for world_grid in [true, false] {
             let settings = Settings { world_grid, guard_band: Some(0.0), ..s };

@@ -20,6 +20,9 @@ PRESETS: Tuple[str, ...]
 SCENES: Tuple[str, ...]
 #: Every setting `Renderer.render` takes as a keyword.
 SETTINGS: Tuple[str, ...]
+"""Every setting keyword `Renderer.render` takes: `"preset"`, then the table's settings but the radius."""
+SETTING_TABLE: Tuple[dict[str, object], ...]
+"""The settings table: per setting its name, kind, choices, auto, expected, help and applies."""
 #: What `Renderer.render(outputs=...)` can return: ao, depth, normals.
 OUTPUTS: Tuple[str, ...]
 
@@ -146,13 +149,14 @@ class Renderer:
         levels: int = ...,
         curvature_threshold: float = ...,
         depth_threshold: float = ...,
-        surface_aware: bool = ...,
+        surface_aware: Union[bool, Literal["on", "off"]] = ...,
         denoise: int = ...,
         guard_band: Union[float, Literal["auto"], None] = ...,
         world_grid: Union[bool, Literal["on", "off"]] = ...,
         near_field: Union[bool, Literal["on", "off"]] = ...,
         world_voxel: Union[float, Literal["auto"], None] = ...,
-        thickness: Optional[float] = ...,
+        thickness: Union[float, Literal["auto"], None] = ...,
+        coarse_blend: float = ...,
     ) -> Image:
         """The AO of `scene` seen through `camera` (default: `Camera.frame(scene, w / h)`) at
         `size` = (width, height) (default 512 x 512), as float32 (H, W) visibility, NaN on

@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))?;
     // Ask for what vsao can use, where the adapter has it; none of it is required.
-    let features = adapter.features() & vsao::gpu::OPTIONAL_FEATURES;
+    let features = adapter.features() & vsao::OPTIONAL_FEATURES;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("engine_device"),
         required_features: features,

@@ -9,11 +9,13 @@
 //! Reading a frame's images back is `readback.rs`'s ([`readback`]).
 
 mod pipelines;
-pub mod readback;
+mod readback;
 mod record;
 mod targets;
+mod tools;
 
 pub use targets::ViewTargets;
+pub use tools::Tools;
 
 pub(crate) use record::Shared;
 pub use record::MAX_FOV_DEG;
@@ -27,67 +29,12 @@ use crate::gbuffer::{DEPTH_VS_FORMAT, NORMAL_VS_FORMAT};
 use crate::geometry::SceneGeometry;
 use crate::gpu::{texture_2d, GpuContext};
 use crate::occlusion::VISIBILITY_FORMAT;
+use crate::settings::Method;
 use crate::settings::{DepthRange, Settings};
 use crate::timing::{GpuTimer, Stage, StageTimings};
-use readback::LastFrame;
+pub use readback::LastFrame;
 
 use record::Job;
-
-/// Which AO technique a frame renders.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum Method {
-    /// Multiresolution VSAO (§7): occlusion computed coarse-to-fine where refinement marks it.
-    Vsao,
-    /// VSAO at full resolution: occlusion computed for every pixel.
-    VsaoFull,
-    /// Screen-space baseline: normal-oriented hemisphere SSAO with a range check, on VSAO's
-    /// sample set ([`crate::screen_space`]). No voxelization.
-    Ssao,
-    /// Screen-space baseline: horizon-based GTAO as XeGTAO computes it ([`crate::screen_space`]).
-    /// No voxelization.
-    Gtao,
-    /// Screen-space peer: visibility-bitmask AO (Therrien et al. 2023), cosine-weighted
-    /// ([`crate::screen_space`]). No voxelization.
-    Vbao,
-    /// VBAO over two depth layers: the G-buffer's and the nearest surface a gap behind it
-    /// (Mara et al. 2016's deep G-buffer, from one more depth-only pass). No voxelization.
-    #[cfg_attr(feature = "clap", value(name = "vbao-2layer"))]
-    Vbao2Layer,
-}
-
-impl Method {
-    /// Every method, in the order the CLI lists them.
-    pub const ALL: [Method; 6] = [Method::Vsao, Method::VsaoFull, Method::Ssao, Method::Gtao, Method::Vbao, Method::Vbao2Layer];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Vsao => "vsao",
-            Method::VsaoFull => "vsao-full",
-            Method::Ssao => "ssao",
-            Method::Gtao => "gtao",
-            Method::Vbao => "vbao",
-            Method::Vbao2Layer => "vbao-2layer",
-        }
-    }
-
-    pub fn parse(s: &str) -> Result<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            Error::invalid(crate::error::Param::Method, format!("{s}: expected vsao, vsao-full, ssao, gtao, vbao or vbao-2layer"))
-        })
-    }
-
-    /// Whether the method reads the voxel grid (the screen-space baselines do not voxelize).
-    pub fn uses_voxels(&self) -> bool {
-        matches!(self, Method::Vsao | Method::VsaoFull)
-    }
-
-    /// Whether a frame of the method with `settings` continues its traversal in the world grid
-    /// ([`crate::world_grid`]): a voxel method with the exact traversal and the grid on.
-    pub fn uses_world_grid(&self, settings: &Settings) -> bool {
-        self.uses_voxels() && settings.world_grid && settings.traversal == crate::settings::Traversal::Exact
-    }
-}
 
 /// The AO texture the frames of [`Renderer::encode`] write (see [`Renderer::ao_output`]).
 pub struct AoOutput<'a> {
@@ -273,6 +220,7 @@ impl Renderer {
             shade_guard_band: false,
             counters: None,
             debug_groups,
+            world_grids: Default::default(),
         };
         Ok(Renderer { shared, own: ViewTargets::default(), frame_timing: false })
     }
@@ -332,20 +280,9 @@ impl Renderer {
         self.render_job(&frame.job())
     }
 
-    /// Runs the G-buffer and voxelization stages only and waits for them (for `vsao voxelize` and
-    /// voxel checks).
-    pub fn voxelize(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings) -> Result<FrameStats> {
-        self.render_job(&Job { geometry, view, settings, method: None, gbuffer: None })
-    }
-
     /// The last frame of the renderer's own view, to read back.
     pub fn last_frame(&self) -> LastFrame<'_> {
         LastFrame::of_view(self, &self.own)
-    }
-
-    /// The guard band a `vsao` frame of `view` takes ([`Renderer::guard_band_for`]).
-    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings) -> f32 {
-        self.shared.guard_band(view, bounds, settings, Some(Method::Vsao))
     }
 
     /// The guard band a frame of `method` takes: `settings.guard_band` where it is set, else none
@@ -355,51 +292,8 @@ impl Renderer {
     /// widened frame this device can hold (down to none, where the image alone is then checked).
     /// The screen-space baselines keep the rule's band: it is their only view of what lies off
     /// screen.
-    pub fn guard_band_for(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Method) -> f32 {
+    pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Method) -> f32 {
         self.shared.guard_band(view, bounds, settings, Some(method))
-    }
-
-    /// Counts the occlusion pass's work in the frames that follow (`on`), or stops (see
-    /// [`crate::counters`]): frames without counters run none of their code. Each frame starts
-    /// the counts afresh; [`Renderer::read_counters`] reads the last frame's.
-    pub fn set_counters(&mut self, on: bool) -> Result<()> {
-        let ctx = &self.shared.ctx;
-        let layout = &self.shared.pipelines.counters_layout;
-        self.shared.counters = if on {
-            Some(ctx.scoped("allocating the work counters", || {
-                let buffer = ctx.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("vsao_counters"),
-                    size: 4 * crate::counters::COUNTER_WORDS as u64,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                });
-                let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("vsao_counters_group"),
-                    layout,
-                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
-                });
-                (buffer, group)
-            })?)
-        } else {
-            None
-        };
-        Ok(())
-    }
-
-    /// The last frame's work counters, while they are on (`None` when they are off), with the
-    /// column pyramid's when the last frame of a voxel method built one (the exact traversal).
-    pub fn read_counters(&self) -> Result<Option<crate::counters::OcclusionCounters>> {
-        let Some((buffer, _)) = &self.shared.counters else { return Ok(None) };
-        let bytes = self.shared.ctx.read_buffer(buffer)?;
-        let mut counters = crate::counters::OcclusionCounters::from_words(bytemuck::cast_slice(&bytes));
-        let pyramid_built = self.own.variant.traversal == crate::settings::Traversal::Exact;
-        if let Some(t) = self.own.sized.as_ref().filter(|_| pyramid_built) {
-            if let Some(masks) = &t.grid.masks {
-                let words = self.shared.ctx.read_buffer(masks)?;
-                counters.add_pyramid(&t.pyramid.layout, bytemuck::cast_slice(&words));
-            }
-        }
-        Ok(Some(counters))
     }
 
     /// Builds `geometry`'s world grid for `settings` now, even if one of the same layout is built:
@@ -408,19 +302,19 @@ impl Renderer {
     /// and never again per frame. Returns what the build did.
     pub fn update_world_grid(&mut self, geometry: &SceneGeometry, settings: &Settings) -> Result<crate::world_grid::WorldGridStats> {
         settings.validate()?;
-        *geometry.world.lock().unwrap_or_else(|e| e.into_inner()) = None;
-        let p = &self.shared.pipelines;
-        Ok(record::world_grid(&self.shared.ctx, p, geometry, settings)?.stats.clone())
+        let shared = &mut self.shared;
+        shared.world_grids.forget(geometry);
+        Ok(shared.world_grids.get(&shared.ctx, &shared.pipelines, geometry, settings)?.stats.clone())
     }
 
-    /// Checks an image size, bin count and multiresolution level count against the device's
-    /// limits, naming what is exceeded.
-    pub fn check_size(&self, width: u32, height: u32, bins: u32, levels: u32) -> Result<()> {
-        self.shared.check_size(width, height, bins, levels)
+    /// What tools ask of the renderer beyond an engine's frames: a voxelization alone, the work
+    /// counters, the size check.
+    pub fn tools(&mut self) -> Tools<'_> {
+        Tools { renderer: self }
     }
 
     /// Records `job` into an encoder of its own, submits it and waits for it.
-    fn render_job(&mut self, job: &Job) -> Result<FrameStats> {
+    pub(crate) fn render_job(&mut self, job: &Job) -> Result<FrameStats> {
         let shared = &mut self.shared;
         shared.timer.set_enabled(true);
         let mut encoder = shared.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });

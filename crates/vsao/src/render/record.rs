@@ -38,12 +38,54 @@ pub(crate) struct Shared {
     /// Compute AO in the whole guard band too, not only the image and the denoiser's margin.
     pub shade_guard_band: bool,
     /// The work counters' buffer and the voxelization's counting pass's group over it, while they
-    /// are on ([`crate::Renderer::set_counters`]).
+    /// are on ([`crate::render::Tools::set_counters`]).
     pub counters: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     /// Record each stage as a debug group named for it, so that a GPU capture (RenderDoc, Xcode)
     /// shows the frame stage by stage: on GPUs. A CPU adapter has no capture tool, and Mesa's
     /// lavapipe (22.3) crashes on debug labels.
     pub debug_groups: bool,
+    /// The world grids built last, for the geometries that asked for them, newest last.
+    pub world_grids: WorldGrids,
+}
+
+/// Geometries whose world grid a renderer keeps (a caller that alternates between a few scenes,
+/// as Python's bindings do, builds each grid once).
+const KEPT_WORLD_GRIDS: usize = 4;
+
+/// A renderer's world grids, each with the [`SceneGeometry::id`] it was built for, newest last.
+#[derive(Default)]
+pub(crate) struct WorldGrids(Vec<(u64, Arc<WorldGrid>)>);
+
+impl WorldGrids {
+    /// The grid of `geometry` for `settings`: the one built last for it, if its layout is the one
+    /// the settings ask for, else a new build (which then replaces it).
+    pub fn get(
+        &mut self,
+        ctx: &GpuContext,
+        pipelines: &Pipelines,
+        geometry: &SceneGeometry,
+        settings: &Settings,
+    ) -> Result<Arc<WorldGrid>> {
+        let layout = WorldGridLayout::for_scene(&geometry.bounds, settings.radius, settings.world_voxel)?;
+        let kept = self.0.iter().position(|(id, _)| *id == geometry.id);
+        let grid = match kept.map(|i| self.0.remove(i)) {
+            Some((_, grid)) if grid.layout == layout => grid,
+            _ => {
+                let pass = pipelines.world_grid.get_or_init(|| WorldGridPass::new(ctx));
+                Arc::new(pass.build(ctx, geometry, layout)?)
+            }
+        };
+        if self.0.len() == KEPT_WORLD_GRIDS {
+            self.0.remove(0);
+        }
+        self.0.push((geometry.id, grid.clone()));
+        Ok(grid)
+    }
+
+    /// Forgets `geometry`'s grid, so that the next frame builds it anew.
+    pub fn forget(&mut self, geometry: &SceneGeometry) {
+        self.0.retain(|(id, _)| *id != geometry.id);
+    }
 }
 
 /// What one frame is: the geometry, the view, the settings, the method (`None`: the G-buffer
@@ -85,7 +127,7 @@ impl Shared {
         VoxelLayout::with_single_binding(width, height, bins, self.single_binding_bytes, self.max_slabs())
     }
 
-    /// See [`crate::Renderer::check_size`].
+    /// See [`crate::render::Tools::check_size`].
     pub fn check_size(&self, width: u32, height: u32, bins: u32, levels: u32) -> Result<()> {
         let limits = self.ctx.device.limits();
         if width == 0 || height == 0 {
@@ -137,7 +179,7 @@ impl Shared {
         Ok(())
     }
 
-    /// See [`crate::Renderer::guard_band_for`].
+    /// See [`crate::Renderer::guard_band`].
     pub fn guard_band(&self, view: &View, bounds: &crate::scene::Bounds, settings: &Settings, method: Option<Method>) -> f32 {
         if let Some(g) = settings.guard_band {
             return g;
@@ -247,7 +289,7 @@ impl Shared {
 
         // The world grid, built when the geometry or the voxel size is new.
         let uses_grid = method.is_some_and(|m| m.uses_world_grid(settings));
-        let world = if uses_grid { Some(world_grid(ctx, &self.pipelines, geometry, settings)?) } else { None };
+        let world = if uses_grid { Some(self.world_grids.get(ctx, &self.pipelines, geometry, settings)?) } else { None };
         let counters = self.counters.as_ref().map_or(&self.pipelines.no_counters, |(b, _)| b);
         t.bind_world_grid(ctx, &self.pipelines, world.as_ref().map_or(&self.pipelines.no_world_grid, |w| &w.buffer), counters);
         if let Some((c, _)) = &self.counters {
@@ -301,20 +343,6 @@ impl Shared {
         let world_grid = world.map(|w| w.stats.clone());
         Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band, world_grid })
     }
-}
-
-/// The world grid of `geometry` for `settings`: the one built last, if its layout is the one the
-/// settings ask for, else a new build (which then replaces it).
-pub(crate) fn world_grid(ctx: &GpuContext, pipelines: &Pipelines, geometry: &SceneGeometry, settings: &Settings) -> Result<Arc<WorldGrid>> {
-    let layout = WorldGridLayout::for_scene(&geometry.bounds, settings.radius, settings.world_voxel)?;
-    let mut cache = geometry.world.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(w) = cache.as_ref().filter(|w| w.layout == layout) {
-        return Ok(w.clone());
-    }
-    let pass = pipelines.world_grid.get_or_init(|| WorldGridPass::new(ctx));
-    let built = Arc::new(pass.build(ctx, geometry, layout)?);
-    *cache = Some(built.clone());
-    Ok(built)
 }
 
 /// Widest field of view, along either axis, that the voxel traversal is measured to render

@@ -113,7 +113,7 @@ impl Mesh {
         if let Some(k) = self.indices.iter().position(|&i| i >= n) {
             return Err(Error::Scene(format!("index {} (at position {k}) is out of range for {n} vertices", self.indices[k])));
         }
-        Ok(())
+        check_extent(&self.bounds())
     }
 
     /// Computes per-vertex normals for a mesh that has none: area-weighted averages of the face
@@ -315,6 +315,31 @@ fn weld_by_position(positions: &[Vec3]) -> (Vec<u32>, usize) {
         .map(|(i, p)| *first.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_insert(i as u32))
         .collect();
     (map, first.len())
+}
+
+/// The smallest scene, by its bounding box's diagonal, that vsao renders: below it the passes'
+/// products of lengths (areas, squared distances, the bins' depth steps) lose the precision of
+/// f32 (docs/estimator.md, "Scale").
+pub const MIN_EXTENT: f32 = 1e-6;
+/// The largest coordinate, and the largest diagonal, vsao renders: beyond it squared distances
+/// leave f32's range.
+pub const MAX_EXTENT: f32 = 1e12;
+
+/// Refuses a scene too small or too large for f32, naming its extent.
+pub(crate) fn check_extent(bounds: &Bounds) -> Result<()> {
+    let diagonal = bounds.extent().length();
+    let farthest = bounds.min.abs().max(bounds.max.abs()).max_element();
+    if !(diagonal.is_finite() && farthest.is_finite()) || diagonal > MAX_EXTENT || farthest > MAX_EXTENT {
+        return Err(Error::Scene(format!(
+            "the scene's extent is too large: its bounding box's diagonal is {diagonal:e} and its farthest coordinate {farthest:e}, over the {MAX_EXTENT:e} vsao renders in f32; scale it down"
+        )));
+    }
+    if diagonal < MIN_EXTENT {
+        return Err(Error::Scene(format!(
+            "the scene's extent is too small: its bounding box's diagonal is {diagonal:e}, under the {MIN_EXTENT:e} vsao renders in f32; scale it up"
+        )));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! order within a slab ([`tiled_index`]), the bin a depth falls in ([`first_bin_behind`]) and the
 //! shape the passes that bind the grid are built for ([`GridShape`]).
 
+#[cfg(any(test, feature = "testing"))]
 use crate::bounds::BinRange;
 
 /// The most slabs a shader binds (1024 bins).
@@ -43,6 +44,7 @@ pub fn tiled_plane_words(size: (u32, u32)) -> u64 {
 impl VoxelLayout {
     /// The layout of a grid: one buffer up to [`SINGLE_BINDING_BYTES`], else the fewest slabs of
     /// at most that size.
+    #[cfg(any(test, feature = "testing"))]
     pub fn new(width: u32, height: u32, bins: u32) -> VoxelLayout {
         VoxelLayout::with_single_binding(width, height, bins, SINGLE_BINDING_BYTES, MAX_SLABS)
     }
@@ -76,6 +78,7 @@ impl VoxelLayout {
 
 /// The first bin whose centre is at or behind `depth_vs`, in `[0, bins]`; the CPU twin of
 /// `first_bin_behind` in common.wgsl.
+#[cfg(any(test, feature = "testing"))]
 pub fn first_bin_behind(range: BinRange, bins: u32, depth_vs: f32) -> u32 {
     let bin_size = (range.far - range.near) / bins as f32;
     let t = (depth_vs - range.near) / bin_size - 0.5;

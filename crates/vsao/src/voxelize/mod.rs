@@ -148,18 +148,16 @@
 //! [`SceneGeometry::from_draws`]: crate::geometry::SceneGeometry::from_draws
 //! [`Voxelizer`]: crate::settings::Voxelizer
 
+#[cfg(any(test, feature = "testing"))]
 mod cpu_model;
 mod layout;
 mod pass;
 mod wgsl;
 
-pub use crate::scene::{ComponentKind, NEARLY_CLOSED_FRACTION};
-pub use crate::voxel_plan::{Layer, VoxelDraws, VoxelPlan, MAX_UNION_LAYERS};
-pub use cpu_model::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, COVERAGE_TOLERANCE_PX, DEPTH_TOLERANCE};
-pub use layout::{
-    first_bin_behind, tiled_index, tiled_plane_words, GridShape, VoxelLayout, DEPTH_SUBSTEPS, MAX_SLABS, SINGLE_BINDING_BYTES, TILE,
-};
+pub use crate::voxel_plan::{VoxelDraws, MAX_UNION_LAYERS};
+#[cfg(any(test, feature = "testing"))]
+pub use cpu_model::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels};
+pub use layout::{tiled_index, tiled_plane_words, GridShape, VoxelLayout, DEPTH_SUBSTEPS, MAX_SLABS, SINGLE_BINDING_BYTES, TILE};
 pub(crate) use pass::SlabBuffers;
-pub use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets, LAYER_STRIDE};
+pub(crate) use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets};
 pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess, SlabExtras};
-pub use wgsl::{COUNTERS_BINDING, PYRAMID_BINDING, WORD_MASKS_BINDING, WORLD_GRID_BINDING};

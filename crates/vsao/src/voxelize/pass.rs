@@ -17,7 +17,7 @@ use crate::voxel_plan::{Layer, VoxelPlan, MAX_UNION_LAYERS};
 
 /// The voxel grid on the GPU: one storage buffer per slab, and the word masks of the grid and the
 /// column pyramid built over it (see [`crate::voxelize`], "Word masks").
-pub struct VoxelGrid {
+pub(crate) struct VoxelGrid {
     pub layout: VoxelLayout,
     pub range: BinRange,
     pub slabs: Vec<wgpu::Buffer>,
@@ -82,6 +82,7 @@ impl VoxelGrid {
     }
 
     /// Writes a grid in the raw-dump layout into the slabs (for tests of the passes that read it).
+    #[cfg(any(test, feature = "testing"))]
     pub fn write_raw(&self, ctx: &GpuContext, raw: &[u32]) {
         let l = self.layout;
         let mut slabs = vec![vec![0u32; (l.slab_bytes() / 4) as usize]; l.slabs as usize];
@@ -153,7 +154,7 @@ pub struct VoxelizeTargets<'a> {
 }
 
 /// The voxelization pass: clear, rasterize, and (parity variant) resolve.
-pub struct VoxelizePass {
+pub(crate) struct VoxelizePass {
     pub slab_layout: wgpu::BindGroupLayout,
     /// The union scratch grid's slabs, as many as the grid's (see [`UnionScratch`]).
     pub scratch_layout: wgpu::BindGroupLayout,

@@ -1,8 +1,15 @@
-//! User settings: one struct with `Default` and named presets, validated with messages that give
-//! the accepted range.
+//! User settings: one struct with `Default` and named presets ([`Settings`]), the enums its
+//! fields take and the method ([`choices`]), and the table that describes every setting once for
+//! the front ends and the checks ([`table`]).
+
+mod choices;
+mod table;
+
+pub use choices::{DepthRange, Estimator, Method, Preset, Traversal, Voxelizer};
+pub use table::{setting, Applies, Kind, Range, Setting, Unit, Value, SETTINGS};
 
 use crate::error::{Error, Param, Result};
-use crate::screen_space::{GtaoConstants, VbaoConstants};
+pub use crate::screen_space::{GtaoConstants, VbaoConstants};
 
 /// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most a grid is
 /// split into (one storage buffer per slab; see [`crate::voxelize`]).
@@ -24,178 +31,9 @@ pub const MAX_LEVELS: u32 = 8;
 
 /// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
 /// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
-/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]). Measured at 512², radius 25% of the diagonal, the defaults,
-/// against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on the default scene,
-/// 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the paper's smooth
-/// transition between levels, at no measurable cost in error.
+/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]), the paper's smooth transition between
+/// levels; its effect on the error is measured in docs/multires.md.
 pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
-
-/// Where the depth bins go.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum DepthRange {
-    /// Between the camera's near and far planes, as the paper does (§3).
-    Camera,
-    /// Between the nearest and farthest view depth of the scene's bounding box (clamped to the
-    /// camera's near and far): the same bin count, more of it on the geometry.
-    #[cfg_attr(feature = "clap", value(name = "scene", alias = "fit"))]
-    FitScene,
-    /// Between the nearest and farthest depth the (guard-banded) view sees, widened by the radius,
-    /// within the scene's fit: found on the GPU each frame ([`crate::depth_fit`]). In an interior
-    /// the view sees a fraction of, the bins go where the samples are.
-    #[cfg_attr(feature = "clap", value(name = "view"))]
-    FitView,
-}
-
-impl DepthRange {
-    pub fn parse(s: &str) -> Result<DepthRange> {
-        match s {
-            "view" => Ok(DepthRange::FitView),
-            "scene" | "fit" => Ok(DepthRange::FitScene),
-            "camera" => Ok(DepthRange::Camera),
-            _ => Err(Error::invalid(Param::DepthRange, format!("{s}: expected view, scene or camera"))),
-        }
-    }
-    pub fn name(&self) -> &'static str {
-        match self {
-            DepthRange::FitView => "view",
-            DepthRange::FitScene => "scene",
-            DepthRange::Camera => "camera",
-        }
-    }
-}
-
-/// How the voxelization pass fills the grid; both give the same grid bit for bit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum Voxelizer {
-    /// Eisemann & Décoret's mask: each fragment XORs ones from its bin to the far plane, up to
-    /// bins/32 atomics per fragment, and one more on the occupied-word mask.
-    Mask,
-    /// Each fragment XORs one bit at its bin and marks its word in the flip mask; a compute pass
-    /// then turns the parity flips into occupancy with a running XOR along depth, over the words
-    /// that hold flips. Two atomics per fragment.
-    Parity,
-}
-
-impl Voxelizer {
-    pub fn parse(s: &str) -> Result<Voxelizer> {
-        match s {
-            "parity" => Ok(Voxelizer::Parity),
-            "mask" => Ok(Voxelizer::Mask),
-            _ => Err(Error::invalid(Param::Voxelizer, format!("{s}: expected parity or mask"))),
-        }
-    }
-    pub fn name(&self) -> &'static str {
-        match self {
-            Voxelizer::Parity => "parity",
-            Voxelizer::Mask => "mask",
-        }
-    }
-}
-
-/// How the occlusion pass tests a sample direction (see docs/estimator.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum Traversal {
-    /// The whole segment from the shaded point to R, through every voxel column it crosses
-    /// (coarse to fine over the column pyramid): blocked exactly when it passes through an
-    /// occupied voxel. The default.
-    Exact,
-    /// The paper's point stepping (§6): `steps` points at R·s/steps, one voxel looked up at each.
-    /// Misses what lies between the points, so it is biased towards unoccluded.
-    Steps,
-}
-
-impl Traversal {
-    pub fn parse(s: &str) -> Result<Traversal> {
-        match s {
-            "exact" => Ok(Traversal::Exact),
-            "steps" => Ok(Traversal::Steps),
-            _ => Err(Error::invalid(Param::Traversal, format!("{s}: expected exact or steps"))),
-        }
-    }
-    pub fn name(&self) -> &'static str {
-        match self {
-            Traversal::Exact => "exact",
-            Traversal::Steps => "steps",
-        }
-    }
-}
-
-/// How an occupied voxel found by a sample turns into occlusion (see docs/estimator.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum Estimator {
-    /// The area form of the rendering equation over the voxel's faces (eq. 1–8), normalised to
-    /// be consistent with ray-traced AO.
-    Area,
-    /// Binary visibility: AO = 1 − hits / samples.
-    Visibility,
-}
-
-impl Estimator {
-    pub fn parse(s: &str) -> Result<Estimator> {
-        match s {
-            "area" => Ok(Estimator::Area),
-            "visibility" => Ok(Estimator::Visibility),
-            _ => Err(Error::invalid(Param::Estimator, format!("{s}: expected area or visibility"))),
-        }
-    }
-    pub fn name(&self) -> &'static str {
-        match self {
-            Estimator::Area => "area",
-            Estimator::Visibility => "visibility",
-        }
-    }
-}
-
-/// A named starting point for [`Settings`] ([`Settings::preset`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-pub enum Preset {
-    /// [`Settings::low`].
-    Low,
-    /// [`Settings::medium`].
-    Medium,
-    /// [`Settings::high`], the default.
-    High,
-    /// [`Settings::ultra`].
-    Ultra,
-    /// [`Settings::paper`].
-    Paper,
-}
-
-impl Preset {
-    pub const ALL: [Preset; 5] = [Preset::Low, Preset::Medium, Preset::High, Preset::Ultra, Preset::Paper];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Preset::Low => "low",
-            Preset::Medium => "medium",
-            Preset::High => "high",
-            Preset::Ultra => "ultra",
-            Preset::Paper => "paper",
-        }
-    }
-
-    pub fn parse(s: &str) -> Result<Preset> {
-        Preset::ALL
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| Error::invalid(Param::Preset, format!("{s}: expected one of low, medium, high, ultra, paper")))
-    }
-
-    pub fn settings(&self) -> Settings {
-        match self {
-            Preset::Low => Settings::low(),
-            Preset::Medium => Settings::medium(),
-            Preset::High => Settings::high(),
-            Preset::Ultra => Settings::ultra(),
-            Preset::Paper => Settings::paper(),
-        }
-    }
-}
 
 /// Everything that shapes a VSAO image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -319,12 +157,8 @@ impl Settings {
         Settings { bins: 256, samples: 8, ..Settings::high() }
     }
     /// The default: the paper's 512 bins, 12 directions each traversed exactly (after the near
-    /// field), binary visibility, two denoise passes, and the guard band of [`auto_guard_band`]. Measured at
-    /// 512², radius 25% of the diagonal, against the 256-spp reference: without a guard band the
-    /// default scene's MAE is 0.026 and the bunny's 0.012 (0.023 and 0.010 with 36 directions, at
-    /// three times the occlusion cost); with the rule's band (35% there) the default scene's is
-    /// 0.013, bias +0.003, the bunny's 0.009. Its frame's cost against GTAO's is in
-    /// docs/performance.md.
+    /// field), binary visibility, two denoise passes, the world grid, and the guard band of
+    /// [`auto_guard_band`]: the best configuration measured (docs/estimator.md, docs/results.md).
     pub fn high() -> Settings {
         Settings {
             depth_range: DepthRange::FitView,
@@ -363,45 +197,19 @@ impl Settings {
         }
     }
 
+    /// Checks every setting against its entry in [`SETTINGS`] (the first out of range is named),
+    /// then what only the whole can tell.
     pub fn validate(&self) -> Result<()> {
-        validate_bins(self.bins)?;
-        if !(1..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(Error::invalid(Param::Samples, format!("{} is outside [1, {MAX_SAMPLES}]", self.samples)));
-        }
-        if !(1..=MAX_STEPS).contains(&self.steps) {
-            return Err(Error::invalid(Param::Steps, format!("{} is outside [1, {MAX_STEPS}]", self.steps)));
-        }
-        if !(self.radius.is_finite() && self.radius > 0.0) {
-            return Err(Error::invalid(Param::Radius, format!("{} must be a finite number > 0", self.radius)));
-        }
-        if !(1..=MAX_LEVELS).contains(&self.levels) {
-            return Err(Error::invalid(Param::Levels, format!("{} is outside [1, {MAX_LEVELS}]", self.levels)));
-        }
-        if let Some(g) = self.guard_band {
-            if !(0.0..=MAX_GUARD_BAND).contains(&g) {
-                return Err(Error::invalid(Param::GuardBand, format!("{g} is outside [0, {MAX_GUARD_BAND}]")));
-            }
-        }
-        if let Some(t) = self.thickness {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Error::invalid(Param::Thickness, format!("{t} must be a finite number > 0")));
-            }
+        for entry in SETTINGS {
+            entry.check(self)?;
         }
         if let Some(v) = self.world_voxel {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(Param::WorldVoxel, format!("{v} must be a finite number > 0")));
+            if v > self.radius {
+                return Err(Error::invalid(
+                    Param::WorldVoxel,
+                    format!("{v} is larger than the radius {}: a direction would cross less than one voxel", self.radius),
+                ));
             }
-        }
-        if self.denoise > MAX_DENOISE {
-            return Err(Error::invalid(Param::Denoise, format!("{} is outside [0, {MAX_DENOISE}]", self.denoise)));
-        }
-        for (param, v) in [(Param::CurvatureThreshold, self.curvature_threshold), (Param::DepthThreshold, self.depth_threshold)] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(Error::invalid(param, format!("{v} is outside [0, 1]")));
-            }
-        }
-        if !(0.0..=1.0).contains(&self.coarse_blend) {
-            return Err(Error::invalid(Param::CoarseBlend, format!("{} is outside [0, 1]", self.coarse_blend)));
         }
         self.gtao.validate()?;
         self.vbao.validate()?;
@@ -424,10 +232,7 @@ impl Settings {
 /// (its bounding sphere fills the narrower field of view, 2·half-angle = 40°) the reach is cos 20°
 /// = 0.94 of the radius as a fraction of the diagonal: 10% at 8% (the floor), 25% at 25%.
 ///
-/// Measured in docs/performance.md (512², 256-spp reference): on the default scene at 25% of
-/// the diagonal, a fixed 10% band gives MAE 0.021 and bias +0.011, the rule's 35% 0.013 and
-/// +0.003; the bunny and the helmet, whose occluders are on screen, move by under 0.0005 at any
-/// band.
+/// What the band gains and costs is measured in docs/performance.md.
 pub fn auto_guard_band(view: &crate::camera::View, bounds: &crate::scene::Bounds, radius: f32) -> f32 {
     let depth = (-view.view_from_world.transform_point3(bounds.center()).z).max(view.camera.near);
     let tan = view.tan_half_fov();
@@ -442,10 +247,7 @@ pub fn auto_guard_band(view: &crate::camera::View, bounds: &crate::scene::Bounds
 
 /// Bins must be a multiple of 32 (one 32-bit word per 32 bins) in [32, 1024].
 pub fn validate_bins(bins: u32) -> Result<()> {
-    if !(MIN_BINS..=MAX_BINS).contains(&bins) || bins % 32 != 0 {
-        return Err(Error::invalid(Param::Bins, format!("{bins}: expected a multiple of 32 in [{MIN_BINS}, {MAX_BINS}]")));
-    }
-    Ok(())
+    setting("bins").expect("in the table").check(&Settings { bins, ..Settings::paper() })
 }
 
 #[cfg(test)]
