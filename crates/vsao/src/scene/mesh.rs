@@ -317,13 +317,12 @@ fn weld_by_position(positions: &[Vec3]) -> (Vec<u32>, usize) {
     (map, first.len())
 }
 
-/// The smallest scene, by its bounding box's diagonal, that vsao renders: below it the passes'
-/// products of lengths (areas, squared distances, the bins' depth steps) lose the precision of
-/// f32 (docs/estimator.md, "Scale").
-pub const MIN_EXTENT: f32 = 1e-6;
-/// The largest coordinate, and the largest diagonal, vsao renders: beyond it squared distances
-/// leave f32's range.
-pub const MAX_EXTENT: f32 = 1e12;
+/// The smallest scene, by its bounding box's diagonal, that vsao renders as it renders the same
+/// scene at unit size (docs/estimator.md, "Scale").
+pub const MIN_EXTENT: f32 = 5e-3;
+/// The largest coordinate, and the largest diagonal, that vsao renders as it renders the same
+/// scene at unit size (docs/estimator.md, "Scale").
+pub const MAX_EXTENT: f32 = 1e10;
 
 /// Refuses a scene too small or too large for f32, naming its extent.
 pub(crate) fn check_extent(bounds: &Bounds) -> Result<()> {
@@ -331,12 +330,12 @@ pub(crate) fn check_extent(bounds: &Bounds) -> Result<()> {
     let farthest = bounds.min.abs().max(bounds.max.abs()).max_element();
     if !(diagonal.is_finite() && farthest.is_finite()) || diagonal > MAX_EXTENT || farthest > MAX_EXTENT {
         return Err(Error::Scene(format!(
-            "the scene's extent is too large: its bounding box's diagonal is {diagonal:e} and its farthest coordinate {farthest:e}, over the {MAX_EXTENT:e} vsao renders in f32; scale it down"
+            "the scene's extent is too large: its bounding box's diagonal is {diagonal:e} and its farthest coordinate {farthest:e}, over the {MAX_EXTENT:e} vsao renders; scale it down"
         )));
     }
     if diagonal < MIN_EXTENT {
         return Err(Error::Scene(format!(
-            "the scene's extent is too small: its bounding box's diagonal is {diagonal:e}, under the {MIN_EXTENT:e} vsao renders in f32; scale it up"
+            "the scene's extent is too small: its bounding box's diagonal is {diagonal:e}, under the {MIN_EXTENT:e} vsao renders; scale it up"
         )));
     }
     Ok(())
