@@ -65,7 +65,8 @@ fn render_voxelize_reference_compare() {
     assert_eq!(std::fs::metadata(p("v.bin")).unwrap().len(), 40 * 24 * 128 / 8);
     let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("v.json")).unwrap()).unwrap();
     assert_eq!((meta["width"].as_u64(), meta["height"].as_u64(), meta["bins"].as_u64()), (Some(40), Some(24), Some(128)));
-    assert!(meta["far"].as_f64() > meta["near"].as_f64());
+    let (near, far) = (meta["near"].as_f64().expect("meta has near"), meta["far"].as_f64().expect("meta has far"));
+    assert!(near > 0.0 && far > near, "depth range {near} to {far}");
     vsao(&["reference", "default", "--size", "48x32", "--spp", "4", "-o", &p("gt.png")]);
     // The default scene's camera (fov 50°) and radius (8% of its diagonal).
     let radius = format!("{}", vsao::scene::builtin("default").unwrap().default_radius());
@@ -138,6 +139,8 @@ fn stderr_carries_only_vsaos_lines() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stderr = String::from_utf8_lossy(&out.stderr);
+    // Not vacuous: render's own summary line is there.
+    assert!(stderr.contains("vsao: vsao 32x24"), "render's summary line is missing: {stderr}");
     assert!(stderr.lines().all(|l| l.starts_with("vsao:")), "{stderr}");
 }
 

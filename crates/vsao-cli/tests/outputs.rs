@@ -1,6 +1,7 @@
 //! What an output path can be, and that nothing already there is destroyed: FIFOs, symbolic links,
 //! standard output, the command's own inputs, two outputs on one path, a full filesystem and a
-//! device that fails on write. Every case runs in a temporary folder, never on /dev.
+//! device that fails on write. Every case runs in a temporary folder, never on /dev. The device
+//! and the full filesystem need root (as in CI) and fail, naming what is missing, without it.
 
 #![cfg(unix)]
 
@@ -39,11 +40,7 @@ fn is_png(bytes: &[u8]) -> bool {
 fn a_fifo_gets_the_bytes_and_stays_a_fifo() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("ao.png");
-    let made = Command::new("mkfifo").arg(&fifo).status();
-    if !made.is_ok_and(|s| s.success()) {
-        eprintln!("skipped: mkfifo is not available here");
-        return;
-    }
+    make(Command::new("mkfifo").arg(&fifo), "mkfifo (coreutils) to make a FIFO");
     let reader = {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read(fifo).unwrap())
@@ -137,39 +134,67 @@ fn two_outputs_on_one_path_are_refused() {
 }
 
 /// A device that fails every write, made in the temporary folder (the same device as /dev/full):
-/// the error is reported and the node stays a device.
+/// the error is reported and the node stays a device. Linux's numbers for that device; making a
+/// node needs root (CAP_MKNOD) and a temporary folder on a filesystem that allows devices.
 #[test]
+#[cfg_attr(not(target_os = "linux"), ignore = "1, 7 is /dev/full's device number on Linux only")]
 fn a_device_that_fails_on_write_reports_the_error() {
     let dir = tempfile::tempdir().unwrap();
     let full = dir.path().join("full");
-    let made = Command::new("mknod").arg(&full).args(["c", "1", "7"]).output();
-    if !made.as_ref().is_ok_and(|o| o.status.success()) {
-        eprintln!("skipped: cannot make a device node here ({})", made.map_or_else(|e| e.to_string(), |o| stderr(&o)));
-        return;
-    }
+    make(Command::new("mknod").arg(&full).args(["c", "1", "7"]), "root (CAP_MKNOD) and mknod (coreutils) to make a device node");
+    // The node must be the device, not a file a nodev mount lets through or refuses to open.
+    let probe = std::fs::OpenOptions::new().write(true).open(&full).and_then(|mut f| std::io::Write::write_all(&mut f, b"x"));
+    assert!(
+        probe.as_ref().is_err_and(|e| e.kind() == std::io::ErrorKind::StorageFull),
+        "the node in {} does not behave as /dev/full (write: {probe:?}); the temporary folder needs a filesystem that \
+         allows devices (not mounted nodev): set TMPDIR to one",
+        dir.path().display()
+    );
     let o = render_to(full.to_str().unwrap());
-    if o.status.success() {
-        eprintln!("skipped: the folder's filesystem does not allow devices (nodev), so the node accepted the write");
-        return;
-    }
     assert_refused(&o, "No space left on device");
     assert!(std::fs::symlink_metadata(&full).unwrap().file_type().is_char_device(), "the device node was replaced");
 }
 
-/// A filesystem too small for the image: an error, and no file left behind.
+/// A filesystem too small for the image: an error, and no file left behind. Mounting needs root
+/// (CAP_SYS_ADMIN) and Linux's tmpfs.
 #[test]
+#[cfg_attr(not(target_os = "linux"), ignore = "mounts a Linux tmpfs")]
 fn a_full_filesystem_gives_an_error_and_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();
-    let mount = Command::new("mount").args(["-t", "tmpfs", "-o", "size=4k"]).arg("tmpfs").arg(dir.path()).output();
-    if !mount.as_ref().is_ok_and(|o| o.status.success()) {
-        eprintln!("skipped: cannot mount a small tmpfs here ({})", mount.map_or_else(|e| e.to_string(), |o| stderr(&o).trim().to_string()));
-        return;
-    }
+    make(
+        Command::new("mount").args(["-t", "tmpfs", "-o", "size=4k"]).arg("tmpfs").arg(dir.path()),
+        "root (CAP_SYS_ADMIN) and mount (util-linux) to mount a 4 KiB tmpfs",
+    );
+    let mounted = Unmount(dir.path());
     let out = dir.path().join("big.png");
     // 512² of 16-bit grey + alpha: far over 4 KiB even compressed, for a scene with AO.
     let o = vsao(&["render", "default", "--size", "512x512", "--samples", "2", "-o", out.to_str().unwrap()]);
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    let _ = Command::new("umount").arg(dir.path()).status();
+    drop(mounted);
     assert_refused(&o, "big.png");
     assert!(left.is_empty(), "files left behind: {left:?}");
+}
+
+/// Runs a command that sets up a test's environment; a failure names what the test `needs`.
+#[track_caller]
+fn make(cmd: &mut Command, needs: &str) {
+    let result = cmd.output();
+    let why = match &result {
+        Ok(o) if o.status.success() => return,
+        Ok(o) => format!("{}: {}", o.status, stderr(o).trim()),
+        Err(e) => e.to_string(),
+    };
+    panic!("this test needs {needs}: {cmd:?} failed ({why})");
+}
+
+/// Unmounts a folder when dropped, so that a failing test leaves no mount behind.
+struct Unmount<'a>(&'a Path);
+
+impl Drop for Unmount<'_> {
+    fn drop(&mut self) {
+        let done = Command::new("umount").arg(self.0).status();
+        if !done.as_ref().is_ok_and(|s| s.success()) && !std::thread::panicking() {
+            panic!("umount {} failed: {done:?}", self.0.display());
+        }
+    }
 }

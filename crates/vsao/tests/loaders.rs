@@ -193,6 +193,35 @@ fn obj_loads_despite_missing_or_broken_materials_and_latin1_names() {
     }
 }
 
+/// A material library that tobj refuses (a one-value `Ks`, a `newmtl` without a name) leaves the
+/// geometry to load, with one warning naming the library and each line it fails on; a `usemtl`
+/// without a name, in the OBJ, names no material and loads without a warning.
+#[test]
+fn obj_with_an_unparsable_material_library_loads_with_a_warning_naming_the_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    // A `usemtl` in a material library is a keyword tobj does not know, and keeps: not a bad line.
+    std::fs::write(dir.path().join("materials.mtl"), "# exported\nnewmtl red\nKd 1 0 0\nKs 0\nnewmtl\nusemtl\n").unwrap();
+    let geometry = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl red\nf 1 2 3\nusemtl\nf 2 4 3\nusemtl \r\nf 1 2 4\n";
+    let path = dir.path().join("model.obj");
+    std::fs::write(&path, format!("mtllib materials.mtl\n{geometry}")).unwrap();
+    let s = Scene::load_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.mesh.triangle_count(), 3);
+    let b = s.mesh.bounds();
+    assert_eq!((b.min, b.max), (Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0)));
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    let w = &s.warnings[0];
+    assert!(w.starts_with("material library materials.mtl does not parse"), "{w}");
+    assert!(w.contains("line 4: `Ks 0`") && w.contains("line 5: `newmtl`"), "{w}");
+    assert!(!w.contains("line 6") && !w.contains("line 1:") && !w.contains("line 3:"), "only the bad lines: {w}");
+    // The nameless `usemtl` alone: no material library, no warning, from a file and from memory.
+    let plain = dir.path().join("plain.obj");
+    std::fs::write(&plain, geometry).unwrap();
+    let s = Scene::load_file(&plain).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((s.mesh.triangle_count(), s.warnings.len()), (3, 0), "{:?}", s.warnings);
+    let s = Scene::from_bytes(vsao::scene::Format::Obj, geometry.as_bytes(), "plain.obj").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((s.mesh.triangle_count(), s.warnings.len()), (3, 0), "{:?}", s.warnings);
+}
+
 /// glTF nodes that reuse one mesh under several transforms give every instance, written to a
 /// file and read back.
 #[test]

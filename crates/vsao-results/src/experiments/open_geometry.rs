@@ -8,10 +8,10 @@ use std::fmt::Write;
 use serde_json::json;
 use vsao::bench::{time_frames, BenchRun};
 use vsao::compare::{compare, Metrics};
-use vsao::BinRange;
 use vsao::image_io::AoImage;
 use vsao::settings::DepthRange;
 use vsao::timing::Stage;
+use vsao::BinRange;
 use vsao::{FrameInput, Method, Result, Settings};
 
 use super::{error_panel, DEFAULT_RADIUS_FRACTION, RADII};

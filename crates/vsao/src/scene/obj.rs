@@ -4,7 +4,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{read_file, Mesh, MAX_ELEMENTS};
+use super::{read_file, Mesh, MAX_ELEMENTS, MAX_FILE_BYTES};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 
@@ -15,8 +15,8 @@ pub(super) fn load(path: &Path) -> Result<(super::Parsed, Vec<String>)> {
 }
 
 /// What is wrong with an OBJ file beside its geometry, one line each: a material library that is
-/// missing or does not parse (looked up beside the file, as `mtllib` names it; AO needs no
-/// materials, so the geometry loads), materials that `usemtl` names and no library read defines
+/// missing or does not parse, with the lines it fails on (looked up beside the file, as `mtllib`
+/// names it; AO needs no materials, so the geometry loads), materials that `usemtl` names and no library read defines
 /// (one line for them all), and bytes that are not UTF-8 (names in Latin-1, say).
 pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
     let mut out = Vec::new();
@@ -41,12 +41,14 @@ pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
             Some("usemtl") if !used.contains(&name) => used.push(name),
             Some("mtllib") => match std::fs::File::open(folder.join(&name)) {
                 Err(e) => out.push(format!("material library {name} could not be read ({e}); the geometry is loaded without materials")),
-                Ok(f) => match tobj::load_mtl_buf(&mut std::io::BufReader::new(f)) {
-                    Ok((_, names)) => {
+                Ok(f) => match read_mtl(f) {
+                    Ok(names) => {
                         read_any = true;
-                        defined.extend(names.into_keys());
+                        defined.extend(names);
                     }
-                    Err(e) => out.push(format!("material library {name} does not parse ({e}); the geometry is loaded without materials")),
+                    Err(why) => {
+                        out.push(format!("material library {name} does not parse ({why}); the geometry is loaded without materials"))
+                    }
                 },
             },
             _ => {}
@@ -64,6 +66,39 @@ pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
     out
 }
 
+/// Most bad lines of a material library one warning lists.
+const MAX_BAD_MTL_LINES: usize = 3;
+
+/// The material names a material library defines, or which of its lines tobj refuses and why.
+fn read_mtl(file: std::fs::File) -> std::result::Result<Vec<String>, String> {
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_FILE_BYTES + 1), &mut bytes).map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(format!("over the {MAX_FILE_BYTES}-byte limit"));
+    }
+    let whole = match tobj::load_mtl_buf(&mut bytes.as_slice()) {
+        Ok((_, names)) => return Ok(names.into_keys().collect()),
+        Err(e) => e,
+    };
+    // tobj stops at the first bad line and does not say which. Each of its refusals depends on
+    // the line alone (a number that does not parse, an empty name, a byte that is not UTF-8), so
+    // a line parsed on its own fails exactly when it fails the file; lines count as tobj's do.
+    let bad: Vec<String> = bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter_map(|(n, line)| {
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            let e = tobj::load_mtl_buf(&mut &line[..]).err()?;
+            Some(format!("line {}: `{}`, {e}", n + 1, String::from_utf8_lossy(line).trim()))
+        })
+        .collect();
+    Err(match bad.len() {
+        0 => whole.to_string(),
+        n if n <= MAX_BAD_MTL_LINES => bad.join("; "),
+        n => format!("{}; and {} more lines", bad[..MAX_BAD_MTL_LINES].join("; "), n - MAX_BAD_MTL_LINES),
+    })
+}
+
 /// Parses OBJ text; materials are not read (AO needs none).
 pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, bool), String> {
     // A line of OBJ is at least 2 bytes, so the line count bounds every element count: a file
@@ -75,6 +110,7 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
     // tobj reads lines as UTF-8 and fails the file on any other byte; names are all that can hold
     // one (a Latin-1 `usemtl`, say), and vsao reads none, so replace them.
     let text = String::from_utf8_lossy(bytes);
+    let text = without_nameless_usemtl(&text);
     let bytes = text.as_bytes();
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let mut reader = std::io::BufReader::new(bytes);
@@ -103,6 +139,20 @@ pub(crate) fn parse(bytes: &[u8]) -> std::result::Result<(Mesh, Option<Camera>, 
         mesh.append(&part);
     }
     Ok((mesh, None, all_have_normals))
+}
+
+/// The text with every `usemtl` line that tobj would refuse for naming no material emptied (the
+/// line kept, so that line numbers hold). tobj fails the whole file on one; it names no material,
+/// and vsao reads none. tobj takes the name after the first space, so a name after a tab is no
+/// name to it either.
+fn without_nameless_usemtl(text: &str) -> std::borrow::Cow<'_, str> {
+    let nameless = |line: &str| {
+        line.split_whitespace().next() == Some("usemtl") && line.split_once(' ').is_none_or(|(_, name)| name.trim().is_empty())
+    };
+    if !text.lines().any(nameless) {
+        return text.into();
+    }
+    text.split('\n').map(|line| if nameless(line) { "" } else { line }).collect::<Vec<_>>().join("\n").into()
 }
 
 /// Checks every face before tobj reads the file. tobj drops a face of fewer than three vertices

@@ -1,0 +1,43 @@
+//! `vsao view`: the interactive viewer.
+
+use vsao::{Error, Result};
+
+use super::shared::{check_outputs, load, scene_input, settings};
+use crate::args::ViewArgs;
+
+/// Most frames `view` averages.
+const MAX_ACCUMULATE: u32 = 256;
+
+pub(super) fn run(a: ViewArgs) -> Result<()> {
+    check_outputs(&[a.screenshot.as_deref()], &scene_input(&a.scene))?;
+    if !(1..=MAX_ACCUMULATE).contains(&a.accumulate) {
+        return Err(Error::Setting(format!("--accumulate {} is outside [1, {MAX_ACCUMULATE}]", a.accumulate)));
+    }
+    let method = a.ao.method;
+    let loaded = load(&a.scene)?;
+    let settings = settings(&a.ao, loaded.default_radius)?;
+    let wipe = a.wipe.as_deref().map(vsao_view::Wipe::parse).transpose()?;
+    if let Some(spp) = a.reference_spp {
+        if !(1..=vsao::reference::MAX_SPP).contains(&spp) {
+            return Err(Error::Setting(format!("--reference-spp {spp} is outside [1, {}]", vsao::reference::MAX_SPP)));
+        }
+    }
+    let showing = vsao_view::Showing::parse(&a.show, settings.bins)?;
+    vsao_view::run(vsao_view::Options {
+        scene: loaded.scene,
+        camera: loaded.view.camera,
+        size: a.scene.size,
+        settings,
+        preset: a.ao.preset,
+        method,
+        default_radius: loaded.default_radius,
+        floor: a.scene.floor,
+        accumulate: a.accumulate,
+        wipe,
+        reference_spp: a.reference_spp,
+        showing,
+        screenshot: a.screenshot,
+        exit_after_screenshot: a.exit_after_screenshot,
+        widget_map: a.widget_map,
+    })
+}
