@@ -16,8 +16,8 @@ pub(super) fn load(path: &Path) -> Result<(super::Parsed, Vec<String>)> {
 
 /// What is wrong with an OBJ file beside its geometry, one line each: a material library that is
 /// missing or does not parse, with the lines it fails on (looked up beside the file, as `mtllib`
-/// names it; AO needs no materials, so the geometry loads), materials that `usemtl` names and no library read defines
-/// (one line for them all), and bytes that are not UTF-8 (names in Latin-1, say).
+/// names it; AO needs no materials, so the geometry loads), materials that `usemtl` names and no
+/// library read defines (one line for them all), and bytes that are not UTF-8 (names in Latin-1).
 pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
     let mut out = Vec::new();
     if std::str::from_utf8(bytes).is_err() {
@@ -69,34 +69,47 @@ pub(crate) fn warnings(bytes: &[u8], folder: Option<&Path>) -> Vec<String> {
 /// Most bad lines of a material library one warning lists.
 const MAX_BAD_MTL_LINES: usize = 3;
 
-/// The material names a material library defines, or which of its lines tobj refuses and why.
+/// The material names a material library defines, or the lines tobj cannot read and why.
 fn read_mtl(file: std::fs::File) -> std::result::Result<Vec<String>, String> {
     let mut bytes = Vec::new();
     std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_FILE_BYTES + 1), &mut bytes).map_err(|e| e.to_string())?;
     if bytes.len() as u64 > MAX_FILE_BYTES {
         return Err(format!("over the {MAX_FILE_BYTES}-byte limit"));
     }
-    let whole = match tobj::load_mtl_buf(&mut bytes.as_slice()) {
-        Ok((_, names)) => return Ok(names.into_keys().collect()),
-        Err(e) => e,
-    };
-    // tobj stops at the first bad line and does not say which. Each of its refusals depends on
-    // the line alone (a number that does not parse, an empty name, a byte that is not UTF-8), so
-    // a line parsed on its own fails exactly when it fails the file; lines count as tobj's do.
+    // Lines count as tobj's do: split at \n, a \r before it dropped.
     let bad: Vec<String> = bytes
         .split(|&b| b == b'\n')
         .enumerate()
         .filter_map(|(n, line)| {
             let line = line.strip_suffix(b"\r").unwrap_or(line);
-            let e = tobj::load_mtl_buf(&mut &line[..]).err()?;
-            Some(format!("line {}: `{}`, {e}", n + 1, String::from_utf8_lossy(line).trim()))
+            let why = mtl_line_error(line)?;
+            Some(format!("line {}: `{}`, {why}", n + 1, String::from_utf8_lossy(line).trim()))
         })
         .collect();
-    Err(match bad.len() {
-        0 => whole.to_string(),
-        n if n <= MAX_BAD_MTL_LINES => bad.join("; "),
-        n => format!("{}; and {} more lines", bad[..MAX_BAD_MTL_LINES].join("; "), n - MAX_BAD_MTL_LINES),
-    })
+    if bad.len() > MAX_BAD_MTL_LINES {
+        return Err(format!("{}; and {} more lines", bad[..MAX_BAD_MTL_LINES].join("; "), bad.len() - MAX_BAD_MTL_LINES));
+    }
+    if !bad.is_empty() {
+        return Err(bad.join("; "));
+    }
+    tobj::load_mtl_buf(&mut bytes.as_slice()).map(|(_, names)| names.into_keys().collect()).map_err(|e| e.to_string())
+}
+
+/// Why tobj cannot read a line of a material library, if it cannot. Each of its refusals depends
+/// on the line alone (a number that does not parse, a `newmtl` without a name, a byte that is not
+/// UTF-8), so the line is tried on its own. A colour of fewer than three values is MTL (`Ks 0` is
+/// a grey) that tobj 4.0 panics on, so it is caught before tobj sees it.
+fn mtl_line_error(line: &[u8]) -> Option<String> {
+    if let Ok(text) = std::str::from_utf8(line) {
+        let mut words = text.split_whitespace();
+        if matches!(words.next(), Some("Ka" | "Kd" | "Ks" | "Ke")) {
+            let values: Vec<&str> = words.take(3).collect();
+            if values.len() < 3 && values.iter().all(|v| v.parse::<f32>().is_ok()) {
+                return Some("a colour of fewer than 3 values, which tobj cannot read".into());
+            }
+        }
+    }
+    tobj::load_mtl_buf(&mut &line[..]).err().map(|e| e.to_string())
 }
 
 /// Parses OBJ text; materials are not read (AO needs none).
@@ -219,6 +232,17 @@ mod tests {
         let (m, _, _) = parse(text).unwrap();
         assert_eq!(m.triangle_count(), 1);
         assert_eq!(warnings(text, None).len(), 1, "one line about the encoding");
+    }
+
+    #[test]
+    fn material_lines_tobj_cannot_read_are_found_one_by_one() {
+        for bad in ["Ks 0", "Kd 1 0", "Ka", "Kd x y z", "newmtl", "newmtl   ", "Ns", "illum x", "map_Kd"] {
+            assert!(mtl_line_error(bad.as_bytes()).is_some(), "{bad:?}");
+        }
+        for good in ["Ks 0 0 0", "Kd 1 0 0 0", "newmtl a", "usemtl", "# Ks 0", "", "  ", "Tf 1"] {
+            assert_eq!(mtl_line_error(good.as_bytes()), None, "{good:?}");
+        }
+        assert!(mtl_line_error(b"newmtl caf\xe9").is_some(), "not UTF-8");
     }
 
     #[test]
