@@ -21,6 +21,7 @@ while IFS='|' read -r name args; do
     # shellcheck disable=SC2086
     "$V" render $args --size "$SIZE" --preset "$preset" -o "$OUT/$name-preset-$preset.png" >/dev/null 2>&1 || echo "$name $preset: failed"
   done
+  mkdir -p "$OUT/$name-debug" "$OUT/$name-debug-default"
   # shellcheck disable=SC2086
   "$V" render $args --size "$SIZE" --traversal steps --world-grid off -o "$OUT/$name-steps.png" --debug "$OUT/$name-debug" >/dev/null 2>&1 || echo "$name debug: failed"
   # shellcheck disable=SC2086
