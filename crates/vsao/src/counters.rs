@@ -13,30 +13,16 @@
 //! pipelines specialised on `COUNTERS` too, and the column pyramid's words are counted from its
 //! word masks after the frame.
 
-/// Slots of the counters buffer before the histogram.
-pub const TOTALS: u32 = 16;
-/// Buckets of the histogram of voxel words read per AO sample point, [`BUCKET_WORDS`] words each;
-/// the last holds everything above.
-pub const HISTOGRAM_BUCKETS: u32 = 1024;
-pub const BUCKET_WORDS: u32 = 4;
-/// Words of the counters buffer.
-pub const COUNTER_WORDS: u32 = TOTALS + HISTOGRAM_BUCKETS;
+/// The counters buffer's layout, which the shaders that count write by ([`crate::shader`]): the
+/// slots of the totals, then the histogram's buckets.
+pub use crate::shader::{
+    COUNTER_BUCKETS, COUNTER_BUCKET_WORDS, COUNTER_CUT_SHORT, COUNTER_DIRECTIONS, COUNTER_HANDED_OFF, COUNTER_NEAR_FIELD_BLOCKED,
+    COUNTER_NEAR_FIELD_TEXELS, COUNTER_POINTS, COUNTER_RESOLVE_READ, COUNTER_RESOLVE_WRITTEN, COUNTER_SCREEN_CELLS, COUNTER_SCREEN_WORDS,
+    COUNTER_TOTALS, COUNTER_WORLD_VOXELS, COUNTER_WORLD_WORDS, VOXEL_ATOMICS, VOXEL_FRAGMENTS,
+};
 
-/// Slots of the totals (occlusion.wgsl writes them by these numbers).
-pub const POINTS: usize = 0;
-pub const DIRECTIONS: usize = 1;
-pub const SCREEN_WORDS: usize = 2;
-pub const SCREEN_CELLS: usize = 3;
-pub const WORLD_VOXELS: usize = 4;
-pub const WORLD_WORDS: usize = 5;
-pub const CUT_SHORT: usize = 6;
-pub const HANDED_OFF: usize = 7;
-pub const VOXEL_FRAGMENTS: usize = 8;
-pub const VOXEL_ATOMICS: usize = 9;
-pub const RESOLVE_READ: usize = 10;
-pub const RESOLVE_WRITTEN: usize = 11;
-pub const NEAR_FIELD_TEXELS: usize = 12;
-pub const NEAR_FIELD_BLOCKED: usize = 13;
+/// Words of the counters buffer.
+pub const COUNTER_WORDS: u32 = COUNTER_TOTALS + COUNTER_BUCKETS;
 
 /// One frame's occlusion counters.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -88,23 +74,23 @@ pub struct OcclusionCounters {
 impl OcclusionCounters {
     /// From the counters buffer's words.
     pub fn from_words(words: &[u32]) -> OcclusionCounters {
-        let t = |i: usize| words[i] as u64;
+        let t = |slot: u32| words[slot as usize] as u64;
         OcclusionCounters {
-            points: t(POINTS),
-            directions: t(DIRECTIONS),
-            screen_words: t(SCREEN_WORDS),
-            screen_cells: t(SCREEN_CELLS),
-            world_voxels: t(WORLD_VOXELS),
-            world_words: t(WORLD_WORDS),
-            cut_short: t(CUT_SHORT),
-            handed_off: t(HANDED_OFF),
-            near_field_texels: t(NEAR_FIELD_TEXELS),
-            near_field_blocked: t(NEAR_FIELD_BLOCKED),
+            points: t(COUNTER_POINTS),
+            directions: t(COUNTER_DIRECTIONS),
+            screen_words: t(COUNTER_SCREEN_WORDS),
+            screen_cells: t(COUNTER_SCREEN_CELLS),
+            world_voxels: t(COUNTER_WORLD_VOXELS),
+            world_words: t(COUNTER_WORLD_WORDS),
+            cut_short: t(COUNTER_CUT_SHORT),
+            handed_off: t(COUNTER_HANDED_OFF),
+            near_field_texels: t(COUNTER_NEAR_FIELD_TEXELS),
+            near_field_blocked: t(COUNTER_NEAR_FIELD_BLOCKED),
             voxel_fragments: t(VOXEL_FRAGMENTS),
             voxel_atomics: t(VOXEL_ATOMICS),
-            resolve_words_read: t(RESOLVE_READ),
-            resolve_words_written: t(RESOLVE_WRITTEN),
-            histogram: words[TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
+            resolve_words_read: t(COUNTER_RESOLVE_READ),
+            resolve_words_written: t(COUNTER_RESOLVE_WRITTEN),
+            histogram: words[COUNTER_TOTALS as usize..COUNTER_WORDS as usize].iter().map(|&w| w as u64).collect(),
             ..Default::default()
         }
     }
@@ -133,7 +119,7 @@ impl OcclusionCounters {
     }
 
     /// The words per point that `fraction` of the points read at most, to the histogram's
-    /// [`BUCKET_WORDS`]-word resolution (the bucket's upper edge).
+    /// [`COUNTER_BUCKET_WORDS`]-word resolution (the bucket's upper edge).
     pub fn words_per_point_quantile(&self, fraction: f64) -> u64 {
         let total: u64 = self.histogram.iter().sum();
         let want = (fraction * total as f64).ceil() as u64;
@@ -141,10 +127,10 @@ impl OcclusionCounters {
         for (b, &n) in self.histogram.iter().enumerate() {
             seen += n;
             if seen >= want.max(1) {
-                return (b as u64 + 1) * BUCKET_WORDS as u64;
+                return (b as u64 + 1) * COUNTER_BUCKET_WORDS as u64;
             }
         }
-        self.histogram.len() as u64 * BUCKET_WORDS as u64
+        self.histogram.len() as u64 * COUNTER_BUCKET_WORDS as u64
     }
 
     /// Bytes of voxel words the pass read.
@@ -160,12 +146,13 @@ mod tests {
     #[test]
     fn quantiles_come_from_the_histogram() {
         let mut words = vec![0u32; COUNTER_WORDS as usize];
-        words[POINTS] = 100;
-        words[SCREEN_WORDS] = 1000;
+        words[COUNTER_POINTS as usize] = 100;
+        words[COUNTER_SCREEN_WORDS as usize] = 1000;
         // 90 points read 0–3 words, 9 read 8–11, 1 read 40–43.
-        words[TOTALS as usize] = 90;
-        words[TOTALS as usize + 2] = 9;
-        words[TOTALS as usize + 10] = 1;
+        let histogram = COUNTER_TOTALS as usize;
+        words[histogram] = 90;
+        words[histogram + 2] = 9;
+        words[histogram + 10] = 1;
         let c = OcclusionCounters::from_words(&words);
         assert_eq!(c.words_per_point(), 10.0);
         assert_eq!(c.words_per_point_quantile(0.5), 4);

@@ -16,11 +16,11 @@
 //! compute every pixel and filter them all.
 
 use crate::gpu::{compute_pipeline, storage_buffer_entry, storage_texture_entry, texture_entry, GpuContext};
-use crate::occlusion::VISIBILITY_FORMAT;
+use crate::shader::{ShaderSource, DISPATCH_BYTES, VISIBILITY_FORMAT};
 use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 
-/// Pixels a side of the denoiser's tiles; the shaders get it as `DENOISE_TILE`.
-pub const TILE: u32 = 8;
+/// Pixels a side of the denoiser's tiles, `DENOISE_TILE` of the shaders ([`crate::shader`]).
+pub use crate::shader::DENOISE_TILE as TILE;
 
 /// The tiles of an image, `⌈W/TILE⌉ × ⌈H/TILE⌉`, row-major.
 pub fn tile_count(width: u32, height: u32) -> u32 {
@@ -46,7 +46,7 @@ impl DenoiseTiles {
         });
         let dispatch = ctx.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_denoise_dispatch"),
-            size: crate::multires::DISPATCH_BYTES,
+            size: DISPATCH_BYTES,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
             mapped_at_creation: false,
         });
@@ -86,10 +86,7 @@ impl DenoisePass {
                 storage_buffer_entry(4, true),
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_denoise_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("denoise.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_denoise_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(&layout)],
@@ -165,4 +162,9 @@ impl DenoisePass {
             encoder.copy_texture_to_texture(scratch.as_image_copy(), visibility.as_image_copy(), visibility.size());
         }
     }
+}
+
+/// The filter's shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_denoise_shader", ["denoise.wgsl"])
 }

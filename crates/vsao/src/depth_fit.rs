@@ -7,14 +7,16 @@
 //! is copied into the frame's uniforms before the voxelization, with no read-back in between; the
 //! host reads it after the frame for its stats.
 
-use crate::frame::{BinRange, FrameUniforms};
+use crate::frame::BinRange;
 use crate::gpu::{compute_pipeline, storage_buffer_entry, texture_entry, GpuContext};
+use crate::shader::{FrameUniforms, ShaderSource};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
 /// Bytes of the fit buffer: min and max depth bits, then the fitted near and far.
 const FIT_BYTES: u64 = 16;
-/// Pixels one thread of the reduction covers along each axis (`DEPTH_FIT_BLOCK` in the shaders).
-pub const BLOCK: u32 = 4;
+/// Pixels one thread of the reduction covers along each axis, `DEPTH_FIT_BLOCK` of the shaders
+/// ([`crate::shader`]).
+pub use crate::shader::DEPTH_FIT_BLOCK as BLOCK;
 
 pub struct DepthFitPass {
     pub layout: wgpu::BindGroupLayout,
@@ -41,10 +43,7 @@ impl DepthFitTargets {
 impl DepthFitPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> DepthFitPass {
         let device = &ctx.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_depth_fit_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("depth_fit.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("vsao_depth_fit_layout"),
             entries: &[texture_entry(0), storage_buffer_entry(1, false)],
@@ -114,4 +113,9 @@ impl DepthFitPass {
         let words: &[u32] = bytemuck::cast_slice(&bytes);
         Ok(BinRange { near: f32::from_bits(words[2]), far: f32::from_bits(words[3]) })
     }
+}
+
+/// The fit's shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_depth_fit_shader", ["depth_fit.wgsl"])
 }

@@ -1,68 +1,17 @@
 //! The per-frame GPU constants, built from the view and the settings by one pure function.
 
-use bytemuck::{Pod, Zeroable};
-
 pub use crate::bounds::BinRange;
 use crate::camera::View;
 use crate::pyramid::PyramidLayout;
 use crate::settings::{Settings, Traversal};
+/// The frame's constants, which the shaders declare as `struct Frame` ([`crate::shader`]).
+pub use crate::shader::FrameUniforms;
+use crate::shader::VBAO_DEFAULT_THICKNESS;
 use crate::voxelize::VoxelLayout;
-
-/// The frame's constants, `struct Frame` of every shader (declared from [`crate::shared_structs`]).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct FrameUniforms {
-    pub view_from_world: [[f32; 4]; 4],
-    pub clip_from_view: [[f32; 4]; 4],
-    pub size_px: [u32; 2],
-    /// (tan(fov_x/2), tan(fov_y/2)): the image plane's half-extent at view depth 1.
-    pub tan_half_fov: [f32; 2],
-    /// Depth bins: uniform in view depth from `bin_near` to `bin_far` (§3).
-    pub bin_near: f32,
-    pub bin_far: f32,
-    pub bins: u32,
-    pub words_per_slab: u32,
-    /// Occlusion settings (§6).
-    pub radius: f32,
-    pub samples: u32,
-    pub steps: u32,
-    pub seed: u32,
-    /// Sheets' shell depth (voxelize.wgsl): at least this and 2 bins; `shell_override` > 0
-    /// replaces the rule (`--thickness`).
-    pub shell_min: f32,
-    pub shell_override: f32,
-    /// vbao-2layer: the second depth layer is the nearest surface at least this far behind the
-    /// first (view depth, world units).
-    pub second_layer_gap: f32,
-    /// Levels of the column pyramid above the grid itself (pyramid.wgsl).
-    pub pyramid_levels: u32,
-    /// Word offset of pyramid level l ≥ 1 in the pyramid's buffer, at `[(l − 1) / 4][(l − 1) % 4]`.
-    pub pyramid_offsets: [[u32; 4]; 2],
-    /// The pixels whose AO is computed, `[min, max)`: the requested image and
-    /// [`ACTIVE_MARGIN`] pixels around it (the denoiser's reach), within the guard-banded frame.
-    /// The guard band's other pixels are rasterized and voxelized, so that they occlude, but
-    /// never shaded: nothing shows or reads their AO.
-    pub active_min: [u32; 2],
-    pub active_max: [u32; 2],
-    /// World-grid coordinates (voxels from its origin) from view space, and the grid's voxels a
-    /// side; `world_dims[3]` is 1 when the traversal continues in it ([`crate::world_grid`]).
-    pub grid_from_view: [[f32; 4]; 4],
-    pub world_dims: [u32; 4],
-    /// The grid's blocks a side, and the word where their bits start.
-    pub world_blocks: [u32; 4],
-}
 
 /// Pixels around the requested image whose AO is still computed: the denoiser's passes each read
 /// one pixel further out ([`crate::settings::MAX_DENOISE`] at most), and two more for safety.
 pub const ACTIVE_MARGIN: u32 = crate::settings::MAX_DENOISE + 2;
-
-/// Value of the occlusion pipelines' `ESTIMATOR` constant for each estimator (occlusion.wgsl,
-/// [`crate::occlusion::Variant`]).
-pub const ESTIMATOR_AREA: u32 = 0;
-pub const ESTIMATOR_VISIBILITY: u32 = 1;
-/// Value of the occlusion pipelines' `TRAVERSAL` constant for each traversal.
-pub const TRAVERSAL_EXACT: u32 = 0;
-pub const TRAVERSAL_STEPS: u32 = 1;
 
 /// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
 /// The pyramid's levels lie from word `pyramid_base` of the buffer that holds them on.
@@ -98,7 +47,7 @@ pub fn frame_uniforms(
         },
         shell_override: settings.thickness.unwrap_or(0.0),
         // The second layer starts where the first layer's extrusion ends (docs/baselines.md).
-        second_layer_gap: settings.thickness.unwrap_or(crate::screen_space::VBAO_DEFAULT_THICKNESS * settings.radius),
+        second_layer_gap: settings.thickness.unwrap_or(VBAO_DEFAULT_THICKNESS * settings.radius),
         pyramid_levels: pyramid.levels(),
         pyramid_offsets,
         active_min: [0, 0],

@@ -8,6 +8,7 @@
 
 use crate::geometry::{normal_layout, position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{texture_2d, texture_entry, GpuContext};
+use crate::shader::ShaderSource;
 use crate::timing::{GpuTimer, Stage};
 
 pub const DEPTH_VS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -101,10 +102,7 @@ pub struct SecondLayer {
 impl GBufferPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> GBufferPass {
         let device = &ctx.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_gbuffer_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("gbuffer.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_gbuffer_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout)],
@@ -258,4 +256,9 @@ fn draw_depth_tested(
     }
     drop(pass);
     timer.end(encoder);
+}
+
+/// The G-buffer's shader (its raster passes and the second layer's).
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_gbuffer_shader", ["gbuffer.wgsl"])
 }

@@ -3,6 +3,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::error::{Error, Result};
+use crate::shader::ShaderSource;
 
 /// Features vsao uses when the adapter has them; none is required.
 ///
@@ -22,6 +23,9 @@ pub struct GpuContext {
     /// GPU errors raised outside an error scope (device lost, say), kept to be reported as
     /// [`Error::Gpu`] at the next check instead of aborting the process.
     uncaptured: Arc<Mutex<Option<String>>>,
+    /// The first error of a shader module vsao made ([`GpuContext::create_shader_module`]), with
+    /// its lines given in their files: reported before the errors of the pipelines made from it.
+    shader_error: Arc<Mutex<Option<String>>>,
     /// Buffers and textures vsao has created through this context (see [`GpuContext::created`]).
     created: Arc<[std::sync::atomic::AtomicU64; 2]>,
 }
@@ -81,7 +85,7 @@ impl GpuContext {
     /// own errors come back from its calls, through error scopes around what it creates and
     /// records.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter_info: wgpu::AdapterInfo) -> GpuContext {
-        GpuContext { device, queue, adapter_info, uncaptured: Arc::new(Mutex::new(None)), created: Arc::default() }
+        GpuContext { device, queue, adapter_info, uncaptured: Arc::default(), shader_error: Arc::default(), created: Arc::default() }
     }
 
     /// How many buffers and textures vsao has created on this context: a frame recorded with
@@ -109,6 +113,20 @@ impl GpuContext {
         self.device.create_texture(desc)
     }
 
+    /// `Device::create_shader_module` of a composed source. An error in it (naga's, which counts
+    /// the lines of the whole source) is kept with its lines given in their files
+    /// ([`ShaderSource::map_message`]), and reported as [`Error::Gpu`] by the enclosing
+    /// [`GpuContext::scoped`] or the next [`GpuContext::check`].
+    pub fn create_shader_module(&self, source: &ShaderSource) -> wgpu::ShaderModule {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self.device.create_shader_module(source.descriptor());
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            let mut slot = self.shader_error.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| source.map_message(&e.to_string()));
+        }
+        module
+    }
+
     pub fn has_timestamps(&self) -> bool {
         self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
     }
@@ -134,6 +152,11 @@ impl GpuContext {
         if let Some(e) = o {
             return Err(Error::Gpu(format!("out of GPU memory in {what}: {e}")));
         }
+        // A shader that does not compile invalidates the pipelines made from it: its own error is
+        // the one that says what is wrong.
+        if let Some(e) = Self::take(&self.shader_error) {
+            return Err(Error::Gpu(format!("{what}: {e}")));
+        }
         if let Some(e) = v {
             return Err(Error::Gpu(format!("{what}: {e}")));
         }
@@ -147,13 +170,16 @@ impl GpuContext {
         self.check()
     }
 
-    /// Reports an uncaptured GPU error or a lost device, once.
+    /// Reports a shader module's error, an uncaptured GPU error or a lost device, once.
     pub fn check(&self) -> Result<()> {
-        let mut slot = self.uncaptured.lock().unwrap_or_else(|p| p.into_inner());
-        match slot.take() {
+        match Self::take(&self.shader_error).or_else(|| Self::take(&self.uncaptured)) {
             Some(e) => Err(Error::Gpu(e)),
             None => Ok(()),
         }
+    }
+
+    fn take(slot: &Mutex<Option<String>>) -> Option<String> {
+        slot.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
 
     /// Reads a buffer back to the CPU, through a staging copy (`src` needs `COPY_SRC` usage).
@@ -215,9 +241,6 @@ impl GpuContext {
         Ok(bytes.chunks(padded as usize).flat_map(|r| &r[..row as usize]).copied().collect())
     }
 }
-
-/// Compute workgroup edge, pixels; the shaders get it as `WORKGROUP` (`shared_wgsl`).
-pub(crate) const WORKGROUP: u32 = 8;
 
 /// A compute pipeline of `entry` in `module`, labelled `label`.
 pub(crate) fn compute_pipeline(

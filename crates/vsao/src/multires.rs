@@ -16,22 +16,20 @@
 //! 5. **gather**: level 0 becomes the visibility image (with two levels or more, the finest
 //!    upsampling pass writes it, and gather records nothing).
 
-use bytemuck::{Pod, Zeroable};
-
 use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::settings::Settings;
+/// What the multiresolution shares with its shaders ([`crate::shader`]): the texel flags, the
+/// lists' workgroup, the coarse result's default weight, a level's constants, and the rules by
+/// which two points are one surface.
+pub use crate::shader::{
+    LevelUniforms, COVERED, DEFAULT_COARSE_BLEND, LIST_WORKGROUP, MARKED, OTHER_SURFACE_WEIGHT, SAME_SURFACE_COS, SAME_SURFACE_RELATIVE,
+    VALID,
+};
+use crate::shader::{ShaderSource, DISPATCH_BYTES, MAX_LEVELS, MAX_SAMPLES};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
 /// Bytes of one multiresolution texel: curvature, discontinuity, AO, flags.
 pub const TEXEL_BYTES: u64 = 16;
-/// Threads per workgroup of the passes over lists; the shaders get it as `LIST_WORKGROUP`.
-pub const LIST_WORKGROUP: u32 = 64;
-/// Bytes of one level's indirect dispatch arguments: x, y, z.
-pub const DISPATCH_BYTES: u64 = 12;
-/// Texel flags; the shaders get them under the same names (`shared_wgsl`).
-pub const COVERED: u32 = 1;
-pub const VALID: u32 = 2;
-pub const MARKED: u32 = 4;
 
 /// The levels of the multiresolution buffer: level `l` is `⌈W/2^l⌉ × ⌈H/2^l⌉` texels, stored
 /// one after the other.
@@ -61,35 +59,6 @@ impl MultiresLayout {
     }
 }
 
-/// A level's constants, `struct Level` of the multiresolution and occlusion shaders (declared from
-/// [`crate::shared_structs`]).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct LevelUniforms {
-    pub level: u32,
-    pub levels: u32,
-    pub size: [u32; 2],
-    pub offset: u32,
-    pub parent_offset: u32,
-    pub parent_size: [u32; 2],
-    pub child_size: [u32; 2],
-    pub child_offset: u32,
-    pub curvature_threshold: f32,
-    pub depth_threshold: f32,
-    /// Directions per texel computed at this level (coarse levels take more: [`level_samples`]).
-    pub samples: u32,
-    /// Most workgroups an indirect dispatch takes along one dimension (the device's
-    /// `max_compute_workgroups_per_dimension`, 65 535 in WebGPU): a longer list of marked texels
-    /// is dispatched as rows of this many.
-    pub max_groups: u32,
-    /// [`Settings::surface_aware`], 0 or 1.
-    pub surface_aware: u32,
-    /// [`Settings::denoise`]: how far, in pixels, the denoiser's passes carry a pixel's AO, so how
-    /// far around a texel computed at level 0 the finest upsampling marks the denoiser's tiles.
-    pub denoise_reach: u32,
-    pub _pad: u32,
-}
-
 /// Most directions a coarse texel takes, as a multiple of [`Settings::samples`]. A texel of level l
 /// stands for up to 4^l pixels and is upsampled over them, so its noise becomes a blotch 2^l pixels
 /// wide that no small filter removes; coarse texels are few (measured at 512², the default scene:
@@ -99,7 +68,7 @@ pub const MAX_COARSE_SAMPLE_GAIN: u32 = 4;
 /// Directions per texel at level `l`: `samples · min(2^l, MAX_COARSE_SAMPLE_GAIN)`, within the
 /// shader's limit.
 pub fn level_samples(samples: u32, l: u32) -> u32 {
-    (samples * (1u32 << l.min(8)).min(MAX_COARSE_SAMPLE_GAIN)).min(crate::settings::MAX_SAMPLES)
+    (samples * (1u32 << l.min(8)).min(MAX_COARSE_SAMPLE_GAIN)).min(MAX_SAMPLES)
 }
 
 /// The constants of every level, from the layout and the settings.
@@ -189,7 +158,7 @@ impl MultiresTargets {
         let small = |label, usage| {
             ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: DISPATCH_BYTES * crate::settings::MAX_LEVELS as u64,
+                size: DISPATCH_BYTES * MAX_LEVELS as u64,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | usage,
                 mapped_at_creation: false,
             })
@@ -250,8 +219,6 @@ impl MultiresTargets {
     }
 }
 
-pub use crate::settings::DEFAULT_COARSE_BLEND;
-
 /// One compute entry point of multires.wgsl, with its pass label and the stage it is timed as.
 #[derive(Clone, Copy)]
 struct Kernel<'a> {
@@ -287,10 +254,7 @@ impl MultiresPass {
         level_layout: wgpu::BindGroupLayout,
     ) -> MultiresPass {
         let device = &ctx.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_multires_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("multires.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_multires_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(inputs_layout), Some(&level_layout)],
@@ -386,6 +350,11 @@ impl MultiresPass {
     }
 }
 
+/// The passes' shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_multires_shader", ["multires.wgsl"])
+}
+
 /// What the multiresolution passes bind: the frame's constants, the inputs (G-buffer in,
 /// visibility out) and the multiresolution targets.
 #[derive(Clone, Copy)]
@@ -408,6 +377,6 @@ mod tests {
         assert_eq!(l.index(2, 1, 1), 75 + 3 + 1);
         assert_eq!(std::mem::size_of::<LevelUniforms>(), 72);
         assert_eq!([0, 1, 2, 3].map(|l| level_samples(36, l)), [36, 72, 144, 144]);
-        assert_eq!(level_samples(1000, 3), crate::settings::MAX_SAMPLES);
+        assert_eq!(level_samples(1000, 3), MAX_SAMPLES);
     }
 }

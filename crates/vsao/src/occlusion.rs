@@ -7,23 +7,16 @@
 
 use crate::gpu::{compute_pipeline_with_constants, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, GpuContext};
 use crate::settings::{Estimator, Traversal};
+use crate::shader::{
+    ShaderSource, DISPATCH_BYTES, ESTIMATOR_AREA, ESTIMATOR_VISIBILITY, LIST_WORKGROUP, TRAVERSAL_EXACT, TRAVERSAL_STEPS, WORLD_HIT,
+};
 use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 use crate::voxelize::{slab_layout, slab_wgsl, GridShape, SlabAccess, SlabExtras};
 
-pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-
-/// Most cells one traversal visits (occlusion.wgsl). A segment crosses at most a few hundred
-/// pixels at level 0 and coarse cells skip empty space, so this bound is not met in practice; the
-/// test entry reports each traversal's cells, and tests/traversal.rs checks that none reached it.
-pub const MAX_TRAVERSAL_CELLS: u32 = 512;
-
-/// Words of a shaded point's bit set of the directions the world grid continues (occlusion.wgsl,
-/// `handoff_bits`): one bit for each of up to [`crate::settings::MAX_SAMPLES`] directions.
-pub const HANDOFF_WORDS: u32 = crate::settings::MAX_SAMPLES.div_ceil(32);
-
-/// A traversal's bin for a direction that a world voxel blocked (a screen voxel's is its bin,
-/// ≥ 0, and nothing's is -1): what occlusion.wgsl's traversal returns, and the test entry's result.
-pub(crate) const WORLD_HIT: i32 = -2;
+/// What the pass shares with its shaders ([`crate::shader`]): the visibility's format, the
+/// traversal's bound on cells, the words of a point's bit sets of directions, and the margin of
+/// the surface's own solid.
+pub use crate::shader::{HANDOFF_WORDS, MAX_TRAVERSAL_CELLS, SELF_MARGIN_BINS, VISIBILITY_FORMAT};
 
 /// Layout of the G-buffer inputs and the visibility output that every AO pass binds (group 2 of
 /// the occlusion, multiresolution and screen-space passes).
@@ -80,12 +73,12 @@ impl Variant {
     }
     fn constants(&self) -> [(&'static str, f64); 4] {
         let traversal = match self.traversal {
-            Traversal::Exact => crate::frame::TRAVERSAL_EXACT,
-            Traversal::Steps => crate::frame::TRAVERSAL_STEPS,
+            Traversal::Exact => TRAVERSAL_EXACT,
+            Traversal::Steps => TRAVERSAL_STEPS,
         };
         let estimator = match self.estimator {
-            Estimator::Area => crate::frame::ESTIMATOR_AREA,
-            Estimator::Visibility => crate::frame::ESTIMATOR_VISIBILITY,
+            Estimator::Area => ESTIMATOR_AREA,
+            Estimator::Visibility => ESTIMATOR_VISIBILITY,
         };
         [
             ("TRAVERSAL", traversal as f64),
@@ -148,10 +141,7 @@ impl OcclusionPass {
             wgpu::ShaderStages::COMPUTE,
             "vsao_occlusion_slab_layout",
         );
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_occlusion_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("occlusion.wgsl", slab_wgsl(shape, SlabAccess::Read))),
-        });
+        let module = ctx.create_shader_module(&shader(shape));
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_occlusion_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout)],
@@ -274,7 +264,7 @@ impl OcclusionPass {
             pass.set_bind_group(0, frame, &[]);
             pass.set_bind_group(1, slabs, &[]);
             pass.set_bind_group(3, &group, &[]);
-            pass.dispatch_workgroups((queries.len() as u32).div_ceil(crate::multires::LIST_WORKGROUP), 1, 1);
+            pass.dispatch_workgroups((queries.len() as u32).div_ceil(LIST_WORKGROUP), 1, 1);
         }
         ctx.scoped("tracing test segments", || ctx.queue.submit([enc.finish()]))?;
         let bytes = ctx.read_buffer(&output)?;
@@ -344,10 +334,15 @@ impl OcclusionPass {
         let [frame, slabs, inputs] = groups;
         for l in (0..multires.layout.levels() as usize).rev() {
             let groups = [frame, slabs, inputs, &multires.occlusion_groups[l]];
-            let args = Dispatch::Indirect(&multires.dispatch, l as u64 * crate::multires::DISPATCH_BYTES);
+            let args = Dispatch::Indirect(&multires.dispatch, l as u64 * DISPATCH_BYTES);
             compute_pass(encoder, "vsao_occlusion_level_pass", Stage::Occlusion, &self.prepared(v).level, &groups, args, timer);
         }
     }
+}
+
+/// The pass's shader, for grids of `shape`.
+pub(crate) fn shader(shape: GridShape) -> ShaderSource {
+    crate::shader_source!("vsao_occlusion_shader", ["occlusion.wgsl"]).with_generated("slab_wgsl", &slab_wgsl(shape, SlabAccess::Read))
 }
 
 /// A visibility texture of the given size.

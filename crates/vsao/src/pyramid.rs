@@ -16,9 +16,8 @@
 //! almost never empty, and the traversal would stop skipping (docs/performance.md, "Tried and not
 //! kept").
 
-use bytemuck::{Pod, Zeroable};
-
 use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
+use crate::shader::{PyramidLevelUniform, ShaderSource};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
 /// Most pyramid levels: cells of up to 32 × 32 pixels. A segment of the AO radius seldom spans
@@ -73,18 +72,6 @@ impl PyramidLayout {
     }
 }
 
-/// The level a reduction writes, `struct PyramidLevel` of pyramid.wgsl (declared from
-/// [`crate::shared_structs`]), padded to the 16 bytes of a uniform binding's alignment.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub(crate) struct LevelUniform {
-    pub(crate) level: u32,
-    /// Word offsets of the occupied-word masks of the level below and of this level.
-    pub(crate) mask_below: u32,
-    pub(crate) mask_level: u32,
-    pub(crate) _pad: u32,
-}
-
 /// The pyramid of one image size and bin count, with a bind group per level: in its own buffer,
 /// or in the grid's first slab after the grid ([`crate::voxelize::GridShape`]).
 pub struct PyramidTargets {
@@ -122,13 +109,7 @@ impl PyramidPass {
         let entries = [&[uniform_entry(0)][..], if shape.pyramid_in_grid { &[] } else { &own_buffer[..] }].concat();
         let level_layout = device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vsao_pyramid_level_layout"), entries: &entries });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_pyramid_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
-                "pyramid.wgsl",
-                crate::voxelize::slab_wgsl(shape, crate::voxelize::SlabAccess::ReadWrite)
-            )),
-        });
+        let module = ctx.create_shader_module(&shader(shape));
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_pyramid_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(slab_layout), Some(&level_layout)],
@@ -156,7 +137,7 @@ impl PyramidPass {
             .map(|level| {
                 let uniform = ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(&format!("vsao_pyramid_level{level}_uniform")),
-                    contents: bytemuck::bytes_of(&LevelUniform {
+                    contents: bytemuck::bytes_of(&PyramidLevelUniform {
                         level,
                         mask_below: layout.mask_offsets[level as usize - 1],
                         mask_level: layout.mask_offsets[level as usize],
@@ -198,6 +179,13 @@ impl PyramidPass {
             per_pixel_pass(encoder, "vsao_pyramid_reduce_pass", Stage::Pyramid, pipeline, &[frame, slabs, group], size, timer);
         }
     }
+}
+
+/// The reductions' shader, for grids of `shape`: they read the grid through the voxelization's
+/// bind group (read-write slabs).
+pub(crate) fn shader(shape: crate::voxelize::GridShape) -> ShaderSource {
+    crate::shader_source!("vsao_pyramid_shader", ["pyramid.wgsl"])
+        .with_generated("slab_wgsl", &crate::voxelize::slab_wgsl(shape, crate::voxelize::SlabAccess::ReadWrite))
 }
 
 /// The CPU model of the pyramid: level `l` (1-based) of a raw grid (`vsao voxelize`'s layout:

@@ -1,22 +1,12 @@
 //! The sample pattern, the CPU twin of the sampling helpers in shaders/common.wgsl: the reference
-//! and the GPU passes draw their directions from the same family of point sets. The constants
-//! here are the shaders' too (`shared_wgsl` declares them for every module).
+//! and the GPU passes draw their directions from the same family of point sets, whose constants
+//! the shaders share ([`crate::shader`], which declares them for every module).
 
 use glam::{Mat3, Vec2, Vec3};
 
-/// The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
-pub const GOLDEN: f32 = 0.618_034;
-/// (cos, sin)(2π·[`GOLDEN`]): the rotation from one direction's azimuth to the next.
-pub const GOLDEN_ROTATION: Vec2 = Vec2::new(-0.737_368_9, -0.675_490_3);
-
-/// Side of the tile over which the GPU's per-pixel pattern repeats (XeGTAO's XE_HILBERT_WIDTH).
-pub const HILBERT_WIDTH: u32 = 64;
-/// The R2 sequence's increments, 1/φ₂ and 1/φ₂² for the plastic number φ₂ (Roberts 2018, "The
-/// Unreasonable Effectiveness of Quasirandom Sequences").
-pub const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
-/// Stride of the R2 sequence between seeds: XeGTAO's 288 between frames, which keeps successive
-/// seeds' patterns apart along the sequence.
-pub const SEED_STRIDE: u32 = 288;
+/// The pattern's constants: the golden ratio's fraction and its rotation, the Hilbert tile, the R2
+/// sequence and its stride between seeds.
+pub use crate::shader::{GOLDEN, GOLDEN_ROTATION, HILBERT_WIDTH, R2, SEED_STRIDE};
 
 /// PCG hash (Jarzynski & Olano 2020).
 pub fn pcg_hash(v: u32) -> u32 {

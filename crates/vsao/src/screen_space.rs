@@ -24,13 +24,18 @@
 
 use crate::error::{Error, Result};
 use crate::gpu::{compute_pipeline, compute_pipeline_with_constants, texture_entry, GpuContext};
+use crate::shader::{
+    ShaderSource, GTAO_DEFAULT_FALLOFF_RANGE, GTAO_DEFAULT_FINAL_VALUE_POWER, GTAO_DEFAULT_RADIUS_MULTIPLIER,
+    GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER, GTAO_DEFAULT_SLICES, GTAO_DEFAULT_STEPS, GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION,
+    VBAO_DEFAULT_SLICES, VBAO_DEFAULT_STEPS,
+};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
-/// The SSAO and GTAO pipelines. They bind the frame constants and the occlusion pass's inputs.
-/// VBAO's thickness of a depth sample when `thickness` is not set, as a fraction of the radius;
-/// vbao-2layer's second layer starts as far behind the first.
-pub const VBAO_DEFAULT_THICKNESS: f32 = 0.25;
+/// VBAO's thickness of a depth sample when `thickness` is not set, and GTAO's smallest effect
+/// radius in pixels, which the shaders share ([`crate::shader`]).
+pub use crate::shader::{GTAO_PIXEL_TOO_CLOSE, VBAO_DEFAULT_THICKNESS};
 
+/// The SSAO, GTAO and VBAO pipelines. They bind the frame constants and the occlusion pass's inputs.
 pub struct ScreenSpacePass {
     layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
@@ -50,10 +55,7 @@ impl ScreenSpacePass {
     /// `inputs_layout` is the occlusion pass's: depth, normals, visibility output.
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout, inputs_layout: &wgpu::BindGroupLayout) -> ScreenSpacePass {
         let device = &ctx.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_screen_space_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("screen_space.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_screen_space_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(inputs_layout)],
@@ -139,7 +141,11 @@ impl ScreenSpacePass {
     }
 }
 
-/// VBAO's sample counts. `Default` is Bevy's "High" preset: 4 slices × 4 samples per side.
+/// The baselines' shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_screen_space_shader", ["screen_space.wgsl"])
+}
+
 /// VBAO's pipelines for one layer and for two.
 fn vbao_pipelines(
     ctx: &GpuContext,
@@ -154,6 +160,7 @@ fn vbao_pipelines(
     (one, two)
 }
 
+/// VBAO's sample counts. `Default` is Bevy's "High" preset: 4 slices × 4 samples per side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct VbaoConstants {
     pub slices: u32,
@@ -163,7 +170,7 @@ pub struct VbaoConstants {
 
 impl Default for VbaoConstants {
     fn default() -> Self {
-        VbaoConstants { slices: 4, steps: 4 }
+        VbaoConstants { slices: VBAO_DEFAULT_SLICES, steps: VBAO_DEFAULT_STEPS }
     }
 }
 
@@ -200,13 +207,13 @@ pub struct GtaoConstants {
 impl Default for GtaoConstants {
     fn default() -> Self {
         GtaoConstants {
-            slices: 3,
-            steps: 3,
-            radius_multiplier: 1.457,
-            falloff_range: 0.615,
-            sample_distribution_power: 2.0,
-            thin_occluder_compensation: 0.0,
-            final_value_power: 2.2,
+            slices: GTAO_DEFAULT_SLICES,
+            steps: GTAO_DEFAULT_STEPS,
+            radius_multiplier: GTAO_DEFAULT_RADIUS_MULTIPLIER,
+            falloff_range: GTAO_DEFAULT_FALLOFF_RANGE,
+            sample_distribution_power: GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER,
+            thin_occluder_compensation: GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION,
+            final_value_power: GTAO_DEFAULT_FINAL_VALUE_POWER,
         }
     }
 }

@@ -8,7 +8,9 @@ use crate::screen_space::{GtaoConstants, VbaoConstants};
 /// split into (one storage buffer per slab; see [`crate::voxelize`]).
 pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
-pub const MAX_SAMPLES: u32 = 1024;
+/// Most directions a pixel and most multiresolution levels, and the coarse result's default
+/// weight in the upsampling, which the shaders share ([`crate::shader`]).
+pub use crate::shader::{DEFAULT_COARSE_BLEND, MAX_LEVELS, MAX_SAMPLES};
 pub const MAX_STEPS: u32 = 32;
 /// Widest guard band: half the image on each side (4× the pixels).
 pub const MAX_GUARD_BAND: f32 = 0.5;
@@ -19,16 +21,6 @@ pub const AUTO_GUARD_BAND_MIN: f32 = 0.1;
 pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
-/// Most multiresolution levels: level 7 is 1/128 of the image a side.
-pub const MAX_LEVELS: u32 = 8;
-
-/// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
-/// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
-/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]). Measured at 512², radius 25% of the diagonal, the defaults,
-/// against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on the default scene,
-/// 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the paper's smooth
-/// transition between levels, at no measurable cost in error.
-pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
 
 /// Where the depth bins go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,7 +4,8 @@
 use std::collections::BTreeMap;
 
 use crate::error::Result;
-use crate::gpu::{GpuContext, WORKGROUP};
+use crate::gpu::GpuContext;
+use crate::shader::WORKGROUP;
 
 /// A stage of the frame, in pipeline order: the paper's (§8 table), with the view's depth fit
 /// after the G-buffer, the column pyramid of the exact traversal after the voxelization and the

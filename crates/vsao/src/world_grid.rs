@@ -37,6 +37,11 @@ use crate::error::{Error, Param, Result};
 use crate::geometry::SceneGeometry;
 use crate::gpu::{compute_pipeline, storage_buffer_entry, uniform_entry, GpuContext};
 use crate::scene::{Bounds, Mesh};
+use crate::shader::ShaderSource;
+/// What the build and the traversal share with their shaders ([`crate::shader`]): the snapping
+/// steps a voxel, the DDA's bound on voxels, the blocks' side, the build's workgroup and chunk,
+/// and the build's constants.
+pub use crate::shader::{WorldBuildUniforms, BUILD_CHUNK, BUILD_WORKGROUP, MAX_WORLD_STEPS, SUBVOXELS, WORLD_BLOCK as BLOCK};
 
 /// Default voxel size: at most the radius over this (see the module's docs). Measured in
 /// docs/world-grid.md ("Voxel size").
@@ -46,21 +51,9 @@ pub const MAX_WORLD_GRID_BYTES: u64 = 32 << 20;
 /// Most voxels along one axis: snapped coordinates then stay within 2^14, which keeps every
 /// product of the overlap test inside the integer ranges it is computed in.
 pub const MAX_WORLD_GRID_SIDE: u32 = 1024;
-/// Snapping steps a voxel: vertices are snapped to 1/16 of a voxel.
-pub const SUBVOXELS: i32 = 16;
 /// Smallest voxel a caller may ask for, as a fraction of the radius: the DDA then crosses at most
 /// √3·256 + 3 voxels a direction, within [`MAX_WORLD_STEPS`].
 pub const MIN_VOXEL_FRACTION_OF_RADIUS: f32 = 1.0 / 256.0;
-/// Most voxels one direction's DDA visits (occlusion.wgsl).
-pub const MAX_WORLD_STEPS: u32 = 448;
-/// Voxels a side of a block: the grid also keeps one bit a block of 4³ voxels (set when any of
-/// its voxels is), so that the DDA crosses empty blocks in one step.
-pub const BLOCK: u32 = 4;
-/// Invocations a workgroup of the build.
-pub const BUILD_WORKGROUP: u32 = 64;
-/// Columns of a triangle's bounding box one build invocation voxelizes: lavapipe ends any
-/// invocation's loops after 65,535 iterations in all, and a column costs at most a few.
-pub const BUILD_CHUNK: u32 = 256;
 
 /// Where the grid lies and how fine it is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -289,31 +282,6 @@ fn world_position(m: &Mat4, p: Vec3) -> Vec3 {
     (m.x_axis * p.x + m.y_axis * p.y + m.z_axis * p.z + m.w_axis).truncate()
 }
 
-/// The build's constants for one draw (`struct WorldBuild` in world_grid.wgsl).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct WorldBuildUniforms {
-    pub origin: [f32; 3],
-    pub steps_per_unit: f32,
-    pub dims: [u32; 3],
-    pub triangles: u32,
-    /// Positions: word offset of the first vertex and words between vertices.
-    pub position_offset: u32,
-    pub position_stride: u32,
-    /// 1 for `u16` indices, 0 for `u32`.
-    pub index_u16: u32,
-    pub first_index: u32,
-    pub base_vertex: i32,
-    /// The draw's first instance in the instance buffer, and invocations a dispatch row.
-    pub first_instance: u32,
-    pub row: u32,
-    /// Entries of the list of further chunks (triangle, chunk) the build binds.
-    pub entries: u32,
-    /// Blocks along x, y and z, and the word where the blocks' bits start.
-    pub block_dims: [u32; 3],
-    pub block_offset: u32,
-}
-
 /// A built grid: its layout, buffer and what building it took.
 pub struct WorldGrid {
     pub layout: WorldGridLayout,
@@ -343,6 +311,11 @@ pub struct WorldGridPass {
     build: wgpu::ComputePipeline,
 }
 
+/// The build's shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_world_grid_shader", ["world_grid.wgsl"])
+}
+
 /// One dispatch of the build: one instance of one draw.
 struct Job {
     draw: usize,
@@ -358,10 +331,7 @@ impl WorldGridPass {
         };
         let count_layout = layout("vsao_world_count_layout", &[storage_buffer_entry(5, false)]);
         let build_layout = layout("vsao_world_build_layout", &[storage_buffer_entry(4, false), storage_buffer_entry(6, true)]);
-        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_world_grid_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!("world_grid.wgsl")),
-        });
+        let module = ctx.create_shader_module(&shader());
         let pipeline = |label, layout: &wgpu::BindGroupLayout, entry| {
             let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),

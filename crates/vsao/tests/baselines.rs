@@ -4,8 +4,9 @@
 mod common;
 
 use glam::Vec3;
+use vsao::sampling::GOLDEN;
 use vsao::scene::{builtin, shapes};
-use vsao::screen_space::GtaoConstants;
+use vsao::screen_space::{GtaoConstants, GTAO_PIXEL_TOO_CLOSE};
 use vsao::{Camera, Method, Settings, View};
 
 use common::render_ao as render;
@@ -106,8 +107,6 @@ fn gtao_at_xegtaos_defaults_is_its_cpu_model() {
 fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u32, c: GtaoConstants) -> Vec<f32> {
     use glam::Vec2;
     use std::f32::consts::{FRAC_PI_2, PI};
-    const PIXEL_TOO_CLOSE: f32 = 1.3;
-    const GOLDEN: f32 = 0.618_034;
     let (w, h) = (view.width, view.height);
     let tan = view.tan_half_fov();
     let position = |px: Vec2, z: f32| Vec3::new((2.0 * px.x / w as f32 - 1.0) * tan.x, (1.0 - 2.0 * px.y / h as f32) * tan.y, -1.0) * z;
@@ -154,11 +153,11 @@ fn gtao_model(view: &View, depth: &[f32], normals: &[Vec3], radius: f32, seed: u
             let pixel_size = 2.0 * tan.x / w as f32 * d;
             let noise = vsao::sampling::gpu_pixel_jitter(x, y, seed);
             let radius_px = effect_radius / pixel_size;
-            if radius_px < PIXEL_TOO_CLOSE {
+            if radius_px < GTAO_PIXEL_TOO_CLOSE {
                 continue;
             }
             let mut visibility = ((10.0 - radius_px) / 100.0).clamp(0.0, 1.0) * 0.5;
-            let min_s = PIXEL_TOO_CLOSE / radius_px;
+            let min_s = GTAO_PIXEL_TOO_CLOSE / radius_px;
             for slice in 0..c.slices {
                 let phi = (slice as f32 + noise.x) / c.slices as f32 * PI;
                 let direction = Vec3::new(phi.cos(), phi.sin(), 0.0);

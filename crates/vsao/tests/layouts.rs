@@ -35,25 +35,42 @@ fn a_misplaced_field_is_reported() {
     assert!(mismatches[0].starts_with("Frame.bins:"), "{mismatches:?}");
 }
 
-/// The shader modules that bind no voxel grid parse and validate with the shared declarations
-/// prepended, their pipeline constants' defaults included (the grid's modules get their slab
-/// bindings per grid shape, and are built by the GPU tests).
+/// Every shader module validates with naga exactly as the pipelines are made from it
+/// (`vsao::render::shader_sources`: the prelude, common.wgsl, the pass's files and the WGSL
+/// generated for the grid), for grids in one slab and in several, with the column pyramid in the
+/// grid's buffer and in its own; and every file in `src/shaders/` is in some module, so that one
+/// left out of a composition fails here rather than on first use. An error names its file and line.
 #[test]
 fn shaders_validate_with_the_shared_declarations() {
-    use vsao::wgpu::naga;
-    let common = include_str!("../src/shaders/common.wgsl");
-    let files = [
-        ("gbuffer.wgsl", include_str!("../src/shaders/gbuffer.wgsl")),
-        ("multires.wgsl", include_str!("../src/shaders/multires.wgsl")),
-        ("screen_space.wgsl", include_str!("../src/shaders/screen_space.wgsl")),
-        ("denoise.wgsl", include_str!("../src/shaders/denoise.wgsl")),
-        ("depth_fit.wgsl", include_str!("../src/shaders/depth_fit.wgsl")),
+    use vsao::voxelize::GridShape;
+    let shapes = [
+        GridShape { slabs: 1, pyramid_in_grid: true },
+        GridShape { slabs: 1, pyramid_in_grid: false },
+        GridShape { slabs: 3, pyramid_in_grid: false },
+        GridShape { slabs: vsao::voxelize::MAX_SLABS, pyramid_in_grid: false },
     ];
-    for (name, file) in files {
-        let source = format!("{}\n{common}\n{file}", vsao::shared_wgsl());
-        let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+    let mut composed = std::collections::BTreeSet::new();
+    for shape in shapes {
+        for source in vsao::render::shader_sources(shape) {
+            source.validate().unwrap_or_else(|e| panic!("{shape:?}:\n{e}"));
+            composed.extend(source.files().map(String::from));
+        }
     }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/shaders");
+    let mut on_disk = Vec::new();
+    let mut dirs = vec![root.clone()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "wgsl") {
+                on_disk.push(path.strip_prefix(&root).unwrap().to_str().unwrap().replace('\\', "/"));
+            }
+        }
+    }
+    on_disk.sort();
+    let left_out: Vec<_> = on_disk.iter().filter(|f| !composed.contains(*f)).collect();
+    assert!(left_out.is_empty(), "in src/shaders/ but in no shader module: {left_out:?}");
+    assert!(on_disk.iter().any(|f| f == "common.wgsl"), "found the shaders: {on_disk:?}");
 }

@@ -3,7 +3,7 @@
 mod common;
 
 use glam::Vec3;
-use vsao::multires::{MultiresLayout, COVERED, MARKED, VALID};
+use vsao::multires::{MultiresLayout, COVERED, MARKED, OTHER_SURFACE_WEIGHT, SAME_SURFACE_COS, SAME_SURFACE_RELATIVE, VALID};
 use vsao::scene::{builtin, shapes};
 use vsao::{Camera, Method, Renderer, SceneGeometry, Settings, View};
 
@@ -119,7 +119,7 @@ fn refinement_masks_follow_the_thresholds() {
 }
 
 /// With `surface_aware`, a pixel beside a normal edge (a neighbour on the same depth whose normal
-/// turns by more than acos 0.9) has discontinuity 1, so the edge is refined; elsewhere the metric
+/// turns by more than acos SAME_SURFACE_COS) has discontinuity 1, so the edge is refined; elsewhere the metric
 /// is the paper's, unchanged. A box seen across a corner shows three faces and their convex edges,
 /// which the concave curvature and the depth jumps do not mark.
 #[test]
@@ -147,7 +147,7 @@ fn normal_edges_count_as_discontinuities() {
                 }
                 let j = (qy * 64 + qx) as usize;
                 let dq = depth.value[j];
-                depth.covered[j] && (dq - d).abs() / dq.min(d) <= 0.05 && normals[j].normalize().dot(n) < 0.9
+                depth.covered[j] && (dq - d).abs() / dq.min(d) <= SAME_SURFACE_RELATIVE && normals[j].normalize().dot(n) < SAME_SURFACE_COS
             });
             if across {
                 edges += 1;
@@ -194,14 +194,14 @@ fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
         let d = depth.at(px, py);
         (d > 0.0).then(|| (view.position_vs(px, py, d), normals[(py * view.width + px) as usize].normalize()))
     };
-    // With surface_aware, parents off this texel's tangent plane by more than 5% of its depth, or
-    // with normals more than acos 0.9 apart, count 1e-4 of their bilinear weight (multires.wgsl,
-    // upsample).
+    // With surface_aware, parents off this texel's tangent plane by more than SAME_SURFACE_RELATIVE
+    // of its depth, or with normals more than acos SAME_SURFACE_COS apart, count
+    // OTHER_SURFACE_WEIGHT of their bilinear weight (multires.wgsl, upsample).
     let surface_weight = |s: Option<(Vec3, Vec3)>, q: Option<(Vec3, Vec3)>| match (s, q) {
         _ if !surface_aware => 1.0,
         (None, _) => 1.0,
-        (Some((p, n)), Some((pq, nq))) if (pq - p).dot(n).abs() <= 0.05 * -p.z && nq.dot(n) >= 0.9 => 1.0,
-        _ => 1e-4,
+        (Some((p, n)), Some((pq, nq))) if (pq - p).dot(n).abs() <= SAME_SURFACE_RELATIVE * -p.z && nq.dot(n) >= SAME_SURFACE_COS => 1.0,
+        _ => OTHER_SURFACE_WEIGHT,
     };
     let (mut model, mut across) = (computed.clone(), 0);
     // Forget everything the GPU upsampled; keep what it computed at marked texels.

@@ -13,12 +13,9 @@ mod common;
 
 use glam::{Vec2, Vec3};
 use vsao::frame::BinRange;
-use vsao::occlusion::TraceQuery;
+use vsao::occlusion::{TraceQuery, SELF_MARGIN_BINS};
 use vsao::settings::{Estimator, Traversal};
 use vsao::{Method, SceneGeometry, Settings, View};
-
-/// occlusion.wgsl's SELF_MARGIN_BINS: one bin.
-const SELF_MARGIN_BINS: f64 = 1.0;
 
 /// xorshift64*: a fixed, dependency-free random stream for the grids and queries.
 struct Rng(u64);
@@ -129,7 +126,7 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
             let bins: Box<dyn Iterator<Item = i64>> = if z1 > z0 { Box::new(b0..=b1) } else { Box::new((b0..=b1).rev()) };
             for bin in bins {
                 let zc = near + (bin as f64 + 0.5) * dz;
-                let above = if gr == 0.0 { hp < 0.0 } else { (hp / gr - zc) * -gr.signum() / dz > SELF_MARGIN_BINS - m_plane };
+                let above = if gr == 0.0 { hp < 0.0 } else { (hp / gr - zc) * -gr.signum() / dz > SELF_MARGIN_BINS as f64 - m_plane };
                 if above && g.occupied(x, y, bin as u32) {
                     candidates.push((a, (x, y, bin as u32)));
                     break;

@@ -9,6 +9,8 @@
 //! Reading a frame's images back is `readback.rs`'s ([`readback`]).
 
 mod pipelines;
+#[doc(hidden)]
+pub use pipelines::shader_sources;
 pub mod readback;
 mod record;
 mod targets;

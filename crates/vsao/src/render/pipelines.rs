@@ -11,10 +11,31 @@ use crate::occlusion::{inputs_layout, OcclusionPass, Variant};
 use crate::pyramid::PyramidPass;
 use crate::screen_space::ScreenSpacePass;
 use crate::settings::Settings;
+use crate::shader::ShaderSource;
 use crate::voxelize::{GridShape, VoxelizePass};
 use crate::world_grid::WorldGridPass;
+use crate::{denoise, depth_fit, gbuffer, multires, occlusion, pyramid, screen_space, voxelize, world_grid};
 
 use super::Method;
+
+/// Every shader module the pipelines are made from, those of the passes that bind the grid for
+/// grids of `shape`: the sources exactly as the passes make their modules from them, which
+/// `tests/layouts.rs` validates with naga.
+#[doc(hidden)]
+pub fn shader_sources(shape: GridShape) -> Vec<ShaderSource> {
+    vec![
+        gbuffer::shader(),
+        voxelize::raster_shader(shape.slabs),
+        voxelize::resolve_shader(shape.slabs),
+        pyramid::shader(shape),
+        occlusion::shader(shape),
+        multires::shader(),
+        screen_space::shader(),
+        denoise::shader(),
+        depth_fit::shader(),
+        world_grid::shader(),
+    ]
+}
 
 /// The passes that bind the voxel grid, built for its shape: their shaders declare exactly the
 /// grid's slabs, and the pyramid's own buffer only where it has one (see

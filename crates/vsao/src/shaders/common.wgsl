@@ -2,8 +2,9 @@
 // camera projection, the depth-bin math and the voxel layout. One copy; no pass re-derives them.
 
 // `struct Frame`, the per-frame constants, is declared with the shared constants, from
-// `FrameUniforms` (frame.rs, which documents its fields), as are the other structs the host
-// writes into uniforms: `Level`, `PyramidLevel`, `LayerExtent` (lib.rs, shared_structs).
+// `FrameUniforms` (shader/shared.rs, which documents its fields), as are the other structs the
+// host writes into uniforms: `Level`, `PyramidLevel`, `LayerExtent`, `WorldBuild`
+// (shader/shared.rs, shared_structs), and `VisibilityStorage`, the AO passes' output.
 
 // Whether pixel `px`'s AO is computed (see Frame.active_min).
 fn is_active(frame: Frame, px: vec2u) -> bool {
@@ -46,7 +47,7 @@ fn bin_of_depth(frame: Frame, depth_vs: f32) -> i32 {
     return i32(t);
 }
 
-// Voxel layout (documented in voxelize.rs): word-major in tiles of TILE × TILE pixels, so that
+// Voxel layout (documented in voxelize/mod.rs): word-major in tiles of TILE × TILE pixels, so that
 // one 64-byte line holds one word of a 4 × 4 block of neighbouring pixels, which a traversal
 // crossing them reads in turn. Word `w` of pixel `px` lives in slab w / words_per_slab at
 // tiled_index(size, px, w % words_per_slab).
@@ -114,7 +115,8 @@ fn px_from_position_vs(frame: Frame, pos_vs: vec3f) -> vec3f {
 const PI: f32 = 3.14159265358979;
 // GOLDEN (the Fibonacci lattice's second coordinate), HILBERT_WIDTH (the side of the tile over
 // which the per-pixel pattern repeats), R2 (the R2 sequence's increments) and SEED_STRIDE (the
-// sequence's stride between seeds) are shared with the host, which documents them (sampling.rs).
+// sequence's stride between seeds) are shared with the host, which documents them
+// (shader/shared.rs).
 
 // Index of pixel (x, y) of a HILBERT_WIDTH² tile along the Hilbert curve (XeGTAO's HilbertIndex).
 fn hilbert_index(px: vec2u) -> u32 {
@@ -174,10 +176,10 @@ fn tangent_frame(n: vec3f) -> mat3x3f {
 // Texel t of level l covers pixels [t·2^l, (t+1)·2^l). Each texel is a vec4f: x = concave
 // curvature, y = depth discontinuity (both max-pooled over the texel), z = AO, w = flags.
 
-// A level's constants are `struct Level`, declared from `LevelUniforms` (multires.rs).
+// A level's constants are `struct Level`, declared from `LevelUniforms` (shader/shared.rs).
 
 // MAX_LEVELS (most levels), LIST_WORKGROUP (the workgroup size of passes over a level's list of
-// marked texels) and the flags below are shared with the host (lib.rs, shared_wgsl).
+// marked texels) and the flags below are shared with the host (shader/shared.rs).
 
 // Flags, stored as small exact integers in w: COVERED (some pixel of the texel has geometry),
 // VALID (the texel is smooth enough at this level: its AO is defined here), MARKED (AO is computed

@@ -14,7 +14,7 @@
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
 @group(1) @binding(2) var ao_in: texture_2d<f32>;
-@group(1) @binding(3) var ao_out: texture_storage_2d<r32float, write>;
+@group(1) @binding(3) var ao_out: VisibilityStorage;
 // The DENOISE_TILE × DENOISE_TILE tiles that denoise_listed filters (denoise.rs, "Smooth tiles"),
 // [count, flags[n], list[n]] for the image's n tiles, as the finest upsampling pass wrote them
 // (multires.wgsl).

@@ -5,7 +5,7 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
-@group(1) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+@group(1) @binding(2) var visibility_out: VisibilityStorage;
 @group(2) @binding(0) var<uniform> level: Level;
 @group(2) @binding(1) var<storage, read_write> multires: array<vec4f>;
 // Per level, the marked texels' indices (at the level's offset), the list's length, and the
@@ -23,13 +23,10 @@
 // AO of a texel not yet computed or upsampled: out of [0, 1], so that reading one by mistake
 // shows in the result (the tests check that none does).
 const NOT_COMPUTED: f32 = -1.0;
-// Relative depth jump between neighbours beyond which they are not one surface: curvature is not
-// taken across it (the discontinuity metric reports it instead).
-const SAME_SURFACE_RELATIVE: f32 = 0.05;
-// Cosine of the largest angle (about 26°) between the normals of two points on one surface, with
-// `surface_aware`: a smooth sphere turns by less between neighbouring pixels and between parent
-// texels; a box's edge by more.
-const SAME_SURFACE_COS: f32 = 0.9;
+// What counts as one surface, shared with the host (shader/shared.rs, which gives the reasons):
+// SAME_SURFACE_RELATIVE, the largest relative depth jump between neighbours (curvature is not
+// taken across a larger one; the discontinuity metric reports it instead), and, with
+// `surface_aware`, SAME_SURFACE_COS, the cosine of the largest angle between their normals.
 
 // §7.1. Concave curvature after Kim et al. 2008 from a pixel and its 4 neighbours: along each
 // neighbour offset, κ = (n_q − n)·(p_q − p) / |p_q − p|², positive where the normals spread
@@ -177,9 +174,9 @@ fn dispatch_rows(groups: u32) -> vec3u {
 // The host sets COARSE_BLEND and SURFACE_AWARE only to change them (multires.rs, set_upsampling).
 override COARSE_BLEND: f32 = DEFAULT_COARSE_BLEND;
 override SURFACE_AWARE: bool = true;
-// Small rather than 0, so that a texel whose parents are all on other surfaces still takes their
-// bilinear blend, as without the bilateral weights.
-const OTHER_SURFACE_WEIGHT: f32 = 1e-4;
+// OTHER_SURFACE_WEIGHT (shared with the host, shader/shared.rs) is small rather than 0, so that a
+// texel whose parents are all on other surfaces still takes their bilinear blend, as without the
+// bilateral weights.
 
 // The representative pixel of texel `t` of level `l`: its view-space position and normal, and
 // whether it is covered.

@@ -21,21 +21,21 @@
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The voxel slabs, voxel_word(px, word) and pyramid_word(i) are appended for the grid's shape
-// (voxelize.rs, slab_wgsl): the column pyramid is binding 8, or the grid's first slab after the
+// (voxelize/wgsl.rs, slab_wgsl): the column pyramid is binding 8, or the grid's first slab after the
 // grid.
 @group(2) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(2) @binding(1) var normal_vs_tex: texture_2d<f32>;
-@group(2) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+@group(2) @binding(2) var visibility_out: VisibilityStorage;
 @group(2) @binding(3) var geometric_normal_vs_tex: texture_2d<f32>;
 
 // How a direction is tested and how a blocked one counts: pipeline constants, so that each
 // pipeline holds only its own path. The host sets both for every pipeline (occlusion.rs,
-// Variant::constants) to one of frame.rs's TRAVERSAL_* and ESTIMATOR_*, declared for every
-// module with the other shared constants; the defaults are the default variant's.
+// Variant::constants) to one of the TRAVERSAL_* and ESTIMATOR_* that the host shares
+// (shader/shared.rs); the defaults are the default variant's.
 override TRAVERSAL: u32 = TRAVERSAL_EXACT;
 override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
-// Whether the pass counts its work into `counters` (counters.rs, which numbers the slots, shared
-// as COUNTER_*); a pipeline without it holds none of the counting.
+// Whether the pass counts its work into `counters` (counters.rs; its slots, COUNTER_*, are shared
+// with the host); a pipeline without it holds none of the counting.
 override COUNTERS: bool = false;
 // This invocation's voxel words read, screen and world, and the near field's G-buffer texels read
 // and directions blocked, for the counters.
@@ -43,17 +43,11 @@ var<private> screen_words: u32;
 var<private> world_words: u32;
 var<private> near_texels: u32;
 var<private> near_blocked: u32;
-// MAX_TRAVERSAL_CELLS (shared with the host, occlusion.rs): most cells one traversal visits.
+// MAX_TRAVERSAL_CELLS (shared with the host, shader/shared.rs): most cells one traversal visits.
 // Cells are found by flooring the segment's position pushed this far (pixels) along its
 // direction, so that a position on a cell boundary lies in the cell being entered. Segments
 // passing within this distance of a pixel corner are the traversal's only ties.
 const BOUNDARY_NUDGE_PX: f32 = 1e-3;
-// Only voxel centres farther than this in front of the shaded triangle's plane (in bins,
-// along the column's ray) occlude: one bin, the grid's own resolution in depth. The grid holds a
-// surface only to within a bin, so nearer than that its own solid, a coincident or touching part
-// and a neighbouring facet cannot be told apart (docs/estimator.md, "The margin": measured on the
-// flight helmet, whose base and straps came out streaked dark with a margin of 4/256 of a bin).
-const SELF_MARGIN_BINS: f32 = 1.0;
 
 fn voxel_occupied(px: vec2u, bin: u32) -> bool {
     return ((voxel_word(px, bin / 32u) >> (bin % 32u)) & 1u) != 0u;
@@ -143,9 +137,10 @@ fn tangent_plane(p: vec3f, n: vec3f) -> vec4f {
 
 // The bins of column `c` that may occlude the shaded point whose tangent plane is `plane`, as
 // [lo, hi] (empty when lo > hi): those whose centres lie above the plane by more than
-// SELF_MARGIN_BINS, measured in depth along the column's centre ray. Voxel centres on that ray are
-// r·z, so (r·z − p)·n = g·z − h > 0 is linear in z: one interval of bins. This is the rule that
-// keeps the surface's own solid from occluding it (docs/estimator.md).
+// SELF_MARGIN_BINS (shared with the host, shader/shared.rs, which gives its measure), in depth
+// along the column's centre ray. Voxel centres on that ray are r·z, so (r·z − p)·n = g·z − h > 0
+// is linear in z: one interval of bins. This is the rule that keeps the surface's own solid from
+// occluding it (docs/estimator.md).
 fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
     let g = plane.x * c.x + plane.y * c.y + plane.z;
     let h = plane.w;
@@ -162,7 +157,7 @@ fn bins_above_plane(c: vec2f, plane: vec4f) -> vec2i {
     return vec2i(i32(floor(xc + SELF_MARGIN_BINS)) + 1, i32(frame.bins) - 1);   // behind it: k > x + margin
 }
 
-// WORLD_HIT (shared with the host, occlusion.rs): trace_step's z for a direction that a world
+// WORLD_HIT (shared with the host, shader/shared.rs): trace_step's z for a direction that a world
 // voxel blocked; a screen voxel's is its bin, ≥ 0, and nothing's is -1.
 // Only world voxels whose boxes lie wholly above the shaded triangle's plane, and this much more
 // (voxels), occlude: nearer than that, the voxel may hold the point's own surface, which curves
@@ -728,7 +723,7 @@ struct Directions {
     n: u32,
 }
 
-// GOLDEN_ROTATION, (cos, sin)(2π·GOLDEN), is shared with the host (sampling.rs).
+// GOLDEN_ROTATION, (cos, sin)(2π·GOLDEN), is shared with the host (shader/shared.rs).
 
 fn directions_begin(n: u32, jitter: vec2f) -> Directions {
     let phi = 2.0 * PI * jitter.y;

@@ -9,7 +9,7 @@
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The voxelization's own bind group (read-write slabs), declared with voxel_word(px, word) for
-// the grid's slab count (voxelize.rs, slab_wgsl): reading the grid through it keeps the pass free
+// the grid's slab count (voxelize/wgsl.rs, slab_wgsl): reading the grid through it keeps the pass free
 // of a second, read-only binding of the same buffers.
 @group(2) @binding(0) var<uniform> target_level: PyramidLevel;
 // The pyramid's buffer (its own at group 2, binding 1, or the grid's first slab), read and written

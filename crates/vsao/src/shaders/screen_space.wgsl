@@ -5,7 +5,7 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
 @group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
-@group(1) @binding(2) var visibility_out: texture_storage_2d<r32float, write>;
+@group(1) @binding(2) var visibility_out: VisibilityStorage;
 
 
 // View depth at a pixel-space point, 0 off screen and on background (no surface known there).
@@ -84,7 +84,7 @@ fn ssao(@builtin(global_invocation_id) id: vec3u) {
 
 // Pipeline-overridable so that tests can run the same code in its limit of many slices and steps
 // without XeGTAO's heuristics. The host sets them all from `GtaoConstants` (screen_space.rs); the
-// defaults, GTAO_DEFAULT_*, are `GtaoConstants::default()`, XeGTAO's defaults (shared_wgsl).
+// defaults, GTAO_DEFAULT_*, are `GtaoConstants::default()`, XeGTAO's defaults (shader/shared.rs).
 override GTAO_SLICES: u32 = GTAO_DEFAULT_SLICES;
 // Steps per side of each slice.
 override GTAO_STEPS: u32 = GTAO_DEFAULT_STEPS;
@@ -93,8 +93,8 @@ override GTAO_FALLOFF_RANGE: f32 = GTAO_DEFAULT_FALLOFF_RANGE;
 override GTAO_SAMPLE_DISTRIBUTION_POWER: f32 = GTAO_DEFAULT_SAMPLE_DISTRIBUTION_POWER;
 override GTAO_THIN_OCCLUDER_COMPENSATION: f32 = GTAO_DEFAULT_THIN_OCCLUDER_COMPENSATION;
 override GTAO_FINAL_VALUE_POWER: f32 = GTAO_DEFAULT_FINAL_VALUE_POWER;
-// XeGTAO skips samples closer than this many pixels to the centre (they only see the surface itself).
-const GTAO_PIXEL_TOO_CLOSE: f32 = 1.3;
+// XeGTAO skips samples closer than GTAO_PIXEL_TOO_CLOSE pixels to the centre (they only see the
+// surface itself); shared with the host (shader/shared.rs).
 const HALF_PI: f32 = 1.57079632679490;
 
 // One side's horizon cosine after one sample: XeGTAO's falloff blends a sample towards the lowest

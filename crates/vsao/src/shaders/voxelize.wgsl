@@ -1,5 +1,5 @@
 // Screen-space solid voxelization (§3, after Eisemann & Décoret 2008), made robust to open and
-// overlapping meshes (voxelize.rs documents the layers and shells).
+// overlapping meshes (voxelize/mod.rs documents the layers and shells).
 // Reads: scene positions (vertex buffer). Writes: the voxel slabs,
 // by atomic XOR (parity) and OR (unions, shells); the union scratch grid; the word masks, by
 // atomic OR (flips for parity, occupied words for the mask and shells).
@@ -11,7 +11,7 @@
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The voxel slabs and voxel_xor, voxel_or (word `word` of pixel `px`)
-// are appended for the grid's slab count (voxelize.rs, slab_wgsl): one binding and no choice of
+// are appended for the grid's slab count (voxelize/wgsl.rs, slab_wgsl): one binding and no choice of
 // slab when the grid fits one buffer.
 
 struct VertexOut {

@@ -1,7 +1,7 @@
-// The voxelization's compute passes (voxelize.rs): the parity resolve, and the union of a parity
+// The voxelization's compute passes (voxelize/pass.rs): the parity resolve, and the union of a parity
 // layer from the scratch grid into the grid. Reads and writes the voxel slabs and the word masks
 // with plain loads and stores: nothing runs beside these passes, so they need no atomics
-// (voxel_load, voxel_store are appended for the grid's slab count, voxelize.rs, slab_wgsl).
+// (voxel_load, voxel_store are appended for the grid's slab count, voxelize/wgsl.rs, slab_wgsl).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
@@ -78,8 +78,8 @@ fn resolve_parity(@builtin(global_invocation_id) id: vec3u) {
 // The union scratch grid (group 2): one parity layer's flips, laid out as the grid, read and
 // written with scratch_load and scratch_store (appended with the slabs' functions).
 
-// Where the layer being resolved can have fragments (`struct LayerExtent`, declared from
-// voxelize.rs's LayerExtent).
+// Where the layer being resolved can have fragments (`struct LayerExtent`, declared from the
+// host's LayerExtent, shader/shared.rs; found by LayerExtent::of in voxelize/pass.rs).
 @group(3) @binding(0) var<uniform> layer: LayerExtent;
 
 // Whether resolve_union clears the tail of an odd column (a layer of nearly closed meshes).

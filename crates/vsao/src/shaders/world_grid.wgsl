@@ -17,7 +17,7 @@
 @group(0) @binding(3) var<storage, read> instances: array<vec4f>;
 @group(0) @binding(4) var<storage, read_write> grid: array<atomic<u32>>;
 
-const S: i32 = i32(SUBVOXELS);
+const S: i32 = SUBVOXELS;
 
 fn vertex_index(i: u32) -> u32 {
     var v: u32;
@@ -159,7 +159,7 @@ fn chunk_count(r: Triangle) -> u32 {
 // The count pass: each triangle's chunks of BUILD_CHUNK columns, for the host to list.
 @group(0) @binding(5) var<storage, read_write> chunks: array<u32>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(BUILD_WORKGROUP)
 fn count_world_chunks(@builtin(global_invocation_id) id: vec3u) {
     let t = id.y * build.row + id.x;
     if t >= build.triangles {
@@ -174,7 +174,7 @@ fn count_world_chunks(@builtin(global_invocation_id) id: vec3u) {
 // iterations than lavapipe allows one (docs/world-grid.md, "The build").
 @group(0) @binding(6) var<storage, read> entries: array<vec2u>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(BUILD_WORKGROUP)
 fn build_world_grid(@builtin(global_invocation_id) id: vec3u) {
     let i = id.y * build.row + id.x;
     var t = i;

@@ -3,6 +3,8 @@
 //! shape the passes that bind the grid are built for ([`GridShape`]).
 
 use crate::bounds::BinRange;
+/// The tiles' side and the depth snapping, which the shaders share ([`crate::shader`]).
+pub use crate::shader::{DEPTH_SUBSTEPS, TILE};
 
 /// The most slabs a shader binds (1024 bins).
 pub const MAX_SLABS: u32 = 8;
@@ -10,8 +12,6 @@ pub const MAX_SLABS: u32 = 8;
 /// one buffer every read and write addresses one binding, with no per-word choice of slab that
 /// could differ between neighbouring pixels at different depths.
 pub const SINGLE_BINDING_BYTES: u64 = 128 << 20;
-/// Depth snapping, in steps per bin; the shaders get it as `DEPTH_SUBSTEPS` (`shared_wgsl`).
-pub const DEPTH_SUBSTEPS: f32 = 256.0;
 
 /// How the bits of a grid are spread over the slabs and tiles (see [`crate::voxelize`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,9 +23,6 @@ pub struct VoxelLayout {
     pub slabs: u32,
     pub words_per_slab: u32,
 }
-
-/// Side of the pixel tiles of the word-major layout; the shaders get it as `TILE` (`shared_wgsl`).
-pub const TILE: u32 = 4;
 
 /// Index of word `w` of column `(x, y)` in a tiled, word-major grid of `size` columns: the CPU
 /// twin of `tiled_index` in common.wgsl (see [`crate::voxelize`]).

@@ -159,7 +159,7 @@ pub use cpu_model::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, COVERA
 pub use layout::{
     first_bin_behind, tiled_index, tiled_plane_words, GridShape, VoxelLayout, DEPTH_SUBSTEPS, MAX_SLABS, SINGLE_BINDING_BYTES, TILE,
 };
-pub(crate) use pass::SlabBuffers;
+pub(crate) use pass::{raster_shader, resolve_shader, SlabBuffers};
 pub use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets, LAYER_STRIDE};
 pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess, SlabExtras};
 pub use wgsl::{COUNTERS_BINDING, PYRAMID_BINDING, WORD_MASKS_BINDING, WORLD_GRID_BINDING};

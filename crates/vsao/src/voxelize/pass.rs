@@ -12,6 +12,8 @@ use crate::error::Result;
 use crate::geometry::{position_layout, SceneGeometry, INSTANCE_LAYOUT};
 use crate::gpu::{compute_pipeline_with_constants, texture_2d, GpuContext};
 use crate::settings::Voxelizer;
+pub use crate::shader::LayerExtent;
+use crate::shader::ShaderSource;
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 use crate::voxel_plan::{Layer, VoxelPlan, MAX_UNION_LAYERS};
 
@@ -300,6 +302,18 @@ enum Entry {
     Shell,
 }
 
+/// The rasterization's shader, for grids of `slabs` slabs.
+pub(crate) fn raster_shader(slabs: u32) -> ShaderSource {
+    crate::shader_source!("vsao_voxelize_shader", ["voxelize.wgsl"])
+        .with_generated("slab_wgsl", &slab_wgsl(GridShape::slabs(slabs), SlabAccess::Atomic))
+}
+
+/// The resolve and union passes' shader, for grids of `slabs` slabs.
+pub(crate) fn resolve_shader(slabs: u32) -> ShaderSource {
+    crate::shader_source!("vsao_voxelize_resolve_shader", ["voxelize_resolve.wgsl"])
+        .with_generated("slab_wgsl", &slab_wgsl(GridShape::slabs(slabs), SlabAccess::Resolve))
+}
+
 /// A colour target the rasterizer needs but nothing writes: WebGPU has no attachment-less passes.
 const DUMMY_TARGET: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
@@ -315,25 +329,13 @@ impl VoxelizePass {
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let extras = SlabExtras { masks: true, counters: true, ..Default::default() };
         let slab_layout = slab_layout(ctx, slabs, false, extras, stages, "vsao_voxelize_slab_layout");
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_voxelize_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
-                "voxelize.wgsl",
-                slab_wgsl(GridShape::slabs(slabs), SlabAccess::Atomic)
-            )),
-        });
+        let module = ctx.create_shader_module(&raster_shader(slabs));
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("vsao_voxelize_pipeline_layout"),
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout)],
             immediate_size: 0,
         });
-        let resolve_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vsao_voxelize_resolve_shader"),
-            source: wgpu::ShaderSource::Wgsl(crate::shader_source!(
-                "voxelize_resolve.wgsl",
-                slab_wgsl(GridShape::slabs(slabs), SlabAccess::Resolve)
-            )),
-        });
+        let resolve_module = ctx.create_shader_module(&resolve_shader(slabs));
         let scratch_layout =
             self::slab_layout(ctx, slabs, false, SlabExtras::default(), wgpu::ShaderStages::COMPUTE, "vsao_voxelize_scratch_layout");
         let extent_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -651,17 +653,8 @@ impl VoxelizePass {
     }
 }
 
-/// Where a layer can have fragments in a view: a pixel rectangle, from its bounding box, with a
-/// pixel of margin; the whole image when the box reaches behind the camera. (Which of a pixel's
-/// words hold fragments, its flip mask says.)
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct LayerExtent {
-    pub origin: [u32; 2],
-    pub size: [u32; 2],
-}
-
 impl LayerExtent {
+    /// The extent of a layer of `bounds` in `view`.
     pub fn of(bounds: &Bounds, view: &View) -> LayerExtent {
         let (w, h) = (view.width, view.height);
         let all = LayerExtent { origin: [0, 0], size: [w, h] };
@@ -688,7 +681,7 @@ impl LayerExtent {
 }
 
 /// Side of `resolve_union`'s workgroups: the shaders' `WORKGROUP`.
-const UNION_WORKGROUP: u32 = crate::gpu::WORKGROUP;
+const UNION_WORKGROUP: u32 = crate::shader::WORKGROUP;
 
 /// Stride of the per-layer extents in their uniform buffer: WebGPU's default
 /// `min_uniform_buffer_offset_alignment`.
