@@ -19,8 +19,12 @@
 //! 4. **occlusion** ([`occlusion`]): cosine-weighted hemisphere directions, each traversed
 //!    exactly through the voxels to the AO radius (or, as in the paper, looked up at a few
 //!    points), a blocked direction counting as occluded (§4–§6); at full resolution
-//!    (`vsao-full`) or coarse-to-fine at the marked texels (`vsao`); the world grid it continues
-//!    in is [`world_grid`]'s (`shaders/world_grid.wgsl`);
+//!    (`vsao-full`) or coarse-to-fine at the marked texels (`vsao`). Its shader is
+//!    `shaders/occlusion.wgsl` (bindings, the per-pixel estimator, the entry points) and its parts
+//!    in `shaders/occlusion/`: the column pyramid's traversal (`traversal.wgsl`), the world grid's
+//!    DDA (`world.wgsl`, [`world_grid`] builds the grid with `shaders/world_grid.wgsl`), point
+//!    stepping and the area estimator (`steps.wgsl`), the near field (`near_field.wgsl`), and the
+//!    directions and work counters (`directions.wgsl`);
 //! 5. **upsample and gather** ([`multires`]): coarse AO blended into the finer levels, then the
 //!    final image;
 //! 6. **denoise** ([`denoise`]): an edge-aware spatial filter over the AO.

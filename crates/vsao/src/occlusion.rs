@@ -340,9 +340,21 @@ impl OcclusionPass {
     }
 }
 
-/// The pass's shader, for grids of `shape`.
+/// The pass's shader, for grids of `shape`: the entry points and the per-pixel estimator
+/// (occlusion.wgsl), then its parts in `shaders/occlusion/`.
 pub(crate) fn shader(shape: GridShape) -> ShaderSource {
-    crate::shader_source!("vsao_occlusion_shader", ["occlusion.wgsl"]).with_generated("slab_wgsl", &slab_wgsl(shape, SlabAccess::Read))
+    crate::shader_source!(
+        "vsao_occlusion_shader",
+        [
+            "occlusion.wgsl",
+            "occlusion/traversal.wgsl",
+            "occlusion/world.wgsl",
+            "occlusion/steps.wgsl",
+            "occlusion/near_field.wgsl",
+            "occlusion/directions.wgsl",
+        ]
+    )
+    .with_generated("slab_wgsl", &slab_wgsl(shape, SlabAccess::Read))
 }
 
 /// A visibility texture of the given size.

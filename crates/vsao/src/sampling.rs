@@ -57,7 +57,7 @@ pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
 
 /// `cosine_direction(i, n, jitter)` for i = 0..n as the occlusion pass computes them: the
 /// azimuth's cosine and sine carried from one direction to the next by a rotation of 2π·GOLDEN
-/// instead of evaluated anew (occlusion.wgsl, `directions_next`).
+/// instead of evaluated anew (occlusion/directions.wgsl, `directions_next`).
 pub fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
     let phi = std::f32::consts::TAU * jitter.y;
     let mut a = Vec2::new(phi.cos(), phi.sin());

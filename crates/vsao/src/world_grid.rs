@@ -5,7 +5,7 @@
 //! fitted bins. A direction that leaves that region before the radius — sideways out of the
 //! frustum, past the far bin, or towards the camera in front of the near bin — would otherwise
 //! count as open. The world grid answers for the rest of the segment, with the same binary
-//! visibility and the same radius, by a 3D DDA (Amanatides & Woo 1987) in occlusion.wgsl.
+//! visibility and the same radius, by a 3D DDA (Amanatides & Woo 1987) in shaders/occlusion/world.wgsl.
 //!
 //! **What is stored.** A surface voxelization: a voxel is set when any triangle has a point in it
 //! (Schwarz & Seidel 2010's triangle–box overlap: the triangle's plane meets the box, and the

@@ -52,7 +52,7 @@ pub const ESTIMATOR_VISIBILITY: u32 = 1;
 /// Values of the occlusion pipelines' `TRAVERSAL` constant for each traversal.
 pub const TRAVERSAL_EXACT: u32 = 0;
 pub const TRAVERSAL_STEPS: u32 = 1;
-/// Most cells one traversal visits (occlusion.wgsl). A segment crosses at most a few
+/// Most cells one traversal visits (occlusion/traversal.wgsl). A segment crosses at most a few
 /// hundred pixels at level 0 and coarse cells skip empty space, so this bound is not met in
 /// practice; the test entry reports each traversal's cells, and tests/traversal.rs checks that
 /// none reached it.
@@ -63,8 +63,8 @@ pub const MAX_TRAVERSAL_CELLS: u32 = 512;
 /// and a neighbouring facet cannot be told apart (docs/estimator.md, "The margin": measured on the
 /// flight helmet, whose base and straps came out streaked dark with a margin of 4/256 of a bin).
 pub const SELF_MARGIN_BINS: f32 = 1.0;
-/// Words of a shaded point's bit sets of its directions (`handoff_bits` and `near_bits` of
-/// occlusion.wgsl): one bit for each of up to [`MAX_SAMPLES`] directions.
+/// Words of a shaded point's bit sets of its directions (`handoff_bits` of occlusion/world.wgsl,
+/// `near_bits` of occlusion/near_field.wgsl): one bit for each of up to [`MAX_SAMPLES`] directions.
 pub const HANDOFF_WORDS: u32 = MAX_SAMPLES.div_ceil(32);
 /// A traversal's bin for a direction that a world voxel blocked (a screen voxel's is its bin,
 /// ≥ 0, and nothing's is -1): what the traversal returns, and the test entry's result.
@@ -121,7 +121,7 @@ pub const SEED_STRIDE: u32 = 288;
 
 // ---- World grid (crate::world_grid) ----
 
-/// Most voxels one direction's DDA visits (occlusion.wgsl).
+/// Most voxels one direction's DDA visits (occlusion/world.wgsl).
 pub const MAX_WORLD_STEPS: u32 = 448;
 /// Snapping steps a voxel: vertices are snapped to 1/16 of a voxel.
 pub const SUBVOXELS: i32 = 16;
