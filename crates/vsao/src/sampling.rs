@@ -1,22 +1,14 @@
 //! The sample pattern, the CPU twin of the sampling helpers in shaders/common.wgsl: the reference
-//! and the GPU passes draw their directions from the same family of point sets. The constants
-//! here are the shaders' too (`shared_wgsl` declares them for every module).
+//! and the GPU passes draw their directions from the same family of point sets, whose constants
+//! the shaders share ([`crate::shader`], which declares them for every module).
 
 use glam::{Mat3, Vec2, Vec3};
 
-/// The golden ratio's fractional part: the second coordinate of the Fibonacci lattice.
-pub const GOLDEN: f32 = 0.618_034;
-/// (cos, sin)(2π·[`GOLDEN`]): the rotation from one direction's azimuth to the next.
-pub const GOLDEN_ROTATION: Vec2 = Vec2::new(-0.737_368_9, -0.675_490_3);
-
-/// Side of the tile over which the GPU's per-pixel pattern repeats (XeGTAO's XE_HILBERT_WIDTH).
-pub const HILBERT_WIDTH: u32 = 64;
-/// The R2 sequence's increments, 1/φ₂ and 1/φ₂² for the plastic number φ₂ (Roberts 2018, "The
-/// Unreasonable Effectiveness of Quasirandom Sequences").
-pub const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
-/// Stride of the R2 sequence between seeds: XeGTAO's 288 between frames, which keeps successive
-/// seeds' patterns apart along the sequence.
-pub const SEED_STRIDE: u32 = 288;
+/// The pattern's constants: the golden ratio's fraction and its rotation, the Hilbert tile, the R2
+/// sequence and its stride between seeds.
+pub use crate::shader::GOLDEN;
+#[cfg(test)]
+use crate::shader::GOLDEN_ROTATION;
 
 /// PCG hash (Jarzynski & Olano 2020).
 pub fn pcg_hash(v: u32) -> u32 {
@@ -37,24 +29,24 @@ pub fn pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
 /// (XeGTAO's HilbertIndex), stepped along the [`R2`] sequence, [`SEED_STRIDE`] points a seed.
 #[cfg(any(test, feature = "testing"))]
 pub fn gpu_pixel_jitter(x: u32, y: u32, seed: u32) -> Vec2 {
-    let (mut x, mut y) = (x % HILBERT_WIDTH, y % HILBERT_WIDTH);
+    let (mut x, mut y) = (x % crate::shader::HILBERT_WIDTH, y % crate::shader::HILBERT_WIDTH);
     let mut index = 0u32;
-    let mut level = HILBERT_WIDTH / 2;
+    let mut level = crate::shader::HILBERT_WIDTH / 2;
     while level > 0 {
         let rx = ((x & level) > 0) as u32;
         let ry = ((y & level) > 0) as u32;
         index += level * level * ((3 * rx) ^ ry);
         if ry == 0 {
             if rx == 1 {
-                x = HILBERT_WIDTH - 1 - x;
-                y = HILBERT_WIDTH - 1 - y;
+                x = crate::shader::HILBERT_WIDTH - 1 - x;
+                y = crate::shader::HILBERT_WIDTH - 1 - y;
             }
             std::mem::swap(&mut x, &mut y);
         }
         level /= 2;
     }
-    let i = (index + SEED_STRIDE * seed) as f32;
-    Vec2::new((0.5 + i * R2.x).fract(), (0.5 + i * R2.y).fract())
+    let i = (index + crate::shader::SEED_STRIDE * seed) as f32;
+    Vec2::new((0.5 + i * crate::shader::R2.x).fract(), (0.5 + i * crate::shader::R2.y).fract())
 }
 
 /// Direction `i` of `n` in the local frame (z = normal), density cos θ / π (Malley's method on
@@ -68,7 +60,7 @@ pub fn cosine_direction(i: u32, n: u32, jitter: Vec2) -> Vec3 {
 
 /// `cosine_direction(i, n, jitter)` for i = 0..n as the occlusion pass computes them: the
 /// azimuth's cosine and sine carried from one direction to the next by a rotation of 2π·GOLDEN
-/// instead of evaluated anew (occlusion.wgsl, `directions_next`).
+/// instead of evaluated anew (occlusion/directions.wgsl, `directions_next`).
 #[cfg(test)]
 fn cosine_directions_rotated(n: u32, jitter: Vec2) -> Vec<Vec3> {
     let phi = std::f32::consts::TAU * jitter.y;

@@ -4,7 +4,7 @@
 /// The CPU models, layouts and constants that the tests check each GPU stage against, by the
 /// stage's module.
 pub mod denoise {
-    pub use crate::denoise::TILE;
+    pub use crate::shader::DENOISE_TILE as TILE;
 }
 pub mod frame {
     pub use crate::frame::ACTIVE_MARGIN;
@@ -13,16 +13,26 @@ pub mod gbuffer {
     pub use crate::gbuffer::GBuffer;
 }
 pub mod multires {
-    pub use crate::multires::{level_samples, MultiresLayout, COVERED, MARKED, VALID};
+    pub use crate::multires::{level_samples, MultiresLayout};
+    pub use crate::shader::{COVERED, MARKED, OTHER_SURFACE_WEIGHT, SAME_SURFACE_COS, SAME_SURFACE_RELATIVE, VALID};
 }
 pub mod occlusion {
-    pub use crate::occlusion::{TraceQuery, MAX_TRAVERSAL_CELLS};
+    pub use crate::occlusion::TraceQuery;
+    pub use crate::shader::{MAX_TRAVERSAL_CELLS, SELF_MARGIN_BINS};
 }
 pub mod pyramid {
     pub use crate::pyramid::{reduce_cpu, PyramidLayout};
 }
 pub mod sampling {
     pub use crate::sampling::{cosine_direction, gpu_pixel_jitter, tangent_frame};
+    pub use crate::shader::GOLDEN;
+}
+pub mod shaders {
+    pub use crate::render::shader_sources;
+    pub use crate::voxelize::GridShape;
+}
+pub mod screen_space {
+    pub use crate::shader::GTAO_PIXEL_TOO_CLOSE;
 }
 pub mod voxelize {
     pub use crate::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, VoxelLayout, MAX_SLABS, SINGLE_BINDING_BYTES};

@@ -9,6 +9,8 @@
 //! Reading a frame's images back is `readback.rs`'s ([`readback`]).
 
 mod pipelines;
+#[cfg(feature = "testing")]
+pub use pipelines::shader_sources;
 mod readback;
 mod record;
 mod targets;

@@ -15,7 +15,9 @@ pub use crate::screen_space::{GtaoConstants, VbaoConstants};
 /// split into (one storage buffer per slab; see [`crate::voxelize`]).
 pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
-pub const MAX_SAMPLES: u32 = 1024;
+/// Most directions a pixel and most multiresolution levels, and the coarse result's default
+/// weight in the upsampling, which the shaders share ([`crate::shader`]).
+pub use crate::shader::{DEFAULT_COARSE_BLEND, MAX_LEVELS, MAX_SAMPLES};
 pub const MAX_STEPS: u32 = 32;
 /// Widest guard band: half the image on each side (4× the pixels).
 pub const MAX_GUARD_BAND: f32 = 0.5;
@@ -26,14 +28,6 @@ pub const AUTO_GUARD_BAND_MIN: f32 = 0.1;
 pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
-/// Most multiresolution levels: level 7 is 1/128 of the image a side.
-pub const MAX_LEVELS: u32 = 8;
-
-/// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
-/// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
-/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]), the paper's smooth transition between
-/// levels; its effect on the error is measured in docs/multires.md.
-pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
 
 /// Everything that shapes a VSAO image.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -157,7 +157,9 @@ mod wgsl;
 pub use crate::voxel_plan::{VoxelDraws, MAX_UNION_LAYERS};
 #[cfg(any(test, feature = "testing"))]
 pub use cpu_model::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels};
-pub use layout::{tiled_index, tiled_plane_words, GridShape, VoxelLayout, DEPTH_SUBSTEPS, MAX_SLABS, SINGLE_BINDING_BYTES, TILE};
+pub use layout::{tiled_index, tiled_plane_words, GridShape, VoxelLayout, MAX_SLABS, SINGLE_BINDING_BYTES};
 pub(crate) use pass::SlabBuffers;
-pub(crate) use pass::{LayerExtent, UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets};
+#[cfg(feature = "testing")]
+pub(crate) use pass::{raster_shader, resolve_shader};
+pub(crate) use pass::{UnionScratch, VoxelGrid, VoxelizePass, VoxelizeTargets};
 pub(crate) use wgsl::{slab_layout, slab_wgsl, SlabAccess, SlabExtras};
