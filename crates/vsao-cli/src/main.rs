@@ -34,11 +34,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line, whatever a parser's message holds, naming the flag that sets a setting.
-            eprintln!("vsao: error: {}", e.line(flag));
-            ExitCode::from(match e {
-                vsao::Error::Setting(_) | vsao::Error::Invalid { .. } => 2,
-                _ => 1,
-            })
+            let (line, code) = e.line_and_code(flag);
+            eprintln!("vsao: error: {}", line.split_whitespace().collect::<Vec<_>>().join(" "));
+            ExitCode::from(code)
         }
     }
 }

@@ -48,7 +48,7 @@ fn keyword(param: Param) -> &'static str {
 fn py_err(e: Error) -> PyErr {
     let line = e.line(|p| format!("`{}`", keyword(p)));
     match e {
-        Error::Adapter(_) | Error::Unsupported { .. } | Error::Gpu(_) | Error::NoFrame | Error::Window(_) => PyRuntimeError::new_err(line),
+        Error::Adapter(_) | Error::Unsupported { .. } | Error::Gpu(_) | Error::NoFrame => PyRuntimeError::new_err(line),
         Error::Io { .. } => PyOSError::new_err(line),
         Error::Load { .. } | Error::Scene(_) | Error::Invalid { .. } | Error::Setting(_) => PyValueError::new_err(line),
     }

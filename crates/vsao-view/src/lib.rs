@@ -13,6 +13,7 @@
 //! ray-traced reference of the current view ([`vsao::reference`]), traced on demand on a thread
 //! of its own with a progress bar, and shown as a still until the view changes.
 
+mod error;
 mod navigate;
 mod panel;
 mod present;
@@ -29,6 +30,7 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
+pub use crate::error::ViewError;
 use crate::navigate::Mode;
 pub use crate::panel::{controls as setting_controls, Showing, Technique, Wipe};
 use crate::panel::{Knobs, Rects, ReferenceState};
@@ -75,12 +77,12 @@ const FLY_SPEED: f32 = 0.25;
 
 /// Opens the window and runs until it is closed. Errors that end the viewer (no adapter, no
 /// window system) come back as one line; errors while it runs are shown in the window.
-pub fn run(options: Options) -> vsao::Result<()> {
+pub fn run(options: Options) -> Result<(), ViewError> {
     let event_loop =
-        EventLoop::new().map_err(|e| Error::Window(format!("cannot open a window: {e} (is a display available? set DISPLAY)")))?;
+        EventLoop::new().map_err(|e| ViewError::Window(format!("cannot open a window: {e} (is a display available? set DISPLAY)")))?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut app = App::new(options);
-    event_loop.run_app(&mut app).map_err(|e| Error::Window(format!("the window's event loop failed: {e}")))?;
+    event_loop.run_app(&mut app).map_err(|e| ViewError::Window(format!("the window's event loop failed: {e}")))?;
     match app.fatal {
         Some(e) => Err(e),
         None => Ok(()),
@@ -124,7 +126,7 @@ struct App {
     stage_stale: bool,
     saved_to: Option<String>,
     screenshot_done: bool,
-    fatal: Option<Error>,
+    fatal: Option<ViewError>,
     /// The reference still: being traced, or traced, for the view in its key.
     reference: Option<ReferenceJob>,
     /// Counts the scenes opened, so that a reference knows its scene.
@@ -285,8 +287,8 @@ impl App {
         }
     }
 
-    fn start(&mut self, event_loop: &ActiveEventLoop) -> vsao::Result<Gpu> {
-        let window_error = |what: &str, e: &dyn std::fmt::Display| Error::Window(format!("{what}: {e}"));
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Gpu, ViewError> {
+        let window_error = |what: &str, e: &dyn std::fmt::Display| ViewError::Window(format!("{what}: {e}"));
         let (w, h) = self.knobs.size;
         let attributes = Window::default_attributes()
             .with_title(format!("vsao view — {}", self.loaded.name))
@@ -324,10 +326,10 @@ impl App {
             .copied()
             .find(|f| !f.is_srgb())
             .or(caps.formats.first().copied())
-            .ok_or_else(|| Error::Window("the window's surface offers no format".into()))?;
+            .ok_or_else(|| ViewError::Window("the window's surface offers no format".into()))?;
         let mut config = surface
             .get_default_config(&adapter, size.width.max(1), size.height.max(1))
-            .ok_or_else(|| Error::Window("the adapter cannot draw into this window".into()))?;
+            .ok_or_else(|| ViewError::Window("the adapter cannot draw into this window".into()))?;
         config.format = format;
         surface.configure(&device, &config);
         let ctx = GpuContext::from_device(device.clone(), queue, info);

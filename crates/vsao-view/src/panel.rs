@@ -6,6 +6,7 @@ use vsao::debug::DebugImage;
 use vsao::settings::{Kind, Preset, Range, Setting, Traversal, Unit, Value, SETTINGS};
 use vsao::{Method, Settings};
 
+use crate::error::ViewError;
 use crate::navigate::Mode;
 use crate::present::Shown;
 
@@ -32,14 +33,14 @@ impl Technique {
 
     /// What `--wipe` names: a method, with `:steps` for a voxel method's point stepping
     /// (`vsao:steps`).
-    pub fn parse(s: &str) -> vsao::Result<Technique> {
+    pub fn parse(s: &str) -> Result<Technique, ViewError> {
         let (name, steps) = match s.strip_suffix(":steps") {
             Some(name) => (name, true),
             None => (s, false),
         };
         let method = Method::parse(name)?;
         if steps && !method.uses_voxels() {
-            return Err(vsao::Error::invalid(vsao::error::Param::Wipe, format!("{s}: only vsao and vsao-full step (:steps)")));
+            return Err(ViewError::Invalid { flag: "--wipe", message: format!("{s}: only vsao and vsao-full step (:steps)") });
         }
         Ok(Technique { method, traversal: if steps { Traversal::Steps } else { Traversal::Exact } })
     }
@@ -63,14 +64,16 @@ pub enum Wipe {
 
 impl Wipe {
     /// What `--wipe` names: `reference`, or a technique ([`Technique::parse`]).
-    pub fn parse(s: &str) -> vsao::Result<Wipe> {
+    pub fn parse(s: &str) -> Result<Wipe, ViewError> {
         match s {
             "reference" => Ok(Wipe::Reference),
             _ => Technique::parse(s).map(Wipe::Against).map_err(|e| match e {
-                vsao::Error::Invalid { param: vsao::error::Param::Method, .. } => vsao::Error::invalid(
-                    vsao::error::Param::Wipe,
-                    format!("{s}: expected reference or a method: vsao, vsao-full (either with :steps), ssao, gtao, vbao or vbao-2layer"),
-                ),
+                ViewError::Vsao(vsao::Error::Invalid { param: vsao::error::Param::Method, .. }) => ViewError::Invalid {
+                    flag: "--wipe",
+                    message: format!(
+                        "{s}: expected reference or a method: vsao, vsao-full (either with :steps), ssao, gtao, vbao or vbao-2layer"
+                    ),
+                },
                 e => e,
             }),
         }
@@ -89,7 +92,7 @@ pub enum Showing {
 impl Showing {
     /// What `--show` names: shaded, ao, normals, depth, voxel-count, voxel-slice (the middle bin
     /// of `bins`), curvature, discontinuity, refinement, world-grid.
-    pub fn parse(s: &str, bins: u32) -> vsao::Result<Showing> {
+    pub fn parse(s: &str, bins: u32) -> Result<Showing, ViewError> {
         Ok(match s {
             "shaded" => Showing::Live(Shown::Shaded),
             "ao" => Showing::Live(Shown::Ao),
@@ -102,10 +105,10 @@ impl Showing {
             "refinement" => Showing::Stage(DebugImage::Refinement),
             "world-grid" => Showing::Stage(DebugImage::WorldGrid),
             _ => {
-                return Err(vsao::Error::invalid(
-                    vsao::error::Param::Show,
-                    format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity, refinement or world-grid"),
-                ))
+                return Err(ViewError::Invalid {
+                    flag: "--show",
+                    message: format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity, refinement or world-grid"),
+                })
             }
         })
     }

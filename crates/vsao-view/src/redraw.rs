@@ -2,7 +2,7 @@
 //! each side and its accumulation, the display, egui; one submission.
 
 use vsao::debug::debug_image;
-use vsao::{wgpu, Error, Method};
+use vsao::{wgpu, Method};
 use winit::event_loop::ActiveEventLoop;
 
 use crate::panel::{self, Knobs, Rects, ReferenceState, Status};
@@ -242,7 +242,7 @@ impl App {
             Ok(()) => self.saved_to = Some(path.display().to_string()),
             Err(e) => {
                 if batch {
-                    self.fatal = Some(Error::Window(format!("saving the AO: {e}")));
+                    self.fatal = Some(crate::ViewError::Window(format!("saving the AO: {e}")));
                 }
                 self.message = Some((e, true));
             }

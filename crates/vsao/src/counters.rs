@@ -13,7 +13,7 @@
 //! pipelines specialised on `COUNTERS` too, and the column pyramid's words are counted from its
 //! word masks after the frame.
 
-/// The counters buffer's layout, which the shaders that count write by ([`crate::shader`]): the
+/// The counters buffer's layout, which the shaders that count write by (`shader`): the
 /// slots of the totals, then the histogram's buckets.
 pub use crate::shader::{
     COUNTER_BUCKETS, COUNTER_BUCKET_WORDS, COUNTER_CUT_SHORT, COUNTER_DIRECTIONS, COUNTER_HANDED_OFF, COUNTER_NEAR_FIELD_BLOCKED,
@@ -57,14 +57,14 @@ pub struct OcclusionCounters {
     pub resolve_words_written: u64,
     /// Histogram of voxel words (screen and world) read per AO sample point.
     pub histogram: Vec<u64>,
-    /// The column pyramid's last build ([`crate::pyramid`]), counted from its occupied-word
+    /// The column pyramid's last build (`pyramid`), counted from its occupied-word
     /// masks: words read (each column's four children's masks, and the four children's word for
     /// each word the column's mask names) and written (the column's mask and those words), and
     /// the words cleared before it (all of them, by a buffer clear).
     pub pyramid_words_read: u64,
     pub pyramid_words_written: u64,
     pub pyramid_words_cleared: u64,
-    /// The denoiser's tiles ([`crate::denoise::TILE`]² pixels) and those it filtered, from the
+    /// The denoiser's tiles (`denoise::TILE`² pixels) and those it filtered, from the
     /// frame's tile flags ([`OcclusionCounters::add_denoise_tiles`]); a method that filters every
     /// pixel filters every tile.
     pub denoise_tiles: u64,

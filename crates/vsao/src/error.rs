@@ -30,9 +30,6 @@ pub enum Error {
     /// The GPU reported an error (out of memory, validation, device lost).
     #[error("GPU error: {0}")]
     Gpu(String),
-    /// A window could not be opened or drawn into (`vsao view`).
-    #[error("{0}")]
-    Window(String),
     /// An image or data file could not be written or read.
     #[error("{path}: {reason}")]
     Io { path: PathBuf, reason: String },
@@ -73,10 +70,6 @@ pub enum Param {
     Spp,
     DebugSlice,
     Frames,
-    /// The viewer's wipe (`vsao-view`).
-    Wipe,
-    /// The viewer's shown image (`vsao-view`).
-    Show,
 }
 
 impl Param {
@@ -116,8 +109,6 @@ impl Param {
             Param::Spp => "spp",
             Param::DebugSlice => "debug_slice",
             Param::Frames => "frames",
-            Param::Wipe => "wipe",
-            Param::Show => "show",
         }
     }
 }

@@ -30,7 +30,7 @@ impl VertexStream {
 }
 
 /// One indexed draw of a caller's triangles (`VERTEX` and `INDEX` buffer usages). The world grid
-/// ([`crate::world_grid`]) reads `positions` and `indices` as storage buffers: a draw whose
+/// (`world_grid`) reads `positions` and `indices` as storage buffers: a draw whose
 /// buffers lack `STORAGE` usage, or exceed the device's storage binding size, is left out of it
 /// (reported in [`crate::world_grid::WorldGridStats::skipped_draws`]); where no draw has them,
 /// frames take no world grid and the guard band's rule instead.
@@ -49,7 +49,7 @@ pub struct Draw {
     /// World from object, one a drawn instance: at least one, each invertible.
     pub instances: Vec<Mat4>,
     /// An open surface that bounds no volume (a single-sided wall, a floor plane): voxelized as a
-    /// shell behind it instead of by parity (see [`crate::voxelize`]). Draws that are not sheets
+    /// shell behind it instead of by parity (see `voxelize`). Draws that are not sheets
     /// must be closed and apart from each other, as the paper's parity needs.
     pub sheet: bool,
 }
@@ -115,7 +115,7 @@ fn instance_words(world_from_object: &Mat4) -> [f32; 28] {
 
 impl SceneGeometry {
     /// Uploads a mesh as one draw, its components classified so that open and overlapping ones are
-    /// voxelized robustly (see [`crate::voxelize`]).
+    /// voxelized robustly (see `voxelize`).
     pub fn upload(ctx: &GpuContext, mesh: &Mesh) -> Result<SceneGeometry> {
         Self::upload_mesh(ctx, mesh, true)
     }

@@ -115,7 +115,7 @@ impl GpuContext {
 
     /// `Device::create_shader_module` of a composed source. An error in it (naga's, which counts
     /// the lines of the whole source) is kept with its lines given in their files
-    /// ([`ShaderSource::map_message`]), and reported as [`Error::Gpu`] by the enclosing
+    /// (`ShaderSource::map_message`), and reported as `Error::Gpu` by the enclosing
     /// [`GpuContext::scoped`] or the next [`GpuContext::check`].
     pub fn create_shader_module(&self, source: &ShaderSource) -> wgpu::ShaderModule {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -29,6 +29,7 @@ pub mod sampling {
 }
 pub mod shaders {
     pub use crate::render::shader_sources;
+    pub use crate::shader::{ShaderSource, WgslFile};
     pub use crate::voxelize::GridShape;
 }
 pub mod screen_space {

@@ -14,7 +14,7 @@ use crate::shader::WORKGROUP;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Stage {
     GBuffer,
-    /// The bins fitted to what the view sees ([`crate::depth_fit`]).
+    /// The bins fitted to what the view sees (`depth_fit`).
     DepthFit,
     Voxelize,
     Pyramid,

@@ -13,9 +13,9 @@
 use crate::bounds::Bounds;
 use crate::scene::{Component, ComponentCounts, ComponentKind, Mesh};
 
-/// Most parity layers of closed meshes a frame voxelizes apart and unites (see [`crate::voxelize`]),
+/// Most parity layers of closed meshes a frame voxelizes apart and unites (see `voxelize`),
 /// and as many again of nearly closed ones. Components that would need more go in the last
-/// layer of their kind, where overlaps cancel as in plain parity; [`VoxelPlan::capped`] says so.
+/// layer of their kind, where overlaps cancel as in plain parity; `VoxelPlan::capped` says so.
 pub const MAX_UNION_LAYERS: usize = 8;
 
 /// One parity layer: components that cannot share volume (`solids_may_overlap`: pairwise
@@ -51,7 +51,7 @@ impl VoxelPlan {
     }
 }
 
-/// A [`VoxelPlan`] and the mesh's indices reordered for it: the closed layers, the clipped
+/// A `VoxelPlan` and the mesh's indices reordered for it: the closed layers, the clipped
 /// layers, the sheets.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VoxelDraws {

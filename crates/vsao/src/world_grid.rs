@@ -54,7 +54,7 @@ pub const MAX_WORLD_GRID_BYTES: u64 = 32 << 20;
 /// product of the overlap test inside the integer ranges it is computed in.
 pub const MAX_WORLD_GRID_SIDE: u32 = 1024;
 /// Smallest voxel a caller may ask for, as a fraction of the radius: the DDA then crosses at most
-/// √3·256 + 3 voxels a direction, within [`MAX_WORLD_STEPS`].
+/// √3·256 + 3 voxels a direction, within `MAX_WORLD_STEPS`.
 pub const MIN_VOXEL_FRACTION_OF_RADIUS: f32 = 1.0 / 256.0;
 
 /// Where the grid lies and how fine it is.

@@ -44,7 +44,7 @@ fn an_uncaptured_error_is_reported_once() {
 /// composed source, and before the errors of the pipelines made from it.
 #[test]
 fn a_shader_error_names_its_file_and_line() {
-    use vsao::shader::{ShaderSource, WgslFile};
+    use vsao::testing::shaders::{ShaderSource, WgslFile};
     let ctx = GpuContext::new_headless().expect("a GPU adapter");
     let broken = WgslFile { name: "broken.wgsl", text: "@compute @workgroup_size(1)\nfn main() {\n    let x: u32 = 1.5;\n}\n" };
     let source = ShaderSource::new("vsao_broken_shader", &[broken]);

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use serde_json::json;
 use vsao::camera::View;
 use vsao::compare::compare;
+use vsao::error::Param;
 use vsao::image_io;
 use vsao::timing::Stage;
 use vsao::{Error, Method, Result, SceneGeometry, Settings};
@@ -19,7 +20,7 @@ const WARMUP_FRAMES: u32 = 2;
 pub(super) fn run(a: BenchArgs) -> Result<()> {
     check_outputs(&[a.json.as_deref()], &scene_input(&a.scene))?;
     if a.frames == 0 {
-        return Err(Error::Setting("--frames must be at least 1".into()));
+        return Err(Error::invalid(Param::Frames, "must be at least 1"));
     }
     let bins_entry = vsao::settings::setting("bins").expect("in the table");
     let bins_list = match a.ao.values("bins") {

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde_json::json;
 use vsao::compare::{compare, heatmap, HaloBand};
+use vsao::error::Param;
 use vsao::image_io::{self, AoImage};
 use vsao::{Error, Result};
 
@@ -29,10 +30,10 @@ pub(super) fn run(a: CompareArgs) -> Result<()> {
     let depth = a.depth.as_deref().map(image_io::read_exr).transpose()?;
     let (radius, fov) = (a.radius.unwrap_or(f32::NAN), a.fov.unwrap_or(f32::NAN));
     if depth.is_some() && !(radius.is_finite() && radius > 0.0) {
-        return Err(Error::Setting(format!("--radius {radius} must be > 0")));
+        return Err(Error::invalid(Param::Radius, format!("{radius} must be > 0")));
     }
     if depth.is_some() && !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
-        return Err(Error::Setting(format!("--fov {fov} is outside (0, 180)")));
+        return Err(Error::invalid(Param::Fov, format!("{fov} is outside (0, 180)")));
     }
     let m = compare(&ia, &ib, depth.as_ref().map(|d| HaloBand::new(d, radius, fov)))?;
     let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },

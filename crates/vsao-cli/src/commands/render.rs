@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde_json::json;
 use vsao::debug::{debug_images, shade, DebugImage};
+use vsao::error::Param;
 use vsao::image_io;
 use vsao::{Error, FrameStats, Method, Renderer, Result, SceneGeometry, Settings};
 
@@ -27,7 +28,7 @@ pub(super) fn run(a: RenderArgs) -> Result<()> {
     // Refused before anything is rendered or written.
     let slice = a.debug_slice.unwrap_or(settings.bins / 2);
     if slice >= settings.bins {
-        return Err(Error::Setting(format!("--debug-slice {slice} is outside [0, {})", settings.bins)));
+        return Err(Error::invalid(Param::DebugSlice, format!("{slice} is outside [0, {})", settings.bins)));
     }
     let mut r = renderer()?;
     let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;

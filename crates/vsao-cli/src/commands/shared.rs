@@ -20,7 +20,7 @@ pub(super) struct Loaded {
 pub(super) fn load(args: &SceneArgs) -> Result<Loaded> {
     let (w, h) = args.size;
     if w == 0 || h == 0 {
-        return Err(Error::Setting(format!("--size {w}x{h}: width and height must be at least 1")));
+        return Err(Error::invalid(Param::Size, format!("{w}x{h}: width and height must be at least 1")));
     }
     let scene = Scene::load(&args.scene)?;
     for w in &scene.warnings {

@@ -1,6 +1,6 @@
 //! `vsao view`: the interactive viewer.
 
-use vsao::{Error, Result};
+use vsao_view::ViewError;
 
 use super::shared::{check_outputs, load, scene_input, settings};
 use crate::args::ViewArgs;
@@ -8,10 +8,10 @@ use crate::args::ViewArgs;
 /// Most frames `view` averages.
 const MAX_ACCUMULATE: u32 = 256;
 
-pub(super) fn run(a: ViewArgs) -> Result<()> {
+pub(super) fn run(a: ViewArgs) -> Result<(), ViewError> {
     check_outputs(&[a.screenshot.as_deref()], &scene_input(&a.scene))?;
     if !(1..=MAX_ACCUMULATE).contains(&a.accumulate) {
-        return Err(Error::Setting(format!("--accumulate {} is outside [1, {MAX_ACCUMULATE}]", a.accumulate)));
+        return Err(ViewError::Invalid { flag: "--accumulate", message: format!("{} is outside [1, {MAX_ACCUMULATE}]", a.accumulate) });
     }
     let method = a.ao.method;
     let loaded = load(&a.scene)?;
@@ -19,7 +19,10 @@ pub(super) fn run(a: ViewArgs) -> Result<()> {
     let wipe = a.wipe.as_deref().map(vsao_view::Wipe::parse).transpose()?;
     if let Some(spp) = a.reference_spp {
         if !(1..=vsao::reference::MAX_SPP).contains(&spp) {
-            return Err(Error::Setting(format!("--reference-spp {spp} is outside [1, {}]", vsao::reference::MAX_SPP)));
+            return Err(ViewError::Invalid {
+                flag: "--reference-spp",
+                message: format!("{spp} is outside [1, {}]", vsao::reference::MAX_SPP),
+            });
         }
     }
     let showing = vsao_view::Showing::parse(&a.show, settings.bins)?;

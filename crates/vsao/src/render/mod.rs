@@ -147,9 +147,9 @@ pub struct FrameStats {
     /// not run are 0.
     pub stage_wall_ms: Option<std::collections::BTreeMap<Stage, f64>>,
     /// How the geometry was voxelized: closed and open components, parity layers, and whether the
-    /// layers were united (see [`crate::voxelize`]).
+    /// layers were united (see `voxelize`).
     pub voxels: VoxelStats,
-    /// The world grid the traversal continued in, and its build (see [`crate::world_grid`]).
+    /// The world grid the traversal continued in, and its build (see `world_grid`).
     pub world_grid: Option<crate::world_grid::WorldGridStats>,
 }
 

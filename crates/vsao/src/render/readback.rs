@@ -62,7 +62,7 @@ impl<'a> LastFrame<'a> {
         Ok(&self.targets()?.gbuffer.geometric_normal_vs)
     }
 
-    /// The frame's column pyramid, in [`crate::pyramid`]'s layout.
+    /// The frame's column pyramid, in `pyramid`'s layout.
     pub fn read_pyramid(&self) -> Result<Vec<u32>> {
         let t = self.targets()?;
         let bytes = self.ctx().read_buffer(t.pyramid.buffer.as_ref().unwrap_or(&t.grid.slabs[0]))?;
@@ -77,7 +77,7 @@ impl<'a> LastFrame<'a> {
         Ok((t.multires.layout.clone(), t.multires.read(self.ctx())?))
     }
 
-    /// The denoiser's tiles of the frame (method `vsao`, [`crate::denoise`]'s "Smooth tiles"):
+    /// The denoiser's tiles of the frame (method `vsao`, `denoise`'s "Smooth tiles"):
     /// their flags, row-major, ⌈W/TILE⌉ a row over the guard-banded frame, nonzero where it
     /// filters; and the list of the flagged tiles' indices, in the order they were listed.
     pub fn read_denoise_tiles(&self) -> Result<(Vec<u32>, Vec<u32>)> {

@@ -194,7 +194,7 @@ pub struct Component {
 /// pieces of the built-in scenes (planes, lidless boxes, open slabs) 23–80%.
 pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
 
-/// What a component is, for its voxelization (see [`crate::voxelize`]).
+/// What a component is, for its voxelization (see `voxelize`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ComponentKind {
     /// Watertight: parity, exactly as the paper.

@@ -174,7 +174,7 @@ impl Scene {
     }
 
     /// One line for the user when the scene is not watertight, else `None`: its open parts are
-    /// voxelized robustly (see [`crate::voxelize`]), which is close to, but not, a solid's truth.
+    /// voxelized robustly (see `voxelize`), which is close to, but not, a solid's truth.
     pub fn watertight_warning(&self) -> Option<String> {
         (self.boundary_edges > 0).then(|| {
             let c = ComponentCounts::of(&self.mesh.components());

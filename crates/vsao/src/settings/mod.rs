@@ -1,6 +1,6 @@
 //! User settings: one struct with `Default` and named presets ([`Settings`]), the enums its
-//! fields take and the method ([`choices`]), and the table that describes every setting once for
-//! the front ends and the checks ([`table`]).
+//! fields take and the method (`choices`), and the table that describes every setting once for
+//! the front ends and the checks (`table`).
 
 mod choices;
 mod table;
@@ -12,11 +12,11 @@ use crate::error::{Error, Param, Result};
 pub use crate::screen_space::{GtaoConstants, VbaoConstants};
 
 /// Smallest and largest accepted bin counts. 1024 bins is 8 slabs of 128, the most a grid is
-/// split into (one storage buffer per slab; see [`crate::voxelize`]).
+/// split into (one storage buffer per slab; see `voxelize`).
 pub const MIN_BINS: u32 = 32;
 pub const MAX_BINS: u32 = 1024;
 /// Most directions a pixel and most multiresolution levels, and the coarse result's default
-/// weight in the upsampling, which the shaders share ([`crate::shader`]).
+/// weight in the upsampling, which the shaders share (`shader/shared.rs`).
 pub use crate::shader::{DEFAULT_COARSE_BLEND, MAX_LEVELS, MAX_SAMPLES};
 pub const MAX_STEPS: u32 = 32;
 /// Widest guard band: half the image on each side (4× the pixels).
@@ -76,13 +76,13 @@ pub struct Settings {
     /// between 10% and 35%, narrowed where the device cannot hold the widened frame.
     pub guard_band: Option<f32>,
     /// Depth, in scene units along the view axis, of the solid shell voxelized behind every
-    /// surface of a sheet, an open mesh that bounds no volume (see [`crate::voxelize`]); `None`
+    /// surface of a sheet, an open mesh that bounds no volume (see `voxelize`); `None`
     /// takes the default rule: 2 bins, one point step, or the surface's depth change to the next
     /// pixel, whichever is most. Closed and nearly closed meshes are voxelized solid.
     pub thickness: Option<f32>,
     /// Continue each direction that leaves the screen's voxels before the radius (sideways out of
     /// the guard-banded frustum, past the far bin, or in front of the near bin) in a world-space
-    /// occupancy grid of the whole scene ([`crate::world_grid`]), so that occluders out of view
+    /// occupancy grid of the whole scene (`world_grid`), so that occluders out of view
     /// occlude. Only with [`Traversal::Exact`]. The paper (`false`) counts such directions open.
     pub world_grid: bool,
     /// The near field: each direction of the exact traversal is first tested against the
@@ -92,7 +92,7 @@ pub struct Settings {
     /// "The near field"). Only with [`Traversal::Exact`]. The paper (`false`) has none.
     pub near_field: bool,
     /// The world grid's voxel edge, scene units; `None` takes the rule of
-    /// [`crate::world_grid::WorldGridLayout::for_scene`] (R/64 to R/128, within 32 MiB).
+    /// `world_grid::WorldGridLayout::for_scene` (R/64 to R/128, within 32 MiB).
     pub world_voxel: Option<f32>,
     /// Weight of the coarse result blended into the marked texels of the finer level, [0, 1]
     /// (method `vsao`, §7.2; see [`DEFAULT_COARSE_BLEND`]).

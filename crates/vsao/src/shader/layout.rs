@@ -103,15 +103,15 @@ macro_rules! shared_struct {
         let _every_field = |v: $rust| {
             let $rust { $($field: _),* } = v;
         };
-        $crate::shader::SharedStruct {
+        $crate::SharedStruct {
             name: stringify!($name),
             rust: stringify!($rust),
             size: std::mem::size_of::<$rust>(),
-            fields: vec![$($crate::shader::SharedField {
+            fields: vec![$($crate::SharedField {
                 name: stringify!($field),
                 wgsl_type: $ty,
                 offset: std::mem::offset_of!($rust, $field),
-                size: $crate::shader::field_size(|s: &$rust| &s.$field),
+                size: $crate::field_size(|s: &$rust| &s.$field),
             }),*],
         }
     }};

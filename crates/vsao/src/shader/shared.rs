@@ -80,10 +80,8 @@ pub const VALID: u32 = 2;
 pub const MARKED: u32 = 4;
 /// Weight of the coarse level's bilinear result in a marked texel, against 1 for the texel's own
 /// computed AO (§7.2's "integrated into the next finer layer"): the pipeline-overridable
-/// `COARSE_BLEND` of multires.wgsl ([`crate::multires`]). Measured at 512², radius 25% of the
-/// diagonal, the defaults, against the 256-spp reference: MAE 0.0264 with it and 0.0262 without on
-/// the default scene, 0.0121 and 0.0120 on the bunny, SSIM 0.940 and 0.939, 0.925 and 0.924: the
-/// paper's smooth transition between levels, at no measurable cost in error.
+/// `COARSE_BLEND` of multires.wgsl (`multires`): the paper's smooth transition between levels;
+/// what it costs in error is measured in docs/multires.md ("The coarse blend").
 pub const DEFAULT_COARSE_BLEND: f32 = 0.5;
 /// Relative depth jump between neighbours beyond which they are not one surface: curvature is not
 /// taken across it (the discontinuity metric reports it instead), and with `surface_aware` a

@@ -80,11 +80,8 @@
 //!   [`crate::settings::Traversal::Steps`], or the surface's depth change to the next pixel
 //!   (`fwidth`), whichever is most; the last keeps a wall seen at a grazing angle watertight from
 //!   column to column. `--thickness` overrides it. A sheet's true thickness is not in the file;
-//!   thin is what the reference sees. Measured (256², 25% of the diagonal, 128-spp reference):
-//!   thin shells gave MAE 0.013 on `open-box` against 0.021 with `T` = the sheet's smallest
-//!   bounding dimension, and 0.035 without the `fwidth` term. Shells behind the nearly closed
-//!   meshes as well made the helmet, the bunny and the teapot darker and worse (helmet 0.039
-//!   against 0.035), so those get none.
+//!   thin is what the reference sees; nearly closed meshes get no shell, which measured better
+//!   (docs/estimator.md, "Open and overlapping geometry").
 //!
 //! An engine's draws ([`SceneGeometry::from_draws`]) are not classified (their triangles stay on
 //! the GPU): the draws that are not marked as sheets are one parity layer, so each must be closed
