@@ -556,6 +556,7 @@ impl PyRenderer {
         signature = (scene, camera=None, size=None, method="vsao", radius=None, outputs=None, **settings),
         text_signature = "(self, scene, camera=None, size=(512, 512), method='vsao', radius=None, outputs=None, **settings)"
     )]
+    // The arguments are Python's signature, one Rust parameter each, as pyo3 binds them.
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,

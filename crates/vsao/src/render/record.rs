@@ -457,9 +457,9 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
     let g = p.grid(t.shape);
     if f.method.is_none_or(|m| m.uses_voxels()) {
         let targets =
-            VoxelizeTargets { grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
+            VoxelizeTargets { frame, grid: &t.grid, slabs: &t.voxel_group, scratch: t.union_scratch.as_ref(), target: &t.dummy_target.1 };
         let counting = f.counters.is_some() && f.method.is_some();
-        rec.stage(Stage::Voxelize, |e, timer| g.voxelize.record(e, frame, targets, f.geometry, f.settings.voxelizer, counting, timer))?;
+        rec.stage(Stage::Voxelize, |e, timer| g.voxelize.record(e, targets, f.geometry, f.settings.voxelizer, counting, timer))?;
         if let (Some(counters), Some(_)) = (f.counters, f.method) {
             rec.stage(Stage::Voxelize, |e, _| g.voxelize.record_counts(e, frame, counters, targets, f.geometry, f.settings.voxelizer))?;
         }

@@ -326,16 +326,17 @@ pub const MAX_EXTENT: f32 = 1e10;
 
 /// Refuses a scene too small or too large for f32, naming its extent.
 pub(crate) fn check_extent(bounds: &Bounds) -> Result<()> {
-    let diagonal = bounds.extent().length();
+    // In f64: a diagonal of f32 corners can underflow to 0 or overflow to infinity in f32.
+    let diagonal = bounds.extent().as_dvec3().length();
     let farthest = bounds.min.abs().max(bounds.max.abs()).max_element();
-    if !(diagonal.is_finite() && farthest.is_finite()) || diagonal > MAX_EXTENT || farthest > MAX_EXTENT {
+    if !farthest.is_finite() || diagonal > f64::from(MAX_EXTENT) || farthest > MAX_EXTENT {
         return Err(Error::Scene(format!(
-            "the scene's extent is too large: its bounding box's diagonal is {diagonal:e} and its farthest coordinate {farthest:e}, over the {MAX_EXTENT:e} vsao renders; scale it down"
+            "the scene's extent is too large: its bounding box's diagonal is {diagonal:.3e} and its farthest coordinate {farthest:.3e}, over the {MAX_EXTENT:e} vsao renders; scale it down"
         )));
     }
-    if diagonal < MIN_EXTENT {
+    if diagonal < f64::from(MIN_EXTENT) {
         return Err(Error::Scene(format!(
-            "the scene's extent is too small: its bounding box's diagonal is {diagonal:e}, under the {MIN_EXTENT:e} vsao renders; scale it up"
+            "the scene's extent is too small: its bounding box's diagonal is {diagonal:.3e}, under the {MIN_EXTENT:e} vsao renders; scale it up"
         )));
     }
     Ok(())
@@ -344,6 +345,20 @@ pub(crate) fn check_extent(bounds: &Bounds) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scenes_beyond_f32s_range_are_refused_naming_their_extent() {
+        let cube = |s: f32| Bounds { min: Vec3::splat(s), max: Vec3::splat(2.0 * s) };
+        for s in [MIN_EXTENT, 1.0, MAX_EXTENT / 4.0] {
+            check_extent(&cube(s)).unwrap();
+        }
+        // A triangle at 1e-30 has a diagonal that squares to 0 in f32; at 1e30 one that squares
+        // to infinity: both are named as they are.
+        let tiny = check_extent(&cube(1e-30)).unwrap_err().to_string();
+        assert!(tiny.contains("too small") && tiny.contains("1.732e-30"), "{tiny}");
+        let huge = check_extent(&cube(1e30)).unwrap_err().to_string();
+        assert!(huge.contains("too large") && huge.contains("1.732e30"), "{huge}");
+    }
 
     fn quad() -> Mesh {
         Mesh { positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y], normals: vec![], indices: vec![0, 1, 2, 0, 2, 3] }

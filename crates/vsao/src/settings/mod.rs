@@ -272,6 +272,14 @@ mod tests {
     }
 
     #[test]
+    fn a_world_voxel_larger_than_the_radius_is_refused() {
+        let s = Settings { radius: 0.5, world_voxel: Some(0.5), ..Settings::default() };
+        s.validate().unwrap();
+        let e = Settings { world_voxel: Some(0.6), ..s }.validate().unwrap_err().to_string();
+        assert!(e.contains("`world_voxel` 0.6 is larger than the radius 0.5"), "{e}");
+    }
+
+    #[test]
     fn bad_settings_name_their_flag() {
         let cases = [
             (Settings { samples: 0, ..Settings::paper() }, "`samples`"),

@@ -144,6 +144,8 @@ pub(crate) struct SlabBuffers<'a> {
 /// together to [`VoxelizePass::record`].
 #[derive(Clone, Copy)]
 pub struct VoxelizeTargets<'a> {
+    /// The frame's constants.
+    pub frame: &'a wgpu::BindGroup,
     /// The grid the frame's voxels go into.
     pub grid: &'a VoxelGrid,
     /// `grid`'s bind group for [`VoxelizePass::slab_layout`].
@@ -477,11 +479,9 @@ impl VoxelizePass {
     /// parity, so overlapping closed meshes cancel there as in the paper. With `counting` the
     /// resolves count their words into the counters bound in `targets.slabs` (their pipelines
     /// made by [`VoxelizePass::prepare_counts`]).
-    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        frame: &wgpu::BindGroup,
         targets: VoxelizeTargets<'_>,
         geometry: &SceneGeometry,
         variant: Voxelizer,
@@ -489,7 +489,7 @@ impl VoxelizePass {
         timer: &mut GpuTimer,
     ) {
         let resolves = if counting { self.counting_resolves.as_ref().expect("prepared for counting") } else { &self.resolves };
-        let VoxelizeTargets { grid, slabs, scratch, target } = targets;
+        let VoxelizeTargets { frame, grid, slabs, scratch, target } = targets;
         let size = (grid.layout.width, grid.layout.height);
         let v = &geometry.voxel;
         let plan = &v.plan;
