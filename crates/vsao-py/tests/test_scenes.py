@@ -198,7 +198,7 @@ def test_bad_settings(renderer, kwargs, message):
         (dict(eye=(0, 0, 0), target=(0, 0, 0)), "`eye` 0,0,0 equals the target"),
         (dict(eye=(0, 0, 5), target=(0, 0, 0), up=(0, 0, 1)), "`up` is parallel"),
         (dict(eye=(0, 0, 5), target=(0, 0, 0), fov=180), "`fov` 180 is outside"),
-        (dict(eye=(0, 0, 5), target=(0, 0, 0), near=2, far=1), "near 2 and far 1"),
+        (dict(eye=(0, 0, 5), target=(0, 0, 0), near=2, far=1), "`far` 1 must be greater than near 2"),
         (dict(eye=(0, float("inf"), 5), target=(0, 0, 0)), "finite"),
     ],
 )

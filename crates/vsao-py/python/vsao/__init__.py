@@ -11,6 +11,7 @@ from ._vsao import (
     OUTPUTS,
     PRESETS,
     SCENES,
+    SETTING_TABLE,
     SETTINGS,
     Camera,
     Renderer,
@@ -36,6 +37,7 @@ __all__ = [
     "PRESETS",
     "SCENES",
     "SETTINGS",
+    "SETTING_TABLE",
     "OUTPUTS",
     "__version__",
 ]
