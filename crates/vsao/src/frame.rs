@@ -13,6 +13,18 @@ use crate::voxelize::VoxelLayout;
 /// one pixel further out ([`crate::settings::MAX_DENOISE`] at most), and two more for safety.
 pub const ACTIVE_MARGIN: u32 = crate::settings::MAX_DENOISE + 2;
 
+/// Frames a pixel's sample pattern walks through before it repeats: XeGTAO's 64.
+pub const FRAME_CYCLE: u32 = 64;
+
+/// The index along the R2 sequence ([`crate::shader::SEED_STRIDE`] points apart) of the sample
+/// pattern of frame `frame_index` at `seed`: each frame moves every pixel's pattern one stride on,
+/// as XeGTAO's temporal noise does, so that successive frames' directions differ and together
+/// cover the hemisphere more evenly than any one frame; frame 0 is the still image's pattern. The
+/// pattern cycles every [`FRAME_CYCLE`] frames; frame f at seed s is frame 0 at seed s + f.
+pub fn pattern_seed(seed: u32, frame_index: u32) -> u32 {
+    seed.wrapping_add(frame_index % FRAME_CYCLE)
+}
+
 /// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
 /// The pyramid's levels lie from word `pyramid_base` of the buffer that holds them on.
 pub fn frame_uniforms(

@@ -7,7 +7,7 @@ pub mod denoise {
     pub use crate::shader::DENOISE_TILE as TILE;
 }
 pub mod frame {
-    pub use crate::frame::ACTIVE_MARGIN;
+    pub use crate::frame::{pattern_seed, ACTIVE_MARGIN, FRAME_CYCLE};
 }
 pub mod gbuffer {
     pub use crate::gbuffer::GBuffer;

@@ -103,12 +103,24 @@ pub struct FrameInput<'a> {
     pub settings: &'a Settings,
     pub method: Method,
     pub gbuffer: Option<CallerGBuffer<'a>>,
+    /// The frame's index in the caller's sequence of frames: each moves every pixel's sample
+    /// pattern on (see [`with_frame_index`](FrameInput::with_frame_index)). 0 by default.
+    pub frame_index: u32,
 }
 
 impl<'a> FrameInput<'a> {
     /// A frame over vsao's own G-buffer.
     pub fn new(geometry: &'a SceneGeometry, view: &'a View, settings: &'a Settings, method: Method) -> FrameInput<'a> {
-        FrameInput { geometry, view, settings, method, gbuffer: None }
+        FrameInput { geometry, view, settings, method, gbuffer: None, frame_index: 0 }
+    }
+
+    /// The frame as frame `index` of a sequence: every pixel's directions are those of the
+    /// pattern `index` steps along the sample sequence (cycling every 64 frames), so that
+    /// successive frames sample other directions and their average converges, as an engine's
+    /// temporal filter expects. Frame 0 is the still image; a fixed seed and index give the same
+    /// image.
+    pub fn with_frame_index(self, index: u32) -> FrameInput<'a> {
+        FrameInput { frame_index: index, ..self }
     }
 
     /// The same frame over the caller's G-buffer (see [`CallerGBuffer`]), without geometric normals.
@@ -128,7 +140,8 @@ impl<'a> FrameInput<'a> {
     }
 
     fn job(&self) -> Job<'a> {
-        Job { geometry: self.geometry, view: self.view, settings: self.settings, method: Some(self.method), gbuffer: self.gbuffer }
+        let FrameInput { geometry, view, settings, method, gbuffer, frame_index } = *self;
+        Job { geometry, view, settings, method: Some(method), gbuffer, frame_index }
     }
 }
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::camera::View;
 use crate::depth_fit::DepthFitTargets;
 use crate::error::{Error, Param, Result};
-use crate::frame::{frame_uniforms, BinRange};
+use crate::frame::{frame_uniforms, pattern_seed, BinRange};
 use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::multires::{LevelBindings, MultiresTargets};
@@ -89,7 +89,8 @@ impl WorldGrids {
 }
 
 /// What one frame is: the geometry, the view, the settings, the method (`None`: the G-buffer
-/// and the voxelization only) and the caller's G-buffer, if it drew one.
+/// and the voxelization only), the caller's G-buffer, if it drew one, and the frame's index in
+/// the caller's sequence (its sample pattern, [`pattern_seed`]).
 #[derive(Clone, Copy)]
 pub(crate) struct Job<'a> {
     pub geometry: &'a SceneGeometry,
@@ -97,6 +98,7 @@ pub(crate) struct Job<'a> {
     pub settings: &'a Settings,
     pub method: Option<Method>,
     pub gbuffer: Option<CallerGBuffer<'a>>,
+    pub frame_index: u32,
 }
 
 /// What preparing a frame leaves for the caller that submits it.
@@ -235,7 +237,7 @@ impl Shared {
     /// and records its passes into `encoder`. With `serialize_stages`, each stage is submitted
     /// and waited for before the next, and its wall-clock time kept.
     pub fn prepare_frame(&mut self, vt: &mut ViewTargets, encoder: &mut wgpu::CommandEncoder, job: &Job) -> Result<Prepared> {
-        let Job { geometry, view, settings, method, gbuffer } = *job;
+        let Job { geometry, view, settings, method, gbuffer, frame_index } = *job;
         settings.validate()?;
         // Geometry the world grid cannot read takes the guard band instead.
         let without_grid;
@@ -298,6 +300,7 @@ impl Shared {
 
         t.grid.range = range;
         let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
+        uniforms.seed = pattern_seed(settings.seed, frame_index);
         if let Some(w) = &world {
             uniforms = uniforms.with_world_grid(&w.layout, view);
         }
