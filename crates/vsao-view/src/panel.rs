@@ -394,7 +394,7 @@ fn technique_menu(ui: &mut egui::Ui, label: &str, technique: &mut Technique, rec
 pub const PER_SIDE: [&str; 1] = ["traversal"];
 
 /// Every setting the viewer lets a user change: the panel's controls, made from
-/// [`vsao::settings::SETTINGS`], and the technique menus' [`PER_SIDE`] ones.
+/// [`vsao::settings::SETTINGS`], and the technique menus' ones (`PER_SIDE`: the traversal).
 pub fn controls() -> Vec<&'static str> {
     SETTINGS.iter().map(|e| e.name).collect()
 }
