@@ -119,8 +119,46 @@ pub struct Setting {
     /// One line: what it does, its unit and range where the kind does not say.
     pub help: &'static str,
     pub applies: Applies,
+    access: Access,
+}
+
+/// How a [`Setting`] reads and writes its field of [`Settings`] ([`access!`]).
+#[derive(Clone, Copy)]
+struct Access {
     get: fn(&Settings) -> Value,
+    /// Called only with a value of the setting's kind ([`Setting::set`] checks it).
     set: fn(&mut Settings, Value),
+}
+
+/// The [`Access`] of a field by the kind of its value: `access!(bins: Integer)`,
+/// `access!(traversal: Choice Traversal)`, `access!(guard_band: NumberOrAuto)` (an `Option`).
+macro_rules! access {
+    ($field:ident: Choice $ty:ident) => {
+        Access {
+            get: |s| Value::Choice(s.$field.name()),
+            set: |s, v| {
+                if let Value::Choice(name) = v {
+                    s.$field = $ty::parse(name).unwrap_or(s.$field)
+                }
+            },
+        }
+    };
+    ($field:ident: NumberOrAuto) => {
+        Access {
+            get: |s| s.$field.map_or(Value::Auto, Value::Number),
+            set: |s, v| s.$field = if let Value::Number(x) = v { Some(x) } else { None },
+        }
+    };
+    ($field:ident: $variant:ident) => {
+        Access {
+            get: |s| Value::$variant(s.$field),
+            set: |s, v| {
+                if let Value::$variant(x) = v {
+                    s.$field = x
+                }
+            },
+        }
+    };
 }
 
 impl std::fmt::Debug for Setting {
@@ -137,7 +175,7 @@ impl Setting {
 
     /// The setting's value in `settings`.
     pub fn get(&self, settings: &Settings) -> Value {
-        (self.get)(settings)
+        (self.access.get)(settings)
     }
 
     /// Sets the setting to `value` in `settings`, if `value` is of its kind (a range is checked
@@ -152,7 +190,7 @@ impl Setting {
         if !fits {
             return Err(Error::invalid(self.param, format!("{value}: expected {}", self.expected())));
         }
-        (self.set)(settings, value);
+        (self.access.set)(settings, value);
         Ok(())
     }
 
@@ -249,12 +287,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Integer { min: MIN_BINS, max: MAX_BINS, multiple_of: 32 },
         help: "Depth bins per pixel (one 32-bit word a 32 bins); the paper uses 128 to 512",
         applies: Applies::Voxels,
-        get: |s| Value::Integer(s.bins),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.bins = n
-            }
-        },
+        access: access!(bins: Integer),
     },
     Setting {
         name: "samples",
@@ -262,12 +295,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: count(1, MAX_SAMPLES),
         help: "Hemisphere directions per pixel; the paper uses 36",
         applies: Applies::All,
-        get: |s| Value::Integer(s.samples),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.samples = n
-            }
-        },
+        access: access!(samples: Integer),
     },
     Setting {
         name: "traversal",
@@ -275,12 +303,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: choice(Traversal::NAMES, Traversal::ALIASES),
         help: "How a direction is tested: exact (the whole segment to the radius, through every voxel column it crosses) or steps (the paper's point stepping)",
         applies: Applies::Voxels,
-        get: |s| Value::Choice(s.traversal.name()),
-        set: |s, v| {
-            if let Value::Choice(n) = v {
-                s.traversal = Traversal::parse(n).unwrap_or(s.traversal)
-            }
-        },
+        access: access!(traversal: Choice Traversal),
     },
     Setting {
         name: "steps",
@@ -288,12 +311,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: count(1, MAX_STEPS),
         help: "Points along each direction with the point stepping, at radii R·s/steps; the paper uses 2",
         applies: Applies::Steps,
-        get: |s| Value::Integer(s.steps),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.steps = n
-            }
-        },
+        access: access!(steps: Integer),
     },
     Setting {
         name: "radius",
@@ -301,12 +319,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: false },
         help: "AO radius: occluders farther than this do not count (default: 8% of the scene's bounding-box diagonal)",
         applies: Applies::All,
-        get: |s| Value::Number(s.radius),
-        set: |s, v| {
-            if let Value::Number(x) = v {
-                s.radius = x
-            }
-        },
+        access: access!(radius: Number),
     },
     Setting {
         name: "estimator",
@@ -314,12 +327,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: choice(Estimator::NAMES, Estimator::ALIASES),
         help: "How a blocked direction counts: visibility (1) or area (eq. 8's face weights, the paper's)",
         applies: Applies::Voxels,
-        get: |s| Value::Choice(s.estimator.name()),
-        set: |s, v| {
-            if let Value::Choice(n) = v {
-                s.estimator = Estimator::parse(n).unwrap_or(s.estimator)
-            }
-        },
+        access: access!(estimator: Choice Estimator),
     },
     Setting {
         name: "depth_range",
@@ -327,12 +335,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: choice(DepthRange::NAMES, DepthRange::ALIASES),
         help: "Where the bins go: view (the depths the view sees, widened by the radius), scene (the scene's depth range) or camera (near to far)",
         applies: Applies::Voxels,
-        get: |s| Value::Choice(s.depth_range.name()),
-        set: |s, v| {
-            if let Value::Choice(n) = v {
-                s.depth_range = DepthRange::parse(n).unwrap_or(s.depth_range)
-            }
-        },
+        access: access!(depth_range: Choice DepthRange),
     },
     Setting {
         name: "voxelizer",
@@ -340,12 +343,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: choice(Voxelizer::NAMES, Voxelizer::ALIASES),
         help: "Voxelization variant: parity (one flip a fragment, then a resolve pass) or mask (each fragment flips every bin behind it); the same grid either way",
         applies: Applies::Voxels,
-        get: |s| Value::Choice(s.voxelizer.name()),
-        set: |s, v| {
-            if let Value::Choice(n) = v {
-                s.voxelizer = Voxelizer::parse(n).unwrap_or(s.voxelizer)
-            }
-        },
+        access: access!(voxelizer: Choice Voxelizer),
     },
     Setting {
         name: "seed",
@@ -353,12 +351,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: count(0, u32::MAX),
         help: "Seed of the per-pixel sample pattern: a fixed seed gives the same image",
         applies: Applies::All,
-        get: |s| Value::Integer(s.seed),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.seed = n
-            }
-        },
+        access: access!(seed: Integer),
     },
     Setting {
         name: "levels",
@@ -366,12 +359,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: count(1, MAX_LEVELS),
         help: "Multiresolution levels: level l is 1/2^l of the image a side; 1 computes every pixel",
         applies: Applies::Multires,
-        get: |s| Value::Integer(s.levels),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.levels = n
-            }
-        },
+        access: access!(levels: Integer),
     },
     Setting {
         name: "curvature_threshold",
@@ -379,12 +367,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: number(0.0, 1.0),
         help: "Concave curvature, times the radius, above which a texel is refined (§7.2); lower refines more",
         applies: Applies::Multires,
-        get: |s| Value::Number(s.curvature_threshold),
-        set: |s, v| {
-            if let Value::Number(x) = v {
-                s.curvature_threshold = x
-            }
-        },
+        access: access!(curvature_threshold: Number),
     },
     Setting {
         name: "depth_threshold",
@@ -392,12 +375,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: number(0.0, 1.0),
         help: "Relative depth jump between neighbouring pixels above which a texel is refined",
         applies: Applies::Multires,
-        get: |s| Value::Number(s.depth_threshold),
-        set: |s, v| {
-            if let Value::Number(x) = v {
-                s.depth_threshold = x
-            }
-        },
+        access: access!(depth_threshold: Number),
     },
     Setting {
         name: "surface_aware",
@@ -405,12 +383,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Switch,
         help: "Also refine at normal edges and upsample only within a surface (bilateral); off is the paper's",
         applies: Applies::Multires,
-        get: |s| Value::Switch(s.surface_aware),
-        set: |s, v| {
-            if let Value::Switch(on) = v {
-                s.surface_aware = on
-            }
-        },
+        access: access!(surface_aware: Switch),
     },
     Setting {
         name: "coarse_blend",
@@ -418,12 +391,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: number(0.0, 1.0),
         help: "Weight of the coarse level's result blended into a refined texel, against 1 for its own (§7.2)",
         applies: Applies::Multires,
-        get: |s| Value::Number(s.coarse_blend),
-        set: |s, v| {
-            if let Value::Number(x) = v {
-                s.coarse_blend = x
-            }
-        },
+        access: access!(coarse_blend: Number),
     },
     Setting {
         name: "denoise",
@@ -431,12 +399,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: count(0, MAX_DENOISE),
         help: "Passes of the edge-aware 3×3 denoiser over the AO; 0 is off",
         applies: Applies::All,
-        get: |s| Value::Integer(s.denoise),
-        set: |s, v| {
-            if let Value::Integer(n) = v {
-                s.denoise = n
-            }
-        },
+        access: access!(denoise: Integer),
     },
     Setting {
         name: "guard_band",
@@ -444,13 +407,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Number { range: Range::Closed(0.0, MAX_GUARD_BAND), unit: Unit::None, auto: true },
         help: "How much wider than the image, a fraction of its size a side, the G-buffer and the voxels reach, so that geometry just off screen occludes; auto: none where the world grid answers, else the radius's reach, 10–35%",
         applies: Applies::All,
-        get: |s| s.guard_band.map_or(Value::Auto, Value::Number),
-        set: |s, v| {
-            s.guard_band = match v {
-                Value::Number(x) => Some(x),
-                _ => None,
-            }
-        },
+        access: access!(guard_band: NumberOrAuto),
     },
     Setting {
         name: "world_grid",
@@ -458,12 +415,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Switch,
         help: "Continue each direction that leaves the screen's voxels in a world-space grid of the whole scene, so that occluders out of view occlude",
         applies: Applies::Exact,
-        get: |s| Value::Switch(s.world_grid),
-        set: |s, v| {
-            if let Value::Switch(on) = v {
-                s.world_grid = on
-            }
-        },
+        access: access!(world_grid: Switch),
     },
     Setting {
         name: "near_field",
@@ -471,12 +423,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Switch,
         help: "First test each direction against the G-buffer's depths over its first pixels, so that surfaces nearer than a bin (a low step, a rim) occlude",
         applies: Applies::Exact,
-        get: |s| Value::Switch(s.near_field),
-        set: |s, v| {
-            if let Value::Switch(on) = v {
-                s.near_field = on
-            }
-        },
+        access: access!(near_field: Switch),
     },
     Setting {
         name: "world_voxel",
@@ -484,13 +431,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: true },
         help: "The world grid's voxel edge, no larger than the radius; auto: a power of two near R/64, within 32 MiB",
         applies: Applies::Exact,
-        get: |s| s.world_voxel.map_or(Value::Auto, Value::Number),
-        set: |s, v| {
-            s.world_voxel = match v {
-                Value::Number(x) => Some(x),
-                _ => None,
-            }
-        },
+        access: access!(world_voxel: NumberOrAuto),
     },
     Setting {
         name: "thickness",
@@ -498,13 +439,7 @@ pub static SETTINGS: &[Setting] = &[
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: true },
         help: "How thick a surface is taken to be along the view axis: vsao's shell behind an open sheet, vbao's occluder behind a depth sample; auto: 2 bins, a step or the depth change to the next pixel (vbao: R/4)",
         applies: Applies::VoxelsAndBitmask,
-        get: |s| s.thickness.map_or(Value::Auto, Value::Number),
-        set: |s, v| {
-            s.thickness = match v {
-                Value::Number(x) => Some(x),
-                _ => None,
-            }
-        },
+        access: access!(thickness: NumberOrAuto),
     },
 ];
 
