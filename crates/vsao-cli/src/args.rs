@@ -88,13 +88,13 @@ pub struct AoArgs {
 impl AoArgs {
     /// The values given for `name`, if its flag was given.
     pub fn values(&self, name: &str) -> Option<&[String]> {
-        self.given.iter().find(|(s, _)| s.name == name).map(|(_, v)| &v[..])
+        self.given.iter().find(|(s, _)| s.name() == name).map(|(_, v)| &v[..])
     }
 }
 
 /// A flag's help: the table's line, what it accepts, its default and the methods it applies to.
 fn setting_help(entry: &Setting) -> String {
-    let default = match entry.name {
+    let default = match entry.name() {
         // The radius's default is the scene's: its line says so.
         "radius" => String::new(),
         _ => format!("; default {} (--preset high)", entry.get(&Settings::default())),
@@ -140,9 +140,9 @@ impl Args for AoArgs {
                     ),
             );
         SETTINGS.iter().fold(cmd, |cmd, entry| {
-            let arg = Arg::new(entry.name)
+            let arg = Arg::new(entry.name())
                 .long(entry.flag())
-                .value_name(entry.name.to_uppercase())
+                .value_name(entry.name().to_uppercase())
                 .help(setting_help(entry))
                 .allow_hyphen_values(true);
             let arg = match entry.kind {
@@ -152,7 +152,7 @@ impl Args for AoArgs {
                 }),
             };
             // Bench times a list of bin counts.
-            let arg = if entry.name == "bins" { arg.value_delimiter(',') } else { arg };
+            let arg = if entry.name() == "bins" { arg.value_delimiter(',') } else { arg };
             cmd.arg(arg)
         })
     }
@@ -167,7 +167,7 @@ impl FromArgMatches for AoArgs {
         let choice = |id: &str| m.get_one::<String>(id).cloned().unwrap_or_default();
         let method = Method::parse(&choice("method")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
         let preset = Preset::parse(&choice("preset")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
-        let given = SETTINGS.iter().filter_map(|entry| m.get_many::<String>(entry.name).map(|v| (entry, v.cloned().collect()))).collect();
+        let given = SETTINGS.iter().filter_map(|entry| m.get_many::<String>(entry.name()).map(|v| (entry, v.cloned().collect()))).collect();
         Ok(AoArgs { method, preset, given })
     }
 

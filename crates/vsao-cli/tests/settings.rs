@@ -74,7 +74,7 @@ fn every_setting_is_a_render_flag_with_the_tables_help() {
 #[cfg(feature = "viewer")]
 #[test]
 fn every_setting_is_a_viewer_control() {
-    let table: BTreeSet<&str> = SETTINGS.iter().map(|e| e.name).collect();
+    let table: BTreeSet<&str> = SETTINGS.iter().map(|e| e.name()).collect();
     let viewer: BTreeSet<&str> = vsao_view::setting_controls().into_iter().collect();
     assert_eq!(table, viewer);
 }

@@ -10,7 +10,7 @@ use crate::{py_err, value_error};
 /// Every keyword `render` takes as a setting: the preset, then the table's settings in its order
 /// ([`vsao::settings::SETTINGS`]) but the radius, which is `render`'s own argument.
 pub(crate) fn setting_keywords() -> Vec<&'static str> {
-    std::iter::once("preset").chain(SETTINGS.iter().map(|e| e.name).filter(|n| *n != "radius")).collect()
+    std::iter::once("preset").chain(SETTINGS.iter().map(|e| e.name()).filter(|n| *n != "radius")).collect()
 }
 pub(crate) fn int_setting(key: &str, v: &Bound<'_, PyAny>) -> PyResult<u32> {
     let expected = || value_error(format!("invalid setting: `{key}` expects an integer in [0, {}], got {}", u32::MAX, type_name(v)));
@@ -59,7 +59,7 @@ pub(crate) fn settings_of(kwargs: Option<&Bound<'_, PyDict>>, radius: f32) -> Py
         if key == "preset" {
             continue;
         }
-        let Some(entry) = setting(&key).filter(|e| e.name != "radius") else {
+        let Some(entry) = setting(&key).filter(|e| e.name() != "radius") else {
             let known = setting_keywords().join(", ");
             return Err(value_error(format!("invalid setting: unknown keyword `{key}`; the settings are {known}")));
         };
@@ -85,7 +85,7 @@ pub(crate) fn setting_table(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
         .iter()
         .map(|e| {
             let d = PyDict::new(py);
-            d.set_item("name", e.name)?;
+            d.set_item("name", e.name())?;
             let (kind, choices, auto): (&str, &[&str], bool) = match e.kind {
                 Kind::Integer { .. } => ("integer", &[], false),
                 Kind::Number { auto, .. } => ("number", &[], auto),

@@ -304,10 +304,10 @@ fn settings_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects
     }
 
     let d = status.diagonal.max(1e-6);
-    for entry in SETTINGS.iter().filter(|e| !PER_SIDE.contains(&e.name)) {
+    for entry in SETTINGS.iter().filter(|e| !PER_SIDE.contains(&e.name())) {
         let enabled = knobs.sides.iter().any(|t| entry.applies.to(t.method, t.traversal));
         if let Some(rect) = setting_control(ui, entry, &mut knobs.settings, d, enabled) {
-            rects.push((entry.name, rect));
+            rects.push((entry.name(), rect));
         }
     }
     let s = &knobs.settings;
@@ -396,7 +396,7 @@ pub const PER_SIDE: [&str; 1] = ["traversal"];
 /// Every setting the viewer lets a user change: the panel's controls, made from
 /// [`vsao::settings::SETTINGS`], and the technique menus' ones (`PER_SIDE`: the traversal).
 pub fn controls() -> Vec<&'static str> {
-    SETTINGS.iter().map(|e| e.name).collect()
+    SETTINGS.iter().map(|e| e.name()).collect()
 }
 
 /// Integer settings wider than this get a number field, not a slider (the seed).
@@ -410,7 +410,7 @@ const LENGTH_SPAN: (f32, f32) = (1e-4, 0.5);
 /// `auto` checkbox beside a number that takes one. Returns the slider's rail, for scripts that
 /// drag it.
 fn setting_control(ui: &mut egui::Ui, entry: &Setting, s: &mut Settings, d: f32, enabled: bool) -> Option<egui::Rect> {
-    let label = entry.name.replace('_', " ");
+    let label = entry.name().replace('_', " ");
     let mut value = entry.get(s);
     let mut rail_rect = None;
     ui.add_enabled_ui(enabled, |ui| match (entry.kind, &mut value) {

@@ -25,8 +25,9 @@ pub fn pattern_seed(seed: u32, frame_index: u32) -> u32 {
     seed.wrapping_add(frame_index % FRAME_CYCLE)
 }
 
-/// Turns a view, a bin range, the settings and the grid's layout into the shaders' constants.
-/// The pyramid's levels lie from word `pyramid_base` of the buffer that holds them on.
+/// Turns a view, a bin range, the settings, the grid's layout and the frame's index in the
+/// caller's sequence (its sample pattern, [`pattern_seed`]) into the shaders' constants. The
+/// pyramid's levels lie from word `pyramid_base` of the buffer that holds them on.
 pub fn frame_uniforms(
     view: &View,
     range: BinRange,
@@ -34,6 +35,7 @@ pub fn frame_uniforms(
     layout: &VoxelLayout,
     pyramid: &PyramidLayout,
     pyramid_base: u32,
+    frame_index: u32,
 ) -> FrameUniforms {
     let mut pyramid_offsets = [[0; 4]; 2];
     for (l, &offset) in pyramid.offsets.iter().enumerate() {
@@ -51,7 +53,7 @@ pub fn frame_uniforms(
         radius: settings.radius,
         samples: settings.samples,
         steps: settings.steps,
-        seed: settings.seed,
+        seed: pattern_seed(settings.seed, frame_index),
         // Never thinner than one point step, which could otherwise step over it.
         shell_min: match settings.traversal {
             Traversal::Exact => 0.0,
@@ -108,7 +110,9 @@ mod tests {
             &VoxelLayout::new(200, 100, 384),
             &PyramidLayout::new(200, 100, 384),
             1000,
+            FRAME_CYCLE + 3,
         );
+        assert_eq!(u.seed, s.seed + 3, "frame 3 of the cycle moves the pattern three seeds on");
         assert_eq!((u.active_min, u.active_max), ([0, 0], [200, 100]), "every pixel, without a guard band");
         let a = u.with_active_image(20, 10, 160, 80);
         assert_eq!((a.active_min, a.active_max), ([20 - ACTIVE_MARGIN, 10 - ACTIVE_MARGIN], [180 + ACTIVE_MARGIN, 90 + ACTIVE_MARGIN]));

@@ -35,7 +35,7 @@ pub(super) fn run(a: BenchArgs) -> Result<()> {
     };
     let loaded = load(&a.scene)?;
     let mut first = a.ao.clone();
-    first.given.retain(|(entry, _)| entry.name != "bins");
+    first.given.retain(|(entry, _)| entry.name() != "bins");
     first.given.push((bins_entry, vec![bins_list[0].to_string()]));
     let base = settings(&first, loaded.default_radius)?;
     let method = a.ao.method;

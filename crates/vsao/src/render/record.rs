@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::camera::View;
 use crate::depth_fit::DepthFitTargets;
 use crate::error::{Error, Param, Result};
-use crate::frame::{frame_uniforms, pattern_seed, BinRange};
+use crate::frame::{frame_uniforms, BinRange};
 use crate::geometry::SceneGeometry;
 use crate::gpu::GpuContext;
 use crate::multires::{LevelBindings, MultiresTargets};
@@ -90,7 +90,7 @@ impl WorldGrids {
 
 /// What one frame is: the geometry, the view, the settings, the method (`None`: the G-buffer
 /// and the voxelization only), the caller's G-buffer, if it drew one, and the frame's index in
-/// the caller's sequence (its sample pattern, [`pattern_seed`]).
+/// the caller's sequence (its sample pattern, `frame::pattern_seed`).
 #[derive(Clone, Copy)]
 pub(crate) struct Job<'a> {
     pub geometry: &'a SceneGeometry,
@@ -299,8 +299,7 @@ impl Shared {
         }
 
         t.grid.range = range;
-        let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base);
-        uniforms.seed = pattern_seed(settings.seed, frame_index);
+        let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base, frame_index);
         if let Some(w) = &world {
             uniforms = uniforms.with_world_grid(&w.layout, view);
         }

@@ -111,9 +111,7 @@ impl Applies {
 /// One setting: a field of [`Settings`], and how every front end names, reads and checks it.
 #[derive(Clone, Copy)]
 pub struct Setting {
-    /// The field's name: Python's keyword; the CLI's flag is `--` and the name with `-` for `_`.
-    pub name: &'static str,
-    /// What an error about the setting names.
+    /// The setting, as an error names it; its name ([`Setting::name`]) is the `Param`'s.
     pub param: Param,
     pub kind: Kind,
     /// One line: what it does, its unit and range where the kind does not say.
@@ -163,14 +161,20 @@ macro_rules! access {
 
 impl std::fmt::Debug for Setting {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Setting").field("name", &self.name).field("kind", &self.kind).finish_non_exhaustive()
+        f.debug_struct("Setting").field("name", &self.name()).field("kind", &self.kind).finish_non_exhaustive()
     }
 }
 
 impl Setting {
+    /// The field's name ([`Param::name`]): Python's keyword; the CLI's flag is `--` and the name
+    /// with `-` for `_`.
+    pub fn name(&self) -> &'static str {
+        self.param.name()
+    }
+
     /// The CLI's flag, without the dashes: `guard-band` for `guard_band`.
     pub fn flag(&self) -> String {
-        self.name.replace('_', "-")
+        self.name().replace('_', "-")
     }
 
     /// The setting's value in `settings`.
@@ -264,7 +268,7 @@ impl Setting {
 
 /// The entry of the setting called `name`.
 pub fn setting(name: &str) -> Option<&'static Setting> {
-    SETTINGS.iter().find(|s| s.name == name)
+    SETTINGS.iter().find(|s| s.name() == name)
 }
 
 const fn choice(names: &'static [&'static str], aliases: &'static [(&'static str, &'static str)]) -> Kind {
@@ -282,7 +286,6 @@ const fn number(lo: f32, hi: f32) -> Kind {
 /// Every setting, in the order front ends list them.
 pub static SETTINGS: &[Setting] = &[
     Setting {
-        name: "bins",
         param: Param::Bins,
         kind: Kind::Integer { min: MIN_BINS, max: MAX_BINS, multiple_of: 32 },
         help: "Depth bins per pixel (one 32-bit word a 32 bins); the paper uses 128 to 512",
@@ -290,7 +293,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(bins: Integer),
     },
     Setting {
-        name: "samples",
         param: Param::Samples,
         kind: count(1, MAX_SAMPLES),
         help: "Hemisphere directions per pixel; the paper uses 36",
@@ -298,7 +300,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(samples: Integer),
     },
     Setting {
-        name: "traversal",
         param: Param::Traversal,
         kind: choice(Traversal::NAMES, Traversal::ALIASES),
         help: "How a direction is tested: exact (the whole segment to the radius, through every voxel column it crosses) or steps (the paper's point stepping)",
@@ -306,7 +307,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(traversal: Choice Traversal),
     },
     Setting {
-        name: "steps",
         param: Param::Steps,
         kind: count(1, MAX_STEPS),
         help: "Points along each direction with the point stepping, at radii R·s/steps; the paper uses 2",
@@ -314,7 +314,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(steps: Integer),
     },
     Setting {
-        name: "radius",
         param: Param::Radius,
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: false },
         help: "AO radius: occluders farther than this do not count (default: 8% of the scene's bounding-box diagonal)",
@@ -322,7 +321,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(radius: Number),
     },
     Setting {
-        name: "estimator",
         param: Param::Estimator,
         kind: choice(Estimator::NAMES, Estimator::ALIASES),
         help: "How a blocked direction counts: visibility (1) or area (eq. 8's face weights, the paper's)",
@@ -330,7 +328,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(estimator: Choice Estimator),
     },
     Setting {
-        name: "depth_range",
         param: Param::DepthRange,
         kind: choice(DepthRange::NAMES, DepthRange::ALIASES),
         help: "Where the bins go: view (the depths the view sees, widened by the radius), scene (the scene's depth range) or camera (near to far)",
@@ -338,7 +335,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(depth_range: Choice DepthRange),
     },
     Setting {
-        name: "voxelizer",
         param: Param::Voxelizer,
         kind: choice(Voxelizer::NAMES, Voxelizer::ALIASES),
         help: "Voxelization variant: parity (one flip a fragment, then a resolve pass) or mask (each fragment flips every bin behind it); the same grid either way",
@@ -346,7 +342,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(voxelizer: Choice Voxelizer),
     },
     Setting {
-        name: "seed",
         param: Param::Seed,
         kind: count(0, u32::MAX),
         help: "Seed of the per-pixel sample pattern: a fixed seed gives the same image",
@@ -354,7 +349,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(seed: Integer),
     },
     Setting {
-        name: "levels",
         param: Param::Levels,
         kind: count(1, MAX_LEVELS),
         help: "Multiresolution levels: level l is 1/2^l of the image a side; 1 computes every pixel",
@@ -362,7 +356,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(levels: Integer),
     },
     Setting {
-        name: "curvature_threshold",
         param: Param::CurvatureThreshold,
         kind: number(0.0, 1.0),
         help: "Concave curvature, times the radius, above which a texel is refined (§7.2); lower refines more",
@@ -370,7 +363,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(curvature_threshold: Number),
     },
     Setting {
-        name: "depth_threshold",
         param: Param::DepthThreshold,
         kind: number(0.0, 1.0),
         help: "Relative depth jump between neighbouring pixels above which a texel is refined",
@@ -378,7 +370,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(depth_threshold: Number),
     },
     Setting {
-        name: "surface_aware",
         param: Param::SurfaceAware,
         kind: Kind::Switch,
         help: "Also refine at normal edges and upsample only within a surface (bilateral); off is the paper's",
@@ -386,7 +377,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(surface_aware: Switch),
     },
     Setting {
-        name: "coarse_blend",
         param: Param::CoarseBlend,
         kind: number(0.0, 1.0),
         help: "Weight of the coarse level's result blended into a refined texel, against 1 for its own (§7.2)",
@@ -394,7 +384,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(coarse_blend: Number),
     },
     Setting {
-        name: "denoise",
         param: Param::Denoise,
         kind: count(0, MAX_DENOISE),
         help: "Passes of the edge-aware 3×3 denoiser over the AO; 0 is off",
@@ -402,7 +391,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(denoise: Integer),
     },
     Setting {
-        name: "guard_band",
         param: Param::GuardBand,
         kind: Kind::Number { range: Range::Closed(0.0, MAX_GUARD_BAND), unit: Unit::None, auto: true },
         help: "How much wider than the image, a fraction of its size a side, the G-buffer and the voxels reach, so that geometry just off screen occludes; auto: none where the world grid answers, else the radius's reach, 10–35%",
@@ -410,7 +398,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(guard_band: NumberOrAuto),
     },
     Setting {
-        name: "world_grid",
         param: Param::WorldGrid,
         kind: Kind::Switch,
         help: "Continue each direction that leaves the screen's voxels in a world-space grid of the whole scene, so that occluders out of view occlude",
@@ -418,7 +405,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(world_grid: Switch),
     },
     Setting {
-        name: "near_field",
         param: Param::NearField,
         kind: Kind::Switch,
         help: "First test each direction against the G-buffer's depths over its first pixels, so that surfaces nearer than a bin (a low step, a rim) occlude",
@@ -426,7 +412,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(near_field: Switch),
     },
     Setting {
-        name: "world_voxel",
         param: Param::WorldVoxel,
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: true },
         help: "The world grid's voxel edge, no larger than the radius; auto: a power of two near R/64, within 32 MiB",
@@ -434,7 +419,6 @@ pub static SETTINGS: &[Setting] = &[
         access: access!(world_voxel: NumberOrAuto),
     },
     Setting {
-        name: "thickness",
         param: Param::Thickness,
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: true },
         help: "How thick a surface is taken to be along the view axis: vsao's shell behind an open sheet, vbao's occluder behind a depth sample; auto: 2 bins, a step or the depth change to the next pixel (vbao: R/4)",
@@ -459,10 +443,10 @@ mod tests {
                 Kind::Choice { names, .. } => Value::Choice(names[names.len() - 1]),
             };
             entry.set(&mut s, probe).unwrap();
-            assert_eq!(entry.get(&s), probe, "{}", entry.name);
-            assert_ne!(s, Settings::default(), "{}: the probe is the default", entry.name);
+            assert_eq!(entry.get(&s), probe, "{}", entry.name());
+            assert_ne!(s, Settings::default(), "{}: the probe is the default", entry.name());
             entry.check(&s).unwrap();
-            assert_eq!(entry.parse(&probe.to_string()).unwrap(), probe, "{}", entry.name);
+            assert_eq!(entry.parse(&probe.to_string()).unwrap(), probe, "{}", entry.name());
         }
     }
 
@@ -470,9 +454,8 @@ mod tests {
     fn names_are_unique_and_each_param_is_one_setting() {
         for (i, a) in SETTINGS.iter().enumerate() {
             for b in &SETTINGS[i + 1..] {
-                assert!(a.name != b.name && a.param != b.param, "{} and {}", a.name, b.name);
+                assert!(a.name() != b.name() && a.param != b.param, "{} and {}", a.name(), b.name());
             }
-            assert_eq!(a.param.name(), a.name);
         }
     }
 
