@@ -80,6 +80,8 @@ pub struct SceneArgs {
 pub struct AoArgs {
     pub method: Method,
     pub preset: Preset,
+    /// Whether `--preset` was given (else `preset` is the command's default).
+    pub preset_given: bool,
     /// Each setting given, with its values as written (a list only for bench's `--bins`), in the
     /// table's order.
     pub given: Vec<(&'static Setting, Vec<String>)>,
@@ -135,8 +137,9 @@ impl Args for AoArgs {
                     .value_parser(choice_parser(Preset::NAMES, Preset::ALIASES))
                     .help(
                         "Start from a preset: low, medium, high (the default: 512 bins, 12 directions traversed exactly, \
-                         binary visibility, 2 denoise passes), ultra, or paper (the paper's 512 bins, 36 × 2 point steps, \
-                         area estimator, no denoiser)",
+                         binary visibility, 2 denoise passes), ultra, paper (the paper's 512 bins, 36 × 2 point steps, \
+                         area estimator, no denoiser), or temporal (high with 4 directions a frame and a history of 8 \
+                         frames, for frames of a sequence: the default with --temporal)",
                     ),
             );
         SETTINGS.iter().fold(cmd, |cmd, entry| {
@@ -168,7 +171,8 @@ impl FromArgMatches for AoArgs {
         let method = Method::parse(&choice("method")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
         let preset = Preset::parse(&choice("preset")).map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e))?;
         let given = SETTINGS.iter().filter_map(|entry| m.get_many::<String>(entry.name()).map(|v| (entry, v.cloned().collect()))).collect();
-        Ok(AoArgs { method, preset, given })
+        let preset_given = m.value_source("preset") == Some(clap::parser::ValueSource::CommandLine);
+        Ok(AoArgs { method, preset, preset_given, given })
     }
 
     fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
@@ -206,6 +210,17 @@ pub struct RenderArgs {
     /// Bin shown by the debug voxel slice (default: the middle bin).
     #[arg(long)]
     pub debug_slice: Option<u32>,
+    /// Render frames 0 … N−1 of a sequence, each blended into the history of the frames before
+    /// it, and write the last (with the temporal preset unless --preset is given).
+    #[arg(long, value_name = "N")]
+    pub temporal: Option<u32>,
+    /// With --temporal: turn the camera DEG degrees in all about the up axis through the target,
+    /// frame i by DEG·i/(N−1), counter-clockwise seen from +up; 0 keeps it still.
+    #[arg(long, value_name = "DEG", requires = "temporal", allow_hyphen_values = true)]
+    pub orbit: Option<f32>,
+    /// With --temporal: also write each frame as DIR/frame_000.png, DIR/frame_001.png, ….
+    #[arg(long, value_name = "DIR", requires = "temporal")]
+    pub sequence: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -345,6 +360,12 @@ pub struct BenchArgs {
     /// occlusion at a GPU's memory bandwidth.
     #[arg(long)]
     pub counters: bool,
+    /// Time frames of a sequence with the history on (the temporal preset unless --preset is
+    /// given): the first N frames warm the history untimed, and the camera turns 0.5° a frame
+    /// about the target, so that every pixel is reprojected; GTAO's frames, interleaved, are still
+    /// images of the same cameras.
+    #[arg(long, value_name = "N")]
+    pub temporal: Option<u32>,
     /// Write the results as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,

@@ -110,7 +110,8 @@ drawn() {
 }
 "#;
 
-/// The window shows the default scene shaded, as `vsao render --shaded` shades it, and moving the
+/// The window shows the default scene shaded, as `vsao render --preset temporal --shaded` (the
+/// viewer's preset, whose first frame has no history) shades it, and moving the
 /// radius slider with the mouse darkens the image (a wider radius finds more occluders).
 #[test]
 fn the_window_shows_the_shaded_scene_and_the_radius_slider_darkens_it() {
@@ -147,7 +148,7 @@ sleep 0.3
 settled "$n"
 import -window root -depth 8 after.ppm
 kill $pid
-"$VSAO" render default --size {SIZE} --shaded shaded.png -o ao.png 2>>viewer.log
+"$VSAO" render default --size {SIZE} --preset temporal --shaded shaded.png -o ao.png 2>>viewer.log
 convert shaded.png -depth 8 shaded.ppm
 "#
     );
@@ -262,7 +263,7 @@ import -window root -depth 8 window.ppm
 cp map.txt map_shown.txt
 kill $pid
 "$VSAO" reference default --size {SIZE} --spp 16 -o reference.png 2>>viewer.log
-"$VSAO" render default --size {SIZE} -o render.png 2>>viewer.log
+"$VSAO" render default --size {SIZE} --preset temporal -o render.png 2>>viewer.log
 "#
     );
     under_xvfb(dir.path(), &script);

@@ -518,6 +518,9 @@ impl RendererState {
 
 /// A GPU renderer: it picks an adapter once and keeps its pipelines, and the GPU copies of the
 /// last scenes it rendered, across calls.
+/// Most frames `Renderer.render(temporal=N)` renders, as `vsao render --temporal`.
+const MAX_TEMPORAL_FRAMES: u32 = 4096;
+
 #[pyclass(frozen, module = "vsao", name = "Renderer")]
 struct PyRenderer {
     state: Mutex<RendererState>,
@@ -552,9 +555,13 @@ impl PyRenderer {
     /// setting named as the CLI's flag (`--guard-band` is `guard_band`; `vsao.SETTINGS` lists
     /// them), applied over `preset`'s settings. With `outputs` (some of "ao", "depth",
     /// "normals"), a dict of those arrays: view depth (H, W), view-space normals (H, W, 3).
+    /// With `temporal=N`, frames 0 … N−1 of a sequence, each blended into the history of the
+    /// ones before it (the `temporal` preset unless `preset` is given), the camera turned
+    /// `orbit` degrees in all about its up axis through the target, as `vsao render --temporal N
+    /// --orbit DEG` does; the arrays are the last frame's.
     #[pyo3(
-        signature = (scene, camera=None, size=None, method="vsao", radius=None, outputs=None, **settings),
-        text_signature = "(self, scene, camera=None, size=(512, 512), method='vsao', radius=None, outputs=None, **settings)"
+        signature = (scene, camera=None, size=None, method="vsao", radius=None, outputs=None, temporal=None, orbit=0.0, **settings),
+        text_signature = "(self, scene, camera=None, size=(512, 512), method='vsao', radius=None, outputs=None, temporal=None, orbit=0.0, **settings)"
     )]
     // The arguments are Python's signature, one Rust parameter each, as pyo3 binds them.
     #[allow(clippy::too_many_arguments)]
@@ -567,11 +574,24 @@ impl PyRenderer {
         method: &str,
         radius: Option<f64>,
         outputs: Option<&Bound<'py, PyAny>>,
+        temporal: Option<&Bound<'py, PyAny>>,
+        orbit: f64,
         settings: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let view = view_of(&scene, camera.as_deref(), size)?;
         let method = Method::parse(method).map_err(py_err)?;
-        let settings = settings_of(settings, radius_of(&scene, radius)?)?;
+        let frames = match temporal {
+            None => None,
+            Some(n) => match n.extract::<u32>() {
+                Ok(n) if (1..=MAX_TEMPORAL_FRAMES).contains(&n) => Some(n),
+                _ => return Err(value_error(format!("invalid setting: `temporal` {n}: expected a frame count in [1, {MAX_TEMPORAL_FRAMES}]"))),
+            },
+        };
+        if !orbit.is_finite() {
+            return Err(value_error(format!("invalid setting: `orbit` {orbit} must be a finite number of degrees")));
+        }
+        let preset = if frames.is_some() { vsao::Preset::Temporal } else { vsao::Preset::High };
+        let settings = settings_of(settings, radius_of(&scene, radius)?, preset)?;
         let wanted: Option<Vec<String>> = outputs.map(output_names).transpose()?;
         let want = |name: &str| wanted.as_ref().is_some_and(|w| w.iter().any(|n| n == name));
         let (depth, normals) = (want("depth"), want("normals"));
@@ -580,7 +600,13 @@ impl PyRenderer {
             let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
             let at = state.cached(scene)?;
             let RendererState { renderer: r, geometry } = &mut *state;
-            r.render(&vsao::FrameInput::new(&geometry[at].1, &view, &settings, method))?;
+            let n = frames.unwrap_or(1);
+            for i in 0..n {
+                let view = vsao::View::new(view.camera.orbit_frame(orbit as f32, i, n), view.width, view.height);
+                let frame = vsao::FrameInput::new(&geometry[at].1, &view, &settings, method).with_frame_index(i);
+                // A sequence starts from nothing, whatever the renderer's view kept from the last call.
+                r.render(&if i == 0 { frame.with_camera_cut() } else { frame })?;
+            }
             let frame = r.last_frame();
             Ok(Rendered {
                 ao: frame.read_ao()?,

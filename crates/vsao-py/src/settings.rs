@@ -45,12 +45,12 @@ pub(crate) fn type_name(v: &Bound<'_, PyAny>) -> String {
     v.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "an unknown type".into())
 }
 
-/// The settings of a preset (`high` unless `preset` is given), with each keyword's value, then
+/// The settings of a preset (`default` unless `preset` is given), with each keyword's value, then
 /// checked as a whole, as the CLI builds them from its flags.
-pub(crate) fn settings_of(kwargs: Option<&Bound<'_, PyDict>>, radius: f32) -> PyResult<Settings> {
+pub(crate) fn settings_of(kwargs: Option<&Bound<'_, PyDict>>, radius: f32, default: Preset) -> PyResult<Settings> {
     let preset = match kwargs.map(|k| k.get_item("preset")).transpose()?.flatten() {
         Some(p) => Preset::parse(&str_setting("preset", &p)?).map_err(py_err)?,
-        None => Preset::High,
+        None => default,
     };
     let mut s = preset.settings();
     s.radius = radius;

@@ -111,6 +111,7 @@ SETTING_FLAGS = {
     "depth_threshold": (0.001, ["--depth-threshold", "0.001"]),
     "surface_aware": (False, ["--surface-aware", "false"]),
     "denoise": (1, ["--denoise", "1"]),
+    "history": (4, ["--history", "4"]),
     "guard_band": (0.1, ["--guard-band", "0.1"]),
     "world_grid": ("off", ["--world-grid", "off"]),
     "near_field": ("off", ["--near-field", "off"]),
@@ -135,9 +136,22 @@ def test_every_setting_matches_its_flag(renderer, cli, tmp_path, key):
     png = cli_render(cli, tmp_path, [scene, "--size", "96x64", *scene_flags, *flags])
     same_16_bit(tmp_path, ao, png)
     # And the setting does something here: the image differs from the defaults', but for the
-    # voxelizer, whose two variants make the same grid by design.
+    # voxelizer, whose two variants make the same grid by design, and the history, which one
+    # frame has none of (test_a_sequence_matches_the_cli).
     base = renderer.render(vsao.load(scene), size=(96, 64), radius=radius)
-    assert np.array_equal(ao, base, equal_nan=True) == (key == "voxelizer"), key
+    assert np.array_equal(ao, base, equal_nan=True) == (key in ("voxelizer", "history")), key
+
+
+def test_a_sequence_matches_the_cli(renderer, cli, tmp_path):
+    # Four frames of the temporal preset along a 6° orbit, as `vsao render --temporal 4 --orbit 6`.
+    scene = vsao.load("default")
+    ao = renderer.render(scene, size=(64, 64), temporal=4, orbit=6.0)
+    same_16_bit(tmp_path, ao, cli_render(cli, tmp_path, ["default", "--size", "64x64", "--temporal", "4", "--orbit", "6"]))
+    first = renderer.render(scene, size=(64, 64), temporal=1)
+    assert np.array_equal(first, renderer.render(scene, size=(64, 64), preset="temporal"), equal_nan=True), "frame 0 is a still image"
+    assert not np.array_equal(ao, first, equal_nan=True)
+    with pytest.raises(ValueError, match="`temporal` 0"):
+        renderer.render(scene, size=(8, 8), temporal=0)
 
 
 @pytest.mark.parametrize("method", ["vsao", "vsao-full", "ssao", "gtao", "vbao", "vbao-2layer"])

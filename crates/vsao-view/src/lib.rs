@@ -359,8 +359,18 @@ impl App {
     }
 }
 
-/// Records vsao's frame for each shown side and folds it into that side's mean.
-fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs, camera: &Camera, frame: u32) -> Result<(), String> {
+/// Records vsao's frame for each shown side and folds it into that side's mean: frame `frame`
+/// of the still view's average, and `index` of the viewer's sequence, which moves every
+/// pixel's sample pattern on and, with a history (`Settings::history`), blends the frames of a
+/// moving camera.
+fn render_sides(
+    gpu: &mut Gpu,
+    encoder: &mut wgpu::CommandEncoder,
+    knobs: &Knobs,
+    camera: &Camera,
+    frame: u32,
+    index: u32,
+) -> Result<(), String> {
     // With the reference on the right, only the left side renders.
     let sides = if knobs.wipe && !knobs.reference { 2 } else { 1 };
     let view = View::new(*camera, knobs.size.0, knobs.size.1);
@@ -371,9 +381,10 @@ fn render_sides(gpu: &mut Gpu, encoder: &mut wgpu::CommandEncoder, knobs: &Knobs
         let settings = panel::side_settings(knobs, side, frame);
         let method = knobs.sides[side].method;
         let r = &mut gpu.renderer;
+        let input = vsao::FrameInput::new(&gpu.geometry, &view, &settings, method).with_frame_index(index);
         let recorded = match side {
-            0 => r.encode(encoder, &vsao::FrameInput::new(&gpu.geometry, &view, &settings, method)),
-            _ => r.encode_view(&mut gpu.right, encoder, &vsao::FrameInput::new(&gpu.geometry, &view, &settings, method)),
+            0 => r.encode(encoder, &input),
+            _ => r.encode_view(&mut gpu.right, encoder, &input),
         };
         recorded.map_err(|e| e.to_string())?;
         let ao = if side == 0 { r.ao_output() } else { gpu.right.ao_output() }.expect("a frame was recorded");

@@ -104,10 +104,11 @@ impl Showing {
             "discontinuity" => Showing::Stage(DebugImage::Discontinuity),
             "refinement" => Showing::Stage(DebugImage::Refinement),
             "world-grid" => Showing::Stage(DebugImage::WorldGrid),
+            "history" => Showing::Stage(DebugImage::History),
             _ => {
                 return Err(ViewError::Invalid {
                     flag: "--show",
-                    message: format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity, refinement or world-grid"),
+                    message: format!("{s}: expected shaded, ao, normals, depth, voxel-count, voxel-slice, curvature, discontinuity, refinement, world-grid or history"),
                 })
             }
         })
@@ -125,6 +126,7 @@ impl Showing {
             Showing::Stage(DebugImage::Discontinuity) => "depth discontinuity".into(),
             Showing::Stage(DebugImage::Refinement) => "refinement level".into(),
             Showing::Stage(DebugImage::WorldGrid) => "world grid (white: held, red: missing)".into(),
+            Showing::Stage(DebugImage::History) => "history (red: rejected, white: 64 frames)".into(),
             Showing::Stage(d) => d.file_name(),
         }
     }
@@ -181,6 +183,8 @@ pub struct Status {
     pub diagonal: f32,
     pub saved_to: Option<String>,
     pub reference: ReferenceState,
+    /// The frames a moving camera's history keeps (`Settings::history`; 0: none).
+    pub history: u32,
 }
 
 /// What the panel asks of the viewer, besides changed knobs.
@@ -202,6 +206,10 @@ pub fn hud_lines(status: &Status) -> Vec<String> {
         Some(ms) => format!("frame {ms:.1} ms (one accumulated frame to the next)"),
         None => "frame –".into(),
     }];
+    lines.push(match status.history {
+        0 => "history off: each frame from nothing".into(),
+        n => format!("history {n} frames moving, {} still", vsao::settings::MAX_HISTORY),
+    });
     match &status.stages {
         Some(stages) => {
             // In the paper's order, the stages that ran.
@@ -335,6 +343,7 @@ fn view_section(ui: &mut egui::Ui, knobs: &mut Knobs, status: &Status, rects: &m
             Showing::Stage(DebugImage::Discontinuity),
             Showing::Stage(DebugImage::Refinement),
             Showing::Stage(DebugImage::WorldGrid),
+            Showing::Stage(DebugImage::History),
         ] {
             let label = choice.label();
             ui.selectable_value(&mut knobs.showing, choice, label);
@@ -525,7 +534,10 @@ pub const DEFAULT_REFERENCE_SPP: u32 = 128;
 pub fn side_settings(knobs: &Knobs, side: usize, frame: u32) -> Settings {
     let mut s = knobs.settings;
     s.traversal = knobs.sides[side].traversal;
-    // Each accumulated frame draws new sample offsets.
-    s.seed = s.seed.wrapping_add(frame);
+    // Each accumulated frame draws new sample offsets: the frame index moves the pattern through
+    // a cycle of FRAME_CYCLE frames (render_sides), and each cycle of the average starts at
+    // another seed, so that every frame of a long average has a pattern of its own.
+    let cycle = vsao::settings::MAX_HISTORY;
+    s.seed = s.seed.wrapping_add(frame / cycle * cycle);
     s
 }

@@ -68,6 +68,7 @@ impl App {
             diagonal: self.loaded.diagonal,
             saved_to: self.saved_to.clone(),
             reference: reference_state(&self.reference, &reference_key(&self.knobs, &self.camera, self.scene_generation)),
+            history: self.knobs.settings.history,
         };
         let texture = match self.knobs.showing {
             Showing::Stage(_) => self.stage_texture.as_ref().map(|t| t.id()),
@@ -154,7 +155,7 @@ impl App {
         let reference_loaded = reference_state == ReferenceState::Ready && self.reference.as_ref().is_some_and(|j| j.loaded);
         let mut rendered_now = false;
         if self.accumulated < self.knobs.accumulate {
-            match render_sides(gpu, encoder, &self.knobs, &self.camera, self.accumulated) {
+            match render_sides(gpu, encoder, &self.knobs, &self.camera, self.accumulated, self.rendered as u32) {
                 Ok(()) => {
                     self.accumulated += 1;
                     self.rendered += 1;

@@ -11,7 +11,7 @@ use crate::error::{Error, Param, Result};
 use crate::image_io::AoImage;
 #[cfg(feature = "reference")]
 use crate::reference::RayScene;
-use crate::render::{FrameInput, Renderer};
+use crate::render::{FrameInput, Renderer, ViewTargets};
 #[cfg(feature = "reference")]
 use crate::scene::Mesh;
 use crate::settings::Method;
@@ -94,8 +94,16 @@ struct Sample {
 }
 
 fn sample(r: &mut Renderer, frame: &FrameInput) -> Result<Sample> {
+    sample_in(r, None, frame)
+}
+
+/// One timed frame into the renderer's own view, or into `view`.
+fn sample_in(r: &mut Renderer, view: Option<&mut ViewTargets>, frame: &FrameInput) -> Result<Sample> {
     let t0 = Instant::now();
-    let stats = r.render(frame)?;
+    let stats = match view {
+        Some(v) => r.render_view(v, frame)?,
+        None => r.render(frame)?,
+    };
     Ok(Sample { timings: stats.timings, wall: t0.elapsed().as_secs_f64() * 1e3, stage_wall: stats.stage_wall_ms.unwrap_or_default() })
 }
 
@@ -160,19 +168,42 @@ pub fn time_frames(r: &mut Renderer, frame: &FrameInput, n: Frames) -> Result<Be
 /// takes, so that both draw the same G-buffer (a baseline's own rule may give it a wider band
 /// than a frame with the world grid). Returns both runs and the median of the frame pairs'
 /// wall-clock ratios, method over baseline.
+///
+/// The baseline renders into a view of its own, so that the renderer's own view ends with the
+/// method's last frame ([`Renderer::last_frame`]).
 pub fn time_against(r: &mut Renderer, frame: &FrameInput, baseline: Method, n: Frames) -> Result<(BenchRun, BenchRun, Spread)> {
+    time_sequence_against(r, frame, baseline, n, &|_| *frame.view)
+}
+
+/// As [`time_against`], for frames of a sequence ([`crate::Settings::history`]): the method's
+/// frames carry their index, frame i's view is `view_at(i)`, and the history is warm: the
+/// `n.warmup` untimed frames are the sequence's first. The baseline renders each frame's camera
+/// without a history, as a still image: the cost an engine compares against.
+pub fn time_sequence_against(
+    r: &mut Renderer,
+    frame: &FrameInput,
+    baseline: Method,
+    n: Frames,
+    view_at: &dyn Fn(u32) -> View,
+) -> Result<(BenchRun, BenchRun, Spread)> {
     let band = r.guard_band(frame.view, &frame.geometry.bounds, frame.settings, frame.method);
-    let settings = crate::Settings { guard_band: Some(band), ..*frame.settings };
-    let base = FrameInput { method: baseline, settings: &settings, ..*frame };
+    let settings = crate::Settings { guard_band: Some(band), history: 0, ..*frame.settings };
+    let mut base_view = ViewTargets::new();
     let pairs = serialized(r, n.frames, |r| {
-        for _ in 0..n.warmup {
-            r.render(frame)?;
-            r.render(&base)?;
+        let mut pair = |r: &mut Renderer, i: u32| -> Result<(Sample, Sample)> {
+            let view = view_at(i);
+            let this = FrameInput { view: &view, ..*frame }.with_frame_index(i);
+            let base = FrameInput { method: baseline, settings: &settings, ..this };
+            Ok((sample(r, &this)?, sample_in(r, Some(&mut base_view), &base)?))
+        };
+        for i in 0..n.warmup {
+            pair(r, i)?;
         }
-        (0..n.frames).map(|_| Ok((sample(r, frame)?, sample(r, &base)?))).collect::<Result<Vec<_>>>()
+        (n.warmup..n.warmup + n.frames).map(|i| pair(r, i)).collect::<Result<Vec<_>>>()
     })?;
     let ratio = Spread::of(&pairs.iter().map(|(m, b)| m.wall / b.wall).collect::<Vec<_>>());
     let (ms, bs): (Vec<Sample>, Vec<Sample>) = pairs.into_iter().unzip();
+    let base = FrameInput { method: baseline, settings: &settings, ..*frame };
     Ok((summarize(r, frame, &ms), summarize(r, &base, &bs), ratio))
 }
 

@@ -88,6 +88,23 @@ impl Camera {
         Ok(())
     }
 
+    /// The camera turned by `degrees` about the up axis through the target, counter-clockwise
+    /// seen from +up (right-handed): eye' = target + Rot(up, degrees)·(eye − target); target, up,
+    /// field of view, near and far are kept.
+    pub fn orbited(&self, degrees: f32) -> Camera {
+        let turn = glam::Quat::from_axis_angle(self.up.normalize(), degrees.to_radians());
+        Camera { eye: self.target + turn * (self.eye - self.target), ..*self }
+    }
+
+    /// Frame `i` of `n` of an orbit of `degrees` in all: [`Camera::orbited`] by degrees·i/(n − 1),
+    /// from this camera at frame 0 to the whole turn at frame n − 1 (this camera for n = 1).
+    pub fn orbit_frame(&self, degrees: f32, i: u32, n: u32) -> Camera {
+        if n <= 1 {
+            return *self;
+        }
+        self.orbited(degrees * i as f32 / (n - 1) as f32)
+    }
+
     /// The nearest and farthest view depth of `bounds`' corners (negative behind the camera).
     pub fn depth_extent(&self, bounds: &Bounds) -> (f32, f32) {
         let view_from_world = self.view_from_world();
@@ -265,6 +282,21 @@ impl View {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A quarter turn about +Y takes an eye on +Z to +X, counter-clockwise seen from above; the
+    /// orbit's frames go from the camera to the whole turn.
+    #[test]
+    fn an_orbit_turns_counter_clockwise_about_up_through_the_target() {
+        let cam =
+            Camera { eye: Vec3::new(1.0, 2.0, 5.0), target: Vec3::new(1.0, 0.0, 0.0), up: Vec3::Y, fov_y_deg: 40.0, near: 1.0, far: 9.0 };
+        let q = cam.orbited(90.0);
+        assert!(q.eye.abs_diff_eq(Vec3::new(6.0, 2.0, 0.0), 1e-5), "{}", q.eye);
+        assert_eq!((q.target, q.up, q.near, q.far), (cam.target, cam.up, cam.near, cam.far));
+        assert_eq!(cam.orbit_frame(10.0, 0, 16), cam);
+        assert!(cam.orbit_frame(10.0, 15, 16).eye.abs_diff_eq(cam.orbited(10.0).eye, 1e-6));
+        assert!(cam.orbit_frame(10.0, 5, 16).eye.abs_diff_eq(cam.orbited(10.0 / 3.0).eye, 1e-5));
+        assert_eq!(cam.orbit_frame(10.0, 0, 1), cam);
+    }
 
     /// An engine's matrices give back the view vsao builds for the same camera; what vsao cannot
     /// rebuild is refused by name.

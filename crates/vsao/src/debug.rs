@@ -40,6 +40,11 @@ pub enum DebugImage {
     /// point lies within a voxel of the grid's surface), red where neither is (the grid lacks that
     /// surface: a draw left out of it); black on background (a frame with the world grid).
     WorldGrid,
+    /// The frames each pixel's AO averages (a frame with a history, `Settings::history`): red
+    /// where the frame took no history and counts as one frame (a disocclusion), grey from dark
+    /// (2 frames) to white (the history's longest, 64), where a frame that starts a history counts
+    /// its directions over a frame's (3 for 12 of 4); black on background.
+    History,
 }
 
 impl DebugImage {
@@ -54,6 +59,7 @@ impl DebugImage {
             DebugImage::Discontinuity => "discontinuity.png".into(),
             DebugImage::Refinement => "refinement.png".into(),
             DebugImage::WorldGrid => "world_grid.png".into(),
+            DebugImage::History => "history.png".into(),
         }
     }
 
@@ -92,6 +98,14 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
         Some(last.read_world_grid()?.ok_or_else(|| {
             Error::Setting("the world grid's image needs a frame that used the world grid (vsao or vsao-full, --world-grid on)".into())
         })?)
+    } else {
+        None
+    };
+    let history = if which.contains(&DebugImage::History) {
+        Some(
+            last.read_history_frames()?
+                .ok_or_else(|| Error::Setting("the history's image needs a frame with a history (--history above 0)".into()))?,
+        )
     } else {
         None
     };
@@ -156,6 +170,16 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                             [255, 0, 0]
                         });
                     }
+                }
+            }
+            DebugImage::History => {
+                let longest = crate::shader::FRAME_CYCLE as f32;
+                for (&n, &c) in history.as_ref().expect("read above").iter().zip(&depth.covered) {
+                    rgb.extend(match n {
+                        _ if !c => [0; 3],
+                        n if n <= 1.0 => [255, 0, 0],
+                        n => grey(0.25 + 0.75 * (n - 2.0) / (longest - 2.0)),
+                    });
                 }
             }
             DebugImage::Curvature | DebugImage::Discontinuity | DebugImage::Refinement => {

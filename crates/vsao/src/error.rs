@@ -70,6 +70,9 @@ pub enum Param {
     Spp,
     DebugSlice,
     Frames,
+    History,
+    Temporal,
+    Orbit,
 }
 
 impl Param {
@@ -109,6 +112,9 @@ impl Param {
             Param::Spp => "spp",
             Param::DebugSlice => "debug_slice",
             Param::Frames => "frames",
+            Param::History => "history",
+            Param::Temporal => "temporal",
+            Param::Orbit => "orbit",
         }
     }
 }

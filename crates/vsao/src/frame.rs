@@ -13,8 +13,8 @@ use crate::voxelize::VoxelLayout;
 /// one pixel further out ([`crate::settings::MAX_DENOISE`] at most), and two more for safety.
 pub const ACTIVE_MARGIN: u32 = crate::settings::MAX_DENOISE + 2;
 
-/// Frames a pixel's sample pattern walks through before it repeats: XeGTAO's 64.
-pub const FRAME_CYCLE: u32 = 64;
+/// Frames a pixel's sample pattern walks through before it repeats.
+pub use crate::shader::FRAME_CYCLE;
 
 /// The index along the R2 sequence ([`crate::shader::SEED_STRIDE`] points apart) of the sample
 /// pattern of frame `frame_index` at `seed`: each frame moves every pixel's pattern one stride on,

@@ -27,7 +27,10 @@
 //!    directions and work counters (`directions.wgsl`);
 //! 5. **upsample and gather** (`multires`): coarse AO blended into the finer levels, then the
 //!    final image;
-//! 6. **denoise** (`denoise`): an edge-aware spatial filter over the AO.
+//! 6. **denoise** (`denoise`): an edge-aware spatial filter over the AO;
+//! 7. **temporal** (`temporal`, `shaders/temporal.wgsl`), for frames of a sequence: the view's
+//!    history, reprojected into this frame and rejected where it saw another surface, blended
+//!    with this frame's AO (docs/temporal.md). Not in the paper.
 //!
 //! The per-frame constants come from one pure function (`frame.rs`, `frame_uniforms`).
 //!
@@ -43,7 +46,8 @@
 //! the bind groups over them; and the frame (`render/record.rs`), which makes what a frame lacks,
 //! writes its constants, and records every pass in the order above, changing neither.
 //! [`Renderer::encode`] records a frame ([`FrameInput`]: geometry, view, settings, method, and
-//! optionally the caller's own G-buffer) into the caller's encoder; [`Renderer::render`] records,
+//! optionally the caller's own G-buffer, the frame's index in a sequence, the last view and motion
+//! vectors) into the caller's encoder; [`Renderer::render`] records,
 //! submits and waits. An engine with several views keeps a [`ViewTargets`] a view and records
 //! each with [`Renderer::encode_view`]: the views share the pipelines. [`LastFrame`] reads a
 //! frame's images and buffers back, [`debug`] turns them into the stages' images.
@@ -91,6 +95,7 @@ pub mod scene;
 mod screen_space;
 pub mod settings;
 mod shader;
+mod temporal;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod timing;

@@ -35,6 +35,30 @@ pub mod shaders {
 pub mod screen_space {
     pub use crate::shader::GTAO_PIXEL_TOO_CLOSE;
 }
+pub mod temporal {
+    pub use crate::shader::TemporalUniforms;
+    pub use crate::temporal::model::*;
+    pub use crate::temporal::{HISTORY_BYTES_PER_PIXEL, HISTORY_FORMAT};
+
+    /// The constants the temporal stage takes for a moving camera from `prev` to `now`, with a
+    /// history of `history` frames and no reset, with or without motion vectors
+    /// (`temporal::temporal_uniforms`).
+    pub fn uniforms(prev: &crate::View, now: &crate::View, history: u32, motion: bool) -> TemporalUniforms {
+        let settings = crate::Settings { history, ..Default::default() };
+        let seen = |view: &crate::View| crate::temporal::Seen { view: *view, settings, method: crate::Method::VsaoFull, caller: false };
+        crate::temporal::temporal_uniforms(&seen(now), Some(&seen(prev)), None, motion)
+    }
+
+    /// The renderer's own view's history texels as its last frame wrote them, over its whole
+    /// targets, unpacked ([`unpack`]); `None` without a history.
+    pub fn read_history(r: &crate::Renderer) -> crate::Result<Option<Vec<[f32; 4]>>> {
+        let Some(h) = r.own.sized.as_ref().and_then(|t| t.history.as_ref()) else { return Ok(None) };
+        let far = h.seen.as_ref().map_or(1.0, |s| s.view.camera.far);
+        let bytes = r.context().read_texture(&h.textures[h.last])?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+        Ok(Some(words.chunks_exact(2).map(|w| unpack([w[0], w[1]], far)).collect()))
+    }
+}
 pub mod voxelize {
     pub use crate::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, VoxelLayout, MAX_SLABS, SINGLE_BINDING_BYTES};
 }

@@ -24,11 +24,13 @@ pub enum Stage {
     Upsample,
     Gather,
     Denoise,
+    /// The history blended in (`temporal`).
+    Temporal,
 }
 
 impl Stage {
     /// Every stage, in pipeline order.
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::GBuffer,
         Stage::DepthFit,
         Stage::Voxelize,
@@ -39,6 +41,7 @@ impl Stage {
         Stage::Upsample,
         Stage::Gather,
         Stage::Denoise,
+        Stage::Temporal,
     ];
 
     /// The stage's name in stats, JSON and debug groups.
@@ -54,6 +57,7 @@ impl Stage {
             Stage::Upsample => "upsample",
             Stage::Gather => "gather",
             Stage::Denoise => "denoise",
+            Stage::Temporal => "temporal",
         }
     }
 }

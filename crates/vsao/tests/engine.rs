@@ -213,7 +213,7 @@ fn the_callers_error_handler_stays_in_place() {
 }
 
 /// The embed example (built with the tests) runs headless, a frame loop in its own encoder on a
-/// default-limits device, and its image is vsao's own render of its last view, shaded as its
+/// default-limits device, and its image is vsao's own render of its sequence's last frame, shaded as its
 /// shading pass shades it, to the grey level.
 #[test]
 fn the_embed_example_shows_the_renderers_image() {
@@ -234,8 +234,13 @@ fn the_embed_example_shows_the_renderers_image() {
     // The same view, rendered and read back by vsao on a device like the example's.
     let mut r = Renderer::new(default_limits_context()).unwrap();
     let geometry = embed_scene::engine_geometry(r.context()).unwrap();
-    let (view, settings) = (embed_scene::view(frames - 1), embed_scene::settings());
-    r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::Vsao)).unwrap();
+    // Its sequence of frames: each blends into the history of the ones before it.
+    let settings = embed_scene::settings();
+    assert!(settings.history > 0, "the example renders with a history");
+    for f in 0..frames {
+        let view = embed_scene::view(f);
+        r.render(&vsao::FrameInput::new(&geometry, &view, &settings, Method::Vsao).with_frame_index(f as u32)).unwrap();
+    }
     let ao = r.last_frame().read_ao().unwrap();
     assert_eq!((image.width, image.height), (ao.width, ao.height));
     let mut worst = 0.0f32;

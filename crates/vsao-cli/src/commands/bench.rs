@@ -16,6 +16,8 @@ use crate::args::BenchArgs;
 
 /// Warm-up frames `bench` renders before timing.
 const WARMUP_FRAMES: u32 = 2;
+/// How far the camera turns a frame with `--temporal`, about the target: every pixel moves.
+const TEMPORAL_ORBIT_DEG_PER_FRAME: f32 = 0.5;
 
 pub(super) fn run(a: BenchArgs) -> Result<()> {
     check_outputs(&[a.json.as_deref()], &scene_input(&a.scene))?;
@@ -33,8 +35,17 @@ pub(super) fn run(a: BenchArgs) -> Result<()> {
             })
             .collect::<Result<Vec<u32>>>()?,
     };
+    if let Some(n) = a.temporal {
+        if !(1..=vsao::settings::MAX_HISTORY).contains(&n) {
+            let max = vsao::settings::MAX_HISTORY;
+            return Err(Error::invalid(Param::Temporal, format!("{n} is outside [1, {max}]")));
+        }
+    }
     let loaded = load(&a.scene)?;
     let mut first = a.ao.clone();
+    if a.temporal.is_some() && !first.preset_given {
+        first.preset = vsao::Preset::Temporal;
+    }
     first.given.retain(|(entry, _)| entry.name() != "bins");
     first.given.push((bins_entry, vec![bins_list[0].to_string()]));
     let base = settings(&first, loaded.default_radius)?;
@@ -51,7 +62,7 @@ pub(super) fn run(a: BenchArgs) -> Result<()> {
     } else {
         None
     };
-    let frames = vsao::bench::Frames { warmup: WARMUP_FRAMES, frames: a.frames };
+    let frames = vsao::bench::Frames { warmup: a.temporal.unwrap_or(WARMUP_FRAMES), frames: a.frames };
     // The world grid's build, timed on its own (frames reuse it).
     let world_grid = if method.uses_world_grid(&base) { Some(r.update_world_grid(&geometry, &base)?) } else { None };
     let mut report = BenchReport {
@@ -67,6 +78,7 @@ pub(super) fn run(a: BenchArgs) -> Result<()> {
         reference,
         world_grid,
         counters: Vec::new(),
+        temporal: a.temporal,
     };
     for &bins in &bins_list {
         let s = Settings { bins, ..base };
@@ -74,7 +86,12 @@ pub(super) fn run(a: BenchArgs) -> Result<()> {
         // With the voxels, GTAO on the same G-buffer, radius, guard band and denoiser, its frames
         // interleaved with vsao's: the ratio survives a noisy machine where absolute times do not.
         let run = if method.uses_voxels() {
-            let (run, g, ratio) = vsao::bench::time_against(&mut r, &frame, Method::Gtao, frames)?;
+            let camera = view.camera;
+            let view_at = |i: u32| match a.temporal {
+                Some(_) => View::new(camera.orbited(TEMPORAL_ORBIT_DEG_PER_FRAME * i as f32), view.width, view.height),
+                None => *view,
+            };
+            let (run, g, ratio) = vsao::bench::time_sequence_against(&mut r, &frame, Method::Gtao, frames, &view_at)?;
             report.gtao.push((g, ratio));
             run
         } else {
@@ -127,6 +144,8 @@ struct BenchReport {
     world_grid: Option<vsao::WorldGridStats>,
     /// With `--counters`, a run's occlusion counters.
     counters: Vec<vsao::counters::OcclusionCounters>,
+    /// With `--temporal`, the frames that warmed the history.
+    temporal: Option<u32>,
 }
 
 /// Memory bandwidth the counters' estimate divides by: an NVIDIA H100 SXM's HBM3, 3.35 TB/s.
@@ -153,6 +172,13 @@ impl BenchReport {
             self.method.name(), self.scene, self.triangles, view.width, view.height, base.samples, base.traversal_label(), base.denoise,
             base.radius, self.band * 100.0, base.voxelizer.name(), base.estimator.name(), self.frames
         );
+        if let Some(n) = self.temporal {
+            let _ = writeln!(
+                t,
+                "temporal: history {} frames, {n} frames warm before timing, the camera turning {TEMPORAL_ORBIT_DEG_PER_FRAME}° a frame",
+                base.history
+            );
+        }
         if let Some(w) = &self.world_grid {
             let _ = writeln!(
                 t,
@@ -298,7 +324,10 @@ impl BenchReport {
         let mut j = json!({"adapter": self.adapter, "method": self.method.name(), "scene": self.scene, "width": view.width, "height": view.height,
                            "samples": base.samples, "traversal": base.traversal.name(), "steps": base.steps, "denoise": base.denoise,
                            "guard_band": self.band, "radius": base.radius, "voxelizer": base.voxelizer.name(),
-                           "frames": self.frames, "runs": runs});
+                           "frames": self.frames, "history": base.history, "runs": runs});
+        if let Some(n) = self.temporal {
+            j["temporal"] = json!({"warm_frames": n, "orbit_deg_per_frame": TEMPORAL_ORBIT_DEG_PER_FRAME});
+        }
         if !self.counters.is_empty() {
             let g = base.gtao;
             j["counters"] = json!(self

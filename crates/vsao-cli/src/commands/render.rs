@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use serde_json::json;
+use vsao::camera::View;
 use vsao::debug::{debug_images, shade, DebugImage};
 use vsao::error::Param;
 use vsao::image_io;
@@ -11,6 +12,9 @@ use vsao::{Error, FrameStats, Method, Renderer, Result, SceneGeometry, Settings}
 
 use super::shared::{check_outputs, load, renderer, scene_input, settings, write_json, Loaded};
 use crate::args::RenderArgs;
+
+/// Most frames `--temporal` renders.
+const MAX_TEMPORAL_FRAMES: u32 = 4096;
 
 pub(super) fn run(a: RenderArgs) -> Result<()> {
     check_outputs(
@@ -22,9 +26,29 @@ pub(super) fn run(a: RenderArgs) -> Result<()> {
             return Err(Error::Io { path: d.clone(), reason: "the --debug folder does not exist".into() });
         }
     }
+    if let Some(d) = &a.sequence {
+        if !d.is_dir() {
+            return Err(Error::Io { path: d.clone(), reason: "the --sequence folder does not exist".into() });
+        }
+    }
+    let frames = match a.temporal {
+        Some(n) if !(1..=MAX_TEMPORAL_FRAMES).contains(&n) => {
+            return Err(Error::invalid(Param::Temporal, format!("{n} is outside [1, {MAX_TEMPORAL_FRAMES}]")))
+        }
+        Some(n) => n,
+        None => 1,
+    };
+    let orbit = a.orbit.unwrap_or(0.0);
+    if !orbit.is_finite() {
+        return Err(Error::invalid(Param::Orbit, format!("{orbit} must be a finite number of degrees")));
+    }
     let method = a.ao.method;
     let loaded = load(&a.scene)?;
-    let settings = settings(&a.ao, loaded.default_radius)?;
+    let mut ao_args = a.ao.clone();
+    if a.temporal.is_some() && !ao_args.preset_given {
+        ao_args.preset = vsao::Preset::Temporal;
+    }
+    let settings = settings(&ao_args, loaded.default_radius)?;
     // Refused before anything is rendered or written.
     let slice = a.debug_slice.unwrap_or(settings.bins / 2);
     if slice >= settings.bins {
@@ -32,7 +56,16 @@ pub(super) fn run(a: RenderArgs) -> Result<()> {
     }
     let mut r = renderer()?;
     let geometry = SceneGeometry::upload(r.context(), &loaded.scene.mesh)?;
-    let stats = r.render(&vsao::FrameInput::new(&geometry, &loaded.view, &settings, method))?;
+    // Frame i of a sequence from its own camera along the orbit; a still image is frame 0.
+    let mut stats = None;
+    for i in 0..frames {
+        let view = View::new(loaded.view.camera.orbit_frame(orbit, i, frames), loaded.view.width, loaded.view.height);
+        stats = Some(r.render(&vsao::FrameInput::new(&geometry, &view, &settings, method).with_frame_index(i))?);
+        if let Some(dir) = &a.sequence {
+            image_io::write_ao_png(&dir.join(format!("frame_{i:03}.png")), &r.last_frame().read_ao()?)?;
+        }
+    }
+    let stats = stats.expect("at least one frame");
     let ao = r.last_frame().read_ao()?;
     image_io::write_ao_png(&a.output, &ao)?;
     if let Some(p) = &a.exr {
@@ -46,14 +79,22 @@ pub(super) fn run(a: RenderArgs) -> Result<()> {
         image_io::write_rgb_png(p, shaded.width, shaded.height, &shaded.rgb)?;
     }
     if let Some(p) = &a.stats {
-        let j = stats_json(&r, &loaded, &settings, method, &stats);
+        let mut j = stats_json(&r, &loaded, &settings, method, &stats);
+        j["history"] = json!(settings.history);
+        if let Some(n) = a.temporal {
+            j["temporal"] = json!({ "frames": n, "orbit_deg": orbit });
+        }
         write_json(p, &j)?;
     }
     if let Some(dir) = &a.debug {
         write_debug(&r, dir, slice, method)?;
     }
+    let sequence = match a.temporal {
+        Some(n) => format!(", frame {} of {n} (history {}, orbit {orbit}°)", n - 1, settings.history),
+        None => String::new(),
+    };
     eprintln!(
-        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}, guard band {:.0}%{}: mean visibility {:.4} -> {}",
+        "vsao: {} {}x{} {} bins, {} samples, {}, radius {:.4}, guard band {:.0}%{}{sequence}: mean visibility {:.4} -> {}",
         method.name(),
         loaded.view.width,
         loaded.view.height,
@@ -132,7 +173,8 @@ fn stats_json(r: &Renderer, loaded: &Loaded, s: &Settings, method: Method, stats
 
 /// The stages' images (see [`vsao::debug`]): normals and depth; with `voxels`, the voxel count
 /// and a slice; for method vsao, curvature, discontinuity and the level each pixel's AO was
-/// computed at; with the world grid, whether it holds what each pixel shows.
+/// computed at; with the world grid, whether it holds what each pixel shows; with a history, the
+/// frames each pixel averages.
 fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<()> {
     let mut images = vec![DebugImage::Normals, DebugImage::Depth];
     if method.uses_voxels() {
@@ -143,6 +185,9 @@ fn write_debug(r: &Renderer, dir: &Path, slice: u32, method: Method) -> Result<(
     }
     if r.last_frame().has_world_grid() {
         images.push(DebugImage::WorldGrid);
+    }
+    if r.last_frame().read_history_frames()?.is_some() {
+        images.push(DebugImage::History);
     }
     for (which, image) in images.iter().zip(debug_images(r, &images)?) {
         image_io::write_rgb_png(&dir.join(which.file_name()), image.width, image.height, &image.rgb)?;

@@ -15,7 +15,12 @@ pub(super) fn run(a: ViewArgs) -> Result<(), ViewError> {
     }
     let method = a.ao.method;
     let loaded = load(&a.scene)?;
-    let settings = settings(&a.ao, loaded.default_radius)?;
+    // The viewer renders a sequence: the temporal preset unless another is given.
+    let mut ao = a.ao.clone();
+    if !ao.preset_given {
+        ao.preset = vsao::Preset::Temporal;
+    }
+    let settings = settings(&ao, loaded.default_radius)?;
     let wipe = a.wipe.as_deref().map(vsao_view::Wipe::parse).transpose()?;
     if let Some(spp) = a.reference_spp {
         if !(1..=vsao::reference::MAX_SPP).contains(&spp) {
@@ -31,7 +36,7 @@ pub(super) fn run(a: ViewArgs) -> Result<(), ViewError> {
         camera: loaded.view.camera,
         size: a.scene.size,
         settings,
-        preset: a.ao.preset,
+        preset: ao.preset,
         method,
         default_radius: loaded.default_radius,
         floor: a.scene.floor,

@@ -136,6 +136,8 @@ class Renderer:
         method: str = "vsao",
         radius: Optional[float] = None,
         outputs: None = None,
+        temporal: Optional[int] = None,
+        orbit: float = 0.0,
         *,
         preset: str = "high",
         bins: int = ...,
@@ -151,6 +153,7 @@ class Renderer:
         depth_threshold: float = ...,
         surface_aware: Union[bool, Literal["on", "off"]] = ...,
         denoise: int = ...,
+        history: int = ...,
         guard_band: Union[float, Literal["auto"], None] = ...,
         world_grid: Union[bool, Literal["on", "off"]] = ...,
         near_field: Union[bool, Literal["on", "off"]] = ...,
@@ -162,7 +165,10 @@ class Renderer:
         `size` = (width, height) (default 512 x 512), as float32 (H, W) visibility, NaN on
         background. `method` is one of `METHODS`; `radius` defaults to `scene.default_radius`.
         Every other keyword is a setting, named as the CLI's flag (`--guard-band` is
-        `guard_band`), applied over `preset`'s settings."""
+        `guard_band`), applied over `preset`'s settings. With `temporal=N`, frames 0 … N−1 of a
+        sequence, each blended into the history of those before it (preset `temporal` unless
+        `preset` is given), the camera turned `orbit` degrees in all about its up axis through
+        the target (`vsao render --temporal N --orbit DEG`); the last frame's AO."""
     @overload
     def render(
         self,
@@ -172,6 +178,8 @@ class Renderer:
         method: str = "vsao",
         radius: Optional[float] = None,
         outputs: Union[Output, Sequence[Output]] = ...,
+        temporal: Optional[int] = None,
+        orbit: float = 0.0,
         **settings: object,
     ) -> dict[str, npt.NDArray[np.float32]]:
         """With `outputs`, a dict of the arrays named: "ao" and "depth" (view depth) (H, W),

@@ -80,12 +80,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = scene::settings();
     let mut shade_group = None;
     let mut record_ms = Vec::with_capacity(frames);
+    let mut previous: Option<vsao::View> = None;
     for frame in 0..frames {
-        // The camera orbits: every frame is a new view.
+        // The camera orbits: every frame is a new view. Each frame carries its index (its sample
+        // directions) and the engine's last view, which the history is reprojected from; the
+        // first frame is a camera cut, with no history.
         let view = scene::view(frame);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("engine_frame") });
         let start = Instant::now();
-        renderer.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &view, &settings, vsao::Method::Vsao))?;
+        let input = vsao::FrameInput::new(&geometry, &view, &settings, vsao::Method::Vsao).with_frame_index(frame as u32);
+        let input = match &previous {
+            Some(last) => input.with_previous_view(last),
+            None => input.with_camera_cut(),
+        };
+        renderer.encode(&mut encoder, &input)?;
+        previous = Some(view);
         record_ms.push(start.elapsed().as_secs_f64() * 1e3);
         // The AO texture is made with the first frame and kept: bind it once.
         let group = shade_group.get_or_insert_with(|| {

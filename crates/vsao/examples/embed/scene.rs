@@ -9,9 +9,9 @@ pub const SIZE: (u32, u32) = (512, 384);
 #[allow(dead_code)]
 pub const ALBEDO_RED: f32 = 0.8;
 
-/// The settings vsao renders with.
+/// The settings vsao renders with: the temporal preset, whose frames blend into a history.
 pub fn settings() -> vsao::Settings {
-    vsao::Settings { radius: 1.0, ..vsao::Settings::default() }
+    vsao::Settings { radius: 1.0, ..vsao::Settings::temporal() }
 }
 
 /// The view of frame `frame`: the camera orbits the scene, a new view every frame.

@@ -36,7 +36,7 @@ use crate::settings::{DepthRange, Settings};
 use crate::timing::{GpuTimer, Stage, StageTimings};
 pub use readback::LastFrame;
 
-use record::Job;
+use record::{Job, Sequence};
 
 /// The AO texture the frames of [`Renderer::encode`] write (see [`Renderer::ao_output`]).
 pub struct AoOutput<'a> {
@@ -106,12 +106,30 @@ pub struct FrameInput<'a> {
     /// The frame's index in the caller's sequence of frames: each moves every pixel's sample
     /// pattern on (see [`with_frame_index`](FrameInput::with_frame_index)). 0 by default.
     pub frame_index: u32,
+    /// The view of the sequence's last frame, for the history ([`Settings::history`]); `None`
+    /// takes the view the history's last frame was rendered with.
+    pub previous_view: Option<&'a View>,
+    /// Each pixel's motion on screen since the last frame, for objects that move (see
+    /// [`with_motion_vectors`](FrameInput::with_motion_vectors)).
+    pub motion_vectors: Option<&'a wgpu::Texture>,
+    /// The history is dropped before this frame: a camera cut, or a reset on demand.
+    pub camera_cut: bool,
 }
 
 impl<'a> FrameInput<'a> {
     /// A frame over vsao's own G-buffer.
     pub fn new(geometry: &'a SceneGeometry, view: &'a View, settings: &'a Settings, method: Method) -> FrameInput<'a> {
-        FrameInput { geometry, view, settings, method, gbuffer: None, frame_index: 0 }
+        FrameInput {
+            geometry,
+            view,
+            settings,
+            method,
+            gbuffer: None,
+            frame_index: 0,
+            previous_view: None,
+            motion_vectors: None,
+            camera_cut: false,
+        }
     }
 
     /// The frame as frame `index` of a sequence: every pixel's directions are those of the
@@ -121,6 +139,27 @@ impl<'a> FrameInput<'a> {
     /// image.
     pub fn with_frame_index(self, index: u32) -> FrameInput<'a> {
         FrameInput { frame_index: index, ..self }
+    }
+
+    /// The view the sequence's last frame was rendered from, where the caller keeps it (the
+    /// history otherwise keeps its own): with [`Settings::history`] above 0, each pixel finds its
+    /// surface in the last frame by this view and the frame's own.
+    pub fn with_previous_view(self, previous: &'a View) -> FrameInput<'a> {
+        FrameInput { previous_view: Some(previous), ..self }
+    }
+
+    /// Motion vectors for objects that move: an `Rg16Float` texture of the view's size with
+    /// `TEXTURE_BINDING` usage, each pixel's position on screen minus its position in the last
+    /// frame, in UV units (x right, y down), as Bevy's and Unreal's prepasses write them. They
+    /// replace the two views' reprojection of the history.
+    pub fn with_motion_vectors(self, motion: &'a wgpu::Texture) -> FrameInput<'a> {
+        FrameInput { motion_vectors: Some(motion), ..self }
+    }
+
+    /// Drops the view's history before this frame (a camera cut, a teleport, a reset on
+    /// demand): the frame is the single-frame image of its index.
+    pub fn with_camera_cut(self) -> FrameInput<'a> {
+        FrameInput { camera_cut: true, ..self }
     }
 
     /// The same frame over the caller's G-buffer (see [`CallerGBuffer`]), without geometric normals.
@@ -140,8 +179,9 @@ impl<'a> FrameInput<'a> {
     }
 
     fn job(&self) -> Job<'a> {
-        let FrameInput { geometry, view, settings, method, gbuffer, frame_index } = *self;
-        Job { geometry, view, settings, method: Some(method), gbuffer, frame_index }
+        let FrameInput { geometry, view, settings, method, gbuffer, frame_index, previous_view, motion_vectors, camera_cut } = *self;
+        let sequence = Sequence { frame_index, previous_view, motion_vectors, camera_cut };
+        Job { geometry, view, settings, method: Some(method), gbuffer, sequence }
     }
 }
 
@@ -330,38 +370,48 @@ impl Renderer {
 
     /// Records `job` into an encoder of its own, submits it and waits for it.
     pub(crate) fn render_job(&mut self, job: &Job) -> Result<FrameStats> {
-        let shared = &mut self.shared;
-        shared.timer.set_enabled(true);
-        let mut encoder = shared.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
-        let prepared = shared.prepare_frame(&mut self.own, &mut encoder, job)?;
-        shared.timer.resolve(&mut encoder);
-        let ctx = &shared.ctx;
-        ctx.scoped("recording the frame", || ctx.queue.submit([encoder.finish()]))?;
-        ctx.wait()?;
-        let timings = shared.timer.read(ctx)?;
-        let t = self.own.sized.as_mut().expect("the frame made its targets");
-        let mut range = prepared.range;
-        if prepared.fit_view {
-            range = DepthFitPass::read(ctx, prepared.caller_fit.as_ref().unwrap_or(&t.depth_fit))?;
-            t.grid.range = range;
-        }
-        let plan = &job.geometry.voxel.plan;
-        let voxels = VoxelStats {
-            components: plan.counts,
-            layers: plan.layers.len(),
-            united: plan.needs_scratch() && t.union_scratch.is_some(),
-            capped: plan.capped,
-        };
-        Ok(FrameStats {
-            range,
-            depth_range: job.settings.depth_range,
-            guard_band: prepared.guard_band,
-            timings,
-            stage_wall_ms: shared.serialize_stages.then_some(prepared.wall),
-            voxels,
-            world_grid: prepared.world_grid,
-        })
+        render_job_in(&mut self.shared, &mut self.own, job)
     }
+
+    /// As [`Renderer::render`], into the view `targets` (benchmarks: a baseline's frames beside
+    /// the renderer's own view's history).
+    pub(crate) fn render_view(&mut self, targets: &mut ViewTargets, frame: &FrameInput) -> Result<FrameStats> {
+        render_job_in(&mut self.shared, targets, &frame.job())
+    }
+}
+
+/// Records `job` into `vt` with an encoder of its own, submits it and waits for it.
+fn render_job_in(shared: &mut Shared, vt: &mut ViewTargets, job: &Job) -> Result<FrameStats> {
+    shared.timer.set_enabled(true);
+    let mut encoder = shared.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vsao_frame") });
+    let prepared = shared.prepare_frame(vt, &mut encoder, job)?;
+    shared.timer.resolve(&mut encoder);
+    let ctx = &shared.ctx;
+    ctx.scoped("recording the frame", || ctx.queue.submit([encoder.finish()]))?;
+    ctx.wait()?;
+    let timings = shared.timer.read(ctx)?;
+    let t = vt.sized.as_mut().expect("the frame made its targets");
+    let mut range = prepared.range;
+    if prepared.fit_view {
+        range = DepthFitPass::read(ctx, prepared.caller_fit.as_ref().unwrap_or(&t.depth_fit))?;
+        t.grid.range = range;
+    }
+    let plan = &job.geometry.voxel.plan;
+    let voxels = VoxelStats {
+        components: plan.counts,
+        layers: plan.layers.len(),
+        united: plan.needs_scratch() && t.union_scratch.is_some(),
+        capped: plan.capped,
+    };
+    Ok(FrameStats {
+        range,
+        depth_range: job.settings.depth_range,
+        guard_band: prepared.guard_band,
+        timings,
+        stage_wall_ms: shared.serialize_stages.then_some(prepared.wall),
+        voxels,
+        world_grid: prepared.world_grid,
+    })
 }
 
 /// Records `frame` into `vt` and `encoder` and copies its image into `vt`'s AO output.

@@ -13,10 +13,11 @@ use crate::screen_space::ScreenSpacePass;
 use crate::settings::Settings;
 #[cfg(feature = "testing")]
 use crate::shader::ShaderSource;
+use crate::temporal::TemporalPass;
 use crate::voxelize::{GridShape, VoxelizePass};
 use crate::world_grid::WorldGridPass;
 #[cfg(feature = "testing")]
-use crate::{denoise, depth_fit, gbuffer, multires, occlusion, pyramid, screen_space, voxelize, world_grid};
+use crate::{denoise, depth_fit, gbuffer, multires, occlusion, pyramid, screen_space, temporal, voxelize, world_grid};
 
 use super::Method;
 
@@ -36,6 +37,7 @@ pub fn shader_sources(shape: GridShape) -> Vec<ShaderSource> {
         denoise::shader(),
         depth_fit::shader(),
         world_grid::shader(),
+        temporal::shader(),
     ]
 }
 
@@ -82,6 +84,7 @@ pub(crate) struct Pipelines {
     pub screen_space: ScreenSpacePass,
     pub denoise: DenoisePass,
     pub depth_fit: DepthFitPass,
+    pub temporal: TemporalPass,
     /// The world grid's build, made on the first frame that needs a world grid.
     pub world_grid: std::sync::OnceLock<WorldGridPass>,
     /// What the occlusion pass binds as the world grid when the frame has none, and as the work
@@ -115,13 +118,14 @@ impl Pipelines {
                 count: None,
             }],
         });
-        let (gbuffer, multires, screen_space, denoise, depth_fit) = ctx.scoped("creating the pipelines", || {
+        let (gbuffer, multires, screen_space, denoise, depth_fit, temporal) = ctx.scoped("creating the pipelines", || {
             (
                 GBufferPass::new(ctx, &frame_layout),
                 MultiresPass::new(ctx, &frame_layout, &inputs_layout, level_layout(ctx, true)),
                 ScreenSpacePass::new(ctx, &frame_layout, &inputs_layout),
                 DenoisePass::new(ctx, &frame_layout),
                 DepthFitPass::new(ctx, &frame_layout),
+                TemporalPass::new(ctx, &frame_layout),
             )
         })?;
         let grids =
@@ -145,6 +149,7 @@ impl Pipelines {
             screen_space,
             denoise,
             depth_fit,
+            temporal,
             world_grid: std::sync::OnceLock::new(),
             no_world_grid,
             no_counters,

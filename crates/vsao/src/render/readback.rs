@@ -110,6 +110,19 @@ impl<'a> LastFrame<'a> {
         Ok(AoImage { width: crop.width, height: crop.height, value, covered })
     }
 
+    /// The frames the AO of each pixel of the frame averages, from its history (`temporal`):
+    /// 1 where the frame took no history (a disocclusion, a cut, the first frame), 0 on
+    /// background; cropped as [`LastFrame::read_ao`]. `None` for a frame without a history.
+    pub fn read_history_frames(&self) -> Result<Option<Vec<f32>>> {
+        let t = self.targets()?;
+        let Some(history) = &t.history else { return Ok(None) };
+        let bytes = self.ctx().read_texture(&history.textures[history.last])?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+        let texels = self.view.crop.apply(&words, t.width, 2);
+        // The frames, in thirds of a frame, in the second word's top 8 bits (`temporal`).
+        Ok(Some(texels.chunks_exact(2).map(|w| (w[1] >> 24) as f32 / 3.0).collect()))
+    }
+
     /// The frame's view-space normals (zero on background).
     pub fn read_normals(&self) -> Result<Vec<Vec3>> {
         let t = self.targets()?;

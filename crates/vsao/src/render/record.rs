@@ -13,6 +13,7 @@ use crate::gpu::GpuContext;
 use crate::multires::{LevelBindings, MultiresTargets};
 use crate::occlusion::Variant;
 use crate::settings::{DepthRange, Settings, Traversal};
+use crate::temporal::{frame_samples, temporal_uniforms, History, Seen, MOTION_FORMAT};
 use crate::timing::{GpuTimer, Stage};
 use crate::voxelize::{GridShape, VoxelLayout, VoxelizeTargets};
 use crate::world_grid::{WorldGrid, WorldGridLayout, WorldGridPass, WorldGridStats};
@@ -89,8 +90,8 @@ impl WorldGrids {
 }
 
 /// What one frame is: the geometry, the view, the settings, the method (`None`: the G-buffer
-/// and the voxelization only), the caller's G-buffer, if it drew one, and the frame's index in
-/// the caller's sequence (its sample pattern, `frame::pattern_seed`).
+/// and the voxelization only), the caller's G-buffer, if it drew one, and its place in the
+/// caller's sequence of frames.
 #[derive(Clone, Copy)]
 pub(crate) struct Job<'a> {
     pub geometry: &'a SceneGeometry,
@@ -98,7 +99,17 @@ pub(crate) struct Job<'a> {
     pub settings: &'a Settings,
     pub method: Option<Method>,
     pub gbuffer: Option<CallerGBuffer<'a>>,
+    pub sequence: Sequence<'a>,
+}
+
+/// A frame's place in the caller's sequence (see [`crate::FrameInput`]): its index (its sample
+/// pattern, `frame::pattern_seed`) and what the history needs.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Sequence<'a> {
     pub frame_index: u32,
+    pub previous_view: Option<&'a View>,
+    pub motion_vectors: Option<&'a wgpu::Texture>,
+    pub camera_cut: bool,
 }
 
 /// What preparing a frame leaves for the caller that submits it.
@@ -237,7 +248,7 @@ impl Shared {
     /// and records its passes into `encoder`. With `serialize_stages`, each stage is submitted
     /// and waited for before the next, and its wall-clock time kept.
     pub fn prepare_frame(&mut self, vt: &mut ViewTargets, encoder: &mut wgpu::CommandEncoder, job: &Job) -> Result<Prepared> {
-        let Job { geometry, view, settings, method, gbuffer, frame_index } = *job;
+        let Job { geometry, view, settings, method, gbuffer, sequence } = *job;
         settings.validate()?;
         // Geometry the world grid cannot read takes the guard band instead.
         let without_grid;
@@ -298,8 +309,23 @@ impl Shared {
             encoder.clear_buffer(c, 0, None);
         }
 
+        // The history, and the directions the frame takes: a frame that starts one (the first,
+        // after a cut or a reset) takes at least the still image's (`temporal`).
+        let (temporal, shaded) = match method {
+            Some(method) if settings.history > 0 => {
+                let seen = Seen { view: *view, settings: *settings, method, caller: gbuffer.is_some() };
+                let (group, samples) = prepare_history(ctx, &self.pipelines, t, seen, &sequence, band, gbuffer)?;
+                (Some(group), Settings { samples, ..*settings })
+            }
+            _ => {
+                t.history = None;
+                (None, *settings)
+            }
+        };
+
         t.grid.range = range;
-        let mut uniforms = frame_uniforms(view, range, settings, &t.grid.layout, &t.pyramid.layout, t.pyramid.base, frame_index);
+        let (layout, pyramid) = (&t.grid.layout, &t.pyramid.layout);
+        let mut uniforms = frame_uniforms(view, range, &shaded, layout, pyramid, t.pyramid.base, sequence.frame_index);
         if let Some(w) = &world {
             uniforms = uniforms.with_world_grid(&w.layout, view);
         }
@@ -319,7 +345,7 @@ impl Shared {
             scratch.write_extents(ctx, &geometry.voxel.plan, view);
         }
         if method == Some(Method::Vsao) {
-            t.multires.write_uniforms(ctx, settings, self.max_dispatch_groups);
+            t.multires.write_uniforms(ctx, &shaded, self.max_dispatch_groups);
         }
 
         self.timer.reset();
@@ -338,13 +364,56 @@ impl Shared {
             Ok(())
         };
         let counters = self.counters.as_ref().map(|(_, g)| g);
-        let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view, counters };
+        let temporal = temporal.as_ref();
+        let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view, counters, temporal };
         let mut recorder = Recorder { encoder, debug_groups: self.debug_groups, timer: &mut self.timer, cut: &mut cut };
         record_frame(&self.pipelines, t, &frame, &mut recorder)?;
+        if let (Some(history), Some(method)) = (t.history.as_mut().filter(|_| temporal.is_some()), method) {
+            history.last = 1 - history.last;
+            history.seen = Some(Seen { view: *view, settings: *settings, method, caller: gbuffer.is_some() });
+        }
         let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
         let world_grid = world.map(|w| w.stats.clone());
         Ok(Prepared { range, fit_view, caller_fit, wall, guard_band: band, world_grid })
     }
+}
+
+/// Makes `t`'s history unless it has one, writes the temporal stage's constants for a frame seen
+/// as `now`, and returns the stage's bind group and the directions the frame takes. The caller's
+/// previous view takes the frame's guard band `band`; motion vectors must cover the frame, so a
+/// frame with them takes none.
+fn prepare_history(
+    ctx: &GpuContext,
+    pipelines: &Pipelines,
+    t: &mut Targets,
+    now: Seen,
+    sequence: &Sequence,
+    band: f32,
+    gbuffer: Option<CallerGBuffer>,
+) -> Result<(wgpu::BindGroup, u32)> {
+    if let Some(m) = sequence.motion_vectors {
+        let (w, h) = (now.view.width, now.view.height);
+        if m.format() != MOTION_FORMAT || (m.width(), m.height()) != (w, h) || !m.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+            return Err(Error::Setting(format!(
+                "motion vectors are a {:?} {}x{} texture; expected {MOTION_FORMAT:?} {w}x{h} with TEXTURE_BINDING usage, the frame's size (with no guard band: set guard_band to 0)",
+                m.format(),
+                m.width(),
+                m.height()
+            )));
+        }
+    }
+    if t.history.is_none() {
+        t.history = Some(ctx.scoped("allocating the history", || History::new(ctx, t.width, t.height))?);
+    }
+    let history = t.history.as_mut().expect("just made");
+    let seen = if sequence.camera_cut { None } else { history.seen.as_ref() };
+    let previous = sequence.previous_view.map(|p| p.with_guard_band(band).0);
+    let uniforms = temporal_uniforms(&now, seen, previous.as_ref(), sequence.motion_vectors.is_some());
+    ctx.queue.write_buffer(&history.uniforms, 0, bytemuck::bytes_of(&uniforms));
+    let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
+    let targets = (&t.visibility, &t.denoise_groups.scratch);
+    let samples = frame_samples(&now.settings, uniforms.reset == 1);
+    Ok((pipelines.temporal.group(ctx, g, targets, history, sequence.motion_vectors), samples))
 }
 
 /// Widest field of view, along either axis, that the voxel traversal is measured to render
@@ -415,6 +484,8 @@ struct Frame<'a> {
     fit_view: bool,
     /// The voxelization's counting pass's group, while the work counters are on.
     counters: Option<&'a wgpu::BindGroup>,
+    /// The temporal stage's group, with a history.
+    temporal: Option<&'a wgpu::BindGroup>,
 }
 
 /// Where a frame's passes go: the encoder, the timer, and `cut`, which ends each stage (with
@@ -501,6 +572,10 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
         // its upsampling flagged (denoise.rs, "Smooth tiles"); with one level there is no upsampling.
         let smooth_tiles = f.method == Some(Method::Vsao) && t.multires.layout.levels() > 1;
         rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, smooth_tiles, timer))?;
+    }
+    if let Some(group) = f.temporal {
+        let textures = (&t.visibility, &t.denoise_groups.scratch);
+        rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, group, textures, timer))?;
     }
     Ok(())
 }

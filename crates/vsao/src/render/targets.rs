@@ -47,6 +47,14 @@ impl ViewTargets {
         ViewTargets::default()
     }
 
+    /// Drops the view's history (`Settings::history`): its next frame takes none, as after
+    /// [`crate::FrameInput::with_camera_cut`].
+    pub fn reset_history(&mut self) {
+        if let Some(h) = self.sized.as_mut().and_then(|t| t.history.as_mut()) {
+            h.seen = None;
+        }
+    }
+
     /// The AO of this view's frames, as [`crate::Renderer::ao_output`] gives the renderer's own.
     pub fn ao_output(&self) -> Option<AoOutput<'_>> {
         self.output.as_ref().map(|(texture, texture_view)| AoOutput { texture, texture_view, format: VISIBILITY_FORMAT })
@@ -117,6 +125,8 @@ pub(crate) struct Targets {
     /// again for another first layer); VBAO's group over the first layer, for one layer.
     pub second_layer: Option<(SecondLayer, wgpu::BindGroup)>,
     pub one_layer_group: Option<(wgpu::Texture, wgpu::BindGroup)>,
+    /// The view's history, while its frames keep one (`temporal`).
+    pub history: Option<crate::temporal::History>,
 }
 
 /// Bind groups over a caller's G-buffer textures, kept while the same textures come back.
@@ -208,6 +218,7 @@ impl Targets {
                 caller: None,
                 second_layer: None,
                 one_layer_group: None,
+                history: None,
             }
         })
     }

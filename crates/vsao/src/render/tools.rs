@@ -17,7 +17,7 @@ impl Tools<'_> {
     /// Runs the G-buffer and voxelization stages only and waits for them (for `vsao voxelize` and
     /// voxel checks).
     pub fn voxelize(&mut self, geometry: &SceneGeometry, view: &View, settings: &Settings) -> Result<FrameStats> {
-        self.renderer.render_job(&Job { geometry, view, settings, method: None, gbuffer: None, frame_index: 0 })
+        self.renderer.render_job(&Job { geometry, view, settings, method: None, gbuffer: None, sequence: Default::default() })
     }
 
     /// Counts the occlusion pass's work in the frames that follow (`on`), or stops (see

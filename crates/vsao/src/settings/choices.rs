@@ -100,6 +100,8 @@ named_enum! {
         Ultra = "ultra",
         /// [`super::Settings::paper`].
         Paper = "paper",
+        /// [`super::Settings::temporal`], for frames of a sequence.
+        Temporal = "temporal",
     }
 }
 
@@ -112,6 +114,7 @@ impl Preset {
             Preset::High => Settings::high(),
             Preset::Ultra => Settings::ultra(),
             Preset::Paper => Settings::paper(),
+            Preset::Temporal => Settings::temporal(),
         }
     }
 }

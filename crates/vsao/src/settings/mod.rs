@@ -28,6 +28,17 @@ pub const AUTO_GUARD_BAND_MIN: f32 = 0.1;
 pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
+/// Longest history: the frames the sample pattern walks through before it repeats
+/// ([`crate::frame::FRAME_CYCLE`]), beyond which a longer average gains nothing.
+pub const MAX_HISTORY: u32 = crate::shader::FRAME_CYCLE;
+
+/// Directions a pixel of the default preset ([`Settings::high`]): a still image's, which a
+/// frame that starts a history also takes (`temporal`).
+pub const STILL_SAMPLES: u32 = 12;
+/// The temporal preset's directions a frame, denoise passes and history ([`Settings::temporal`]).
+pub const TEMPORAL_SAMPLES: u32 = 4;
+pub const TEMPORAL_DENOISE: u32 = 2;
+pub const TEMPORAL_HISTORY: u32 = 8;
 
 /// Everything that shapes a VSAO image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,6 +76,12 @@ pub struct Settings {
     pub surface_aware: bool,
     /// Passes of the edge-aware spatial denoiser over the AO, [0, 4]; 0 turns it off.
     pub denoise: u32,
+    /// Frames of history a moving camera's AO keeps, [0, 64] (`temporal`): each frame's AO is
+    /// blended into the last frames', reprojected into this view, where they saw the same
+    /// surface; a still camera's history averages up to [`MAX_HISTORY`] frames. 0: every frame
+    /// is computed from nothing, as a still image is. Frames of a sequence should carry their
+    /// index ([`crate::FrameInput::with_frame_index`]), so that each samples other directions.
+    pub history: u32,
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen
     /// still occludes; the image keeps its size. Directions that leave even the wider frustum
@@ -132,6 +149,7 @@ impl Settings {
             depth_threshold: 0.02,
             surface_aware: false,
             denoise: 0,
+            history: 0,
             guard_band: Some(0.0),
             thickness: None,
             world_grid: false,
@@ -156,7 +174,7 @@ impl Settings {
     pub fn high() -> Settings {
         Settings {
             depth_range: DepthRange::FitView,
-            samples: 12,
+            samples: STILL_SAMPLES,
             traversal: Traversal::Exact,
             estimator: Estimator::Visibility,
             denoise: 2,
@@ -171,8 +189,15 @@ impl Settings {
     pub fn ultra() -> Settings {
         Settings { bins: 1024, samples: 36, ..Settings::high() }
     }
+    /// For frames of a sequence, an engine's: [`Settings::high`] with fewer directions a frame and
+    /// a history of [`Settings::history`] frames that brings each frame's directions together
+    /// (`temporal`; the choice is measured in docs/temporal.md). A still image should not take
+    /// it: its first frame has no history.
+    pub fn temporal() -> Settings {
+        Settings { samples: TEMPORAL_SAMPLES, denoise: TEMPORAL_DENOISE, history: TEMPORAL_HISTORY, ..Settings::high() }
+    }
 
-    /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`).
+    /// The preset called `name` (`low`, `medium`, `high`, `ultra`, `paper`, `temporal`).
     ///
     /// ```
     /// let low = vsao::Settings::preset("low").unwrap();
@@ -250,7 +275,7 @@ mod tests {
 
     #[test]
     fn presets_are_valid_and_paper_matches_section_8() {
-        for name in ["low", "medium", "high", "ultra", "paper"] {
+        for name in ["low", "medium", "high", "ultra", "paper", "temporal"] {
             Settings::preset(name).unwrap().validate().unwrap();
         }
         let p = Settings::paper();

@@ -5,7 +5,7 @@
 //! its use in a pass.
 
 use super::choices::{name_list, DepthRange, Estimator, Method, Traversal, Voxelizer};
-use super::{Settings, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_LEVELS, MAX_SAMPLES, MAX_STEPS, MIN_BINS};
+use super::{Settings, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_HISTORY, MAX_LEVELS, MAX_SAMPLES, MAX_STEPS, MIN_BINS};
 use crate::error::{Error, Param, Result};
 
 /// The values a setting takes.
@@ -389,6 +389,13 @@ pub static SETTINGS: &[Setting] = &[
         help: "Passes of the edge-aware 3×3 denoiser over the AO; 0 is off",
         applies: Applies::All,
         access: access!(denoise: Integer),
+    },
+    Setting {
+        param: Param::History,
+        kind: count(0, MAX_HISTORY),
+        help: "Frames of the reprojected history a moving camera keeps (a still one averages up to 64); 0: each frame from nothing",
+        applies: Applies::All,
+        access: access!(history: Integer),
     },
     Setting {
         param: Param::GuardBand,

@@ -116,6 +116,9 @@ pub const R2: Vec2 = Vec2::new(0.754_877_7, 0.569_840_3);
 /// Stride of the R2 sequence between seeds: XeGTAO's 288 between frames, which keeps successive
 /// seeds' patterns apart along the sequence.
 pub const SEED_STRIDE: u32 = 288;
+/// Frames a pixel's sample pattern walks through before it repeats (`frame::pattern_seed`):
+/// XeGTAO's 64. A still camera's history averages at most this many frames.
+pub const FRAME_CYCLE: u32 = 64;
 
 // ---- World grid (crate::world_grid) ----
 
@@ -303,6 +306,35 @@ pub struct WorldBuildUniforms {
     pub block_offset: u32,
 }
 
+/// The temporal stage's constants, `struct Temporal` of temporal.wgsl; made by
+/// `temporal::temporal_uniforms`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct TemporalUniforms {
+    /// The last frame's view space from this frame's (identity for a camera that has not moved).
+    pub prev_from_view: [[f32; 4]; 4],
+    /// The last frame's (tan(fov_x/2), tan(fov_y/2)).
+    pub prev_tan_half_fov: [f32; 2],
+    /// Most frames a pixel's history averages where it moved on screen (`Settings::history`),
+    /// and where it stayed within a thousandth of a pixel ([`FRAME_CYCLE`]).
+    pub moving_frames: f32,
+    pub still_frames: f32,
+    /// 1: no history is taken (the first frame, a camera cut, a reset).
+    pub reset: u32,
+    /// 1: the motion-vector texture gives each pixel's last position, not the two views.
+    pub motion: u32,
+    /// 1: a moved pixel's history is clamped to the range of this frame's AO around it.
+    pub clamp: u32,
+    /// The frame's weight in the average, in the sequence's frames: its directions over the
+    /// settings' (more than 1 on a frame that starts a history, `temporal::frame_samples`).
+    pub frame_weight: f32,
+    /// This frame's and the last frame's camera far distance: the history's depths are stored
+    /// as fractions of it.
+    pub far: f32,
+    pub prev_far: f32,
+    pub _pad: [u32; 2],
+}
+
 /// The structs the host writes into buffers that the shaders declare (uniforms), each described
 /// once, here: the WGSL declarations are generated from these ([`super::shared_wgsl`]), and
 /// `tests/layouts.rs` checks every field's offset and size in WGSL against the Rust struct's.
@@ -352,6 +384,19 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
         }),
         crate::shared_struct!(PyramidLevelUniform as PyramidLevel { level: "u32", mask_below: "u32", mask_level: "u32", _pad: "u32" }),
         crate::shared_struct!(LayerExtent as LayerExtent { origin: "vec2u", size: "vec2u" }),
+        crate::shared_struct!(TemporalUniforms as Temporal {
+            prev_from_view: "mat4x4f",
+            prev_tan_half_fov: "vec2f",
+            moving_frames: "f32",
+            still_frames: "f32",
+            reset: "u32",
+            motion: "u32",
+            clamp: "u32",
+            frame_weight: "f32",
+            far: "f32",
+            prev_far: "f32",
+            _pad: "vec2u",
+        }),
         crate::shared_struct!(WorldBuildUniforms as WorldBuild {
             origin: "vec3f",
             steps_per_unit: "f32",

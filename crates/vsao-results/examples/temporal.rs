@@ -1,0 +1,163 @@
+//! The temporal path's measurements (docs/temporal.md), at both radii, each frame against the
+//! reference at its own camera:
+//!
+//!     cargo run --release -p vsao-results --example temporal -- [SIZE] [SPP] [MODELS]
+//!
+//! - a still camera: the temporal preset's MAE after 1, 2, 4, 8, 16 and 32 frames, against one
+//!   frame of the default preset;
+//! - an orbit of 10° over 16 frames: the last frame's MAE, bias, outliers and FLIP; the pixels it
+//!   rejected and their error; and the flicker, mean |frame_i − frame_{i−1}|, beside the
+//!   reference's and GTAO's.
+//!
+//! SIZE is the image's side (default 256), SPP the reference's rays a pixel (default 128),
+//! MODELS the folder with `stanford-bunny.obj` and `flight-helmet/` (default ../shared/models);
+//! a fourth argument names the scenes to measure (default,bunny+floor,helmet,room); a fifth and
+//! sixth replace the temporal preset's directions a frame and denoise passes.
+
+use vsao::compare::compare;
+use vsao::image_io::AoImage;
+use vsao::reference::RayScene;
+use vsao::{FrameInput, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
+
+const STILL_FRAMES: [u32; 6] = [1, 2, 4, 8, 16, 32];
+const ORBIT_DEG: f32 = 10.0;
+const ORBIT_FRAMES: u32 = 16;
+const RADII: [f32; 2] = [0.08, 0.25];
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let size: u32 = args.first().and_then(|a| a.parse().ok()).unwrap_or(256);
+    let spp: u32 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(128);
+    let models = args.get(2).cloned().unwrap_or_else(|| "../shared/models".into());
+    // A fourth argument picks scenes by name, comma-separated.
+    let only: Option<Vec<String>> = args.get(3).map(|a| a.split(',').map(String::from).collect());
+    let scenes = [
+        ("default", "default".to_string(), false),
+        ("bunny+floor", format!("{models}/stanford-bunny.obj"), true),
+        ("helmet", format!("{models}/flight-helmet/FlightHelmet.gltf"), false),
+        ("room", "room".to_string(), false),
+    ];
+    let mut r = Renderer::new(vsao::GpuContext::new_headless()?)?;
+    println!("adapter: {}; {size}x{size}, reference {spp} spp", r.context().adapter_label());
+    // A fifth and sixth argument replace the preset's directions a frame and denoise passes.
+    let mut temporal = Settings::temporal();
+    if let Some(n) = args.get(4).and_then(|a| a.parse().ok()) {
+        temporal.samples = n;
+    }
+    if let Some(n) = args.get(5).and_then(|a| a.parse().ok()) {
+        temporal.denoise = n;
+    }
+    println!("temporal preset: {} directions a frame, denoise {}, history {}", temporal.samples, temporal.denoise, temporal.history);
+    for (name, path, floor) in scenes {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == name)) {
+            continue;
+        }
+        let framed = Scene::load(&path)?.framed(floor, 1.0);
+        let diagonal = framed.default_radius / 0.08;
+        let mesh = &framed.scene.mesh;
+        let rays = RayScene::new(mesh)?;
+        let geometry = SceneGeometry::upload(r.context(), mesh)?;
+        for fraction in RADII {
+            let radius = fraction * diagonal;
+            let still = View::new(framed.camera, size, size);
+            let reference = rays.render(&still, spp, radius, 1, &|_| {})?.ao;
+            let single = Settings { radius, ..Settings::default() };
+            let single_mae = compare(&render(&mut r, &geometry, &still, &single, Method::Vsao, 0, true)?, &reference, None)?.mae;
+            let s = Settings { radius, ..temporal };
+            let mut line = format!("{name:<12} {fraction:<5} still: single (high) {single_mae:.4}; temporal");
+            let mut frame = 0;
+            for &k in &STILL_FRAMES {
+                let mut ao = None;
+                while frame < k {
+                    ao = Some(render(&mut r, &geometry, &still, &s, Method::Vsao, frame, frame == 0)?);
+                    frame += 1;
+                }
+                let mae = compare(ao.as_ref().expect("a frame"), &reference, None)?.mae;
+                line += &format!(" {k}: {mae:.4} ({:.2}x)", mae / single_mae);
+            }
+            println!("{line}");
+            orbit(&mut r, &geometry, &rays, &framed.camera, size, spp, &s, name, fraction)?;
+        }
+    }
+    Ok(())
+}
+
+/// Frame `index` of `method` with `s`; `cut` drops the history first.
+fn render(r: &mut Renderer, g: &SceneGeometry, view: &View, s: &Settings, method: Method, index: u32, cut: bool) -> Result<AoImage> {
+    let frame = FrameInput::new(g, view, s, method).with_frame_index(index);
+    r.render(&if cut { frame.with_camera_cut() } else { frame })?;
+    r.last_frame().read_ao()
+}
+
+/// Mean |a − b| over the pixels both cover.
+fn flicker(a: &AoImage, b: &AoImage) -> f64 {
+    let d: Vec<f64> =
+        (0..a.value.len()).filter(|&p| a.covered[p] && b.covered[p]).map(|p| f64::from((a.value[p] - b.value[p]).abs())).collect();
+    d.iter().sum::<f64>() / d.len().max(1) as f64
+}
+
+#[allow(clippy::too_many_arguments)]
+fn orbit(
+    r: &mut Renderer,
+    g: &SceneGeometry,
+    rays: &RayScene,
+    camera: &vsao::Camera,
+    size: u32,
+    spp: u32,
+    s: &Settings,
+    name: &str,
+    fraction: f32,
+) -> Result<()> {
+    let gtao = Settings { history: 0, ..Settings { samples: Settings::default().samples, ..*s } };
+    let (mut last, mut last_ref, mut last_gtao) = (None::<AoImage>, None::<AoImage>, None::<AoImage>);
+    let (mut f_vsao, mut f_ref, mut f_gtao) = (0.0, 0.0, 0.0);
+    let mut rejected = None;
+    for i in 0..ORBIT_FRAMES {
+        let view = View::new(camera.orbit_frame(ORBIT_DEG, i, ORBIT_FRAMES), size, size);
+        let reference = rays.render(&view, spp, s.radius, 1 + i, &|_| {})?.ao;
+        let ao = render(r, g, &view, s, Method::Vsao, i, i == 0)?;
+        let frames = r.last_frame().read_history_frames()?.expect("a history");
+        let baseline = {
+            // GTAO in a view of its own, so that the renderer's view keeps vsao's history.
+            let mut v = vsao::ViewTargets::new();
+            let mut encoder = r.context().device.create_command_encoder(&Default::default());
+            r.encode_view(&mut v, &mut encoder, &FrameInput::new(g, &view, &gtao, Method::Gtao))?;
+            r.context().queue.submit([encoder.finish()]);
+            vsao::LastFrame::of_view(r, &v).read_ao()?
+        };
+        if let (Some(a), Some(b), Some(c)) = (&last, &last_ref, &last_gtao) {
+            f_vsao += flicker(&ao, a) / (ORBIT_FRAMES - 1) as f64;
+            f_ref += flicker(&reference, b) / (ORBIT_FRAMES - 1) as f64;
+            f_gtao += flicker(&baseline, c) / (ORBIT_FRAMES - 1) as f64;
+        }
+        if i + 1 == ORBIT_FRAMES {
+            let m = compare(&ao, &reference, None)?;
+            let single = render(
+                r,
+                g,
+                &view,
+                &Settings { history: 0, ..Settings { samples: Settings::default().samples, ..*s } },
+                Method::Vsao,
+                0,
+                true,
+            )?;
+            let ms = compare(&single, &reference, None)?;
+            let err = |p: usize| f64::from((ao.value[p] - reference.value[p]).abs());
+            let covered: Vec<usize> = (0..ao.value.len()).filter(|&p| ao.covered[p] && reference.covered[p]).collect();
+            let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| frames[p] <= 1.0);
+            let mean = |v: &[usize]| v.iter().map(|&p| err(p)).sum::<f64>() / v.len().max(1) as f64;
+            rejected = Some((rej.len(), covered.len(), mean(&rej), mean(&kept)));
+            println!(
+                "{name:<12} {fraction:<5} orbit {ORBIT_DEG}° / {ORBIT_FRAMES}: last frame mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}; single high frame there mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}",
+                m.mae, m.bias, m.outliers, m.flip.unwrap_or(f64::NAN), ms.mae, ms.bias, ms.outliers, ms.flip.unwrap_or(f64::NAN)
+            );
+        }
+        (last, last_ref, last_gtao) = (Some(ao), Some(reference), Some(baseline));
+    }
+    let (n, of, mae_rej, mae_kept) = rejected.expect("the last frame");
+    println!(
+        "{name:<12} {fraction:<5} rejected {n} of {of} pixels ({:.2}%): mae {mae_rej:.4} there, {mae_kept:.4} elsewhere; flicker vsao {f_vsao:.4}, reference {f_ref:.4}, gtao {f_gtao:.4}",
+        100.0 * n as f64 / of as f64
+    );
+    Ok(())
+}

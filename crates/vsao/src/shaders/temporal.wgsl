@@ -1,0 +1,188 @@
+// The temporal stage: this frame's AO blended into the history of the frames before it,
+// reprojected into this view where they saw the same surface. Reads: G-buffer, this frame's AO
+// (denoised), the last frame's history, motion vectors. Writes: the history, the AO.
+//
+// A history texel holds the AO, the frames it averages, the view depth and the normal of its
+// frame's view, packed into two words (`unpack_history`). A pixel
+// finds its point in the last frame by the two views (or its motion vector), takes the bilinear
+// taps there that lie on its own surface (plane and normal, as the denoiser's weights), and
+// averages its AO into theirs: as a running mean up to `still_frames` where the pixel has not
+// moved on screen, up to `moving_frames` where it has, clamped there to this frame's range around
+// it. Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
+// starts again from this frame (docs/temporal.md).
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
+@group(1) @binding(1) var normal_vs_tex: texture_2d<f32>;
+@group(1) @binding(2) var ao_in: texture_2d<f32>;
+@group(1) @binding(3) var history_in: texture_2d<u32>;
+@group(1) @binding(4) var history_out: texture_storage_2d<rg32uint, write>;
+@group(1) @binding(5) var ao_out: VisibilityStorage;
+// Each pixel's motion on screen since the last frame, in UV units (x right, y down): this
+// position minus the last, as Bevy's and Unreal's prepasses write it. Read with `temporal.motion`.
+@group(1) @binding(6) var motion_tex: texture_2d<f32>;
+@group(1) @binding(7) var<uniform> temporal: Temporal;
+
+// A tap lies on the pixel's surface when its point is off the pixel's tangent plane (in the last
+// view) by at most this fraction of its depth, and its normal within about 26° of the pixel's.
+const PLANE_TOLERANCE: f32 = 0.01;
+const NORMAL_COS: f32 = 0.9;
+// A pixel that reprojects to within this many pixels of itself has not moved: its history is its
+// own texel's, unresampled.
+const STILL_PX: f32 = 1e-3;
+
+// A history texel, two words: the AO as 16-bit unorm and the view depth over the camera's far
+// distance as a half float; the normal's 24-bit code and the frames averaged, in thirds of a
+// frame, above it (8 bits, up to 85 frames). Unpacked as (AO, frames, view depth, normal code);
+// `far` is the camera's far distance in the texel's frame.
+fn pack_history(ao: f32, frames: f32, depth: f32, code: u32, far: f32) -> vec2u {
+    let depth_bits = pack2x16float(vec2f(depth / far, 0.0)) & 0xffffu;
+    let ao_bits = u32(round(clamp(ao, 0.0, 1.0) * 65535.0));
+    return vec2u(ao_bits | (depth_bits << 16u), code | (u32(round(frames * 3.0)) << 24u));
+}
+
+fn unpack_history(w: vec2u, far: f32) -> vec4f {
+    let ao = f32(w.x & 0xffffu) / 65535.0;
+    let depth = unpack2x16float(w.x >> 16u).x * far;
+    return vec4f(ao, f32(w.y >> 24u) / 3.0, depth, f32(w.y & 0xffffffu));
+}
+
+fn load_history(t: vec2i) -> vec4f {
+    return unpack_history(textureLoad(history_in, t, 0).xy, temporal.prev_far);
+}
+
+// The normal's octahedral code, 12 bits a coordinate.
+fn encode_normal(n: vec3f) -> u32 {
+    var o = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    if n.z < 0.0 {
+        o = (1.0 - abs(o.yx)) * select(vec2f(-1.0), vec2f(1.0), o >= vec2f(0.0));
+    }
+    let q = vec2u(round(clamp(o * 0.5 + 0.5, vec2f(0.0), vec2f(1.0)) * 4095.0));
+    return (q.x << 12u) | q.y;
+}
+
+fn decode_normal(code: f32) -> vec3f {
+    let c = u32(code);
+    // Shifts and masks, not a division: a CPU adapter has no vector integer division.
+    let o = vec2f(f32(c >> 12u), f32(c & 4095u)) / 4095.0 * 2.0 - 1.0;
+    var n = vec3f(o, 1.0 - abs(o.x) - abs(o.y));
+    if n.z < 0.0 {
+        n = vec3f((1.0 - abs(n.yx)) * select(vec2f(-1.0), vec2f(1.0), n.xy >= vec2f(0.0)), n.z);
+    }
+    return normalize(n);
+}
+
+fn in_active(q: vec2i) -> bool {
+    return all(q >= vec2i(frame.active_min)) && all(q < vec2i(frame.active_max));
+}
+
+// The last frame's history at `prev_px` (pixel coordinates of the last view) for a surface point
+// `q` with normal `n` there: (AO, frames), frames 0 where no tap lies on the surface.
+fn reprojected(prev_px: vec2f, q: vec3f, n: vec3f, still: bool) -> vec2f {
+    let size = vec2i(frame.size_px);
+    if still {
+        let t = vec2i(floor(prev_px));
+        let s = load_history(t);
+        return select(vec2f(0.0), s.xy, s.y > 0.0 && on_surface(t, s, q, n));
+    }
+    let f = prev_px - 0.5;
+    let base = vec2i(floor(f));
+    let w = f - floor(f);
+    var sum = vec2f(0.0);
+    var weight = 0.0;
+    for (var k = 0; k < 4; k++) {
+        let o = vec2i(k & 1, k >> 1);
+        let t = base + o;
+        if any(t < vec2i(0)) || any(t >= size) {
+            continue;
+        }
+        let s = load_history(t);
+        if s.y <= 0.0 || !on_surface(t, s, q, n) {
+            continue;
+        }
+        let b = select(1.0 - w.x, w.x, o.x == 1) * select(1.0 - w.y, w.y, o.y == 1);
+        sum += b * s.xy;
+        weight += b;
+    }
+    if weight < 1e-3 {
+        return vec2f(0.0);
+    }
+    return sum / weight;
+}
+
+// Whether history texel `t`, holding `s`, saw the surface through `q` of normal `n` (last view).
+fn on_surface(t: vec2i, s: vec4f, q: vec3f, n: vec3f) -> bool {
+    let ndc = vec2f(2.0 * (f32(t.x) + 0.5) / f32(frame.size_px.x) - 1.0, 1.0 - 2.0 * (f32(t.y) + 0.5) / f32(frame.size_px.y));
+    let r = vec3f(ndc * temporal.prev_tan_half_fov, -1.0) * s.z;
+    return abs(dot(r - q, n)) <= PLANE_TOLERANCE * s.z && dot(decode_normal(s.w), n) >= NORMAL_COS;
+}
+
+// The range of this frame's AO over the 3 × 3 pixels around `px` that show a surface.
+fn neighbourhood(px: vec2i) -> vec2f {
+    var lo = 1.0;
+    var hi = 0.0;
+    for (var dy = -1; dy <= 1; dy++) {
+        for (var dx = -1; dx <= 1; dx++) {
+            let q = clamp(px + vec2i(dx, dy), vec2i(frame.active_min), vec2i(frame.active_max) - 1);
+            if textureLoad(depth_vs_tex, q, 0).r > 0.0 {
+                let a = textureLoad(ao_in, q, 0).r;
+                lo = min(lo, a);
+                hi = max(hi, a);
+            }
+        }
+    }
+    return vec2f(lo, hi);
+}
+
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn temporal_resolve(@builtin(global_invocation_id) gid: vec3u) {
+    if any(gid.xy >= frame.size_px) {
+        return;
+    }
+    let px = vec2i(gid.xy);
+    let current = textureLoad(ao_in, px, 0).r;
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    if depth <= 0.0 || !in_active(px) {
+        // Background, and the guard band's pixels, whose AO is never computed: no history.
+        textureStore(history_out, px, vec4u(0u));
+        textureStore(ao_out, px, vec4f(current, 0.0, 0.0, 0.0));
+        return;
+    }
+    let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
+    let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
+    var q = (temporal.prev_from_view * vec4f(p, 1.0)).xyz;
+    let n_prev = normalize((temporal.prev_from_view * vec4f(n, 0.0)).xyz);
+    var prev_px: vec2f;
+    if temporal.motion == 1u {
+        // The object's own motion moves the point on screen, as the vector says; along the view
+        // axis only the camera's is known, so the point keeps the depth the camera gives it.
+        prev_px = vec2f(px) + 0.5 - textureLoad(motion_tex, px, 0).xy * vec2f(frame.size_px);
+        let ndc = vec2f(2.0 * prev_px.x / f32(frame.size_px.x) - 1.0, 1.0 - 2.0 * prev_px.y / f32(frame.size_px.y));
+        q = vec3f(ndc * temporal.prev_tan_half_fov, -1.0) * -q.z;
+    } else {
+        let ndc = q.xy / (-q.z * temporal.prev_tan_half_fov);
+        prev_px = vec2f((ndc.x + 1.0) * 0.5, (1.0 - ndc.y) * 0.5) * vec2f(frame.size_px);
+    }
+    let still = all(abs(prev_px - (vec2f(px) + 0.5)) < vec2f(STILL_PX));
+    let inside = q.z < 0.0 && all(prev_px >= vec2f(0.0)) && all(prev_px < vec2f(frame.size_px));
+    var history = vec2f(0.0);
+    if temporal.reset == 0u && inside {
+        history = reprojected(prev_px, q, n_prev, still);
+    }
+    // The frame counts by its directions: more than one frame where it starts a history.
+    let weight = temporal.frame_weight;
+    var out = current;
+    var frames = weight;
+    if history.y > 0.0 {
+        var h = history.x;
+        if !still && temporal.clamp == 1u {
+            let range = neighbourhood(px);
+            h = clamp(h, range.x, range.y);
+        }
+        let cap = select(temporal.moving_frames, temporal.still_frames, still);
+        frames = min(history.y + weight, max(cap, weight));
+        out = mix(h, current, weight / frames);
+    }
+    textureStore(history_out, px, vec4u(pack_history(out, frames, depth, encode_normal(n), temporal.far), 0u, 0u));
+    textureStore(ao_out, px, vec4f(out, 0.0, 0.0, 0.0));
+}

@@ -1,0 +1,387 @@
+//! The temporal stage: a view's AO over a sequence of frames (`shaders/temporal.wgsl`).
+//!
+//! Each frame of a sequence samples other directions ([`crate::frame::pattern_seed`]); this
+//! stage brings them together. It keeps, per view, a *history*: per pixel the AO so far, how many
+//! frames it averages, and the depth and normal of the surface it saw. Each frame reprojects its
+//! pixels into the last frame (by the two views, or by the caller's motion vectors), takes the
+//! history where it saw the same surface, and blends this frame's denoised AO into it: a running
+//! mean of up to [`crate::shader::FRAME_CYCLE`] frames where the pixel has not moved on screen,
+//! and of up to [`crate::Settings::history`] frames, clamped to this frame's range around the
+//! pixel, where it has. Where no history saw the surface (a disocclusion), after a camera cut and
+//! on the first frame, the pixel is this frame's AO alone: the single-frame image.
+//!
+//! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other), 16 bytes a
+//! pixel of the (guard-banded) targets, made on the first frame that keeps one. The blended AO
+//! goes to the denoiser's scratch texture and is copied back into the visibility texture, so that
+//! the frame's output is where every other frame's is. Derivations and measurements are in
+//! docs/temporal.md.
+
+use crate::camera::View;
+use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uniform_entry, GpuContext};
+use crate::settings::{Method, Settings};
+use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, VISIBILITY_FORMAT};
+use crate::timing::{per_pixel_pass, GpuTimer, Stage};
+
+/// A history texel: the AO (16-bit unorm) and the view depth (a half float, over the camera's far
+/// distance) in one word, the normal (24 bits, octahedral) and the frames averaged (8 bits, in
+/// thirds) in the other ([`model::pack`]); 0 frames where none.
+pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
+/// The caller's motion vectors: this position minus the last, in UV units (x right, y down).
+pub const MOTION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
+/// Bytes of history a pixel of the view's targets.
+pub const HISTORY_BYTES_PER_PIXEL: u64 = 2 * 8;
+
+pub(crate) struct TemporalPass {
+    pub layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+    /// Bound where the caller gives no motion vectors.
+    no_motion: wgpu::TextureView,
+}
+
+/// What a history's last frame was, to tell whether this frame may take it.
+#[derive(Clone, Copy)]
+pub(crate) struct Seen {
+    pub view: View,
+    pub settings: Settings,
+    pub method: Method,
+    pub caller: bool,
+}
+
+/// One view's history: two textures, the one the last frame wrote, and what that frame was.
+pub(crate) struct History {
+    pub textures: [wgpu::Texture; 2],
+    /// The texture the last frame wrote.
+    pub last: usize,
+    /// `None` before the first frame and after a reset.
+    pub seen: Option<Seen>,
+    pub uniforms: wgpu::Buffer,
+}
+
+impl History {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> History {
+        let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let texture = |label| texture_2d(ctx, label, width, height, HISTORY_FORMAT, usage);
+        let uniforms = ctx.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_temporal_uniforms"),
+            size: std::mem::size_of::<TemporalUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        History { textures: [texture("vsao_history_a"), texture("vsao_history_b")], last: 0, seen: None, uniforms }
+    }
+}
+
+/// The temporal stage's constants for a frame seen as `now` after the history's `seen`: `None`
+/// (or another method, settings but the seed, or G-buffer) takes no history. `previous`, where
+/// the caller gives it, replaces the history's own last view.
+pub(crate) fn temporal_uniforms(now: &Seen, seen: Option<&Seen>, previous: Option<&View>, motion: bool) -> TemporalUniforms {
+    let same_kind =
+        |s: &&Seen| s.method == now.method && s.caller == now.caller && Settings { seed: now.settings.seed, ..s.settings } == now.settings;
+    let seen = seen.filter(same_kind);
+    let prev = previous.or(seen.map(|s| &s.view)).unwrap_or(&now.view);
+    let prev_from_view = if prev.view_from_world == now.view.view_from_world {
+        glam::Mat4::IDENTITY
+    } else {
+        prev.view_from_world * now.view.view_from_world.inverse()
+    };
+    let reset = seen.is_none();
+    TemporalUniforms {
+        prev_from_view: prev_from_view.to_cols_array_2d(),
+        prev_tan_half_fov: prev.tan_half_fov().to_array(),
+        moving_frames: now.settings.history as f32,
+        still_frames: FRAME_CYCLE as f32,
+        reset: reset as u32,
+        motion: motion as u32,
+        // Where only the camera moves, a surface's AO is the same from frame to frame, and the
+        // rejection finds where the history saw another surface: clamping it to this frame's
+        // noisy neighbourhood only adds noise back (docs/temporal.md, "The clamp"). Objects that
+        // move change the AO of what they leave, which no test of the surface sees: with motion
+        // vectors, the history is clamped.
+        clamp: motion as u32,
+        frame_weight: frame_samples(&now.settings, reset) as f32 / now.settings.samples as f32,
+        far: now.view.camera.far,
+        prev_far: prev.camera.far,
+        _pad: [0; 2],
+    }
+}
+
+/// The directions a frame of a sequence takes: the settings', and at least the still image's
+/// ([`crate::settings::STILL_SAMPLES`]) on a frame that starts a history (`reset`), so that the
+/// first frame, and the one after a cut, is no worse than a still image; the blend weighs it
+/// by its directions.
+pub(crate) fn frame_samples(settings: &Settings, reset: bool) -> u32 {
+    if reset {
+        settings.samples.max(crate::settings::STILL_SAMPLES)
+    } else {
+        settings.samples
+    }
+}
+
+impl TemporalPass {
+    pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> TemporalPass {
+        let device = &ctx.device;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_temporal_layout"),
+            entries: &[
+                texture_entry(0),
+                texture_entry(1),
+                texture_entry(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                storage_texture_entry(4, HISTORY_FORMAT),
+                storage_texture_entry(5, VISIBILITY_FORMAT),
+                texture_entry(6),
+                uniform_entry(7),
+            ],
+        });
+        let module = ctx.create_shader_module(&shader());
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_temporal_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&layout)],
+            immediate_size: 0,
+        });
+        let no_motion = texture_2d(ctx, "vsao_no_motion", 1, 1, MOTION_FORMAT, wgpu::TextureUsages::TEXTURE_BINDING);
+        TemporalPass {
+            pipeline: compute_pipeline(ctx, "vsao_temporal_pipeline", &pipeline_layout, &module, "temporal_resolve"),
+            layout,
+            no_motion: no_motion.create_view(&Default::default()),
+        }
+    }
+
+    /// The bind group of one frame: its G-buffer and AO (`visibility`), the history the last
+    /// frame wrote and the one this frame writes, the blended AO's target (`scratch`), the
+    /// motion vectors, and the constants.
+    #[allow(clippy::too_many_arguments)]
+    pub fn group(
+        &self,
+        ctx: &GpuContext,
+        (depth_vs, normal_vs): (&wgpu::Texture, &wgpu::Texture),
+        (visibility, scratch): (&wgpu::Texture, &wgpu::Texture),
+        history: &History,
+        motion: Option<&wgpu::Texture>,
+    ) -> wgpu::BindGroup {
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let motion = motion.map(view);
+        let views = [
+            view(depth_vs),
+            view(normal_vs),
+            view(visibility),
+            view(&history.textures[history.last]),
+            view(&history.textures[1 - history.last]),
+            view(scratch),
+        ];
+        let mut entries: Vec<wgpu::BindGroupEntry> = views
+            .iter()
+            .enumerate()
+            .map(|(i, v)| wgpu::BindGroupEntry { binding: i as u32, resource: wgpu::BindingResource::TextureView(v) })
+            .collect();
+        entries.push(wgpu::BindGroupEntry {
+            binding: 6,
+            resource: wgpu::BindingResource::TextureView(motion.as_ref().unwrap_or(&self.no_motion)),
+        });
+        entries.push(wgpu::BindGroupEntry { binding: 7, resource: history.uniforms.as_entire_binding() });
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_temporal_group"),
+            layout: &self.layout,
+            entries: &entries,
+        })
+    }
+
+    /// Records the blend of a `size` frame (stage "temporal") and copies the blended AO from
+    /// `scratch` into `visibility`.
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::BindGroup,
+        group: &wgpu::BindGroup,
+        (visibility, scratch): (&wgpu::Texture, &wgpu::Texture),
+        timer: &mut GpuTimer,
+    ) {
+        let size = (visibility.width(), visibility.height());
+        per_pixel_pass(encoder, "vsao_temporal_pass", Stage::Temporal, &self.pipeline, &[frame, group], size, timer);
+        encoder.copy_texture_to_texture(scratch.as_image_copy(), visibility.as_image_copy(), visibility.size());
+    }
+}
+
+/// The stage's shader.
+pub(crate) fn shader() -> ShaderSource {
+    crate::shader_source!("vsao_temporal_shader", ["temporal.wgsl"])
+}
+
+/// The CPU model of `temporal.wgsl`, which `tests/temporal.rs` holds the GPU stage against.
+#[cfg(any(test, feature = "testing"))]
+pub mod model {
+    use glam::{Mat4, Vec2, Vec3};
+
+    use super::TemporalUniforms;
+
+    /// `temporal.wgsl`'s tolerances.
+    pub const PLANE_TOLERANCE: f32 = 0.01;
+    pub const NORMAL_COS: f32 = 0.9;
+    pub const STILL_PX: f32 = 1e-3;
+
+    /// One frame's inputs over its whole targets (every pixel active), row-major.
+    pub struct Inputs<'a> {
+        pub size: (u32, u32),
+        pub tan_half_fov: Vec2,
+        /// This frame's AO (denoised), view depth (0 on background) and view-space normals.
+        pub ao: &'a [f32],
+        pub depth: &'a [f32],
+        pub normals: &'a [Vec3],
+        /// The last frame's history texels.
+        pub history: &'a [[f32; 4]],
+        /// The motion vectors, where the frame has them (UV units, this position minus the last).
+        pub motion: Option<&'a [Vec2]>,
+        pub uniforms: TemporalUniforms,
+    }
+
+    /// A history texel's two words from (AO, frames, view depth, normal code) of a frame whose
+    /// camera's far distance is `far`, as `pack_history` of temporal.wgsl.
+    pub fn pack(t: [f32; 4], far: f32) -> [u32; 2] {
+        let depth_bits = half::f16::from_f32(t[2] / far).to_bits() as u32;
+        let ao_bits = (t[0].clamp(0.0, 1.0) * 65535.0).round() as u32;
+        [ao_bits | depth_bits << 16, t[3] as u32 | ((t[1] * 3.0).round() as u32) << 24]
+    }
+
+    /// (AO, frames, view depth, normal code) of a history texel's words, as `unpack_history`.
+    pub fn unpack(w: [u32; 2], far: f32) -> [f32; 4] {
+        let depth = half::f16::from_bits((w[0] >> 16) as u16).to_f32() * far;
+        [(w[0] & 0xffff) as f32 / 65535.0, (w[1] >> 24) as f32 / 3.0, depth, (w[1] & 0xff_ffff) as f32]
+    }
+
+    pub fn encode_normal(n: Vec3) -> f32 {
+        let mut o = Vec2::new(n.x, n.y) / (n.x.abs() + n.y.abs() + n.z.abs());
+        if n.z < 0.0 {
+            let sign = Vec2::new(if o.x >= 0.0 { 1.0 } else { -1.0 }, if o.y >= 0.0 { 1.0 } else { -1.0 });
+            o = (Vec2::ONE - Vec2::new(o.y.abs(), o.x.abs())) * sign;
+        }
+        let q = ((o * 0.5 + 0.5).clamp(Vec2::ZERO, Vec2::ONE) * 4095.0).round();
+        ((q.x as u32) << 12 | q.y as u32) as f32
+    }
+
+    pub fn decode_normal(code: f32) -> Vec3 {
+        let c = code as u32;
+        let o = Vec2::new((c >> 12) as f32, (c & 4095) as f32) / 4095.0 * 2.0 - 1.0;
+        let mut n = Vec3::new(o.x, o.y, 1.0 - o.x.abs() - o.y.abs());
+        if n.z < 0.0 {
+            let sign = Vec2::new(if n.x >= 0.0 { 1.0 } else { -1.0 }, if n.y >= 0.0 { 1.0 } else { -1.0 });
+            let xy = (Vec2::ONE - Vec2::new(n.y.abs(), n.x.abs())) * sign;
+            n = Vec3::new(xy.x, xy.y, n.z);
+        }
+        n.normalize()
+    }
+
+    /// The history this frame writes, texel by texel, as the shader computes it, unpacked
+    /// ([`unpack`]); `history` is the last frame's, unpacked.
+    pub fn resolve(inp: &Inputs) -> Vec<[f32; 4]> {
+        let (w, h) = inp.size;
+        let u = &inp.uniforms;
+        let prev_from_view = Mat4::from_cols_array_2d(&u.prev_from_view);
+        let prev_tan = Vec2::from_array(u.prev_tan_half_fov);
+        let size = Vec2::new(w as f32, h as f32);
+        let index = |x: i32, y: i32| (y as u32 * w + x as u32) as usize;
+        let on_surface = |tx: i32, ty: i32, s: [f32; 4], q: Vec3, n: Vec3| {
+            let ndc = Vec2::new(2.0 * (tx as f32 + 0.5) / size.x - 1.0, 1.0 - 2.0 * (ty as f32 + 0.5) / size.y);
+            let r = (ndc * prev_tan).extend(-1.0) * s[2];
+            (r - q).dot(n).abs() <= PLANE_TOLERANCE * s[2] && decode_normal(s[3]).dot(n) >= NORMAL_COS
+        };
+        let mut out = vec![[0.0; 4]; (w * h) as usize];
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let i = index(x, y);
+                let (current, depth) = (inp.ao[i], inp.depth[i]);
+                if depth <= 0.0 {
+                    out[i] = [0.0; 4];
+                    continue;
+                }
+                let n = inp.normals[i].normalize();
+                let ndc = Vec2::new(2.0 * (x as f32 + 0.5) / size.x - 1.0, 1.0 - 2.0 * (y as f32 + 0.5) / size.y);
+                let p = (ndc * inp.tan_half_fov).extend(-1.0) * depth;
+                let mut q = prev_from_view.transform_point3(p);
+                let n_prev = prev_from_view.transform_vector3(n).normalize();
+                let here = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let prev_px = match inp.motion {
+                    Some(m) => {
+                        let prev_px = here - m[i] * size;
+                        let ndc = Vec2::new(2.0 * prev_px.x / size.x - 1.0, 1.0 - 2.0 * prev_px.y / size.y);
+                        q = (ndc * prev_tan).extend(-1.0) * -q.z;
+                        prev_px
+                    }
+                    None => {
+                        let pndc = Vec2::new(q.x, q.y) / (-q.z * prev_tan);
+                        Vec2::new((pndc.x + 1.0) * 0.5, (1.0 - pndc.y) * 0.5) * size
+                    }
+                };
+                let still = (prev_px - here).abs().max_element() < STILL_PX;
+                let inside = q.z < 0.0 && prev_px.cmpge(Vec2::ZERO).all() && prev_px.cmplt(size).all();
+                let mut history = Vec2::ZERO;
+                if u.reset == 0 && inside {
+                    history = if still {
+                        let (tx, ty) = (prev_px.x.floor() as i32, prev_px.y.floor() as i32);
+                        let s = inp.history[index(tx, ty)];
+                        if s[1] > 0.0 && on_surface(tx, ty, s, q, n_prev) {
+                            Vec2::new(s[0], s[1])
+                        } else {
+                            Vec2::ZERO
+                        }
+                    } else {
+                        let f = prev_px - 0.5;
+                        let base = f.floor();
+                        let t = f - base;
+                        let (mut sum, mut weight) = (Vec2::ZERO, 0.0);
+                        for k in 0..4 {
+                            let (ox, oy) = (k & 1, k >> 1);
+                            let (tx, ty) = (base.x as i32 + ox, base.y as i32 + oy);
+                            if tx < 0 || ty < 0 || tx >= w as i32 || ty >= h as i32 {
+                                continue;
+                            }
+                            let s = inp.history[index(tx, ty)];
+                            if s[1] <= 0.0 || !on_surface(tx, ty, s, q, n_prev) {
+                                continue;
+                            }
+                            let b = (if ox == 1 { t.x } else { 1.0 - t.x }) * (if oy == 1 { t.y } else { 1.0 - t.y });
+                            sum += b * Vec2::new(s[0], s[1]);
+                            weight += b;
+                        }
+                        if weight < 1e-3 {
+                            Vec2::ZERO
+                        } else {
+                            sum / weight
+                        }
+                    };
+                }
+                let weight = u.frame_weight;
+                let (mut ao, mut frames) = (current, weight);
+                if history.y > 0.0 {
+                    let mut hv = history.x;
+                    if !still && u.clamp == 1 {
+                        let (mut lo, mut hi) = (1.0f32, 0.0f32);
+                        for dy in -1..=1 {
+                            for dx in -1..=1 {
+                                let (qx, qy) = ((x + dx).clamp(0, w as i32 - 1), (y + dy).clamp(0, h as i32 - 1));
+                                if inp.depth[index(qx, qy)] > 0.0 {
+                                    lo = lo.min(inp.ao[index(qx, qy)]);
+                                    hi = hi.max(inp.ao[index(qx, qy)]);
+                                }
+                            }
+                        }
+                        hv = hv.clamp(lo, hi);
+                    }
+                    let cap = if still { u.still_frames } else { u.moving_frames };
+                    frames = (history.y + weight).min(cap.max(weight));
+                    ao = hv + (current - hv) * (weight / frames);
+                }
+                out[i] = unpack(pack([ao, frames, depth, encode_normal(n)], u.far), u.far);
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,263 @@
+//! The temporal stage: a still camera's frames average as a running mean (the first, with the
+//! still image's directions, weighed by them), a camera cut (or a change of settings) gives the
+//! single-frame image, a moving camera's history is reprojected,
+//! rejected and blended as the CPU model does it, and motion vectors reproject (and clamp) as the
+//! CPU model does, finding the pixels the views find.
+
+mod common;
+
+use vsao::image_io::AoImage;
+use vsao::settings::STILL_SAMPLES;
+use vsao::testing::temporal::{read_history, resolve, uniforms, Inputs};
+use vsao::{glam::Vec2, FrameInput, Method, Renderer, Scene, SceneGeometry, Settings, View, ViewTargets};
+
+struct Setup {
+    view: View,
+    settings: Settings,
+    mesh: vsao::Mesh,
+}
+
+/// The default scene at 64², four directions a frame, a history of 8 frames.
+fn setup() -> Setup {
+    let framed = Scene::load("default").unwrap().framed(false, 1.0);
+    let settings = Settings { radius: framed.default_radius, history: 8, ..Settings::temporal() };
+    Setup { view: View::new(framed.camera, 64, 64), settings, mesh: framed.scene.mesh }
+}
+
+fn render(r: &mut Renderer, g: &SceneGeometry, view: &View, s: &Settings, index: u32) -> AoImage {
+    r.render(&FrameInput::new(g, view, s, Method::VsaoFull).with_frame_index(index)).unwrap();
+    assert_eq!(r.last_frame().output_origin(), (0, 0), "the world grid takes no guard band");
+    r.last_frame().read_ao().unwrap()
+}
+
+/// The single-frame image of frame `index` with `s`'s directions, or the still image's where the
+/// frame starts a history.
+fn still(s: &Settings, starts: bool) -> Settings {
+    Settings { history: 0, samples: if starts { STILL_SAMPLES } else { s.samples }, ..*s }
+}
+
+#[test]
+fn a_still_camera_averages_its_frames_as_a_running_mean() {
+    // The first frame takes the still image's 12 directions and weighs as 3 frames of 4; every
+    // frame after it one. Past the history's 8 frames too: a pixel that has not moved keeps
+    // averaging, up to 64.
+    let Setup { view, settings, mesh } = setup();
+    let mut r = common::renderer();
+    let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
+    let frames = 12;
+    let first_weight = (STILL_SAMPLES / settings.samples) as f32;
+    let singles: Vec<AoImage> = (0..frames).map(|i| render(&mut r, &g, &view, &still(&settings, i == 0), i)).collect();
+    for k in 1..=frames {
+        let out = render(&mut r, &g, &view, &settings, k - 1);
+        let weights = |i: usize| if i == 0 { first_weight } else { 1.0 };
+        let total: f32 = (0..k as usize).map(weights).sum();
+        let worst = (0..out.value.len())
+            .filter(|&p| out.covered[p])
+            .map(|p| (out.value[p] - (0..k as usize).map(|i| weights(i) * singles[i].value[p]).sum::<f32>() / total).abs())
+            .fold(0.0f32, f32::max);
+        // The history keeps its AO to 16 bits: each frame's stored value is within half a step,
+        // 0.5/65535, of its mean, and the next frame keeps (1 − w/n) of that error. The bound,
+        // and a few f32 ulps.
+        let mut bound = 0.0f32;
+        let mut n = first_weight;
+        for _ in 1..k {
+            n += 1.0;
+            bound = (1.0 - 1.0 / n) * (bound + 0.5 / 65535.0);
+        }
+        assert!(worst <= bound + 1e-6, "frame {k}: the history is {worst} from the weighted mean of {k} frames (bound {bound})");
+        let counts = r.last_frame().read_history_frames().unwrap().unwrap();
+        assert!(counts.iter().zip(&out.covered).all(|(&n, &c)| !c || n == total), "frame {k}: every pixel averages {total} frames");
+    }
+    assert!(first_weight > 1.0, "the temporal preset takes fewer directions a frame than a still image");
+}
+
+#[test]
+fn a_camera_cut_a_reset_and_new_settings_give_the_single_frame_image() {
+    // A frame that starts a history is the still image of its index: the default preset's.
+    let Setup { view, settings, mesh } = setup();
+    let single = still(&settings, true);
+    let mut r = common::renderer();
+    let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
+    let expected = render(&mut r, &g, &view, &single, 3);
+    assert_eq!(single, Settings { radius: settings.radius, ..Settings::default() }, "the still image's settings are the defaults");
+    for i in 0..3 {
+        render(&mut r, &g, &view, &settings, i);
+    }
+    let blended = render(&mut r, &g, &view, &settings, 3);
+    assert_ne!(blended.value, expected.value, "frame 3 averages four frames");
+    for i in 0..3 {
+        render(&mut r, &g, &view, &settings, i);
+    }
+    r.render(&FrameInput::new(&g, &view, &settings, Method::VsaoFull).with_frame_index(3).with_camera_cut()).unwrap();
+    assert_eq!(r.last_frame().read_ao().unwrap().value, expected.value, "after a cut, the single frame bit for bit");
+    let counts = r.last_frame().read_history_frames().unwrap().unwrap();
+    let start = (STILL_SAMPLES / settings.samples) as f32;
+    assert!(counts.iter().zip(&expected.covered).all(|(&n, &c)| n == if c { start } else { 0.0 }), "a cut starts every pixel anew");
+
+    // A change of radius is a new image: its history starts again.
+    let wider = Settings { radius: 1.5 * settings.radius, ..settings };
+    let expected = render(&mut r, &g, &view, &still(&wider, true), 3);
+    render(&mut r, &g, &view, &settings, 2);
+    assert_eq!(render(&mut r, &g, &view, &wider, 3).value, expected.value, "new settings take no history");
+
+    // A view of the engine's own keeping, reset on demand.
+    let mut targets = ViewTargets::new();
+    let frame = |r: &mut Renderer, targets: &mut ViewTargets, i: u32| {
+        let mut encoder = r.context().device.create_command_encoder(&Default::default());
+        r.encode_view(targets, &mut encoder, &FrameInput::new(&g, &view, &wider, Method::VsaoFull).with_frame_index(i)).unwrap();
+        r.context().queue.submit([encoder.finish()]);
+        vsao::LastFrame::of_view(r, targets).read_ao().unwrap().value
+    };
+    frame(&mut r, &mut targets, 2);
+    targets.reset_history();
+    assert_eq!(frame(&mut r, &mut targets, 3), expected.value, "a reset view's next frame is the single frame");
+}
+
+#[test]
+fn a_moving_camera_reprojects_rejects_and_blends_as_the_cpu_model() {
+    let Setup { view, settings, mesh } = setup();
+    let moved = View::new(view.camera.orbited(3.0), view.width, view.height);
+    let mut r = common::renderer();
+    let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
+    for i in 0..4 {
+        render(&mut r, &g, &view, &settings, i);
+    }
+    let before = read_history(&r).unwrap().expect("a history");
+    // This frame's own AO and G-buffer, from a renderer without the history.
+    let mut alone = common::renderer();
+    let ga = SceneGeometry::upload(alone.context(), &mesh).unwrap();
+    let ao = render(&mut alone, &ga, &moved, &still(&settings, false), 4);
+    let depth = alone.last_frame().read_depth().unwrap();
+    let normals = alone.last_frame().read_normals().unwrap();
+    let out = render(&mut r, &g, &moved, &settings, 4);
+    let gpu = read_history(&r).unwrap().unwrap();
+    let model = resolve(&Inputs {
+        size: (view.width, view.height),
+        tan_half_fov: moved.tan_half_fov(),
+        ao: &ao.value,
+        depth: &depth.value,
+        normals: &normals,
+        history: &before,
+        motion: None,
+        uniforms: uniforms(&view, &moved, settings.history, false),
+    });
+    let covered: Vec<usize> = (0..out.value.len()).filter(|&p| out.covered[p]).collect();
+    let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
+    let rejected = covered.iter().filter(|&&p| gpu[p][1] == 1.0).count();
+    let n = covered.len();
+    eprintln!("{agree} of {n} pixels as the model; {rejected} rejected");
+    // A tap's test on the plane or the normal can fall either side of its tolerance by a
+    // rounding: a handful of pixels may differ, no more.
+    assert!(agree as f64 >= 0.995 * n as f64, "{agree} of {n} pixels agree with the CPU model");
+    // The history keeps the output's AO to 16 bits.
+    assert!(covered.iter().all(|&p| (out.value[p] - gpu[p][0]).abs() <= 0.5 / 65535.0 + 1e-7), "the output is the history's AO");
+    // A 3° turn uncovers the floor beside the objects and the image's edge: some pixels, not most.
+    assert!(rejected > 0 && (rejected as f64) < 0.2 * n as f64, "{rejected} of {n} pixels rejected");
+    assert!(covered.iter().all(|&p| gpu[p][1] <= settings.history as f32), "a moved pixel keeps at most the history's frames");
+}
+
+#[test]
+fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
+    let Setup { view, settings, mesh } = setup();
+    let moved = View::new(view.camera.orbited(3.0), view.width, view.height);
+    let mut by_views = common::renderer();
+    let mut by_motion = common::renderer();
+    let gv = SceneGeometry::upload(by_views.context(), &mesh).unwrap();
+    let gm = SceneGeometry::upload(by_motion.context(), &mesh).unwrap();
+    for i in 0..4 {
+        render(&mut by_views, &gv, &view, &settings, i);
+        render(&mut by_motion, &gm, &view, &settings, i);
+    }
+    let before = read_history(&by_motion).unwrap().expect("a history");
+    let mut alone = common::renderer();
+    let ga = SceneGeometry::upload(alone.context(), &mesh).unwrap();
+    let ao = render(&mut alone, &ga, &moved, &still(&settings, false), 4);
+    let normals = alone.last_frame().read_normals().unwrap();
+    let views = render(&mut by_views, &gv, &moved, &settings, 4);
+    // Each pixel's motion from its surface point seen by both views, as an engine's prepass
+    // writes it: this position minus the last, in UV units.
+    let depth = alone.last_frame().read_depth().unwrap();
+    let (w, h) = (view.width, view.height);
+    let prev_from_now = view.view_from_world * moved.view_from_world.inverse();
+    let mut halves = Vec::with_capacity((2 * w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let d = depth.value[(y * w + x) as usize];
+            let here = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) / Vec2::new(w as f32, h as f32);
+            let motion = if d > 0.0 {
+                let ndc = Vec2::new(2.0 * here.x - 1.0, 1.0 - 2.0 * here.y);
+                let q = prev_from_now.transform_point3((ndc * moved.tan_half_fov()).extend(-1.0) * d);
+                let pndc = Vec2::new(q.x, q.y) / (-q.z * view.tan_half_fov());
+                here - Vec2::new(pndc.x + 1.0, 1.0 - pndc.y) * 0.5
+            } else {
+                Vec2::ZERO
+            };
+            halves.extend([half::f16::from_f32(motion.x), half::f16::from_f32(motion.y)]);
+        }
+    }
+    let ctx = by_motion.context();
+    let texture = ctx.device.create_texture(&vsao::wgpu::TextureDescriptor {
+        label: Some("motion"),
+        size: vsao::wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: vsao::wgpu::TextureDimension::D2,
+        format: vsao::wgpu::TextureFormat::Rg16Float,
+        usage: vsao::wgpu::TextureUsages::TEXTURE_BINDING | vsao::wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let bytes: Vec<u8> = halves.iter().flat_map(|h| h.to_le_bytes()).collect();
+    ctx.queue.write_texture(
+        texture.as_image_copy(),
+        &bytes,
+        vsao::wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+        texture.size(),
+    );
+    by_motion.render(&FrameInput::new(&gm, &moved, &settings, Method::VsaoFull).with_frame_index(4).with_motion_vectors(&texture)).unwrap();
+    let got = by_motion.last_frame().read_ao().unwrap();
+    let gpu = read_history(&by_motion).unwrap().unwrap();
+    let motion: Vec<Vec2> = halves.chunks_exact(2).map(|h| Vec2::new(h[0].to_f32(), h[1].to_f32())).collect();
+    let model = resolve(&Inputs {
+        size: (w, h),
+        tan_half_fov: moved.tan_half_fov(),
+        ao: &ao.value,
+        depth: &depth.value,
+        normals: &normals,
+        history: &before,
+        motion: Some(&motion),
+        uniforms: uniforms(&view, &moved, settings.history, true),
+    });
+    let covered: Vec<usize> = (0..got.value.len()).filter(|&p| got.covered[p]).collect();
+    let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
+    assert!(agree as f64 >= 0.995 * covered.len() as f64, "{agree} of {} pixels agree with the CPU model", covered.len());
+    // The vectors find the pixels the views find (half floats put them within about 0.003
+    // pixels), and the clamp that comes with them moves the AO only a little on a still scene.
+    let rejected = |a: &[[f32; 4]], p: usize| a[p][1] == 1.0;
+    let views_history = read_history(&by_views).unwrap().unwrap();
+    let same = covered.iter().filter(|&&p| rejected(&gpu, p) == rejected(&views_history, p)).count();
+    assert!(same as f64 >= 0.99 * covered.len() as f64, "{same} of {} pixels rejected alike", covered.len());
+    let mean_change = covered.iter().map(|&p| f64::from((got.value[p] - views.value[p]).abs())).sum::<f64>() / covered.len() as f64;
+    assert!(mean_change < 0.02, "the clamp moves the AO by {mean_change} on average");
+
+    // A texture of another size is refused by name.
+    let small = by_motion.context().device.create_texture(&vsao::wgpu::TextureDescriptor {
+        size: vsao::wgpu::Extent3d { width: 8, height: 8, depth_or_array_layers: 1 },
+        ..texture_descriptor()
+    });
+    let e =
+        by_motion.render(&FrameInput::new(&gm, &moved, &settings, Method::VsaoFull).with_motion_vectors(&small)).unwrap_err().to_string();
+    assert!(e.contains("motion vectors") && e.contains("8x8"), "{e}");
+}
+
+fn texture_descriptor() -> vsao::wgpu::TextureDescriptor<'static> {
+    vsao::wgpu::TextureDescriptor {
+        label: Some("motion"),
+        size: vsao::wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: vsao::wgpu::TextureDimension::D2,
+        format: vsao::wgpu::TextureFormat::Rg16Float,
+        usage: vsao::wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    }
+}
