@@ -38,7 +38,6 @@ pub mod screen_space {
 pub mod temporal {
     pub use crate::shader::TemporalUniforms;
     pub use crate::temporal::model::*;
-    pub use crate::temporal::{HISTORY_BYTES_PER_PIXEL, HISTORY_FORMAT};
 
     /// The constants the temporal stage takes for a moving camera from `prev` to `now`, with a
     /// history of `history` frames and no reset, with or without motion vectors

@@ -109,14 +109,26 @@ fn a_camera_cut_a_reset_and_new_settings_give_the_single_frame_image() {
         vsao::LastFrame::of_view(r, targets).read_ao().unwrap().value
     };
     frame(&mut r, &mut targets, 2);
+    assert_eq!(targets.history_bytes(), 64 * 64 * 16, "16 bytes a pixel");
     targets.reset_history();
     assert_eq!(frame(&mut r, &mut targets, 3), expected.value, "a reset view's next frame is the single frame");
 }
 
 #[test]
 fn a_moving_camera_reprojects_rejects_and_blends_as_the_cpu_model() {
+    // An orbit about the target (parallax: some of the floor is uncovered) and a pure rotation
+    // about the eye (no parallax: every point stays in view or leaves it, nothing is uncovered).
+    let Setup { view, .. } = setup();
+    let turned = vsao::Camera {
+        target: view.camera.eye + vsao::glam::Quat::from_rotation_y(0.04) * (view.camera.target - view.camera.eye),
+        ..view.camera
+    };
+    moving_camera_against_the_model(View::new(view.camera.orbited(3.0), view.width, view.height), true);
+    moving_camera_against_the_model(View::new(turned, view.width, view.height), false);
+}
+
+fn moving_camera_against_the_model(moved: View, parallax: bool) {
     let Setup { view, settings, mesh } = setup();
-    let moved = View::new(view.camera.orbited(3.0), view.width, view.height);
     let mut r = common::renderer();
     let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
     for i in 0..4 {
@@ -151,8 +163,30 @@ fn a_moving_camera_reprojects_rejects_and_blends_as_the_cpu_model() {
     assert!(agree as f64 >= 0.995 * n as f64, "{agree} of {n} pixels agree with the CPU model");
     // The history keeps the output's AO to 16 bits.
     assert!(covered.iter().all(|&p| (out.value[p] - gpu[p][0]).abs() <= 0.5 / 65535.0 + 1e-7), "the output is the history's AO");
-    // A 3° turn uncovers the floor beside the objects and the image's edge: some pixels, not most.
-    assert!(rejected > 0 && (rejected as f64) < 0.2 * n as f64, "{rejected} of {n} pixels rejected");
+    // A 3° orbit uncovers the floor beside the objects: some pixels, not most. A rotation about
+    // the eye uncovers nothing: only what comes into view at a side has no history.
+    if parallax {
+        assert!(rejected > 0 && (rejected as f64) < 0.2 * n as f64, "{rejected} of {n} pixels rejected");
+    } else {
+        // 2.3° turns the image by 3.7 pixels at 64² and 40°: what is rejected came in at a side,
+        // or lies at a depth or normal edge (a thin part, a curve turning by more than the
+        // rejection's 26° a pixel), where the last texels around its point saw other surfaces.
+        let (w, h) = (view.width as i64, view.height as i64);
+        let at_edge = |p: usize| {
+            let (x, y) = (p as i64 % w, p as i64 / w);
+            [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+                let (qx, qy) = (x + dx, y + dy);
+                let q = (qy * w + qx) as usize;
+                !(0..w).contains(&qx)
+                    || !(0..h).contains(&qy)
+                    || (depth.value[q] - depth.value[p]).abs() > 0.05 * depth.value[p]
+                    || normals[q].normalize().dot(normals[p].normalize()) < 0.9
+            })
+        };
+        let inner: Vec<usize> =
+            covered.iter().copied().filter(|&p| gpu[p][1] == 1.0 && (5..w - 5).contains(&(p as i64 % w)) && !at_edge(p)).collect();
+        assert!(rejected > 0 && inner.is_empty(), "a rotation rejects {inner:?} away from the sides and edges ({rejected} in all)");
+    }
     assert!(covered.iter().all(|&p| gpu[p][1] <= settings.history as f32), "a moved pixel keeps at most the history's frames");
 }
 
@@ -260,4 +294,63 @@ fn texture_descriptor() -> vsao::wgpu::TextureDescriptor<'static> {
         usage: vsao::wgpu::TextureUsages::TEXTURE_BINDING,
         view_formats: &[],
     }
+}
+
+#[test]
+fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
+    // A still camera sees a box before a wall; the box then moves sideways by half its width.
+    // The wall the box leaves was seen as the box's front, a quarter of the radius nearer: its
+    // history is rejected there and nowhere on the wall away from the box.
+    use vsao::glam::Vec3;
+    let wall = vsao::scene::shapes::cuboid(Vec3::new(-4.0, -3.0, -1.2), Vec3::new(4.0, 3.0, -1.0));
+    let scene_with_box_at = |x: f32| {
+        let mut mesh = wall.clone();
+        mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(x - 0.5, -0.5, -0.5), Vec3::new(x + 0.5, 0.5, 0.5)));
+        mesh
+    };
+    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::new(0.0, 0.0, -1.0), 50.0, 1.0, 10.0);
+    let view = common::view(cam, 64, 64);
+    let settings = Settings { radius: 2.0, history: 8, ..Settings::temporal() };
+    let mut r = common::renderer();
+    let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
+    for i in 0..4 {
+        r.render(&FrameInput::new(&before, &view, &settings, Method::VsaoFull).with_frame_index(i)).unwrap();
+    }
+    let box_before = r.last_frame().read_depth().unwrap();
+    let after = SceneGeometry::upload(r.context(), &scene_with_box_at(0.5)).unwrap();
+    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(4)).unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
+    let frames = r.last_frame().read_history_frames().unwrap().unwrap();
+    // The box's front is at view depth 5.5, the wall's at 7.
+    let (mut uncovered, mut uncovered_rejected, mut far_wall, mut far_wall_kept) = (0, 0, 0, 0);
+    for y in 0..64u32 {
+        for x in 0..64u32 {
+            let p = (y * 64 + x) as usize;
+            let (was, is) = (box_before.value[p], depth.value[p]);
+            if was > 0.0 && was < 6.0 && is > 6.5 {
+                uncovered += 1;
+                uncovered_rejected += (frames[p] == 1.0) as u32;
+            }
+            // Wall pixels more than 6 pixels from the box, before and after.
+            let near_box = (-6..=6i32).any(|dy| {
+                (-6..=6i32).any(|dx| {
+                    let (qx, qy) = (x as i32 + dx, y as i32 + dy);
+                    (0..64).contains(&qx) && (0..64).contains(&qy) && {
+                        let q = (qy * 64 + qx) as usize;
+                        box_before.value[q] < 6.0 || depth.value[q] < 6.0
+                    }
+                })
+            });
+            if !near_box && is > 6.5 {
+                far_wall += 1;
+                far_wall_kept += (frames[p] > 1.0) as u32;
+            }
+        }
+    }
+    assert!(uncovered > 50, "the move uncovers {uncovered} pixels of wall");
+    assert_eq!(uncovered_rejected, uncovered, "every pixel of wall the box uncovered is rejected");
+    assert!(
+        far_wall > 500 && far_wall_kept == far_wall,
+        "{far_wall_kept} of {far_wall} pixels of wall away from the box keep their history"
+    );
 }

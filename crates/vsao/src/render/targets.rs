@@ -47,6 +47,15 @@ impl ViewTargets {
         ViewTargets::default()
     }
 
+    /// The bytes of GPU memory the view's history takes (`Settings::history`): 16 a pixel of its
+    /// targets while its frames keep one, else 0.
+    pub fn history_bytes(&self) -> u64 {
+        self.sized
+            .as_ref()
+            .filter(|t| t.history.is_some())
+            .map_or(0, |t| u64::from(t.width) * u64::from(t.height) * crate::temporal::HISTORY_BYTES_PER_PIXEL)
+    }
+
     /// Drops the view's history (`Settings::history`): its next frame takes none, as after
     /// [`crate::FrameInput::with_camera_cut`].
     pub fn reset_history(&mut self) {
