@@ -9,8 +9,8 @@ use std::process::Command;
 use vsao::settings::SETTINGS;
 
 /// The flags of `vsao render` that are not settings: the scene and camera, the outputs, the
-/// method and the preset.
-const NOT_SETTINGS: [&str; 21] = [
+/// method and the preset, and the sequence's frames and camera path.
+const NOT_SETTINGS: [&str; 24] = [
     "size",
     "floor",
     "eye",
@@ -32,6 +32,9 @@ const NOT_SETTINGS: [&str; 21] = [
     "version",
     "debug-slice-help",
     "frames-help",
+    "temporal",
+    "orbit",
+    "sequence",
 ];
 
 fn render_help() -> String {
