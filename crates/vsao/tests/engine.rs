@@ -79,22 +79,28 @@ fn a_frame_recorded_into_the_callers_encoder_is_the_rendered_image() {
     assert_eq!(encoded, expected);
 }
 
-/// After the first frame, frames with new views create no buffer and no texture, and the
-/// per-stage times come back through the ring without a wait inside vsao.
+/// After the first frame, frames with new views create no buffer and no texture, still images
+/// and frames of a sequence with a history alike, and the per-stage times come back through the
+/// ring without a wait inside vsao.
 #[test]
 fn frames_after_the_first_allocate_nothing() {
+    frames_after_the_first_allocate_nothing_with(Settings { radius: 1.5, ..Settings::default() });
+    frames_after_the_first_allocate_nothing_with(Settings { radius: 1.5, ..Settings::temporal() });
+}
+
+fn frames_after_the_first_allocate_nothing_with(s: Settings) {
     let (scene, view) = default_view(64, 48);
     let mut r = Renderer::new(default_limits_context()).unwrap();
     r.set_frame_timing(true);
     let geometry = SceneGeometry::upload(r.context(), &scene.mesh).unwrap();
-    let s = Settings { radius: 1.5, ..Settings::default() };
     let mut created = Vec::new();
     let mut timed = None;
     for frame in 0..8 {
         let mut camera = view.camera;
         camera.eye += Vec3::new(0.05 * frame as f32, 0.0, 0.0);
         let mut encoder = r.context().device.create_command_encoder(&Default::default());
-        r.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &View::new(camera, view.width, view.height), &s, Method::Vsao)).unwrap();
+        let moved = View::new(camera, view.width, view.height);
+        r.encode(&mut encoder, &vsao::FrameInput::new(&geometry, &moved, &s, Method::Vsao).with_frame_index(frame)).unwrap();
         r.context().queue.submit([encoder.finish()]);
         created.push(r.context().created());
         // The engine's own wait between frames (vsao never waits): lets the timestamps arrive.
@@ -129,6 +135,7 @@ fn check_stage_times(t: &vsao::timing::StageTimings, s: &Settings) {
             Stage::Gather => s.levels == 1,
             Stage::Upsample => s.levels > 1,
             Stage::Denoise => s.denoise > 0,
+            Stage::Temporal => s.history > 0,
             _ => true,
         };
         let v = t.stage_ms(stage).unwrap();
