@@ -224,8 +224,8 @@ fn the_viewers_screenshot_is_renders_image() {
     let dir = tempfile::tempdir().unwrap();
     let script = format!(
         r#"{HELPERS}
-"$VSAO" view default --size {SIZE} --samples 4 --accumulate 1 --screenshot one.png --exit-after-screenshot 2>viewer.log
-"$VSAO" view default --size {SIZE} --samples 4 --accumulate 16 --screenshot sixteen.png --exit-after-screenshot 2>>viewer.log
+"$VSAO" view default --size {SIZE} --preset high --samples 4 --accumulate 1 --screenshot one.png --exit-after-screenshot 2>viewer.log
+"$VSAO" view default --size {SIZE} --preset high --samples 4 --accumulate 16 --screenshot sixteen.png --exit-after-screenshot 2>>viewer.log
 "$VSAO" render default --size {SIZE} --samples 4 -o render.png 2>>viewer.log
 "$VSAO" render default --size {SIZE} --samples 64 -o many.png 2>>viewer.log
 "#

@@ -179,7 +179,7 @@ def test_given_normals_are_normalised(renderer):
         ({"size": (0, 10)}, "`size` 0x10"),
         ({"size": "big"}, "`size` expected \\(width, height\\)"),
         ({"size": (1, 2, 3)}, "`size` expected \\(width, height\\)"),
-        ({"preset": "best"}, "`preset` best: expected low, medium, high, ultra or paper"),
+        ({"preset": "best"}, "`preset` best: expected low, medium, high, ultra, paper or temporal"),
         ({"traversal": "walk"}, "`traversal`"),
         ({"guard_band": 0.9}, "`guard_band`"),
         ({"world_grid": "maybe"}, "`world_grid` \"maybe\""),

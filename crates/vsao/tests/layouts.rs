@@ -9,7 +9,7 @@ fn shared_structs_lie_where_the_shaders_read_them() {
     let wgsl = vsao::shared_wgsl();
     let structs = vsao::shared_structs();
     let names: Vec<_> = structs.iter().map(|s| s.name).collect();
-    assert_eq!(names, ["Frame", "Level", "PyramidLevel", "LayerExtent", "WorldBuild"]);
+    assert_eq!(names, ["Frame", "Level", "PyramidLevel", "LayerExtent", "Temporal", "WorldBuild"]);
     for s in &structs {
         let mismatches = s.layout_mismatches(&wgsl);
         assert!(mismatches.is_empty(), "{}", mismatches.join("\n"));
