@@ -29,7 +29,7 @@ pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
 /// Longest history: the frames the sample pattern walks through before it repeats
-/// ([`crate::frame::FRAME_CYCLE`]), beyond which a longer average gains nothing.
+/// (`frame::FRAME_CYCLE`, 64), beyond which a longer average gains nothing.
 pub const MAX_HISTORY: u32 = crate::shader::FRAME_CYCLE;
 
 /// Directions a pixel of the default preset ([`Settings::high`]): a still image's, which a
