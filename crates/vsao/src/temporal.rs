@@ -98,7 +98,7 @@ pub(crate) fn temporal_uniforms(now: &Seen, seen: Option<&Seen>, previous: Optio
         // move change the AO of what they leave, which no test of the surface sees: with motion
         // vectors, the history is clamped.
         clamp: motion as u32,
-        frame_weight: frame_samples(&now.settings, reset) as f32 / now.settings.samples as f32,
+        frame_weight: frame_samples(&now.settings, now.method, reset) as f32 / now.settings.samples as f32,
         far: now.view.camera.far,
         prev_far: prev.camera.far,
         _pad: [0; 2],
@@ -108,9 +108,11 @@ pub(crate) fn temporal_uniforms(now: &Seen, seen: Option<&Seen>, previous: Optio
 /// The directions a frame of a sequence takes: the settings', and at least the still image's
 /// ([`crate::settings::STILL_SAMPLES`]) on a frame that starts a history (`reset`), so that the
 /// first frame, and the one after a cut, is no worse than a still image; the blend weighs it
-/// by its directions.
-pub(crate) fn frame_samples(settings: &Settings, reset: bool) -> u32 {
-    if reset {
+/// by its directions. GTAO and VBAO sample by constants of their own, not the directions: their
+/// frames all weigh the same.
+pub(crate) fn frame_samples(settings: &Settings, method: Method, reset: bool) -> u32 {
+    let by_directions = matches!(method, Method::Vsao | Method::VsaoFull | Method::Ssao);
+    if reset && by_directions {
         settings.samples.max(crate::settings::STILL_SAMPLES)
     } else {
         settings.samples

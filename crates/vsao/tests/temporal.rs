@@ -100,6 +100,18 @@ fn a_camera_cut_a_reset_and_new_settings_give_the_single_frame_image() {
     render(&mut r, &g, &view, &settings, 2);
     assert_eq!(render(&mut r, &g, &view, &wider, 3).value, expected.value, "new settings take no history");
 
+    // GTAO keeps a history too; it samples by its own constants, so its cut frame is its still
+    // image at the same settings.
+    let gtao = |r: &mut Renderer, s: &Settings, i: u32, cut: bool| {
+        let frame = FrameInput::new(&g, &view, s, Method::Gtao).with_frame_index(i);
+        r.render(&if cut { frame.with_camera_cut() } else { frame }).unwrap();
+        r.last_frame().read_ao().unwrap().value
+    };
+    let gtao_still = gtao(&mut r, &Settings { history: 0, ..settings }, 2, false);
+    gtao(&mut r, &settings, 0, false);
+    gtao(&mut r, &settings, 1, false);
+    assert_eq!(gtao(&mut r, &settings, 2, true), gtao_still, "GTAO after a cut is its still frame");
+
     // A view of the engine's own keeping, reset on demand.
     let mut targets = ViewTargets::new();
     let frame = |r: &mut Renderer, targets: &mut ViewTargets, i: u32| {

@@ -412,7 +412,7 @@ fn prepare_history(
     ctx.queue.write_buffer(&history.uniforms, 0, bytemuck::bytes_of(&uniforms));
     let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
     let targets = (&t.visibility, &t.denoise_groups.scratch);
-    let samples = frame_samples(&now.settings, uniforms.reset == 1);
+    let samples = frame_samples(&now.settings, now.method, uniforms.reset == 1);
     Ok((pipelines.temporal.group(ctx, g, targets, history, sequence.motion_vectors), samples))
 }
 
