@@ -146,7 +146,10 @@ fn orbit(
             let covered: Vec<usize> = (0..ao.value.len()).filter(|&p| ao.covered[p] && reference.covered[p]).collect();
             let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| frames[p] <= 1.0);
             let mean = |v: &[usize]| v.iter().map(|&p| err(p)).sum::<f64>() / v.len().max(1) as f64;
-            rejected = Some((rej.len(), covered.len(), mean(&rej), mean(&kept)));
+            // The still image's error at the same pixels: what more directions there could reach.
+            let single_there =
+                rej.iter().map(|&p| f64::from((single.value[p] - reference.value[p]).abs())).sum::<f64>() / rej.len().max(1) as f64;
+            rejected = Some((rej.len(), covered.len(), mean(&rej), mean(&kept), single_there));
             println!(
                 "{name:<12} {fraction:<5} orbit {ORBIT_DEG}° / {ORBIT_FRAMES}: last frame mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}; single high frame there mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}",
                 m.mae, m.bias, m.outliers, m.flip.unwrap_or(f64::NAN), ms.mae, ms.bias, ms.outliers, ms.flip.unwrap_or(f64::NAN)
@@ -154,9 +157,9 @@ fn orbit(
         }
         (last, last_ref, last_gtao) = (Some(ao), Some(reference), Some(baseline));
     }
-    let (n, of, mae_rej, mae_kept) = rejected.expect("the last frame");
+    let (n, of, mae_rej, mae_kept, single_there) = rejected.expect("the last frame");
     println!(
-        "{name:<12} {fraction:<5} rejected {n} of {of} pixels ({:.2}%): mae {mae_rej:.4} there, {mae_kept:.4} elsewhere; flicker vsao {f_vsao:.4}, reference {f_ref:.4}, gtao {f_gtao:.4}",
+        "{name:<12} {fraction:<5} rejected {n} of {of} pixels ({:.2}%): mae {mae_rej:.4} there (a still high frame {single_there:.4}), {mae_kept:.4} elsewhere; flicker vsao {f_vsao:.4}, reference {f_ref:.4}, gtao {f_gtao:.4}",
         100.0 * n as f64 / of as f64
     );
     Ok(())
