@@ -518,9 +518,6 @@ impl RendererState {
 
 /// A GPU renderer: it picks an adapter once and keeps its pipelines, and the GPU copies of the
 /// last scenes it rendered, across calls.
-/// Most frames `Renderer.render(temporal=N)` renders, as `vsao render --temporal`.
-const MAX_TEMPORAL_FRAMES: u32 = 4096;
-
 #[pyclass(frozen, module = "vsao", name = "Renderer")]
 struct PyRenderer {
     state: Mutex<RendererState>,
@@ -583,8 +580,8 @@ impl PyRenderer {
         let frames = match temporal {
             None => None,
             Some(n) => match n.extract::<u32>() {
-                Ok(n) if (1..=MAX_TEMPORAL_FRAMES).contains(&n) => Some(n),
-                _ => return Err(value_error(format!("invalid setting: `temporal` {n}: expected a frame count in [1, {MAX_TEMPORAL_FRAMES}]"))),
+                Ok(n) if (1..=vsao::settings::MAX_SEQUENCE_FRAMES).contains(&n) => Some(n),
+                _ => return Err(value_error(format!("invalid setting: `temporal` {n}: expected a frame count in [1, {vsao::settings::MAX_SEQUENCE_FRAMES}]"))),
             },
         };
         if !orbit.is_finite() {

@@ -208,7 +208,7 @@ pub fn hud_lines(status: &Status) -> Vec<String> {
     }];
     lines.push(match status.history {
         0 => "history off: each frame from nothing".into(),
-        n => format!("history {n} frames moving, {} still", vsao::settings::MAX_HISTORY),
+        n => format!("history {n} frames moving, {} still", vsao::settings::FRAME_CYCLE),
     });
     match &status.stages {
         Some(stages) => {
@@ -537,7 +537,7 @@ pub fn side_settings(knobs: &Knobs, side: usize, frame: u32) -> Settings {
     // Each accumulated frame draws new sample offsets: the frame index moves the pattern through
     // a cycle of FRAME_CYCLE frames (render_sides), and each cycle of the average starts at
     // another seed, so that every frame of a long average has a pattern of its own.
-    let cycle = vsao::settings::MAX_HISTORY;
+    let cycle = vsao::settings::FRAME_CYCLE;
     s.seed = s.seed.wrapping_add(frame / cycle * cycle);
     s
 }

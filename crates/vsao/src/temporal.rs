@@ -6,9 +6,10 @@
 //! pixels into the last frame (by the two views, or by the caller's motion vectors), takes the
 //! history where it saw the same surface, and blends this frame's denoised AO into it: a running
 //! mean of up to [`crate::shader::FRAME_CYCLE`] frames where the pixel has not moved on screen,
-//! and of up to [`crate::Settings::history`] frames, clamped to this frame's range around the
-//! pixel, where it has. Where no history saw the surface (a disocclusion), after a camera cut and
-//! on the first frame, the pixel is this frame's AO alone: the single-frame image.
+//! and of up to [`crate::Settings::history`] frames where it has (clamped to this frame's range
+//! around the pixel when the caller gives motion vectors). Where no history saw the surface (a
+//! disocclusion) the pixel is this frame's AO alone; after a camera cut and on the first frame it
+//! is the still image of the frame's index ([`frame_samples`]).
 //!
 //! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other), 16 bytes a
 //! pixel of the (guard-banded) targets, made on the first frame that keeps one. The blended AO
@@ -17,7 +18,7 @@
 //! docs/temporal.md.
 
 use crate::camera::View;
-use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uniform_entry, GpuContext};
+use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uint_texture_entry, uniform_entry, GpuContext};
 use crate::settings::{Method, Settings};
 use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, VISIBILITY_FORMAT};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
@@ -55,6 +56,18 @@ pub(crate) struct History {
     /// `None` before the first frame and after a reset.
     pub seen: Option<Seen>,
     pub uniforms: wgpu::Buffer,
+    /// The stage's bind groups for the G-buffer and motion vectors they were made over, one for
+    /// each texture the last frame may have written (`last`), kept while those inputs come back.
+    groups: Option<(GroupInputs, [wgpu::BindGroup; 2])>,
+}
+
+/// The textures a frame's bind group takes beside the view's own: the G-buffer's depth and
+/// normals, and the motion vectors.
+#[derive(PartialEq)]
+struct GroupInputs {
+    depth_vs: wgpu::Texture,
+    normal_vs: wgpu::Texture,
+    motion: Option<wgpu::Texture>,
 }
 
 impl History {
@@ -67,7 +80,27 @@ impl History {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        History { textures: [texture("vsao_history_a"), texture("vsao_history_b")], last: 0, seen: None, uniforms }
+        History { textures: [texture("vsao_history_a"), texture("vsao_history_b")], last: 0, seen: None, uniforms, groups: None }
+    }
+
+    /// The stage's bind group for this frame over the G-buffer `gbuffer`, the view's AO and its
+    /// scratch texture (`targets`, the same every frame of a view's targets) and the motion
+    /// vectors: made on the first frame and again only when the G-buffer or the motion vectors
+    /// are other textures.
+    pub fn group(
+        &mut self,
+        ctx: &GpuContext,
+        pass: &TemporalPass,
+        gbuffer: (&wgpu::Texture, &wgpu::Texture),
+        targets: (&wgpu::Texture, &wgpu::Texture),
+        motion: Option<&wgpu::Texture>,
+    ) -> wgpu::BindGroup {
+        let inputs = GroupInputs { depth_vs: gbuffer.0.clone(), normal_vs: gbuffer.1.clone(), motion: motion.cloned() };
+        if self.groups.as_ref().is_none_or(|(kept, _)| *kept != inputs) {
+            let groups = [0, 1].map(|last| pass.group(ctx, gbuffer, targets, self, last, motion));
+            self.groups = Some((inputs, groups));
+        }
+        self.groups.as_ref().expect("just made").1[self.last].clone()
     }
 }
 
@@ -119,6 +152,12 @@ pub(crate) fn frame_samples(settings: &Settings, method: Method, reset: bool) ->
     }
 }
 
+/// (AO, frames, view depth, normal code) of a history texel's words, as `unpack_history`.
+pub fn unpack(w: [u32; 2], far: f32) -> [f32; 4] {
+    let depth = half::f16::from_bits((w[0] >> 16) as u16).to_f32() * far;
+    [(w[0] & 0xffff) as f32 / 65535.0, (w[1] >> 24) as f32 / 3.0, depth, (w[1] & 0xff_ffff) as f32]
+}
+
 impl TemporalPass {
     pub fn new(ctx: &GpuContext, frame_layout: &wgpu::BindGroupLayout) -> TemporalPass {
         let device = &ctx.device;
@@ -128,16 +167,7 @@ impl TemporalPass {
                 texture_entry(0),
                 texture_entry(1),
                 texture_entry(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Uint,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                uint_texture_entry(3),
                 storage_texture_entry(4, HISTORY_FORMAT),
                 storage_texture_entry(5, VISIBILITY_FORMAT),
                 texture_entry(6),
@@ -158,16 +188,16 @@ impl TemporalPass {
         }
     }
 
-    /// The bind group of one frame: its G-buffer and AO (`visibility`), the history the last
-    /// frame wrote and the one this frame writes, the blended AO's target (`scratch`), the
-    /// motion vectors, and the constants.
-    #[allow(clippy::too_many_arguments)]
-    pub fn group(
+    /// The bind group of a frame whose last frame wrote history texture `last`: its G-buffer and
+    /// AO (`visibility`), that texture and the one this frame writes, the blended AO's target
+    /// (`scratch`), the motion vectors, and the constants.
+    fn group(
         &self,
         ctx: &GpuContext,
         (depth_vs, normal_vs): (&wgpu::Texture, &wgpu::Texture),
         (visibility, scratch): (&wgpu::Texture, &wgpu::Texture),
         history: &History,
+        last: usize,
         motion: Option<&wgpu::Texture>,
     ) -> wgpu::BindGroup {
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
@@ -176,8 +206,8 @@ impl TemporalPass {
             view(depth_vs),
             view(normal_vs),
             view(visibility),
-            view(&history.textures[history.last]),
-            view(&history.textures[1 - history.last]),
+            view(&history.textures[last]),
+            view(&history.textures[1 - last]),
             view(scratch),
         ];
         let mut entries: Vec<wgpu::BindGroupEntry> = views
@@ -223,12 +253,9 @@ pub(crate) fn shader() -> ShaderSource {
 pub mod model {
     use glam::{Mat4, Vec2, Vec3};
 
+    pub use super::unpack;
     use super::TemporalUniforms;
-
-    /// `temporal.wgsl`'s tolerances.
-    pub const PLANE_TOLERANCE: f32 = 0.01;
-    pub const NORMAL_COS: f32 = 0.9;
-    pub const STILL_PX: f32 = 1e-3;
+    use crate::shader::{SAME_SURFACE_COS, TEMPORAL_PLANE_TOLERANCE, TEMPORAL_STILL_PX};
 
     /// One frame's inputs over its whole targets (every pixel active), row-major.
     pub struct Inputs<'a> {
@@ -251,12 +278,6 @@ pub mod model {
         let depth_bits = half::f16::from_f32(t[2] / far).to_bits() as u32;
         let ao_bits = (t[0].clamp(0.0, 1.0) * 65535.0).round() as u32;
         [ao_bits | depth_bits << 16, t[3] as u32 | ((t[1] * 3.0).round() as u32) << 24]
-    }
-
-    /// (AO, frames, view depth, normal code) of a history texel's words, as `unpack_history`.
-    pub fn unpack(w: [u32; 2], far: f32) -> [f32; 4] {
-        let depth = half::f16::from_bits((w[0] >> 16) as u16).to_f32() * far;
-        [(w[0] & 0xffff) as f32 / 65535.0, (w[1] >> 24) as f32 / 3.0, depth, (w[1] & 0xff_ffff) as f32]
     }
 
     pub fn encode_normal(n: Vec3) -> f32 {
@@ -293,7 +314,7 @@ pub mod model {
         let on_surface = |tx: i32, ty: i32, s: [f32; 4], q: Vec3, n: Vec3| {
             let ndc = Vec2::new(2.0 * (tx as f32 + 0.5) / size.x - 1.0, 1.0 - 2.0 * (ty as f32 + 0.5) / size.y);
             let r = (ndc * prev_tan).extend(-1.0) * s[2];
-            (r - q).dot(n).abs() <= PLANE_TOLERANCE * s[2] && decode_normal(s[3]).dot(n) >= NORMAL_COS
+            (r - q).dot(n).abs() <= TEMPORAL_PLANE_TOLERANCE * s[2] && decode_normal(s[3]).dot(n) >= SAME_SURFACE_COS
         };
         let mut out = vec![[0.0; 4]; (w * h) as usize];
         for y in 0..h as i32 {
@@ -322,7 +343,7 @@ pub mod model {
                         Vec2::new((pndc.x + 1.0) * 0.5, (1.0 - pndc.y) * 0.5) * size
                     }
                 };
-                let still = (prev_px - here).abs().max_element() < STILL_PX;
+                let still = (prev_px - here).abs().max_element() < TEMPORAL_STILL_PX;
                 let inside = q.z < 0.0 && prev_px.cmpge(Vec2::ZERO).all() && prev_px.cmplt(size).all();
                 let mut history = Vec2::ZERO;
                 if u.reset == 0 && inside {

@@ -36,6 +36,15 @@ fn still(s: &Settings, starts: bool) -> Settings {
     Settings { history: 0, samples: if starts { STILL_SAMPLES } else { s.samples }, ..*s }
 }
 
+/// Frame `index`'s own AO, depth and normals at `view`, from a renderer without the history: the
+/// CPU model's inputs.
+fn alone(mesh: &vsao::Mesh, view: &View, s: &Settings, index: u32) -> (AoImage, AoImage, Vec<vsao::glam::Vec3>) {
+    let mut r = common::renderer();
+    let g = SceneGeometry::upload(r.context(), mesh).unwrap();
+    let ao = render(&mut r, &g, view, &still(s, false), index);
+    (ao, r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap())
+}
+
 #[test]
 fn a_still_camera_averages_its_frames_as_a_running_mean() {
     // The first frame takes the still image's 12 directions and weighs as 3 frames of 4; every
@@ -147,12 +156,7 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
         render(&mut r, &g, &view, &settings, i);
     }
     let before = read_history(&r).unwrap().expect("a history");
-    // This frame's own AO and G-buffer, from a renderer without the history.
-    let mut alone = common::renderer();
-    let ga = SceneGeometry::upload(alone.context(), &mesh).unwrap();
-    let ao = render(&mut alone, &ga, &moved, &still(&settings, false), 4);
-    let depth = alone.last_frame().read_depth().unwrap();
-    let normals = alone.last_frame().read_normals().unwrap();
+    let (ao, depth, normals) = alone(&mesh, &moved, &settings, 4);
     let out = render(&mut r, &g, &moved, &settings, 4);
     let gpu = read_history(&r).unwrap().unwrap();
     let model = resolve(&Inputs {
@@ -215,14 +219,10 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
         render(&mut by_motion, &gm, &view, &settings, i);
     }
     let before = read_history(&by_motion).unwrap().expect("a history");
-    let mut alone = common::renderer();
-    let ga = SceneGeometry::upload(alone.context(), &mesh).unwrap();
-    let ao = render(&mut alone, &ga, &moved, &still(&settings, false), 4);
-    let normals = alone.last_frame().read_normals().unwrap();
+    let (ao, depth, normals) = alone(&mesh, &moved, &settings, 4);
     let views = render(&mut by_views, &gv, &moved, &settings, 4);
     // Each pixel's motion from its surface point seen by both views, as an engine's prepass
     // writes it: this position minus the last, in UV units.
-    let depth = alone.last_frame().read_depth().unwrap();
     let (w, h) = (view.width, view.height);
     let prev_from_now = view.view_from_world * moved.view_from_world.inverse();
     let mut halves = Vec::with_capacity((2 * w * h) as usize);

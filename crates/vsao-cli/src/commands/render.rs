@@ -8,13 +8,11 @@ use vsao::camera::View;
 use vsao::debug::{debug_images, shade, DebugImage};
 use vsao::error::Param;
 use vsao::image_io;
+use vsao::settings::MAX_SEQUENCE_FRAMES;
 use vsao::{Error, FrameStats, Method, Renderer, Result, SceneGeometry, Settings};
 
 use super::shared::{check_outputs, load, renderer, scene_input, settings, write_json, Loaded};
 use crate::args::RenderArgs;
-
-/// Most frames `--temporal` renders.
-const MAX_TEMPORAL_FRAMES: u32 = 4096;
 
 pub(super) fn run(a: RenderArgs) -> Result<()> {
     check_outputs(
@@ -32,8 +30,8 @@ pub(super) fn run(a: RenderArgs) -> Result<()> {
         }
     }
     let frames = match a.temporal {
-        Some(n) if !(1..=MAX_TEMPORAL_FRAMES).contains(&n) => {
-            return Err(Error::invalid(Param::Temporal, format!("{n} is outside [1, {MAX_TEMPORAL_FRAMES}]")))
+        Some(n) if !(1..=MAX_SEQUENCE_FRAMES).contains(&n) => {
+            return Err(Error::invalid(Param::Temporal, format!("{n} is outside [1, {MAX_SEQUENCE_FRAMES}]")))
         }
         Some(n) => n,
         None => 1,

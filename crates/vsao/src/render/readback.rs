@@ -119,8 +119,8 @@ impl<'a> LastFrame<'a> {
         let bytes = self.ctx().read_texture(&history.textures[history.last])?;
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
         let texels = self.view.crop.apply(&words, t.width, 2);
-        // The frames, in thirds of a frame, in the second word's top 8 bits (`temporal`).
-        Ok(Some(texels.chunks_exact(2).map(|w| (w[1] >> 24) as f32 / 3.0).collect()))
+        // The frames need no depth scale.
+        Ok(Some(texels.chunks_exact(2).map(|w| crate::temporal::unpack([w[0], w[1]], 1.0)[1]).collect()))
     }
 
     /// The frame's view-space normals (zero on background).

@@ -311,13 +311,18 @@ impl Shared {
 
         // The history, and the directions the frame takes: a frame that starts one (the first,
         // after a cut or a reset) takes at least the still image's (`temporal`).
-        let (temporal, shaded) = match method {
-            Some(method) if settings.history > 0 => {
-                let seen = Seen { view: *view, settings: *settings, method, caller: gbuffer.is_some() };
+        let seen = method.filter(|_| settings.history > 0).map(|method| Seen {
+            view: *view,
+            settings: *settings,
+            method,
+            caller: gbuffer.is_some(),
+        });
+        let (temporal, shaded) = match seen {
+            Some(seen) => {
                 let (group, samples) = prepare_history(ctx, &self.pipelines, t, seen, &sequence, band, gbuffer)?;
                 (Some(group), Settings { samples, ..*settings })
             }
-            _ => {
+            None => {
                 t.history = None;
                 (None, *settings)
             }
@@ -368,9 +373,9 @@ impl Shared {
         let frame = Frame { geometry, settings, method, variant, caller: gbuffer.is_some(), fit_view, counters, temporal };
         let mut recorder = Recorder { encoder, debug_groups: self.debug_groups, timer: &mut self.timer, cut: &mut cut };
         record_frame(&self.pipelines, t, &frame, &mut recorder)?;
-        if let (Some(history), Some(method)) = (t.history.as_mut().filter(|_| temporal.is_some()), method) {
+        if let (Some(history), Some(seen)) = (t.history.as_mut(), seen) {
             history.last = 1 - history.last;
-            history.seen = Some(Seen { view: *view, settings: *settings, method, caller: gbuffer.is_some() });
+            history.seen = Some(seen);
         }
         let caller_fit = (fit_view && gbuffer.is_some()).then(|| t.depth_fit(true).clone());
         let world_grid = world.map(|w| w.stats.clone());
@@ -413,7 +418,7 @@ fn prepare_history(
     let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
     let targets = (&t.visibility, &t.denoise_groups.scratch);
     let samples = frame_samples(&now.settings, now.method, uniforms.reset == 1);
-    Ok((pipelines.temporal.group(ctx, g, targets, history, sequence.motion_vectors), samples))
+    Ok((history.group(ctx, &pipelines.temporal, g, targets, sequence.motion_vectors), samples))
 }
 
 /// Widest field of view, along either axis, that the voxel traversal is measured to render

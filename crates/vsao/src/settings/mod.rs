@@ -28,10 +28,15 @@ pub const AUTO_GUARD_BAND_MIN: f32 = 0.1;
 pub const AUTO_GUARD_BAND_MAX: f32 = 0.35;
 /// Most denoise passes: each is a 3 × 3 edge-aware filter, so 4 reach 4 pixels out.
 pub const MAX_DENOISE: u32 = 4;
-/// Longest history: the frames the sample pattern walks through before it repeats
-/// (`frame::FRAME_CYCLE`, 64), beyond which a longer average gains nothing.
-pub const MAX_HISTORY: u32 = crate::shader::FRAME_CYCLE;
+/// Frames a pixel's sample pattern walks through before it repeats ([`crate::FrameInput::with_frame_index`]).
+pub use crate::shader::FRAME_CYCLE;
+/// Longest history: [`FRAME_CYCLE`], beyond which a longer average gains nothing; a still
+/// camera's history averages this many frames.
+pub const MAX_HISTORY: u32 = FRAME_CYCLE;
 
+/// Most frames of a sequence the front ends render in one call (`vsao render --temporal N`,
+/// Python's `temporal=N`).
+pub const MAX_SEQUENCE_FRAMES: u32 = 4096;
 /// Directions a pixel of the default preset ([`Settings::high`]): a still image's, which a
 /// frame that starts a history also takes (`temporal`).
 pub const STILL_SAMPLES: u32 = 12;

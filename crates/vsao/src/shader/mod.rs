@@ -85,6 +85,8 @@ pub fn shared_wgsl() -> String {
         SELF_MARGIN_BINS,
         SAME_SURFACE_RELATIVE,
         SAME_SURFACE_COS,
+        TEMPORAL_PLANE_TOLERANCE,
+        TEMPORAL_STILL_PX,
         OTHER_SURFACE_WEIGHT,
         VBAO_DEFAULT_THICKNESS,
         GOLDEN,

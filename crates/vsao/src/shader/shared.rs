@@ -120,6 +120,15 @@ pub const SEED_STRIDE: u32 = 288;
 /// XeGTAO's 64. A still camera's history averages at most this many frames.
 pub const FRAME_CYCLE: u32 = 64;
 
+// ---- Temporal (crate::temporal) ----
+
+/// A history texel lies on a pixel's surface when its point is off the pixel's tangent plane by
+/// at most this fraction of its depth (and its normal within [`SAME_SURFACE_COS`] of the pixel's).
+pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.01;
+/// A pixel that reprojects to within this many pixels of itself has not moved: it takes its own
+/// history texel, unresampled.
+pub const TEMPORAL_STILL_PX: f32 = 1e-3;
+
 // ---- World grid (crate::world_grid) ----
 
 /// Most voxels one direction's DDA visits (occlusion/world.wgsl).

@@ -24,12 +24,9 @@
 @group(1) @binding(7) var<uniform> temporal: Temporal;
 
 // A tap lies on the pixel's surface when its point is off the pixel's tangent plane (in the last
-// view) by at most this fraction of its depth, and its normal within about 26° of the pixel's.
-const PLANE_TOLERANCE: f32 = 0.01;
-const NORMAL_COS: f32 = 0.9;
-// A pixel that reprojects to within this many pixels of itself has not moved: its history is its
-// own texel's, unresampled.
-const STILL_PX: f32 = 1e-3;
+// view) by at most TEMPORAL_PLANE_TOLERANCE of its depth, and its normal within SAME_SURFACE_COS
+// (about 26°) of the pixel's. A pixel that reprojects to within TEMPORAL_STILL_PX of itself has
+// not moved: its history is its own texel's, unresampled.
 
 // A history texel, two words: the AO as 16-bit unorm and the view depth over the camera's far
 // distance as a half float; the normal's 24-bit code and the frames averaged, in thirds of a
@@ -114,7 +111,7 @@ fn reprojected(prev_px: vec2f, q: vec3f, n: vec3f, still: bool) -> vec2f {
 fn on_surface(t: vec2i, s: vec4f, q: vec3f, n: vec3f) -> bool {
     let ndc = vec2f(2.0 * (f32(t.x) + 0.5) / f32(frame.size_px.x) - 1.0, 1.0 - 2.0 * (f32(t.y) + 0.5) / f32(frame.size_px.y));
     let r = vec3f(ndc * temporal.prev_tan_half_fov, -1.0) * s.z;
-    return abs(dot(r - q, n)) <= PLANE_TOLERANCE * s.z && dot(decode_normal(s.w), n) >= NORMAL_COS;
+    return abs(dot(r - q, n)) <= TEMPORAL_PLANE_TOLERANCE * s.z && dot(decode_normal(s.w), n) >= SAME_SURFACE_COS;
 }
 
 // The range of this frame's AO over the 3 × 3 pixels around `px` that show a surface.
@@ -163,7 +160,7 @@ fn temporal_resolve(@builtin(global_invocation_id) gid: vec3u) {
         let ndc = q.xy / (-q.z * temporal.prev_tan_half_fov);
         prev_px = vec2f((ndc.x + 1.0) * 0.5, (1.0 - ndc.y) * 0.5) * vec2f(frame.size_px);
     }
-    let still = all(abs(prev_px - (vec2f(px) + 0.5)) < vec2f(STILL_PX));
+    let still = all(abs(prev_px - (vec2f(px) + 0.5)) < vec2f(TEMPORAL_STILL_PX));
     let inside = q.z < 0.0 && all(prev_px >= vec2f(0.0)) && all(prev_px < vec2f(frame.size_px));
     var history = vec2f(0.0);
     if temporal.reset == 0u && inside {
