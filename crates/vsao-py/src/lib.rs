@@ -577,11 +577,12 @@ impl PyRenderer {
     ) -> PyResult<Bound<'py, PyAny>> {
         let view = view_of(&scene, camera.as_deref(), size)?;
         let method = Method::parse(method).map_err(py_err)?;
+        let max = vsao::settings::MAX_SEQUENCE_FRAMES;
         let frames = match temporal {
             None => None,
             Some(n) => match n.extract::<u32>() {
-                Ok(n) if (1..=vsao::settings::MAX_SEQUENCE_FRAMES).contains(&n) => Some(n),
-                _ => return Err(value_error(format!("invalid setting: `temporal` {n}: expected a frame count in [1, {vsao::settings::MAX_SEQUENCE_FRAMES}]"))),
+                Ok(n) if (1..=max).contains(&n) => Some(n),
+                _ => return Err(value_error(format!("invalid setting: `temporal` {n}: expected a frame count in [1, {max}]"))),
             },
         };
         if !orbit.is_finite() {
