@@ -90,6 +90,9 @@ mod pyramid;
 #[cfg(feature = "reference")]
 pub mod reference;
 mod render;
+// Its directions and jitter serve the CPU reference and the tests; a build with neither uses its
+// constants alone.
+#[cfg_attr(not(any(feature = "reference", feature = "testing")), allow(dead_code))]
 mod sampling;
 pub mod scene;
 mod screen_space;

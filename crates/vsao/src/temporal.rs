@@ -19,8 +19,9 @@
 
 use crate::camera::View;
 use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uint_texture_entry, uniform_entry, GpuContext};
+use crate::scene::Bounds;
 use crate::settings::{Method, Settings};
-use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, VISIBILITY_FORMAT};
+use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, MAX_CHANGED_REGIONS, VISIBILITY_FORMAT};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
 /// A history texel: the AO (16-bit unorm) and the view depth (a half float, over the camera's far
@@ -107,7 +108,13 @@ impl History {
 /// The temporal stage's constants for a frame seen as `now` after the history's `seen`: `None`
 /// (or another method, settings but the seed, or G-buffer) takes no history. `previous`, where
 /// the caller gives it, replaces the history's own last view.
-pub(crate) fn temporal_uniforms(now: &Seen, seen: Option<&Seen>, previous: Option<&View>, motion: bool) -> TemporalUniforms {
+pub(crate) fn temporal_uniforms(
+    now: &Seen,
+    seen: Option<&Seen>,
+    previous: Option<&View>,
+    motion: bool,
+    changed: &[Bounds],
+) -> TemporalUniforms {
     let same_kind =
         |s: &&Seen| s.method == now.method && s.caller == now.caller && Settings { seed: now.settings.seed, ..s.settings } == now.settings;
     let seen = seen.filter(same_kind);
@@ -134,8 +141,43 @@ pub(crate) fn temporal_uniforms(now: &Seen, seen: Option<&Seen>, previous: Optio
         frame_weight: frame_samples(&now.settings, now.method, reset) as f32 / now.settings.samples as f32,
         far: now.view.camera.far,
         prev_far: prev.camera.far,
-        _pad: [0; 2],
+        changed_count: changed.len().min(MAX_CHANGED_REGIONS as usize) as u32,
+        _pad: 0,
+        world_from_view: now.view.view_from_world.inverse().to_cols_array_2d(),
+        changed: changed_boxes(changed, now.settings.radius),
     }
+}
+
+/// The changed regions as the stage reads them: each box widened by the radius (what lies
+/// further from a change than the radius cannot see it), those past [`MAX_CHANGED_REGIONS`]
+/// merged into the last box.
+fn changed_boxes(changed: &[Bounds], radius: f32) -> [[f32; 4]; 2 * MAX_CHANGED_REGIONS as usize] {
+    let mut boxes = [[0.0; 4]; 2 * MAX_CHANGED_REGIONS as usize];
+    let last = MAX_CHANGED_REGIONS as usize - 1;
+    let mut merged = Bounds::EMPTY;
+    for (i, b) in changed.iter().enumerate() {
+        let slot = if i < last || changed.len() == MAX_CHANGED_REGIONS as usize {
+            *b
+        } else {
+            merged.grow(b.min);
+            merged.grow(b.max);
+            merged
+        };
+        let k = i.min(last);
+        boxes[2 * k] = (slot.min - radius).extend(0.0).to_array();
+        boxes[2 * k + 1] = (slot.max + radius).extend(0.0).to_array();
+    }
+    boxes
+}
+
+/// Whether world-space point `p` lies in one of the frame's changed regions (as `in_changed` of
+/// temporal.wgsl).
+#[cfg(any(test, feature = "testing"))]
+fn in_changed_region(u: &TemporalUniforms, p: glam::Vec3) -> bool {
+    (0..u.changed_count as usize).any(|k| {
+        let (lo, hi) = (glam::Vec4::from_array(u.changed[2 * k]).truncate(), glam::Vec4::from_array(u.changed[2 * k + 1]).truncate());
+        p.cmpge(lo).all() && p.cmple(hi).all()
+    })
 }
 
 /// The directions a frame of a sequence takes: the settings', and at least the still image's
@@ -344,9 +386,10 @@ pub mod model {
                     }
                 };
                 let still = (prev_px - here).abs().max_element() < TEMPORAL_STILL_PX;
+                let changed = super::in_changed_region(u, Mat4::from_cols_array_2d(&u.world_from_view).transform_point3(p));
                 let inside = q.z < 0.0 && prev_px.cmpge(Vec2::ZERO).all() && prev_px.cmplt(size).all();
                 let mut history = Vec2::ZERO;
-                if u.reset == 0 && inside {
+                if u.reset == 0 && inside && !changed {
                     history = if still {
                         let (tx, ty) = (prev_px.x.floor() as i32, prev_px.y.floor() as i32);
                         let s = inp.history[index(tx, ty)];
@@ -406,5 +449,25 @@ pub mod model {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn changed_regions_widen_by_the_radius_and_past_eight_merge_into_the_last() {
+        let unit = |x: f32| Bounds { min: Vec3::new(x, 0.0, 0.0), max: Vec3::new(x + 1.0, 1.0, 1.0) };
+        let ten: Vec<Bounds> = (0..10).map(|i| unit(2.0 * i as f32)).collect();
+        let boxes = changed_boxes(&ten, 0.25);
+        assert_eq!(boxes[0], [-0.25, -0.25, -0.25, 0.0]);
+        assert_eq!(boxes[1], [1.25, 1.25, 1.25, 0.0]);
+        // Boxes 7, 8 and 9 (x from 14 to 19) are the eighth slot's.
+        assert_eq!(boxes[14], [13.75, -0.25, -0.25, 0.0]);
+        assert_eq!(boxes[15], [19.25, 1.25, 1.25, 0.0]);
+        let eight = changed_boxes(&ten[..8], 0.0);
+        assert_eq!((eight[14], eight[15]), ([14.0, 0.0, 0.0, 0.0], [15.0, 1.0, 1.0, 0.0]), "eight boxes fill the slots as they are");
     }
 }

@@ -45,7 +45,7 @@ pub mod temporal {
     pub fn uniforms(prev: &crate::View, now: &crate::View, history: u32, motion: bool) -> TemporalUniforms {
         let settings = crate::Settings { history, ..Default::default() };
         let seen = |view: &crate::View| crate::temporal::Seen { view: *view, settings, method: crate::Method::VsaoFull, caller: false };
-        crate::temporal::temporal_uniforms(&seen(now), Some(&seen(prev)), None, motion)
+        crate::temporal::temporal_uniforms(&seen(now), Some(&seen(prev)), None, motion, &[])
     }
 
     /// The renderer's own view's history texels as its last frame wrote them, over its whole

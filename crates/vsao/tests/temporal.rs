@@ -366,3 +366,56 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
         "{far_wall_kept} of {far_wall} pixels of wall away from the box keep their history"
     );
 }
+
+#[test]
+fn a_changed_region_drops_the_history_within_the_radius_of_it() {
+    // The same box moved before the wall, the caller naming the change: every pixel whose point
+    // lies within the radius of the box's two places starts again from this frame, the wall's
+    // pixels further away keep their history.
+    use vsao::glam::Vec3;
+    use vsao::scene::Bounds;
+    let wall = vsao::scene::shapes::cuboid(Vec3::new(-4.0, -3.0, -1.2), Vec3::new(4.0, 3.0, -1.0));
+    let box_at = |x: f32| Bounds { min: Vec3::new(x - 0.5, -0.5, -0.5), max: Vec3::new(x + 0.5, 0.5, 0.5) };
+    let scene_with_box_at = |x: f32| {
+        let mut mesh = wall.clone();
+        mesh.append(&vsao::scene::shapes::cuboid(box_at(x).min, box_at(x).max));
+        mesh
+    };
+    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::new(0.0, 0.0, -1.0), 50.0, 1.0, 10.0);
+    let view = common::view(cam, 64, 64);
+    let settings = Settings { radius: 0.5, history: 8, ..Settings::temporal() };
+    let mut r = common::renderer();
+    let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
+    for i in 0..4 {
+        r.render(&FrameInput::new(&before, &view, &settings, Method::VsaoFull).with_frame_index(i)).unwrap();
+    }
+    let after = SceneGeometry::upload(r.context(), &scene_with_box_at(0.5)).unwrap();
+    let changed = Bounds { min: box_at(0.0).min, max: box_at(0.5).max };
+    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(4).with_changed_regions(&[changed])).unwrap();
+    let depth = r.last_frame().read_depth().unwrap();
+    let frames = r.last_frame().read_history_frames().unwrap().unwrap();
+    let world_from_view = view.view_from_world.inverse();
+    let (mut near, mut near_dropped, mut far_wall, mut far_wall_kept) = (0, 0, 0, 0);
+    for y in 0..64u32 {
+        for x in 0..64u32 {
+            let p = (y * 64 + x) as usize;
+            if depth.value[p] <= 0.0 {
+                continue;
+            }
+            let world = world_from_view.transform_point3(r.last_frame().position_vs(x, y, depth.value[p]).unwrap());
+            // A pixel's point is within a few thousandths of the wall's or the box's face: keep
+            // off the widened box's own faces by more than that.
+            let d = (changed.min - settings.radius - world).max(world - changed.max - settings.radius).max_element();
+            if d < -0.02 {
+                near += 1;
+                near_dropped += (frames[p] == 1.0) as u32;
+            } else if d > 0.02 && depth.value[p] > 6.5 {
+                far_wall += 1;
+                far_wall_kept += (frames[p] > 1.0) as u32;
+            }
+        }
+    }
+    assert!(near > 100, "{near} pixels see points within the radius of the change");
+    assert_eq!(near_dropped, near, "every one of them starts again from this frame");
+    assert!(far_wall > 500 && far_wall_kept == far_wall, "{far_wall_kept} of {far_wall} pixels of wall further away keep their history");
+}

@@ -114,6 +114,9 @@ pub struct FrameInput<'a> {
     pub motion_vectors: Option<&'a wgpu::Texture>,
     /// The history is dropped before this frame: a camera cut, or a reset on demand.
     pub camera_cut: bool,
+    /// World-space boxes where the geometry changed since the last frame (see
+    /// [`with_changed_regions`](FrameInput::with_changed_regions)).
+    pub changed_regions: &'a [crate::scene::Bounds],
 }
 
 impl<'a> FrameInput<'a> {
@@ -129,6 +132,7 @@ impl<'a> FrameInput<'a> {
             previous_view: None,
             motion_vectors: None,
             camera_cut: false,
+            changed_regions: &[],
         }
     }
 
@@ -156,6 +160,15 @@ impl<'a> FrameInput<'a> {
         FrameInput { motion_vectors: Some(motion), ..self }
     }
 
+    /// Where the geometry changed since the last frame, in world space: each box encloses a
+    /// mesh that moved (where it was and where it is), came or went. A surface within the radius
+    /// of one may see its AO change though the surface itself did not move, which no test of the
+    /// surface finds: its history is dropped, as at a disocclusion, so that a contact shadow
+    /// follows its mesh at once. More than 8 boxes are merged into the eighth's.
+    pub fn with_changed_regions(self, changed: &'a [crate::scene::Bounds]) -> FrameInput<'a> {
+        FrameInput { changed_regions: changed, ..self }
+    }
+
     /// Drops the view's history before this frame (a camera cut, a teleport, a reset on
     /// demand): the frame is the single-frame image of its index.
     pub fn with_camera_cut(self) -> FrameInput<'a> {
@@ -179,8 +192,19 @@ impl<'a> FrameInput<'a> {
     }
 
     fn job(&self) -> Job<'a> {
-        let FrameInput { geometry, view, settings, method, gbuffer, frame_index, previous_view, motion_vectors, camera_cut } = *self;
-        let sequence = Sequence { frame_index, previous_view, motion_vectors, camera_cut };
+        let FrameInput {
+            geometry,
+            view,
+            settings,
+            method,
+            gbuffer,
+            frame_index,
+            previous_view,
+            motion_vectors,
+            camera_cut,
+            changed_regions,
+        } = *self;
+        let sequence = Sequence { frame_index, previous_view, motion_vectors, camera_cut, changed_regions };
         Job { geometry, view, settings, method: Some(method), gbuffer, sequence }
     }
 }

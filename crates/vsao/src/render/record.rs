@@ -110,6 +110,7 @@ pub(crate) struct Sequence<'a> {
     pub previous_view: Option<&'a View>,
     pub motion_vectors: Option<&'a wgpu::Texture>,
     pub camera_cut: bool,
+    pub changed_regions: &'a [crate::scene::Bounds],
 }
 
 /// What preparing a frame leaves for the caller that submits it.
@@ -413,7 +414,7 @@ fn prepare_history(
     let history = t.history.as_mut().expect("just made");
     let seen = if sequence.camera_cut { None } else { history.seen.as_ref() };
     let previous = sequence.previous_view.map(|p| p.with_guard_band(band).0);
-    let uniforms = temporal_uniforms(&now, seen, previous.as_ref(), sequence.motion_vectors.is_some());
+    let uniforms = temporal_uniforms(&now, seen, previous.as_ref(), sequence.motion_vectors.is_some(), sequence.changed_regions);
     ctx.queue.write_buffer(&history.uniforms, 0, bytemuck::bytes_of(&uniforms));
     let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
     let targets = (&t.visibility, &t.denoise_groups.scratch);

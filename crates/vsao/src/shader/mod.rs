@@ -71,6 +71,7 @@ pub fn shared_wgsl() -> String {
         VOXEL_ATOMICS,
         COUNTER_BUCKETS,
         COUNTER_BUCKET_WORDS,
+        MAX_CHANGED_REGIONS,
         BUILD_CHUNK,
         BUILD_WORKGROUP,
         WORLD_BLOCK,

@@ -128,6 +128,10 @@ pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.01;
 /// A pixel that reprojects to within this many pixels of itself has not moved: it takes its own
 /// history texel, unresampled.
 pub const TEMPORAL_STILL_PX: f32 = 1e-3;
+/// Most world-space regions a frame names as changed since the last (geometry that moved,
+/// appeared or went away, [`crate::FrameInput::with_changed_regions`]); more are merged into the
+/// last one's box.
+pub const MAX_CHANGED_REGIONS: u32 = 8;
 
 // ---- World grid (crate::world_grid) ----
 
@@ -341,7 +345,15 @@ pub struct TemporalUniforms {
     /// as fractions of it.
     pub far: f32,
     pub prev_far: f32,
-    pub _pad: [u32; 2],
+    /// How many boxes of `changed` hold.
+    pub changed_count: u32,
+    pub _pad: u32,
+    /// World space from this frame's view space.
+    pub world_from_view: [[f32; 4]; 4],
+    /// World-space boxes (min, then max, `w` unused), each a changed region widened by the radius:
+    /// a pixel within one has an AO the geometry's change may have changed, though its own
+    /// surface did not move; its history is dropped, as at a disocclusion.
+    pub changed: [[f32; 4]; 2 * MAX_CHANGED_REGIONS as usize],
 }
 
 /// The structs the host writes into buffers that the shaders declare (uniforms), each described
@@ -404,7 +416,10 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             frame_weight: "f32",
             far: "f32",
             prev_far: "f32",
-            _pad: "vec2u",
+            changed_count: "u32",
+            _pad: "u32",
+            world_from_view: "mat4x4f",
+            changed: "array<vec4f, 16>",
         }),
         crate::shared_struct!(WorldBuildUniforms as WorldBuild {
             origin: "vec3f",

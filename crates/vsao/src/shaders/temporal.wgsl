@@ -9,7 +9,8 @@
 // averages its AO into theirs: as a running mean up to `still_frames` where the pixel has not
 // moved on screen, up to `moving_frames` where it has, clamped there to this frame's range around
 // it. Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
-// starts again from this frame (docs/temporal.md).
+// starts again from this frame (docs/temporal.md); so it does where the frame names a change of
+// the geometry within the radius (a mesh that moved over a still floor changed the floor's AO).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
@@ -114,6 +115,17 @@ fn on_surface(t: vec2i, s: vec4f, q: vec3f, n: vec3f) -> bool {
     return abs(dot(r - q, n)) <= TEMPORAL_PLANE_TOLERANCE * s.z && dot(decode_normal(s.w), n) >= SAME_SURFACE_COS;
 }
 
+// Whether world-space point `p` lies in one of the frame's changed regions: geometry moved, came
+// or went within the radius of it since the last frame.
+fn in_changed(p: vec3f) -> bool {
+    for (var k = 0u; k < temporal.changed_count; k++) {
+        if all(p >= temporal.changed[2u * k].xyz) && all(p <= temporal.changed[2u * k + 1u].xyz) {
+            return true;
+        }
+    }
+    return false;
+}
+
 // The range of this frame's AO over the 3 × 3 pixels around `px` that show a surface.
 fn neighbourhood(px: vec2i) -> vec2f {
     var lo = 1.0;
@@ -161,9 +173,12 @@ fn temporal_resolve(@builtin(global_invocation_id) gid: vec3u) {
         prev_px = vec2f((ndc.x + 1.0) * 0.5, (1.0 - ndc.y) * 0.5) * vec2f(frame.size_px);
     }
     let still = all(abs(prev_px - (vec2f(px) + 0.5)) < vec2f(TEMPORAL_STILL_PX));
+    // Near geometry that changed, the surface's AO may have changed though the surface did not
+    // move: its history no longer holds, as at a disocclusion.
+    let changed = in_changed((temporal.world_from_view * vec4f(p, 1.0)).xyz);
     let inside = q.z < 0.0 && all(prev_px >= vec2f(0.0)) && all(prev_px < vec2f(frame.size_px));
     var history = vec2f(0.0);
-    if temporal.reset == 0u && inside {
+    if temporal.reset == 0u && inside && !changed {
         history = reprojected(prev_px, q, n_prev, still);
     }
     // The frame counts by its directions: more than one frame where it starts a history.
