@@ -7,13 +7,13 @@
 //! - `camera.json`: the view, for `vsao render default --eye … --target … --up … --fov … --radius
 //!   … --size WxH`, which gives the same AO (with `--preset temporal`, add `--temporal FRAMES`);
 //! - with `--bench N`, `bench.json`: each camera's frame time alone, the median of 3 rounds of N
-//!   frames.
+//!   frames; with `--moving`, while a box slides across the floor.
 //!
 //! Run from the repository's root:
 //!
 //! ```text
 //! cargo run --manifest-path crates/bevy-vsao/Cargo.toml --release --ignore-rust-version \
-//!     --example headless -- --out DIR [--size WxH] [--preset NAME] [--frames N] [--bench N]
+//!     --example headless -- --out DIR [--size WxH] [--preset NAME] [--frames N] [--bench N] [--moving]
 //! ```
 
 mod app;
@@ -31,10 +31,11 @@ struct Args {
     preset: vsao::Preset,
     frames: u32,
     bench: u32,
+    moving: bool,
 }
 
 fn parse() -> Result<Args, String> {
-    let mut args = Args { out: PathBuf::new(), width: 512, height: 384, preset: vsao::Preset::High, frames: 8, bench: 0 };
+    let mut args = Args { out: PathBuf::new(), width: 512, height: 384, preset: vsao::Preset::High, frames: 8, bench: 0, moving: false };
     let mut out = None;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -60,8 +61,11 @@ fn parse() -> Result<Args, String> {
                 let v = value()?;
                 args.bench = v.parse().ok().filter(|&n| (1..=10_000).contains(&n)).ok_or(format!("--bench {v}: 1 to 10000"))?;
             }
+            "--moving" => args.moving = true,
             other => {
-                return Err(format!("unknown argument {other}; usage: --out DIR [--size WxH] [--preset NAME] [--frames N] [--bench N]"))
+                return Err(format!(
+                    "unknown argument {other}; usage: --out DIR [--size WxH] [--preset NAME] [--frames N] [--bench N] [--moving]"
+                ))
             }
         }
     }
@@ -115,6 +119,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(args.out.join("camera.json"), serde_json::to_string_pretty(&camera)? + "\n")?;
 
     if args.bench > 0 {
+        // With --moving, a small box slides across the floor in front of the torus, a centimetre
+        // a frame: every frame's geometry differs from the last's.
+        let slider = args.moving.then(|| {
+            let mesh = app.world_mut().resource_mut::<Assets<Mesh>>().add(Cuboid::new(0.5, 0.5, 0.5));
+            let material = app::grey(&mut app);
+            app.world_mut().spawn((Mesh3d(mesh), MeshMaterial3d(material), Transform::from_xyz(0.5, 0.25, 2.6))).id()
+        });
         // Each camera alone (the others inactive) for N frames, in turn, three rounds: a machine
         // whose speed drifts slows all three alike. The median of each camera's 3N frames.
         let mut times: Vec<Vec<f64>> = vec![Vec::new(); cameras.len()];
@@ -125,6 +136,9 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 }
                 app::run(&mut app, 3);
                 for _ in 0..args.bench {
+                    if let Some(e) = slider {
+                        app.world_mut().get_mut::<Transform>(e).expect("the box").translation.x += 0.01;
+                    }
                     let start = Instant::now();
                     app::run(&mut app, 1);
                     times[k].push(start.elapsed().as_secs_f64() * 1e3);
@@ -141,12 +155,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         let none = medians.iter().find(|(n, _)| *n == Ao::None.name()).map(|m| m.1).expect("the camera without AO");
         let adapter = app.sub_app(bevy::render::RenderApp).world().resource::<bevy::render::renderer::RenderAdapterInfo>().name.clone();
-        println!("{}x{} on {adapter}, {}, median of 3 x {} frames:", view.width, view.height, args.preset.name(), args.bench);
+        let moving = if args.moving { ", a box moving" } else { "" };
+        println!("{}x{} on {adapter}, {}{moving}, median of 3 x {} frames:", view.width, view.height, args.preset.name(), args.bench);
         for (name, ms) in &medians {
             println!("  {name:10} {ms:8.1} ms a frame  ({:.2}x the frame without AO)", ms / none);
         }
         let json = serde_json::json!({
-            "adapter": adapter, "width": view.width, "height": view.height, "frames": 3 * args.bench, "preset": args.preset.name(),
+            "adapter": adapter, "width": view.width, "height": view.height, "frames": 3 * args.bench, "preset": args.preset.name(), "moving": args.moving,
             "median_ms": medians.iter().map(|(n, ms)| (n.to_string(), serde_json::json!(ms))).collect::<serde_json::Map<_, _>>(),
         });
         std::fs::write(args.out.join("bench.json"), serde_json::to_string_pretty(&json)? + "\n")?;
