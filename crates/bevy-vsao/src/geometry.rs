@@ -123,6 +123,11 @@ impl UploadedMesh {
         }
     }
 
+    /// How many draws the mesh makes: its closed part and its sheets, those it has.
+    fn draw_count(&self) -> usize {
+        (self.first_sheet_index > 0) as usize + (self.first_sheet_index < self.index_count) as usize
+    }
+
     /// The mesh's draws (its closed part and its sheets, those it has) with `instances`.
     fn draws(&self, instances: &[Mat4]) -> impl Iterator<Item = Draw> + '_ {
         let parts = [(0..self.first_sheet_index, false), (self.first_sheet_index..self.index_count, true)];
@@ -138,6 +143,14 @@ impl UploadedMesh {
             sheet,
         })
     }
+}
+
+/// A frame's instances by mesh asset: the assets in the order they first appear, each one's
+/// transforms, and the bounds of them all.
+struct Grouped {
+    order: Vec<AssetId<Mesh>>,
+    by_mesh: HashMap<AssetId<Mesh>, Vec<Mat4>>,
+    bounds: Bounds,
 }
 
 /// One visible mesh entity this frame: the entity (in the main world), its asset and its world
@@ -156,6 +169,8 @@ pub(crate) struct Geometry {
     /// Whether this frame's geometry has nothing to do with the last's (a mesh asset changed):
     /// the views' histories are dropped.
     pub cut: bool,
+    /// Meshes moved in place since the world grid was built: it still holds their old places.
+    pub grid_stale: bool,
 }
 
 impl Geometry {
@@ -171,10 +186,47 @@ impl Geometry {
             if !self.cut {
                 self.changed = self.moved(&instances);
             }
-            self.scene = self.build(ctx, &instances)?;
+            let same_entities =
+                instances.len() == self.instances.len() && instances.iter().zip(&self.instances).all(|(a, b)| (a.0, a.1) == (b.0, b.1));
+            let Grouped { order, by_mesh, mut bounds } = self.grouped(&instances);
+            let per_draw: Vec<Vec<Mat4>> = order.iter().flat_map(|id| vec![by_mesh[id].clone(); self.meshes[id].draw_count()]).collect();
+            match self.scene.as_mut() {
+                // Only transforms changed: the instances move in place, and the geometry (with the
+                // world grid the renderer keeps for it) stays; the grid is rebuilt once the
+                // meshes come to rest (`grid_stale`).
+                Some(scene) if same_entities => {
+                    bounds.grow(scene.bounds.min);
+                    bounds.grow(scene.bounds.max);
+                    scene.set_instances(ctx, &per_draw, bounds)?;
+                    self.grid_stale = true;
+                }
+                _ => {
+                    self.scene = self.build(ctx, &instances)?;
+                    self.grid_stale = false;
+                }
+            }
             self.instances = instances;
         }
         Ok(self.scene.as_ref())
+    }
+
+    /// The instances grouped by mesh asset, in the order the assets first appear, and their
+    /// world bounds.
+    fn grouped(&self, instances: &[Instance]) -> Grouped {
+        let mut order: Vec<AssetId<Mesh>> = Vec::new();
+        let mut by_mesh: HashMap<AssetId<Mesh>, Vec<Mat4>> = HashMap::new();
+        let mut bounds = Bounds::EMPTY;
+        for (_, id, m) in instances {
+            by_mesh.entry(*id).or_insert_with(|| {
+                order.push(*id);
+                Vec::new()
+            });
+            by_mesh.get_mut(id).expect("just inserted").push(*m);
+            let b = self.world_bounds(*id, m);
+            bounds.grow(b.min);
+            bounds.grow(b.max);
+        }
+        Grouped { order, by_mesh, bounds }
     }
 
     /// Drops a mesh asset's copy (it changed or went away): the next frame uploads it again.
@@ -223,19 +275,7 @@ impl Geometry {
     fn build(&self, ctx: &vsao::GpuContext, instances: &[Instance]) -> vsao::Result<Option<vsao::SceneGeometry>> {
         // One draw (or two: closed and sheets) a mesh asset, with every entity that shows it, in
         // the order the assets first appear.
-        let mut order: Vec<AssetId<Mesh>> = Vec::new();
-        let mut by_mesh: HashMap<AssetId<Mesh>, Vec<Mat4>> = HashMap::new();
-        let mut bounds = Bounds::EMPTY;
-        for (_, id, m) in instances {
-            by_mesh.entry(*id).or_insert_with(|| {
-                order.push(*id);
-                Vec::new()
-            });
-            by_mesh.get_mut(id).expect("just inserted").push(*m);
-            let b = self.world_bounds(*id, m);
-            bounds.grow(b.min);
-            bounds.grow(b.max);
-        }
+        let Grouped { order, by_mesh, bounds } = self.grouped(instances);
         if order.is_empty() {
             return Ok(None);
         }

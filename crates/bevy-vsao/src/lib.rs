@@ -14,9 +14,10 @@
 //!   or not: what is out of view still occludes through vsao's world grid) is one instance of a
 //!   draw of its mesh asset, whose positions, normals and indices are copied into buffers of
 //!   vsao's own once (again when the asset changes). A mesh that moved moves its occlusion on the
-//!   same frame; the geometry, and vsao's world grid with it, is then made anew (costly: a frame
-//!   in which something moved builds the grid, docs/bevy.md). Skinned meshes are left out: their
-//!   copy would occlude in the rest pose.
+//!   same frame: its instance moves in place (`SceneGeometry::set_instances`), and the world grid,
+//!   which holds the occluders out of view, is built again once nothing moved for a frame; a mesh
+//!   that comes or goes makes the geometry anew. Skinned meshes are left out: their copy would
+//!   occlude in the rest pose.
 //! - **The G-buffer**: vsao's own, drawn from those buffers with the camera's view, because it
 //!   gives the occlusion the triangles' own normals beside the shading normals and a guard band
 //!   around the view, which Bevy's prepass does not (docs/bevy.md).

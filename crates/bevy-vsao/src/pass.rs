@@ -107,6 +107,14 @@ pub(crate) fn vsao(
     else {
         return;
     };
+    // Meshes that moved in place left the world grid behind; once they are at rest (nothing moved
+    // this frame), it is built again for where they are.
+    if state.geometry.grid_stale && state.geometry.changed.is_empty() && extracted.settings.world_grid {
+        if let Err(e) = renderer.update_world_grid(geometry, &extracted.settings) {
+            return state.report("the world grid", e);
+        }
+        state.geometry.grid_stale = false;
+    }
     let mut cam = extracted.camera;
     cam.fit_near_far(&geometry.bounds);
     let view = vsao::View::new(cam, size.x, size.y);

@@ -204,6 +204,48 @@ impl SceneGeometry {
         Self::assemble(ctx, draws, bounds, draws_voxel(&sheets, bounds))
     }
 
+    /// Moves the draws' instances in place: `instances[k]` are draw `k`'s new world transforms,
+    /// as many as it has; `bounds` must enclose them all. The geometry stays the same one, so a
+    /// renderer keeps the world grid it built for it (the occluders out of view, where the
+    /// instances were when it was built) until [`crate::Renderer::update_world_grid`] or a bounds
+    /// that change the grid's layout: an engine's moving objects move on screen at once without a
+    /// new grid each frame, and their occlusion out of view lags until the grid is rebuilt.
+    /// Refused by name, the geometry unchanged: a count that differs, a transform that is not
+    /// finite or cannot be inverted, bounds that are not a box, a geometry not made by
+    /// [`SceneGeometry::from_draws`].
+    pub fn set_instances(&mut self, ctx: &GpuContext, instances: &[Vec<Mat4>], bounds: Bounds) -> Result<()> {
+        if self.voxel.indices.is_some() {
+            return Err(Error::Setting("`set_instances`: for the draws of `from_draws`; an uploaded mesh's voxel plan is its own".into()));
+        }
+        if instances.len() != self.draws.len() {
+            return Err(Error::Setting(format!("`instances`: {} draws' instances for {} draws", instances.len(), self.draws.len())));
+        }
+        for (k, (new, d)) in instances.iter().zip(&self.draws).enumerate() {
+            if new.len() != d.instances.len() {
+                return Err(Error::Setting(format!("`instances[{k}]`: {} instances for a draw of {}", new.len(), d.instances.len())));
+            }
+            for (i, m) in new.iter().enumerate() {
+                let det = Mat3::from_mat4(*m).determinant();
+                if !m.is_finite() || det == 0.0 || !det.is_finite() {
+                    return Err(Error::Setting(format!("`instances[{k}][{i}]`: not a finite, invertible transform")));
+                }
+            }
+        }
+        if !bounds.min.is_finite() || !bounds.max.is_finite() || bounds.min.cmpgt(bounds.max).any() {
+            return Err(Error::Setting("`bounds`: must be a finite box, min ≤ max".into()));
+        }
+        let words: Vec<f32> = instances.iter().flatten().flat_map(instance_words).collect();
+        ctx.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&words));
+        for (d, new) in self.draws.iter_mut().zip(instances) {
+            d.instances.clone_from(new);
+        }
+        self.bounds = bounds;
+        for layer in &mut self.voxel.plan.layers {
+            layer.bounds = bounds;
+        }
+        Ok(())
+    }
+
     fn assemble(ctx: &GpuContext, draws: Vec<Draw>, bounds: Bounds, voxel: VoxelGeometry) -> Result<SceneGeometry> {
         let mut words = Vec::new();
         let mut first_instance = Vec::with_capacity(draws.len());
@@ -217,7 +259,8 @@ impl SceneGeometry {
             ctx.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vsao_scene_instances"),
                 contents: bytemuck::cast_slice(&words),
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
+                // COPY_DST: `set_instances` writes them in place.
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             })
         })?;
         let id = NEXT_GEOMETRY_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);

@@ -215,3 +215,33 @@ fn impossible_draws_are_refused_by_name() {
     let inverted = Bounds { min: bounds.max, max: bounds.min };
     assert!(SceneGeometry::from_draws(&ctx, as_draws(&ctx, &p), inverted).err().unwrap().to_string().contains("`bounds`"));
 }
+
+#[test]
+fn instances_moved_in_place_give_the_image_of_draws_made_where_they_went() {
+    // The box's two instances moved by `set_instances` on the geometry of their old places: the
+    // same image as draws made with the new places (the world grid off, since a grid built for
+    // the old places is kept by design, docs/bevy.md), and the geometry keeps its identity.
+    let ctx = GpuContext::new_headless().unwrap();
+    let mut r = Renderer::new(ctx.clone()).unwrap();
+    let p = parts();
+    let mesh = whole(&p);
+    let view = view_of(&mesh);
+    let settings = Settings { radius: 1.0, samples: 8, world_grid: false, ..Settings::default() };
+    let shift = Mat4::from_translation(Vec3::new(0.5, 0.0, -0.5));
+    let there = Parts { instances: p.instances.map(|m| shift * m), ..parts() };
+    let bounds = |p: &Parts| whole(p).bounds();
+    let mut moved = SceneGeometry::from_draws(&ctx, as_draws(&ctx, &p), bounds(&p)).unwrap();
+    r.render(&vsao::FrameInput::new(&moved, &view, &settings, Method::VsaoFull)).unwrap();
+    moved.set_instances(&ctx, &[vec![Mat4::IDENTITY], there.instances.to_vec()], bounds(&there)).unwrap();
+    r.render(&vsao::FrameInput::new(&moved, &view, &settings, Method::VsaoFull)).unwrap();
+    let (got_ao, (got_grid, _)) = (r.last_frame().read_ao().unwrap(), r.last_frame().read_voxels().unwrap());
+    let made = SceneGeometry::from_draws(&ctx, as_draws(&ctx, &there), bounds(&there)).unwrap();
+    r.render(&vsao::FrameInput::new(&made, &view, &settings, Method::VsaoFull)).unwrap();
+    let (want_ao, (want_grid, _)) = (r.last_frame().read_ao().unwrap(), r.last_frame().read_voxels().unwrap());
+    assert_eq!(got_grid, want_grid, "the voxel grid of the new places");
+    assert_eq!(got_ao, want_ao, "the AO of the new places");
+    let wrong = moved.set_instances(&ctx, &[vec![Mat4::IDENTITY], vec![Mat4::IDENTITY]], bounds(&there));
+    assert!(wrong.is_err_and(|e| e.to_string().contains("`instances[1]`")), "a draw's count cannot change");
+    let singular = moved.set_instances(&ctx, &[vec![Mat4::ZERO], there.instances.to_vec()], bounds(&there));
+    assert!(singular.is_err_and(|e| e.to_string().contains("`instances[0][0]`")));
+}
