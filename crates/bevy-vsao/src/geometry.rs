@@ -123,16 +123,17 @@ impl UploadedMesh {
         }
     }
 
-    /// How many draws the mesh makes: its closed part and its sheets, those it has.
-    fn draw_count(&self) -> usize {
-        (self.first_sheet_index > 0) as usize + (self.first_sheet_index < self.index_count) as usize
+    /// The index ranges the mesh draws, each with whether it is a sheet: its closed part and its
+    /// sheets, those it has.
+    fn parts(&self) -> impl Iterator<Item = (std::ops::Range<u32>, bool)> {
+        let parts = [(0..self.first_sheet_index, false), (self.first_sheet_index..self.index_count, true)];
+        parts.into_iter().filter(|(r, _)| !r.is_empty())
     }
 
-    /// The mesh's draws (its closed part and its sheets, those it has) with `instances`.
+    /// The mesh's draws, one a part, with `instances`.
     fn draws(&self, instances: &[Mat4]) -> impl Iterator<Item = Draw> + '_ {
-        let parts = [(0..self.first_sheet_index, false), (self.first_sheet_index..self.index_count, true)];
         let instances = instances.to_vec();
-        parts.into_iter().filter(|(r, _)| !r.is_empty()).map(move |(index_range, sheet)| Draw {
+        self.parts().map(move |(index_range, sheet)| Draw {
             positions: VertexStream::packed(self.positions.clone()),
             normals: VertexStream::packed(self.normals.clone()),
             indices: self.indices.clone(),
@@ -174,12 +175,13 @@ pub(crate) struct Geometry {
 }
 
 impl Geometry {
-    /// Brings the geometry to `instances` (those whose mesh is uploaded): made anew when an
-    /// instance moved, appeared or went away, so that moving meshes move their occlusion, with
-    /// [`Geometry::changed`] the world boxes of each (where it was and where it is); `None`
-    /// when nothing is visible.
+    /// Brings the geometry to `instances` (those whose mesh is uploaded), with
+    /// [`Geometry::changed`] the world boxes of what moved (where it was and where it is), came or
+    /// went: where only transforms changed the instances move in place, else the geometry is
+    /// made anew; `None` when nothing is visible.
     pub fn update(&mut self, ctx: &vsao::GpuContext, instances: Vec<Instance>) -> vsao::Result<Option<&vsao::SceneGeometry>> {
-        let instances: Vec<Instance> = instances.into_iter().filter(|(_, id, m)| self.meshes.contains_key(id) && invertible(m)).collect();
+        let instances: Vec<Instance> =
+            instances.into_iter().filter(|(_, id, m)| self.meshes.contains_key(id) && vsao::geometry::invertible(m)).collect();
         self.changed.clear();
         self.cut = self.scene.is_none() && !self.instances.is_empty();
         if instances != self.instances || self.scene.is_none() {
@@ -188,20 +190,22 @@ impl Geometry {
             }
             let same_entities =
                 instances.len() == self.instances.len() && instances.iter().zip(&self.instances).all(|(a, b)| (a.0, a.1) == (b.0, b.1));
-            let Grouped { order, by_mesh, mut bounds } = self.grouped(&instances);
-            let per_draw: Vec<Vec<Mat4>> = order.iter().flat_map(|id| vec![by_mesh[id].clone(); self.meshes[id].draw_count()]).collect();
+            let grouped = self.grouped(&instances);
             match self.scene.as_mut() {
                 // Only transforms changed: the instances move in place, and the geometry (with the
                 // world grid the renderer keeps for it) stays; the grid is rebuilt once the
                 // meshes come to rest (`grid_stale`).
                 Some(scene) if same_entities => {
+                    let per_draw: Vec<Vec<Mat4>> =
+                        grouped.order.iter().flat_map(|id| self.meshes[id].parts().map(|_| grouped.by_mesh[id].clone())).collect();
+                    let mut bounds = grouped.bounds;
                     bounds.grow(scene.bounds.min);
                     bounds.grow(scene.bounds.max);
                     scene.set_instances(ctx, &per_draw, bounds)?;
                     self.grid_stale = true;
                 }
                 _ => {
-                    self.scene = self.build(ctx, &instances)?;
+                    self.scene = self.build(ctx, grouped)?;
                     self.grid_stale = false;
                 }
             }
@@ -272,22 +276,16 @@ impl Geometry {
         changed
     }
 
-    fn build(&self, ctx: &vsao::GpuContext, instances: &[Instance]) -> vsao::Result<Option<vsao::SceneGeometry>> {
-        // One draw (or two: closed and sheets) a mesh asset, with every entity that shows it, in
-        // the order the assets first appear.
-        let Grouped { order, by_mesh, bounds } = self.grouped(instances);
+    /// One draw (or two: closed and sheets) a mesh asset, with every entity that shows it, in
+    /// the order the assets first appear.
+    fn build(&self, ctx: &vsao::GpuContext, grouped: Grouped) -> vsao::Result<Option<vsao::SceneGeometry>> {
+        let Grouped { order, by_mesh, bounds } = grouped;
         if order.is_empty() {
             return Ok(None);
         }
         let draws = order.iter().flat_map(|id| self.meshes[id].draws(&by_mesh[id]).collect::<Vec<_>>()).collect();
         vsao::SceneGeometry::from_draws(ctx, draws, bounds).map(Some)
     }
-}
-
-/// Whether vsao can draw an instance with this transform (a mesh scaled to nothing cannot).
-fn invertible(m: &Mat4) -> bool {
-    let det = vsao::glam::Mat3::from_mat4(*m).determinant();
-    m.is_finite() && det != 0.0 && det.is_finite()
 }
 
 #[cfg(test)]

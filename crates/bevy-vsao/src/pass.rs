@@ -31,10 +31,16 @@ pub(crate) struct VsaoState {
     /// This frame's visible mesh entities.
     pub instances: Vec<Instance>,
     views: HashMap<Entity, ViewState>,
-    store: HashMap<wgpu::TextureFormat, wgpu::ComputePipeline>,
-    store_layout: HashMap<wgpu::TextureFormat, wgpu::BindGroupLayout>,
+    /// The AO's store pass, for each format it stores into.
+    store: HashMap<wgpu::TextureFormat, StorePass>,
     /// The last error said, so that a failing frame is reported once, not every frame.
     last_error: Option<String>,
+}
+
+/// The compute pass that stores the AO into a texture of one format.
+struct StorePass {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
 }
 
 /// One camera's vsao targets and history, and the view of its last frame.
@@ -138,14 +144,14 @@ pub(crate) fn vsao(
     let ao = vs.targets.ao_output().expect("a frame was recorded");
     let ao_view = ao.texture_view.clone();
     let target = &ssao.screen_space_ambient_occlusion_texture;
-    let mut result = store(&mut state.store, &mut state.store_layout, &device, encoder, &ao_view, &target.texture, &target.default_view);
+    let mut result = store(&mut state.store, &device, encoder, &ao_view, &target.texture, &target.default_view);
     if let Some(image) = extracted.ao_image.and_then(|id| images.get(id)) {
         let usage = wgpu::TextureUsages::STORAGE_BINDING;
         result = result.and_then(|()| {
             if !image.texture.usage().contains(usage) || (image.texture.width(), image.texture.height()) != (size.x, size.y) {
                 return Err(format!("the VsaoAoImage needs STORAGE_BINDING usage and the view's size {}x{}", size.x, size.y));
             }
-            store(&mut state.store, &mut state.store_layout, &device, encoder, &target.default_view, &image.texture, &image.texture_view)
+            store(&mut state.store, &device, encoder, &target.default_view, &image.texture, &image.texture_view)
         });
     }
     if let Err(e) = result {
@@ -156,8 +162,7 @@ pub(crate) fn vsao(
 /// Copies the red channel of `source` into the storage texture `target` with a compute pass (the
 /// formats differ: vsao's AO is `R32Float`, Bevy's `R16Float`).
 fn store(
-    pipelines: &mut HashMap<wgpu::TextureFormat, wgpu::ComputePipeline>,
-    layouts: &mut HashMap<wgpu::TextureFormat, wgpu::BindGroupLayout>,
+    passes: &mut HashMap<wgpu::TextureFormat, StorePass>,
     device: &wgpu::Device,
     encoder: &mut wgpu::CommandEncoder,
     source: &wgpu::TextureView,
@@ -168,8 +173,8 @@ fn store(
     let name = storage_format_name(format).ok_or_else(|| {
         format!("{format:?} is not a float format the AO can be stored in (R16Float, R32Float, Rgba16Float, Rgba32Float)")
     })?;
-    let layout = layouts.entry(format).or_insert_with(|| {
-        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+    let pass = passes.entry(format).or_insert_with(|| {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bevy_vsao_store"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
@@ -193,9 +198,7 @@ fn store(
                     count: None,
                 },
             ],
-        })
-    });
-    let pipeline = pipelines.entry(format).or_insert_with(|| {
+        });
         let wgsl = STORE_WGSL.replace("FORMAT", name);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("bevy_vsao_store"),
@@ -203,30 +206,31 @@ fn store(
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("bevy_vsao_store"),
-            bind_group_layouts: &[Some(&*layout)],
+            bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("bevy_vsao_store"),
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some("store"),
             compilation_options: Default::default(),
             cache: None,
-        })
+        });
+        StorePass { layout, pipeline }
     });
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("bevy_vsao_store"),
-        layout,
+        layout: &pass.layout,
         entries: &[
             wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(source) },
             wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(target_view) },
         ],
     });
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bevy_vsao_store"), timestamp_writes: None });
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, &group, &[]);
-    pass.dispatch_workgroups(target.width().div_ceil(8), target.height().div_ceil(8), 1);
+    let mut compute = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("bevy_vsao_store"), timestamp_writes: None });
+    compute.set_pipeline(&pass.pipeline);
+    compute.set_bind_group(0, &group, &[]);
+    compute.dispatch_workgroups(target.width().div_ceil(8), target.height().div_ceil(8), 1);
     Ok(())
 }
 

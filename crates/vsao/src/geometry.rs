@@ -190,16 +190,11 @@ impl SceneGeometry {
             if d.instances.is_empty() {
                 return Err(Error::Setting(format!("`draws[{k}].instances`: a draw needs at least one instance")));
             }
-            for (i, m) in d.instances.iter().enumerate() {
-                let det = Mat3::from_mat4(*m).determinant();
-                if !m.is_finite() || det == 0.0 || !det.is_finite() {
-                    return Err(Error::Setting(format!("`draws[{k}].instances[{i}]`: not a finite, invertible transform")));
-                }
+            if let Some(i) = d.instances.iter().position(|m| !invertible(m)) {
+                return Err(Error::Setting(format!("`draws[{k}].instances[{i}]`: not a finite, invertible transform")));
             }
         }
-        if !bounds.min.is_finite() || !bounds.max.is_finite() || bounds.min.cmpgt(bounds.max).any() {
-            return Err(Error::Setting("`bounds`: must be a finite box, min ≤ max".into()));
-        }
+        check_bounds(&bounds)?;
         let sheets: Vec<bool> = draws.iter().map(|d| d.sheet).collect();
         Self::assemble(ctx, draws, bounds, draws_voxel(&sheets, bounds))
     }
@@ -224,16 +219,11 @@ impl SceneGeometry {
             if new.len() != d.instances.len() {
                 return Err(Error::Setting(format!("`instances[{k}]`: {} instances for a draw of {}", new.len(), d.instances.len())));
             }
-            for (i, m) in new.iter().enumerate() {
-                let det = Mat3::from_mat4(*m).determinant();
-                if !m.is_finite() || det == 0.0 || !det.is_finite() {
-                    return Err(Error::Setting(format!("`instances[{k}][{i}]`: not a finite, invertible transform")));
-                }
+            if let Some(i) = new.iter().position(|m| !invertible(m)) {
+                return Err(Error::Setting(format!("`instances[{k}][{i}]`: not a finite, invertible transform")));
             }
         }
-        if !bounds.min.is_finite() || !bounds.max.is_finite() || bounds.min.cmpgt(bounds.max).any() {
-            return Err(Error::Setting("`bounds`: must be a finite box, min ≤ max".into()));
-        }
+        check_bounds(&bounds)?;
         let words: Vec<f32> = instances.iter().flatten().flat_map(instance_words).collect();
         ctx.queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&words));
         for (d, new) in self.draws.iter_mut().zip(instances) {
@@ -279,6 +269,21 @@ impl SceneGeometry {
         let first = self.first_instance[k];
         pass.draw_indexed(d.index_range.clone(), d.base_vertex, first..first + d.instances.len() as u32);
     }
+}
+
+/// Whether an instance's transform can be drawn: finite, and invertible (its normals' matrix is
+/// the inverse transpose).
+pub fn invertible(world_from_object: &Mat4) -> bool {
+    let det = Mat3::from_mat4(*world_from_object).determinant();
+    world_from_object.is_finite() && det != 0.0 && det.is_finite()
+}
+
+/// Refuses geometry bounds that are not a finite box.
+fn check_bounds(bounds: &Bounds) -> Result<()> {
+    if !bounds.min.is_finite() || !bounds.max.is_finite() || bounds.min.cmpgt(bounds.max).any() {
+        return Err(Error::Setting("`bounds`: must be a finite box, min ≤ max".into()));
+    }
+    Ok(())
 }
 
 /// The plan for draws: the closed draws are one parity layer, the sheets get shells. The ranges
