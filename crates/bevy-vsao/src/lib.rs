@@ -215,7 +215,9 @@ fn extract_meshes(
 ) {
     for event in events.read() {
         if let AssetEvent::Modified { id } | AssetEvent::Removed { id } = event {
+            // Read again when next seen: it may now be drawable, or differ.
             state.geometry.forget(*id);
+            state.skipped.remove(id);
         }
     }
     state.instances.clear();

@@ -60,10 +60,19 @@ impl VsaoState {
     }
 }
 
-/// Makes vsao's renderer on Bevy's device on the first frame, uploads the meshes read this frame
-/// and brings the geometry up to this frame's instances.
-pub(crate) fn prepare(mut state: ResMut<VsaoState>, device: Res<RenderDevice>, queue: Res<RenderQueue>, adapter: Res<RenderAdapterInfo>) {
+/// Makes vsao's renderer on Bevy's device on the first frame, drops the targets and history of
+/// the views that take no vsao this frame (a camera gone, made inactive, or without `Vsao`: one
+/// that comes back starts a new history), uploads the meshes read this frame and brings the
+/// geometry up to this frame's instances.
+pub(crate) fn prepare(
+    mut state: ResMut<VsaoState>,
+    views: Query<Entity, With<ExtractedVsao>>,
+    device: Res<RenderDevice>,
+    queue: Res<RenderQueue>,
+    adapter: Res<RenderAdapterInfo>,
+) {
     let state = &mut *state;
+    state.views.retain(|entity, _| views.contains(*entity));
     if state.renderer.is_none() {
         let ctx = vsao::GpuContext::from_device(device.wgpu_device().clone(), (**queue).clone(), (**adapter).clone());
         match vsao::Renderer::new(ctx) {
