@@ -191,36 +191,11 @@ pub fn read_image(app: &mut App, image: &Handle<Image>) -> (u32, u32, Vec<u8>) {
     let world = app.sub_app(RenderApp).world();
     let device = world.resource::<RenderDevice>().wgpu_device().clone();
     let queue: wgpu::Queue = (**world.resource::<RenderQueue>()).clone();
+    let adapter = (**world.resource::<bevy::render::renderer::RenderAdapterInfo>()).clone();
     let gpu = world.resource::<RenderAssets<GpuImage>>().get(image.id()).expect("the image is on the GPU after a frame");
-    let texture: &wgpu::Texture = &gpu.texture;
-    let (w, h) = (texture.width(), texture.height());
-    let bytes_per_pixel = texture.format().block_copy_size(None).expect("a plain color format");
-    let row = (w * bytes_per_pixel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("headless_readback"),
-        size: u64::from(row * h),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
-        },
-        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-    );
-    queue.submit([encoder.finish()]);
-    buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-    device.poll(wgpu::PollType::wait_indefinitely()).expect("the device is lost");
-    let mapped = buffer.slice(..).get_mapped_range().expect("mapped");
-    let mut out = Vec::with_capacity((w * h * bytes_per_pixel) as usize);
-    for y in 0..h {
-        let start = (y * row) as usize;
-        out.extend_from_slice(&mapped[start..start + (w * bytes_per_pixel) as usize]);
-    }
-    (w, h, out)
+    // vsao's readback, on Bevy's device.
+    let bytes = vsao::GpuContext::from_device(device, queue, adapter).read_texture(&gpu.texture).expect("the image reads back");
+    (gpu.texture.width(), gpu.texture.height(), bytes)
 }
 
 /// An `R32Float` image read back as vsao's AO image: every pixel covered (the AO of background
