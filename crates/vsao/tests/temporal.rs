@@ -308,20 +308,32 @@ fn texture_descriptor() -> vsao::wgpu::TextureDescriptor<'static> {
     }
 }
 
+/// The unit box centred at (`x`, 0, 0), before the wall of [`scene_with_box_at`].
+fn box_at(x: f32) -> vsao::scene::Bounds {
+    use vsao::glam::Vec3;
+    vsao::scene::Bounds { min: Vec3::new(x - 0.5, -0.5, -0.5), max: Vec3::new(x + 0.5, 0.5, 0.5) }
+}
+
+/// A wall at z = −1 with the box of [`box_at`] `x` half a unit in front of it.
+fn scene_with_box_at(x: f32) -> vsao::Mesh {
+    use vsao::glam::Vec3;
+    let mut mesh = vsao::scene::shapes::cuboid(Vec3::new(-4.0, -3.0, -1.2), Vec3::new(4.0, 3.0, -1.0));
+    mesh.append(&vsao::scene::shapes::cuboid(box_at(x).min, box_at(x).max));
+    mesh
+}
+
+/// The still camera that sees the wall and the box from the front, 64².
+fn wall_view() -> View {
+    use vsao::glam::Vec3;
+    common::view(common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::new(0.0, 0.0, -1.0), 50.0, 1.0, 10.0), 64, 64)
+}
+
 #[test]
 fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
     // A still camera sees a box before a wall; the box then moves sideways by half its width.
     // The wall the box leaves was seen as the box's front, a quarter of the radius nearer: its
     // history is rejected there and nowhere on the wall away from the box.
-    use vsao::glam::Vec3;
-    let wall = vsao::scene::shapes::cuboid(Vec3::new(-4.0, -3.0, -1.2), Vec3::new(4.0, 3.0, -1.0));
-    let scene_with_box_at = |x: f32| {
-        let mut mesh = wall.clone();
-        mesh.append(&vsao::scene::shapes::cuboid(Vec3::new(x - 0.5, -0.5, -0.5), Vec3::new(x + 0.5, 0.5, 0.5)));
-        mesh
-    };
-    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::new(0.0, 0.0, -1.0), 50.0, 1.0, 10.0);
-    let view = common::view(cam, 64, 64);
+    let view = wall_view();
     let settings = Settings { radius: 2.0, history: 8, ..Settings::temporal() };
     let mut r = common::renderer();
     let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
@@ -372,17 +384,8 @@ fn a_changed_region_drops_the_history_within_the_radius_of_it() {
     // The same box moved before the wall, the caller naming the change: every pixel whose point
     // lies within the radius of the box's two places starts again from this frame, the wall's
     // pixels further away keep their history.
-    use vsao::glam::Vec3;
     use vsao::scene::Bounds;
-    let wall = vsao::scene::shapes::cuboid(Vec3::new(-4.0, -3.0, -1.2), Vec3::new(4.0, 3.0, -1.0));
-    let box_at = |x: f32| Bounds { min: Vec3::new(x - 0.5, -0.5, -0.5), max: Vec3::new(x + 0.5, 0.5, 0.5) };
-    let scene_with_box_at = |x: f32| {
-        let mut mesh = wall.clone();
-        mesh.append(&vsao::scene::shapes::cuboid(box_at(x).min, box_at(x).max));
-        mesh
-    };
-    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::new(0.0, 0.0, -1.0), 50.0, 1.0, 10.0);
-    let view = common::view(cam, 64, 64);
+    let view = wall_view();
     let settings = Settings { radius: 0.5, history: 8, ..Settings::temporal() };
     let mut r = common::renderer();
     let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
