@@ -32,8 +32,8 @@ pub enum Command {
     Export(ExportArgs),
     /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
     Reference(ReferenceArgs),
-    /// Compare two AO images: mae, rmse, psnr, ssim, bias, outliers (share off by > 0.25), p99 and
-    /// FLIP; with --depth, halo_mae and halo_bias.
+    /// Compare two AO images: mae, rmse, psnr, ssim, bias, outliers (share off by > 0.25), p99,
+    /// FLIP and lowfreq (mean |A − B| blurred, σ = height/64); with --depth, halo_mae and halo_bias.
     Compare(CompareArgs),
     /// Time the stages on the GPU over several frames and bin counts.
     Bench(BenchArgs),
@@ -324,9 +324,13 @@ pub struct CompareArgs {
     /// Write a colour-mapped |A − B| image with a legend.
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
-    /// |A − B| at the top of the heatmap's colour scale.
+    /// |A − B| at the top of the heatmap's colour scale, and at the ends of the signed map's.
     #[arg(long, default_value_t = 0.25)]
     pub heatmap_scale: f32,
+    /// Write the signed error A − B: red where A is darker, blue where lighter, white where they
+    /// agree, with a legend from −scale to +scale.
+    #[arg(long)]
+    pub signed_map: Option<PathBuf>,
     /// Write FLIP's error map (grey: 0 black to 1 white) as an 8-bit PNG.
     #[arg(long)]
     pub flip_map: Option<PathBuf>,

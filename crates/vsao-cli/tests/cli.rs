@@ -84,10 +84,12 @@ fn render_voxelize_reference_compare() {
         &p("m.json"),
         "--heatmap",
         &p("h.png"),
+        "--signed-map",
+        &p("s.png"),
     ]);
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(m["halo_pixels"].as_u64().unwrap() > 0, "the default scene has far sides of depth edges");
-    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "outliers", "p99", "flip", "halo_mae", "halo_bias"] {
+    for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "outliers", "p99", "flip", "lowfreq", "halo_mae", "halo_bias"] {
         assert!(m.get(key).is_some(), "compare lacks {key}");
     }
     // Both images are estimates from 4 directions a pixel. Where the reference reads v, each has
@@ -105,7 +107,7 @@ fn render_voxelize_reference_compare() {
     assert!(m["pixels"].as_u64().unwrap() > 500, "{m}");
     assert!(mae < bound, "MAE {mae:.4} against the 4-spp reference, over the noise bound {bound:.4}");
     eprintln!("MAE {mae:.4}, noise bound {bound:.4}");
-    assert!(dir.path().join("h.png").is_file());
+    assert!(dir.path().join("h.png").is_file() && dir.path().join("s.png").is_file());
 }
 
 /// `vsao export` writes the scene as render sees it: the OBJ loads back with the same triangles

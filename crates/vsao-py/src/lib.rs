@@ -688,8 +688,9 @@ fn reference<'py>(
 }
 
 /// Error metrics of `a` against `b` (two `(H, W)` images, NaN on background): MAE, RMSE, PSNR,
-/// bias (mean a − b), SSIM, FLIP, outliers (the share off by more than 0.25) and p99 (the 99th
-/// percentile of |a − b|), over the pixels both cover.
+/// bias (mean a − b), SSIM, FLIP, outliers (the share off by more than 0.25), p99 (the 99th
+/// percentile of |a − b|) and lowfreq (the mean |a − b| blurred by a Gaussian of σ = H/64: the
+/// blotches and the darkening, the grain blurred away), over the pixels both cover.
 #[pyfunction]
 fn compare<'py>(py: Python<'py>, a: &Bound<'py, PyAny>, b: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     let (ia, ib) = (array_image(a, "a")?, array_image(b, "b")?);
@@ -704,6 +705,7 @@ fn compare<'py>(py: Python<'py>, a: &Bound<'py, PyAny>, b: &Bound<'py, PyAny>) -
     d.set_item("flip", m.flip)?;
     d.set_item("outliers", m.outliers)?;
     d.set_item("p99", m.p99)?;
+    d.set_item("lowfreq", m.lowfreq)?;
     Ok(d)
 }
 

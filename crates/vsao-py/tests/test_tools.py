@@ -22,7 +22,7 @@ def test_compare_metrics_by_hand():
     assert m["outliers"] == pytest.approx(4 / 63, rel=1e-6)
     same = vsao.compare(a, a)
     assert same["mae"] == 0 and same["psnr"] is None and same["ssim"] == pytest.approx(1)
-    assert set(m) == {"pixels", "mae", "rmse", "psnr", "bias", "ssim", "flip", "outliers", "p99"}
+    assert set(m) == {"pixels", "mae", "rmse", "psnr", "bias", "ssim", "flip", "outliers", "p99", "lowfreq"}
 
 
 def test_png_round_trip(tmp_path):

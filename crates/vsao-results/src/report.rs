@@ -20,12 +20,13 @@ pub fn run_json(r: &BenchRun) -> serde_json::Value {
 }
 
 /// The columns that see what a mean hides: the share of pixels off by more than
-/// [`vsao::compare::OUTLIER_ERROR`], the 99th percentile of |error|, and FLIP's mean.
-pub const ARTEFACT_HEADER: &str = "outliers | p99 | FLIP";
+/// [`vsao::compare::OUTLIER_ERROR`], the 99th percentile of |error|, FLIP's mean, and the
+/// low-frequency error (`lowfreq`: the blotches and the darkening, the grain blurred away).
+pub const ARTEFACT_HEADER: &str = "outliers | p99 | FLIP | lowfreq";
 
 /// One comparison's cells under [`ARTEFACT_HEADER`].
 pub fn artefact_cells(m: &Metrics) -> String {
-    format!("{:.2}% | {:.3} | {}", 100.0 * m.outliers, m.p99, m.flip.map_or("–".into(), |f| format!("{f:.4}")))
+    format!("{:.2}% | {:.3} | {} | {:.4}", 100.0 * m.outliers, m.p99, m.flip.map_or("–".into(), |f| format!("{f:.4}")), m.lowfreq)
 }
 
 /// `path` relative to `base`: an image's link from results.md.
@@ -36,5 +37,5 @@ pub fn rel(path: &Path, base: &Path) -> String {
 /// A comparison's metrics, as results.json holds them.
 pub fn metrics_json(m: &Metrics) -> serde_json::Value {
     serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "outliers": m.outliers, "p99": m.p99, "flip": m.flip,
-                       "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
+                       "lowfreq": m.lowfreq, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
 }

@@ -8,6 +8,11 @@
 //!   `nv-flip`) over the covered pixels, the images shown as sRGB greys with the background
 //!   white, at [`nv_flip::DEFAULT_PIXELS_PER_DEGREE`]: a perceptual measure of what the picture
 //!   shows, noise and blotches included;
+//! - `lowfreq`: mean |G_σ ∗ (A − B)| over the covered pixels, σ = [`LOWFREQ_SIGMA_OF_HEIGHT`] of
+//!   the image's height: the error that is left once the grain is blurred away, the blotches and
+//!   the darkening a mean of many frames or seeds keeps. The blur is a normalized convolution over
+//!   the covered pixels (∑ g·m·d / ∑ g·m, m the coverage), so the background does not dilute it;
+//!   a constant offset c scores |c|, a checkerboard of ±e almost nothing;
 //! - `ssim`: Wang et al. 2004 with an 11 × 11 Gaussian window (σ = 1.5), C1 = (0.01)², C2 = (0.03)²,
 //!   local statistics taken over the covered pixels of each window, averaged over covered pixels;
 //! - `halo_mae` and `halo_bias`: the MAE and mean(A − B) in the *halo band*, where screen-space AO
@@ -28,6 +33,8 @@ use crate::image_io::AoImage;
 pub const DISCONTINUITY_RELATIVE: f32 = 0.05;
 /// |A − B| beyond which a pixel is an outlier.
 pub const OUTLIER_ERROR: f64 = 0.25;
+/// σ of `lowfreq`'s Gaussian, as a share of the image's height (8 pixels at 512 high).
+pub const LOWFREQ_SIGMA_OF_HEIGHT: f64 = 1.0 / 64.0;
 /// Widest the halo band reaches from an edge, pixels (a radius projected near the camera is huge).
 pub const HALO_MAX_PX: f32 = 128.0;
 
@@ -61,6 +68,8 @@ pub struct Metrics {
     pub p99: f64,
     /// FLIP's mean error; `None` without the feature `images`.
     pub flip: Option<f64>,
+    /// The mean of the Gaussian-blurred |A − B| (see the module docs).
+    pub lowfreq: f64,
     pub halo_mae: Option<f64>,
     pub halo_bias: Option<f64>,
     pub halo_pixels: Option<usize>,
@@ -110,7 +119,46 @@ pub fn compare(a: &AoImage, b: &AoImage, halo: Option<HaloBand>) -> Result<Metri
     #[cfg(not(feature = "images"))]
     let flip = None;
     let ssim = ssim(a, b, &both);
-    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim, bias, outliers, p99, flip, halo_mae, halo_bias, halo_pixels })
+    let lowfreq = lowfreq(a, b, &both);
+    Ok(Metrics { pixels: n, mae, rmse: mse.sqrt(), psnr, ssim, bias, outliers, p99, flip, lowfreq, halo_mae, halo_bias, halo_pixels })
+}
+
+/// The low-frequency error: the mean over the pixels of `both` of |G_σ ∗ (A − B)|, the blur
+/// normalized by the coverage it reaches.
+fn lowfreq(a: &AoImage, b: &AoImage, both: &[bool]) -> f64 {
+    let (w, h) = (a.width as usize, a.height as usize);
+    let sigma = LOWFREQ_SIGMA_OF_HEIGHT * h as f64;
+    let diff: Vec<f64> = (0..both.len()).map(|i| if both[i] { a.value[i] as f64 - b.value[i] as f64 } else { 0.0 }).collect();
+    let mask: Vec<f64> = both.iter().map(|&c| c as u8 as f64).collect();
+    let (num, den) = (gaussian_blur(&diff, w, h, sigma), gaussian_blur(&mask, w, h, sigma));
+    let n = both.iter().filter(|&&c| c).count();
+    (0..both.len()).filter(|&i| both[i]).map(|i| (num[i] / den[i]).abs()).sum::<f64>() / n as f64
+}
+
+/// `v` (w × h) convolved with a Gaussian of `sigma` pixels, cut at 3σ, rows then columns; zero
+/// outside the image.
+fn gaussian_blur(v: &[f64], w: usize, h: usize, sigma: f64) -> Vec<f64> {
+    let reach = (3.0 * sigma).ceil().max(1.0) as isize;
+    let kernel: Vec<f64> = (-reach..=reach).map(|k| (-((k * k) as f64) / (2.0 * sigma * sigma)).exp()).collect();
+    let pass = |src: &[f64], along_x: bool| -> Vec<f64> {
+        let mut out = vec![0.0; src.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let (pos, len) = if along_x { (x as isize, w as isize) } else { (y as isize, h as isize) };
+                let mut sum = 0.0;
+                for (k, g) in kernel.iter().enumerate() {
+                    let t = pos + k as isize - reach;
+                    if (0..len).contains(&t) {
+                        let j = if along_x { y * w + t as usize } else { t as usize * w + x };
+                        sum += g * src[j];
+                    }
+                }
+                out[y * w + x] = sum;
+            }
+        }
+        out
+    };
+    pass(&pass(v, true), false)
 }
 
 /// An AO image as FLIP sees it: sRGB greys, white where `both` is false.
@@ -255,6 +303,44 @@ pub fn heatmap(a: &AoImage, b: &AoImage, scale: f32) -> (Vec<u8>, u32) {
     (rgb, total_h)
 }
 
+/// The signed error A − B (RGB8), with a legend bar along the bottom from −`scale` to +`scale`:
+/// white where they agree, red where A is darker (deeper red to −`scale`), blue where A is
+/// lighter, black for pixels not covered in both. Returns the image and its height.
+pub fn signed_map(a: &AoImage, b: &AoImage, scale: f32) -> (Vec<u8>, u32) {
+    let (w, h) = (a.width, a.height);
+    let legend = LEGEND_HEIGHT.min(h.max(8));
+    let total_h = h + legend;
+    let mut rgb = vec![0u8; (w * total_h * 3) as usize];
+    for i in 0..(w * h) as usize {
+        if a.covered[i] && b.covered[i] {
+            rgb[3 * i..3 * i + 3].copy_from_slice(&diverging((a.value[i] - b.value[i]) / scale));
+        }
+    }
+    // Legend: −scale at the left, 0 in the middle, +scale at the right, ticks at each half.
+    for y in h..total_h {
+        for x in 0..w {
+            let t = x as f32 / (w - 1).max(1) as f32;
+            let tick =
+                (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend / 3;
+            let c = if tick { [0, 0, 0] } else { diverging(2.0 * t - 1.0) };
+            let i = ((y * w + x) * 3) as usize;
+            rgb[i..i + 3].copy_from_slice(&c);
+        }
+    }
+    (rgb, total_h)
+}
+
+/// White at 0, to red at −1 and blue at +1 (clamped).
+fn diverging(t: f32) -> [u8; 3] {
+    let t = t.clamp(-1.0, 1.0);
+    let fade = ((1.0 - t.abs()) * 255.0).round() as u8;
+    if t < 0.0 {
+        [255, fade, fade]
+    } else {
+        [fade, fade, 255]
+    }
+}
+
 /// Legend height, pixels.
 const LEGEND_HEIGHT: u32 = 12;
 
@@ -349,6 +435,47 @@ mod tests {
         assert!(m.ssim < 0.95 && m.ssim > 0.3, "ssim {}", m.ssim);
         let neg = compare(&b, &a, None).unwrap();
         assert!((neg.bias + 0.25).abs() < 1e-6, "bias is signed");
+    }
+
+    /// A constant offset is all low frequency, whatever the coverage; a checkerboard of ±e is all
+    /// high frequency: its blur at σ = 2 pixels (128 high) is exp(−σ²π²) ≈ 7e-18 of e inside, and
+    /// only the pixels within 3σ of the image's border, where the cut kernel is lopsided, keep a
+    /// part (at most about a sixth of e at the border itself); a blotch keeps most of its MAE.
+    #[test]
+    fn lowfreq_keeps_offsets_and_blotches_and_blurs_grain_away() {
+        let b = image(128, 128, |x, y| 0.3 + 0.002 * (x + y) as f32);
+        let mut a = image(128, 128, |x, y| b.value[(y * 128 + x) as usize] - 0.04);
+        for i in 0..128 * 40 {
+            a.covered[i] = false;
+        }
+        let m = compare(&a, &b, None).unwrap();
+        assert!((m.lowfreq - 0.04).abs() < 1e-6, "constant offset: {}", m.lowfreq);
+        let e = 0.05;
+        let grain = image(128, 128, |x, y| b.value[(y * 128 + x) as usize] + if (x + y) % 2 == 0 { e } else { -e });
+        let g = compare(&grain, &b, None).unwrap();
+        assert!((g.mae - e as f64).abs() < 1e-6);
+        assert!(g.lowfreq < 0.02 * e as f64, "grain: lowfreq {} of MAE {}", g.lowfreq, g.mae);
+        // A 32 × 32 blotch 0.2 darker: MAE 0.2/16 = 0.0125, and its blur spreads it, so the mean
+        // of |blur| stays near it (exactly it for a blur that keeps the sign and the sum).
+        let blotch = image(128, 128, |x, y| {
+            b.value[(y * 128 + x) as usize] - if (48..80).contains(&x) && (48..80).contains(&y) { 0.2 } else { 0.0 }
+        });
+        let bl = compare(&blotch, &b, None).unwrap();
+        assert!((bl.mae - 0.0125).abs() < 1e-6);
+        assert!((bl.lowfreq - bl.mae).abs() < 0.02 * bl.mae, "blotch: lowfreq {} of MAE {}", bl.lowfreq, bl.mae);
+    }
+
+    #[test]
+    fn the_signed_map_is_red_where_darker_and_blue_where_lighter() {
+        let b = image(4, 1, |_, _| 0.5);
+        let mut a = image(4, 1, |x, _| [0.375, 0.5, 0.5625, 0.9][x as usize]);
+        a.covered[3] = false;
+        let (rgb, h) = signed_map(&a, &b, 0.125);
+        assert_eq!(h, 1 + LEGEND_HEIGHT.min(8));
+        assert_eq!(&rgb[0..3], &[255, 0, 0], "0.125 darker at scale 0.125: full red");
+        assert_eq!(&rgb[3..6], &[255, 255, 255], "equal: white");
+        assert_eq!(&rgb[6..9], &[128, 128, 255], "half the scale lighter: half blue");
+        assert_eq!(&rgb[9..12], &[0, 0, 0], "not covered: black");
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use serde_json::json;
-use vsao::compare::{compare, heatmap, HaloBand};
+use vsao::compare::{compare, heatmap, signed_map, HaloBand};
 use vsao::error::Param;
 use vsao::image_io::{self, AoImage};
 use vsao::{Error, Result};
@@ -22,7 +22,8 @@ fn read_image(path: &Path) -> Result<AoImage> {
 pub(super) fn run(a: CompareArgs) -> Result<()> {
     let mut inputs = vec![a.a.as_path(), a.b.as_path()];
     inputs.extend(a.depth.as_deref());
-    check_outputs(&[a.json.as_deref(), a.heatmap.as_deref(), a.flip_map.as_deref()], &inputs)?;
+    let outputs = [a.json.as_deref(), a.heatmap.as_deref(), a.flip_map.as_deref(), a.signed_map.as_deref()];
+    check_outputs(&outputs, &inputs)?;
     if !(a.heatmap_scale.is_finite() && a.heatmap_scale > 0.0) {
         return Err(Error::Setting(format!("--heatmap-scale {} must be > 0", a.heatmap_scale)));
     }
@@ -38,9 +39,9 @@ pub(super) fn run(a: CompareArgs) -> Result<()> {
     let m = compare(&ia, &ib, depth.as_ref().map(|d| HaloBand::new(d, radius, fov)))?;
     let j = json!({"pixels": m.pixels, "mae": m.mae, "rmse": m.rmse, "psnr": if m.psnr.is_finite() { json!(m.psnr) } else { json!(null) },
                    "ssim": m.ssim, "bias": m.bias, "outliers": m.outliers, "p99": m.p99, "flip": m.flip,
-                   "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels});
+                   "lowfreq": m.lowfreq, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels});
     // The metrics line goes to standard output, unless an output file does (`-`).
-    if [a.json.as_deref(), a.heatmap.as_deref(), a.flip_map.as_deref()].into_iter().flatten().any(image_io::is_stdout) {
+    if outputs.into_iter().flatten().any(image_io::is_stdout) {
         eprintln!("{j}");
     } else {
         println!("{j}");
@@ -50,6 +51,10 @@ pub(super) fn run(a: CompareArgs) -> Result<()> {
     }
     if let Some(p) = &a.heatmap {
         let (rgb, h) = heatmap(&ia, &ib, a.heatmap_scale);
+        image_io::write_rgb_png(p, ia.width, h, &rgb)?;
+    }
+    if let Some(p) = &a.signed_map {
+        let (rgb, h) = signed_map(&ia, &ib, a.heatmap_scale);
         image_io::write_rgb_png(p, ia.width, h, &rgb)?;
     }
     if let Some(p) = &a.flip_map {

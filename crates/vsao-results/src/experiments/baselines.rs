@@ -75,7 +75,7 @@ fn scene_section(md: &mut String, scene: &str, per_method: &[(Row, BenchRun, Met
     let _ = writeln!(md, "### {scene}\n");
     let _ = writeln!(
         md,
-        "| method | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| method | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (row, r, m) in per_method {
         let _ = writeln!(

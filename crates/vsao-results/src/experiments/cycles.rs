@@ -99,7 +99,7 @@ fn report(run: &mut Run, size: u32, spp: u32, rows: &[(String, f32, serde_json::
          shadow-terminator offset off (`sh scripts/cycles-reference.sh SCENE {size}x{size} {spp} FRACTION`; \
          docs/reference.md). Bias: vsao's reference − Cycles.\n"
     );
-    let _ = writeln!(md, "| scene | radius | MAE | bias | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| scene | radius | MAE | bias | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|");
     let number = |m: &serde_json::Value, k: &str| m.get(k).and_then(|v| v.as_f64());
     let mut data = Vec::new();
     for (scene, fraction, m) in rows {
@@ -110,8 +110,13 @@ fn report(run: &mut Run, size: u32, spp: u32, rows: &[(String, f32, serde_json::
             number(m, "p99").unwrap_or(f64::NAN),
         );
         let flip = number(m, "flip").map_or("–".into(), |f| format!("{f:.4}"));
-        let _ =
-            writeln!(md, "| {scene} | {:.0}% | {mae:.4} | {bias:+.4} | {:.2}% | {p99:.3} | {flip} |", fraction * 100.0, 100.0 * outliers);
+        let lowfreq = number(m, "lowfreq").map_or("–".into(), |f| format!("{f:.4}"));
+        let _ = writeln!(
+            md,
+            "| {scene} | {:.0}% | {mae:.4} | {bias:+.4} | {:.2}% | {p99:.3} | {flip} | {lowfreq} |",
+            fraction * 100.0,
+            100.0 * outliers
+        );
         data.push(json!({"scene": scene, "radius_fraction": fraction, "metrics": m}));
     }
     let _ = writeln!(md);

@@ -51,7 +51,7 @@ fn report(run: &mut Run, metrics: &[ModelRow]) {
          reference, vsao, |vsao − reference| (0 to 0.25, inferno ramp).\n",
         run.plan.reference_spp
     );
-    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, tris, edges, m) in metrics {
         let _ = writeln!(
             md,

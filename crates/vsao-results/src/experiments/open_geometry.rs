@@ -157,8 +157,10 @@ fn report(run: &mut Run, section: &OpenGeometry) {
          same frame on the paper's parity voxelization of every triangle; `gtao, exact` is GTAO's horizon integral \
          without XeGTAO's heuristics. ms is the frame's wall-clock median at this size.\n"
     );
-    let _ =
-        writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} | ms |\n|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} | ms |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     let data = quality_table(md, &section.rows);
     let _ = writeln!(
         md,

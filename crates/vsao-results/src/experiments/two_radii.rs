@@ -149,7 +149,7 @@ fn report(run: &mut Run, rows: &[RadiusRow], main: &Staged, cost: &[CostRow]) {
          (the same over a second depth layer, the nearest surface R/4 behind the first) at the same radius and \
          denoiser, with the guard band's rule. Bias is mean(method − reference): positive is too light.\n"
     );
-    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|---|---|");
     let data = quality_table(md, rows);
     let _ = writeln!(
         md,
