@@ -18,7 +18,7 @@ pub mod multires {
 }
 pub mod occlusion {
     pub use crate::occlusion::TraceQuery;
-    pub use crate::shader::{MAX_TRAVERSAL_CELLS, SELF_MARGIN_BINS};
+    pub use crate::shader::{MAX_TRAVERSAL_CELLS, SELF_MARGIN_BINS, VOXEL_FOOTPRINT_PX};
 }
 pub mod pyramid {
     pub use crate::pyramid::{reduce_cpu, PyramidLayout};

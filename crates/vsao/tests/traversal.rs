@@ -2,9 +2,9 @@
 //! pyramid against its CPU reduction.
 //!
 //! The CPU model is brute force and shares nothing with the shader's Hi-Z loop: it visits every
-//! pixel whose square the projected segment crosses (Liang–Barsky clipping per pixel), takes the
-//! segment's depth interval inside that pixel, and looks at every bin of that interval whose centre
-//! lies above the tangent plane. It runs twice, with every boundary test loosened and tightened by
+//! pixel whose voxel footprint (a square VOXEL_FOOTPRINT_PX wide about its centre) the projected
+//! segment crosses (Liang–Barsky clipping per pixel), takes the segment's depth interval inside
+//! that square, and looks at every bin of that interval whose centre lies above the tangent plane. It runs twice, with every boundary test loosened and tightened by
 //! a small margin; a query on which the two disagree lies on a tie (a pixel corner, a bin boundary,
 //! a voxel centre on the tangent plane) and is left out. Every other query must agree with the GPU
 //! in hit or miss, and in the voxel hit first.
@@ -13,7 +13,7 @@ mod common;
 
 use glam::{Vec2, Vec3};
 use vsao::settings::{Estimator, Traversal};
-use vsao::testing::occlusion::{TraceQuery, SELF_MARGIN_BINS};
+use vsao::testing::occlusion::{TraceQuery, SELF_MARGIN_BINS, VOXEL_FOOTPRINT_PX};
 use vsao::BinRange;
 use vsao::{Method, SceneGeometry, Settings, View};
 
@@ -95,11 +95,12 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
     let mut candidates: Vec<(f64, (u32, u32, u32))> = Vec::new();
     for y in lo.y as u32..=hi.y as u32 {
         for x in lo.x as u32..=hi.x as u32 {
-            // Liang–Barsky: the σ interval of the segment inside the pixel square (grown by m_px).
+            // Liang–Barsky: the σ interval of the segment inside the footprint (grown by m_px).
             let (mut a, mut b) = (0.0f64, 1.0f64);
             let mut inside = true;
-            for (s, dd, min, max) in [(s0.x, d.x, x as f64, x as f64 + 1.0), (s0.y, d.y, y as f64, y as f64 + 1.0)] {
-                let (min, max) = (min - m_px, max + m_px);
+            let half = 0.5 * VOXEL_FOOTPRINT_PX as f64;
+            for (s, dd, c) in [(s0.x, d.x, x as f64 + 0.5), (s0.y, d.y, y as f64 + 0.5)] {
+                let (min, max) = (c - half - m_px, c + half + m_px);
                 if dd.abs() < 1e-12 {
                     inside &= s >= min && s <= max;
                     continue;

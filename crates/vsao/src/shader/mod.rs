@@ -84,6 +84,7 @@ pub fn shared_wgsl() -> String {
     let f32s = named![
         DEPTH_SUBSTEPS,
         SELF_MARGIN_BINS,
+        VOXEL_FOOTPRINT_PX,
         SAME_SURFACE_RELATIVE,
         SAME_SURFACE_COS,
         TEMPORAL_PLANE_TOLERANCE,

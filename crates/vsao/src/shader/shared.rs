@@ -63,6 +63,15 @@ pub const MAX_TRAVERSAL_CELLS: u32 = 512;
 /// and a neighbouring facet cannot be told apart (docs/estimator.md, "The margin": measured on the
 /// flight helmet, whose base and straps came out streaked dark with a margin of 4/256 of a bin).
 pub const SELF_MARGIN_BINS: f32 = 1.0;
+/// Width, in pixels, of the voxel's footprint: the square about a pixel's centre within which a
+/// segment meets that pixel's voxels (occlusion/traversal.wgsl, trace_step). A column samples the
+/// solid on its centre ray; a segment tested over the whole pixel square meets the voxel wherever
+/// it clips the square, a corner included, at every depth it has there, so a solid's staircase of
+/// columns stands out of the solid and grazing directions meet it: a darkening that scales with
+/// the pixel. A narrower square meets less of it, and opens gaps between columns that a direction
+/// passes through where a solid is only a column or two thin (the thin shells of open sheets).
+/// Measured in docs/estimator.md ("The voxel's footprint").
+pub const VOXEL_FOOTPRINT_PX: f32 = 0.9;
 /// Words of a shaded point's bit sets of its directions (`handoff_bits` of occlusion/world.wgsl,
 /// `near_bits` of occlusion/near_field.wgsl): one bit for each of up to [`MAX_SAMPLES`] directions.
 pub const HANDOFF_WORDS: u32 = MAX_SAMPLES.div_ceil(32);

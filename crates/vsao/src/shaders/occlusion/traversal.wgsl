@@ -264,12 +264,31 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     let exit = max(min(1.0, min(te.x, te.y)), (*t).sigma);
     let z_exit = 1.0 / (o.k0 + (*t).dk * exit);
     let bins_per_depth = 1.0 / bin_size(frame);
-    var b0 = i32(floor((min((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
-    var b1 = i32(floor((max((*t).z_sigma, z_exit) - frame.bin_near) * bins_per_depth));
+    var za = (*t).z_sigma;
+    var zb = z_exit;
+    var outside = false;
+    if level == 0u {
+        // A pixel's voxels are met within its footprint, VOXEL_FOOTPRINT_PX about its centre
+        // (shader/shared.rs): the segment's part there, at its depths there. The coarser cells
+        // take the whole square, so their skipping stays exact.
+        let half = 0.5 * VOXEL_FOOTPRINT_PX;
+        let centre = cell + 0.5;
+        let toward = select(vec2f(-half), vec2f(half), (*t).d > vec2f(0.0));
+        let moving = (*t).d != vec2f(0.0);
+        let enter = select(vec2f(-1.0), (centre - toward - o.s0) * (*t).inv_d, moving);
+        let leave = select(vec2f(2.0), (centre + toward - o.s0) * (*t).inv_d, moving);
+        let s_in = max((*t).sigma, max(enter.x, enter.y));
+        let s_out = min(exit, min(leave.x, leave.y));
+        outside = s_in > s_out || any(!moving & (abs(o.s0 - centre) > vec2f(half)));
+        za = 1.0 / (o.k0 + (*t).dk * s_in);
+        zb = 1.0 / (o.k0 + (*t).dk * s_out);
+    }
+    var b0 = i32(floor((min(za, zb) - frame.bin_near) * bins_per_depth));
+    var b1 = i32(floor((max(za, zb) - frame.bin_near) * bins_per_depth));
     if level == 0u {
         let above = bins_above_plane(cell, plane);
         b0 = max(b0, above.x);
-        b1 = min(b1, above.y);
+        b1 = select(min(b1, above.y), -1, outside);
     }
     b0 = max(b0, 0);
     b1 = min(b1, i32(frame.bins) - 1);
