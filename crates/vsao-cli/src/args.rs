@@ -67,7 +67,8 @@ pub struct SceneArgs {
     /// Vertical field of view, degrees.
     #[arg(long, allow_hyphen_values = true)]
     pub fov: Option<f32>,
-    /// Near and far clip distances (default: the scene file's camera, else fitted to the scene).
+    /// Near and far clip distances (default: the scene file's camera's, narrowed to the depths the
+    /// scene spans where they reach past them; else fitted to the scene).
     #[arg(long)]
     pub near: Option<f32>,
     #[arg(long)]

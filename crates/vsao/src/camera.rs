@@ -112,6 +112,26 @@ impl Camera {
         (depths.iter().cloned().fold(f32::INFINITY, f32::min), depths.iter().cloned().fold(f32::NEG_INFINITY, f32::max))
     }
 
+    /// Narrows near and far to the depths `bounds` spans from the camera, where they reach past
+    /// them: nothing outside the bounds is drawn, so nothing visible changes, and the depth
+    /// buffer's precision goes to the scene. A file's camera with near 0.05 and far 10⁶ (a CAD
+    /// export's) otherwise leaves a 32-bit depth buffer steps of about 3 units at 1,500 units'
+    /// depth (n/z² of depth a unit against 2⁻²⁴ a step), and surfaces that near each other fight
+    /// in it. An infinite far becomes the farthest depth, or 10⁴ near with nothing in front.
+    pub fn clip_to(&mut self, bounds: &Bounds) {
+        let (nearest, farthest) = self.depth_extent(bounds);
+        if farthest > 0.0 {
+            let far = self.far.min(farthest * 1.05);
+            let near = if nearest > 0.0 { self.near.max(nearest * 0.95) } else { self.near };
+            if near < far {
+                (self.near, self.far) = (near, far);
+            }
+        }
+        if !self.far.is_finite() {
+            self.far = self.near * 1.0e4;
+        }
+    }
+
     /// Near and far hugging `bounds` as seen from the camera.
     pub fn fit_near_far(&mut self, bounds: &Bounds) {
         let (nearest, farthest) = self.depth_extent(bounds);
@@ -345,6 +365,28 @@ mod tests {
         assert!((depth + p_vs.z).abs() < 1e-6);
         let back = view.ray_vs(px) * depth;
         assert!((back - p_vs).length() < 1e-4);
+    }
+
+    /// A file's planes far wider than the scene close in on it; planes inside it, or a camera
+    /// inside it, keep what they clip.
+    #[test]
+    fn clip_to_narrows_planes_that_reach_past_the_scene() {
+        let bounds = Bounds { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
+        let mut far_away =
+            Camera { eye: Vec3::new(0.0, 0.0, 1000.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 20.0, near: 0.05, far: 1.0e6 };
+        far_away.clip_to(&bounds);
+        assert!((far_away.near - 990.0 * 0.95).abs() < 1e-2 && (far_away.far - 1010.0 * 1.05).abs() < 1e-2, "{far_away:?}");
+        let mut tight = Camera { near: 995.0, far: 1005.0, ..far_away };
+        tight.clip_to(&bounds);
+        assert_eq!((tight.near, tight.far), (995.0, 1005.0), "planes within the scene clip what they clipped");
+        let mut inside = Camera { eye: Vec3::new(0.0, 0.0, 5.0), near: 0.05, far: f32::INFINITY, ..far_away };
+        inside.clip_to(&bounds);
+        assert_eq!(inside.near, 0.05, "a camera inside the bounds keeps its near");
+        assert!((inside.far - 15.0 * 1.05).abs() < 1e-4, "an infinite far becomes the farthest depth: {}", inside.far);
+        let mut behind =
+            Camera { eye: Vec3::new(0.0, 0.0, 50.0), target: Vec3::new(0.0, 0.0, 60.0), near: 0.1, far: f32::INFINITY, ..far_away };
+        behind.clip_to(&bounds);
+        assert_eq!((behind.near, behind.far), (0.1, 1000.0), "nothing in front: an infinite far is 10⁴ near");
     }
 
     #[test]

@@ -117,7 +117,9 @@ fn gltf_node_transforms_and_camera() {
     let cam = scene.camera.expect("the file's camera");
     assert!((cam.eye - Vec3::new(0.0, 1.0, 5.0)).length() < 1e-6);
     assert!((cam.target - cam.eye - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6, "looks down −z");
-    assert!((cam.fov_y_deg - 0.7f32.to_degrees()).abs() < 1e-4 && cam.near == 0.1 && cam.far == 50.0);
+    // The file's planes (0.1 and 50) narrowed to the quad, 5 ahead at every corner: ±5%.
+    assert!((cam.fov_y_deg - 0.7f32.to_degrees()).abs() < 1e-4, "{cam:?}");
+    assert!((cam.near - 4.75).abs() < 1e-5 && (cam.far - 5.25).abs() < 1e-5, "{cam:?}");
     // The same scene as .glb loads the same.
     let glb = gltf_to_glb(
         &serde_json::to_string(&{

@@ -176,7 +176,8 @@ fn visit(node: &gltf::Node, parent: Mat4, buffers: &[gltf::buffer::Data], out: &
                 up,
                 fov_y_deg: p.yfov().to_degrees(),
                 near: p.znear(),
-                far: p.zfar().unwrap_or(p.znear() * 1.0e4),
+                // An infinite far (none given) is made finite by Scene::from_parsed.
+                far: p.zfar().unwrap_or(f32::INFINITY),
             });
         }
     }

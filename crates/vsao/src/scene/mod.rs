@@ -109,7 +109,11 @@ impl Scene {
     /// Normals where the file has none, then the checks of [`Scene::from_mesh`].
     fn from_parsed(name: String, (mesh, camera, has_normals): (Mesh, Option<Camera>, bool)) -> Result<Scene> {
         let mut scene = if has_normals { Scene::from_mesh(name, mesh) } else { Scene::from_mesh_computing_normals(name, mesh) }?;
-        scene.camera = camera;
+        // The file's planes, narrowed to the scene where they reach past it (Camera::clip_to).
+        scene.camera = camera.map(|mut c| {
+            c.clip_to(&scene.mesh.bounds());
+            c
+        });
         Ok(scene)
     }
 
