@@ -279,52 +279,38 @@ fn ssim(a: &AoImage, b: &AoImage, mask: &[bool]) -> f64 {
 /// A colour-mapped |A − B| image (RGB8), with a legend bar along the bottom: black for pixels
 /// not covered in both, the colour ramp from 0 to `scale`. Returns the image and its height.
 pub fn heatmap(a: &AoImage, b: &AoImage, scale: f32) -> (Vec<u8>, u32) {
-    let (w, h) = (a.width, a.height);
-    let legend = LEGEND_HEIGHT.min(h.max(8));
-    let total_h = h + legend;
-    let mut rgb = vec![0u8; (w * total_h * 3) as usize];
-    for i in 0..(w * h) as usize {
-        if a.covered[i] && b.covered[i] {
-            let c = ramp((a.value[i] - b.value[i]).abs() / scale);
-            rgb[3 * i..3 * i + 3].copy_from_slice(&c);
-        }
-    }
-    // Legend: the ramp left to right, with ticks at 0, ¼, ½, ¾ and 1 of the scale.
-    for y in h..total_h {
-        for x in 0..w {
-            let t = x as f32 / (w - 1).max(1) as f32;
-            let tick =
-                (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend / 3;
-            let c = if tick { [255, 255, 255] } else { ramp(t) };
-            let i = ((y * w + x) * 3) as usize;
-            rgb[i..i + 3].copy_from_slice(&c);
-        }
-    }
-    (rgb, total_h)
+    // Legend: the ramp left to right, with white ticks at 0, ¼, ½, ¾ and 1 of the scale.
+    error_map(a, b, |d| ramp(d.abs() / scale), ramp, [255, 255, 255])
 }
 
 /// The signed error A − B (RGB8), with a legend bar along the bottom from −`scale` to +`scale`:
 /// white where they agree, red where A is darker (deeper red to −`scale`), blue where A is
 /// lighter, black for pixels not covered in both. Returns the image and its height.
 pub fn signed_map(a: &AoImage, b: &AoImage, scale: f32) -> (Vec<u8>, u32) {
+    // Legend: −scale at the left, 0 in the middle, +scale at the right, black ticks at each half.
+    error_map(a, b, |d| diverging(d / scale), |t| diverging(2.0 * t - 1.0), [0, 0, 0])
+}
+
+/// An RGB8 image of `colour(A − B)` over the pixels covered in both (black elsewhere), with a
+/// legend bar along the bottom: `legend(t)` for t from 0 at the left to 1 at the right, with
+/// ticks of `tick` at every quarter. Returns the image and its height.
+fn error_map(a: &AoImage, b: &AoImage, colour: impl Fn(f32) -> [u8; 3], legend: impl Fn(f32) -> [u8; 3], tick: [u8; 3]) -> (Vec<u8>, u32) {
     let (w, h) = (a.width, a.height);
-    let legend = LEGEND_HEIGHT.min(h.max(8));
-    let total_h = h + legend;
+    let legend_h = LEGEND_HEIGHT.min(h.max(8));
+    let total_h = h + legend_h;
     let mut rgb = vec![0u8; (w * total_h * 3) as usize];
     for i in 0..(w * h) as usize {
         if a.covered[i] && b.covered[i] {
-            rgb[3 * i..3 * i + 3].copy_from_slice(&diverging((a.value[i] - b.value[i]) / scale));
+            rgb[3 * i..3 * i + 3].copy_from_slice(&colour(a.value[i] - b.value[i]));
         }
     }
-    // Legend: −scale at the left, 0 in the middle, +scale at the right, ticks at each half.
     for y in h..total_h {
         for x in 0..w {
             let t = x as f32 / (w - 1).max(1) as f32;
-            let tick =
-                (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend / 3;
-            let c = if tick { [0, 0, 0] } else { diverging(2.0 * t - 1.0) };
+            let is_tick =
+                (0..=4).any(|k| (x as i64 - (k as f32 * 0.25 * (w - 1) as f32).round() as i64).abs() == 0) && y >= total_h - legend_h / 3;
             let i = ((y * w + x) * 3) as usize;
-            rgb[i..i + 3].copy_from_slice(&c);
+            rgb[i..i + 3].copy_from_slice(&if is_tick { tick } else { legend(t) });
         }
     }
     (rgb, total_h)
