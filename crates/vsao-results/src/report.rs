@@ -24,6 +24,12 @@ pub fn run_json(r: &BenchRun) -> serde_json::Value {
 /// low-frequency error (`lowfreq`: the blotches and the darkening, the grain blurred away).
 pub const ARTEFACT_HEADER: &str = "outliers | p99 | FLIP | lowfreq";
 
+/// A Markdown table's header row for `columns` ("a | b | c") and the rule under it, one `---` a
+/// column, so that a table whose columns include [`ARTEFACT_HEADER`] follows it.
+pub fn table_head(columns: &str) -> String {
+    format!("| {columns} |\n|{}", "---|".repeat(columns.split('|').count()))
+}
+
 /// One comparison's cells under [`ARTEFACT_HEADER`].
 pub fn artefact_cells(m: &Metrics) -> String {
     format!("{:.2}% | {:.3} | {} | {:.4}", 100.0 * m.outliers, m.p99, m.flip.map_or("–".into(), |f| format!("{f:.4}")), m.lowfreq)
@@ -38,4 +44,16 @@ pub fn rel(path: &Path, base: &Path) -> String {
 pub fn metrics_json(m: &Metrics) -> serde_json::Value {
     serde_json::json!({"mae": m.mae, "rmse": m.rmse, "ssim": m.ssim, "bias": m.bias, "outliers": m.outliers, "p99": m.p99, "flip": m.flip,
                        "lowfreq": m.lowfreq, "halo_mae": m.halo_mae, "halo_bias": m.halo_bias, "halo_pixels": m.halo_pixels})
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_head_has_a_rule_cell_a_column() {
+        assert_eq!(table_head("a | b"), "| a | b |\n|---|---|");
+        let head = table_head(&format!("scene | {ARTEFACT_HEADER}"));
+        assert!(head.ends_with(&"---|".repeat(5)) && !head.ends_with(&"---|".repeat(6)), "{head}");
+    }
 }

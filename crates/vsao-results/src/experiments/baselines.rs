@@ -12,7 +12,7 @@ use vsao::Result;
 
 use super::error_panel;
 use crate::plot::{ao_rgb, grid, Rgb};
-use crate::report::{artefact_cells, metrics_json, rel, run_json, ARTEFACT_HEADER};
+use crate::report::{artefact_cells, metrics_json, rel, run_json, table_head, ARTEFACT_HEADER};
 use crate::row::Row;
 use crate::run::{Run, Staged};
 
@@ -75,7 +75,8 @@ fn scene_section(md: &mut String, scene: &str, per_method: &[(Row, BenchRun, Met
     let _ = writeln!(md, "### {scene}\n");
     let _ = writeln!(
         md,
-        "| method | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE | halo bias | occlusion ms | total ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "{}",
+        table_head(&format!("method | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE | halo bias | occlusion ms | total ms"))
     );
     for (row, r, m) in per_method {
         let _ = writeln!(

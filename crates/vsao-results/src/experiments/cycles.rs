@@ -9,7 +9,7 @@ use serde_json::json;
 use vsao::{Error, Result};
 
 use super::{HELMET, RADII};
-use crate::report::ARTEFACT_HEADER;
+use crate::report::{table_head, ARTEFACT_HEADER};
 use crate::run::Run;
 
 /// Image size of the Cycles check (Cycles renders on the CPU; 256² keeps the whole table in minutes).
@@ -99,7 +99,7 @@ fn report(run: &mut Run, size: u32, spp: u32, rows: &[(String, f32, serde_json::
          shadow-terminator offset off (`sh scripts/cycles-reference.sh SCENE {size}x{size} {spp} FRACTION`; \
          docs/reference.md). Bias: vsao's reference − Cycles.\n"
     );
-    let _ = writeln!(md, "| scene | radius | MAE | bias | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "{}", table_head(&format!("scene | radius | MAE | bias | {ARTEFACT_HEADER}")));
     let number = |m: &serde_json::Value, k: &str| m.get(k).and_then(|v| v.as_f64());
     let mut data = Vec::new();
     for (scene, fraction, m) in rows {

@@ -9,7 +9,7 @@ use vsao::{Method, Result};
 
 use super::error_panel;
 use crate::plot::{ao_rgb, grid};
-use crate::report::{artefact_cells, metrics_json, rel, ARTEFACT_HEADER};
+use crate::report::{artefact_cells, metrics_json, rel, table_head, ARTEFACT_HEADER};
 use crate::run::Run;
 
 /// A model's name, triangle and boundary-edge counts, and its metrics.
@@ -51,7 +51,11 @@ fn report(run: &mut Run, metrics: &[ModelRow]) {
          reference, vsao, |vsao − reference| (0 to 0.25, inferno ramp).\n",
         run.plan.reference_spp
     );
-    let _ = writeln!(md, "| model | triangles | boundary edges | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "{}",
+        table_head(&format!("model | triangles | boundary edges | MAE | RMSE | SSIM | bias | {ARTEFACT_HEADER} | halo MAE"))
+    );
     for (name, tris, edges, m) in metrics {
         let _ = writeln!(
             md,

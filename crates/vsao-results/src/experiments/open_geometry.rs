@@ -16,7 +16,7 @@ use vsao::{FrameInput, Method, Result, Settings};
 
 use super::{error_panel, DEFAULT_RADIUS_FRACTION, RADII};
 use crate::plot::{ao_rgb, grid};
-use crate::report::{artefact_cells, metrics_json, rel, run_json, ARTEFACT_HEADER};
+use crate::report::{artefact_cells, metrics_json, rel, run_json, table_head, ARTEFACT_HEADER};
 use crate::row::Row;
 use crate::run::{Run, Staged};
 
@@ -157,10 +157,7 @@ fn report(run: &mut Run, section: &OpenGeometry) {
          same frame on the paper's parity voxelization of every triangle; `gtao, exact` is GTAO's horizon integral \
          without XeGTAO's heuristics. ms is the frame's wall-clock median at this size.\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} | ms |\n|---|---|---|---|---|---|---|---|---|---|---|"
-    );
+    let _ = writeln!(md, "{}", table_head(&format!("scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} | ms")));
     let data = quality_table(md, &section.rows);
     let _ = writeln!(
         md,

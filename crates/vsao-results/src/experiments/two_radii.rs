@@ -15,7 +15,7 @@ use vsao::{FrameInput, Method, Result, Settings};
 
 use super::{error_panel, DEFAULT_RADIUS_FRACTION, RADII};
 use crate::plot::{ao_rgb, grid};
-use crate::report::{artefact_cells, metrics_json, rel, run_json, ARTEFACT_HEADER};
+use crate::report::{artefact_cells, metrics_json, rel, run_json, table_head, ARTEFACT_HEADER};
 use crate::row::Row;
 use crate::run::{Run, Staged};
 
@@ -149,7 +149,7 @@ fn report(run: &mut Run, rows: &[RadiusRow], main: &Staged, cost: &[CostRow]) {
          (the same over a second depth layer, the nearest surface R/4 behind the first) at the same radius and \
          denoiser, with the guard band's rule. Bias is mean(method − reference): positive is too light.\n"
     );
-    let _ = writeln!(md, "| scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER} |\n|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "{}", table_head(&format!("scene | radius | method | MAE | bias | SSIM | {ARTEFACT_HEADER}")));
     let data = quality_table(md, rows);
     let _ = writeln!(
         md,
