@@ -4,9 +4,10 @@
 //! The CPU model is brute force and shares nothing with the shader's Hi-Z loop: it visits every
 //! pixel whose voxel footprint (a square VOXEL_FOOTPRINT_PX wide about its centre) the projected
 //! segment crosses (Liang–Barsky clipping per pixel), takes the segment's depth interval inside
-//! that square, and looks at every bin of that interval whose centre lies above the tangent plane. It runs twice, with every boundary test loosened and tightened by
-//! a small margin; a query on which the two disagree lies on a tie (a pixel corner, a bin boundary,
-//! a voxel centre on the tangent plane) and is left out. Every other query must agree with the GPU
+//! that square, and looks at every bin of that interval whose centre lies above the tangent plane.
+//! It runs twice, with every boundary test loosened and tightened by a small margin; a query on
+//! which the two disagree lies on a tie (a footprint's corner, a bin boundary, a voxel centre on
+//! the tangent plane) and is left out. Every other query must agree with the GPU
 //! in hit or miss, and in the voxel hit first.
 
 mod common;

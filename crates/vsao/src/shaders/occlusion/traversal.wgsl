@@ -266,7 +266,8 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     let bins_per_depth = 1.0 / bin_size(frame);
     var za = (*t).z_sigma;
     var zb = z_exit;
-    var outside = false;
+    // The bins that may occlude: all of them, or at level 0 those above the tangent plane.
+    var keep = vec2i(0, i32(frame.bins) - 1);
     if level == 0u {
         // A pixel's voxels are met within its footprint, VOXEL_FOOTPRINT_PX about its centre
         // (shader/shared.rs): the segment's part there, at its depths there. The coarser cells
@@ -279,19 +280,13 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
         let leave = select(vec2f(2.0), (centre + toward - o.s0) * (*t).inv_d, moving);
         let s_in = max((*t).sigma, max(enter.x, enter.y));
         let s_out = min(exit, min(leave.x, leave.y));
-        outside = s_in > s_out || any(!moving & (abs(o.s0 - centre) > vec2f(half)));
+        let outside = s_in > s_out || any(!moving & (abs(o.s0 - centre) > vec2f(half)));
         za = 1.0 / (o.k0 + (*t).dk * s_in);
         zb = 1.0 / (o.k0 + (*t).dk * s_out);
+        keep = select(bins_above_plane(cell, plane), vec2i(0, -1), outside);
     }
-    var b0 = i32(floor((min(za, zb) - frame.bin_near) * bins_per_depth));
-    var b1 = i32(floor((max(za, zb) - frame.bin_near) * bins_per_depth));
-    if level == 0u {
-        let above = bins_above_plane(cell, plane);
-        b0 = max(b0, above.x);
-        b1 = select(min(b1, above.y), -1, outside);
-    }
-    b0 = max(b0, 0);
-    b1 = min(b1, i32(frame.bins) - 1);
+    let b0 = max(i32(floor((min(za, zb) - frame.bin_near) * bins_per_depth)), max(keep.x, 0));
+    let b1 = min(i32(floor((max(za, zb) - frame.bin_near) * bins_per_depth)), min(keep.y, i32(frame.bins) - 1));
     var found = -1;
     if b0 <= b1 {
         found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).dk < 0.0);
