@@ -90,7 +90,7 @@ pub fn level_uniforms(layout: &MultiresLayout, settings: &Settings, max_groups: 
                 max_groups,
                 surface_aware: settings.surface_aware as u32,
                 denoise_reach: settings.denoise,
-                _pad: 0,
+                occlusion_split: crate::occlusion::level_split(settings.samples),
             }
         })
         .collect()

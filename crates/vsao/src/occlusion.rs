@@ -37,7 +37,7 @@ pub(crate) struct OcclusionPass {
     layout: wgpu::PipelineLayout,
     level_pipeline_layout: wgpu::PipelineLayout,
     /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
-    variants: [std::sync::OnceLock<VariantPipelines>; 16],
+    variants: [std::sync::OnceLock<VariantPipelines>; Variant::COUNT],
     /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
     #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     trace: std::sync::OnceLock<(wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
@@ -56,6 +56,29 @@ pub struct Variant {
     pub counters: bool,
     /// The near field ([`crate::settings::Settings::near_field`]); exact traversal only.
     pub near_field: bool,
+    /// Invocations that share a pixel's directions in the every-pixel pipeline, and a texel's in
+    /// the levels' ([`direction_split`]).
+    pub full_split: u32,
+    pub level_split: u32,
+}
+
+/// Most directions one invocation of the pass traces. lavapipe ends an invocation's loops after
+/// 65,535 iterations in all, silently (occlusion.wgsl, `SPLIT`); a direction takes up to about
+/// 65 on the room at a quarter of its diagonal, 128² (where 980 directions in one invocation
+/// first came out too open), so a part of 128 keeps some 8 times below it.
+pub const MAX_PART_DIRECTIONS: u32 = 128;
+
+/// Invocations that share a point's `directions` so that each traces at most
+/// [`MAX_PART_DIRECTIONS`]: a power of two, at most [`crate::shader::WORKGROUP`] (a pixel's parts
+/// share a workgroup row), which [`crate::shader::MAX_SAMPLES`] directions need.
+pub fn direction_split(directions: u32) -> u32 {
+    directions.div_ceil(MAX_PART_DIRECTIONS).next_power_of_two().min(crate::shader::WORKGROUP)
+}
+
+/// The split of the levels' pipeline: of the most directions any level's texel takes, whatever
+/// the levels (both the pipeline and the levels' constants take it from here).
+pub fn level_split(samples: u32) -> u32 {
+    direction_split(crate::multires::level_samples(samples, crate::shader::MAX_LEVELS))
 }
 
 impl Variant {
@@ -65,15 +88,22 @@ impl Variant {
             estimator: settings.estimator,
             counters: false,
             near_field: settings.near_field && settings.traversal == Traversal::Exact,
+            full_split: direction_split(settings.samples),
+            level_split: level_split(settings.samples),
         }
     }
+    /// Variants: 16 of the flags, times 4 splits of each pipeline (1, 2, 4, 8).
+    const COUNT: usize = 16 * 4 * 4;
     fn index(&self) -> usize {
-        8 * self.near_field as usize
+        let split = |s: u32| s.trailing_zeros() as usize;
+        16 * (4 * split(self.full_split) + split(self.level_split))
+            + 8 * self.near_field as usize
             + 4 * self.counters as usize
             + 2 * (self.traversal == Traversal::Steps) as usize
             + (self.estimator == Estimator::Area) as usize
     }
-    fn constants(&self) -> [(&'static str, f64); 4] {
+    /// The pipeline constants, with `split` the pipeline's `SPLIT`.
+    fn constants(&self, split: u32) -> [(&'static str, f64); 5] {
         let traversal = match self.traversal {
             Traversal::Exact => TRAVERSAL_EXACT,
             Traversal::Steps => TRAVERSAL_STEPS,
@@ -87,6 +117,7 @@ impl Variant {
             ("ESTIMATOR", estimator as f64),
             ("COUNTERS", self.counters as u32 as f64),
             ("NEAR_FIELD", self.near_field as u32 as f64),
+            ("SPLIT", split as f64),
         ]
     }
 }
@@ -166,7 +197,7 @@ impl OcclusionPass {
             module,
             layout,
             level_pipeline_layout,
-            variants: Default::default(),
+            variants: std::array::from_fn(|_| std::sync::OnceLock::new()),
             frame_layout: frame_layout.clone(),
             trace: std::sync::OnceLock::new(),
         };
@@ -176,27 +207,24 @@ impl OcclusionPass {
     }
 
     fn variant_pipelines(&self, ctx: &GpuContext, v: Variant) -> &VariantPipelines {
-        self.variants[v.index()].get_or_init(|| {
-            let c = v.constants();
-            VariantPipelines {
-                full: compute_pipeline_with_constants(
-                    ctx,
-                    "vsao_occlusion_full_pipeline",
-                    &self.layout,
-                    &self.module,
-                    "occlusion_full",
-                    &c,
-                ),
-                level: compute_pipeline_with_constants(
-                    ctx,
-                    "vsao_occlusion_level_pipeline",
-                    &self.level_pipeline_layout,
-                    &self.module,
-                    "occlusion_level",
-                    &c,
-                ),
-                trace: std::sync::OnceLock::new(),
-            }
+        self.variants[v.index()].get_or_init(|| VariantPipelines {
+            full: compute_pipeline_with_constants(
+                ctx,
+                "vsao_occlusion_full_pipeline",
+                &self.layout,
+                &self.module,
+                "occlusion_full",
+                &v.constants(v.full_split),
+            ),
+            level: compute_pipeline_with_constants(
+                ctx,
+                "vsao_occlusion_level_pipeline",
+                &self.level_pipeline_layout,
+                &self.module,
+                "occlusion_level",
+                &v.constants(v.level_split),
+            ),
+            trace: std::sync::OnceLock::new(),
         })
     }
 
@@ -240,7 +268,7 @@ impl OcclusionPass {
             (layout, pipeline_layout)
         });
         let pipeline = self.variant_pipelines(ctx, variant).trace.get_or_init(|| {
-            let c = variant.constants();
+            let c = variant.constants(1);
             compute_pipeline_with_constants(ctx, "vsao_occlusion_trace_pipeline", pipeline_layout, &self.module, "trace_queries", &c)
         });
         let data: Vec<[f32; 4]> =
@@ -326,6 +354,8 @@ impl OcclusionPass {
         timer: &mut GpuTimer,
     ) {
         let pipeline = &self.prepared(v).full;
+        // A pixel's parts lie side by side along x.
+        let size = (size.0 * v.full_split, size.1);
         per_pixel_pass(encoder, "vsao_occlusion_full_pass", Stage::Occlusion, pipeline, &groups, size, timer);
     }
 
@@ -378,4 +408,24 @@ pub fn visibility_texture(ctx: &GpuContext, width: u32, height: u32) -> wgpu::Te
             | wgpu::TextureUsages::COPY_SRC
             | wgpu::TextureUsages::COPY_DST,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shader::{MAX_SAMPLES, WORKGROUP};
+
+    #[test]
+    fn a_split_keeps_every_part_within_its_directions() {
+        // The defaults are one part: 12 directions a pixel, 48 at the coarsest texels.
+        assert_eq!((direction_split(12), level_split(12)), (1, 1));
+        assert_eq!([128, 129, 256, 257, 1024].map(direction_split), [1, 2, 2, 4, 8]);
+        assert_eq!([32, 33, 256].map(level_split), [1, 2, 8]);
+        for n in 1..=MAX_SAMPLES {
+            let split = direction_split(n);
+            assert!(split.is_power_of_two() && split <= WORKGROUP, "{n} directions: split {split}");
+            // occlusion.wgsl's part_of: ceil(n / split) a part.
+            assert!(n.div_ceil(split) <= MAX_PART_DIRECTIONS, "{n} directions: parts of {}", n.div_ceil(split));
+        }
+    }
 }

@@ -507,3 +507,44 @@ fn a_step_lower_than_a_bin_occludes_the_floor_at_its_foot() {
     // Without it the voxels cannot see the step: the foot stays open, the control.
     assert!(got[1].0 > 0.97, "without the near field: foot {:.4}, expected about 1", got[1].0);
 }
+
+/// However many directions a point takes, all of them are traced. A CPU adapter (lavapipe) ends
+/// an invocation's loops after 65,535 iterations in all, silently, so a point of many long
+/// directions came out too open; the pass shares such a point's directions among several
+/// invocations (occlusion.wgsl, `SPLIT`). Inside the room at a quarter of its diagonal with a fine
+/// world grid, most directions leave the screen and run a few hundred world voxels: 1024 directions
+/// a point are several times the limit in one invocation. Their image's mean must be that of a
+/// few directions a point, within the few directions' noise.
+#[test]
+fn many_directions_are_all_traced() {
+    let mut r = common::renderer();
+    let scene = builtin("room").unwrap();
+    // A narrow view, so that its pixels are small and the directions run long on the screen and
+    // in the world grid beyond it.
+    let camera = Camera { fov_y_deg: scene.camera.unwrap().fov_y_deg / 4.0, ..scene.camera.unwrap() };
+    let view = View::new(camera, 32, 32);
+    let radius = 0.25 * scene.mesh.bounds().extent().length();
+    let base = Settings { radius, world_voxel: Some(radius / 256.0), denoise: 0, ..Settings::default() };
+    // 1024 directions a pixel (8 parts of 128) in both of the pass's pipelines: every pixel's
+    // (vsao-full) and the levels' (vsao with one level, whose texels are the pixels, so that
+    // their estimates are independent as below; coarse texels take more directions, down the same
+    // path).
+    for (method, levels) in [(Method::VsaoFull, 4), (Method::Vsao, 1)] {
+        let (few, many) = (64, 1024);
+        let mean_of = |r: &mut Renderer, samples: u32| {
+            let ao = common::render_ao(r, &scene.mesh, &view, &Settings { samples, levels, ..base }, method);
+            let v: Vec<f64> = (0..32 * 32).filter(|&i| ao.covered[i]).map(|i| ao.value[i] as f64).collect();
+            (v.iter().sum::<f64>() / v.len() as f64, v)
+        };
+        let (few_mean, few_values) = mean_of(&mut r, few);
+        let (many_mean, _) = mean_of(&mut r, many);
+        // Each pixel's estimate is a mean of binary directions, whose variance is at most
+        // v(1 − v)/n (stratified directions have less): the two means differ by four standard
+        // errors at most.
+        let n = few_values.len() as f64;
+        let variance: f64 = few_values.iter().map(|v| v * (1.0 - v) * (1.0 / few as f64 + 1.0 / many as f64)).sum::<f64>() / (n * n);
+        let tolerance = 4.0 * variance.sqrt();
+        eprintln!("{method:?}: {many} directions {many_mean:.4}, {few} directions {few_mean:.4}, tolerance {tolerance:.4}");
+        assert!((many_mean - few_mean).abs() < tolerance, "{method:?}: {many} directions {many_mean:.4}, {few} {few_mean:.4}");
+    }
+}

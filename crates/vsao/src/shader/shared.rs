@@ -277,7 +277,9 @@ pub struct LevelUniforms {
     /// so how far around a texel computed at level 0 the finest upsampling marks the denoiser's
     /// tiles.
     pub denoise_reach: u32,
-    pub _pad: u32,
+    /// Invocations that share a texel's directions in the occlusion pass, the same at every level
+    /// ([`crate::occlusion::level_split`]): its dispatch is this many times the list's length.
+    pub occlusion_split: u32,
 }
 
 /// The level a reduction of the column pyramid writes, `struct PyramidLevel` of pyramid.wgsl,
@@ -410,7 +412,7 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             max_groups: "u32",
             surface_aware: "u32",
             denoise_reach: "u32",
-            _pad: "u32",
+            occlusion_split: "u32",
         }),
         crate::shared_struct!(PyramidLevelUniform as PyramidLevel { level: "u32", mask_below: "u32", mask_level: "u32", _pad: "u32" }),
         crate::shared_struct!(LayerExtent as LayerExtent { origin: "vec2u", size: "vec2u" }),

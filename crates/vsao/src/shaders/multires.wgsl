@@ -141,13 +141,14 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
     multires[i].w = f32(flags);
 }
 
-// Turns each level's list length into its occlusion dispatch size (one thread per texel): rows of
+// Turns each level's list length into its occlusion dispatch size (occlusion_split threads a
+// texel, occlusion.wgsl's SPLIT): rows of
 // at most max_groups workgroups, so that no dimension exceeds the device's limit (a 2048² image
 // with a 10% guard band and one level lists 6 million texels, 94 000 workgroups of 64).
 @compute @workgroup_size(MAX_LEVELS)
 fn prepare_dispatch(@builtin(local_invocation_index) l: u32) {
     let count = atomicLoad(&counts[l]);
-    let rows = dispatch_rows((count + LIST_WORKGROUP - 1u) / LIST_WORKGROUP);
+    let rows = dispatch_rows((count * level.occlusion_split + LIST_WORKGROUP - 1u) / LIST_WORKGROUP);
     dispatch[3u * l] = rows.x;
     dispatch[3u * l + 1u] = rows.y;
     dispatch[3u * l + 2u] = rows.z;

@@ -41,6 +41,15 @@
 // (shader/shared.rs); the defaults are the default variant's.
 override TRAVERSAL: u32 = TRAVERSAL_EXACT;
 override ESTIMATOR: u32 = ESTIMATOR_VISIBILITY;
+// How many invocations share one point's directions (1, 2, 4 or 8), each tracing a contiguous
+// part of its sequence (part_of), their occlusion summed in workgroup memory. lavapipe ends an
+// invocation's loops once they have run 65,535 iterations in all (gallivm's
+// LP_MAX_TGSI_LOOP_ITERATIONS, one count shared between every loop of a shader), silently: the
+// directions after that are never traced, and the point comes out too open. A direction's
+// traversal runs up to a few hundred iterations (its cells, the words it reads, its world voxels),
+// so the host sets SPLIT (occlusion.rs, direction_split) to keep a part at most
+// MAX_PART_DIRECTIONS; at 12 directions a pixel, and up to 32 (128 at a coarse texel), it is 1.
+override SPLIT: u32 = 1u;
 // Whether the pass counts its work into `counters` (counters.rs; its slots, COUNTER_*, are shared
 // with the host); a pipeline without it holds none of the counting.
 override COUNTERS: bool = false;
@@ -51,13 +60,15 @@ var<private> world_words: u32;
 var<private> near_texels: u32;
 var<private> near_blocked: u32;
 
-// Visibility at pixel `px` of the G-buffer, 1 on background, from `samples` directions rotated
-// by the jitter of `pattern_px`: the per-pixel estimator that both vsao-full and every level of
-// the multiresolution pipeline run.
-fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
+// Occlusion at pixel `px` of the G-buffer, 0 on background, summed over part `part` of its
+// sequence of `samples` directions rotated by the jitter of `pattern_px`: the per-pixel estimator
+// that both vsao-full and every level of the multiresolution pipeline run. The point's visibility
+// is 1 − (the sum over its parts) / samples.
+fn occlusion_at(px: vec2u, pattern_px: vec2u, samples: u32, part_index: u32) -> f32 {
     let depth = textureLoad(depth_vs_tex, px, 0).r;
-    if depth <= 0.0 {
-        return 1.0;
+    let part = part_of(samples, part_index);
+    if depth <= 0.0 || part.count == 0u {
+        return 0.0;
     }
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
@@ -77,9 +88,9 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
         let origin = trace_origin(p, ng);
         let plane = tangent_plane(p, ng);
         if NEAR_FIELD {
-            near_field(origin, basis, ng, jitter, samples);
+            near_field(origin, basis, ng, jitter, part);
         }
-        var dirs = directions_begin(samples, jitter);
+        var dirs = directions_begin(part, jitter);
         var dir = basis * directions_next(&dirs, 0u);
         var t = trace_begin_above(origin, dir, ng, 0u, &occlusion);
         var handoff = false;
@@ -101,7 +112,7 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
                     cut_bits[i / 32u] |= u32(cut) << (i % 32u);
                 }
                 i++;
-                if i >= samples {
+                if i >= part.count {
                     break;
                 }
                 dir = basis * directions_next(&dirs, i);
@@ -109,30 +120,61 @@ fn visibility_at(px: vec2u, pattern_px: vec2u, samples: u32) -> f32 {
             }
         }
         if handoff {
-            let world = world_hits(origin, basis, jitter, samples);
+            let world = world_hits(origin, basis, jitter, part);
             occlusion += f32(world.x);
             tally += vec4u(0u, world.yzw);
         }
         if COUNTERS {
-            count_point(samples, tally);
+            count_point(part, tally);
         }
     } else {
-        for (var i = 0u; i < samples; i++) {
+        for (var i = part.first; i < part.first + part.count; i++) {
             let hit = trace_steps(p, n, basis * cosine_direction(i, samples, jitter));
             if hit.bin >= 0 {
                 occlusion += occlusion_of(p, n, hit.px, u32(hit.bin));
             }
         }
     }
-    return 1.0 - occlusion / f32(samples);
+    return occlusion;
 }
 
-@compute @workgroup_size(WORKGROUP, WORKGROUP)
-fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
-    if any(id.xy >= frame.size_px) || !is_active(frame, id.xy) {
-        return;
+// Each invocation's part of its point's occlusion, for the sums over a point's SPLIT parts (its
+// invocations lie side by side in one workgroup).
+var<workgroup> parts: array<f32, LIST_WORKGROUP>;
+
+// The visibility of the point whose part `part_index` this invocation traced, `occlusion` its
+// part, for the invocation of part 0 (the others' result is not used). Every invocation of the
+// workgroup calls it, in uniform control flow.
+fn point_visibility(occlusion: f32, samples: u32, lane: u32, part_index: u32) -> f32 {
+    if SPLIT == 1u {
+        return 1.0 - occlusion / f32(samples);
     }
-    textureStore(visibility_out, id.xy, vec4f(visibility_at(id.xy, id.xy, frame.samples)));
+    parts[lane] = occlusion;
+    workgroupBarrier();
+    var sum = 0.0;
+    if part_index == 0u {
+        for (var k = 0u; k < SPLIT; k++) {
+            sum += parts[lane + k];
+        }
+    }
+    return 1.0 - sum / f32(samples);
+}
+
+// One invocation per pixel and part: the dispatch is SPLIT times the image's width, a pixel's
+// parts side by side along x (SPLIT divides WORKGROUP, so they share a workgroup).
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn occlusion_full(@builtin(global_invocation_id) id: vec3u, @builtin(local_invocation_index) lane: u32) {
+    let px = vec2u(id.x / SPLIT, id.y);
+    let part = id.x % SPLIT;
+    let shaded = all(px < frame.size_px) && is_active(frame, px);
+    var occlusion = 0.0;
+    if shaded {
+        occlusion = occlusion_at(px, px, frame.samples, part);
+    }
+    let visibility = point_visibility(occlusion, frame.samples, lane, part);
+    if shaded && part == 0u {
+        textureStore(visibility_out, px, vec4f(visibility));
+    }
 }
 
 // Multiresolution (§7.2): AO only at the texels that refinement marked for this level, at the
@@ -144,17 +186,26 @@ fn occlusion_full(@builtin(global_invocation_id) id: vec3u) {
 @group(3) @binding(2) var<storage, read_write> worklist: array<u32>;
 @group(3) @binding(3) var<storage, read_write> counts: array<u32>;
 
+// With SPLIT > 1, SPLIT invocations an entry, its parts side by side (the dispatch is SPLIT times
+// as long: level.occlusion_split, the same number).
 @compute @workgroup_size(LIST_WORKGROUP)
 fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
                    @builtin(local_invocation_index) lane: u32) {
     // The list's entry: the dispatch is rows of workgroups (multires.wgsl, prepare_dispatch).
-    let entry = (group.y * groups.x + group.x) * LIST_WORKGROUP + lane;
-    if entry >= counts[level.level] {
-        return;
+    let entry = (group.y * groups.x + group.x) * (LIST_WORKGROUP / SPLIT) + lane / SPLIT;
+    let part = lane % SPLIT;
+    let listed = entry < counts[level.level];
+    var local = 0u;
+    var occlusion = 0.0;
+    if listed {
+        local = worklist[level.offset + entry];
+        let t = vec2u(local % level.size.x, local / level.size.x);
+        occlusion = occlusion_at(representative_px(t, level.level, frame.size_px), t, level.samples, part);
     }
-    let local = worklist[level.offset + entry];
-    let t = vec2u(local % level.size.x, local / level.size.x);
-    multires[level.offset + local].z = visibility_at(representative_px(t, level.level, frame.size_px), t, level.samples);
+    let visibility = point_visibility(occlusion, level.samples, lane, part);
+    if listed && part == 0u {
+        multires[level.offset + local].z = visibility;
+    }
 }
 
 // Test entry (Renderer::trace_segments): one traversal per query, for checking against the CPU

@@ -16,8 +16,8 @@ const NEAR_FIELD_PX: u32 = 2u;
 const NEAR_FIELD_THICKNESS_BINS: f32 = 0.5;
 // Passing this close behind a neighbour's plane is the neighbour's own depth's rounding.
 const NEAR_FIELD_EPSILON_BINS: f32 = 0.02;
-// The directions of the pixel being shaded that the near field found blocked (bit i of word
-// i / 32 for direction i).
+// The directions of the invocation's part that the near field found blocked (bit k of word k / 32
+// for the part's direction k).
 var<private> near_bits: array<u32, HANDOFF_WORDS>;
 
 fn near_field_blocked(o: Origin, dir: vec3f, ng: vec3f) -> bool {
@@ -73,13 +73,14 @@ fn near_field_blocked(o: Origin, dir: vec3f, ng: vec3f) -> bool {
     return false;
 }
 
-// Marks in near_bits the directions of the pixel's sequence that the near field finds blocked.
-fn near_field(o: Origin, basis: mat3x3f, ng: vec3f, jitter: vec2f, samples: u32) {
-    var dirs = directions_begin(samples, jitter);
-    for (var i = 0u; i < samples; i++) {
-        let dir = basis * directions_next(&dirs, i);
+// Marks in near_bits the directions of the invocation's part of the sequence that the near field
+// finds blocked (bit k for direction first + k).
+fn near_field(o: Origin, basis: mat3x3f, ng: vec3f, jitter: vec2f, part: Part) {
+    var dirs = directions_begin(part, jitter);
+    for (var k = 0u; k < part.count; k++) {
+        let dir = basis * directions_next(&dirs, k);
         if dot(dir, ng) >= 0.0 && near_field_blocked(o, dir, ng) {
-            near_bits[i / 32u] |= 1u << (i % 32u);
+            near_bits[k / 32u] |= 1u << (k % 32u);
             if COUNTERS {
                 near_blocked += 1u;
             }

@@ -134,14 +134,14 @@ struct Hit {
 // at the bin range's near end (nothing is voxelized in front of it).
 //
 // The traversal is a state and a step, so that a pixel's directions run in one loop that starts
-// the next direction as soon as one ends (visibility_at): neighbouring invocations, which run in
+// the next direction as soon as one ends (occlusion_at): neighbouring invocations, which run in
 // lockstep, then wait on the longest sum of their directions' cells, not on the longest cell
 // count of each direction in turn (Aila & Laine 2009, "while-while" traversal).
 //
 // The state holds only what differs between directions (the origin's screen point and inverse
 // depth are the pixel's, in Origin), and nothing that follows from the rest. A direction that
 // leaves the screen's voxels without a hit is marked `handoff`; its part in the world grid is a
-// WorldTrace, run after the pixel's screen traversals (visibility_at).
+// WorldTrace, run after the pixel's screen traversals (occlusion_at).
 struct Trace {
     // How far along the direction the screen's voxels reach (known_length), scene units.
     known: f32,
@@ -227,7 +227,7 @@ fn trace_begin(o: Origin, dir: vec3f) -> Trace {
     return t;
 }
 
-// As trace_begin for direction `i` of the pixel's sequence, but one already known blocked counts
+// As trace_begin for direction `i` of the invocation's part of the sequence, but one already known blocked counts
 // so and its trace is over before it starts: a direction below the facet `ng` (the triangle's
 // plane), which enters the surface, and one the near field found blocked.
 fn trace_begin_above(o: Origin, dir: vec3f, ng: vec3f, i: u32, occlusion: ptr<function, f32>) -> Trace {

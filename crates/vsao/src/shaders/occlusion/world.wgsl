@@ -166,9 +166,9 @@ fn world_step(t: ptr<function, WorldTrace>, o: Origin) -> vec3i {
     return vec3i(0, 0, -1);
 }
 
-// The directions of the pixel being shaded that the world grid continues (bit i of word i / 32
-// for direction i), and, for the counters, those cut short on the screen. Private variables start
-// at zero in each invocation, and each invocation shades one point.
+// The directions of the invocation's part that the world grid continues (bit k of word k / 32 for
+// the part's direction k), and, for the counters, those cut short on the screen. Private variables
+// start at zero in each invocation, and each invocation shades one part of one point.
 var<private> handoff_bits: array<u32, HANDOFF_WORDS>;
 var<private> cut_bits: array<u32, HANDOFF_WORDS>;
 
@@ -176,15 +176,15 @@ var<private> cut_bits: array<u32, HANDOFF_WORDS>;
 // screen's loop draws them, one DDA after the other in one loop: how many a world voxel blocked,
 // and for the counters the world voxels visited, the directions cut short there (not already cut
 // on the screen) and those handed off.
-fn world_hits(o: Origin, basis: mat3x3f, jitter: vec2f, samples: u32) -> vec4u {
-    var dirs = directions_begin(samples, jitter);
+fn world_hits(o: Origin, basis: mat3x3f, jitter: vec2f, part: Part) -> vec4u {
+    var dirs = directions_begin(part, jitter);
     var i = 0u;
     var w: WorldTrace;
     w.done = true;
     var out = vec4u(0u);
     loop {
         if w.done {
-            if i >= samples {
+            if i >= part.count {
                 break;
             }
             let dir = basis * directions_next(&dirs, i);
