@@ -15,6 +15,7 @@
 //! sixth replace the temporal preset's directions a frame and denoise passes.
 
 use vsao::compare::compare;
+use vsao::glam::{Vec2, Vec3};
 use vsao::image_io::AoImage;
 use vsao::reference::RayScene;
 use vsao::{FrameInput, Method, Renderer, Result, Scene, SceneGeometry, Settings, View};
@@ -112,6 +113,7 @@ fn orbit(
     let (mut last, mut last_ref, mut last_gtao) = (None::<AoImage>, None::<AoImage>, None::<AoImage>);
     let (mut f_vsao, mut f_ref, mut f_gtao) = (0.0, 0.0, 0.0);
     let mut rejected = None;
+    let mut prev: Option<(View, AoImage, Vec<Vec3>)> = None;
     for i in 0..ORBIT_FRAMES {
         let view = View::new(camera.orbit_frame(ORBIT_DEG, i, ORBIT_FRAMES), size, size);
         let reference = rays.render(&view, spp, s.radius, 1 + i, &|_| {})?.ao;
@@ -144,7 +146,18 @@ fn orbit(
             let ms = compare(&single, &reference, None)?;
             let err = |p: usize| f64::from((ao.value[p] - reference.value[p]).abs());
             let covered: Vec<usize> = (0..ao.value.len()).filter(|&p| ao.covered[p] && reference.covered[p]).collect();
-            let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| frames[p] <= 1.0);
+            // The disocclusions: the pixels none of whose four bilinear texels in the last frame
+            // saw their surface, whether the stage then filled them from the texels around or
+            // started them again (one frame's weight).
+            let gone =
+                disoccluded(prev.as_ref().expect("a frame before"), &view, &r.last_frame().read_depth()?, &r.last_frame().read_normals()?);
+            let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| gone[p] != Disoccluded::No);
+            let n_filled = rej.iter().filter(|&&p| frames[p] > 1.0).count();
+            let n_off = rej.iter().filter(|&&p| gone[p] == Disoccluded::OffImage).count();
+            println!(
+                "{name:<12} {fraction:<5} disoccluded {}: {n_off} off the last image; filled from the texels around {n_filled}",
+                rej.len()
+            );
             let mean = |v: &[usize]| v.iter().map(|&p| err(p)).sum::<f64>() / v.len().max(1) as f64;
             // The still image's error at the same pixels: what more directions there could reach.
             let single_there =
@@ -156,6 +169,7 @@ fn orbit(
             );
         }
         (last, last_ref, last_gtao) = (Some(ao), Some(reference), Some(baseline));
+        prev = Some((view, r.last_frame().read_depth()?, r.last_frame().read_normals()?));
     }
     let (n, of, mae_rej, mae_kept, single_there) = rejected.expect("the last frame");
     println!(
@@ -163,4 +177,64 @@ fn orbit(
         100.0 * n as f64 / of as f64
     );
     Ok(())
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Disoccluded {
+    No,
+    /// Its point was off the last image (or behind its camera).
+    OffImage,
+    /// On it, but none of the four texels around it saw its surface.
+    Hidden,
+}
+
+/// Per pixel of `view` (its depth and view-space normals), whether none of the four texels of the
+/// last frame (`prev`: its view, depth and normals) around its reprojected point saw its
+/// surface: temporal.wgsl's test, with the last frame's depth and normals at full precision
+/// instead of the history's half float and 24-bit code.
+fn disoccluded(prev: &(View, AoImage, Vec<Vec3>), view: &View, depth: &AoImage, normals: &[Vec3]) -> Vec<Disoccluded> {
+    let (pv, pdepth, pnormals) = prev;
+    let (w, h) = (view.width, view.height);
+    let size = Vec2::new(w as f32, h as f32);
+    let prev_from_view = pv.view_from_world * view.view_from_world.inverse();
+    let tan = pv.tan_half_fov();
+    (0..(w * h) as usize)
+        .map(|p| {
+            if !depth.covered[p] {
+                return Disoccluded::No;
+            }
+            let q = prev_from_view.transform_point3(view.position_vs(p as u32 % w, p as u32 / w, depth.value[p]));
+            let n = prev_from_view.transform_vector3(normals[p]).normalize();
+            let ndc = Vec2::new(q.x, q.y) / (-q.z * tan);
+            let prev_px = Vec2::new((ndc.x + 1.0) * 0.5, (1.0 - ndc.y) * 0.5) * size;
+            if q.z >= 0.0 || prev_px.cmplt(Vec2::ZERO).any() || prev_px.cmpge(size).any() {
+                return Disoccluded::OffImage;
+            }
+            let f = prev_px - 0.5;
+            let (base, t) = (f.floor(), f - f.floor());
+            let mut weight = 0.0;
+            for k in 0..4 {
+                let (ox, oy) = (k & 1, k >> 1);
+                let (tx, ty) = (base.x as i32 + ox, base.y as i32 + oy);
+                if tx < 0 || ty < 0 || tx >= w as i32 || ty >= h as i32 {
+                    continue;
+                }
+                let i = (ty as u32 * w + tx as u32) as usize;
+                if !pdepth.covered[i] {
+                    continue;
+                }
+                let r = pv.position_vs(tx as u32, ty as u32, pdepth.value[i]);
+                let on = (r - q).dot(n).abs() <= vsao::tools::TEMPORAL_PLANE_TOLERANCE * pdepth.value[i]
+                    && pnormals[i].normalize().dot(n) >= vsao::tools::SAME_SURFACE_COS;
+                if on {
+                    weight += (if ox == 1 { t.x } else { 1.0 - t.x }) * (if oy == 1 { t.y } else { 1.0 - t.y });
+                }
+            }
+            if weight < 1e-3 {
+                Disoccluded::Hidden
+            } else {
+                Disoccluded::No
+            }
+        })
+        .collect()
 }

@@ -126,7 +126,7 @@ impl Showing {
             Showing::Stage(DebugImage::Discontinuity) => "depth discontinuity".into(),
             Showing::Stage(DebugImage::Refinement) => "refinement level".into(),
             Showing::Stage(DebugImage::WorldGrid) => "world grid (white: held, red: missing)".into(),
-            Showing::Stage(DebugImage::History) => "history (red: rejected, white: 64 frames)".into(),
+            Showing::Stage(DebugImage::History) => "history (red: rejected, orange: filled from around, white: 64 frames)".into(),
             Showing::Stage(d) => d.file_name(),
         }
     }

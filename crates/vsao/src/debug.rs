@@ -41,7 +41,8 @@ pub enum DebugImage {
     /// surface: a draw left out of it); black on background (a frame with the world grid).
     WorldGrid,
     /// The frames each pixel's AO averages (a frame with a history, `Settings::history`): red
-    /// where the frame took no history and counts as one frame (a disocclusion), grey from dark
+    /// where the frame took no history and counts as one frame (a disocclusion), orange where it
+    /// took the history of the texels around (a disocclusion on a surface they saw), grey from dark
     /// (2 frames) to white (the history's longest, 64), where a frame that starts a history counts
     /// its directions over a frame's (3 for 12 of 4); black on background.
     History,
@@ -178,6 +179,9 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                     rgb.extend(match n {
                         _ if !c => [0; 3],
                         n if n <= 1.0 => [255, 0, 0],
+                        // Filled from the texels around its bilinear four (temporal.wgsl,
+                        // `surrounding`) on this frame: the fill's frames and one frame's weight.
+                        n if (n - crate::shader::TEMPORAL_FILL_FRAMES - 1.0).abs() < 0.01 => [255, 160, 0],
                         n => grey(0.25 + 0.75 * (n - 2.0) / (longest - 2.0)),
                     });
                 }

@@ -297,7 +297,7 @@ pub mod model {
 
     pub use super::unpack;
     use super::TemporalUniforms;
-    use crate::shader::{SAME_SURFACE_COS, TEMPORAL_PLANE_TOLERANCE, TEMPORAL_STILL_PX};
+    use crate::shader::{SAME_SURFACE_COS, TEMPORAL_FILL_FRAMES, TEMPORAL_PLANE_TOLERANCE, TEMPORAL_STILL_PX};
 
     /// One frame's inputs over its whole targets (every pixel active), row-major.
     pub struct Inputs<'a> {
@@ -357,6 +357,27 @@ pub mod model {
             let ndc = Vec2::new(2.0 * (tx as f32 + 0.5) / size.x - 1.0, 1.0 - 2.0 * (ty as f32 + 0.5) / size.y);
             let r = (ndc * prev_tan).extend(-1.0) * s[2];
             (r - q).dot(n).abs() <= TEMPORAL_PLANE_TOLERANCE * s[2] && decode_normal(s[3]).dot(n) >= SAME_SURFACE_COS
+        };
+        // The ring of twelve texels around the bilinear four, as `surrounding` of temporal.wgsl.
+        let surrounding = |bx: i32, by: i32, q: Vec3, n: Vec3| {
+            let (mut sum, mut count) = (0.0, 0.0);
+            for k in 0..16 {
+                let (ox, oy) = ((k & 3) - 1, (k >> 2) - 1);
+                let (tx, ty) = (bx + ox, by + oy);
+                if ((0..=1).contains(&ox) && (0..=1).contains(&oy)) || tx < 0 || ty < 0 || tx >= w as i32 || ty >= h as i32 {
+                    continue;
+                }
+                let s = inp.history[index(tx, ty)];
+                if s[1] > 0.0 && on_surface(tx, ty, s, q, n) {
+                    sum += s[0];
+                    count += 1.0;
+                }
+            }
+            if count > 0.0 {
+                Vec2::new(sum / count, TEMPORAL_FILL_FRAMES)
+            } else {
+                Vec2::ZERO
+            }
         };
         let mut out = vec![[0.0; 4]; (w * h) as usize];
         for y in 0..h as i32 {
@@ -418,7 +439,7 @@ pub mod model {
                             weight += b;
                         }
                         if weight < 1e-3 {
-                            Vec2::ZERO
+                            surrounding(base.x as i32, base.y as i32, q, n_prev)
                         } else {
                             sum / weight
                         }

@@ -172,8 +172,13 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
     let covered: Vec<usize> = (0..out.value.len()).filter(|&p| out.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
     let rejected = covered.iter().filter(|&&p| gpu[p][1] == 1.0).count();
+    // Disoccluded pixels on a surface that the texels around their bilinear four saw take those
+    // texels' history, counting for TEMPORAL_FILL_FRAMES and this frame's one (the history
+    // before holds the same frames everywhere, so no blend of it counts so).
+    let fill = vsao::tools::TEMPORAL_FILL_FRAMES + 1.0;
+    let filled = covered.iter().filter(|&&p| (gpu[p][1] - fill).abs() < 1e-3 && (model[p][1] - fill).abs() < 1e-3).count();
     let n = covered.len();
-    eprintln!("{agree} of {n} pixels as the model; {rejected} rejected");
+    eprintln!("{agree} of {n} pixels as the model; {rejected} rejected, {filled} filled from the texels around");
     // A tap's test on the plane or the normal can fall either side of its tolerance by a
     // rounding: a handful of pixels may differ, no more.
     assert!(agree as f64 >= 0.995 * n as f64, "{agree} of {n} pixels agree with the CPU model");
@@ -183,6 +188,7 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
     // the eye uncovers nothing: only what comes into view at a side has no history.
     if parallax {
         assert!(rejected > 0 && (rejected as f64) < 0.2 * n as f64, "{rejected} of {n} pixels rejected");
+        assert!(filled > 0, "the orbit uncovers floor beside seen floor: {filled} pixels filled from the texels around");
     } else {
         // 2.3° turns the image by 3.7 pixels at 64² and 40°: what is rejected came in at a side,
         // or lies at a depth or normal edge (a thin part, a curve turning by more than the

@@ -89,6 +89,7 @@ pub fn shared_wgsl() -> String {
         SAME_SURFACE_COS,
         TEMPORAL_PLANE_TOLERANCE,
         TEMPORAL_STILL_PX,
+        TEMPORAL_FILL_FRAMES,
         OTHER_SURFACE_WEIGHT,
         VBAO_DEFAULT_THICKNESS,
         GOLDEN,

@@ -137,6 +137,10 @@ pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.01;
 /// A pixel that reprojects to within this many pixels of itself has not moved: it takes its own
 /// history texel, unresampled.
 pub const TEMPORAL_STILL_PX: f32 = 1e-3;
+/// The frames a disoccluded pixel's history counts for when it is taken from the texels around
+/// its bilinear four on its surface (temporal.wgsl, `surrounding`): a third over a whole number,
+/// so that a filled pixel's count (in thirds) tells it apart.
+pub const TEMPORAL_FILL_FRAMES: f32 = 1.0 + 1.0 / 3.0;
 /// Most world-space regions a frame names as changed since the last (geometry that moved,
 /// appeared or went away, [`crate::FrameInput::with_changed_regions`]); more are merged into the
 /// last one's box.

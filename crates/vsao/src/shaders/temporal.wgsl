@@ -103,9 +103,33 @@ fn reprojected(prev_px: vec2f, q: vec3f, n: vec3f, still: bool) -> vec2f {
         weight += b;
     }
     if weight < 1e-3 {
-        return vec2f(0.0);
+        return surrounding(base, q, n);
     }
     return sum / weight;
+}
+
+// A disocclusion's history from the twelve texels around the bilinear four (the 4 × 4 block's
+// ring) that lie on the pixel's surface: the surface just uncovered continues under the
+// neighbouring pixels that saw it last frame, and its AO there is their mean. It counts for
+// TEMPORAL_FILL_FRAMES, less than a reprojected history, being the AO a pixel or two away.
+// (0, 0) where none lies on the surface.
+fn surrounding(base: vec2i, q: vec3f, n: vec3f) -> vec2f {
+    let size = vec2i(frame.size_px);
+    var sum = 0.0;
+    var count = 0.0;
+    for (var k = 0; k < 16; k++) {
+        let o = vec2i(k & 3, k >> 2) - 1;
+        let t = base + o;
+        if (all(o >= vec2i(0)) && all(o <= vec2i(1))) || any(t < vec2i(0)) || any(t >= size) {
+            continue;
+        }
+        let s = load_history(t);
+        if s.y > 0.0 && on_surface(t, s, q, n) {
+            sum += s.x;
+            count += 1.0;
+        }
+    }
+    return select(vec2f(0.0), vec2f(sum / count, TEMPORAL_FILL_FRAMES), count > 0.0);
 }
 
 // Whether history texel `t`, holding `s`, saw the surface through `q` of normal `n` (last view).
