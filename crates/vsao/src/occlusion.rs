@@ -63,9 +63,9 @@ pub struct Variant {
 }
 
 /// Most directions one invocation of the pass traces. lavapipe ends an invocation's loops after
-/// 65,535 iterations in all, silently (occlusion.wgsl, `SPLIT`); a direction takes up to about
-/// 65 on the room at a quarter of its diagonal, 128² (where 980 directions in one invocation
-/// first came out too open), so a part of 128 keeps some 8 times below it.
+/// 65,535 iterations in all, silently (occlusion.wgsl, `SPLIT`); a part of 128 keeps the
+/// farthest-reaching points measured some 8 times below it (docs/performance.md, "lavapipe's
+/// loop limit").
 pub const MAX_PART_DIRECTIONS: u32 = 128;
 
 /// Invocations that share a point's `directions` so that each traces at most
