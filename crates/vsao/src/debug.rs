@@ -180,7 +180,8 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
                         _ if !c => [0; 3],
                         n if n <= 1.0 => [255, 0, 0],
                         // Filled from the texels around its bilinear four (temporal.wgsl,
-                        // `surrounding`) on this frame: the fill's frames and one frame's weight.
+                        // `surrounding`) on this frame: the fill's frames and one frame's weight
+                        // (which a bilinear blend of mixed counts can also give).
                         n if (n - crate::shader::TEMPORAL_FILL_FRAMES - 1.0).abs() < 0.01 => [255, 160, 0],
                         n => grey(0.25 + 0.75 * (n - 2.0) / (longest - 2.0)),
                     });

@@ -139,7 +139,8 @@ pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.01;
 pub const TEMPORAL_STILL_PX: f32 = 1e-3;
 /// The frames a disoccluded pixel's history counts for when it is taken from the texels around
 /// its bilinear four on its surface (temporal.wgsl, `surrounding`): a third over a whole number,
-/// so that a filled pixel's count (in thirds) tells it apart.
+/// so that the debug view can tell a filled pixel's count (in thirds) from one reprojected whole
+/// (a blend of mixed counts can land on it too).
 pub const TEMPORAL_FILL_FRAMES: f32 = 1.0 + 1.0 / 3.0;
 /// Most world-space regions a frame names as changed since the last (geometry that moved,
 /// appeared or went away, [`crate::FrameInput::with_changed_regions`]); more are merged into the
