@@ -478,6 +478,74 @@ mod tests {
     use super::*;
     use glam::Vec3;
 
+    /// A wall seen by a camera that moved a quarter of a pixel sideways; before, an object in front
+    /// covered the 2 × 2 texels around one pixel's last place. That pixel takes the mean of the
+    /// ring of texels around them, which saw the wall, counted as TEMPORAL_FILL_FRAMES; a pixel
+    /// away from the object blends its bilinear history; one whose ring saw the object too starts
+    /// again.
+    #[test]
+    fn a_disocclusion_takes_the_mean_of_the_ring_around_that_saw_its_surface() {
+        use crate::shader::TEMPORAL_FILL_FRAMES;
+        use glam::{Mat4, Vec2};
+        let (w, h, far) = (12u32, 12u32, 10.0);
+        let code = model::encode_normal(Vec3::Z);
+        // The wall at view depth 2; the history's AO changes by column, so that the ring's mean
+        // is not any one texel's. The object (depth 1) covered texels (4..=5, 4..=5) and the
+        // 4 × 4 block (7..=10, 7..=10).
+        let object = |x: u32, y: u32| ((4..=5).contains(&x) && (4..=5).contains(&y)) || ((7..=10).contains(&x) && (7..=10).contains(&y));
+        let column_ao = |x: u32| 0.1 + 0.05 * x as f32;
+        let history: Vec<[f32; 4]> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                [column_ao(x), 6.0, if object(x, y) { 1.0 } else { 2.0 }, code]
+            })
+            .collect();
+        // A quarter of a pixel: 12 px span 2·tan·depth = 4 units at the wall, so 1/12 of a unit.
+        let uniforms = TemporalUniforms {
+            prev_from_view: Mat4::from_translation(Vec3::new(1.0 / 12.0, 0.0, 0.0)).to_cols_array_2d(),
+            prev_tan_half_fov: [1.0, 1.0],
+            moving_frames: 8.0,
+            still_frames: 64.0,
+            frame_weight: 1.0,
+            far,
+            prev_far: far,
+            world_from_view: Mat4::IDENTITY.to_cols_array_2d(),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let n = (w * h) as usize;
+        let (ao, depth, normals) = (vec![0.6; n], vec![2.0; n], vec![Vec3::Z; n]);
+        let out = model::resolve(&model::Inputs {
+            size: (w, h),
+            tan_half_fov: Vec2::ONE,
+            ao: &ao,
+            depth: &depth,
+            normals: &normals,
+            history: &history,
+            motion: None,
+            uniforms,
+        });
+        let at = |x: u32, y: u32| out[(y * w + x) as usize];
+        // Pixel (4, 4) reprojects to (4.75, 4.5): its bilinear four are (4..=5, 4..=5).
+        let ring: Vec<f32> =
+            (3..=6u32).flat_map(|y| (3..=6u32).map(move |x| (x, y))).filter(|&(x, y)| !object(x, y)).map(|(x, _)| column_ao(x)).collect();
+        assert_eq!(ring.len(), 12);
+        let mean = ring.iter().sum::<f32>() / 12.0;
+        let frames = TEMPORAL_FILL_FRAMES + 1.0;
+        let expected = mean + (0.6 - mean) / frames;
+        let filled = at(4, 4);
+        assert!(
+            (filled[0] - expected).abs() <= 1.0 / 65535.0 && (filled[1] - frames).abs() < 1e-6,
+            "filled: {filled:?}, expected {expected}"
+        );
+        // Pixel (1, 1) blends the bilinear history of columns 1 and 2, weighted 3:1 at x + 0.25:
+        // 7 frames in all.
+        let kept = at(1, 1);
+        let h1 = 0.75 * column_ao(1) + 0.25 * column_ao(2);
+        assert!((kept[0] - (h1 + (0.6 - h1) / 7.0)).abs() <= 1.0 / 65535.0 && kept[1] == 7.0, "kept: {kept:?}");
+        // Pixel (8, 8): its bilinear four and its whole ring lie in the object's block.
+        assert_eq!(at(8, 8)[1], 1.0, "no texel around saw the wall: the pixel starts again");
+    }
+
     #[test]
     fn changed_regions_widen_by_the_radius_and_past_eight_merge_into_the_last() {
         let unit = |x: f32| Bounds { min: Vec3::new(x, 0.0, 0.0), max: Vec3::new(x + 1.0, 1.0, 1.0) };
