@@ -119,6 +119,9 @@ fn orbit(
         let reference = rays.render(&view, spp, s.radius, 1 + i, &|_| {})?.ao;
         let ao = render(r, g, &view, s, Method::Vsao, i, i == 0)?;
         let frames = r.last_frame().read_history_frames()?.expect("a history");
+        // This frame's depth and normals, read before the frames rendered beside it: the last
+        // frame's disocclusions are found from them and the frame's before.
+        let (depth, normals) = (r.last_frame().read_depth()?, r.last_frame().read_normals()?);
         let baseline = {
             // GTAO in a view of its own, so that the renderer's view keeps vsao's history.
             let mut v = vsao::ViewTargets::new();
@@ -149,8 +152,7 @@ fn orbit(
             // The disocclusions: the pixels none of whose four bilinear texels in the last frame
             // saw their surface, whether the stage then filled them from the texels around or
             // started them again (one frame's weight).
-            let gone =
-                disoccluded(prev.as_ref().expect("a frame before"), &view, &r.last_frame().read_depth()?, &r.last_frame().read_normals()?);
+            let gone = disoccluded(prev.as_ref().expect("a frame before"), &view, &depth, &normals);
             let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| gone[p] != Disoccluded::No);
             let n_filled = rej.iter().filter(|&&p| frames[p] > 1.0).count();
             let n_off = rej.iter().filter(|&&p| gone[p] == Disoccluded::OffImage).count();
@@ -169,7 +171,7 @@ fn orbit(
             );
         }
         (last, last_ref, last_gtao) = (Some(ao), Some(reference), Some(baseline));
-        prev = Some((view, r.last_frame().read_depth()?, r.last_frame().read_normals()?));
+        prev = Some((view, depth, normals));
     }
     let (n, of, mae_rej, mae_kept, single_there) = rejected.expect("the last frame");
     println!(
