@@ -14,8 +14,17 @@
 //! any other tile keeps its AO. The visibility is first copied into the scratch texture, so that
 //! both textures hold it in the tiles no pass writes. The screen-space methods and `vsao-full`
 //! compute every pixel and filter them all.
+//!
+//! **After the history.** In a sequence the filter runs after the temporal stage, over the AO
+//! it blended ([`crate::temporal`]). Every pixel takes the first pass; the others go only to
+//! pixels whose history holds fewer than [`crate::temporal::ONE_PASS_DIRECTIONS`] directions,
+//! which the `_history` entry points read from the history texels written this frame: past that
+//! the history averages enough directions that a second pass blurs more than it takes away
+//! (docs/temporal.md, "Denoising after the history").
 
-use crate::gpu::{compute_pipeline, storage_buffer_entry, storage_texture_entry, texture_entry, GpuContext};
+use crate::gpu::{
+    compute_pipeline, storage_buffer_entry, storage_texture_entry, texture_entry, uint_texture_entry, uniform_entry, GpuContext,
+};
 use crate::shader::{ShaderSource, DISPATCH_BYTES, VISIBILITY_FORMAT};
 use crate::timing::{compute_pass, per_pixel_pass, Dispatch, GpuTimer, Stage};
 
@@ -59,6 +68,11 @@ pub(crate) struct DenoisePass {
     /// Filtering every pixel, and only the listed tiles'.
     pipeline: wgpu::ComputePipeline,
     listed: wgpu::ComputePipeline,
+    /// The history texels a sequence's frame wrote and the temporal stage's constants.
+    history_layout: wgpu::BindGroupLayout,
+    /// The passes after the first after the temporal stage, by pixel and by tile.
+    history: wgpu::ComputePipeline,
+    history_listed: wgpu::ComputePipeline,
 }
 
 /// The two bind groups of one G-buffer and AO pair: visibility → scratch, scratch → visibility.
@@ -92,11 +106,38 @@ impl DenoisePass {
             bind_group_layouts: &[Some(frame_layout), Some(&layout)],
             immediate_size: 0,
         });
+        let history_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_denoise_history_layout"),
+            entries: &[uint_texture_entry(0), uniform_entry(1)],
+        });
+        let history_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_denoise_history_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&layout), Some(&history_layout)],
+            immediate_size: 0,
+        });
+        let history = |label, entry| compute_pipeline(ctx, label, &history_pipeline_layout, &module, entry);
         DenoisePass {
             pipeline: compute_pipeline(ctx, "vsao_denoise_pipeline", &pipeline_layout, &module, "denoise"),
             listed: compute_pipeline(ctx, "vsao_denoise_listed_pipeline", &pipeline_layout, &module, "denoise_listed"),
+            history: history("vsao_denoise_history_pipeline", "denoise_history"),
+            history_listed: history("vsao_denoise_listed_history_pipeline", "denoise_listed_history"),
+            history_layout,
             layout,
         }
+    }
+
+    /// The bind group of the passes after the first after the temporal stage: the history
+    /// texture the frame writes and the stage's constants.
+    pub fn history_group(&self, ctx: &GpuContext, history: &wgpu::Texture, uniforms: &wgpu::Buffer) -> wgpu::BindGroup {
+        let view = history.create_view(&Default::default());
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("vsao_denoise_history_group"),
+            layout: &self.history_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 1, resource: uniforms.as_entire_binding() },
+            ],
+        })
     }
 
     /// Bind groups over a G-buffer, the visibility texture, the scratch texture and the tiles.
@@ -134,7 +175,10 @@ impl DenoisePass {
     }
 
     /// Records `passes` rounds, leaving the result in the visibility texture (stage "denoise");
-    /// with `smooth_tiles`, only over the tiles the frame's upsampling listed.
+    /// with `smooth_tiles`, only over the tiles the frame's upsampling listed; with `history` (a
+    /// [`DenoisePass::history_group`]), the rounds after the first only over the pixels whose
+    /// history holds few directions.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -142,6 +186,7 @@ impl DenoisePass {
         groups: &DenoiseGroups,
         passes: u32,
         smooth_tiles: bool,
+        history: Option<&wgpu::BindGroup>,
         timer: &mut GpuTimer,
     ) {
         let (visibility, scratch) = (&groups.visibility, &groups.scratch);
@@ -151,11 +196,15 @@ impl DenoisePass {
         }
         for i in 0..passes {
             let group = if i % 2 == 0 { &groups.forth } else { &groups.back };
+            let (pipelines, bound) = match history.filter(|_| i > 0) {
+                Some(h) => ((&self.history, &self.history_listed), vec![frame, group, h]),
+                None => ((&self.pipeline, &self.listed), vec![frame, group]),
+            };
             if smooth_tiles {
                 let args = Dispatch::Indirect(&groups.dispatch, 0);
-                compute_pass(encoder, "vsao_denoise_listed_pass", Stage::Denoise, &self.listed, &[frame, group], args, timer);
+                compute_pass(encoder, "vsao_denoise_listed_pass", Stage::Denoise, pipelines.1, &bound, args, timer);
             } else {
-                per_pixel_pass(encoder, "vsao_denoise_pass", Stage::Denoise, &self.pipeline, &[frame, group], size, timer);
+                per_pixel_pass(encoder, "vsao_denoise_pass", Stage::Denoise, pipelines.0, &bound, size, timer);
             }
         }
         if passes % 2 == 1 {
@@ -167,4 +216,86 @@ impl DenoisePass {
 /// The filter's shader.
 pub(crate) fn shader() -> ShaderSource {
     crate::shader_source!("vsao_denoise_shader", ["denoise.wgsl"])
+}
+
+/// The CPU model of `denoise.wgsl`, which `tests/temporal.rs` holds the filter after the history
+/// against.
+#[cfg(any(test, feature = "testing"))]
+pub mod model {
+    use crate::shader::{DENOISE_ACROSS_STEP_WEIGHT, DENOISE_NORMAL_POWER, DENOISE_PLANE_TOLERANCE, DENOISE_STEP_SINE};
+    use glam::{IVec2, Vec2, Vec3};
+
+    /// A frame's G-buffer over its whole targets (every pixel active), row-major: view depth (0
+    /// on background) and view-space normals.
+    pub struct GBuffer<'a> {
+        pub size: (u32, u32),
+        pub tan_half_fov: Vec2,
+        pub depth: &'a [f32],
+        pub normals: &'a [Vec3],
+    }
+
+    impl GBuffer<'_> {
+        fn index(&self, q: IVec2) -> Option<usize> {
+            let (w, h) = (self.size.0 as i32, self.size.1 as i32);
+            ((0..w).contains(&q.x) && (0..h).contains(&q.y)).then(|| (q.y * w + q.x) as usize)
+        }
+
+        /// The view-space point of pixel `q`'s surface, as `surface_point`; `None` off the image
+        /// or on background.
+        fn point(&self, q: IVec2) -> Option<Vec3> {
+            let i = self.index(q)?;
+            let depth = self.depth[i];
+            (depth > 0.0).then(|| {
+                let (w, h) = (self.size.0 as f32, self.size.1 as f32);
+                let ndc = Vec2::new(2.0 * (q.x as f32 + 0.5) / w - 1.0, 1.0 - 2.0 * (q.y as f32 + 0.5) / h);
+                (ndc * self.tan_half_fov).extend(-1.0) * depth
+            })
+        }
+    }
+
+    fn rises_above(off: Vec3, n: Vec3) -> bool {
+        off.dot(n) > DENOISE_STEP_SINE * off.length()
+    }
+
+    /// (offsets of the neighbours that rise above the pixel, of those beyond which one rises
+    /// above the neighbour), as `step_rise`.
+    fn step_rise(g: &GBuffer, px: IVec2, p: Vec3, n: Vec3) -> (Vec2, Vec2) {
+        let (mut at_foot, mut beside) = (Vec2::ZERO, Vec2::ZERO);
+        for o in [IVec2::X, IVec2::NEG_X, IVec2::Y, IVec2::NEG_Y] {
+            let Some(q) = g.point(px + o) else { continue };
+            if rises_above(q - p, n) {
+                at_foot += o.as_vec2();
+            } else if g.point(px + 2 * o).is_some_and(|r| rises_above(r - q, n)) {
+                beside += o.as_vec2();
+            }
+        }
+        (at_foot, beside)
+    }
+
+    /// One pass over `ao`: the pixels where `filter` holds are filtered, the others passed on.
+    pub fn pass(g: &GBuffer, ao: &[f32], filter: impl Fn(usize) -> bool) -> Vec<f32> {
+        (0..ao.len())
+            .map(|i| {
+                let px = IVec2::new((i % g.size.0 as usize) as i32, (i / g.size.0 as usize) as i32);
+                let Some(p) = g.point(px).filter(|_| filter(i)) else { return ao[i] };
+                let n = g.normals[i].normalize();
+                let (at_foot, beside) = step_rise(g, px, p, n);
+                let across = |o: Vec2| if at_foot != Vec2::ZERO { o.dot(at_foot) < 0.0 } else { o.dot(beside) > 0.0 };
+                let (mut sum, mut weight) = (4.0 * ao[i], 4.0);
+                for (dx, dy) in (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (dx, dy))).filter(|&o| o != (0, 0)) {
+                    let o = IVec2::new(dx, dy);
+                    let Some(pq) = g.point(px + o) else { continue };
+                    let q = g.index(px + o).expect("a point is on the image");
+                    let off = pq - p;
+                    let plane = (1.0 - off.dot(n).abs() / (DENOISE_PLANE_TOLERANCE * off.length() + 1e-20)).clamp(0.0, 1.0);
+                    let normal = n.dot(g.normals[q].normalize()).clamp(0.0, 1.0).powf(DENOISE_NORMAL_POWER);
+                    let step = if across(o.as_vec2()) { DENOISE_ACROSS_STEP_WEIGHT } else { 1.0 };
+                    let w = ((2 - dx.abs()) * (2 - dy.abs())) as f32 * plane * normal * step;
+                    sum += w * ao[q];
+                    weight += w;
+                }
+                sum / weight
+            })
+            .collect()
+    }
 }

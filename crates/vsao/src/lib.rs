@@ -27,10 +27,11 @@
 //!    directions and work counters (`directions.wgsl`);
 //! 5. **upsample and gather** (`multires`): coarse AO blended into the finer levels, then the
 //!    final image;
-//! 6. **denoise** (`denoise`): an edge-aware spatial filter over the AO;
-//! 7. **temporal** (`temporal`, `shaders/temporal.wgsl`), for frames of a sequence: the view's
+//! 6. **temporal** (`temporal`, `shaders/temporal.wgsl`), for frames of a sequence: the view's
 //!    history, reprojected into this frame and rejected where it saw another surface, blended
-//!    with this frame's AO (docs/temporal.md). Not in the paper.
+//!    with this frame's AO (docs/temporal.md). Not in the paper;
+//! 7. **denoise** (`denoise`): an edge-aware spatial filter over the AO, with fewer passes where
+//!    a sequence's history holds many directions.
 //!
 //! The per-frame constants come from one pure function (`frame.rs`, `frame_uniforms`).
 //!

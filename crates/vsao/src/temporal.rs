@@ -4,20 +4,25 @@
 //! stage brings them together. It keeps, per view, a *history*: per pixel the AO so far, how many
 //! frames it averages, and the depth and normal of the surface it saw. Each frame reprojects its
 //! pixels into the last frame (by the two views, or by the caller's motion vectors), takes the
-//! history where it saw the same surface, and blends this frame's denoised AO into it: a running
+//! history where it saw the same surface, and blends this frame's AO into it: a running
 //! mean of up to [`crate::shader::FRAME_CYCLE`] frames where the pixel has not moved on screen,
 //! and of up to [`crate::Settings::history`] frames where it has (clamped to this frame's range
 //! around the pixel when the caller gives motion vectors). Where no history saw the surface (a
 //! disocclusion) the pixel is this frame's AO alone; after a camera cut and on the first frame it
 //! is the still image of the frame's index ([`frame_samples`]).
 //!
+//! The stage runs before the denoiser, on the AO as the occlusion gathered it: the history
+//! averages raw directions, and the denoiser filters the blend, with fewer passes where the
+//! history holds many directions ([`ONE_PASS_DIRECTIONS`]); a first frame is filtered as a still
+//! image is.
+//!
 //! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other), 16 bytes a
 //! pixel of the (guard-banded) targets, made on the first frame that keeps one. The blended AO
-//! goes to the denoiser's scratch texture and is copied back into the visibility texture, so that
-//! the frame's output is where every other frame's is. Derivations and measurements are in
-//! docs/temporal.md.
+//! goes to the denoiser's scratch texture and is copied back into the visibility texture, where
+//! the denoiser reads it. Derivations and measurements are in docs/temporal.md.
 
 use crate::camera::View;
+use crate::denoise::DenoisePass;
 use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uint_texture_entry, uniform_entry, GpuContext};
 use crate::scene::Bounds;
 use crate::settings::{Method, Settings};
@@ -32,6 +37,10 @@ pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 pub const MOTION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 /// Bytes of history a pixel of the view's targets.
 pub const HISTORY_BYTES_PER_PIXEL: u64 = 2 * 8;
+/// Directions of history from which a pixel takes the denoiser's first pass only: with 32 or
+/// more the second pass raises the error against the reference on every scene measured, and with
+/// fewer it lowers it (docs/temporal.md, "Denoising after the history").
+pub const ONE_PASS_DIRECTIONS: u32 = 32;
 
 pub(crate) struct TemporalPass {
     pub layout: wgpu::BindGroupLayout,
@@ -57,6 +66,9 @@ pub(crate) struct History {
     /// `None` before the first frame and after a reset.
     pub seen: Option<Seen>,
     pub uniforms: wgpu::Buffer,
+    /// The denoiser's bind groups over each texture as the one a frame writes
+    /// ([`crate::denoise::DenoisePass::history_group`]).
+    denoise: [wgpu::BindGroup; 2],
     /// The stage's bind groups for the G-buffer and motion vectors they were made over, one for
     /// each texture the last frame may have written (`last`), kept while those inputs come back.
     groups: Option<(GroupInputs, [wgpu::BindGroup; 2])>,
@@ -71,8 +83,15 @@ struct GroupInputs {
     motion: Option<wgpu::Texture>,
 }
 
+/// A frame's bind groups with a history: the temporal stage's, and the denoiser's over the
+/// history texture the frame writes.
+pub(crate) struct HistoryGroups {
+    pub resolve: wgpu::BindGroup,
+    pub denoise: wgpu::BindGroup,
+}
+
 impl History {
-    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> History {
+    pub fn new(ctx: &GpuContext, width: u32, height: u32, denoise: &DenoisePass) -> History {
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
         let texture = |label| texture_2d(ctx, label, width, height, HISTORY_FORMAT, usage);
         let uniforms = ctx.create_buffer(&wgpu::BufferDescriptor {
@@ -81,27 +100,30 @@ impl History {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        History { textures: [texture("vsao_history_a"), texture("vsao_history_b")], last: 0, seen: None, uniforms, groups: None }
+        let textures = [texture("vsao_history_a"), texture("vsao_history_b")];
+        let denoise = [0, 1].map(|k| denoise.history_group(ctx, &textures[k], &uniforms));
+        History { textures, last: 0, seen: None, uniforms, denoise, groups: None }
     }
 
-    /// The stage's bind group for this frame over the G-buffer `gbuffer`, the view's AO and its
+    /// The frame's bind groups: the stage's over the G-buffer `gbuffer`, the view's AO and its
     /// scratch texture (`targets`, the same every frame of a view's targets) and the motion
-    /// vectors: made on the first frame and again only when the G-buffer or the motion vectors
-    /// are other textures.
-    pub fn group(
+    /// vectors, made on the first frame and again only when the G-buffer or the motion vectors
+    /// are other textures; and the denoiser's over the history texture the frame writes.
+    pub fn groups(
         &mut self,
         ctx: &GpuContext,
         pass: &TemporalPass,
         gbuffer: (&wgpu::Texture, &wgpu::Texture),
         targets: (&wgpu::Texture, &wgpu::Texture),
         motion: Option<&wgpu::Texture>,
-    ) -> wgpu::BindGroup {
+    ) -> HistoryGroups {
         let inputs = GroupInputs { depth_vs: gbuffer.0.clone(), normal_vs: gbuffer.1.clone(), motion: motion.cloned() };
         if self.groups.as_ref().is_none_or(|(kept, _)| *kept != inputs) {
             let groups = [0, 1].map(|last| pass.group(ctx, gbuffer, targets, self, last, motion));
             self.groups = Some((inputs, groups));
         }
-        self.groups.as_ref().expect("just made").1[self.last].clone()
+        let resolve = self.groups.as_ref().expect("just made").1[self.last].clone();
+        HistoryGroups { resolve, denoise: self.denoise[1 - self.last].clone() }
     }
 }
 
@@ -142,7 +164,7 @@ pub(crate) fn temporal_uniforms(
         far: now.view.camera.far,
         prev_far: prev.camera.far,
         changed_count: changed.len().min(MAX_CHANGED_REGIONS as usize) as u32,
-        _pad: 0,
+        one_pass_frames: one_pass_frames(&now.settings, now.method),
         world_from_view: now.view.view_from_world.inverse().to_cols_array_2d(),
         changed: changed_boxes(changed, now.settings.radius),
     }
@@ -186,11 +208,28 @@ fn in_changed_region(u: &TemporalUniforms, p: glam::Vec3) -> bool {
 /// by its directions. GTAO and VBAO sample by constants of their own, not the directions: their
 /// frames all weigh the same.
 pub(crate) fn frame_samples(settings: &Settings, method: Method, reset: bool) -> u32 {
-    let by_directions = matches!(method, Method::Vsao | Method::VsaoFull | Method::Ssao);
-    if reset && by_directions {
+    if reset && by_directions(method) {
         settings.samples.max(crate::settings::STILL_SAMPLES)
     } else {
         settings.samples
+    }
+}
+
+/// Whether `method` samples by the settings' directions (VSAO and SSAO), not by constants of its
+/// own (GTAO, VBAO).
+fn by_directions(method: Method) -> bool {
+    matches!(method, Method::Vsao | Method::VsaoFull | Method::Ssao)
+}
+
+/// The frames of history from which a pixel takes the denoiser's first pass only: those that
+/// hold [`ONE_PASS_DIRECTIONS`] of the frame's directions. GTAO and VBAO take no directions of
+/// the settings' (their frames all weigh the same, [`frame_samples`]) and no such measurement:
+/// every pixel of theirs takes every pass, as in a still image.
+pub(crate) fn one_pass_frames(settings: &Settings, method: Method) -> f32 {
+    if by_directions(method) {
+        ONE_PASS_DIRECTIONS as f32 / settings.samples as f32
+    } else {
+        f32::MAX
     }
 }
 
@@ -303,7 +342,7 @@ pub mod model {
     pub struct Inputs<'a> {
         pub size: (u32, u32),
         pub tan_half_fov: Vec2,
-        /// This frame's AO (denoised), view depth (0 on background) and view-space normals.
+        /// This frame's AO (as gathered, before the denoiser), view depth (0 on background) and view-space normals.
         pub ao: &'a [f32],
         pub depth: &'a [f32],
         pub normals: &'a [Vec3],

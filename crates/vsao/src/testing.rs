@@ -4,6 +4,7 @@
 /// The CPU models, layouts and constants that the tests check each GPU stage against, by the
 /// stage's module.
 pub mod denoise {
+    pub use crate::denoise::model::*;
     pub use crate::shader::DENOISE_TILE as TILE;
 }
 pub mod frame {
@@ -38,6 +39,7 @@ pub mod screen_space {
 pub mod temporal {
     pub use crate::shader::TemporalUniforms;
     pub use crate::temporal::model::*;
+    pub use crate::temporal::ONE_PASS_DIRECTIONS;
 
     /// The constants the temporal stage takes for a moving camera from `prev` to `now`, with a
     /// history of `history` frames and no reset, with or without motion vectors

@@ -23,9 +23,9 @@ pub enum Stage {
     Occlusion,
     Upsample,
     Gather,
-    Denoise,
     /// The history blended in (`temporal`).
     Temporal,
+    Denoise,
 }
 
 impl Stage {
@@ -40,8 +40,8 @@ impl Stage {
         Stage::Occlusion,
         Stage::Upsample,
         Stage::Gather,
-        Stage::Denoise,
         Stage::Temporal,
+        Stage::Denoise,
     ];
 
     /// The stage's name in stats, JSON and debug groups.

@@ -2,13 +2,16 @@
 //! still image's directions, weighed by them), a camera cut (or a change of settings) gives the
 //! single-frame image, a moving camera's history is reprojected,
 //! rejected and blended as the CPU model does it, and motion vectors reproject (and clamp) as the
-//! CPU model does, finding the pixels the views find.
+//! CPU model does, finding the pixels the views find. The denoiser after the stage filters the
+//! history's AO as its CPU model does, taking its second pass only where the history holds few
+//! directions.
 
 mod common;
 
 use vsao::image_io::AoImage;
 use vsao::settings::STILL_SAMPLES;
-use vsao::testing::temporal::{read_history, resolve, uniforms, Inputs};
+use vsao::testing::denoise::{pass, GBuffer};
+use vsao::testing::temporal::{read_history, resolve, uniforms, Inputs, ONE_PASS_DIRECTIONS};
 use vsao::{glam::Vec2, FrameInput, Method, Renderer, Scene, SceneGeometry, Settings, View, ViewTargets};
 
 struct Setup {
@@ -36,48 +39,93 @@ fn still(s: &Settings, starts: bool) -> Settings {
     Settings { history: 0, samples: if starts { STILL_SAMPLES } else { s.samples }, ..*s }
 }
 
-/// Frame `index`'s own AO, depth and normals at `view`, from a renderer without the history: the
-/// CPU model's inputs.
+/// `s` without the denoiser: the AO the temporal stage takes.
+fn raw(s: &Settings) -> Settings {
+    Settings { denoise: 0, ..*s }
+}
+
+/// Frame `index`'s own AO (undenoised), depth and normals at `view`, from a renderer without the
+/// history: the CPU model's inputs.
 fn alone(mesh: &vsao::Mesh, view: &View, s: &Settings, index: u32) -> (AoImage, AoImage, Vec<vsao::glam::Vec3>) {
     let mut r = common::renderer();
     let g = SceneGeometry::upload(r.context(), mesh).unwrap();
-    let ao = render(&mut r, &g, view, &still(s, false), index);
+    let ao = render(&mut r, &g, view, &raw(&still(s, false)), index);
     (ao, r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap())
 }
+
+/// The denoiser's CPU model over the history's AO as the frame wrote it: `passes` passes, those
+/// after the first only where the history holds fewer than `one_pass_frames`.
+fn denoised(r: &Renderer, view: &View, passes: u32, one_pass_frames: f32) -> Vec<f32> {
+    let history = read_history(r).unwrap().expect("a history");
+    let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
+    let g = GBuffer { size: (view.width, view.height), tan_half_fov: view.tan_half_fov(), depth: &depth.value, normals: &normals };
+    let mut ao: Vec<f32> = history.iter().map(|t| t[0]).collect();
+    for k in 0..passes {
+        ao = pass(&g, &ao, |p| k == 0 || history[p][1] < one_pass_frames);
+    }
+    ao
+}
+
+/// The pixels of `out` within `tolerance` of `model`, and the number covered.
+fn agreeing(out: &AoImage, model: &[f32], tolerance: f32) -> (usize, usize) {
+    let covered = (0..out.value.len()).filter(|&p| out.covered[p]);
+    (covered.clone().filter(|&p| (out.value[p] - model[p]).abs() <= tolerance).count(), covered.count())
+}
+
+/// The denoiser's output is a weighted mean of the history's AO, which keeps it to 16 bits: the
+/// output lies within half a step of the model's over the stored AO, and a few f32 ulps.
+const DENOISED_TOLERANCE: f32 = 0.5 / 65535.0 + 1e-6;
 
 #[test]
 fn a_still_camera_averages_its_frames_as_a_running_mean() {
     // The first frame takes the still image's 12 directions and weighs as 3 frames of 4; every
     // frame after it one. Past the history's 8 frames too: a pixel that has not moved keeps
-    // averaging, up to 64.
+    // averaging, up to 64. The history averages the AO before the denoiser; the denoiser then
+    // takes both its passes while the history holds fewer than 32 directions (8 frames of 4),
+    // and its first only from there.
     let Setup { view, settings, mesh } = setup();
     let mut r = common::renderer();
     let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let frames = 12;
     let first_weight = (STILL_SAMPLES / settings.samples) as f32;
-    let singles: Vec<AoImage> = (0..frames).map(|i| render(&mut r, &g, &view, &still(&settings, i == 0), i)).collect();
+    let one_pass_frames = (ONE_PASS_DIRECTIONS / settings.samples) as f32;
+    let singles: Vec<AoImage> = (0..frames).map(|i| render(&mut r, &g, &view, &raw(&still(&settings, i == 0)), i)).collect();
+    let mut took = [0, 0];
     for k in 1..=frames {
         let out = render(&mut r, &g, &view, &settings, k - 1);
+        let history = read_history(&r).unwrap().unwrap();
         let weights = |i: usize| if i == 0 { first_weight } else { 1.0 };
         let total: f32 = (0..k as usize).map(weights).sum();
         let worst = (0..out.value.len())
             .filter(|&p| out.covered[p])
-            .map(|p| (out.value[p] - (0..k as usize).map(|i| weights(i) * singles[i].value[p]).sum::<f32>() / total).abs())
+            .map(|p| (history[p][0] - (0..k as usize).map(|i| weights(i) * singles[i].value[p]).sum::<f32>() / total).abs())
             .fold(0.0f32, f32::max);
         // The history keeps its AO to 16 bits: each frame's stored value is within half a step,
         // 0.5/65535, of its mean, and the next frame keeps (1 − w/n) of that error. The bound,
-        // and a few f32 ulps.
+        // this frame's own half step, and a few f32 ulps.
         let mut bound = 0.0f32;
         let mut n = first_weight;
         for _ in 1..k {
             n += 1.0;
             bound = (1.0 - 1.0 / n) * (bound + 0.5 / 65535.0);
         }
+        let bound = bound + 0.5 / 65535.0;
         assert!(worst <= bound + 1e-6, "frame {k}: the history is {worst} from the weighted mean of {k} frames (bound {bound})");
         let counts = r.last_frame().read_history_frames().unwrap().unwrap();
         assert!(counts.iter().zip(&out.covered).all(|(&n, &c)| !c || n == total), "frame {k}: every pixel averages {total} frames");
+
+        // The output is the denoiser's over the history: both passes or the first alone, as
+        // the frames say, and not the other.
+        let (both, first) = (denoised(&r, &view, settings.denoise, f32::MAX), denoised(&r, &view, settings.denoise, 0.0));
+        let (expected, other) = if total < one_pass_frames { (&both, &first) } else { (&first, &both) };
+        let (agree, covered) = agreeing(&out, expected, DENOISED_TOLERANCE);
+        assert_eq!(agree, covered, "frame {k} ({total} frames): the output is the denoiser's model over the history");
+        let (alike, _) = agreeing(&out, other, DENOISED_TOLERANCE);
+        assert!(alike < covered / 2, "frame {k}: the other count of passes gives another image ({alike} of {covered} pixels alike)");
+        took[(total >= one_pass_frames) as usize] += 1;
     }
     assert!(first_weight > 1.0, "the temporal preset takes fewer directions a frame than a still image");
+    assert!(settings.denoise == 2 && took[0] > 0 && took[1] > 0, "frames both below and past {one_pass_frames} frames: {took:?}");
 }
 
 #[test]
@@ -172,6 +220,8 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
     let covered: Vec<usize> = (0..out.value.len()).filter(|&p| out.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
     let rejected = covered.iter().filter(|&&p| gpu[p][1] == 1.0).count();
+    let one_pass_frames = (ONE_PASS_DIRECTIONS / settings.samples) as f32;
+    let (denoised_alike, _) = agreeing(&out, &denoised(&r, &moved, settings.denoise, one_pass_frames), DENOISED_TOLERANCE);
     // Disoccluded pixels on a surface that the texels around their bilinear four saw take those
     // texels' history, counting for TEMPORAL_FILL_FRAMES and this frame's one (the history
     // before holds the same frames everywhere, so no blend of it counts so).
@@ -182,8 +232,7 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
     // A tap's test on the plane or the normal can fall either side of its tolerance by a
     // rounding: a handful of pixels may differ, no more.
     assert!(agree as f64 >= 0.995 * n as f64, "{agree} of {n} pixels agree with the CPU model");
-    // The history keeps the output's AO to 16 bits.
-    assert!(covered.iter().all(|&p| (out.value[p] - gpu[p][0]).abs() <= 0.5 / 65535.0 + 1e-7), "the output is the history's AO");
+    assert_eq!(denoised_alike, n, "the output is the denoiser's model over the history");
     // A 3° orbit uncovers the floor beside the objects: some pixels, not most. A rotation about
     // the eye uncovers nothing: only what comes into view at a side has no history.
     if parallax {

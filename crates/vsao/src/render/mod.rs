@@ -1,5 +1,6 @@
 //! The renderer: what an engine calls. It records the paper's pipeline into an encoder,
-//! G-buffer → voxelize → (curvature → refine) → occlusion → (upsample → gather) → denoise.
+//! G-buffer → voxelize → (curvature → refine) → occlusion → (upsample → gather) → (temporal) →
+//! denoise.
 //!
 //! It has three parts, as an engine's renderer does: the pipelines (`pipelines.rs`), made once
 //! per device; a view's targets (`targets.rs`, the public [`ViewTargets`]), its textures and

@@ -13,7 +13,7 @@ use crate::gpu::GpuContext;
 use crate::multires::{LevelBindings, MultiresTargets};
 use crate::occlusion::Variant;
 use crate::settings::{DepthRange, Settings, Traversal};
-use crate::temporal::{frame_samples, temporal_uniforms, History, Seen, MOTION_FORMAT};
+use crate::temporal::{frame_samples, temporal_uniforms, History, HistoryGroups, Seen, MOTION_FORMAT};
 use crate::timing::{GpuTimer, Stage};
 use crate::voxelize::{GridShape, VoxelLayout, VoxelizeTargets};
 use crate::world_grid::{WorldGrid, WorldGridLayout, WorldGridPass, WorldGridStats};
@@ -385,7 +385,7 @@ impl Shared {
 }
 
 /// Makes `t`'s history unless it has one, writes the temporal stage's constants for a frame seen
-/// as `now`, and returns the stage's bind group and the directions the frame takes. The caller's
+/// as `now`, and returns the stage's and the denoiser's bind groups and the directions the frame takes. The caller's
 /// previous view takes the frame's guard band `band`; motion vectors must cover the frame, so a
 /// frame with them takes none.
 fn prepare_history(
@@ -396,7 +396,7 @@ fn prepare_history(
     sequence: &Sequence,
     band: f32,
     gbuffer: Option<CallerGBuffer>,
-) -> Result<(wgpu::BindGroup, u32)> {
+) -> Result<(HistoryGroups, u32)> {
     if let Some(m) = sequence.motion_vectors {
         let (w, h) = (now.view.width, now.view.height);
         if m.format() != MOTION_FORMAT || (m.width(), m.height()) != (w, h) || !m.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
@@ -409,7 +409,7 @@ fn prepare_history(
         }
     }
     if t.history.is_none() {
-        t.history = Some(ctx.scoped("allocating the history", || History::new(ctx, t.width, t.height))?);
+        t.history = Some(ctx.scoped("allocating the history", || History::new(ctx, t.width, t.height, &pipelines.denoise))?);
     }
     let history = t.history.as_mut().expect("just made");
     let seen = if sequence.camera_cut { None } else { history.seen.as_ref() };
@@ -419,7 +419,7 @@ fn prepare_history(
     let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
     let targets = (&t.visibility, &t.denoise_groups.scratch);
     let samples = frame_samples(&now.settings, now.method, uniforms.reset == 1);
-    Ok((history.group(ctx, &pipelines.temporal, g, targets, sequence.motion_vectors), samples))
+    Ok((history.groups(ctx, &pipelines.temporal, g, targets, sequence.motion_vectors), samples))
 }
 
 /// Widest field of view, along either axis, that the voxel traversal is measured to render
@@ -490,8 +490,8 @@ struct Frame<'a> {
     fit_view: bool,
     /// The voxelization's counting pass's group, while the work counters are on.
     counters: Option<&'a wgpu::BindGroup>,
-    /// The temporal stage's group, with a history.
-    temporal: Option<&'a wgpu::BindGroup>,
+    /// The temporal stage's and the denoiser's groups, with a history.
+    temporal: Option<&'a HistoryGroups>,
 }
 
 /// Where a frame's passes go: the encoder, the timer, and `cut`, which ends each stage (with
@@ -520,7 +520,7 @@ impl Recorder<'_> {
 
 /// The frame, in the paper's order: G-buffer → (view fit) → voxelize → (pyramid) → occlusion, by
 /// the method's passes (for `vsao`: curvature → refine → occlusion → upsample → gather) →
-/// denoise. It only records: it reads the pipelines and the view's targets, which were made and
+/// (temporal, in a sequence) → denoise. It only records: it reads the pipelines and the view's targets, which were made and
 /// written for this frame beforehand, and changes neither.
 fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Result<()> {
     let frame = &t.frame_group;
@@ -572,16 +572,17 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
             rec.stage(Stage::Gather, |e, timer| p.multires.record_gather(e, b, timer))?;
         }
     }
+    if let Some(groups) = f.temporal {
+        let textures = (&t.visibility, &t.denoise_groups.scratch);
+        rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, &groups.resolve, textures, timer))?;
+    }
     if f.settings.denoise > 0 {
         let groups = caller.map_or(&t.denoise_groups, |c| &c.denoise);
         // Multiresolution VSAO filters only the tiles near its pixels computed at level 0, which
         // its upsampling flagged (denoise.rs, "Smooth tiles"); with one level there is no upsampling.
         let smooth_tiles = f.method == Some(Method::Vsao) && t.multires.layout.levels() > 1;
-        rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, smooth_tiles, timer))?;
-    }
-    if let Some(group) = f.temporal {
-        let textures = (&t.visibility, &t.denoise_groups.scratch);
-        rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, group, textures, timer))?;
+        let history = f.temporal.map(|h| &h.denoise);
+        rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, smooth_tiles, history, timer))?;
     }
     Ok(())
 }

@@ -110,6 +110,19 @@ pub const OTHER_SURFACE_WEIGHT: f32 = 1e-4;
 
 /// Pixels a side of the denoiser's tiles.
 pub const DENOISE_TILE: u32 = 8;
+/// The denoiser counts a neighbour fully when its distance from the centre's tangent plane is 0,
+/// and not at all from this fraction of its distance to the centre on: a tilted plane keeps
+/// every neighbour, a depth edge (plane distance about the distance itself) keeps none.
+pub const DENOISE_PLANE_TOLERANCE: f32 = 0.25;
+/// The denoiser's normal weight (n·n_q)^power: neighbours across a crease of 30° weigh 0.3, of
+/// 60° 0.004.
+pub const DENOISE_NORMAL_POWER: f32 = 8.0;
+/// A pixel is at a step's foot when one of its four neighbours stands above its tangent plane by
+/// more than this sine of elevation (17°): more than a curved surface's own neighbours rise, or a
+/// scanned mesh's facets (docs/estimator.md, "The denoiser at a step's foot").
+pub const DENOISE_STEP_SINE: f32 = 0.3;
+/// The denoiser's weight of a neighbour across a step's foot (one at the foot and the other not).
+pub const DENOISE_ACROSS_STEP_WEIGHT: f32 = 0.25;
 
 // ---- Sample pattern (crate::sampling) ----
 
@@ -363,7 +376,9 @@ pub struct TemporalUniforms {
     pub prev_far: f32,
     /// How many boxes of `changed` hold.
     pub changed_count: u32,
-    pub _pad: u32,
+    /// Frames of history from which a pixel takes one denoise pass, not all of them
+    /// (`temporal::one_pass_frames`).
+    pub one_pass_frames: f32,
     /// World space from this frame's view space.
     pub world_from_view: [[f32; 4]; 4],
     /// World-space boxes (min, then max, `w` unused), each a changed region widened by the radius:
@@ -433,7 +448,7 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             far: "f32",
             prev_far: "f32",
             changed_count: "u32",
-            _pad: "u32",
+            one_pass_frames: "f32",
             world_from_view: "mat4x4f",
             changed: "array<vec4f, 16>",
         }),

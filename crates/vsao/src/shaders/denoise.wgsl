@@ -1,5 +1,6 @@
 // Edge-aware spatial denoiser: one pass of a 3 × 3 filter over the AO, weighted by how well each
-// neighbour lies on the centre pixel's surface. Reads: G-buffer, AO. Writes: AO.
+// neighbour lies on the centre pixel's surface. Reads: G-buffer, AO (and, after the temporal
+// stage, the history it wrote). Writes: AO.
 //
 // After XeGTAO's denoiser and Bevy's spatial_denoise.wgsl: the AO of neighbours on the same
 // surface is averaged, and nothing is taken across a depth edge or a crease. Because neighbouring
@@ -19,24 +20,21 @@
 // [count, flags[n], list[n]] for the image's n tiles, as the finest upsampling pass wrote them
 // (multires.wgsl).
 @group(1) @binding(4) var<storage, read> tiles: array<u32>;
+// The passes after the first, after the temporal stage (the `_history` entry points): the history
+// texels the stage wrote this frame and its constants. A pixel whose history holds
+// `one_pass_frames` or more takes the first pass only: its AO averages enough directions that a
+// second pass would blur more than it takes away (docs/temporal.md, "Denoising after the
+// history").
+@group(2) @binding(0) var history: texture_2d<u32>;
+@group(2) @binding(1) var<uniform> temporal: Temporal;
 
-// A neighbour counts fully when its distance from the centre's tangent plane is 0, and not at all
-// from this fraction of its distance to the centre on: a tilted plane keeps every neighbour, a
-// depth edge (plane distance about the distance itself) keeps none.
-const PLANE_TOLERANCE: f32 = 0.25;
-// Normal weight (n·n_q)^NORMAL_POWER: neighbours across a crease of 30° weigh 0.3, of 60° 0.004.
-const NORMAL_POWER: f32 = 8.0;
-// A pixel is at a step's foot when one of its four neighbours stands above its tangent plane by
-// more than this sine of elevation (17°): more than a curved surface's own neighbours rise, or a
-// scanned mesh's facets (docs/estimator.md, "The denoiser at a step's foot").
-const STEP_SINE: f32 = 0.3;
-// Weight of a neighbour across a step's foot (one at the foot and the other not).
-const ACROSS_STEP_WEIGHT: f32 = 0.25;
+// The weights' constants (DENOISE_PLANE_TOLERANCE, DENOISE_NORMAL_POWER, DENOISE_STEP_SINE,
+// DENOISE_ACROSS_STEP_WEIGHT) are shared with the CPU model (shader/shared.rs).
 
 // Where steps rise around pixel `px` (position `p`, normal `n`), along the four axes: `.xy` sums
-// the offsets of the neighbours that stand above its tangent plane by more than STEP_SINE (the
-// pixel is at a step's foot), `.zw` those of the axes where the pixel beyond the neighbour stands
-// so above the neighbour (the neighbour is at a foot). The neighbour's own test is made with this
+// the offsets of the neighbours that stand above its tangent plane by more than
+// DENOISE_STEP_SINE (the pixel is at a step's foot), `.zw` those of the axes where the pixel
+// beyond the neighbour stands so above the neighbour (the neighbour is at a foot). The neighbour's own test is made with this
 // pixel's normal, on the same face.
 fn step_rise(px: vec2i, p: vec3f, n: vec3f) -> vec4f {
     let offsets = array<vec2i, 4>(vec2i(1, 0), vec2i(-1, 0), vec2i(0, 1), vec2i(0, -1));
@@ -71,9 +69,9 @@ fn surface_point(q: vec2i) -> vec4f {
     return vec4f(position_vs_from_px(frame, vec2f(q) + 0.5, depth), 1.0);
 }
 
-// Whether offset `off` climbs above the plane of normal `n` by more than STEP_SINE.
+// Whether offset `off` climbs above the plane of normal `n` by more than DENOISE_STEP_SINE.
 fn rises_above(off: vec3f, n: vec3f) -> bool {
-    return dot(off, n) > STEP_SINE * length(off);
+    return dot(off, n) > DENOISE_STEP_SINE * length(off);
 }
 
 // Whether neighbour `o` lies across a step's foot from the pixel whose steps rise as `rise`
@@ -89,7 +87,14 @@ fn across_step_foot(o: vec2f, rise: vec4f) -> bool {
 // Every pixel.
 @compute @workgroup_size(WORKGROUP, WORKGROUP)
 fn denoise(@builtin(global_invocation_id) id: vec3u) {
-    denoise_at(id.xy);
+    denoise_at(id.xy, true);
+}
+
+// Every pixel, in a pass after the first after the temporal stage: those whose history holds
+// enough frames pass their AO on.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn denoise_history(@builtin(global_invocation_id) id: vec3u) {
+    denoise_at(id.xy, takes_pass(id.xy));
 }
 
 // The listed tiles' pixels, a workgroup a tile; the dispatch is rows of workgroups
@@ -97,24 +102,49 @@ fn denoise(@builtin(global_invocation_id) id: vec3u) {
 @compute @workgroup_size(DENOISE_TILE, DENOISE_TILE)
 fn denoise_listed(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
                   @builtin(local_invocation_id) local: vec3u) {
+    denoise_at(listed_pixel(group, groups, local), true);
+}
+
+// The listed tiles' pixels, in a pass after the first after the temporal stage.
+@compute @workgroup_size(DENOISE_TILE, DENOISE_TILE)
+fn denoise_listed_history(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
+                          @builtin(local_invocation_id) local: vec3u) {
+    let at = listed_pixel(group, groups, local);
+    denoise_at(at, takes_pass(at));
+}
+
+// The pixel of workgroup `group`'s tile of the list at `local`; past the image where the
+// workgroup lies past the list's end.
+fn listed_pixel(group: vec3u, groups: vec3u, local: vec3u) -> vec2u {
     let entry = group.y * groups.x + group.x;
     if entry >= tiles[0] {
-        return;
+        return frame.size_px;
     }
     let per_row = (frame.size_px.x + DENOISE_TILE - 1u) / DENOISE_TILE;
     let n = per_row * ((frame.size_px.y + DENOISE_TILE - 1u) / DENOISE_TILE);
     let tile = tiles[1u + n + entry];
-    denoise_at(vec2u(tile % per_row, tile / per_row) * DENOISE_TILE + local.xy);
+    return vec2u(tile % per_row, tile / per_row) * DENOISE_TILE + local.xy;
 }
 
-fn denoise_at(at: vec2u) {
+// Whether pixel `at` takes a pass after the first: whether its history holds fewer than
+// `one_pass_frames` frames.
+fn takes_pass(at: vec2u) -> bool {
+    if any(at >= frame.size_px) {
+        return true;
+    }
+    let frames = f32(textureLoad(history, vec2i(at), 0).y >> 24u) / 3.0;
+    return frames < temporal.one_pass_frames;
+}
+
+// Filters pixel `at` where `filtered`, and passes its AO on unchanged where not.
+fn denoise_at(at: vec2u, filtered: bool) {
     if any(at >= frame.size_px) || !is_active(frame, at) {
         return;
     }
     let px = vec2i(at);
     let centre = textureLoad(ao_in, px, 0).r;
     let depth = textureLoad(depth_vs_tex, px, 0).r;
-    if depth <= 0.0 {
+    if depth <= 0.0 || !filtered {
         textureStore(ao_out, px, vec4f(centre));
         return;
     }
@@ -137,9 +167,9 @@ fn denoise_at(at: vec2u) {
             let pq = position_vs_from_px(frame, vec2f(q) + 0.5, dq);
             let nq = normalize(textureLoad(normal_vs_tex, q, 0).xyz);
             let off = pq - p;
-            let plane = saturate(1.0 - abs(dot(off, n)) / (PLANE_TOLERANCE * length(off) + 1e-20));
-            let normal = pow(saturate(dot(n, nq)), NORMAL_POWER);
-            let step = select(1.0, ACROSS_STEP_WEIGHT, across_step_foot(vec2f(f32(dx), f32(dy)), rise));
+            let plane = saturate(1.0 - abs(dot(off, n)) / (DENOISE_PLANE_TOLERANCE * length(off) + 1e-20));
+            let normal = pow(saturate(dot(n, nq)), DENOISE_NORMAL_POWER);
+            let step = select(1.0, DENOISE_ACROSS_STEP_WEIGHT, across_step_foot(vec2f(f32(dx), f32(dy)), rise));
             let w = f32((2 - abs(dx)) * (2 - abs(dy))) * plane * normal * step;
             sum += w * textureLoad(ao_in, q, 0).r;
             weight += w;

@@ -1,6 +1,7 @@
 // The temporal stage: this frame's AO blended into the history of the frames before it,
 // reprojected into this view where they saw the same surface. Reads: G-buffer, this frame's AO
-// (denoised), the last frame's history, motion vectors. Writes: the history, the AO.
+// (as gathered: the denoiser runs after this stage), the last frame's history, motion vectors.
+// Writes: the history, the AO.
 //
 // A history texel holds the AO, the frames it averages, the view depth and the normal of its
 // frame's view, packed into two words (`unpack_history`). A pixel
@@ -8,7 +9,7 @@
 // taps there that lie on its own surface (plane and normal, as the denoiser's weights), and
 // averages its AO into theirs: as a running mean up to `still_frames` where the pixel has not
 // moved on screen, up to `moving_frames` where it has, clamped there to this frame's range around
-// it. Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
+// it (the undenoised range, which is wider than a filtered one). Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
 // starts again from this frame (docs/temporal.md); so it does where the frame names a change of
 // the geometry within the radius (a mesh that moved over a still floor changed the floor's AO).
 
