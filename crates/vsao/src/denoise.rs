@@ -12,7 +12,8 @@
 //! denoiser's reach (its passes, one pixel each) of a texel computed at level 0 and lists them,
 //! and with `smooth_tiles` the filter runs, a workgroup a tile, only over that list: a pixel of
 //! any other tile keeps its AO. The visibility is first copied into the scratch texture, so that
-//! both textures hold it in the tiles no pass writes. The screen-space methods and `vsao-full`
+//! both textures hold it in the tiles no pass writes (after the temporal stage, which copies its
+//! blend back, both hold it already). The screen-space methods and `vsao-full`
 //! compute every pixel and filter them all.
 //!
 //! **After the history.** In a sequence the filter runs after the temporal stage, over the AO
@@ -191,7 +192,8 @@ impl DenoisePass {
     ) {
         let (visibility, scratch) = (&groups.visibility, &groups.scratch);
         let size = (visibility.width(), visibility.height());
-        if smooth_tiles && passes > 0 {
+        // After the temporal stage both textures already hold the blend (it copies it back).
+        if smooth_tiles && passes > 0 && history.is_none() {
             encoder.copy_texture_to_texture(visibility.as_image_copy(), scratch.as_image_copy(), visibility.size());
         }
         for i in 0..passes {

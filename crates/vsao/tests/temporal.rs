@@ -56,12 +56,18 @@ fn alone(mesh: &vsao::Mesh, view: &View, s: &Settings, index: u32) -> (AoImage, 
 /// The denoiser's CPU model over the history's AO as the frame wrote it: `passes` passes, those
 /// after the first only where the history holds fewer than `one_pass_frames`.
 fn denoised(r: &Renderer, view: &View, passes: u32, one_pass_frames: f32) -> Vec<f32> {
+    denoised_in(r, view, passes, one_pass_frames, |_| true)
+}
+
+/// [`denoised`] over the pixels where `filtered` holds (multiresolution's listed tiles); the
+/// others keep the history's AO.
+fn denoised_in(r: &Renderer, view: &View, passes: u32, one_pass_frames: f32, filtered: impl Fn(usize) -> bool) -> Vec<f32> {
     let history = read_history(r).unwrap().expect("a history");
     let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
     let g = GBuffer { size: (view.width, view.height), tan_half_fov: view.tan_half_fov(), depth: &depth.value, normals: &normals };
     let mut ao: Vec<f32> = history.iter().map(|t| t[0]).collect();
     for k in 0..passes {
-        ao = pass(&g, &ao, |p| k == 0 || history[p][1] < one_pass_frames);
+        ao = pass(&g, &ao, |p| filtered(p) && (k == 0 || history[p][1] < one_pass_frames));
     }
     ao
 }
@@ -126,6 +132,39 @@ fn a_still_camera_averages_its_frames_as_a_running_mean() {
     }
     assert!(first_weight > 1.0, "the temporal preset takes fewer directions a frame than a still image");
     assert!(settings.denoise == 2 && took[0] > 0 && took[1] > 0, "frames both below and past {one_pass_frames} frames: {took:?}");
+}
+
+#[test]
+fn multiresolution_denoises_the_history_in_its_listed_tiles() {
+    // Multiresolution VSAO filters only the tiles its upsampling listed (denoise.rs, "Smooth
+    // tiles"); after the temporal stage, whose blend both AO textures hold, those tiles are the
+    // denoiser's model over the history, and the others are the history's AO. The default scene
+    // at 128 × 96 has both kinds of tile; frames before and after the second pass stops.
+    use vsao::testing::denoise::TILE;
+    let scene = Scene::load("default").unwrap().framed(false, 1.0);
+    let view = View::new(scene.camera, 128, 96);
+    let settings = Settings { radius: 1.5, history: 8, ..Settings::temporal() };
+    let one_pass_frames = (ONE_PASS_DIRECTIONS / settings.samples) as f32;
+    let mut r = common::renderer();
+    let g = SceneGeometry::upload(r.context(), &scene.scene.mesh).unwrap();
+    let mut seen = [0, 0];
+    for i in 0..8 {
+        r.render(&FrameInput::new(&g, &view, &settings, Method::Vsao).with_frame_index(i)).unwrap();
+        let out = r.last_frame().read_ao().unwrap();
+        assert_eq!((out.width, out.height), (128, 96), "no guard band at the defaults");
+        let (tiles, _) = r.last_frame().read_denoise_tiles().unwrap();
+        let per_row = view.width.div_ceil(TILE) as usize;
+        let in_listed =
+            |p: usize| tiles[(p / view.width as usize) / TILE as usize * per_row + (p % view.width as usize) / TILE as usize] != 0;
+        let frames = read_history(&r).unwrap().unwrap().iter().map(|t| t[1]).fold(0.0, f32::max);
+        let model = denoised_in(&r, &view, settings.denoise, one_pass_frames, in_listed);
+        let (agree, covered) = agreeing(&out, &model, DENOISED_TOLERANCE);
+        assert_eq!(agree, covered, "frame {i} ({frames} frames): the listed tiles denoised as the model, the others the history");
+        let listed = tiles.iter().filter(|&&t| t != 0).count();
+        assert!(listed > 0 && listed < tiles.len(), "frame {i}: {listed} of {} tiles listed", tiles.len());
+        seen[(frames >= one_pass_frames) as usize] += 1;
+    }
+    assert!(seen[0] > 0 && seen[1] > 0, "frames both below and past {one_pass_frames} frames: {seen:?}");
 }
 
 #[test]
