@@ -480,7 +480,7 @@ pub mod model {
                         if weight < 1e-3 {
                             surrounding(base.x as i32, base.y as i32, q, n_prev)
                         } else {
-                            sum / weight
+                            Vec2::new(sum.x / weight, sum.y)
                         }
                     };
                 }
@@ -520,8 +520,9 @@ mod tests {
     /// A wall seen by a camera that moved a quarter of a pixel sideways; before, an object in front
     /// covered the 2 × 2 texels around one pixel's last place. That pixel takes the mean of the
     /// ring of texels around them, which saw the wall, counted as TEMPORAL_FILL_FRAMES; a pixel
-    /// away from the object blends its bilinear history; one whose ring saw the object too starts
-    /// again.
+    /// away from the object blends its bilinear history; one beside it, some of whose taps saw
+    /// the object, takes the others' with their share of the frames; one whose ring saw the
+    /// object too starts again.
     #[test]
     fn a_disocclusion_takes_the_mean_of_the_ring_around_that_saw_its_surface() {
         use crate::shader::TEMPORAL_FILL_FRAMES;
@@ -581,6 +582,13 @@ mod tests {
         let kept = at(1, 1);
         let h1 = 0.75 * column_ao(1) + 0.25 * column_ao(2);
         assert!((kept[0] - (h1 + (0.6 - h1) / 7.0)).abs() <= 1.0 / 65535.0 && kept[1] == 7.0, "kept: {kept:?}");
+        // Pixel (3, 4) reprojects to (3.75, 4.5): of its taps (3, 4) at 3/4 and (4, 4) at 1/4,
+        // the second saw the object. Its history is the first's AO, counted as 3/4 of its 6
+        // frames, and this frame's one: 5.5 (the texel keeps it to a third).
+        let partial = at(3, 4);
+        let h3 = column_ao(3);
+        assert!((partial[0] - (h3 + (0.6 - h3) / 5.5)).abs() <= 1.0 / 65535.0, "partial: {partial:?}");
+        assert!((partial[1] - 5.5).abs() <= 0.5 / 3.0 + 1e-6, "partial: {partial:?}, 5.5 frames");
         // Pixel (8, 8): its bilinear four and its whole ring lie in the object's block.
         assert_eq!(at(8, 8)[1], 1.0, "no texel around saw the wall: the pixel starts again");
     }

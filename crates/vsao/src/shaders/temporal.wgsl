@@ -4,12 +4,13 @@
 // Writes: the history, the AO.
 //
 // A history texel holds the AO, the frames it averages, the view depth and the normal of its
-// frame's view, packed into two words (`unpack_history`). A pixel
-// finds its point in the last frame by the two views (or its motion vector), takes the bilinear
-// taps there that lie on its own surface (plane and normal, as the denoiser's weights), and
-// averages its AO into theirs: as a running mean up to `still_frames` where the pixel has not
-// moved on screen, up to `moving_frames` where it has, clamped there to this frame's range around
-// it (the undenoised range, which is wider than a filtered one). Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
+// frame's view, packed into two words (`unpack_history`). A pixel finds its point in the last
+// frame by the two views (or its motion vector), takes the bilinear taps there that lie on its
+// own surface (plane and normal, as the denoiser's weights), their frames counted by the share of
+// the bilinear weight they hold, and averages its AO into theirs: as a running mean up to
+// `still_frames` where the pixel has not moved on screen, up to `moving_frames` where it has,
+// clamped there to this frame's range around it (the undenoised range, wider than a filtered
+// one). Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
 // starts again from this frame (docs/temporal.md); so it does where the frame names a change of
 // the geometry within the radius (a mesh that moved over a still floor changed the floor's AO).
 
@@ -106,7 +107,9 @@ fn reprojected(prev_px: vec2f, q: vec3f, n: vec3f, still: bool) -> vec2f {
     if weight < 1e-3 {
         return surrounding(base, q, n);
     }
-    return sum / weight;
+    // The AO is the mean of the taps on the surface; the frames count by their share of the
+    // bilinear weight, so that a history a tap or two saw counts for less than one all four saw.
+    return vec2f(sum.x / weight, sum.y);
 }
 
 // A disocclusion's history from the twelve texels around the bilinear four (the 4 × 4 block's
