@@ -11,8 +11,9 @@
 //!
 //! SIZE is the image's side (default 256), SPP the reference's rays a pixel (default 128),
 //! MODELS the folder with `stanford-bunny.obj` and `flight-helmet/` (default ../shared/models);
-//! a fourth argument names the scenes to measure (default,bunny+floor,helmet,room); a fifth and
-//! sixth replace the temporal preset's directions a frame and denoise passes.
+//! a fourth argument names the scenes to measure (default,bunny+floor,helmet,room); a fifth, a
+//! sixth and a seventh replace the temporal preset's directions a frame, denoise passes and
+//! history.
 
 use vsao::compare::compare;
 use vsao::glam::{Vec2, Vec3};
@@ -47,6 +48,10 @@ fn main() -> Result<()> {
     }
     if let Some(n) = args.get(5).and_then(|a| a.parse().ok()) {
         temporal.denoise = n;
+    }
+    // A seventh, the history a moving camera keeps.
+    if let Some(n) = args.get(6).and_then(|a| a.parse().ok()) {
+        temporal.history = n;
     }
     println!("temporal preset: {} directions a frame, denoise {}, history {}", temporal.samples, temporal.denoise, temporal.history);
     for (name, path, floor) in scenes {
