@@ -385,9 +385,9 @@ impl Shared {
 }
 
 /// Makes `t`'s history unless it has one, writes the temporal stage's constants for a frame seen
-/// as `now`, and returns the stage's and the denoiser's bind groups and the directions the frame takes. The caller's
-/// previous view takes the frame's guard band `band`; motion vectors must cover the frame, so a
-/// frame with them takes none.
+/// as `now`, and returns the stage's and the denoiser's bind groups and the directions the frame
+/// takes. The caller's previous view takes the frame's guard band `band`; motion vectors must
+/// cover the frame, so a frame with them takes none.
 fn prepare_history(
     ctx: &GpuContext,
     pipelines: &Pipelines,
@@ -520,8 +520,8 @@ impl Recorder<'_> {
 
 /// The frame, in the paper's order: G-buffer → (view fit) → voxelize → (pyramid) → occlusion, by
 /// the method's passes (for `vsao`: curvature → refine → occlusion → upsample → gather) →
-/// (temporal, in a sequence) → denoise. It only records: it reads the pipelines and the view's targets, which were made and
-/// written for this frame beforehand, and changes neither.
+/// (temporal, in a sequence) → denoise. It only records: it reads the pipelines and the view's
+/// targets, which were made and written for this frame beforehand, and changes neither.
 fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Result<()> {
     let frame = &t.frame_group;
     let size = (t.width, t.height);
