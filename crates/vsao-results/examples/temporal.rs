@@ -6,8 +6,9 @@
 //! - a still camera: the temporal preset's MAE after 1, 2, 4, 8, 16 and 32 frames, against one
 //!   frame of the default preset;
 //! - an orbit of 10° over 16 frames: the last frame's MAE, bias, outliers and FLIP; the pixels it
-//!   rejected and their error; and the flicker, mean |frame_i − frame_{i−1}|, beside the
-//!   reference's and GTAO's.
+//!   rejected and their error; the other pixels' error by kind (away from an edge with the whole
+//!   history, at an edge, with partial taps); and the flicker, mean |frame_i − frame_{i−1}|,
+//!   beside the reference's and GTAO's.
 //!
 //! SIZE is the image's side (default 256), SPP the reference's rays a pixel (default 128),
 //! MODELS the folder with `stanford-bunny.obj` and `flight-helmet/` (default ../shared/models);
@@ -170,6 +171,7 @@ fn orbit(
             let single_there =
                 rej.iter().map(|&p| f64::from((single.value[p] - reference.value[p]).abs())).sum::<f64>() / rej.len().max(1) as f64;
             rejected = Some((rej.len(), covered.len(), mean(&rej), mean(&kept), single_there));
+            split_by_history(name, fraction, (&ao, &single, &reference), &kept, &frames, (&depth, &normals), s.history);
             println!(
                 "{name:<12} {fraction:<5} orbit {ORBIT_DEG}° / {ORBIT_FRAMES}: last frame mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}; single high frame there mae {:.4} bias {:+.4} outliers {:.4} flip {:.4}",
                 m.mae, m.bias, m.outliers, m.flip.unwrap_or(f64::NAN), ms.mae, ms.bias, ms.outliers, ms.flip.unwrap_or(f64::NAN)
@@ -184,6 +186,52 @@ fn orbit(
         100.0 * n as f64 / of as f64
     );
     Ok(())
+}
+
+/// The last frame's error beside the single frame's, over the pixels that kept a history
+/// (`kept`), split three ways: those whose history holds the whole `history` frames away from
+/// an edge, those at an edge (a 4-neighbour off the surface, 2% of the depth away or turned by
+/// more than about 26°), and those some of whose bilinear taps saw another surface, which hold
+/// fewer frames ("Partial taps" of docs/temporal.md). MAE and bias (vsao − reference).
+fn split_by_history(
+    name: &str,
+    fraction: f32,
+    (ao, single, reference): (&AoImage, &AoImage, &AoImage),
+    kept: &[usize],
+    frames: &[f32],
+    (depth, normals): (&AoImage, &[Vec3]),
+    history: u32,
+) {
+    let w = depth.width as i64;
+    let at_edge = |p: usize| {
+        let (x, y) = (p as i64 % w, p as i64 / w);
+        [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
+            let (qx, qy) = (x + dx, y + dy);
+            if qx < 0 || qy < 0 || qx >= w || qy >= depth.height as i64 {
+                return true;
+            }
+            let q = (qy * w + qx) as usize;
+            depth.value[q] <= 0.0
+                || (depth.value[q] - depth.value[p]).abs() > 0.02 * depth.value[p]
+                || normals[q].normalize().dot(normals[p].normalize()) < 0.9
+        })
+    };
+    let whole = history as f32 - 0.5;
+    let (full, partial): (Vec<usize>, Vec<usize>) = kept.iter().partition(|&&p| frames[p] >= whole);
+    let (edge, interior): (Vec<usize>, Vec<usize>) = full.iter().partition(|&&p| at_edge(p));
+    let stats = |img: &AoImage, v: &[usize]| {
+        let n = v.len().max(1) as f64;
+        let d = |p: usize| f64::from(img.value[p] - reference.value[p]);
+        (v.iter().map(|&p| d(p).abs()).sum::<f64>() / n, v.iter().map(|&p| d(p)).sum::<f64>() / n)
+    };
+    let line: Vec<String> = [("interior", &interior), ("edge", &edge), ("partial taps", &partial)]
+        .iter()
+        .map(|(label, v)| {
+            let ((m, b), (ms, bs)) = (stats(ao, v), stats(single, v));
+            format!("{label} {} ({m:.4} {b:+.4}; single {ms:.4} {bs:+.4})", v.len())
+        })
+        .collect();
+    println!("{name:<12} {fraction:<5} kept pixels, mae and bias: {}", line.join(", "));
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
