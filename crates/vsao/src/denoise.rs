@@ -227,31 +227,25 @@ pub mod model {
     use crate::shader::{DENOISE_ACROSS_STEP_WEIGHT, DENOISE_NORMAL_POWER, DENOISE_PLANE_TOLERANCE, DENOISE_STEP_SINE};
     use glam::{IVec2, Vec2, Vec3};
 
-    /// A frame's G-buffer over its whole targets (every pixel active), row-major: view depth (0
-    /// on background) and view-space normals.
+    /// A frame's G-buffer over its whole targets (every pixel active) of `view`, row-major: view
+    /// depth (0 on background) and view-space normals.
     pub struct GBuffer<'a> {
-        pub size: (u32, u32),
-        pub tan_half_fov: Vec2,
+        pub view: &'a crate::View,
         pub depth: &'a [f32],
         pub normals: &'a [Vec3],
     }
 
     impl GBuffer<'_> {
         fn index(&self, q: IVec2) -> Option<usize> {
-            let (w, h) = (self.size.0 as i32, self.size.1 as i32);
+            let (w, h) = (self.view.width as i32, self.view.height as i32);
             ((0..w).contains(&q.x) && (0..h).contains(&q.y)).then(|| (q.y * w + q.x) as usize)
         }
 
         /// The view-space point of pixel `q`'s surface, as `surface_point`; `None` off the image
         /// or on background.
         fn point(&self, q: IVec2) -> Option<Vec3> {
-            let i = self.index(q)?;
-            let depth = self.depth[i];
-            (depth > 0.0).then(|| {
-                let (w, h) = (self.size.0 as f32, self.size.1 as f32);
-                let ndc = Vec2::new(2.0 * (q.x as f32 + 0.5) / w - 1.0, 1.0 - 2.0 * (q.y as f32 + 0.5) / h);
-                (ndc * self.tan_half_fov).extend(-1.0) * depth
-            })
+            let depth = self.depth[self.index(q)?];
+            (depth > 0.0).then(|| self.view.position_vs(q.x as u32, q.y as u32, depth))
         }
     }
 
@@ -278,7 +272,8 @@ pub mod model {
     pub fn pass(g: &GBuffer, ao: &[f32], filter: impl Fn(usize) -> bool) -> Vec<f32> {
         (0..ao.len())
             .map(|i| {
-                let px = IVec2::new((i % g.size.0 as usize) as i32, (i / g.size.0 as usize) as i32);
+                let w = g.view.width as usize;
+                let px = IVec2::new((i % w) as i32, (i / w) as i32);
                 let Some(p) = g.point(px).filter(|_| filter(i)) else { return ao[i] };
                 let n = g.normals[i].normalize();
                 let (at_foot, beside) = step_rise(g, px, p, n);

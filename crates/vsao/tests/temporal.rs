@@ -64,7 +64,7 @@ fn denoised(r: &Renderer, view: &View, passes: u32, one_pass_frames: f32) -> Vec
 fn denoised_in(r: &Renderer, view: &View, passes: u32, one_pass_frames: f32, filtered: impl Fn(usize) -> bool) -> Vec<f32> {
     let history = read_history(r).unwrap().expect("a history");
     let (depth, normals) = (r.last_frame().read_depth().unwrap(), r.last_frame().read_normals().unwrap());
-    let g = GBuffer { size: (view.width, view.height), tan_half_fov: view.tan_half_fov(), depth: &depth.value, normals: &normals };
+    let g = GBuffer { view, depth: &depth.value, normals: &normals };
     let mut ao: Vec<f32> = history.iter().map(|t| t[0]).collect();
     for k in 0..passes {
         ao = pass(&g, &ao, |p| filtered(p) && (k == 0 || history[p][1] < one_pass_frames));

@@ -6,6 +6,13 @@
 // host writes into uniforms: `Level`, `PyramidLevel`, `LayerExtent`, `WorldBuild`
 // (shader/shared.rs, shared_structs), and `VisibilityStorage`, the AO passes' output.
 
+// The frames a history texel (its two words, temporal.wgsl's pack_history) averages: the top
+// 8 bits of its second word, in thirds of a frame. Read by the temporal stage and the denoiser
+// after it.
+fn history_frames(w: vec2u) -> f32 {
+    return f32(w.y >> 24u) / 3.0;
+}
+
 // Whether pixel `px`'s AO is computed (see Frame.active_min).
 fn is_active(frame: Frame, px: vec2u) -> bool {
     return all(px >= frame.active_min) && all(px < frame.active_max);

@@ -132,8 +132,7 @@ fn takes_pass(at: vec2u) -> bool {
     if any(at >= frame.size_px) {
         return true;
     }
-    let frames = f32(textureLoad(history, vec2i(at), 0).y >> 24u) / 3.0;
-    return frames < temporal.one_pass_frames;
+    return history_frames(textureLoad(history, vec2i(at), 0).xy) < temporal.one_pass_frames;
 }
 
 // Filters pixel `at` where `filtered`, and passes its AO on unchanged where not.

@@ -44,7 +44,7 @@ fn pack_history(ao: f32, frames: f32, depth: f32, code: u32, far: f32) -> vec2u 
 fn unpack_history(w: vec2u, far: f32) -> vec4f {
     let ao = f32(w.x & 0xffffu) / 65535.0;
     let depth = unpack2x16float(w.x >> 16u).x * far;
-    return vec4f(ao, f32(w.y >> 24u) / 3.0, depth, f32(w.y & 0xffffffu));
+    return vec4f(ao, history_frames(w), depth, f32(w.y & 0xffffffu));
 }
 
 fn load_history(t: vec2i) -> vec4f {
