@@ -133,6 +133,38 @@ fn the_default_scene_in_bevy() {
 #[test]
 fn a_moved_mesh_moves_its_contact_shadow() {
     let _one = one_app();
+    // The temporal preset, whose history must not keep the shadow where the cube was; first
+    // without the top-up, so that both places' AO is the multiresolution's.
+    let without = Vsao { settings: vsao::Settings { top_up: 0, ..Vsao::with_radius(1.0).settings }, ..Vsao::with_radius(1.0) };
+    let [at_a_before, at_b_before, at_a_after, at_b_after] = moved_cube(&without);
+    assert!(at_a_before < 0.9 && at_b_before > 0.97, "before: {at_a_before:.3} beside the cube, {at_b_before:.3} where it goes");
+    // The scene and the view are mirror images about x = 0: on the frame after the move, each
+    // place has the AO the other had, up to the frames' sample noise (their means over these 75
+    // pixels differ by 0.003 from frame to frame), not a blend with the history of what stood there.
+    assert!(
+        (at_b_after - at_a_before).abs() < 0.01,
+        "after: {at_b_after:.3} beside the cube where it went; {at_a_before:.3} where it stood"
+    );
+    assert!((at_a_after - at_b_before).abs() < 0.01, "after: {at_a_after:.3} where the cube was; {at_b_before:.3} before it came");
+
+    // With the top-up the place the cube went to starts again from 64 more directions at the
+    // full resolution, whose AO beside a face is vsao-full's, darker than the multiresolution's
+    // blend of coarse texels: not the mirror of the other place's, but no lighter than it, as
+    // the open floor's history there would make it. Where it was, the floor is open again.
+    let [at_a_before, at_b_before, at_a_after, at_b_after] = moved_cube(&Vsao::with_radius(1.0));
+    assert!(at_a_before < 0.9 && at_b_before > 0.97, "before: {at_a_before:.3} beside the cube, {at_b_before:.3} where it goes");
+    assert!(
+        at_b_after < at_a_before + 0.01,
+        "after, with the top-up: {at_b_after:.3} where the cube went, {at_a_before:.3} where it stood"
+    );
+    assert!((at_a_after - at_b_before).abs() < 0.01, "after, with the top-up: {at_a_after:.3} where the cube was; {at_b_before:.3} before");
+}
+
+/// A cube over a floor, seen from above by a camera with `vsao`, moved from x = −1.5 to 1.5 after
+/// six frames: the mean AO of the floor 0.15 beside its faces at each place (on the side away
+/// from the other place, in front and behind), before the move and on the frame after it:
+/// [at a, at b] before, then after.
+fn moved_cube(vsao: &Vsao) -> [f64; 4] {
     let mut app = app::app(false);
     app::lights(&mut app);
     let material = app::grey(&mut app);
@@ -144,11 +176,7 @@ fn a_moved_mesh_moves_its_contact_shadow() {
     let moving = app.world_mut().spawn((Mesh3d(cube), MeshMaterial3d(material), Transform::from_translation(a))).id();
     // From above, so that the floor around the cube is in view on every side.
     let view = app::View { eye: Vec3::new(0.0, 7.0, 0.5), target: Vec3::ZERO, up: Vec3::NEG_Z, fov_y_deg: 50.0, width: W, height: H };
-    // The temporal preset, whose history must not keep the shadow where the cube was.
-    let vsao = Vsao::with_radius(1.0);
-    let c = app::camera(&mut app, &view, Ao::Vsao, &vsao, 0);
-    // The floor 0.15 beside the cube's faces when it stands at `centre`: on the side away from the
-    // other place (`away`, ±1 along x), in front and behind.
+    let c = app::camera(&mut app, &view, Ao::Vsao, vsao, 0);
     let mean_ao = |ao: &vsao::image_io::AoImage, centre: Vec3, away: f32| {
         let points = [Vec3::new(0.55 * away, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.55), Vec3::new(0.0, 0.0, -0.55)];
         let mean = |d: Vec3| {
@@ -162,15 +190,5 @@ fn a_moved_mesh_moves_its_contact_shadow() {
     app.world_mut().get_mut::<Transform>(moving).unwrap().translation = b;
     app::run(&mut app, 1);
     let after = app::read_ao(&mut app, c.ao_image.as_ref().unwrap());
-    let (at_a_before, at_b_before) = (mean_ao(&before, a, -1.0), mean_ao(&before, b, 1.0));
-    let (at_a_after, at_b_after) = (mean_ao(&after, a, -1.0), mean_ao(&after, b, 1.0));
-    assert!(at_a_before < 0.9 && at_b_before > 0.97, "before: {at_a_before:.3} beside the cube, {at_b_before:.3} where it goes");
-    // The scene and the view are mirror images about x = 0: on the frame after the move, each
-    // place has the AO the other had, up to the frames' sample noise (their means over these 75
-    // pixels differ by 0.003 from frame to frame), not a blend with the history of what stood there.
-    assert!(
-        (at_b_after - at_a_before).abs() < 0.01,
-        "after: {at_b_after:.3} beside the cube where it went; {at_a_before:.3} where it stood"
-    );
-    assert!((at_a_after - at_b_before).abs() < 0.01, "after: {at_a_after:.3} where the cube was; {at_b_before:.3} before it came");
+    [mean_ao(&before, a, -1.0), mean_ao(&before, b, 1.0), mean_ao(&after, a, -1.0), mean_ao(&after, b, 1.0)]
 }

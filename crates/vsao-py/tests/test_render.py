@@ -112,6 +112,7 @@ SETTING_FLAGS = {
     "surface_aware": (False, ["--surface-aware", "false"]),
     "denoise": (1, ["--denoise", "1"]),
     "history": (4, ["--history", "4"]),
+    "top_up": (8, ["--top-up", "8"]),
     "guard_band": (0.1, ["--guard-band", "0.1"]),
     "world_grid": ("off", ["--world-grid", "off"]),
     "near_field": ("off", ["--near-field", "off"]),
@@ -136,10 +137,10 @@ def test_every_setting_matches_its_flag(renderer, cli, tmp_path, key):
     png = cli_render(cli, tmp_path, [scene, "--size", "96x64", *scene_flags, *flags])
     same_16_bit(tmp_path, ao, png)
     # And the setting does something here: the image differs from the defaults', but for the
-    # voxelizer, whose two variants make the same grid by design, and the history, which one
-    # frame has none of (test_a_sequence_matches_the_cli).
+    # voxelizer, whose two variants make the same grid by design, and the history and its
+    # top-up, which one frame has none of (test_a_sequence_matches_the_cli).
     base = renderer.render(vsao.load(scene), size=(96, 64), radius=radius)
-    assert np.array_equal(ao, base, equal_nan=True) == (key in ("voxelizer", "history")), key
+    assert np.array_equal(ao, base, equal_nan=True) == (key in ("voxelizer", "history", "top_up")), key
 
 
 def test_a_sequence_matches_the_cli(renderer, cli, tmp_path):

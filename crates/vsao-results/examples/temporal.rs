@@ -13,8 +13,8 @@
 //! SIZE is the image's side (default 256), SPP the reference's rays a pixel (default 128),
 //! MODELS the folder with `stanford-bunny.obj` and `flight-helmet/` (default ../shared/models);
 //! a fourth argument names the scenes to measure (default,bunny+floor,helmet,room); a fifth, a
-//! sixth and a seventh replace the temporal preset's directions a frame, denoise passes and
-//! history.
+//! sixth, a seventh and an eighth replace the temporal preset's directions a frame, denoise
+//! passes, history and top-up directions.
 
 use vsao::compare::compare;
 use vsao::glam::{Vec2, Vec3};
@@ -54,7 +54,14 @@ fn main() -> Result<()> {
     if let Some(n) = args.get(6).and_then(|a| a.parse().ok()) {
         temporal.history = n;
     }
-    println!("temporal preset: {} directions a frame, denoise {}, history {}", temporal.samples, temporal.denoise, temporal.history);
+    // An eighth, the top-up's directions.
+    if let Some(n) = args.get(7).and_then(|a| a.parse().ok()) {
+        temporal.top_up = n;
+    }
+    println!(
+        "temporal preset: {} directions a frame, denoise {}, history {}, top-up {}",
+        temporal.samples, temporal.denoise, temporal.history, temporal.top_up
+    );
     for (name, path, floor) in scenes {
         if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == name)) {
             continue;
@@ -69,7 +76,8 @@ fn main() -> Result<()> {
             let still = View::new(framed.camera, size, size);
             let reference = rays.render(&still, spp, radius, 1, &|_| {})?.ao;
             let single = Settings { radius, ..Settings::default() };
-            let single_mae = compare(&render(&mut r, &geometry, &still, &single, Method::Vsao, 0, true)?, &reference, None)?.mae;
+            let single_m = compare(&render(&mut r, &geometry, &still, &single, Method::Vsao, 0, true)?, &reference, None)?;
+            let (single_mae, mut bias) = (single_m.mae, format!("bias: single {:+.4}", single_m.bias));
             let s = Settings { radius, ..temporal };
             let mut line = format!("{name:<12} {fraction:<5} still: single (high) {single_mae:.4}; temporal");
             let mut frame = 0;
@@ -79,10 +87,11 @@ fn main() -> Result<()> {
                     ao = Some(render(&mut r, &geometry, &still, &s, Method::Vsao, frame, frame == 0)?);
                     frame += 1;
                 }
-                let mae = compare(ao.as_ref().expect("a frame"), &reference, None)?.mae;
-                line += &format!(" {k}: {mae:.4} ({:.2}x)", mae / single_mae);
+                let m = compare(ao.as_ref().expect("a frame"), &reference, None)?;
+                line += &format!(" {k}: {:.4} ({:.2}x)", m.mae, m.mae / single_mae);
+                bias += &format!(" {k}: {:+.4}", m.bias);
             }
-            println!("{line}");
+            println!("{line}; {bias}");
             orbit(&mut r, &geometry, &rays, &framed.camera, size, spp, &s, name, fraction)?;
         }
     }
@@ -125,6 +134,7 @@ fn orbit(
         let reference = rays.render(&view, spp, s.radius, 1 + i, &|_| {})?.ao;
         let ao = render(r, g, &view, s, Method::Vsao, i, i == 0)?;
         let frames = r.last_frame().read_history_frames()?.expect("a history");
+        let restarted = r.last_frame().restarted_frames()?.expect("a history");
         // This frame's depth and normals, read before the frames rendered beside it: the last
         // frame's disocclusions are found from them and the frame's before.
         let (depth, normals) = (r.last_frame().read_depth()?, r.last_frame().read_normals()?);
@@ -160,7 +170,7 @@ fn orbit(
             // started them again (one frame's weight).
             let gone = disoccluded(prev.as_ref().expect("a frame before"), &view, &depth, &normals);
             let (rej, kept): (Vec<usize>, Vec<usize>) = covered.iter().partition(|&&p| gone[p] != Disoccluded::No);
-            let n_filled = rej.iter().filter(|&&p| frames[p] > 1.0).count();
+            let n_filled = rej.iter().filter(|&&p| frames[p] > restarted + 0.01).count();
             let n_off = rej.iter().filter(|&&p| gone[p] == Disoccluded::OffImage).count();
             println!(
                 "{name:<12} {fraction:<5} disoccluded {}: {n_off} off the last image; filled from the texels around {n_filled}",
@@ -192,7 +202,8 @@ fn orbit(
 /// (`kept`), split three ways: those whose history holds the whole `history` frames away from
 /// an edge, those at an edge (a 4-neighbour off the surface, 2% of the depth away or turned by
 /// more than about 26°), and those some of whose bilinear taps saw another surface, which hold
-/// fewer frames ("Partial taps" of docs/temporal.md). MAE and bias (vsao − reference).
+/// fewer frames, or more where the top-up traced more directions there ("Partial taps" and
+/// "The top-up" of docs/temporal.md). MAE and bias (vsao − reference).
 fn split_by_history(
     name: &str,
     fraction: f32,
@@ -216,8 +227,7 @@ fn split_by_history(
                 || normals[q].normalize().dot(normals[p].normalize()) < 0.9
         })
     };
-    let whole = history as f32 - 0.5;
-    let (full, partial): (Vec<usize>, Vec<usize>) = kept.iter().partition(|&&p| frames[p] >= whole);
+    let (full, partial): (Vec<usize>, Vec<usize>) = kept.iter().partition(|&&p| (frames[p] - history as f32).abs() < 0.5);
     let (edge, interior): (Vec<usize>, Vec<usize>) = full.iter().partition(|&&p| at_edge(p));
     let stats = |img: &AoImage, v: &[usize]| {
         let n = v.len().max(1) as f64;

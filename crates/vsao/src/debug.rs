@@ -41,8 +41,9 @@ pub enum DebugImage {
     /// surface: a draw left out of it); black on background (a frame with the world grid).
     WorldGrid,
     /// The frames each pixel's AO averages (a frame with a history, `Settings::history`): red
-    /// where the frame took no history and counts as one frame (a disocclusion), orange where it
-    /// took the history of the texels around (a disocclusion on a surface they saw), grey from dark
+    /// where the frame took no history and counts as one frame and the top-up's (a disocclusion),
+    /// orange where it took the history of the texels around (a disocclusion on a surface they
+    /// saw), grey from dark
     /// (2 frames) to white (the history's longest, 64), where a frame that starts a history counts
     /// its directions over a frame's (3 for 12 of 4); black on background.
     History,
@@ -175,14 +176,15 @@ pub fn debug_images(r: &Renderer, which: &[DebugImage]) -> Result<Vec<RgbImage>>
             }
             DebugImage::History => {
                 let longest = crate::shader::FRAME_CYCLE as f32;
+                let restarted = last.restarted_frames()?.expect("a history, read above");
                 for (&n, &c) in history.as_ref().expect("read above").iter().zip(&depth.covered) {
                     rgb.extend(match n {
                         _ if !c => [0; 3],
-                        n if n <= 1.0 => [255, 0, 0],
+                        n if n <= 1.0 || (n - restarted).abs() < 0.01 => [255, 0, 0],
                         // Filled from the texels around its bilinear four (temporal.wgsl,
-                        // `surrounding`) on this frame: the fill's frames and one frame's weight
-                        // (which a bilinear blend of mixed counts can also give).
-                        n if (n - crate::shader::TEMPORAL_FILL_FRAMES - 1.0).abs() < 0.01 => [255, 160, 0],
+                        // `surrounding`) on this frame: the fill's frames and the restarted
+                        // count (which a bilinear blend of mixed counts can also give).
+                        n if (n - crate::shader::TEMPORAL_FILL_FRAMES - restarted).abs() < 0.01 => [255, 160, 0],
                         n => grey(0.25 + 0.75 * (n - 2.0) / (longest - 2.0)),
                     });
                 }

@@ -71,6 +71,7 @@ pub enum Param {
     DebugSlice,
     Frames,
     History,
+    TopUp,
     Temporal,
     Orbit,
 }
@@ -113,6 +114,7 @@ impl Param {
             Param::DebugSlice => "debug_slice",
             Param::Frames => "frames",
             Param::History => "history",
+            Param::TopUp => "top_up",
             Param::Temporal => "temporal",
             Param::Orbit => "orbit",
         }

@@ -36,6 +36,9 @@ pub(crate) struct OcclusionPass {
     frame_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
     level_pipeline_layout: wgpu::PipelineLayout,
+    /// The top-up's: its group 3 is the temporal stage's list, blend and history
+    /// ([`crate::temporal::TemporalPass::top_up_layout`]).
+    top_up_pipeline_layout: wgpu::PipelineLayout,
     /// Per [`Variant`], its pipelines, made on first use ([`OcclusionPass::prepare`]).
     variants: [std::sync::OnceLock<VariantPipelines>; Variant::COUNT],
     /// The `trace_queries` test entry's layout and pipeline layout, made on first use.
@@ -122,10 +125,12 @@ impl Variant {
     }
 }
 
-/// One variant's pipelines: every pixel, the multiresolution lists, and the test entry.
+/// One variant's pipelines: every pixel, the multiresolution lists, the temporal stage's top-up
+/// (made on the first frame with a history that takes it), and the test entry.
 struct VariantPipelines {
     full: wgpu::ComputePipeline,
     level: wgpu::ComputePipeline,
+    top_up: std::sync::OnceLock<wgpu::ComputePipeline>,
     #[cfg_attr(not(feature = "testing"), allow(dead_code))]
     trace: std::sync::OnceLock<wgpu::ComputePipeline>,
 }
@@ -162,12 +167,14 @@ pub struct TraceQuery {
 
 impl OcclusionPass {
     /// The pass for grids of `shape`. `level_layout` is the multiresolution pass's (a
-    /// level's constants and the buffer); `inputs_layout` is [`inputs_layout`]'s.
+    /// level's constants and the buffer); `inputs_layout` is [`inputs_layout`]'s; `top_up_layout`
+    /// the temporal stage's top-up group's.
     pub fn new(
         ctx: &GpuContext,
         frame_layout: &wgpu::BindGroupLayout,
         level_layout: wgpu::BindGroupLayout,
         inputs_layout: wgpu::BindGroupLayout,
+        top_up_layout: &wgpu::BindGroupLayout,
         shape: GridShape,
     ) -> OcclusionPass {
         let device = &ctx.device;
@@ -190,6 +197,11 @@ impl OcclusionPass {
             bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout), Some(&level_layout)],
             immediate_size: 0,
         });
+        let top_up_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("vsao_occlusion_top_up_pipeline_layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&slab_layout), Some(&inputs_layout), Some(top_up_layout)],
+            immediate_size: 0,
+        });
         let pass = OcclusionPass {
             slab_layout,
             level_layout,
@@ -197,6 +209,7 @@ impl OcclusionPass {
             module,
             layout,
             level_pipeline_layout,
+            top_up_pipeline_layout,
             variants: std::array::from_fn(|_| std::sync::OnceLock::new()),
             frame_layout: frame_layout.clone(),
             trace: std::sync::OnceLock::new(),
@@ -224,19 +237,34 @@ impl OcclusionPass {
                 "occlusion_level",
                 &v.constants(v.level_split),
             ),
+            top_up: std::sync::OnceLock::new(),
             trace: std::sync::OnceLock::new(),
         })
     }
 
-    /// Makes the pipelines of variant `v` if they are not made yet; the frame's recording then
-    /// only records.
-    pub fn prepare(&self, ctx: &GpuContext, v: Variant) -> crate::Result<()> {
+    /// Makes the pipelines of variant `v` if they are not made yet, and its top-up's with
+    /// `top_up`; the frame's recording then only records.
+    pub fn prepare(&self, ctx: &GpuContext, v: Variant, top_up: bool) -> crate::Result<()> {
         // Every frame asks: only the first for a variant pays for an error scope.
-        if self.variants[v.index()].get().is_some() {
+        let made = self.variants[v.index()].get();
+        if made.is_some_and(|p| !top_up || p.top_up.get().is_some()) {
             return Ok(());
         }
         ctx.scoped("creating the occlusion pipelines", || {
-            self.variant_pipelines(ctx, v);
+            let pipelines = self.variant_pipelines(ctx, v);
+            if top_up {
+                pipelines.top_up.get_or_init(|| {
+                    let c = v.constants(1);
+                    compute_pipeline_with_constants(
+                        ctx,
+                        "vsao_occlusion_top_up_pipeline",
+                        &self.top_up_pipeline_layout,
+                        &self.module,
+                        "occlusion_top_up",
+                        &c,
+                    )
+                });
+            }
         })
     }
 
@@ -375,6 +403,21 @@ impl OcclusionPass {
             let args = Dispatch::Indirect(&multires.dispatch, l as u64 * DISPATCH_BYTES);
             compute_pass(encoder, "vsao_occlusion_level_pass", Stage::Occlusion, &self.prepared(v).level, &groups, args, timer);
         }
+    }
+
+    /// Records the temporal stage's top-up (stage "top_up") with variant `v` (prepared with its
+    /// top-up): `groups` as for [`OcclusionPass::record_full`], then the temporal stage's top-up
+    /// group; `dispatch` holds the workgroups the stage counted.
+    pub fn record_top_up(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        v: Variant,
+        groups: [&wgpu::BindGroup; 4],
+        dispatch: &wgpu::Buffer,
+        timer: &mut GpuTimer,
+    ) {
+        let pipeline = self.prepared(v).top_up.get().expect("OcclusionPass::prepare made the top-up's pipeline");
+        compute_pass(encoder, "vsao_occlusion_top_up_pass", Stage::TopUp, pipeline, &groups, Dispatch::Indirect(dispatch, 0), timer);
     }
 }
 

@@ -11,22 +11,31 @@
 //! disocclusion) the pixel is this frame's AO alone; after a camera cut and on the first frame it
 //! is the still image of the frame's index ([`frame_samples`]).
 //!
+//! The *top-up*: a pixel whose history lost frames (a disocclusion, or bilinear taps off its
+//! surface at a thin part's edge) would hold few directions; the stage lists it, and a pass of
+//! the occlusion after the stage traces [`crate::Settings::top_up`] more directions there this
+//! frame and averages them in by their count (occlusion.wgsl, `occlusion_top_up`).
+//!
 //! The stage runs before the denoiser, on the AO as the occlusion gathered it: the history
 //! averages raw directions, and the denoiser filters the blend, with fewer passes where the
 //! history holds many directions ([`ONE_PASS_DIRECTIONS`]); a first frame is filtered as a still
 //! image is.
 //!
-//! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other), 16 bytes a
-//! pixel of the (guard-banded) targets, made on the first frame that keeps one. The blended AO
-//! goes to the denoiser's scratch texture and is copied back into the visibility texture, where
-//! the denoiser reads it. Derivations and measurements are in docs/temporal.md.
+//! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other) and the
+//! top-up's list, [`HISTORY_BYTES_PER_PIXEL`] bytes a pixel of the (guard-banded) targets, made
+//! on the first frame that keeps one. The blended AO goes to the denoiser's scratch texture and is
+//! copied back into the visibility texture, where the denoiser reads it (the top-up writes the
+//! visibility texture, and it is copied back). Derivations and measurements are in
+//! docs/temporal.md.
 
 use crate::camera::View;
 use crate::denoise::DenoisePass;
-use crate::gpu::{compute_pipeline, storage_texture_entry, texture_2d, texture_entry, uint_texture_entry, uniform_entry, GpuContext};
+use crate::gpu::{
+    compute_pipeline, storage_buffer_entry, storage_texture_entry, texture_2d, texture_entry, uint_texture_entry, uniform_entry, GpuContext,
+};
 use crate::scene::Bounds;
 use crate::settings::{Method, Settings};
-use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, MAX_CHANGED_REGIONS, VISIBILITY_FORMAT};
+use crate::shader::{ShaderSource, TemporalUniforms, FRAME_CYCLE, MAX_CHANGED_REGIONS, MAX_HISTORY_FRAMES, VISIBILITY_FORMAT};
 use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 
 /// A history texel: the AO (16-bit unorm) and the view depth (a half float, over the camera's far
@@ -35,8 +44,10 @@ use crate::timing::{per_pixel_pass, GpuTimer, Stage};
 pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 /// The caller's motion vectors: this position minus the last, in UV units (x right, y down).
 pub const MOTION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
-/// Bytes of history a pixel of the view's targets.
-pub const HISTORY_BYTES_PER_PIXEL: u64 = 2 * 8;
+/// Bytes of history a pixel of the view's targets: its two textures, and the top-up's list.
+pub const HISTORY_BYTES_PER_PIXEL: u64 = 2 * 8 + TOP_UP_ENTRY_BYTES;
+/// An entry of the top-up's list: a pixel and its frames.
+const TOP_UP_ENTRY_BYTES: u64 = 8;
 /// Directions of history from which a pixel takes the denoiser's first pass only: with 32 or
 /// more the second pass raises the error against the reference on every scene measured, and with
 /// fewer it lowers it (docs/temporal.md, "Denoising after the history").
@@ -44,6 +55,9 @@ pub const ONE_PASS_DIRECTIONS: u32 = 32;
 
 pub(crate) struct TemporalPass {
     pub layout: wgpu::BindGroupLayout,
+    /// Group 3 of the occlusion pass's top-up (occlusion.wgsl, `occlusion_top_up`): the list, the
+    /// blend, the history texture the frame writes and the constants.
+    pub top_up_layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
     /// Bound where the caller gives no motion vectors.
     no_motion: wgpu::TextureView,
@@ -66,9 +80,14 @@ pub(crate) struct History {
     /// `None` before the first frame and after a reset.
     pub seen: Option<Seen>,
     pub uniforms: wgpu::Buffer,
+    /// The pixels the top-up traces again, after a word of their count (`TopUpList` of
+    /// temporal.wgsl), and its indirect dispatch: the stage writes both.
+    top_up_list: wgpu::Buffer,
+    top_up_dispatch: wgpu::Buffer,
     /// The denoiser's bind groups over each texture as the one a frame writes
-    /// ([`crate::denoise::DenoisePass::history_group`]).
+    /// ([`crate::denoise::DenoisePass::history_group`]), and the top-up's.
     denoise: [wgpu::BindGroup; 2],
+    top_up: [wgpu::BindGroup; 2],
     /// The stage's bind groups for the G-buffer and motion vectors they were made over, one for
     /// each texture the last frame may have written (`last`), kept while those inputs come back.
     groups: Option<(GroupInputs, [wgpu::BindGroup; 2])>,
@@ -83,26 +102,59 @@ struct GroupInputs {
     motion: Option<wgpu::Texture>,
 }
 
-/// A frame's bind groups with a history: the temporal stage's, and the denoiser's over the
-/// history texture the frame writes.
+/// A frame's bind groups with a history: the temporal stage's, and the denoiser's and the
+/// top-up's over the history texture the frame writes; and the top-up's list and dispatch.
 pub(crate) struct HistoryGroups {
     pub resolve: wgpu::BindGroup,
     pub denoise: wgpu::BindGroup,
+    pub top_up: wgpu::BindGroup,
+    pub top_up_list: wgpu::Buffer,
+    pub top_up_dispatch: wgpu::Buffer,
 }
 
 impl History {
-    pub fn new(ctx: &GpuContext, width: u32, height: u32, denoise: &DenoisePass) -> History {
+    /// A history for targets of `width` × `height` whose blend goes to `scratch` (the denoiser's
+    /// scratch texture). The top-up's list holds every pixel, up to a binding's `max_binding`
+    /// bytes.
+    pub fn new(
+        ctx: &GpuContext,
+        (width, height): (u32, u32),
+        scratch: &wgpu::Texture,
+        passes: (&TemporalPass, &DenoisePass),
+        max_binding: u64,
+    ) -> History {
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
         let texture = |label| texture_2d(ctx, label, width, height, HISTORY_FORMAT, usage);
-        let uniforms = ctx.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vsao_temporal_uniforms"),
-            size: std::mem::size_of::<TemporalUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let buffer =
+            |label, size, usage| ctx.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false });
+        let uniforms = buffer(
+            "vsao_temporal_uniforms",
+            std::mem::size_of::<TemporalUniforms>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let list_bytes =
+            (TOP_UP_ENTRY_BYTES * (1 + width as u64 * height as u64)).min(max_binding / TOP_UP_ENTRY_BYTES * TOP_UP_ENTRY_BYTES);
+        let top_up_list = buffer("vsao_top_up_list", list_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
+        let indirect = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST;
+        let top_up_dispatch = buffer("vsao_top_up_dispatch", 16, indirect);
         let textures = [texture("vsao_history_a"), texture("vsao_history_b")];
+        let (temporal, denoise) = passes;
         let denoise = [0, 1].map(|k| denoise.history_group(ctx, &textures[k], &uniforms));
-        History { textures, last: 0, seen: None, uniforms, denoise, groups: None }
+        let scratch = scratch.create_view(&Default::default());
+        let top_up = [0, 1].map(|k| {
+            let written = textures[k].create_view(&Default::default());
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("vsao_top_up_group"),
+                layout: &temporal.top_up_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 6, resource: top_up_list.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&scratch) },
+                    wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&written) },
+                    wgpu::BindGroupEntry { binding: 9, resource: uniforms.as_entire_binding() },
+                ],
+            })
+        });
+        History { textures, last: 0, seen: None, uniforms, top_up_list, top_up_dispatch, denoise, top_up, groups: None }
     }
 
     /// The frame's bind groups: the stage's over the G-buffer `gbuffer`, the view's AO and its
@@ -123,19 +175,28 @@ impl History {
             self.groups = Some((inputs, groups));
         }
         let resolve = self.groups.as_ref().expect("just made").1[self.last].clone();
-        HistoryGroups { resolve, denoise: self.denoise[1 - self.last].clone() }
+        let written = 1 - self.last;
+        HistoryGroups {
+            resolve,
+            denoise: self.denoise[written].clone(),
+            top_up: self.top_up[written].clone(),
+            top_up_list: self.top_up_list.clone(),
+            top_up_dispatch: self.top_up_dispatch.clone(),
+        }
     }
 }
 
 /// The temporal stage's constants for a frame seen as `now` after the history's `seen`: `None`
 /// (or another method, settings but the seed, or G-buffer) takes no history. `previous`, where
-/// the caller gives it, replaces the history's own last view.
+/// the caller gives it, replaces the history's own last view. The top-up's dispatch takes at most
+/// `max_groups` workgroups a dimension.
 pub(crate) fn temporal_uniforms(
     now: &Seen,
     seen: Option<&Seen>,
     previous: Option<&View>,
     motion: bool,
     changed: &[Bounds],
+    max_groups: u32,
 ) -> TemporalUniforms {
     let same_kind =
         |s: &&Seen| s.method == now.method && s.caller == now.caller && Settings { seed: now.settings.seed, ..s.settings } == now.settings;
@@ -167,6 +228,27 @@ pub(crate) fn temporal_uniforms(
         one_pass_frames: one_pass_frames(&now.settings, now.method),
         world_from_view: now.view.view_from_world.inverse().to_cols_array_2d(),
         changed: changed_boxes(changed, now.settings.radius),
+        top_up_samples: top_up_samples(&now.settings, now.method),
+        top_up_below: crate::settings::STILL_SAMPLES as f32 / now.settings.samples as f32,
+        top_up_below_moving: now.settings.history as f32 - 0.5,
+        max_groups,
+    }
+}
+
+/// The frames a pixel holds after a frame that rejected its history (or filled it, plus
+/// [`crate::shader::TEMPORAL_FILL_FRAMES`]): the frame's one and the top-up's directions over
+/// the frame's.
+pub fn restarted_frames(settings: &Settings, method: Method) -> f32 {
+    (1.0 + top_up_samples(settings, method) as f32 / settings.samples as f32).min(MAX_HISTORY_FRAMES)
+}
+
+/// The directions the top-up traces at a pixel whose history holds fewer than a still image's
+/// ([`crate::Settings::top_up`]): the voxel methods' occlusion only, whose pass it is.
+pub(crate) fn top_up_samples(settings: &Settings, method: Method) -> u32 {
+    if method.uses_voxels() {
+        settings.top_up
+    } else {
+        0
     }
 }
 
@@ -253,7 +335,13 @@ impl TemporalPass {
                 storage_texture_entry(5, VISIBILITY_FORMAT),
                 texture_entry(6),
                 uniform_entry(7),
+                storage_buffer_entry(8, false),
+                storage_buffer_entry(9, false),
             ],
+        });
+        let top_up_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("vsao_top_up_layout"),
+            entries: &[storage_buffer_entry(6, true), texture_entry(7), storage_texture_entry(8, HISTORY_FORMAT), uniform_entry(9)],
         });
         let module = ctx.create_shader_module(&shader());
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -265,6 +353,7 @@ impl TemporalPass {
         TemporalPass {
             pipeline: compute_pipeline(ctx, "vsao_temporal_pipeline", &pipeline_layout, &module, "temporal_resolve"),
             layout,
+            top_up_layout,
             no_motion: no_motion.create_view(&Default::default()),
         }
     }
@@ -301,6 +390,8 @@ impl TemporalPass {
             resource: wgpu::BindingResource::TextureView(motion.as_ref().unwrap_or(&self.no_motion)),
         });
         entries.push(wgpu::BindGroupEntry { binding: 7, resource: history.uniforms.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 8, resource: history.top_up_list.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 9, resource: history.top_up_dispatch.as_entire_binding() });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("vsao_temporal_group"),
             layout: &self.layout,
@@ -308,18 +399,20 @@ impl TemporalPass {
         })
     }
 
-    /// Records the blend of a `size` frame (stage "temporal") and copies the blended AO from
-    /// `scratch` into `visibility`.
+    /// Records the blend of a `size` frame (stage "temporal"), with the top-up's list emptied
+    /// before it, and copies the blended AO from `scratch` into `visibility`.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
-        group: &wgpu::BindGroup,
+        groups: &HistoryGroups,
         (visibility, scratch): (&wgpu::Texture, &wgpu::Texture),
         timer: &mut GpuTimer,
     ) {
+        encoder.clear_buffer(&groups.top_up_list, 0, Some(TOP_UP_ENTRY_BYTES));
+        encoder.clear_buffer(&groups.top_up_dispatch, 0, None);
         let size = (visibility.width(), visibility.height());
-        per_pixel_pass(encoder, "vsao_temporal_pass", Stage::Temporal, &self.pipeline, &[frame, group], size, timer);
+        per_pixel_pass(encoder, "vsao_temporal_pass", Stage::Temporal, &self.pipeline, &[frame, &groups.resolve], size, timer);
         encoder.copy_texture_to_texture(scratch.as_image_copy(), visibility.as_image_copy(), visibility.size());
     }
 }
@@ -358,7 +451,7 @@ pub mod model {
     pub fn pack(t: [f32; 4], far: f32) -> [u32; 2] {
         let depth_bits = half::f16::from_f32(t[2] / far).to_bits() as u32;
         let ao_bits = (t[0].clamp(0.0, 1.0) * 65535.0).round() as u32;
-        [ao_bits | depth_bits << 16, t[3] as u32 | ((t[1] * 3.0).round() as u32) << 24]
+        [ao_bits | depth_bits << 16, t[3] as u32 | ((t[1].min(crate::shader::MAX_HISTORY_FRAMES) * 3.0).round() as u32) << 24]
     }
 
     pub fn encode_normal(n: Vec3) -> f32 {
@@ -383,9 +476,22 @@ pub mod model {
         n.normalize()
     }
 
-    /// The history this frame writes, texel by texel, as the shader computes it, unpacked
-    /// ([`unpack`]); `history` is the last frame's, unpacked.
+    /// The history this frame's temporal stage writes, texel by texel, as the shader computes
+    /// it, unpacked ([`unpack`]), before the top-up; `history` is the last frame's, unpacked.
     pub fn resolve(inp: &Inputs) -> Vec<[f32; 4]> {
+        resolve_listing(inp).0
+    }
+
+    /// A pixel the stage lists for the top-up: its blend and the frames it holds, unrounded
+    /// (as the top-up reads them, from the stage's AO and its list).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Listed {
+        pub ao: f32,
+        pub frames: f32,
+    }
+
+    /// [`resolve`], and the pixels the stage lists for the top-up.
+    pub fn resolve_listing(inp: &Inputs) -> (Vec<[f32; 4]>, Vec<Option<Listed>>) {
         let (w, h) = inp.size;
         let u = &inp.uniforms;
         let prev_from_view = Mat4::from_cols_array_2d(&u.prev_from_view);
@@ -419,6 +525,7 @@ pub mod model {
             }
         };
         let mut out = vec![[0.0; 4]; (w * h) as usize];
+        let mut listed = vec![None; (w * h) as usize];
         for y in 0..h as i32 {
             for x in 0..w as i32 {
                 let i = index(x, y);
@@ -506,6 +613,25 @@ pub mod model {
                     ao = hv + (current - hv) * (weight / frames);
                 }
                 out[i] = unpack(pack([ao, frames, depth, encode_normal(n)], u.far), u.far);
+                let below = if still { u.top_up_below } else { u.top_up_below_moving };
+                if u.top_up_samples > 0 && u.reset == 0 && history.y < below {
+                    listed[i] = Some(Listed { ao, frames });
+                }
+            }
+        }
+        (out, listed)
+    }
+
+    /// The top-up (occlusion.wgsl, `occlusion_top_up`) over the stage's history `resolved` and
+    /// its list: at each listed pixel, `fresh` (the AO of the top-up's directions) averaged in,
+    /// weighing its directions over the frame's `samples` frames.
+    pub fn top_up(resolved: &[[f32; 4]], listed: &[Option<Listed>], fresh: &[f32], samples: u32, u: &TemporalUniforms) -> Vec<[f32; 4]> {
+        let weight = u.top_up_samples as f32 / samples as f32;
+        let mut out = resolved.to_vec();
+        for (p, l) in listed.iter().enumerate() {
+            if let Some(Listed { ao, frames }) = *l {
+                let blended = (frames * ao + weight * fresh[p]) / (frames + weight);
+                out[p] = unpack(pack([blended, frames + weight, resolved[p][2], resolved[p][3]], u.far), u.far);
             }
         }
         out

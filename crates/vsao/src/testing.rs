@@ -41,13 +41,15 @@ pub mod temporal {
     pub use crate::temporal::model::*;
     pub use crate::temporal::ONE_PASS_DIRECTIONS;
 
-    /// The constants the temporal stage takes for a moving camera from `prev` to `now`, with a
-    /// history of `history` frames and no reset, with or without motion vectors
+    pub use crate::shader::{LIST_WORKGROUP, TOP_UP_SEED};
+
+    /// The constants the temporal stage takes for a moving camera from `prev` to `now` with
+    /// `settings` (`vsao-full`) and no reset, with or without motion vectors
     /// (`temporal::temporal_uniforms`).
-    pub fn uniforms(prev: &crate::View, now: &crate::View, history: u32, motion: bool) -> TemporalUniforms {
-        let settings = crate::Settings { history, ..Default::default() };
+    pub fn uniforms(prev: &crate::View, now: &crate::View, settings: &crate::Settings, motion: bool) -> TemporalUniforms {
+        let settings = *settings;
         let seen = |view: &crate::View| crate::temporal::Seen { view: *view, settings, method: crate::Method::VsaoFull, caller: false };
-        crate::temporal::temporal_uniforms(&seen(now), Some(&seen(prev)), None, motion, &[])
+        crate::temporal::temporal_uniforms(&seen(now), Some(&seen(prev)), None, motion, &[], u16::MAX as u32)
     }
 
     /// The renderer's own view's history texels as its last frame wrote them, over its whole

@@ -25,12 +25,14 @@ pub enum Stage {
     Gather,
     /// The history blended in (`temporal`).
     Temporal,
+    /// More directions where the history holds few (`temporal`, [`crate::Settings::top_up`]).
+    TopUp,
     Denoise,
 }
 
 impl Stage {
     /// Every stage, in pipeline order.
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::GBuffer,
         Stage::DepthFit,
         Stage::Voxelize,
@@ -41,6 +43,7 @@ impl Stage {
         Stage::Upsample,
         Stage::Gather,
         Stage::Temporal,
+        Stage::TopUp,
         Stage::Denoise,
     ];
 
@@ -58,6 +61,7 @@ impl Stage {
             Stage::Gather => "gather",
             Stage::Denoise => "denoise",
             Stage::Temporal => "temporal",
+            Stage::TopUp => "top_up",
         }
     }
 }

@@ -136,6 +136,12 @@ fn check_stage_times(t: &vsao::timing::StageTimings, s: &Settings) {
             Stage::Upsample => s.levels > 1,
             Stage::Denoise => s.denoise > 0,
             Stage::Temporal => s.history > 0,
+            // Its dispatch is as long as the temporal stage's list, which may be empty.
+            Stage::TopUp if s.history > 0 && s.top_up > 0 => {
+                assert!(t.stage_ms(stage).unwrap() >= 0.0);
+                continue;
+            }
+            Stage::TopUp => false,
             _ => true,
         };
         let v = t.stage_ms(stage).unwrap();

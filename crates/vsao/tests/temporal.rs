@@ -11,7 +11,7 @@ mod common;
 use vsao::image_io::AoImage;
 use vsao::settings::STILL_SAMPLES;
 use vsao::testing::denoise::{pass, GBuffer};
-use vsao::testing::temporal::{read_history, resolve, uniforms, Inputs, ONE_PASS_DIRECTIONS};
+use vsao::testing::temporal::{read_history, resolve_listing, top_up, uniforms, Inputs, ONE_PASS_DIRECTIONS, TOP_UP_SEED};
 use vsao::{glam::Vec2, FrameInput, Method, Renderer, Scene, SceneGeometry, Settings, View, ViewTargets};
 
 struct Setup {
@@ -19,6 +19,11 @@ struct Setup {
     settings: Settings,
     mesh: vsao::Mesh,
 }
+
+/// Still frames before a camera or an object moves: the first weighs three frames, so that after
+/// these the history holds more than the 8 frames a moving pixel keeps, and more than a rejected
+/// pixel holds after its frame and the top-up.
+const STILL_FRAMES: u32 = 8;
 
 /// The default scene at 64², four directions a frame, a history of 8 frames.
 fn setup() -> Setup {
@@ -42,6 +47,26 @@ fn still(s: &Settings, starts: bool) -> Settings {
 /// `s` without the denoiser: the AO the temporal stage takes.
 fn raw(s: &Settings) -> Settings {
     Settings { denoise: 0, ..*s }
+}
+
+/// The settings whose still frame of the same index traces the top-up's directions at every
+/// pixel: its directions, at its seed.
+fn top_up_directions(s: &Settings) -> Settings {
+    Settings { samples: s.top_up, seed: s.seed.wrapping_add(TOP_UP_SEED), ..*s }
+}
+
+/// The frames a pixel whose history was rejected holds after the frame: its own one and the
+/// top-up's.
+fn restarted(s: &Settings) -> f32 {
+    1.0 + s.top_up as f32 / s.samples as f32
+}
+
+/// The frames a still pixel that kept its history holds after [`STILL_FRAMES`] frames and one
+/// more: the first's weight and one a frame; not the count of a rejected one.
+fn still_history(s: &Settings) -> f32 {
+    let frames = (STILL_SAMPLES / s.samples + STILL_FRAMES) as f32;
+    assert_ne!(frames, restarted(s), "a kept pixel's count tells it from a rejected one's");
+    frames
 }
 
 /// Frame `index`'s own AO (undenoised), depth and normals at `view`, from a renderer without the
@@ -217,7 +242,7 @@ fn a_camera_cut_a_reset_and_new_settings_give_the_single_frame_image() {
         vsao::LastFrame::of_view(r, targets).read_ao().unwrap().value
     };
     frame(&mut r, &mut targets, 2);
-    assert_eq!(targets.history_bytes(), 64 * 64 * 16, "16 bytes a pixel");
+    assert_eq!(targets.history_bytes(), 64 * 64 * 24, "24 bytes a pixel: two textures of 8 and the top-up's list");
     targets.reset_history();
     assert_eq!(frame(&mut r, &mut targets, 3), expected.value, "a reset view's next frame is the single frame");
 }
@@ -231,22 +256,30 @@ fn a_moving_camera_reprojects_rejects_and_blends_as_the_cpu_model() {
         target: view.camera.eye + vsao::glam::Quat::from_rotation_y(0.04) * (view.camera.target - view.camera.eye),
         ..view.camera
     };
-    moving_camera_against_the_model(View::new(view.camera.orbited(3.0), view.width, view.height), true);
-    moving_camera_against_the_model(View::new(turned, view.width, view.height), false);
+    moving_camera_against_the_model(View::new(view.camera.orbited(3.0), view.width, view.height), true, true);
+    moving_camera_against_the_model(View::new(turned, view.width, view.height), false, true);
+    // Without the top-up, the stage alone.
+    moving_camera_against_the_model(View::new(view.camera.orbited(3.0), view.width, view.height), true, false);
 }
 
-fn moving_camera_against_the_model(moved: View, parallax: bool) {
+/// A camera that moves to `moved` after four still frames, its last frame's history against the
+/// temporal stage's CPU model and the top-up's (`with_top_up`) over the GPU's inputs: the frame's
+/// own AO, and at the pixels the model lists the top-up's directions, traced by a still frame.
+fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: bool) {
     let Setup { view, settings, mesh } = setup();
+    let settings = if with_top_up { settings } else { Settings { top_up: 0, ..settings } };
     let mut r = common::renderer();
     let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
-    for i in 0..4 {
+    // Enough frames that the history is whole (the first weighs three).
+    for i in 0..STILL_FRAMES {
         render(&mut r, &g, &view, &settings, i);
     }
     let before = read_history(&r).unwrap().expect("a history");
-    let (ao, depth, normals) = alone(&mesh, &moved, &settings, 4);
-    let out = render(&mut r, &g, &moved, &settings, 4);
+    let (ao, depth, normals) = alone(&mesh, &moved, &settings, STILL_FRAMES);
+    let out = render(&mut r, &g, &moved, &settings, STILL_FRAMES);
     let gpu = read_history(&r).unwrap().unwrap();
-    let model = resolve(&Inputs {
+    let u = uniforms(&view, &moved, &settings, false);
+    let (resolved, listed) = resolve_listing(&Inputs {
         size: (view.width, view.height),
         tan_half_fov: moved.tan_half_fov(),
         ao: &ao.value,
@@ -254,20 +287,41 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
         normals: &normals,
         history: &before,
         motion: None,
-        uniforms: uniforms(&view, &moved, settings.history, false),
+        uniforms: u,
     });
+    let model = if with_top_up {
+        let fresh = alone(&mesh, &moved, &top_up_directions(&settings), STILL_FRAMES).0;
+        top_up(&resolved, &listed, &fresh.value, settings.samples, &u)
+    } else {
+        resolved.clone()
+    };
     let covered: Vec<usize> = (0..out.value.len()).filter(|&p| out.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
-    let rejected = covered.iter().filter(|&&p| gpu[p][1] == 1.0).count();
+    // Rejected and filled as the stage found them, before the top-up; the GPU agrees with the
+    // model after it.
+    let rejected = covered.iter().filter(|&&p| resolved[p][1] == 1.0).count();
+    let n_listed = covered.iter().filter(|&&p| listed[p].is_some()).count();
+    let topped_up = covered.iter().filter(|&&p| listed[p].is_some() && gpu[p] != resolved[p]).count();
     let one_pass_frames = (ONE_PASS_DIRECTIONS / settings.samples) as f32;
     let (denoised_alike, _) = agreeing(&out, &denoised(&r, &moved, settings.denoise, one_pass_frames), DENOISED_TOLERANCE);
     // Disoccluded pixels on a surface that the texels around their bilinear four saw take those
     // texels' history, counting for TEMPORAL_FILL_FRAMES and this frame's one (the history
     // before holds the same frames everywhere, so no blend of it counts so).
     let fill = vsao::tools::TEMPORAL_FILL_FRAMES + 1.0;
-    let filled = covered.iter().filter(|&&p| (gpu[p][1] - fill).abs() < 1e-3 && (model[p][1] - fill).abs() < 1e-3).count();
+    let filled = covered.iter().filter(|&&p| (resolved[p][1] - fill).abs() < 1e-3).count();
     let n = covered.len();
-    eprintln!("{agree} of {n} pixels as the model; {rejected} rejected, {filled} filled from the texels around");
+    eprintln!("{agree} of {n} pixels as the model; {rejected} rejected, {filled} filled from the texels around, {n_listed} listed");
+    // Every pixel whose history lost frames is listed (those that lost less than half a frame
+    // may not be), and only with the top-up, which changes most listed pixels' history (not an
+    // open pixel's AO of 1, nor the frames of one already at the history's).
+    let short = covered.iter().filter(|&&p| resolved[p][1] < settings.history as f32 - 0.5 && listed[p].is_none()).count();
+    if with_top_up {
+        assert!(n_listed >= rejected + filled && short == 0, "{n_listed} listed; {short} short of the history unlisted");
+        assert!(n_listed < n / 3, "{n_listed} of {n} pixels listed: the history the others keep is whole");
+        assert!(2 * topped_up > n_listed, "the top-up changes {topped_up} of the {n_listed} listed pixels' history");
+    } else {
+        assert_eq!(n_listed, 0, "no top-up, no list");
+    }
     // A tap's test on the plane or the normal can fall either side of its tolerance by a
     // rounding: a handful of pixels may differ, no more.
     assert!(agree as f64 >= 0.995 * n as f64, "{agree} of {n} pixels agree with the CPU model");
@@ -294,10 +348,40 @@ fn moving_camera_against_the_model(moved: View, parallax: bool) {
             })
         };
         let inner: Vec<usize> =
-            covered.iter().copied().filter(|&p| gpu[p][1] == 1.0 && (5..w - 5).contains(&(p as i64 % w)) && !at_edge(p)).collect();
+            covered.iter().copied().filter(|&p| resolved[p][1] == 1.0 && (5..w - 5).contains(&(p as i64 % w)) && !at_edge(p)).collect();
         assert!(rejected > 0 && inner.is_empty(), "a rotation rejects {inner:?} away from the sides and edges ({rejected} in all)");
     }
-    assert!(covered.iter().all(|&p| gpu[p][1] <= settings.history as f32), "a moved pixel keeps at most the history's frames");
+    // A moved pixel keeps at most the history's frames, and the top-up's where it took them.
+    let top_up_weight = settings.top_up as f32 / settings.samples as f32;
+    let most = |p: usize| settings.history as f32 + if listed[p].is_some() { top_up_weight } else { 0.0 };
+    assert!(covered.iter().all(|&p| gpu[p][1] <= most(p)), "a moved pixel keeps at most the history's frames and the top-up's");
+}
+
+#[test]
+fn the_top_up_dispatched_in_rows_gives_the_same_history() {
+    // The temporal stage sizes the top-up's dispatch as rows of at most the device's workgroups
+    // a dimension; capped at one workgroup a row, the orbit's listed pixels take several rows
+    // and the history is the same. Without the top-up, the listed pixels' history is another.
+    let Setup { view, settings, mesh } = setup();
+    let moved = View::new(view.camera.orbited(3.0), view.width, view.height);
+    let orbit = |s: &Settings, max_groups: Option<u32>| {
+        let mut r = common::renderer();
+        if let Some(m) = max_groups {
+            vsao::testing::set_max_dispatch_groups(&mut r, m);
+        }
+        let g = SceneGeometry::upload(r.context(), &mesh).unwrap();
+        for i in 0..STILL_FRAMES {
+            render(&mut r, &g, &view, s, i);
+        }
+        render(&mut r, &g, &moved, s, STILL_FRAMES);
+        read_history(&r).unwrap().unwrap()
+    };
+    let whole = orbit(&settings, None);
+    assert_eq!(orbit(&settings, Some(1)), whole, "the same history in rows of one workgroup");
+    let without = orbit(&Settings { top_up: 0, ..settings }, None);
+    let changed = whole.iter().zip(&without).filter(|(a, b)| a != b).count();
+    let workgroup = vsao::testing::temporal::LIST_WORKGROUP as usize;
+    assert!(changed > 2 * workgroup, "the top-up changes {changed} texels: more than two workgroups' entries");
 }
 
 #[test]
@@ -308,13 +392,13 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
     let mut by_motion = common::renderer();
     let gv = SceneGeometry::upload(by_views.context(), &mesh).unwrap();
     let gm = SceneGeometry::upload(by_motion.context(), &mesh).unwrap();
-    for i in 0..4 {
+    for i in 0..STILL_FRAMES {
         render(&mut by_views, &gv, &view, &settings, i);
         render(&mut by_motion, &gm, &view, &settings, i);
     }
     let before = read_history(&by_motion).unwrap().expect("a history");
-    let (ao, depth, normals) = alone(&mesh, &moved, &settings, 4);
-    let views = render(&mut by_views, &gv, &moved, &settings, 4);
+    let (ao, depth, normals) = alone(&mesh, &moved, &settings, STILL_FRAMES);
+    let views = render(&mut by_views, &gv, &moved, &settings, STILL_FRAMES);
     // Each pixel's motion from its surface point seen by both views, as an engine's prepass
     // writes it: this position minus the last, in UV units.
     let (w, h) = (view.width, view.height);
@@ -353,11 +437,14 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
         vsao::wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
         texture.size(),
     );
-    by_motion.render(&FrameInput::new(&gm, &moved, &settings, Method::VsaoFull).with_frame_index(4).with_motion_vectors(&texture)).unwrap();
+    by_motion
+        .render(&FrameInput::new(&gm, &moved, &settings, Method::VsaoFull).with_frame_index(STILL_FRAMES).with_motion_vectors(&texture))
+        .unwrap();
     let got = by_motion.last_frame().read_ao().unwrap();
     let gpu = read_history(&by_motion).unwrap().unwrap();
     let motion: Vec<Vec2> = halves.chunks_exact(2).map(|h| Vec2::new(h[0].to_f32(), h[1].to_f32())).collect();
-    let model = resolve(&Inputs {
+    let u = uniforms(&view, &moved, &settings, true);
+    let (resolved, listed) = resolve_listing(&Inputs {
         size: (w, h),
         tan_half_fov: moved.tan_half_fov(),
         ao: &ao.value,
@@ -365,14 +452,17 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
         normals: &normals,
         history: &before,
         motion: Some(&motion),
-        uniforms: uniforms(&view, &moved, settings.history, true),
+        uniforms: u,
     });
+    let fresh = alone(&mesh, &moved, &top_up_directions(&settings), STILL_FRAMES).0;
+    let model = top_up(&resolved, &listed, &fresh.value, settings.samples, &u);
     let covered: Vec<usize> = (0..got.value.len()).filter(|&p| got.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
     assert!(agree as f64 >= 0.995 * covered.len() as f64, "{agree} of {} pixels agree with the CPU model", covered.len());
     // The vectors find the pixels the views find (half floats put them within about 0.003
     // pixels), and the clamp that comes with them moves the AO only a little on a still scene.
-    let rejected = |a: &[[f32; 4]], p: usize| a[p][1] == 1.0;
+    let rejected = |a: &[[f32; 4]], p: usize| a[p][1] == restarted(&settings);
+    assert!(covered.iter().any(|&p| rejected(&gpu, p)), "the orbit rejects some pixels");
     let views_history = read_history(&by_views).unwrap().unwrap();
     let same = covered.iter().filter(|&&p| rejected(&gpu, p) == rejected(&views_history, p)).count();
     assert!(same as f64 >= 0.99 * covered.len() as f64, "{same} of {} pixels rejected alike", covered.len());
@@ -431,12 +521,12 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
     let settings = Settings { radius: 2.0, history: 8, ..Settings::temporal() };
     let mut r = common::renderer();
     let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
-    for i in 0..4 {
+    for i in 0..STILL_FRAMES {
         r.render(&FrameInput::new(&before, &view, &settings, Method::VsaoFull).with_frame_index(i)).unwrap();
     }
     let box_before = r.last_frame().read_depth().unwrap();
     let after = SceneGeometry::upload(r.context(), &scene_with_box_at(0.5)).unwrap();
-    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(4)).unwrap();
+    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(STILL_FRAMES)).unwrap();
     let depth = r.last_frame().read_depth().unwrap();
     let frames = r.last_frame().read_history_frames().unwrap().unwrap();
     // The box's front is at view depth 5.5, the wall's at 7.
@@ -447,7 +537,7 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
             let (was, is) = (box_before.value[p], depth.value[p]);
             if was > 0.0 && was < 6.0 && is > 6.5 {
                 uncovered += 1;
-                uncovered_rejected += (frames[p] == 1.0) as u32;
+                uncovered_rejected += (frames[p] == restarted(&settings)) as u32;
             }
             // Wall pixels more than 6 pixels from the box, before and after.
             let near_box = (-6..=6i32).any(|dy| {
@@ -461,7 +551,7 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
             });
             if !near_box && is > 6.5 {
                 far_wall += 1;
-                far_wall_kept += (frames[p] > 1.0) as u32;
+                far_wall_kept += (frames[p] == still_history(&settings)) as u32;
             }
         }
     }
@@ -483,12 +573,13 @@ fn a_changed_region_drops_the_history_within_the_radius_of_it() {
     let settings = Settings { radius: 0.5, history: 8, ..Settings::temporal() };
     let mut r = common::renderer();
     let before = SceneGeometry::upload(r.context(), &scene_with_box_at(0.0)).unwrap();
-    for i in 0..4 {
+    for i in 0..STILL_FRAMES {
         r.render(&FrameInput::new(&before, &view, &settings, Method::VsaoFull).with_frame_index(i)).unwrap();
     }
     let after = SceneGeometry::upload(r.context(), &scene_with_box_at(0.5)).unwrap();
     let changed = Bounds { min: box_at(0.0).min, max: box_at(0.5).max };
-    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(4).with_changed_regions(&[changed])).unwrap();
+    r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(STILL_FRAMES).with_changed_regions(&[changed]))
+        .unwrap();
     let depth = r.last_frame().read_depth().unwrap();
     let frames = r.last_frame().read_history_frames().unwrap().unwrap();
     let world_from_view = view.view_from_world.inverse();
@@ -505,10 +596,10 @@ fn a_changed_region_drops_the_history_within_the_radius_of_it() {
             let d = (changed.min - settings.radius - world).max(world - changed.max - settings.radius).max_element();
             if d < -0.02 {
                 near += 1;
-                near_dropped += (frames[p] == 1.0) as u32;
+                near_dropped += (frames[p] == restarted(&settings)) as u32;
             } else if d > 0.02 && depth.value[p] > 6.5 {
                 far_wall += 1;
-                far_wall_kept += (frames[p] > 1.0) as u32;
+                far_wall_kept += (frames[p] == still_history(&settings)) as u32;
             }
         }
     }

@@ -154,6 +154,7 @@ class Renderer:
         surface_aware: Union[bool, Literal["on", "off"]] = ...,
         denoise: int = ...,
         history: int = ...,
+        top_up: int = ...,
         guard_band: Union[float, Literal["auto"], None] = ...,
         world_grid: Union[bool, Literal["on", "off"]] = ...,
         near_field: Union[bool, Literal["on", "off"]] = ...,

@@ -58,12 +58,13 @@ impl GridPasses {
         frame_layout: &wgpu::BindGroupLayout,
         inputs_layout: &wgpu::BindGroupLayout,
         counters_layout: &wgpu::BindGroupLayout,
+        top_up_layout: &wgpu::BindGroupLayout,
         shape: GridShape,
     ) -> Result<GridPasses> {
         ctx.scoped("creating the pipelines", || {
             let voxelize = VoxelizePass::new(ctx, frame_layout, counters_layout, shape.slabs);
             let pyramid = PyramidPass::new(ctx, frame_layout, &voxelize.slab_layout, shape);
-            let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), shape);
+            let occlusion = OcclusionPass::new(ctx, frame_layout, level_layout(ctx, false), inputs_layout.clone(), top_up_layout, shape);
             GridPasses { shape, voxelize, pyramid, occlusion }
         })
     }
@@ -128,8 +129,8 @@ impl Pipelines {
                 TemporalPass::new(ctx, &frame_layout),
             )
         })?;
-        let grids =
-            vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, &counters_layout, GridShape { slabs: 1, pyramid_in_grid: true })?];
+        let shape = GridShape { slabs: 1, pyramid_in_grid: true };
+        let grids = vec![GridPasses::new(ctx, &frame_layout, &inputs_layout, &counters_layout, &temporal.top_up_layout, shape)?];
         let small = |label| {
             ctx.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -159,7 +160,8 @@ impl Pipelines {
     /// Makes the passes that bind a grid of `shape`, unless they are made.
     pub fn add_grid(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
         if !self.grids.iter().any(|g| g.shape == shape) {
-            self.grids.push(GridPasses::new(ctx, &self.frame_layout, &self.inputs_layout, &self.counters_layout, shape)?);
+            let layouts = (&self.frame_layout, &self.inputs_layout, &self.counters_layout, &self.temporal.top_up_layout);
+            self.grids.push(GridPasses::new(ctx, layouts.0, layouts.1, layouts.2, layouts.3, shape)?);
         }
         Ok(())
     }
@@ -210,7 +212,7 @@ impl Pipelines {
             })?;
         }
         match method {
-            Some(Method::Vsao | Method::VsaoFull) => grid.occlusion.prepare(ctx, variant)?,
+            Some(Method::Vsao | Method::VsaoFull) => grid.occlusion.prepare(ctx, variant, settings.history > 0 && settings.top_up > 0)?,
             Some(Method::Gtao) if self.screen_space.gtao_constants != settings.gtao => {
                 self.screen_space.set_gtao_constants(ctx, settings.gtao)?
             }

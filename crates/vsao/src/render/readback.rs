@@ -110,9 +110,17 @@ impl<'a> LastFrame<'a> {
         Ok(AoImage { width: crop.width, height: crop.height, value, covered })
     }
 
+    /// The frames a pixel whose history the frame rejected holds after it: the frame's one and
+    /// the top-up's ([`crate::temporal::restarted_frames`]); `None` without a history.
+    pub fn restarted_frames(&self) -> Result<Option<f32>> {
+        let t = self.targets()?;
+        Ok(t.history.as_ref().and_then(|h| h.seen.as_ref()).map(|s| crate::temporal::restarted_frames(&s.settings, s.method)))
+    }
+
     /// The frames the AO of each pixel of the frame averages, from its history (`temporal`):
-    /// 1 where the frame took no history (a disocclusion, a cut, the first frame), 0 on
-    /// background; cropped as [`LastFrame::read_ao`]. `None` for a frame without a history.
+    /// [`LastFrame::restarted_frames`] where the frame took no history (a disocclusion), the
+    /// still image's weight after a cut and on the first frame, 0 on background; cropped as
+    /// [`LastFrame::read_ao`]. `None` for a frame without a history.
     pub fn read_history_frames(&self) -> Result<Option<Vec<f32>>> {
         let t = self.targets()?;
         let Some(history) = &t.history else { return Ok(None) };

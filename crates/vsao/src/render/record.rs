@@ -320,7 +320,8 @@ impl Shared {
         });
         let (temporal, shaded) = match seen {
             Some(seen) => {
-                let (group, samples) = prepare_history(ctx, &self.pipelines, t, seen, &sequence, band, gbuffer)?;
+                let (group, samples) =
+                    prepare_history(ctx, &self.pipelines, t, seen, &sequence, (band, self.max_dispatch_groups), gbuffer)?;
                 (Some(group), Settings { samples, ..*settings })
             }
             None => {
@@ -387,14 +388,15 @@ impl Shared {
 /// Makes `t`'s history unless it has one, writes the temporal stage's constants for a frame seen
 /// as `now`, and returns the stage's and the denoiser's bind groups and the directions the frame
 /// takes. The caller's previous view takes the frame's guard band `band`; motion vectors must
-/// cover the frame, so a frame with them takes none.
+/// cover the frame, so a frame with them takes none. The top-up's dispatch takes at most
+/// `max_groups` workgroups a dimension.
 fn prepare_history(
     ctx: &GpuContext,
     pipelines: &Pipelines,
     t: &mut Targets,
     now: Seen,
     sequence: &Sequence,
-    band: f32,
+    (band, max_groups): (f32, u32),
     gbuffer: Option<CallerGBuffer>,
 ) -> Result<(HistoryGroups, u32)> {
     if let Some(m) = sequence.motion_vectors {
@@ -409,12 +411,16 @@ fn prepare_history(
         }
     }
     if t.history.is_none() {
-        t.history = Some(ctx.scoped("allocating the history", || History::new(ctx, t.width, t.height, &pipelines.denoise))?);
+        let max_binding = ctx.device.limits().max_storage_buffer_binding_size;
+        let passes = (&pipelines.temporal, &pipelines.denoise);
+        let scratch = &t.denoise_groups.scratch;
+        t.history = Some(ctx.scoped("allocating the history", || History::new(ctx, (t.width, t.height), scratch, passes, max_binding))?);
     }
     let history = t.history.as_mut().expect("just made");
     let seen = if sequence.camera_cut { None } else { history.seen.as_ref() };
     let previous = sequence.previous_view.map(|p| p.with_guard_band(band).0);
-    let uniforms = temporal_uniforms(&now, seen, previous.as_ref(), sequence.motion_vectors.is_some(), sequence.changed_regions);
+    let uniforms =
+        temporal_uniforms(&now, seen, previous.as_ref(), sequence.motion_vectors.is_some(), sequence.changed_regions, max_groups);
     ctx.queue.write_buffer(&history.uniforms, 0, bytemuck::bytes_of(&uniforms));
     let g = gbuffer.map_or((&t.gbuffer.depth_vs, &t.gbuffer.normal_vs), |g| (g.depth_vs, g.normal_vs));
     let targets = (&t.visibility, &t.denoise_groups.scratch);
@@ -573,8 +579,16 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
         }
     }
     if let Some(groups) = f.temporal {
-        let textures = (&t.visibility, &t.denoise_groups.scratch);
-        rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, &groups.resolve, textures, timer))?;
+        let (visibility, scratch) = (&t.visibility, &t.denoise_groups.scratch);
+        rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, groups, (visibility, scratch), timer))?;
+        if f.method.is_some_and(|m| crate::temporal::top_up_samples(f.settings, m) > 0) {
+            // The top-up writes the AO of the pixels it lists; the denoiser reads the AO from
+            // the visibility and expects the scratch texture to hold it too.
+            rec.stage(Stage::TopUp, |e, timer| {
+                g.occlusion.record_top_up(e, f.variant, [frame, voxel_groups[1], inputs, &groups.top_up], &groups.top_up_dispatch, timer);
+                e.copy_texture_to_texture(visibility.as_image_copy(), scratch.as_image_copy(), visibility.size());
+            })?;
+        }
     }
     if f.settings.denoise > 0 {
         let groups = caller.map_or(&t.denoise_groups, |c| &c.denoise);

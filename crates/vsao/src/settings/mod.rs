@@ -44,6 +44,11 @@ pub const STILL_SAMPLES: u32 = 12;
 pub const TEMPORAL_SAMPLES: u32 = 4;
 pub const TEMPORAL_DENOISE: u32 = 2;
 pub const TEMPORAL_HISTORY: u32 = 8;
+/// The top-up's directions in every preset but the paper's ([`Settings::top_up`]): they take
+/// effect only with a history.
+pub const DEFAULT_TOP_UP: u32 = 64;
+/// Most directions of the top-up ([`Settings::top_up`]): one invocation traces them all.
+pub const MAX_TOP_UP: u32 = crate::occlusion::MAX_PART_DIRECTIONS;
 
 /// Everything that shapes a VSAO image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,6 +92,11 @@ pub struct Settings {
     /// is computed from nothing, as a still image is. Frames of a sequence should carry their
     /// index ([`crate::FrameInput::with_frame_index`]), so that each samples other directions.
     pub history: u32,
+    /// Directions traced again, [0, 128], at a pixel whose reprojected history holds fewer
+    /// directions than a still image ([`STILL_SAMPLES`]): a disocclusion, or the few taps that
+    /// saw its surface at a thin part's edge. They are averaged into the history by their count.
+    /// Only with a history, and for the voxel methods; 0: none.
+    pub top_up: u32,
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen
     /// still occludes; the image keeps its size. Directions that leave even the wider frustum
@@ -155,6 +165,7 @@ impl Settings {
             surface_aware: false,
             denoise: 0,
             history: 0,
+            top_up: 0,
             guard_band: Some(0.0),
             thickness: None,
             world_grid: false,
@@ -187,6 +198,7 @@ impl Settings {
             surface_aware: true,
             world_grid: true,
             near_field: true,
+            top_up: DEFAULT_TOP_UP,
             ..Settings::paper()
         }
     }

@@ -5,7 +5,7 @@
 //! its use in a pass.
 
 use super::choices::{name_list, DepthRange, Estimator, Method, Traversal, Voxelizer};
-use super::{Settings, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_HISTORY, MAX_LEVELS, MAX_SAMPLES, MAX_STEPS, MIN_BINS};
+use super::{Settings, MAX_BINS, MAX_DENOISE, MAX_GUARD_BAND, MAX_HISTORY, MAX_LEVELS, MAX_SAMPLES, MAX_STEPS, MAX_TOP_UP, MIN_BINS};
 use crate::error::{Error, Param, Result};
 
 /// The values a setting takes.
@@ -396,6 +396,13 @@ pub static SETTINGS: &[Setting] = &[
         help: "Frames of the reprojected history a moving camera keeps (a still one averages up to 64); 0: each frame from nothing",
         applies: Applies::All,
         access: access!(history: Integer),
+    },
+    Setting {
+        param: Param::TopUp,
+        kind: count(0, MAX_TOP_UP),
+        help: "Directions traced again where the reprojected history holds fewer than a still image's (disocclusions, thin edges), with a history only; 0: none",
+        applies: Applies::Voxels,
+        access: access!(top_up: Integer),
     },
     Setting {
         param: Param::GuardBand,

@@ -159,6 +159,11 @@ pub const TEMPORAL_FILL_FRAMES: f32 = 1.0 + 1.0 / 3.0;
 /// appeared or went away, [`crate::FrameInput::with_changed_regions`]); more are merged into the
 /// last one's box.
 pub const MAX_CHANGED_REGIONS: u32 = 8;
+/// Most frames a history texel counts: 8 bits, in thirds of a frame.
+pub const MAX_HISTORY_FRAMES: f32 = 85.0;
+/// What the top-up adds to a pixel's pattern seed, so that its directions are none of the frames'
+/// (a frame's seed walks through [`FRAME_CYCLE`] values from the settings').
+pub const TOP_UP_SEED: u32 = FRAME_CYCLE;
 
 // ---- World grid (crate::world_grid) ----
 
@@ -385,6 +390,16 @@ pub struct TemporalUniforms {
     /// a pixel within one has an AO the geometry's change may have changed, though its own
     /// surface did not move; its history is dropped, as at a disocclusion.
     pub changed: [[f32; 4]; 2 * MAX_CHANGED_REGIONS as usize],
+    /// Directions the top-up traces at a listed pixel (`Settings::top_up`; 0: none is listed).
+    /// They weigh as many frames as they are times the frame's own (`Frame.samples`).
+    pub top_up_samples: u32,
+    /// A pixel whose reprojected history holds fewer frames than this is listed for the top-up:
+    /// where it has not moved on screen, the frames of a still image's directions
+    /// ([`crate::settings::STILL_SAMPLES`]); where it has, half a frame less than `moving_frames`.
+    pub top_up_below: f32,
+    pub top_up_below_moving: f32,
+    /// Most workgroups of the top-up's dispatch along one dimension.
+    pub max_groups: u32,
 }
 
 /// The structs the host writes into buffers that the shaders declare (uniforms), each described
@@ -451,6 +466,10 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             one_pass_frames: "f32",
             world_from_view: "mat4x4f",
             changed: "array<vec4f, 16>",
+            top_up_samples: "u32",
+            top_up_below: "f32",
+            top_up_below_moving: "f32",
+            max_groups: "u32",
         }),
         crate::shared_struct!(WorldBuildUniforms as WorldBuild {
             origin: "vec3f",

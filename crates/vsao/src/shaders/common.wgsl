@@ -6,11 +6,31 @@
 // host writes into uniforms: `Level`, `PyramidLevel`, `LayerExtent`, `WorldBuild`
 // (shader/shared.rs, shared_structs), and `VisibilityStorage`, the AO passes' output.
 
-// The frames a history texel (its two words, temporal.wgsl's pack_history) averages: the top
-// 8 bits of its second word, in thirds of a frame. Read by the temporal stage and the denoiser
-// after it.
+// The frames a history texel (its two words, pack_history) averages: the top 8 bits of its
+// second word, in thirds of a frame. Read by the temporal stage and the denoiser after it.
 fn history_frames(w: vec2u) -> f32 {
     return f32(w.y >> 24u) / 3.0;
+}
+
+// A history texel (temporal.wgsl), two words: the AO as 16-bit unorm and the view depth over
+// the camera's far distance as a half float; the normal's 24-bit code and the frames averaged,
+// in thirds of a frame, above it (8 bits, up to MAX_HISTORY_FRAMES). Written by the temporal stage and the
+// top-up (occlusion.wgsl); unpacked as (AO, frames, view depth, normal code) by the stage's
+// unpack_history. `far` is the camera's far distance in the texel's frame.
+fn pack_history(ao: f32, frames: f32, depth: f32, code: u32, far: f32) -> vec2u {
+    let depth_bits = pack2x16float(vec2f(depth / far, 0.0)) & 0xffffu;
+    let ao_bits = u32(round(clamp(ao, 0.0, 1.0) * 65535.0));
+    return vec2u(ao_bits | (depth_bits << 16u), code | (u32(round(min(frames, MAX_HISTORY_FRAMES) * 3.0)) << 24u));
+}
+
+// The normal's octahedral code, 12 bits a coordinate.
+fn encode_normal(n: vec3f) -> u32 {
+    var o = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    if n.z < 0.0 {
+        o = (1.0 - abs(o.yx)) * select(vec2f(-1.0), vec2f(1.0), o >= vec2f(0.0));
+    }
+    let q = vec2u(round(clamp(o * 0.5 + 0.5, vec2f(0.0), vec2f(1.0)) * 4095.0));
+    return (q.x << 12u) | q.y;
 }
 
 // Whether pixel `px`'s AO is computed (see Frame.active_min).

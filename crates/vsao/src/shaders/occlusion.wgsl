@@ -61,10 +61,10 @@ var<private> near_texels: u32;
 var<private> near_blocked: u32;
 
 // Occlusion at pixel `px` of the G-buffer, 0 on background, summed over part `part` of its
-// sequence of `samples` directions rotated by the jitter of `pattern_px`: the per-pixel estimator
-// that both vsao-full and every level of the multiresolution pipeline run. The point's visibility
-// is 1 − (the sum over its parts) / samples.
-fn occlusion_at(px: vec2u, pattern_px: vec2u, samples: u32, part_index: u32) -> f32 {
+// sequence of `samples` directions rotated by `jitter` (pixel_jitter): the per-pixel estimator
+// that vsao-full, every level of the multiresolution pipeline and the top-up run. The point's
+// visibility is 1 − (the sum over its parts) / samples.
+fn occlusion_at(px: vec2u, jitter: vec2f, samples: u32, part_index: u32) -> f32 {
     let depth = textureLoad(depth_vs_tex, px, 0).r;
     let part = part_of(samples, part_index);
     if depth <= 0.0 || part.count == 0u {
@@ -73,7 +73,6 @@ fn occlusion_at(px: vec2u, pattern_px: vec2u, samples: u32, part_index: u32) -> 
     let p = position_vs_from_px(frame, vec2f(px) + 0.5, depth);
     let n = normalize(textureLoad(normal_vs_tex, px, 0).xyz);
     let basis = tangent_frame(n);
-    let jitter = pixel_jitter(pattern_px, frame.seed);
     var occlusion = 0.0;
     if TRAVERSAL == TRAVERSAL_EXACT {
         // All directions in one loop: when one ends, the next begins in the same iteration. Those
@@ -169,7 +168,7 @@ fn occlusion_full(@builtin(global_invocation_id) id: vec3u, @builtin(local_invoc
     let shaded = all(px < frame.size_px) && is_active(frame, px);
     var occlusion = 0.0;
     if shaded {
-        occlusion = occlusion_at(px, px, frame.samples, part);
+        occlusion = occlusion_at(px, pixel_jitter(px, frame.seed), frame.samples, part);
     }
     let visibility = point_visibility(occlusion, frame.samples, lane, part);
     if shaded && part == 0u {
@@ -200,12 +199,51 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
     if listed {
         local = worklist[level.offset + entry];
         let t = vec2u(local % level.size.x, local / level.size.x);
-        occlusion = occlusion_at(representative_px(t, level.level, frame.size_px), t, level.samples, part);
+        occlusion = occlusion_at(representative_px(t, level.level, frame.size_px), pixel_jitter(t, frame.seed), level.samples, part);
     }
     let visibility = point_visibility(occlusion, level.samples, lane, part);
     if listed && part == 0u {
         multires[level.offset + local].z = visibility;
     }
+}
+
+// The temporal stage's top-up (temporal.wgsl, list_top_up): at each pixel it listed, whose
+// history lost frames, `temporal.top_up_samples` more directions this frame, at a seed no frame
+// of the sequence takes (TOP_UP_SEED), averaged into the stage's blend by their weight in
+// frames. Writes the AO (visibility_out) and the history texel the stage
+// wrote this frame. One invocation an entry (the pipeline's SPLIT is 1: the top-up's directions
+// are at most MAX_PART_DIRECTIONS); the dispatch is rows of workgroups, as the stage sized it.
+struct TopUpList {
+    count: u32,
+    entries: array<vec2u>,
+}
+@group(3) @binding(6) var<storage, read> top_up: TopUpList;
+// The stage's blend, and the history texture it wrote.
+@group(3) @binding(7) var blend_tex: texture_2d<f32>;
+@group(3) @binding(8) var history_out: texture_storage_2d<rg32uint, write>;
+@group(3) @binding(9) var<uniform> temporal: Temporal;
+
+@compute @workgroup_size(LIST_WORKGROUP)
+fn occlusion_top_up(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups) groups: vec3u,
+                    @builtin(local_invocation_index) lane: u32) {
+    let entry = (group.y * groups.x + group.x) * LIST_WORKGROUP + lane;
+    if entry >= min(top_up.count, arrayLength(&top_up.entries)) {
+        return;
+    }
+    let e = top_up.entries[entry];
+    let px = vec2u(e.x & 0xffffu, e.x >> 16u);
+    let frames = bitcast<f32>(e.y);
+    let samples = temporal.top_up_samples;
+    let fresh = 1.0 - occlusion_at(px, pixel_jitter(px, frame.seed + TOP_UP_SEED), samples, 0u) / f32(samples);
+    // The frame's directions weigh one frame (no top-up follows a reset, whose frame weighs more).
+    let w = f32(samples) / f32(frame.samples);
+    let ao = (frames * textureLoad(blend_tex, px, 0).r + w * fresh) / (frames + w);
+    let depth = textureLoad(depth_vs_tex, px, 0).r;
+    let code = encode_normal(normalize(textureLoad(normal_vs_tex, px, 0).xyz));
+    // Its frames count the top-up's too, past the history's: all are this frame's, none stale.
+    // The next frame keeps a moved pixel to the history's as it blends.
+    textureStore(history_out, px, vec4u(pack_history(ao, frames + w, depth, code, temporal.far), 0u, 0u));
+    textureStore(visibility_out, px, vec4f(ao));
 }
 
 // Test entry (Renderer::trace_segments): one traversal per query, for checking against the CPU

@@ -25,22 +25,24 @@
 // position minus the last, as Bevy's and Unreal's prepasses write it. Read with `temporal.motion`.
 @group(1) @binding(6) var motion_tex: texture_2d<f32>;
 @group(1) @binding(7) var<uniform> temporal: Temporal;
+// The pixels the top-up traces again (occlusion.wgsl, occlusion_top_up), and its dispatch's
+// workgroups: both zeroed before the stage, filled by it.
+@group(1) @binding(8) var<storage, read_write> top_up: TopUpList;
+@group(1) @binding(9) var<storage, read_write> top_up_dispatch: array<atomic<u32>, 3>;
+
+// A listed pixel: its coordinates (x in the low 16 bits, y in the high) and the frames its
+// history holds with this frame's, the bits of an f32.
+struct TopUpList {
+    count: atomic<u32>,
+    entries: array<vec2u>,
+}
 
 // A tap lies on the pixel's surface when its point is off the pixel's tangent plane (in the last
 // view) by at most TEMPORAL_PLANE_TOLERANCE of its depth, and its normal within SAME_SURFACE_COS
 // (about 26°) of the pixel's. A pixel that reprojects to within TEMPORAL_STILL_PX of itself has
 // not moved: its history is its own texel's, unresampled.
 
-// A history texel, two words: the AO as 16-bit unorm and the view depth over the camera's far
-// distance as a half float; the normal's 24-bit code and the frames averaged, in thirds of a
-// frame, above it (8 bits, up to 85 frames). Unpacked as (AO, frames, view depth, normal code);
-// `far` is the camera's far distance in the texel's frame.
-fn pack_history(ao: f32, frames: f32, depth: f32, code: u32, far: f32) -> vec2u {
-    let depth_bits = pack2x16float(vec2f(depth / far, 0.0)) & 0xffffu;
-    let ao_bits = u32(round(clamp(ao, 0.0, 1.0) * 65535.0));
-    return vec2u(ao_bits | (depth_bits << 16u), code | (u32(round(frames * 3.0)) << 24u));
-}
-
+// A history texel's two words are packed by pack_history (common.wgsl).
 fn unpack_history(w: vec2u, far: f32) -> vec4f {
     let ao = f32(w.x & 0xffffu) / 65535.0;
     let depth = unpack2x16float(w.x >> 16u).x * far;
@@ -49,16 +51,6 @@ fn unpack_history(w: vec2u, far: f32) -> vec4f {
 
 fn load_history(t: vec2i) -> vec4f {
     return unpack_history(textureLoad(history_in, t, 0).xy, temporal.prev_far);
-}
-
-// The normal's octahedral code, 12 bits a coordinate.
-fn encode_normal(n: vec3f) -> u32 {
-    var o = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
-    if n.z < 0.0 {
-        o = (1.0 - abs(o.yx)) * select(vec2f(-1.0), vec2f(1.0), o >= vec2f(0.0));
-    }
-    let q = vec2u(round(clamp(o * 0.5 + 0.5, vec2f(0.0), vec2f(1.0)) * 4095.0));
-    return (q.x << 12u) | q.y;
 }
 
 fn decode_normal(code: f32) -> vec3f {
@@ -225,4 +217,27 @@ fn temporal_resolve(@builtin(global_invocation_id) gid: vec3u) {
     }
     textureStore(history_out, px, vec4u(pack_history(out, frames, depth, encode_normal(n), temporal.far), 0u, 0u));
     textureStore(ao_out, px, vec4f(out, 0.0, 0.0, 0.0));
+    // A pixel whose history lost frames is listed for more directions this frame: one that moved
+    // and holds less than the history it keeps (a disocclusion, or taps off its surface at a thin
+    // part's edge), one that did not and holds less than a still image (rejected). Not after a
+    // reset: the frame then takes a still image's directions everywhere.
+    let below = select(temporal.top_up_below_moving, temporal.top_up_below, still);
+    if temporal.top_up_samples > 0u && temporal.reset == 0u && history.y < below {
+        list_top_up(vec2u(px), frames);
+    }
+}
+
+// Appends pixel `px`, whose history holds `frames` with this frame's, to the top-up's list, and
+// widens its dispatch to cover it: rows of at most `temporal.max_groups` workgroups of
+// LIST_WORKGROUP entries.
+fn list_top_up(px: vec2u, frames: f32) {
+    let i = atomicAdd(&top_up.count, 1u);
+    if i >= arrayLength(&top_up.entries) {
+        return;
+    }
+    top_up.entries[i] = vec2u(px.x | (px.y << 16u), bitcast<u32>(frames));
+    let groups = i / LIST_WORKGROUP + 1u;
+    atomicMax(&top_up_dispatch[0], min(groups, temporal.max_groups));
+    atomicMax(&top_up_dispatch[1], (groups + temporal.max_groups - 1u) / temporal.max_groups);
+    atomicMax(&top_up_dispatch[2], 1u);
 }
