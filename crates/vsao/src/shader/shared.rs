@@ -146,7 +146,7 @@ pub const FRAME_CYCLE: u32 = 64;
 
 /// A history texel lies on a pixel's surface when its point is off the pixel's tangent plane by
 /// at most this fraction of its depth (and its normal within [`SAME_SURFACE_COS`] of the pixel's).
-pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.01;
+pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.003;
 /// A pixel that reprojects to within this many pixels of itself has not moved: it takes its own
 /// history texel, unresampled.
 pub const TEMPORAL_STILL_PX: f32 = 1e-3;
