@@ -229,8 +229,8 @@ pub(crate) fn temporal_uniforms(
         world_from_view: now.view.view_from_world.inverse().to_cols_array_2d(),
         changed: changed_boxes(changed, now.settings.radius),
         top_up_samples: top_up_samples(&now.settings, now.method),
+        top_up_few_samples: top_up_few_samples(&now.settings, now.method),
         top_up_below: crate::settings::STILL_SAMPLES as f32 / now.settings.samples as f32,
-        top_up_below_moving: now.settings.history as f32 - 0.5,
         max_groups,
     }
 }
@@ -239,7 +239,15 @@ pub(crate) fn temporal_uniforms(
 /// [`crate::shader::TEMPORAL_FILL_FRAMES`]): the frame's one and the top-up's directions over
 /// the frame's.
 pub fn restarted_frames(settings: &Settings, method: Method) -> f32 {
-    (1.0 + top_up_samples(settings, method) as f32 / settings.samples as f32).min(MAX_HISTORY_FRAMES)
+    (1.0 + top_up_few_samples(settings, method) as f32 / settings.samples as f32).min(MAX_HISTORY_FRAMES)
+}
+
+/// The directions the top-up traces at a pixel whose history held fewer frames than a still
+/// image's (rejected, filled from the texels around, or nearly all its taps off its surface):
+/// twice [`top_up_samples`], at most [`crate::settings::MAX_TOP_UP`]. Such a pixel has little or
+/// no history to average them with (docs/temporal.md, "The top-up").
+pub(crate) fn top_up_few_samples(settings: &Settings, method: Method) -> u32 {
+    (2 * top_up_samples(settings, method)).min(crate::settings::MAX_TOP_UP)
 }
 
 /// The directions the top-up traces at a pixel whose history holds fewer than a still image's
@@ -483,11 +491,13 @@ pub mod model {
     }
 
     /// A pixel the stage lists for the top-up: its blend and the frames it holds, unrounded
-    /// (as the top-up reads them, from the stage's AO and its list).
+    /// (as the top-up reads them, from the stage's AO and its list), and whether its history
+    /// held fewer than a still image's (`few`: it takes `top_up_few_samples`).
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Listed {
         pub ao: f32,
         pub frames: f32,
+        pub few: bool,
     }
 
     /// [`resolve`], and the pixels the stage lists for the top-up.
@@ -613,9 +623,9 @@ pub mod model {
                     ao = hv + (current - hv) * (weight / frames);
                 }
                 out[i] = unpack(pack([ao, frames, depth, encode_normal(n)], u.far), u.far);
-                let below = if still { u.top_up_below } else { u.top_up_below_moving };
+                let below = if still { u.top_up_below } else { u.moving_frames - 0.5 };
                 if u.top_up_samples > 0 && u.reset == 0 && history.y < below {
-                    listed[i] = Some(Listed { ao, frames });
+                    listed[i] = Some(Listed { ao, frames, few: history.y < u.top_up_below });
                 }
             }
         }
@@ -623,14 +633,22 @@ pub mod model {
     }
 
     /// The top-up (occlusion.wgsl, `occlusion_top_up`) over the stage's history `resolved` and
-    /// its list: at each listed pixel, `fresh` (the AO of the top-up's directions) averaged in,
-    /// weighing its directions over the frame's `samples` frames.
-    pub fn top_up(resolved: &[[f32; 4]], listed: &[Option<Listed>], fresh: &[f32], samples: u32, u: &TemporalUniforms) -> Vec<[f32; 4]> {
-        let weight = u.top_up_samples as f32 / samples as f32;
+    /// its list: at each listed pixel, `fresh` (the AO of the top-up's directions), or `fresh_few`
+    /// (of `top_up_few_samples`) where its history held few frames, averaged in, weighing its
+    /// directions over the frame's `samples` frames.
+    pub fn top_up(
+        resolved: &[[f32; 4]],
+        listed: &[Option<Listed>],
+        (fresh, fresh_few): (&[f32], &[f32]),
+        samples: u32,
+        u: &TemporalUniforms,
+    ) -> Vec<[f32; 4]> {
         let mut out = resolved.to_vec();
         for (p, l) in listed.iter().enumerate() {
-            if let Some(Listed { ao, frames }) = *l {
-                let blended = (frames * ao + weight * fresh[p]) / (frames + weight);
+            if let Some(Listed { ao, frames, few }) = *l {
+                let (n, fresh) = if few { (u.top_up_few_samples, fresh_few[p]) } else { (u.top_up_samples, fresh[p]) };
+                let weight = n as f32 / samples as f32;
+                let blended = (frames * ao + weight * fresh) / (frames + weight);
                 out[p] = unpack(pack([blended, frames + weight, resolved[p][2], resolved[p][3]], u.far), u.far);
             }
         }

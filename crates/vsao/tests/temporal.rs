@@ -9,7 +9,7 @@
 mod common;
 
 use vsao::image_io::AoImage;
-use vsao::settings::STILL_SAMPLES;
+use vsao::settings::{MAX_TOP_UP, STILL_SAMPLES};
 use vsao::testing::denoise::{pass, GBuffer};
 use vsao::testing::temporal::{read_history, resolve_listing, top_up, uniforms, Inputs, ONE_PASS_DIRECTIONS, TOP_UP_SEED};
 use vsao::{glam::Vec2, FrameInput, Method, Renderer, Scene, SceneGeometry, Settings, View, ViewTargets};
@@ -49,16 +49,22 @@ fn raw(s: &Settings) -> Settings {
     Settings { denoise: 0, ..*s }
 }
 
-/// The settings whose still frame of the same index traces the top-up's directions at every
-/// pixel: its directions, at its seed.
-fn top_up_directions(s: &Settings) -> Settings {
-    Settings { samples: s.top_up, seed: s.seed.wrapping_add(TOP_UP_SEED), ..*s }
+/// The directions the top-up traces where the history held fewer frames than a still image's.
+fn few_directions(s: &Settings) -> u32 {
+    (2 * s.top_up).min(MAX_TOP_UP)
+}
+
+/// The top-up's AO at every pixel of frame [`STILL_FRAMES`] at `view`: its `top_up` directions
+/// and its `few_directions`, each traced by a still frame of the same index at its seed.
+fn top_up_frames(mesh: &vsao::Mesh, view: &View, s: &Settings) -> (AoImage, AoImage) {
+    let at = |samples: u32| alone(mesh, view, &Settings { samples, seed: s.seed.wrapping_add(TOP_UP_SEED), ..*s }, STILL_FRAMES).0;
+    (at(s.top_up), at(few_directions(s)))
 }
 
 /// The frames a pixel whose history was rejected holds after the frame: its own one and the
 /// top-up's.
 fn restarted(s: &Settings) -> f32 {
-    1.0 + s.top_up as f32 / s.samples as f32
+    1.0 + few_directions(s) as f32 / s.samples as f32
 }
 
 /// The frames a still pixel that kept its history holds after [`STILL_FRAMES`] frames and one
@@ -290,8 +296,8 @@ fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: boo
         uniforms: u,
     });
     let model = if with_top_up {
-        let fresh = alone(&mesh, &moved, &top_up_directions(&settings), STILL_FRAMES).0;
-        top_up(&resolved, &listed, &fresh.value, settings.samples, &u)
+        let (fresh, few) = top_up_frames(&mesh, &moved, &settings);
+        top_up(&resolved, &listed, (&fresh.value, &few.value), settings.samples, &u)
     } else {
         resolved.clone()
     };
@@ -317,6 +323,9 @@ fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: boo
     let short = covered.iter().filter(|&&p| resolved[p][1] < settings.history as f32 - 0.5 && listed[p].is_none()).count();
     if with_top_up {
         assert!(n_listed >= rejected + filled && short == 0, "{n_listed} listed; {short} short of the history unlisted");
+        // Those that start again, or take the texels around, take the top-up's twice.
+        let few = covered.iter().filter(|&&p| listed[p].is_some_and(|l| l.few)).count();
+        assert!(few >= rejected + filled && few < n_listed, "{few} of {n_listed} listed with fewer frames than a still image");
         assert!(n_listed < n / 3, "{n_listed} of {n} pixels listed: the history the others keep is whole");
         assert!(2 * topped_up > n_listed, "the top-up changes {topped_up} of the {n_listed} listed pixels' history");
     } else {
@@ -352,8 +361,8 @@ fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: boo
         assert!(rejected > 0 && inner.is_empty(), "a rotation rejects {inner:?} away from the sides and edges ({rejected} in all)");
     }
     // A moved pixel keeps at most the history's frames, and the top-up's where it took them.
-    let top_up_weight = settings.top_up as f32 / settings.samples as f32;
-    let most = |p: usize| settings.history as f32 + if listed[p].is_some() { top_up_weight } else { 0.0 };
+    let top_up_weight = |few: bool| if few { few_directions(&settings) } else { settings.top_up } as f32 / settings.samples as f32;
+    let most = |p: usize| settings.history as f32 + listed[p].map_or(0.0, |l| top_up_weight(l.few));
     assert!(covered.iter().all(|&p| gpu[p][1] <= most(p)), "a moved pixel keeps at most the history's frames and the top-up's");
 }
 
@@ -454,8 +463,8 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
         motion: Some(&motion),
         uniforms: u,
     });
-    let fresh = alone(&mesh, &moved, &top_up_directions(&settings), STILL_FRAMES).0;
-    let model = top_up(&resolved, &listed, &fresh.value, settings.samples, &u);
+    let (fresh, few) = top_up_frames(&mesh, &moved, &settings);
+    let model = top_up(&resolved, &listed, (&fresh.value, &few.value), settings.samples, &u);
     let covered: Vec<usize> = (0..got.value.len()).filter(|&p| got.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
     assert!(agree as f64 >= 0.995 * covered.len() as f64, "{agree} of {} pixels agree with the CPU model", covered.len());

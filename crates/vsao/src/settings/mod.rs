@@ -92,10 +92,12 @@ pub struct Settings {
     /// is computed from nothing, as a still image is. Frames of a sequence should carry their
     /// index ([`crate::FrameInput::with_frame_index`]), so that each samples other directions.
     pub history: u32,
-    /// Directions traced again, [0, 128], at a pixel whose reprojected history holds fewer
-    /// directions than a still image ([`STILL_SAMPLES`]): a disocclusion, or the few taps that
-    /// saw its surface at a thin part's edge. They are averaged into the history by their count.
-    /// Only with a history, and for the voxel methods; 0: none.
+    /// Directions traced again, [0, 128], at a pixel whose reprojected history lost frames: a
+    /// moved pixel holding less than [`Settings::history`] (a disocclusion, or bilinear taps off
+    /// its surface at a thin part's edge), a still one less than a still image
+    /// ([`STILL_SAMPLES`]); twice as many (at most 128) where it held less than a still image.
+    /// They are averaged into the history by their count. Only with a history, and for the voxel
+    /// methods; 0: none.
     pub top_up: u32,
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen

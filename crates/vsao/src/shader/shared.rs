@@ -390,14 +390,16 @@ pub struct TemporalUniforms {
     /// a pixel within one has an AO the geometry's change may have changed, though its own
     /// surface did not move; its history is dropped, as at a disocclusion.
     pub changed: [[f32; 4]; 2 * MAX_CHANGED_REGIONS as usize],
-    /// Directions the top-up traces at a listed pixel (`Settings::top_up`; 0: none is listed).
-    /// They weigh as many frames as they are times the frame's own (`Frame.samples`).
+    /// Directions the top-up traces at a listed pixel (`Settings::top_up`; 0: none is listed),
+    /// and at one whose history held fewer frames than `top_up_below` (twice as many, at most
+    /// [`crate::settings::MAX_TOP_UP`]). They weigh as many frames as they are times the frame's
+    /// own (`Frame.samples`).
     pub top_up_samples: u32,
-    /// A pixel whose reprojected history holds fewer frames than this is listed for the top-up:
-    /// where it has not moved on screen, the frames of a still image's directions
+    pub top_up_few_samples: u32,
+    /// A pixel whose reprojected history holds fewer frames than this is listed for the top-up
+    /// where it has not moved on screen: the frames of a still image's directions
     /// ([`crate::settings::STILL_SAMPLES`]); where it has, half a frame less than `moving_frames`.
     pub top_up_below: f32,
-    pub top_up_below_moving: f32,
     /// Most workgroups of the top-up's dispatch along one dimension.
     pub max_groups: u32,
 }
@@ -467,8 +469,8 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             world_from_view: "mat4x4f",
             changed: "array<vec4f, 16>",
             top_up_samples: "u32",
+            top_up_few_samples: "u32",
             top_up_below: "f32",
-            top_up_below_moving: "f32",
             max_groups: "u32",
         }),
         crate::shared_struct!(WorldBuildUniforms as WorldBuild {

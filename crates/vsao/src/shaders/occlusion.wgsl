@@ -208,9 +208,9 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
 }
 
 // The temporal stage's top-up (temporal.wgsl, list_top_up): at each pixel it listed, whose
-// history lost frames, `temporal.top_up_samples` more directions this frame, at a seed no frame
-// of the sequence takes (TOP_UP_SEED), averaged into the stage's blend by their weight in
-// frames. Writes the AO (visibility_out) and the history texel the stage
+// history lost frames, `temporal.top_up_samples` more directions this frame (twice as many where
+// it held fewer than a still image's, `top_up_few_samples`), at a seed no frame of the sequence
+// takes (TOP_UP_SEED), averaged into the stage's blend by their weight in frames. Writes the AO (visibility_out) and the history texel the stage
 // wrote this frame. One invocation an entry (the pipeline's SPLIT is 1: the top-up's directions
 // are at most MAX_PART_DIRECTIONS); the dispatch is rows of workgroups, as the stage sized it.
 struct TopUpList {
@@ -232,8 +232,9 @@ fn occlusion_top_up(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups
     }
     let e = top_up.entries[entry];
     let px = vec2u(e.x & 0xffffu, e.x >> 16u);
-    let frames = bitcast<f32>(e.y);
-    let samples = temporal.top_up_samples;
+    let held = bitcast<f32>(e.y);
+    let frames = abs(held);
+    let samples = select(temporal.top_up_samples, temporal.top_up_few_samples, held < 0.0);
     let fresh = 1.0 - occlusion_at(px, pixel_jitter(px, frame.seed + TOP_UP_SEED), samples, 0u) / f32(samples);
     // The frame's directions weigh one frame (no top-up follows a reset, whose frame weighs more).
     let w = f32(samples) / f32(frame.samples);

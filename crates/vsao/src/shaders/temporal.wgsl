@@ -31,7 +31,8 @@
 @group(1) @binding(9) var<storage, read_write> top_up_dispatch: array<atomic<u32>, 3>;
 
 // A listed pixel: its coordinates (x in the low 16 bits, y in the high) and the frames its
-// history holds with this frame's, the bits of an f32.
+// history holds with this frame's, the bits of an f32, negated where the history held fewer
+// than a still image's (the top-up then traces `top_up_few_samples`).
 struct TopUpList {
     count: atomic<u32>,
     entries: array<vec2u>,
@@ -221,21 +222,21 @@ fn temporal_resolve(@builtin(global_invocation_id) gid: vec3u) {
     // and holds less than the history it keeps (a disocclusion, or taps off its surface at a thin
     // part's edge), one that did not and holds less than a still image (rejected). Not after a
     // reset: the frame then takes a still image's directions everywhere.
-    let below = select(temporal.top_up_below_moving, temporal.top_up_below, still);
+    let below = select(temporal.moving_frames - 0.5, temporal.top_up_below, still);
     if temporal.top_up_samples > 0u && temporal.reset == 0u && history.y < below {
-        list_top_up(vec2u(px), frames);
+        list_top_up(vec2u(px), select(frames, -frames, history.y < temporal.top_up_below));
     }
 }
 
-// Appends pixel `px`, whose history holds `frames` with this frame's, to the top-up's list, and
-// widens its dispatch to cover it: rows of at most `temporal.max_groups` workgroups of
-// LIST_WORKGROUP entries.
-fn list_top_up(px: vec2u, frames: f32) {
+// Appends pixel `px`, whose history holds |`held`| frames with this frame's (negative: few), to
+// the top-up's list, and widens its dispatch to cover it: rows of at most `temporal.max_groups`
+// workgroups of LIST_WORKGROUP entries.
+fn list_top_up(px: vec2u, held: f32) {
     let i = atomicAdd(&top_up.count, 1u);
     if i >= arrayLength(&top_up.entries) {
         return;
     }
-    top_up.entries[i] = vec2u(px.x | (px.y << 16u), bitcast<u32>(frames));
+    top_up.entries[i] = vec2u(px.x | (px.y << 16u), bitcast<u32>(held));
     let groups = i / LIST_WORKGROUP + 1u;
     atomicMax(&top_up_dispatch[0], min(groups, temporal.max_groups));
     atomicMax(&top_up_dispatch[1], (groups + temporal.max_groups - 1u) / temporal.max_groups);
