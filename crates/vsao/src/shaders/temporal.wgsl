@@ -1,7 +1,8 @@
 // The temporal stage: this frame's AO blended into the history of the frames before it,
 // reprojected into this view where they saw the same surface. Reads: G-buffer, this frame's AO
 // (as gathered: the denoiser runs after this stage), the last frame's history, motion vectors.
-// Writes: the history, the AO.
+// Writes: the history, the AO, and the top-up's list of the pixels whose history lost frames,
+// with its dispatch (occlusion.wgsl, occlusion_top_up, runs after this stage over them).
 //
 // A history texel holds the AO, the frames it averages, the view depth and the normal of its
 // frame's view, packed into two words (`unpack_history`). A pixel finds its point in the last
@@ -11,8 +12,9 @@
 // `still_frames` where the pixel has not moved on screen, up to `moving_frames` where it has,
 // clamped there to this frame's range around it (the undenoised range, wider than a filtered
 // one). Where no tap lies on its surface (a disocclusion) the history is rejected and the pixel
-// starts again from this frame (docs/temporal.md); so it does where the frame names a change of
-// the geometry within the radius (a mesh that moved over a still floor changed the floor's AO).
+// starts again from this frame and the top-up's directions (docs/temporal.md); so it does where
+// the frame names a change of the geometry within the radius (a mesh that moved over a still
+// floor changed the floor's AO).
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var depth_vs_tex: texture_2d<f32>;
