@@ -14,7 +14,8 @@
 //! The *top-up*: a pixel whose history lost frames (a disocclusion, or bilinear taps off its
 //! surface at a thin part's edge) would hold few directions; the stage lists it, and a pass of
 //! the occlusion after the stage traces [`crate::Settings::top_up`] more directions there this
-//! frame and averages them in by their count (occlusion.wgsl, `occlusion_top_up`).
+//! frame (twice as many where it held fewer frames than a still image, [`top_up_few_samples`])
+//! and averages them in by their count (occlusion.wgsl, `occlusion_top_up`).
 //!
 //! The stage runs before the denoiser, on the AO as the occlusion gathered it: the history
 //! averages raw directions, and the denoiser filters the blend, with fewer passes where the
