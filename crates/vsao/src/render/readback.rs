@@ -111,7 +111,7 @@ impl<'a> LastFrame<'a> {
     }
 
     /// The frames a pixel whose history the frame rejected holds after it: the frame's one and
-    /// the top-up's ([`crate::temporal::restarted_frames`]); `None` without a history.
+    /// the top-up's (docs/temporal.md, "The top-up"); `None` without a history.
     pub fn restarted_frames(&self) -> Result<Option<f32>> {
         let t = self.targets()?;
         Ok(t.history.as_ref().and_then(|h| h.seen.as_ref()).map(|s| crate::temporal::restarted_frames(&s.settings, s.method)))
