@@ -43,9 +43,9 @@ pub enum DebugImage {
     /// The frames each pixel's AO averages (a frame with a history, `Settings::history`): red
     /// where the frame took no history and counts as one frame and the top-up's (a disocclusion),
     /// orange where it took the history of the texels around (a disocclusion on a surface they
-    /// saw), grey from dark
-    /// (2 frames) to white (the history's longest, 64), where a frame that starts a history counts
-    /// its directions over a frame's (3 for 12 of 4); black on background.
+    /// saw), grey from dark (2 frames) to white (the history's longest, 64), where a frame that
+    /// starts a history counts its directions over a frame's (3 for 12 of 4); black on
+    /// background.
     History,
 }
 

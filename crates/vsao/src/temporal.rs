@@ -25,9 +25,8 @@
 //! The history is two textures of [`HISTORY_FORMAT`] (read one, write the other) and the
 //! top-up's list, [`HISTORY_BYTES_PER_PIXEL`] bytes a pixel of the (guard-banded) targets, made
 //! on the first frame that keeps one. The blended AO goes to the denoiser's scratch texture and is
-//! copied back into the visibility texture, where the denoiser reads it (the top-up writes the
-//! visibility texture, and it is copied back). Derivations and measurements are in
-//! docs/temporal.md.
+//! copied back into the visibility texture, where the denoiser reads it; the top-up writes the
+//! visibility texture. Derivations and measurements are in docs/temporal.md.
 
 use crate::camera::View;
 use crate::denoise::DenoisePass;
@@ -251,7 +250,7 @@ pub(crate) fn top_up_few_samples(settings: &Settings, method: Method) -> u32 {
     (2 * top_up_samples(settings, method)).min(crate::settings::MAX_TOP_UP)
 }
 
-/// The directions the top-up traces at a pixel whose history holds fewer than a still image's
+/// The directions the top-up traces at a pixel whose history lost frames
 /// ([`crate::Settings::top_up`]): the voxel methods' occlusion only, whose pass it is.
 pub(crate) fn top_up_samples(settings: &Settings, method: Method) -> u32 {
     if method.uses_voxels() {

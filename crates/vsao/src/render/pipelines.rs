@@ -160,8 +160,8 @@ impl Pipelines {
     /// Makes the passes that bind a grid of `shape`, unless they are made.
     pub fn add_grid(&mut self, ctx: &GpuContext, shape: GridShape) -> Result<()> {
         if !self.grids.iter().any(|g| g.shape == shape) {
-            let layouts = (&self.frame_layout, &self.inputs_layout, &self.counters_layout, &self.temporal.top_up_layout);
-            self.grids.push(GridPasses::new(ctx, layouts.0, layouts.1, layouts.2, layouts.3, shape)?);
+            let (frame, inputs, counters) = (&self.frame_layout, &self.inputs_layout, &self.counters_layout);
+            self.grids.push(GridPasses::new(ctx, frame, inputs, counters, &self.temporal.top_up_layout, shape)?);
         }
         Ok(())
     }

@@ -578,23 +578,27 @@ fn record_frame(p: &Pipelines, t: &Targets, f: &Frame, rec: &mut Recorder) -> Re
             rec.stage(Stage::Gather, |e, timer| p.multires.record_gather(e, b, timer))?;
         }
     }
+    // Multiresolution VSAO filters only the tiles near its pixels computed at level 0, which its
+    // upsampling flagged (denoise.rs, "Smooth tiles"); with one level there is no upsampling.
+    let smooth_tiles = f.method == Some(Method::Vsao) && t.multires.layout.levels() > 1;
     if let Some(groups) = f.temporal {
         let (visibility, scratch) = (&t.visibility, &t.denoise_groups.scratch);
         rec.stage(Stage::Temporal, |e, timer| p.temporal.record(e, frame, groups, (visibility, scratch), timer))?;
         if f.method.is_some_and(|m| crate::temporal::top_up_samples(f.settings, m) > 0) {
-            // The top-up writes the AO of the pixels it lists; the denoiser reads the AO from
-            // the visibility and expects the scratch texture to hold it too.
+            // The top-up writes the AO of the pixels it lists into the visibility texture. A
+            // denoiser over listed tiles leaves the others' AO where it is, in either texture, and
+            // takes the scratch texture to hold it as the visibility does; one over every pixel
+            // writes them all.
             rec.stage(Stage::TopUp, |e, timer| {
                 g.occlusion.record_top_up(e, f.variant, [frame, voxel_groups[1], inputs, &groups.top_up], &groups.top_up_dispatch, timer);
-                e.copy_texture_to_texture(visibility.as_image_copy(), scratch.as_image_copy(), visibility.size());
+                if smooth_tiles && f.settings.denoise > 0 {
+                    e.copy_texture_to_texture(visibility.as_image_copy(), scratch.as_image_copy(), visibility.size());
+                }
             })?;
         }
     }
     if f.settings.denoise > 0 {
         let groups = caller.map_or(&t.denoise_groups, |c| &c.denoise);
-        // Multiresolution VSAO filters only the tiles near its pixels computed at level 0, which
-        // its upsampling flagged (denoise.rs, "Smooth tiles"); with one level there is no upsampling.
-        let smooth_tiles = f.method == Some(Method::Vsao) && t.multires.layout.levels() > 1;
         let history = f.temporal.map(|h| &h.denoise);
         rec.stage(Stage::Denoise, |e, timer| p.denoise.record(e, frame, groups, f.settings.denoise, smooth_tiles, history, timer))?;
     }

@@ -14,9 +14,9 @@ fn history_frames(w: vec2u) -> f32 {
 
 // A history texel (temporal.wgsl), two words: the AO as 16-bit unorm and the view depth over
 // the camera's far distance as a half float; the normal's 24-bit code and the frames averaged,
-// in thirds of a frame, above it (8 bits, up to MAX_HISTORY_FRAMES). Written by the temporal stage and the
-// top-up (occlusion.wgsl); unpacked as (AO, frames, view depth, normal code) by the stage's
-// unpack_history. `far` is the camera's far distance in the texel's frame.
+// in thirds of a frame, above it (8 bits, up to MAX_HISTORY_FRAMES). Written by the temporal
+// stage and the top-up (occlusion.wgsl); unpacked as (AO, frames, view depth, normal code) by the
+// stage's unpack_history. `far` is the camera's far distance in the texel's frame.
 fn pack_history(ao: f32, frames: f32, depth: f32, code: u32, far: f32) -> vec2u {
     let depth_bits = pack2x16float(vec2f(depth / far, 0.0)) & 0xffffu;
     let ao_bits = u32(round(clamp(ao, 0.0, 1.0) * 65535.0));

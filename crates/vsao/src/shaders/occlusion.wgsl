@@ -210,9 +210,10 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
 // The temporal stage's top-up (temporal.wgsl, list_top_up): at each pixel it listed, whose
 // history lost frames, `temporal.top_up_samples` more directions this frame (twice as many where
 // it held fewer than a still image's, `top_up_few_samples`), at a seed no frame of the sequence
-// takes (TOP_UP_SEED), averaged into the stage's blend by their weight in frames. Writes the AO (visibility_out) and the history texel the stage
-// wrote this frame. One invocation an entry (the pipeline's SPLIT is 1: the top-up's directions
-// are at most MAX_PART_DIRECTIONS); the dispatch is rows of workgroups, as the stage sized it.
+// takes (TOP_UP_SEED), averaged into the stage's blend by their weight in frames. Writes the AO
+// (visibility_out) and the history texel the stage wrote this frame. One invocation an entry
+// (the pipeline's SPLIT is 1: the top-up's directions are at most MAX_PART_DIRECTIONS); the
+// dispatch is rows of workgroups, as the stage sized it.
 struct TopUpList {
     count: u32,
     entries: array<vec2u>,
