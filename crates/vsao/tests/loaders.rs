@@ -136,6 +136,63 @@ fn gltf_node_transforms_and_camera() {
     assert_eq!(from_glb.mesh, scene.mesh);
 }
 
+/// Real files are imperfect: a glTF whose materials are wrong (a texture index out of bounds, or
+/// a key the JSON repeats) still loads its geometry, the same triangles as the clean file, with
+/// one warning naming the problem; as .gltf and as .glb. A clean file gets no warning.
+#[test]
+fn gltf_with_malformed_materials_loads_its_geometry_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let positions: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let bin: Vec<u8> = positions.iter().flat_map(|f| f.to_le_bytes()).collect();
+    std::fs::write(dir.path().join("tri.bin"), &bin).unwrap();
+    let file = |material: serde_json::Value, uri: bool| {
+        let mut buffer = serde_json::json!({"byteLength": bin.len()});
+        if uri {
+            buffer["uri"] = "tri.bin".into();
+        }
+        serde_json::json!({
+            "asset": {"version": "2.0"},
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+            "materials": [material],
+            "buffers": [buffer],
+            "bufferViews": [{"buffer": 0, "byteLength": 36}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}]
+        })
+        .to_string()
+    };
+    let clean = serde_json::json!({"name": "plain"});
+    let missing_texture = serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 3}}});
+    // serde_json writes a map once per key; the repeated key goes in as text.
+    let repeated = file(clean.clone(), true).replace(r#""name":"plain""#, r#""name":"plain","name":"again""#);
+    let repeated_glb = file(clean.clone(), false).replace(r#""name":"plain""#, r#""name":"plain","name":"again""#);
+    let reference = {
+        let path = dir.path().join("clean.gltf");
+        std::fs::write(&path, file(clean.clone(), true)).unwrap();
+        let s = Scene::load_file(&path).unwrap();
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        assert_eq!(s.mesh.triangle_count(), 1);
+        s.mesh
+    };
+    let cases = [
+        ("a texture out of bounds", file(missing_texture.clone(), true), file(missing_texture, false), "Index out of bounds"),
+        ("a repeated key", repeated, repeated_glb, "duplicate field `name`"),
+    ];
+    for (name, gltf, glb_json, problem) in cases {
+        let path = dir.path().join("bad.gltf");
+        std::fs::write(&path, &gltf).unwrap();
+        let from_gltf = Scene::load_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let from_glb = Scene::from_bytes(vsao::scene::Format::Gltf, &gltf_to_glb(&glb_json, &bin), "bad.glb")
+            .unwrap_or_else(|e| panic!("{name}, .glb: {e}"));
+        for (form, s) in [(".gltf", &from_gltf), (".glb", &from_glb)] {
+            assert_eq!(s.mesh, reference, "{name}, {form}");
+            assert_eq!(s.warnings.len(), 1, "{name}, {form}: {:?}", s.warnings);
+            assert!(s.warnings[0].contains(problem) && s.warnings[0].contains("without the materials"), "{name}, {form}: {:?}", s.warnings);
+        }
+    }
+}
+
 fn gltf_to_glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
     while j.len() % 4 != 0 {

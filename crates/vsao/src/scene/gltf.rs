@@ -6,18 +6,23 @@ use std::path::Path;
 
 use glam::{Mat4, Vec3};
 
-use super::{Mesh, MAX_ELEMENTS};
+use super::{Mesh, Parsed, MAX_ELEMENTS};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 
-pub(super) fn load(path: &Path) -> Result<(Mesh, Option<Camera>, bool)> {
+pub(super) fn load(path: &Path) -> Result<(Parsed, Vec<String>)> {
     let bytes = super::read_file(path)?;
     parse(&bytes, Some(path.parent().unwrap_or(Path::new(".")))).map_err(|reason| Error::load(path, reason))
 }
 
-/// Parses glTF JSON or GLB; external buffers are resolved against `base`, and are an error
-/// without one.
-pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(Mesh, Option<Camera>, bool), String> {
+/// Parses glTF JSON or GLB, with the loader's warnings; external buffers are resolved against
+/// `base`, and are an error without one.
+///
+/// A file whose JSON repeats a key, or whose materials, textures or skins are malformed (a
+/// texture index out of bounds), still holds its geometry: the `gltf` crate refuses the whole
+/// file, so it is read again with only what the geometry needs ([`geometry_only`]), and a
+/// warning names what was wrong.
+pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(Parsed, Vec<String>), String> {
     // gltf 1.4 subtracts the header's size from a GLB's declared length unchecked (an overflow
     // panic for a length under 12, found by fuzzing); check the header first.
     if bytes.starts_with(b"glTF") {
@@ -27,10 +32,64 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
         }
     }
     refuse_unsupported(bytes)?;
+    let (gltf, warnings) = match document(bytes) {
+        Ok(gltf) => (gltf, Vec::new()),
+        Err(whole) => {
+            let Some((json, blob)) = geometry_only(bytes) else {
+                return Err(whole);
+            };
+            let unchecked = gltf::Gltf::from_slice_without_validation(&json).map_err(|_| whole.clone())?;
+            let gltf = validated(unchecked.document.into_json(), blob)?;
+            let whole = whole.trim_end_matches([';', ' ']);
+            (gltf, vec![format!("{whole}; the geometry is loaded without the materials, textures, animations and skins")])
+        }
+    };
+    Ok((geometry(&gltf, base)?, warnings))
+}
+
+/// The file's document, validated, and its GLB blob.
+fn document(bytes: &[u8]) -> std::result::Result<gltf::Gltf, String> {
     let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| format!("malformed glTF: {e}"))?;
+    validated(unchecked.document.into_json(), unchecked.blob)
+}
+
+/// The file's JSON with only what the geometry needs, re-serialized, and the GLB's binary chunk;
+/// `None` where the JSON does not parse even as plain JSON. A repeated key keeps its last value.
+fn geometry_only(bytes: &[u8]) -> Option<(Vec<u8>, Option<Vec<u8>>)> {
+    let (json, blob) = if bytes.starts_with(b"glTF") {
+        let glb = gltf::Glb::from_slice(bytes).ok()?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes.to_vec(), None)
+    };
+    let mut value: serde_json::Value = serde_json::from_slice(&json).ok()?;
+    let root = value.as_object_mut()?;
+    const GEOMETRY: [&str; 9] = ["asset", "scene", "scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "cameras"];
+    root.retain(|key, _| GEOMETRY.contains(&key.as_str()));
+    let objects = |root: &mut serde_json::Map<String, serde_json::Value>, key: &str| {
+        root.get_mut(key).and_then(|v| v.as_array_mut()).map(std::mem::take).unwrap_or_default()
+    };
+    let mut nodes = objects(root, "nodes");
+    for node in nodes.iter_mut().filter_map(|n| n.as_object_mut()) {
+        node.remove("skin");
+    }
+    root.insert("nodes".into(), nodes.into());
+    let mut meshes = objects(root, "meshes");
+    for mesh in meshes.iter_mut().filter_map(|m| m.as_object_mut()) {
+        for prim in mesh.get_mut("primitives").and_then(|p| p.as_array_mut()).into_iter().flatten() {
+            if let Some(prim) = prim.as_object_mut() {
+                prim.remove("material");
+            }
+        }
+    }
+    root.insert("meshes".into(), meshes.into());
+    Some((serde_json::to_vec(&value).ok()?, blob))
+}
+
+/// Validates a document's JSON, after the checks the `gltf` crate's validation needs first.
+fn validated(json: gltf::json::Root, blob: Option<Vec<u8>>) -> std::result::Result<gltf::Gltf, String> {
     // gltf-json 1.4's validation indexes a primitive's POSITION accessor without a bounds check
     // and panics on a file that names a missing one (found by fuzzing); check first.
-    let json = unchecked.document.into_json();
     for (m, mesh) in json.meshes.iter().enumerate() {
         for p in &mesh.primitives {
             if let Some(a) = p.attributes.values().chain(p.indices.iter()).find(|a| a.value() >= json.accessors.len()) {
@@ -39,9 +98,16 @@ pub(crate) fn parse(bytes: &[u8], base: Option<&Path>) -> std::result::Result<(M
         }
     }
     let document = gltf::Document::from_json(json).map_err(|e| format!("malformed glTF: {e}"))?;
-    let gltf = gltf::Gltf { document, blob: unchecked.blob };
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// The default scene's meshes, placed, and its first perspective camera.
+fn geometry(gltf: &gltf::Gltf, base: Option<&Path>) -> std::result::Result<Parsed, String> {
     let blob = gltf.blob.clone();
-    let buffers = gltf::import_buffers(&gltf.document, base, blob).map_err(|e| format!("glTF buffers: {e}"))?;
+    let buffers = gltf::import_buffers(&gltf.document, base, blob).map_err(|e| match e {
+        gltf::Error::Base64(e) => format!("glTF buffers: a buffer's data URI is not base64 ({e})"),
+        e => format!("glTF buffers: {e}"),
+    })?;
     // The crate's accessor reads trust the declared counts against the buffer lengths it checks
     // on import; still cap the declared counts, so nothing is allocated for a lying file.
     for a in gltf.document.accessors() {

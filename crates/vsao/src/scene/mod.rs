@@ -93,16 +93,14 @@ impl Scene {
     /// external buffers cannot be found from memory (embedded and `.glb` buffers can).
     #[cfg(feature = "loaders")]
     pub fn from_bytes(format: Format, bytes: &[u8], name: &str) -> Result<Scene> {
-        let parsed = match format {
-            Format::Obj => obj::parse(bytes),
-            Format::Ply => ply::parse(bytes),
+        let (parsed, warnings) = match format {
+            Format::Obj => obj::parse(bytes).map(|p| (p, obj::warnings(bytes, None))),
+            Format::Ply => ply::parse(bytes).map(|p| (p, Vec::new())),
             Format::Gltf => gltf::parse(bytes, None),
         }
         .map_err(Error::Scene)?;
         let mut scene = Scene::from_parsed(name.to_string(), parsed)?;
-        if format == Format::Obj {
-            scene.warnings = obj::warnings(bytes, None);
-        }
+        scene.warnings = warnings;
         Ok(scene)
     }
 
@@ -206,7 +204,7 @@ fn parse_file(path: &Path, ext: &str) -> Result<(Parsed, Vec<String>)> {
     Ok(match ext {
         "obj" => obj::load(path)?,
         "ply" => (ply::load(path)?, Vec::new()),
-        _ => (gltf::load(path)?, Vec::new()),
+        _ => gltf::load(path)?,
     })
 }
 
