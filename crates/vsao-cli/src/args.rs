@@ -33,7 +33,8 @@ pub enum Command {
     /// Ray-trace reference AO on the CPU, aligned pixel for pixel with `render`.
     Reference(ReferenceArgs),
     /// Compare two AO images: mae, rmse, psnr, ssim, bias, outliers (share off by > 0.25), p99,
-    /// FLIP and lowfreq (mean |A − B| blurred, σ = height/64); with --depth, halo_mae and halo_bias.
+    /// FLIP and lowfreq (mean |A − B| blurred, σ = height/64); with --depth, halo_mae and halo_bias,
+    /// and the error's breakdown by where it lies (--breakdown).
     Compare(CompareArgs),
     /// Time the stages on the GPU over several frames and bin counts.
     Bench(BenchArgs),
@@ -345,6 +346,11 @@ pub struct CompareArgs {
     /// With --depth: the camera's vertical field of view, degrees.
     #[arg(long, requires = "depth", allow_hyphen_values = true)]
     pub fov: Option<f32>,
+    /// With --depth: write the MAE and bias split by distance to a depth edge, the edge's side,
+    /// the width of thin parts and gaps, the reference's AO and the view depth, as a Markdown
+    /// table (- for standard output); the JSON carries it as `breakdown`.
+    #[arg(long, requires = "depth")]
+    pub breakdown: Option<PathBuf>,
 }
 
 #[derive(Args)]

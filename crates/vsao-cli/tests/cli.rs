@@ -86,9 +86,24 @@ fn render_voxelize_reference_compare() {
         &p("h.png"),
         "--signed-map",
         &p("s.png"),
+        "--breakdown",
+        &p("b.md"),
     ]);
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(m["halo_pixels"].as_u64().unwrap() > 0, "the default scene has far sides of depth edges");
+    // The breakdown's classes share out the image's pixels, error and bias on every axis, and
+    // its table has a row a class.
+    let axes = m["breakdown"].as_array().expect("compare --breakdown puts it in the JSON");
+    let mut rows = 0;
+    for axis in axes {
+        let classes = axis["classes"].as_array().unwrap();
+        rows += classes.len();
+        let sum = |key: &str| classes.iter().map(|c| c[key].as_f64().unwrap()).sum::<f64>();
+        assert_eq!(sum("pixels") as u64, m["pixels"].as_u64().unwrap(), "{}", axis["name"]);
+        assert!((sum("error_share") - 1.0).abs() < 1e-9 && (sum("bias_share") - m["bias"].as_f64().unwrap()).abs() < 1e-9, "{axis}");
+    }
+    let table = std::fs::read_to_string(p("b.md")).unwrap();
+    assert_eq!((axes.len(), table.lines().count()), (4, rows + 2), "{table}");
     for key in ["pixels", "mae", "rmse", "psnr", "ssim", "bias", "outliers", "p99", "flip", "lowfreq", "halo_mae", "halo_bias"] {
         assert!(m.get(key).is_some(), "compare lacks {key}");
     }

@@ -25,9 +25,14 @@
 //!   is the AO radius R projected at view depth `d` in an image `H` pixels high; it is capped at
 //!   [`HALO_MAX_PX`]. An SSAO halo (the far surface darkened by the near object in front of it,
 //!   beyond R in depth) lies there; the near side and background edges (nothing behind) do not.
+//!
+//! [`breakdown`] splits the MAE and bias by where the pixel lies: its distance to a depth edge and
+//! the edge's side, its part's or gap's width on screen, the reference's AO and the view depth.
 
 use crate::error::{Error, Result};
 use crate::image_io::AoImage;
+
+pub mod breakdown;
 
 /// Relative depth jump between neighbours that counts as a discontinuity.
 pub const DISCONTINUITY_RELATIVE: f32 = 0.05;
