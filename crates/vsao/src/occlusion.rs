@@ -270,13 +270,15 @@ impl OcclusionPass {
 
     /// Traverses each query's segment with the frame's settings and returns, per query, the voxel
     /// it stopped at and the cells it visited: the occlusion pass's per-direction decision, read
-    /// back for checks against the CPU model.
+    /// back for checks against the CPU model. `inputs` is the frame's G-buffer group, whose faces
+    /// the traversal reads.
     #[cfg(any(test, feature = "testing"))]
     pub fn trace(
         &self,
         ctx: &GpuContext,
         frame: &wgpu::BindGroup,
         slabs: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
         variant: Variant,
         queries: &[TraceQuery],
     ) -> crate::Result<Vec<TraceResult>> {
@@ -290,7 +292,7 @@ impl OcclusionPass {
             });
             let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("vsao_occlusion_trace_pipeline_layout"),
-                bind_group_layouts: &[Some(&self.frame_layout), Some(&self.slab_layout), None, Some(&layout)],
+                bind_group_layouts: &[Some(&self.frame_layout), Some(&self.slab_layout), Some(&self.inputs_layout), Some(&layout)],
                 immediate_size: 0,
             });
             (layout, pipeline_layout)
@@ -327,6 +329,7 @@ impl OcclusionPass {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, frame, &[]);
             pass.set_bind_group(1, slabs, &[]);
+            pass.set_bind_group(2, inputs, &[]);
             pass.set_bind_group(3, &group, &[]);
             pass.dispatch_workgroups((queries.len() as u32).div_ceil(crate::shader::LIST_WORKGROUP), 1, 1);
         }

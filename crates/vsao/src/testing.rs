@@ -125,7 +125,7 @@ pub fn load_voxels(r: &mut Renderer, raw: &[u32]) -> Result<()> {
 pub fn trace_segments(r: &Renderer, queries: &[TraceQuery]) -> Result<Vec<TraceResult>> {
     let t = r.own.sized.as_ref().ok_or(Error::NoFrame)?;
     let occlusion = &r.shared.pipelines.grid(t.shape).occlusion;
-    occlusion.trace(&r.shared.ctx, &t.frame_group, &t.occlusion_voxels, r.own.variant, queries)
+    occlusion.trace(&r.shared.ctx, &t.frame_group, &t.occlusion_voxels, &t.occlusion_inputs, r.own.variant, queries)
 }
 
 /// Builds `geometry`'s world grid for `settings` ([`Renderer::update_world_grid`]) and reads it

@@ -5,7 +5,9 @@
 //! pixel whose voxel footprint (a square VOXEL_FOOTPRINT_PX wide about its centre) the projected
 //! segment crosses (Liang–Barsky clipping per pixel), takes the segment's depth interval inside
 //! that square, and looks at every bin of that interval whose centre lies above the tangent plane.
-//! It runs twice, with every boundary test loosened and tightened by a small margin; a query on
+//! Where the first such occupied bin is one of the first two bins of the face the pixel shows (the
+//! G-buffer's depth), the segment passes when it lies in front of that face's plane (the G-buffer's
+//! geometric normal) at both ends of its part in the square. It runs twice, with every boundary test loosened and tightened by a small margin; a query on
 //! which the two disagree lies on a tie (a footprint's corner, a bin boundary, a voxel centre on
 //! the tangent plane) and is left out. Every other query must agree with the GPU
 //! in hit or miss, and in the voxel hit first.
@@ -40,12 +42,15 @@ impl Rng {
     }
 }
 
-/// The grid the CPU model reads: the raw-dump layout, the view and the bin range.
+/// The grid the CPU model reads: the raw-dump layout, the view and the bin range, and the faces
+/// the G-buffer holds: each pixel's view depth (0 on background) and geometric normal.
 struct Grid<'a> {
     raw: &'a [u32],
     view: &'a View,
     range: BinRange,
     bins: u32,
+    depth: &'a [f32],
+    geometric_normals: &'a [Vec3],
 }
 
 impl Grid<'_> {
@@ -61,6 +66,8 @@ impl Grid<'_> {
 struct CpuHit {
     first: Option<(u32, u32, u32)>,
     ambiguous: bool,
+    /// Whether the face test let the segment pass a pixel whose voxels it met.
+    cleared: bool,
 }
 
 /// The first voxel the segment p → p + R·dir passes through, above the tangent plane of (p, n),
@@ -74,7 +81,7 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
     let mut z1 = -q.z;
     if z1 < near {
         if z0 <= near {
-            return CpuHit { first: None, ambiguous: false };
+            return CpuHit { first: None, ambiguous: false, cleared: false };
         }
         q = p + dir * (radius as f64 * (z0 - near) / (z0 - z1));
         z1 = near;
@@ -91,9 +98,11 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
     let depth_at = |sigma: f64| 1.0 / (k0 + (k1 - k0) * sigma);
     let lo = s0.min(s1).floor().max(glam::DVec2::ZERO);
     let hi = s0.max(s1).floor().min(glam::DVec2::new(w - 1.0, h - 1.0));
-    // Pixel-margin and bin-margin of the loosened/tightened model.
-    let (m_px, m_bin, m_plane) = (margin * 4e-3, margin * 2e-3, margin * 2e-3);
+    // Pixel-margin and bin-margin of the loosened/tightened model, and the face test's margin
+    // relative to the face's depth.
+    let (m_px, m_bin, m_plane, m_face) = (margin * 4e-3, margin * 2e-3, margin * 2e-3, margin * 1e-4);
     let mut candidates: Vec<(f64, (u32, u32, u32))> = Vec::new();
+    let mut cleared = false;
     for y in lo.y as u32..=hi.y as u32 {
         for x in lo.x as u32..=hi.x as u32 {
             // Liang–Barsky: the σ interval of the segment inside the footprint (grown by m_px).
@@ -130,7 +139,11 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
                 let zc = near + (bin as f64 + 0.5) * dz;
                 let above = if gr == 0.0 { hp < 0.0 } else { (hp / gr - zc) * -gr.signum() / dz > SELF_MARGIN_BINS as f64 - m_plane };
                 if above && g.occupied(x, y, bin as u32) {
-                    candidates.push((a, (x, y, bin as u32)));
+                    if passes_in_front_of_face(g, (x, y, bin), [s0 + d * a, s0 + d * b], [za, zb], m_bin, m_face) {
+                        cleared = true;
+                    } else {
+                        candidates.push((a, (x, y, bin as u32)));
+                    }
                     break;
                 }
             }
@@ -140,7 +153,36 @@ fn cpu_trace(g: &Grid, p: Vec3, n: Vec3, dir: Vec3, radius: f32, margin: f64) ->
     // Two hit pixels entered within the pixel margin of each other (in σ): which is first is a tie.
     let sigma_margin = 4e-3 / d.length().max(1e-12);
     let ambiguous = candidates.len() > 1 && candidates[1].0 - candidates[0].0 < sigma_margin;
-    CpuHit { first: candidates.first().map(|c| c.1), ambiguous }
+    CpuHit { first: candidates.first().map(|c| c.1), ambiguous, cleared }
+}
+
+/// Whether a segment whose part in pixel (x, y)'s footprint runs from screen point `ends[0]` at
+/// view depth `depths[0]` to `ends[1]` at `depths[1]`, and meets `bin` there, misses the face the
+/// pixel shows: the bin is one of the face's first two (the bin of its depth and the next) and both
+/// ends lie in front of its plane. The margins loosen (> 0: fewer segments pass) or tighten.
+fn passes_in_front_of_face(
+    g: &Grid,
+    (x, y, bin): (u32, u32, i64),
+    ends: [glam::DVec2; 2],
+    depths: [f64; 2],
+    m_bin: f64,
+    m_face: f64,
+) -> bool {
+    let i = (y * g.view.width + x) as usize;
+    let depth = g.depth[i] as f64;
+    if depth <= 0.0 {
+        return false;
+    }
+    let near = g.range.near as f64;
+    let dz = (g.range.far as f64 - near) / g.bins as f64;
+    let f = (depth - near) / dz;
+    if (bin as f64) < (f + m_bin).floor() || (bin as f64) > (f - m_bin).floor() + 1.0 {
+        return false;
+    }
+    let n = g.geometric_normals[i].as_dvec3();
+    let face = g.view.ray_vs(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)).as_dvec3() * depth;
+    let at = |k: usize| g.view.ray_vs(ends[k].as_vec2()).as_dvec3() * depths[k];
+    (0..2).all(|k| (at(k) - face).dot(n) > m_face * depth)
 }
 
 /// The σ at which the screen-space segment s0 + σ·d leaves the image (1 if it does not).
@@ -183,12 +225,14 @@ fn random_grid(rng: &mut Rng, w: u32, h: u32, bins: u32) -> Vec<u32> {
 fn exact_traversal_matches_the_cpu_model_on_random_grids() {
     let mut r = common::renderer();
     let (w, h) = (96, 64);
-    let cam = common::camera(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 50.0, 1.0, 12.0);
+    let cam = common::camera(Vec3::new(0.0, 3.5, 4.5), Vec3::ZERO, 50.0, 1.0, 12.0);
     let view = View::new(cam, w, h);
-    let mesh = vsao::scene::shapes::cuboid(Vec3::splat(-2.0), Vec3::splat(2.0));
+    // A curved solid: its pixels' faces turn from one to the next, so that a segment leaving one
+    // meets its neighbours' faces above its own tangent plane.
+    let mesh = vsao::scene::shapes::torus(Vec3::ZERO, 1.6, 0.7, 64, 32);
     let geometry = SceneGeometry::upload(r.context(), &mesh).unwrap();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    let (mut checked, mut ties, mut hits) = (0usize, 0usize, 0usize);
+    let (mut checked, mut ties, mut hits, mut cleared) = (0usize, 0usize, 0usize, 0usize);
     for (bins, radius) in [(128u32, 1.5f32), (256, 0.6), (64, 3.0)] {
         let s = Settings {
             bins,
@@ -197,22 +241,36 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
             estimator: Estimator::Visibility,
             samples: 1,
             guard_band: Some(0.0),
-            // The grid is random; its depth range is the box's, whatever the view sees.
+            // The depth range is the scene's, whatever the view sees, and holds the random voxels.
             depth_range: vsao::settings::DepthRange::FitScene,
             ..Settings::default()
         };
         r.render(&vsao::FrameInput::new(&geometry, &view, &s, Method::VsaoFull)).unwrap();
-        let (_, range) = r.last_frame().read_voxels().unwrap();
-        let raw = random_grid(&mut rng, w, h, bins);
+        // The torus's own voxels and random ones: segments meet the faces the G-buffer holds (the
+        // face test) as well as voxels no face explains.
+        let (solid, range) = r.last_frame().read_voxels().unwrap();
+        let raw: Vec<u32> = random_grid(&mut rng, w, h, bins).iter().zip(&solid).map(|(a, b)| a | b).collect();
         vsao::testing::load_voxels(&mut r, &raw).unwrap();
         assert_eq!(
             r.last_frame().read_pyramid().unwrap(),
             vsao::testing::pyramid::reduce_cpu(&raw, w, h, bins),
             "{bins} bins: the pyramid"
         );
-        let grid = Grid { raw: &raw, view: &view, range, bins };
+        let (depth, geometric_normals) = (r.last_frame().read_depth().unwrap().value, r.last_frame().read_geometric_normals().unwrap());
+        let grid = Grid { raw: &raw, view: &view, range, bins, depth: &depth, geometric_normals: &geometric_normals };
+        // Half the segments start on the torus's faces, as the occlusion pass's do; half anywhere.
+        let surface: Vec<u32> = (0..w * h).filter(|&i| depth[i as usize] > 0.0).collect();
+        let on_face = |rng: &mut Rng| {
+            let i = surface[rng.next() as usize % surface.len()];
+            let (p, n) = (view.position_vs(i % w, i / w, depth[i as usize]), geometric_normals[i as usize].normalize());
+            let dir = rng.sphere();
+            TraceQuery { p, n, dir: if dir.dot(n) < 0.0 { -dir } else { dir } }
+        };
         let queries: Vec<TraceQuery> = (0..4000)
-            .map(|_| {
+            .map(|k| {
+                if k % 2 == 0 {
+                    return on_face(&mut rng);
+                }
                 let px = Vec2::new(rng.unit() * w as f32, rng.unit() * h as f32);
                 let depth = range.near + (0.05 + 0.9 * rng.unit()) * (range.far - range.near);
                 let p = view.ray_vs(px) * depth;
@@ -231,17 +289,20 @@ fn exact_traversal_matches_the_cpu_model_on_random_grids() {
         for (q, got) in queries.iter().zip(&gpu) {
             let loose = cpu_trace(&grid, q.p, q.n, q.dir, radius, 1.0);
             let tight = cpu_trace(&grid, q.p, q.n, q.dir, radius, -1.0);
-            if loose != tight || loose.ambiguous {
+            if (loose.first, loose.ambiguous) != (tight.first, tight.ambiguous) || loose.ambiguous {
                 ties += 1;
                 continue;
             }
             checked += 1;
             hits += loose.first.is_some() as usize;
+            cleared += (loose.cleared && tight.cleared) as usize;
             assert_eq!(got.hit, loose.first, "{bins} bins, R = {radius}: {q:?}");
         }
     }
-    eprintln!("{checked} queries agree ({hits} hits), {ties} ties left out");
+    eprintln!("{checked} queries agree ({hits} hits, {cleared} cleared by a face), {ties} ties left out");
     assert!(hits > checked / 5 && hits < checked * 4 / 5, "the grids must give both hits and misses: {hits} of {checked}");
+    // About 1 in 100 here; the test must exercise the face test on at least 1 in 200.
+    assert!(cleared * 200 > checked, "the faces must clear some segments: {cleared} of {checked}");
     // Ties are segments within 0.004 px of a pixel corner or 0.002 bins of a bin boundary.
     assert!(ties * 100 < checked, "{ties} ties among {checked} queries");
 }

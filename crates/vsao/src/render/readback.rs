@@ -131,10 +131,22 @@ impl<'a> LastFrame<'a> {
         Ok(Some(texels.chunks_exact(2).map(|w| crate::temporal::unpack([w[0], w[1]], 1.0)[1]).collect()))
     }
 
-    /// The frame's view-space normals (zero on background).
+    /// The frame's view-space shading normals (zero on background).
     pub fn read_normals(&self) -> Result<Vec<Vec3>> {
         let t = self.targets()?;
-        let bytes = self.ctx().read_texture(&t.gbuffer.normal_vs)?;
+        self.read_normal_texture(&t.gbuffer.normal_vs)
+    }
+
+    /// The frame's view-space geometric normals, each triangle's plane turned towards the camera
+    /// (zero on background): vsao's G-buffer's.
+    pub fn read_geometric_normals(&self) -> Result<Vec<Vec3>> {
+        let t = self.targets()?;
+        self.read_normal_texture(&t.gbuffer.geometric_normal_vs)
+    }
+
+    fn read_normal_texture(&self, texture: &wgpu::Texture) -> Result<Vec<Vec3>> {
+        let t = self.targets()?;
+        let bytes = self.ctx().read_texture(texture)?;
         let halves = self.view.crop.apply(bytemuck::cast_slice::<u8, u16>(&bytes), t.width, 4);
         let f16 = |bits: u16| half::f16::from_bits(bits).to_f32();
         Ok(halves.chunks_exact(4).map(|h| Vec3::new(f16(h[0]), f16(h[1]), f16(h[2]))).collect())

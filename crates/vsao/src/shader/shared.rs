@@ -68,9 +68,11 @@ pub const SELF_MARGIN_BINS: f32 = 1.0;
 /// solid on its centre ray; a segment tested over the whole pixel square meets the voxel wherever
 /// it clips the square, a corner included, at every depth it has there, so a solid's staircase of
 /// columns stands out of the solid and grazing directions meet it: a darkening that scales with
-/// the pixel. A narrower square meets less of it, and opens gaps between columns that a direction
-/// passes through where a solid is only a column or two thin (the thin shells of open sheets).
-/// Measured in docs/estimator.md ("The voxel's footprint").
+/// the pixel. The staircase of the faces the G-buffer shows is taken off by the face test
+/// (traversal.wgsl, `passes_in_front_of_face`); what is left stands out at the columns' sides, at
+/// silhouettes. A narrower square meets less of it, and opens gaps between columns that a
+/// direction passes through where a solid is only a column or two thin (the thin shells of open
+/// sheets). Measured in docs/estimator.md ("The voxel's footprint", "The faces").
 pub const VOXEL_FOOTPRINT_PX: f32 = 0.9;
 /// Words of a shaded point's bit sets of its directions (`handoff_bits` of occlusion/world.wgsl,
 /// `near_bits` of occlusion/near_field.wgsl): one bit for each of up to [`MAX_SAMPLES`] directions.

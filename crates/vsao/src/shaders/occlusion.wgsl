@@ -10,7 +10,9 @@
 //   nearer the surface than the grid resolves). Otherwise the whole segment from the shaded point
 //   to R is traversed through the voxel columns it crosses, coarse to fine over the column
 //   pyramid; the direction is blocked exactly when the segment passes through an occupied voxel
-//   that is not the surface's own solid. The grid's resolution is the only approximation.
+//   that is not the surface's own solid, and not in front of the face its pixel shows (the
+//   G-buffer's plane there: a column is flat across its pixel, the face is not). The grid's
+//   resolution is the only approximation.
 // - TRAVERSAL_STEPS (the paper, §6): `steps` points at radii R·s/steps; each point's pixel and
 //   view depth name one voxel, and the nearest occupied one is the occluder. What lies between
 //   the points is missed.

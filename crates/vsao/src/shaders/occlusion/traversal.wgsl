@@ -266,6 +266,8 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     let bins_per_depth = 1.0 / bin_size(frame);
     var za = (*t).z_sigma;
     var zb = z_exit;
+    var s_in = (*t).sigma;
+    var s_out = exit;
     // The bins that may occlude: all of them, or at level 0 those above the tangent plane.
     var keep = vec2i(0, i32(frame.bins) - 1);
     if level == 0u {
@@ -278,8 +280,8 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
         let moving = (*t).d != vec2f(0.0);
         let enter = select(vec2f(-1.0), (centre - toward - o.s0) * (*t).inv_d, moving);
         let leave = select(vec2f(2.0), (centre + toward - o.s0) * (*t).inv_d, moving);
-        let s_in = max((*t).sigma, max(enter.x, enter.y));
-        let s_out = min(exit, min(leave.x, leave.y));
+        s_in = max((*t).sigma, max(enter.x, enter.y));
+        s_out = min(exit, min(leave.x, leave.y));
         let outside = s_in > s_out || any(!moving & (abs(o.s0 - centre) > vec2f(half)));
         za = 1.0 / (o.k0 + (*t).dk * s_in);
         zb = 1.0 / (o.k0 + (*t).dk * s_out);
@@ -290,6 +292,9 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
     var found = -1;
     if b0 <= b1 {
         found = first_occupied(level, vec2u(cell), u32(b0), u32(b1), (*t).dk < 0.0);
+    }
+    if found >= 0 && level == 0u && passes_in_front_of_face(vec2u(cell), found, o, (*t).d, s_in, s_out, za, zb) {
+        found = -1;
     }
     if found >= 0 {
         if level == 0u {
@@ -303,6 +308,30 @@ fn trace_step(t: ptr<function, Trace>, o: Origin, plane: vec4f) -> vec3i {
         (*t).level = min(level + 1u, frame.pyramid_levels);
     }
     return none;
+}
+
+// Whether the segment's part in pixel `cell`'s footprint, from screen parameter s_in at depth
+// za to s_out at zb, passes in front of the face that pixel shows, where the voxel hit, `found`,
+// is that face's own: the first bins of its column's solid. The column sets a bin where its
+// centre ray is inside the solid, so its solid's front is flat across the pixel, at the depth the
+// centre sees; the face itself is tilted, and stands behind that front over part of the pixel.
+// The G-buffer holds the face's plane (its depth and geometric normal, turned towards the
+// camera). A segment in front of that plane over its whole part in the footprint (both ends, a
+// line against a plane) misses the face there.
+fn passes_in_front_of_face(cell: vec2u, found: i32, o: Origin, d: vec2f, s_in: f32, s_out: f32, za: f32, zb: f32) -> bool {
+    let depth = textureLoad(depth_vs_tex, cell, 0).r;
+    if depth <= 0.0 {
+        return false;
+    }
+    let front = i32(floor((depth - frame.bin_near) / bin_size(frame)));
+    if found < front || found > front + 1 {
+        return false;
+    }
+    let ng = textureLoad(geometric_normal_vs_tex, cell, 0).xyz;
+    let face = position_vs_from_px(frame, vec2f(cell) + 0.5, depth);
+    let a = position_vs_from_px(frame, o.s0 + d * s_in, za);
+    let b = position_vs_from_px(frame, o.s0 + d * s_out, zb);
+    return dot(a - face, ng) > 0.0 && dot(b - face, ng) > 0.0;
 }
 
 // One whole traversal (the test entry's): the screen's part, then the world grid's. Its cells
