@@ -228,6 +228,7 @@ pub(crate) struct MultiresPass {
     refine: wgpu::ComputePipeline,
     prepare_dispatch: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
+    pull: wgpu::ComputePipeline,
     prepare_denoise: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
     /// The weight of the coarse result, and whether its weights are bilateral, that the
@@ -258,6 +259,7 @@ impl MultiresPass {
             refine: pipeline("refine"),
             prepare_dispatch: pipeline("prepare_dispatch"),
             upsample: pipeline("upsample"),
+            pull: pipeline("pull"),
             prepare_denoise: pipeline("prepare_denoise"),
             gather: pipeline("gather"),
             coarse_blend: DEFAULT_COARSE_BLEND,
@@ -324,6 +326,13 @@ impl MultiresPass {
             return;
         }
         enc.clear_buffer(&b.targets.denoise_tiles, 0, None);
+        // The pull belongs to the surface-aware upsampling, which alone reads what it writes.
+        if self.surface_aware {
+            let pull = Kernel { label: "vsao_multires_pull_pass", stage: Stage::Upsample, pipeline: &self.pull };
+            for l in 1..levels as usize {
+                self.level_pass(enc, pull, b, l, timer);
+            }
+        }
         for l in (0..levels as usize - 1).rev() {
             self.level_pass(enc, upsample, b, l, timer);
         }

@@ -203,11 +203,45 @@ fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
         (Some((p, n)), Some((pq, nq))) if (pq - p).dot(n).abs() <= SAME_SURFACE_RELATIVE * -p.z && nq.dot(n) >= SAME_SURFACE_COS => 1.0,
         _ => OTHER_SURFACE_WEIGHT,
     };
-    let (mut model, mut across) = (computed.clone(), 0);
-    // Forget everything the GPU upsampled; keep what it computed at marked texels.
+    let (mut model, mut across, mut from_pulled) = (computed.clone(), 0, 0);
+    // Forget everything the GPU upsampled or pulled; keep what it computed at marked texels.
     for v in model.iter_mut() {
         if flags(v) & MARKED == 0 {
             v[2] = f32::NAN;
+        }
+    }
+    // With surface_aware, each covered texel that is not valid takes the mean of its covered
+    // children's AO (computed, or pulled one level down), weighted as the upsampling weighs
+    // parents: the pull, level 1 up (multires.wgsl, pull).
+    if surface_aware {
+        for l in 1..layout.levels() {
+            let (w, h) = layout.sizes[l as usize];
+            let (cw, ch) = layout.sizes[l as usize - 1];
+            for y in 0..h {
+                for x in 0..w {
+                    let i = layout.index(l, x, y);
+                    if flags(&model[i]) & COVERED == 0 || flags(&model[i]) & VALID != 0 {
+                        continue;
+                    }
+                    let here = sample(x, y, l);
+                    let (mut sum, mut weight) = (0.0f32, 0.0f32);
+                    for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let (cx, cy) = (2 * x + ox, 2 * y + oy);
+                        if cx >= cw || cy >= ch {
+                            continue;
+                        }
+                        let c = model[layout.index(l - 1, cx, cy)];
+                        if flags(&c) & COVERED != 0 && !c[2].is_nan() {
+                            let wc = surface_weight(here, sample(cx, cy, l - 1));
+                            sum += wc * c[2];
+                            weight += wc;
+                        }
+                    }
+                    if weight > 0.0 {
+                        model[i][2] = sum / weight;
+                    }
+                }
+            }
         }
     }
     for l in (0..layout.levels() - 1).rev() {
@@ -232,10 +266,14 @@ fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
                     let qx = (bx + ox).clamp(0, pw as i32 - 1) as u32;
                     let qy = (by + oy).clamp(0, ph as i32 - 1) as u32;
                     let p = model[layout.index(l + 1, qx, qy)];
-                    if flags(&p) & VALID == 0 {
+                    // A parent that is not valid counts where it was pulled, for a texel that is
+                    // not marked, with surface_aware.
+                    let pulled = surface_aware && f & MARKED == 0 && flags(&p) & VALID == 0 && !p[2].is_nan();
+                    if flags(&p) & VALID == 0 && !pulled {
                         continue;
                     }
                     assert!(!p[2].is_nan(), "model read an unset valid texel at level {}", l + 1);
+                    from_pulled += pulled as usize;
                     let bilateral = surface_weight(here, sample(qx, qy, l + 1));
                     across += (bilateral < 1.0) as usize;
                     let w = (if ox == 1 { fx } else { 1.0 - fx }) * (if oy == 1 { fy } else { 1.0 - fy }) * bilateral;
@@ -259,8 +297,11 @@ fn upsampling_matches_its_model(r: &mut Renderer, surface_aware: bool) {
             assert!((0.0..=1.0).contains(&g[2]), "texel {i} holds {}", g[2]);
             checked += 1;
             blended += (flags(g) & MARKED != 0 && (g[2] - computed[i][2]).abs() > 1e-4) as usize;
+        } else if !m[2].is_nan() {
+            assert!((g[2] - m[2]).abs() < 1e-5, "pulled texel {i}: gpu {} model {}", g[2], m[2]);
         }
     }
+    assert!(!surface_aware || from_pulled > 50, "only {from_pulled} texels were upsampled from a pulled parent: the pull went untested");
     assert!(checked > 5000, "{checked}");
     assert!(blended > 100, "only {blended} marked texels took in the coarse result");
     assert!(!surface_aware || across > 50, "only {across} valid parents lay on another surface: the bilateral weights went untested");

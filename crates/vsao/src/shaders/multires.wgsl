@@ -141,6 +141,45 @@ fn refine(@builtin(global_invocation_id) id: vec3u) {
     multires[i].w = f32(flags);
 }
 
+// Pull, level 1 up to L−1, after the occlusion and before the upsampling: a texel that needs
+// refinement (covered, not valid) has no AO of its own; it takes the mean of its covered
+// children's, each computed (marked) or itself pulled. Under a texel that is not valid every
+// covered child is marked or not valid, so at level 1 every child is computed. The upsampling
+// then blends these texels too, so that a texel beside a refined band is not upsampled from the
+// parents on its far side alone.
+@compute @workgroup_size(WORKGROUP, WORKGROUP)
+fn pull(@builtin(global_invocation_id) id: vec3u) {
+    if any(id.xy >= level.size) {
+        return;
+    }
+    let i = texel_index(level.offset, level.size, id.xy);
+    let flags = texel_flags(multires[i]);
+    if (flags & COVERED) == 0u || (flags & VALID) != 0u {
+        return;
+    }
+    var sum = 0.0;
+    var n = 0.0;
+    let here = representative_sample(id.xy, level.level);
+    for (var k = 0u; k < 4u; k++) {
+        let c = id.xy * 2u + vec2u(k & 1u, k >> 1u);
+        if any(c >= level.child_size) {
+            continue;
+        }
+        let t = multires[texel_index(level.child_offset, level.child_size, c)];
+        if (texel_flags(t) & COVERED) != 0u && t.z >= 0.0 {
+            var w = 1.0;
+            if here.covered {
+                w = surface_weight(here, representative_sample(c, level.level - 1u));
+            }
+            sum += w * t.z;
+            n += w;
+        }
+    }
+    if n > 0.0 {
+        multires[i].z = sum / n;
+    }
+}
+
 // Turns each level's list length into its occlusion dispatch size (occlusion_split threads a
 // texel, occlusion.wgsl's SPLIT): rows of
 // at most max_groups workgroups, so that no dimension exceeds the device's limit (a 2048² image
@@ -269,7 +308,9 @@ fn upsample(@builtin(global_invocation_id) id: vec3u) {
         let o = vec2i(k & 1, k >> 1);
         let q = vec2u(clamp(base + o, vec2i(0), vec2i(level.parent_size) - 1));
         let pt = multires[texel_index(level.parent_offset, level.parent_size, q)];
-        if (texel_flags(pt) & VALID) == 0u {
+        // With SURFACE_AWARE a parent that is not valid holds its children's mean (pull), which an
+        // unmarked texel takes too: beside a refined band its parents across the band are such.
+        if (texel_flags(pt) & VALID) == 0u && !(SURFACE_AWARE && !marked && pt.z >= 0.0) {
             continue;
         }
         let bilinear = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
