@@ -53,8 +53,10 @@ pub struct AoOutput<'a> {
 /// triangle normal (turned towards the camera) in the same format: the occlusion pass takes the
 /// triangle's plane for the boundary of the surface's solid, and counts the directions of the
 /// shading normal's hemisphere that point below it as blocked (docs/estimator.md, "Below the
-/// facet"). Without it the shading normal stands in for both: no direction is below it, and where
-/// a smooth mesh tilts it against its triangles the surface's own voxels may occlude.
+/// facet"); the traversal also takes each pixel's face from it (docs/estimator.md, "The faces").
+/// Without it the shading normal stands in for all three: no direction is below it, where a
+/// smooth mesh tilts it against its triangles the surface's own voxels may occlude, and a face
+/// the traversal tests is that tilted plane.
 /// It covers the view alone, so the frame has no guard band. The voxelization still draws the
 /// frame's geometry.
 #[derive(Clone, Copy)]
