@@ -7,9 +7,10 @@
 //! that square, and looks at every bin of that interval whose centre lies above the tangent plane.
 //! Where the first such occupied bin is one of the first two bins of the face the pixel shows (the
 //! G-buffer's depth), the segment passes when it lies in front of that face's plane (the G-buffer's
-//! geometric normal) at both ends of its part in the square. It runs twice, with every boundary test loosened and tightened by a small margin; a query on
-//! which the two disagree lies on a tie (a footprint's corner, a bin boundary, a voxel centre on
-//! the tangent plane) and is left out. Every other query must agree with the GPU
+//! geometric normal) at both ends of its part in the square. It runs twice, with every boundary
+//! test loosened and tightened by a small margin; a query on which the two disagree lies on a tie
+//! (a footprint's corner, a bin boundary, a voxel centre on the tangent plane, a face's plane) and
+//! is left out. Every other query must agree with the GPU
 //! in hit or miss, and in the voxel hit first.
 
 mod common;

@@ -87,15 +87,14 @@ pub fn breakdown(a: &AoImage, b: &AoImage, depth: &AoImage, fov_y_deg: f32) -> R
     let quartile = |q: usize| depths[(q * n / 4).min(n - 1)];
     let cuts = [quartile(1), quartile(2), quartile(3)];
 
-    let split = |name: String, labels: Vec<String>, class_of: &dyn Fn(usize) -> Option<usize>| {
+    let split = |name: String, labels: Vec<String>, class_of: &dyn Fn(usize) -> usize| {
         let mut sums = vec![(0usize, 0.0f64, 0.0f64); labels.len()];
         for i in (0..both.len()).filter(|&i| both[i]) {
-            if let Some(c) = class_of(i) {
-                let d = a.value[i] as f64 - b.value[i] as f64;
-                sums[c].0 += 1;
-                sums[c].1 += d.abs();
-                sums[c].2 += d;
-            }
+            let c = class_of(i);
+            let d = a.value[i] as f64 - b.value[i] as f64;
+            sums[c].0 += 1;
+            sums[c].1 += d.abs();
+            sums[c].2 += d;
         }
         let total_abs: f64 = sums.iter().map(|s| s.1).sum::<f64>().max(f64::MIN_POSITIVE);
         let classes = labels
@@ -119,30 +118,28 @@ pub fn breakdown(a: &AoImage, b: &AoImage, depth: &AoImage, fov_y_deg: f32) -> R
     edge_labels.extend(["8-15".to_string(), "16+".to_string()]);
     let edges_axis = split("edge distance (px), by the nearest edge's side".into(), edge_labels, &|i| {
         let d = distance[i];
-        Some(match NEAR_CLASSES.iter().position(|&(upto, _)| d <= upto) {
+        match NEAR_CLASSES.iter().position(|&(upto, _)| d <= upto) {
             Some(k) if nearest_is_near[i] => k,
             Some(k) => NEAR_CLASSES.len() + k,
             None if d <= 15 => 2 * NEAR_CLASSES.len(),
             None => 2 * NEAR_CLASSES.len() + 1,
-        })
+        }
     });
     let width = split(
         "width on screen (px)".into(),
         strings(&["part 1-2", "part 3-8", "gap 1-2", "gap 3-8", "step 1-2", "step 3-8", "wider"]),
-        &|i| {
-            Some(match widths.narrowest[i] {
-                Some((kind, w)) if w <= 8 => 2 * kind as usize + (w > 2) as usize,
-                _ => 6,
-            })
+        &|i| match widths.narrowest[i] {
+            Some((kind, w)) if w <= 8 => 2 * kind as usize + (w > 2) as usize,
+            _ => 6,
         },
     );
     const AO_CLASSES: [(f32, &str); 4] = [(0.5, "< 0.5"), (0.8, "0.5-0.8"), (0.95, "0.8-0.95"), (f32::INFINITY, ">= 0.95")];
     let reference_ao = split("reference AO".into(), AO_CLASSES.iter().map(|c| c.1.to_string()).collect(), &|i| {
-        Some(AO_CLASSES.iter().position(|&(below, _)| b.value[i] < below).unwrap_or(AO_CLASSES.len() - 1))
+        AO_CLASSES.iter().position(|&(below, _)| b.value[i] < below).unwrap_or(AO_CLASSES.len() - 1)
     });
     let bounds = [depths[0], cuts[0], cuts[1], cuts[2], depths[n - 1]];
     let depth_labels = (0..4).map(|q| format!("quarter {}: {:.4}-{:.4}", q + 1, bounds[q], bounds[q + 1])).collect();
-    let view_depth = split("view depth".into(), depth_labels, &|i| Some(cuts.iter().filter(|&&c| depth.value[i] >= c).count()));
+    let view_depth = split("view depth".into(), depth_labels, &|i| cuts.iter().filter(|&&c| depth.value[i] >= c).count());
     Ok(vec![edges_axis, width, reference_ao, view_depth])
 }
 

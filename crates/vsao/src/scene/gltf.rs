@@ -66,23 +66,21 @@ fn geometry_only(bytes: &[u8]) -> Option<(Vec<u8>, Option<Vec<u8>>)> {
     let root = value.as_object_mut()?;
     const GEOMETRY: [&str; 9] = ["asset", "scene", "scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "cameras"];
     root.retain(|key, _| GEOMETRY.contains(&key.as_str()));
-    let objects = |root: &mut serde_json::Map<String, serde_json::Value>, key: &str| {
-        root.get_mut(key).and_then(|v| v.as_array_mut()).map(std::mem::take).unwrap_or_default()
-    };
-    let mut nodes = objects(root, "nodes");
-    for node in nodes.iter_mut().filter_map(|n| n.as_object_mut()) {
+    // The objects of the array `key` of `within`, those that are objects.
+    fn objects<'a>(
+        within: &'a mut serde_json::Value,
+        key: &str,
+    ) -> impl Iterator<Item = &'a mut serde_json::Map<String, serde_json::Value>> {
+        within.get_mut(key).and_then(|v| v.as_array_mut()).into_iter().flatten().filter_map(|v| v.as_object_mut())
+    }
+    for node in objects(&mut value, "nodes") {
         node.remove("skin");
     }
-    root.insert("nodes".into(), nodes.into());
-    let mut meshes = objects(root, "meshes");
-    for mesh in meshes.iter_mut().filter_map(|m| m.as_object_mut()) {
-        for prim in mesh.get_mut("primitives").and_then(|p| p.as_array_mut()).into_iter().flatten() {
-            if let Some(prim) = prim.as_object_mut() {
-                prim.remove("material");
-            }
+    for mesh in objects(&mut value, "meshes") {
+        for prim in mesh.get_mut("primitives").and_then(|p| p.as_array_mut()).into_iter().flatten().filter_map(|p| p.as_object_mut()) {
+            prim.remove("material");
         }
     }
-    root.insert("meshes".into(), meshes.into());
     Some((serde_json::to_vec(&value).ok()?, blob))
 }
 
