@@ -223,7 +223,7 @@ fn pixels_where(r: &Renderer, view: &View, keep: impl Fn(Vec3) -> bool) -> Vec<u
 }
 
 /// The lidless box's floor inside it, the flipped floor, and the floor around a single-sided wall
-/// standing on it, against the reference at 25% of the scene's diagonal. The reference's 256 rays
+/// standing on it, alone and welded to its floor, against the reference at 25% of the scene's diagonal. The reference's 256 rays
 /// a pixel leave a standard error under 0.002 on a region's mean over hundreds of pixels; the
 /// tolerance, 0.03, is the grid's and the directions' own error (12 a pixel, denoised), as in the
 /// closed-form tests. Where plain parity is wrong (the wall's tail fills the space behind it, as
@@ -243,14 +243,37 @@ fn sheets_and_flipped_floors_match_the_reference() {
         let view = View::new(common::camera(Vec3::new(0.5, 3.0, 5.0), Vec3::new(0.0, 0.4, 0.0), 45.0, 0.5, 20.0), 96, 96);
         (m, view)
     };
+    // The same wall welded along one edge to a closed lens (a flattened sphere) for a floor: one
+    // component, with 3 holes' edges among about 1,500 (nearly closed by that share), but
+    // branching along the edge the wall shares with the lens, so a sheet (mesh::Component). Parity
+    // fills the space the wall hides down to the lens: taken for nearly closed (parity, its tail
+    // clipped), the region below comes out 0.035 darker than the reference.
+    let welded_wall = {
+        let mut m = shapes::transformed(shapes::uv_sphere(Vec3::ZERO, 1.0, 32, 16), glam::Mat4::from_scale(Vec3::new(4.0, 0.1, 4.0)));
+        // The meridian edge along +x from the second ring of the upper half to the third.
+        let mut meridian: Vec<Vec3> = m.positions.iter().copied().filter(|p| p.z == 0.0 && p.x > 0.0 && p.y > 0.0).collect();
+        meridian.sort_by(|p, q| p.x.total_cmp(&q.x));
+        meridian.dedup();
+        let (a, c) = (meridian[1], meridian[2]);
+        let up = Vec3::new(0.0, 1.5, 0.0);
+        let mut wall = Mesh { positions: vec![a, c, c + up, a + up], normals: Vec::new(), indices: vec![0, 1, 2, 0, 2, 3] };
+        wall.compute_normals(vsao::scene::DEFAULT_CREASE_ANGLE_DEG);
+        m.append(&wall);
+        let kinds: Vec<_> = m.components().iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds, [vsao::scene::ComponentKind::Sheet], "the wall is welded to the lens");
+        let view = View::new(common::camera(Vec3::new(1.9, 3.0, 5.0), Vec3::new(1.9, 0.4, 0.0), 45.0, 0.5, 20.0), 96, 96);
+        (m, view)
+    };
     type Region = fn(Vec3) -> bool;
-    let cases: [(&str, (Mesh, View), Region, f32); 3] = [
+    let cases: [(&str, (Mesh, View), Region, f32); 4] = [
         // Inside the lidless box (x, z ∈ [−1, 1]), on its bottom.
         ("open-box", scene_view("open-box"), |p| p.x.abs() < 0.9 && p.z.abs() < 0.9 && p.y < 0.1, 0.0),
         // The upside-down floor near the box and the sphere standing on it.
         ("flipped-floor", scene_view("flipped-floor"), |p| p.y.abs() < 1e-3 && p.x.abs() < 2.5 && p.z.abs() < 2.0, 0.0),
         // The floor beside and in front of the wall (its plane is z = 0, x ∈ [−1, 1]).
         ("single-sided wall", wall, |p| p.y.abs() < 1e-3 && p.z > -0.5 && p.x.abs() < 2.0 && p.z < 1.5, 0.03),
+        // The lens's top beside and in front of the welded wall (z = 0, x ∈ [1.5, 2.2]).
+        ("wall welded to its floor", welded_wall, |p| p.y > 0.05 && p.z > -0.5 && (p.x - 1.9).abs() < 1.0 && p.z < 0.8, 0.03),
     ];
     for (name, (mesh, view), region, plain_gap) in cases {
         let radius = 0.25 * mesh.bounds().extent().length();

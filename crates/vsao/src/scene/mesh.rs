@@ -185,13 +185,19 @@ pub struct Component {
     /// Distinct edges, and those used by one triangle only (holes' rims).
     pub edges: usize,
     pub boundary_edges: usize,
+    /// Edges used by an odd number of triangles, three or more: a sheet joined to the rest along
+    /// them, as a partition meets a wall in a T. Parity flips once at such a sheet, so every
+    /// column through it is inverted behind it, wherever the holes are.
+    pub branching_edges: usize,
 }
 
-/// An open component whose boundary edges are at most this fraction of its edges is taken for a
-/// solid with a few holes (a scan with an open base, a game model with seams): it is voxelized by
-/// parity with its inverted tail clipped. Measured on the shared models: the
-/// bunny 0.2%, the helmet's two large parts 0.1% and 0.4%, the teapot's parts 3–5%; the open
-/// pieces of the built-in scenes (planes, lidless boxes, open slabs) 23–80%.
+/// An open component whose boundary edges are at most this fraction of its edges, and which has no
+/// branching edges ([`Component::branching_edges`]), is taken for a solid with a few holes (a scan
+/// with an open base, a game model with seams): it is voxelized by parity with its inverted tail
+/// clipped. Measured on the shared models: the bunny 0.2%, the helmet's two large parts 0.1% and
+/// 0.4%, the teapot's parts 3–5%; the open pieces of the built-in scenes (planes, lidless boxes,
+/// open slabs) 23–80%. A building welded into one mesh can have as few (Dabrovic's Sponza: 3.3%)
+/// and still bound no volume: its 78 edges shared by three triangles make it a sheet.
 pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
 
 /// What a component is, for its voxelization (see `voxelize`).
@@ -199,7 +205,7 @@ pub const NEARLY_CLOSED_FRACTION: f64 = 0.05;
 pub enum ComponentKind {
     /// Watertight: parity, exactly as the paper.
     Closed,
-    /// A few holes: parity, its tail past the last surface clipped.
+    /// A few holes and no branching edges: parity, its tail past the last surface clipped.
     NearlyClosed,
     /// A surface that bounds no volume (a plane, a lidless box, an open slab): shells only.
     Sheet,
@@ -209,7 +215,7 @@ impl Component {
     pub fn kind(&self) -> ComponentKind {
         if self.closed {
             ComponentKind::Closed
-        } else if self.boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * self.edges as f64 {
+        } else if self.branching_edges == 0 && self.boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * self.edges as f64 {
             ComponentKind::NearlyClosed
         } else {
             ComponentKind::Sheet
@@ -283,7 +289,14 @@ impl Mesh {
         for (t, tri) in self.indices.chunks_exact(3).enumerate() {
             let root = find(&mut parent, weld[tri[0] as usize]);
             let k = *of_root.entry(root).or_insert_with(|| {
-                out.push(Component { triangles: Vec::new(), closed: true, bounds: Bounds::EMPTY, edges: 0, boundary_edges: 0 });
+                out.push(Component {
+                    triangles: Vec::new(),
+                    closed: true,
+                    bounds: Bounds::EMPTY,
+                    edges: 0,
+                    boundary_edges: 0,
+                    branching_edges: 0,
+                });
                 out.len() - 1
             });
             let c = &mut out[k];
@@ -300,6 +313,7 @@ impl Mesh {
             let c = &mut out[of_root[&find(&mut parent, a)]];
             c.edges += 1;
             c.boundary_edges += usize::from(uses == 1);
+            c.branching_edges += usize::from(uses >= 3 && uses % 2 == 1);
         }
         out
     }
@@ -372,6 +386,37 @@ mod tests {
         for n in &m.normals {
             assert!((*n - Vec3::Z).length() < 1e-6, "{n:?}");
         }
+    }
+
+    /// A fin welded to a sphere along one of its edges leaves the sphere nearly closed by its holes'
+    /// share (3 boundary edges of about 1,500) but branches it: a sheet. Two closed boxes sharing an
+    /// edge use it four times, which parity voxelizes right: they stay unbranched.
+    #[test]
+    fn a_sheet_joined_along_an_edge_makes_its_component_a_sheet() {
+        let sphere = crate::scene::shapes::uv_sphere(Vec3::ZERO, 1.0, 32, 16);
+        let t = &sphere.indices[3 * 100..3 * 100 + 3];
+        let (a, b) = (sphere.positions[t[0] as usize], sphere.positions[t[1] as usize]);
+        let out = 0.5 * (a + b).normalize();
+        let mut finned = sphere.clone();
+        let n = finned.positions.len() as u32;
+        finned.positions.extend([a, b, b + out, a + out]);
+        finned.indices.extend([n, n + 1, n + 2, n, n + 2, n + 3]);
+        let c = finned.components();
+        assert_eq!(c.len(), 1, "the fin is welded to the sphere");
+        assert_eq!((c[0].boundary_edges, c[0].branching_edges), (3, 1));
+        assert!(c[0].boundary_edges as f64 <= NEARLY_CLOSED_FRACTION * c[0].edges as f64, "nearly closed by its holes alone");
+        assert_eq!(c[0].kind(), ComponentKind::Sheet);
+        let mut holed = sphere.clone();
+        holed.indices.truncate(holed.indices.len() - 3);
+        assert_eq!(holed.components()[0].kind(), ComponentKind::NearlyClosed);
+        let boxes = crate::scene::shapes::cuboid(Vec3::ZERO, Vec3::ONE);
+        let shared = crate::scene::shapes::transformed(boxes.clone(), Mat4::from_translation(Vec3::new(1.0, 1.0, 0.0)));
+        let mut edge_to_edge = boxes;
+        edge_to_edge.append(&shared);
+        let c = edge_to_edge.components();
+        assert_eq!(c.len(), 1, "the boxes share the edge x = y = 1");
+        assert_eq!(c[0].branching_edges, 0);
+        assert_eq!(c[0].kind(), ComponentKind::NearlyClosed);
     }
 
     #[test]

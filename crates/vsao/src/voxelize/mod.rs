@@ -73,7 +73,10 @@
 //!   an open base, a model with seams): parity, in layers of their own, with the *tail* clipped. A
 //!   column whose flips are odd in number has come in through a hole, and its inversion would run
 //!   to the far plane; it is cleared from the last flip on. What remains wrong is confined to the
-//!   columns through holes, between the component's surfaces.
+//!   columns through holes, between the component's surfaces. A component with a *branching*
+//!   edge, used by three triangles or any odd number above, is not nearly closed however few its
+//!   holes: a sheet joined to it there (a partition meeting a wall in a T, a building welded into
+//!   one mesh) flips every column through it once, and parity would fill what lies behind it.
 //! - **Sheets** (the rest: planes, lidless boxes, open slabs, which bound no volume): a *shell*
 //!   behind every fragment, seen from the camera: the bins whose centres lie in `[d, d + T)` are
 //!   set by OR, so nothing can invert. `T` is 2 bins, one point step with
