@@ -127,7 +127,7 @@ pub use world_grid::WorldGridStats;
 /// tool side, and the limits they report or check against.
 pub mod tools {
     pub use crate::render::{Tools, MAX_FOV_DEG, REQUIRED_STORAGE_BUFFERS};
-    pub use crate::shader::{SAME_SURFACE_COS, TEMPORAL_FILL_FRAMES, TEMPORAL_PLANE_TOLERANCE};
+    pub use crate::shader::{SAME_SURFACE_COS, TEMPORAL_FILL_FRAMES, TEMPORAL_PLANE_TOLERANCE, TOP_UP_DIRECTIONS_PER_PIXEL};
     pub use crate::voxelize::{VoxelDraws, MAX_UNION_LAYERS};
     pub use crate::world_grid::{MAX_WORLD_GRID_BYTES, MAX_WORLD_GRID_SIDE, MIN_VOXEL_FRACTION_OF_RADIUS, VOXELS_PER_RADIUS};
 }

@@ -15,7 +15,10 @@
 //! surface at a thin part's edge) would hold few directions; the stage lists it, and a pass of
 //! the occlusion after the stage traces [`crate::Settings::top_up`] more directions there this
 //! frame (twice as many where it held fewer frames than a still image, [`top_up_few_samples`])
-//! and averages them in by their count (occlusion.wgsl, `occlusion_top_up`).
+//! and averages them in by their count (occlusion.wgsl, `occlusion_top_up`). A frame's top-up
+//! traces at most [`crate::shader::TOP_UP_DIRECTIONS_PER_PIXEL`] directions a pixel of the view
+//! in all: where it lists more pixels than that covers, each takes its share
+//! ([`top_up_directions`]).
 //!
 //! The stage runs before the denoiser, on the AO as the occlusion gathered it: the history
 //! averages raw directions, and the denoiser filters the blend, with fewer passes where the
@@ -113,6 +116,21 @@ pub(crate) struct HistoryGroups {
 }
 
 impl History {
+    /// How many pixels the last frame listed for the top-up: the list's count, read back.
+    pub fn listed(&self, ctx: &GpuContext) -> crate::Result<u32> {
+        let staging = ctx.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vsao_top_up_count_readback"),
+            size: 4,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.top_up_list, 0, &staging, 0, 4);
+        ctx.queue.submit([encoder.finish()]);
+        let bytes = ctx.map_and_read(&staging)?;
+        Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
+    }
+
     /// A history for targets of `width` × `height` whose blend goes to `scratch` (the denoiser's
     /// scratch texture). The top-up's list holds every pixel, up to a binding's `max_binding`
     /// bytes.
@@ -134,7 +152,11 @@ impl History {
         );
         let list_bytes =
             (TOP_UP_ENTRY_BYTES * (1 + width as u64 * height as u64)).min(max_binding / TOP_UP_ENTRY_BYTES * TOP_UP_ENTRY_BYTES);
-        let top_up_list = buffer("vsao_top_up_list", list_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
+        let top_up_list = buffer(
+            "vsao_top_up_list",
+            list_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        );
         let indirect = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST;
         let top_up_dispatch = buffer("vsao_top_up_dispatch", 16, indirect);
         let textures = [texture("vsao_history_a"), texture("vsao_history_b")];
@@ -232,14 +254,42 @@ pub(crate) fn temporal_uniforms(
         top_up_few_samples: top_up_few_samples(&now.settings, now.method),
         top_up_below: crate::settings::STILL_SAMPLES as f32 / now.settings.samples as f32,
         max_groups,
+        top_up_budget: top_up_budget(&now.view),
+        _pad0: 0,
+        _pad1: 0,
+        _pad2: 0,
     }
 }
 
-/// The frames a pixel holds after a frame that rejected its history (or filled it, plus
-/// [`crate::shader::TEMPORAL_FILL_FRAMES`]): the frame's one and the top-up's directions over
-/// the frame's.
-pub fn restarted_frames(settings: &Settings, method: Method) -> f32 {
-    (1.0 + top_up_few_samples(settings, method) as f32 / settings.samples as f32).min(MAX_HISTORY_FRAMES)
+/// The top-up's directions in all, a frame of `view`.
+fn top_up_budget(view: &View) -> u32 {
+    (view.width * view.height).saturating_mul(crate::shader::TOP_UP_DIRECTIONS_PER_PIXEL)
+}
+
+/// The directions the top-up traces at each of the `listed` pixels of a frame, and at those
+/// whose history held fewer frames than a still image's: `budget` shared among them, in whole
+/// frames of the frame's own `samples` (so that the history's frames, kept in thirds, hold them
+/// exactly), at least one frame's each, at most `most` and `most_few` (`top_up_samples`,
+/// [`top_up_few_samples`]). As `occlusion_top_up` of occlusion.wgsl computes it, from the list's
+/// length the temporal stage counted.
+pub fn top_up_share(budget: u32, listed: u32, samples: u32, (most, most_few): (u32, u32)) -> (u32, u32) {
+    let samples = samples.max(1);
+    let n = (budget / listed.max(1) / samples * samples).max(samples).min(most);
+    (n, (2 * n).min(most_few))
+}
+
+/// [`top_up_share`] for a frame of `view` with `settings`.
+pub fn top_up_directions(settings: &Settings, method: Method, view: &View, listed: u32) -> (u32, u32) {
+    let most = (top_up_samples(settings, method), top_up_few_samples(settings, method));
+    top_up_share(top_up_budget(view), listed, settings.samples, most)
+}
+
+/// The frames a pixel holds after a frame of `view` that rejected its history (or filled it,
+/// plus [`crate::shader::TEMPORAL_FILL_FRAMES`]) and listed `listed` pixels for the top-up: the
+/// frame's one and the top-up's directions over the frame's.
+pub fn restarted_frames(settings: &Settings, method: Method, view: &View, listed: u32) -> f32 {
+    let few = top_up_directions(settings, method, view, listed).1;
+    (1.0 + few as f32 / settings.samples as f32).min(MAX_HISTORY_FRAMES)
 }
 
 /// The directions the top-up traces at a pixel whose history held fewer frames than a still
@@ -633,9 +683,9 @@ pub mod model {
     }
 
     /// The top-up (occlusion.wgsl, `occlusion_top_up`) over the stage's history `resolved` and
-    /// its list: at each listed pixel, `fresh` (the AO of the top-up's directions), or `fresh_few`
-    /// (of `top_up_few_samples`) where its history held few frames, averaged in, weighing its
-    /// directions over the frame's `samples` frames.
+    /// its list: at each listed pixel, `fresh` (the AO of the top-up's directions, as many as
+    /// [`super::top_up_share`] gives for this list), or `fresh_few` where its history held few
+    /// frames, averaged in, weighing its directions over the frame's `samples` frames.
     pub fn top_up(
         resolved: &[[f32; 4]],
         listed: &[Option<Listed>],
@@ -644,9 +694,11 @@ pub mod model {
         u: &TemporalUniforms,
     ) -> Vec<[f32; 4]> {
         let mut out = resolved.to_vec();
+        let count = listed.iter().filter(|l| l.is_some()).count() as u32;
+        let (most, most_few) = super::top_up_share(u.top_up_budget, count, samples, (u.top_up_samples, u.top_up_few_samples));
         for (p, l) in listed.iter().enumerate() {
             if let Some(Listed { ao, frames, few }) = *l {
-                let (n, fresh) = if few { (u.top_up_few_samples, fresh_few[p]) } else { (u.top_up_samples, fresh[p]) };
+                let (n, fresh) = if few { (most_few, fresh_few[p]) } else { (most, fresh[p]) };
                 let weight = n as f32 / samples as f32;
                 let blended = (frames * ao + weight * fresh) / (frames + weight);
                 out[p] = unpack(pack([blended, frames + weight, resolved[p][2], resolved[p][3]], u.far), u.far);
@@ -660,6 +712,23 @@ pub mod model {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    /// The top-up's budget binds only where the list is long: a short one takes 64 and 128
+    /// directions a pixel, a long one its share in whole frames of 4, a list of every pixel one
+    /// frame's 4 and 8 (over the budget: a frame's own directions are the least worth tracing).
+    #[test]
+    fn the_top_up_shares_its_budget_in_whole_frames() {
+        let most = (64, 128);
+        let budget = 2 * 64 * 64;
+        assert_eq!(top_up_share(budget, 0, 4, most), (64, 128));
+        assert_eq!(top_up_share(budget, 100, 4, most), (64, 128));
+        assert_eq!(top_up_share(budget, 373, 4, most), (20, 40), "8192 / 373 = 21.96, in frames of 4");
+        assert_eq!(top_up_share(budget, 4096, 4, most), (4, 8));
+        assert_eq!(top_up_share(budget, 373, 4, (12, 24)), (12, 24));
+        assert_eq!(top_up_share(budget, 373, 4, (64, 100)), (20, 40));
+        assert_eq!(top_up_share(budget, 100, 4, (64, 100)), (64, 100));
+        assert_eq!(top_up_share(budget, 373, 4, (0, 0)), (0, 0), "no top-up");
+    }
 
     /// A wall seen by a camera that moved a quarter of a pixel sideways; before, an object in front
     /// covered the 2 × 2 texels around one pixel's last place. That pixel takes the mean of the

@@ -39,7 +39,7 @@ pub mod screen_space {
 pub mod temporal {
     pub use crate::shader::TemporalUniforms;
     pub use crate::temporal::model::*;
-    pub use crate::temporal::ONE_PASS_DIRECTIONS;
+    pub use crate::temporal::{top_up_directions, ONE_PASS_DIRECTIONS};
 
     pub use crate::shader::{LIST_WORKGROUP, TOP_UP_SEED};
 

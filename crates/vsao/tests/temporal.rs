@@ -11,7 +11,9 @@ mod common;
 use vsao::image_io::AoImage;
 use vsao::settings::{MAX_TOP_UP, STILL_SAMPLES};
 use vsao::testing::denoise::{pass, GBuffer};
-use vsao::testing::temporal::{read_history, resolve_listing, top_up, uniforms, Inputs, ONE_PASS_DIRECTIONS, TOP_UP_SEED};
+use vsao::testing::temporal::{
+    read_history, resolve_listing, top_up, top_up_directions, uniforms, Inputs, Listed, ONE_PASS_DIRECTIONS, TOP_UP_SEED,
+};
 use vsao::{glam::Vec2, FrameInput, Method, Renderer, Scene, SceneGeometry, Settings, View, ViewTargets};
 
 struct Setup {
@@ -49,29 +51,36 @@ fn raw(s: &Settings) -> Settings {
     Settings { denoise: 0, ..*s }
 }
 
-/// The directions the top-up traces where the history held fewer frames than a still image's.
-fn few_directions(s: &Settings) -> u32 {
-    (2 * s.top_up).min(MAX_TOP_UP)
+/// The directions the top-up traces at each of `listed` pixels of a frame at `view`, and where
+/// the history held fewer frames than a still image's: `top_up`, and twice it, within the frame's
+/// budget.
+fn top_up_counts(s: &Settings, view: &View, listed: &[Option<Listed>]) -> (u32, u32) {
+    let count = listed.iter().filter(|l| l.is_some()).count() as u32;
+    let (n, few) = top_up_directions(s, Method::VsaoFull, view, count);
+    assert!(n <= s.top_up && few <= (2 * s.top_up).min(MAX_TOP_UP) && few == (2 * n).min(MAX_TOP_UP));
+    (n, few)
 }
 
-/// The top-up's AO at every pixel of frame [`STILL_FRAMES`] at `view`: its `top_up` directions
-/// and its `few_directions`, each traced by a still frame of the same index at its seed.
-fn top_up_frames(mesh: &vsao::Mesh, view: &View, s: &Settings) -> (AoImage, AoImage) {
+/// The top-up's AO at every pixel of frame [`STILL_FRAMES`] at `view`: its directions at each of
+/// the `listed` pixels and where the history held few frames ([`top_up_counts`]), each traced by
+/// a still frame of the same index at its seed.
+fn top_up_frames(mesh: &vsao::Mesh, view: &View, s: &Settings, listed: &[Option<Listed>]) -> (AoImage, AoImage) {
     let at = |samples: u32| alone(mesh, view, &Settings { samples, seed: s.seed.wrapping_add(TOP_UP_SEED), ..*s }, STILL_FRAMES).0;
-    (at(s.top_up), at(few_directions(s)))
+    let (n, few) = top_up_counts(s, view, listed);
+    (at(n), at(few))
 }
 
-/// The frames a pixel whose history was rejected holds after the frame: its own one and the
-/// top-up's.
-fn restarted(s: &Settings) -> f32 {
-    1.0 + few_directions(s) as f32 / s.samples as f32
+/// The frames a pixel whose history `r`'s last frame rejected holds after it: its own one and
+/// the top-up's.
+fn restarted(r: &Renderer) -> f32 {
+    r.last_frame().restarted_frames().unwrap().expect("a history")
 }
 
 /// The frames a still pixel that kept its history holds after [`STILL_FRAMES`] frames and one
-/// more: the first's weight and one a frame; not the count of a rejected one.
-fn still_history(s: &Settings) -> f32 {
+/// more: the first's weight and one a frame; not the count of a rejected one (`restarted`).
+fn still_history(s: &Settings, restarted: f32) -> f32 {
     let frames = (STILL_SAMPLES / s.samples + STILL_FRAMES) as f32;
-    assert_ne!(frames, restarted(s), "a kept pixel's count tells it from a rejected one's");
+    assert_ne!(frames, restarted, "a kept pixel's count tells it from a rejected one's");
     frames
 }
 
@@ -296,7 +305,7 @@ fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: boo
         uniforms: u,
     });
     let model = if with_top_up {
-        let (fresh, few) = top_up_frames(&mesh, &moved, &settings);
+        let (fresh, few) = top_up_frames(&mesh, &moved, &settings, &listed);
         top_up(&resolved, &listed, (&fresh.value, &few.value), settings.samples, &u)
     } else {
         resolved.clone()
@@ -361,7 +370,8 @@ fn moving_camera_against_the_model(moved: View, parallax: bool, with_top_up: boo
         assert!(rejected > 0 && inner.is_empty(), "a rotation rejects {inner:?} away from the sides and edges ({rejected} in all)");
     }
     // A moved pixel keeps at most the history's frames, and the top-up's where it took them.
-    let top_up_weight = |few: bool| if few { few_directions(&settings) } else { settings.top_up } as f32 / settings.samples as f32;
+    let (n, n_few) = if with_top_up { top_up_counts(&settings, &moved, &listed) } else { (0, 0) };
+    let top_up_weight = |few: bool| if few { n_few } else { n } as f32 / settings.samples as f32;
     let most = |p: usize| settings.history as f32 + listed[p].map_or(0.0, |l| top_up_weight(l.few));
     assert!(covered.iter().all(|&p| gpu[p][1] <= most(p)), "a moved pixel keeps at most the history's frames and the top-up's");
 }
@@ -463,17 +473,18 @@ fn motion_vectors_reproject_and_clamp_as_the_cpu_model() {
         motion: Some(&motion),
         uniforms: u,
     });
-    let (fresh, few) = top_up_frames(&mesh, &moved, &settings);
+    let (fresh, few) = top_up_frames(&mesh, &moved, &settings, &listed);
     let model = top_up(&resolved, &listed, (&fresh.value, &few.value), settings.samples, &u);
     let covered: Vec<usize> = (0..got.value.len()).filter(|&p| got.covered[p]).collect();
     let agree = covered.iter().filter(|&&p| (gpu[p][0] - model[p][0]).abs() < 1e-4 && gpu[p][1] == model[p][1]).count();
     assert!(agree as f64 >= 0.995 * covered.len() as f64, "{agree} of {} pixels agree with the CPU model", covered.len());
     // The vectors find the pixels the views find (half floats put them within about 0.003
     // pixels), and the clamp that comes with them moves the AO only a little on a still scene.
-    let rejected = |a: &[[f32; 4]], p: usize| a[p][1] == restarted(&settings);
-    assert!(covered.iter().any(|&p| rejected(&gpu, p)), "the orbit rejects some pixels");
+    let (restarted_motion, restarted_views) = (restarted(&by_motion), restarted(&by_views));
+    let rejected = |a: &[[f32; 4]], p: usize, restarted: f32| a[p][1] == restarted;
+    assert!(covered.iter().any(|&p| rejected(&gpu, p, restarted_motion)), "the orbit rejects some pixels");
     let views_history = read_history(&by_views).unwrap().unwrap();
-    let same = covered.iter().filter(|&&p| rejected(&gpu, p) == rejected(&views_history, p)).count();
+    let same = covered.iter().filter(|&&p| rejected(&gpu, p, restarted_motion) == rejected(&views_history, p, restarted_views)).count();
     assert!(same as f64 >= 0.99 * covered.len() as f64, "{same} of {} pixels rejected alike", covered.len());
     let mean_change = covered.iter().map(|&p| f64::from((got.value[p] - views.value[p]).abs())).sum::<f64>() / covered.len() as f64;
     assert!(mean_change < 0.02, "the clamp moves the AO by {mean_change} on average");
@@ -538,6 +549,7 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
     r.render(&FrameInput::new(&after, &view, &settings, Method::VsaoFull).with_frame_index(STILL_FRAMES)).unwrap();
     let depth = r.last_frame().read_depth().unwrap();
     let frames = r.last_frame().read_history_frames().unwrap().unwrap();
+    let restarted_count = restarted(&r);
     // The box's front is at view depth 5.5, the wall's at 7.
     let (mut uncovered, mut uncovered_rejected, mut far_wall, mut far_wall_kept) = (0, 0, 0, 0);
     for y in 0..64u32 {
@@ -546,7 +558,7 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
             let (was, is) = (box_before.value[p], depth.value[p]);
             if was > 0.0 && was < 6.0 && is > 6.5 {
                 uncovered += 1;
-                uncovered_rejected += (frames[p] == restarted(&settings)) as u32;
+                uncovered_rejected += (frames[p] == restarted_count) as u32;
             }
             // Wall pixels more than 6 pixels from the box, before and after.
             let near_box = (-6..=6i32).any(|dy| {
@@ -560,7 +572,7 @@ fn a_box_moved_in_front_of_a_wall_rejects_the_wall_it_uncovers() {
             });
             if !near_box && is > 6.5 {
                 far_wall += 1;
-                far_wall_kept += (frames[p] == still_history(&settings)) as u32;
+                far_wall_kept += (frames[p] == still_history(&settings, restarted_count)) as u32;
             }
         }
     }
@@ -591,6 +603,7 @@ fn a_changed_region_drops_the_history_within_the_radius_of_it() {
         .unwrap();
     let depth = r.last_frame().read_depth().unwrap();
     let frames = r.last_frame().read_history_frames().unwrap().unwrap();
+    let restarted_count = restarted(&r);
     let world_from_view = view.view_from_world.inverse();
     let (mut near, mut near_dropped, mut far_wall, mut far_wall_kept) = (0, 0, 0, 0);
     for y in 0..64u32 {
@@ -605,10 +618,10 @@ fn a_changed_region_drops_the_history_within_the_radius_of_it() {
             let d = (changed.min - settings.radius - world).max(world - changed.max - settings.radius).max_element();
             if d < -0.02 {
                 near += 1;
-                near_dropped += (frames[p] == restarted(&settings)) as u32;
+                near_dropped += (frames[p] == restarted_count) as u32;
             } else if d > 0.02 && depth.value[p] > 6.5 {
                 far_wall += 1;
-                far_wall_kept += (frames[p] == still_history(&settings)) as u32;
+                far_wall_kept += (frames[p] == still_history(&settings, restarted_count)) as u32;
             }
         }
     }

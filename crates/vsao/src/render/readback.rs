@@ -111,10 +111,12 @@ impl<'a> LastFrame<'a> {
     }
 
     /// The frames a pixel whose history the frame rejected holds after it: the frame's one and
-    /// the top-up's (docs/temporal.md, "The top-up"); `None` without a history.
+    /// the top-up's, as many as the frame's list shared its budget out (docs/temporal.md, "The
+    /// top-up"); `None` without a history.
     pub fn restarted_frames(&self) -> Result<Option<f32>> {
         let t = self.targets()?;
-        Ok(t.history.as_ref().and_then(|h| h.seen.as_ref()).map(|s| crate::temporal::restarted_frames(&s.settings, s.method)))
+        let Some((h, s)) = t.history.as_ref().and_then(|h| h.seen.as_ref().map(|s| (h, s))) else { return Ok(None) };
+        Ok(Some(crate::temporal::restarted_frames(&s.settings, s.method, &s.view, h.listed(self.ctx())?)))
     }
 
     /// The frames the AO of each pixel of the frame averages, from its history (`temporal`):

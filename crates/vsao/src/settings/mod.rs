@@ -96,8 +96,10 @@ pub struct Settings {
     /// moved pixel holding less than [`Settings::history`] (a disocclusion, or bilinear taps off
     /// its surface at a thin part's edge), a still one less than a still image
     /// ([`STILL_SAMPLES`]); twice as many (at most 128) where it held less than a still image.
-    /// They are averaged into the history by their count. Only with a history, and for the voxel
-    /// methods; 0: none.
+    /// They are averaged into the history by their count. A frame traces at most
+    /// [`crate::tools::TOP_UP_DIRECTIONS_PER_PIXEL`] a pixel of the view in all: a longer list
+    /// shares that out, in whole frames of [`Settings::samples`]. Only with a history, and for
+    /// the voxel methods; 0: none.
     pub top_up: u32,
     /// Guard band: the G-buffer and the voxelization cover a frustum wider than the image by this
     /// fraction of its width and height on each side, [0, 0.5], so that geometry just off screen

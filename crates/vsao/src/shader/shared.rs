@@ -166,6 +166,11 @@ pub const MAX_HISTORY_FRAMES: f32 = 85.0;
 /// What the top-up adds to a pixel's pattern seed, so that its directions are none of the frames'
 /// (a frame's seed walks through [`FRAME_CYCLE`] values from the settings').
 pub const TOP_UP_SEED: u32 = FRAME_CYCLE;
+/// The top-up's directions in all, a frame, per pixel of the view: shared among the pixels it
+/// lists (`temporal::top_up_directions`), so that a frame whose motion uncovers much of an
+/// interior's detail does not trace many times a still frame's directions (docs/temporal.md,
+/// "The top-up's budget").
+pub const TOP_UP_DIRECTIONS_PER_PIXEL: u32 = 4;
 
 // ---- World grid (crate::world_grid) ----
 
@@ -404,6 +409,13 @@ pub struct TemporalUniforms {
     pub top_up_below: f32,
     /// Most workgroups of the top-up's dispatch along one dimension.
     pub max_groups: u32,
+    /// The top-up's directions in all, this frame: the view's pixels times
+    /// [`TOP_UP_DIRECTIONS_PER_PIXEL`]. Shared among the listed pixels, at least the frame's own
+    /// directions each, at most `top_up_samples` (and `top_up_few_samples`).
+    pub top_up_budget: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// The structs the host writes into buffers that the shaders declare (uniforms), each described
@@ -474,6 +486,10 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             top_up_few_samples: "u32",
             top_up_below: "f32",
             max_groups: "u32",
+            top_up_budget: "u32",
+            _pad0: "u32",
+            _pad1: "u32",
+            _pad2: "u32",
         }),
         crate::shared_struct!(WorldBuildUniforms as WorldBuild {
             origin: "vec3f",

@@ -211,7 +211,9 @@ fn occlusion_level(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups)
 
 // The temporal stage's top-up (temporal.wgsl, list_top_up): at each pixel it listed, whose
 // history lost frames, `temporal.top_up_samples` more directions this frame (twice as many where
-// it held fewer than a still image's, `top_up_few_samples`), at a seed no frame of the sequence
+// it held fewer than a still image's, `top_up_few_samples`), or, where the list is longer than
+// the frame's `top_up_budget` of directions covers at those counts, each pixel's share of it in
+// whole frames of directions (at least one: temporal.rs, top_up_share), at a seed no frame of the sequence
 // takes (TOP_UP_SEED), averaged into the stage's blend by their weight in frames. Writes the AO
 // (visibility_out) and the history texel the stage wrote this frame. One invocation an entry
 // (the pipeline's SPLIT is 1: the top-up's directions are at most MAX_PART_DIRECTIONS); the
@@ -237,7 +239,10 @@ fn occlusion_top_up(@builtin(workgroup_id) group: vec3u, @builtin(num_workgroups
     let px = vec2u(e.x & 0xffffu, e.x >> 16u);
     let held = bitcast<f32>(e.y);
     let frames = abs(held);
-    let samples = select(temporal.top_up_samples, temporal.top_up_few_samples, held < 0.0);
+    let listed = min(top_up.count, arrayLength(&top_up.entries));
+    let share = temporal.top_up_budget / max(listed, 1u) / frame.samples * frame.samples;
+    let most = min(max(share, frame.samples), temporal.top_up_samples);
+    let samples = select(most, min(2u * most, temporal.top_up_few_samples), held < 0.0);
     let fresh = 1.0 - occlusion_at(px, pixel_jitter(px, frame.seed + TOP_UP_SEED), samples, 0u) / f32(samples);
     // The frame's directions weigh one frame (no top-up follows a reset, whose frame weighs more).
     let w = f32(samples) / f32(frame.samples);
