@@ -263,7 +263,8 @@ pub(crate) fn temporal_uniforms(
 
 /// The top-up's directions in all, a frame of `view`.
 fn top_up_budget(view: &View) -> u32 {
-    (view.width * view.height).saturating_mul(crate::shader::TOP_UP_DIRECTIONS_PER_PIXEL)
+    let pixels = u64::from(view.width) * u64::from(view.height);
+    (pixels * u64::from(crate::shader::TOP_UP_DIRECTIONS_PER_PIXEL)).min(u64::from(u32::MAX)) as u32
 }
 
 /// The directions the top-up traces at each of the `listed` pixels of a frame, and at those
