@@ -184,7 +184,12 @@ impl GpuContext {
 
     /// Reads a buffer back to the CPU, through a staging copy (`src` needs `COPY_SRC` usage).
     pub fn read_buffer(&self, src: &wgpu::Buffer) -> Result<Vec<u8>> {
-        let size = src.size();
+        self.read_buffer_start(src, src.size())
+    }
+
+    /// Reads the first `size` bytes of a buffer back, as [`GpuContext::read_buffer`] reads it
+    /// whole (`size` a multiple of 4).
+    pub(crate) fn read_buffer_start(&self, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
         let staging = self.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vsao_readback_buffer"),
             size,

@@ -118,16 +118,7 @@ pub(crate) struct HistoryGroups {
 impl History {
     /// How many pixels the last frame listed for the top-up: the list's count, read back.
     pub fn listed(&self, ctx: &GpuContext) -> crate::Result<u32> {
-        let staging = ctx.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vsao_top_up_count_readback"),
-            size: 4,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&self.top_up_list, 0, &staging, 0, 4);
-        ctx.queue.submit([encoder.finish()]);
-        let bytes = ctx.map_and_read(&staging)?;
+        let bytes = ctx.read_buffer_start(&self.top_up_list, 4)?;
         Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
     }
 

@@ -223,12 +223,12 @@ fn pixels_where(r: &Renderer, view: &View, keep: impl Fn(Vec3) -> bool) -> Vec<u
 }
 
 /// The lidless box's floor inside it, the flipped floor, and the floor around a single-sided wall
-/// standing on it, alone and welded to its floor, against the reference at 25% of the scene's diagonal. The reference's 256 rays
-/// a pixel leave a standard error under 0.002 on a region's mean over hundreds of pixels; the
-/// tolerance, 0.03, is the grid's and the directions' own error (12 a pixel, denoised), as in the
-/// closed-form tests. Where plain parity is wrong (the wall's tail fills the space behind it, as
-/// seen from the camera), it is checked to miss by more than the tolerance, so that the test can
-/// tell.
+/// standing on it, alone and welded to its floor, against the reference at 25% of the scene's
+/// diagonal. The reference's 256 rays a pixel leave a standard error under 0.002 on a region's
+/// mean over hundreds of pixels; the tolerance, 0.03, is the grid's and the directions' own error
+/// (12 a pixel, denoised), as in the closed-form tests. Where plain parity is wrong (the wall's
+/// tail fills the space behind it, as seen from the camera), it is checked to miss by more than
+/// the tolerance, so that the test can tell.
 #[test]
 fn sheets_and_flipped_floors_match_the_reference() {
     let mut r = common::renderer();
