@@ -7,13 +7,14 @@
 //! count as open. The world grid answers for the rest of the segment, with the same binary
 //! visibility and the same radius, by a 3D DDA (Amanatides & Woo 1987) in shaders/occlusion/world.wgsl.
 //!
-//! **What is stored.** A surface voxelization: a voxel is set when any triangle has a point in it
-//! (Schwarz & Seidel 2010's triangle–box overlap: the triangle's plane meets the box, and the
-//! triangle's projections onto the three axis planes meet the box's), voxels being half-open so
-//! that each point lies in one ([`triangle_touches_voxel`]). A line that crosses a surface passes
-//! through the voxel that holds the crossing, and the DDA visits every voxel the line passes
-//! through, so no direction slips through a surface; solids need not be filled for binary
-//! visibility.
+//! **What is stored.** A thin surface voxelization: a voxel is set when a triangle meets the
+//! octahedron inscribed in it (Schwarz & Seidel 2010's 6-separating voxelization,
+//! [`triangle_sets_voxel`]), voxels being half-open. A plane sets one voxel a column along the
+//! axis its normal is nearest, and the set is 6-separating: a path of voxels that share faces
+//! cannot cross the surface without meeting a set one. The DDA's path is such a path, so no
+//! direction slips through a surface; solids need not be filled for binary visibility. A
+//! conservative voxelization (every voxel the triangle touches) would also be, and stands up to
+//! √3 voxels thick on a tilted surface where this one stands one.
 //!
 //! **Layout.** One bit a voxel, voxel (x, y, z) at bit `x + nx·(y + ny·z)` of a `u32` array
 //! (bit i in word i / 32, bit i % 32): rows along x are runs of bits. Then one bit a block of
@@ -167,39 +168,64 @@ impl WorldGridLayout {
     }
 }
 
-/// The triangle–box overlap test on snapped coordinates (Schwarz & Seidel 2010, §3): whether the
-/// triangle `v` touches voxel `b` (in voxels). The CPU model's, in `i64` where the shader splits
-/// into two `i32`.
+/// Whether triangle `v` (snapped) sets voxel `b` (in voxels): Schwarz & Seidel 2010's
+/// 6-separating test (§3.2), on the integers the shader uses; the CPU model's, in `i64` where the
+/// shader splits into two `i32`.
 ///
-/// Voxels are half-open, `[lo, lo + 1)` along each axis, so that every point of space lies in
-/// exactly one: a surface on a voxel boundary marks one layer of voxels, not the two whose closed
-/// boxes it touches. The test is the closed-box test for the box moved by an infinitesimal
-/// (ε, ε², ε³) towards the origin (a symbolic perturbation): its ties, where a value is exactly
-/// zero, are decided by the sign of the first non-zero coefficient of the perturbation.
+/// The triangle must meet the voxel's inscribed octahedron, the points within half a voxel of its
+/// centre in the 1-norm: its plane must cross the voxel's axis along the normal's largest
+/// component `c` (from one face's centre to the opposite one's), and its projections onto the
+/// three axis planes must meet the octahedron's, diamonds about the voxel's centre. A plane then
+/// sets one voxel a column along `c`, where the conservative test (the triangle meets the
+/// voxel's box) sets up to two, and three across a diagonal: the surface is half as thick on a
+/// tilted plane, and an edge reaches as far past the triangle as a voxel's centre may lie. The
+/// set is still 6-separating (no path of voxels that share faces crosses the surface without
+/// meeting one that is set), and the DDA's path from voxel to voxel is such a path, so no
+/// direction slips through a closed surface (tested below).
+///
+/// Voxels are half-open, `[lo, lo + 1)` along each axis, so that a surface on a voxel boundary
+/// sets one layer of voxels, not two. The tests are the closed ones for the voxel moved by an
+/// infinitesimal (ε, ε², ε³) towards the origin (a symbolic perturbation): their ties, where a
+/// value is exactly zero, are decided by the sign of the first non-zero coefficient of the
+/// perturbation.
 #[cfg(any(test, feature = "testing"))]
-pub fn triangle_touches_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
+pub fn triangle_sets_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
     let s = SUBVOXELS;
+    let h = s / 2;
     let lo = b.map(|c| c * s);
     let e = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
     let n = cross(e[0], e[1]);
-    // The plane's value n·(x − v0) over the box: lowest and highest at the corners it picks.
-    // Moving the box by −(ε, ε², ε³) moves every value by −(n.x ε + n.y ε² + n.z ε³), whose sign
-    // is the opposite of the first non-zero component of n.
-    let corner = |up: bool| -> i64 {
-        (0..3).map(|i| n[i] as i64 * (lo[i] + if (n[i] > 0) == up && n[i] != 0 { s } else { 0 } - v[0][i]) as i64).sum()
+    let c = dominant_axis(n);
+    // The plane's value n·(x − v0) at the two ends of the voxel's axis along c, the lower one
+    // first. Moving the voxel by −(ε, ε², ε³) moves every value by −(n.x ε + n.y ε² + n.z ε³),
+    // whose sign is the opposite of the first non-zero component of n.
+    let end = |up: bool| -> i64 {
+        (0..3)
+            .map(|i| {
+                let x = if i != c {
+                    lo[i] + h
+                } else if (n[i] > 0) == up {
+                    lo[i] + s
+                } else {
+                    lo[i]
+                };
+                n[i] as i64 * (x - v[0][i]) as i64
+            })
+            .sum()
     };
     let first = n.iter().copied().find(|&c| c != 0).unwrap_or(0);
-    let (low, high) = (corner(false), corner(true));
+    let (low, high) = (end(false), end(true));
     if !(low < 0 || (low == 0 && first > 0)) || !(high > 0 || (high == 0 && first < 0)) {
         return false;
     }
     // The three projections: onto xy (the sign of n.z orients the edges), yz (n.x) and zx (n.y).
-    // An edge function moves by −(ne_i ε_i + ne_j ε_j), led by the lower axis's term.
+    // The diamond's extent along an edge's normal ne is h·max(|ne_i|, |ne_j|). An edge function
+    // moves by −(ne_i ε_i + ne_j ε_j), led by the lower axis's term.
     for (i, j, k) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
         let sign = if n[k] >= 0 { 1 } else { -1 };
         for (m, em) in e.iter().enumerate() {
             let ne = [-em[j] * sign, em[i] * sign];
-            let value = ne[0] * (lo[i] - v[m][i]) + ne[1] * (lo[j] - v[m][j]) + (s * ne[0]).max(0) + (s * ne[1]).max(0);
+            let value = ne[0] * (lo[i] + h - v[m][i]) + ne[1] * (lo[j] + h - v[m][j]) + h * ne[0].abs().max(ne[1].abs());
             let lead = if i < j {
                 if ne[0] != 0 {
                     ne[0]
@@ -217,6 +243,20 @@ pub fn triangle_touches_voxel(v: &[[i32; 3]; 3], b: [i32; 3]) -> bool {
         }
     }
     true
+}
+
+/// The axis of the normal's largest component, ties to the later axis as the shader breaks them
+/// (`triangle` in shaders/world_grid.wgsl): x only when it is strictly the largest, then y.
+#[cfg(any(test, feature = "testing"))]
+fn dominant_axis(n: [i32; 3]) -> usize {
+    let a = n.map(|c| c.abs());
+    if a[0] > a[1] && a[0] > a[2] {
+        0
+    } else if a[1] > a[2] {
+        1
+    } else {
+        2
+    }
 }
 
 #[cfg(any(test, feature = "testing"))]
@@ -254,7 +294,7 @@ pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     for x in lo[0]..=hi[0] {
-                        if triangle_touches_voxel(&tri, [x, y, z]) {
+                        if triangle_sets_voxel(&tri, [x, y, z]) {
                             let i = layout.index(x as u32, y as u32, z as u32);
                             words[(i / 32) as usize] |= 1 << (i % 32);
                         }
@@ -527,49 +567,142 @@ mod tests {
         assert!(WorldGridLayout::with_voxel(&unit_bounds(), f32::NAN).is_err());
     }
 
-    /// The overlap test against a floating-point brute force: a box touches a triangle exactly
-    /// when some point of the triangle lies in the closed box, found here by sampling the
-    /// triangle densely and by the box's distance to the triangle (which the sampling bounds).
+    /// The test against its definition: a voxel is set when the triangle meets its inscribed
+    /// octahedron (the points within half a voxel of its centre in the 1-norm). Checked against
+    /// a dense sampling of the triangle: a voxel with a sample strictly inside its octahedron is
+    /// set; one whose box lies farther from every sample than the samples' spacing is not; and a
+    /// plane sets one voxel a column along the axis its normal is nearest.
     #[test]
-    fn overlap_test_matches_the_definition() {
+    fn thin_test_matches_the_definition() {
         let s = SUBVOXELS;
         // An axis-aligned triangle on the plane z = 16 (a voxel boundary) lies in the layer of
-        // half-open voxels above it only; its corner (4, 0) is the low corner of voxel (4, 0),
-        // which holds it, and nothing of it reaches voxel (5, 0).
+        // half-open voxels above it only. Its corner (4, 0) lies on the low face of voxel
+        // (4, 0), a whole voxel from that voxel's centre in the 1-norm: it is not set, where the
+        // conservative test (the triangle meets the box) would set it.
         let flat = [[0, 0, s], [4 * s, 0, s], [0, 4 * s, s]];
-        assert!(triangle_touches_voxel(&flat, [0, 0, 1]) && !triangle_touches_voxel(&flat, [0, 0, 0]));
-        assert!(!triangle_touches_voxel(&flat, [0, 0, 2]));
-        assert!(triangle_touches_voxel(&flat, [4, 0, 1]) && !triangle_touches_voxel(&flat, [5, 0, 1]));
-        // The hypotenuse x + y = 4 voxels passes through voxel (1, 2)'s and (2, 1)'s corners'
-        // neighbourhoods: (1, 2) holds the point (1.5, 2.5), (2, 2) holds only its low corner
-        // (2, 2), which lies on the hypotenuse: in it, as the voxel is half-open at the top.
-        assert!(triangle_touches_voxel(&flat, [1, 2, 1]) && triangle_touches_voxel(&flat, [2, 2, 1]));
-        assert!(!triangle_touches_voxel(&flat, [3, 3, 1]) && !triangle_touches_voxel(&flat, [2, 3, 1]));
-        // A tilted triangle: every voxel its sampled points fall in touches it; those whose
-        // centres are more than half a diagonal from its plane do not.
+        assert!(triangle_sets_voxel(&flat, [0, 0, 1]) && !triangle_sets_voxel(&flat, [0, 0, 0]));
+        assert!(!triangle_sets_voxel(&flat, [0, 0, 2]));
+        assert!(triangle_sets_voxel(&flat, [3, 0, 1]) && !triangle_sets_voxel(&flat, [4, 0, 1]));
+        // The hypotenuse x + y = 4 voxels passes through voxel (1, 2)'s centre (1.5, 2.5): set.
+        // Voxel (2, 2) holds only its low corner, a voxel from its centre: not set.
+        assert!(triangle_sets_voxel(&flat, [1, 2, 1]) && !triangle_sets_voxel(&flat, [2, 2, 1]));
+
         let tri = [[3, 5, 7], [150, 40, 90], [60, 170, 20]];
         let to_f = |p: [i32; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
         let [a, b, c] = tri.map(to_f);
-        let n = (b - a).cross(c - a).normalize();
-        for i in 0..=100 {
-            for j in 0..=(100 - i) {
-                let p = a + (b - a) * (i as f32 / 100.0) + (c - a) * (j as f32 / 100.0);
-                let v = (p / s as f32).floor();
-                assert!(triangle_touches_voxel(&tri, [v.x as i32, v.y as i32, v.z as i32]), "{p}");
-            }
-        }
-        let mut touched = 0;
+        let normal = (b - a).cross(c - a).normalize();
+        const N: u32 = 200;
+        let samples: Vec<Vec3> = (0..=N)
+            .flat_map(|i| (0..=(N - i)).map(move |j| (i, j)))
+            .map(|(i, j)| a + (b - a) * (i as f32 / N as f32) + (c - a) * (j as f32 / N as f32))
+            .collect();
+        // Every point of the triangle lies within this of a sample, along each axis.
+        let spacing = ((b - a).abs() + (c - a).abs()).max_element() / N as f32;
+        let h = 0.5 * s as f32;
+        let (mut set, mut columns) = (0, std::collections::HashMap::new());
         for z in 0..8 {
             for y in 0..12 {
                 for x in 0..12 {
                     let centre = (Vec3::new(x as f32, y as f32, z as f32) + 0.5) * s as f32;
-                    let far = n.dot(centre - a).abs() > 0.5 * s as f32 * n.abs().element_sum() + 1e-3;
-                    let hit = triangle_touches_voxel(&tri, [x, y, z]);
-                    assert!(!(far && hit), "voxel ({x}, {y}, {z}) is off the plane but touched");
-                    touched += hit as u32;
+                    let one = samples.iter().map(|p| (*p - centre).abs().element_sum()).fold(f32::MAX, f32::min);
+                    let inf = samples.iter().map(|p| (*p - centre).abs().max_element()).fold(f32::MAX, f32::min);
+                    let hit = triangle_sets_voxel(&tri, [x, y, z]);
+                    assert!(hit || one >= h, "({x}, {y}, {z}): a point {one} from the centre, not set");
+                    assert!(!hit || inf <= h + spacing, "({x}, {y}, {z}): set, its box {inf} from the triangle");
+                    let off_plane = normal.dot(centre - a).abs() > h * normal.abs().max_element() + 1e-3;
+                    assert!(!(hit && off_plane), "({x}, {y}, {z}): set, off the plane");
+                    set += hit as u32;
+                    // The normal is nearest z here: count the set voxels of each (x, y) column.
+                    *columns.entry((x, y)).or_insert(0) += hit as u32;
                 }
             }
         }
-        assert!(touched > 50, "{touched}");
+        assert_eq!(dominant_axis(cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]))), 2);
+        assert!(columns.values().all(|&n| n <= 1), "a column holds two voxels of one plane");
+        assert!(set > 50, "{set}");
+    }
+
+    /// The thin voxelization of a closed surface is 6-separating: no path of voxels that share
+    /// faces (the DDA's path) leads from outside to inside without meeting a set voxel. A flood
+    /// fill from the grid's border over unset voxels, through faces, must not reach any voxel
+    /// whose centre lies inside the surface by more than a voxel, for a sphere, a torus and a
+    /// turned box, each placed off the grid's lattice.
+    #[test]
+    fn thin_voxelization_of_closed_surfaces_has_no_gaps() {
+        use crate::scene::shapes;
+        let turn = Mat4::from_rotation_y(0.37) * Mat4::from_rotation_x(0.61);
+        // Each case: its name, its mesh, and its signed distance (negative inside).
+        type SignedDistance = Box<dyn Fn(Vec3) -> f32>;
+        let cases: [(&str, Mesh, SignedDistance); 3] = [
+            (
+                "sphere",
+                shapes::uv_sphere(Vec3::new(0.013, -0.021, 0.007), 0.8, 40, 20),
+                Box::new(|p: Vec3| p.distance(Vec3::new(0.013, -0.021, 0.007)) - 0.8),
+            ),
+            (
+                "torus",
+                shapes::torus(Vec3::new(0.011, 0.017, -0.019), 0.6, 0.25, 48, 24),
+                Box::new(|p: Vec3| {
+                    let q = p - Vec3::new(0.011, 0.017, -0.019);
+                    let ring = (Vec3::new(q.x, 0.0, q.z).length() - 0.6).hypot(q.y);
+                    ring - 0.25
+                }),
+            ),
+            (
+                "turned box",
+                shapes::transformed(shapes::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5)), turn),
+                Box::new(move |p: Vec3| {
+                    // Inside, the largest of the faces' distances; outside, at most the distance.
+                    let q = turn.inverse().transform_point3(p).abs() - Vec3::splat(0.5);
+                    q.max_element()
+                }),
+            ),
+        ];
+        for (name, mesh, inside) in cases {
+            let layout = WorldGridLayout::with_voxel(&mesh.bounds(), 1.0 / 40.0).unwrap();
+            let words = voxelize_cpu(&mesh, &[Mat4::IDENTITY], &layout);
+            let [nx, ny, nz] = layout.dims;
+            let at = |x: u32, y: u32, z: u32| layout.index(x, y, z) as usize;
+            let mut reached = vec![false; layout.voxels() as usize];
+            let mut stack = Vec::new();
+            for z in 0..nz {
+                for y in 0..ny {
+                    for x in 0..nx {
+                        let border = x == 0 || y == 0 || z == 0 || x == nx - 1 || y == ny - 1 || z == nz - 1;
+                        if border && !layout.get(&words, x, y, z) {
+                            reached[at(x, y, z)] = true;
+                            stack.push([x, y, z]);
+                        }
+                    }
+                }
+            }
+            while let Some([x, y, z]) = stack.pop() {
+                for (dx, dy, dz) in [(-1, 0, 0), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)] {
+                    let (u, v, w) = (x as i64 + dx, y as i64 + dy, z as i64 + dz);
+                    if u < 0 || v < 0 || w < 0 || u >= nx as i64 || v >= ny as i64 || w >= nz as i64 {
+                        continue;
+                    }
+                    let (u, v, w) = (u as u32, v as u32, w as u32);
+                    if !reached[at(u, v, w)] && !layout.get(&words, u, v, w) {
+                        reached[at(u, v, w)] = true;
+                        stack.push([u, v, w]);
+                    }
+                }
+            }
+            let (mut deep, mut leaked) = (0, 0);
+            for z in 0..nz {
+                for y in 0..ny {
+                    for x in 0..nx {
+                        let centre = layout.origin + (Vec3::new(x as f32, y as f32, z as f32) + 0.5) * layout.voxel;
+                        if inside(centre) < -layout.voxel {
+                            deep += 1;
+                            leaked += reached[at(x, y, z)] as u32;
+                        }
+                    }
+                }
+            }
+            assert!(deep > 1000, "{name}: {deep} voxels inside");
+            assert_eq!(leaked, 0, "{name}: {leaked} of {deep} inner voxels reached from outside");
+        }
     }
 }

@@ -1,14 +1,16 @@
 // The world grid's build (world_grid.rs, which documents the layout and the test), for one
 // instance of one draw: each triangle's vertices are snapped to 1/SUBVOXELS of a voxel, and every
-// voxel whose closed box the triangle touches is set with atomicOr (Schwarz & Seidel 2010).
+// voxel whose inscribed octahedron the triangle meets is set with atomicOr: Schwarz & Seidel
+// 2010's 6-separating surface voxelization, one voxel thick where their conservative one is up to
+// √3 (world_grid.rs, triangle_sets_voxel).
 //
 // The voxels of the triangle's bounding box are visited column by column along the axis the
 // triangle's normal is most aligned with: a column's candidates are the voxels its rectangle's
 // four corners put the plane in, found in floating point and widened by a voxel on each side, so
 // that they hold every voxel the exact test can pass; each candidate is then decided by the exact
-// integer test, the same as the CPU model's (world_grid.rs, triangle_touches_voxel). Along the
-// dominant axis a column holds at most a few candidates, so a chunk of BUILD_CHUNK columns bounds
-// an invocation's work whatever the triangle's shape.
+// integer test, the same as the CPU model's. Along the dominant axis a column holds at most a few
+// candidates, so a chunk of BUILD_CHUNK columns bounds an invocation's work whatever the
+// triangle's shape.
 
 @group(0) @binding(0) var<uniform> build: WorldBuild;
 @group(0) @binding(1) var<storage, read> positions: array<u32>;
@@ -54,19 +56,22 @@ fn plane_sign(n: vec3i, d: vec3i) -> i32 {
     return select(0, 1, r > 0);
 }
 
-// Voxels are half-open: the tests are the closed-box tests for the box moved by an infinitesimal
+// Voxels are half-open: the tests are the closed tests for the voxel moved by an infinitesimal
 // (ε, ε², ε³) towards the origin, whose ties (a value exactly 0) go by the first non-zero
-// coefficient of the perturbation (world_grid.rs, triangle_touches_voxel).
+// coefficient of the perturbation (world_grid.rs, triangle_sets_voxel).
 
 // Whether projection `k` (0: onto xy, oriented by n.z; 1: yz, by n.x; 2: zx, by n.y) of the
-// triangle meets the projection of the voxel whose low corner is `lo` (in steps).
-fn projection_touches(k: u32, v: array<vec3i, 3>, e: array<vec3i, 3>, n: vec3i, lo: vec3i) -> bool {
+// triangle meets the projection of the octahedron of the voxel whose low corner is `lo` (in
+// steps): a diamond about the voxel's centre, reaching half a voxel along each axis, whose extent
+// along an edge's normal ne is half a voxel times max(|ne.x|, |ne.y|).
+fn projection_meets(k: u32, v: array<vec3i, 3>, e: array<vec3i, 3>, n: vec3i, lo: vec3i) -> bool {
     let axes = array<vec3u, 3>(vec3u(0u, 1u, 2u), vec3u(1u, 2u, 0u), vec3u(2u, 0u, 1u))[k];
     let sign = select(-1, 1, n[axes.z] >= 0);
+    let h = S / 2;
     for (var m = 0u; m < 3u; m++) {
         let ne = vec2i(-e[m][axes.y], e[m][axes.x]) * sign;
-        let value = ne.x * (lo[axes.x] - v[m][axes.x]) + ne.y * (lo[axes.y] - v[m][axes.y])
-            + max(0, S * ne.x) + max(0, S * ne.y);
+        let value = ne.x * (lo[axes.x] + h - v[m][axes.x]) + ne.y * (lo[axes.y] + h - v[m][axes.y])
+            + h * max(abs(ne.x), abs(ne.y));
         // The perturbation's leading term: the lower axis's coefficient, unless it is zero.
         var lead = select(ne.x, ne.y, ne.x == 0);
         if axes.x > axes.y {
@@ -79,13 +84,19 @@ fn projection_touches(k: u32, v: array<vec3i, 3>, e: array<vec3i, 3>, n: vec3i, 
     return true;
 }
 
-// Whether the plane of the triangle meets the voxel whose low corner is `lo`: its value at the
-// voxel's lowest corner is ≤ 0 and at its highest ≥ 0, perturbed.
-fn plane_touches(v0: vec3i, n: vec3i, lo: vec3i) -> bool {
-    let low = plane_sign(n, lo + select(vec3i(0), vec3i(S), n < vec3i(0)) - v0);
-    let high = plane_sign(n, lo + select(vec3i(0), vec3i(S), n > vec3i(0)) - v0);
+// Whether the plane of the triangle meets the octahedron of the voxel whose low corner is `lo`:
+// whether it crosses the voxel's axis along c (the normal's largest component), from the centre
+// of one face to the centre of the opposite one — its value is ≤ 0 at one end and ≥ 0 at the
+// other, perturbed.
+fn plane_meets(v0: vec3i, n: vec3i, lo: vec3i, c: u32) -> bool {
+    var low = lo + vec3i(S / 2);
+    var high = low;
+    low[c] = lo[c] + select(0, S, n[c] < 0);
+    high[c] = lo[c] + select(0, S, n[c] > 0);
+    let at_low = plane_sign(n, low - v0);
+    let at_high = plane_sign(n, high - v0);
     let first = select(select(n.z, n.y, n.y != 0), n.x, n.x != 0);
-    return (low < 0 || (low == 0 && first > 0)) && (high > 0 || (high == 0 && first < 0));
+    return (at_low < 0 || (at_low == 0 && first > 0)) && (at_high > 0 || (at_high == 0 && first < 0));
 }
 
 // a × b in integers (WGSL's cross is for floats).
@@ -201,7 +212,7 @@ fn build_world_grid(@builtin(global_invocation_id) id: vec3u) {
         var column = vec3i(0);
         column[a] = ia * S;
         column[b] = ib * S;
-        if !projection_touches(r.k, r.v, r.e, r.n, column) {
+        if !projection_meets(r.k, r.v, r.e, r.n, column) {
             continue;
         }
         // The plane's coordinate along c at the rectangle's corners: n_c·x_c = h − n_a·x_a − n_b·x_b.
@@ -213,8 +224,8 @@ fn build_world_grid(@builtin(global_invocation_id) id: vec3u) {
         for (var ic = c0; ic <= c1; ic++) {
             var box = column;
             box[c] = ic * S;
-            if plane_touches(r.v[0], r.n, box) && projection_touches(0u, r.v, r.e, r.n, box)
-                && projection_touches(1u, r.v, r.e, r.n, box) && projection_touches(2u, r.v, r.e, r.n, box) {
+            if plane_meets(r.v[0], r.n, box, c) && projection_meets(0u, r.v, r.e, r.n, box)
+                && projection_meets(1u, r.v, r.e, r.n, box) && projection_meets(2u, r.v, r.e, r.n, box) {
                 var voxel = vec3i(0);
                 voxel[a] = ia;
                 voxel[b] = ib;

@@ -122,7 +122,7 @@ fn world_skip_block(t: ptr<function, WorldTrace>, o: Origin, block: vec3u) {
 // Visits one world voxel, or crosses its block when the block is empty: a hit when it is set, lies
 // above the tangent plane (by WORLD_SELF_MARGIN beyond the half-extent of its box along the
 // normal) and its centre lies within R along the direction; else steps to the next voxel the
-// segment crosses, or ends the traversal at the segment's end. A surface is anywhere in the voxels it touches: taking it at
+// segment crosses, or ends the traversal at the segment's end. A surface is anywhere in the voxels it sets: taking it at
 // their centres, as the screen's voxels are taken at theirs, leaves the radius unbiased, where
 // taking it at the voxels' near faces would lengthen it by up to a voxel (docs/world-grid.md).
 fn world_step(t: ptr<function, WorldTrace>, o: Origin) -> vec3i {
