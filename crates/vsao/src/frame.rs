@@ -69,6 +69,7 @@ pub fn frame_uniforms(
         grid_from_view: glam::Mat4::IDENTITY.to_cols_array_2d(),
         world_dims: [0; 4],
         world_blocks: [0; 4],
+        world_regions: [0; 4],
     }
 }
 
@@ -80,6 +81,8 @@ impl FrameUniforms {
         self.world_dims = [layout.dims[0], layout.dims[1], layout.dims[2], 1];
         let b = layout.block_dims();
         self.world_blocks = [b[0], b[1], b[2], layout.words() as u32];
+        let r = layout.region_dims();
+        self.world_regions = [r[0], r[1], r[2], layout.region_offset() as u32];
         self
     }
 

@@ -141,5 +141,5 @@ pub fn read_world_grid(
     let grid = shared.world_grids.get(&shared.ctx, &shared.pipelines, geometry, settings)?;
     let bytes = r.shared.ctx.read_buffer(&grid.buffer)?;
     let words: &[u32] = bytemuck::cast_slice(&bytes);
-    Ok((grid.layout, words[..(grid.layout.words() + grid.layout.block_words()) as usize].to_vec()))
+    Ok((grid.layout, words[..grid.layout.all_words() as usize].to_vec()))
 }

@@ -48,7 +48,7 @@ pub use crate::shader::{WorldBuildUniforms, BUILD_WORKGROUP, SUBVOXELS, WORLD_BL
 
 /// Default voxel size: at most the radius over this (see the module's docs). Measured in
 /// docs/world-grid.md ("Voxel size").
-pub const VOXELS_PER_RADIUS: f32 = 64.0;
+pub const VOXELS_PER_RADIUS: f32 = 128.0;
 /// Most memory the grid takes: 32 MiB, 2^28 voxels (512³ is 16 MiB).
 pub const MAX_WORLD_GRID_BYTES: u64 = 32 << 20;
 /// Most voxels along one axis: snapped coordinates then stay within 2^14, which keeps every
@@ -138,9 +138,25 @@ impl WorldGridLayout {
     pub fn block_words(&self) -> u64 {
         self.block_dims().iter().map(|&d| d as u64).product::<u64>().div_ceil(32)
     }
-    /// The whole buffer: voxels, then blocks.
+    /// Regions of [`BLOCK`]³ blocks along x, y and z.
+    pub fn region_dims(&self) -> [u32; 3] {
+        self.block_dims().map(|d| d.div_ceil(BLOCK))
+    }
+    /// The word where the regions' bits start, after the blocks'.
+    pub fn region_offset(&self) -> u64 {
+        self.words() + self.block_words()
+    }
+    /// Words of the regions' bits.
+    pub fn region_words(&self) -> u64 {
+        self.region_dims().iter().map(|&d| d as u64).product::<u64>().div_ceil(32)
+    }
+    /// Words of the whole buffer: voxels, then blocks, then regions.
+    pub fn all_words(&self) -> u64 {
+        self.region_offset() + self.region_words()
+    }
+    /// The whole buffer's bytes.
     pub fn bytes(&self) -> u64 {
-        4 * (self.words() + self.block_words())
+        4 * self.all_words()
     }
     /// Bit index of voxel (x, y, z).
     pub fn index(&self, x: u32, y: u32, z: u32) -> u64 {
@@ -306,23 +322,28 @@ pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -
     words
 }
 
-/// The blocks' bits of a grid's voxel words (`words`, the voxels' part): a block is set when any of
-/// its voxels is.
+/// The blocks' bits of a grid's voxel words (`words`, the voxels' part), then the regions': a
+/// block or a region is set when any of its voxels is.
 #[cfg(any(test, feature = "testing"))]
 pub fn block_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
-    let b = layout.block_dims();
-    let mut out = vec![0u32; layout.block_words() as usize];
+    let (b, r) = (layout.block_dims(), layout.region_dims());
+    let mut blocks = vec![0u32; layout.block_words() as usize];
+    let mut regions = vec![0u32; layout.region_words() as usize];
+    let region = BLOCK * BLOCK;
     for z in 0..layout.dims[2] {
         for y in 0..layout.dims[1] {
             for x in 0..layout.dims[0] {
                 if layout.get(words, x, y, z) {
                     let i = (x / BLOCK + b[0] * (y / BLOCK + b[1] * (z / BLOCK))) as usize;
-                    out[i / 32] |= 1 << (i % 32);
+                    blocks[i / 32] |= 1 << (i % 32);
+                    let i = (x / region + r[0] * (y / region + r[1] * (z / region))) as usize;
+                    regions[i / 32] |= 1 << (i % 32);
                 }
             }
         }
     }
-    out
+    blocks.extend(regions);
+    blocks
 }
 
 /// `m · (p, 1)` as the shader computes it (columns times components, summed in order).
@@ -429,6 +450,8 @@ impl WorldGridPass {
                     entries: 0,
                     block_dims: layout.block_dims(),
                     block_offset: layout.words() as u32,
+                    region_dims: layout.region_dims(),
+                    region_offset: layout.region_offset() as u32,
                 };
                 jobs.push(Job { draw: k, uniforms });
                 stats.triangles += triangles as u64;
@@ -540,14 +563,14 @@ mod tests {
 
     #[test]
     fn default_voxel_is_a_power_of_two_under_the_radius_share() {
-        let l = WorldGridLayout::for_scene(&unit_bounds(), 2.0, None).unwrap();
+        let l = WorldGridLayout::for_scene(&unit_bounds(), 4.0, None).unwrap();
         assert_eq!(l.voxel, 1.0 / 32.0);
         // The bounds and one voxel around them: voxels -1 to 33 (the bounds' far corner, 1, lies
         // in voxel 32, as the voxels are half-open), 35 of them.
         assert_eq!(l.dims, [35, 35, 35]);
         assert_eq!(l.origin, Vec3::splat(-1.0 / 32.0));
-        let l = WorldGridLayout::for_scene(&unit_bounds(), 3.0, None).unwrap();
-        assert_eq!(l.voxel, 1.0 / 32.0, "3/64 rounds down to 1/32");
+        let l = WorldGridLayout::for_scene(&unit_bounds(), 6.0, None).unwrap();
+        assert_eq!(l.voxel, 1.0 / 32.0, "6/128 rounds down to 1/32");
     }
 
     #[test]

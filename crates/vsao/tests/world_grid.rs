@@ -56,8 +56,8 @@ fn world_grid_matches_the_cpu_model_bit_for_bit() {
     assert!(n > 4000, "tilted plane: {n} voxels");
     let aligned = shapes::quad(Vec3::new(-1.0, 0.5, -1.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 2.0));
     let n = check_mesh(&mut r, "plane on a voxel boundary", &aligned, &s);
-    // 0.5 is a multiple of the 1/32 voxel: the plane lies in the one layer of half-open voxels
-    // above it, 65 voxels a side: 64 from -1 to 1 and those at 1, which hold the square's far
+    // 0.5 is a multiple of the 1/128 voxel: the plane lies in the one layer of half-open voxels
+    // above it, 257 voxels a side: 256 from -1 to 1 and those at 1, which hold the square's far
     // edges.
     let layout = WorldGridLayout::for_scene(&aligned.bounds(), 1.0, None).unwrap();
     let side = (2.0 / layout.voxel) as u32 + 1;

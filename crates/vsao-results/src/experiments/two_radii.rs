@@ -237,7 +237,7 @@ fn world_grids(run: &mut Run, grids: &[GridRow]) {
     let _ = writeln!(
         md,
         "The grid the defaults build for each scene and radius (docs/world-grid.md): one bit a voxel, the voxel the \
-         power of two at most R/64 within 32 MiB; built once per geometry and voxel size, not per frame. Build time \
+         power of two at most R/128 within 32 MiB; built once per geometry and voxel size, not per frame. Build time \
          from recording to the end of the wait, on this machine.\n"
     );
     let _ = writeln!(md, "| scene | radius | voxels | voxel | MiB | triangles | build ms |\n|---|---|---|---|---|---|---|");

@@ -160,13 +160,13 @@ impl<'a> LastFrame<'a> {
     }
 
     /// The world grid the frame continued its traversal in (`None` where it had none): its layout,
-    /// grid coordinates from view space, and its words (the voxels', then the blocks').
+    /// grid coordinates from view space, and its words (the voxels', then the blocks', then the regions').
     pub fn read_world_grid(&self) -> Result<Option<(crate::world_grid::WorldGridLayout, glam::Mat4, Vec<u32>)>> {
         let t = self.targets()?;
         let Some(layout) = t.world_layout else { return Ok(None) };
         let bytes = self.ctx().read_buffer(&t.world_grid)?;
         let words: &[u32] = bytemuck::cast_slice(&bytes);
-        let n = (layout.words() + layout.block_words()) as usize;
+        let n = layout.all_words() as usize;
         Ok(Some((layout, glam::Mat4::from_cols_array_2d(&t.uniforms.grid_from_view), words[..n].to_vec())))
     }
 

@@ -128,7 +128,7 @@ pub struct Settings {
     /// "The near field"). Only with [`Traversal::Exact`]. The paper (`false`) has none.
     pub near_field: bool,
     /// The world grid's voxel edge, scene units; `None` takes the rule of
-    /// `world_grid::WorldGridLayout::for_scene` (R/64 to R/128, within 32 MiB).
+    /// `world_grid::WorldGridLayout::for_scene` (R/256 to R/128, within 32 MiB).
     pub world_voxel: Option<f32>,
     /// Weight of the coarse result blended into the marked texels of the finer level, [0, 1]
     /// (method `vsao`, §7.2; see [`DEFAULT_COARSE_BLEND`]).

@@ -428,7 +428,7 @@ pub static SETTINGS: &[Setting] = &[
     Setting {
         param: Param::WorldVoxel,
         kind: Kind::Number { range: Range::Positive, unit: Unit::Scene, auto: true },
-        help: "The world grid's voxel edge, no larger than the radius; auto: a power of two near R/64, within 32 MiB",
+        help: "The world grid's voxel edge, no larger than the radius; auto: a power of two near R/128, within 32 MiB",
         applies: Applies::Exact,
         access: access!(world_voxel: NumberOrAuto),
     },

@@ -178,8 +178,9 @@ pub const TOP_UP_DIRECTIONS_PER_PIXEL: u32 = 4;
 pub const MAX_WORLD_STEPS: u32 = 448;
 /// Snapping steps a voxel: vertices are snapped to 1/16 of a voxel.
 pub const SUBVOXELS: i32 = 16;
-/// Voxels a side of a block: the grid also keeps one bit a block of 4³ voxels (set when any of
-/// its voxels is), so that the DDA crosses empty blocks in one step.
+/// Voxels a side of a block, and blocks a side of a region: the grid also keeps one bit a block
+/// of 4³ voxels and one bit a region of 4³ blocks (16³ voxels), each set when any of its voxels
+/// is, so that the DDA crosses an empty block, or an empty region, in one step.
 pub const WORLD_BLOCK: u32 = 4;
 /// Invocations a workgroup of the build.
 pub const BUILD_WORKGROUP: u32 = 64;
@@ -277,6 +278,8 @@ pub struct FrameUniforms {
     pub world_dims: [u32; 4],
     /// The grid's blocks a side, and the word where their bits start.
     pub world_blocks: [u32; 4],
+    /// The grid's regions a side, and the word where their bits start.
+    pub world_regions: [u32; 4],
 }
 
 /// A level's constants, `struct Level` of the multiresolution and occlusion shaders; made by
@@ -358,6 +361,9 @@ pub struct WorldBuildUniforms {
     /// Blocks along x, y and z, and the word where the blocks' bits start.
     pub block_dims: [u32; 3],
     pub block_offset: u32,
+    /// Regions along x, y and z, and the word where the regions' bits start.
+    pub region_dims: [u32; 3],
+    pub region_offset: u32,
 }
 
 /// The temporal stage's constants, `struct Temporal` of temporal.wgsl; made by
@@ -447,6 +453,7 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             grid_from_view: "mat4x4f",
             world_dims: "vec4u",
             world_blocks: "vec4u",
+            world_regions: "vec4u",
         }),
         crate::shared_struct!(LevelUniforms as Level {
             level: "u32",
@@ -506,6 +513,8 @@ pub fn shared_structs() -> Vec<super::SharedStruct> {
             entries: "u32",
             block_dims: "vec3u",
             block_offset: "u32",
+            region_dims: "vec3u",
+            region_offset: "u32",
         }),
     ]
 }

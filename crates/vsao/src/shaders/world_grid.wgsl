@@ -104,14 +104,25 @@ fn cross_i(a: vec3i, b: vec3i) -> vec3i {
     return vec3i(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
 
-// Sets voxel c and its block.
+// Sets voxel c, its block and its region. Whoever sets a bit first sets the level above: where
+// the bit was set already, so is the rest (by the end of the dispatch), and the atomics on the
+// few words of the blocks and regions stay few.
 fn set_voxel(c: vec3i) {
     let d = build.dims;
     let i = u32(c.x) + d.x * (u32(c.y) + d.y * u32(c.z));
-    atomicOr(&grid[i / 32u], 1u << (i % 32u));
+    let bit = 1u << (i % 32u);
+    if (atomicOr(&grid[i / 32u], bit) & bit) != 0u {
+        return;
+    }
     let b = vec3u(c) / WORLD_BLOCK;
     let k = b.x + build.block_dims.x * (b.y + build.block_dims.y * b.z);
-    atomicOr(&grid[build.block_offset + k / 32u], 1u << (k % 32u));
+    let block_bit = 1u << (k % 32u);
+    if (atomicOr(&grid[build.block_offset + k / 32u], block_bit) & block_bit) != 0u {
+        return;
+    }
+    let r = b / WORLD_BLOCK;
+    let m = r.x + build.region_dims.x * (r.y + build.region_dims.y * r.z);
+    atomicOr(&grid[build.region_offset + m / 32u], 1u << (m % 32u));
 }
 
 // A triangle as the build sees it: snapped vertices, edges, normal (zero for a degenerate one),

@@ -94,12 +94,20 @@ fn block_occupied(b: vec3u) -> bool {
     return ((world_grid[frame.world_blocks.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
 }
 
-// Crosses the empty block that holds the DDA's voxel in one step: to the voxel beyond the face
-// where the segment leaves the block (the first boundary of the block's box it meets), or ends the
-// traversal when that lies past the segment's end or outside the grid.
-fn world_skip_block(t: ptr<function, WorldTrace>, o: Origin, block: vec3u) {
-    let lo = vec3i(block * WORLD_BLOCK);
-    let hi = lo + i32(WORLD_BLOCK);
+fn region_occupied(r: vec3u) -> bool {
+    if COUNTERS {
+        world_words += 1u;
+    }
+    let d = frame.world_regions.xyz;
+    let i = r.x + d.x * (r.y + d.y * r.z);
+    return ((world_grid[frame.world_regions.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
+}
+
+// Crosses an empty cube of voxels, `side` a side from `lo` (a block or a region), in one step:
+// to the voxel beyond the face where the segment leaves it (the first boundary of the cube it
+// meets), or ends the traversal when that lies past the segment's end or outside the grid.
+fn world_skip(t: ptr<function, WorldTrace>, o: Origin, lo: vec3i, side: i32) {
+    let hi = lo + side;
     let dg = (*t).dg;
     let face = vec3f(select(lo, hi, dg > vec3f(0.0)));
     let te = select(vec3f(3e38), (face - o.grid_p) * (*t).inv, dg != vec3f(0.0));
@@ -109,7 +117,7 @@ fn world_skip_block(t: ptr<function, WorldTrace>, o: Origin, block: vec3u) {
         return;
     }
     let axis = first_axis(te);
-    // On the other axes the exit point lies within the block's range; on the exit axis, one past it.
+    // On the other axes the exit point lies within the cube's range; on the exit axis, one past it.
     var v = clamp(vec3i(floor(o.grid_p + dg * exit)), lo, hi - 1);
     v[axis] = select(lo[axis] - 1, hi[axis], dg[axis] > 0.0);
     if any(v < vec3i(0)) || any(v >= vec3i(frame.world_dims.xyz)) {
@@ -119,7 +127,7 @@ fn world_skip_block(t: ptr<function, WorldTrace>, o: Origin, block: vec3u) {
     world_enter(t, o, v);
 }
 
-// Visits one world voxel, or crosses its block when the block is empty: a hit when it is set, lies
+// Visits one world voxel, or crosses its block (or its region) when that is empty: a hit when it is set, lies
 // above the tangent plane (by WORLD_SELF_MARGIN beyond the half-extent of its box along the
 // normal) and its centre lies within R along the direction; else steps to the next voxel the
 // segment crosses, or ends the traversal at the segment's end. A surface is anywhere in the voxels it sets: taking it at
@@ -134,7 +142,13 @@ fn world_step(t: ptr<function, WorldTrace>, o: Origin) -> vec3i {
     }
     let block = vec3u(c) / WORLD_BLOCK;
     if !block_occupied(block) {
-        world_skip_block(t, o, block);
+        // The region is read only past an empty block, where it may let the DDA skip more.
+        let region = block / WORLD_BLOCK;
+        if region_occupied(region) {
+            world_skip(t, o, vec3i(block * WORLD_BLOCK), i32(WORLD_BLOCK));
+        } else {
+            world_skip(t, o, vec3i(region * WORLD_BLOCK * WORLD_BLOCK), i32(WORLD_BLOCK * WORLD_BLOCK));
+        }
         return vec3i(0, 0, -1);
     }
     let n = o.grid_n;
