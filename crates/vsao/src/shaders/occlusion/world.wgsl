@@ -85,22 +85,14 @@ fn world_enter(t: ptr<function, WorldTrace>, o: Origin, v: vec3i) {
     (*t).voxel = v;
 }
 
-fn block_occupied(b: vec3u) -> bool {
+// Whether cell `c` of a coarse level is set: `level` holds the level's cells a side and the
+// word where its bits start (frame.world_blocks, frame.world_regions).
+fn cell_occupied(level: vec4u, c: vec3u) -> bool {
     if COUNTERS {
         world_words += 1u;
     }
-    let d = frame.world_blocks.xyz;
-    let i = b.x + d.x * (b.y + d.y * b.z);
-    return ((world_grid[frame.world_blocks.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
-}
-
-fn region_occupied(r: vec3u) -> bool {
-    if COUNTERS {
-        world_words += 1u;
-    }
-    let d = frame.world_regions.xyz;
-    let i = r.x + d.x * (r.y + d.y * r.z);
-    return ((world_grid[frame.world_regions.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
+    let i = c.x + level.x * (c.y + level.y * c.z);
+    return ((world_grid[level.w + i / 32u] >> (i % 32u)) & 1u) != 0u;
 }
 
 // Crosses an empty cube of voxels, `side` a side from `lo` (a block or a region), in one step:
@@ -141,10 +133,10 @@ fn world_step(t: ptr<function, WorldTrace>, o: Origin) -> vec3i {
         return vec3i(0, 0, -1);
     }
     let block = vec3u(c) / WORLD_BLOCK;
-    if !block_occupied(block) {
+    if !cell_occupied(frame.world_blocks, block) {
         // The region is read only past an empty block, where it may let the DDA skip more.
         let region = block / WORLD_BLOCK;
-        if region_occupied(region) {
+        if cell_occupied(frame.world_regions, region) {
             world_skip(t, o, vec3i(block * WORLD_BLOCK), i32(WORLD_BLOCK));
         } else {
             world_skip(t, o, vec3i(region * WORLD_BLOCK * WORLD_BLOCK), i32(WORLD_BLOCK * WORLD_BLOCK));
