@@ -18,9 +18,10 @@
 //!
 //! **Layout.** One bit a voxel, voxel (x, y, z) at bit `x + nx·(y + ny·z)` of a `u32` array
 //! (bit i in word i / 32, bit i % 32): rows along x are runs of bits. Then one bit a block of
-//! [`BLOCK`]³ voxels, laid out alike, set when any of its voxels is: the DDA crosses an empty
-//! block in one step. The grid covers the scene's bounds and one voxel around them. Memory is
-//! nx·ny·nz / 8 bytes and 1/64 of that for the blocks, at most [`MAX_WORLD_GRID_BYTES`].
+//! [`BLOCK`]³ voxels, laid out alike, set when any of its voxels is, and one bit a region of
+//! [`BLOCK`]³ blocks: the DDA crosses an empty block, or an empty region, in one step. The grid
+//! covers the scene's bounds and one voxel around them. Memory is nx·ny·nz / 8 bytes, 1/64 of
+//! that for the blocks and 1/4096 for the regions, at most [`MAX_WORLD_GRID_BYTES`].
 //!
 //! **Voxel size.** By default ([`WorldGridLayout::for_scene`]) the largest power of two (in scene
 //! units) no larger than R / [`VOXELS_PER_RADIUS`], so that a small change of radius keeps the
