@@ -66,7 +66,7 @@ pub mod voxelize {
     pub use crate::voxelize::{voxelize_cpu, voxelize_cpu_plan, CpuShell, CpuVoxels, VoxelLayout, MAX_SLABS, SINGLE_BINDING_BYTES};
 }
 pub mod world_grid {
-    pub use crate::world_grid::{block_bits, voxelize_cpu, WorldGridLayout};
+    pub use crate::world_grid::{coarse_bits, voxelize_cpu, WorldGridLayout};
 }
 
 use crate::error::{Error, Result};
@@ -130,7 +130,7 @@ pub fn trace_segments(r: &Renderer, queries: &[TraceQuery]) -> Result<Vec<TraceR
 
 /// Builds `geometry`'s world grid for `settings` ([`Renderer::update_world_grid`]) and reads it
 /// back: its layout and its buffer's words (the voxels', then the blocks'), for checking against
-/// [`crate::world_grid::voxelize_cpu`] and [`crate::world_grid::block_bits`].
+/// [`crate::world_grid::voxelize_cpu`] and [`crate::world_grid::coarse_bits`].
 pub fn read_world_grid(
     r: &mut Renderer,
     geometry: &crate::SceneGeometry,

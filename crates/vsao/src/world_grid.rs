@@ -326,7 +326,7 @@ pub fn voxelize_cpu(mesh: &Mesh, instances: &[Mat4], layout: &WorldGridLayout) -
 /// The blocks' bits of a grid's voxel words (`words`, the voxels' part), then the regions': a
 /// block or a region is set when any of its voxels is.
 #[cfg(any(test, feature = "testing"))]
-pub fn block_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
+pub fn coarse_bits(layout: &WorldGridLayout, words: &[u32]) -> Vec<u32> {
     let (b, r) = (layout.block_dims(), layout.region_dims());
     let mut blocks = vec![0u32; layout.block_words() as usize];
     let mut regions = vec![0u32; layout.region_words() as usize];

@@ -6,7 +6,7 @@ mod common;
 use glam::{Mat4, Vec3};
 use vsao::geometry::{Draw, VertexStream};
 use vsao::scene::{shapes, Mesh};
-use vsao::testing::world_grid::{block_bits, voxelize_cpu, WorldGridLayout};
+use vsao::testing::world_grid::{coarse_bits, voxelize_cpu, WorldGridLayout};
 use vsao::{GpuContext, SceneGeometry, Settings};
 
 fn storage_buffer(ctx: &GpuContext, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -28,8 +28,8 @@ fn check_mesh(r: &mut vsao::Renderer, name: &str, mesh: &Mesh, settings: &Settin
     let (layout, gpu) = vsao::testing::read_world_grid(r, &geometry, settings).unwrap();
     assert_eq!(layout, WorldGridLayout::for_scene(&mesh.bounds(), settings.radius, settings.world_voxel).unwrap());
     let cpu = voxelize_cpu(mesh, &[Mat4::IDENTITY], &layout);
-    let (gpu, blocks) = gpu.split_at(layout.words() as usize);
-    assert_eq!(blocks, block_bits(&layout, &cpu), "{name}: the blocks' bits");
+    let (gpu, coarse) = gpu.split_at(layout.words() as usize);
+    assert_eq!(coarse, coarse_bits(&layout, &cpu), "{name}: the blocks' and regions' bits");
     let differing = gpu.iter().zip(&cpu).filter(|(a, b)| a != b).count();
     assert_eq!(
         differing,
@@ -115,8 +115,8 @@ fn world_grid_of_instanced_draws_matches_the_cpu_model() {
     for (w, c) in cpu.iter_mut().zip(voxelize_cpu(&cube, &instances, &layout)) {
         *w |= c;
     }
-    let (gpu, blocks) = gpu.split_at(layout.words() as usize);
-    assert_eq!(blocks, block_bits(&layout, &cpu), "the blocks' bits");
+    let (gpu, coarse) = gpu.split_at(layout.words() as usize);
+    assert_eq!(coarse, coarse_bits(&layout, &cpu), "the blocks' and regions' bits");
     let differing = gpu.iter().zip(&cpu).filter(|(a, b)| a != b).count();
     assert_eq!(differing, 0, "{differing} of {} words differ", cpu.len());
     assert!(set_voxels(&cpu) > 30_000, "{} voxels", set_voxels(&cpu));
